@@ -1,0 +1,114 @@
+"""Linear time-invariant blocks: transfer functions and state space.
+
+Both are built as a python-control system (``self.system``) and simulated from its state
+space form; the master advances them exactly by their zero-order-hold discretisation.
+"""
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from cosim.block import Block, Param
+
+
+def _sparse_rows(matrix: np.ndarray) -> list[list[tuple[int, float]]]:
+    """Rows of a matrix as (column, value) pairs of the nonzero entries."""
+    return [[(j, float(v)) for j, v in enumerate(row) if v != 0.0] for row in np.atleast_2d(matrix)]
+
+
+class _LinearBlock(Block):
+    """Shared equations of the LTI blocks: dx = A x + B u, y = C x + D u."""
+
+    def _set_system(self, system: control.StateSpace) -> None:
+        self.system = system
+        A, B, C, D = (np.asarray(M, dtype=float) for M in (system.A, system.B, system.C, system.D))
+        self.matrices = (A, B, C, D)
+        n_in, n_out = B.shape[1], C.shape[0]
+        self._rows_a, self._rows_b = _sparse_rows(A), _sparse_rows(B)
+        self._rows_c, self._rows_d = _sparse_rows(C), _sparse_rows(D)
+        self.add_input("u", n_in)
+        self.add_output("y", n_out, depends_on=["u"] if np.any(D != 0) else [])
+        self.initial_state = [0.0] * A.shape[0]
+
+    def outputs(self, m, t, x, u):
+        v = u[0]
+        return [[sum((c * x[j] for j, c in row_c), 0.0) + sum((d * v[j] for j, d in row_d), 0.0)
+                 for row_c, row_d in zip(self._rows_c, self._rows_d)]]
+
+    def derivatives(self, m, t, x, u):
+        v = u[0]
+        return [sum((a * x[j] for j, a in row_a), 0.0) + sum((b * v[j] for j, b in row_b), 0.0)
+                for row_a, row_b in zip(self._rows_a, self._rows_b)]
+
+    def linear_model(self):
+        return tuple(M.tolist() for M in self.matrices)
+
+
+class TransferFunction(_LinearBlock):
+    """The same SISO transfer function on each of ``size`` channels.
+
+    Given as ``numerator``/``denominator`` (coefficients, highest power first), or as a
+    first-order low-pass ``gain * cutoff / (s + cutoff)`` with ``cutoff`` in rad/s.
+    """
+
+    type_name = "transfer_function"
+    doc = ("SISO transfer function per channel: `numerator`/`denominator`, or first-order "
+           "low-pass `gain`·`cutoff`/(s+`cutoff`). Input `u`, output `y` (size `size`).")
+    params = (
+        Param("numerator", "vector", default=None, structural=True),
+        Param("denominator", "vector", default=None, structural=True),
+        Param("cutoff", "float", default=None, minimum=0.0, exclusive_minimum=True,
+              unit="rad/s", structural=True, doc="low-pass cut-off frequency"),
+        Param("gain", "float", default=1.0, structural=True, doc="DC gain of the low-pass"),
+        Param("size", "int", default=1, minimum=1, structural=True, doc="number of channels"),
+    )
+
+    def configure(self) -> None:
+        p = self.p
+        if p.cutoff is not None:
+            if p.numerator is not None or p.denominator is not None:
+                raise self.fail("cutoff", "cannot be given together with numerator/denominator")
+            numerator, denominator = [p.gain * p.cutoff], [1.0, p.cutoff]
+        elif p.numerator is None or p.denominator is None:
+            raise self.fail("numerator", "and denominator are needed (or cutoff)")
+        else:
+            numerator, denominator = p.numerator, p.denominator
+        if denominator[0] == 0.0:
+            raise self.fail("denominator", "must have a nonzero leading coefficient")
+        if len(numerator) > len(denominator):
+            raise self.fail("numerator", "must not have a higher degree than the denominator "
+                                         "(the transfer function must be proper)")
+        self.channel = control.tf(numerator, denominator)
+        siso = control.ss(self.channel)
+        channels = [siso] * p.size
+        system = channels[0] if p.size == 1 else control.append(*channels)
+        self._set_system(system)
+
+
+class StateSpace(_LinearBlock):
+    """dx/dt = A x + B u, y = C x + D u."""
+
+    type_name = "state_space"
+    doc = "Linear state space (A, B, C, D, x0). Input `u`, output `y`."
+    params = (
+        Param("A", "matrix", structural=True), Param("B", "matrix", structural=True),
+        Param("C", "matrix", structural=True), Param("D", "matrix", default=None, structural=True),
+        Param("x0", "vector", default=None, doc="initial state (default 0)"),
+    )
+
+    def configure(self) -> None:
+        p = self.p
+        A, B, C = (np.array(M, dtype=float) for M in (p.A, p.B, p.C))
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise self.fail("A", f"must be square, got {A.shape[0]}x{A.shape[1]}")
+        if B.shape[0] != n:
+            raise self.fail("B", f"must have {n} rows, got {B.shape[0]}")
+        if C.shape[1] != n:
+            raise self.fail("C", f"must have {n} columns, got {C.shape[1]}")
+        D = np.zeros((C.shape[0], B.shape[1])) if p.D is None else np.array(p.D, dtype=float)
+        if D.shape != (C.shape[0], B.shape[1]):
+            raise self.fail("D", f"must be {C.shape[0]}x{B.shape[1]}, got {D.shape[0]}x{D.shape[1]}")
+        self._set_system(control.ss(A, B, C, D))
+        if p.x0 is not None:
+            self.initial_state = list(self.vector("x0", n))

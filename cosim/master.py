@@ -1,0 +1,222 @@
+"""The fixed-step co-simulation master.
+
+At each communication point t_k = t_start + k h (computed from k, never accumulated):
+1. evaluate every block's outputs in the evaluation order, each with its inputs gathered
+   from the outputs it is wired to;
+2. record the outputs;
+3. advance every stateful block from t_k to t_k+1 with its inputs held (Jacobi; the
+   default), or in evaluation order, each seeing the new outputs of those advanced before
+   it (Gauss-Seidel). Native blocks are integrated by classic RK4 with ``substeps`` steps,
+   linear blocks exactly by their zero-order-hold discretisation, and blocks that step
+   themselves (FMUs) by their own ``advance``.
+
+Everything the loop needs (bound methods, source indices, steppers) is built once in
+``build_plan``; the loop does no name look-ups and allocates only the small output lists.
+"""
+from __future__ import annotations
+
+import time as clock
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import control
+import numpy as np
+
+from .diagram import Diagram, Wiring
+from .errors import CosimError, DivergenceError, SimulationError
+from .mathops import FLOAT_MATH
+
+Stepper = Callable[[float, list, list], list]
+Progress = Callable[[float], None]
+
+
+def rk4_stepper(derivatives, h: float, substeps: int) -> Stepper:
+    """Advance x over [t, t + h] by ``substeps`` classic RK4 steps with inputs u held."""
+    m = FLOAT_MATH
+    dt = h / substeps
+    half = 0.5 * dt
+    sixth = dt / 6.0
+
+    def step(t: float, x: list, u: list) -> list:
+        for j in range(substeps):
+            tj = t + j * dt
+            k1 = derivatives(m, tj, x, u)
+            k2 = derivatives(m, tj + half, [a + half * b for a, b in zip(x, k1)], u)
+            k3 = derivatives(m, tj + half, [a + half * b for a, b in zip(x, k2)], u)
+            k4 = derivatives(m, tj + dt, [a + dt * b for a, b in zip(x, k3)], u)
+            x = [a + sixth * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+        return x
+
+    return step
+
+
+def zero_order_hold(A, B, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation (Ad, Bd) of dx = A x + B u with u held over h."""
+    discrete = control.c2d(control.ss(A, B, np.zeros((1, len(A))), np.zeros((1, len(B[0])))),
+                           h, method="zoh")
+    return np.asarray(discrete.A, dtype=float), np.asarray(discrete.B, dtype=float)
+
+
+def zoh_stepper(A, B, h: float) -> Stepper:
+    """Advance a linear block exactly: x+ = Ad x + Bd u."""
+    Ad, Bd = zero_order_hold(A, B, h)
+    rows = [([(j, float(v)) for j, v in enumerate(ra) if v != 0.0],
+             [(j, float(v)) for j, v in enumerate(rb) if v != 0.0]) for ra, rb in zip(Ad, Bd)]
+
+    def step(t: float, x: list, u: list) -> list:
+        v = u[0] if len(u) == 1 else [e for port in u for e in port]
+        return [sum([a * x[j] for j, a in ra], 0.0) + sum([b * v[j] for j, b in rb], 0.0)
+                for ra, rb in rows]
+
+    return step
+
+
+@dataclass
+class Plan:
+    """What the loop runs, computed once from the wiring."""
+
+    outputs: list
+    sources: list[tuple]
+    schedule: list[int]
+    steppers: list[tuple[int, Stepper]]     # in evaluation order
+    checked: list[int]                      # blocks whose state is checked for divergence
+
+
+def make_stepper(block, h: float, substeps: int) -> Stepper:
+    """How the master advances ``block`` over one communication step."""
+    if getattr(block, "self_stepping", False):
+        def step(t: float, x: list, u: list) -> list:
+            block.advance(t, h, u)
+            return x
+        return step
+    model = block.linear_model()
+    if model is not None:
+        A, B, _, _ = model
+        return zoh_stepper(A, B, h)
+    return rk4_stepper(block.derivatives, h, substeps)
+
+
+def build_plan(wiring: Wiring, h: float, substeps: int) -> Plan:
+    blocks = wiring.blocks
+    advancing = [i for i in wiring.schedule if blocks[i].state_size
+                 or getattr(blocks[i], "self_stepping", False)]
+    advancing = list(dict.fromkeys(advancing))
+    return Plan(
+        outputs=[b.outputs for b in blocks],
+        sources=[tuple((s.block, s.port, s.elements) for s in row) for row in wiring.sources],
+        schedule=wiring.schedule,
+        steppers=[(i, make_stepper(blocks[i], h, substeps)) for i in advancing],
+        checked=[i for i in advancing if blocks[i].state_size],
+    )
+
+
+@dataclass
+class RawRun:
+    """What a solver hands back: the grid, the per-step records and how it ended."""
+
+    time: list[float]
+    records: list[list]
+    status: str = "ok"
+    message: str = ""
+    error: CosimError | None = None
+    wall_time_s: float = 0.0
+
+
+def initial_buffers(blocks) -> tuple[list, list, list]:
+    """States, outputs and inputs before the first evaluation (outputs and inputs zero)."""
+    x = [list(b.initial_state) for b in blocks]
+    values = [[[0.0] * p.size for p in b.output_ports] for b in blocks]
+    inputs = [[[0.0] * p.size for p in b.input_ports] for b in blocks]
+    return x, values, inputs
+
+
+def evaluation_steps(wiring: Wiring, plan: "Plan") -> list[tuple]:
+    """(index, outputs method, sources) per evaluation; sources None for blocks whose
+    outputs depend on no input, which are evaluated with their last inputs."""
+    steps = []
+    for i in plan.schedule:
+        fed_through = any(wiring.blocks[i].feedthrough.values())
+        steps.append((i, plan.outputs[i], plan.sources[i] if fed_through else None))
+    return steps
+
+
+def evaluate_outputs(steps, m, t: float, x: list, values: list, inputs: list) -> None:
+    """Evaluate every block's outputs at t in order, updating ``values`` and ``inputs``."""
+    for i, out, src in steps:
+        if src is not None:
+            inputs[i] = [values[b][p][e] for b, p, e in src]
+        values[i] = out(m, t, x[i], inputs[i])
+
+
+def simulate(diagram: Diagram, wiring: Wiring, progress: Progress | None = None) -> RawRun:
+    """Run the diagram on the fixed-step master; never raises for a failure midway."""
+    settings = diagram.settings
+    h, n_steps, t_start = settings.step, settings.steps, settings.t_start
+    bound = settings.divergence_bound
+    gauss_seidel = settings.coupling == "gauss-seidel"
+    plan = build_plan(wiring, h, settings.substeps)
+    blocks = wiring.blocks
+    for block in blocks:
+        if hasattr(block, "start"):
+            block.start(t_start, h)
+    m = FLOAT_MATH
+    steps = evaluation_steps(wiring, plan)
+    steppers = [(i, step, plan.outputs[i], plan.sources[i]) for i, step in plan.steppers]
+    checked = plan.checked
+    x, values, inputs = initial_buffers(blocks)
+    times: list[float] = []
+    records: list[list] = []
+    stride = max(1, n_steps // 100)
+    started = clock.perf_counter()
+    i, t = -1, t_start
+    run = RawRun(time=times, records=records)
+    try:
+        for k in range(n_steps + 1):
+            t = t_start + k * h
+            for i, out, src in steps:
+                if src is not None:
+                    inputs[i] = [values[b][p][e] for b, p, e in src]
+                values[i] = out(m, t, x[i], inputs[i])
+            times.append(t)
+            records.append(values[:])
+            if k == n_steps:
+                break
+            if gauss_seidel:
+                t_next = t_start + (k + 1) * h
+                for i, step, out, src in steppers:
+                    u = inputs[i] = [values[b][p][e] for b, p, e in src]
+                    x[i] = step(t, x[i], u)
+                    values[i] = out(m, t_next, x[i], u)
+            else:
+                for i, step, out, src in steppers:
+                    u = inputs[i] = [values[b][p][e] for b, p, e in src]
+                    x[i] = step(t, x[i], u)
+            for i in checked:
+                xi = x[i]
+                if not (max(xi) < bound and min(xi) > -bound):
+                    raise DivergenceError(_divergence_message(xi, bound),
+                                          block=wiring.names[i], time=t + h)
+            if progress is not None and k % stride == 0:
+                progress(k / n_steps)
+    except DivergenceError as error:
+        run.status, run.error = "diverged", error
+    except CosimError as error:
+        run.status, run.error = "failed", error
+    except (ArithmeticError, ValueError) as error:
+        name = wiring.names[i] if i >= 0 else None
+        run.status = "failed"
+        run.error = SimulationError(f"{type(error).__name__}: {error}", block=name, time=t)
+    run.message = str(run.error) if run.error else ""
+    run.wall_time_s = clock.perf_counter() - started
+    for block in blocks:
+        if hasattr(block, "stop"):
+            block.stop()
+    if progress is not None:
+        progress(1.0)
+    return run
+
+
+def _divergence_message(x: Sequence[float], bound: float) -> str:
+    if any(v != v for v in x):
+        return "state became NaN"
+    return f"state exceeded the divergence bound {bound:g} (max |x| = {max(map(abs, x)):.3g})"
