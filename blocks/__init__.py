@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 from .arm import TwoLinkArm
+from .cartesian import CartesianTrajectory
 from .control import AdaptiveLaw, GradientEstimator, ReferenceGenerator, SwitchingTerm
+from .kinematics import ForwardKinematics, InverseKinematics
 from .linear import StateSpace, TransferFunction
 from .math_blocks import Demux, Gain, Mux, Sum
 from .sources import Constant, Disturbance, SinusoidTrajectory
@@ -12,6 +14,7 @@ LIBRARY = {cls.type_name: cls for cls in (
     Gain, Sum, Mux, Demux,
     TransferFunction, StateSpace,
     TwoLinkArm,
+    CartesianTrajectory, InverseKinematics, ForwardKinematics,
     ReferenceGenerator, AdaptiveLaw, SwitchingTerm, GradientEstimator,
 )}
 
