@@ -120,6 +120,7 @@ class RawRun:
     message: str = ""
     error: CosimError | None = None
     wall_time_s: float = 0.0
+    signals: list | None = None   # one array per recorded signal, when a solver makes them
 
 
 def initial_buffers(blocks) -> tuple[list, list, list]:
@@ -193,8 +194,9 @@ def simulate(diagram: Diagram, wiring: Wiring, progress: Progress | None = None)
                     x[i] = step(t, x[i], u)
             for i in checked:
                 xi = x[i]
-                if not (max(xi) < bound and min(xi) > -bound):
-                    raise DivergenceError(_divergence_message(xi, bound),
+                total = sum(xi)
+                if not (max(xi) < bound and min(xi) > -bound and total == total):
+                    raise DivergenceError(divergence_message(xi, bound),
                                           block=wiring.names[i], time=t + h)
             if progress is not None and k % stride == 0:
                 progress(k / n_steps)
@@ -216,7 +218,27 @@ def simulate(diagram: Diagram, wiring: Wiring, progress: Progress | None = None)
     return run
 
 
-def _divergence_message(x: Sequence[float], bound: float) -> str:
+def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
+                   substeps: int) -> SimulationError | None:
+    """Redo one step with the blocks' own methods to learn which block fails at t."""
+    plan = build_plan(wiring, h, substeps)
+    _, values, inputs = initial_buffers(wiring.blocks)
+    i = -1
+    try:
+        for i, out, src in evaluation_steps(wiring, plan):
+            if src is not None:
+                inputs[i] = [values[b][p][e] for b, p, e in src]
+            values[i] = out(FLOAT_MATH, t, x[i], inputs[i])
+        for i, step in plan.steppers:
+            step(t, x[i], [values[b][p][e] for b, p, e in plan.sources[i]])
+    except SimulationError as error:
+        return error
+    except (ArithmeticError, ValueError) as error:
+        return SimulationError(f"{type(error).__name__}: {error}", block=wiring.names[i], time=t)
+    return None
+
+
+def divergence_message(x: Sequence[float], bound: float) -> str:
     if any(v != v for v in x):
         return "state became NaN"
     return f"state exceeded the divergence bound {bound:g} (max |x| = {max(map(abs, x)):.3g})"

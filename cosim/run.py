@@ -3,8 +3,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from .diagram import Diagram, resolve_output
+from .loopgen import simulate_generated
 from .master import Progress, RawRun, simulate
+from .symbolic import TracingError
 from .metrics import compute_metrics
 from .monolithic import simulate_monolithic
 from .plots import write_plots
@@ -19,29 +23,53 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     """
     wiring = diagram.check()
     settings = diagram.settings
+    names = diagram.signal_names()
+    recorded = _recorded(diagram, wiring, names)
+    loop = settings.solver
     if settings.solver == "monolithic":
         raw = simulate_monolithic(diagram, wiring, progress)
     elif settings.compiled:
         from .compiled import simulate_compiled
         raw = simulate_compiled(diagram, wiring, progress)
     else:
-        raw = simulate(diagram, wiring, progress)
-    return _results(diagram, wiring, raw)
+        raw, loop = _cosimulate(diagram, wiring, recorded, progress)
+    return _results(diagram, wiring, raw, names, recorded, loop)
 
 
-def _results(diagram: Diagram, wiring, raw: RawRun) -> Results:
-    names = diagram.signal_names()
+def _cosimulate(diagram: Diagram, wiring, recorded, progress) -> tuple[RawRun, str]:
+    """The generated loop where every block can be traced, else the interpreted one."""
+    settings = diagram.settings
+    if settings.loop == "generated" and settings.coupling == "jacobi":
+        try:
+            return simulate_generated(diagram, wiring, recorded, progress), "generated"
+        except TracingError as error:
+            reason = error.message
+        return simulate(diagram, wiring, progress), f"interpreted ({reason})"
+    return simulate(diagram, wiring, progress), "interpreted"
+
+
+def _recorded(diagram: Diagram, wiring, names: list[str]) -> list[tuple[int, int, slice]]:
     index = {name: i for i, name in enumerate(wiring.names)}
     recorded = []
     for name in names:
         block, port, elements = resolve_output(diagram, name)
         recorded.append((index[block], wiring.blocks[index[block]].output_index(port), elements))
-    results = assemble(names, raw.time, wiring, raw.records, recorded)
+    return recorded
+
+
+def _results(diagram: Diagram, wiring, raw: RawRun, names: list[str], recorded,
+             loop: str) -> Results:
+    if raw.signals is not None:
+        results = Results(time=np.asarray(raw.time, dtype=float),
+                          signals=dict(zip(names, raw.signals)))
+    else:
+        results = assemble(names, raw.time, wiring, raw.records, recorded)
     settings = diagram.settings
     summary = {
         "status": raw.status,
         "solver": settings.solver,
-        "t_end": raw.time[-1] if raw.time else settings.t_start,
+        "loop": loop,
+        "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
         "steps": max(len(raw.time) - 1, 0),
         "step": settings.step,
         "wall_time_s": round(raw.wall_time_s, 6),

@@ -8,6 +8,7 @@ from .errors import DiagramError
 
 SOLVERS = ("cosim", "monolithic")
 COUPLINGS = ("jacobi", "gauss-seidel")
+LOOPS = ("generated", "interpreted")
 MONOLITHIC_METHODS = ("LSODA", "adams", "BDF", "Radau", "RK45", "DOP853")
 
 
@@ -27,6 +28,7 @@ class SimulationSettings:
     max_step: float = 0.0        # monolithic largest step (0: no limit)
     divergence_bound: float = 1e6  # a state beyond this is divergence
     compiled: bool = False       # run the whole loop in generated C (when available)
+    loop: str = "generated"      # generated (fast, traceable diagrams) or interpreted
 
     @classmethod
     def from_dict(cls, values: dict[str, Any] | None) -> "SimulationSettings":
@@ -55,7 +57,7 @@ class SimulationSettings:
                                         f"got {self.t_end:g}")
         if self.substeps < 1:
             raise SettingError("substeps", f"must be >= 1, got {self.substeps}")
-        for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS),
+        for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS), ("loop", LOOPS),
                              ("method", MONOLITHIC_METHODS)):
             if getattr(self, key) not in allowed:
                 raise SettingError(key, f"must be one of {', '.join(allowed)}, "
