@@ -79,18 +79,26 @@ def elbow_cosine(l1, l2, point: Sequence):
     return (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
 
 
+def elbow_sine(m, c2):
+    """|sin q2| from cos q2 (a math domain error if |c2| > 1)."""
+    return m.sqrt(1.0 - c2 * c2)
+
+
+def joint_angles(m, l1, l2, point: Sequence, c2, s2) -> list:
+    """Joint angles (rad) with the hand at ``point`` (m), given cos q2 and sin q2."""
+    x, y = point
+    a = l1 + l2 * c2                          # hand in link 1's frame: (a, b)
+    b = l2 * s2
+    return [m.atan2(a * y - b * x, a * x + b * y), m.atan2(s2, c2)]
+
+
 def inverse_position(m, l1, l2, point: Sequence, elbow_sign: float) -> list:
     """Joint angles (rad) with the hand at ``point`` (m); elbow_sign +1: q2 > 0, -1: q2 < 0.
 
     The point must be reachable (|elbow_cosine| <= 1); nothing is checked here.
     """
-    x, y = point
     c2 = elbow_cosine(l1, l2, point)
-    s2 = elbow_sign * m.sqrt(1.0 - c2 * c2)
-    a = l1 + l2 * c2                          # hand in link 1's frame: (a, b)
-    b = l2 * s2
-    q1 = m.atan2(a * y - b * x, a * x + b * y)
-    return [q1, m.atan2(s2, c2)]
+    return joint_angles(m, l1, l2, point, c2, elbow_sign * elbow_sine(m, c2))
 
 
 def joint_references(m, l1, l2, q: Sequence, xd_dot: Sequence, xd_ddot: Sequence
@@ -136,27 +144,34 @@ class InverseKinematics(Block):
     def outputs(self, m, t, x, u):
         p = self.p
         xd, xd_dot, xd_ddot = u
-        # The checks compare numbers, which a symbolic trace (C export) cannot do: they run
-        # only when the inputs are plain floats, i.e. in the master and the monolithic solver.
+        c2 = elbow_cosine(p.l1, p.l2, xd)
+        # The reach and singularity checks compare numbers, which a symbolic trace cannot
+        # do, so they run only when the inputs are plain floats (the interpreted master, the
+        # monolithic solver) and raise with the time and the point. A traced copy (the
+        # generated loop, C export) keeps `margin` instead: its square roots fail (ValueError
+        # in Python, NaN in C) exactly where the checks would, and the generated loop then
+        # redoes that step through this method, which raises the error with the point.
         if isinstance(xd[0], float) and isinstance(xd[1], float):
-            self.check_point(t, xd)
-        qd = inverse_position(m, p.l1, p.l2, xd, self.elbow_sign)
-        qd_dot, qd_ddot = joint_references(m, p.l1, p.l2, qd, xd_dot, xd_ddot)
+            self.check_point(m, t, xd, c2)
+        s2 = elbow_sine(m, c2)
+        margin = m.sqrt(p.l1 * p.l2 * s2 - p.min_det)
+        q = joint_angles(m, p.l1, p.l2, xd, c2, self.elbow_sign * s2)
+        qd = [m.where(margin, angle, angle) for angle in q]   # = q; keeps margin computed
+        qd_dot, qd_ddot = joint_references(m, p.l1, p.l2, q, xd_dot, xd_ddot)
         return [qd, qd_dot, qd_ddot]
 
-    def check_point(self, t: float, point: Sequence[float]) -> None:
+    def check_point(self, m, t: float, point: Sequence[float], c2: float) -> None:
         """Raise if ``point`` (m) is out of reach or nearer a singularity than min_det."""
         p = self.p
         where = f"({point[0]:.6g}, {point[1]:.6g}) m"
-        c2 = elbow_cosine(p.l1, p.l2, point)
         if not c2 * c2 <= 1.0:                 # also catches NaN
-            distance = (point[0] ** 2 + point[1] ** 2) ** 0.5
+            distance = m.sqrt(point[0] * point[0] + point[1] * point[1])
             raise UnreachablePointError(
                 f"desired point {where} is out of reach: its distance {distance:.6g} m from "
                 f"the base is not in [{abs(p.l1 - p.l2):g}, {p.l1 + p.l2:g}] m",
                 block=self.name, time=t)
-        det = p.l1 * p.l2 * (1.0 - c2 * c2) ** 0.5
-        if det < p.min_det:
+        det = p.l1 * p.l2 * elbow_sine(m, c2)
+        if det - p.min_det < 0.0:
             raise SingularPathError(
                 f"desired point {where} is too near a singularity: |det J| = {det:.3g} m2 "
                 f"< min_det = {p.min_det:g} m2 (cos q2 = {c2:.6g})", block=self.name, time=t)

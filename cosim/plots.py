@@ -6,6 +6,12 @@
 
 Each plot is ``<name>.png``. Element i of a signal is drawn with line style i (solid,
 dotted, dashed, dash-dot), so joint 1 is solid and joint 2 dotted as in the paper.
+
+A plot with ``kind: xy`` draws paths in a plane instead: curve i is ``y[i]`` against
+``x[i]``, each a one-element signal (quoted in YAML: brackets), on equal axis scales:
+
+    path: {kind: xy, x: ["path.xd[0]", "hand.x[0]"], y: ["path.xd[1]", "hand.x[1]"],
+           labels: [desired, actual], xlabel: "x (m)", ylabel: "y (m)"}
 """
 from __future__ import annotations
 
@@ -27,9 +33,12 @@ def check_plots(entries: Any, diagram) -> dict[str, dict[str, Any]]:
         raise DiagramError("plots: expected a mapping of plot names to {signals: [...]}")
     checked = {}
     for name, spec in entries.items():
+        if isinstance(spec, dict) and spec.get("kind", "time") != "time":
+            checked[name] = check_xy_plot(name, spec, diagram)
+            continue
         if not isinstance(spec, dict) or not isinstance(spec.get("signals"), list):
             raise DiagramError(f"plots: '{name}' needs a list 'signals'")
-        unknown = set(spec) - {"signals", "title", "ylabel", "labels"}
+        unknown = set(spec) - {"kind", "signals", "title", "ylabel", "labels"}
         if unknown:
             raise DiagramError(f"plots: '{name}' has unknown key(s) {', '.join(sorted(unknown))}")
         for signal in spec["signals"]:
@@ -39,6 +48,50 @@ def check_plots(entries: Any, diagram) -> dict[str, dict[str, Any]]:
                 raise DiagramError(f"plots: '{name}': {error.message}") from None
         checked[name] = dict(spec)
     return checked
+
+
+def check_xy_plot(name: str, spec: dict[str, Any], diagram) -> dict[str, Any]:
+    """Validate a ``kind: xy`` plot: lists ``x`` and ``y`` of one-element signals, paired."""
+    from .diagram import resolve_output
+
+    if spec["kind"] != "xy":
+        raise DiagramError(f"plots: '{name}': kind must be time or xy, got {spec['kind']!r}")
+    unknown = set(spec) - {"kind", "x", "y", "title", "xlabel", "ylabel", "labels"}
+    if unknown:
+        raise DiagramError(f"plots: '{name}' has unknown key(s) {', '.join(sorted(unknown))}")
+    axes = {}
+    for key in ("x", "y"):
+        value = spec.get(key)
+        axes[key] = [value] if isinstance(value, str) else value
+        if not isinstance(axes[key], list) or not axes[key]:
+            raise DiagramError(f"plots: '{name}' (kind xy) needs '{key}': a signal or a list "
+                               f"of signals like block.port[0]")
+    if len(axes["x"]) != len(axes["y"]):
+        raise DiagramError(f"plots: '{name}': 'x' has {len(axes['x'])} signal(s), 'y' has "
+                           f"{len(axes['y'])}; they are drawn in pairs")
+    for signal in axes["x"] + axes["y"]:
+        try:
+            block, port, elements = resolve_output(diagram, signal)
+        except DiagramError as error:
+            raise DiagramError(f"plots: '{name}': {error.message}") from None
+        size = diagram.blocks[block].output_ports[
+            diagram.blocks[block].output_index(port)].size
+        if len(range(*elements.indices(size))) != 1:
+            raise DiagramError(f"plots: '{name}': '{signal}' has more than one element; "
+                               f"an xy plot takes one element per axis, like {block}.{port}[0]")
+    return dict(spec, x=axes["x"], y=axes["y"])
+
+
+def plot_paths(axes, results, xs: list[str], ys: list[str],
+               labels: list[str] | None = None) -> None:
+    """Draw each signal of ``ys`` against the paired signal of ``xs`` on ``axes``."""
+    for i, (x, y) in enumerate(zip(xs, ys)):
+        label = labels[i] if labels and i < len(labels) else f"{y} vs {x}"
+        axes.plot(np.ravel(results[x]), np.ravel(results[y]), LINE_STYLES[i % len(LINE_STYLES)],
+                  color=f"C{i}", label=label, linewidth=1.0)
+    axes.set_aspect("equal", adjustable="datalim")
+    axes.grid(True, alpha=0.3)
+    axes.legend(loc="best", fontsize=8)
 
 
 def plot_signals(axes, results, signals: list[str], labels: list[str] | None = None) -> None:
@@ -67,9 +120,14 @@ def write_plots(plots: dict[str, dict[str, Any]], results, folder: Path) -> list
 
     written = []
     for name, spec in plots.items():
-        figure, axes = plt.subplots(figsize=(7, 3.6), dpi=110)
-        plot_signals(axes, results, spec["signals"], spec.get("labels"))
-        axes.set_xlabel("time (s)")
+        if spec.get("kind") == "xy":
+            figure, axes = plt.subplots(figsize=(5.6, 5.6), dpi=110)
+            plot_paths(axes, results, spec["x"], spec["y"], spec.get("labels"))
+            axes.set_xlabel(spec.get("xlabel", ""))
+        else:
+            figure, axes = plt.subplots(figsize=(7, 3.6), dpi=110)
+            plot_signals(axes, results, spec["signals"], spec.get("labels"))
+            axes.set_xlabel("time (s)")
         axes.set_ylabel(spec.get("ylabel", ""))
         axes.set_title(spec.get("title", name))
         figure.tight_layout()
