@@ -1,0 +1,57 @@
+"""Linear blocks built with python-control, and their exact discretisation."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import blocks
+import cosim
+from cosim.errors import ParameterError
+from cosim.master import zero_order_hold
+
+
+def test_low_pass_is_gain_cutoff_over_s_plus_cutoff():
+    lag = blocks.TransferFunction("actuator", cutoff=100.0, gain=1.0, size=2)
+    A, B, C, D = (np.array(M) for M in lag.linear_model())
+    assert np.allclose(np.linalg.eigvals(A), [-100, -100])
+    dc = C @ np.linalg.solve(-A, B) + D
+    assert np.allclose(dc, np.eye(2))
+    assert lag.feedthrough["y"] == ()
+
+
+def test_numerator_denominator_form_and_feedthrough():
+    lead = blocks.TransferFunction("lead", numerator=[1.0, 2.0], denominator=[1.0, 10.0])
+    assert lead.feedthrough["y"] == ("u",)
+    with pytest.raises(ParameterError, match="proper"):
+        blocks.TransferFunction("bad", numerator=[1.0, 2.0, 3.0], denominator=[1.0, 1.0])
+    with pytest.raises(ParameterError, match="numerator"):
+        blocks.TransferFunction("bad")
+
+
+def test_zero_order_hold_of_a_lag_is_exact():
+    Ad, Bd = zero_order_hold([[-100.0]], [[1.0]], 0.001)
+    assert Ad[0, 0] == pytest.approx(math.exp(-0.1), abs=1e-15)
+    assert Bd[0, 0] == pytest.approx((1 - math.exp(-0.1)) / 100, abs=1e-15)
+
+
+def test_step_response_of_the_actuator_matches_1_minus_exp(write_yaml):
+    path = write_yaml("""
+        simulation: {t_end: 0.1, step: 0.001}
+        blocks:
+          one: {type: constant, value: [1.0]}
+          actuator: {type: transfer_function, cutoff: 100.0}
+        connections:
+          - [one.y, actuator.u]
+        """)
+    results = cosim.run(cosim.load(path))
+    expected = 1.0 - np.exp(-100.0 * results.time)
+    assert np.max(np.abs(results["actuator.y[0]"] - expected)) < 1e-12
+
+
+def test_state_space_checks_shapes():
+    with pytest.raises(ParameterError, match="'B' must have 2 rows"):
+        blocks.StateSpace("ss", A=[[0, 1], [-1, 0]], B=[[1]], C=[[1, 0]])
+    ss = blocks.StateSpace("ss", A=[[0, 1], [-1, 0]], B=[[0], [1]], C=[[1, 0]], x0=[1, 0])
+    assert ss.initial_state == [1.0, 0.0]

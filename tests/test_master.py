@@ -1,0 +1,186 @@
+"""The fixed-step master against analytic solutions, and how a run stops."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim.block import Block, Param
+from cosim.diagram import Diagram
+from cosim.settings import SimulationSettings
+
+
+class Decay(Block):
+    """dx/dt = -rate x (nonlinear-path test block: no linear_model, so RK4 is used)."""
+
+    type_name = "decay"
+    params = (Param("rate", "float", default=1.0), Param("x0", "float", default=1.0))
+
+    def configure(self):
+        self.add_output("y", 1)
+        self.initial_state = [self.p.x0]
+
+    def outputs(self, m, t, x, u):
+        return [[x[0]]]
+
+    def derivatives(self, m, t, x, u):
+        return [-self.p.rate * x[0]]
+
+
+class Integrator(Block):
+    """dx/dt = u."""
+
+    type_name = "integrator"
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("y", 1)
+        self.initial_state = [0.0]
+
+    def outputs(self, m, t, x, u):
+        return [[x[0]]]
+
+    def derivatives(self, m, t, x, u):
+        return [u[0][0]]
+
+
+class Ramp(Block):
+    type_name = "ramp"
+
+    def configure(self):
+        self.add_output("y", 1)
+
+    def outputs(self, m, t, x, u):
+        return [[t]]
+
+
+class Pole(Block):
+    """y = 1 / (t_pole - t): fails with a division by zero at t_pole."""
+
+    type_name = "pole"
+    params = (Param("t_pole", "float"),)
+
+    def configure(self):
+        self.add_output("y", 1)
+
+    def outputs(self, m, t, x, u):
+        return [[1.0 / (self.p.t_pole - t)]]
+
+
+def diagram(*blocks, connections=(), **settings) -> Diagram:
+    d = Diagram(settings=SimulationSettings(**settings))
+    d.add(*blocks)
+    for source, target in connections:
+        d.connect(source, target)
+    return d
+
+
+@pytest.mark.parametrize("loop", ["generated", "interpreted"])
+def test_rk4_is_fourth_order(loop):
+    errors = []
+    for h in (0.1, 0.05):
+        results = cosim.run(diagram(Decay("decay", rate=2.0), t_end=1.0, step=h, loop=loop))
+        errors.append(abs(results["decay.y[0]"][-1] - math.exp(-2.0)))
+    order = math.log2(errors[0] / errors[1])
+    assert 3.8 < order < 4.2, order
+
+
+def test_substeps_divide_the_rk4_step():
+    one = cosim.run(diagram(Decay("decay", rate=2.0), t_end=1.0, step=0.05))
+    two = cosim.run(diagram(Decay("decay", rate=2.0), t_end=1.0, step=0.1, substeps=2))
+    assert one["decay.y"][-1, 0] == pytest.approx(two["decay.y"][-1, 0], abs=1e-15)
+
+
+@pytest.mark.parametrize("loop", ["generated", "interpreted"])
+def test_inputs_are_held_over_the_step(loop):
+    """dx/dt = u with u = t held at t_k: x(t_N) = h^2 N (N - 1) / 2 exactly."""
+    h, n = 0.01, 50
+    results = cosim.run(diagram(Ramp("ramp"), Integrator("x"), connections=[("ramp.y", "x.u")],
+                                t_end=n * h, step=h, loop=loop))
+    assert results["x.y[0]"][-1] == pytest.approx(h * h * n * (n - 1) / 2, abs=1e-14)
+
+
+def test_time_grid_is_computed_from_the_step_index():
+    results = cosim.run(diagram(Ramp("ramp"), t_start=0.1, t_end=0.4, step=0.001))
+    assert len(results.time) == 301
+    assert np.array_equal(results.time, 0.1 + 0.001 * np.arange(301))
+    assert np.array_equal(results["ramp.y[0]"], results.time)
+
+
+def test_gauss_seidel_uses_new_outputs_of_blocks_advanced_before():
+    blocks = lambda: (Ramp("ramp"), Integrator("a"), Integrator("b"))
+    wires = [("ramp.y", "a.u"), ("a.y", "b.u")]
+    h = 0.1
+    jacobi = cosim.run(diagram(*blocks(), connections=wires, t_end=2 * h, step=h))
+    seidel = cosim.run(diagram(*blocks(), connections=wires, t_end=2 * h, step=h,
+                               coupling="gauss-seidel"))
+    # a(h) = 0 (u = t held at 0), a(2h) = h^2; b sees a's value at t_k (Jacobi) or t_k+1
+    assert jacobi["b.y[0]"][-1] == pytest.approx(0.0, abs=1e-15)
+    assert seidel["b.y[0]"][-1] == pytest.approx(h * h * h, abs=1e-15)
+
+
+@pytest.mark.parametrize("loop", ["generated", "interpreted"])
+def test_divergence_stops_the_run_and_keeps_results(loop):
+    d = diagram(Decay("grow", rate=-1.0), t_end=5.0, step=0.01, divergence_bound=10.0,
+                loop=loop)
+    results = cosim.run(d)
+    assert results.summary["status"] == "diverged"
+    assert results.summary["block"] == "grow"
+    crossing = math.log(10.0)
+    assert results.summary["failed_at"] == pytest.approx(crossing, abs=0.011)
+    assert results.time[-1] < crossing and len(results.time) > 200
+    assert "divergence bound 10" in results.summary["message"]
+
+
+@pytest.mark.parametrize("loop", ["generated", "interpreted"])
+def test_nan_state_is_divergence(loop):
+    class Poison(Decay):
+        def derivatives(self, m, t, x, u):
+            return [x[0] * float("nan")]
+    results = cosim.run(diagram(Poison("poison"), t_end=1.0, step=0.1, loop=loop))
+    assert results.summary["loop"] == loop
+    assert results.summary["status"] == "diverged"
+    assert "NaN" in results.summary["message"]
+
+
+@pytest.mark.parametrize("loop", ["generated", "interpreted"])
+def test_failure_midway_names_block_and_time(loop):
+    results = cosim.run(diagram(Pole("pole", t_pole=0.05), t_end=0.2, step=0.01, loop=loop))
+    assert results.summary["status"] == "failed"
+    assert results.summary["block"] == "pole"
+    assert results.summary["failed_at"] == pytest.approx(0.05)
+    assert "ZeroDivisionError" in results.summary["message"]
+    assert len(results.time) == 5
+
+
+def test_cli_exit_codes_for_divergence_and_failure(cli, write_yaml, tmp_path):
+    path = write_yaml("""
+        simulation: {t_end: 5.0, step: 0.01, divergence_bound: 10.0}
+        blocks:
+          unstable: {type: state_space, A: [[1.0]], B: [[0.0]], C: [[1.0]], x0: [1.0]}
+          zero: {type: constant, value: [0.0]}
+        connections:
+          - [zero.y, unstable.u]
+        """)
+    code, out, err = cli("run", path, "--out", tmp_path / "out")
+    assert code == 3
+    assert "diverged" in err and "unstable" in err and len(err.strip().splitlines()) == 1
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "diverged"
+    rows = (tmp_path / "out" / "results.csv").read_text().strip().splitlines()
+    assert 200 < len(rows) < 240          # header + samples up to t = ln 10
+
+
+def test_generated_loop_gives_the_interpreted_masters_numbers():
+    from conftest import DIAGRAMS
+    generated = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 1.0}))
+    interpreted = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {
+        "simulation.t_end": 1.0, "simulation.loop": "interpreted"}))
+    assert generated.summary["loop"] == "generated"
+    assert interpreted.summary["loop"] == "interpreted"
+    for name in generated.signals:
+        # the same floating-point operations in the same order: identical, not just close
+        assert np.array_equal(generated[name], interpreted[name]), name
