@@ -1,0 +1,97 @@
+"""System test: the Figure 2 diagram against references.
+
+1. The monolithic solve of the diagram (LSODA, rtol 1e-8) against the same equations
+   written directly with scipy in this file (no cosim code): 1e-6 rad, the level both
+   tolerances allow (the difference is solver noise, ~1e-8).
+2. The co-simulation at 1 ms against the monolithic solve: 1e-4 rad over 5..20 s (the
+   issue's bound). The difference is the communication step: control and actuator
+   inputs are held over h (a first-order error), so it must also shrink with h.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import cosim
+from conftest import DIAGRAMS
+
+FIGURE2 = DIAGRAMS / "figure2.yaml"
+
+
+def figure2_direct(t, X, phi=0.1):
+    """Figure 2 closed loop, from paper-notes.md: X = (q, q', P-hat, applied torque)."""
+    q1, q2, w1, w2, p1, p2, a1, a2 = X
+    g, lam, kd, d0, gamma_inv, sigma0, m0 = 9.81, (20.0, 15.0), 2.0, 2.0, 2.3, 5.0, 1.1
+    qd = (math.sin(t) + 0.1 * math.sin(3 * t), 0.1 * math.sin(2 * t) + 0.1 * math.sin(4 * t))
+    qd1 = (math.cos(t) + 0.3 * math.cos(3 * t), 0.2 * math.cos(2 * t) + 0.4 * math.cos(4 * t))
+    qd2 = (-math.sin(t) - 0.9 * math.sin(3 * t), -0.4 * math.sin(2 * t) - 1.6 * math.sin(4 * t))
+    e = (q1 - qd[0], q2 - qd[1])
+    r1 = (qd1[0] - lam[0] * e[0], qd1[1] - lam[1] * e[1])
+    r2 = (qd2[0] - lam[0] * (w1 - qd1[0]), qd2[1] - lam[1] * (w2 - qd1[1]))
+    S = (w1 - r1[0], w2 - r1[1])
+    c1, c2, s2, c12 = math.cos(q1), math.cos(q2), math.sin(q2), math.cos(q1 + q2)
+    Y11 = r2[0] / 3 + g * c1 / 2
+    Y12 = ((4 / 3 + c2) * r2[0] + (1 / 3 + c2 / 2) * r2[1] - s2 * w2 * r1[0]
+           - s2 * w2 * r1[1] / 2 + g * c12 / 2 + g * c1)
+    Y22 = (1 / 3 + c2 / 2) * r2[0] + r2[1] / 3 + s2 * w1 * r1[0] / 2 + g * c12 / 2
+    sat = lambda v: max(-1.0, min(1.0, v))
+    command = (Y11 * p1 + Y12 * p2 - kd * S[0] - d0 * sat(S[0] / phi),
+               Y22 * p2 - kd * S[1] - d0 * sat(S[1] / phi))
+    sigma = [sigma0 * min(max(abs(p) / m0 - 1, 0.0), 1.0) for p in (p1, p2)]
+    dp1 = -gamma_inv * (Y11 * S[0]) - sigma[0] * gamma_inv * p1
+    dp2 = -gamma_inv * (Y12 * S[0] + Y22 * S[1]) - sigma[1] * gamma_inv * p2
+    # arm: D q'' + H q' + G = applied torque + d
+    D11, D12, D22 = 1 / 3 + 4 / 3 + c2, 1 / 3 + c2 / 2, 1 / 3
+    Hq = (-s2 * w2 * w1 - s2 * w2 * w2 / 2, s2 * w1 * w1 / 2)
+    G = (g * c1 / 2 + g * c12 / 2 + g * c1, g * c12 / 2)
+    d = 2 / (1 + t)
+    rhs = np.array([a1 + d - Hq[0] - G[0], a2 + d - Hq[1] - G[1]])
+    qdd = np.linalg.solve([[D11, D12], [D12, D22]], rhs)
+    return [w1, w2, qdd[0], qdd[1], dp1, dp2, 100 * (command[0] - a1), 100 * (command[1] - a2)]
+
+
+@pytest.fixture(scope="module")
+def monolithic():
+    return cosim.run(cosim.load(FIGURE2, {"simulation.solver": "monolithic"}))
+
+
+def test_monolithic_matches_an_independent_scipy_solve(monolithic):
+    assert monolithic.summary["status"] == "ok"
+    grid = monolithic.time
+    X0 = [0, 0, 0, 0, 0.8, 1.2, 0, 0]
+    direct = solve_ivp(figure2_direct, (0, 20), X0, method="LSODA", t_eval=grid,
+                       rtol=1e-10, atol=1e-12)
+    assert direct.success
+    q = monolithic["plant.q"]
+    assert np.max(np.abs(q - direct.y[:2].T)) < 1e-6
+    assert np.max(np.abs(monolithic["estimator.p_hat"] - direct.y[4:6].T)) < 1e-6
+
+
+def test_cosimulation_at_1ms_is_within_1e4_rad_of_the_monolithic_solve(monolithic):
+    cosimulation = cosim.run(cosim.load(FIGURE2))
+    late = monolithic.time >= 5.0
+    difference = np.abs(cosimulation["plant.q"] - monolithic["plant.q"])[late]
+    assert np.max(difference) < 1e-4
+    assert cosimulation.summary["metrics"]["max_abs_error_after_5s"] == pytest.approx(
+        monolithic.summary["metrics"]["max_abs_error_after_5s"], abs=1e-4)
+
+
+def test_cosimulation_error_shrinks_with_the_step(monolithic):
+    """Compared on a common 2 ms grid. (At 4 ms the error is ~70x that at 2 ms: the
+    sampled loop with the thin boundary layer phi = 0.1 is near its limit there, outside
+    the asymptotic range this test is about.)"""
+    late = monolithic.time >= 5.0
+    reference = monolithic["plant.q"][late][::2]
+    errors = []
+    for step in (0.002, 0.001, 0.0005):
+        run = cosim.run(cosim.load(FIGURE2, {"simulation.step": step}))
+        stride = int(round(0.002 / step))
+        samples = run["plant.q"][run.time >= 5.0 - 1e-9][::stride]
+        errors.append(np.max(np.abs(samples - reference)))
+    assert errors[0] > errors[1] > errors[2]
+    # first order in h: halving the step roughly halves the error
+    for coarse, fine in zip(errors, errors[1:]):
+        assert 1.5 < coarse / fine < 3.0, errors
