@@ -1,0 +1,22 @@
+# The two quick-start commands. Each sets up .venv (Python 3.11, from the package index)
+# the first time, then runs.
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+
+.PHONY: reproduce test benchmark
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --upgrade pip
+	$(VENV)/bin/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+reproduce: $(STAMP)   ## the main job: the paper's Section 6, figures and claims
+	$(VENV)/bin/cosim reproduce --out runs/paper
+
+test: $(STAMP)        ## the whole test suite
+	$(VENV)/bin/python -m pytest
+
+benchmark: $(STAMP)   ## timing benchmarks (not part of the test suite)
+	$(VENV)/bin/python benchmarks/bench_figure2.py
