@@ -49,9 +49,9 @@ class FmuBlock(Block):
     )
     self_stepping = True
 
-    def __init__(self, name: str, fmu: FmuFile, interface: str, **values: Any):
+    def __init__(self, name: str, fmu: FmuFile, kind: str, **values: Any):
         self.fmu = fmu
-        self.interface = interface
+        self.interface = kind               # the interface in use: cs or me
         super().__init__(name, **values)
 
     def configure(self) -> None:
