@@ -129,7 +129,7 @@ def _extra_commands() -> list[Callable]:
 
 
 #: modules that add a subcommand (each defines ``register(subparsers)``)
-EXTRA_COMMAND_MODULES: list[str] = []
+EXTRA_COMMAND_MODULES: list[str] = ["cosim.cli_export"]
 
 
 def main(argv: list[str] | None = None) -> int:
