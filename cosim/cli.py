@@ -94,6 +94,7 @@ def command_blocks(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
     parser = _Parser(prog="cosim", description="Block-diagram co-simulation with FMU export.")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -133,6 +134,7 @@ EXTRA_COMMAND_MODULES: list[str] = ["cosim.cli_export"]
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the cosim command; return its exit status (errors become one line on stderr)."""
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -140,6 +142,9 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as error:
         print(f"cosim: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:          # output piped into head, less, ...
+        sys.stderr.close()
+        return EXIT_OK
     except KeyboardInterrupt:
         print("cosim: interrupted", file=sys.stderr)
         return 130

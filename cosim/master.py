@@ -97,6 +97,7 @@ def make_stepper(block, h: float, substeps: int) -> Stepper:
 
 
 def build_plan(wiring: Wiring, h: float, substeps: int) -> Plan:
+    """What the loop needs, computed once: methods, sources and a stepper per block."""
     blocks = wiring.blocks
     advancing = [i for i in wiring.schedule if blocks[i].state_size
                  or getattr(blocks[i], "self_stepping", False)]
@@ -239,6 +240,7 @@ def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
 
 
 def divergence_message(x: Sequence[float], bound: float) -> str:
+    """Why a state counts as diverged: NaN, or beyond the bound."""
     if any(v != v for v in x):
         return "state became NaN"
     return f"state exceeded the divergence bound {bound:g} (max |x| = {max(map(abs, x)):.3g})"

@@ -100,14 +100,17 @@ class Symbol:
 
 
 def constant(value: float) -> Expr:
+    """A constant expression."""
     return Expr("const", value=float(value))
 
 
 def symbol(kind: str, *index) -> Expr:
+    """A leaf expression standing for a time, state, input or parameter."""
     return Expr("sym", value=Symbol(kind, tuple(index)))
 
 
 def as_expr(value: Any) -> Expr:
+    """A number or an expression, as an expression."""
     if isinstance(value, Expr):
         return value
     if isinstance(value, (int, float)) and not isinstance(value, bool):

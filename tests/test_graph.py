@@ -1,0 +1,63 @@
+"""Evaluation order and algebraic loops with per-output feedthrough."""
+from __future__ import annotations
+
+import pytest
+
+import blocks
+import cosim
+from cosim.block import Block
+from cosim.errors import AlgebraicLoopError
+
+
+class StateAndDirect(Block):
+    """Output `state` depends on no input; output `direct` = u (fed through)."""
+
+    type_name = "state_and_direct"
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("state", 1)
+        self.add_output("direct", 1, depends_on=["u"])
+        self.initial_state = [1.0]
+
+    def outputs(self, m, t, x, u):
+        return [[x[0]], [u[0][0]]]
+
+    def derivatives(self, m, t, x, u):
+        return [0.0]
+
+
+def test_order_follows_fed_through_edges():
+    d = cosim.load(cosim_root() / "diagrams" / "figure2.yaml")
+    wiring = d.check()
+    order = [wiring.names[i] for i in wiring.schedule]
+    for before, after in [("plant", "reference"), ("reference", "adaptive_law"),
+                          ("adaptive_law", "torque"), ("vsc", "torque")]:
+        assert order.index(before) < order.index(after)
+
+
+def test_a_loop_through_a_state_output_is_not_algebraic():
+    """block.state -> gain -> block.u is fine: the block is evaluated before and after."""
+    d = cosim.Diagram()
+    d.add(StateAndDirect("b"), blocks.Gain("g", k=[2.0]))
+    d.connect("b.state", "g.u")
+    d.connect("g.y", "b.u")
+    wiring = d.check()
+    assert [wiring.names[i] for i in wiring.schedule] == ["b", "g", "b"]
+    d.settings.t_end, d.settings.step = 0.1, 0.1
+    results = cosim.run(d)
+    assert results["b.direct[0]"].tolist() == [2.0, 2.0]
+
+
+def test_a_loop_through_a_fed_through_output_is_algebraic():
+    d = cosim.Diagram()
+    d.add(StateAndDirect("b"), blocks.Gain("g", k=[2.0]))
+    d.connect("b.direct", "g.u")
+    d.connect("g.y", "b.u")
+    with pytest.raises(AlgebraicLoopError, match=r"b\.direct -> g\.u.*g\.y -> b\.u"):
+        d.check()
+
+
+def cosim_root():
+    from conftest import ROOT
+    return ROOT
