@@ -25,7 +25,7 @@ GROUPS = {
 def commands() -> list[list[str]]:
     """The `cosim export-fmu` argument lists the recipe runs."""
     result = []
-    for fmi, suffix in (("2", ""),):
+    for fmi, suffix in (("2", ""), ("3", "_fmi3")):
         for name, blocks in GROUPS.items():
             args = ["export-fmu", str(DIAGRAM)]
             for block in blocks:
