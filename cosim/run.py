@@ -30,7 +30,8 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
         raw = simulate_monolithic(diagram, wiring, progress)
     elif settings.compiled:
         from .compiled import simulate_compiled
-        raw = simulate_compiled(diagram, wiring, progress)
+        raw = simulate_compiled(diagram, wiring, recorded, progress)
+        loop = "compiled"
     else:
         raw, loop = _cosimulate(diagram, wiring, recorded, progress)
     return _results(diagram, wiring, raw, names, recorded, loop)

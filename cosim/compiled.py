@@ -1,0 +1,143 @@
+"""Compiled runs: the whole diagram's time loop in generated C.
+
+The diagram becomes one group model (``cosim.export_group``, the same generator as FMU
+export), so its C code evaluates the outputs and advances each stateful block with the
+master's schedule, Jacobi coupling, RK4 substeps and exact zero-order holds. A small C
+loop around it runs every communication step and records every output into an array that
+Python reads back. The shared library is cached under ``~/.cache/cosim/compiled`` (or
+``$COSIM_CACHE``) by a hash of its sources, so a second run does not recompile.
+A diagram with a block that cannot be generated (an imported FMU) cannot run compiled:
+the error says which block.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import time as clock
+from pathlib import Path
+
+import numpy as np
+
+from .codegen_c import model_header, model_source
+from .diagram import Diagram, Wiring
+from .errors import DivergenceError, ExportError
+from .export_group import GroupModel, group_model
+from .fmu_export import CFLAGS, TEMPLATES, compile_shared_library
+from .master import Progress, RawRun, divergence_message
+
+LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
+#include <string.h>
+#include "model.h"
+
+__attribute__((visibility("default")))
+long cosim_run_loop(double t_start, double h, long n_steps, double bound, double *x,
+                    double *records, int *bad_state) {
+    double y[MODEL_ARRAY(MODEL_NY)];
+    double u[MODEL_ARRAY(MODEL_NU)] = {0};
+    double zoh[MODEL_ARRAY(MODEL_NZOH)];
+    model_zoh_default(zoh);
+    *bad_state = -1;
+    for (long k = 0; k <= n_steps; k++) {
+        double t = t_start + (double)k * h;
+        model_outputs(model_parameter_start, t, x, u, y);
+        memcpy(records + k * MODEL_NY, y, sizeof(double) * MODEL_NY);
+        if (k == n_steps) return k;
+        model_step(model_parameter_start, t, h, x, u, zoh);
+        for (int i = 0; i < MODEL_NX; i++) {
+            if (!(x[i] > -bound && x[i] < bound)) { *bad_state = i; return k; }
+        }
+    }
+    return n_steps;
+}
+
+__attribute__((visibility("default")))
+void cosim_initial_state(double *x) { model_initial_state(model_parameter_start, x); }
+"""
+
+
+def cache_folder() -> Path:
+    """Where compiled diagrams are kept: $COSIM_CACHE, else ~/.cache/cosim/compiled."""
+    return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
+
+
+def build_library(model: GroupModel) -> Path:
+    """Compile the model and the loop into a shared library, or reuse the cached one."""
+    sources = {
+        "model.h": model_header(model, "cosim_compiled", "compiled"),
+        "model.c": model_source(model),
+        "loop.c": LOOP_SOURCE,
+        "cosim_runtime.h": (TEMPLATES / "cosim_runtime.h").read_text(),
+        "cosim_runtime.c": (TEMPLATES / "cosim_runtime.c").read_text(),
+    }
+    digest = hashlib.sha256()
+    for name in sorted(sources):
+        digest.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
+    digest.update(" ".join(CFLAGS).encode())
+    folder = cache_folder() / digest.hexdigest()[:24]
+    library = folder / "diagram.so"
+    if library.exists():
+        return library
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in sources.items():
+        (folder / name).write_text(text)
+    partial = folder / f"diagram.{os.getpid()}.so"
+    compile_shared_library([folder / "model.c", folder / "cosim_runtime.c", folder / "loop.c"],
+                           partial, [folder])
+    partial.replace(library)          # atomic: a concurrent run sees all or nothing
+    return library
+
+
+def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int, int, slice]],
+                      progress: Progress | None = None) -> RawRun:
+    """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
+    settings = diagram.settings
+    if settings.coupling != "jacobi":
+        raise ExportError("compiled runs use Jacobi coupling; set simulation.coupling: jacobi")
+    try:
+        model = group_model(wiring, range(len(wiring.blocks)), settings.step, settings.substeps)
+    except ExportError as error:
+        raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
+                          + " (run it without --compiled / simulation.compiled)") from None
+    library = ctypes.CDLL(str(build_library(model)))
+    run_loop = library.cosim_run_loop
+    run_loop.restype = ctypes.c_long
+    pointer = ctypes.POINTER(ctypes.c_double)
+    run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
+                         pointer, pointer, ctypes.POINTER(ctypes.c_int)]
+    n_steps, n_outputs = settings.steps, len(model.outputs)
+    x = np.zeros(max(len(model.states), 1))
+    library.cosim_initial_state(x.ctypes.data_as(pointer))
+    records = np.empty((n_steps + 1, max(n_outputs, 1)))
+    bad_state = ctypes.c_int(-1)
+    started = clock.perf_counter()
+    last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+                    x.ctypes.data_as(pointer), records.ctypes.data_as(pointer),
+                    ctypes.byref(bad_state))
+    wall = clock.perf_counter() - started
+    rows = records[:last + 1]
+    run = RawRun(time=list(settings.t_start + settings.step * np.arange(len(rows))), records=[],
+                 wall_time_s=wall)
+    run.signals = _signals(rows, model, wiring, recorded)
+    if bad_state.value >= 0:
+        state = model.states[bad_state.value]
+        run.status = "diverged"
+        run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
+                                    block=state.block,
+                                    time=settings.t_start + (last + 1) * settings.step)
+        run.message = str(run.error)
+    if progress is not None:
+        progress(1.0)
+    return run
+
+
+def _signals(rows: np.ndarray, model: GroupModel, wiring: Wiring, recorded) -> list[np.ndarray]:
+    """One array per recorded signal, picked from the model's output columns."""
+    column = {slot.name: k for k, slot in enumerate(model.outputs)}
+    arrays = []
+    for b, p, elements in recorded:
+        block = wiring.blocks[b]
+        port = block.output_ports[p]
+        indices = range(*elements.indices(port.size))
+        arrays.append(rows[:, [column[f"{block.name}.{port.name}[{e}]"] for e in indices]])
+    return arrays

@@ -1,0 +1,68 @@
+"""Compiled runs: the whole loop in generated C gives the master's numbers."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim import compiled
+from conftest import DIAGRAMS
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+def test_compiled_equals_the_interpreted_master(cache):
+    overrides = {"simulation.t_end": 2.0}
+    interpreted = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml",
+                                       {**overrides, "simulation.loop": "interpreted"}))
+    fast = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml",
+                                {**overrides, "simulation.compiled": True}))
+    assert fast.summary["loop"] == "compiled" and fast.summary["status"] == "ok"
+    for name in interpreted.signals:
+        assert np.max(np.abs(fast[name] - interpreted[name])) <= 1e-10, name
+
+
+def test_second_run_reuses_the_cached_library(cache, monkeypatch):
+    diagram = lambda: cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 0.1,
+                                                            "simulation.compiled": True})
+    cosim.run(diagram())
+    libraries = list(cache.rglob("diagram.so"))
+    assert len(libraries) == 1
+
+    def no_compiler(*args, **kwargs):
+        raise AssertionError("recompiled")
+    monkeypatch.setattr(compiled, "compile_shared_library", no_compiler)
+    assert cosim.run(diagram()).summary["status"] == "ok"
+    # a changed parameter is a different program
+    monkeypatch.undo()
+    monkeypatch.setenv("COSIM_CACHE", str(cache))
+    cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 0.1,
+                                                     "simulation.compiled": True,
+                                                     "vsc.phi": 10}))
+    assert len(list(cache.rglob("diagram.so"))) == 2
+
+
+def test_compiled_run_reports_divergence(cache, write_yaml):
+    path = write_yaml("""
+        simulation: {t_end: 5.0, step: 0.01, divergence_bound: 10.0, compiled: true}
+        blocks:
+          unstable: {type: state_space, A: [[1.0]], B: [[0.0]], C: [[1.0]], x0: [1.0]}
+          zero: {type: constant, value: [0.0]}
+        connections:
+          - [zero.y, unstable.u]
+        """)
+    results = cosim.run(cosim.load(path))
+    assert results.summary["status"] == "diverged"
+    assert results.summary["block"] == "unstable"
+    assert results.summary["failed_at"] == pytest.approx(np.log(10.0), abs=0.011)
+
+
+def test_cli_compiled_flag(cache, cli, tmp_path):
+    code, out, err = cli("run", DIAGRAMS / "figure2.yaml", "--compiled", "--out", tmp_path,
+                         "--set", "simulation.t_end=0.5")
+    assert code == 0, err
+    assert "(cosim)" in out
