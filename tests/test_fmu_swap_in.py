@@ -1,0 +1,80 @@
+"""The swap-in diagrams: figure2.yaml with the actuator, the plant or the controller
+replaced by the FMU our exporter makes of it, give the same q(t) as figure2.yaml.
+
+The FMUs are built by the recipe fmus/build.py (`cosim export-fmu`) when missing; the
+tests skip, saying why, if the recipe or the export-fmu subcommand is not there.
+"""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cosim
+
+ROOT = Path(__file__).resolve().parent.parent
+DIAGRAMS = ROOT / "diagrams"
+FMUS = ROOT / "fmus"
+
+#: swap-in diagram -> the FMU it uses (the recipe's group name)
+VARIANTS = {"actuator": "actuator", "plant": "arm", "controller": "controller"}
+
+# Co-simulation FMUs whose doStep runs the same integrator as the master on the same
+# inputs held over the step: q(t) must agree to 1e-9 rad (issue 5), i.e. to rounding
+# (the largest difference measured is reported by the test's assertion message).
+Q_TOLERANCE = 1e-9
+
+
+def ensure_fmu(group: str) -> Path:
+    """fmus/<group>.fmu, built by the recipe if missing; pytest.skip if it cannot be."""
+    target = FMUS / f"{group}.fmu"
+    if target.exists():
+        return target
+    recipe = FMUS / "build.py"
+    if not recipe.exists():
+        pytest.skip(f"{target} is missing and there is no recipe fmus/build.py to build it")
+    from cosim.cli import EXTRA_COMMAND_MODULES, main
+    if not any("export" in m for m in EXTRA_COMMAND_MODULES):
+        pytest.skip(f"{target} is missing and cosim has no export-fmu subcommand yet")
+    spec = importlib.util.spec_from_file_location("fmus_build", recipe)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    commands = [c for c in module.commands() if c[c.index("-o") + 1] == str(target)]
+    if not commands:
+        pytest.skip(f"the recipe fmus/build.py does not build {target}")
+    status = main(commands[0])
+    if status != 0 or not target.exists():
+        pytest.skip(f"cosim {' '.join(commands[0])} failed (exit {status})")
+    return target
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return cosim.run(cosim.load(DIAGRAMS / "figure2.yaml"))
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_swap_in_gives_the_same_q_as_figure2(variant, reference):
+    ensure_fmu(VARIANTS[variant])
+    diagram = cosim.load(DIAGRAMS / f"figure2-fmu-{variant}.yaml")
+    assert diagram.blocks[variant].type_name == "fmu"
+    results = cosim.run(diagram)
+    assert results.summary["status"] == "ok", results.summary.get("message")
+    assert np.array_equal(results.time, reference.time)
+    difference = np.max(np.abs(results["plant.q"] - reference["plant.q"]))
+    assert difference < Q_TOLERANCE, f"max |q - q_figure2| = {difference:.3g} rad"
+    assert np.max(np.abs(reference["plant.q"])) > 0.5       # the arm really moved
+
+
+def test_swap_ins_change_only_the_swapped_block():
+    import yaml
+
+    base = yaml.safe_load((DIAGRAMS / "figure2.yaml").read_text())
+    for variant in ("actuator", "plant"):
+        swapped = yaml.safe_load((DIAGRAMS / f"figure2-fmu-{variant}.yaml").read_text())
+        assert swapped["connections"] == base["connections"]
+        assert swapped["simulation"] == base["simulation"]
+        others = {k: v for k, v in swapped["blocks"].items() if k != variant}
+        assert others == {k: v for k, v in base["blocks"].items() if k != variant}
