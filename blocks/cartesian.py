@@ -25,7 +25,7 @@ class CartesianTrajectory(Block):
            "Outputs `xd` (m), `xd_dot` (m/s), `xd_ddot` (m/s2).")
     params = (
         Param("shape", "str", default="circle", choices=("circle", "line", "sinusoids"),
-              structural=True),
+              structural=True, doc="circle, line or sinusoids"),
         Param("centre", "vector", default=[1.0, 0.6], unit="m", doc="circle: centre (x, y)"),
         Param("radius", "float", default=0.3, unit="m", doc="circle: radius", **_POSITIVE),
         Param("omega", "float", default=1.0, unit="rad/s",
