@@ -78,3 +78,28 @@ def test_swap_ins_change_only_the_swapped_block():
         assert swapped["simulation"] == base["simulation"]
         others = {k: v for k, v in swapped["blocks"].items() if k != variant}
         assert others == {k: v for k, v in base["blocks"].items() if k != variant}
+
+
+# Model exchange: our ME block integrates the FMU's states by the master's RK4 formula
+# (substeps 1). For the plant and the controller the native blocks are integrated by the
+# same formula, so only rounding differs (measured 1.3e-13 rad over 20 s); the native
+# actuator is advanced by its exact zero-order-hold discretisation, RK4 is not exact for
+# it (one-step error ~(100 rad/s * 1 ms)^5/120 ~ 1e-7 of the filter state; measured
+# 1.9e-8 rad in q over 20 s). Runs are 5 s here to keep the suite light.
+ME_TOLERANCE = {"actuator": 1e-7, "plant": 1e-11, "controller": 1e-11}
+
+
+@pytest.fixture(scope="module")
+def reference_5s():
+    return cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 5.0}))
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(variant, reference_5s):
+    ensure_fmu(VARIANTS[variant])
+    diagram = cosim.load(DIAGRAMS / f"figure2-fmu-{variant}.yaml",
+                         {"simulation.t_end": 5.0, f"{variant}.interface": "me"})
+    results = cosim.run(diagram)
+    assert results.summary["status"] == "ok", results.summary.get("message")
+    difference = np.max(np.abs(results["plant.q"] - reference_5s["plant.q"]))
+    assert difference < ME_TOLERANCE[variant], f"max |q - q_figure2| = {difference:.3g} rad"
