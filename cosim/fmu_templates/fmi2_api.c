@@ -21,11 +21,20 @@ typedef struct {
     char message[512];
 } Instance;
 
+/* The logger's message is a printf format: pass the text itself (with any '%' doubled), so
+ * that hosts which read the format without formatting it (ctypes loggers) see the text. */
 static void log_message(Instance *inst, fmi2Status status, const char *category,
                         const char *message) {
+    char escaped[1600];
+    size_t j = 0;
+    for (size_t i = 0; message[i] && j + 2 < sizeof escaped; i++) {
+        if (message[i] == '%') escaped[j++] = '%';
+        escaped[j++] = message[i];
+    }
+    escaped[j] = '\0';
     if (inst->callbacks.logger && (status >= fmi2Error || inst->logging))
         inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->name, status,
-                               category, "%s", message);
+                               category, escaped);
 }
 
 static fmi2Status error(Instance *inst, const char *function, const char *what) {
@@ -71,8 +80,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     const char *name = instanceName ? instanceName : "?";
     if (!fmuGUID || strcmp(fmuGUID, MODEL_GUID) != 0) {
         functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                          "fmi2Instantiate: GUID %s does not match this FMU's %s",
-                          fmuGUID ? fmuGUID : "(null)", MODEL_GUID);
+                          "fmi2Instantiate: the GUID does not match this FMU's "
+                          MODEL_GUID);
         return NULL;
     }
     Instance *inst = functions->allocateMemory ? functions->allocateMemory(1, sizeof *inst)
