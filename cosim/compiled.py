@@ -24,7 +24,7 @@ from .diagram import Diagram, Wiring
 from .errors import DivergenceError, ExportError
 from .export_group import GroupModel, group_model
 from .fmu_export import CFLAGS, TEMPLATES, compile_shared_library
-from .master import Progress, RawRun, divergence_message
+from .master import Progress, RawRun, divergence_message, locate_failure
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
 #include <string.h>
@@ -32,7 +32,7 @@ LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated 
 
 __attribute__((visibility("default")))
 long cosim_run_loop(double t_start, double h, long n_steps, double bound, double *x,
-                    double *records, int *bad_state) {
+                    double *x_before, double *records, int *bad_state) {
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {0};
     double zoh[MODEL_ARRAY(MODEL_NZOH)];
@@ -43,6 +43,7 @@ long cosim_run_loop(double t_start, double h, long n_steps, double bound, double
         model_outputs(model_parameter_start, t, x, u, y);
         memcpy(records + k * MODEL_NY, y, sizeof(double) * MODEL_NY);
         if (k == n_steps) return k;
+        memcpy(x_before, x, sizeof(double) * MODEL_ARRAY(MODEL_NX));
         model_step(model_parameter_start, t, h, x, u, zoh);
         for (int i = 0; i < MODEL_NX; i++) {
             if (!(x[i] > -bound && x[i] < bound)) { *bad_state = i; return k; }
@@ -104,15 +105,17 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
     run_loop.restype = ctypes.c_long
     pointer = ctypes.POINTER(ctypes.c_double)
     run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
-                         pointer, pointer, ctypes.POINTER(ctypes.c_int)]
+                         pointer, pointer, pointer, ctypes.POINTER(ctypes.c_int)]
     n_steps, n_outputs = settings.steps, len(model.outputs)
     x = np.zeros(max(len(model.states), 1))
+    x_before = np.zeros_like(x)
     library.cosim_initial_state(x.ctypes.data_as(pointer))
     records = np.empty((n_steps + 1, max(n_outputs, 1)))
     bad_state = ctypes.c_int(-1)
     started = clock.perf_counter()
     last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
-                    x.ctypes.data_as(pointer), records.ctypes.data_as(pointer),
+                    x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
+                    records.ctypes.data_as(pointer),
                     ctypes.byref(bad_state))
     wall = clock.perf_counter() - started
     rows = records[:last + 1]
@@ -120,15 +123,31 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
                  wall_time_s=wall)
     run.signals = _signals(rows, model, wiring, recorded)
     if bad_state.value >= 0:
-        state = model.states[bad_state.value]
-        run.status = "diverged"
-        run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
-                                    block=state.block,
-                                    time=settings.t_start + (last + 1) * settings.step)
+        t = settings.t_start + last * settings.step
+        # a block that fails (raises in Python) gives NaN in C: redo the step in Python to
+        # name it; otherwise the state really diverged
+        failure = locate_failure(wiring, _per_block(x_before, model, wiring), t, settings.step,
+                                 settings.substeps)
+        if failure is not None:
+            run.status, run.error = "failed", failure
+        else:
+            run.status = "diverged"
+            run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
+                                        block=model.states[bad_state.value].block,
+                                        time=t + settings.step)
         run.message = str(run.error)
     if progress is not None:
         progress(1.0)
     return run
+
+
+def _per_block(x: np.ndarray, model: GroupModel, wiring: Wiring) -> list[list[float]]:
+    """The group state (in the model's state order) as each block's own state list."""
+    index = {name: i for i, name in enumerate(wiring.names)}
+    result = [[0.0] * block.state_size for block in wiring.blocks]
+    for value, slot in zip(x, model.states):
+        result[index[slot.block]][slot.index] = float(value)
+    return result
 
 
 def _signals(rows: np.ndarray, model: GroupModel, wiring: Wiring, recorded) -> list[np.ndarray]:

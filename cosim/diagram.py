@@ -125,7 +125,18 @@ class Diagram:
     def signal_names(self) -> list[str]:
         """The recorded signals: ``record`` if given, else every output port."""
         if self.record is not None:
-            return list(self.record)
+            # what the metrics and plots read is recorded too
+            needed = [spec["signal"] for spec in self.metrics.values()]
+            for spec in self.plots.values():
+                for key in ("signals", "x", "y"):
+                    value = spec.get(key, [])
+                    needed += [value] if isinstance(value, str) else list(value)
+            names = list(self.record)
+            for signal in needed:
+                whole = str(parse_signal(signal)).split("[")[0]
+                if whole not in names and signal not in names:
+                    names.append(whole)
+            return names
         return [f"{name}.{port.name}" for name, block in self.blocks.items()
                 for port in block.output_ports]
 

@@ -53,3 +53,23 @@ def test_errors_are_exceptions_with_their_types():
     diagram = cosim.Diagram().add(blocks.Gain("g", k=[1.0]))
     with pytest.raises(cosim.DiagramError, match="input g.u is not connected"):
         diagram.check()
+
+
+def test_signals_of_metrics_and_plots_are_recorded_even_if_not_listed(tmp_path):
+    diagram = cosim.diagram_from_text("""
+simulation: {t_end: 0.02, step: 0.01}
+blocks:
+  v: {type: constant, value: [1.0, 2.0]}
+  g: {type: gain, k: [3.0, 4.0]}
+connections:
+  - [v.y, g.u]
+record: [v.y]
+metrics:
+  final_g: {signal: "g.y[1]", op: final}
+plots:
+  out: {signals: [g.y]}
+""")
+    results = cosim.run(diagram)
+    assert results.summary["metrics"]["final_g"] == [8.0]
+    cosim.write_outputs(results, diagram, tmp_path)
+    assert (tmp_path / "out.png").exists()

@@ -66,3 +66,16 @@ def test_cli_compiled_flag(cache, cli, tmp_path):
                          "--set", "simulation.t_end=0.5")
     assert code == 0, err
     assert "(cosim)" in out
+
+
+def test_a_block_failing_in_c_is_named_by_redoing_the_step_in_python(cache, write_yaml):
+    """A circle of radius 1.2 m leaves the arm's reach: C sees NaN; the run is reported as
+    the block's failure with its time, as in Python."""
+    path = DIAGRAMS / "cartesian-circle.yaml"
+    overrides = {"simulation.t_end": 3.0, "path.radius": 1.2}
+    python = cosim.run(cosim.load(path, overrides))
+    c = cosim.run(cosim.load(path, {**overrides, "simulation.compiled": True}))
+    assert python.summary["status"] == "failed"          # radius 1.2 about (1, 0.6)
+    assert c.summary["status"] == "failed"
+    assert c.summary["block"] == python.summary["block"]
+    assert c.summary["failed_at"] == pytest.approx(python.summary["failed_at"])
