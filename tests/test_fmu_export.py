@@ -271,6 +271,55 @@ def test_arm_me_with_fmpy_solver_matches_a_tight_python_solve(built, version):
         assert np.max(np.abs(result[name] - reference[k])) < 1e-7
 
 
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_controller_me_with_fmpy_solver_matches_a_tight_python_solve(built, version):
+    """Inputs held over 50 ms intervals (given to fmpy as steps, so its solver restarts at
+    each): P-hat from CVode at rtol 1e-10 vs DOP853 at 1e-12 on the Python blocks, interval
+    by interval. Measured 1e-9 to 1e-8 (kg); 1e-7 is the solver's error budget."""
+    blocks = {n: load_diagram(FIGURE2).blocks[n] for n in GROUPS["controller"]}
+    knots = np.arange(0.0, 1.0 + 1e-9, 0.05)
+    held = {"q": [0.3 * np.sin(knots), 0.2 * np.cos(2 * knots)],
+            "qdot": [0.3 * np.cos(knots), -0.4 * np.sin(2 * knots)],
+            "qd": [np.sin(knots), 0.1 * np.sin(3 * knots)],
+            "qd_dot": [np.cos(knots), 0.3 * np.cos(3 * knots)],
+            "qd_ddot": [-np.sin(knots), -0.9 * np.sin(3 * knots)]}
+    columns = {f"reference.{port}[{i}]": v[i] for port, v in held.items() for i in range(2)}
+    columns.update({f"adaptive_law.{port}[{i}]": held[port][i] for port in ("q", "qdot")
+                    for i in range(2)})
+    rows = [0] + [k for k in range(1, len(knots)) for _ in (0, 1)]   # a step at each knot
+    values = [0] + [k - 1 + j for k in range(1, len(knots)) for j in (0, 1)]
+    signal = np.zeros(len(rows), dtype=[("time", float)] + [(n, float) for n in columns])
+    signal["time"] = knots[rows]
+    for name, column in columns.items():
+        signal[name] = column[values]
+    result = simulate_fmu(str(built[("controller", version)]), fmi_type="ModelExchange",
+                          stop_time=1.0, output_interval=0.05, input=signal,
+                          relative_tolerance=1e-10, record_events=False,
+                          output=["estimator.p_hat[0]", "estimator.p_hat[1]"])
+    m = FLOAT_MATH
+
+    def rhs(k):
+        at = [[float(row[k]) for row in held[port]] for port in held]
+
+        def f(t, p_hat):
+            _, qr_dot, qr_ddot, s = blocks["reference"].outputs(m, t, [], at)
+            _, y = blocks["adaptive_law"].outputs(m, t, [], [at[0], at[1], qr_dot, qr_ddot,
+                                                              list(p_hat)])
+            return blocks["estimator"].derivatives(m, t, list(p_hat), [y, s])
+        return f
+
+    p_hat, reference = list(blocks["estimator"].initial_state), []
+    for k in range(len(knots)):
+        reference.append(p_hat)
+        if k + 1 < len(knots):
+            p_hat = list(solve_ivp(rhs(k), (knots[k], knots[k + 1]), p_hat, method="DOP853",
+                                   rtol=1e-12, atol=1e-12).y[:, -1])
+    reference = np.array(reference)
+    assert np.allclose(result["time"], knots)
+    for i in range(2):
+        assert np.max(np.abs(result[f"estimator.p_hat[{i}]"] - reference[:, i])) < 1e-7
+
+
 def test_me_derivatives_equal_the_python_blocks(built):
     """getDerivatives of the controller (internal wiring composed) at random points."""
     path = built[("controller", "2")]
