@@ -34,8 +34,8 @@ def describe(fmu: FmuFile) -> list[str]:
         lines.append(f"  interface {key} ({name}): model identifier "
                      f"{interface.modelIdentifier}; {binary}"
                      + (f"; {', '.join(flags)}" if flags else ""))
-    lines.append(f"  continuous states: {len(d.derivatives)}, event indicators: "
-                 f"{d.numberOfEventIndicators}")
+    indicators = d.numberOfEventIndicators if fmu.version == 2 else len(d.eventIndicators)
+    lines.append(f"  continuous states: {len(d.derivatives)}, event indicators: {indicators}")
     e = d.defaultExperiment
     if e is not None:
         parts = [f"{k}={getattr(e, k)}" for k in ("startTime", "stopTime", "stepSize",

@@ -103,3 +103,33 @@ def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(variant, r
     assert results.summary["status"] == "ok", results.summary.get("message")
     difference = np.max(np.abs(results["plant.q"] - reference_5s["plant.q"]))
     assert difference < ME_TOLERANCE[variant], f"max |q - q_figure2| = {difference:.3g} rad"
+
+
+@pytest.fixture(scope="module")
+def fmi3_fmus(tmp_path_factory) -> Path:
+    """FMI 3.0 exports of the actuator and the plant (CS + ME), in a temporary folder."""
+    from cosim.cli import EXTRA_COMMAND_MODULES, main
+    if not any("export" in m for m in EXTRA_COMMAND_MODULES):
+        pytest.skip("cosim has no export-fmu subcommand yet")
+    folder = tmp_path_factory.mktemp("fmi3")
+    for name, block in (("actuator", "actuator"), ("arm", "plant")):
+        args = ["export-fmu", str(DIAGRAMS / "figure2.yaml"), "--block", block,
+                "-o", str(folder / f"{name}.fmu"), "--fmi", "3", "--interface", "both"]
+        if main(args) != 0:
+            pytest.skip(f"cosim {' '.join(args)} failed")
+    return folder
+
+
+@pytest.mark.parametrize("interface", ["cs", "me"])
+@pytest.mark.parametrize("variant", ["actuator", "plant"])
+def test_swap_in_with_fmi3_fmus(variant, interface, fmi3_fmus, reference_5s):
+    path = fmi3_fmus / f"{VARIANTS[variant]}.fmu"
+    diagram = cosim.load(DIAGRAMS / f"figure2-fmu-{variant}.yaml",
+                         {"simulation.t_end": 5.0, f"{variant}.interface": interface,
+                          f"{variant}.path": str(path)})
+    assert diagram.blocks[variant].fmu.version == 3
+    results = cosim.run(diagram)
+    assert results.summary["status"] == "ok", results.summary.get("message")
+    difference = np.max(np.abs(results["plant.q"] - reference_5s["plant.q"]))
+    tolerance = Q_TOLERANCE if interface == "cs" else ME_TOLERANCE[variant]
+    assert difference < tolerance, f"max |q - q_figure2| = {difference:.3g} rad"
