@@ -1,0 +1,252 @@
+"""cosim sweep on a local Dask cluster of 2 workers: tables against single runs, diverging and
+failing cases, interrupted and resumed sweeps, case lists, plots, and bad arguments."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import psutil
+import pytest
+
+import cosim
+from conftest import DIAGRAMS
+from cosim.sweep import SweepProgress, dask_client, run_case, run_sweep
+from cosim.sweep_cases import SweepError, SweepPlan, parse_grid, parse_pair, split_top_level
+from cosim.sweep_plots import heat_grid, metric_values
+from cosim.sweep_table import read_table
+
+FIGURE2 = DIAGRAMS / "figure2.yaml"
+# 0.5 s of Figure 2 per case keeps the suite quick; the 5 s metric window is moved into it
+SHORT = ["--set", "simulation.t_end=0.5", "--set", "metrics.max_abs_error_after_5s.from=0.2"]
+SHORT_OVERRIDES = {"simulation.t_end": 0.5, "metrics.max_abs_error_after_5s.from": 0.2}
+
+
+def _worker_processes() -> set:
+    """Child processes, less multiprocessing's resource tracker (it lives as long as we do)."""
+    return {p for p in psutil.Process().children(recursive=True)
+            if not any("resource_tracker" in part for part in p.cmdline())}
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    """One LocalCluster of 2 single-threaded worker processes for the module's sweeps."""
+    with dask_client(workers=2) as client:
+        yield client.scheduler.address
+    assert _worker_processes() == set(), "worker processes left behind"
+
+
+def _rows(folder):
+    columns, rows = read_table(folder / "results.csv")
+    return columns, {int(r["case"]): r for r in rows}
+
+
+def test_grid_sweep_table_matches_single_runs(cli, tmp_path, scheduler):
+    out = tmp_path / "sweep"
+    code, stdout, _ = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1,10",
+                          "--grid", "actuator.cutoff=50,100", *SHORT, "--out", out,
+                          "--scheduler", scheduler)
+    assert code == 0
+    assert stdout.startswith("4 cases: 4 ok, 0 diverged, 0 failed")
+    columns, rows = _rows(out)
+    assert columns[:7] == ["case", "status", "at_s", "message", "wall_s", "vsc.phi",
+                           "actuator.cutoff"]
+    expected_cases = [(0.1, 50), (0.1, 100), (10, 50), (10, 100)]   # first --grid slowest
+    assert sorted(rows) == [0, 1, 2, 3]
+    for case, (phi, cutoff) in enumerate(expected_cases):
+        row = rows[case]
+        assert (float(row["vsc.phi"]), float(row["actuator.cutoff"])) == (phi, cutoff)
+        single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "vsc.phi": phi,
+                                                "actuator.cutoff": cutoff}))
+        assert row["status"] == single.summary["status"] == "ok"
+        for name, values in single.summary["metrics"].items():
+            for i, value in enumerate(values):
+                # same code, same floats, written with repr: the table is exact
+                assert float(row[f"{name}[{i}]"]) == value, (case, name, i)
+    # the cases really differ, so the comparison above can fail
+    assert rows[0]["rms_error[1]"] != rows[2]["rms_error[1]"]
+
+
+def test_diverging_and_failing_cases_do_not_stop_the_sweep(cli, tmp_path, scheduler):
+    out = tmp_path / "sweep"
+    code, stdout, _ = cli("sweep", FIGURE2, "--grid", "simulation.step=0.001,0.05",
+                          "--grid", "plant.m1=1,-1", *SHORT, "--out", out,
+                          "--scheduler", scheduler)
+    assert code == 0
+    assert stdout.startswith("4 cases: 1 ok, 1 diverged, 2 failed")
+    _, rows = _rows(out)
+    assert rows[0]["status"] == "ok" and float(rows[0]["rms_error[0]"]) > 0
+    for case in (1, 3):      # m1 = -1 is rejected when the worker loads the diagram
+        assert rows[case]["status"] == "failed"
+        assert "parameter 'm1' must be > 0, got -1" in rows[case]["message"]
+        assert rows[case]["at_s"] == "" and rows[case]["rms_error[0]"] == ""
+    diverged = rows[2]       # a 50 ms communication step makes the loop unstable
+    single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "simulation.step": 0.05}))
+    assert single.summary["status"] == diverged["status"] == "diverged"
+    assert float(diverged["at_s"]) == single.summary["failed_at"] > 0
+    assert diverged["message"] == single.summary["message"]
+    assert "divergence bound" in diverged["message"]
+    assert diverged["rms_error[0]"] == ""        # metrics of an unfinished run are left empty
+
+
+def test_a_case_that_raises_is_a_failed_row():
+    row = run_case(str(FIGURE2), {"simulation.t_end": 0.1}, 7, {"vsc.phi": "not a number"})
+    assert row["case"] == 7 and row["status"] == "failed" and row["vsc.phi"] == "not a number"
+    assert "parameter 'phi'" in row["message"] and row["wall_s"] >= 0
+
+
+class _InterruptAfter(SweepProgress):
+    """Progress that raises KeyboardInterrupt (as Ctrl-C would) after ``cases`` rows."""
+
+    def __init__(self, total: int, cases: int):
+        super().__init__(total)
+        self.cases = cases
+
+    def update(self, status: str) -> None:
+        super().update(status)
+        if self.done >= self.cases:
+            raise KeyboardInterrupt
+
+
+def test_interrupted_sweep_keeps_rows_and_resume_runs_only_the_missing(cli, tmp_path,
+                                                                       scheduler):
+    out = tmp_path / "sweep"
+    plan = SweepPlan(grid=[("vsc.phi", [0.1, 0.5, 1, 5, 10]), ("actuator.cutoff", [50, 100])])
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(FIGURE2, plan, out, SHORT_OVERRIDES, scheduler=scheduler,
+                  progress=_InterruptAfter(10, 3))
+    _, kept = _rows(out)
+    assert 3 <= len(kept) < 10
+    args = ["sweep", FIGURE2, "--grid", "vsc.phi=0.1,0.5,1,5,10",
+            "--grid", "actuator.cutoff=50,100", *SHORT, "--out", out, "--scheduler", scheduler]
+    code, _, err = cli(*args)                      # without --resume the folder is kept
+    assert code == 2 and "--resume" in err
+    code, stdout, _ = cli(*args, "--resume")
+    assert code == 0
+    assert stdout.startswith(f"10 cases ({len(kept)} from an earlier run): 10 ok")
+    _, rows = _rows(out)
+    assert sorted(rows) == list(range(10))
+    for case, row in kept.items():                 # earlier rows kept, not run again
+        assert rows[case] == row
+    with open(out / "results.csv") as f:
+        assert len(f.readlines()) == 11            # header + each case exactly once
+
+
+def test_resume_of_a_different_sweep_is_refused(cli, tmp_path, scheduler):
+    out = tmp_path / "sweep"
+    code, _, _ = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1", *SHORT, "--out", out,
+                     "--scheduler", scheduler)
+    assert code == 0
+    code, out_text, err = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.2", *SHORT, "--out", out,
+                              "--resume", "--scheduler", scheduler)
+    assert code == 2 and out_text == ""
+    assert err.count("\n") == 1 and "holds a different sweep" in err
+
+
+def test_monte_carlo_sweep_and_plots(cli, tmp_path, scheduler):
+    out = tmp_path / "mc"
+    code, stdout, _ = cli("sweep", FIGURE2, "--sample", "6", "--uniform", "plant.m1=0.5,1.5",
+                          "--uniform", "plant.m2=0.5,1.5", "--seed", "1", *SHORT,
+                          "--out", out, "--scheduler", scheduler, "--plot", "rms_error")
+    assert code == 0 and "6 cases: 6 ok" in stdout
+    _, rows = _rows(out)
+    cases = SweepPlan(uniform=[("plant.m1", 0.5, 1.5), ("plant.m2", 0.5, 1.5)], samples=6,
+                      seed=1).cases()
+    for case, values in enumerate(cases):
+        assert float(rows[case]["plant.m1"]) == values["plant.m1"]
+        assert float(rows[case]["plant.m2"]) == values["plant.m2"]
+    assert (out / "sweep_rms_error.png").stat().st_size > 5_000
+    code, stdout, _ = cli("sweep-plot", out, "rms_error[1]", "--x", "plant.m1")
+    assert code == 0 and (out / "sweep_rms_error_1.png").stat().st_size > 5_000
+
+
+def test_heat_map_marks_diverged_and_failed_cells(cli, tmp_path, scheduler):
+    out = tmp_path / "sweep"
+    code, _, _ = cli("sweep", FIGURE2, "--grid", "simulation.step=0.001,0.05",
+                     "--grid", "plant.m1=1,2,-1", *SHORT, "--out", out,
+                     "--scheduler", scheduler)
+    assert code == 0
+    code, _, _ = cli("sweep-plot", out, "max_abs_error_after_5s")
+    assert code == 0 and (out / "sweep_max_abs_error_after_5s.png").stat().st_size > 5_000
+    _, rows = read_table(out / "results.csv")
+    values = metric_values(rows, "max_abs_error_after_5s")
+    xs, ys, grid, marks = heat_grid(rows, values, [r["simulation.step"] for r in rows],
+                                    [r["plant.m1"] for r in rows])
+    assert xs == ["0.001", "0.05"] and ys == ["-1", "1", "2"]
+    assert marks == {(0, 0): {"F"}, (0, 1): {"F"}, (1, 1): {"D"}, (2, 1): {"D"}}
+    for r, m1 in ((1, 1), (2, 2)):               # the ok cells hold the worst joint's error
+        single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "plant.m1": m1}))
+        assert grid[r, 0] == max(single.summary["metrics"]["max_abs_error_after_5s"])
+    assert np.isnan(grid[0, 0]) and np.isnan(grid[1, 1])
+
+
+def test_local_cluster_is_closed_on_error():
+    before = _worker_processes()          # the module's cluster, if it is up
+    with pytest.raises(RuntimeError, match="boom"):
+        with dask_client(workers=1) as client:
+            assert len(client.scheduler_info()["workers"]) == 1
+            raise RuntimeError("boom")
+    assert _worker_processes() <= before
+
+
+# -- case lists ---------------------------------------------------------------------------
+
+def test_cases_are_the_same_for_the_same_arguments():
+    def plan(seed):
+        return SweepPlan(grid=[("vsc.phi", [0.1, 1])], uniform=[("plant.m1", 0.5, 1.5)],
+                         normal=[("plant.m2", 1.0, 0.1)], samples=3, seed=seed)
+    cases = plan(1).cases()
+    assert cases == plan(1).cases() and cases != plan(2).cases()
+    assert len(cases) == 6 and [c["vsc.phi"] for c in cases] == [0.1] * 3 + [1] * 3
+    assert cases[0]["plant.m1"] == cases[3]["plant.m1"]       # same samples per grid point
+    assert all(0.5 <= c["plant.m1"] < 1.5 for c in cases)
+
+
+def test_grid_values_are_read_like_set():
+    assert parse_grid("vsc.phi=0.1,[1, 2],10") == ("vsc.phi", [0.1, [1, 2], 10])
+    assert parse_grid("vsc.mode=sat,sgn") == ("vsc.mode", ["sat", "sgn"])
+    assert split_top_level("a,{b: 1, c: 2}") == ["a", "{b: 1, c: 2}"]
+    assert parse_pair("plant.m1=0.5, 1.5", "--uniform") == ("plant.m1", 0.5, 1.5)
+    with pytest.raises(SweepError, match="two numbers"):
+        parse_pair("plant.m1=0.5", "--uniform")
+
+
+# -- bad arguments: exit 2, one line, before any cluster starts ---------------------------
+
+@pytest.mark.parametrize("args, message", [
+    (["--grid", "vsc.phi"], "--grid expects PATH=..."),
+    (["--grid", "vsc.phi=0.1,,1"], "empty value"),
+    (["--grid", "nosuch.phi=1,2"], "no block 'nosuch'"),
+    (["--grid", "vsc.nosuch=1,2"], "block 'vsc' (vsc) has no parameter 'nosuch'"),
+    (["--grid", "simulation.nosuch=1"], "no setting 'nosuch'"),
+    (["--grid", "vsc.phi=1", "--grid", "vsc.phi=2"], "'vsc.phi' is swept twice"),
+    (["--grid", "vsc.phi=1", "--set", "vsc.phi=2"], "'vsc.phi' is both swept and --set"),
+    (["--grid", "vsc.phi=1", "--set", "plant.m1=-1"], "parameter 'm1' must be > 0"),
+    (["--sample", "3", "--uniform", "plant.m1=1.5,0.5"], "lo must be < hi"),
+    (["--sample", "3", "--normal", "plant.m1=1,0"], "sd must be > 0"),
+    (["--uniform", "plant.m1=0.5,1.5"], "need --sample N"),
+    (["--sample", "3"], "needs at least one --uniform"),
+    (["--sample", "0", "--uniform", "plant.m1=0.5,1.5"], "--sample must be >= 1"),
+    ([], "nothing to sweep"),
+    (["--grid", "vsc.phi=1", "--workers", "0"], "--workers must be >= 1"),
+    (["--grid", "vsc.phi=1", "--workers", "2", "--scheduler", "tcp://x:1"], "not allowed"),
+    (["--grid", "vsc.phi=1", "--plot", "nosuch"], "no metric 'nosuch'"),
+])
+def test_bad_arguments_give_one_line_and_exit_2(cli, tmp_path, args, message):
+    code, out, err = cli("sweep", FIGURE2, *args, "--out", tmp_path / "never")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("cosim: error: ") and message in err
+    assert not (tmp_path / "never").exists()
+
+
+def test_sweep_plot_bad_arguments(cli, tmp_path, scheduler):
+    code, _, err = cli("sweep-plot", tmp_path, "rms_error")
+    assert code == 2 and err.count("\n") == 1 and "no sweep here" in err
+    out = tmp_path / "sweep"
+    assert cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1,1", *SHORT, "--out", out,
+               "--scheduler", scheduler)[0] == 0
+    for args, message in ((["nosuch"], "no metric 'nosuch' in the table"),
+                          (["rms_error", "--x", "plant.m1"], "'plant.m1' is not swept")):
+        code, _, err = cli("sweep-plot", out, *args)
+        assert code == 2 and err.count("\n") == 1 and message in err
+    assert json.loads((out / "sweep.json").read_text())["cases"] == [{"vsc.phi": 0.1},
+                                                                    {"vsc.phi": 1}]
