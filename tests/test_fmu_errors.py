@@ -1,5 +1,5 @@
 """Bad FMUs and bad FMU blocks: `cosim run` exits 2 with one line naming the file, the
-YAML line and what is wrong; `cosim inspect` likewise."""
+YAML line and what is wrong; `cosim inspect` likewise (tests/test_cli_inspect.py)."""
 from __future__ import annotations
 
 import re
@@ -139,20 +139,3 @@ def test_block_options(folder, capsys):
         folder, "filter_cs.fmu", "    interface: fmi", capsys=capsys)
     assert "parameter 'colour' is unknown" in run_error(
         folder, "filter_cs.fmu", "    colour: red", capsys=capsys)
-
-
-def test_inspect_reports_a_bad_file_in_one_line(folder, capsys):
-    (folder / "text.fmu").write_text("this is not an FMU\n")
-    assert main(["inspect", str(folder / "text.fmu")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "text.fmu: is not an FMU (not a zip archive)" in err[0]
-
-
-def test_inspect_lists_variables_and_capabilities(folder, capsys):
-    assert main(["inspect", str(folder / "filter_cs.fmu")]) == 0
-    out = capsys.readouterr().out
-    assert "FMI 2.0, model 'filter_cs'" in out
-    assert "interface cs (Co-Simulation)" in out and "canHandleVariableCommunicationStepSize" in out
-    assert "default experiment: startTime=0, stopTime=1, stepSize=0.001" in out
-    assert "u  Real [N.m] = 0  (continuous)  filter input" in out
-    assert "T  Real [s] = 0.01  (fixed)  time constant" in out

@@ -1,0 +1,45 @@
+"""`cosim inspect FILE.fmu`: the listing, and bad files in one line (exit 2)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from cosim.cli import main
+from fmu_helpers import build_fmu, compiler
+
+pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("inspect")
+    build_fmu("filter_cs", folder)
+    build_fmu("bouncing_ball_me", folder)
+    return folder
+
+
+def test_model_exchange_listing(folder, capsys):
+    assert main(["inspect", str(folder / "bouncing_ball_me.fmu")]) == 0
+    out = capsys.readouterr().out
+    assert "interface me (Model Exchange)" in out and "interface cs" not in out
+    assert "continuous states: 2, event indicators: 1" in out
+    assert "inputs (1):" in out and "outputs (2):" in out and "parameters (6):" in out
+    assert 'outputs: {y: ["h", "v"]}' in out
+
+
+def test_inspect_reports_a_bad_file_in_one_line(folder, capsys):
+    (folder / "text.fmu").write_text("this is not an FMU\n")
+    assert main(["inspect", str(folder / "text.fmu")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "text.fmu: is not an FMU (not a zip archive)" in err[0]
+
+
+def test_inspect_lists_variables_and_capabilities(folder, capsys):
+    assert main(["inspect", str(folder / "filter_cs.fmu")]) == 0
+    out = capsys.readouterr().out
+    assert "FMI 2.0, model 'filter_cs'" in out
+    assert "interface cs (Co-Simulation)" in out and "canHandleVariableCommunicationStepSize" in out
+    assert "default experiment: startTime=0, stopTime=1, stepSize=0.001" in out
+    assert "u  Real [N.m] = 0  (continuous)  filter input" in out
+    assert "T  Real [s] = 0.01  (fixed)  time constant" in out
