@@ -1,0 +1,105 @@
+# Figure 8: continuous VSC, phi = 0.1, with actuator.
+# law 3, continuous VSC (4.1)-(4.5):
+#   torque    Y P-hat - Kd S - d0 sat(S/phi),
+#   estimator P-hat' = -Gamma^-1 Y^T S.
+# With the actuator filter 100/(s+100) between commanded and applied torque.
+# Arm at rest at t = 0 (cosim reproduce --init trajectory starts it on the desired
+# trajectory); 0..20 s; communication step 1 ms. Run by `cosim reproduce`.
+title: "Figure 8: continuous VSC, phi = 0.1, with actuator"
+
+simulation:
+  t_end: 20.0
+  step: 0.001
+  solver: cosim          # cosim (fixed-step master) | monolithic (scipy reference)
+  substeps: 1            # RK4 substeps per communication step
+
+blocks:
+  trajectory:            # desired trajectory (6.3)
+    type: sinusoid_trajectory
+    amplitudes:  [[1.0, 0.1], [0.1, 0.1]]
+    frequencies: [[1.0, 3.0], [2.0, 4.0]]
+  disturbance:           # d1 = d2 = 2/(1+t)   (6.2)
+    type: disturbance
+    form: decaying
+    amplitude: 2.0
+    time_constant: 1.0
+  reference:             # qbar, qr', qr'', S   (2.4)-(2.8)
+    type: reference
+    lam: [20.0, 15.0]
+  adaptive_law:          # Y(q, q', qr', qr'') P-hat
+    type: adaptive_law
+    length: 1.0
+    g: 9.81
+  damping:               # -Kd S
+    type: gain
+    k: [-2.0, -2.0]
+  vsc:                   # -d0 sat(S/phi)
+    type: vsc
+    mode: sat
+    d0: [2.0, 2.0]
+    phi: [0.1, 0.1]
+  estimator:             # P-hat' = -Gamma^-1 Y^T S (no sigma-modification)
+    type: estimator
+    gamma_inv: [2.3, 2.3]
+    p0: [0.8, 1.2]
+    sigma: "off"
+  torque:                # commanded torque
+    type: sum
+    signs: "+++"
+    size: 2
+  actuator:              # unmodelled actuator dynamics 100/(s+100) per joint
+    type: transfer_function
+    cutoff: 100.0
+    gain: 1.0
+    size: 2
+  plant:                 # the arm (6.1), true masses m1 = m2 = 1 kg
+    type: two_link_arm
+    m1: 1.0
+    m2: 1.0
+    length: 1.0
+    g: 9.81
+    q0: [0.0, 0.0]
+    qdot0: [0.0, 0.0]
+
+connections:
+  - [trajectory.qd,        reference.qd]
+  - [trajectory.qd_dot,    reference.qd_dot]
+  - [trajectory.qd_ddot,   reference.qd_ddot]
+  - [plant.q,              reference.q]
+  - [plant.qdot,           reference.qdot]
+  - [plant.q,              adaptive_law.q]
+  - [plant.qdot,           adaptive_law.qdot]
+  - [reference.qr_dot,     adaptive_law.qr_dot]
+  - [reference.qr_ddot,    adaptive_law.qr_ddot]
+  - [estimator.p_hat,      adaptive_law.p_hat]
+  - [adaptive_law.regressor, estimator.regressor]
+  - [reference.s,          estimator.s]
+  - [reference.s,          damping.u]
+  - [reference.s,          vsc.s]
+  - [adaptive_law.tau,     torque.u1]
+  - [damping.y,            torque.u2]
+  - [vsc.tau,              torque.u3]
+  - [torque.y,             actuator.u]
+  - [actuator.y,           plant.tau]
+  - [disturbance.d,        plant.d]
+
+record: [plant.q, plant.qdot, trajectory.qd, reference.qbar, reference.s, estimator.p_hat,
+         torque.y, actuator.y]
+
+metrics:
+  max_abs_error_after_5s: {signal: reference.qbar, op: max_abs, from: 5.0}
+  rms_error:              {signal: reference.qbar, op: rms}
+  final_p_hat:            {signal: estimator.p_hat, op: final}
+  max_abs_p_hat_after_5s: {signal: estimator.p_hat, op: max_abs, from: 5.0}
+
+plots:
+  tracking:
+    signals: [reference.qbar]
+    title: "Joint position errors (joint 1 solid, joint 2 dotted)"
+    ylabel: "q - qd (rad)"
+    labels: ["joint 1", "joint 2"]
+  estimates:
+    signals: [estimator.p_hat]
+    title: "Estimated parameters"
+    ylabel: "estimate (kg)"
+    labels: ["m1-hat", "m2-hat"]
