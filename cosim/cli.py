@@ -130,7 +130,8 @@ def _extra_commands() -> list[Callable]:
 
 
 #: modules that add a subcommand (each defines ``register(subparsers)``)
-EXTRA_COMMAND_MODULES: list[str] = ["cosim.cli_export", "cosim.cli_inspect", "cosim.cli_sweep"]
+EXTRA_COMMAND_MODULES: list[str] = ["cosim.cli_export", "cosim.cli_inspect", "cosim.cli_sweep",
+                                   "cosim.cli_reproduce"]
 
 
 def main(argv: list[str] | None = None) -> int:
