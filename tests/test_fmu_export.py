@@ -567,3 +567,16 @@ def test_no_c_compiler_is_a_clear_error(cli, tmp_path, monkeypatch):
     monkeypatch.setenv("CC", "/nonexistent/cc")
     code, _, stderr = cli("export-fmu", FIGURE2, "--block", "actuator", "-o", tmp_path / "a.fmu")
     assert code == 2 and "CC='/nonexistent/cc' is not on PATH" in stderr
+
+
+def test_an_imported_fmu_cannot_be_exported(built, cli, tmp_path):
+    """The swap-in diagram with the exported actuator imported back as an `fmu` block."""
+    text = (ROOT / "diagrams" / "figure2-fmu-actuator.yaml").read_text()
+    assert "../fmus/actuator.fmu" in text
+    diagram = tmp_path / "swap.yaml"
+    diagram.write_text(text.replace("../fmus/actuator.fmu", str(built[("actuator", "2")])))
+    code, _, stderr = cli("export-fmu", diagram, "--block", "actuator", "--block", "plant",
+                          "-o", tmp_path / "x.fmu")
+    assert code == 2
+    assert "cannot export: block 'actuator' steps itself (an FMU)" in stderr
+    assert len(stderr.strip().splitlines()) == 1
