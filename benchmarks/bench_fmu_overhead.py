@@ -74,7 +74,7 @@ def raw_calls(fmu_path: Path, steps: int, convenient: bool) -> float:
     from fmpy.fmi2 import FMU2Slave
 
     md = fmpy.read_model_description(str(fmu_path))
-    folder = fmpy.extract(str(fmu_path))
+    folder = fmpy.extract(str(fmu_path), str(fmu_path.parent / f"unzipped-{convenient}"))
     fmu = FMU2Slave(guid=md.guid, modelIdentifier=md.coSimulation.modelIdentifier,
                     unzipDirectory=folder, instanceName="bench")
     fmu.instantiate()

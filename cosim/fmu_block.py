@@ -86,10 +86,18 @@ class FmuBlock(Block):
             instance.set_start_values(self.start_values)
             instance.enter_initialization(t0, None, self.p.tolerance)
             instance.exit_initialization()
+            self._buffers()
+            self.initialized(t0)
         except FMICallException as error:
-            raise FmuError(str(instance.failure(error, self.name, t0, "initialising")))
-        self._buffers()
-        self.initialized(t0)
+            failure = instance.failure(error, self.name, t0, "initialising")
+            self.stop()
+            raise FmuError(str(failure))
+        except FmuError as error:
+            self.stop()                      # the master calls stop only after a started run
+            raise FmuError(f"block '{self.name}': {error}")
+        except Exception:
+            self.stop()
+            raise
 
     def stop(self) -> None:
         if self.instance is not None:

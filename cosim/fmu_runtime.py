@@ -45,8 +45,6 @@ class FmuInstance:
         try:
             fmpy.extract(str(fmu.path), self.folder)
             self.slave = self._load(instance_name)
-        except FMICallException:
-            raise
         except Exception as error:          # fmpy raises plain Exceptions for load problems
             shutil.rmtree(self.folder, ignore_errors=True)
             raise FmuError(f"FMU {fmu.path}: cannot load its binary: {error}")

@@ -34,7 +34,7 @@ def folder(tmp_path_factory) -> Path:
 
 
 def run_error(folder: Path, path: str, extra: str = "", value: str = "[1.0]",
-              capsys=None) -> str:
+              capsys=None, located: bool = True) -> str:
     """Run a diagram with one FMU block; return the one error line (exit status 2)."""
     diagram = folder / "d.yaml"
     diagram.write_text(DIAGRAM.format(path=path, extra=extra, value=value))
@@ -44,7 +44,8 @@ def run_error(folder: Path, path: str, extra: str = "", value: str = "[1.0]",
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1, captured.err
     assert "Traceback" not in captured.err
-    assert lines[0].startswith(f"cosim: error: {diagram}:")
+    if located:                 # found while loading: the YAML file and line come first
+        assert lines[0].startswith(f"cosim: error: {diagram}:")
     return lines[0]
 
 
@@ -139,3 +140,11 @@ def test_block_options(folder, capsys):
         folder, "filter_cs.fmu", "    interface: fmi", capsys=capsys)
     assert "parameter 'colour' is unknown" in run_error(
         folder, "filter_cs.fmu", "    colour: red", capsys=capsys)
+
+
+def test_fmu_that_refuses_to_instantiate(folder, capsys):
+    xml = model_xml("filter_cs").replace("f001}", "ffff}")       # a GUID its binary rejects
+    build_fmu("filter_cs", folder, xml=xml, name="wrong_guid")
+    message = run_error(folder, "wrong_guid.fmu", capsys=capsys, located=False)
+    assert message.startswith("cosim: error: block 'f': FMU ")     # found when the run starts
+    assert "wrong_guid.fmu: instantiation failed" in message
