@@ -66,7 +66,17 @@ def run_case(diagram: str, overrides: Mapping[str, Any], case: int,
         row["message"] = summary.get("message", "")
         row.update(_metric_cells(loaded, results, summary["status"] == "ok"))
     row["wall_s"] = round(time.perf_counter() - started, 6)
+    row["worker"] = _worker_name()
     return row
+
+
+def _worker_name() -> str:
+    """The Dask worker's address running this case ("" outside a worker)."""
+    try:
+        from distributed import get_worker
+        return get_worker().address
+    except (ImportError, ValueError):
+        return ""
 
 
 def _metric_cells(diagram, results, finished: bool) -> dict[str, float | None]:

@@ -2,7 +2,7 @@
 
 Columns: ``case`` (index in the sweep's case list), ``status`` (ok, diverged, failed),
 ``at_s`` (time of divergence or failure, s), ``message``, ``wall_s`` (the case's wall time
-in its worker, s, loading included), the swept values by path, then the metrics flattened
+in its worker, s, loading included), ``worker`` (its Dask address), the swept values by path, then the metrics flattened
 per element (``rms_error[0]``). A row is appended and flushed as soon as its case ends, so
 a sweep that is interrupted keeps every finished case; a row with a column not seen before
 makes the file be rewritten (atomically) with the wider header.
@@ -16,7 +16,7 @@ import os
 from pathlib import Path
 from typing import Any, Iterable
 
-FIXED_COLUMNS = ["case", "status", "at_s", "message", "wall_s"]
+FIXED_COLUMNS = ["case", "status", "at_s", "message", "wall_s", "worker"]
 
 
 def format_cell(value: Any) -> str:

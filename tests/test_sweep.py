@@ -48,8 +48,8 @@ def test_grid_sweep_table_matches_single_runs(cli, tmp_path, scheduler):
     assert code == 0
     assert stdout.startswith("4 cases: 4 ok, 0 diverged, 0 failed")
     columns, rows = _rows(out)
-    assert columns[:7] == ["case", "status", "at_s", "message", "wall_s", "vsc.phi",
-                           "actuator.cutoff"]
+    assert columns[:8] == ["case", "status", "at_s", "message", "wall_s", "worker",
+                           "vsc.phi", "actuator.cutoff"]
     expected_cases = [(0.1, 50), (0.1, 100), (10, 50), (10, 100)]   # first --grid slowest
     assert sorted(rows) == [0, 1, 2, 3]
     for case, (phi, cutoff) in enumerate(expected_cases):
@@ -86,6 +86,43 @@ def test_diverging_and_failing_cases_do_not_stop_the_sweep(cli, tmp_path, schedu
     assert diverged["message"] == single.summary["message"]
     assert "divergence bound" in diverged["message"]
     assert diverged["rms_error[0]"] == ""        # metrics of an unfinished run are left empty
+
+
+def _same_metrics_as_figure2(rows: dict, phis: list[float]) -> None:
+    """Each row's metrics against a single native run of figure2.yaml with that phi.
+
+    rel 1e-12: the FMU and the compiled loop are generated C doing the same operations as
+    the Python loop (measured here: identical); the margin is for a C compiler that
+    contracts a*b+c into one fused multiply-add."""
+    for case, phi in enumerate(phis):
+        assert rows[case]["status"] == "ok", rows[case]["message"]
+        single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "vsc.phi": phi}))
+        for name, values in single.summary["metrics"].items():
+            for i, value in enumerate(values):
+                assert float(rows[case][f"{name}[{i}]"]) == pytest.approx(value, rel=1e-12)
+
+
+def test_sweep_with_an_fmu_block_loads_it_in_each_worker(cli, tmp_path, scheduler):
+    diagram = DIAGRAMS / "figure2-fmu-actuator.yaml"
+    fmu = DIAGRAMS.parent / "fmus" / "actuator.fmu"
+    if not fmu.exists():
+        pytest.skip(f"{fmu} is not built (fmus/build.py builds it)")
+    out = tmp_path / "sweep"
+    code, stdout, _ = cli("sweep", diagram, "--grid", "vsc.phi=0.1,1,10", *SHORT,
+                          "--out", out, "--scheduler", scheduler)
+    assert code == 0 and stdout.startswith("3 cases: 3 ok"), stdout
+    _, rows = _rows(out)
+    _same_metrics_as_figure2(rows, [0.1, 1, 10])
+
+
+def test_sweep_in_compiled_mode(cli, tmp_path, scheduler):
+    out = tmp_path / "sweep"
+    code, stdout, _ = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1,10", *SHORT,
+                          "--set", "simulation.compiled=true", "--out", out,
+                          "--scheduler", scheduler)
+    _, rows = _rows(out)
+    assert code == 0 and stdout.startswith("2 cases: 2 ok"), rows[0]["message"]
+    _same_metrics_as_figure2(rows, [0.1, 10])
 
 
 def test_a_case_that_raises_is_a_failed_row():
