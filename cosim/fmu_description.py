@@ -239,11 +239,11 @@ def open_fmu(path: str | Path) -> FmuFile:
 
 
 def _fmi_version(path: Path, xml: bytes) -> str:
-    from lxml import etree
+    from xml.etree import ElementTree
 
     try:
-        root = etree.fromstring(xml)
-    except etree.XMLSyntaxError as error:
+        root = ElementTree.fromstring(xml)
+    except ElementTree.ParseError as error:
         raise FmuError(f"FMU {path}: invalid modelDescription.xml: {error}")
     version = root.get("fmiVersion")
     if root.tag != "fmiModelDescription" or version is None:
