@@ -131,7 +131,7 @@ def _extra_commands() -> list[Callable]:
 
 #: modules that add a subcommand (each defines ``register(subparsers)``)
 EXTRA_COMMAND_MODULES: list[str] = ["cosim.cli_export", "cosim.cli_inspect", "cosim.cli_sweep",
-                                   "cosim.cli_reproduce"]
+                                   "cosim.cli_reproduce", "cosim.cli_analyze"]
 
 
 def main(argv: list[str] | None = None) -> int:
