@@ -148,7 +148,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     writer.line("    progress(k / n_steps)")
     writer.indent -= 2
     writer.line("except (ArithmeticError, ValueError) as error:")
-    writer.line("    return rows, k, error, None, ()")
+    writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
     writer.line("return rows, k, None, None, ()")
     unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
     header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, "

@@ -6,6 +6,9 @@ import pytest
 
 import cosim
 from cosim import compiled
+from cosim.block import Block
+from cosim.diagram import Diagram
+from cosim.settings import SimulationSettings
 from conftest import DIAGRAMS
 
 
@@ -68,14 +71,31 @@ def test_cli_compiled_flag(cache, cli, tmp_path):
     assert "(cosim)" in out
 
 
-def test_a_block_failing_in_c_is_named_by_redoing_the_step_in_python(cache, write_yaml):
-    """A circle of radius 1.2 m leaves the arm's reach: C sees NaN; the run is reported as
-    the block's failure with its time, as in Python."""
-    path = DIAGRAMS / "cartesian-circle.yaml"
-    overrides = {"simulation.t_end": 3.0, "path.radius": 1.2}
-    python = cosim.run(cosim.load(path, overrides))
-    c = cosim.run(cosim.load(path, {**overrides, "simulation.compiled": True}))
-    assert python.summary["status"] == "failed"          # radius 1.2 about (1, 0.6)
-    assert c.summary["status"] == "failed"
-    assert c.summary["block"] == python.summary["block"]
+class RootOfOneMinusT(Block):
+    """dx/dt = sqrt(1 - t): Python raises past t = 1, C computes NaN."""
+
+    type_name = "root"
+
+    def configure(self):
+        self.add_output("y", 1)
+        self.initial_state = [0.0]
+
+    def outputs(self, m, t, x, u):
+        return [[x[0]]]
+
+    def derivatives(self, m, t, x, u):
+        return [m.sqrt(1.0 - t)]
+
+
+def test_a_block_failing_in_c_is_named_by_redoing_the_step_in_python(cache):
+    """C sees NaN; the run is reported as the block's failure with its time, as in Python."""
+    def run(**settings):
+        d = Diagram(settings=SimulationSettings(t_end=2.0, step=0.1, **settings))
+        return cosim.run(d.add(RootOfOneMinusT("root")))
+    python, c = run(), run(compiled=True)
+    assert python.summary["status"] == c.summary["status"] == "failed"
+    assert c.summary["block"] == python.summary["block"] == "root"
     assert c.summary["failed_at"] == pytest.approx(python.summary["failed_at"])
+    assert c.summary["failed_at"] == pytest.approx(1.0)
+    assert "math domain error" in c.summary["message"]
+    assert np.array_equal(c["root.y"], python["root.y"])
