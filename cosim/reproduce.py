@@ -47,6 +47,13 @@ class Configuration:
     figure: int | None
 
     @property
+    def aliases(self) -> set[str]:
+        """What --only accepts for it: the name, and for a figure 10: 10, fig10."""
+        if self.figure is None:
+            return {self.name}
+        return {self.name, str(self.figure), f"fig{self.figure}", f"fig{self.figure:02d}"}
+
+    @property
     def label(self) -> str:
         return f"Fig {self.figure}" if self.figure is not None else self.name
 
@@ -112,8 +119,7 @@ def select(only: Sequence[str]) -> list[Configuration]:
         return list(CONFIGURATIONS)
     wanted: list[Configuration] = []
     for word in (w.strip() for item in only for w in str(item).split(",")):
-        found = [c for c in CONFIGURATIONS if word in (c.name, str(c.figure), f"fig{word}")
-                 or (word.isdigit() and c.figure == int(word))]
+        found = [c for c in CONFIGURATIONS if word in c.aliases]
         if not word or not found:
             names = ", ".join(c.name for c in CONFIGURATIONS if c.figure is None)
             raise ReproduceError(f"--only {word!r}: no such configuration (figures 4-13, or "
