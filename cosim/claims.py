@@ -85,6 +85,7 @@ def bounds_for(law: str, kd: Sequence[float], d0: Sequence[float],
 
 # -- measures of one run -----------------------------------------------------------------
 def finished(entry: Entry) -> bool:
+    """The run reached t_end (status ok)."""
     return entry.get("status") == "ok"
 
 
@@ -180,20 +181,23 @@ def bigger(a: float, b: float, margin: float = MARGIN) -> bool:
 
 
 def smaller(a: float, b: float, margin: float = MARGIN) -> bool:
+    """a is below b by more than ``margin`` of a (b exceeds a by the margin)."""
     return bigger(b, a, margin)
 
 
-ERROR_MEASURE = ("tracking error: the larger joint's max |q - qd| over t >= 5 s (rad), "
-                 f"compared with a {MARGIN:.0%} margin (a closer pair is a tie)")
+ERROR_DEFINITION = "tracking error: the larger joint's max |q - qd| over t >= 5 s (rad)"
+ERROR_MEASURE = ERROR_DEFINITION + f", compared with a {MARGIN:.0%} margin (a closer pair is a tie)"
 
 
 def claim_1(by_figure: dict[int, Entry]) -> Claim:
+    """Claim 1: the combination (Figs 10, 11) tracks better than Figs 4, 6, 7."""
     return _pairwise(1, [(10, 4), (11, 4), (10, 6), (11, 7)], by_figure,
                      ERROR_MEASURE + "; holds if smaller for the combination in every pair",
                      "error <", smaller)
 
 
 def claim_2(by_figure: dict[int, Entry]) -> Claim:
+    """Claim 2: phi = 10 errs more than phi = 0.1, both laws, with and without actuator."""
     return _pairwise(2, [(7, 6), (9, 8), (11, 10), (13, 12)], by_figure,
                      ERROR_MEASURE + "; holds if phi = 10 is bigger than phi = 0.1 in every pair",
                      "error >", bigger)
@@ -214,6 +218,7 @@ def claim_3(by_figure: dict[int, Entry], extra: Sequence[tuple[Entry, Entry]] = 
 
 
 def claim_4(by_figure: dict[int, Entry], close: float = CLOSE_TO_TRUE) -> Claim:
+    """Claim 4: switching-sigma's final estimates (Figs 4, 5) lie within ``close`` kg of 1."""
     measure = (f"max_i |p_i(t_end) - 1| (kg); holds if <= {close:g} for Figs 4 and 5 "
                f"(true masses 1 kg, start 0.8 and 1.2)")
     missing = _missing((4, 5), by_figure)
@@ -230,7 +235,8 @@ def claim_4(by_figure: dict[int, Entry], close: float = CLOSE_TO_TRUE) -> Claim:
 
 
 def claim_5(by_figure: dict[int, Entry], well: float = TRACKS_WELL) -> Claim:
-    measure = ERROR_MEASURE + f"; holds if Fig 8 finishes with error < {well:g} rad"
+    """Claim 5: Fig 8 finishes with a tracking error below ``well`` rad."""
+    measure = ERROR_DEFINITION + f"; holds if Fig 8 finishes with error < {well:g} rad"
     if 8 not in by_figure:
         return _not_run(5, measure, [8])
     error = tracking_error(by_figure[8])
@@ -245,6 +251,7 @@ def claim_5(by_figure: dict[int, Entry], well: float = TRACKS_WELL) -> Claim:
 
 
 def claim_6(by_figure: dict[int, Entry], m0: float = M0) -> Claim:
+    """Claim 6: some continuous-VSC run drifts, no combination run does."""
     measure = (f"drift: the run diverges or some |p_i| > 2 m0 = {2 * m0:g} kg after 5 s; holds "
                f"if some continuous-VSC run (Figs 6-9) drifts and no combination run "
                f"(Figs 10-13) does")

@@ -129,6 +129,7 @@ def select(only: Sequence[str]) -> list[Configuration]:
 
 
 def check_options(options: ReproduceOptions) -> None:
+    """Raise ReproduceError for an unknown --init, an --out that is a file, no diagrams."""
     if options.init not in INITS:
         raise ReproduceError(f"--init must be one of {', '.join(INITS)}, got {options.init!r}")
     out = Path(options.out)

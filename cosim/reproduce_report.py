@@ -102,6 +102,7 @@ def _clip_to_sane(axes, values: np.ndarray, limit: float = 50.0) -> None:
 
 # -- claims.json ---------------------------------------------------------------------------
 def settings_of(reproduction: "Reproduction") -> dict[str, Any]:
+    """How the reproduction was run: init, t_end, step, solver, run time (s)."""
     options = reproduction.options
     first = next((o.entry for o in reproduction.outcomes if "t_end" in o.entry), {})
     return {"init": options.init, "t_end": first.get("t_end", options.t_end),
@@ -111,6 +112,7 @@ def settings_of(reproduction: "Reproduction") -> dict[str, Any]:
 
 
 def write_claims(reproduction: "Reproduction", path: Path) -> Path:
+    """claims.json: settings, configurations, claims (no NaN or infinity)."""
     document = {"settings": settings_of(reproduction),
                 "configurations": reproduction.entries, "claims": reproduction.claims}
     path.write_text(json.dumps(_finite(document), indent=2) + "\n")
@@ -159,6 +161,7 @@ def configurations_table(entries: list[dict[str, Any]]) -> list[str]:
 
 
 def bounds_table(entries: list[dict[str, Any]]) -> list[str]:
+    """The paper's bounds against the simulated means, as a Markdown table."""
     lines = ["| fig | law | phi | actuator | mean S'KdS | mean S'(Kd+d0/phi)S | paper's bound "
              "| within | Slotine (4.8) |", "|---|---|---|---|---|---|---|---|---|"]
     for e in entries:
@@ -175,6 +178,7 @@ def bounds_table(entries: list[dict[str, Any]]) -> list[str]:
 
 
 def claim_lines(claim: dict[str, Any]) -> list[str]:
+    """One claim as Markdown: verdict, the paper's text, the measure, the evidence."""
     verdict = {True: "holds", False: "**does not hold**", None: "not evaluated"}[claim["holds"]]
     lines = [f"### Claim {claim['id']}: {verdict}", "", f"> {claim['text']}", "",
              f"Measured by: {claim['measure']}.", ""]
@@ -221,6 +225,7 @@ def _evidence_text(item: dict[str, Any]) -> str:
 
 
 def write_report(reproduction: "Reproduction", path: Path) -> Path:
+    """report.md: settings, configurations, claims, bounds, figures inline."""
     settings = settings_of(reproduction)
     entries = reproduction.entries
     held = [c for c in reproduction.claims if c["holds"]]
