@@ -6,6 +6,7 @@ import argparse
 
 
 def command_export_fmu(args: argparse.Namespace) -> int:
+    """cosim export-fmu: export blocks of a diagram as one FMU."""
     from .cli import EXIT_OK, _overrides
     from .fmu_export import export_fmu
     from .loader import load_diagram
@@ -22,6 +23,7 @@ def command_export_fmu(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the export-fmu subcommand."""
     parser = subparsers.add_parser("export-fmu", help="export blocks as a native C FMU")
     parser.add_argument("diagram", help="the YAML diagram file")
     parser.add_argument("--block", action="append", required=True, metavar="NAME",

@@ -101,6 +101,7 @@ def command_inspect(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the inspect subcommand."""
     parser = subparsers.add_parser("inspect", help="list an FMU's variables and capabilities")
     parser.add_argument("fmu", help="the .fmu file")
     parser.set_defaults(handler=command_inspect)

@@ -70,6 +70,7 @@ def dependency_references(expr: Expr, model: GroupModel, with_states: bool) -> l
 
 
 def units_of(model: GroupModel) -> list[str]:
+    """The units the model's variables use, for <UnitDefinitions>."""
     return sorted({v.unit for v in [*model.params, *model.inputs, *model.outputs] if v.unit})
 
 
@@ -126,6 +127,7 @@ def _experiment(model: GroupModel, options: ExportOptions) -> str:
 
 def model_description_fmi2(model: GroupModel, options: ExportOptions,
                            sources: list[str]) -> str:
+    """modelDescription.xml for FMI 2.0."""
     me, cs = options.model_exchange, options.co_simulation
     files = "".join(f'\n      <File name="{f}"/>' for f in sources)
     flags = dict(modelIdentifier=options.identifier, canGetAndSetFMUstate="true",
@@ -171,6 +173,7 @@ def model_description_fmi2(model: GroupModel, options: ExportOptions,
 
 
 def model_description_fmi3(model: GroupModel, options: ExportOptions) -> str:
+    """modelDescription.xml for FMI 3.0."""
     me, cs = options.model_exchange, options.co_simulation
     flags = dict(modelIdentifier=options.identifier, canGetAndSetFMUState="true",
                  canSerializeFMUState="true", providesDirectionalDerivatives="false")
@@ -208,6 +211,7 @@ def model_description_fmi3(model: GroupModel, options: ExportOptions) -> str:
 
 
 def build_description_fmi3(identifier: str, sources: list[str]) -> str:
+    """sources/buildDescription.xml for FMI 3.0."""
     files = "".join(f'\n      <SourceFile name="{f}"/>' for f in sources)
     return ('<?xml version="1.0" encoding="UTF-8"?>\n<fmiBuildDescription fmiVersion="3.0">\n'
             f'  <BuildConfiguration modelIdentifier="{identifier}">\n'
