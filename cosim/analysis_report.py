@@ -96,6 +96,13 @@ def block_markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _response(system, w: np.ndarray) -> np.ndarray:
+    """Complex SISO response at the frequencies w (rad/s), continuous or discrete."""
+    response = control.frequency_response(system, w)
+    return np.asarray(response.magnitude).reshape(-1) * np.exp(
+        1j * np.asarray(response.phase).reshape(-1))
+
+
 def plot_bode(channels: list, frequencies: list[float], step: float | None, path: Path) -> None:
     plt = _pyplot()
     poles = np.concatenate([np.abs(control.poles(s)) for _, _, s in channels] + [np.ones(1)])
@@ -104,14 +111,14 @@ def plot_bode(channels: list, frequencies: list[float], step: float | None, path
                     np.log10(max(poles.max(), max(frequencies, default=1.0)) * 100), 600)
     figure, (gain_axes, phase_axes) = plt.subplots(2, 1, figsize=(7, 5.5), dpi=110, sharex=True)
     for k, (i, o, system) in enumerate(channels[:8]):
-        values = np.array([complex(system(1j * x)) for x in w])
+        values = _response(system, w)
         color = f"C{k % 10}"
         gain_axes.semilogx(w, 20 * np.log10(np.abs(values)), color=color, label=f"{i} -> {o}")
         phase_axes.semilogx(w, np.degrees(np.unwrap(np.angle(values))), color=color)
         if step:
             discrete = control.c2d(system, step, method="zoh")
             wd = w[w < np.pi / step]
-            zvalues = np.array([complex(discrete(np.exp(1j * x * step))) for x in wd])
+            zvalues = _response(discrete, wd)
             gain_axes.semilogx(wd, 20 * np.log10(np.abs(zvalues)), "--", color=color,
                                label=f"ZOH, h = {step:g} s" if k == 0 else None)
             phase_axes.semilogx(wd, np.degrees(np.unwrap(np.angle(zvalues))), "--", color=color)
@@ -123,7 +130,7 @@ def plot_bode(channels: list, frequencies: list[float], step: float | None, path
     phase_axes.set_xlabel("frequency (rad/s); dotted: analysis frequencies")
     gain_axes.legend(fontsize=7, loc="best")
     for axes in (gain_axes, phase_axes):
-        axes.grid(True, which="both", alpha=0.3)
+        axes.grid(True, alpha=0.3)
     figure.tight_layout()
     figure.savefig(path)
     plt.close(figure)
