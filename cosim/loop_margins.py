@@ -24,7 +24,6 @@ from typing import Callable, Sequence
 import control
 import numpy as np
 
-from .errors import CosimError
 from .loop_model import LoopModel
 
 #: frequencies (rad/s) on which crossings are bracketed before they are refined
@@ -81,11 +80,6 @@ class FrequencyResponse:
             self.B, (w.size,) + self.B.shape)) + D
 
 
-def frequency_response(system: control.StateSpace, w: np.ndarray | float) -> np.ndarray:
-    """System response at s = jw: array (len(w), outputs, inputs)."""
-    return FrequencyResponse(system)(w)
-
-
 def closed_loop_matrix(plant_side: control.StateSpace,
                        actuator: control.StateSpace) -> np.ndarray:
     """State matrix of the loop closed as wired, v = R(A(v)): states (actuator, R)."""
@@ -103,7 +97,7 @@ def closed_loop_matrix(plant_side: control.StateSpace,
 
 
 def loop_at_a_time(G: np.ndarray, channel: int) -> np.ndarray:
-    """-L_i(jw) ... the loop through ``channel`` with the other one closed (2x2 G = R A).
+    """L_i(jw): the loop through ``channel`` with the other one closed (G = R A, 2x2).
 
     As wired the loop closes with positive feedback (v = G v), so channel i opened and
     channel j closed gives G_ii + G_ij G_ji / (1 - G_jj); the loop gain is minus that.
@@ -142,7 +136,7 @@ def margins(loop: Callable[[np.ndarray], np.ndarray], stable: bool,
     for a, b in _crossings(np.abs(L) - 1.0, w):
         wc = _refine(lambda x: np.abs(loop(x)) - 1.0, a, b)
         angle = float(np.degrees(np.angle(loop(np.array([wc]))[0])))
-        pms.append((angle + 360.0) % 360.0 - 180.0 if angle != 180.0 else 0.0)
+        pms.append((angle + 360.0) % 360.0 - 180.0)      # 180 deg + angle, in [-180, 180)
         crossovers.append(wc)
     factors = []
     relevant = np.abs(L) > SMALLEST_GAIN
@@ -271,7 +265,3 @@ class MarginStudy:
             middle = float(np.sqrt(a * b))
             a, b = (a, middle) if keeps(middle) else (middle, b)
         return b
-
-
-class MarginError(CosimError):
-    """A margin study was asked for something it cannot compute."""

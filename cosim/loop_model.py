@@ -20,6 +20,7 @@ is L(s) = -R(s) A(s).
 from __future__ import annotations
 
 import dataclasses
+
 import control
 import numpy as np
 
@@ -178,14 +179,6 @@ class LoopModel:
         B, D = np.asarray(full.B)[:, keep], np.asarray(full.D)[:, keep]
         return control.ss(full.A, B, full.C, D, states=full.state_labels,
                           inputs=[inputs[k] for k in keep], outputs=full.output_labels)
-
-
-def closed_loop_poles(plant_side: control.StateSpace, actuator: control.StateSpace) -> np.ndarray:
-    """Poles of the loop closed as wired: v = R A v."""
-    loop = control.series(actuator, plant_side)
-    n = loop.ninputs
-    closed = control.feedback(loop, np.eye(n), sign=1)
-    return np.linalg.eigvals(np.asarray(closed.A)) if closed.nstates else np.array([])
 
 
 def desired_frequencies(diagram: Diagram) -> list[float]:
