@@ -5,7 +5,7 @@ joint i opened, the other joint closed; the loop's margin is the worse of the tw
 and the worst over frozen times t* spread over one period of the desired trajectory.
 
 * phase margin (deg): at each gain crossover |L(jw)| = 1, 180 deg + angle L(jw), wrapped to
-  (-180, 180]; the one closest to 0 is reported, with its crossover frequency (rad/s);
+  [-180, 180); the one closest to 0 is reported, with its crossover frequency (rad/s);
 * gain margin (dB): at each phase crossover (L(jw) real negative) the gain factor
   1/|L(jw)| that destabilises the loop: ``gain_margin_db`` the smallest increase,
   ``gain_reduction_db`` the smallest decrease (an open-loop unstable plant has one);
