@@ -42,6 +42,7 @@ def _clean(value: Any) -> Any:
 
 
 def write_json(report: dict, path: Path) -> None:
+    """Write a report as JSON."""
     path.write_text(json.dumps(_clean(report), indent=2, default=_json_default) + "\n")
 
 
@@ -64,6 +65,7 @@ def _complex_text(pairs: list) -> str:
 
 # -- block report -------------------------------------------------------------------------
 def block_markdown(report: dict) -> str:
+    """A block report as Markdown."""
     lines = [f"# Linear analysis of block `{report['block']}` ({report['type']})", ""]
     model = "its exact linear model" if report["model"] == "exact" else \
         f"a numerical linearisation at t = {report['operating_point']['t']:g} s"
@@ -104,6 +106,7 @@ def _response(system, w: np.ndarray) -> np.ndarray:
 
 
 def plot_bode(channels: list, frequencies: list[float], step: float | None, path: Path) -> None:
+    """Bode plot of a linear block, as PNG."""
     plt = _pyplot()
     poles = np.concatenate([np.abs(control.poles(s)) for _, _, s in channels] + [np.ones(1)])
     poles = poles[poles > 0]
@@ -137,6 +140,7 @@ def plot_bode(channels: list, frequencies: list[float], step: float | None, path
 
 
 def plot_step(channels: list, report: dict, path: Path) -> None:
+    """Step response of a linear block, as PNG."""
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(7, 3.6), dpi=110)
     step = report.get("step_s")
@@ -182,6 +186,7 @@ def write_block_report(report: dict, channels: list, frequencies: list[float],
 
 # -- loop report --------------------------------------------------------------------------
 def loop_markdown(report: dict) -> str:
+    """The loop study as Markdown."""
     h = report["step_s"]
     lines = ["# The loop opened at the actuator input", "",
              f"Actuator `{report['actuator']}` (input fed by `{report['command']}`), plant "
@@ -230,6 +235,7 @@ def loop_markdown(report: dict) -> str:
 
 
 def plot_loop(report: dict, folder: Path) -> list[Path]:
+    """Plots of the loop study (margins, smallest bandwidth), as PNG."""
     plt = _pyplot()
     paths = [folder / "loop_bandwidth.png", folder / "loop_margins.png"]
     figure, axes = plt.subplots(figsize=(7, 4), dpi=110)
