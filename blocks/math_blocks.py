@@ -51,6 +51,14 @@ class Sum(Block):
         return [total]
 
 
+def _port_sizes(block: Block) -> list[int]:
+    """The ``sizes`` parameter of a mux or demux as whole numbers >= 1."""
+    sizes = [int(s) for s in block.p.sizes]
+    if any(s < 1 or s != f for s, f in zip(sizes, block.p.sizes)):
+        raise block.fail("sizes", "must be whole numbers >= 1")
+    return sizes
+
+
 class Mux(Block):
     """Concatenate inputs u1, u2, ... of the given sizes into y."""
 
@@ -59,9 +67,7 @@ class Mux(Block):
     params = (Param("sizes", "vector", structural=True, doc="size of each input port"),)
 
     def configure(self) -> None:
-        sizes = [int(s) for s in self.p.sizes]
-        if any(s < 1 or s != f for s, f in zip(sizes, self.p.sizes)):
-            raise self.fail("sizes", "must be whole numbers >= 1")
+        sizes = _port_sizes(self)
         names = [f"u{i + 1}" for i in range(len(sizes))]
         for name, size in zip(names, sizes):
             self.add_input(name, size)
@@ -79,9 +85,7 @@ class Demux(Block):
     params = (Param("sizes", "vector", structural=True, doc="size of each output port"),)
 
     def configure(self) -> None:
-        sizes = [int(s) for s in self.p.sizes]
-        if any(s < 1 or s != f for s, f in zip(sizes, self.p.sizes)):
-            raise self.fail("sizes", "must be whole numbers >= 1")
+        sizes = _port_sizes(self)
         self.bounds = []
         start = 0
         self.add_input("u", sum(sizes))
