@@ -40,6 +40,8 @@ def register(subparsers) -> None:
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on this existing Dask scheduler (e.g. tcp://host:8786)")
+    sweep.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+                       help="give up connecting to --scheduler after this long (default 10)")
     where.add_argument("--workers", type=int,
                        help="worker processes of the local cluster (default: one per core)")
     sweep.add_argument("--plot", action="append", default=[], metavar="METRIC",
@@ -65,6 +67,8 @@ def command_sweep(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise SweepError(f"--workers must be >= 1, got {args.workers}")
+    if not args.timeout > 0:
+        raise SweepError(f"--timeout must be > 0, got {args.timeout:g}")
     plan = SweepPlan(grid=[parse_grid(g) for g in args.grid],
                      uniform=[parse_pair(u, "--uniform") for u in args.uniform],
                      normal=[parse_pair(n, "--normal") for n in args.normal],
@@ -78,7 +82,8 @@ def command_sweep(args: argparse.Namespace) -> int:
             check_metric_name(metric, names)
     try:
         summary = run_sweep(args.diagram, plan, out, _overrides(args.set), resume=args.resume,
-                            scheduler=args.scheduler, workers=args.workers)
+                            scheduler=args.scheduler, workers=args.workers,
+                            timeout_s=args.timeout)
     except KeyboardInterrupt:
         print(f"cosim: sweep interrupted; finished cases are in {out}/results.csv, "
               f"--resume runs the rest", file=sys.stderr)
@@ -106,14 +111,15 @@ def _plot(folder: Path, metric: str, x: str | None, y: str | None, image: str | 
     table, plan = folder / TABLE_NAME, folder / PLAN_NAME
     if not table.exists() or not plan.exists():
         raise SweepError(f"{folder}: no sweep here (expected {TABLE_NAME} and {PLAN_NAME})")
-    swept = _swept(json.loads(plan.read_text())["plan"])
+    described = json.loads(plan.read_text())["plan"]
+    swept, grid = _swept(described), [p for p, _ in described["grid"]]
     _, rows = read_table(table)
     if x is None and y is None:                 # default: a heat map when two are swept
         x, y = swept[0], (swept[1] if len(swept) > 1 else None)
     x = x or swept[0]
     path = Path(image) if image else folder / f"sweep_{_file_name(metric)}.png"
     if y:
-        return plot_heatmap(rows, metric, x, y, path, swept)
+        return plot_heatmap(rows, metric, x, y, path, swept, grid)
     return plot_metric(rows, metric, x, path, swept)
 
 

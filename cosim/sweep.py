@@ -25,7 +25,7 @@ from typing import Any, Iterator, Mapping
 
 from .errors import CosimError
 from .sweep_cases import SweepError, SweepPlan, check_paths
-from .sweep_table import FIXED_COLUMNS, SweepTable
+from .sweep_table import FIXED_COLUMNS, SweepTable, read_table
 
 TABLE_NAME = "results.csv"
 PLAN_NAME = "sweep.json"
@@ -94,16 +94,18 @@ def _metric_cells(diagram, results, finished: bool) -> dict[str, float | None]:
 
 
 @contextlib.contextmanager
-def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
-    """A dask.distributed Client on ``scheduler``, or on a LocalCluster started (and always
-    closed) here: ``workers`` processes (default: one per core), one thread each."""
+def dask_client(scheduler: str | None = None, workers: int | None = None,
+                timeout_s: float = 10.0) -> Iterator[Any]:
+    """A dask.distributed Client on ``scheduler`` (given up after ``timeout_s``), or on a
+    LocalCluster started (and always closed) here: ``workers`` processes (default: one per
+    core), one thread each."""
     import logging
 
     from distributed import Client, LocalCluster
 
     if scheduler:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{timeout_s}s")
         except (OSError, TimeoutError) as error:
             raise SweepError(f"--scheduler {scheduler}: cannot connect ({error})") from None
         with client:
@@ -114,7 +116,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         raise SweepError(f"--workers must be >= 1, got {count}")
     with _workers_ignore_ctrl_c():
         cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
     with cluster, Client(cluster) as client:
         yield client
 
@@ -139,29 +141,37 @@ def _workers_ignore_ctrl_c() -> Iterator[None]:
 def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
               fixed: Mapping[str, Any] | None = None, *, resume: bool = False,
               scheduler: str | None = None, workers: int | None = None,
-              progress: "SweepProgress | None" = None) -> SweepSummary:
-    """Run every case of ``plan`` (only the missing ones with ``resume``) into out/results.csv."""
+              timeout_s: float = 10.0, progress: "SweepProgress | None" = None) -> SweepSummary:
+    """Run every case of ``plan`` (only the missing ones with ``resume``) into out/results.csv.
+
+    Nothing is written before the arguments are checked and the cluster is up."""
     diagram = str(Path(diagram).resolve())
     fixed = dict(fixed or {})
     _check_arguments(diagram, plan, fixed)
     cases = plan.cases()
     out = Path(out)
-    table = _open_table(out, diagram, plan, fixed, cases, resume)
-    todo = [i for i in range(len(cases)) if i not in table.done()]
-    kept = len(cases) - len(todo)
+    record = json.loads(json.dumps({"diagram": diagram, "set": fixed, "plan": plan.describe(),
+                                    "cases": cases}, default=str))
+    resuming = _check_folder(out, record, resume)
+    done = {int(r["case"]) for r in read_table(out / TABLE_NAME)[1]} \
+        if resuming and (out / TABLE_NAME).exists() else set()
+    todo = [i for i in range(len(cases)) if i not in done]
     progress = progress or SweepProgress(len(cases))
-    progress.start(table.rows)
     started = time.perf_counter()
-    try:
-        if todo:
-            with dask_client(scheduler, workers) as client:
+    with contextlib.ExitStack() as stack:
+        client = stack.enter_context(dask_client(scheduler, workers, timeout_s)) if todo \
+            else None
+        table = _open_table(out, record, FIXED_COLUMNS + plan.swept, resuming)
+        progress.start(table.rows)
+        try:
+            if client is not None:
                 _run_cases(client, diagram, fixed, cases, todo, table, progress)
-    finally:
-        table.finish()
-        progress.close()
+        finally:
+            table.finish()
+            progress.close()
     counts = {s: sum(r["status"] == s for r in table.rows) for s in ("ok", "diverged", "failed")}
-    return SweepSummary(cases=len(cases), kept=kept, wall_s=time.perf_counter() - started,
-                        table=table.path, **counts)
+    return SweepSummary(cases=len(cases), kept=len(cases) - len(todo),
+                        wall_s=time.perf_counter() - started, table=table.path, **counts)
 
 
 def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) -> None:
@@ -175,24 +185,26 @@ def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) ->
     cosim.load(diagram, fixed)
 
 
-def _open_table(out: Path, diagram: str, plan: SweepPlan, fixed: dict, cases: list[dict],
-                resume: bool) -> SweepTable:
-    record = {"diagram": diagram, "set": fixed, "plan": plan.describe(), "cases": cases}
-    record = json.loads(json.dumps(record))          # compare as JSON would read it back
-    path, plan_path = out / TABLE_NAME, out / PLAN_NAME
-    columns = FIXED_COLUMNS + plan.swept
+def _check_folder(out: Path, record: dict, resume: bool) -> bool:
+    """Whether ``out`` holds this same sweep to resume; raises if it holds another one."""
+    plan_path = out / PLAN_NAME
     if resume and plan_path.exists():
-        earlier = json.loads(plan_path.read_text())
-        if earlier != record:
+        if json.loads(plan_path.read_text()) != record:
             raise SweepError(f"--resume: {out} holds a different sweep (other diagram, "
                              f"--set or cases); use another --out")
-        return SweepTable.resume(path, columns)
-    if not resume and (path.exists() or plan_path.exists()):
+        return True
+    if not resume and (plan_path.exists() or (out / TABLE_NAME).exists()):
         raise SweepError(f"{out} already holds a sweep; add --resume to finish it or choose "
                          f"another --out")
+    return False
+
+
+def _open_table(out: Path, record: dict, columns: list[str], resuming: bool) -> SweepTable:
+    if resuming:
+        return SweepTable.resume(out / TABLE_NAME, columns)
     out.mkdir(parents=True, exist_ok=True)
-    plan_path.write_text(json.dumps(record, indent=1) + "\n")
-    return SweepTable(path, columns)
+    (out / PLAN_NAME).write_text(json.dumps(record, indent=1) + "\n")
+    return SweepTable(out / TABLE_NAME, columns)
 
 
 def _run_cases(client, diagram: str, fixed: dict, cases: list[dict], todo: list[int],

@@ -16,7 +16,6 @@ from .sweep_cases import SweepError
 from .sweep_table import numbers
 
 MAX_GROUPS = 8         # lines in a metric-vs-parameter plot before it becomes a scatter
-MAX_CELLS_AXIS = 40    # distinct values per axis for a heat map of cells
 
 
 def check_metric_name(metric: str, names: list[str]) -> None:
@@ -87,12 +86,14 @@ def plot_metric(rows: list[dict[str, str]], metric: str, parameter: str, path: P
     if len(groups) <= MAX_GROUPS:
         for label, members in groups.items():
             order = sorted(members, key=lambda i: xs[i])
+            if not np.isfinite(values[order]).any():
+                continue                       # every case of this line diverged or failed
             ax.plot(xs[order], values[order], "o-", label=label or None, markersize=4)
     else:
         ax.plot(xs, values, ".", alpha=0.6)
     _mark_unfinished(ax, rows, xs)
     finite = values[np.isfinite(values)]
-    if len(finite) and finite.min() > 0 and finite.max() / finite.min() >= 100:
+    if len(finite) and finite.min() > 0 and finite.max() / finite.min() >= 20:
         ax.set_yscale("log")
     if xs.min() > 0 and xs.max() / xs.min() >= 50:
         ax.set_xscale("log")
@@ -115,13 +116,14 @@ def _mark_unfinished(ax, rows: list[dict[str, str]], xs: np.ndarray) -> None:
 
 
 def plot_heatmap(rows: list[dict[str, str]], metric: str, x: str, y: str, path: Path,
-                 swept: list[str]) -> Path:
-    """``metric`` over ``x`` and ``y``: cells for a grid, a coloured scatter for samples."""
+                 swept: list[str], grid: list[str]) -> Path:
+    """``metric`` over ``x`` and ``y``: cells when both are ``--grid`` paths, else (random
+    samples) a scatter coloured by the metric."""
     if x == y:
         raise SweepError(f"--x and --y are both '{x}'")
     values = metric_values(rows, metric)
     xt, yt = _axis(rows, x, swept), _axis(rows, y, swept)
-    if len(set(xt)) <= MAX_CELLS_AXIS and len(set(yt)) <= MAX_CELLS_AXIS:
+    if x in grid and y in grid:
         return _cells(rows, values, metric, (x, xt), (y, yt), path)
     return _scatter(rows, values, metric, (x, xt), (y, yt), path)
 
@@ -130,7 +132,7 @@ def _norm(values: np.ndarray):
     from matplotlib.colors import LogNorm, Normalize
 
     finite = values[np.isfinite(values)]
-    if len(finite) and finite.min() > 0 and finite.max() / finite.min() >= 100:
+    if len(finite) and finite.min() > 0 and finite.max() / finite.min() >= 20:
         return LogNorm(finite.min(), finite.max())
     return Normalize(*(finite.min(), finite.max()) if len(finite) else (0, 1))
 
@@ -190,7 +192,7 @@ def _scatter(rows, values, metric, x, y, path: Path) -> Path:
     (xname, xt), (yname, yt) = x, y
     xs, ys = _as_numbers(xt), _as_numbers(yt)
     if xs is None or ys is None:
-        raise SweepError(f"'{xname}' or '{yname}' has too many distinct non-numeric values")
+        raise SweepError(f"'{xname}' or '{yname}' has values that are not numbers")
     ok = np.isfinite(values)
     fig, ax = plt.subplots(figsize=(7, 5.5))
     shown = ax.scatter(xs[ok], ys[ok], c=values[ok], cmap="viridis", s=18,

@@ -48,10 +48,6 @@ class SweepTable:
         merged = list(columns) + [c for c in found if c not in columns]
         return cls(path, merged, rows)
 
-    def done(self) -> set[int]:
-        """Indices of the cases the table already holds."""
-        return {int(row["case"]) for row in self.rows}
-
     def add(self, row: dict[str, Any]) -> None:
         """Add one case's row and write it to the file now."""
         cells = {key: format_cell(value) for key, value in row.items()}

@@ -214,6 +214,9 @@ def test_heat_map_marks_diverged_and_failed_cells(cli, tmp_path, scheduler):
         single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "plant.m1": m1}))
         assert grid[r, 0] == max(single.summary["metrics"]["max_abs_error_after_5s"])
     assert np.isnan(grid[0, 0]) and np.isnan(grid[1, 1])
+    code, _, _ = cli("sweep-plot", out, "rms_error[0]", "--x", "plant.m1", "--out",
+                     tmp_path / "vs_m1.png")             # one line per step, marks below
+    assert code == 0 and (tmp_path / "vs_m1.png").stat().st_size > 5_000
 
 
 def test_local_cluster_is_closed_on_error():
@@ -265,6 +268,7 @@ def test_grid_values_are_read_like_set():
     (["--sample", "0", "--uniform", "plant.m1=0.5,1.5"], "--sample must be >= 1"),
     ([], "nothing to sweep"),
     (["--grid", "vsc.phi=1", "--workers", "0"], "--workers must be >= 1"),
+    (["--grid", "vsc.phi=1", "--timeout", "0"], "--timeout must be > 0"),
     (["--grid", "vsc.phi=1", "--workers", "2", "--scheduler", "tcp://x:1"], "not allowed"),
     (["--grid", "vsc.phi=1", "--plot", "nosuch"], "no metric 'nosuch'"),
 ])
@@ -273,6 +277,14 @@ def test_bad_arguments_give_one_line_and_exit_2(cli, tmp_path, args, message):
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith("cosim: error: ") and message in err
     assert not (tmp_path / "never").exists()
+
+
+def test_a_scheduler_that_does_not_answer_is_one_line_and_writes_nothing(cli, tmp_path):
+    out = tmp_path / "never"
+    code, stdout, err = cli("sweep", FIGURE2, "--grid", "vsc.phi=1", "--out", out,
+                            "--scheduler", "tcp://127.0.0.1:1", "--timeout", "0.5")
+    assert code == 2 and stdout == "" and err.count("\n") == 1
+    assert "--scheduler tcp://127.0.0.1:1: cannot connect" in err and not out.exists()
 
 
 def test_sweep_plot_bad_arguments(cli, tmp_path, scheduler):
