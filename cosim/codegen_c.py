@@ -219,6 +219,33 @@ def _step_function(model: GroupModel) -> str:
     held = [e for s in model.steppers for e in s.input_exprs]
     body = [f"    double ub[MODEL_ARRAY(MODEL_NUB)];"]
     body += emit_assignments(held, [f"ub[{k}]" for k in range(len(held))])
+    return _function("void model_step(const double *p, double t, double h, double *x, "
+                     "const double *u, const double *zoh)", body + _advance_lines(model),
+                     "p", "t", "h", "x", "u", "zoh")
+
+
+def step_from_outputs_function(model: GroupModel) -> str:
+    """``model_step_from_outputs``: as ``model_step``, but a held input that is one of the
+    model's outputs is read from ``y`` (the outputs just computed at t) instead of being
+    computed again: the same values, for a whole-diagram loop that has ``y`` at hand."""
+    column = {e.key: j for j, e in enumerate(model.output_exprs)}
+    held = [e for s in model.steppers for e in s.input_exprs]
+    body = [f"    double ub[MODEL_ARRAY(MODEL_NUB)];"]
+    rest = []
+    for k, expr in enumerate(held):
+        if expr.key in column:
+            body.append(f"    ub[{k}] = y[{column[expr.key]}];")
+        else:
+            rest.append((k, expr))
+    body += emit_assignments([e for _, e in rest], [f"ub[{k}]" for k, _ in rest])
+    return _function("void model_step_from_outputs(const double *p, double t, double h, "
+                     "double *x, const double *u, const double *y, const double *zoh)",
+                     body + _advance_lines(model), "p", "t", "h", "x", "u", "y", "zoh")
+
+
+def _advance_lines(model: GroupModel) -> list[str]:
+    """Each stateful block's RK4 or exact zero-order hold over one step, inputs ``ub``."""
+    body = []
     u_offset, zoh_offset = 0, 0
     for k, s in enumerate(model.steppers):
         n, nu = s.size, len(s.input_exprs)
@@ -233,5 +260,4 @@ def _step_function(model: GroupModel) -> str:
                         f"{zoh_offset + n * n}, x + {s.offset}, ub + {u_offset});")
             zoh_offset += n * (n + m)
         u_offset += nu
-    return _function("void model_step(const double *p, double t, double h, double *x, "
-                     "const double *u, const double *zoh)", body, "p", "t", "h", "x", "u", "zoh")
+    return body

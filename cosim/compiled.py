@@ -15,20 +15,27 @@ import ctypes
 import hashlib
 import os
 import time as clock
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from .codegen_c import model_header, model_source
+from .codegen_c import (_block_derivatives, model_header, model_source,
+                        step_from_outputs_function)
 from .diagram import Diagram, Wiring
 from .errors import DivergenceError, ExportError
 from .export_group import GroupModel, group_model
 from .fmu_export import CFLAGS, TEMPLATES, compile_shared_library
 from .master import Progress, RawRun, divergence_message, locate_failure
+from .symbolic import Symbol, constant, substitute
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
 #include <string.h>
+#include <math.h>
+#include "cosim_runtime.h"
 #include "model.h"
+
+STEP_FROM_OUTPUTS
 
 __attribute__((visibility("default")))
 long cosim_run_loop(double t_start, double h, long n_steps, double bound, double *x,
@@ -44,7 +51,7 @@ long cosim_run_loop(double t_start, double h, long n_steps, double bound, double
         memcpy(records + k * MODEL_NY, y, sizeof(double) * MODEL_NY);
         if (k == n_steps) return k;
         memcpy(x_before, x, sizeof(double) * MODEL_ARRAY(MODEL_NX));
-        model_step(model_parameter_start, t, h, x, u, zoh);
+        model_step_from_outputs(model_parameter_start, t, h, x, u, y, zoh);
         for (int i = 0; i < MODEL_NX; i++) {
             if (!(x[i] > -bound && x[i] < bound)) { *bad_state = i; return k; }
         }
@@ -57,6 +64,31 @@ void cosim_initial_state(double *x) { model_initial_state(model_parameter_start,
 """
 
 
+def fold_parameters(model: GroupModel) -> GroupModel:
+    """The model with every parameter replaced by its value, so the C compiler sees
+    constants (a compiled run has no tunable parameters). Only sub-expressions made of
+    constants alone are folded, each with the same operations, so values do not change."""
+    mapping = {Symbol("p", (k,)): constant(slot.value) for k, slot in enumerate(model.params)}
+    memo: dict = {}
+
+    def fold(exprs):
+        return [substitute(e, mapping, memo) for e in exprs]
+
+    steppers = [replace(s, input_exprs=fold(s.input_exprs), derivatives=fold(s.derivatives))
+                for s in model.steppers]
+    return replace(model, output_exprs=fold(model.output_exprs),
+                   derivative_exprs=fold(model.derivative_exprs),
+                   state_start=fold(model.state_start), steppers=steppers)
+
+
+def _step_from_outputs(model: GroupModel) -> str:
+    """The one-step advance reading held inputs from the outputs, with the block
+    derivative functions it calls (static in loop.c; model.c keeps its own)."""
+    parts = [_block_derivatives(k, s) for k, s in enumerate(model.steppers)
+             if s.method == "rk4"]
+    return "\n".join(parts + [step_from_outputs_function(model)])
+
+
 def cache_folder() -> Path:
     """Where compiled diagrams are kept: $COSIM_CACHE, else ~/.cache/cosim/compiled."""
     return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
@@ -67,7 +99,7 @@ def build_library(model: GroupModel) -> Path:
     sources = {
         "model.h": model_header(model, "cosim_compiled", "compiled"),
         "model.c": model_source(model),
-        "loop.c": LOOP_SOURCE,
+        "loop.c": LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
         "cosim_runtime.h": (TEMPLATES / "cosim_runtime.h").read_text(),
         "cosim_runtime.c": (TEMPLATES / "cosim_runtime.c").read_text(),
     }
@@ -100,6 +132,7 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
     except ExportError as error:
         raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
                           + " (run it without --compiled / simulation.compiled)") from None
+    model = fold_parameters(model)
     library = ctypes.CDLL(str(build_library(model)))
     run_loop = library.cosim_run_loop
     run_loop.restype = ctypes.c_long
