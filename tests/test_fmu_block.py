@@ -237,3 +237,12 @@ def test_monolithic_solver_refuses_an_fmu_block(fmus, capsys):
         "step: 0.001}", "step: 0.001, solver: monolithic}"))
     assert main(["run", str(path), "--out", str(fmus / "mono")]) == 2
     assert "steps itself" in capsys.readouterr().err
+
+
+def test_a_diagram_with_an_fmu_says_why_it_cannot_run_compiled(fmus, capsys):
+    path = fmus / "compiled.yaml"
+    path.write_text(FILTER.format(t_end=0.1, step=0.01))
+    code = main(["run", str(path), "--compiled", "--out", str(fmus / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "cannot run compiled" in err and "'f'" in err and "without --compiled" in err
