@@ -4,7 +4,7 @@ The grid is vsc.phi (10 values) x actuator.cutoff (4 values), each case figure2.
 --t-end seconds (default 5). For each worker count, a LocalCluster is started (timed:
 "start"), every worker imports cosim and runs one small case (timed with it: "warm-up"),
 then the 40 cases are run with ``run_sweep`` on that cluster ("sweep": submit to the last
-row written). The ratio is the 1-worker sweep time over the 2-worker one (2.0 is perfect).
+row written; "case": the median case's wall time in its worker; "busy": see ``measure``). The ratio is the 1-worker sweep time over the 2-worker one (2.0 is perfect).
 
 This machine has 2 cores shared with other developers: the load average is printed before
 and after, and the figures are only as good as the machine was quiet.
@@ -36,8 +36,12 @@ class Quiet:
     def close(self) -> None: ...
 
 
-def measure(workers: int, t_end: float) -> tuple[float, float, float, float]:
-    """(start s, warm-up s, sweep s, median case wall s) for one fresh cluster."""
+def measure(workers: int, t_end: float) -> tuple[float, float, float, float, float]:
+    """(start s, warm-up s, sweep s, median case wall s, busy workers) for a fresh cluster.
+
+    busy = sum of the cases' wall times / sweep time: how many cases ran at once on
+    average. With 2 workers it is near 2 when Dask keeps both busy; if the cases then
+    take longer each than with 1 worker, the cores were not free."""
     fixed = {"simulation.t_end": t_end}
     started = time.perf_counter()
     with dask_client(workers=workers) as client:
@@ -51,7 +55,9 @@ def measure(workers: int, t_end: float) -> tuple[float, float, float, float]:
             from cosim.sweep_table import numbers, read_table
             _, rows = read_table(summary.table)
     assert summary.ok == len(rows) == 40, summary
-    return up - started, warm - up, swept - warm, statistics.median(numbers(rows, "wall_s"))
+    walls = numbers(rows, "wall_s")
+    return up - started, warm - up, swept - warm, statistics.median(walls), \
+        sum(walls) / (swept - warm)
 
 
 def main() -> None:
@@ -67,12 +73,12 @@ def main() -> None:
             results[workers].append(measure(workers, args.t_end))
     print(f"40 cases of figure2.yaml, t_end = {args.t_end:g} s, median of {args.repeat}")
     print(f"{'workers':>7s} {'start (s)':>10s} {'warm-up (s)':>12s} {'sweep (s)':>10s} "
-          f"{'case (s)':>9s}")
+          f"{'case (s)':>9s} {'busy':>5s}")
     medians = {}
     for workers, runs in results.items():
         medians[workers] = [statistics.median(column) for column in zip(*runs)]
-        start, warm, sweep, case = medians[workers]
-        print(f"{workers:7d} {start:10.2f} {warm:12.2f} {sweep:10.2f} {case:9.3f}")
+        start, warm, sweep, case, busy = medians[workers]
+        print(f"{workers:7d} {start:10.2f} {warm:12.2f} {sweep:10.2f} {case:9.3f} {busy:5.2f}")
     print(f"speed-up of the sweep, 1 worker / 2 workers: {medians[1][2] / medians[2][2]:.2f} "
           f"(each run: {', '.join(f'{a[2] / b[2]:.2f}' for a, b in zip(results[1], results[2]))})")
     print(f"load average after: {', '.join(f'{v:.2f}' for v in os.getloadavg())}")

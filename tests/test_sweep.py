@@ -22,9 +22,17 @@ SHORT_OVERRIDES = {"simulation.t_end": 0.5, "metrics.max_abs_error_after_5s.from
 
 
 def _worker_processes() -> set:
-    """Child processes, less multiprocessing's resource tracker (it lives as long as we do)."""
-    return {p for p in psutil.Process().children(recursive=True)
-            if not any("resource_tracker" in part for part in p.cmdline())}
+    """Running child processes, less multiprocessing's resource tracker (it lives as long
+    as this process does) and children that have already exited (not yet reaped)."""
+    running = set()
+    for child in psutil.Process().children(recursive=True):
+        try:
+            if child.status() != psutil.STATUS_ZOMBIE and \
+                    not any("resource_tracker" in part for part in child.cmdline()):
+                running.add(child)
+        except psutil.Error:                 # exited meanwhile
+            pass
+    return running
 
 
 @pytest.fixture(scope="module")
