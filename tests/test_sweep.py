@@ -307,3 +307,18 @@ def test_sweep_plot_bad_arguments(cli, tmp_path, scheduler):
         assert code == 2 and err.count("\n") == 1 and message in err
     assert json.loads((out / "sweep.json").read_text())["cases"] == [{"vsc.phi": 0.1},
                                                                     {"vsc.phi": 1}]
+
+
+def test_table_drops_a_torn_last_line_on_resume(tmp_path):
+    from cosim.sweep_table import FIXED_COLUMNS, SweepTable
+    path = tmp_path / "results.csv"
+    table = SweepTable(path, FIXED_COLUMNS + ["vsc.phi"])
+    table.add({"case": 0, "status": "ok", "message": "", "vsc.phi": 0.1, "rms_error[0]": 0.25})
+    table.add({"case": 1, "status": "failed", "message": "bad, \"quoted\"\nline", "vsc.phi": 1})
+    with open(path, "a") as f:
+        f.write("2,ok,,,0.5")                        # a row cut off mid-write
+    resumed = SweepTable.resume(path, FIXED_COLUMNS + ["vsc.phi"])
+    assert [r["case"] for r in resumed.rows] == ["0", "1"]
+    assert resumed.rows[1]["message"] == "bad, \"quoted\"\nline"
+    assert read_table(path)[1] == resumed.rows        # rewritten without the torn line
+    assert float(read_table(path)[1][0]["rms_error[0]"]) == 0.25
