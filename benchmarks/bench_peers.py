@@ -71,13 +71,13 @@ def run_c_floor(runs: int, folder: Path) -> dict:
             "printout": output}
 
 
-def run_peer(module, runs: int) -> dict:
+def run_peer(module, runs: int, **options) -> dict:
     """Median time of the peer's simulate() (its chatter to stdout suppressed); t, q."""
     calls, t, q = [], None, None
     for _ in range(runs):
         with contextlib.redirect_stdout(io.StringIO()):
             started = time.perf_counter()
-            t, q = module.simulate()
+            t, q = module.simulate(**options)
             calls.append(time.perf_counter() - started)
     median = statistics.median(calls)
     return {"loop": median, "call": median, "t": t, "q": q, "runs": runs}
@@ -121,6 +121,10 @@ def main() -> None:
             measured[name] = {"skipped": f"not installed (pip install -e '.[bench]')"}
         else:
             measured[name] = run_peer(module, args.peer_runs)
+    if not args.skip_peers and bdsim_model.available():
+        # at our master's accuracy (its 1 ms hold): RK45 steps up to 20 ms give the same
+        # deviation from LSODA (1.8e-5 rad), so this is the equal-accuracy comparison
+        measured["bdsim, max step 20 ms"] = run_peer(bdsim_model, args.peer_runs, max_step=0.02)
     floor = measured["C floor (cc -O2)"]["call"]
     print(f"\nFigure 2, 20 s at 1 ms; medians; ratios to the C floor; "
           f"deviation from {next(k for k in OURS if 'LSODA' in k)}")

@@ -20,7 +20,8 @@ def _control_ports(t, x, p_hat):
     return command[0], command[1], np.array(yts)
 
 
-def simulate() -> tuple[np.ndarray, np.ndarray]:
+def simulate(max_step: float = eq.STEP) -> tuple[np.ndarray, np.ndarray]:
+    """Run the loop in bdsim (RK45, steps of at most ``max_step`` s); (t, q)."""
     import bdsim
 
     sim = bdsim.BDSim(animation=False, graphics=False, progress=False)
@@ -44,7 +45,7 @@ def simulate() -> tuple[np.ndarray, np.ndarray]:
     bd.connect(arm_rate, arm)
     bd.connect(estimator_rate, estimator)
     bd.compile()
-    out = sim.run(bd, T=eq.T_END, dt=eq.STEP, max_step=eq.STEP, solver="RK45", watch=[arm])
+    out = sim.run(bd, T=eq.T_END, dt=eq.STEP, max_step=max_step, solver="RK45", watch=[arm])
     t = np.asarray(out.t)
     x = np.asarray(out.x)
     return t, x[:, :2] if x.shape[0] == t.size else x[:2].T
