@@ -41,7 +41,8 @@ def command_run(args: argparse.Namespace) -> int:
     if args.compiled:
         overrides["simulation.compiled"] = True
     diagram = load_diagram(args.diagram, overrides)
-    results = run(diagram, progress=ProgressBar("running"))
+    progress = ProgressBar("running") if sys.stderr.isatty() else None   # not into logs
+    results = run(diagram, progress=progress)
     out = Path(args.out) if args.out else Path("runs") / Path(args.diagram).stem
     write_outputs(results, diagram, out)
     print(_describe(results.summary, out))
