@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import ExportError
 from .symbolic import (Expr, Symbol, TracingError, constant, substitute, symbol,
-                       trace_block, tunable_parameters)
+                       symbols_in, trace_block, tunable_parameters)
 
 
 @dataclass
@@ -261,18 +261,7 @@ class _Composer:
 
 def _symbols_of(outputs: list[list[Expr]], derivatives: list[Expr]) -> set[Symbol]:
     """Every Symbol under the given expressions."""
-    found: set[Symbol] = set()
-    stack = [e for port in outputs for e in port] + list(derivatives)
-    seen: set[int] = set()
-    while stack:
-        e = stack.pop()
-        if id(e) in seen:
-            continue
-        seen.add(id(e))
-        if e.op == "sym":
-            found.add(e.value)
-        stack.extend(e.args)
-    return found
+    return symbols_in([e for port in outputs for e in port] + list(derivatives))
 
 
 def _input_ports_used(exprs: list[Expr]) -> list[tuple[int, int]]:

@@ -15,7 +15,7 @@ from typing import Iterable
 from xml.sax.saxutils import quoteattr
 
 from .export_group import GroupModel
-from .symbolic import Expr
+from .symbolic import Expr, symbols_in
 
 
 @dataclass(frozen=True)
@@ -42,24 +42,11 @@ def value_references(model: GroupModel) -> dict[str, int]:
     return {"time": 0, "p": p, "u": u, "y": y, "x": x, "dx": x + len(model.states)}
 
 
-def _symbols(expr: Expr) -> set:
-    found, stack, seen = set(), [expr], set()
-    while stack:
-        e = stack.pop()
-        if id(e) in seen:
-            continue
-        seen.add(id(e))
-        if e.op == "sym":
-            found.add(e.value)
-        stack.extend(e.args)
-    return found
-
-
 def dependency_references(expr: Expr, model: GroupModel, with_states: bool) -> list[int]:
     """Value references of the knowns ``expr`` depends on: inputs, states (ME), time."""
     vr = value_references(model)
     refs = set()
-    for s in _symbols(expr):
+    for s in symbols_in([expr]):
         if s.kind == "u":
             refs.add(vr["u"] + s.index[0])
         elif s.kind == "x" and with_states:

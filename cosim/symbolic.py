@@ -298,3 +298,19 @@ def nodes_in_order(roots: Iterable[Expr]) -> list[Expr]:
     for root in roots:
         visit(root)
     return order
+
+
+def symbols_in(roots: Iterable[Expr]) -> set[Symbol]:
+    """Every Symbol under ``roots``."""
+    found: set[Symbol] = set()
+    stack = list(roots)
+    seen: set[int] = set()
+    while stack:
+        e = stack.pop()
+        if id(e) in seen:
+            continue
+        seen.add(id(e))
+        if e.op == "sym":
+            found.add(e.value)
+        stack.extend(e.args)
+    return found
