@@ -16,15 +16,17 @@ from scipy.integrate import ode, solve_ivp
 
 from .diagram import Diagram, Wiring
 from .errors import CosimError, DiagramError, SimulationError
-from .master import RawRun, build_plan, evaluate_outputs, evaluation_steps, initial_buffers
+from .master import (RawRun, build_plan, evaluate_outputs, evaluation_steps, initial_buffers,
+                     locate_failure)
 from .mathops import FLOAT_MATH
 
 
 class StackedSystem:
     """The diagram's right-hand side f(t, X) over the stacked states."""
 
-    def __init__(self, wiring: Wiring):
+    def __init__(self, wiring: Wiring, step: float = 1e-3):
         self.wiring = wiring
+        self.step = step            # s; used only to name a failing block the master's way
         blocks = wiring.blocks
         for i, block in enumerate(blocks):
             if getattr(block, "self_stepping", False):
@@ -37,6 +39,7 @@ class StackedSystem:
             self.slices.append(slice(start, start + block.state_size))
             start += block.state_size
         self.size = start
+        self.failure: SimulationError | None = None   # the first block failure met
         plan = build_plan(wiring, 1.0, 1)
         self.steps = evaluation_steps(wiring, plan)
         self.stateful = [(i, blocks[i].derivatives, self.slices[i], plan.sources[i])
@@ -53,28 +56,50 @@ class StackedSystem:
         return values, states
 
     def rhs(self, t: float, X) -> np.ndarray:
-        values, states = self.evaluate(t, X)
-        m = FLOAT_MATH
-        dX = np.empty(self.size)
-        for i, derivatives, s, src in self.stateful:
-            dX[s] = derivatives(m, t, states[i], [values[b][p][e] for b, p, e in src])
-        return dX
+        """dX/dt; where a block fails, NaN (so the solver stops) and ``failure`` is set."""
+        try:
+            values, states = self.evaluate(t, X)
+            m = FLOAT_MATH
+            dX = np.empty(self.size)
+            for i, derivatives, s, src in self.stateful:
+                dX[s] = derivatives(m, t, states[i], [values[b][p][e] for b, p, e in src])
+            return dX
+        except (ArithmeticError, ValueError, SimulationError) as error:
+            if self.failure is None:
+                self.failure = self.failure_at(t, X, error)
+            return np.full(self.size, np.nan)
+
+    def failure_at(self, t: float, X, error: Exception) -> SimulationError:
+        """The error of the block that fails at (t, X), named as the master names it."""
+        if isinstance(error, SimulationError):
+            return error
+        located = locate_failure(self.wiring, [list(X[s]) for s in self.slices], t, self.step, 1)
+        return located or SimulationError(f"{type(error).__name__}: {error}", time=t)
 
 
 def simulate_monolithic(diagram: Diagram, wiring: Wiring, progress=None) -> RawRun:
     """Solve the diagram as one ODE and record it on the communication grid."""
     settings = diagram.settings
-    system = StackedSystem(wiring)
+    system = StackedSystem(wiring, settings.step)
     grid = settings.t_start + settings.step * np.arange(settings.steps + 1)
     started = clock.perf_counter()
     run = RawRun(time=[], records=[])
     try:
         states, reached, problem = _integrate(system, settings, grid)
         for t, X in zip(grid[:len(states)], states):
-            values, _ = system.evaluate(float(t), X)
+            if system.failure is not None and (t >= system.failure.time
+                                               or not np.all(np.isfinite(X))):
+                break       # past the failure, or interpolated through its NaN
+            try:
+                values, _ = system.evaluate(float(t), X)
+            except (ArithmeticError, ValueError, SimulationError) as error:
+                system.failure = system.failure_at(float(t), X, error)
+                break
             run.time.append(float(t))
             run.records.append(values)
-        if problem:
+        if system.failure is not None:
+            run.status, run.error = "failed", system.failure
+        elif problem:
             run.status = "diverged"
             run.error = SimulationError(problem, time=reached)
     except CosimError as error:

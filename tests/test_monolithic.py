@@ -36,3 +36,35 @@ def test_monolithic_reports_divergence(write_yaml, method):
     assert results.summary["failed_at"] == pytest.approx(math.log(10.0), abs=0.011)
     assert results.time[-1] < math.log(10.0)
     assert np.allclose(results["unstable.y[0]"], np.exp(results.time), rtol=1e-6)
+
+
+@pytest.mark.parametrize("method", ["LSODA", "adams"])
+def test_a_block_failing_midway_keeps_the_results_so_far(method):
+    """dx/dt = sqrt(1 - t) raises past t = 1: status failed, block and time named."""
+    from test_compiled import RootOfOneMinusT
+    from cosim.diagram import Diagram
+    from cosim.settings import SimulationSettings
+
+    settings = SimulationSettings(t_end=2.0, step=0.1, solver="monolithic", method=method)
+    results = cosim.run(Diagram(settings=settings).add(RootOfOneMinusT("root")))
+    assert results.summary["status"] == "failed"
+    assert results.summary["block"] == "root"
+    assert "math domain error" in results.summary["message"]
+    assert 1.0 <= results.summary["failed_at"] < 1.1
+    # kept: every grid point before the failure that the solver got to cleanly
+    assert 0.9 - 1e-12 <= results.time[-1] <= 1.0 + 1e-12
+    # x = (2/3) (1 - (1 - t)^1.5) up to t = 1
+    expected = 2.0 / 3.0 * (1.0 - (1.0 - results.time) ** 1.5)
+    assert np.allclose(results["root.y[0]"], expected, atol=1e-6)
+
+
+def test_a_failing_output_without_state_keeps_the_results_so_far():
+    from test_master import Pole
+    from cosim.diagram import Diagram
+    from cosim.settings import SimulationSettings
+
+    settings = SimulationSettings(t_end=0.2, step=0.01, solver="monolithic")
+    results = cosim.run(Diagram(settings=settings).add(Pole("pole", t_pole=0.05)))
+    assert results.summary["status"] == "failed" and results.summary["block"] == "pole"
+    assert results.summary["failed_at"] == pytest.approx(0.05)
+    assert len(results.time) == 5
