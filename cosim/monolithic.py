@@ -30,9 +30,9 @@ class StackedSystem:
         blocks = wiring.blocks
         for i, block in enumerate(blocks):
             if getattr(block, "self_stepping", False):
-                raise DiagramError(f"block '{wiring.names[i]}' steps itself (a co-simulation "
-                                   f"FMU) and cannot be part of a monolithic solve; use its "
-                                   f"model-exchange interface or solver: cosim")
+                raise DiagramError(f"block '{wiring.names[i]}' steps itself (an FMU block) "
+                                   f"and cannot be part of a monolithic solve; use "
+                                   f"simulation.solver: cosim")
         self.slices = []
         start = 0
         for block in blocks:
