@@ -118,7 +118,7 @@ def main() -> None:
         if args.skip_peers:
             measured[name] = {"skipped": "--skip-peers"}
         elif not module.available():
-            measured[name] = {"skipped": f"not installed (pip install -e '.[bench]')"}
+            measured[name] = {"skipped": "not installed (pip install -e '.[bench]')"}
         else:
             measured[name] = run_peer(module, args.peer_runs)
     if not args.skip_peers and bdsim_model.available():

@@ -15,7 +15,7 @@ the master's business: RK4 with substeps, or the exact zero-order-hold discretis
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, ClassVar, Sequence
 

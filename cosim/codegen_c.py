@@ -209,7 +209,7 @@ def _zoh_functions(model: GroupModel) -> list[str]:
     return [
         _array("zoh_default", defaults),
         _function("void model_zoh_default(double *zoh)",
-                  [f"    for (int i = 0; i < MODEL_NZOH; i++) zoh[i] = zoh_default[i];"], "zoh"),
+                  ["    for (int i = 0; i < MODEL_NZOH; i++) zoh[i] = zoh_default[i];"], "zoh"),
         _function("void model_zoh(double h, double *zoh)", recompute, "h", "zoh"),
     ]
 
@@ -217,7 +217,7 @@ def _zoh_functions(model: GroupModel) -> list[str]:
 def _step_function(model: GroupModel) -> str:
     """Inputs of every stateful block at t (Jacobi), then each block's own RK4 or ZOH."""
     held = [e for s in model.steppers for e in s.input_exprs]
-    body = [f"    double ub[MODEL_ARRAY(MODEL_NUB)];"]
+    body = ["    double ub[MODEL_ARRAY(MODEL_NUB)];"]
     body += emit_assignments(held, [f"ub[{k}]" for k in range(len(held))])
     return _function("void model_step(const double *p, double t, double h, double *x, "
                      "const double *u, const double *zoh)", body + _advance_lines(model),
@@ -230,7 +230,7 @@ def step_from_outputs_function(model: GroupModel) -> str:
     computed again: the same values, for a whole-diagram loop that has ``y`` at hand."""
     column = {e.key: j for j, e in enumerate(model.output_exprs)}
     held = [e for s in model.steppers for e in s.input_exprs]
-    body = [f"    double ub[MODEL_ARRAY(MODEL_NUB)];"]
+    body = ["    double ub[MODEL_ARRAY(MODEL_NUB)];"]
     rest = []
     for k, expr in enumerate(held):
         if expr.key in column:

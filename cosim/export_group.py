@@ -20,7 +20,7 @@ inputs at the start of the step as group-level expressions (Jacobi coupling).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 

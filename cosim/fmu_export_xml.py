@@ -107,7 +107,7 @@ def _header(options: ExportOptions, version: str, token: str) -> str:
 
 
 def _experiment(model: GroupModel, options: ExportOptions) -> str:
-    return (f"  <DefaultExperiment" + _attrs(startTime="0.0", stopTime=None if options.stop_time
+    return ("  <DefaultExperiment" + _attrs(startTime="0.0", stopTime=None if options.stop_time
                                              is None else _num(options.stop_time),
                                              stepSize=_num(model.step)) + "/>")
 
