@@ -40,6 +40,8 @@ class StackedSystem:
             start += block.state_size
         self.size = start
         self.failure: SimulationError | None = None   # the first block failure met
+        # vode keeps retrying NaN derivatives for its whole step budget: stop it by raising
+        self.raise_on_failure = False
         plan = build_plan(wiring, 1.0, 1)
         self.steps = evaluation_steps(wiring, plan)
         self.stateful = [(i, blocks[i].derivatives, self.slices[i], plan.sources[i])
@@ -67,6 +69,8 @@ class StackedSystem:
         except (ArithmeticError, ValueError, SimulationError) as error:
             if self.failure is None:
                 self.failure = self.failure_at(t, X, error)
+            if self.raise_on_failure:
+                raise
             return np.full(self.size, np.nan)
 
     def failure_at(self, t: float, X, error: Exception) -> SimulationError:
@@ -129,8 +133,14 @@ def _integrate(system: StackedSystem, settings, grid: np.ndarray):
         states = [X0]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
+            system.raise_on_failure = True
             for t in grid[1:]:
-                X = solver.integrate(t)
+                try:
+                    X = solver.integrate(t)
+                except (ArithmeticError, ValueError, SimulationError):
+                    if system.failure is None:
+                        raise
+                    return states, system.failure.time, ""
                 if not solver.successful():
                     return states, float(solver.t), "the Adams solver failed"
                 if not np.all(np.abs(X) < bound):
