@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from cosim.block import Block, Param
 
+from .sources import sum_of_sinusoids
+
 _POSITIVE = dict(minimum=0.0, exclusive_minimum=True)
 
 
@@ -91,17 +93,4 @@ class CartesianTrajectory(Block):
 
     def sinusoids(self, m, t) -> list:
         p = self.p
-        position, velocity, acceleration = [], [], []
-        for amplitudes, frequencies, phases, offset in zip(
-                p.amplitudes, p.frequencies, p.phases, p.offset):
-            value, rate, curvature = offset, 0.0, 0.0
-            for a, w, phase in zip(amplitudes, frequencies, phases):
-                angle = w * t + phase
-                s = m.sin(angle)
-                value = value + a * s
-                rate = rate + a * w * m.cos(angle)
-                curvature = curvature - a * w * w * s
-            position.append(value)
-            velocity.append(rate)
-            acceleration.append(curvature)
-        return [position, velocity, acceleration]
+        return sum_of_sinusoids(m, t, p.amplitudes, p.frequencies, p.phases, p.offset)

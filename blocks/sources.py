@@ -51,22 +51,25 @@ class SinusoidTrajectory(Block):
 
     def outputs(self, m, t, x, u):
         p = self.p
-        position, velocity, acceleration = [], [], []
-        for amplitudes, frequencies, phases, offset in zip(
-                p.amplitudes, p.frequencies, p.phases, p.offset):
-            q = offset
-            qdot = 0.0
-            qddot = 0.0
-            for a, w, phase in zip(amplitudes, frequencies, phases):
-                angle = w * t + phase
-                s = m.sin(angle)
-                q = q + a * s
-                qdot = qdot + a * w * m.cos(angle)
-                qddot = qddot - a * w * w * s
-            position.append(q)
-            velocity.append(qdot)
-            acceleration.append(qddot)
-        return [position, velocity, acceleration]
+        return sum_of_sinusoids(m, t, p.amplitudes, p.frequencies, p.phases, p.offset)
+
+
+def sum_of_sinusoids(m, t, amplitudes, frequencies, phases, offsets) -> list:
+    """Per element i: offset_i + sum_j a_ij sin(w_ij t + phase_ij), and its first and
+    second time derivatives, as [values, rates, accelerations]."""
+    position, velocity, acceleration = [], [], []
+    for row_a, row_w, row_phase, offset in zip(amplitudes, frequencies, phases, offsets):
+        value, rate, curvature = offset, 0.0, 0.0
+        for a, w, phase in zip(row_a, row_w, row_phase):
+            angle = w * t + phase
+            s = m.sin(angle)
+            value = value + a * s
+            rate = rate + a * w * m.cos(angle)
+            curvature = curvature - a * w * w * s
+        position.append(value)
+        velocity.append(rate)
+        acceleration.append(curvature)
+    return [position, velocity, acceleration]
 
 
 class Disturbance(Block):

@@ -164,17 +164,9 @@ def _emit_outputs(writer: _Writer, wiring: Wiring, traced: list[TracedBlock],
     """Outputs of every block at t, in evaluation order: (block, port, i) -> operand."""
     outputs: dict[tuple[int, int, int], str] = {}
     for i in wiring.schedule:
-        block = wiring.blocks[i]
         names: dict = {Symbol("time"): "t"}
         names.update({Symbol("state", (j,)): n for j, n in enumerate(state[i])})
-        for port, source in enumerate(wiring.sources[i]):
-            size = block.input_ports[port].size
-            elements = range(*source.elements.indices(
-                wiring.blocks[source.block].output_ports[source.port].size))
-            for j, e in zip(range(size), elements):
-                key = (source.block, source.port, e)
-                if key in outputs:
-                    names[Symbol("input", (port, j))] = outputs[key]
+        names.update(_input_names(wiring, i, outputs))
         roots = [e for port in traced[i].outputs for e in port]
         results = emit(writer, roots, names)
         position = 0
@@ -186,14 +178,19 @@ def _emit_outputs(writer: _Writer, wiring: Wiring, traced: list[TracedBlock],
 
 
 def _input_names(wiring: Wiring, i: int, outputs: dict) -> dict[Symbol, str]:
-    """The held inputs of block i at t: Symbol(input) -> operand of the source output."""
+    """Inputs of block i whose source output is already computed: Symbol -> operand.
+
+    (An input missing here is one the block's outputs do not feed through; if the
+    equations use it anyway, emitting them raises a TracingError.)"""
     names = {}
     block = wiring.blocks[i]
     for port, source in enumerate(wiring.sources[i]):
         elements = range(*source.elements.indices(
             wiring.blocks[source.block].output_ports[source.port].size))
         for j, e in zip(range(block.input_ports[port].size), elements):
-            names[Symbol("input", (port, j))] = outputs[(source.block, source.port, e)]
+            key = (source.block, source.port, e)
+            if key in outputs:
+                names[Symbol("input", (port, j))] = outputs[key]
     return names
 
 

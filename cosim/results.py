@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import CosimError
 from .signals import parse_signal
 
 
@@ -41,7 +42,7 @@ class Results:
     def __contains__(self, name: str) -> bool:
         try:
             self[name]
-        except (KeyError, Exception):
+        except (KeyError, CosimError):
             return False
         return True
 
