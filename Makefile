@@ -18,5 +18,5 @@ reproduce: $(STAMP)   ## the main job: the paper's Section 6, figures and claims
 test: $(STAMP)        ## the whole test suite
 	$(VENV)/bin/python -m pytest
 
-benchmark: $(STAMP)   ## timing benchmarks (not part of the test suite)
-	$(VENV)/bin/python benchmarks/bench_figure2.py
+benchmark: $(STAMP)   ## timing benchmarks: figure2 in every solver and the C floor (not part of the tests)
+	$(VENV)/bin/python benchmarks/bench_peers.py --skip-peers
