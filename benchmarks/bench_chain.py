@@ -21,14 +21,14 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import cosim  # noqa: E402
-from cosim.loader import diagram_from_text  # noqa: E402
+from cosim.loading.loader import diagram_from_text  # noqa: E402
 
 STEP = 1e-3            # s
 BLOCK_STEPS = 100_000  # N x steps per run
 MODES = {
     "generated loop": {},
-    "interpreted": {"simulation.loop": "interpreted"},
-    "compiled": {"simulation.compiled": True},
+    "interpreted": {"simulation.engine": "interpreted"},
+    "compiled": {"simulation.engine": "compiled"},
 }
 
 

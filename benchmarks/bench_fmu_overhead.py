@@ -33,14 +33,14 @@ import cosim  # noqa: E402
 from fmu_helpers import build_fmu  # noqa: E402
 
 FILTER = """
-simulation: {{t_end: {t_end}, step: 0.001, loop: interpreted}}
+simulation: {{t_end: {t_end}, step: 0.001, engine: interpreted}}
 blocks:
   src: {{type: constant, value: [1.0]}}
   f: {block}
 connections: [[src.y, f.u]]
 """
 EMPTY = """
-simulation: {{t_end: {t_end}, step: 0.001, loop: interpreted}}
+simulation: {{t_end: {t_end}, step: 0.001, engine: interpreted}}
 blocks:
   src: {{type: constant, value: [1.0]}}
 """
@@ -138,7 +138,7 @@ def main() -> int:
     print(f"  => of which not FMI calls             {us(t['cs'] - t['empty'] - t['raw']):8.2f}")
     actuator = ROOT / "fmus" / "actuator.fmu"
     if actuator.exists():
-        settings = {"simulation.loop": "interpreted"}
+        settings = {"simulation.engine": "interpreted"}
         t = medians({"fig": lambda: run_seconds(ROOT / "diagrams" / "figure2.yaml", settings),
                      "swap": lambda: run_seconds(ROOT / "diagrams" / "figure2-fmu-actuator.yaml",
                                                  settings)}, repeat)

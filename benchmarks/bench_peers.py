@@ -39,8 +39,8 @@ FIGURE2 = HERE.parent / "diagrams" / "figure2.yaml"
 C_SOURCE = HERE / "c_floor" / "figure2_loop.c"
 OURS = {
     "cosim generated loop (default)": {},
-    "cosim interpreted master": {"simulation.loop": "interpreted"},
-    "cosim compiled": {"simulation.compiled": True},
+    "cosim interpreted master": {"simulation.engine": "interpreted"},
+    "cosim compiled": {"simulation.engine": "compiled"},
     "monolithic scipy LSODA": {"simulation.solver": "monolithic"},
 }
 PEERS = {"bdsim": bdsim_model, "python-control": control_model, "PathSim": pathsim_model}

@@ -20,8 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from cosim.sweep import dask_client, run_case, run_sweep
-from cosim.sweep_cases import SweepPlan
+from cosim.sweep.runner import dask_client, run_case, run_sweep
+from cosim.sweep.cases import SweepPlan
 
 FIGURE2 = Path(__file__).resolve().parent.parent / "diagrams" / "figure2.yaml"
 PLAN = SweepPlan(grid=[("vsc.phi", [0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50]),
@@ -52,7 +52,7 @@ def measure(workers: int, t_end: float) -> tuple[float, float, float, float, flo
             summary = run_sweep(FIGURE2, PLAN, Path(folder) / "sweep", fixed,
                                 scheduler=client.scheduler.address, progress=Quiet())
             swept = time.perf_counter()
-            from cosim.sweep_table import numbers, read_table
+            from cosim.sweep.table import numbers, read_table
             _, rows = read_table(summary.table)
     assert summary.ok == len(rows) == 40, summary
     walls = numbers(rows, "wall_s")

@@ -7,7 +7,7 @@ entering through cos q1 and cos(q1 + q2). State x = (q1, q2, q1', q2').
 """
 from __future__ import annotations
 
-from cosim.block import Block, Param
+from cosim.core.block import Block, Param
 
 
 class TwoLinkArm(Block):

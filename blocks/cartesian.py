@@ -12,7 +12,7 @@ shape are ignored.
 """
 from __future__ import annotations
 
-from cosim.block import Block, Param
+from cosim.core.block import Block, Param
 
 from .sources import sum_of_sinusoids
 

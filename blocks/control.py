@@ -7,7 +7,7 @@ estimator       P-hat' = -Gamma^-1 Y^T S - sigma Gamma^-1 P-hat, sigma switching
 """
 from __future__ import annotations
 
-from cosim.block import Block, Param
+from cosim.core.block import Block, Param
 
 _POSITIVE = dict(minimum=0.0, exclusive_minimum=True)
 

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from cosim.block import Block, Param
-from cosim.errors import SimulationError
+from cosim.core.block import Block, Param
+from cosim.core.errors import SimulationError
 
 Matrix2 = list[list]
 _POSITIVE = dict(minimum=0.0, exclusive_minimum=True)

@@ -1,14 +1,15 @@
 """Linear time-invariant blocks: transfer functions and state space.
 
-Both are built as a python-control system (``self.system``) and simulated from its state
-space form; the master advances them exactly by their zero-order-hold discretisation.
+Both hold their state space matrices (``linear_model()``); a transfer function is realised
+in controllable canonical form, as python-control and scipy realise it. The master
+advances them exactly by their zero-order-hold discretisation; the analysis turns
+``linear_model()`` into a python-control system.
 """
 from __future__ import annotations
 
-import control
 import numpy as np
 
-from cosim.block import Block, Param
+from cosim.core.block import Block, Param
 
 
 def _sparse_rows(matrix: np.ndarray) -> list[list[tuple[int, float]]]:
@@ -16,12 +17,47 @@ def _sparse_rows(matrix: np.ndarray) -> list[list[tuple[int, float]]]:
     return [[(j, float(v)) for j, v in enumerate(row) if v != 0.0] for row in np.atleast_2d(matrix)]
 
 
+def controllable_canonical_form(numerator, denominator) -> tuple[np.ndarray, ...]:
+    """(A, B, C, D) of a proper SISO transfer function (coefficients highest power first).
+
+    The companion form: A's first row is -a1..an of the monic denominator, ones below the
+    diagonal, B = e1, C = b - b0 a, D = b0 (b the numerator padded to the denominator's
+    length and divided by its leading coefficient).
+    """
+    num = np.atleast_1d(np.asarray(numerator, dtype=float))
+    den = np.atleast_1d(np.asarray(denominator, dtype=float))
+    num = np.concatenate([np.zeros(len(den) - len(num)), num]) / den[0]
+    den = den / den[0]
+    n = len(den) - 1
+    A = np.zeros((n, n))
+    if n:
+        A[0, :] = -den[1:]
+        A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    if n:
+        B[0, 0] = 1.0
+    C = (num[1:] - num[0] * den[1:]).reshape(1, n)
+    D = np.array([[num[0]]])
+    return A, B, C, D
+
+
+def _block_diagonal(matrices: list[np.ndarray]) -> np.ndarray:
+    """The matrices along the diagonal of one matrix (zeros elsewhere)."""
+    rows = sum(M.shape[0] for M in matrices)
+    columns = sum(M.shape[1] for M in matrices)
+    result = np.zeros((rows, columns))
+    r = c = 0
+    for M in matrices:
+        result[r:r + M.shape[0], c:c + M.shape[1]] = M
+        r, c = r + M.shape[0], c + M.shape[1]
+    return result
+
+
 class _LinearBlock(Block):
     """Shared equations of the LTI blocks: dx = A x + B u, y = C x + D u."""
 
-    def _set_system(self, system: control.StateSpace) -> None:
-        self.system = system
-        A, B, C, D = (np.asarray(M, dtype=float) for M in (system.A, system.B, system.C, system.D))
+    def _set_matrices(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> None:
+        A, B, C, D = (np.asarray(M, dtype=float) for M in (A, B, C, D))
         self.matrices = (A, B, C, D)
         n_in, n_out = B.shape[1], C.shape[0]
         self._rows_a, self._rows_b = _sparse_rows(A), _sparse_rows(B)
@@ -78,11 +114,10 @@ class TransferFunction(_LinearBlock):
         if len(numerator) > len(denominator):
             raise self.fail("numerator", "must not have a higher degree than the denominator "
                                          "(the transfer function must be proper)")
-        self.channel = control.tf(numerator, denominator)
-        siso = control.ss(self.channel)
-        channels = [siso] * p.size
-        system = channels[0] if p.size == 1 else control.append(*channels)
-        self._set_system(system)
+        #: the one SISO channel (numerator, denominator), repeated ``size`` times
+        self.channel = (list(numerator), list(denominator))
+        self._set_matrices(*(_block_diagonal([M] * p.size)
+                             for M in controllable_canonical_form(numerator, denominator)))
 
 
 class StateSpace(_LinearBlock):
@@ -109,6 +144,6 @@ class StateSpace(_LinearBlock):
         D = np.zeros((C.shape[0], B.shape[1])) if p.D is None else np.array(p.D, dtype=float)
         if D.shape != (C.shape[0], B.shape[1]):
             raise self.fail("D", f"must be {C.shape[0]}x{B.shape[1]}, got {D.shape[0]}x{D.shape[1]}")
-        self._set_system(control.ss(A, B, C, D))
+        self._set_matrices(A, B, C, D)
         if p.x0 is not None:
             self.initial_state = list(self.vector("x0", n))

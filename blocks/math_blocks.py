@@ -1,7 +1,7 @@
 """Generic wiring blocks: gain, sum, mux, demux."""
 from __future__ import annotations
 
-from cosim.block import Block, Param
+from cosim.core.block import Block, Param
 
 
 class Gain(Block):

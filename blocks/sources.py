@@ -1,7 +1,7 @@
 """Source blocks: signals of time only (no inputs)."""
 from __future__ import annotations
 
-from cosim.block import Block, Param
+from cosim.core.block import Block, Param
 
 
 class Constant(Block):

@@ -4,15 +4,56 @@
     diagram = cosim.load("diagrams/figure2.yaml", {"vsc.phi": 10})
     results = cosim.run(diagram)
     results["plant.q"], results.summary["metrics"]
-"""
-from .block import Block, Param, Port
-from .diagram import Diagram
-from .errors import CosimError, DiagramError, DivergenceError, ParameterError, SimulationError
-from .loader import diagram_from_text, load_diagram as load
-from .results import Results
-from .run import run, write_outputs
 
-__all__ = ["Block", "Param", "Port", "Diagram", "Results", "load", "diagram_from_text", "run",
-           "write_outputs", "CosimError", "DiagramError", "DivergenceError", "ParameterError",
-           "SimulationError"]
-__version__ = "0.1.0"
+The names below are the public API. The block contract, the diagram and the errors
+(``cosim.core``) are imported with the package; loading, running, writing and the FMU and
+analysis tools are imported when first used, so ``import cosim`` stays fast (no scipy,
+python-control, matplotlib or dask until a run needs them).
+"""
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import PackageNotFoundError, version
+
+from cosim.core.block import Block, Param, Port
+from cosim.core.diagram import Diagram
+from cosim.core.errors import (AlgebraicLoopError, BlockDefinitionError, CosimError,
+                               DiagramError, DivergenceError, ExportError, FmuError,
+                               ParameterError, SettingError, SimulationError, TracingError)
+from cosim.core.settings import SimulationSettings
+
+try:
+    __version__ = version("cosim")
+except PackageNotFoundError:      # running from a source tree that was never installed
+    __version__ = "0+unknown"
+
+#: public names imported on first use: name -> (module, attribute)
+_LAZY = {
+    "load": ("cosim.loading.loader", "load_diagram"),
+    "diagram_from_text": ("cosim.loading.loader", "diagram_from_text"),
+    "run": ("cosim.solvers.run", "run"),
+    "write_outputs": ("cosim.output.writer", "write_outputs"),
+    "Results": ("cosim.output.results", "Results"),
+    "export_fmu": ("cosim.fmi.exporter.package", "export_fmu"),
+    "linearize": ("cosim.analysis.linearize", "linearize"),
+}
+
+__all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
+           "diagram_from_text", "run", "write_outputs", "Results", "export_fmu", "linearize",
+           "CosimError", "DiagramError", "ParameterError", "SettingError", "AlgebraicLoopError",
+           "BlockDefinitionError", "TracingError", "SimulationError", "DivergenceError",
+           "FmuError", "ExportError", "__version__"]
+
+
+def __getattr__(name: str):
+    """Import a lazily loaded public name on first use (PEP 562)."""
+    if name not in _LAZY:
+        raise AttributeError(f"module 'cosim' has no attribute '{name}'")
+    module, attribute = _LAZY[name]
+    value = getattr(importlib.import_module(module), attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -37,7 +37,7 @@ def commands() -> list[list[str]]:
 
 def main() -> int:
     sys.path.insert(0, str(HERE.parent))
-    from cosim.cli import main as cosim
+    from cosim.cli.main import main as cosim
 
     for args in commands():
         status = cosim(args)

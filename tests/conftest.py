@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli import main
+from cosim.cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent
 DIAGRAMS = ROOT / "diagrams"

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.analysis import NotLinearError, analyze_block, linearize, step_times
-from cosim.cli import main
-from cosim.linearize import OperatingPoint
+from cosim.analysis.lti import analyze_block, step_times
+from cosim.core.errors import NotLinearError
+from cosim.cli.main import main
+from cosim.analysis.linearize import OperatingPoint
 
 FIGURE2 = "diagrams/figure2.yaml"
 H = 0.001          # figure2's communication step
@@ -21,10 +22,6 @@ def actuator_report():
     report, _ = analyze_block(cosim.load(FIGURE2), "actuator")
     return report
 
-
-def test_linearize_is_exported_from_analysis():
-    from cosim import linearize as module
-    assert linearize is module.linearize
 
 
 def test_paper_actuator_against_analytic_values(actuator_report):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import blocks
-from cosim.mathops import FLOAT_MATH as m
+from cosim.core.mathops import FLOAT_MATH as m
 
 RNG = np.random.default_rng(7)
 

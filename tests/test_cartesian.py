@@ -17,8 +17,8 @@ import cosim
 from blocks.cartesian import CartesianTrajectory
 from blocks.kinematics import InverseKinematics, inverse_position
 from blocks.sources import SinusoidTrajectory
-from cosim.errors import ParameterError
-from cosim.mathops import FLOAT_MATH as m
+from cosim.core.errors import ParameterError
+from cosim.core.mathops import FLOAT_MATH as m
 
 from conftest import DIAGRAMS
 
@@ -113,7 +113,7 @@ def test_bad_parameters(params, name):
 def test_circle_run_tracks():
     results = cosim.run(cosim.load(CIRCLE))
     summary = results.summary
-    assert summary["status"] == "ok" and summary["loop"] == "generated"
+    assert summary["status"] == "ok" and summary["engine"] == "generated"
     window = results.time >= 5.0 - 1e-12
     error = results["cartesian_error.y"][window]
     assert np.allclose(error, (results["hand.x"] - results["path.xd"])[window], atol=1e-15)
@@ -150,9 +150,9 @@ def test_unreachable_point_stops_the_run_with_time_and_point(loop):
     crossing = math.acos(-1.39 / 1.8)
     h = 1e-3
     first_beyond = math.ceil(crossing / h) * h
-    results = cosim.run(cosim.load(CIRCLE, {**out_of_reach_circle(), "simulation.loop": loop}))
+    results = cosim.run(cosim.load(CIRCLE, {**out_of_reach_circle(), "simulation.engine": loop}))
     summary = results.summary
-    assert summary["loop"] == loop
+    assert summary["engine"] == loop
     assert summary["status"] == "failed"
     assert summary["block"] == "inverse"
     assert summary["failed_at"] == pytest.approx(first_beyond, abs=1e-9)
@@ -202,7 +202,7 @@ def test_path_into_a_singularity_stops_the_run(write_yaml, loop):
     c2 = (x * x + y * y - 2.0) / 2.0
     first = t[np.argmax(np.sqrt(1.0 - c2 * c2) < 0.01)]
     assert 1.0 < first < 2.0
-    diagram = cosim.load(write_yaml(SINGULAR_LINE), {"simulation.loop": loop})
+    diagram = cosim.load(write_yaml(SINGULAR_LINE), {"simulation.engine": loop})
     results = cosim.run(diagram)
     summary = results.summary
     assert summary["status"] == "failed" and summary["block"] == "inverse"

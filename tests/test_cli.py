@@ -13,7 +13,7 @@ FIGURE2 = DIAGRAMS / "figure2.yaml"
 
 @pytest.fixture(scope="module")
 def figure2_run(tmp_path_factory):
-    from cosim.cli import main
+    from cosim.cli.main import main
     out = tmp_path_factory.mktemp("figure2")
     code = main(["run", str(FIGURE2), "--out", str(out), "--set", "simulation.t_end=2"])
     return code, out
@@ -76,7 +76,7 @@ def test_block_list_names_every_library_block(cli):
 
 def test_progress_bar_appears_only_on_long_runs():
     import io
-    from cosim.progress import ProgressBar
+    from cosim.output.progress import ProgressBar
     stream = io.StringIO()
     bar = ProgressBar("running", delay=3600, stream=stream)
     bar(0.5), bar(1.0)

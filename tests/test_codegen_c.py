@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 import blocks as library
-from cosim.codegen_c import c_literal, emit_assignments, model_header, model_source
-from cosim.diagram import Diagram
-from cosim.errors import ExportError
-from cosim.export_group import group_model
-from cosim.fmu_export import TEMPLATES, find_c_compiler
-from cosim.master import make_stepper
-from cosim.mathops import FLOAT_MATH
-from cosim.symbolic import SYMBOLIC_MATH, symbol
+from cosim.codegen.c_emitter import c_literal, emit_assignments, model_header, model_source
+from cosim.core.diagram import Diagram
+from cosim.core.errors import ExportError
+from cosim.codegen.group_model import group_model
+from cosim.codegen.toolchain import CFLAGS, find_c_compiler, runtime_sources
+from cosim.solvers.steppers import make_stepper
+from cosim.core.mathops import FLOAT_MATH
+from cosim.codegen.symbolic import SYMBOLIC_MATH, symbol
 
 H, SUBSTEPS = 0.01, 3
 
@@ -107,11 +107,10 @@ def compiled(tmp_path_factory):
     (folder / "model.h").write_text(model_header(model, "test", "{test}"))
     (folder / "model.c").write_text(model_source(model))
     (folder / "harness.c").write_text(HARNESS)
-    for name in ("cosim_runtime.h", "cosim_runtime.c"):
-        (folder / name).write_text((TEMPLATES / name).read_text())
+    for name, text in runtime_sources().items():
+        (folder / name).write_text(text)
     import subprocess
-    result = subprocess.run(find_c_compiler() + [
-        "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-std=c99",
+    result = subprocess.run(find_c_compiler() + list(CFLAGS) + [
         "-Wall", "-Werror", f"-I{folder}", str(folder / "model.c"),
         str(folder / "cosim_runtime.c"), str(folder / "harness.c"), "-o",
         str(folder / "model.so"), "-lm"], capture_output=True, text=True)

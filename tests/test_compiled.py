@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim import compiled
-from cosim.block import Block
-from cosim.diagram import Diagram
-from cosim.settings import SimulationSettings
+from cosim.solvers import compiled
+from cosim.core.block import Block
+from cosim.core.diagram import Diagram
+from cosim.core.settings import SimulationSettings
 from conftest import DIAGRAMS
 
 
@@ -21,17 +21,17 @@ def cache(tmp_path, monkeypatch):
 def test_compiled_equals_the_interpreted_master(cache):
     overrides = {"simulation.t_end": 2.0}
     interpreted = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml",
-                                       {**overrides, "simulation.loop": "interpreted"}))
+                                       {**overrides, "simulation.engine": "interpreted"}))
     fast = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml",
-                                {**overrides, "simulation.compiled": True}))
-    assert fast.summary["loop"] == "compiled" and fast.summary["status"] == "ok"
+                                {**overrides, "simulation.engine": "compiled"}))
+    assert fast.summary["engine"] == "compiled" and fast.summary["status"] == "ok"
     for name in interpreted.signals:
         assert np.max(np.abs(fast[name] - interpreted[name])) <= 1e-10, name
 
 
 def test_second_run_reuses_the_cached_library(cache, monkeypatch):
     diagram = lambda: cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 0.1,
-                                                            "simulation.compiled": True})
+                                                            "simulation.engine": "compiled"})
     cosim.run(diagram())
     libraries = list(cache.rglob("diagram.so"))
     assert len(libraries) == 1
@@ -44,14 +44,14 @@ def test_second_run_reuses_the_cached_library(cache, monkeypatch):
     monkeypatch.undo()
     monkeypatch.setenv("COSIM_CACHE", str(cache))
     cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 0.1,
-                                                     "simulation.compiled": True,
+                                                     "simulation.engine": "compiled",
                                                      "vsc.phi": 10}))
     assert len(list(cache.rglob("diagram.so"))) == 2
 
 
 def test_compiled_run_reports_divergence(cache, write_yaml):
     path = write_yaml("""
-        simulation: {t_end: 5.0, step: 0.01, divergence_bound: 10.0, compiled: true}
+        simulation: {t_end: 5.0, step: 0.01, divergence_bound: 10.0, engine: compiled}
         blocks:
           unstable: {type: state_space, A: [[1.0]], B: [[0.0]], C: [[1.0]], x0: [1.0]}
           zero: {type: constant, value: [0.0]}
@@ -68,7 +68,7 @@ def test_cli_compiled_flag(cache, cli, tmp_path):
     code, out, err = cli("run", DIAGRAMS / "figure2.yaml", "--compiled", "--out", tmp_path,
                          "--set", "simulation.t_end=0.5")
     assert code == 0, err
-    assert "(cosim)" in out
+    assert "(cosim, compiled engine)" in out
 
 
 class RootOfOneMinusT(Block):
@@ -92,7 +92,7 @@ def test_a_block_failing_in_c_is_named_by_redoing_the_step_in_python(cache):
     def run(**settings):
         d = Diagram(settings=SimulationSettings(t_end=2.0, step=0.1, **settings))
         return cosim.run(d.add(RootOfOneMinusT("root")))
-    python, c = run(), run(compiled=True)
+    python, c = run(), run(engine="compiled")
     assert python.summary["status"] == c.summary["status"] == "failed"
     assert c.summary["block"] == python.summary["block"] == "root"
     assert c.summary["failed_at"] == pytest.approx(python.summary["failed_at"])

@@ -16,7 +16,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 import cosim
-from cosim.cli import main
+from cosim.cli.main import main
 from fmu_helpers import build_fmu, compiler
 
 pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.cli import main
+from cosim.cli.main import main
 from fmu_helpers import build_fmu, compiler
 
 pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")
@@ -245,4 +245,4 @@ def test_a_diagram_with_an_fmu_says_why_it_cannot_run_compiled(fmus, capsys):
     code = main(["run", str(path), "--compiled", "--out", str(fmus / "out")])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
-    assert "cannot run compiled" in err and "'f'" in err and "without --compiled" in err
+    assert "engine: compiled" in err and "'f'" in err and "engine: interpreted" in err

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.cli import main
+from cosim.cli.main import main
 from fmu_helpers import build_fmu, compiler, model_xml, zip_fmu
 
 pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")

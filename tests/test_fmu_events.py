@@ -5,9 +5,9 @@ import math
 
 import pytest
 
-from cosim.errors import SimulationError
-from cosim.fmu_events import EventIntegrator, rk4_step
-from cosim.master import rk4_stepper
+from cosim.core.errors import SimulationError
+from cosim.fmi.importer.events import EventIntegrator, rk4_step
+from cosim.solvers.steppers import method_stepper as rk4_stepper
 
 G, E = 9.81, 0.8
 

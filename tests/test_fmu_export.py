@@ -26,12 +26,12 @@ from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 import cosim
-from cosim.block import Block
-from cosim.diagram import Diagram
-from cosim.errors import ExportError
-from cosim.fmu_export import export_fmu
-from cosim.loader import load_diagram
-from cosim.mathops import FLOAT_MATH
+from cosim.core.block import Block
+from cosim.core.diagram import Diagram
+from cosim.core.errors import ExportError
+from cosim.fmi.exporter.package import export_fmu
+from cosim.loading.loader import load_diagram
+from cosim.core.mathops import FLOAT_MATH
 
 ROOT = Path(__file__).resolve().parent.parent
 FIGURE2 = ROOT / "diagrams" / "figure2.yaml"
@@ -510,6 +510,9 @@ class SelfStepping(Block):
 
     def outputs(self, m, t, x, u):
         return [[0.0]]
+
+    def advance(self, t, h, u):
+        pass
 
 
 class Branching(Block):

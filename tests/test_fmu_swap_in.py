@@ -35,8 +35,8 @@ def ensure_fmu(group: str) -> Path:
     recipe = FMUS / "build.py"
     if not recipe.exists():
         pytest.skip(f"{target} is missing and there is no recipe fmus/build.py to build it")
-    from cosim.cli import EXTRA_COMMAND_MODULES, main
-    if not any("export" in m for m in EXTRA_COMMAND_MODULES):
+    from cosim.cli.main import COMMAND_MODULES, main
+    if not any("export" in m for m in COMMAND_MODULES):
         pytest.skip(f"{target} is missing and cosim has no export-fmu subcommand yet")
     spec = importlib.util.spec_from_file_location("fmus_build", recipe)
     module = importlib.util.module_from_spec(spec)
@@ -108,8 +108,8 @@ def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(variant, r
 @pytest.fixture(scope="module")
 def fmi3_fmus(tmp_path_factory) -> Path:
     """FMI 3.0 exports of the actuator and the plant (CS + ME), in a temporary folder."""
-    from cosim.cli import EXTRA_COMMAND_MODULES, main
-    if not any("export" in m for m in EXTRA_COMMAND_MODULES):
+    from cosim.cli.main import COMMAND_MODULES, main
+    if not any("export" in m for m in COMMAND_MODULES):
         pytest.skip("cosim has no export-fmu subcommand yet")
     folder = tmp_path_factory.mktemp("fmi3")
     for name, block in (("actuator", "actuator"), ("arm", "plant")):

@@ -5,8 +5,8 @@ import pytest
 
 import blocks
 import cosim
-from cosim.block import Block
-from cosim.errors import AlgebraicLoopError
+from cosim.core.block import Block
+from cosim.core.errors import AlgebraicLoopError
 
 
 class StateAndDirect(Block):

@@ -8,8 +8,8 @@ import pytest
 
 import blocks
 import cosim
-from cosim.errors import ParameterError
-from cosim.master import zero_order_hold
+from cosim.core.errors import ParameterError
+from cosim.core.methods import zero_order_hold
 
 
 def test_low_pass_is_gain_cutoff_over_s_plus_cutoff():

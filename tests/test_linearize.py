@@ -9,9 +9,10 @@ import pytest
 
 import cosim
 from blocks.arm import TwoLinkArm
-from cosim.errors import DiagramError
-from cosim.linearize import (LinearizationError, OperatingPoint, linearize, linearize_block,
-                             operating_point_at)
+from cosim.core.errors import DiagramError
+from cosim.analysis.lti import linear_system
+from cosim.analysis.linearize import OperatingPoint, linearize, linearize_block, operating_point_at
+from cosim.core.errors import LinearizationError
 
 FIGURE2 = "diagrams/figure2.yaml"
 
@@ -101,7 +102,7 @@ def test_cut_loop_equals_actuator_in_series_with_the_rest():
                      frozen=["estimator"], outputs=["torque.y"])
     tau_only = control.ss(rest.A, np.asarray(rest.B)[:, :2], rest.C, np.asarray(rest.D)[:, :2])
     assert rest.input_labels[:2] == ["plant/tau[0]", "plant/tau[1]"]
-    series = control.series(diagram.blocks["actuator"].system, tau_only)
+    series = control.series(linear_system(diagram.blocks["actuator"]), tau_only)
     for w in (0.5, 5.0, 50.0, 500.0):
         np.testing.assert_allclose(opened(1j * w), series(1j * w), rtol=1e-6, atol=1e-9)
 

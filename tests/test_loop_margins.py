@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.cli import main
-from cosim.loop_check import simulate_point
-from cosim.loop_margins import MarginStudy, closed_loop_matrix, margins
-from cosim.loop_model import LoopModel, trajectory_times
+from cosim.cli.main import main
+from cosim.paper.loop_check import simulate_point
+from cosim.paper.loop_margins import MarginStudy, closed_loop_matrix, margins
+from cosim.paper.loop_model import LoopModel, trajectory_times
 
 FIGURE2 = "diagrams/figure2.yaml"
 IDENTITY = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), np.eye(2))

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.block import Block, Param
-from cosim.diagram import Diagram
-from cosim.settings import SimulationSettings
+from cosim.core.block import Block, Param
+from cosim.core.diagram import Diagram
+from cosim.core.settings import SimulationSettings
 
 
 class Decay(Block):
@@ -82,7 +82,7 @@ def diagram(*blocks, connections=(), **settings) -> Diagram:
 def test_rk4_is_fourth_order(loop):
     errors = []
     for h in (0.1, 0.05):
-        results = cosim.run(diagram(Decay("decay", rate=2.0), t_end=1.0, step=h, loop=loop))
+        results = cosim.run(diagram(Decay("decay", rate=2.0), t_end=1.0, step=h, engine=loop))
         errors.append(abs(results["decay.y[0]"][-1] - math.exp(-2.0)))
     order = math.log2(errors[0] / errors[1])
     assert 3.8 < order < 4.2, order
@@ -99,7 +99,7 @@ def test_inputs_are_held_over_the_step(loop):
     """dx/dt = u with u = t held at t_k: x(t_N) = h^2 N (N - 1) / 2 exactly."""
     h, n = 0.01, 50
     results = cosim.run(diagram(Ramp("ramp"), Integrator("x"), connections=[("ramp.y", "x.u")],
-                                t_end=n * h, step=h, loop=loop))
+                                t_end=n * h, step=h, engine=loop))
     assert results["x.y[0]"][-1] == pytest.approx(h * h * n * (n - 1) / 2, abs=1e-14)
 
 
@@ -125,7 +125,7 @@ def test_gauss_seidel_uses_new_outputs_of_blocks_advanced_before():
 @pytest.mark.parametrize("loop", ["generated", "interpreted"])
 def test_divergence_stops_the_run_and_keeps_results(loop):
     d = diagram(Decay("grow", rate=-1.0), t_end=5.0, step=0.01, divergence_bound=10.0,
-                loop=loop)
+                engine=loop)
     results = cosim.run(d)
     assert results.summary["status"] == "diverged"
     assert results.summary["block"] == "grow"
@@ -140,15 +140,15 @@ def test_nan_state_is_divergence(loop):
     class Poison(Decay):
         def derivatives(self, m, t, x, u):
             return [x[0] * float("nan")]
-    results = cosim.run(diagram(Poison("poison"), t_end=1.0, step=0.1, loop=loop))
-    assert results.summary["loop"] == loop
+    results = cosim.run(diagram(Poison("poison"), t_end=1.0, step=0.1, engine=loop))
+    assert results.summary["engine"] == loop
     assert results.summary["status"] == "diverged"
     assert "NaN" in results.summary["message"]
 
 
 @pytest.mark.parametrize("loop", ["generated", "interpreted"])
 def test_failure_midway_names_block_and_time(loop):
-    results = cosim.run(diagram(Pole("pole", t_pole=0.05), t_end=0.2, step=0.01, loop=loop))
+    results = cosim.run(diagram(Pole("pole", t_pole=0.05), t_end=0.2, step=0.01, engine=loop))
     assert results.summary["status"] == "failed"
     assert results.summary["block"] == "pole"
     assert results.summary["failed_at"] == pytest.approx(0.05)
@@ -178,9 +178,9 @@ def test_generated_loop_gives_the_interpreted_masters_numbers():
     from conftest import DIAGRAMS
     generated = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 1.0}))
     interpreted = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {
-        "simulation.t_end": 1.0, "simulation.loop": "interpreted"}))
-    assert generated.summary["loop"] == "generated"
-    assert interpreted.summary["loop"] == "interpreted"
+        "simulation.t_end": 1.0, "simulation.engine": "interpreted"}))
+    assert generated.summary["engine"] == "generated"
+    assert interpreted.summary["engine"] == "interpreted"
     for name in generated.signals:
         # the same floating-point operations in the same order: identical, not just close
         assert np.array_equal(generated[name], interpreted[name]), name

@@ -9,7 +9,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import cosim  # noqa: E402
-from cosim.plots import plot_paths  # noqa: E402
+from cosim.output.plots import plot_paths  # noqa: E402
 
 DIAGRAM = """
     simulation: {t_end: 6.3, step: 0.01}

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.cli import main
-from cosim.reproduce import (CONFIGURATIONS, PAPER_DIAGRAMS, ReproduceError, ReproduceOptions,
-                             describe, reproduce, s_averages, select, trajectory_start)
-from cosim.results import Results
+from cosim.cli.main import main
+from cosim.paper.reproduce import CONFIGURATIONS, PAPER_DIAGRAMS, ReproduceOptions, describe, reproduce, s_averages, select, trajectory_start
+from cosim.core.errors import ReproduceError
+from cosim.output.results import Results
 
 # The paper's table (paper-notes.md, "What the paper simulated"), written out independently
 PAPER_TABLE = {4: ("switching_sigma", None, False), 5: ("switching_sigma", None, True),

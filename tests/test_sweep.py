@@ -10,10 +10,11 @@ import pytest
 
 import cosim
 from conftest import DIAGRAMS
-from cosim.sweep import SweepProgress, dask_client, run_case, run_sweep
-from cosim.sweep_cases import SweepError, SweepPlan, parse_grid, parse_pair, split_top_level
-from cosim.sweep_plots import heat_grid, metric_values
-from cosim.sweep_table import read_table
+from cosim.sweep.runner import SweepProgress, dask_client, run_case, run_sweep
+from cosim.sweep.cases import SweepPlan, parse_grid, parse_pair, split_top_level
+from cosim.core.errors import SweepError
+from cosim.sweep.plots import heat_grid, metric_values
+from cosim.sweep.table import read_table
 
 FIGURE2 = DIAGRAMS / "figure2.yaml"
 # 0.5 s of Figure 2 per case keeps the suite quick; the 5 s metric window is moved into it
@@ -126,7 +127,7 @@ def test_sweep_with_an_fmu_block_loads_it_in_each_worker(cli, tmp_path, schedule
 def test_sweep_in_compiled_mode(cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
     code, stdout, _ = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1,10", *SHORT,
-                          "--set", "simulation.compiled=true", "--out", out,
+                          "--set", "simulation.engine=compiled", "--out", out,
                           "--scheduler", scheduler)
     _, rows = _rows(out)
     assert code == 0 and stdout.startswith("2 cases: 2 ok"), rows[0]["message"]
@@ -310,7 +311,7 @@ def test_sweep_plot_bad_arguments(cli, tmp_path, scheduler):
 
 
 def test_table_drops_a_torn_last_line_on_resume(tmp_path):
-    from cosim.sweep_table import FIXED_COLUMNS, SweepTable
+    from cosim.sweep.table import FIXED_COLUMNS, SweepTable
     path = tmp_path / "results.csv"
     table = SweepTable(path, FIXED_COLUMNS + ["vsc.phi"])
     table.add({"case": 0, "status": "ok", "message": "", "vsc.phi": 0.1, "rms_error[0]": 0.25})

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from cosim.errors import DiagramError
-from cosim.yamlsource import parse_yaml
+from cosim.core.errors import DiagramError
+from cosim.loading.yamlsource import parse_yaml
 
 
 def test_lines_of_values_and_keys():

@@ -1,0 +1,1 @@
+"""The ``cosim`` command line: one module per subcommand (see ``cosim.cli.main``)."""

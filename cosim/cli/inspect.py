@@ -1,0 +1,107 @@
+"""``cosim inspect FILE.fmu``: what an FMU offers, for writing its ``type: fmu`` block.
+
+Prints the FMI version, interfaces and their capability flags, the default experiment,
+then the inputs, outputs and parameters with type, unit, start value and description, and
+a YAML block to start from.
+"""
+from __future__ import annotations
+
+import argparse
+from typing import Iterable
+
+from cosim.fmi.importer.description import REAL_TYPES, FmuFile, open_fmu
+
+CAPABILITIES = ("canHandleVariableCommunicationStepSize", "fixedInternalStepSize",
+                "canGetAndSetFMUstate", "canSerializeFMUstate", "providesDirectionalDerivative",
+                "needsCompletedIntegratorStep", "canBeInstantiatedOnlyOncePerProcess")
+
+
+def describe(fmu: FmuFile) -> list[str]:
+    """The lines ``cosim inspect`` prints."""
+    d = fmu.description
+    lines = [f"{fmu.path}: FMI {d.fmiVersion}, model '{d.modelName}'"
+             + (f" by {d.generationTool}" if d.generationTool else "")]
+    if d.description:
+        lines.append(f"  {d.description}")
+    for key, interface in (("cs", d.coSimulation), ("me", d.modelExchange)):
+        if interface is None:
+            continue
+        name = "Co-Simulation" if key == "cs" else "Model Exchange"
+        flags = [f"{c}={_value(getattr(interface, c))}" for c in CAPABILITIES
+                 if hasattr(interface, c) and getattr(interface, c) not in (None, False)]
+        binary = "binary for this platform" if _has_binary(fmu, key) else \
+            "NO binary for this platform"
+        lines.append(f"  interface {key} ({name}): model identifier "
+                     f"{interface.modelIdentifier}; {binary}"
+                     + (f"; {', '.join(flags)}" if flags else ""))
+    indicators = d.numberOfEventIndicators if fmu.version == 2 else len(d.eventIndicators)
+    lines.append(f"  continuous states: {len(d.derivatives)}, event indicators: {indicators}")
+    e = d.defaultExperiment
+    if e is not None:
+        parts = [f"{k}={getattr(e, k)}" for k in ("startTime", "stopTime", "stepSize",
+                                                    "tolerance") if getattr(e, k) is not None]
+        lines.append(f"  default experiment: {', '.join(parts) or 'none'}")
+    groups = (("inputs", ("input",)), ("outputs", ("output",)),
+              ("parameters", ("parameter", "structuralParameter")),
+              ("calculated parameters", ("calculatedParameter",)))
+    for title, causalities in groups:
+        variables = [v for v in d.modelVariables if v.causality in causalities]
+        lines.append(f"  {title} ({len(variables)}):")
+        lines += [f"    {line}" for line in _variables(variables)]
+    lines += _yaml_hint(fmu)
+    return lines
+
+
+def _has_binary(fmu: FmuFile, interface: str) -> bool:
+    try:
+        fmu.check_binary(interface)
+    except Exception:
+        return False
+    return True
+
+
+def _value(value) -> str:
+    return "true" if value is True else str(value)
+
+
+def _variables(variables: Iterable) -> list[str]:
+    rows = []
+    for v in variables:
+        unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+        row = f"{v.name}  {v.type}" + (f" [{unit}]" if unit else "")
+        if v.start is not None:
+            row += f" = {v.start}"
+        row += f"  ({v.variability})"
+        if v.description:
+            row += f"  {v.description}"
+        rows.append(row)
+    return rows or ["(none)"]
+
+
+def _yaml_hint(fmu: FmuFile) -> list[str]:
+    inputs = [v.name for v in fmu.description.modelVariables
+              if v.causality == "input" and v.type in REAL_TYPES]
+    outputs = [v.name for v in fmu.description.modelVariables
+               if v.causality == "output" and v.type in REAL_TYPES]
+    listed = lambda names: "[" + ", ".join(f'"{n}"' for n in names) + "]"
+    lines = ["  a block for it (group the variables into ports as you need):",
+             "    my_fmu:", "      type: fmu", f"      path: {fmu.path}",
+             f"      interface: {fmu.interfaces()[0] if fmu.interfaces() else 'cs'}"]
+    if inputs:
+        lines.append(f"      inputs:  {{u: {listed(inputs)}}}")
+    if outputs:
+        lines.append(f"      outputs: {{y: {listed(outputs)}}}")
+    return lines
+
+
+def command_inspect(args: argparse.Namespace) -> int:
+    """cosim inspect FILE.fmu"""
+    print("\n".join(describe(open_fmu(args.fmu))))
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add the inspect subcommand."""
+    parser = subparsers.add_parser("inspect", help="list an FMU's variables and capabilities")
+    parser.add_argument("fmu", help="the .fmu file")
+    parser.set_defaults(handler=command_inspect)

@@ -1,0 +1,45 @@
+"""The ``cosim`` command: the parser of every subcommand, and errors turned into messages.
+
+Each subcommand is a module of this package with a ``register(subparsers)``; this module
+only assembles them and is the one place where exceptions become one line on stderr and
+an exit status (see ``cosim.cli.common``). Nothing else imports the cli package.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from cosim.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser
+from cosim.core.errors import CosimError
+
+#: the modules that each add one subcommand, in the order ``cosim --help`` lists them
+COMMAND_MODULES: tuple[str, ...] = (
+    "cosim.cli.run", "cosim.cli.validate", "cosim.cli.blocks", "cosim.cli.export",
+    "cosim.cli.inspect", "cosim.cli.sweep", "cosim.cli.reproduce", "cosim.cli.analyze")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    parser = Parser(prog="cosim", description="Block-diagram co-simulation with FMU export.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for module in COMMAND_MODULES:
+        importlib.import_module(module).register(commands)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the cosim command; return its exit status (errors become one line on stderr)."""
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        return args.handler(args)
+    except CosimError as error:
+        print(f"cosim: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:          # output piped into head, less, ...
+        sys.stderr.close()
+        return EXIT_OK
+    except KeyboardInterrupt:
+        print("cosim: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

@@ -1,0 +1,271 @@
+"""The block contract: ports, parameters, state, outputs and derivatives.
+
+A block is built from a name and parameter values; ``configure`` (written by each block
+type) turns validated parameters into ports, feedthrough and state size. The equations
+are two methods written against a math namespace ``m`` (see ``cosim.core.mathops``):
+
+    outputs(m, t, x, u)      -> one list per output port
+    derivatives(m, t, x, u)  -> list of len(state), for blocks with continuous state
+
+``t`` is time in s, ``x`` the state as a list of floats, ``u`` one list per input port, in
+the order the ports are declared. Equations read parameters from ``self.p`` (attribute
+access), so the tracer can replace them by symbols. How a block is advanced in time is
+the master's business: RK4 with substeps, or the exact zero-order-hold discretisation of
+``linear_model`` when a block has one. Blocks that advance themselves (FMUs) set
+``self_stepping`` and implement ``advance``; ``start`` and ``stop`` bracket every run.
+docs/blocks.md shows how to write, test and export a block.
+
+A mistake of a block's author (a parameter declared twice, a port named twice, a
+feedthrough naming an input that does not exist) is a ``BlockDefinitionError``, raised
+when the class is defined or when a block of it is built.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any, ClassVar, Sequence
+
+from cosim.core.errors import BlockDefinitionError, ParameterError
+
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Port:
+    """A named vector port of fixed size."""
+
+    name: str
+    size: int
+    unit: str = ""
+
+
+@dataclass(frozen=True)
+class Param:
+    """A parameter declaration: kind, default and the range a value must lie in.
+
+    kinds: ``float``, ``int``, ``bool``, ``str`` (one of ``choices``), ``vector`` (a list
+    of floats, or one float to be broadcast), ``matrix`` (a list of rows of floats),
+    ``any`` (validated by the block itself).
+    ``structural`` parameters shape the block (sizes, modes) and are fixed at export.
+    """
+
+    name: str
+    kind: str = "float"
+    default: Any = REQUIRED
+    minimum: float | None = None
+    exclusive_minimum: bool = False
+    maximum: float | None = None
+    choices: tuple = ()
+    unit: str = ""
+    doc: str = ""
+    structural: bool = False
+
+    def describe_range(self) -> str:
+        if self.minimum is None:
+            return ""
+        return ("> " if self.exclusive_minimum else ">= ") + f"{self.minimum:g}"
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+class Block:
+    """Base of every block type.
+
+    Subclasses set ``type_name``, ``doc``, ``params`` and implement ``configure``,
+    ``outputs`` and, if they have state, ``derivatives``.
+    """
+
+    type_name: ClassVar[str] = ""
+    doc: ClassVar[str] = ""
+    params: ClassVar[tuple[Param, ...]] = ()
+    #: True for blocks that advance themselves over a step (``advance``), like FMUs; the
+    #: master then does not integrate their state, and the generated engines cannot run them
+    self_stepping: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Check the class-level declarations when a block class is defined."""
+        super().__init_subclass__(**kwargs)
+        if not isinstance(cls.type_name, str) or not isinstance(cls.doc, str):
+            raise BlockDefinitionError(f"block class {cls.__name__}: type_name and doc must "
+                                       f"be strings")
+        if not isinstance(cls.params, tuple) or not all(isinstance(p, Param)
+                                                        for p in cls.params):
+            raise BlockDefinitionError(f"block class {cls.__name__}: params must be a tuple "
+                                       f"of Param")
+        names = [p.name for p in cls.params]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise BlockDefinitionError(f"block class {cls.__name__}: parameter(s) "
+                                       f"{', '.join(twice)} declared twice")
+
+    def __init__(self, name: str, **values: Any):
+        self.name = name
+        self.p = SimpleNamespace(**self._validated(values))
+        self.input_ports: list[Port] = []
+        self.output_ports: list[Port] = []
+        self.feedthrough: dict[str, tuple[str, ...]] = {}
+        self.initial_state: list[float] = []
+        self.configure()
+        self._check_configured()
+
+    # -- what subclasses write -------------------------------------------------------
+    def configure(self) -> None:
+        """Declare ports, feedthrough and initial state from ``self.p``."""
+        raise NotImplementedError
+
+    def outputs(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]]) -> list:
+        raise NotImplementedError
+
+    def derivatives(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]]) -> list:
+        return []
+
+    def linear_model(self):
+        """(A, B, C, D) as nested lists if the block is linear time-invariant, else None.
+
+        Inputs and outputs of the model are the concatenation of all ports, in order. A
+        block that has one is advanced exactly (zero-order hold) instead of by RK4.
+        """
+        return None
+
+    # -- run hooks (defaults do nothing; the master calls them on every block) ---------
+    def start(self, t_start: float, step: float) -> None:
+        """Called once before the first evaluation of a run (t_start and step in s)."""
+
+    def advance(self, t: float, h: float, u: Sequence[Sequence[float]]) -> None:
+        """Self-stepping blocks only: advance from t to t + h (s) with the inputs u held."""
+        raise NotImplementedError(f"block '{self.name}' ({self.type_name}) is not self-stepping")
+
+    def stop(self) -> None:
+        """Called once after the last step of a run, also after a failure."""
+
+    # -- helpers for subclasses ------------------------------------------------------
+    def add_input(self, name: str, size: int, unit: str = "") -> None:
+        self.input_ports.append(Port(name, size, unit))
+
+    def add_output(self, name: str, size: int, unit: str = "",
+                   depends_on: Sequence[str] = ()) -> None:
+        """Declare an output port; ``depends_on`` names the inputs it feeds through."""
+        self.output_ports.append(Port(name, size, unit))
+        self.feedthrough[name] = tuple(depends_on)
+
+    def vector(self, name: str, size: int) -> list[float]:
+        """Parameter ``name`` as a list of ``size`` floats (a single value is broadcast)."""
+        value = getattr(self.p, name)
+        if len(value) == 1 and size != 1:
+            value = value * size
+        if len(value) != size:
+            raise ParameterError(self.name, name,
+                                 f"must have {size} elements, got {len(value)}")
+        setattr(self.p, name, value)
+        return value
+
+    def fail(self, name: str, problem: str) -> ParameterError:
+        """A ParameterError naming this block and parameter ``name``, to raise."""
+        return ParameterError(self.name, name, problem)
+
+    # -- introspection used by the diagram and master --------------------------------
+    @property
+    def state_size(self) -> int:
+        return len(self.initial_state)
+
+    def input_index(self, port: str) -> int | None:
+        return next((i for i, p in enumerate(self.input_ports) if p.name == port), None)
+
+    def output_index(self, port: str) -> int | None:
+        return next((i for i, p in enumerate(self.output_ports) if p.name == port), None)
+
+    def parameter_values(self) -> dict[str, Any]:
+        return dict(vars(self.p))
+
+    # -- validation ------------------------------------------------------------------
+    @classmethod
+    def param_spec(cls, name: str) -> Param | None:
+        return next((p for p in cls.params if p.name == name), None)
+
+    def _validated(self, values: dict[str, Any]) -> dict[str, Any]:
+        known = {p.name for p in self.params}
+        for key in values:
+            if key not in known:
+                expected = ", ".join(sorted(known)) or "none"
+                raise ParameterError(self.name, key, f"is unknown (expected one of: {expected})")
+        result = {}
+        for spec in self.params:
+            if spec.name in values:
+                result[spec.name] = self._check(spec, values[spec.name])
+            elif spec.default is REQUIRED:
+                raise ParameterError(self.name, spec.name, "is missing")
+            else:
+                result[spec.name] = self._check(spec, spec.default) if spec.default is not None \
+                    else None
+        return result
+
+    def _check(self, spec: Param, value: Any) -> Any:
+        def bad(problem: str) -> ParameterError:
+            return ParameterError(self.name, spec.name, problem)
+
+        def check_number(v: Any) -> float:
+            if not _is_number(v):
+                raise bad(f"must be a number, got {v!r}")
+            v = float(v)
+            if v != v:
+                raise bad("must be a number, got NaN")
+            if spec.minimum is not None:
+                if v < spec.minimum or (spec.exclusive_minimum and v == spec.minimum):
+                    raise bad(f"must be {spec.describe_range()}, got {v:g}")
+            if spec.maximum is not None and v > spec.maximum:
+                raise bad(f"must be <= {spec.maximum:g}, got {v:g}")
+            return v
+
+        kind = spec.kind
+        if kind == "float":
+            return check_number(value)
+        if kind == "int":
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise bad(f"must be a whole number, got {value!r}")
+            return int(check_number(value))
+        if kind == "bool":
+            if not isinstance(value, bool):
+                raise bad(f"must be true or false, got {value!r}")
+            return value
+        if kind == "str":
+            if not isinstance(value, str) or (spec.choices and value not in spec.choices):
+                raise bad(f"must be one of {', '.join(map(str, spec.choices))}, got {value!r}")
+            return value
+        if kind == "vector":
+            items = value if isinstance(value, (list, tuple)) else [value]
+            if not items:
+                raise bad("must not be empty")
+            return [check_number(v) for v in items]
+        if kind == "matrix":
+            if not isinstance(value, (list, tuple)) or not all(
+                    isinstance(row, (list, tuple)) for row in value):
+                raise bad(f"must be a list of rows, got {value!r}")
+            if len({len(row) for row in value}) > 1:
+                raise bad("rows must all have the same length")
+            return [[check_number(v) for v in row] for row in value]
+        return value
+
+    def _check_configured(self) -> None:
+        """What ``configure`` declared must be consistent: a BlockDefinitionError if not."""
+        where = f"block '{self.name}' ({self.type_name or type(self).__name__})"
+        if self.self_stepping and type(self).advance is Block.advance:
+            raise BlockDefinitionError(f"{where}: a self_stepping block must implement "
+                                       f"advance(t, h, u)")
+        names = [p.name for p in self.input_ports] + [p.name for p in self.output_ports]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise BlockDefinitionError(f"{where}: port name(s) {', '.join(twice)} used twice")
+        for port in self.input_ports + self.output_ports:
+            if not isinstance(port.size, int) or port.size < 1:
+                raise BlockDefinitionError(f"{where}: port '{port.name}' has size "
+                                           f"{port.size!r} (expected a whole number >= 1)")
+        for out, deps in self.feedthrough.items():
+            unknown = [d for d in deps if self.input_index(d) is None]
+            if unknown:
+                raise BlockDefinitionError(f"{where}: output '{out}' depends_on unknown "
+                                           f"input(s) {', '.join(unknown)}")
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} '{self.name}'>"

@@ -1,0 +1,199 @@
+"""A diagram: blocks, the connections between their ports, and how to run it.
+
+``Diagram.check()`` validates the wiring (names, sizes, every input fed exactly once, no
+algebraic loop) and returns the ``Wiring`` every solver runs from: the evaluation order
+and, for each input port, where its value comes from. Errors name the connection's line
+when the diagram came from a file.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable
+
+from cosim.core.block import Block
+from cosim.core.errors import CosimError, DiagramError
+from cosim.core.graph import check_no_algebraic_loop, dependency_graph, evaluation_order
+from cosim.core.settings import SimulationSettings
+from cosim.core.signals import SignalRef, parse_signal
+
+
+@dataclass(frozen=True)
+class Connection:
+    """An output (or a slice of it) feeding one whole input port."""
+
+    source: SignalRef
+    target: SignalRef
+    line: int | None = None
+
+    def __str__(self) -> str:
+        return f"{self.source} -> {self.target}"
+
+
+@dataclass(frozen=True)
+class InputSource:
+    """Where one input port's value comes from: block index, port index, element slice."""
+
+    block: int
+    port: int
+    elements: slice
+
+
+@dataclass
+class Wiring:
+    """The checked structure of a diagram, computed once and shared by the solvers."""
+
+    names: list[str]                       # block names, in diagram order
+    blocks: list[Block]
+    sources: list[list[InputSource]]       # per block, per input port
+    schedule: list[int]                    # block indices in evaluation order
+    stateful: list[int]                    # indices of blocks with continuous state
+
+
+@dataclass
+class Diagram:
+    """Blocks and connections, with run settings and what to record, measure and plot."""
+
+    blocks: dict[str, Block] = field(default_factory=dict)
+    connections: list[Connection] = field(default_factory=list)
+    settings: SimulationSettings = field(default_factory=SimulationSettings)
+    record: list[str] | None = None        # signals to record; None records every output
+    metrics: dict[str, dict[str, Any]] = field(default_factory=dict)
+    plots: dict[str, dict[str, Any]] = field(default_factory=dict)
+    file: str | None = None                # the YAML file it came from, for messages
+    title: str = ""
+
+    # -- building in code -------------------------------------------------------------
+    def add(self, *blocks: Block) -> "Diagram":
+        for block in blocks:
+            if block.name in self.blocks:
+                raise DiagramError(f"block '{block.name}' is defined twice")
+            self.blocks[block.name] = block
+        return self
+
+    def connect(self, source: str, target: str, line: int | None = None) -> "Diagram":
+        """Connect ``source`` (``block.port`` or a slice of it) to the input ``target``."""
+        try:
+            connection = Connection(parse_signal(source), parse_signal(target), line)
+        except CosimError as error:
+            raise error.located(self.file, line)
+        if connection.target.is_slice:
+            raise DiagramError(f"connection target '{target}' must be a whole input port "
+                               f"(use a mux block to assemble a vector)", file=self.file, line=line)
+        self.connections.append(connection)
+        return self
+
+    # -- checking -----------------------------------------------------------------------
+    def check(self) -> Wiring:
+        """Validate the wiring and compute the evaluation order."""
+        if not self.blocks:
+            raise DiagramError("the diagram has no blocks", file=self.file)
+        names = list(self.blocks)
+        index = {name: i for i, name in enumerate(names)}
+        sources: list[list[InputSource | None]] = [
+            [None] * len(self.blocks[n].input_ports) for n in names]
+        for connection in self.connections:
+            src_block, src_port, elements = self._check_source(connection)
+            tgt_block, tgt_port = self._check_target(connection)
+            size = len(range(*elements.indices(src_port.size)))
+            if size != tgt_port.size:
+                raise self._error(connection, f"size mismatch: {connection.source} has {size} "
+                                              f"element(s), {connection.target} expects "
+                                              f"{tgt_port.size}")
+            slot = tgt_block.input_index(tgt_port.name)
+            row = sources[index[tgt_block.name]]
+            if row[slot] is not None:
+                raise self._error(connection, f"input {connection.target} is connected twice")
+            row[slot] = InputSource(index[src_block.name],
+                                    src_block.output_index(src_port.name), elements)
+        for name in names:
+            block = self.blocks[name]
+            for slot, port in enumerate(block.input_ports):
+                if sources[index[name]][slot] is None:
+                    raise DiagramError(f"input {name}.{port.name} is not connected "
+                                       f"(expected {port.size} element(s))", file=self.file)
+        graph = dependency_graph(self.blocks, self.connections)
+        try:
+            check_no_algebraic_loop(graph)
+        except CosimError as error:
+            raise error.located(self.file, None)
+        order = evaluation_order(self.blocks, graph)
+        blocks = [self.blocks[n] for n in names]
+        return Wiring(names=names, blocks=blocks, sources=sources,  # type: ignore[arg-type]
+                      schedule=[index[n] for n in order],
+                      stateful=[i for i, b in enumerate(blocks) if b.state_size])
+
+    def signal_names(self) -> list[str]:
+        """The recorded signals: ``record`` if given, else every output port."""
+        if self.record is not None:
+            # what the metrics and plots read is recorded too
+            needed = [spec["signal"] for spec in self.metrics.values()]
+            for spec in self.plots.values():
+                for key in ("signals", "x", "y"):
+                    value = spec.get(key, [])
+                    needed += [value] if isinstance(value, str) else list(value)
+            names = list(self.record)
+            for signal in needed:
+                whole = str(parse_signal(signal)).split("[")[0]
+                if whole not in names and signal not in names:
+                    names.append(whole)
+            return names
+        return [f"{name}.{port.name}" for name, block in self.blocks.items()
+                for port in block.output_ports]
+
+    def _error(self, connection: Connection, message: str) -> DiagramError:
+        return DiagramError(message, file=self.file, line=connection.line)
+
+    def _check_source(self, connection: Connection):
+        ref = connection.source
+        block = self._block(ref, connection)
+        index = block.output_index(ref.port)
+        if index is None:
+            raise self._error(connection, _unknown_port(block, ref.port, "output",
+                                                        block.output_ports))
+        port = block.output_ports[index]
+        if ref.is_slice:
+            if ref.stop > port.size:
+                raise self._error(connection, f"{ref} is out of range: {ref.block}.{ref.port} "
+                                              f"has {port.size} element(s)")
+            return block, port, slice(ref.start, ref.stop)
+        return block, port, slice(None)
+
+    def _check_target(self, connection: Connection):
+        ref = connection.target
+        block = self._block(ref, connection)
+        index = block.input_index(ref.port)
+        if index is None:
+            kind = "input"
+            if block.output_index(ref.port) is not None:
+                kind = "input (it is an output)"
+            raise self._error(connection, _unknown_port(block, ref.port, kind, block.input_ports))
+        return block, block.input_ports[index]
+
+    def _block(self, ref: SignalRef, connection: Connection) -> Block:
+        if ref.block not in self.blocks:
+            raise self._error(connection, f"unknown block '{ref.block}' in connection "
+                                          f"{connection} (blocks: {', '.join(self.blocks)})")
+        return self.blocks[ref.block]
+
+
+def _unknown_port(block: Block, port: str, kind: str, ports: Iterable) -> str:
+    names = ", ".join(p.name for p in ports) or "none"
+    return (f"block '{block.name}' ({block.type_name}) has no {kind} port '{port}' "
+            f"(its {kind.split()[0]}s: {names})")
+
+
+def resolve_output(diagram: Diagram, text: str) -> tuple[str, str, slice]:
+    """Check that ``text`` names an output (or a slice of one): (block, port, elements)."""
+    ref = parse_signal(text)
+    if ref.block not in diagram.blocks:
+        raise DiagramError(f"unknown block '{ref.block}' in signal '{text}'")
+    block = diagram.blocks[ref.block]
+    index = block.output_index(ref.port)
+    if index is None:
+        raise DiagramError(f"signal '{text}': "
+                           + _unknown_port(block, ref.port, "output", block.output_ports))
+    size = block.output_ports[index].size
+    if ref.is_slice and ref.stop > size:
+        raise DiagramError(f"signal '{text}' is out of range: {ref.block}.{ref.port} has "
+                           f"{size} element(s)")
+    return ref.block, ref.port, slice(ref.start, ref.stop) if ref.is_slice else slice(None)

@@ -1,0 +1,117 @@
+"""Error types of cosim.
+
+Every error is raised where it is detected, with what is known there (block, port,
+parameter, time); the YAML loader adds the file and line, and the command line turns the
+error into one line on stderr. Nothing here prints.
+"""
+from __future__ import annotations
+
+
+class CosimError(Exception):
+    """Base of all errors cosim reports to a user.
+
+    ``file`` and ``line`` say where in a diagram file the error is known to come from; they
+    are filled in by the loader when it can, and shown in front of the message.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, line: int | None = None):
+        super().__init__(message)
+        self.message = message
+        self.file = file
+        self.line = line
+
+    def located(self, file: str | None, line: int | None) -> "CosimError":
+        """Attach a file and line (keeping any already set) and return self."""
+        if self.file is None:
+            self.file = file
+        if self.line is None:
+            self.line = line
+        return self
+
+    def __str__(self) -> str:
+        where = ""
+        if self.file:
+            where = f"{self.file}:{self.line}: " if self.line else f"{self.file}: "
+        return where + self.message
+
+
+class DiagramError(CosimError):
+    """The diagram is malformed: YAML syntax, unknown names, wiring, sizes."""
+
+
+class ParameterError(DiagramError):
+    """A block parameter is unknown, missing, of the wrong type or out of range."""
+
+    def __init__(self, block: str, parameter: str, problem: str, **location):
+        super().__init__(f"block '{block}': parameter '{parameter}' {problem}", **location)
+        self.block = block
+        self.parameter = parameter
+
+
+class AlgebraicLoopError(DiagramError):
+    """The fed-through edges of the diagram form a cycle."""
+
+
+class SimulationError(CosimError):
+    """A run failed midway; ``time`` and ``block`` say where."""
+
+    def __init__(self, message: str, *, block: str | None = None, time: float | None = None):
+        prefix = []
+        if block is not None:
+            prefix.append(f"block '{block}'")
+        if time is not None:
+            prefix.append(f"t = {time:.6g} s")
+        super().__init__(", ".join(prefix) + (": " if prefix else "") + message)
+        self.block = block
+        self.time = time
+
+
+class DivergenceError(SimulationError):
+    """A state became NaN, infinite or larger than the divergence bound."""
+
+
+class FmuError(CosimError):
+    """An FMU file is missing, malformed, or not usable as asked."""
+
+
+class ExportError(CosimError):
+    """A block or group cannot be exported, or the C compiler failed."""
+
+
+class SettingError(DiagramError):
+    """A run setting (the ``simulation:`` section) is unknown, out of range, or contradicts
+    another."""
+
+    def __init__(self, key: str, problem: str):
+        super().__init__(f"simulation: '{key}' {problem}")
+        self.key = key
+
+
+class BlockDefinitionError(CosimError):
+    """A block class breaks the block contract (a mistake of the block's author, found
+    when the class is defined or a block of it is built)."""
+
+
+class TracingError(CosimError):
+    """A block's equations cannot be traced (value-dependent Python control flow)."""
+
+
+class UsageError(CosimError):
+    """The command line itself is wrong, or asks for something contradictory."""
+
+
+class NotLinearError(CosimError):
+    """A block without a linear model was asked for a linear analysis without an
+    operating point."""
+
+
+class LinearizationError(CosimError):
+    """An operating point or a linearisation request cannot be met."""
+
+
+class ReproduceError(CosimError):
+    """A reproduction was asked for something it cannot do (unknown figure, bad folder)."""
+
+
+class SweepError(CosimError):
+    """The sweep's own arguments or its output folder are wrong."""

@@ -1,0 +1,111 @@
+"""Run settings: the ``simulation:`` section of a diagram."""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+from cosim.core.errors import DiagramError, SettingError
+
+SOLVERS = ("cosim", "monolithic")
+COUPLINGS = ("jacobi", "gauss-seidel")
+#: how the co-simulation master's loop runs (the numbers are the same in each)
+ENGINES = ("generated", "interpreted", "compiled")
+#: settings that were renamed: old key -> what to write instead
+REPLACED = {
+    "loop": "simulation.engine: generated | interpreted",
+    "compiled": "simulation.engine: compiled",
+}
+MONOLITHIC_METHODS = ("LSODA", "adams", "BDF", "Radau", "RK45", "DOP853")
+
+
+@dataclass
+class SimulationSettings:
+    """How a diagram is run. Times in s."""
+
+    t_start: float = 0.0
+    t_end: float = 20.0
+    step: float = 1e-3           # communication step h
+    solver: str = "cosim"        # cosim (the fixed-step master) or monolithic (scipy)
+    substeps: int = 1            # RK4 substeps per communication step for native blocks
+    coupling: str = "jacobi"     # jacobi (inputs held) or gauss-seidel
+    method: str = "LSODA"        # monolithic solver's method
+    rtol: float = 1e-8           # monolithic relative tolerance
+    atol: float = 1e-10          # monolithic absolute tolerance
+    max_step: float = 0.0        # monolithic largest step (0: no limit)
+    divergence_bound: float = 1e6  # a state beyond this is divergence
+    engine: str | None = None    # generated | interpreted | compiled; None: generated where
+                                 # every block traces, else interpreted (solver cosim only)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any] | None) -> "SimulationSettings":
+        """Build and check settings; an error names the setting (the loader adds the line)."""
+        values = values or {}
+        if not isinstance(values, dict):
+            raise DiagramError("'simulation' must be a mapping of settings")
+        known = {f.name: f for f in fields(cls)}
+        settings = cls()
+        for key, value in values.items():
+            if key in REPLACED:
+                raise SettingError(key, f"was replaced: write {REPLACED[key]}")
+            if key not in known:
+                raise SettingError(key, f"is unknown (expected one of: {', '.join(known)})")
+            kind = str if key == "engine" else type(getattr(settings, key))
+            setattr(settings, key, _coerce(key, value, kind))
+        settings.check()
+        return settings
+
+    def check(self) -> None:
+        positive = ("step", "rtol", "atol", "divergence_bound")
+        for key in positive:
+            if not getattr(self, key) > 0:
+                raise SettingError(key, f"must be > 0, got {getattr(self, key):g}")
+        if self.max_step < 0:
+            raise SettingError("max_step", f"must be >= 0, got {self.max_step:g}")
+        if not self.t_end > self.t_start:
+            raise SettingError("t_end", f"must be greater than t_start ({self.t_start:g}), "
+                                        f"got {self.t_end:g}")
+        if self.substeps < 1:
+            raise SettingError("substeps", f"must be >= 1, got {self.substeps}")
+        for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS),
+                             ("method", MONOLITHIC_METHODS)):
+            if getattr(self, key) not in allowed:
+                raise SettingError(key, f"must be one of {', '.join(allowed)}, "
+                                        f"got {getattr(self, key)!r}")
+        self._check_engine()
+
+    def _check_engine(self) -> None:
+        """The engine exists and fits the solver and the coupling (contradictions name both)."""
+        if self.engine is None:
+            return
+        if self.engine not in ENGINES:
+            raise SettingError("engine", f"must be one of {', '.join(ENGINES)}, "
+                                         f"got {self.engine!r}")
+        if self.solver == "monolithic":
+            raise SettingError("engine", f"'{self.engine}' is an engine of solver: cosim, but "
+                                         f"'solver' is monolithic (drop one of the two)")
+        if self.coupling == "gauss-seidel" and self.engine != "interpreted":
+            raise SettingError("engine", f"'{self.engine}' runs Jacobi coupling only, but "
+                                         f"'coupling' is gauss-seidel (use engine: interpreted)")
+
+    @property
+    def steps(self) -> int:
+        """Number of communication steps from t_start to t_end."""
+        return int(round((self.t_end - self.t_start) / self.step))
+
+
+
+
+def _coerce(key: str, value: Any, kind: type) -> Any:
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise SettingError(key, f"must be true or false, got {value!r}")
+        return value
+    if kind in (int, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SettingError(key, f"must be a number, got {value!r}")
+        if kind is int and value != int(value):
+            raise SettingError(key, f"must be a whole number, got {value!r}")
+        return kind(value)
+    if not isinstance(value, str):
+        raise SettingError(key, f"must be a string, got {value!r}")
+    return value

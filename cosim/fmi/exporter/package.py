@@ -1,0 +1,175 @@
+"""Export a block, or a group of blocks, of a diagram as a native C FMU (FMI 2.0 / 3.0).
+
+``export_fmu(diagram, ["actuator"], "fmus/actuator.fmu", fmi_version="2",
+interface="both")`` traces the blocks, generates C (``cosim.codegen.c_emitter``), compiles it with
+the system C compiler against the FMI headers fmpy ships, and packages
+
+    modelDescription.xml
+    binaries/linux64/<id>.so        (FMI 3: binaries/x86_64-linux/<id>.so)
+    sources/                        the generated C, the runtime (+ buildDescription.xml)
+    documentation/index.html
+
+The shared library links only libc and libm; no Python is inside.
+"""
+from __future__ import annotations
+
+import hashlib
+import re
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass
+from html import escape
+from pathlib import Path
+from typing import Sequence
+
+from cosim.codegen.c_emitter import model_header, model_source
+from cosim.codegen.toolchain import compile_shared_library, runtime_sources
+from cosim.core.diagram import Diagram
+from cosim.core.errors import ExportError
+from cosim.codegen.group_model import GroupModel, group_model
+from cosim.fmi.exporter.model_description import (ExportOptions, build_description_fmi3,
+                                                  model_description_fmi2, model_description_fmi3)
+
+TEMPLATES = Path(__file__).parent / "templates"
+API_FILES = {"2": "fmi2_api.c", "3": "fmi3_api.c"}
+PLATFORM_DIRS = {"2": "linux64", "3": "x86_64-linux"}
+MAX_LINEAR_ORDER = 64
+
+
+@dataclass
+class ExportedFmu:
+    """What was written: the file, its identifier and GUID, the model it computes."""
+
+    path: Path
+    identifier: str
+    guid: str
+    model: GroupModel
+    fmi_version: str
+    interfaces: tuple[str, ...]
+
+
+def fmi_headers() -> Path:
+    """The folder of the FMI headers fmpy ships (``fmpy/c-code``)."""
+    import fmpy
+    folder = Path(fmpy.__file__).parent / "c-code"
+    if not (folder / "fmi2Functions.h").is_file() or not (folder / "fmi3Functions.h").is_file():
+        raise ExportError(f"the FMI headers are missing from fmpy's package ({folder})")
+    return folder
+
+
+def model_identifier(path: str | Path) -> str:
+    """A C identifier from the FMU file name (``fmus/arm.fmu`` -> ``arm``)."""
+    stem = re.sub(r"\W", "_", Path(path).stem) or "model"
+    return stem if re.match(r"[A-Za-z_]", stem) else "fmu_" + stem
+
+
+def export_fmu(diagram: Diagram, block_names: Sequence[str], out: str | Path,
+               fmi_version: str = "2", interface: str = "both") -> ExportedFmu:
+    """Export the blocks ``block_names`` of ``diagram`` as one FMU written to ``out``."""
+    if fmi_version not in API_FILES:
+        raise ExportError(f"--fmi must be 2 or 3, got {fmi_version!r}")
+    if interface not in ("cs", "me", "both"):
+        raise ExportError(f"--interface must be cs, me or both, got {interface!r}")
+    names = list(dict.fromkeys(block_names))
+    if not names:
+        raise ExportError("name at least one block to export")
+    unknown = [n for n in names if n not in diagram.blocks]
+    if unknown:
+        raise ExportError(f"unknown block(s) {', '.join(map(repr, unknown))} "
+                          f"(blocks: {', '.join(diagram.blocks)})")
+    wiring = diagram.check()
+    indices = [wiring.names.index(n) for n in names]
+    model = group_model(wiring, indices, diagram.settings.step, diagram.settings.substeps)
+    _check_exportable(model)
+    title = diagram.title or Path(diagram.file or "diagram").stem
+    return export_model(model, out, fmi_version, interface,
+                        description=f"{', '.join(names)} of {title}",
+                        stop_time=diagram.settings.t_end)
+
+
+def _check_exportable(model: GroupModel) -> None:
+    for s in model.steppers:
+        if s.method == "zoh" and s.size + s.B.shape[1] > MAX_LINEAR_ORDER:
+            raise ExportError(f"block '{s.block}': a linear block with {s.size} states and "
+                              f"{s.B.shape[1]} inputs is too large to export "
+                              f"(states + inputs <= {MAX_LINEAR_ORDER})")
+    if not model.outputs:
+        raise ExportError(f"blocks {', '.join(model.names)} have no outputs to export")
+
+
+def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
+                 interface: str = "both", description: str = "",
+                 stop_time: float | None = None) -> ExportedFmu:
+    """Generate, compile and package ``model`` as an FMU at ``out``."""
+    out = Path(out)
+    identifier = model_identifier(out)
+    source = model_source(model)
+    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "cosim:" + fmi_version + interface
+                                 + hashlib.sha256(source.encode()).hexdigest())) + "}"
+    options = ExportOptions(fmi_version=fmi_version, model_exchange=interface in ("me", "both"),
+                            co_simulation=interface in ("cs", "both"), identifier=identifier,
+                            guid=guid, model_name=identifier, description=description,
+                            stop_time=stop_time)
+    files = {"model.h": model_header(model, identifier, guid), "model.c": source}
+    files.update(runtime_sources())
+    files[API_FILES[fmi_version]] = (TEMPLATES / API_FILES[fmi_version]).read_text()
+    compiled = [n for n in files if n.endswith(".c")]
+    if fmi_version == "2":
+        description_xml = model_description_fmi2(model, options, compiled)
+    else:
+        description_xml = model_description_fmi3(model, options)
+        files["buildDescription.xml"] = build_description_fmi3(identifier, compiled)
+    with tempfile.TemporaryDirectory(prefix="cosim-fmu-") as folder:
+        sources = Path(folder) / "sources"
+        sources.mkdir()
+        for name, text in files.items():
+            (sources / name).write_text(text)
+        binary = Path(folder) / f"{identifier}.so"
+        compile_shared_library([sources / n for n in compiled], binary, [sources, fmi_headers()])
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("modelDescription.xml", description_xml)
+            archive.write(binary, f"binaries/{PLATFORM_DIRS[fmi_version]}/{identifier}.so")
+            for name, text in files.items():
+                archive.writestr(f"sources/{name}", text)
+            archive.writestr("documentation/index.html",
+                             documentation(model, options, description))
+    interfaces = tuple(k for k, on in (("cs", options.co_simulation),
+                                       ("me", options.model_exchange)) if on)
+    return ExportedFmu(out, identifier, guid, model, fmi_version, interfaces)
+
+
+def documentation(model: GroupModel, options: ExportOptions, description: str) -> str:
+    """documentation/index.html: what the FMU contains, how it steps, its limits."""
+    rows = "".join(f"<tr><td>{escape(v.name)}</td><td>{kind}</td><td>{escape(v.unit)}</td></tr>"
+                   for kind, group in (("parameter", model.params), ("input", model.inputs),
+                                       ("output", model.outputs), ("state", model.states))
+                   for v in group)
+    methods = "".join(f"<li>{escape(s.block)}: " + (
+        "exact zero-order-hold discretisation" if s.method == "zoh" else
+        f"classic RK4, {model.substeps} substep(s) per communication step") + "</li>"
+        for s in model.steppers)
+    frozen = (f"<p>Parameters folded in as numbers (they set the initial state in a way "
+              f"that cannot be exposed): {escape(', '.join(model.frozen))}</p>"
+              if model.frozen else "")
+    return f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{escape(options.identifier)}</title></head><body>
+<h1>{escape(options.identifier)}</h1>
+<p>{escape(description)}. Generated by cosim as native C (FMI {options.fmi_version}), no
+Python inside. Blocks: {escape(', '.join(model.names))}.</p>
+<h2>Co-Simulation step</h2>
+<p>doStep(t, h) does what the cosim master does for these blocks over one communication
+step: outputs at t, inputs held over the step, every stateful block advanced from its state
+at t (Jacobi coupling):</p><ul>{methods or "<li>no states</li>"}</ul>
+<p>Default step {model.step:g} s. Other step sizes are accepted (the ZOH matrices are then
+recomputed with a matrix exponential in C).</p>
+<h2>Model Exchange</h2><p>States, derivatives and outputs; no event indicators (switching
+terms such as sat and sgn are continuous in time or left to the integrator).</p>
+<h2>Variables</h2><table><tr><th>name</th><th>kind</th><th>unit</th></tr>{rows}</table>
+{frozen}
+<h2>Errors</h2><p>A NaN or infinite input or parameter, a state or output that becomes
+non-finite, or a doStep from a time other than the FMU's, returns an error status with a
+message to the logger.</p>
+</body></html>
+"""

@@ -1,0 +1,178 @@
+"""An FMU as a block: ``type: fmu`` in YAML.
+
+    actuator:
+      type: fmu
+      path: ../fmus/actuator.fmu   # relative to the YAML file's folder
+      interface: cs                # cs (default when the FMU has it) | me
+      inputs:  {u: [u1, u2]}       # block port -> the FMU's input variables, in order
+      outputs: {y: [y1, y2]}       # block port -> the FMU's output variables
+      parameters: {k: 100}         # start values, set before initialisation
+
+Without ``inputs``/``outputs`` every Real input/output variable becomes a port of size 1
+named after it. Feedthrough comes from the FMU's ModelStructure. Both kinds step
+themselves (``self_stepping``): a co-simulation FMU by ``doStep`` over each communication
+step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
+(``cosim.fmi.importer.events``). The FMU is instantiated in ``start`` and freed in ``stop``.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from fmpy.fmi1 import FMICallException
+
+from cosim.core.block import REQUIRED, Block, Param
+from cosim.core.errors import FmuError, SimulationError
+from cosim.fmi.importer.description import FmuFile
+from cosim.fmi.importer.instance import FmuInstance, RealBuffer
+
+
+class FmuBlock(Block):
+    """Common part of the co-simulation and model-exchange FMU blocks."""
+
+    type_name = "fmu"
+    doc = ("An FMU (FMI 2.0/3.0, co-simulation or model exchange) imported with fmpy: "
+           "`path`, `interface`, `inputs`/`outputs` ({port: [variables]}), `parameters`.")
+    params = (
+        Param("path", "str", default=REQUIRED, doc="the .fmu file, relative to the YAML file"),
+        Param("interface", "str", default=None, choices=("cs", "me"),
+              doc="cs (co-simulation) or me (model exchange); default cs when available"),
+        Param("inputs", "any", default=None, doc="{port: [input variables]}"),
+        Param("outputs", "any", default=None, doc="{port: [output variables]}"),
+        Param("parameters", "any", default=None, doc="{variable: start value}"),
+        Param("substeps", "int", default=1, minimum=1, doc="ME: RK4 steps per communication step"),
+        Param("tolerance", "float", default=None, minimum=0.0, exclusive_minimum=True,
+              doc="relative tolerance passed to the FMU at setup"),
+        Param("event_tolerance", "float", default=1e-12, minimum=0.0, exclusive_minimum=True,
+              unit="s", doc="ME: time tolerance of state-event location"),
+    )
+    self_stepping = True
+
+    def __init__(self, name: str, fmu: FmuFile, kind: str, **values: Any):
+        self.fmu = fmu
+        self.interface = kind               # the interface in use: cs or me
+        super().__init__(name, **values)
+
+    def configure(self) -> None:
+        fmu, p = self.fmu, self.p
+        inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),
+                           "input", "inputs")
+        outputs = fmu.ports(p.outputs if p.outputs is not None
+                            else fmu.default_mapping("output"), "output", "outputs")
+        if not outputs:
+            raise fmu.error("has no Real output variables to map to ports")
+        self.start_values = fmu.start_values(p.parameters or {})
+        feedthrough = fmu.feedthrough(inputs, outputs, self.interface)
+        for port in inputs:
+            self.add_input(port.name, port.size, port.unit)
+        for port in outputs:
+            self.add_output(port.name, port.size, port.unit, depends_on=feedthrough[port.name])
+        self.input_maps, self.output_maps = inputs, outputs
+        fed = {d for deps in feedthrough.values() for d in deps}
+        self._fed = [i for i, port in enumerate(inputs) if port.name in fed]
+        self.initial_state = []
+        self.instance: FmuInstance | None = None
+
+    # -- life cycle ------------------------------------------------------------------------
+    def start(self, t0: float, h: float) -> None:
+        """Instantiate and initialise the FMU; ``h`` is the communication step in s."""
+        self.stop()
+        self.check_step(h)
+        self.h = h
+        instance = self.instance = FmuInstance(self.fmu, self.interface, self.name)
+        try:
+            instance.instantiate()
+            instance.set_start_values(self.start_values)
+            instance.enter_initialization(t0, None, self.p.tolerance)
+            instance.exit_initialization()
+            self._buffers()
+            self.initialized(t0)
+        except FMICallException as error:
+            failure = instance.failure(error, self.name, t0, "initialising")
+            self.stop()
+            raise FmuError(str(failure))
+        except FmuError as error:
+            self.stop()                      # the master calls stop only after a started run
+            raise FmuError(f"block '{self.name}': {error}")
+        except Exception:
+            self.stop()
+            raise
+
+    def stop(self) -> None:
+        if self.instance is not None:
+            instance, self.instance = self.instance, None
+            instance.free(terminate=True)
+
+    def check_step(self, h: float) -> None:
+        """Raise FmuError if the FMU cannot take communication steps of ``h``."""
+
+    def initialized(self, t0: float) -> None:
+        """Called after exitInitializationMode."""
+
+    def _buffers(self) -> None:
+        self._set, self._get = self.instance.real_io()
+        vrs = lambda ports: [vr for port in ports for vr in port.value_references]
+        size = lambda ports: sum(port.size for port in ports)
+        self._in = RealBuffer(vrs(self.input_maps), size(self.input_maps))
+        fed = [self.input_maps[i] for i in self._fed]
+        self._in_fed = RealBuffer(vrs(fed), size(fed))
+        self._out = RealBuffer(vrs(self.output_maps), size(self.output_maps))
+        bounds, start = [], 0
+        for port in self.output_maps:
+            bounds.append((start, start + port.size))
+            start += port.size
+        self._bounds = bounds
+        self._last_inputs: list | None = None
+
+    # -- per communication point -----------------------------------------------------------
+    def outputs(self, m, t, x, u):
+        try:
+            if self._fed:
+                values = [e for i in self._fed for e in u[i]]
+                self._set(self._in_fed, values)
+                if len(self._fed) == len(u):
+                    self._last_inputs = values
+            flat = self._get(self._out)
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "reading outputs")
+        return [flat[a:b] for a, b in self._bounds]
+
+    def _set_inputs(self, u) -> None:
+        values = [e for port in u for e in port]
+        if values != self._last_inputs and values:
+            self._set(self._in, values)
+            self._last_inputs = values
+
+
+class CoSimulationFmu(FmuBlock):
+    """A co-simulation FMU: set inputs, doStep(t, h), read outputs."""
+
+    def check_step(self, h: float) -> None:
+        fixed = self.fmu.description.coSimulation.fixedInternalStepSize
+        if fixed:
+            ratio = h / float(fixed)
+            if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+                raise self.fmu.error(f"the communication step {h:g} s is not a multiple of "
+                                     f"its fixedInternalStepSize {float(fixed):g} s")
+
+    def initialized(self, t0: float) -> None:
+        slave = self.instance.slave
+        if self.fmu.version == 2:
+            low, component = slave.fmi2DoStep, slave.component
+            self._do_step = lambda t, h: low(component, t, h, 1)
+        else:
+            self._do_step = self._do_step3
+
+    def _do_step3(self, t: float, h: float) -> None:
+        _, terminate, early, last = self.instance.slave.doStep(t, h)
+        if terminate:
+            raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
+                                  f"simulation at t = {last:.6g} s", block=self.name, time=t)
+
+    def advance(self, t: float, h: float, u) -> None:
+        """doStep from t over h (s) with the inputs u held."""
+        try:
+            self._set_inputs(u)
+            self._do_step(t, h)
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t,
+                                        f"stepping from {t:.6g} s over {h:g} s")

@@ -1,0 +1,252 @@
+"""Reading an FMU file and mapping its scalar variables to a block's vector ports.
+
+``open_fmu(path)`` checks the file (exists, is a zip, has a valid FMI 2.0 / 3.0
+modelDescription.xml) and returns an ``FmuFile``; ``FmuFile.ports(...)`` checks a YAML
+mapping ``{port: [variable, ...]}`` against the variables' causality and type, and
+``FmuFile.feedthrough(...)`` reads which output ports depend directly on which input ports
+from the ModelStructure. Every problem is an ``FmuError`` naming the file.
+"""
+from __future__ import annotations
+
+import re
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import fmpy
+from fmpy.model_description import ModelDescription, ModelVariable, read_model_description
+
+from cosim.core.errors import FmuError
+
+INTERFACES = {"cs": "Co-Simulation", "me": "Model Exchange"}
+REAL_TYPES = ("Real", "Float64")
+SETTABLE_CAUSALITIES = ("parameter", "input", "structuralParameter")
+
+
+@dataclass(frozen=True)
+class PortMap:
+    """A block port and the FMU variables behind it, in element order."""
+
+    name: str
+    variables: tuple[ModelVariable, ...]
+    size: int
+    unit: str = ""
+
+    @property
+    def value_references(self) -> list[int]:
+        return [v.valueReference for v in self.variables]
+
+
+class FmuFile:
+    """A checked FMU file: its model description and what the file contains."""
+
+    def __init__(self, path: Path, description: ModelDescription, names: Sequence[str]):
+        self.path = path
+        self.description = description
+        self.names = list(names)
+        self.version = description.fmiMajorVersion
+        self.variables = {v.name: v for v in description.modelVariables}
+
+    # -- errors ---------------------------------------------------------------------------
+    def error(self, problem: str) -> FmuError:
+        return FmuError(f"FMU {self.path}: {problem}")
+
+    # -- interfaces and binaries ----------------------------------------------------------
+    def interfaces(self) -> list[str]:
+        """The interfaces the FMU offers: 'cs' and/or 'me'."""
+        d = self.description
+        return [k for k, present in (("cs", d.coSimulation), ("me", d.modelExchange)) if present]
+
+    def choose_interface(self, asked: str | None) -> str:
+        """``asked`` if the FMU offers it; by default cs when available, else me."""
+        offered = self.interfaces()
+        if not offered:
+            raise self.error("offers neither Co-Simulation nor Model Exchange")
+        if asked is None:
+            return offered[0]
+        if asked not in offered:
+            have = " and ".join(INTERFACES[k] for k in offered)
+            raise self.error(f"has no {INTERFACES[asked]} interface (it offers {have}); "
+                             f"set interface: {offered[0]}")
+        return asked
+
+    def model_identifier(self, interface: str) -> str:
+        d = self.description
+        return (d.coSimulation if interface == "cs" else d.modelExchange).modelIdentifier
+
+    def binary_folder(self) -> str:
+        return fmpy.platform if self.version == 2 else fmpy.platform_tuple
+
+    def check_binary(self, interface: str) -> None:
+        """Raise unless the FMU has a shared library for this platform and interface."""
+        wanted = (f"binaries/{self.binary_folder()}/{self.model_identifier(interface)}"
+                  f"{fmpy.sharedLibraryExtension}")
+        if wanted in self.names:
+            return
+        platforms = sorted({n.split("/")[1] for n in self.names
+                            if n.startswith("binaries/") and n.count("/") >= 2})
+        has = ", ".join(platforms) if platforms else "none"
+        raise self.error(f"has no binary for this platform ({wanted} is missing; binaries "
+                         f"for: {has})")
+
+    # -- port mappings --------------------------------------------------------------------
+    def default_mapping(self, causality: str) -> dict[str, list[str]]:
+        """One port per Real variable of ``causality``, named after the variable."""
+        return {_port_name(v.name): [v.name] for v in self.description.modelVariables
+                if v.causality == causality and v.type in REAL_TYPES}
+
+    def ports(self, mapping: Any, causality: str, what: str) -> list[PortMap]:
+        """Check ``{port: [variable, ...]}`` (``what`` is 'inputs' or 'outputs')."""
+        if not isinstance(mapping, Mapping):
+            raise self.error(f"'{what}' must map port names to lists of {causality} "
+                             f"variables, got {mapping!r}")
+        result = []
+        for port, names in mapping.items():
+            if isinstance(names, str):
+                names = [names]
+            if not isinstance(port, str) or not re.fullmatch(r"[A-Za-z_]\w*", port):
+                raise self.error(f"'{what}': port name {port!r} must be an identifier")
+            if not isinstance(names, list) or not names:
+                raise self.error(f"'{what}.{port}' must be a non-empty list of variable names")
+            variables = tuple(self._mapped(port, name, causality) for name in names)
+            units = {v.unit or (v.declaredType.unit if v.declaredType else None) or ""
+                     for v in variables}
+            result.append(PortMap(port, variables, sum(_element_count(self, v) for v in variables),
+                                  units.pop() if len(units) == 1 else ""))
+        return result
+
+    def _mapped(self, port: str, name: Any, causality: str) -> ModelVariable:
+        variable = self.variables.get(name) if isinstance(name, str) else None
+        if variable is None:
+            near = [n for n, v in self.variables.items() if v.causality == causality]
+            raise self.error(f"port '{port}': no variable '{name}' (its {causality}s: "
+                             f"{', '.join(near) or 'none'})")
+        if variable.causality != causality:
+            raise self.error(f"port '{port}': variable '{name}' has causality "
+                             f"'{variable.causality}', expected '{causality}'")
+        if variable.type not in REAL_TYPES:
+            raise self.error(f"port '{port}': variable '{name}' is of type {variable.type}; "
+                             f"only Real/Float64 variables can be mapped to ports")
+        return variable
+
+    def feedthrough(self, inputs: Sequence[PortMap], outputs: Sequence[PortMap],
+                    interface: str) -> dict[str, list[str]]:
+        """Per output port, the input ports it depends on directly (ModelStructure)."""
+        declared = {u.variable.name: u.dependencies for u in self.description.outputs
+                    if u.variable is not None}
+        by_variable = {v.name: p.name for p in inputs for v in p.variables}
+        result = {}
+        for port in outputs:
+            deps: set[str] = set()
+            for variable in port.variables:
+                listed = declared.get(variable.name)
+                if listed is None:          # no dependencies attribute: depends on all knowns
+                    deps.update(p.name for p in inputs)
+                else:
+                    deps.update(by_variable[d.name] for d in listed if d.name in by_variable)
+            result[port.name] = [p.name for p in inputs if p.name in deps]
+        return result
+
+    # -- start values ---------------------------------------------------------------------
+    def start_values(self, values: Any) -> list[tuple[ModelVariable, Any]]:
+        """Check ``{variable: value}`` from the YAML ``parameters``: settable, right type."""
+        if not isinstance(values, Mapping):
+            raise self.error(f"'parameters' must map variable names to values, got {values!r}")
+        result = []
+        for name, value in values.items():
+            variable = self.variables.get(name)
+            if variable is None:
+                raise self.error(f"parameters: no variable '{name}' (its parameters: "
+                                 f"{', '.join(self._settable_names()) or 'none'})")
+            if not _settable(variable):
+                raise self.error(f"parameters: variable '{name}' (causality "
+                                 f"'{variable.causality}', variability '{variable.variability}'"
+                                 f") cannot be given a start value")
+            result.append((variable, _typed_value(self, variable, value)))
+        return result
+
+    def _settable_names(self) -> list[str]:
+        return [v.name for v in self.description.modelVariables if _settable(v)]
+
+
+def _settable(variable: ModelVariable) -> bool:
+    if variable.variability == "constant":
+        return False
+    return variable.causality in SETTABLE_CAUSALITIES or variable.initial in ("exact", "approx")
+
+
+def _typed_value(fmu: FmuFile, variable: ModelVariable, value: Any) -> Any:
+    kind = variable.type
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind in ("Real", "Float64", "Float32") and number:
+        return float(value)
+    if kind == "Boolean" and isinstance(value, bool):
+        return value
+    if kind == "String" and isinstance(value, str):
+        return value
+    if kind not in ("Real", "Float64", "Float32", "Boolean", "String", "Binary", "Clock") \
+            and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    raise fmu.error(f"parameters: '{variable.name}' is of type {kind}, got {value!r}")
+
+
+def _element_count(fmu: FmuFile, variable: ModelVariable) -> int:
+    """Scalars in a variable: 1, or the product of an FMI 3 array's dimensions."""
+    count = 1
+    for dimension in variable.dimensions or ():
+        if dimension.start is not None:
+            count *= int(dimension.start)
+        elif dimension.variable is not None and dimension.variable.start is not None:
+            count *= int(dimension.variable.start)
+        else:
+            raise fmu.error(f"variable '{variable.name}' has a dimension of unknown size")
+    return count
+
+
+def _port_name(variable: str) -> str:
+    name = re.sub(r"\W", "_", variable)
+    return name if re.match(r"[A-Za-z_]", name) else "_" + name
+
+
+def open_fmu(path: str | Path) -> FmuFile:
+    """Open and check an FMU file; raise ``FmuError`` naming it and what is wrong."""
+    path = Path(path)
+    if not path.is_file():
+        raise FmuError(f"FMU {path}: file not found" if not path.exists()
+                       else f"FMU {path}: is not a file")
+    if not zipfile.is_zipfile(path):
+        raise FmuError(f"FMU {path}: is not an FMU (not a zip archive)")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+            if "modelDescription.xml" not in names:
+                raise FmuError(f"FMU {path}: has no modelDescription.xml")
+            version = _fmi_version(path, archive.read("modelDescription.xml"))
+    except zipfile.BadZipFile as error:
+        raise FmuError(f"FMU {path}: is not a valid zip archive ({error})")
+    if version == "1.0":
+        raise FmuError(f"FMU {path}: is an FMI 1.0 FMU; only FMI 2.0 and 3.0 are supported")
+    if version != "2.0" and not version.startswith("3."):
+        raise FmuError(f"FMU {path}: unsupported fmiVersion '{version}' (expected 2.0 or 3.0)")
+    try:
+        description = read_model_description(str(path), validate=True)
+    except Exception as error:          # fmpy raises ValidationError, lxml or plain errors
+        problems = getattr(error, "problems", None) or [str(error)]
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise FmuError(f"FMU {path}: invalid modelDescription.xml: {problems[0]}{more}")
+    return FmuFile(path, description, names)
+
+
+def _fmi_version(path: Path, xml: bytes) -> str:
+    from xml.etree import ElementTree
+
+    try:
+        root = ElementTree.fromstring(xml)
+    except ElementTree.ParseError as error:
+        raise FmuError(f"FMU {path}: invalid modelDescription.xml: {error}")
+    version = root.get("fmiVersion")
+    if root.tag != "fmiModelDescription" or version is None:
+        raise FmuError(f"FMU {path}: invalid modelDescription.xml: no <fmiModelDescription "
+                       f"fmiVersion=...> root element")
+    return version

@@ -1,0 +1,195 @@
+"""Integrating a model-exchange FMU over a communication step, with its events.
+
+The continuous states are advanced by classic RK4 with ``substeps`` equal steps per
+communication step (the same formula as the master's ``rk4_stepper``), inputs held.
+Events, in the order FMI asks for them:
+
+- time events: the step is cut at the FMU's ``nextEventTime`` and the event handled there;
+- state events: after each RK4 step the event indicators are compared with those at its
+  start; if one changed domain (z > 0 against z <= 0) the crossing is located inside the
+  step by the Illinois variant of regula falsi on the RK4 step from its start (to a time
+  tolerance ``event_tolerance``), the state is moved there and the event handled;
+- step events: ``completedIntegratorStep`` asked for event mode.
+
+Handling an event (the FMU's event iteration, new states, next event time) is the model's
+business (``ContinuousModel.handle_event``); this module only decides when.
+"""
+from __future__ import annotations
+
+from typing import Callable, Protocol, Sequence
+
+from cosim.core.errors import SimulationError
+
+MAX_EVENTS_PER_STEP = 10_000
+MAX_LOCATE_ITERATIONS = 200
+
+
+class ContinuousModel(Protocol):
+    """What the integrator needs from a model-exchange FMU (inputs already set)."""
+
+    def derivatives(self, t: float, x: list[float]) -> list[float]: ...
+
+    def indicators(self, t: float, x: list[float]) -> list[float]:
+        """Event indicators at (t, x); leaves the FMU at time t and state x."""
+
+    def step_completed(self) -> bool:
+        """completedIntegratorStep at the point last set; True if it asks for event mode."""
+
+    def handle_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
+        """Event mode at (t, x): iterate, return the states after it and the next time
+        event (None if there is none)."""
+
+
+def rk4_step(f: Callable, t: float, x: list[float], dt: float) -> list[float]:
+    """One classic RK4 step of size ``dt`` (the master's formula)."""
+    half = 0.5 * dt
+    sixth = dt / 6.0
+    k1 = f(t, x)
+    k2 = f(t + half, [a + half * b for a, b in zip(x, k1)])
+    k3 = f(t + half, [a + half * b for a, b in zip(x, k2)])
+    k4 = f(t + dt, [a + dt * b for a, b in zip(x, k3)])
+    return [a + sixth * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+
+
+def _changed(before: Sequence[float], after: Sequence[float]) -> list[int]:
+    """Indices of indicators that changed domain (z > 0 versus z <= 0)."""
+    return [i for i, (a, b) in enumerate(zip(before, after)) if (a > 0.0) != (b > 0.0)]
+
+
+class EventIntegrator:
+    """Advances a ``ContinuousModel`` step by step, handling its events.
+
+    ``x`` is the current state, ``z`` the indicators there, ``next_time`` the next time
+    event; ``event_times`` lists the times at which events were handled.
+    """
+
+    def __init__(self, model: ContinuousModel, substeps: int = 1,
+                 event_tolerance: float = 1e-12, block: str | None = None):
+        self.model = model
+        self.block = block
+        self.substeps = substeps
+        self.tolerance = event_tolerance
+        self.x: list[float] = []
+        self.z: list[float] = []
+        self.next_time: float | None = None
+        self.time = 0.0
+        self.event_times: list[float] = []
+
+    def start(self, t0: float, x0: list[float], next_time: float | None) -> None:
+        """Begin at t0 after initialization (its event iteration already done)."""
+        self.time, self.x, self.next_time = t0, list(x0), next_time
+        self.z = self.model.indicators(t0, self.x)
+
+    def advance(self, t: float, h: float) -> list[float]:
+        """Integrate from t to t + h (inputs held); return the state at t + h."""
+        model = self.model
+        self.time = t
+        z_now = model.indicators(t, self.x)
+        if _changed(self.z, z_now):          # the inputs just set moved an indicator
+            self._event(t)
+        else:
+            self.z = z_now
+        dt = h / self.substeps
+        t_end = t + h
+        events = 0
+        j = 1
+        while True:
+            grid = t_end if j == self.substeps else t + j * dt
+            target, timed = self._target(grid)
+            if target > self.time:
+                if self._rk4_to(target):
+                    events += 1
+                    if events > MAX_EVENTS_PER_STEP:
+                        raise SimulationError(f"more than {MAX_EVENTS_PER_STEP} events in one "
+                                              f"communication step (chattering?)",
+                                              block=self.block, time=t)
+                    continue
+                if model.step_completed():
+                    self._event(self.time)
+            if timed:
+                self._event(self.time)
+                events += 1
+                if events > MAX_EVENTS_PER_STEP:
+                    raise SimulationError(f"more than {MAX_EVENTS_PER_STEP} time events in one "
+                                          f"communication step", block=self.block, time=t)
+                continue
+            if target == grid:
+                if j == self.substeps:
+                    return self.x
+                j += 1
+
+    def _target(self, grid: float) -> tuple[float, bool]:
+        """Where the next RK4 step ends: the grid point, or a time event before it."""
+        nt = self.next_time
+        if nt is None:
+            return grid, False
+        slack = 1e-12 * max(1.0, abs(grid))
+        if nt > grid + slack:
+            return grid, False
+        return (nt if nt < grid - slack else grid), True
+
+    def _rk4_to(self, target: float) -> bool:
+        """One RK4 step to ``target``; True if it stopped early at a state event."""
+        model = self.model
+        t0, x0, z0 = self.time, self.x, self.z
+        x1 = rk4_step(model.derivatives, t0, x0, target - t0)
+        z1 = model.indicators(target, x1)
+        if not _changed(z0, z1):
+            self.time, self.x, self.z = target, x1, z1
+            return False
+        tau, x_tau = self._locate(t0, x0, z0, target, z1)
+        self.time, self.x = tau, x_tau
+        self._event(tau)
+        return True
+
+    def _locate(self, t0: float, x0: list[float], z0: list[float], t1: float,
+                z1: list[float]) -> tuple[float, list[float]]:
+        """The earliest indicator crossing in (t0, t1]: the time just after it, and x there."""
+        model = self.model
+        a, b = t0, t1
+        za, zb = z0, z1
+        xb = None
+        kept = 0                  # +1: a was kept last time, -1: b was kept
+        i = self._first(z0, z1)
+        fa, fb = za[i], zb[i]
+        for _ in range(MAX_LOCATE_ITERATIONS):
+            if b - a <= self.tolerance * max(1.0, abs(b)):
+                break
+            tau = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
+            if not a < tau < b:
+                tau = 0.5 * (a + b)
+            x_tau = rk4_step(model.derivatives, t0, x0, tau - t0)
+            z_tau = model.indicators(tau, x_tau)
+            if _changed(z0, z_tau):         # crossed before tau: tau is the new b
+                b, zb, xb = tau, z_tau, x_tau
+                first = self._first(za, zb)
+                if first != i:
+                    i, fa = first, za[first]
+                elif kept == 1:             # a kept twice in a row: Illinois halving
+                    fa *= 0.5
+                fb, kept = zb[i], 1
+            else:                           # not yet crossed: tau is the new a
+                a, za = tau, z_tau
+                fa = za[i]
+                if kept == -1:
+                    fb *= 0.5
+                kept = -1
+        if xb is None:
+            xb = rk4_step(model.derivatives, t0, x0, b - t0)
+        return b, xb
+
+    @staticmethod
+    def _first(za: Sequence[float], zb: Sequence[float]) -> int:
+        """Of the indicators that changed between a and b, the one crossing earliest
+        by linear interpolation."""
+        changed = _changed(za, zb)
+        return min(changed, key=lambda k: za[k] / (za[k] - zb[k]) if za[k] != zb[k] else 0.0)
+
+    def _event(self, t: float) -> None:
+        """Handle an event at (t, self.x) and continue from the states after it."""
+        model = self.model
+        model.indicators(t, self.x)           # put the FMU at (t, x) before event mode
+        self.x, self.next_time = model.handle_event(t, self.x)
+        self.z = model.indicators(t, self.x)
+        self.time = t
+        self.event_times.append(t)

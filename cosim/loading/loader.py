@@ -1,0 +1,179 @@
+"""Loading a diagram from YAML, with ``--set`` overrides, into a ``Diagram``.
+
+The format (see README):
+
+    simulation: {t_end: 20, step: 0.001, solver: cosim}
+    blocks:
+      plant: {type: two_link_arm, m1: 1.0}
+      ...
+    connections:
+      - [actuator.y, plant.tau]            # or {from: actuator.y, to: plant.tau}
+    record: [plant.q, estimator.p_hat]     # optional; default: every output
+    metrics: {rms_error: {signal: reference.qbar, op: rms}}
+    plots:   {tracking: {signals: [reference.qbar], ylabel: "error (rad)"}}
+
+Every error carries the file and the line of the value it is about.
+"""
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from cosim.core.diagram import Diagram
+from cosim.core.errors import CosimError, DiagramError, ParameterError
+from cosim.output.metrics import check_metrics
+from cosim.output.plots import check_plots
+from cosim.core.settings import SimulationSettings
+from cosim.core.errors import SettingError
+from cosim.loading.library import block_factories
+from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml
+
+SECTIONS = ("title", "description", "simulation", "blocks", "connections", "record",
+            "metrics", "plots")
+
+def load_diagram(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Diagram:
+    """Load a diagram file and apply ``overrides`` (``{"vsc.phi": 10}``; values or strings)."""
+    data, lines = load_yaml(path)
+    return build_diagram(data, lines, Path(path).parent, overrides)
+
+
+def diagram_from_text(text: str, file: str = "<text>",
+                      overrides: Mapping[str, Any] | None = None,
+                      base_dir: str | Path = ".") -> Diagram:
+    """Build a diagram from YAML text (for notebooks and tests)."""
+    data, lines = parse_yaml(text, file)
+    return build_diagram(data, lines, Path(base_dir), overrides)
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``PATH=VALUE`` from the command line; VALUE is read as YAML (number, list, word)."""
+    if "=" not in text:
+        raise DiagramError(f"--set expects PATH=VALUE, got '{text}'")
+    path, raw = text.split("=", 1)
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    return path.strip(), value
+
+
+def apply_overrides(data: dict, overrides: Mapping[str, Any], file: str) -> dict:
+    """Return a copy of ``data`` with each ``section.key`` or ``block.param`` replaced."""
+    data = copy.deepcopy(data)
+    for path, value in overrides.items():
+        if isinstance(value, str):
+            _, value = parse_override(f"{path}={value}")
+        parts = path.split(".")
+        if len(parts) < 2 or not all(parts):
+            raise DiagramError(f"--set {path}: expected <block>.<param> or simulation.<key>",
+                               file=file)
+        head, keys = parts[0], parts[1:]
+        if head in ("simulation", "metrics", "plots"):
+            target = data.setdefault(head, {})
+        else:
+            blocks = data.get("blocks") or {}
+            if head not in blocks:
+                raise DiagramError(f"--set {path}: no block '{head}' "
+                                   f"(blocks: {', '.join(blocks)})", file=file)
+            target = blocks[head]
+        for key in keys[:-1]:
+            target = target.setdefault(key, {})
+            if not isinstance(target, dict):
+                raise DiagramError(f"--set {path}: '{key}' is not a mapping", file=file)
+        target[keys[-1]] = value
+    return data
+
+
+def build_diagram(data: Any, lines: LineMap, base_dir: Path,
+                  overrides: Mapping[str, Any] | None = None) -> Diagram:
+    """Turn parsed YAML into a checked ``Diagram``."""
+    file = lines.file
+    if not isinstance(data, dict):
+        raise DiagramError("a diagram must be a mapping with 'blocks' and 'connections'",
+                           file=file, line=1)
+    for key in data:
+        if key not in SECTIONS:
+            raise DiagramError(f"unknown section '{key}' (expected: {', '.join(SECTIONS)})",
+                               file=file, line=lines.key_line(key))
+    if overrides:
+        data = apply_overrides(data, overrides, file)
+    diagram = Diagram(file=file, title=str(data.get("title", "")))
+    diagram.settings = _settings(data.get("simulation"), lines)
+    _add_blocks(diagram, data.get("blocks"), lines, base_dir)
+    _add_connections(diagram, data.get("connections"), lines)
+    diagram.record = _record(data.get("record"), lines)
+    try:
+        diagram.check()
+        diagram.metrics = check_metrics(data.get("metrics") or {}, diagram)
+        diagram.plots = check_plots(data.get("plots") or {}, diagram)
+    except CosimError as error:
+        section = next((k for k in ("metrics", "plots") if k in str(error.message)), None)
+        raise error.located(file, lines.line(section) if section else None)
+    return diagram
+
+
+def _settings(values: Any, lines: LineMap) -> SimulationSettings:
+    try:
+        return SimulationSettings.from_dict(values)
+    except SettingError as error:
+        raise error.located(lines.file, lines.line("simulation", error.key))
+    except CosimError as error:
+        raise error.located(lines.file, lines.line("simulation"))
+
+
+def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) -> None:
+    file = lines.file
+    if not isinstance(entries, dict) or not entries:
+        raise DiagramError("'blocks' must be a mapping of block names to their type and "
+                           "parameters", file=file, line=lines.line("blocks"))
+    library = block_factories()
+    for name, entry in entries.items():
+        line = lines.key_line("blocks", name)
+        if not isinstance(entry, dict) or "type" not in entry:
+            raise DiagramError(f"block '{name}': expected a mapping with a 'type'",
+                               file=file, line=line)
+        params = {k: v for k, v in entry.items() if k != "type"}
+        kind = entry["type"]
+        if kind not in library:
+            raise DiagramError(f"block '{name}': unknown block type '{kind}' (known: "
+                               f"{', '.join(sorted(library))})",
+                               file=file, line=lines.line("blocks", name, "type"))
+        try:
+            block = library[kind](str(name), params, base_dir)
+        except ParameterError as error:
+            where = error.parameter if error.parameter in params else None
+            raise error.located(file, lines.line("blocks", name, where) if where else line)
+        except CosimError as error:
+            raise error.located(file, line)
+        diagram.add(block)
+
+
+def _add_connections(diagram: Diagram, entries: Any, lines: LineMap) -> None:
+    file = lines.file
+    if entries is None:
+        return
+    if not isinstance(entries, list):
+        raise DiagramError("'connections' must be a list of [from, to] pairs",
+                           file=file, line=lines.line("connections"))
+    for i, entry in enumerate(entries):
+        line = lines.line("connections", i)
+        if isinstance(entry, dict) and set(entry) == {"from", "to"}:
+            source, target = entry["from"], entry["to"]
+        elif isinstance(entry, list) and len(entry) == 2:
+            source, target = entry
+        else:
+            raise DiagramError(f"connection {entry!r}: expected [from, to] or "
+                               f"{{from: ..., to: ...}}", file=file, line=line)
+        diagram.connect(source, target, line=line)
+
+
+def _record(entries: Any, lines: LineMap) -> list[str] | None:
+    if entries is None:
+        return None
+    if not isinstance(entries, list) or not all(isinstance(e, str) for e in entries):
+        raise DiagramError("'record' must be a list of signals like plant.q",
+                           file=lines.file, line=lines.line("record"))
+    return entries

@@ -1,0 +1,90 @@
+"""Reading YAML while keeping the line of every value, so errors can point at it.
+
+``load_yaml`` returns plain Python data (dicts, lists, scalars) and a ``LineMap`` that
+gives the 1-based line of any value by its path of keys and indices, e.g.
+``lines.line("blocks", "vsc", "phi")``. Paths that do not exist fall back to the line of
+their nearest existing parent.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cosim.core.errors import DiagramError
+
+
+class LineMap:
+    """Lines of the values of one YAML document, keyed by path."""
+
+    def __init__(self, file: str, lines: dict[tuple, int]):
+        self.file = file
+        self._lines = lines
+
+    def line(self, *path: Any) -> int | None:
+        """Line of the value at ``path``, or of its nearest existing parent."""
+        path = tuple(path)
+        while path:
+            if path in self._lines:
+                return self._lines[path]
+            path = path[:-1]
+        return self._lines.get((), None)
+
+    def key_line(self, *path: Any) -> int | None:
+        """Line of the key that names the value at ``path`` (for mappings)."""
+        return self._lines.get(("key",) + tuple(path)) or self.line(*path)
+
+
+def _convert(node: yaml.Node, path: tuple, lines: dict[tuple, int], file: str) -> Any:
+    lines[path] = node.start_mark.line + 1
+    if isinstance(node, yaml.MappingNode):
+        result: dict[Any, Any] = {}
+        for key_node, value_node in node.value:
+            key = yaml.safe_load(yaml.serialize(key_node)) if not isinstance(
+                key_node, yaml.ScalarNode) else _scalar(key_node)
+            if key in result:
+                raise DiagramError(f"duplicate key '{key}'", file=file,
+                                   line=key_node.start_mark.line + 1)
+            lines[("key",) + path + (key,)] = key_node.start_mark.line + 1
+            result[key] = _convert(value_node, path + (key,), lines, file)
+        return result
+    if isinstance(node, yaml.SequenceNode):
+        return [_convert(item, path + (i,), lines, file) for i, item in enumerate(node.value)]
+    return _scalar(node)
+
+
+def _scalar(node: yaml.ScalarNode) -> Any:
+    loader = yaml.SafeLoader("")
+    try:
+        return loader.construct_object(node, deep=True)
+    finally:
+        loader.dispose()
+
+
+def parse_yaml(text: str, file: str) -> tuple[Any, LineMap]:
+    """Parse YAML text; a syntax error becomes a DiagramError with its line."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        line = mark.line + 1 if mark else None
+        problem = error.problem or str(error)
+        raise DiagramError(f"YAML syntax error: {problem}", file=file, line=line) from None
+    except yaml.YAMLError as error:
+        raise DiagramError(f"YAML error: {error}", file=file) from None
+    lines: dict[tuple, int] = {}
+    data = {} if node is None else _convert(node, (), lines, file)
+    return data, LineMap(file, lines)
+
+
+def load_yaml(path: str | Path) -> tuple[Any, LineMap]:
+    """Read and parse a YAML file; a missing file is a DiagramError."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise DiagramError("no such file", file=str(path)) from None
+    except OSError as error:
+        raise DiagramError(f"cannot read file: {error.strerror}", file=str(path)) from None
+    return parse_yaml(text, str(path))

@@ -1,0 +1,138 @@
+"""Plots of recorded signals, as a diagram's ``plots:`` section asks for them.
+
+    plots:
+      tracking: {signals: [reference.qbar], title: "Joint position errors",
+                 ylabel: "error (rad)", labels: ["joint 1", "joint 2"]}
+
+Each plot is ``<name>.png``. Element i of a signal is drawn with line style i (solid,
+dotted, dashed, dash-dot), so joint 1 is solid and joint 2 dotted as in the paper.
+
+A plot with ``kind: xy`` draws paths in a plane instead: curve i is ``y[i]`` against
+``x[i]``, each a one-element signal (quoted in YAML: brackets), on equal axis scales:
+
+    path: {kind: xy, x: ["path.xd[0]", "hand.x[0]"], y: ["path.xd[1]", "hand.x[1]"],
+           labels: [desired, actual], xlabel: "x (m)", ylabel: "y (m)"}
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.core.errors import DiagramError
+
+LINE_STYLES = ("-", ":", "--", "-.")
+
+
+def check_plots(entries: Any, diagram) -> dict[str, dict[str, Any]]:
+    """Validate the ``plots`` section against the diagram's outputs."""
+    from cosim.core.diagram import resolve_output
+
+    if not isinstance(entries, dict):
+        raise DiagramError("plots: expected a mapping of plot names to {signals: [...]}")
+    checked = {}
+    for name, spec in entries.items():
+        if isinstance(spec, dict) and spec.get("kind", "time") != "time":
+            checked[name] = check_xy_plot(name, spec, diagram)
+            continue
+        if not isinstance(spec, dict) or not isinstance(spec.get("signals"), list):
+            raise DiagramError(f"plots: '{name}' needs a list 'signals'")
+        unknown = set(spec) - {"kind", "signals", "title", "ylabel", "labels"}
+        if unknown:
+            raise DiagramError(f"plots: '{name}' has unknown key(s) {', '.join(sorted(unknown))}")
+        for signal in spec["signals"]:
+            try:
+                resolve_output(diagram, signal)
+            except DiagramError as error:
+                raise DiagramError(f"plots: '{name}': {error.message}") from None
+        checked[name] = dict(spec)
+    return checked
+
+
+def check_xy_plot(name: str, spec: dict[str, Any], diagram) -> dict[str, Any]:
+    """Validate a ``kind: xy`` plot: lists ``x`` and ``y`` of one-element signals, paired."""
+    from cosim.core.diagram import resolve_output
+
+    if spec["kind"] != "xy":
+        raise DiagramError(f"plots: '{name}': kind must be time or xy, got {spec['kind']!r}")
+    unknown = set(spec) - {"kind", "x", "y", "title", "xlabel", "ylabel", "labels"}
+    if unknown:
+        raise DiagramError(f"plots: '{name}' has unknown key(s) {', '.join(sorted(unknown))}")
+    axes = {}
+    for key in ("x", "y"):
+        value = spec.get(key)
+        axes[key] = [value] if isinstance(value, str) else value
+        if not isinstance(axes[key], list) or not axes[key]:
+            raise DiagramError(f"plots: '{name}' (kind xy) needs '{key}': a signal or a list "
+                               f"of signals like block.port[0]")
+    if len(axes["x"]) != len(axes["y"]):
+        raise DiagramError(f"plots: '{name}': 'x' has {len(axes['x'])} signal(s), 'y' has "
+                           f"{len(axes['y'])}; they are drawn in pairs")
+    for signal in axes["x"] + axes["y"]:
+        try:
+            block, port, elements = resolve_output(diagram, signal)
+        except DiagramError as error:
+            raise DiagramError(f"plots: '{name}': {error.message}") from None
+        size = diagram.blocks[block].output_ports[
+            diagram.blocks[block].output_index(port)].size
+        if len(range(*elements.indices(size))) != 1:
+            raise DiagramError(f"plots: '{name}': '{signal}' has more than one element; "
+                               f"an xy plot takes one element per axis, like {block}.{port}[0]")
+    return dict(spec, x=axes["x"], y=axes["y"])
+
+
+def plot_paths(axes, results, xs: list[str], ys: list[str],
+               labels: list[str] | None = None) -> None:
+    """Draw each signal of ``ys`` against the paired signal of ``xs`` on ``axes``."""
+    for i, (x, y) in enumerate(zip(xs, ys)):
+        label = labels[i] if labels and i < len(labels) else f"{y} vs {x}"
+        axes.plot(np.ravel(results[x]), np.ravel(results[y]), LINE_STYLES[i % len(LINE_STYLES)],
+                  color=f"C{i}", label=label, linewidth=1.0)
+    axes.set_aspect("equal", adjustable="datalim")
+    axes.grid(True, alpha=0.3)
+    axes.legend(loc="best", fontsize=8)
+
+
+def plot_signals(axes, results, signals: list[str], labels: list[str] | None = None) -> None:
+    """Draw each element of each signal on ``axes`` against time."""
+    colors = ("C0", "C1", "C2", "C3", "C4", "C5")
+    count = 0
+    for s, signal in enumerate(signals):
+        values = np.asarray(results[signal])
+        if values.ndim == 1:
+            values = values[:, None]
+        for i in range(values.shape[1]):
+            label = labels[count] if labels and count < len(labels) else f"{signal}[{i}]"
+            axes.plot(results.time, values[:, i], LINE_STYLES[i % len(LINE_STYLES)],
+                      color=colors[s % len(colors)] if len(signals) > 1 else "k", label=label,
+                      linewidth=1.0)
+            count += 1
+    axes.grid(True, alpha=0.3)
+    axes.legend(loc="best", fontsize=8)
+
+
+def write_plots(plots: dict[str, dict[str, Any]], results, folder: Path) -> list[Path]:
+    """Write one PNG per plot into ``folder``; return their paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    for name, spec in plots.items():
+        if spec.get("kind") == "xy":
+            figure, axes = plt.subplots(figsize=(5.6, 5.6), dpi=110)
+            plot_paths(axes, results, spec["x"], spec["y"], spec.get("labels"))
+            axes.set_xlabel(spec.get("xlabel", ""))
+        else:
+            figure, axes = plt.subplots(figsize=(7, 3.6), dpi=110)
+            plot_signals(axes, results, spec["signals"], spec.get("labels"))
+            axes.set_xlabel("time (s)")
+        axes.set_ylabel(spec.get("ylabel", ""))
+        axes.set_title(spec.get("title", name))
+        figure.tight_layout()
+        path = folder / f"{name}.png"
+        figure.savefig(path)
+        plt.close(figure)
+        written.append(path)
+    return written

@@ -1,0 +1,300 @@
+"""Reproducing the paper's Section 6: every configuration of Figures 4-13, plus the
+discontinuous law, run and measured, and the six claims checked (``cosim reproduce``).
+
+Each configuration is a standalone diagram in ``diagrams/paper/``; what law, boundary layer
+and actuator it has is read from the diagram itself (``describe``), not from a table. A
+run that diverges is a result (status ``diverged``, ``diverged_at``), and the others still
+run. The figures, ``claims.json`` and ``report.md`` are written by ``cosim.paper.report``.
+
+    from cosim.paper.reproduce import ReproduceOptions, reproduce
+    reproduction = reproduce(ReproduceOptions(out="runs/paper"))
+    reproduction.claims[0]["holds"]
+"""
+from __future__ import annotations
+
+import time as clock
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from cosim.paper.claims import bounds_for, evaluate_claims
+from cosim.core.diagram import Diagram
+from cosim.core.errors import ReproduceError
+from cosim.loading.loader import load_diagram
+from cosim.core.mathops import FLOAT_MATH
+from cosim.output.progress import ProgressBar
+from cosim.output.results import Results
+from cosim.solvers.run import run
+
+#: where the paper's diagrams live (the repository's diagrams/paper)
+PAPER_DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams" / "paper"
+#: the start-up transient is over by then (s): errors and averages are taken from here on
+SETTLED_AFTER = 5.0
+INITS = ("rest", "trajectory")
+
+
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """One run of the reproduction: its diagram file's stem and the paper's figure number."""
+
+    name: str
+    figure: int | None
+
+    @property
+    def aliases(self) -> set[str]:
+        """What --only accepts for it: the name, and for a figure 10: 10, fig10."""
+        if self.figure is None:
+            return {self.name}
+        return {self.name, str(self.figure), f"fig{self.figure}", f"fig{self.figure:02d}"}
+
+    @property
+    def label(self) -> str:
+        return f"Fig {self.figure}" if self.figure is not None else self.name
+
+
+CONFIGURATIONS: tuple[Configuration, ...] = (
+    Configuration("fig04_switching_sigma", 4),
+    Configuration("fig05_switching_sigma_actuator", 5),
+    Configuration("fig06_continuous_vsc_phi0.1", 6),
+    Configuration("fig07_continuous_vsc_phi10", 7),
+    Configuration("fig08_continuous_vsc_phi0.1_actuator", 8),
+    Configuration("fig09_continuous_vsc_phi10_actuator", 9),
+    Configuration("fig10_combination_phi0.1", 10),
+    Configuration("fig11_combination_phi10", 11),
+    Configuration("fig12_combination_phi0.1_actuator", 12),
+    Configuration("fig13_combination_phi10_actuator", 13),
+    Configuration("discontinuous", None),
+    Configuration("discontinuous_actuator", None),
+)
+
+
+@dataclass
+class ReproduceOptions:
+    """What to run and how; None keeps each diagram's own setting. Times in s."""
+
+    out: Path | str = Path("runs/paper")
+    init: str = "rest"                 # rest (q = q' = 0) or trajectory (on qd, qd' at t0)
+    t_end: float | None = None
+    step: float | None = None
+    solver: str | None = None          # cosim or monolithic
+    only: Sequence[str] = ()           # figure numbers or configuration names; () runs all
+    diagrams: Path | str = PAPER_DIAGRAMS
+    write_runs: bool = True            # each configuration's results.csv and summary.json
+
+
+@dataclass
+class Outcome:
+    """One configuration's run: its claims.json entry, results and diagram."""
+
+    config: Configuration
+    entry: dict[str, Any]
+    results: Results | None
+    diagram: Diagram
+
+
+@dataclass
+class Reproduction:
+    options: ReproduceOptions
+    outcomes: list[Outcome]
+    claims: list[dict[str, Any]]
+    run_time_s: float = 0.0            # running the configurations (s)
+    wall_time_s: float = 0.0           # everything, writing included (s)
+    written: list[Path] = field(default_factory=list)
+
+    @property
+    def entries(self) -> list[dict[str, Any]]:
+        return [o.entry for o in self.outcomes]
+
+
+# -- choosing what to run ------------------------------------------------------------------
+def select(only: Sequence[str]) -> list[Configuration]:
+    """The configurations ``only`` names (figure numbers, names, comma lists); all if empty."""
+    if not only:
+        return list(CONFIGURATIONS)
+    wanted: list[Configuration] = []
+    for word in (w.strip() for item in only for w in str(item).split(",")):
+        found = [c for c in CONFIGURATIONS if word in c.aliases]
+        if not word or not found:
+            names = ", ".join(c.name for c in CONFIGURATIONS if c.figure is None)
+            raise ReproduceError(f"--only {word!r}: no such configuration (figures 4-13, or "
+                                 f"{names})")
+        wanted += [c for c in found if c not in wanted]
+    return [c for c in CONFIGURATIONS if c in wanted]
+
+
+def check_options(options: ReproduceOptions) -> None:
+    """Raise ReproduceError for an unknown --init, an --out that is a file, no diagrams."""
+    if options.init not in INITS:
+        raise ReproduceError(f"--init must be one of {', '.join(INITS)}, got {options.init!r}")
+    out = Path(options.out)
+    if out.exists() and not out.is_dir():
+        raise ReproduceError(f"--out {out}: exists and is not a folder")
+    if not Path(options.diagrams).is_dir():
+        raise ReproduceError(f"no paper diagrams folder at {options.diagrams}")
+
+
+# -- reading a configuration off its diagram -----------------------------------------------
+LAWS = {("sgn", "off"): "discontinuous", ("none", "switching"): "switching_sigma",
+        ("sat", "off"): "continuous_vsc", ("sat", "switching"): "combination"}
+
+
+def describe(diagram: Diagram) -> dict[str, Any]:
+    """law, phi (rad/s, None unless sat) and actuator (bool) of a paper diagram."""
+    vsc, estimator = _block(diagram, "vsc"), _block(diagram, "estimator")
+    key = (vsc.p.mode, estimator.p.sigma)
+    if key not in LAWS:
+        raise ReproduceError(f"{diagram.file}: vsc mode {key[0]!r} with estimator sigma "
+                             f"{key[1]!r} is none of the paper's four laws")
+    phi = None
+    if vsc.p.mode == "sat":
+        phi = vsc.p.phi[0] if len(set(vsc.p.phi)) == 1 else list(vsc.p.phi)
+    return {"law": LAWS[key], "phi": phi, "actuator": "actuator" in diagram.blocks}
+
+
+def gains(diagram: Diagram) -> tuple[list[float], list[float], list[float] | None]:
+    """Kd (the damping gain's negation), d0, and phi (None unless the law has sat)."""
+    kd = [-k for k in _block(diagram, "damping").p.k]
+    vsc = _block(diagram, "vsc")
+    return kd, list(vsc.p.d0), list(vsc.p.phi) if vsc.p.mode == "sat" else None
+
+
+def _block(diagram: Diagram, name: str):
+    if name not in diagram.blocks:
+        raise ReproduceError(f"{diagram.file}: a paper diagram needs a block '{name}'")
+    return diagram.blocks[name]
+
+
+def trajectory_start(diagram: Diagram) -> tuple[list[float], list[float]]:
+    """qd and qd' at t_start, from the blocks wired to reference.qd and reference.qd_dot."""
+    values = []
+    for port in ("qd", "qd_dot"):
+        source = next((c.source for c in diagram.connections
+                       if (c.target.block, c.target.port) == ("reference", port)), None)
+        if source is None:
+            raise ReproduceError(f"{diagram.file}: nothing feeds reference.{port}")
+        block = diagram.blocks[source.block]
+        if block.input_ports or block.state_size:
+            raise ReproduceError(f"{diagram.file}: reference.{port} comes from "
+                                 f"'{source.block}', which is not a source block")
+        outputs = block.outputs(FLOAT_MATH, diagram.settings.t_start, [], [])
+        value = outputs[block.output_index(source.port)]
+        values.append([float(v) for v in value[source.start:source.stop]]
+                      if source.is_slice else [float(v) for v in value])
+    return values[0], values[1]
+
+
+def overrides_for(options: ReproduceOptions, path: Path) -> dict[str, Any]:
+    """The --set style overrides the options mean for the diagram at ``path``."""
+    overrides: dict[str, Any] = {}
+    for key, value in (("t_end", options.t_end), ("step", options.step),
+                       ("solver", options.solver)):
+        if value is not None:
+            overrides[f"simulation.{key}"] = value
+    if options.init == "trajectory":
+        q0, qdot0 = trajectory_start(load_diagram(path, overrides))
+        overrides["plant.q0"], overrides["plant.qdot0"] = q0, qdot0
+    return overrides
+
+
+# -- measuring ---------------------------------------------------------------------------
+def s_averages(results: Results, kd: Sequence[float], d0: Sequence[float],
+               phi: Sequence[float] | None, after: float = SETTLED_AFTER
+               ) -> tuple[float | None, float | None]:
+    """Time averages over after..t_end of S^T Kd S and S^T (Kd + d0/phi) S ((rad/s)^2 N.m).
+
+    The samples lie on the uniform communication grid, so their mean is the time average
+    (rectangle rule). None where no sample lies after ``after`` or the law has no phi.
+    """
+    window = results.time >= after - 1e-12
+    s = np.asarray(results["reference.s"])[window]
+    if len(s) == 0:
+        return None, None
+    squares = s * s
+    mean_kd = float(np.mean(squares @ np.asarray(kd, dtype=float)))
+    if phi is None:
+        return mean_kd, None
+    weights = np.asarray(kd, dtype=float) + np.asarray(d0, dtype=float) / np.asarray(phi)
+    return mean_kd, float(np.mean(squares @ weights))
+
+
+def measure(config: Configuration, diagram: Diagram, results: Results | None,
+            skipped: str | None = None) -> dict[str, Any]:
+    """The claims.json entry of one configuration's run."""
+    entry: dict[str, Any] = {"name": config.name, "figure": config.figure,
+                             "title": diagram.title, **describe(diagram)}
+    kd, d0, phi = gains(diagram)
+    bounds = bounds_for(entry["law"], kd, d0, phi)
+    if results is None:
+        entry.update(status="skipped", diverged_at=None, message=skipped)
+        return {**entry, **{k: v for k, v in bounds.items() if k != "bounded"}}
+    summary = results.summary
+    status = summary["status"]
+    entry["status"] = status
+    entry["diverged_at"] = summary.get("failed_at") if status != "ok" else None
+    if status != "ok":
+        entry["message"] = summary.get("message")
+    metrics = summary.get("metrics", {})
+    for name in ("max_abs_error_after_5s", "rms_error", "final_p_hat", "max_abs_p_hat_after_5s"):
+        entry[name] = metrics.get(name)
+    mean_kd, mean_kphi = s_averages(results, kd, d0, phi)
+    entry["mean_s_kd_s"], entry["mean_s_kphi_s"] = mean_kd, mean_kphi
+    bounded = bounds.pop("bounded")
+    entry.update(bounds)
+    value = entry.get(bounded) if bounded else None
+    entry["bound_holds"] = (value <= entry["bound"]) if value is not None and status == "ok" \
+        else None
+    entry.update(solver=summary["solver"], engine=summary.get("engine"), t_end=summary["t_end"],
+                 step=summary["step"], wall_time_s=summary["wall_time_s"])
+    return entry
+
+
+# -- running -----------------------------------------------------------------------------
+def run_configuration(config: Configuration, options: ReproduceOptions) -> Outcome:
+    """Load, run and measure one configuration; a divergence is a status, not a raise."""
+    path = Path(options.diagrams) / f"{config.name}.yaml"
+    if not path.is_file():
+        raise ReproduceError(f"missing paper diagram {path}")
+    diagram = load_diagram(path, overrides_for(options, path))
+    law = describe(diagram)["law"]
+    if diagram.settings.solver == "monolithic" and law == "discontinuous":
+        reason = ("not run: the discontinuous law's sgn(S) makes the monolithic ODE too stiff "
+                  "for LSODA (the paper's reason for not simulating it); use --solver cosim")
+        return Outcome(config, measure(config, diagram, None, reason), None, diagram)
+    results = run(diagram, progress=ProgressBar(f"  {config.label}"))
+    return Outcome(config, measure(config, diagram, results), results, diagram)
+
+
+def reproduce(options: ReproduceOptions, say: Callable[[str], None] = print) -> Reproduction:
+    """Run the selected configurations, check the claims, write everything under ``out``."""
+    from cosim.paper.report import write_reproduction
+
+    check_options(options)
+    configs = select(options.only)
+    started = clock.perf_counter()
+    outcomes = []
+    for number, config in enumerate(configs, 1):
+        outcome = run_configuration(config, options)
+        outcomes.append(outcome)
+        say(f"[{number:2d}/{len(configs)}] {_progress_line(outcome)}")
+    claims = evaluate_claims([o.entry for o in outcomes])
+    reproduction = Reproduction(options, outcomes, claims)
+    reproduction.run_time_s = clock.perf_counter() - started
+    reproduction.written = write_reproduction(reproduction, Path(options.out))
+    reproduction.wall_time_s = clock.perf_counter() - started
+    return reproduction
+
+
+def _progress_line(outcome: Outcome) -> str:
+    entry = outcome.entry
+    status = entry["status"]
+    if status == "skipped":
+        return f"{entry['title']}: skipped ({entry['message']})"
+    at = entry.get("diverged_at")
+    what = status if status == "ok" or at is None else f"{status} at t = {at:.4g} s"
+    errors = entry.get("max_abs_error_after_5s")
+    shown = "" if not errors else ", error after 5 s " + ", ".join(f"{e:.3g}" for e in errors)
+    return f"{entry['title']}: {what} ({entry['wall_time_s']:.2f} s{shown})"

@@ -1,0 +1,197 @@
+"""Compiled runs: the whole diagram's time loop in generated C.
+
+The diagram becomes one group model (``cosim.codegen.group_model``, the same generator as FMU
+export), so its C code evaluates the outputs and advances each stateful block with the
+master's schedule, Jacobi coupling, RK4 substeps and exact zero-order holds. A small C
+loop around it runs every communication step and records every output into an array that
+Python reads back. The shared library is cached under ``~/.cache/cosim/compiled`` (or
+``$COSIM_CACHE``) by a hash of its sources, so a second run does not recompile.
+A diagram with a block that cannot be generated (an imported FMU) cannot run compiled:
+the error says which block.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import time as clock
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from cosim.codegen.c_emitter import (_block_derivatives, model_header, model_source,
+                        step_from_outputs_function)
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import DivergenceError, ExportError
+from cosim.codegen.group_model import GroupModel, group_model
+from cosim.codegen.toolchain import CFLAGS, compile_shared_library, runtime_sources
+from cosim.solvers.interpreted import locate_failure
+from cosim.solvers.raw import Progress
+from cosim.solvers.raw import RawRun
+from cosim.solvers.raw import divergence_message
+from cosim.codegen.symbolic import Symbol, constant, substitute
+
+LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
+#include <string.h>
+#include <math.h>
+#include "cosim_runtime.h"
+#include "model.h"
+
+STEP_FROM_OUTPUTS
+
+__attribute__((visibility("default")))
+long cosim_run_loop(double t_start, double h, long n_steps, double bound, double *x,
+                    double *x_before, double *records, int *bad_state) {
+    double y[MODEL_ARRAY(MODEL_NY)];
+    double u[MODEL_ARRAY(MODEL_NU)] = {0};
+    double zoh[MODEL_ARRAY(MODEL_NZOH)];
+    model_zoh_default(zoh);
+    *bad_state = -1;
+    for (long k = 0; k <= n_steps; k++) {
+        double t = t_start + (double)k * h;
+        model_outputs(model_parameter_start, t, x, u, y);
+        memcpy(records + k * MODEL_NY, y, sizeof(double) * MODEL_NY);
+        if (k == n_steps) return k;
+        memcpy(x_before, x, sizeof(double) * MODEL_ARRAY(MODEL_NX));
+        model_step_from_outputs(model_parameter_start, t, h, x, u, y, zoh);
+        for (int i = 0; i < MODEL_NX; i++) {
+            if (!(x[i] > -bound && x[i] < bound)) { *bad_state = i; return k; }
+        }
+    }
+    return n_steps;
+}
+
+__attribute__((visibility("default")))
+void cosim_initial_state(double *x) { model_initial_state(model_parameter_start, x); }
+"""
+
+
+def fold_parameters(model: GroupModel) -> GroupModel:
+    """The model with every parameter replaced by its value, so the C compiler sees
+    constants (a compiled run has no tunable parameters). Only sub-expressions made of
+    constants alone are folded, each with the same operations, so values do not change."""
+    mapping = {Symbol("p", (k,)): constant(slot.value) for k, slot in enumerate(model.params)}
+    memo: dict = {}
+
+    def fold(exprs):
+        return [substitute(e, mapping, memo) for e in exprs]
+
+    steppers = [replace(s, input_exprs=fold(s.input_exprs), derivatives=fold(s.derivatives))
+                for s in model.steppers]
+    return replace(model, output_exprs=fold(model.output_exprs),
+                   derivative_exprs=fold(model.derivative_exprs),
+                   state_start=fold(model.state_start), steppers=steppers)
+
+
+def _step_from_outputs(model: GroupModel) -> str:
+    """The one-step advance reading held inputs from the outputs, with the block
+    derivative functions it calls (static in loop.c; model.c keeps its own)."""
+    parts = [_block_derivatives(k, s) for k, s in enumerate(model.steppers)
+             if s.method == "rk4"]
+    return "\n".join(parts + [step_from_outputs_function(model)])
+
+
+def cache_folder() -> Path:
+    """Where compiled diagrams are kept: $COSIM_CACHE, else ~/.cache/cosim/compiled."""
+    return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
+
+
+def build_library(model: GroupModel) -> Path:
+    """Compile the model and the loop into a shared library, or reuse the cached one."""
+    sources = {
+        "model.h": model_header(model, "cosim_compiled", "compiled"),
+        "model.c": model_source(model),
+        "loop.c": LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
+        **runtime_sources(),
+    }
+    digest = hashlib.sha256()
+    for name in sorted(sources):
+        digest.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
+    digest.update(" ".join(CFLAGS).encode())
+    folder = cache_folder() / digest.hexdigest()[:24]
+    library = folder / "diagram.so"
+    if library.exists():
+        return library
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in sources.items():
+        (folder / name).write_text(text)
+    partial = folder / f"diagram.{os.getpid()}.so"
+    compile_shared_library([folder / "model.c", folder / "cosim_runtime.c", folder / "loop.c"],
+                           partial, [folder])
+    partial.replace(library)          # atomic: a concurrent run sees all or nothing
+    return library
+
+
+def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int, int, slice]],
+                      progress: Progress | None = None) -> RawRun:
+    """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
+    settings = diagram.settings
+    if settings.coupling != "jacobi":
+        raise ExportError("compiled runs use Jacobi coupling; set simulation.coupling: jacobi")
+    try:
+        model = group_model(wiring, range(len(wiring.blocks)), settings.step, settings.substeps)
+    except ExportError as error:
+        raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
+                          + " (use simulation.engine: generated or interpreted)") from None
+    model = fold_parameters(model)
+    library = ctypes.CDLL(str(build_library(model)))
+    run_loop = library.cosim_run_loop
+    run_loop.restype = ctypes.c_long
+    pointer = ctypes.POINTER(ctypes.c_double)
+    run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
+                         pointer, pointer, pointer, ctypes.POINTER(ctypes.c_int)]
+    n_steps, n_outputs = settings.steps, len(model.outputs)
+    x = np.zeros(max(len(model.states), 1))
+    x_before = np.zeros_like(x)
+    library.cosim_initial_state(x.ctypes.data_as(pointer))
+    records = np.empty((n_steps + 1, max(n_outputs, 1)))
+    bad_state = ctypes.c_int(-1)
+    started = clock.perf_counter()
+    last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+                    x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
+                    records.ctypes.data_as(pointer),
+                    ctypes.byref(bad_state))
+    wall = clock.perf_counter() - started
+    rows = records[:last + 1]
+    run = RawRun(time=list(settings.t_start + settings.step * np.arange(len(rows))), records=[],
+                 wall_time_s=wall)
+    run.signals = _signals(rows, model, wiring, recorded)
+    if bad_state.value >= 0:
+        t = settings.t_start + last * settings.step
+        # a block that fails (raises in Python) gives NaN in C: redo the step in Python to
+        # name it; otherwise the state really diverged
+        failure = locate_failure(wiring, _per_block(x_before, model, wiring), t, settings.step,
+                                 settings.substeps)
+        if failure is not None:
+            run.status, run.error = "failed", failure
+        else:
+            run.status = "diverged"
+            run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
+                                        block=model.states[bad_state.value].block,
+                                        time=t + settings.step)
+        run.message = str(run.error)
+    if progress is not None:
+        progress(1.0)
+    return run
+
+
+def _per_block(x: np.ndarray, model: GroupModel, wiring: Wiring) -> list[list[float]]:
+    """The group state (in the model's state order) as each block's own state list."""
+    index = {name: i for i, name in enumerate(wiring.names)}
+    result = [[0.0] * block.state_size for block in wiring.blocks]
+    for value, slot in zip(x, model.states):
+        result[index[slot.block]][slot.index] = float(value)
+    return result
+
+
+def _signals(rows: np.ndarray, model: GroupModel, wiring: Wiring, recorded) -> list[np.ndarray]:
+    """One array per recorded signal, picked from the model's output columns."""
+    column = {slot.name: k for k, slot in enumerate(model.outputs)}
+    arrays = []
+    for b, p, elements in recorded:
+        block = wiring.blocks[b]
+        port = block.output_ports[p]
+        indices = range(*elements.indices(port.size))
+        arrays.append(rows[:, [column[f"{block.name}.{port.name}[{e}]"] for e in indices]])
+    return arrays

@@ -1,0 +1,165 @@
+"""The fixed-step co-simulation master.
+
+At each communication point t_k = t_start + k h (computed from k, never accumulated):
+1. evaluate every block's outputs in the evaluation order, each with its inputs gathered
+   from the outputs it is wired to;
+2. record the outputs;
+3. advance every stateful block from t_k to t_k+1 with its inputs held (Jacobi; the
+   default), or in evaluation order, each seeing the new outputs of those advanced before
+   it (Gauss-Seidel). Native blocks are integrated by classic RK4 with ``substeps`` steps,
+   linear blocks exactly by their zero-order-hold discretisation, and blocks that step
+   themselves (FMUs) by their own ``advance``.
+
+Everything the loop needs (bound methods, source indices, steppers) is built once in
+``build_plan``; the loop does no name look-ups and allocates only the small output lists.
+"""
+from __future__ import annotations
+
+import time as clock
+from dataclasses import dataclass
+
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import CosimError, DivergenceError, SimulationError
+from cosim.core.mathops import FLOAT_MATH
+from cosim.solvers.raw import Progress, RawRun, divergence_message
+from cosim.solvers.steppers import Stepper, make_stepper
+
+
+
+@dataclass
+class Plan:
+    """What the loop runs, computed once from the wiring."""
+
+    outputs: list
+    sources: list[tuple]
+    schedule: list[int]
+    steppers: list[tuple[int, Stepper]]     # in evaluation order
+    checked: list[int]                      # blocks whose state is checked for divergence
+
+
+def build_plan(wiring: Wiring, h: float, substeps: int) -> Plan:
+    """What the loop needs, computed once: methods, sources and a stepper per block."""
+    blocks = wiring.blocks
+    advancing = [i for i in wiring.schedule if blocks[i].state_size
+                 or blocks[i].self_stepping]
+    advancing = list(dict.fromkeys(advancing))
+    return Plan(
+        outputs=[b.outputs for b in blocks],
+        sources=[tuple((s.block, s.port, s.elements) for s in row) for row in wiring.sources],
+        schedule=wiring.schedule,
+        steppers=[(i, make_stepper(blocks[i], h, substeps)) for i in advancing],
+        checked=[i for i in advancing if blocks[i].state_size],
+    )
+
+
+def initial_buffers(blocks) -> tuple[list, list, list]:
+    """States, outputs and inputs before the first evaluation (outputs and inputs zero)."""
+    x = [list(b.initial_state) for b in blocks]
+    values = [[[0.0] * p.size for p in b.output_ports] for b in blocks]
+    inputs = [[[0.0] * p.size for p in b.input_ports] for b in blocks]
+    return x, values, inputs
+
+
+def evaluation_steps(wiring: Wiring, plan: "Plan") -> list[tuple]:
+    """(index, outputs method, sources) per evaluation; sources None for blocks whose
+    outputs depend on no input, which are evaluated with their last inputs."""
+    steps = []
+    for i in plan.schedule:
+        fed_through = any(wiring.blocks[i].feedthrough.values())
+        steps.append((i, plan.outputs[i], plan.sources[i] if fed_through else None))
+    return steps
+
+
+def evaluate_outputs(steps, m, t: float, x: list, values: list, inputs: list) -> None:
+    """Evaluate every block's outputs at t in order, updating ``values`` and ``inputs``."""
+    for i, out, src in steps:
+        if src is not None:
+            inputs[i] = [values[b][p][e] for b, p, e in src]
+        values[i] = out(m, t, x[i], inputs[i])
+
+
+def simulate(diagram: Diagram, wiring: Wiring, progress: Progress | None = None) -> RawRun:
+    """Run the diagram on the fixed-step master; never raises for a failure midway."""
+    settings = diagram.settings
+    h, n_steps, t_start = settings.step, settings.steps, settings.t_start
+    bound = settings.divergence_bound
+    gauss_seidel = settings.coupling == "gauss-seidel"
+    plan = build_plan(wiring, h, settings.substeps)
+    blocks = wiring.blocks
+    for block in blocks:
+        block.start(t_start, h)
+    m = FLOAT_MATH
+    steps = evaluation_steps(wiring, plan)
+    steppers = [(i, step, plan.outputs[i], plan.sources[i]) for i, step in plan.steppers]
+    checked = plan.checked
+    x, values, inputs = initial_buffers(blocks)
+    times: list[float] = []
+    records: list[list] = []
+    stride = max(1, n_steps // 100)
+    started = clock.perf_counter()
+    i, t = -1, t_start
+    run = RawRun(time=times, records=records)
+    try:
+        for k in range(n_steps + 1):
+            t = t_start + k * h
+            for i, out, src in steps:
+                if src is not None:
+                    inputs[i] = [values[b][p][e] for b, p, e in src]
+                values[i] = out(m, t, x[i], inputs[i])
+            times.append(t)
+            records.append(values[:])
+            if k == n_steps:
+                break
+            if gauss_seidel:
+                t_next = t_start + (k + 1) * h
+                for i, step, out, src in steppers:
+                    u = inputs[i] = [values[b][p][e] for b, p, e in src]
+                    x[i] = step(t, x[i], u)
+                    values[i] = out(m, t_next, x[i], u)
+            else:
+                for i, step, out, src in steppers:
+                    u = inputs[i] = [values[b][p][e] for b, p, e in src]
+                    x[i] = step(t, x[i], u)
+            for i in checked:
+                xi = x[i]
+                total = sum(xi)
+                if not (max(xi) < bound and min(xi) > -bound and total == total):
+                    raise DivergenceError(divergence_message(xi, bound),
+                                          block=wiring.names[i], time=t + h)
+            if progress is not None and k % stride == 0:
+                progress(k / n_steps)
+    except DivergenceError as error:
+        run.status, run.error = "diverged", error
+    except CosimError as error:
+        run.status, run.error = "failed", error
+    except (ArithmeticError, ValueError) as error:
+        name = wiring.names[i] if i >= 0 else None
+        run.status = "failed"
+        run.error = SimulationError(f"{type(error).__name__}: {error}", block=name, time=t)
+    run.message = str(run.error) if run.error else ""
+    run.wall_time_s = clock.perf_counter() - started
+    for block in blocks:
+        block.stop()
+    if progress is not None:
+        progress(1.0)
+    return run
+
+
+def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
+                   substeps: int) -> SimulationError | None:
+    """Redo one step with the blocks' own methods to learn which block fails at t."""
+    plan = build_plan(wiring, h, substeps)
+    _, values, inputs = initial_buffers(wiring.blocks)
+    i = -1
+    try:
+        for i, out, src in evaluation_steps(wiring, plan):
+            if src is not None:
+                inputs[i] = [values[b][p][e] for b, p, e in src]
+            values[i] = out(FLOAT_MATH, t, x[i], inputs[i])
+        for i, step in plan.steppers:
+            step(t, x[i], [values[b][p][e] for b, p, e in plan.sources[i]])
+    except SimulationError as error:
+        return error
+    except (ArithmeticError, ValueError) as error:
+        return SimulationError(f"{type(error).__name__}: {error}", block=wiring.names[i], time=t)
+    return None

@@ -1,0 +1,170 @@
+"""The monolithic reference: the whole diagram as one ODE, solved by scipy.
+
+All continuous states are stacked into one vector; at each right-hand-side evaluation the
+outputs are evaluated in the same order as the master's, with no hold between blocks.
+This is what the co-simulation is measured against: the difference is the price of the
+communication step. Methods: scipy's solve_ivp methods (LSODA by default), or ``adams``,
+the pure Adams predictor-corrector of ``scipy.integrate.ode('vode')`` the paper used.
+"""
+from __future__ import annotations
+
+import time as clock
+import warnings
+
+import numpy as np
+from scipy.integrate import ode, solve_ivp
+
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import CosimError, DiagramError, SimulationError
+from cosim.solvers.interpreted import build_plan, evaluate_outputs, evaluation_steps, initial_buffers, locate_failure
+from cosim.solvers.raw import RawRun
+from cosim.core.mathops import FLOAT_MATH
+
+
+class StackedSystem:
+    """The diagram's right-hand side f(t, X) over the stacked states."""
+
+    def __init__(self, wiring: Wiring, step: float = 1e-3):
+        self.wiring = wiring
+        self.step = step            # s; used only to name a failing block the master's way
+        blocks = wiring.blocks
+        for i, block in enumerate(blocks):
+            if block.self_stepping:
+                raise DiagramError(f"block '{wiring.names[i]}' steps itself (an FMU block) "
+                                   f"and cannot be part of a monolithic solve; use "
+                                   f"simulation.solver: cosim")
+        self.slices = []
+        start = 0
+        for block in blocks:
+            self.slices.append(slice(start, start + block.state_size))
+            start += block.state_size
+        self.size = start
+        self.failure: SimulationError | None = None   # the first block failure met
+        # vode keeps retrying NaN derivatives for its whole step budget: stop it by raising
+        self.raise_on_failure = False
+        plan = build_plan(wiring, 1.0, 1)
+        self.steps = evaluation_steps(wiring, plan)
+        self.stateful = [(i, blocks[i].derivatives, self.slices[i], plan.sources[i])
+                         for i in wiring.stateful]
+
+    def initial_state(self) -> np.ndarray:
+        return np.array([v for b in self.wiring.blocks for v in b.initial_state], dtype=float)
+
+    def evaluate(self, t: float, X) -> tuple[list, list]:
+        """Outputs and inputs of every block at (t, X)."""
+        states, values, inputs = initial_buffers(self.wiring.blocks)
+        states = [list(X[s]) for s in self.slices]
+        evaluate_outputs(self.steps, FLOAT_MATH, t, states, values, inputs)
+        return values, states
+
+    def rhs(self, t: float, X) -> np.ndarray:
+        """dX/dt; where a block fails, NaN (so the solver stops) and ``failure`` is set."""
+        try:
+            values, states = self.evaluate(t, X)
+            m = FLOAT_MATH
+            dX = np.empty(self.size)
+            for i, derivatives, s, src in self.stateful:
+                dX[s] = derivatives(m, t, states[i], [values[b][p][e] for b, p, e in src])
+            return dX
+        except (ArithmeticError, ValueError, SimulationError) as error:
+            if self.failure is None:
+                self.failure = self.failure_at(t, X, error)
+            if self.raise_on_failure:
+                raise
+            return np.full(self.size, np.nan)
+
+    def failure_at(self, t: float, X, error: Exception) -> SimulationError:
+        """The error of the block that fails at (t, X), named as the master names it."""
+        if isinstance(error, SimulationError):
+            return error
+        located = locate_failure(self.wiring, [list(X[s]) for s in self.slices], t, self.step, 1)
+        return located or SimulationError(f"{type(error).__name__}: {error}", time=t)
+
+
+def simulate_monolithic(diagram: Diagram, wiring: Wiring, progress=None) -> RawRun:
+    """Solve the diagram as one ODE and record it on the communication grid."""
+    settings = diagram.settings
+    system = StackedSystem(wiring, settings.step)
+    grid = settings.t_start + settings.step * np.arange(settings.steps + 1)
+    started = clock.perf_counter()
+    run = RawRun(time=[], records=[])
+    try:
+        states, reached, problem = _integrate(system, settings, grid)
+        for t, X in zip(grid[:len(states)], states):
+            if system.failure is not None and (t >= system.failure.time
+                                               or not np.all(np.isfinite(X))):
+                break       # past the failure, or interpolated through its NaN
+            try:
+                values, _ = system.evaluate(float(t), X)
+            except (ArithmeticError, ValueError, SimulationError) as error:
+                system.failure = system.failure_at(float(t), X, error)
+                break
+            run.time.append(float(t))
+            run.records.append(values)
+        if system.failure is not None:
+            run.status, run.error = "failed", system.failure
+        elif problem:
+            run.status = "diverged"
+            run.error = SimulationError(problem, time=reached)
+    except CosimError as error:
+        run.status, run.error = "failed", error
+    except (ArithmeticError, ValueError) as error:
+        run.status = "failed"
+        run.error = SimulationError(f"{type(error).__name__}: {error}")
+    run.message = str(run.error) if run.error else ""
+    run.wall_time_s = clock.perf_counter() - started
+    if progress is not None:
+        progress(1.0)
+    return run
+
+
+def _integrate(system: StackedSystem, settings, grid: np.ndarray):
+    """States on the grid (possibly cut short), the time reached, and any problem."""
+    X0 = system.initial_state()
+    bound = settings.divergence_bound
+    if system.size == 0:
+        return [X0] * len(grid), grid[-1], ""
+    max_step = settings.max_step or np.inf
+    if settings.method == "adams":
+        solver = ode(system.rhs).set_integrator(
+            "vode", method="adams", rtol=settings.rtol, atol=settings.atol,
+            nsteps=10**7, max_step=0.0 if max_step == np.inf else max_step)
+        solver.set_initial_value(X0, grid[0])
+        states = [X0]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            system.raise_on_failure = True
+            for t in grid[1:]:
+                try:
+                    X = solver.integrate(t)
+                except (ArithmeticError, ValueError, SimulationError):
+                    if system.failure is None:
+                        raise
+                    return states, system.failure.time, ""
+                if not solver.successful():
+                    return states, float(solver.t), "the Adams solver failed"
+                if not np.all(np.abs(X) < bound):
+                    return states, float(t), _bound_problem(X, bound)
+                states.append(X.copy())
+        return states, grid[-1], ""
+
+    def beyond_bound(t, X):
+        return bound - np.max(np.abs(X))
+    beyond_bound.terminal = True
+
+    solution = solve_ivp(system.rhs, (grid[0], grid[-1]), X0, method=settings.method,
+                         t_eval=grid, rtol=settings.rtol, atol=settings.atol,
+                         max_step=max_step, events=beyond_bound)
+    states = list(solution.y.T)
+    if solution.status == 1:
+        return states, float(solution.t_events[0][0]), \
+            f"state exceeded the divergence bound {bound:g}"
+    if solution.status < 0:
+        return states, float(solution.t[-1]) if len(solution.t) else grid[0], solution.message
+    return states, grid[-1], ""
+
+
+def _bound_problem(X, bound: float) -> str:
+    if np.any(np.isnan(X)):
+        return "state became NaN"
+    return f"state exceeded the divergence bound {bound:g}"

@@ -1,0 +1,148 @@
+"""Running a diagram: which engine, then the solver, then the results and their summary.
+
+Two solvers: ``cosim`` (the fixed-step co-simulation master) and ``monolithic`` (scipy,
+the whole diagram as one ODE: the reference). The master runs on one of three engines,
+which compute the same numbers and differ only in speed:
+
+- ``generated``: the time loop written as one Python function from the traced equations
+  (``cosim.solvers.generated``);
+- ``interpreted``: each block's methods called at each step (``cosim.solvers.interpreted``);
+  the one that runs blocks that cannot be traced (FMUs) and Gauss-Seidel coupling;
+- ``compiled``: the whole loop in generated C (``cosim.solvers.compiled``).
+
+``simulation.engine`` unset means generated where every block traces, else interpreted.
+``choose_engine`` says which will run and why (``cosim validate`` prints it, the summary
+records it); a choice that cannot be honoured is a DiagramError before any work starts.
+Each engine's module is imported only when it runs (scipy, ctypes, the C toolchain).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.codegen.symbolic import trace_block
+from cosim.core.diagram import Diagram, Wiring, resolve_output
+from cosim.core.errors import DiagramError, TracingError
+from cosim.output.metrics import compute_metrics
+from cosim.output.results import Results, assemble
+from cosim.solvers.raw import Progress, RawRun
+
+
+@dataclass(frozen=True)
+class EngineChoice:
+    """Which engine runs a diagram, and why (for messages and the summary)."""
+
+    engine: str
+    reason: str
+
+
+def choose_engine(diagram: Diagram, wiring: Wiring) -> EngineChoice:
+    """The engine ``diagram`` runs on; DiagramError if the one asked for cannot run it."""
+    settings = diagram.settings
+    if settings.solver == "monolithic":
+        return EngineChoice("interpreted", f"solver monolithic: scipy {settings.method} "
+                                           f"evaluates the blocks' own methods")
+    asked = settings.engine
+    if asked == "interpreted":
+        return EngineChoice("interpreted", "simulation.engine")
+    if asked is None and settings.coupling == "gauss-seidel":
+        return EngineChoice("interpreted", "gauss-seidel coupling runs on the interpreted engine")
+    untraceable = _untraceable_block(wiring)
+    if untraceable is None and asked in (None, "generated"):
+        untraceable = _split_evaluation(wiring)
+    if untraceable is None:
+        return EngineChoice(asked or "generated",
+                            "simulation.engine" if asked else "every block's equations trace")
+    if asked is None:
+        return EngineChoice("interpreted", untraceable)
+    raise DiagramError(f"simulation: engine: {asked} needs every block's equations, but "
+                       f"{untraceable} (use engine: interpreted, or leave engine unset)",
+                       file=diagram.file)
+
+
+def _split_evaluation(wiring: Wiring) -> str | None:
+    """Why the generated engine cannot order the outputs, or None: it evaluates each block
+    once per step, so a block the schedule evaluates twice (a state output needed before
+    its fed-through inputs are known) needs the interpreted or compiled engine."""
+    seen: set[int] = set()
+    for i in wiring.schedule:
+        if i in seen:
+            return (f"block '{wiring.names[i]}' is evaluated twice per step (per-output "
+                    f"feedthrough), which the generated engine does not schedule")
+        seen.add(i)
+    return None
+
+
+def _untraceable_block(wiring: Wiring) -> str | None:
+    """Why the first block that cannot be traced cannot be, or None if all can."""
+    for block in wiring.blocks:
+        try:
+            trace_block(block, parameters_as_symbols=False)
+        except TracingError as error:
+            return error.message
+        except NotImplementedError:
+            return f"block '{block.name}' ({block.type_name}) has no equations to trace"
+    return None
+
+
+def run(diagram: Diagram, progress: Progress | None = None) -> Results:
+    """Run ``diagram`` and return its results; a failure midway is a status, not a raise.
+
+    ``results.summary["status"]`` is ``ok``, ``diverged`` or ``failed``; the results hold
+    every communication point computed before it stopped.
+    """
+    wiring = diagram.check()
+    names = diagram.signal_names()
+    recorded = _recorded(diagram, wiring, names)
+    choice = choose_engine(diagram, wiring)
+    if diagram.settings.solver == "monolithic":
+        from cosim.solvers.monolithic import simulate_monolithic
+        raw = simulate_monolithic(diagram, wiring, progress)
+    elif choice.engine == "compiled":
+        from cosim.solvers.compiled import simulate_compiled
+        raw = simulate_compiled(diagram, wiring, recorded, progress)
+    elif choice.engine == "generated":
+        from cosim.solvers.generated import simulate_generated
+        raw = simulate_generated(diagram, wiring, recorded, progress)
+    else:
+        from cosim.solvers.interpreted import simulate
+        raw = simulate(diagram, wiring, progress)
+    return _results(diagram, wiring, raw, names, recorded, choice)
+
+
+def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[int, int, slice]]:
+    index = {name: i for i, name in enumerate(wiring.names)}
+    recorded = []
+    for name in names:
+        block, port, elements = resolve_output(diagram, name)
+        recorded.append((index[block], wiring.blocks[index[block]].output_index(port), elements))
+    return recorded
+
+
+def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], recorded,
+             choice: EngineChoice) -> Results:
+    if raw.signals is not None:
+        results = Results(time=np.asarray(raw.time, dtype=float),
+                          signals=dict(zip(names, raw.signals)))
+    else:
+        results = assemble(names, raw.time, wiring, raw.records, recorded)
+    settings = diagram.settings
+    summary = {
+        "status": raw.status,
+        "solver": settings.solver,
+        "engine": choice.engine,
+        "engine_reason": choice.reason,
+        "coupling": "monolithic" if settings.solver == "monolithic" else settings.coupling,
+        "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
+        "steps": max(len(raw.time) - 1, 0),
+        "step": settings.step,
+        "wall_time_s": round(raw.wall_time_s, 6),
+    }
+    if raw.error is not None:
+        summary["message"] = raw.message
+        summary["block"] = getattr(raw.error, "block", None)
+        summary["failed_at"] = getattr(raw.error, "time", None)
+    summary["metrics"] = compute_metrics(diagram.metrics, results) if raw.time else {}
+    results.summary = summary
+    return results
