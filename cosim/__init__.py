@@ -13,7 +13,6 @@ python-control, matplotlib or dask until a run needs them).
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 
 from cosim.core.block import Block, Param, Port
 from cosim.core.diagram import Diagram
@@ -21,11 +20,6 @@ from cosim.core.errors import (AlgebraicLoopError, BlockDefinitionError, CosimEr
                                DiagramError, DivergenceError, ExportError, FmuError,
                                ParameterError, SettingError, SimulationError, TracingError)
 from cosim.core.settings import SimulationSettings
-
-try:
-    __version__ = version("cosim")
-except PackageNotFoundError:      # running from a source tree that was never installed
-    __version__ = "0+unknown"
 
 #: public names imported on first use: name -> (module, attribute)
 _LAZY = {
@@ -45,8 +39,20 @@ __all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
            "FmuError", "ExportError", "__version__"]
 
 
+def _version() -> str:
+    """The installed distribution's version (importlib.metadata is slow to import: lazily)."""
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("cosim")
+    except PackageNotFoundError:      # a source tree that was never installed
+        return "0+unknown"
+
+
 def __getattr__(name: str):
     """Import a lazily loaded public name on first use (PEP 562)."""
+    if name == "__version__":
+        globals()[name] = _version()
+        return globals()[name]
     if name not in _LAZY:
         raise AttributeError(f"module 'cosim' has no attribute '{name}'")
     module, attribute = _LAZY[name]

@@ -14,20 +14,14 @@ from typing import Any
 import control
 import numpy as np
 
+from cosim.output.results import jsonable
+
 
 def _pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
-
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"cannot write {type(value).__name__} to JSON")
 
 
 def _clean(value: Any) -> Any:
@@ -43,7 +37,7 @@ def _clean(value: Any) -> Any:
 
 def write_json(report: dict, path: Path) -> None:
     """Write a report as JSON."""
-    path.write_text(json.dumps(_clean(report), indent=2, default=_json_default) + "\n")
+    path.write_text(json.dumps(_clean(report), indent=2, default=jsonable) + "\n")
 
 
 def _fmt(value: Any, digits: int = 6) -> str:

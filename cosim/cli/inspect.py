@@ -7,9 +7,12 @@ a YAML block to start from.
 from __future__ import annotations
 
 import argparse
-from typing import Iterable
+from typing import TYPE_CHECKING, Iterable
 
-from cosim.fmi.importer.description import REAL_TYPES, FmuFile, open_fmu
+from cosim.cli.common import EXIT_OK
+
+if TYPE_CHECKING:
+    from cosim.fmi.importer.description import FmuFile
 
 CAPABILITIES = ("canHandleVariableCommunicationStepSize", "fixedInternalStepSize",
                 "canGetAndSetFMUstate", "canSerializeFMUstate", "providesDirectionalDerivative",
@@ -79,6 +82,7 @@ def _variables(variables: Iterable) -> list[str]:
 
 
 def _yaml_hint(fmu: FmuFile) -> list[str]:
+    from cosim.fmi.importer.description import REAL_TYPES
     inputs = [v.name for v in fmu.description.modelVariables
               if v.causality == "input" and v.type in REAL_TYPES]
     outputs = [v.name for v in fmu.description.modelVariables
@@ -96,8 +100,9 @@ def _yaml_hint(fmu: FmuFile) -> list[str]:
 
 def command_inspect(args: argparse.Namespace) -> int:
     """cosim inspect FILE.fmu"""
+    from cosim.fmi.importer.description import open_fmu
     print("\n".join(describe(open_fmu(args.fmu))))
-    return 0
+    return EXIT_OK
 
 
 def register(subparsers) -> None:

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.paper.reproduce import INITS, ReproduceOptions, reproduce
+from cosim.cli.common import EXIT_OK
+from cosim.paper.configurations import INITS
 from cosim.core.settings import SOLVERS
 
 
@@ -32,6 +33,8 @@ def register(subparsers) -> None:
 def command_reproduce(args: argparse.Namespace) -> int:
     """Run the reproduction, print progress and the claims; 0 when it ran (whatever the
     verdicts, and even if a configuration diverged: that is a result)."""
+    from cosim.paper.reproduce import ReproduceOptions, reproduce
+
     options = ReproduceOptions(out=args.out, init=args.init, t_end=args.t_end, step=args.step,
                                solver=args.solver, only=args.only)
     reproduction = reproduce(options)
@@ -40,4 +43,4 @@ def command_reproduce(args: argparse.Namespace) -> int:
         print(f"claim {claim['id']}: {verdict}: {claim['text']}")
     print(f"{len(reproduction.outcomes)} configurations in {reproduction.wall_time_s:.1f} s; "
           f"report in {options.out}/report.md, claims in {options.out}/claims.json")
-    return 0
+    return EXIT_OK

@@ -3,7 +3,7 @@
 ``emit_assignments`` turns expressions into C statements (one ``const double`` per distinct
 node, so common sub-expressions are computed once) assigning them to C lvalues.
 ``model_header`` / ``model_source`` write the C model of a ``GroupModel``
-(``cosim.codegen.group_model``) against the small runtime in ``cosim/fmu_templates/cosim_runtime.h``:
+(``cosim.codegen.group_model``) against the small runtime in ``cosim/codegen/runtime/cosim_runtime.h``:
 
     model_initial_state(p, x)              initial state from the parameters
     model_outputs(p, t, x, u, y)           every output at time t (evaluation order implied)
@@ -13,7 +13,7 @@ node, so common sub-expressions are computed once) assigning them to C lvalues.
 
 ``p`` parameters, ``x`` the group state, ``u`` the external inputs, ``y`` outputs (all
 double arrays, in the order of the GroupModel's slots). The operations mirror
-``cosim.core.mathops`` and ``cosim.solvers.interpreted`` exactly (same association order, same RK4 formula),
+``cosim.core.mathops`` and ``cosim.core.methods`` exactly (same association order, same RK4 formula),
 so the compiled model agrees with the Python blocks to rounding.
 """
 from __future__ import annotations
@@ -26,12 +26,12 @@ import numpy as np
 from cosim.codegen.group_model import GroupModel, Stepper
 from cosim.core.methods import zero_order_hold
 from cosim.codegen.symbolic import Expr, Symbol, nodes_in_order
+from cosim.core.mathops import MATH_FUNCTIONS
+from cosim.core.methods import RK4
 
 _INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
-_CALLS = {"sin": "sin", "cos": "cos", "tan": "tan", "exp": "exp", "log": "log", "sqrt": "sqrt",
-          "atan2": "atan2", "asin": "asin", "acos": "acos", "atan": "atan", "abs": "fabs",
-          "pow": "pow", "min": "cosim_min", "max": "cosim_max", "sat": "cosim_sat",
-          "sgn": "cosim_sgn", "where": "cosim_where", "clip": "cosim_clip"}
+#: the C function each operation calls: the math table's, and pow for ``**``
+_CALLS = {function.name: function.c_name for function in MATH_FUNCTIONS} | {"pow": "pow"}
 
 SymbolNamer = Callable[[Symbol], str]
 
@@ -69,19 +69,31 @@ def emit_assignments(roots: Sequence[Expr], targets: Sequence[str],
 
     lines = []
     for node in nodes_in_order(roots):
-        args = [ref(a) for a in node.args]
-        if node.op in _INFIX:
-            code = f"{args[0]} {_INFIX[node.op]} {args[1]}"
-        elif node.op == "neg":
-            code = f"-{args[0]}"
-        elif node.op in _CALLS:
-            code = f"{_CALLS[node.op]}({', '.join(args)})"
-        else:
-            raise ValueError(f"no C code for operation '{node.op}'")
+        code = _c_call(node.op, [ref(a) for a in node.args])
         names[node.key] = f"v{len(names)}"
         lines.append(f"{indent}const double {names[node.key]} = {code};")
     lines += [f"{indent}{target} = {ref(root)};" for target, root in zip(targets, roots)]
     return lines
+
+
+def _c_call(op: str, args: list[str]) -> str:
+    if op in _INFIX:
+        return f"{args[0]} {_INFIX[op]} {args[1]}"
+    if op == "neg":
+        return f"-{args[0]}"
+    if op in _CALLS:
+        return f"{_CALLS[op]}({', '.join(args)})"
+    raise ValueError(f"no C code for operation '{op}'")
+
+
+def c_expression(expr: Expr, name_of: SymbolNamer) -> str:
+    """``expr`` as one parenthesised C expression (for element-wise method formulas)."""
+    if expr.op == "const":
+        return c_literal(expr.value)
+    if expr.op == "sym":
+        return name_of(expr.value)
+    text = _c_call(expr.op, [c_expression(a, name_of) for a in expr.args])
+    return f"({text})" if expr.op in _INFIX or expr.op == "neg" else text
 
 
 def _array(name: str, values: Sequence[float], kind: str = "static const double") -> str:
@@ -250,7 +262,7 @@ def _advance_lines(model: GroupModel) -> list[str]:
     for k, s in enumerate(model.steppers):
         n, nu = s.size, len(s.input_exprs)
         if s.method == "rk4":
-            body.append(f"    {{ /* {s.block}: RK4 */ double work[{5 * n}];\n"
+            body.append(f"    {{ /* {s.block}: RK4 */ double work[{(len(RK4.stages) + 1) * n}];\n"
                         f"      cosim_rk4(block_{k}_derivatives, (void *)p, t, h, MODEL_SUBSTEPS, "
                         f"{n}, x + {s.offset}, ub + {u_offset}, work); }}")
         else:

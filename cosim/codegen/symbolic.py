@@ -12,12 +12,12 @@ with ``m.where``, ``m.sgn``, ``m.sat`` or ``m.clip``.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, Iterable
 
 from cosim.core.errors import TracingError
+from cosim.core.mathops import MATH_CONSTANTS, MATH_FUNCTIONS, MathFunction
 
 
 
@@ -154,36 +154,30 @@ def _is(e: Expr, value: float) -> bool:
     return e.op == "const" and e.value == value
 
 
-def _function(name: str, arity: int):
-    fold = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp,
-            "log": math.log, "sqrt": math.sqrt, "atan2": math.atan2, "asin": math.asin,
-            "acos": math.acos, "atan": math.atan, "abs": abs}
+def _function(function: MathFunction):
+    """The traced version of one math function: an Expr node, or a constant folded by
+    the function's own float implementation when every argument is constant."""
+    name, arity = function.name, function.arity
 
     def apply(*args):
         if len(args) != arity:
             raise TracingError(f"m.{name} takes {arity} argument(s)")
         exprs = tuple(as_expr(a) for a in args)
-        if name in fold and all(e.op == "const" for e in exprs):
-            return constant(fold[name](*(e.value for e in exprs)))
+        if all(e.op == "const" for e in exprs):
+            return constant(function.evaluate(*(e.value for e in exprs)))
         return Expr(name, exprs)
     apply.__name__ = name
     return apply
 
 
-#: functions of the math namespace and their number of arguments
-FUNCTIONS = {"sin": 1, "cos": 1, "tan": 1, "exp": 1, "log": 1, "sqrt": 1, "atan2": 2,
-             "asin": 1, "acos": 1, "atan": 1, "abs": 1, "min": 2, "max": 2, "sat": 1,
-             "sgn": 1, "where": 3, "clip": 3}
-
-
 class SymbolicMath:
-    """The math namespace of ``cosim.core.mathops`` over expressions."""
-
-    pi = math.pi
+    """The math namespace of ``cosim.core.mathops`` over expressions (from its table)."""
 
     def __init__(self):
-        for name, arity in FUNCTIONS.items():
-            setattr(self, name, _function(name, arity))
+        for function in MATH_FUNCTIONS:
+            setattr(self, function.name, _function(function))
+        for name, value in MATH_CONSTANTS.items():
+            setattr(self, name, value)
 
 
 SYMBOLIC_MATH = SymbolicMath()

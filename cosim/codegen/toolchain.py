@@ -1,4 +1,4 @@
-"""The C toolchain: finding the compiler, compiling generated C, and the C runtime's files.
+"""The C toolchain: finding the compiler and compiling generated C.
 
 Both users of generated C (FMU export and compiled runs) build with the same flags, so a
 compiled run and an exported FMU compute with the same floating-point operations:
@@ -16,14 +16,7 @@ from typing import Sequence
 
 from cosim.core.errors import ExportError
 
-RUNTIME = Path(__file__).parent / "runtime"
-RUNTIME_FILES = ("cosim_runtime.h", "cosim_runtime.c")
 CFLAGS = ("-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-std=c99")
-
-
-def runtime_sources() -> dict[str, str]:
-    """The C runtime's files by name: what every generated model is compiled with."""
-    return {name: (RUNTIME / name).read_text() for name in RUNTIME_FILES}
 
 
 def find_c_compiler() -> list[str]:

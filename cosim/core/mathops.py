@@ -1,14 +1,26 @@
-"""The math namespace block equations are written against.
+"""The math namespace block equations are written against, declared once as a table.
 
 A block's equations call ``m.sin``, ``m.sat``, ``m.where`` ... on the namespace ``m`` they
-are handed, never ``math`` or ``numpy`` directly. The master hands them ``FLOAT_MATH``
-(plain Python floats, fastest for the small vectors of a block diagram); the code
-generator hands them a symbolic namespace (``cosim.codegen.symbolic.SYMBOLIC_MATH``) and traces the
-same functions into expressions, so Python and generated C cannot drift apart.
+are handed, never ``math`` or ``numpy`` directly. Each function is one row of
+``MATH_FUNCTIONS``: its name, number of arguments, float implementation (the definition),
+and the C it becomes. Every user of the namespace reads this table:
+
+- ``FLOAT_MATH``, the namespace the interpreted master hands the blocks (Python floats,
+  fastest for the small vectors of a block diagram);
+- the tracer (``cosim.codegen.symbolic``), which builds expressions instead of numbers
+  and folds constant arguments with the float implementation;
+- the Python emitter (the generated loop) and the C emitter (compiled runs, exported
+  FMUs), which call ``evaluate`` and ``c_name``; the C helpers are written into the
+  generated header ``cosim_math.h`` from ``c_definition``.
+
+To add a function: add a row here (a float implementation and, unless libm has it, the C
+definition of the same operations); nothing else changes.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Callable
 
 
 def _sat(x: float) -> float:
@@ -31,30 +43,79 @@ def _where(condition_positive: float, if_true: float, if_false: float) -> float:
 
 
 def _clip(x: float, low: float, high: float) -> float:
+    """x limited to [low, high]."""
     return low if x < low else (high if x > high else x)
 
 
-class FloatMath:
-    """Math on Python floats."""
+@dataclass(frozen=True)
+class MathFunction:
+    """One function of the math namespace.
 
-    sin = staticmethod(math.sin)
-    cos = staticmethod(math.cos)
-    tan = staticmethod(math.tan)
-    exp = staticmethod(math.exp)
-    log = staticmethod(math.log)
-    sqrt = staticmethod(math.sqrt)
-    atan2 = staticmethod(math.atan2)
-    asin = staticmethod(math.asin)
-    acos = staticmethod(math.acos)
-    atan = staticmethod(math.atan)
-    abs = staticmethod(abs)
-    min = staticmethod(min)
-    max = staticmethod(max)
-    sat = staticmethod(_sat)
-    sgn = staticmethod(_sgn)
-    where = staticmethod(_where)
-    clip = staticmethod(_clip)
-    pi = math.pi
+    ``evaluate`` is the float implementation (the definition); ``c_name`` is what generated
+    C calls; ``c_definition`` is the C source of that function when libm does not have it,
+    written with the same operations in the same order as ``evaluate``.
+    """
+
+    name: str
+    arity: int
+    evaluate: Callable[..., float]
+    c_name: str
+    c_definition: str = ""
+    doc: str = ""
+
+
+MATH_FUNCTIONS: tuple[MathFunction, ...] = (
+    MathFunction("sin", 1, math.sin, "sin", doc="sine (rad)"),
+    MathFunction("cos", 1, math.cos, "cos", doc="cosine (rad)"),
+    MathFunction("tan", 1, math.tan, "tan", doc="tangent (rad)"),
+    MathFunction("exp", 1, math.exp, "exp", doc="exponential"),
+    MathFunction("log", 1, math.log, "log", doc="natural logarithm"),
+    MathFunction("sqrt", 1, math.sqrt, "sqrt", doc="square root"),
+    MathFunction("atan2", 2, math.atan2, "atan2", doc="atan2(y, x), rad in (-pi, pi]"),
+    MathFunction("asin", 1, math.asin, "asin", doc="arc sine (rad)"),
+    MathFunction("acos", 1, math.acos, "acos", doc="arc cosine (rad)"),
+    MathFunction("atan", 1, math.atan, "atan", doc="arc tangent (rad)"),
+    MathFunction("abs", 1, abs, "fabs", doc="absolute value"),
+    MathFunction("min", 2, min, "cosim_min",
+                 "static inline double cosim_min(double a, double b) "
+                 "{ return b < a ? b : a; }",
+                 doc="smaller of two (the first unless the second is strictly smaller)"),
+    MathFunction("max", 2, max, "cosim_max",
+                 "static inline double cosim_max(double a, double b) "
+                 "{ return b > a ? b : a; }",
+                 doc="larger of two (the first unless the second is strictly larger)"),
+    MathFunction("sat", 1, _sat, "cosim_sat",
+                 "static inline double cosim_sat(double x) "
+                 "{ return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }",
+                 doc=_sat.__doc__),
+    MathFunction("sgn", 1, _sgn, "cosim_sgn",
+                 "static inline double cosim_sgn(double x) "
+                 "{ return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x * 0.0); }",
+                 doc=_sgn.__doc__),
+    MathFunction("where", 3, _where, "cosim_where",
+                 "static inline double cosim_where(double c, double a, double b) "
+                 "{ return c > 0.0 ? a : b; }",
+                 doc=_where.__doc__),
+    MathFunction("clip", 3, _clip, "cosim_clip",
+                 "static inline double cosim_clip(double x, double lo, double hi) "
+                 "{ return x < lo ? lo : (x > hi ? hi : x); }",
+                 doc=_clip.__doc__),
+)
+
+#: the rows of the table by name
+MATH_BY_NAME: dict[str, MathFunction] = {f.name: f for f in MATH_FUNCTIONS}
+#: constants of the namespace (plain floats everywhere, also when traced)
+MATH_CONSTANTS: dict[str, float] = {"pi": math.pi}
+
+
+class FloatMath:
+    """The math namespace on Python floats: every row's ``evaluate``, and the constants."""
+
+    def __init__(self) -> None:
+        for function in MATH_FUNCTIONS:
+            setattr(self, function.name, function.evaluate)
+        for name, value in MATH_CONSTANTS.items():
+            setattr(self, name, value)
 
 
 FLOAT_MATH = FloatMath()

@@ -23,10 +23,14 @@ def library_classes() -> dict[str, type[Block]]:
 def block_factories() -> dict[str, BlockFactory]:
     """Every YAML ``type`` and how to build a block of it: the library's classes, and
     ``fmu`` (opened from a file relative to the YAML's folder)."""
-    from cosim.fmi.importer.factory import make_fmu_block
-
     factories: dict[str, BlockFactory] = {
         name: (lambda cls: lambda block, params, base: cls(block, **params))(cls)
         for name, cls in library_classes().items()}
-    factories["fmu"] = make_fmu_block
+    factories["fmu"] = _fmu_block
     return factories
+
+
+def _fmu_block(name: str, params: dict[str, Any], base_dir: Path) -> Block:
+    """A ``type: fmu`` block (fmpy is imported only for diagrams that have one)."""
+    from cosim.fmi.importer.factory import make_fmu_block
+    return make_fmu_block(name, params, base_dir)

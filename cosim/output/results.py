@@ -64,10 +64,12 @@ class Results:
         np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.12g")
 
     def write_summary(self, path: Path) -> None:
-        path.write_text(json.dumps(self.summary, indent=2, default=_jsonable) + "\n")
+        path.write_text(json.dumps(self.summary, indent=2, default=jsonable) + "\n")
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """A numpy scalar or array as the Python number or list JSON can hold (``json.dumps``'s
+    ``default``)."""
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, np.ndarray):

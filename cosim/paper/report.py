@@ -19,7 +19,7 @@ import numpy as np
 from cosim.output.plots import plot_signals
 
 if TYPE_CHECKING:
-    from cosim.paper.reproduce import Outcome, Reproduction
+    from cosim.paper.configurations import Outcome, Reproduction
 
 LAW_NAMES = {"discontinuous": "discontinuous VSC", "switching_sigma": "switching-sigma",
              "continuous_vsc": "continuous VSC", "combination": "combination"}

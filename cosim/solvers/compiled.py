@@ -25,7 +25,8 @@ from cosim.codegen.c_emitter import (_block_derivatives, model_header, model_sou
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError
 from cosim.codegen.group_model import GroupModel, group_model
-from cosim.codegen.toolchain import CFLAGS, compile_shared_library, runtime_sources
+from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.solvers.interpreted import locate_failure
 from cosim.solvers.raw import Progress
 from cosim.solvers.raw import RawRun

@@ -12,7 +12,6 @@ from a diagram file enters it.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -22,87 +21,18 @@ import numpy as np
 
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, SimulationError
-from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.interpreted import locate_failure
 from cosim.core.methods import zero_order_hold
 from cosim.solvers.raw import Progress
 from cosim.solvers.raw import RawRun
 from cosim.solvers.raw import divergence_message
-from cosim.codegen.symbolic import Expr, Symbol, TracedBlock, nodes_in_order, trace_block
-from cosim.core.errors import TracingError
+from cosim.codegen.methods import STATE, STEP, TracedMethod, coefficient, stage_derivative, trace_method
+from cosim.codegen.python_emitter import RUNTIME, Writer, depends_on, emit, inline, literal
+from cosim.codegen.symbolic import Symbol, TracedBlock, nodes_in_order, trace_block
+from cosim.core.methods import RK4
 
-#: names the generated code calls, bound as locals of the generated function
-RUNTIME = {"_sin": math.sin, "_cos": math.cos, "_tan": math.tan, "_exp": math.exp,
-           "_log": math.log, "_sqrt": math.sqrt, "_atan2": math.atan2, "_asin": math.asin,
-           "_acos": math.acos, "_atan": math.atan, "_abs": abs, "_min": FLOAT_MATH.min,
-           "_max": FLOAT_MATH.max, "_sat": FLOAT_MATH.sat, "_sgn": FLOAT_MATH.sgn,
-           "_where": FLOAT_MATH.where, "_clip": FLOAT_MATH.clip}
-_INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/", "pow": "**"}
-
-
-class _Writer:
-    """Source lines with indentation, and fresh temporary names."""
-
-    def __init__(self):
-        self.lines: list[str] = []
-        self.indent = 1
-        self.count = 0
-
-    def line(self, text: str) -> None:
-        self.lines.append("    " * self.indent + text)
-
-    def temp(self, prefix: str = "v") -> str:
-        self.count += 1
-        return f"{prefix}{self.count}"
-
-
-def _literal(value: float) -> str:
-    if value != value or value in (math.inf, -math.inf):
-        return f"float('{value}')"
-    return repr(float(value))
-
-
-def _operand(e: Expr, names: dict) -> str:
-    if e.op == "const":
-        return _literal(e.value)
-    if e.op == "sym":
-        if e.value not in names:
-            raise TracingError(f"the equations use {e.value}, which is not available there "
-                               f"(an output reads an input it does not declare as fed through)")
-        return names[e.value]
-    return names[e.key]
-
-
-def emit(writer: _Writer, roots: list[Expr], names: dict) -> list[str]:
-    """Write assignments computing ``roots``; return the operand text of each root.
-
-    ``names`` maps Symbols (and already computed node keys) to variable names; computed
-    nodes are added to it, so a later call reuses them.
-    """
-    for node in nodes_in_order(roots):
-        if node.key in names:
-            continue
-        args = [_operand(a, names) for a in node.args]
-        if node.op in _INFIX:
-            text = f"{args[0]} {_INFIX[node.op]} {args[1]}"
-        elif node.op == "neg":
-            text = f"-{args[0]}"
-        else:
-            text = f"_{node.op}({', '.join(args)})"
-        name = writer.temp()
-        writer.line(f"{name} = {text}")
-        names[node.key] = name
-    return [_operand(r, names) for r in roots]
-
-
-def _depends_on(roots: list[Expr], kinds: set[str]) -> set:
-    """Keys of the nodes under ``roots`` that depend on a symbol of one of ``kinds``."""
-    dependent: set = set()
-    for node in nodes_in_order(roots):
-        if any((a.op == "sym" and a.value.kind in kinds) or a.key in dependent
-               for a in node.args):
-            dependent.add(node.key)
-    return dependent
+#: the integration method of native blocks, traced once
+RK4_CODE = trace_method(RK4)
 
 
 @dataclass
@@ -118,7 +48,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
                   h: float) -> GeneratedLoop:
     """Generate the time loop for ``wiring``; raises TracingError if a block cannot be."""
     traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
-    writer = _Writer()
+    writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(wiring.blocks)}
     all_states = [n for i in sorted(state) for n in state[i]]
     writer.line("rows = []")
@@ -142,7 +72,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
         if wiring.blocks[i].linear_model() is not None:
             new_states[i] = _emit_zoh(writer, wiring.blocks[i], state[i], held, h)
         else:
-            new_states[i] = _emit_rk4(writer, traced[i], state[i], held, substeps)
+            new_states[i] = _emit_method(writer, traced[i], state[i], held, substeps, RK4_CODE)
     for i, names in new_states.items():
         if names:
             writer.line(f"{', '.join(state[i])}, = {', '.join(names)},")
@@ -164,7 +94,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     return GeneratedLoop(namespace["loop"], columns, source)
 
 
-def _emit_outputs(writer: _Writer, wiring: Wiring, traced: list[TracedBlock],
+def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
                   state: dict) -> dict[tuple[int, int, int], str]:
     """Outputs of every block at t, in evaluation order: (block, port, i) -> operand."""
     outputs: dict[tuple[int, int, int], str] = {}
@@ -199,21 +129,27 @@ def _input_names(wiring: Wiring, i: int, outputs: dict) -> dict[Symbol, str]:
     return names
 
 
-def _emit_rk4(writer: _Writer, traced: TracedBlock, state: list[str], held: dict,
-              substeps: int) -> list[str]:
-    """Classic RK4 over one communication step, as ``cosim.solvers.interpreted.rk4_stepper`` does it."""
+def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: dict,
+                 substeps: int, method: TracedMethod) -> list[str]:
+    """``substeps`` steps of ``method`` over one communication step, inputs held, written
+    from the method's traced formulas (the same operations as ``ExplicitMethod.step``)."""
     n = len(state)
     roots = traced.derivatives
     invariant_names = dict(held)
-    varying = _depends_on(roots, {"state", "time"})
+    varying = depends_on(roots, {"state", "time"})
     invariant = [node for node in nodes_in_order(roots) if node.key not in varying]
     emit(writer, invariant, invariant_names)
     s = [writer.temp("s") for _ in range(n)]
     writer.line(f"{', '.join(s)}, = {', '.join(state)},")
     dt = writer.temp("dt")
     writer.line(f"{dt} = h / {substeps}")
-    writer.line(f"half = 0.5 * {dt}")
-    writer.line(f"sixth = {dt} / 6.0")
+    names: dict = {STEP: dt}
+    for name, expr in method.coefficients.items():
+        text = inline(expr, names)
+        if text != dt:
+            writer.line(f"c_{name} = {text}")
+            text = f"c_{name}"
+        names[coefficient(name)] = text
     loop = substeps > 1
     if loop:
         writer.line(f"for j in range({substeps}):")
@@ -221,37 +157,42 @@ def _emit_rk4(writer: _Writer, traced: TracedBlock, state: list[str], held: dict
         writer.line(f"tj = t + j * {dt}")
     else:
         writer.line(f"tj = t + 0 * {dt}")
-
-    def stage(time_name: str, states: list[str]) -> list[str]:
-        names = dict(invariant_names)
-        names[Symbol("time")] = time_name
-        names.update({Symbol("state", (j,)): v for j, v in enumerate(states)})
-        results = emit(writer, roots, names)
-        ks = [writer.temp("k") for _ in range(n)]
-        writer.line(f"{', '.join(ks)}, = {', '.join(results)},")
-        return ks
-
-    k1 = stage("tj", s)
-    a = [writer.temp("a") for _ in range(n)]
-    writer.line(f"{', '.join(a)}, = " + ", ".join(f"{x} + half * {k}" for x, k in zip(s, k1)) + ",")
-    writer.line("tm = tj + half")
-    k2 = stage("tm", a)
-    b = [writer.temp("a") for _ in range(n)]
-    writer.line(f"{', '.join(b)}, = " + ", ".join(f"{x} + half * {k}" for x, k in zip(s, k2)) + ",")
-    k3 = stage("tm", b)
-    c = [writer.temp("a") for _ in range(n)]
-    writer.line(f"{', '.join(c)}, = " + ", ".join(f"{x} + {dt} * {k}" for x, k in zip(s, k3)) + ",")
-    writer.line(f"te = tj + {dt}")
-    k4 = stage("te", c)
+    times: dict[str | None, str] = {None: "tj"}
+    ks: list[list[str]] = []
+    for j, time in enumerate(method.stage_times):
+        if time not in times:
+            times[time] = f"t_{time}"
+            writer.line(f"t_{time} = tj + {names[coefficient(time)]}")
+        if method.stage_is_start(j):
+            states = s
+        else:
+            states = [writer.temp("a") for _ in range(n)]
+            writer.line(f"{', '.join(states)}, = " + ", ".join(
+                inline(method.stage_states[j], _element(names, s, ks, i))
+                for i in range(n)) + ",")
+        stage_names = dict(invariant_names)
+        stage_names[Symbol("time")] = times[time]
+        stage_names.update({Symbol("state", (i,)): v for i, v in enumerate(states)})
+        results = emit(writer, roots, stage_names)
+        k = [writer.temp("k") for _ in range(n)]
+        writer.line(f"{', '.join(k)}, = {', '.join(results)},")
+        ks.append(k)
     writer.line(f"{', '.join(s)}, = " + ", ".join(
-        f"{x} + sixth * ({p} + 2.0 * ({q} + {r}) + {w})"
-        for x, p, q, r, w in zip(s, k1, k2, k3, k4)) + ",")
+        inline(method.update, _element(names, s, ks, i)) for i in range(n)) + ",")
     if loop:
         writer.indent -= 1
     return s
 
 
-def _emit_zoh(writer: _Writer, block, state: list[str], held: dict, h: float) -> list[str]:
+def _element(names: dict, state: list[str], ks: list[list[str]], i: int) -> dict:
+    """The names of element i's symbols in a method formula."""
+    element = dict(names)
+    element[STATE] = state[i]
+    element.update({stage_derivative(j): k[i] for j, k in enumerate(ks)})
+    return element
+
+
+def _emit_zoh(writer: Writer, block, state: list[str], held: dict, h: float) -> list[str]:
     """x+ = Ad x + Bd u with the zero-order-hold matrices, as ``zoh_stepper`` does it."""
     A, B, _, _ = block.linear_model()
     Ad, Bd = zero_order_hold(A, B, h)
@@ -259,8 +200,8 @@ def _emit_zoh(writer: _Writer, block, state: list[str], held: dict, h: float) ->
               for j in range(port.size)]
     new = [writer.temp("z") for _ in state]
     for name, ra, rb in zip(new, Ad, Bd):
-        terms_a = [f"{_literal(v)} * {state[j]}" for j, v in enumerate(ra) if v != 0.0]
-        terms_b = [f"{_literal(v)} * {inputs[j]}" for j, v in enumerate(rb) if v != 0.0]
+        terms_a = [f"{literal(v)} * {state[j]}" for j, v in enumerate(ra) if v != 0.0]
+        terms_b = [f"{literal(v)} * {inputs[j]}" for j, v in enumerate(rb) if v != 0.0]
         sum_a = " + ".join(["0.0"] + terms_a)
         sum_b = " + ".join(["0.0"] + terms_b)
         writer.line(f"{name} = ({sum_a}) + ({sum_b})")

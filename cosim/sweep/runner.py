@@ -48,14 +48,15 @@ class SweepSummary:
 def run_case(diagram: str, overrides: Mapping[str, Any], case: int,
              values: Mapping[str, Any]) -> dict[str, Any]:
     """Load and run one case (in a worker); every outcome is a row, nothing raises."""
-    import cosim
+    from cosim.loading.loader import load_diagram
+    from cosim.solvers.run import run
 
     started = time.perf_counter()
     row: dict[str, Any] = {"case": case, "status": "failed", "at_s": None, "message": ""}
     row.update(values)
     try:
-        loaded = cosim.load(diagram, {**overrides, **values})
-        results = cosim.run(loaded)
+        loaded = load_diagram(diagram, {**overrides, **values})
+        results = run(loaded)
     except CosimError as error:
         row["message"] = str(error)
     except Exception as error:  # a bug or a library error is this case's failure, not the sweep's
@@ -177,13 +178,13 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
 
 def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) -> None:
     """Bad arguments are errors before any cluster starts: the --set values must load."""
-    import cosim
+    from cosim.loading.loader import load_diagram
 
     both = sorted(set(plan.swept) & set(fixed))
     if both:
         raise SweepError(f"'{both[0]}' is both swept and --set")
     check_paths(diagram, plan.swept)
-    cosim.load(diagram, fixed)
+    load_diagram(diagram, fixed)
 
 
 def _check_folder(out: Path, record: dict, resume: bool) -> bool:

@@ -6,26 +6,6 @@
 #include "cosim_runtime.h"
 
 /* -- steppers --------------------------------------------------------------------------- */
-void cosim_rk4(cosim_derivatives_fn f, void *context, double t, double h, int substeps,
-               int n, double *x, const double *u, double *work) {
-    /* the formula of cosim.master.rk4_stepper, in the same order of operations */
-    double *k1 = work, *k2 = work + n, *k3 = work + 2 * n, *k4 = work + 3 * n,
-           *xs = work + 4 * n;
-    const double dt = h / substeps, half = 0.5 * dt, sixth = dt / 6.0;
-    for (int j = 0; j < substeps; j++) {
-        const double tj = t + j * dt;
-        f(context, tj, x, u, k1);
-        for (int i = 0; i < n; i++) xs[i] = x[i] + half * k1[i];
-        f(context, tj + half, xs, u, k2);
-        for (int i = 0; i < n; i++) xs[i] = x[i] + half * k2[i];
-        f(context, tj + half, xs, u, k3);
-        for (int i = 0; i < n; i++) xs[i] = x[i] + dt * k3[i];
-        f(context, tj + dt, xs, u, k4);
-        for (int i = 0; i < n; i++)
-            x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-    }
-}
-
 void cosim_zoh_step(int n, int m, const double *Ad, const double *Bd, double *x,
                     const double *u) {
     double next[64];

@@ -1,30 +1,16 @@
-/* cosim runtime for generated models: the math namespace of cosim.mathops in C, the
- * master's RK4 and zero-order-hold steps, and the model instance (state, inputs, outputs)
- * behind both FMI 2 and FMI 3 wrappers. Part of cosim; no FMI types here. */
+/* cosim runtime for generated models: the zero-order-hold step, and the model instance
+ * (state, inputs, outputs) behind both FMI 2 and FMI 3 wrappers; the math helpers and
+ * the RK4 stepper come from the generated cosim_generated.h. Part of cosim; no FMI types. */
 #ifndef COSIM_RUNTIME_H
 #define COSIM_RUNTIME_H
 
 #include <stddef.h>
 
-/* -- cosim.mathops, operation for operation ------------------------------------------- */
-static inline double cosim_sat(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
-static inline double cosim_sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x * 0.0); }
-static inline double cosim_where(double c, double a, double b) { return c > 0.0 ? a : b; }
-static inline double cosim_clip(double x, double lo, double hi) {
-    return x < lo ? lo : (x > hi ? hi : x);
-}
-/* Python's min(a, b) / max(a, b): the first argument unless the second is strictly so */
-static inline double cosim_min(double a, double b) { return b < a ? b : a; }
-static inline double cosim_max(double a, double b) { return b > a ? b : a; }
+/* the math namespace's helpers and the integration methods' steppers (cosim_rk4, ...),
+ * written from cosim.core.mathops and cosim.core.methods by cosim.codegen.c_runtime */
+#include "cosim_generated.h"
 
-/* -- steppers (cosim.master) ------------------------------------------------------------ */
-typedef void (*cosim_derivatives_fn)(void *context, double t, const double *x,
-                                     const double *u, double *dx);
-
-/* substeps classic RK4 steps over [t, t + h] with u held; work holds 5 n doubles */
-void cosim_rk4(cosim_derivatives_fn f, void *context, double t, double h, int substeps,
-               int n, double *x, const double *u, double *work);
-
+/* -- exact zero-order hold of linear blocks --------------------------------------------- */
 /* x <- Ad x + Bd u (Ad n x n, Bd n x m, row-major) */
 void cosim_zoh_step(int n, int m, const double *Ad, const double *Bd, double *x,
                     const double *u);

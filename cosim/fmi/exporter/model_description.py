@@ -112,6 +112,14 @@ def _experiment(model: GroupModel, options: ExportOptions) -> str:
                                              stepSize=_num(model.step)) + "/>")
 
 
+def _units_logging_experiment(model: GroupModel, options: ExportOptions) -> list[str]:
+    """The elements FMI 2 and FMI 3 write alike: units, log categories, default experiment."""
+    units = "".join(f"\n    <Unit name={quoteattr(u)}/>" for u in ["s"] + units_of(model))
+    return ["  <UnitDefinitions>" + units + "\n  </UnitDefinitions>",
+            '  <LogCategories>\n    <Category name="logStatusError"/>\n  </LogCategories>',
+            _experiment(model, options)]
+
+
 def model_description_fmi2(model: GroupModel, options: ExportOptions,
                            sources: list[str]) -> str:
     """modelDescription.xml for FMI 2.0."""
@@ -126,12 +134,7 @@ def model_description_fmi2(model: GroupModel, options: ExportOptions,
     if cs:
         lines.append(f"  <CoSimulation{_attrs(**flags, canHandleVariableCommunicationStepSize='true', canInterpolateInputs='false', maxOutputDerivativeOrder='0')}>"
                      f"\n    <SourceFiles>{files}\n    </SourceFiles>\n  </CoSimulation>")
-    lines.append("  <UnitDefinitions>" + "".join(f"\n    <Unit name={quoteattr(u)}/>"
-                                                 for u in ["s"] + units_of(model))
-                 + "\n  </UnitDefinitions>")
-    lines.append('  <LogCategories>\n    <Category name="logStatusError"/>\n'
-                 '  </LogCategories>')
-    lines.append(_experiment(model, options))
+    lines += _units_logging_experiment(model, options)
     lines.append("  <ModelVariables>")
     index_of = {}
     for index, (vr, common, typed) in enumerate(_variables(model, me), start=1):
@@ -169,12 +172,7 @@ def model_description_fmi3(model: GroupModel, options: ExportOptions) -> str:
         lines.append(f"  <ModelExchange{_attrs(**flags, needsCompletedIntegratorStep='false')}/>")
     if cs:
         lines.append(f"  <CoSimulation{_attrs(**flags, canHandleVariableCommunicationStepSize='true', hasEventMode='false', providesIntermediateUpdate='false', maxOutputDerivativeOrder='0')}/>")
-    lines.append("  <UnitDefinitions>" + "".join(f"\n    <Unit name={quoteattr(u)}/>"
-                                                 for u in ["s"] + units_of(model))
-                 + "\n  </UnitDefinitions>")
-    lines.append('  <LogCategories>\n    <Category name="logStatusError"/>\n'
-                 '  </LogCategories>')
-    lines.append(_experiment(model, options))
+    lines += _units_logging_experiment(model, options)
     lines.append("  <ModelVariables>")
     for vr, common, typed in _variables(model, me):
         lines.append(f"    <Float64{_attrs(valueReference=vr, **common, **typed)}/>")

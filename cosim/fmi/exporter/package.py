@@ -24,7 +24,8 @@ from pathlib import Path
 from typing import Sequence
 
 from cosim.codegen.c_emitter import model_header, model_source
-from cosim.codegen.toolchain import compile_shared_library, runtime_sources
+from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.toolchain import compile_shared_library
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ExportError
 from cosim.codegen.group_model import GroupModel, group_model

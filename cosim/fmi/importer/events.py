@@ -1,7 +1,7 @@
 """Integrating a model-exchange FMU over a communication step, with its events.
 
 The continuous states are advanced by classic RK4 with ``substeps`` equal steps per
-communication step (the same formula as the master's ``rk4_stepper``), inputs held.
+communication step (the master's method, ``cosim.core.methods.RK4``), inputs held.
 Events, in the order FMI asks for them:
 
 - time events: the step is cut at the FMU's ``nextEventTime`` and the event handled there;
@@ -19,6 +19,7 @@ from __future__ import annotations
 from typing import Callable, Protocol, Sequence
 
 from cosim.core.errors import SimulationError
+from cosim.core.methods import RK4
 
 MAX_EVENTS_PER_STEP = 10_000
 MAX_LOCATE_ITERATIONS = 200
@@ -41,14 +42,8 @@ class ContinuousModel(Protocol):
 
 
 def rk4_step(f: Callable, t: float, x: list[float], dt: float) -> list[float]:
-    """One classic RK4 step of size ``dt`` (the master's formula)."""
-    half = 0.5 * dt
-    sixth = dt / 6.0
-    k1 = f(t, x)
-    k2 = f(t + half, [a + half * b for a, b in zip(x, k1)])
-    k3 = f(t + half, [a + half * b for a, b in zip(x, k2)])
-    k4 = f(t + dt, [a + dt * b for a, b in zip(x, k3)])
-    return [a + sixth * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+    """One RK4 step of size ``dt`` (s): the master's method, ``cosim.core.methods.RK4``."""
+    return RK4.step(f, t, x, dt)
 
 
 def _changed(before: Sequence[float], after: Sequence[float]) -> list[int]:
