@@ -26,9 +26,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import cosim  # noqa: E402
+from cosim.core.mathops import FLOAT_MATH  # noqa: E402
 from cosim.fmi.exporter.package import export_fmu  # noqa: E402
 from cosim.loading.loader import load_diagram  # noqa: E402
-from cosim.core.mathops import FLOAT_MATH  # noqa: E402
 
 FIGURE2 = ROOT / "diagrams" / "figure2.yaml"
 GROUPS = {"actuator": ["actuator"], "arm": ["plant"],

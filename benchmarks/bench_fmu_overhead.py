@@ -29,8 +29,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
 
-import cosim  # noqa: E402
 from fmu_helpers import build_fmu  # noqa: E402
+
+import cosim  # noqa: E402
 
 FILTER = """
 simulation: {{t_end: {t_end}, step: 0.001, engine: interpreted}}

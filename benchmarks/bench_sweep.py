@@ -20,8 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from cosim.sweep.runner import dask_client, run_case, run_sweep
 from cosim.sweep.cases import SweepPlan
+from cosim.sweep.runner import dask_client, run_case, run_sweep
 
 FIGURE2 = Path(__file__).resolve().parent.parent / "diagrams" / "figure2.yaml"
 PLAN = SweepPlan(grid=[("vsc.phi", [0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50]),

@@ -16,9 +16,19 @@ import importlib
 
 from cosim.core.block import Block, Param, Port
 from cosim.core.diagram import Diagram
-from cosim.core.errors import (AlgebraicLoopError, BlockDefinitionError, CosimError,
-                               DiagramError, DivergenceError, ExportError, FmuError,
-                               ParameterError, SettingError, SimulationError, TracingError)
+from cosim.core.errors import (
+    AlgebraicLoopError,
+    BlockDefinitionError,
+    CosimError,
+    DiagramError,
+    DivergenceError,
+    ExportError,
+    FmuError,
+    ParameterError,
+    SettingError,
+    SimulationError,
+    TracingError,
+)
 from cosim.core.settings import SimulationSettings
 
 #: public names imported on first use: name -> (module, attribute)

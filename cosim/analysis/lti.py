@@ -21,9 +21,9 @@ from typing import Sequence
 import control
 import numpy as np
 
+from cosim.analysis.linearize import OperatingPoint, linearize, linearize_block  # noqa: F401 (API)
 from cosim.core.diagram import Diagram
 from cosim.core.errors import DiagramError, NotLinearError
-from cosim.analysis.linearize import OperatingPoint, linearize, linearize_block  # noqa: F401 (API)
 
 __all__ = ["NotLinearError", "analyze_block", "channel_report", "linearize", "linearize_block",
            "OperatingPoint", "block_system", "step_times"]

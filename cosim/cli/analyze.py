@@ -50,9 +50,8 @@ def _operating_point(args: argparse.Namespace, diagram):
 
 
 def _block(args: argparse.Namespace, diagram, out: Path) -> None:
-    from cosim.analysis.lti import analyze_block
+    from cosim.analysis.lti import analyze_block, desired_frequencies
     from cosim.analysis.report import write_block_report
-    from cosim.analysis.lti import desired_frequencies
 
     point = _operating_point(args, diagram)
     frequencies = args.freq or desired_frequencies(diagram) or [1.0]

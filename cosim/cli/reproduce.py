@@ -8,8 +8,8 @@ from __future__ import annotations
 import argparse
 
 from cosim.cli.common import EXIT_OK
-from cosim.paper.configurations import INITS
 from cosim.core.settings import SOLVERS
+from cosim.paper.configurations import INITS
 
 
 def register(subparsers) -> None:

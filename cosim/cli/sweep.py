@@ -61,9 +61,9 @@ def register(subparsers) -> None:
 
 def command_sweep(args: argparse.Namespace) -> int:
     """Run the sweep, print its counts and any plots asked for."""
-    from cosim.sweep.runner import run_sweep
-    from cosim.sweep.cases import SweepPlan, parse_grid, parse_pair
     from cosim.core.errors import SweepError
+    from cosim.sweep.cases import SweepPlan, parse_grid, parse_pair
+    from cosim.sweep.runner import run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise SweepError(f"--workers must be >= 1, got {args.workers}")
@@ -103,9 +103,9 @@ def command_sweep_plot(args: argparse.Namespace) -> int:
 
 
 def _plot(folder: Path, metric: str, x: str | None, y: str | None, image: str | None) -> Path:
-    from cosim.sweep.runner import PLAN_NAME, TABLE_NAME
     from cosim.core.errors import SweepError
     from cosim.sweep.plots import plot_heatmap, plot_metric
+    from cosim.sweep.runner import PLAN_NAME, TABLE_NAME
     from cosim.sweep.table import read_table
 
     table, plan = folder / TABLE_NAME, folder / PLAN_NAME

@@ -3,7 +3,7 @@
 ``emit_assignments`` turns expressions into C statements (one ``const double`` per distinct
 node, so common sub-expressions are computed once) assigning them to C lvalues.
 ``model_header`` / ``model_source`` write the C model of a ``GroupModel``
-(``cosim.codegen.group_model``) against the small runtime in ``cosim/codegen/runtime/cosim_runtime.h``:
+(``cosim.codegen.group_model``) against the small runtime (``cosim.codegen.c_runtime``):
 
     model_initial_state(p, x)              initial state from the parameters
     model_outputs(p, t, x, u, y)           every output at time t (evaluation order implied)
@@ -13,8 +13,8 @@ node, so common sub-expressions are computed once) assigning them to C lvalues.
 
 ``p`` parameters, ``x`` the group state, ``u`` the external inputs, ``y`` outputs (all
 double arrays, in the order of the GroupModel's slots). The operations mirror
-``cosim.core.mathops`` and ``cosim.core.methods`` exactly (same association order, same RK4 formula),
-so the compiled model agrees with the Python blocks to rounding.
+``cosim.core.mathops`` and ``cosim.core.methods`` exactly (same association order, same RK4
+formula), so the compiled model agrees with the Python blocks to the last bit.
 """
 from __future__ import annotations
 
@@ -24,10 +24,9 @@ from typing import Callable, Sequence
 import numpy as np
 
 from cosim.codegen.group_model import GroupModel, Stepper
-from cosim.core.methods import zero_order_hold
 from cosim.codegen.symbolic import Expr, Symbol, nodes_in_order
 from cosim.core.mathops import MATH_FUNCTIONS
-from cosim.core.methods import RK4
+from cosim.core.methods import METHODS, zero_order_hold
 
 _INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
 #: the C function each operation calls: the math table's, and pow for ``**``
@@ -182,7 +181,7 @@ def model_source(model: GroupModel) -> str:
                                    [f"dx[{k}]" for k in range(len(model.states))]),
                   "p", "t", "x", "u", "dx"),
     ]
-    parts += [_block_derivatives(k, s) for k, s in enumerate(model.steppers) if s.method == "rk4"]
+    parts += [_block_derivatives(k, s) for k, s in enumerate(model.steppers) if s.method in METHODS]
     parts += _zoh_functions(model)
     parts.append(_step_function(model))
     return "\n".join(parts) + "\n"
@@ -256,15 +255,17 @@ def step_from_outputs_function(model: GroupModel) -> str:
 
 
 def _advance_lines(model: GroupModel) -> list[str]:
-    """Each stateful block's RK4 or exact zero-order hold over one step, inputs ``ub``."""
+    """Each stateful block's method (RK4) or exact zero-order hold over one step, inputs ``ub``;
+    a method's C stepper ``cosim_<name>`` is generated from its definition (``c_runtime``)."""
     body = []
     u_offset, zoh_offset = 0, 0
     for k, s in enumerate(model.steppers):
         n, nu = s.size, len(s.input_exprs)
-        if s.method == "rk4":
-            body.append(f"    {{ /* {s.block}: RK4 */ double work[{(len(RK4.stages) + 1) * n}];\n"
-                        f"      cosim_rk4(block_{k}_derivatives, (void *)p, t, h, MODEL_SUBSTEPS, "
-                        f"{n}, x + {s.offset}, ub + {u_offset}, work); }}")
+        if s.method in METHODS:
+            work = (len(METHODS[s.method].stages) + 1) * n
+            body.append(f"    {{ /* {s.block}: {s.method} */ double work[{work}];\n"
+                        f"      cosim_{s.method}(block_{k}_derivatives, (void *)p, t, h, "
+                        f"MODEL_SUBSTEPS, {n}, x + {s.offset}, ub + {u_offset}, work); }}")
         else:
             m = s.B.shape[1]
             body.append(f"    /* {s.block}: exact zero-order hold */\n"

@@ -24,9 +24,18 @@ from typing import Sequence
 
 import numpy as np
 
-from cosim.core.errors import ExportError
-from cosim.codegen.symbolic import Expr, Symbol, constant, substitute, symbol, symbols_in, trace_block, tunable_parameters
-from cosim.core.errors import TracingError
+from cosim.codegen.symbolic import (
+    Expr,
+    Symbol,
+    constant,
+    substitute,
+    symbol,
+    symbols_in,
+    trace_block,
+    tunable_parameters,
+)
+from cosim.core.errors import ExportError, TracingError
+from cosim.core.methods import RK4
 
 
 @dataclass
@@ -59,7 +68,7 @@ class Stepper:
     """How one stateful block is advanced over a communication step."""
 
     block: str
-    method: str                      # "rk4" or "zoh"
+    method: str                      # a method of cosim.core.methods ("rk4"), or "zoh"
     offset: int                      # first index of its state in the group state
     size: int
     input_exprs: list[Expr]          # its inputs (concatenated) at the start of the step
@@ -251,7 +260,7 @@ class _Composer:
         local.update({Symbol("state", (k,)): symbol("xb", k) for k in range(block.state_size)})
         derivatives = [substitute(d, local, {}) for d in self.traced[i].derivatives]
         model = block.linear_model()
-        stepper = Stepper(block.name, "rk4" if model is None else "zoh", self.state_offset[i],
+        stepper = Stepper(block.name, RK4.name if model is None else "zoh", self.state_offset[i],
                           block.state_size, input_exprs, derivatives)
         if model is not None:
             stepper.A = np.asarray(model[0], dtype=float)

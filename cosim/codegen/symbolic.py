@@ -20,8 +20,6 @@ from cosim.core.errors import TracingError
 from cosim.core.mathops import MATH_CONSTANTS, MATH_FUNCTIONS, MathFunction
 
 
-
-
 class Expr:
     """A node of an expression graph: an operation and its arguments.
 

@@ -23,13 +23,12 @@ from typing import Any, Mapping
 import yaml
 
 from cosim.core.diagram import Diagram
-from cosim.core.errors import CosimError, DiagramError, ParameterError
-from cosim.output.metrics import check_metrics
-from cosim.output.plots import check_plots
+from cosim.core.errors import CosimError, DiagramError, ParameterError, SettingError
 from cosim.core.settings import SimulationSettings
-from cosim.core.errors import SettingError
 from cosim.loading.library import block_factories
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml
+from cosim.output.metrics import check_metrics
+from cosim.output.plots import check_plots
 
 SECTIONS = ("title", "description", "simulation", "blocks", "connections", "record",
             "metrics", "plots")

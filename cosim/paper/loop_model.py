@@ -24,12 +24,11 @@ import dataclasses
 import control
 import numpy as np
 
+from cosim.analysis.linearize import GroupModel, OperatingPoint
+from cosim.analysis.lti import desired_frequencies, linear_system
 from cosim.core.block import Block
 from cosim.core.diagram import Diagram
-from cosim.core.errors import DiagramError
-from cosim.analysis.lti import desired_frequencies, linear_system
-from cosim.analysis.linearize import GroupModel, OperatingPoint
-from cosim.core.errors import LinearizationError
+from cosim.core.errors import DiagramError, LinearizationError
 
 
 def rebuilt(block: Block, **values) -> Block:

@@ -18,17 +18,25 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from cosim.paper.claims import bounds_for, evaluate_claims
-from cosim.paper.configurations import (CONFIGURATIONS, INITS, PAPER_DIAGRAMS,  # noqa: F401 (API)
-                                        SETTLED_AFTER, Configuration, Outcome,
-                                        ReproduceOptions, Reproduction)
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ReproduceError
-from cosim.loading.loader import load_diagram
 from cosim.core.mathops import FLOAT_MATH
+from cosim.loading.loader import load_diagram
 from cosim.output.progress import ProgressBar
 from cosim.output.results import Results
+from cosim.paper.claims import bounds_for, evaluate_claims
+from cosim.paper.configurations import (  # noqa: F401 (API)
+    CONFIGURATIONS,
+    INITS,
+    PAPER_DIAGRAMS,
+    SETTLED_AFTER,
+    Configuration,
+    Outcome,
+    ReproduceOptions,
+    Reproduction,
+)
 from cosim.solvers.run import run
+
 
 # -- choosing what to run ------------------------------------------------------------------
 def select(only: Sequence[str]) -> list[Configuration]:

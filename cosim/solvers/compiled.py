@@ -20,18 +20,20 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.codegen.c_emitter import (_block_derivatives, model_header, model_source,
-                        step_from_outputs_function)
+from cosim.codegen.c_emitter import (
+    _block_derivatives,
+    model_header,
+    model_source,
+    step_from_outputs_function,
+)
+from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.group_model import GroupModel, group_model
+from cosim.codegen.symbolic import Symbol, constant, substitute
+from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError
-from cosim.codegen.group_model import GroupModel, group_model
-from cosim.codegen.c_runtime import runtime_sources
-from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.solvers.interpreted import locate_failure
-from cosim.solvers.raw import Progress
-from cosim.solvers.raw import RawRun
-from cosim.solvers.raw import divergence_message
-from cosim.codegen.symbolic import Symbol, constant, substitute
+from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
 #include <string.h>
@@ -89,7 +91,7 @@ def _step_from_outputs(model: GroupModel) -> str:
     """The one-step advance reading held inputs from the outputs, with the block
     derivative functions it calls (static in loop.c; model.c keeps its own)."""
     parts = [_block_derivatives(k, s) for k, s in enumerate(model.steppers)
-             if s.method == "rk4"]
+             if s.method != "zoh"]
     return "\n".join(parts + [step_from_outputs_function(model)])
 
 

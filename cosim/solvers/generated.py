@@ -12,24 +12,27 @@ from a diagram file enters it.
 """
 from __future__ import annotations
 
+import time as clock
 from dataclasses import dataclass
 from typing import Callable
 
-import time as clock
-
 import numpy as np
 
-from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError, SimulationError
-from cosim.solvers.interpreted import locate_failure
-from cosim.core.methods import zero_order_hold
-from cosim.solvers.raw import Progress
-from cosim.solvers.raw import RawRun
-from cosim.solvers.raw import divergence_message
-from cosim.codegen.methods import STATE, STEP, TracedMethod, coefficient, stage_derivative, trace_method
+from cosim.codegen.methods import (
+    STATE,
+    STEP,
+    TracedMethod,
+    coefficient,
+    stage_derivative,
+    trace_method,
+)
 from cosim.codegen.python_emitter import RUNTIME, Writer, depends_on, emit, inline, literal
 from cosim.codegen.symbolic import Symbol, TracedBlock, nodes_in_order, trace_block
-from cosim.core.methods import RK4
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import DivergenceError, SimulationError
+from cosim.core.methods import RK4, zero_order_hold
+from cosim.solvers.interpreted import locate_failure
+from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 #: the integration method of native blocks, traced once
 RK4_CODE = trace_method(RK4)

@@ -25,7 +25,6 @@ from cosim.solvers.raw import Progress, RawRun, divergence_message
 from cosim.solvers.steppers import Stepper, make_stepper
 
 
-
 @dataclass
 class Plan:
     """What the loop runs, computed once from the wiring."""

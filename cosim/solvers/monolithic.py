@@ -16,9 +16,15 @@ from scipy.integrate import ode, solve_ivp
 
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import CosimError, DiagramError, SimulationError
-from cosim.solvers.interpreted import build_plan, evaluate_outputs, evaluation_steps, initial_buffers, locate_failure
-from cosim.solvers.raw import RawRun
 from cosim.core.mathops import FLOAT_MATH
+from cosim.solvers.interpreted import (
+    build_plan,
+    evaluate_outputs,
+    evaluation_steps,
+    initial_buffers,
+    locate_failure,
+)
+from cosim.solvers.raw import RawRun
 
 
 class StackedSystem:

@@ -21,8 +21,6 @@ import yaml
 from cosim.core.errors import SweepError
 
 
-
-
 @dataclass
 class SweepPlan:
     """What to sweep; ``cases()`` turns it into a list of override dicts."""

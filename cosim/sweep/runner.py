@@ -23,9 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from cosim.core.errors import CosimError
+from cosim.core.errors import CosimError, SweepError
 from cosim.sweep.cases import SweepPlan, check_paths
-from cosim.core.errors import SweepError
 from cosim.sweep.table import FIXED_COLUMNS, SweepTable, read_table
 
 TABLE_NAME = "results.csv"

@@ -25,12 +25,16 @@ from typing import Sequence
 
 from cosim.codegen.c_emitter import model_header, model_source
 from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.toolchain import compile_shared_library
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ExportError
-from cosim.codegen.group_model import GroupModel, group_model
-from cosim.fmi.exporter.model_description import (ExportOptions, build_description_fmi3,
-                                                  model_description_fmi2, model_description_fmi3)
+from cosim.fmi.exporter.model_description import (
+    ExportOptions,
+    build_description_fmi3,
+    model_description_fmi2,
+    model_description_fmi3,
+)
 
 TEMPLATES = Path(__file__).parent / "templates"
 API_FILES = {"2": "fmi2_api.c", "3": "fmi3_api.c"}

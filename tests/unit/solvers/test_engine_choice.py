@@ -1,0 +1,62 @@
+"""Which engine runs a diagram, and why: chosen before any work, recorded in the summary."""
+from __future__ import annotations
+
+import pytest
+
+import blocks
+import cosim
+from cosim.core.block import Block
+from cosim.core.diagram import Diagram
+from cosim.core.errors import DiagramError
+from cosim.core.settings import SimulationSettings
+from cosim.solvers.run import choose_engine
+
+
+class Opaque(Block):
+    """Traceable by nobody: branches on its input in Python."""
+
+    type_name = "opaque_test"
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("y", 1, depends_on=["u"])
+
+    def outputs(self, m, t, x, u):
+        return [[1.0 if u[0][0] > 0 else 0.0]]
+
+
+def lag_diagram(**settings) -> Diagram:
+    d = Diagram(settings=SimulationSettings(t_end=0.1, step=0.01, **settings))
+    d.add(blocks.Constant("one", value=[1.0]), blocks.TransferFunction("lag", cutoff=10.0))
+    d.connect("one.y", "lag.u")
+    return d
+
+
+def opaque_diagram(**settings) -> Diagram:
+    d = lag_diagram(**settings)
+    d.add(Opaque("opaque"))
+    d.connect("lag.y", "opaque.u")
+    return d
+
+
+@pytest.mark.parametrize("make, settings, engine, reason", [
+    (lag_diagram, {}, "generated", "every block's equations trace"),
+    (lag_diagram, {"engine": "interpreted"}, "interpreted", "simulation.engine"),
+    (lag_diagram, {"coupling": "gauss-seidel"}, "interpreted", "gauss-seidel coupling"),
+    (lag_diagram, {"solver": "monolithic"}, "interpreted", "solver monolithic"),
+    (opaque_diagram, {}, "interpreted", "block 'opaque' (opaque_test)"),
+])
+def test_the_choice_and_its_reason(make, settings, engine, reason):
+    diagram = make(**settings)
+    choice = choose_engine(diagram, diagram.check())
+    assert choice.engine == engine and reason in choice.reason
+    summary = cosim.run(diagram).summary
+    assert (summary["engine"], summary["engine_reason"]) == (choice.engine, choice.reason)
+
+
+@pytest.mark.parametrize("engine", ["generated", "compiled"])
+def test_an_engine_that_cannot_run_the_diagram_is_an_error_before_the_run(engine):
+    diagram = opaque_diagram(engine=engine)
+    with pytest.raises(DiagramError, match=f"engine: {engine} needs every block's equations, "
+                                           f"but block 'opaque'"):
+        cosim.run(diagram)
