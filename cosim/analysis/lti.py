@@ -1,6 +1,6 @@
 """Linear analysis of a block with python-control: the report behind ``cosim analyze``.
 
-For a linear block (``transfer_function``, ``state_space``: its ``.system``) or any block
+For a linear block (``transfer_function``, ``state_space``: its ``linear_model()``) or any block
 linearised about an operating point (``cosim.analysis.linearize``), per input-to-output channel:
 
 * poles and zeros (rad/s), DC gain, bandwidth: the first frequency where the gain falls

@@ -181,7 +181,8 @@ def model_source(model: GroupModel) -> str:
                                    [f"dx[{k}]" for k in range(len(model.states))]),
                   "p", "t", "x", "u", "dx"),
     ]
-    parts += [_block_derivatives(k, s) for k, s in enumerate(model.steppers) if s.method in METHODS]
+    parts += [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
+              if s.method in METHODS]
     parts += _zoh_functions(model)
     parts.append(_step_function(model))
     return "\n".join(parts) + "\n"
@@ -192,7 +193,7 @@ def _function(signature: str, body: list[str], *arguments: str) -> str:
     return signature + " {\n" + "\n".join(unused + body) + "\n}\n"
 
 
-def _block_derivatives(k: int, stepper: Stepper) -> str:
+def block_derivatives_function(k: int, stepper: Stepper) -> str:
     """The derivatives of one block in its own state ``xb`` and held inputs ``ub``."""
     body = emit_assignments(stepper.derivatives, [f"dx[{i}]" for i in range(stepper.size)])
     return _function(f"/* {stepper.block} */\nstatic void block_{k}_derivatives(void *context, "

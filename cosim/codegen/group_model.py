@@ -158,12 +158,19 @@ class _Composer:
 
     # -- slots ----------------------------------------------------------------------------
     def _parameters(self) -> list[Expr]:
-        """Expose parameters used by the equations or the initial state; initial state."""
+        """Expose parameters used by the equations or the initial state; initial state.
+
+        Folded in as numbers (listed in ``frozen``): parameters that set the initial state
+        other than one for one, and those a linear block's equations use (its zero-order
+        hold is computed at export from their values)."""
         starts: list[Expr] = []
         for i in self.members:
             block, traced = self.wiring.blocks[i], self.traced[i]
             used = _symbols_of(traced.outputs, traced.derivatives)
             state_params, nontrivial = initial_state_parameters(block)
+            # a linear block is stepped by ZOH matrices computed once, from today's values:
+            # a parameter its equations use cannot be tuned later, so it is folded in
+            linear = block.linear_model() is not None
             for name, value in traced.parameters.items():
                 spec = block.param_spec(name)
                 elements = value if isinstance(value, list) else [value]
@@ -171,7 +178,7 @@ class _Composer:
                     sym = Symbol("param", (name, e) if isinstance(value, list) else (name,))
                     label = f"{block.name}.{name}" + (f"[{e}]" if isinstance(value, list) else "")
                     in_state = (name, e) in state_params.values()
-                    if name in nontrivial:
+                    if name in nontrivial or (linear and sym in used):
                         self.frozen.append(label)
                         self.param_map[(i, sym)] = constant(v)
                         continue

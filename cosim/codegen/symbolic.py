@@ -235,6 +235,10 @@ def trace_block(block, parameters_as_symbols: bool = True) -> TracedBlock:
             if block.state_size else []
     except TracingError as error:
         raise TracingError(f"block '{block.name}' ({block.type_name}): {error.message}") from None
+    except TypeError as error:     # e.g. builtin abs() or a numpy function on a signal
+        raise TracingError(f"block '{block.name}' ({block.type_name}): its equations apply "
+                           f"something other than arithmetic and the m.* namespace to a "
+                           f"signal ({error}); write it with m.abs, m.sin, ...") from None
     finally:
         block.p = saved
     return TracedBlock(block, outputs, derivatives, tunable)

@@ -11,7 +11,7 @@ and the C it becomes. Every user of the namespace reads this table:
   and folds constant arguments with the float implementation;
 - the Python emitter (the generated loop) and the C emitter (compiled runs, exported
   FMUs), which call ``evaluate`` and ``c_name``; the C helpers are written into the
-  generated header ``cosim_math.h`` from ``c_definition``.
+  generated header ``cosim_generated.h`` from ``c_definition``.
 
 To add a function: add a row here (a float implementation and, unless libm has it, the C
 definition of the same operations); nothing else changes.

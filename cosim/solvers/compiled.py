@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.codegen.c_emitter import (
-    _block_derivatives,
+    block_derivatives_function,
     model_header,
     model_source,
     step_from_outputs_function,
@@ -90,7 +90,7 @@ def fold_parameters(model: GroupModel) -> GroupModel:
 def _step_from_outputs(model: GroupModel) -> str:
     """The one-step advance reading held inputs from the outputs, with the block
     derivative functions it calls (static in loop.c; model.c keeps its own)."""
-    parts = [_block_derivatives(k, s) for k, s in enumerate(model.steppers)
+    parts = [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
              if s.method != "zoh"]
     return "\n".join(parts + [step_from_outputs_function(model)])
 

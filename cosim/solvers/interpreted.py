@@ -36,8 +36,12 @@ class Plan:
     checked: list[int]                      # blocks whose state is checked for divergence
 
 
-def build_plan(wiring: Wiring, h: float, substeps: int) -> Plan:
-    """What the loop needs, computed once: methods, sources and a stepper per block."""
+def build_plan(wiring: Wiring, h: float | None, substeps: int = 1) -> Plan:
+    """What the loop needs, computed once: methods, sources and a stepper per block.
+
+    With ``h`` None no steppers are made: what a solver that only evaluates the blocks (the
+    monolithic one) needs, without discretising linear blocks for a step it never takes.
+    """
     blocks = wiring.blocks
     advancing = [i for i in wiring.schedule if blocks[i].state_size
                  or blocks[i].self_stepping]
@@ -46,7 +50,8 @@ def build_plan(wiring: Wiring, h: float, substeps: int) -> Plan:
         outputs=[b.outputs for b in blocks],
         sources=[tuple((s.block, s.port, s.elements) for s in row) for row in wiring.sources],
         schedule=wiring.schedule,
-        steppers=[(i, make_stepper(blocks[i], h, substeps)) for i in advancing],
+        steppers=[] if h is None else [(i, make_stepper(blocks[i], h, substeps))
+                                       for i in advancing],
         checked=[i for i in advancing if blocks[i].state_size],
     )
 
@@ -85,8 +90,6 @@ def simulate(diagram: Diagram, wiring: Wiring, progress: Progress | None = None)
     gauss_seidel = settings.coupling == "gauss-seidel"
     plan = build_plan(wiring, h, settings.substeps)
     blocks = wiring.blocks
-    for block in blocks:
-        block.start(t_start, h)
     m = FLOAT_MATH
     steps = evaluation_steps(wiring, plan)
     steppers = [(i, step, plan.outputs[i], plan.sources[i]) for i, step in plan.steppers]
@@ -137,8 +140,6 @@ def simulate(diagram: Diagram, wiring: Wiring, progress: Progress | None = None)
         run.error = SimulationError(f"{type(error).__name__}: {error}", block=name, time=t)
     run.message = str(run.error) if run.error else ""
     run.wall_time_s = clock.perf_counter() - started
-    for block in blocks:
-        block.stop()
     if progress is not None:
         progress(1.0)
     return run

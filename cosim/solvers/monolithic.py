@@ -48,7 +48,7 @@ class StackedSystem:
         self.failure: SimulationError | None = None   # the first block failure met
         # vode keeps retrying NaN derivatives for its whole step budget: stop it by raising
         self.raise_on_failure = False
-        plan = build_plan(wiring, 1.0, 1)
+        plan = build_plan(wiring, None)
         self.steps = evaluation_steps(wiring, plan)
         self.stateful = [(i, blocks[i].derivatives, self.slices[i], plan.sources[i])
                          for i in wiring.stateful]

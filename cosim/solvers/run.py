@@ -96,19 +96,30 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
     choice = choose_engine(diagram, wiring)
+    try:
+        for block in wiring.blocks:         # declared on Block: FMUs instantiate here
+            block.start(diagram.settings.t_start, diagram.settings.step)
+        raw = _solve(diagram, wiring, recorded, choice, progress)
+    finally:
+        for block in wiring.blocks:
+            block.stop()
+    return _results(diagram, wiring, raw, names, recorded, choice)
+
+
+def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
+           progress: Progress | None) -> RawRun:
+    """Run the solver and engine chosen; each engine's module is imported here."""
     if diagram.settings.solver == "monolithic":
         from cosim.solvers.monolithic import simulate_monolithic
-        raw = simulate_monolithic(diagram, wiring, progress)
-    elif choice.engine == "compiled":
+        return simulate_monolithic(diagram, wiring, progress)
+    if choice.engine == "compiled":
         from cosim.solvers.compiled import simulate_compiled
-        raw = simulate_compiled(diagram, wiring, recorded, progress)
-    elif choice.engine == "generated":
+        return simulate_compiled(diagram, wiring, recorded, progress)
+    if choice.engine == "generated":
         from cosim.solvers.generated import simulate_generated
-        raw = simulate_generated(diagram, wiring, recorded, progress)
-    else:
-        from cosim.solvers.interpreted import simulate
-        raw = simulate(diagram, wiring, progress)
-    return _results(diagram, wiring, raw, names, recorded, choice)
+        return simulate_generated(diagram, wiring, recorded, progress)
+    from cosim.solvers.interpreted import simulate
+    return simulate(diagram, wiring, progress)
 
 
 def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[int, int, slice]]:

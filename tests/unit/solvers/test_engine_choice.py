@@ -60,3 +60,26 @@ def test_an_engine_that_cannot_run_the_diagram_is_an_error_before_the_run(engine
     with pytest.raises(DiagramError, match=f"engine: {engine} needs every block's equations, "
                                            f"but block 'opaque'"):
         cosim.run(diagram)
+
+
+class BuiltinAbs(Block):
+    """Uses Python's abs() on a signal: runs on floats, cannot be traced."""
+
+    type_name = "builtin_abs_test"
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("y", 1, depends_on=["u"])
+
+    def outputs(self, m, t, x, u):
+        return [[abs(u[0][0])]]
+
+
+def test_a_block_using_a_builtin_on_a_signal_runs_interpreted_and_says_why():
+    diagram = lag_diagram()
+    diagram.add(BuiltinAbs("absolute"))
+    diagram.connect("lag.y", "absolute.u")
+    choice = choose_engine(diagram, diagram.check())
+    assert choice.engine == "interpreted"
+    assert "block 'absolute' (builtin_abs_test)" in choice.reason and "m.abs" in choice.reason
+    assert cosim.run(diagram).summary["status"] == "ok"
