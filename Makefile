@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: reproduce test benchmark
+.PHONY: reproduce test test-fast benchmark
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,6 +17,9 @@ reproduce: $(STAMP)   ## the main job: the paper's Section 6, figures and claims
 
 test: $(STAMP)        ## the whole test suite
 	$(VENV)/bin/python -m pytest
+
+test-fast: $(STAMP)   ## the unit tests without the slow ones (tests/unit, -m "not slow")
+	$(VENV)/bin/python -m pytest tests/unit -m "not slow"
 
 benchmark: $(STAMP)   ## timing benchmarks: figure2 in every solver and the C floor (not part of the tests)
 	$(VENV)/bin/python benchmarks/bench_peers.py --skip-peers

@@ -2,6 +2,10 @@
 
 The C code is compiled with the system C compiler against the FMI headers fmpy ships
 (found from ``fmpy.__file__``; never copied), and zipped with its modelDescription.xml.
+
+Tests import it as ``tests.fmu_helpers`` (tests/ is a package); benchmarks/bench_fmu_overhead.py
+puts tests/ on sys.path and imports it as ``fmu_helpers``, so it stays here and imports
+nothing of the test suite.
 """
 from __future__ import annotations
 

@@ -129,7 +129,7 @@ class Block:
         """
         return None
 
-    # -- run hooks (defaults do nothing; the master calls them on every block) ---------
+    # -- run hooks (defaults do nothing; cosim.run calls start and stop on every block) ---
     def start(self, t_start: float, step: float) -> None:
         """Called once before the first evaluation of a run (t_start and step in s)."""
 

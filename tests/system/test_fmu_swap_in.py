@@ -14,10 +14,6 @@ import pytest
 
 import cosim
 
-ROOT = Path(__file__).resolve().parent.parent
-DIAGRAMS = ROOT / "diagrams"
-FMUS = ROOT / "fmus"
-
 #: swap-in diagram -> the FMU it uses (the recipe's group name)
 VARIANTS = {"actuator": "actuator", "plant": "arm", "controller": "controller"}
 
@@ -27,12 +23,13 @@ VARIANTS = {"actuator": "actuator", "plant": "arm", "controller": "controller"}
 Q_TOLERANCE = 1e-9
 
 
-def ensure_fmu(group: str) -> Path:
-    """fmus/<group>.fmu, built by the recipe if missing; pytest.skip if it cannot be."""
-    target = FMUS / f"{group}.fmu"
+def ensure_fmu(fmus: Path, group: str) -> Path:
+    """fmus/<group>.fmu (``fmus`` is the fmus/ folder), built by the recipe if missing
+    (compiling C); pytest.skip if it cannot be."""
+    target = fmus / f"{group}.fmu"
     if target.exists():
         return target
-    recipe = FMUS / "build.py"
+    recipe = fmus / "build.py"
     if not recipe.exists():
         pytest.skip(f"{target} is missing and there is no recipe fmus/build.py to build it")
     from cosim.cli.main import COMMAND_MODULES, main
@@ -51,14 +48,16 @@ def ensure_fmu(group: str) -> Path:
 
 
 @pytest.fixture(scope="module")
-def reference():
-    return cosim.run(cosim.load(DIAGRAMS / "figure2.yaml"))
+def reference(figure2_yaml):
+    return cosim.run(cosim.load(figure2_yaml))
 
 
+@pytest.mark.slow                # 20 s of Figure 2 with an FMU in the loop: 2-3 s each
+@pytest.mark.needs_cc            # builds the FMU if fmus/ lacks it
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
-def test_swap_in_gives_the_same_q_as_figure2(variant, reference):
-    ensure_fmu(VARIANTS[variant])
-    diagram = cosim.load(DIAGRAMS / f"figure2-fmu-{variant}.yaml")
+def test_swap_in_gives_the_same_q_as_figure2(diagrams_dir, fmus_dir, variant, reference):
+    ensure_fmu(fmus_dir, VARIANTS[variant])
+    diagram = cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml")
     assert diagram.blocks[variant].type_name == "fmu"
     results = cosim.run(diagram)
     assert results.summary["status"] == "ok", results.summary.get("message")
@@ -68,12 +67,12 @@ def test_swap_in_gives_the_same_q_as_figure2(variant, reference):
     assert np.max(np.abs(reference["plant.q"])) > 0.5       # the arm really moved
 
 
-def test_swap_ins_change_only_the_swapped_block():
+def test_swap_ins_change_only_the_swapped_block(diagrams_dir, figure2_yaml):
     import yaml
 
-    base = yaml.safe_load((DIAGRAMS / "figure2.yaml").read_text())
+    base = yaml.safe_load(figure2_yaml.read_text())
     for variant in ("actuator", "plant"):
-        swapped = yaml.safe_load((DIAGRAMS / f"figure2-fmu-{variant}.yaml").read_text())
+        swapped = yaml.safe_load((diagrams_dir / f"figure2-fmu-{variant}.yaml").read_text())
         assert swapped["connections"] == base["connections"]
         assert swapped["simulation"] == base["simulation"]
         others = {k: v for k, v in swapped["blocks"].items() if k != variant}
@@ -90,14 +89,16 @@ ME_TOLERANCE = {"actuator": 1e-7, "plant": 1e-11, "controller": 1e-11}
 
 
 @pytest.fixture(scope="module")
-def reference_5s():
-    return cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 5.0}))
+def reference_5s(figure2_yaml):
+    return cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 5.0}))
 
 
+@pytest.mark.needs_cc            # builds the FMU if fmus/ lacks it
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
-def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(variant, reference_5s):
-    ensure_fmu(VARIANTS[variant])
-    diagram = cosim.load(DIAGRAMS / f"figure2-fmu-{variant}.yaml",
+def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(diagrams_dir, fmus_dir,
+                                                                      variant, reference_5s):
+    ensure_fmu(fmus_dir, VARIANTS[variant])
+    diagram = cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml",
                          {"simulation.t_end": 5.0, f"{variant}.interface": "me"})
     results = cosim.run(diagram)
     assert results.summary["status"] == "ok", results.summary.get("message")
@@ -106,25 +107,26 @@ def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(variant, r
 
 
 @pytest.fixture(scope="module")
-def fmi3_fmus(tmp_path_factory) -> Path:
+def fmi3_fmus(figure2_yaml, tmp_path_factory) -> Path:
     """FMI 3.0 exports of the actuator and the plant (CS + ME), in a temporary folder."""
     from cosim.cli.main import COMMAND_MODULES, main
     if not any("export" in m for m in COMMAND_MODULES):
         pytest.skip("cosim has no export-fmu subcommand yet")
     folder = tmp_path_factory.mktemp("fmi3")
     for name, block in (("actuator", "actuator"), ("arm", "plant")):
-        args = ["export-fmu", str(DIAGRAMS / "figure2.yaml"), "--block", block,
+        args = ["export-fmu", str(figure2_yaml), "--block", block,
                 "-o", str(folder / f"{name}.fmu"), "--fmi", "3", "--interface", "both"]
         if main(args) != 0:
             pytest.skip(f"cosim {' '.join(args)} failed")
     return folder
 
 
+@pytest.mark.needs_cc            # exports FMI 3 FMUs (fmi3_fmus)
 @pytest.mark.parametrize("interface", ["cs", "me"])
 @pytest.mark.parametrize("variant", ["actuator", "plant"])
-def test_swap_in_with_fmi3_fmus(variant, interface, fmi3_fmus, reference_5s):
+def test_swap_in_with_fmi3_fmus(diagrams_dir, variant, interface, fmi3_fmus, reference_5s):
     path = fmi3_fmus / f"{VARIANTS[variant]}.fmu"
-    diagram = cosim.load(DIAGRAMS / f"figure2-fmu-{variant}.yaml",
+    diagram = cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml",
                          {"simulation.t_end": 5.0, f"{variant}.interface": interface,
                           f"{variant}.path": str(path)})
     assert diagram.blocks[variant].fmu.version == 3

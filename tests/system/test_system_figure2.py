@@ -16,9 +16,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import cosim
-from conftest import DIAGRAMS
 
-FIGURE2 = DIAGRAMS / "figure2.yaml"
+# the module fixture, a monolithic solve of the 20 s, alone takes about 3 s (2-core machine)
+pytestmark = pytest.mark.slow
 
 
 def figure2_direct(t, X, phi=0.1):
@@ -54,8 +54,8 @@ def figure2_direct(t, X, phi=0.1):
 
 
 @pytest.fixture(scope="module")
-def monolithic():
-    return cosim.run(cosim.load(FIGURE2, {"simulation.solver": "monolithic"}))
+def monolithic(figure2_yaml):
+    return cosim.run(cosim.load(figure2_yaml, {"simulation.solver": "monolithic"}))
 
 
 def test_monolithic_matches_an_independent_scipy_solve(monolithic):
@@ -70,8 +70,8 @@ def test_monolithic_matches_an_independent_scipy_solve(monolithic):
     assert np.max(np.abs(monolithic["estimator.p_hat"] - direct.y[4:6].T)) < 1e-6
 
 
-def test_cosimulation_at_1ms_is_within_1e4_rad_of_the_monolithic_solve(monolithic):
-    cosimulation = cosim.run(cosim.load(FIGURE2))
+def test_cosimulation_at_1ms_is_within_1e4_rad_of_the_monolithic_solve(figure2_yaml, monolithic):
+    cosimulation = cosim.run(cosim.load(figure2_yaml))
     late = monolithic.time >= 5.0
     difference = np.abs(cosimulation["plant.q"] - monolithic["plant.q"])[late]
     assert np.max(difference) < 1e-4
@@ -79,7 +79,7 @@ def test_cosimulation_at_1ms_is_within_1e4_rad_of_the_monolithic_solve(monolithi
         monolithic.summary["metrics"]["max_abs_error_after_5s"], abs=1e-4)
 
 
-def test_cosimulation_error_shrinks_with_the_step(monolithic):
+def test_cosimulation_error_shrinks_with_the_step(figure2_yaml, monolithic):
     """Compared on a common 2 ms grid. (At 4 ms the error is ~70x that at 2 ms: the
     sampled loop with the thin boundary layer phi = 0.1 is near its limit there, outside
     the asymptotic range this test is about.)"""
@@ -87,7 +87,7 @@ def test_cosimulation_error_shrinks_with_the_step(monolithic):
     reference = monolithic["plant.q"][late][::2]
     errors = []
     for step in (0.002, 0.001, 0.0005):
-        run = cosim.run(cosim.load(FIGURE2, {"simulation.step": step}))
+        run = cosim.run(cosim.load(figure2_yaml, {"simulation.step": step}))
         stride = int(round(0.002 / step))
         samples = run["plant.q"][run.time >= 5.0 - 1e-9][::stride]
         errors.append(np.max(np.abs(samples - reference)))

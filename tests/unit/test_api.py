@@ -6,11 +6,10 @@ import pytest
 
 import blocks
 import cosim
-from conftest import DIAGRAMS
 
 
-def test_load_override_and_run():
-    diagram = cosim.load(DIAGRAMS / "figure2.yaml", {"vsc.phi": 10, "simulation.t_end": 0.5})
+def test_load_override_and_run(figure2_yaml):
+    diagram = cosim.load(figure2_yaml, {"vsc.phi": 10, "simulation.t_end": 0.5})
     assert diagram.blocks["vsc"].p.phi == [10.0, 10.0]
     results = cosim.run(diagram)
     assert results.summary["status"] == "ok"

@@ -1,4 +1,8 @@
-"""Every public module, class and function of cosim and blocks says what it is for."""
+"""Every public module, class and function of cosim and blocks says what it is for.
+
+Every module counts, at any depth (cosim.core.block, cosim.fmi.importer.events, ...); a
+module is private if any part of its dotted name starts with "_" (cosim.__main__).
+"""
 from __future__ import annotations
 
 import importlib
@@ -12,11 +16,16 @@ import cosim
 
 
 def public_modules():
+    """The dotted names of the public modules and packages of cosim and blocks, at any depth.
+
+    walk_packages imports each package to look inside it; one that fails to import is still
+    listed (its test then fails with the import error), only its own modules are not."""
     for package in (cosim, blocks):
         yield package.__name__
-        for info in pkgutil.iter_modules(package.__path__):
-            if not info.name.startswith("_"):
-                yield f"{package.__name__}.{info.name}"
+        for info in pkgutil.walk_packages(package.__path__, prefix=f"{package.__name__}.",
+                                          onerror=lambda name: None):
+            if not any(part.startswith("_") for part in info.name.split(".")):
+                yield info.name
 
 
 @pytest.mark.parametrize("name", sorted(public_modules()))

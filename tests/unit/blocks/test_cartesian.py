@@ -20,9 +20,6 @@ from blocks.sources import SinusoidTrajectory
 from cosim.core.errors import ParameterError
 from cosim.core.mathops import FLOAT_MATH as m
 
-from conftest import DIAGRAMS
-
-CIRCLE = DIAGRAMS / "cartesian-circle.yaml"
 FD_STEP = 1e-5
 FD_TOL = 1e-7
 SHAPES = [dict(shape="circle", centre=[1.0, 0.6], radius=0.3, omega=1.3, phase=0.4),
@@ -110,8 +107,14 @@ def test_bad_parameters(params, name):
 
 
 # -- the circle diagram -------------------------------------------------------------------
-def test_circle_run_tracks():
-    results = cosim.run(cosim.load(CIRCLE))
+@pytest.fixture(scope="module")
+def circle(diagrams_dir):
+    """The circle diagram, diagrams/cartesian-circle.yaml."""
+    return diagrams_dir / "cartesian-circle.yaml"
+
+
+def test_circle_run_tracks(circle):
+    results = cosim.run(cosim.load(circle))
     summary = results.summary
     assert summary["status"] == "ok" and summary["engine"] == "generated"
     window = results.time >= 5.0 - 1e-12
@@ -127,10 +130,10 @@ def test_circle_run_tracks():
     assert np.min(np.abs(np.sin(results["inverse.qd"][:, 1]))) > 0.78
 
 
-def test_circle_cosimulation_agrees_with_the_monolithic_solve():
+def test_circle_cosimulation_agrees_with_the_monolithic_solve(circle):
     settings = {"simulation.t_end": 1.0}
-    cosimulated = cosim.run(cosim.load(CIRCLE, settings))
-    reference = cosim.run(cosim.load(CIRCLE, {**settings, "simulation.solver": "monolithic"}))
+    cosimulated = cosim.run(cosim.load(circle, settings))
+    reference = cosim.run(cosim.load(circle, {**settings, "simulation.solver": "monolithic"}))
     difference = np.abs(cosimulated["hand.x"] - reference["hand.x"])
     # measured: 0.26 mm during the start transient (the 1 ms hold), 0.04 mm after 0.5 s
     assert np.max(difference) < 5e-4
@@ -145,12 +148,12 @@ def out_of_reach_circle() -> dict:
 
 
 @pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_unreachable_point_stops_the_run_with_time_and_point(loop):
+def test_unreachable_point_stops_the_run_with_time_and_point(circle, loop):
     # r^2 = 2.25 + 0.36 - 1.8 cos t reaches 4 at t* = acos(-1.39 / 1.8) = 2.45313 s
     crossing = math.acos(-1.39 / 1.8)
     h = 1e-3
     first_beyond = math.ceil(crossing / h) * h
-    results = cosim.run(cosim.load(CIRCLE, {**out_of_reach_circle(), "simulation.engine": loop}))
+    results = cosim.run(cosim.load(circle, {**out_of_reach_circle(), "simulation.engine": loop}))
     summary = results.summary
     assert summary["engine"] == loop
     assert summary["status"] == "failed"
@@ -164,11 +167,11 @@ def test_unreachable_point_stops_the_run_with_time_and_point(loop):
     assert np.all(np.isfinite(results["inverse.qd"]))
 
 
-def test_unreachable_point_on_the_command_line(cli, tmp_path):
+def test_unreachable_point_on_the_command_line(circle, cli, tmp_path):
     args = []
     for key, value in out_of_reach_circle().items():
         args += ["--set", f"{key}={value}"]
-    code, out, err = cli("run", CIRCLE, "--out", tmp_path / "run", *args)
+    code, out, err = cli("run", circle, "--out", tmp_path / "run", *args)
     assert code == 4
     assert err.count("\n") == 1
     assert err.startswith("cosim: failed: block 'inverse', t = 2.454 s: desired point "

@@ -6,16 +6,12 @@ import json
 
 import pytest
 
-from conftest import DIAGRAMS
-
-FIGURE2 = DIAGRAMS / "figure2.yaml"
-
 
 @pytest.fixture(scope="module")
-def figure2_run(tmp_path_factory):
+def figure2_run(figure2_yaml, tmp_path_factory):
     from cosim.cli.main import main
     out = tmp_path_factory.mktemp("figure2")
-    code = main(["run", str(FIGURE2), "--out", str(out), "--set", "simulation.t_end=2"])
+    code = main(["run", str(figure2_yaml), "--out", str(out), "--set", "simulation.t_end=2"])
     return code, out
 
 
@@ -43,8 +39,8 @@ def test_run_writes_results_summary_and_plots(figure2_run):
         assert (out / plot).stat().st_size > 10_000
 
 
-def test_set_overrides_a_block_parameter(cli, tmp_path):
-    code, out, _ = cli("run", FIGURE2, "--out", tmp_path, "--set", "simulation.t_end=0.5",
+def test_set_overrides_a_block_parameter(figure2_yaml, cli, tmp_path):
+    code, out, _ = cli("run", figure2_yaml, "--out", tmp_path, "--set", "simulation.t_end=0.5",
                        "--set", "estimator.p0=[1.0, 1.0]")
     assert code == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -54,14 +50,14 @@ def test_set_overrides_a_block_parameter(cli, tmp_path):
     assert float(first[header.index("estimator.p_hat[0]")]) == 1.0
 
 
-def test_summary_is_printed(cli, tmp_path):
-    code, out, _ = cli("run", FIGURE2, "--out", tmp_path, "--set", "simulation.t_end=0.2")
+def test_summary_is_printed(figure2_yaml, cli, tmp_path):
+    code, out, _ = cli("run", figure2_yaml, "--out", tmp_path, "--set", "simulation.t_end=0.2")
     assert code == 0
     assert out.startswith("ok: t_end = 0.2 s, 200 steps") and "rms_error" in out
 
 
-def test_validate_prints_the_evaluation_order(cli):
-    code, out, _ = cli("validate", FIGURE2)
+def test_validate_prints_the_evaluation_order(figure2_yaml, cli):
+    code, out, _ = cli("validate", figure2_yaml)
     assert code == 0
     assert "10 blocks" in out and "8 states" in out and "plant -> reference" in out
 

@@ -6,9 +6,10 @@ from pathlib import Path
 import pytest
 
 from cosim.cli.main import main
-from fmu_helpers import build_fmu, compiler
+from tests.fmu_helpers import build_fmu, compiler
 
-pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")
+pytestmark = [pytest.mark.needs_cc,
+              pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
 
 
 @pytest.fixture(scope="module")

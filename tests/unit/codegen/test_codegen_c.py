@@ -14,7 +14,8 @@ from cosim.codegen.c_emitter import c_literal, emit_assignments, model_header, m
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ExportError
 from cosim.codegen.group_model import group_model
-from cosim.codegen.toolchain import CFLAGS, find_c_compiler, runtime_sources
+from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.toolchain import CFLAGS, find_c_compiler
 from cosim.solvers.steppers import make_stepper
 from cosim.core.mathops import FLOAT_MATH
 from cosim.codegen.symbolic import SYMBOLIC_MATH, symbol
@@ -136,6 +137,7 @@ def _random_point(model, wiring, rng):
     return u, x, views
 
 
+@pytest.mark.needs_cc
 def test_outputs_and_derivatives_equal_the_python_equations(compiled):
     diagram, wiring, model, lib = compiled
     rng = np.random.default_rng(7)
@@ -158,6 +160,7 @@ def test_outputs_and_derivatives_equal_the_python_equations(compiled):
         np.testing.assert_allclose(dx[:len(model.states)], expected_dx, rtol=1e-15, atol=1e-15)
 
 
+@pytest.mark.needs_cc
 def test_one_step_equals_the_masters_steppers(compiled):
     diagram, wiring, model, lib = compiled
     rng = np.random.default_rng(11)
@@ -179,6 +182,7 @@ def test_one_step_equals_the_masters_steppers(compiled):
                                    rtol=1e-15 if not args else 1e-13, atol=1e-15)
 
 
+@pytest.mark.needs_cc
 def test_parameters_are_live_and_initial_states_come_from_them(compiled):
     diagram, wiring, model, lib = compiled
     names = [s.name for s in model.params]
@@ -200,6 +204,7 @@ def test_parameters_are_live_and_initial_states_come_from_them(compiled):
     assert x0[states.index("est_off.state[1]")] == 1.2
 
 
+@pytest.mark.needs_cc
 def test_structural_parameters_are_not_exposed(compiled):
     _, _, model, _ = compiled
     names = {s.name for s in model.params}

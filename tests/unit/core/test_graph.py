@@ -27,8 +27,8 @@ class StateAndDirect(Block):
         return [0.0]
 
 
-def test_order_follows_fed_through_edges():
-    d = cosim.load(cosim_root() / "diagrams" / "figure2.yaml")
+def test_order_follows_fed_through_edges(figure2_yaml):
+    d = cosim.load(figure2_yaml)
     wiring = d.check()
     order = [wiring.names[i] for i in wiring.schedule]
     for before, after in [("plant", "reference"), ("reference", "adaptive_law"),
@@ -56,8 +56,3 @@ def test_a_loop_through_a_fed_through_output_is_algebraic():
     d.connect("g.y", "b.u")
     with pytest.raises(AlgebraicLoopError, match=r"b\.direct -> g\.u.*g\.y -> b\.u"):
         d.check()
-
-
-def cosim_root():
-    from conftest import ROOT
-    return ROOT

@@ -1,8 +1,8 @@
 """FMU blocks on an FMI 3.0 Co-Simulation FMU not made by our exporter.
 
-The FMU is built from tests/fmus/filter3_cs.c + .xml (see fmu_helpers): the FMI 3
+The FMU is built from tests/fmus/filter3_cs.c + .xml (see tests/fmu_helpers.py): the FMI 3
 counterpart of filter_cs, a first-order filter k/(T s + 1) advanced exactly over each
-fmi3DoStep, with an output yd = y + d u fed through. Mirrors tests/test_fmu_block.py.
+fmi3DoStep, with an output yd = y + d u fed through. Mirrors tests/unit/fmi/test_fmu_block.py.
 """
 from __future__ import annotations
 
@@ -17,9 +17,10 @@ from fmpy.validation import validate_fmu
 
 import cosim
 from cosim.cli.main import main
-from fmu_helpers import build_fmu, compiler
+from tests.fmu_helpers import build_fmu, compiler
 
-pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")
+pytestmark = [pytest.mark.needs_cc,
+              pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
 
 FMI3_PLATFORM = fmpy.platform_tuple          # FMI 3 binary folder: binaries/x86_64-linux/
 

@@ -1,6 +1,6 @@
 """FMU blocks against fmpy's own simulate_fmu on FMUs not made by our exporter.
 
-The FMUs are built from the C sources in tests/fmus/ (see fmu_helpers): an FMI 2 CS
+The FMUs are built from the C sources in tests/fmus/ (see tests/fmu_helpers.py): an FMI 2 CS
 first-order filter and an FMI 2 ME bouncing ball (state event, time event, an input).
 """
 from __future__ import annotations
@@ -13,9 +13,10 @@ import pytest
 
 import cosim
 from cosim.cli.main import main
-from fmu_helpers import build_fmu, compiler
+from tests.fmu_helpers import build_fmu, compiler
 
-pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")
+pytestmark = [pytest.mark.needs_cc,
+              pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
 """Bad FMUs and bad FMU blocks: `cosim run` exits 2 with one line naming the file, the
-YAML line and what is wrong; `cosim inspect` likewise (tests/test_cli_inspect.py)."""
+YAML line and what is wrong; `cosim inspect` likewise (tests/unit/cli/test_cli_inspect.py)."""
 from __future__ import annotations
 
 import re
@@ -9,9 +9,10 @@ from pathlib import Path
 import pytest
 
 from cosim.cli.main import main
-from fmu_helpers import build_fmu, compiler, model_xml, zip_fmu
+from tests.fmu_helpers import build_fmu, compiler, model_xml, zip_fmu
 
-pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")
+pytestmark = [pytest.mark.needs_cc,
+              pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
 
 DIAGRAM = """\
 simulation: {{t_end: 0.01, step: 0.001}}

@@ -33,26 +33,26 @@ from cosim.fmi.exporter.package import export_fmu
 from cosim.loading.loader import load_diagram
 from cosim.core.mathops import FLOAT_MATH
 
-ROOT = Path(__file__).resolve().parent.parent
-FIGURE2 = ROOT / "diagrams" / "figure2.yaml"
 GROUPS = {"actuator": ["actuator"], "arm": ["plant"],
           "controller": ["reference", "adaptive_law", "vsc", "estimator"]}
 T_END = 1.0
 
 
+# The tests that use `built` are marked slow and needs_cc: its six exports compile C, 3-5 s
+# on a 2-core machine (whichever of them runs first pays it).
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
+def built(figure2_yaml, tmp_path_factory):
     """The three FMUs of the recipe, FMI 2 and 3, CS + ME: {(name, version): path}."""
     folder = tmp_path_factory.mktemp("fmus")
-    diagram = load_diagram(FIGURE2)
+    diagram = load_diagram(figure2_yaml)
     return {(name, v): export_fmu(diagram, blocks, folder / f"{name}{v}.fmu", v, "both").path
             for name, blocks in GROUPS.items() for v in ("2", "3")}
 
 
 @pytest.fixture(scope="module")
-def master_run():
+def master_run(figure2_yaml):
     """A master run of figure2 recording every output, and its wiring."""
-    diagram = load_diagram(FIGURE2, {"simulation.t_end": T_END})
+    diagram = load_diagram(figure2_yaml, {"simulation.t_end": T_END})
     diagram.record = None
     return cosim.run(diagram), diagram.check(), diagram.settings.step
 
@@ -148,6 +148,9 @@ def master_outputs(driver: Driver, master_run) -> np.ndarray:
 
 
 # -- validity ---------------------------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.needs_cc
+@pytest.mark.needs_fmutool
 @pytest.mark.parametrize("name", sorted(GROUPS))
 @pytest.mark.parametrize("version", ["2", "3"])
 def test_recipe_fmus_are_valid(built, name, version):
@@ -156,10 +159,12 @@ def test_recipe_fmus_are_valid(built, name, version):
     check_with_fmutool(path, version)
 
 
+@pytest.mark.needs_cc
+@pytest.mark.needs_fmutool
 @pytest.mark.parametrize("version", ["2", "3"])
 @pytest.mark.parametrize("interface", ["cs", "me"])
-def test_single_interface_fmus_are_valid(tmp_path, version, interface):
-    path = export_fmu(load_diagram(FIGURE2), ["plant"], tmp_path / "arm.fmu", version,
+def test_single_interface_fmus_are_valid(figure2_yaml, tmp_path, version, interface):
+    path = export_fmu(load_diagram(figure2_yaml), ["plant"], tmp_path / "arm.fmu", version,
                       interface).path
     assert validate_fmu(str(path)) == []
     check_with_fmutool(path, version)
@@ -179,6 +184,8 @@ def check_with_fmutool(path: Path, version: str) -> None:
     assert not [line for line in text.splitlines() if line.startswith("ERROR")], text
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_zip_layout_and_sources(built):
     for (name, version), path in built.items():
         with zipfile.ZipFile(path) as archive:
@@ -191,6 +198,8 @@ def test_zip_layout_and_sources(built):
         assert not any(f.startswith(("/", ".")) or "\\" in f for f in files)
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_binary_exports_only_fmi_functions_and_links_only_libc_libm(built, tmp_path):
     library = tmp_path / "arm.so"
     with zipfile.ZipFile(built[("arm", "2")]) as archive:
@@ -207,6 +216,8 @@ def test_binary_exports_only_fmi_functions_and_links_only_libc_libm(built, tmp_p
     assert libraries <= {"libc.so.6", "libm.so.6"}, libraries
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_variable_names_and_parameters(built):
     md = read_model_description(built[("controller", "2")])
     by_name = {v.name: v for v in md.modelVariables}
@@ -225,6 +236,8 @@ def test_variable_names_and_parameters(built):
 
 
 # -- numbers ----------------------------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("name", sorted(GROUPS))
 @pytest.mark.parametrize("version", ["2", "3"])
 def test_cs_matches_the_python_blocks(built, master_run, name, version):
@@ -236,6 +249,8 @@ def test_cs_matches_the_python_blocks(built, master_run, name, version):
     assert np.max(np.abs(got - expected)) <= 1e-10
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("version", ["2", "3"])
 def test_actuator_step_response(built, version):
     names = ["actuator.u[0]", "actuator.u[1]"]
@@ -252,11 +267,13 @@ def test_actuator_step_response(built, version):
     assert np.max(np.abs(me["actuator.y[0]"] - (1.0 - np.exp(-100.0 * me["time"])))) < 1e-7
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("version", ["2", "3"])
-def test_arm_me_with_fmpy_solver_matches_a_tight_python_solve(built, version):
+def test_arm_me_with_fmpy_solver_matches_a_tight_python_solve(figure2_yaml, built, version):
     """CVode at rtol 1e-10 vs scipy's DOP853 at 1e-12 on the Python derivatives: measured
     5.5e-9 rad; 1e-7 leaves room for the solver's global error, not for a wrong equation."""
-    arm = load_diagram(FIGURE2).blocks["plant"]
+    arm = load_diagram(figure2_yaml).blocks["plant"]
     tau, d = [1.0, -0.5], [0.2, 0.1]
     names = ["plant.tau[0]", "plant.tau[1]", "plant.d[0]", "plant.d[1]"]
     signal = np.array([(0.0, *tau, *d), (2.0, *tau, *d)],
@@ -271,12 +288,14 @@ def test_arm_me_with_fmpy_solver_matches_a_tight_python_solve(built, version):
         assert np.max(np.abs(result[name] - reference[k])) < 1e-7
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("version", ["2", "3"])
-def test_controller_me_with_fmpy_solver_matches_a_tight_python_solve(built, version):
+def test_controller_me_with_fmpy_solver_matches_a_tight_python_solve(figure2_yaml, built, version):
     """Inputs held over 50 ms intervals (given to fmpy as steps, so its solver restarts at
     each): P-hat from CVode at rtol 1e-10 vs DOP853 at 1e-12 on the Python blocks, interval
     by interval. Measured 1e-9 to 1e-8 (kg); 1e-7 is the solver's error budget."""
-    blocks = {n: load_diagram(FIGURE2).blocks[n] for n in GROUPS["controller"]}
+    blocks = {n: load_diagram(figure2_yaml).blocks[n] for n in GROUPS["controller"]}
     knots = np.arange(0.0, 1.0 + 1e-9, 0.05)
     held = {"q": [0.3 * np.sin(knots), 0.2 * np.cos(2 * knots)],
             "qdot": [0.3 * np.cos(knots), -0.4 * np.sin(2 * knots)],
@@ -320,7 +339,9 @@ def test_controller_me_with_fmpy_solver_matches_a_tight_python_solve(built, vers
         assert np.max(np.abs(result[f"estimator.p_hat[{i}]"] - reference[:, i])) < 1e-7
 
 
-def test_me_derivatives_equal_the_python_blocks(built):
+@pytest.mark.slow
+@pytest.mark.needs_cc
+def test_me_derivatives_equal_the_python_blocks(figure2_yaml, built):
     """getDerivatives of the controller (internal wiring composed) at random points."""
     path = built[("controller", "2")]
     md = read_model_description(path)
@@ -332,7 +353,7 @@ def test_me_derivatives_equal_the_python_blocks(built):
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     fmu.enterContinuousTimeMode()
-    diagram = load_diagram(FIGURE2)
+    diagram = load_diagram(figure2_yaml)
     blocks = {n: diagram.blocks[n] for n in GROUPS["controller"]}
     rng = np.random.default_rng(4)
     m = FLOAT_MATH
@@ -363,6 +384,8 @@ def test_me_derivatives_equal_the_python_blocks(built):
     fmu.freeInstance()
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_another_step_size_uses_the_runtime_matrix_exponential(built):
     """doStep with h other than the diagram's recomputes the ZOH matrices in C."""
     driver = Driver(built[("actuator", "2")])
@@ -375,6 +398,8 @@ def test_another_step_size_uses_the_runtime_matrix_exponential(built):
 
 
 # -- FMI behaviour ----------------------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_two_instances_at_once_keep_their_own_state(built, master_run):
     path = built[("arm", "2")]
     unzipped = extract(path)
@@ -399,6 +424,8 @@ def test_two_instances_at_once_keep_their_own_state(built, master_run):
     assert np.max(np.abs(np.array(rows_b) - alone)) > 1e-3    # the heavier arm moves otherwise
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_reset_starts_over(built, master_run):
     driver = Driver(built[("controller", "3")])
     _, _, h = master_run
@@ -410,6 +437,8 @@ def test_reset_starts_over(built, master_run):
     assert np.array_equal(first, second)
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("version", ["2", "3"])
 def test_fmu_state_get_set_and_serialise_round_trip(built, master_run, version):
     driver = Driver(built[("controller", version)])
@@ -444,6 +473,8 @@ def test_fmu_state_get_set_and_serialise_round_trip(built, master_run, version):
     driver.close()
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("version", ["2", "3"])
 @pytest.mark.parametrize("bad", [float("nan"), float("inf")])
 def test_non_finite_input_is_an_error_with_a_message(built, version, bad):
@@ -458,6 +489,8 @@ def test_non_finite_input_is_an_error_with_a_message(built, version, bad):
     driver.close()
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("version", ["2", "3"])
 def test_do_step_at_the_wrong_time_is_an_error(built, version):
     driver = Driver(built[("actuator", version)])
@@ -468,6 +501,8 @@ def test_do_step_at_the_wrong_time_is_an_error(built, version):
     driver.fmu.freeInstance()
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_a_state_that_becomes_nan_is_an_error(built):
     driver = Driver(built[("controller", "2")])
     driver.set({"reference.q[0]": 1e300, "reference.qdot[0]": 1e300,
@@ -478,6 +513,8 @@ def test_a_state_that_becomes_nan_is_an_error(built):
     driver.fmu.freeInstance()
 
 
+@pytest.mark.slow
+@pytest.mark.needs_cc
 def test_fmpy_compile_rebuilds_from_the_sources(built, tmp_path):
     """The sources/ (FMI 3: with buildDescription.xml) rebuild with fmpy's CMake build."""
     pytest.importorskip("fmpy.build")
@@ -543,9 +580,10 @@ def test_blocks_that_cannot_be_exported_are_named(tmp_path, block, words):
     assert not (tmp_path / "x.fmu").exists()
 
 
-def test_cli_exports(cli, tmp_path):
+@pytest.mark.needs_cc
+def test_cli_exports(figure2_yaml, cli, tmp_path):
     out = tmp_path / "act.fmu"
-    code, stdout, _ = cli("export-fmu", FIGURE2, "--block", "actuator", "-o", out,
+    code, stdout, _ = cli("export-fmu", figure2_yaml, "--block", "actuator", "-o", out,
                           "--interface", "cs", "--fmi", "3")
     assert code == 0 and out.is_file()
     assert "FMI 3 CS, blocks actuator: 2 inputs, 2 outputs" in stdout
@@ -555,26 +593,30 @@ def test_cli_exports(cli, tmp_path):
     (["--block", "nosuch"], "unknown block(s) 'nosuch'"),
     (["--block", "actuator", "--fmi", "4"], "--fmi: invalid choice"),
 ])
-def test_cli_bad_input_is_one_line(cli, tmp_path, args, message):
-    code, _, stderr = cli("export-fmu", FIGURE2, *args, "-o", tmp_path / "x.fmu")
+def test_cli_bad_input_is_one_line(figure2_yaml, cli, tmp_path, args, message):
+    code, _, stderr = cli("export-fmu", figure2_yaml, *args, "-o", tmp_path / "x.fmu")
     assert code == 2
     assert message in stderr and len(stderr.strip().splitlines()) == 1
 
 
-def test_no_c_compiler_is_a_clear_error(cli, tmp_path, monkeypatch):
+def test_no_c_compiler_is_a_clear_error(figure2_yaml, cli, tmp_path, monkeypatch):
     monkeypatch.delenv("CC", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path))          # no cc, gcc or clang here
-    code, _, stderr = cli("export-fmu", FIGURE2, "--block", "actuator", "-o", tmp_path / "a.fmu")
+    code, _, stderr = cli("export-fmu", figure2_yaml, "--block", "actuator",
+                          "-o", tmp_path / "a.fmu")
     assert code == 2
     assert "no C compiler found" in stderr and len(stderr.strip().splitlines()) == 1
     monkeypatch.setenv("CC", "/nonexistent/cc")
-    code, _, stderr = cli("export-fmu", FIGURE2, "--block", "actuator", "-o", tmp_path / "a.fmu")
+    code, _, stderr = cli("export-fmu", figure2_yaml, "--block", "actuator",
+                          "-o", tmp_path / "a.fmu")
     assert code == 2 and "CC='/nonexistent/cc' is not on PATH" in stderr
 
 
-def test_an_imported_fmu_cannot_be_exported(built, cli, tmp_path):
+@pytest.mark.slow
+@pytest.mark.needs_cc
+def test_an_imported_fmu_cannot_be_exported(diagrams_dir, built, cli, tmp_path):
     """The swap-in diagram with the exported actuator imported back as an `fmu` block."""
-    text = (ROOT / "diagrams" / "figure2-fmu-actuator.yaml").read_text()
+    text = (diagrams_dir / "figure2-fmu-actuator.yaml").read_text()
     assert "../fmus/actuator.fmu" in text
     diagram = tmp_path / "swap.yaml"
     diagram.write_text(text.replace("../fmus/actuator.fmu", str(built[("actuator", "2")])))

@@ -85,14 +85,14 @@ def test_unknown_setting(cli, write_yaml):
     check_error(cli, path, 4, "'stepp' is unknown")
 
 
-def test_negative_mass(cli, write_yaml):
-    path = write_yaml(str(DIAGRAM_FIGURE2).replace("m1: 1.0", "m1: -1.0"))
+def test_negative_mass(figure2_yaml, cli, write_yaml):
+    path = write_yaml(figure2_yaml.read_text().replace("m1: 1.0", "m1: -1.0"))
     check_error(cli, path, line_of(path, "m1: -1.0"), "block 'plant'",
                 "parameter 'm1' must be > 0, got -1")
 
 
-def test_phi_not_positive(cli, write_yaml):
-    path = write_yaml(str(DIAGRAM_FIGURE2).replace("phi: [0.1, 0.1]", "phi: [0.1, 0.0]"))
+def test_phi_not_positive(figure2_yaml, cli, write_yaml):
+    path = write_yaml(figure2_yaml.read_text().replace("phi: [0.1, 0.1]", "phi: [0.1, 0.0]"))
     check_error(cli, path, line_of(path, "phi: [0.1, 0.0]"), "block 'vsc'",
                 "parameter 'phi' must be > 0, got 0")
 
@@ -166,11 +166,6 @@ def test_bad_metric_signal(cli, write_yaml):
 def test_usage_error_is_one_line(cli):
     code, _, err = cli("run")
     assert code == 2 and len(err.strip().splitlines()) == 1
-
-
-from conftest import DIAGRAMS  # noqa: E402
-
-DIAGRAM_FIGURE2 = (DIAGRAMS / "figure2.yaml").read_text()
 
 
 def line_of(path, text: str) -> int:

@@ -9,7 +9,8 @@ from cosim.solvers import compiled
 from cosim.core.block import Block
 from cosim.core.diagram import Diagram
 from cosim.core.settings import SimulationSettings
-from conftest import DIAGRAMS
+
+pytestmark = pytest.mark.needs_cc        # every test compiles a diagram's loop in C
 
 
 @pytest.fixture
@@ -18,20 +19,19 @@ def cache(tmp_path, monkeypatch):
     return tmp_path / "cache"
 
 
-def test_compiled_equals_the_interpreted_master(cache):
+def test_compiled_equals_the_interpreted_master(figure2_yaml, cache):
     overrides = {"simulation.t_end": 2.0}
-    interpreted = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml",
+    interpreted = cosim.run(cosim.load(figure2_yaml,
                                        {**overrides, "simulation.engine": "interpreted"}))
-    fast = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml",
-                                {**overrides, "simulation.engine": "compiled"}))
+    fast = cosim.run(cosim.load(figure2_yaml, {**overrides, "simulation.engine": "compiled"}))
     assert fast.summary["engine"] == "compiled" and fast.summary["status"] == "ok"
     for name in interpreted.signals:
         assert np.max(np.abs(fast[name] - interpreted[name])) <= 1e-10, name
 
 
-def test_second_run_reuses_the_cached_library(cache, monkeypatch):
-    diagram = lambda: cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 0.1,
-                                                            "simulation.engine": "compiled"})
+def test_second_run_reuses_the_cached_library(figure2_yaml, cache, monkeypatch):
+    diagram = lambda: cosim.load(figure2_yaml, {"simulation.t_end": 0.1,
+                                                "simulation.engine": "compiled"})
     cosim.run(diagram())
     libraries = list(cache.rglob("diagram.so"))
     assert len(libraries) == 1
@@ -43,9 +43,9 @@ def test_second_run_reuses_the_cached_library(cache, monkeypatch):
     # a changed parameter is a different program
     monkeypatch.undo()
     monkeypatch.setenv("COSIM_CACHE", str(cache))
-    cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 0.1,
-                                                     "simulation.engine": "compiled",
-                                                     "vsc.phi": 10}))
+    cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.1,
+                                        "simulation.engine": "compiled",
+                                        "vsc.phi": 10}))
     assert len(list(cache.rglob("diagram.so"))) == 2
 
 
@@ -64,8 +64,8 @@ def test_compiled_run_reports_divergence(cache, write_yaml):
     assert results.summary["failed_at"] == pytest.approx(np.log(10.0), abs=0.011)
 
 
-def test_cli_compiled_flag(cache, cli, tmp_path):
-    code, out, err = cli("run", DIAGRAMS / "figure2.yaml", "--compiled", "--out", tmp_path,
+def test_cli_compiled_flag(figure2_yaml, cache, cli, tmp_path):
+    code, out, err = cli("run", figure2_yaml, "--compiled", "--out", tmp_path,
                          "--set", "simulation.t_end=0.5")
     assert code == 0, err
     assert "(cosim, compiled engine)" in out

@@ -174,10 +174,9 @@ def test_cli_exit_codes_for_divergence_and_failure(cli, write_yaml, tmp_path):
     assert 200 < len(rows) < 240          # header + samples up to t = ln 10
 
 
-def test_generated_loop_gives_the_interpreted_masters_numbers():
-    from conftest import DIAGRAMS
-    generated = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {"simulation.t_end": 1.0}))
-    interpreted = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", {
+def test_generated_loop_gives_the_interpreted_masters_numbers(figure2_yaml):
+    generated = cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 1.0}))
+    interpreted = cosim.run(cosim.load(figure2_yaml, {
         "simulation.t_end": 1.0, "simulation.engine": "interpreted"}))
     assert generated.summary["engine"] == "generated"
     assert interpreted.summary["engine"] == "interpreted"

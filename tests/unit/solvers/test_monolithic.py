@@ -7,13 +7,12 @@ import numpy as np
 import pytest
 
 import cosim
-from conftest import DIAGRAMS
 
 
-def test_adams_and_lsoda_agree_on_figure2():
+def test_adams_and_lsoda_agree_on_figure2(figure2_yaml):
     overrides = {"simulation.solver": "monolithic", "simulation.t_end": 2.0}
-    lsoda = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml", overrides))
-    adams = cosim.run(cosim.load(DIAGRAMS / "figure2.yaml",
+    lsoda = cosim.run(cosim.load(figure2_yaml, overrides))
+    adams = cosim.run(cosim.load(figure2_yaml,
                                  {**overrides, "simulation.method": "adams"}))
     assert adams.summary["status"] == lsoda.summary["status"] == "ok"
     # both at rtol 1e-8: they agree to the level of their tolerances
@@ -41,7 +40,7 @@ def test_monolithic_reports_divergence(write_yaml, method):
 @pytest.mark.parametrize("method", ["LSODA", "adams"])
 def test_a_block_failing_midway_keeps_the_results_so_far(method):
     """dx/dt = sqrt(1 - t) raises past t = 1: status failed, block and time named."""
-    from test_compiled import RootOfOneMinusT
+    from tests.unit.solvers.test_compiled import RootOfOneMinusT
     from cosim.core.diagram import Diagram
     from cosim.core.settings import SimulationSettings
 
@@ -59,7 +58,7 @@ def test_a_block_failing_midway_keeps_the_results_so_far(method):
 
 
 def test_a_failing_output_without_state_keeps_the_results_so_far():
-    from test_master import Pole
+    from tests.unit.solvers.test_master import Pole
     from cosim.core.diagram import Diagram
     from cosim.core.settings import SimulationSettings
 

@@ -3,20 +3,19 @@ failing cases, interrupted and resumed sweeps, case lists, plots, and bad argume
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import psutil
 import pytest
 
 import cosim
-from conftest import DIAGRAMS
 from cosim.sweep.runner import SweepProgress, dask_client, run_case, run_sweep
 from cosim.sweep.cases import SweepPlan, parse_grid, parse_pair, split_top_level
 from cosim.core.errors import SweepError
 from cosim.sweep.plots import heat_grid, metric_values
 from cosim.sweep.table import read_table
 
-FIGURE2 = DIAGRAMS / "figure2.yaml"
 # 0.5 s of Figure 2 per case keeps the suite quick; the 5 s metric window is moved into it
 SHORT = ["--set", "simulation.t_end=0.5", "--set", "metrics.max_abs_error_after_5s.from=0.2"]
 SHORT_OVERRIDES = {"simulation.t_end": 0.5, "metrics.max_abs_error_after_5s.from": 0.2}
@@ -49,9 +48,9 @@ def _rows(folder):
     return columns, {int(r["case"]): r for r in rows}
 
 
-def test_grid_sweep_table_matches_single_runs(cli, tmp_path, scheduler):
+def test_grid_sweep_table_matches_single_runs(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
-    code, stdout, _ = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1,10",
+    code, stdout, _ = cli("sweep", figure2_yaml, "--grid", "vsc.phi=0.1,10",
                           "--grid", "actuator.cutoff=50,100", *SHORT, "--out", out,
                           "--scheduler", scheduler)
     assert code == 0
@@ -64,7 +63,7 @@ def test_grid_sweep_table_matches_single_runs(cli, tmp_path, scheduler):
     for case, (phi, cutoff) in enumerate(expected_cases):
         row = rows[case]
         assert (float(row["vsc.phi"]), float(row["actuator.cutoff"])) == (phi, cutoff)
-        single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "vsc.phi": phi,
+        single = cosim.run(cosim.load(figure2_yaml, {**SHORT_OVERRIDES, "vsc.phi": phi,
                                                 "actuator.cutoff": cutoff}))
         assert row["status"] == single.summary["status"] == "ok"
         for name, values in single.summary["metrics"].items():
@@ -75,9 +74,9 @@ def test_grid_sweep_table_matches_single_runs(cli, tmp_path, scheduler):
     assert rows[0]["rms_error[1]"] != rows[2]["rms_error[1]"]
 
 
-def test_diverging_and_failing_cases_do_not_stop_the_sweep(cli, tmp_path, scheduler):
+def test_diverging_and_failing_cases_do_not_stop_the_sweep(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
-    code, stdout, _ = cli("sweep", FIGURE2, "--grid", "simulation.step=0.001,0.05",
+    code, stdout, _ = cli("sweep", figure2_yaml, "--grid", "simulation.step=0.001,0.05",
                           "--grid", "plant.m1=1,-1", *SHORT, "--out", out,
                           "--scheduler", scheduler)
     assert code == 0
@@ -89,7 +88,7 @@ def test_diverging_and_failing_cases_do_not_stop_the_sweep(cli, tmp_path, schedu
         assert "parameter 'm1' must be > 0, got -1" in rows[case]["message"]
         assert rows[case]["at_s"] == "" and rows[case]["rms_error[0]"] == ""
     diverged = rows[2]       # a 50 ms communication step makes the loop unstable
-    single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "simulation.step": 0.05}))
+    single = cosim.run(cosim.load(figure2_yaml, {**SHORT_OVERRIDES, "simulation.step": 0.05}))
     assert single.summary["status"] == diverged["status"] == "diverged"
     assert float(diverged["at_s"]) == single.summary["failed_at"] > 0
     assert diverged["message"] == single.summary["message"]
@@ -97,23 +96,24 @@ def test_diverging_and_failing_cases_do_not_stop_the_sweep(cli, tmp_path, schedu
     assert diverged["rms_error[0]"] == ""        # metrics of an unfinished run are left empty
 
 
-def _same_metrics_as_figure2(rows: dict, phis: list[float]) -> None:
-    """Each row's metrics against a single native run of figure2.yaml with that phi.
+def _same_metrics_as_figure2(figure2: Path, rows: dict, phis: list[float]) -> None:
+    """Each row's metrics against a single native run of ``figure2`` with that phi.
 
     rel 1e-12: the FMU and the compiled loop are generated C doing the same operations as
     the Python loop (measured here: identical); the margin is for a C compiler that
     contracts a*b+c into one fused multiply-add."""
     for case, phi in enumerate(phis):
         assert rows[case]["status"] == "ok", rows[case]["message"]
-        single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "vsc.phi": phi}))
+        single = cosim.run(cosim.load(figure2, {**SHORT_OVERRIDES, "vsc.phi": phi}))
         for name, values in single.summary["metrics"].items():
             for i, value in enumerate(values):
                 assert float(rows[case][f"{name}[{i}]"]) == pytest.approx(value, rel=1e-12)
 
 
-def test_sweep_with_an_fmu_block_loads_it_in_each_worker(cli, tmp_path, scheduler):
-    diagram = DIAGRAMS / "figure2-fmu-actuator.yaml"
-    fmu = DIAGRAMS.parent / "fmus" / "actuator.fmu"
+def test_sweep_with_an_fmu_block_loads_it_in_each_worker(diagrams_dir, fmus_dir, figure2_yaml, cli,
+                                                         tmp_path, scheduler):
+    diagram = diagrams_dir / "figure2-fmu-actuator.yaml"
+    fmu = fmus_dir / "actuator.fmu"
     if not fmu.exists():
         pytest.skip(f"{fmu} is not built (fmus/build.py builds it)")
     out = tmp_path / "sweep"
@@ -121,21 +121,22 @@ def test_sweep_with_an_fmu_block_loads_it_in_each_worker(cli, tmp_path, schedule
                           "--out", out, "--scheduler", scheduler)
     assert code == 0 and stdout.startswith("3 cases: 3 ok"), stdout
     _, rows = _rows(out)
-    _same_metrics_as_figure2(rows, [0.1, 1, 10])
+    _same_metrics_as_figure2(figure2_yaml, rows, [0.1, 1, 10])
 
 
-def test_sweep_in_compiled_mode(cli, tmp_path, scheduler):
+@pytest.mark.needs_cc
+def test_sweep_in_compiled_mode(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
-    code, stdout, _ = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1,10", *SHORT,
+    code, stdout, _ = cli("sweep", figure2_yaml, "--grid", "vsc.phi=0.1,10", *SHORT,
                           "--set", "simulation.engine=compiled", "--out", out,
                           "--scheduler", scheduler)
     _, rows = _rows(out)
     assert code == 0 and stdout.startswith("2 cases: 2 ok"), rows[0]["message"]
-    _same_metrics_as_figure2(rows, [0.1, 10])
+    _same_metrics_as_figure2(figure2_yaml, rows, [0.1, 10])
 
 
-def test_a_case_that_raises_is_a_failed_row():
-    row = run_case(str(FIGURE2), {"simulation.t_end": 0.1}, 7, {"vsc.phi": "not a number"})
+def test_a_case_that_raises_is_a_failed_row(figure2_yaml):
+    row = run_case(str(figure2_yaml), {"simulation.t_end": 0.1}, 7, {"vsc.phi": "not a number"})
     assert row["case"] == 7 and row["status"] == "failed" and row["vsc.phi"] == "not a number"
     assert "parameter 'phi'" in row["message"] and row["wall_s"] >= 0
 
@@ -153,16 +154,16 @@ class _InterruptAfter(SweepProgress):
             raise KeyboardInterrupt
 
 
-def test_interrupted_sweep_keeps_rows_and_resume_runs_only_the_missing(cli, tmp_path,
+def test_interrupted_sweep_keeps_rows_and_resume_runs_only_the_missing(figure2_yaml, cli, tmp_path,
                                                                        scheduler):
     out = tmp_path / "sweep"
     plan = SweepPlan(grid=[("vsc.phi", [0.1, 0.5, 1, 5, 10]), ("actuator.cutoff", [50, 100])])
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(FIGURE2, plan, out, SHORT_OVERRIDES, scheduler=scheduler,
+        run_sweep(figure2_yaml, plan, out, SHORT_OVERRIDES, scheduler=scheduler,
                   progress=_InterruptAfter(10, 3))
     _, kept = _rows(out)
     assert 3 <= len(kept) < 10
-    args = ["sweep", FIGURE2, "--grid", "vsc.phi=0.1,0.5,1,5,10",
+    args = ["sweep", figure2_yaml, "--grid", "vsc.phi=0.1,0.5,1,5,10",
             "--grid", "actuator.cutoff=50,100", *SHORT, "--out", out, "--scheduler", scheduler]
     code, _, err = cli(*args)                      # without --resume the folder is kept
     assert code == 2 and "--resume" in err
@@ -177,20 +178,20 @@ def test_interrupted_sweep_keeps_rows_and_resume_runs_only_the_missing(cli, tmp_
         assert len(f.readlines()) == 11            # header + each case exactly once
 
 
-def test_resume_of_a_different_sweep_is_refused(cli, tmp_path, scheduler):
+def test_resume_of_a_different_sweep_is_refused(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
-    code, _, _ = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1", *SHORT, "--out", out,
+    code, _, _ = cli("sweep", figure2_yaml, "--grid", "vsc.phi=0.1", *SHORT, "--out", out,
                      "--scheduler", scheduler)
     assert code == 0
-    code, out_text, err = cli("sweep", FIGURE2, "--grid", "vsc.phi=0.2", *SHORT, "--out", out,
+    code, out_text, err = cli("sweep", figure2_yaml, "--grid", "vsc.phi=0.2", *SHORT, "--out", out,
                               "--resume", "--scheduler", scheduler)
     assert code == 2 and out_text == ""
     assert err.count("\n") == 1 and "holds a different sweep" in err
 
 
-def test_monte_carlo_sweep_and_plots(cli, tmp_path, scheduler):
+def test_monte_carlo_sweep_and_plots(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "mc"
-    code, stdout, _ = cli("sweep", FIGURE2, "--sample", "6", "--uniform", "plant.m1=0.5,1.5",
+    code, stdout, _ = cli("sweep", figure2_yaml, "--sample", "6", "--uniform", "plant.m1=0.5,1.5",
                           "--uniform", "plant.m2=0.5,1.5", "--seed", "1", *SHORT,
                           "--out", out, "--scheduler", scheduler, "--plot", "rms_error")
     assert code == 0 and "6 cases: 6 ok" in stdout
@@ -205,9 +206,9 @@ def test_monte_carlo_sweep_and_plots(cli, tmp_path, scheduler):
     assert code == 0 and (out / "sweep_rms_error_1.png").stat().st_size > 5_000
 
 
-def test_heat_map_marks_diverged_and_failed_cells(cli, tmp_path, scheduler):
+def test_heat_map_marks_diverged_and_failed_cells(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
-    code, _, _ = cli("sweep", FIGURE2, "--grid", "simulation.step=0.001,0.05",
+    code, _, _ = cli("sweep", figure2_yaml, "--grid", "simulation.step=0.001,0.05",
                      "--grid", "plant.m1=1,2,-1", *SHORT, "--out", out,
                      "--scheduler", scheduler)
     assert code == 0
@@ -220,7 +221,7 @@ def test_heat_map_marks_diverged_and_failed_cells(cli, tmp_path, scheduler):
     assert xs == ["0.001", "0.05"] and ys == ["-1", "1", "2"]
     assert marks == {(0, 0): {"F"}, (0, 1): {"F"}, (1, 1): {"D"}, (2, 1): {"D"}}
     for r, m1 in ((1, 1), (2, 2)):               # the ok cells hold the worst joint's error
-        single = cosim.run(cosim.load(FIGURE2, {**SHORT_OVERRIDES, "plant.m1": m1}))
+        single = cosim.run(cosim.load(figure2_yaml, {**SHORT_OVERRIDES, "plant.m1": m1}))
         assert grid[r, 0] == max(single.summary["metrics"]["max_abs_error_after_5s"])
     assert np.isnan(grid[0, 0]) and np.isnan(grid[1, 1])
     code, _, _ = cli("sweep-plot", out, "rms_error[0]", "--x", "plant.m1", "--out",
@@ -281,26 +282,27 @@ def test_grid_values_are_read_like_set():
     (["--grid", "vsc.phi=1", "--workers", "2", "--scheduler", "tcp://x:1"], "not allowed"),
     (["--grid", "vsc.phi=1", "--plot", "nosuch"], "no metric 'nosuch'"),
 ])
-def test_bad_arguments_give_one_line_and_exit_2(cli, tmp_path, args, message):
-    code, out, err = cli("sweep", FIGURE2, *args, "--out", tmp_path / "never")
+def test_bad_arguments_give_one_line_and_exit_2(figure2_yaml, cli, tmp_path, args, message):
+    code, out, err = cli("sweep", figure2_yaml, *args, "--out", tmp_path / "never")
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith("cosim: error: ") and message in err
     assert not (tmp_path / "never").exists()
 
 
-def test_a_scheduler_that_does_not_answer_is_one_line_and_writes_nothing(cli, tmp_path):
+def test_a_scheduler_that_does_not_answer_is_one_line_and_writes_nothing(figure2_yaml, cli,
+                                                                          tmp_path):
     out = tmp_path / "never"
-    code, stdout, err = cli("sweep", FIGURE2, "--grid", "vsc.phi=1", "--out", out,
+    code, stdout, err = cli("sweep", figure2_yaml, "--grid", "vsc.phi=1", "--out", out,
                             "--scheduler", "tcp://127.0.0.1:1", "--timeout", "0.5")
     assert code == 2 and stdout == "" and err.count("\n") == 1
     assert "--scheduler tcp://127.0.0.1:1: cannot connect" in err and not out.exists()
 
 
-def test_sweep_plot_bad_arguments(cli, tmp_path, scheduler):
+def test_sweep_plot_bad_arguments(figure2_yaml, cli, tmp_path, scheduler):
     code, _, err = cli("sweep-plot", tmp_path, "rms_error")
     assert code == 2 and err.count("\n") == 1 and "no sweep here" in err
     out = tmp_path / "sweep"
-    assert cli("sweep", FIGURE2, "--grid", "vsc.phi=0.1,1", *SHORT, "--out", out,
+    assert cli("sweep", figure2_yaml, "--grid", "vsc.phi=0.1,1", *SHORT, "--out", out,
                "--scheduler", scheduler)[0] == 0
     for args, message in ((["nosuch"], "no metric 'nosuch' in the table"),
                           (["rms_error", "--x", "plant.m1"], "'plant.m1' is not swept")):

@@ -1,0 +1,1 @@
+"""System tests: whole diagrams against references (monolithic solves, independent tools)."""

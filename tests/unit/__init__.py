@@ -1,0 +1,1 @@
+"""Unit tests, one folder per subpackage of cosim (and blocks/ for the block library)."""
