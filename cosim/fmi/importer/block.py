@@ -155,24 +155,17 @@ class CoSimulationFmu(FmuBlock):
                                      f"its fixedInternalStepSize {float(fixed):g} s")
 
     def initialized(self, t0: float) -> None:
-        slave = self.instance.slave
-        if self.fmu.version == 2:
-            low, component = slave.fmi2DoStep, slave.component
-            self._do_step = lambda t, h: low(component, t, h, 1)
-        else:
-            self._do_step = self._do_step3
-
-    def _do_step3(self, t: float, h: float) -> None:
-        _, terminate, early, last = self.instance.slave.doStep(t, h)
-        if terminate:
-            raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
-                                  f"simulation at t = {last:.6g} s", block=self.name, time=t)
+        self._do_step = self.instance.calls.do_step(self.instance.slave)
 
     def advance(self, t: float, h: float, u) -> None:
         """doStep from t over h (s) with the inputs u held."""
         try:
             self._set_inputs(u)
-            self._do_step(t, h)
+            terminated_at = self._do_step(t, h)
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t,
                                         f"stepping from {t:.6g} s over {h:g} s")
+        if terminated_at is not None:
+            raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
+                                  f"simulation at t = {terminated_at:.6g} s",
+                                  block=self.name, time=t)

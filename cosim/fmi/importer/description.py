@@ -76,7 +76,9 @@ class FmuFile:
         return (d.coSimulation if interface == "cs" else d.modelExchange).modelIdentifier
 
     def binary_folder(self) -> str:
-        return fmpy.platform if self.version == 2 else fmpy.platform_tuple
+        """The binaries/ folder of this platform (its name differs between FMI 2 and 3)."""
+        from cosim.fmi.importer.adapters import adapter_for
+        return adapter_for(self.version).platform
 
     def check_binary(self, interface: str) -> None:
         """Raise unless the FMU has a shared library for this platform and interface."""

@@ -1,9 +1,9 @@
 """Driving one FMU instance through fmpy: FMI 2.0 and 3.0, Co-Simulation and Model Exchange.
 
-``FmuInstance`` hides the differences between the FMI versions behind one small set of
-calls, keeps the messages the FMU logs (the last few), and reuses pre-allocated ctypes
-buffers so a communication step adds nothing to fmpy's own ctypes calls. A call that
-returns error or discard raises fmpy's ``FMICallException``; ``failure`` turns it into a
+``FmuInstance`` drives an FMU through one small set of calls (the differences between the
+FMI versions are in ``cosim.fmi.importer.adapters``), keeps the messages the FMU logs (the
+last few), and reuses pre-allocated ctypes buffers so a communication step adds nothing to
+fmpy's own ctypes calls. A call that returns error or discard raises fmpy's ``FMICallException``; ``failure`` turns it into a
 ``SimulationError`` with the FMU's logged message, the block and the time.
 """
 from __future__ import annotations
@@ -18,6 +18,7 @@ import fmpy
 from fmpy.fmi1 import FMICallException
 
 from cosim.core.errors import FmuError, SimulationError
+from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.description import FmuFile
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -39,7 +40,7 @@ class FmuInstance:
     def __init__(self, fmu: FmuFile, interface: str, instance_name: str):
         self.fmu = fmu
         self.interface = interface
-        self.version = fmu.version
+        self.calls = adapter_for(fmu.version)
         self.messages: deque[str] = deque(maxlen=8)
         self.folder = tempfile.mkdtemp(prefix="cosim-fmu-")
         try:
@@ -53,50 +54,18 @@ class FmuInstance:
 
     # -- creation and destruction ---------------------------------------------------------
     def _load(self, instance_name: str):
-        from fmpy.fmi2 import FMU2Model, FMU2Slave
-        from fmpy.fmi3 import FMU3Model, FMU3Slave
-
-        classes = {(2, "cs"): FMU2Slave, (2, "me"): FMU2Model,
-                   (3, "cs"): FMU3Slave, (3, "me"): FMU3Model}
-        cls = classes[(self.version, self.interface)]
+        cls = self.calls.slave_classes()[self.interface]
         return cls(guid=self.fmu.description.guid,
                    modelIdentifier=self.fmu.model_identifier(self.interface),
                    unzipDirectory=self.folder, instanceName=instance_name)
 
     def instantiate(self) -> None:
         try:
-            if self.version == 2:
-                self.slave.instantiate(callbacks=self._fmi2_callbacks())
-            else:
-                self.slave.instantiate(logMessage=self._log3)
+            self._callbacks = self.calls.instantiate(self.slave, self._log)
         except Exception as error:
             raise FmuError(f"FMU {self.fmu.path}: instantiation failed: "
                            f"{self.last_message() or error}")
         self.instantiated = True
-
-    def _fmi2_callbacks(self):
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-        from fmpy.logging import addLoggerProxy
-
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._log2)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(callbacks))
-        self._callbacks = callbacks          # keep alive while the FMU may call it
-        return callbacks
-
-    def _log2(self, environment, instance, status, category, message) -> None:
-        self._log(status, message)
-
-    def _log3(self, environment, status, category, message) -> None:
-        self._log(status, message)
 
     def _log(self, status: int, message: bytes | None) -> None:
         text = message.decode("utf-8", "replace") if message else ""
@@ -127,55 +96,21 @@ class FmuInstance:
     # -- initialization -------------------------------------------------------------------
     def enter_initialization(self, t0: float, t_stop: float | None,
                              tolerance: float | None) -> None:
-        if self.version == 2:
-            self.slave.setupExperiment(tolerance=tolerance, startTime=t0, stopTime=t_stop)
-            self.slave.enterInitializationMode()
-        else:
-            self.slave.enterInitializationMode(tolerance=tolerance, startTime=t0,
-                                               stopTime=t_stop)
+        self.calls.enter_initialization(self.slave, t0, t_stop, tolerance)
 
     def exit_initialization(self) -> None:
         self.slave.exitInitializationMode()
 
     def set_start_values(self, values: Sequence[tuple[Any, Any]]) -> None:
-        """Set ``(variable, value)`` pairs by type (FMI 2 or 3 names)."""
+        """Set ``(variable, value)`` pairs, each with the setter of its type."""
         for variable, value in values:
-            vr = [variable.valueReference]
-            kind = variable.type
-            if self.version == 2:
-                setter = {"Real": self.slave.setReal, "Integer": self.slave.setInteger,
-                          "Enumeration": self.slave.setInteger,
-                          "Boolean": self.slave.setBoolean, "String": self.slave.setString}[kind]
-            else:
-                name = "Int64" if kind == "Enumeration" else kind
-                setter = getattr(self.slave, f"set{name}")
-            setter(vr, [value])
+            self.calls.start_value_setter(self.slave, variable.type)(
+                [variable.valueReference], [value])
 
     # -- values -----------------------------------------------------------------------------
     def real_io(self):
         """(set, get) functions for pre-allocated ``RealBuffer``s: set(buffer, values)."""
-        s, c = self.slave, self.slave.component
-        if self.version == 2:
-            low_set, low_get = s.fmi2SetReal, s.fmi2GetReal
-
-            def set_reals(b: RealBuffer, values: Sequence[float]) -> None:
-                b.values[:] = values
-                low_set(c, b.vrs, b.n, b.values)
-
-            def get_reals(b: RealBuffer) -> list[float]:
-                low_get(c, b.vrs, b.n, b.values)
-                return b.values[:]
-        else:
-            low_set, low_get = s.fmi3SetFloat64, s.fmi3GetFloat64
-
-            def set_reals(b: RealBuffer, values: Sequence[float]) -> None:
-                b.values[:] = values
-                low_set(c, b.vrs, b.n, b.values, b.n_values)
-
-            def get_reals(b: RealBuffer) -> list[float]:
-                low_get(c, b.vrs, b.n, b.values, b.n_values)
-                return b.values[:]
-        return set_reals, get_reals
+        return self.calls.float_io(self.slave)
 
     # -- errors -----------------------------------------------------------------------------
     def failure(self, error: Exception, block: str, time: float, doing: str) -> SimulationError:

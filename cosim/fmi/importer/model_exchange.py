@@ -25,13 +25,13 @@ class ModelExchangeFmu(FmuBlock):
     def initialized(self, t0: float) -> None:
         d = self.fmu.description
         self.nx = len(d.derivatives)
-        self.nz = d.numberOfEventIndicators if self.fmu.version == 2 else len(d.eventIndicators)
+        calls = self.instance.calls
+        self.nz = calls.event_indicator_count(d)
         self._x = (ctypes.c_double * max(self.nx, 1))()
         self._dx = (ctypes.c_double * max(self.nx, 1))()
         self._z = (ctypes.c_double * max(self.nz, 1))()
         self._bind()
-        self.needs_completed = self.fmu.version == 3 or \
-            d.modelExchange.needsCompletedIntegratorStep
+        self.needs_completed = calls.needs_completed_integrator_step(d)
         try:
             x0, next_time = self._event_iteration(t0)
             self.integrator = EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
@@ -41,16 +41,12 @@ class ModelExchangeFmu(FmuBlock):
             raise self.instance.failure(error, self.name, t0, "initialising")
 
     def _bind(self) -> None:
-        s, c = self.instance.slave, self.instance.slave.component
-        if self.fmu.version == 2:
-            set_time, set_x, get_dx = s.fmi2SetTime, s.fmi2SetContinuousStates, s.fmi2GetDerivatives
-            get_z, get_x = s.fmi2GetEventIndicators, s.fmi2GetContinuousStates
-            self._update = s.newDiscreteStates
-        else:
-            set_time, set_x = s.fmi3SetTime, s.fmi3SetContinuousStates
-            get_dx, get_z = s.fmi3GetContinuousStateDerivatives, s.fmi3GetEventIndicators
-            get_x = s.fmi3GetContinuousStates
-            self._update = s.updateDiscreteStates
+        slave, calls = self.instance.slave, self.instance.calls
+        c = slave.component
+        f = calls.continuous_calls(slave)
+        set_time, set_x, get_dx = f["set_time"], f["set_states"], f["get_derivatives"]
+        get_z, get_x = f["get_indicators"], f["get_states"]
+        self._update = calls.update_discrete_states(slave)
         nx, nz, xs, dxs, zs = self.nx, self.nz, self._x, self._dx, self._z
         self._set_time = lambda t: set_time(c, t)
         self._set_states = lambda: set_x(c, xs, nx)
@@ -93,7 +89,7 @@ class ModelExchangeFmu(FmuBlock):
     def _event_iteration(self, t: float) -> tuple[list[float], float | None]:
         """newDiscreteStates until settled, then continuous-time mode; (x, next time event)."""
         for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, _, _, time_defined, next_time = self._update()
+            needed, terminate, time_defined, next_time = self._update()
             if terminate:
                 self._terminated()
             if not needed:

@@ -1,0 +1,219 @@
+"""What differs between FMI 2.0 and FMI 3.0 for the importer, in one place per version.
+
+Everything else of the importer (the instance, the co-simulation and model-exchange blocks,
+the event integrator) is written once against ``FmiAdapter``; ``adapter_for(version)``
+gives the one for an FMU. The adapters bind fmpy's low-level functions once and return
+small closures over pre-allocated ctypes buffers, so a step adds nothing to fmpy's calls.
+A call that returns error or discard raises fmpy's ``FMICallException``.
+"""
+from __future__ import annotations
+
+import ctypes
+from typing import Any, Callable, Sequence
+
+from fmpy.model_description import ModelDescription
+
+#: get(buffer) -> values and set(buffer, values) through a pre-allocated ``RealBuffer``
+Getter = Callable[[Any], list]
+Setter = Callable[[Any, Sequence[float]], None]
+
+
+class FmiAdapter:
+    """The version-specific FMI calls; see ``Fmi2Adapter`` and ``Fmi3Adapter``."""
+
+    version: int
+    platform: str                     # the binaries/ folder name of this platform
+
+    def slave_classes(self) -> dict[str, type]:
+        """fmpy's classes for the ``cs`` and ``me`` interfaces."""
+        raise NotImplementedError
+
+    def instantiate(self, slave, log: Callable[[int, bytes | None], None]) -> Any:
+        """Instantiate with a logger ``log(status, message)``; returns what must be kept
+        alive while the FMU may call back."""
+        raise NotImplementedError
+
+    def enter_initialization(self, slave, t0: float, t_stop: float | None,
+                             tolerance: float | None) -> None:
+        raise NotImplementedError
+
+    def start_value_setter(self, slave, kind: str) -> Callable[[list, list], None]:
+        """The setter of a variable of type ``kind`` (this version's type names)."""
+        raise NotImplementedError
+
+    def float_io(self, slave) -> tuple[Setter, Getter]:
+        """(set, get) of Float64/Real values through a ``RealBuffer``."""
+        raise NotImplementedError
+
+    def do_step(self, slave) -> Callable[[float, float], float | None]:
+        """doStep(t, h); the closure returns the time at which the FMU asked to terminate,
+        or None."""
+        raise NotImplementedError
+
+    def event_indicator_count(self, description: ModelDescription) -> int:
+        raise NotImplementedError
+
+    def needs_completed_integrator_step(self, description: ModelDescription) -> bool:
+        raise NotImplementedError
+
+    def continuous_calls(self, slave) -> dict[str, Callable]:
+        """The model-exchange calls by role: set_time(c, t), set_states(c, x, nx),
+        get_derivatives(c, dx, nx), get_indicators(c, z, nz), get_states(c, x, nx)."""
+        raise NotImplementedError
+
+    def update_discrete_states(self, slave) -> Callable[[], tuple[bool, bool, bool, float]]:
+        """One round of the event iteration: (more needed, terminate, next time defined,
+        next time)."""
+        raise NotImplementedError
+
+
+class Fmi2Adapter(FmiAdapter):
+    """FMI 2.0: setupExperiment, fmi2CallbackFunctions, Real/Integer/Boolean/String."""
+
+    version = 2
+
+    @property
+    def platform(self) -> str:
+        import fmpy
+        return fmpy.platform
+
+    def slave_classes(self) -> dict[str, type]:
+        from fmpy.fmi2 import FMU2Model, FMU2Slave
+        return {"cs": FMU2Slave, "me": FMU2Model}
+
+    def instantiate(self, slave, log) -> Any:
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+        from fmpy.logging import addLoggerProxy
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(
+            lambda environment, instance, status, category, message: log(status, message))
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(callbacks))
+        slave.instantiate(callbacks=callbacks)
+        return callbacks
+
+    def enter_initialization(self, slave, t0, t_stop, tolerance) -> None:
+        slave.setupExperiment(tolerance=tolerance, startTime=t0, stopTime=t_stop)
+        slave.enterInitializationMode()
+
+    def start_value_setter(self, slave, kind):
+        return {"Real": slave.setReal, "Integer": slave.setInteger,
+                "Enumeration": slave.setInteger, "Boolean": slave.setBoolean,
+                "String": slave.setString}[kind]
+
+    def float_io(self, slave):
+        low_set, low_get, c = slave.fmi2SetReal, slave.fmi2GetReal, slave.component
+
+        def set_reals(b, values: Sequence[float]) -> None:
+            b.values[:] = values
+            low_set(c, b.vrs, b.n, b.values)
+
+        def get_reals(b) -> list[float]:
+            low_get(c, b.vrs, b.n, b.values)
+            return b.values[:]
+        return set_reals, get_reals
+
+    def do_step(self, slave):
+        low, c = slave.fmi2DoStep, slave.component
+
+        def step(t: float, h: float) -> None:
+            low(c, t, h, 1)
+            return None
+        return step
+
+    def event_indicator_count(self, description) -> int:
+        return description.numberOfEventIndicators
+
+    def needs_completed_integrator_step(self, description) -> bool:
+        return bool(description.modelExchange.needsCompletedIntegratorStep)
+
+    def continuous_calls(self, slave):
+        return {"set_time": slave.fmi2SetTime, "set_states": slave.fmi2SetContinuousStates,
+                "get_derivatives": slave.fmi2GetDerivatives,
+                "get_indicators": slave.fmi2GetEventIndicators,
+                "get_states": slave.fmi2GetContinuousStates}
+
+    def update_discrete_states(self, slave):
+        def update():
+            needed, terminate, _, _, defined, next_time = slave.newDiscreteStates()
+            return needed, terminate, defined, next_time
+        return update
+
+
+class Fmi3Adapter(FmiAdapter):
+    """FMI 3.0: initialization in one call, Float64/Int64/..., doStep with early return."""
+
+    version = 3
+
+    @property
+    def platform(self) -> str:
+        import fmpy
+        return fmpy.platform_tuple
+
+    def slave_classes(self) -> dict[str, type]:
+        from fmpy.fmi3 import FMU3Model, FMU3Slave
+        return {"cs": FMU3Slave, "me": FMU3Model}
+
+    def instantiate(self, slave, log) -> Any:
+        def log_message(environment, status, category, message) -> None:
+            log(status, message)
+        slave.instantiate(logMessage=log_message)
+        return log_message
+
+    def enter_initialization(self, slave, t0, t_stop, tolerance) -> None:
+        slave.enterInitializationMode(tolerance=tolerance, startTime=t0, stopTime=t_stop)
+
+    def start_value_setter(self, slave, kind):
+        return getattr(slave, f"set{'Int64' if kind == 'Enumeration' else kind}")
+
+    def float_io(self, slave):
+        low_set, low_get, c = slave.fmi3SetFloat64, slave.fmi3GetFloat64, slave.component
+
+        def set_reals(b, values: Sequence[float]) -> None:
+            b.values[:] = values
+            low_set(c, b.vrs, b.n, b.values, b.n_values)
+
+        def get_reals(b) -> list[float]:
+            low_get(c, b.vrs, b.n, b.values, b.n_values)
+            return b.values[:]
+        return set_reals, get_reals
+
+    def do_step(self, slave):
+        def step(t: float, h: float) -> float | None:
+            _, terminate, _, last = slave.doStep(t, h)
+            return last if terminate else None
+        return step
+
+    def event_indicator_count(self, description) -> int:
+        return len(description.eventIndicators)
+
+    def needs_completed_integrator_step(self, description) -> bool:
+        return True        # FMI 3: completedIntegratorStep may always be called
+
+    def continuous_calls(self, slave):
+        return {"set_time": slave.fmi3SetTime, "set_states": slave.fmi3SetContinuousStates,
+                "get_derivatives": slave.fmi3GetContinuousStateDerivatives,
+                "get_indicators": slave.fmi3GetEventIndicators,
+                "get_states": slave.fmi3GetContinuousStates}
+
+    def update_discrete_states(self, slave):
+        def update():
+            needed, terminate, _, _, defined, next_time = slave.updateDiscreteStates()
+            return needed, terminate, defined, next_time
+        return update
+
+
+_ADAPTERS: dict[int, FmiAdapter] = {2: Fmi2Adapter(), 3: Fmi3Adapter()}
+
+
+def adapter_for(version: int) -> FmiAdapter:
+    """The adapter of FMI major version 2 or 3."""
+    return _ADAPTERS[version]
