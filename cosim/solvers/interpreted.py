@@ -82,8 +82,13 @@ def evaluate_outputs(steps, m, t: float, x: list, values: list, inputs: list) ->
         values[i] = out(m, t, x[i], inputs[i])
 
 
-def simulate(diagram: Diagram, wiring: Wiring, progress: Progress | None = None) -> RawRun:
-    """Run the diagram on the fixed-step master; never raises for a failure midway."""
+def simulate_interpreted(diagram: Diagram, wiring: Wiring,
+                         recorded: list[tuple[int, int, slice]] | None = None,
+                         progress: Progress | None = None) -> RawRun:
+    """Run the diagram on the fixed-step master; never raises for a failure midway.
+
+    Records every output (``recorded`` is the engines' common signature; the results pick
+    the recorded signals from the full records)."""
     settings = diagram.settings
     h, n_steps, t_start = settings.step, settings.steps, settings.t_start
     bound = settings.divergence_bound

@@ -24,7 +24,7 @@ from cosim.solvers.interpreted import (
     initial_buffers,
     locate_failure,
 )
-from cosim.solvers.raw import RawRun
+from cosim.solvers.raw import Progress, RawRun
 
 
 class StackedSystem:
@@ -87,8 +87,11 @@ class StackedSystem:
         return located or SimulationError(f"{type(error).__name__}: {error}", time=t)
 
 
-def simulate_monolithic(diagram: Diagram, wiring: Wiring, progress=None) -> RawRun:
-    """Solve the diagram as one ODE and record it on the communication grid."""
+def simulate_monolithic(diagram: Diagram, wiring: Wiring,
+                        recorded: list[tuple[int, int, slice]] | None = None,
+                        progress: Progress | None = None) -> RawRun:
+    """Solve the diagram as one ODE and record every output on the communication grid
+    (``recorded``: the solvers' common signature, unused here)."""
     settings = diagram.settings
     system = StackedSystem(wiring, settings.step)
     grid = settings.t_start + settings.step * np.arange(settings.steps + 1)

@@ -17,6 +17,7 @@ Each engine's module is imported only when it runs (scipy, ctypes, the C toolcha
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,15 @@ from cosim.core.errors import DiagramError, TracingError
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble
 from cosim.solvers.raw import Progress, RawRun
+
+#: every way of running a diagram, one signature:
+#: (diagram, wiring, recorded signals, progress) -> RawRun
+RUNNERS: dict[str, tuple[str, str]] = {
+    "generated": ("cosim.solvers.generated", "simulate_generated"),
+    "interpreted": ("cosim.solvers.interpreted", "simulate_interpreted"),
+    "compiled": ("cosim.solvers.compiled", "simulate_compiled"),
+    "monolithic": ("cosim.solvers.monolithic", "simulate_monolithic"),
+}
 
 
 @dataclass(frozen=True)
@@ -108,18 +118,11 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
 
 def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
            progress: Progress | None) -> RawRun:
-    """Run the solver and engine chosen; each engine's module is imported here."""
-    if diagram.settings.solver == "monolithic":
-        from cosim.solvers.monolithic import simulate_monolithic
-        return simulate_monolithic(diagram, wiring, progress)
-    if choice.engine == "compiled":
-        from cosim.solvers.compiled import simulate_compiled
-        return simulate_compiled(diagram, wiring, recorded, progress)
-    if choice.engine == "generated":
-        from cosim.solvers.generated import simulate_generated
-        return simulate_generated(diagram, wiring, recorded, progress)
-    from cosim.solvers.interpreted import simulate
-    return simulate(diagram, wiring, progress)
+    """Run the solver and engine chosen (its module is imported only now)."""
+    name = "monolithic" if diagram.settings.solver == "monolithic" else choice.engine
+    module, function = RUNNERS[name]
+    return getattr(importlib.import_module(module), function)(diagram, wiring, recorded,
+                                                              progress)
 
 
 def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[int, int, slice]]:
