@@ -24,10 +24,15 @@ from cosim.core.errors import (
     DivergenceError,
     ExportError,
     FmuError,
+    LinearizationError,
+    NotLinearError,
     ParameterError,
+    ReproduceError,
     SettingError,
     SimulationError,
+    SweepError,
     TracingError,
+    UsageError,
 )
 from cosim.core.settings import SimulationSettings
 
@@ -46,7 +51,8 @@ __all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
            "diagram_from_text", "run", "write_outputs", "Results", "export_fmu", "linearize",
            "CosimError", "DiagramError", "ParameterError", "SettingError", "AlgebraicLoopError",
            "BlockDefinitionError", "TracingError", "SimulationError", "DivergenceError",
-           "FmuError", "ExportError", "__version__"]
+           "FmuError", "ExportError", "NotLinearError", "LinearizationError", "UsageError",
+           "ReproduceError", "SweepError", "__version__"]
 
 
 def _version() -> str:

@@ -1,7 +1,7 @@
 # Figure 2 (diagrams/figure2.yaml) with the actuator replaced by the FMU our exporter makes
 # of it (fmus/actuator.fmu, FMI 2.0 co-simulation; build it with .venv/bin/python
 # fmus/build.py). Everything else is as in figure2.yaml; q(t) agrees with it to 1e-9 rad
-# (tests/test_fmu_swap_in.py).
+# (tests/system/test_fmu_swap_in.py).
 title: "Figure 2 with the actuator as an FMU (co-simulation)"
 
 simulation:

@@ -3,7 +3,7 @@
 # (fmus/controller.fmu, FMI 2.0 co-simulation; build it with .venv/bin/python fmus/build.py).
 # The trajectory, disturbance, damping, torque sum, actuator and plant are as in
 # figure2.yaml; record, metrics and plots name the controller's ports instead of the
-# blocks it replaces. q(t) is compared with figure2.yaml in tests/test_fmu_swap_in.py.
+# blocks it replaces. q(t) is compared with figure2.yaml in tests/system/test_fmu_swap_in.py.
 title: "Figure 2 with the controller as one FMU (co-simulation)"
 
 simulation:

@@ -1,1 +1,1 @@
-"""analysis."""
+"""Linear analysis: linearisation of blocks, groups and the loop, and LTI reports (python-control)."""

@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK, overrides
+from cosim.cli.common import EXIT_OK, add_set_option, overrides
 from cosim.core.errors import UsageError
 
 
@@ -140,7 +140,6 @@ def register(subparsers) -> None:
     parser.add_argument("--no-check", action="store_true", help="skip the simulation checks")
     parser.add_argument("--check-time", type=float, default=10.0,
                         help="length (s) of each simulation check (default 10)")
-    parser.add_argument("--set", action="append", metavar="PATH=VALUE",
-                        help="override a value: <block>.<param>=V or simulation.<key>=V")
+    add_set_option(parser, "override a value: <block>.<param>=V or simulation.<key>=V")
     parser.add_argument("--out", default="runs/analysis", help="output folder")
     parser.set_defaults(handler=command_analyze)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK, overrides
+from cosim.cli.common import EXIT_OK, add_set_option, overrides
 
 
 def command_export_fmu(args: argparse.Namespace) -> int:
@@ -33,6 +33,5 @@ def register(subparsers) -> None:
     parser.add_argument("--fmi", choices=("2", "3"), default="2", help="FMI version (default 2)")
     parser.add_argument("--interface", choices=("cs", "me", "both"), default="both",
                         help="Co-Simulation, Model Exchange or both (default both)")
-    parser.add_argument("--set", action="append", metavar="PATH=VALUE",
-                        help="override a diagram value before exporting")
+    add_set_option(parser, "override a diagram value before exporting")
     parser.set_defaults(handler=command_export_fmu)

@@ -53,8 +53,9 @@ def register(subparsers) -> None:
     parser.add_argument("diagram", help="the YAML diagram file")
     parser.add_argument("--out", help="output folder (default runs/<diagram name>)")
     add_set_option(parser)
-    parser.add_argument("--engine", choices=("generated", "interpreted", "compiled"),
+    engine = parser.add_mutually_exclusive_group()
+    engine.add_argument("--engine", choices=("generated", "interpreted", "compiled"),
                         help="the co-simulation engine (same as simulation.engine)")
-    parser.add_argument("--compiled", action="store_const", const="compiled", dest="engine",
+    engine.add_argument("--compiled", action="store_const", const="compiled", dest="engine",
                         help="short for --engine compiled")
     parser.set_defaults(handler=command_run)

@@ -16,7 +16,7 @@ import json
 import sys
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK, overrides
+from cosim.cli.common import EXIT_OK, add_set_option, overrides
 
 
 def register(subparsers) -> None:
@@ -32,8 +32,7 @@ def register(subparsers) -> None:
     sweep.add_argument("--normal", action="append", default=[], metavar="PATH=MEAN,SD",
                        help="with --sample: PATH normal with MEAN and SD")
     sweep.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    sweep.add_argument("--set", action="append", metavar="PATH=VALUE",
-                       help="override a value in every case, as in cosim run")
+    add_set_option(sweep, "override a value in every case, as in cosim run")
     sweep.add_argument("--out", help="output folder (default runs/<diagram name>-sweep)")
     sweep.add_argument("--resume", action="store_true",
                        help="run only the cases missing from the folder's table")

@@ -1,8 +1,9 @@
 """``cosim validate DIAGRAM [--set PATH=VALUE ...]``: check a diagram without running it.
 
 Prints the blocks, connections and states, the evaluation order, which engine a run
-would use and why, and any block whose traced equations read inputs other than those it
-declares as fed through (a wrong schedule waiting to happen: exit 2).
+would use and why. A block whose traced equations read an input it does not declare as fed
+through (a wrong schedule waiting to happen), or return other sizes than it declares, is
+exit 2; an input declared but never read is a note.
 """
 from __future__ import annotations
 
@@ -13,18 +14,19 @@ from cosim.cli.common import EXIT_OK, add_set_option, overrides
 
 def command_validate(args: argparse.Namespace) -> int:
     """Load and check the diagram; exit 2 if it is wrong."""
-    from cosim.codegen.feedthrough import check_declared_feedthrough
+    from cosim.codegen.contract import check_traced_blocks, trace_blocks
     from cosim.loading.loader import load_diagram
     from cosim.solvers.run import choose_engine
 
     diagram = load_diagram(args.diagram, overrides(args.set))
     wiring = diagram.check()
-    notes = check_declared_feedthrough(wiring, file=diagram.file)
+    traced = trace_blocks(wiring)
+    notes = check_traced_blocks(traced, file=diagram.file)
+    choice = choose_engine(diagram, wiring, traced)
     order = " -> ".join(wiring.names[i] for i in wiring.schedule)
     states = sum(b.state_size for b in wiring.blocks)
     print(f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "
           f"connections, {states} states; evaluation order: {order}")
-    choice = choose_engine(diagram, wiring)
     print(f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
     for note in notes:
         print(f"note: {note}")

@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cosim.codegen.c_emitter import c_expression
-from cosim.codegen.methods import STATE, STEP, TracedMethod, coefficient, trace_method
+from cosim.codegen.method_tracing import STATE, STEP, TracedMethod, coefficient, trace_method
 from cosim.codegen.symbolic import Symbol
 from cosim.core.mathops import MATH_FUNCTIONS
 from cosim.core.methods import METHODS

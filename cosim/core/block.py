@@ -113,9 +113,11 @@ class Block:
     # -- what subclasses write -------------------------------------------------------
     def configure(self) -> None:
         """Declare ports, feedthrough and initial state from ``self.p``."""
-        raise NotImplementedError
+        raise BlockDefinitionError(f"block class {type(self).__name__} must implement "
+                                   f"configure() (declare its ports and state)")
 
     def outputs(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]]) -> list:
+        """One list per output port, each of the port's size: y(t, x, u)."""
         raise NotImplementedError
 
     def derivatives(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]]) -> list:
@@ -253,6 +255,13 @@ class Block:
         if self.self_stepping and type(self).advance is Block.advance:
             raise BlockDefinitionError(f"{where}: a self_stepping block must implement "
                                        f"advance(t, h, u)")
+        if self.output_ports and type(self).outputs is Block.outputs:
+            raise BlockDefinitionError(f"{where}: a block with outputs must implement "
+                                       f"outputs(m, t, x, u)")
+        if self.state_size and not self.self_stepping \
+                and type(self).derivatives is Block.derivatives:
+            raise BlockDefinitionError(f"{where}: a block with state must implement "
+                                       f"derivatives(m, t, x, u)")
         names = [p.name for p in self.input_ports] + [p.name for p in self.output_ports]
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:

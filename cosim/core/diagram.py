@@ -84,7 +84,14 @@ class Diagram:
 
     # -- checking -----------------------------------------------------------------------
     def check(self) -> Wiring:
-        """Validate the wiring and compute the evaluation order."""
+        """Validate the settings and the wiring, and compute the evaluation order.
+
+        The settings are checked here too (not only when loaded from YAML), so settings
+        changed in code that contradict each other are refused before any run."""
+        try:
+            self.settings.check()
+        except CosimError as error:
+            raise error.located(self.file, None)
         if not self.blocks:
             raise DiagramError("the diagram has no blocks", file=self.file)
         names = list(self.blocks)

@@ -6,7 +6,7 @@ derivatives, and the stage state element by element) and the final update. The s
 update formulas are plain Python over numbers, so the same definition
 
 - runs on floats (``ExplicitMethod.step``: the interpreted master, Model Exchange FMUs),
-- is traced into expressions (``cosim.codegen.methods``) and written out as Python (the
+- is traced into expressions (``cosim.codegen.method_tracing``) and written out as Python (the
   generated loop) and as C (the compiled loop and exported FMUs),
 
 with the same operations in the same order everywhere, so every engine gets the same

@@ -49,6 +49,8 @@ class SimulationSettings:
                 raise SettingError(key, f"was replaced: write {REPLACED[key]}")
             if key not in known:
                 raise SettingError(key, f"is unknown (expected one of: {', '.join(known)})")
+            if key == "engine" and value is None:      # engine: null, as if unset
+                continue
             kind = str if key == "engine" else type(getattr(settings, key))
             setattr(settings, key, _coerce(key, value, kind))
         settings.check()
@@ -91,7 +93,6 @@ class SimulationSettings:
     def steps(self) -> int:
         """Number of communication steps from t_start to t_end."""
         return int(round((self.t_end - self.t_start) / self.step))
-
 
 
 

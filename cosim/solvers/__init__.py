@@ -1,1 +1,1 @@
-"""solvers."""
+"""Running a diagram: the engine choice, the generated, interpreted and compiled engines, scipy."""

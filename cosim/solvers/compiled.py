@@ -32,7 +32,7 @@ from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError
-from cosim.solvers.interpreted import locate_failure
+from cosim.solvers.plan import locate_failure
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */

@@ -1,8 +1,8 @@
 """The master's time loop as generated Python: the fast path for traceable diagrams.
 
-The interpreted master (``cosim.solvers.interpreted.simulate``) calls each block's methods at each
-step. When every block's equations can be traced (``cosim.codegen.symbolic``), this module writes
-the same loop as one straight-line Python function instead: outputs in evaluation order,
+The interpreted master (``cosim.solvers.interpreted``) calls each block's methods at each
+step. When every block's equations can be traced (``cosim.codegen.symbolic``), this module
+writes the same loop as one straight-line Python function instead: outputs in evaluation order,
 RK4 stages (with the inputs held, loop-invariant terms hoisted out of the stages), exact
 zero-order-hold updates of linear blocks, recording and divergence checks, all over local
 variables. It performs the same floating-point operations in the same order as the
@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from cosim.codegen.methods import (
+from cosim.codegen.method_tracing import (
     STATE,
     STEP,
     TracedMethod,
@@ -31,7 +31,7 @@ from cosim.codegen.symbolic import Symbol, TracedBlock, nodes_in_order, trace_bl
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.core.methods import RK4, zero_order_hold
-from cosim.solvers.interpreted import locate_failure
+from cosim.solvers.plan import locate_failure
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 #: the integration method of native blocks, traced once

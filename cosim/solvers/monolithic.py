@@ -17,7 +17,7 @@ from scipy.integrate import ode, solve_ivp
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import CosimError, DiagramError, SimulationError
 from cosim.core.mathops import FLOAT_MATH
-from cosim.solvers.interpreted import (
+from cosim.solvers.plan import (
     build_plan,
     evaluate_outputs,
     evaluation_steps,

@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.codegen.symbolic import trace_block
+from cosim.codegen.contract import check_traced_blocks, trace_blocks
+from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
-from cosim.core.errors import DiagramError, TracingError
+from cosim.core.errors import DiagramError
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble
 from cosim.solvers.raw import Progress, RawRun
@@ -47,28 +48,38 @@ class EngineChoice:
     reason: str
 
 
-def choose_engine(diagram: Diagram, wiring: Wiring) -> EngineChoice:
-    """The engine ``diagram`` runs on; DiagramError if the one asked for cannot run it."""
+def choose_engine(diagram: Diagram, wiring: Wiring,
+                  traced: list[TracedBlock | str] | None = None) -> EngineChoice:
+    """The engine ``diagram`` runs on; DiagramError if the one asked for cannot run it.
+
+    ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
     settings = diagram.settings
     if settings.solver == "monolithic":
-        return EngineChoice("interpreted", f"solver monolithic: scipy {settings.method} "
-                                           f"evaluates the blocks' own methods")
+        return EngineChoice("monolithic", f"solver monolithic: scipy {settings.method} with "
+                                          f"the blocks' own methods as right-hand side")
     asked = settings.engine
     if asked == "interpreted":
-        return EngineChoice("interpreted", "simulation.engine")
+        return EngineChoice("interpreted", "asked for by simulation.engine")
     if asked is None and settings.coupling == "gauss-seidel":
         return EngineChoice("interpreted", "gauss-seidel coupling runs on the interpreted engine")
-    untraceable = _untraceable_block(wiring)
-    if untraceable is None and asked in (None, "generated"):
-        untraceable = _split_evaluation(wiring)
-    if untraceable is None:
-        return EngineChoice(asked or "generated",
-                            "simulation.engine" if asked else "every block's equations trace")
+    traced = trace_blocks(wiring) if traced is None else traced
+    untraceable = next((item for item in traced if isinstance(item, str)), None)
+    if untraceable is not None:
+        if asked is None:
+            return EngineChoice("interpreted", untraceable)
+        raise DiagramError(f"simulation: engine: {asked} needs every block's equations, but "
+                           f"{untraceable} (use engine: interpreted, or leave engine unset)",
+                           file=diagram.file)
+    split = _split_evaluation(wiring)
+    if split is not None and asked in (None, "generated"):
+        if asked is None:
+            return EngineChoice("interpreted", split)
+        raise DiagramError(f"simulation: engine: generated cannot run this diagram: {split} "
+                           f"(use engine: compiled or interpreted, or leave engine unset)",
+                           file=diagram.file)
     if asked is None:
-        return EngineChoice("interpreted", untraceable)
-    raise DiagramError(f"simulation: engine: {asked} needs every block's equations, but "
-                       f"{untraceable} (use engine: interpreted, or leave engine unset)",
-                       file=diagram.file)
+        return EngineChoice("generated", "every block's equations trace")
+    return EngineChoice(asked, "asked for by simulation.engine")
 
 
 def _split_evaluation(wiring: Wiring) -> str | None:
@@ -84,20 +95,11 @@ def _split_evaluation(wiring: Wiring) -> str | None:
     return None
 
 
-def _untraceable_block(wiring: Wiring) -> str | None:
-    """Why the first block that cannot be traced cannot be, or None if all can."""
-    for block in wiring.blocks:
-        try:
-            trace_block(block, parameters_as_symbols=False)
-        except TracingError as error:
-            return error.message
-        except NotImplementedError:
-            return f"block '{block.name}' ({block.type_name}) has no equations to trace"
-    return None
-
-
 def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     """Run ``diagram`` and return its results; a failure midway is a status, not a raise.
+
+    Before any work: the settings and wiring are checked, every traceable block's equations
+    against its declarations (``cosim.codegen.contract``), and the engine is chosen.
 
     ``results.summary["status"]`` is ``ok``, ``diverged`` or ``failed``; the results hold
     every communication point computed before it stopped.
@@ -105,7 +107,9 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     wiring = diagram.check()
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
-    choice = choose_engine(diagram, wiring)
+    traced = trace_blocks(wiring)
+    check_traced_blocks(traced, file=diagram.file)
+    choice = choose_engine(diagram, wiring, traced)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             block.start(diagram.settings.t_start, diagram.settings.step)
@@ -119,8 +123,7 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
 def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
            progress: Progress | None) -> RawRun:
     """Run the solver and engine chosen (its module is imported only now)."""
-    name = "monolithic" if diagram.settings.solver == "monolithic" else choice.engine
-    module, function = RUNNERS[name]
+    module, function = RUNNERS[choice.engine]
     return getattr(importlib.import_module(module), function)(diagram, wiring, recorded,
                                                               progress)
 

@@ -1,1 +1,1 @@
-"""sweep."""
+"""Parameter grids and Monte Carlo studies on Dask, one table row per case."""

@@ -20,7 +20,7 @@ import pytest
 import blocks
 import cosim
 from cosim.cli.main import main
-from cosim.codegen.feedthrough import feedthrough_mismatches
+from cosim.codegen.contract import feedthrough_mismatches
 from cosim.codegen.symbolic import trace_block
 from cosim.core.mathops import MATH_BY_NAME
 

@@ -1,1 +1,1 @@
-"""fmi.exporter."""
+"""Exporting blocks as native C FMUs (FMI 2.0 / 3.0, CS and ME)."""

@@ -74,3 +74,74 @@ def test_run_hooks_are_declared_with_defaults():
     assert block.start(0.0, 1e-3) is None and block.stop() is None
     with pytest.raises(NotImplementedError):
         block.advance(0.0, 1e-3, [])
+
+
+class _Equations(Block):
+    """One input, one output of size 2, one state: equations given per test."""
+
+    type_name = "equations_test"
+    how = staticmethod(lambda block, x, u: [[0.0, 0.0]])
+    rates = staticmethod(lambda block, x, u: [0.0])
+    reads_undeclared = False
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("y", 2)
+        self.initial_state = [0.0]
+
+    def outputs(self, m, t, x, u):
+        return type(self).how(self, x, u)
+
+    def derivatives(self, m, t, x, u):
+        return type(self).rates(self, x, u)
+
+
+def _diagram_with(**equations):
+    import blocks
+    from cosim.core.diagram import Diagram
+    from cosim.core.settings import SimulationSettings
+    cls = type("WithEquations", (_Equations,), {k: staticmethod(v) for k, v in equations.items()})
+    d = Diagram(settings=SimulationSettings(t_end=0.1, step=0.01))
+    d.add(blocks.Constant("one", value=[1.0]), cls("b"))
+    d.connect("one.y", "b.u")
+    return d
+
+
+@pytest.mark.parametrize("equations, message", [
+    ({"how": lambda b, x, u: [[0.0]]}, "outputs\\(\\) returns 1 value\\(s\\) for port 'y', "
+                                       "which has size 2"),
+    ({"how": lambda b, x, u: [[0.0, 0.0], [1.0]]}, "outputs\\(\\) returns 2 port\\(s\\)"),
+    ({"rates": lambda b, x, u: [0.0, 1.0]}, "derivatives\\(\\) returns 2 value\\(s\\) for a state "
+                                            "of size 1"),
+    ({"how": lambda b, x, u: [[u[0][0], 0.0]]}, "output 'y' reads u but does not declare it"),
+])
+def test_equations_that_contradict_the_declarations_are_refused_before_the_run(equations,
+                                                                               message):
+    import cosim
+    with pytest.raises(BlockDefinitionError, match="block 'b' \\(equations_test\\): " + message):
+        cosim.run(_diagram_with(**equations))
+
+
+def test_a_block_without_configure_or_equations_is_named():
+    class Bare(Block):
+        type_name = "bare"
+    with pytest.raises(BlockDefinitionError, match="must implement configure"):
+        Bare("x")
+
+    class NoOutputs(Block):
+        type_name = "no_outputs"
+
+        def configure(self):
+            self.add_output("y", 1)
+    with pytest.raises(BlockDefinitionError, match="must implement outputs"):
+        NoOutputs("x")
+
+    class NoDerivatives(NoOutputs):
+        def configure(self):
+            self.add_output("y", 1)
+            self.initial_state = [0.0]
+
+        def outputs(self, m, t, x, u):
+            return [[x[0]]]
+    with pytest.raises(BlockDefinitionError, match="must implement derivatives"):
+        NoDerivatives("x")

@@ -7,7 +7,7 @@ import blocks
 import cosim
 from cosim.core.block import Block
 from cosim.core.diagram import Diagram
-from cosim.core.errors import DiagramError
+from cosim.core.errors import DiagramError, SettingError
 from cosim.core.settings import SimulationSettings
 from cosim.solvers.run import choose_engine
 
@@ -41,9 +41,10 @@ def opaque_diagram(**settings) -> Diagram:
 
 @pytest.mark.parametrize("make, settings, engine, reason", [
     (lag_diagram, {}, "generated", "every block's equations trace"),
-    (lag_diagram, {"engine": "interpreted"}, "interpreted", "simulation.engine"),
+    (lag_diagram, {"engine": "interpreted"}, "interpreted", "asked for by simulation.engine"),
+    (lag_diagram, {"engine": "compiled"}, "compiled", "asked for by simulation.engine"),
     (lag_diagram, {"coupling": "gauss-seidel"}, "interpreted", "gauss-seidel coupling"),
-    (lag_diagram, {"solver": "monolithic"}, "interpreted", "solver monolithic"),
+    (lag_diagram, {"solver": "monolithic"}, "monolithic", "solver monolithic: scipy LSODA"),
     (opaque_diagram, {}, "interpreted", "block 'opaque' (opaque_test)"),
 ])
 def test_the_choice_and_its_reason(make, settings, engine, reason):
@@ -83,3 +84,51 @@ def test_a_block_using_a_builtin_on_a_signal_runs_interpreted_and_says_why():
     assert choice.engine == "interpreted"
     assert "block 'absolute' (builtin_abs_test)" in choice.reason and "m.abs" in choice.reason
     assert cosim.run(diagram).summary["status"] == "ok"
+
+
+@pytest.mark.parametrize("changes, named", [
+    ({"engine": "generated", "coupling": "gauss-seidel"}, "'coupling' is gauss-seidel"),
+    ({"engine": "compiled", "solver": "monolithic"}, "'solver' is monolithic"),
+    ({"solver": "mono"}, "'solver' must be one of cosim, monolithic"),
+    ({"engine": "fast"}, "'engine' must be one of generated, interpreted, compiled"),
+])
+def test_settings_changed_in_code_are_checked_by_run(changes, named):
+    """Not only the YAML loader checks them: a diagram built or changed in code too."""
+    diagram = lag_diagram()
+    for key, value in changes.items():
+        setattr(diagram.settings, key, value)
+    with pytest.raises(SettingError, match=named):
+        cosim.run(diagram)
+
+
+class TwiceEvaluated(Block):
+    """A state output and a fed-through output: in a loop, evaluated twice per step."""
+
+    type_name = "twice_evaluated_test"
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("state", 1)
+        self.add_output("direct", 1, depends_on=["u"])
+        self.initial_state = [1.0]
+
+    def outputs(self, m, t, x, u):
+        return [[x[0]], [u[0][0]]]
+
+    def derivatives(self, m, t, x, u):
+        return [-x[0]]
+
+
+def twice_diagram(**settings) -> Diagram:
+    d = Diagram(settings=SimulationSettings(t_end=0.1, step=0.01, **settings))
+    d.add(TwiceEvaluated("b"), blocks.Gain("g", k=[2.0]))
+    d.connect("b.state", "g.u")
+    d.connect("g.y", "b.u")
+    return d
+
+
+def test_a_block_evaluated_twice_runs_interpreted_or_compiled_not_generated():
+    choice = choose_engine(twice_diagram(), twice_diagram().check())
+    assert choice.engine == "interpreted" and "evaluated twice per step" in choice.reason
+    with pytest.raises(DiagramError, match="use engine: compiled or interpreted"):
+        cosim.run(twice_diagram(engine="generated"))

@@ -1,0 +1,93 @@
+"""What the Python engines compute once from a diagram's wiring, and how they evaluate it.
+
+``build_plan`` binds each block's methods, resolves where each input comes from, and makes
+a stepper per stateful block; ``evaluation_steps`` / ``evaluate_outputs`` evaluate every
+output at one time in the evaluation order. The interpreted master runs on these; the
+monolithic solver uses them as its right-hand side; the generated and compiled engines use
+``locate_failure`` to name the block that failed in their loop, by redoing that step here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from cosim.core.diagram import Wiring
+from cosim.core.errors import SimulationError
+from cosim.core.mathops import FLOAT_MATH
+from cosim.solvers.steppers import Stepper, make_stepper
+
+
+@dataclass
+class Plan:
+    """What the loop runs, computed once from the wiring."""
+
+    outputs: list
+    sources: list[tuple]
+    schedule: list[int]
+    steppers: list[tuple[int, Stepper]]     # in evaluation order
+    checked: list[int]                      # blocks whose state is checked for divergence
+
+
+def build_plan(wiring: Wiring, h: float | None, substeps: int = 1) -> Plan:
+    """What the loop needs, computed once: methods, sources and a stepper per block.
+
+    With ``h`` None no steppers are made: what a solver that only evaluates the blocks (the
+    monolithic one) needs, without discretising linear blocks for a step it never takes.
+    """
+    blocks = wiring.blocks
+    advancing = [i for i in wiring.schedule if blocks[i].state_size
+                 or blocks[i].self_stepping]
+    advancing = list(dict.fromkeys(advancing))
+    return Plan(
+        outputs=[b.outputs for b in blocks],
+        sources=[tuple((s.block, s.port, s.elements) for s in row) for row in wiring.sources],
+        schedule=wiring.schedule,
+        steppers=[] if h is None else [(i, make_stepper(blocks[i], h, substeps))
+                                       for i in advancing],
+        checked=[i for i in advancing if blocks[i].state_size],
+    )
+
+
+def initial_buffers(blocks) -> tuple[list, list, list]:
+    """States, outputs and inputs before the first evaluation (outputs and inputs zero)."""
+    x = [list(b.initial_state) for b in blocks]
+    values = [[[0.0] * p.size for p in b.output_ports] for b in blocks]
+    inputs = [[[0.0] * p.size for p in b.input_ports] for b in blocks]
+    return x, values, inputs
+
+
+def evaluation_steps(wiring: Wiring, plan: "Plan") -> list[tuple]:
+    """(index, outputs method, sources) per evaluation; sources None for blocks whose
+    outputs depend on no input, which are evaluated with their last inputs."""
+    steps = []
+    for i in plan.schedule:
+        fed_through = any(wiring.blocks[i].feedthrough.values())
+        steps.append((i, plan.outputs[i], plan.sources[i] if fed_through else None))
+    return steps
+
+
+def evaluate_outputs(steps, m, t: float, x: list, values: list, inputs: list) -> None:
+    """Evaluate every block's outputs at t in order, updating ``values`` and ``inputs``."""
+    for i, out, src in steps:
+        if src is not None:
+            inputs[i] = [values[b][p][e] for b, p, e in src]
+        values[i] = out(m, t, x[i], inputs[i])
+
+
+def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
+                   substeps: int) -> SimulationError | None:
+    """Redo one step with the blocks' own methods to learn which block fails at t."""
+    plan = build_plan(wiring, h, substeps)
+    _, values, inputs = initial_buffers(wiring.blocks)
+    i = -1
+    try:
+        for i, out, src in evaluation_steps(wiring, plan):
+            if src is not None:
+                inputs[i] = [values[b][p][e] for b, p, e in src]
+            values[i] = out(FLOAT_MATH, t, x[i], inputs[i])
+        for i, step in plan.steppers:
+            step(t, x[i], [values[b][p][e] for b, p, e in plan.sources[i]])
+    except SimulationError as error:
+        return error
+    except (ArithmeticError, ValueError) as error:
+        return SimulationError(f"{type(error).__name__}: {error}", block=wiring.names[i], time=t)
+    return None
