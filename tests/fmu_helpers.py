@@ -58,3 +58,18 @@ def build_fmu(model: str, folder: Path, xml: str | None = None,
 
 def model_xml(model: str) -> str:
     return (SOURCES / f"{model}.xml").read_text()
+
+
+def load_written(folder: Path, text: str, name: str = "d.yaml"):
+    """Write diagram ``text`` to ``folder/name`` and load it (FMU paths relative to it)."""
+    import cosim
+    path = folder / name
+    path.write_text(text)
+    return cosim.load(path)
+
+
+def build_fmus(folder: Path, *models: str, platform: str = "linux64") -> Path:
+    """Build several test FMUs of tests/fmus/ into ``folder``; return the folder."""
+    for model in models:
+        build_fmu(model, folder, platform=platform)
+    return folder

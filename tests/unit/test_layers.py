@@ -27,7 +27,6 @@ import sys
 from pathlib import Path
 
 import networkx as nx
-import pytest
 
 PACKAGES = ("cosim", "blocks")
 CONFIG_NAME = ".importlinter"
@@ -318,3 +317,16 @@ def test_import_collection_resolves_imports(tmp_path):
         ("cosim.sub", 6, function), ("cosim.sub.a", 8, "TYPE_CHECKING"), ("cosim.sub", 10, "")]
     assert imports_of("cosim.sub", modules["cosim.sub"], modules) == [("cosim.sub.a", 1, "")]
     assert imports_of("blocks", modules["blocks"], modules) == [("cosim.sub", 1, "")]
+
+
+def test_modules_named_by_strings_respect_the_layers():
+    """Imports by ``importlib`` are invisible to both checks above: the registries that do
+    them may name only modules of their own package (or, for the package's lazy API, any
+    layer but the command line)."""
+    import cosim
+    from cosim.cli.main import COMMAND_MODULES
+    from cosim.solvers.run import RUNNERS
+
+    assert all(module.startswith("cosim.solvers.") for module, _ in RUNNERS.values())
+    assert all(module.startswith("cosim.cli.") for module in COMMAND_MODULES)
+    assert not any(module.startswith("cosim.cli") for module, _ in cosim._LAZY.values())

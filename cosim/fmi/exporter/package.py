@@ -37,6 +37,7 @@ from cosim.fmi.exporter.model_description import (
 )
 
 TEMPLATES = Path(__file__).parent / "templates"
+WRAPPER_HEADER = "fmi_wrapper.h"          # what fmi2_api.c and fmi3_api.c share
 API_FILES = {"2": "fmi2_api.c", "3": "fmi3_api.c"}
 PLATFORM_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 MAX_LINEAR_ORDER = 64
@@ -118,7 +119,8 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
                             stop_time=stop_time)
     files = {"model.h": model_header(model, identifier, guid), "model.c": source}
     files.update(runtime_sources())
-    files[API_FILES[fmi_version]] = (TEMPLATES / API_FILES[fmi_version]).read_text()
+    for name in (API_FILES[fmi_version], WRAPPER_HEADER):
+        files[name] = (TEMPLATES / name).read_text()
     compiled = [n for n in files if n.endswith(".c")]
     if fmi_version == "2":
         description_xml = model_description_fmi2(model, options, compiled)

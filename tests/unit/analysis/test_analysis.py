@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.analysis.lti import analyze_block, step_times
-from cosim.core.errors import NotLinearError
-from cosim.cli.main import main
 from cosim.analysis.linearize import OperatingPoint
+from cosim.analysis.lti import analyze_block, step_times
+from cosim.cli.main import main
+from cosim.core.errors import NotLinearError
 
 FIGURE2 = "diagrams/figure2.yaml"
 H = 0.001          # figure2's communication step

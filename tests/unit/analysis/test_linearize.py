@@ -9,10 +9,9 @@ import pytest
 
 import cosim
 from blocks.arm import TwoLinkArm
-from cosim.core.errors import DiagramError
-from cosim.analysis.lti import linear_system
 from cosim.analysis.linearize import OperatingPoint, linearize, linearize_block, operating_point_at
-from cosim.core.errors import LinearizationError
+from cosim.analysis.lti import linear_system
+from cosim.core.errors import DiagramError, LinearizationError
 
 FIGURE2 = "diagrams/figure2.yaml"
 

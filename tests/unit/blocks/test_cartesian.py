@@ -147,15 +147,15 @@ def out_of_reach_circle() -> dict:
             "plant.q0": start, "inverse.min_det": 0.0, "simulation.t_end": 3.0}
 
 
-@pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_unreachable_point_stops_the_run_with_time_and_point(circle, loop):
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_unreachable_point_stops_the_run_with_time_and_point(circle, engine):
     # r^2 = 2.25 + 0.36 - 1.8 cos t reaches 4 at t* = acos(-1.39 / 1.8) = 2.45313 s
     crossing = math.acos(-1.39 / 1.8)
     h = 1e-3
     first_beyond = math.ceil(crossing / h) * h
-    results = cosim.run(cosim.load(circle, {**out_of_reach_circle(), "simulation.engine": loop}))
+    results = cosim.run(cosim.load(circle, {**out_of_reach_circle(), "simulation.engine": engine}))
     summary = results.summary
-    assert summary["engine"] == loop
+    assert summary["engine"] == engine
     assert summary["status"] == "failed"
     assert summary["block"] == "inverse"
     assert summary["failed_at"] == pytest.approx(first_beyond, abs=1e-9)
@@ -194,8 +194,8 @@ SINGULAR_LINE = """
     """
 
 
-@pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_path_into_a_singularity_stops_the_run(write_yaml, loop):
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_path_into_a_singularity_stops_the_run(write_yaml, engine):
     # the line ends at r = 1.99999 m, where |sin q2| = 0.0063 < 0.01; find the first grid
     # point below the bound from the geometry, independently of the blocks
     t = np.arange(301) * 0.01
@@ -205,7 +205,7 @@ def test_path_into_a_singularity_stops_the_run(write_yaml, loop):
     c2 = (x * x + y * y - 2.0) / 2.0
     first = t[np.argmax(np.sqrt(1.0 - c2 * c2) < 0.01)]
     assert 1.0 < first < 2.0
-    diagram = cosim.load(write_yaml(SINGULAR_LINE), {"simulation.engine": loop})
+    diagram = cosim.load(write_yaml(SINGULAR_LINE), {"simulation.engine": engine})
     results = cosim.run(diagram)
     summary = results.summary
     assert summary["status"] == "failed" and summary["block"] == "inverse"

@@ -11,12 +11,20 @@ import random
 
 import pytest
 
-from blocks.kinematics import (ForwardKinematics, InverseKinematics, SingularPathError,
-                               UnreachablePointError, determinant, forward_position,
-                               inverse_position, jacobian, jacobian_dot)
+from blocks.kinematics import (
+    ForwardKinematics,
+    InverseKinematics,
+    SingularPathError,
+    UnreachablePointError,
+    determinant,
+    forward_position,
+    inverse_position,
+    jacobian,
+    jacobian_dot,
+)
+from cosim.codegen.symbolic import trace_block
 from cosim.core.errors import ParameterError, SimulationError
 from cosim.core.mathops import FLOAT_MATH as m
-from cosim.codegen.symbolic import trace_block
 
 LINKS = [(1.0, 1.0), (1.2, 0.7)]
 FD_STEP = 1e-6

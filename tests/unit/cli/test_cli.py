@@ -72,6 +72,7 @@ def test_block_list_names_every_library_block(cli):
 
 def test_progress_bar_appears_only_on_long_runs():
     import io
+
     from cosim.output.progress import ProgressBar
     stream = io.StringIO()
     bar = ProgressBar("running", delay=3600, stream=stream)

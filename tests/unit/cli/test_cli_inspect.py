@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from cosim.cli.main import main
-from tests.fmu_helpers import build_fmu, compiler
+from tests.fmu_helpers import build_fmus, compiler
 
 pytestmark = [pytest.mark.needs_cc,
               pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
@@ -14,10 +14,7 @@ pytestmark = [pytest.mark.needs_cc,
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("inspect")
-    build_fmu("filter_cs", folder)
-    build_fmu("bouncing_ball_me", folder)
-    return folder
+    return build_fmus(tmp_path_factory.mktemp("inspect"), "filter_cs", "bouncing_ball_me")
 
 
 def test_model_exchange_listing(folder, capsys):

@@ -5,26 +5,8 @@ import pytest
 
 import blocks
 import cosim
-from cosim.core.block import Block
 from cosim.core.errors import AlgebraicLoopError
-
-
-class StateAndDirect(Block):
-    """Output `state` depends on no input; output `direct` = u (fed through)."""
-
-    type_name = "state_and_direct"
-
-    def configure(self):
-        self.add_input("u", 1)
-        self.add_output("state", 1)
-        self.add_output("direct", 1, depends_on=["u"])
-        self.initial_state = [1.0]
-
-    def outputs(self, m, t, x, u):
-        return [[x[0]], [u[0][0]]]
-
-    def derivatives(self, m, t, x, u):
-        return [0.0]
+from tests.helper_blocks import StateAndDirect
 
 
 def test_order_follows_fed_through_edges(figure2_yaml):

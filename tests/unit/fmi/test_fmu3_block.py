@@ -17,7 +17,7 @@ from fmpy.validation import validate_fmu
 
 import cosim
 from cosim.cli.main import main
-from tests.fmu_helpers import build_fmu, compiler
+from tests.fmu_helpers import build_fmu, compiler, load_written
 
 pytestmark = [pytest.mark.needs_cc,
               pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
@@ -30,12 +30,6 @@ def fmus(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("fmus3")
     build_fmu("filter3_cs", folder, platform=FMI3_PLATFORM)
     return folder
-
-
-def diagram(folder: Path, text: str, name: str = "d.yaml"):
-    path = folder / name
-    path.write_text(text)
-    return cosim.load(path)
 
 
 FILTER = """
@@ -57,7 +51,7 @@ connections:
 
 
 def filter_diagram(fmus: Path, t_end: float, step: float, T: float = 0.02):
-    return diagram(fmus, FILTER.format(t_end=t_end, step=step, T=T))
+    return load_written(fmus, FILTER.format(t_end=t_end, step=step, T=T))
 
 
 def fmpy_input(time: np.ndarray, name: str, values: np.ndarray) -> np.ndarray:
@@ -118,7 +112,7 @@ blocks:
   f: {type: fmu, path: filter3_cs.fmu}
 connections: [[src.y, f.u]]
 """
-    block = diagram(fmus, text).blocks["f"]
+    block = load_written(fmus, text).blocks["f"]
     assert [p.name for p in block.input_ports] == ["u"]
     assert [p.name for p in block.output_ports] == ["y", "yd"]
 

@@ -13,7 +13,7 @@ import pytest
 
 import cosim
 from cosim.cli.main import main
-from tests.fmu_helpers import build_fmu, compiler
+from tests.fmu_helpers import build_fmus, compiler, load_written
 
 pytestmark = [pytest.mark.needs_cc,
               pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
@@ -21,16 +21,7 @@ pytestmark = [pytest.mark.needs_cc,
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("fmus")
-    build_fmu("filter_cs", folder)
-    build_fmu("bouncing_ball_me", folder)
-    return folder
-
-
-def diagram(folder: Path, text: str, name: str = "d.yaml"):
-    path = folder / name
-    path.write_text(text)
-    return cosim.load(path)
+    return build_fmus(tmp_path_factory.mktemp("fmus"), "filter_cs", "bouncing_ball_me")
 
 
 FILTER = """
@@ -57,7 +48,7 @@ def fmpy_input(time: np.ndarray, name: str, values: np.ndarray) -> np.ndarray:
 
 
 def test_cs_filter_matches_fmpy_simulate_fmu(fmus):
-    results = cosim.run(diagram(fmus, FILTER.format(t_end=0.5, step=0.001)))
+    results = cosim.run(load_written(fmus, FILTER.format(t_end=0.5, step=0.001)))
     assert results.summary["status"] == "ok"
     t, u = results.time, results["src.d"][:, 0]
     reference = fmpy.simulate_fmu(str(fmus / "filter_cs.fmu"), stop_time=0.5,
@@ -72,12 +63,12 @@ def test_cs_filter_matches_fmpy_simulate_fmu(fmus):
 
 def test_cs_filter_matches_the_native_transfer_function(fmus):
     # both advance k/(T s + 1) exactly under a zero-order hold
-    results = cosim.run(diagram(fmus, FILTER.format(t_end=1.0, step=0.002)))
+    results = cosim.run(load_written(fmus, FILTER.format(t_end=1.0, step=0.002)))
     assert np.max(np.abs(results["f.y"] - results["native.y"])) < 1e-12
 
 
 def test_cs_feedthrough_comes_from_the_model_structure(fmus):
-    d = diagram(fmus, FILTER.format(t_end=0.1, step=0.001))
+    d = load_written(fmus, FILTER.format(t_end=0.1, step=0.001))
     block = d.blocks["f"]
     assert block.feedthrough == {"y": (), "yd": ("u",)}
     assert [p.unit for p in block.input_ports] == ["N.m"]
@@ -95,13 +86,13 @@ blocks:
   f: {type: fmu, path: filter_cs.fmu}
 connections: [[src.y, f.u]]
 """
-    block = diagram(fmus, text).blocks["f"]
+    block = load_written(fmus, text).blocks["f"]
     assert [p.name for p in block.input_ports] == ["u"]
     assert [p.name for p in block.output_ports] == ["y", "yd"]
 
 
 def test_a_block_can_be_run_twice(fmus):
-    d = diagram(fmus, FILTER.format(t_end=0.05, step=0.001))
+    d = load_written(fmus, FILTER.format(t_end=0.05, step=0.001))
     first, second = cosim.run(d), cosim.run(d)
     assert np.array_equal(first["f.y"], second["f.y"])
 
@@ -124,7 +115,7 @@ connections:
 
 
 def run_ball(fmus, t_end=2.0, step=0.01, a_ext=0.0, parameters="{}", substeps=1):
-    d = diagram(fmus, BALL.format(t_end=t_end, step=step, a_ext=a_ext, parameters=parameters,
+    d = load_written(fmus, BALL.format(t_end=t_end, step=step, a_ext=a_ext, parameters=parameters,
                                   substeps=substeps))
     results = cosim.run(d)
     assert results.summary["status"] == "ok", results.summary
@@ -201,7 +192,7 @@ def test_me_event_location_does_not_depend_on_the_step(fmus):
 
 def test_cs_error_midway_stops_with_the_logged_message(fmus, tmp_path, capsys):
     text = FILTER.format(t_end=0.5, step=0.001).replace("d: 0.5}", "d: 0.5, fail_time: 0.2}")
-    results = cosim.run(diagram(fmus, text, "fail.yaml"))
+    results = cosim.run(load_written(fmus, text, "fail.yaml"))
     s = results.summary
     assert s["status"] == "failed"
     assert s["block"] == "f" and s["failed_at"] == pytest.approx(0.2)
@@ -216,13 +207,13 @@ def test_cs_error_midway_stops_with_the_logged_message(fmus, tmp_path, capsys):
 
 def test_cs_discard_midway_stops_the_run(fmus):
     text = FILTER.format(t_end=0.5, step=0.001).replace("d: 0.5}", "d: 0.5, discard_time: 0.1}")
-    s = cosim.run(diagram(fmus, text, "discard.yaml")).summary
+    s = cosim.run(load_written(fmus, text, "discard.yaml")).summary
     assert s["status"] == "failed" and s["failed_at"] == pytest.approx(0.1)
     assert "discard" in s["message"] and "cannot step past discard_time = 0.1 s" in s["message"]
 
 
 def test_me_error_midway_stops_with_the_logged_message(fmus):
-    d = diagram(fmus, BALL.format(t_end=1.0, step=0.01, a_ext=0.0,
+    d = load_written(fmus, BALL.format(t_end=1.0, step=0.01, a_ext=0.0,
                                   parameters="{fail_time: 0.25}", substeps=1))
     results = cosim.run(d)
     s = results.summary

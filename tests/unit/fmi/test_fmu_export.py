@@ -19,8 +19,13 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi2 import defaultCallbacks
+from fmpy.fmi2 import (
+    FMU2Model,
+    FMU2Slave,
+    defaultCallbacks,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
@@ -29,9 +34,10 @@ import cosim
 from cosim.core.block import Block
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ExportError
+from cosim.core.mathops import FLOAT_MATH
 from cosim.fmi.exporter.package import export_fmu
 from cosim.loading.loader import load_diagram
-from cosim.core.mathops import FLOAT_MATH
+from tests.helper_blocks import BranchesInPython
 
 GROUPS = {"actuator": ["actuator"], "arm": ["plant"],
           "controller": ["reference", "adaptive_law", "vsc", "estimator"]}
@@ -552,15 +558,6 @@ class SelfStepping(Block):
         pass
 
 
-class Branching(Block):
-    type_name = "branching_test"
-
-    def configure(self):
-        self.add_input("u", 1)
-        self.add_output("y", 1, depends_on=["u"])
-
-    def outputs(self, m, t, x, u):
-        return [[1.0 if u[0][0] > 0 else -1.0]]
 
 
 def _diagram_with(block: Block) -> Diagram:
@@ -571,7 +568,7 @@ def _diagram_with(block: Block) -> Diagram:
 
 @pytest.mark.parametrize("block, words", [
     (SelfStepping("imported"), "'imported' steps itself"),
-    (Branching("switch"), "'switch' (branching_test)"),
+    (BranchesInPython("switch"), "'switch' (branches_in_python)"),
 ])
 def test_blocks_that_cannot_be_exported_are_named(tmp_path, block, words):
     with pytest.raises(ExportError) as error:

@@ -11,8 +11,14 @@ import math
 import pytest
 
 from cosim.paper import claims
-from cosim.paper.claims import (bound_continuous_vsc, bound_slotine, bound_switching_sigma,
-                          bounds_for, evaluate_claims, tracking_error)
+from cosim.paper.claims import (
+    bound_continuous_vsc,
+    bound_slotine,
+    bound_switching_sigma,
+    bounds_for,
+    evaluate_claims,
+    tracking_error,
+)
 
 LAWS = {4: "switching_sigma", 5: "switching_sigma", 6: "continuous_vsc", 7: "continuous_vsc",
         8: "continuous_vsc", 9: "continuous_vsc", 10: "combination", 11: "combination",

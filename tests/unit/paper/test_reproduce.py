@@ -13,9 +13,18 @@ import pytest
 
 import cosim
 from cosim.cli.main import main
-from cosim.paper.reproduce import CONFIGURATIONS, PAPER_DIAGRAMS, ReproduceOptions, describe, reproduce, s_averages, select, trajectory_start
 from cosim.core.errors import ReproduceError
 from cosim.output.results import Results
+from cosim.paper.reproduce import (
+    CONFIGURATIONS,
+    PAPER_DIAGRAMS,
+    ReproduceOptions,
+    describe,
+    reproduce,
+    s_averages,
+    select,
+    trajectory_start,
+)
 
 # The paper's table (paper-notes.md, "What the paper simulated"), written out independently
 PAPER_TABLE = {4: ("switching_sigma", None, False), 5: ("switching_sigma", None, True),

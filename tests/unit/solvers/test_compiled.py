@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.solvers import compiled
 from cosim.core.block import Block
 from cosim.core.diagram import Diagram
 from cosim.core.settings import SimulationSettings
+from cosim.solvers import compiled
 
 pytestmark = pytest.mark.needs_cc        # every test compiles a diagram's loop in C
 

@@ -10,19 +10,7 @@ from cosim.core.diagram import Diagram
 from cosim.core.errors import DiagramError, SettingError
 from cosim.core.settings import SimulationSettings
 from cosim.solvers.run import choose_engine
-
-
-class Opaque(Block):
-    """Traceable by nobody: branches on its input in Python."""
-
-    type_name = "opaque_test"
-
-    def configure(self):
-        self.add_input("u", 1)
-        self.add_output("y", 1, depends_on=["u"])
-
-    def outputs(self, m, t, x, u):
-        return [[1.0 if u[0][0] > 0 else 0.0]]
+from tests.helper_blocks import BranchesInPython, StateAndDirect
 
 
 def lag_diagram(**settings) -> Diagram:
@@ -34,7 +22,7 @@ def lag_diagram(**settings) -> Diagram:
 
 def opaque_diagram(**settings) -> Diagram:
     d = lag_diagram(**settings)
-    d.add(Opaque("opaque"))
+    d.add(BranchesInPython("opaque"))
     d.connect("lag.y", "opaque.u")
     return d
 
@@ -45,7 +33,7 @@ def opaque_diagram(**settings) -> Diagram:
     (lag_diagram, {"engine": "compiled"}, "compiled", "asked for by simulation.engine"),
     (lag_diagram, {"coupling": "gauss-seidel"}, "interpreted", "gauss-seidel coupling"),
     (lag_diagram, {"solver": "monolithic"}, "monolithic", "solver monolithic: scipy LSODA"),
-    (opaque_diagram, {}, "interpreted", "block 'opaque' (opaque_test)"),
+    (opaque_diagram, {}, "interpreted", "block 'opaque' (branches_in_python)"),
 ])
 def test_the_choice_and_its_reason(make, settings, engine, reason):
     diagram = make(**settings)
@@ -101,27 +89,11 @@ def test_settings_changed_in_code_are_checked_by_run(changes, named):
         cosim.run(diagram)
 
 
-class TwiceEvaluated(Block):
-    """A state output and a fed-through output: in a loop, evaluated twice per step."""
-
-    type_name = "twice_evaluated_test"
-
-    def configure(self):
-        self.add_input("u", 1)
-        self.add_output("state", 1)
-        self.add_output("direct", 1, depends_on=["u"])
-        self.initial_state = [1.0]
-
-    def outputs(self, m, t, x, u):
-        return [[x[0]], [u[0][0]]]
-
-    def derivatives(self, m, t, x, u):
-        return [-x[0]]
 
 
 def twice_diagram(**settings) -> Diagram:
     d = Diagram(settings=SimulationSettings(t_end=0.1, step=0.01, **settings))
-    d.add(TwiceEvaluated("b"), blocks.Gain("g", k=[2.0]))
+    d.add(StateAndDirect("b"), blocks.Gain("g", k=[2.0]))
     d.connect("b.state", "g.u")
     d.connect("g.y", "b.u")
     return d

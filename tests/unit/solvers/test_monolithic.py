@@ -40,9 +40,9 @@ def test_monolithic_reports_divergence(write_yaml, method):
 @pytest.mark.parametrize("method", ["LSODA", "adams"])
 def test_a_block_failing_midway_keeps_the_results_so_far(method):
     """dx/dt = sqrt(1 - t) raises past t = 1: status failed, block and time named."""
-    from tests.unit.solvers.test_compiled import RootOfOneMinusT
     from cosim.core.diagram import Diagram
     from cosim.core.settings import SimulationSettings
+    from tests.unit.solvers.test_compiled import RootOfOneMinusT
 
     settings = SimulationSettings(t_end=2.0, step=0.1, solver="monolithic", method=method)
     results = cosim.run(Diagram(settings=settings).add(RootOfOneMinusT("root")))
@@ -58,9 +58,9 @@ def test_a_block_failing_midway_keeps_the_results_so_far(method):
 
 
 def test_a_failing_output_without_state_keeps_the_results_so_far():
-    from tests.unit.solvers.test_master import Pole
     from cosim.core.diagram import Diagram
     from cosim.core.settings import SimulationSettings
+    from tests.unit.solvers.test_interpreted import Pole
 
     settings = SimulationSettings(t_end=0.2, step=0.01, solver="monolithic")
     results = cosim.run(Diagram(settings=settings).add(Pole("pole", t_pole=0.05)))

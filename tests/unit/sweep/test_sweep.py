@@ -10,10 +10,10 @@ import psutil
 import pytest
 
 import cosim
-from cosim.sweep.runner import SweepProgress, dask_client, run_case, run_sweep
-from cosim.sweep.cases import SweepPlan, parse_grid, parse_pair, split_top_level
 from cosim.core.errors import SweepError
+from cosim.sweep.cases import SweepPlan, parse_grid, parse_pair, split_top_level
 from cosim.sweep.plots import heat_grid, metric_values
+from cosim.sweep.runner import SweepProgress, dask_client, run_case, run_sweep
 from cosim.sweep.table import read_table
 
 # 0.5 s of Figure 2 per case keeps the suite quick; the 5 s metric window is moved into it

@@ -8,7 +8,8 @@
 #include "fmi2Functions.h"
 #include "cosim_runtime.h"
 
-typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, FAILED } Phase;
+#define FMI_ERROR_STATUS fmi2Error
+#include "fmi_wrapper.h"
 
 typedef struct {
     CosimData data;
@@ -49,16 +50,6 @@ static fmi2Status runtime_error(Instance *inst, const char *function) {
     return error(inst, function, inst->message);
 }
 
-/* the call is allowed in the phases of the mask; otherwise an error naming the function */
-#define IN(phase) (1 << (phase))
-#define ANY_PHASE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
-#define CHECK(c, function, mask) \
-    Instance *inst = (Instance *)(c); \
-    if (!inst) return fmi2Error; \
-    if (!((mask) & IN(inst->phase))) \
-        return error(inst, function, inst->phase == FAILED ? \
-                     "the FMU is in the error state (reset or free it)" : \
-                     "not allowed in the current state of the FMU");
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }

@@ -8,7 +8,9 @@
 #include "fmi3Functions.h"
 #include "cosim_runtime.h"
 
-typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, FAILED } Phase;
+#define FMI_ERROR_STATUS fmi3Error
+#include "fmi_wrapper.h"
+
 typedef enum { ME, CS } Kind;
 
 typedef struct {
@@ -35,15 +37,6 @@ static fmi3Status runtime_error(Instance *inst, const char *function) {
     return error(inst, function, inst->message);
 }
 
-#define IN(phase) (1 << (phase))
-#define ANY_PHASE (IN(INSTANTIATED) | IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
-#define CHECK(c, function, mask) \
-    Instance *inst = (Instance *)(c); \
-    if (!inst) return fmi3Error; \
-    if (!((mask) & IN(inst->phase))) \
-        return error(inst, function, inst->phase == FAILED ? \
-                     "the FMU is in the error state (reset or free it)" : \
-                     "not allowed in the current state of the FMU");
 #define KIND_CHECK(c, function, mask, wanted) \
     CHECK(c, function, mask) \
     if (inst->kind != (wanted)) \

@@ -11,14 +11,14 @@ import pytest
 
 import blocks as library
 from cosim.codegen.c_emitter import c_literal, emit_assignments, model_header, model_source
+from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.group_model import group_model
+from cosim.codegen.symbolic import SYMBOLIC_MATH, symbol
+from cosim.codegen.toolchain import CFLAGS, find_c_compiler
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ExportError
-from cosim.codegen.group_model import group_model
-from cosim.codegen.c_runtime import runtime_sources
-from cosim.codegen.toolchain import CFLAGS, find_c_compiler
-from cosim.solvers.steppers import make_stepper
 from cosim.core.mathops import FLOAT_MATH
-from cosim.codegen.symbolic import SYMBOLIC_MATH, symbol
+from cosim.solvers.steppers import make_stepper
 
 H, SUBSTEPS = 0.01, 3
 

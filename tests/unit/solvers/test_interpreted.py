@@ -78,11 +78,11 @@ def diagram(*blocks, connections=(), **settings) -> Diagram:
     return d
 
 
-@pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_rk4_is_fourth_order(loop):
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_rk4_is_fourth_order(engine):
     errors = []
     for h in (0.1, 0.05):
-        results = cosim.run(diagram(Decay("decay", rate=2.0), t_end=1.0, step=h, engine=loop))
+        results = cosim.run(diagram(Decay("decay", rate=2.0), t_end=1.0, step=h, engine=engine))
         errors.append(abs(results["decay.y[0]"][-1] - math.exp(-2.0)))
     order = math.log2(errors[0] / errors[1])
     assert 3.8 < order < 4.2, order
@@ -94,12 +94,12 @@ def test_substeps_divide_the_rk4_step():
     assert one["decay.y"][-1, 0] == pytest.approx(two["decay.y"][-1, 0], abs=1e-15)
 
 
-@pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_inputs_are_held_over_the_step(loop):
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_inputs_are_held_over_the_step(engine):
     """dx/dt = u with u = t held at t_k: x(t_N) = h^2 N (N - 1) / 2 exactly."""
     h, n = 0.01, 50
     results = cosim.run(diagram(Ramp("ramp"), Integrator("x"), connections=[("ramp.y", "x.u")],
-                                t_end=n * h, step=h, engine=loop))
+                                t_end=n * h, step=h, engine=engine))
     assert results["x.y[0]"][-1] == pytest.approx(h * h * n * (n - 1) / 2, abs=1e-14)
 
 
@@ -122,10 +122,10 @@ def test_gauss_seidel_uses_new_outputs_of_blocks_advanced_before():
     assert seidel["b.y[0]"][-1] == pytest.approx(h * h * h, abs=1e-15)
 
 
-@pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_divergence_stops_the_run_and_keeps_results(loop):
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_divergence_stops_the_run_and_keeps_results(engine):
     d = diagram(Decay("grow", rate=-1.0), t_end=5.0, step=0.01, divergence_bound=10.0,
-                engine=loop)
+                engine=engine)
     results = cosim.run(d)
     assert results.summary["status"] == "diverged"
     assert results.summary["block"] == "grow"
@@ -135,20 +135,20 @@ def test_divergence_stops_the_run_and_keeps_results(loop):
     assert "divergence bound 10" in results.summary["message"]
 
 
-@pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_nan_state_is_divergence(loop):
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_nan_state_is_divergence(engine):
     class Poison(Decay):
         def derivatives(self, m, t, x, u):
             return [x[0] * float("nan")]
-    results = cosim.run(diagram(Poison("poison"), t_end=1.0, step=0.1, engine=loop))
-    assert results.summary["engine"] == loop
+    results = cosim.run(diagram(Poison("poison"), t_end=1.0, step=0.1, engine=engine))
+    assert results.summary["engine"] == engine
     assert results.summary["status"] == "diverged"
     assert "NaN" in results.summary["message"]
 
 
-@pytest.mark.parametrize("loop", ["generated", "interpreted"])
-def test_failure_midway_names_block_and_time(loop):
-    results = cosim.run(diagram(Pole("pole", t_pole=0.05), t_end=0.2, step=0.01, engine=loop))
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_failure_midway_names_block_and_time(engine):
+    results = cosim.run(diagram(Pole("pole", t_pole=0.05), t_end=0.2, step=0.01, engine=engine))
     assert results.summary["status"] == "failed"
     assert results.summary["block"] == "pole"
     assert results.summary["failed_at"] == pytest.approx(0.05)
