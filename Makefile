@@ -21,5 +21,6 @@ test: $(STAMP)        ## the whole test suite
 test-fast: $(STAMP)   ## the unit tests without the slow ones (tests/unit, -m "not slow")
 	$(VENV)/bin/python -m pytest tests/unit -m "not slow"
 
-benchmark: $(STAMP)   ## timing benchmarks: figure2 in every solver and the C floor (not part of the tests)
+benchmark: $(STAMP)   ## timing benchmarks: start-up, figure2 in every engine and the C floor (not tests)
+	$(VENV)/bin/python benchmarks/bench_startup.py
 	$(VENV)/bin/python benchmarks/bench_peers.py --skip-peers
