@@ -55,3 +55,32 @@ def test_state_space_checks_shapes():
         blocks.StateSpace("ss", A=[[0, 1], [-1, 0]], B=[[1]], C=[[1, 0]])
     ss = blocks.StateSpace("ss", A=[[0, 1], [-1, 0]], B=[[0], [1]], C=[[1, 0]], x0=[1, 0])
     assert ss.initial_state == [1.0, 0.0]
+
+
+@pytest.mark.parametrize("parameters", [
+    {"cutoff": 100.0, "gain": 1.0, "size": 2},
+    {"numerator": [1.0, 2.0, 3.0], "denominator": [1.0, 4.0, 5.0, 6.0], "size": 3},
+    {"numerator": [2.0, 1.0], "denominator": [3.0, 4.0, 5.0]},
+    {"numerator": [5.0], "denominator": [2.0, 3.0]},
+])
+def test_realisation_is_python_controls_to_the_bit(parameters):
+    """The block realises its channel without python-control (so that building a diagram
+    does not import it), in the same controllable canonical form: same A, B, C, D bits."""
+    import control
+    block = blocks.TransferFunction("tf", **parameters)
+    siso = control.ss(control.tf(*block.channel))
+    expected = siso if block.p.size == 1 else control.append(*[siso] * block.p.size)
+    for mine, theirs in zip(block.matrices, (expected.A, expected.B, expected.C, expected.D)):
+        assert np.array_equal(mine, np.asarray(theirs, dtype=float))
+
+
+@pytest.mark.parametrize("n, m", [(1, 1), (2, 2), (3, 2), (5, 1)])
+def test_zero_order_hold_is_python_controls_c2d_to_the_bit(n, m):
+    """The exact discretisation, now without python-control, gives c2d's bits."""
+    import control
+    rng = np.random.default_rng(n * 10 + m)
+    A, B = rng.normal(size=(n, n)) * 50.0, rng.normal(size=(n, m))
+    discrete = control.c2d(control.ss(A, B, np.zeros((1, n)), np.zeros((1, m))), 1e-3,
+                           method="zoh")
+    Ad, Bd = zero_order_hold(A, B, 1e-3)
+    assert np.array_equal(Ad, discrete.A) and np.array_equal(Bd, discrete.B)
