@@ -100,7 +100,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
     if overrides:
         data = apply_overrides(data, overrides, file)
     diagram = Diagram(file=file, title=str(data.get("title", "")))
-    diagram.settings = _settings(data.get("simulation"), lines)
+    diagram.settings = _settings(data.get("simulation"), lines, overrides or {})
     _add_blocks(diagram, data.get("blocks"), lines, base_dir)
     _add_connections(diagram, data.get("connections"), lines)
     diagram.record = _record(data.get("record"), lines)
@@ -114,10 +114,13 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
     return diagram
 
 
-def _settings(values: Any, lines: LineMap) -> SimulationSettings:
+def _settings(values: Any, lines: LineMap, overrides: Mapping[str, Any]) -> SimulationSettings:
     try:
         return SimulationSettings.from_dict(values)
     except SettingError as error:
+        if f"simulation.{error.key}" in overrides:      # the value came from --set, not a line
+            error.message = f"--set simulation.{error.key}: {error.message}"
+            raise error.located(lines.file, None)
         raise error.located(lines.file, lines.line("simulation", error.key))
     except CosimError as error:
         raise error.located(lines.file, lines.line("simulation"))

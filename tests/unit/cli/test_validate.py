@@ -95,3 +95,11 @@ def test_engine_settings_that_contradict_are_exit_2_with_file_and_line(cli, writ
     assert code == 2
     assert err.startswith(f"cosim: error: {path}:2: simulation: ") and expected in err
     assert err.count("\n") == 1
+
+
+def test_a_bad_setting_given_by_set_is_named_as_set(cli, figure2_yaml):
+    """The value is not on a line of the file: the message says it came from --set."""
+    code, out, err = cli("validate", figure2_yaml, "--set", "simulation.step=-1")
+    assert code == 2
+    assert err.startswith(f"cosim: error: {figure2_yaml}: --set simulation.step: simulation: "
+                          f"'step' must be > 0")
