@@ -14,15 +14,12 @@ from cosim.cli.common import EXIT_OK, add_set_option, overrides
 
 def command_validate(args: argparse.Namespace) -> int:
     """Load and check the diagram; exit 2 if it is wrong."""
-    from cosim.codegen.contract import check_traced_blocks, trace_blocks
     from cosim.loading.loader import load_diagram
-    from cosim.solvers.run import choose_engine
+    from cosim.solvers.run import check_before_run
 
     diagram = load_diagram(args.diagram, overrides(args.set))
     wiring = diagram.check()
-    traced = trace_blocks(wiring)
-    notes = check_traced_blocks(traced, file=diagram.file)
-    choice = choose_engine(diagram, wiring, traced)
+    choice, notes = check_before_run(diagram, wiring)
     order = " -> ".join(wiring.names[i] for i in wiring.schedule)
     states = sum(b.state_size for b in wiring.blocks)
     print(f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "

@@ -66,6 +66,11 @@ class Param:
         return ("> " if self.exclusive_minimum else ">= ") + f"{self.minimum:g}"
 
 
+def _repeated(names: Sequence[str]) -> list[str]:
+    """The names that occur more than once, sorted."""
+    return sorted({n for n in names if names.count(n) > 1})
+
+
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -95,7 +100,7 @@ class Block:
             raise BlockDefinitionError(f"block class {cls.__name__}: params must be a tuple "
                                        f"of Param")
         names = [p.name for p in cls.params]
-        twice = sorted({n for n in names if names.count(n) > 1})
+        twice = _repeated(names)
         if twice:
             raise BlockDefinitionError(f"block class {cls.__name__}: parameter(s) "
                                        f"{', '.join(twice)} declared twice")
@@ -263,7 +268,7 @@ class Block:
             raise BlockDefinitionError(f"{where}: a block with state must implement "
                                        f"derivatives(m, t, x, u)")
         names = [p.name for p in self.input_ports] + [p.name for p in self.output_ports]
-        twice = sorted({n for n in names if names.count(n) > 1})
+        twice = _repeated(names)
         if twice:
             raise BlockDefinitionError(f"{where}: port name(s) {', '.join(twice)} used twice")
         for port in self.input_ports + self.output_ports:

@@ -25,10 +25,9 @@ from cosim.loading.loader import load_diagram
 from cosim.output.progress import ProgressBar
 from cosim.output.results import Results
 from cosim.paper.claims import bounds_for, evaluate_claims
-from cosim.paper.configurations import (  # noqa: F401 (API)
+from cosim.paper.configurations import (
     CONFIGURATIONS,
     INITS,
-    PAPER_DIAGRAMS,
     SETTLED_AFTER,
     Configuration,
     Outcome,

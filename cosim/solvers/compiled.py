@@ -129,9 +129,7 @@ def build_library(model: GroupModel) -> Path:
 def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int, int, slice]],
                       progress: Progress | None = None) -> RawRun:
     """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
-    settings = diagram.settings
-    if settings.coupling != "jacobi":
-        raise ExportError("compiled runs use Jacobi coupling; set simulation.coupling: jacobi")
+    settings = diagram.settings        # Jacobi coupling: Diagram.check refuses any other
     try:
         model = group_model(wiring, range(len(wiring.blocks)), settings.step, settings.substeps)
     except ExportError as error:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.codegen.contract import check_traced_blocks, trace_blocks
+from cosim.codegen.contract import FeedthroughMismatch, check_traced_blocks, trace_blocks
 from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
 from cosim.core.errors import DiagramError
@@ -95,6 +95,17 @@ def _split_evaluation(wiring: Wiring) -> str | None:
     return None
 
 
+def check_before_run(diagram: Diagram,
+                     wiring: Wiring) -> tuple[EngineChoice, list[FeedthroughMismatch]]:
+    """What every run checks before any work, and ``cosim validate`` reports: each
+    traceable block's equations against its declarations (BlockDefinitionError), then the
+    engine choice (DiagramError if the one asked for cannot run). Returns the choice and
+    the notes (inputs declared fed through but never read)."""
+    traced = trace_blocks(wiring)
+    notes = check_traced_blocks(traced, file=diagram.file)
+    return choose_engine(diagram, wiring, traced), notes
+
+
 def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     """Run ``diagram`` and return its results; a failure midway is a status, not a raise.
 
@@ -107,9 +118,7 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     wiring = diagram.check()
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
-    traced = trace_blocks(wiring)
-    check_traced_blocks(traced, file=diagram.file)
-    choice = choose_engine(diagram, wiring, traced)
+    choice, _ = check_before_run(diagram, wiring)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             block.start(diagram.settings.t_start, diagram.settings.step)

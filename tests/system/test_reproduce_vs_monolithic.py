@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.paper.reproduce import PAPER_DIAGRAMS, ReproduceOptions, reproduce
+from cosim.paper.configurations import PAPER_DIAGRAMS
+from cosim.paper.reproduce import ReproduceOptions, reproduce
 
 QUIET = dict(say=lambda line: None)
 

@@ -18,6 +18,7 @@ import fmpy
 from fmpy.model_description import ModelDescription, ModelVariable, read_model_description
 
 from cosim.core.errors import FmuError
+from cosim.fmi.importer.adapters import adapter_for
 
 INTERFACES = {"cs": "Co-Simulation", "me": "Model Exchange"}
 REAL_TYPES = ("Real", "Float64")
@@ -77,7 +78,6 @@ class FmuFile:
 
     def binary_folder(self) -> str:
         """The binaries/ folder of this platform (its name differs between FMI 2 and 3)."""
-        from cosim.fmi.importer.adapters import adapter_for
         return adapter_for(self.version).platform
 
     def check_binary(self, interface: str) -> None:

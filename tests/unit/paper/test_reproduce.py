@@ -15,9 +15,8 @@ import cosim
 from cosim.cli.main import main
 from cosim.core.errors import ReproduceError
 from cosim.output.results import Results
+from cosim.paper.configurations import CONFIGURATIONS, PAPER_DIAGRAMS
 from cosim.paper.reproduce import (
-    CONFIGURATIONS,
-    PAPER_DIAGRAMS,
     ReproduceOptions,
     describe,
     reproduce,
