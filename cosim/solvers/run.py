@@ -26,6 +26,7 @@ from cosim.codegen.contract import FeedthroughMismatch, check_traced_blocks, tra
 from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
 from cosim.core.errors import DiagramError
+from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble
 from cosim.solvers.raw import Progress, RawRun
@@ -137,6 +138,15 @@ def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
                                                               progress)
 
 
+def _method(settings) -> str:
+    """How the states were integrated, in words, for the summary."""
+    if settings.solver == "monolithic":
+        return (f"scipy {settings.method}, rtol {settings.rtol:g}, atol {settings.atol:g}"
+                + (f", max step {settings.max_step:g} s" if settings.max_step else ""))
+    return (f"{RK4.name} with {settings.substeps} substep(s) per communication step; "
+            f"linear blocks by their exact zero-order hold")
+
+
 def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[int, int, slice]]:
     index = {name: i for i, name in enumerate(wiring.names)}
     recorded = []
@@ -160,6 +170,7 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         "engine": choice.engine,
         "engine_reason": choice.reason,
         "coupling": "monolithic" if settings.solver == "monolithic" else settings.coupling,
+        "method": _method(settings),
         "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
         "steps": max(len(raw.time) - 1, 0),
         "step": settings.step,

@@ -104,3 +104,14 @@ def test_a_block_evaluated_twice_runs_interpreted_or_compiled_not_generated():
     assert choice.engine == "interpreted" and "evaluated twice per step" in choice.reason
     with pytest.raises(DiagramError, match="use engine: compiled or interpreted"):
         cosim.run(twice_diagram(engine="generated"))
+
+
+@pytest.mark.parametrize("settings, method", [
+    ({}, "rk4 with 1 substep(s) per communication step; linear blocks by their exact "
+         "zero-order hold"),
+    ({"substeps": 3}, "rk4 with 3 substep(s)"),
+    ({"solver": "monolithic"}, "scipy LSODA, rtol 1e-08, atol 1e-10"),
+])
+def test_the_summary_says_how_the_states_were_integrated(settings, method):
+    summary = cosim.run(lag_diagram(**settings)).summary
+    assert method in summary["method"] and "coupling" in summary
