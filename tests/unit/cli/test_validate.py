@@ -103,3 +103,11 @@ def test_a_bad_setting_given_by_set_is_named_as_set(cli, figure2_yaml):
     assert code == 2
     assert err.startswith(f"cosim: error: {figure2_yaml}: --set simulation.step: simulation: "
                           f"'step' must be > 0")
+
+
+def test_engine_and_compiled_flags_together_are_refused(cli, figure2_yaml, tmp_path):
+    code, out, err = cli("run", figure2_yaml, "--engine", "interpreted", "--compiled",
+                         "--out", tmp_path / "out")
+    assert code == 2 and err.count("\n") == 1
+    assert "--compiled: not allowed with argument --engine" in err
+    assert not (tmp_path / "out").exists()
