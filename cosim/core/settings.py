@@ -1,6 +1,7 @@
 """Run settings: the ``simulation:`` section of a diagram."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -35,6 +36,8 @@ class SimulationSettings:
     divergence_bound: float = 1e6  # a state beyond this is divergence
     engine: str | None = None    # generated | interpreted | compiled; None: generated where
                                  # every block traces, else interpreted (solver cosim only)
+    record_every: int = 1        # record every n-th communication point (and the last)
+    max_result_bytes: float = 2e9  # refuse a run whose recorded results would be larger
 
     @classmethod
     def from_dict(cls, values: dict[str, Any] | None) -> "SimulationSettings":
@@ -57,7 +60,9 @@ class SimulationSettings:
         return settings
 
     def check(self) -> None:
-        positive = ("step", "rtol", "atol", "divergence_bound")
+        """Raise SettingError for a setting out of range or settings that contradict."""
+        self._check_finite()
+        positive = ("step", "rtol", "atol", "divergence_bound", "max_result_bytes")
         for key in positive:
             if not getattr(self, key) > 0:
                 raise SettingError(key, f"must be > 0, got {getattr(self, key):g}")
@@ -66,14 +71,41 @@ class SimulationSettings:
         if not self.t_end > self.t_start:
             raise SettingError("t_end", f"must be greater than t_start ({self.t_start:g}), "
                                         f"got {self.t_end:g}")
-        if self.substeps < 1:
-            raise SettingError("substeps", f"must be >= 1, got {self.substeps}")
+        self._check_grid()
+        for key in ("substeps", "record_every"):
+            if getattr(self, key) < 1:
+                raise SettingError(key, f"must be >= 1, got {getattr(self, key)}")
         for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS),
                              ("method", MONOLITHIC_METHODS)):
             if getattr(self, key) not in allowed:
                 raise SettingError(key, f"must be one of {', '.join(allowed)}, "
                                         f"got {getattr(self, key)!r}")
         self._check_engine()
+
+    def _check_finite(self) -> None:
+        """Times, steps and tolerances are finite numbers (``divergence_bound: .inf`` is
+        allowed: then only NaN counts as divergence)."""
+        for key in ("t_start", "t_end", "step", "rtol", "atol", "max_step", "max_result_bytes"):
+            value = getattr(self, key)
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
+                raise SettingError(key, f"must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise SettingError(key, f"must be a finite number, got {value!r}")
+
+    def _check_grid(self) -> None:
+        """The communication grid t_start + k h ends exactly at t_end: the step is no longer
+        than the span and divides it (to 1e-9 of a step)."""
+        span = self.t_end - self.t_start
+        if self.step > span:
+            raise SettingError("step", f"{self.step:g} s is longer than the run "
+                                       f"(t_end - t_start = {span:g} s)")
+        count = span / self.step
+        if abs(count - round(count)) > 1e-9 * max(1.0, count):
+            below = self.t_start + math.floor(count) * self.step
+            raise SettingError("step", f"{self.step:g} s does not divide t_end - t_start = "
+                                       f"{span:g} s ({count:.6g} steps); the last point would "
+                                       f"not be t_end: choose a step that divides the span, "
+                                       f"or t_end = {below:.12g}")
 
     def _check_engine(self) -> None:
         """The engine exists and fits the solver and the coupling (contradictions name both)."""
@@ -93,6 +125,11 @@ class SimulationSettings:
     def steps(self) -> int:
         """Number of communication steps from t_start to t_end."""
         return int(round((self.t_end - self.t_start) / self.step))
+
+    @property
+    def recorded_points(self) -> int:
+        """Communication points recorded: every ``record_every``-th from t_start, and t_end."""
+        return self.steps // self.record_every + 1 + (self.steps % self.record_every != 0)
 
 
 

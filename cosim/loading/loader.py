@@ -20,13 +20,11 @@ import copy
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from cosim.core.diagram import Diagram
 from cosim.core.errors import CosimError, DiagramError, ParameterError, SettingError
 from cosim.core.settings import SimulationSettings
 from cosim.loading.library import block_factories
-from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml
+from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
 
@@ -52,11 +50,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     if "=" not in text:
         raise DiagramError(f"--set expects PATH=VALUE, got '{text}'")
     path, raw = text.split("=", 1)
-    try:
-        value = yaml.safe_load(raw)
-    except yaml.YAMLError:
-        value = raw
-    return path.strip(), value
+    return path.strip(), read_value(raw)
 
 
 def apply_overrides(data: dict, overrides: Mapping[str, Any], file: str) -> dict:

@@ -4,15 +4,47 @@
 gives the 1-based line of any value by its path of keys and indices, e.g.
 ``lines.line("blocks", "vsc", "phi")``. Paths that do not exist fall back to the line of
 their nearest existing parent.
+
+Numbers are read as YAML 1.2 writes them: PyYAML follows YAML 1.1, where ``1e-3`` (no dot)
+and ``1.0e6`` (no sign on the exponent) are strings; ``NumberLoader`` reads them as floats,
+as a user means them. ``read_value`` reads one command-line value (``--set``, ``--grid``)
+the same way.
 """
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
+import re
+
 import yaml
 
 from cosim.core.errors import DiagramError
+
+FLOAT_TAG = "tag:yaml.org,2002:float"
+#: a float of the YAML 1.2 core schema: 1e-3, 5E+4, 1.0e6, .5, 2., -0.25, .inf, .nan
+YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+\.[0-9]*|[0-9]+[eE][-+]?[0-9]+|
+                                 [0-9]+\.[0-9]*[eE][-+]?[0-9]+|\.[0-9]+[eE][-+]?[0-9]+)
+                              |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X)
+
+
+class NumberLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 floats (``1e-3`` is a number, not a string)."""
+
+
+NumberLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != FLOAT_TAG]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+NumberLoader.add_implicit_resolver(FLOAT_TAG, YAML12_FLOAT, list("-+0123456789."))
+
+
+def read_value(text: str) -> object:
+    """One value from the command line, read as YAML 1.2 (``1e-3``, ``[1, 2]``, ``gs``);
+    text that is not YAML is kept as it is."""
+    try:
+        return yaml.load(text, Loader=NumberLoader)
+    except yaml.YAMLError:
+        return text
 
 
 class LineMap:
@@ -41,7 +73,7 @@ def _convert(node: yaml.Node, path: tuple, lines: dict[tuple, int], file: str) -
     if isinstance(node, yaml.MappingNode):
         result: dict[Any, Any] = {}
         for key_node, value_node in node.value:
-            key = yaml.safe_load(yaml.serialize(key_node)) if not isinstance(
+            key = yaml.load(yaml.serialize(key_node), Loader=NumberLoader) if not isinstance(
                 key_node, yaml.ScalarNode) else _scalar(key_node)
             if key in result:
                 raise DiagramError(f"duplicate key '{key}'", file=file,
@@ -55,7 +87,7 @@ def _convert(node: yaml.Node, path: tuple, lines: dict[tuple, int], file: str) -
 
 
 def _scalar(node: yaml.ScalarNode) -> Any:
-    loader = yaml.SafeLoader("")
+    loader = NumberLoader("")
     try:
         return loader.construct_object(node, deep=True)
     finally:
@@ -65,7 +97,7 @@ def _scalar(node: yaml.ScalarNode) -> Any:
 def parse_yaml(text: str, file: str) -> tuple[Any, LineMap]:
     """Parse YAML text; a syntax error becomes a DiagramError with its line."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=NumberLoader)
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         line = mark.line + 1 if mark else None

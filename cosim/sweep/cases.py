@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from cosim.core.errors import SweepError
+from cosim.loading.yamlsource import NumberLoader
 
 
 @dataclass
@@ -128,7 +129,7 @@ def parse_grid(text: str) -> tuple[str, list[Any]]:
     values = []
     for item in raw:
         try:
-            values.append(yaml.safe_load(item))
+            values.append(yaml.load(item, Loader=NumberLoader))
         except yaml.YAMLError:
             raise SweepError(f"--grid {path}: cannot read value '{item}'") from None
     return path, values
