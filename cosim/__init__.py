@@ -26,8 +26,11 @@ from cosim.core.errors import (
     FmuError,
     LinearizationError,
     NotLinearError,
+    OutputError,
     ParameterError,
     ReproduceError,
+    ResultSizeError,
+    RunInterrupted,
     SettingError,
     SimulationError,
     SweepError,
@@ -38,9 +41,9 @@ from cosim.core.settings import SimulationSettings
 
 #: public names imported on first use: name -> (module, attribute)
 _LAZY = {
-    "load": ("cosim.loading.loader", "load_diagram"),
+    "load": ("cosim.api", "load"),
     "diagram_from_text": ("cosim.loading.loader", "diagram_from_text"),
-    "run": ("cosim.solvers.run", "run"),
+    "run": ("cosim.api", "run"),
     "write_outputs": ("cosim.output.writer", "write_outputs"),
     "Results": ("cosim.output.results", "Results"),
     "export_fmu": ("cosim.fmi.exporter.package", "export_fmu"),
@@ -52,7 +55,8 @@ __all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
            "CosimError", "DiagramError", "ParameterError", "SettingError", "AlgebraicLoopError",
            "BlockDefinitionError", "TracingError", "SimulationError", "DivergenceError",
            "FmuError", "ExportError", "NotLinearError", "LinearizationError", "UsageError",
-           "ReproduceError", "SweepError", "__version__"]
+           "ReproduceError", "SweepError", "OutputError", "ResultSizeError", "RunInterrupted",
+           "__version__"]
 
 
 def _version() -> str:

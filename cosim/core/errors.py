@@ -70,6 +70,30 @@ class DivergenceError(SimulationError):
     """A state became NaN, infinite or larger than the divergence bound."""
 
 
+class RunInterrupted(SimulationError):
+    """A run stopped by SIGINT (Ctrl-C) or SIGTERM; the results up to ``time`` are kept."""
+
+    def __init__(self, signal_name: str = "SIGINT", *, time: float | None = None):
+        super().__init__(f"interrupted by {signal_name}", time=time)
+        self.signal_name = signal_name
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised by the command line's SIGTERM handler, so a terminated run stops the way an
+    interrupted one does (the loop ends, the results so far are written); not an error of
+    the input, hence not a CosimError."""
+
+
+def signal_name(interrupt: BaseException) -> str:
+    """SIGTERM for a ``Terminated``, SIGINT for any other KeyboardInterrupt."""
+    return "SIGTERM" if isinstance(interrupt, Terminated) else "SIGINT"
+
+
+class OutputError(CosimError):
+    """An output location (``--out``, ``-o``, a plot's file) cannot be written, or is in
+    use by another run; found before any work starts."""
+
+
 class FmuError(CosimError):
     """An FMU file is missing, malformed, or not usable as asked."""
 
@@ -85,6 +109,10 @@ class SettingError(DiagramError):
     def __init__(self, key: str, problem: str):
         super().__init__(f"simulation: '{key}' {problem}")
         self.key = key
+
+
+class ResultSizeError(DiagramError):
+    """The recorded results of a run would be larger than ``simulation.max_result_bytes``."""
 
 
 class BlockDefinitionError(CosimError):

@@ -33,7 +33,7 @@ from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError
 from cosim.solvers.plan import locate_failure
-from cosim.solvers.raw import Progress, RawRun, divergence_message
+from cosim.solvers.raw import Progress, RawRun, divergence_message, recorded_steps
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
 #include <string.h>
@@ -154,8 +154,9 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
                     records.ctypes.data_as(pointer),
                     ctypes.byref(bad_state))
     wall = clock.perf_counter() - started
-    rows = records[:last + 1]
-    run = RawRun(time=list(settings.t_start + settings.step * np.arange(len(rows))), records=[],
+    steps = recorded_steps(last, n_steps, settings.record_every)
+    rows = records[steps]
+    run = RawRun(time=list(settings.t_start + settings.step * steps), records=[],
                  wall_time_s=wall)
     run.signals = _signals(rows, model, wiring, recorded)
     if bad_state.value >= 0:

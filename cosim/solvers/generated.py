@@ -32,7 +32,13 @@ from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.core.methods import RK4, zero_order_hold
 from cosim.solvers.plan import locate_failure
-from cosim.solvers.raw import Progress, RawRun, divergence_message
+from cosim.solvers.raw import (
+    Progress,
+    RawRun,
+    divergence_message,
+    recorded_steps,
+    stopped_by,
+)
 
 #: the integration method of native blocks, traced once
 RK4_CODE = trace_method(RK4)
@@ -66,7 +72,8 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     columns = [(b, p, e) for b, p, elements in recorded
                for e in range(*elements.indices(wiring.blocks[b].output_ports[p].size))]
     row = ", ".join(outputs[c] for c in columns)
-    writer.line(f"append(({row}{',' if len(columns) == 1 else ''}))")
+    writer.line("if k % record_every == 0 or k == n_steps:")
+    writer.line(f"    append(({row}{',' if len(columns) == 1 else ''}))")
     writer.line("if k == n_steps:")
     writer.line("    break")
     new_states = {}
@@ -85,11 +92,11 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     writer.line("if progress is not None and k % stride == 0:")
     writer.line("    progress(k / n_steps)")
     writer.indent -= 2
-    writer.line("except (ArithmeticError, ValueError) as error:")
+    writer.line("except (Exception, KeyboardInterrupt) as error:   # a block raised, Ctrl-C")
     writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
     writer.line("return rows, k, None, None, ()")
     unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
-    header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, "
+    header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, record_every, "
               + ", ".join(f"{name}={name}" for name in RUNTIME) + "):\n")
     source = header + unpack + "\n".join(writer.lines) + "\n"
     namespace = dict(RUNTIME)
@@ -221,16 +228,19 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     started = clock.perf_counter()
     rows, k, problem, block, states = generated.function(
         settings.steps, settings.t_start, settings.step, x0, progress, stride,
-        settings.divergence_bound)
+        settings.divergence_bound, settings.record_every)
     wall = clock.perf_counter() - started
     t = settings.t_start + k * settings.step
-    run = RawRun(time=list(settings.t_start + settings.step * np.arange(len(rows))),
-                 records=[], wall_time_s=wall)
+    steps = recorded_steps(settings.steps, settings.steps, settings.record_every)[:len(rows)]
+    run = RawRun(time=list(settings.t_start + settings.step * steps), records=[],
+                 wall_time_s=wall)
     run.signals = _split(rows, recorded, wiring)
     if problem == "diverged":
         run.status = "diverged"
         run.error = DivergenceError(divergence_message(states, settings.divergence_bound),
                                     block=wiring.names[block], time=t + settings.step)
+    elif isinstance(problem, KeyboardInterrupt):
+        run.status, run.error = stopped_by(problem, None, t)
     elif problem is not None:
         run.status = "failed"
         run.error = locate_failure(wiring, _unflatten(states, wiring), t, settings.step,

@@ -19,10 +19,10 @@ from __future__ import annotations
 import time as clock
 
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import CosimError, DivergenceError, SimulationError
+from cosim.core.errors import CosimError, DivergenceError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.plan import build_plan, evaluation_steps, initial_buffers
-from cosim.solvers.raw import Progress, RawRun, divergence_message
+from cosim.solvers.raw import Progress, RawRun, divergence_message, stopped_by
 
 
 def simulate_interpreted(diagram: Diagram, wiring: Wiring,
@@ -35,6 +35,7 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
     settings = diagram.settings
     h, n_steps, t_start = settings.step, settings.steps, settings.t_start
     bound = settings.divergence_bound
+    every = settings.record_every
     gauss_seidel = settings.coupling == "gauss-seidel"
     plan = build_plan(wiring, h, settings.substeps)
     blocks = wiring.blocks
@@ -56,8 +57,9 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
                 if src is not None:
                     inputs[i] = [values[b][p][e] for b, p, e in src]
                 values[i] = out(m, t, x[i], inputs[i])
-            times.append(t)
-            records.append(values[:])
+            if k % every == 0 or k == n_steps:
+                times.append(t)
+                records.append(values[:])
             if k == n_steps:
                 break
             if gauss_seidel:
@@ -82,10 +84,8 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
         run.status, run.error = "diverged", error
     except CosimError as error:
         run.status, run.error = "failed", error
-    except (ArithmeticError, ValueError) as error:
-        name = wiring.names[i] if i >= 0 else None
-        run.status = "failed"
-        run.error = SimulationError(f"{type(error).__name__}: {error}", block=name, time=t)
+    except (Exception, KeyboardInterrupt) as error:    # a block raised, or Ctrl-C / SIGTERM
+        run.status, run.error = stopped_by(error, wiring.names[i] if i >= 0 else None, t)
     run.message = str(run.error) if run.error else ""
     run.wall_time_s = clock.perf_counter() - started
     if progress is not None:

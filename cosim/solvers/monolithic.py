@@ -24,7 +24,7 @@ from cosim.solvers.plan import (
     initial_buffers,
     locate_failure,
 )
-from cosim.solvers.raw import Progress, RawRun
+from cosim.solvers.raw import Progress, RawRun, recorded_steps, stopped_by
 
 
 class StackedSystem:
@@ -72,7 +72,7 @@ class StackedSystem:
             for i, derivatives, s, src in self.stateful:
                 dX[s] = derivatives(m, t, states[i], [values[b][p][e] for b, p, e in src])
             return dX
-        except (ArithmeticError, ValueError, SimulationError) as error:
+        except Exception as error:         # whatever a block raised
             if self.failure is None:
                 self.failure = self.failure_at(t, X, error)
             if self.raise_on_failure:
@@ -105,7 +105,7 @@ def simulate_monolithic(diagram: Diagram, wiring: Wiring,
                 break       # past the failure, or interpolated through its NaN
             try:
                 values, _ = system.evaluate(float(t), X)
-            except (ArithmeticError, ValueError, SimulationError) as error:
+            except Exception as error:
                 system.failure = system.failure_at(float(t), X, error)
                 break
             run.time.append(float(t))
@@ -117,14 +117,27 @@ def simulate_monolithic(diagram: Diagram, wiring: Wiring,
             run.error = SimulationError(problem, time=reached)
     except CosimError as error:
         run.status, run.error = "failed", error
-    except (ArithmeticError, ValueError) as error:
-        run.status = "failed"
-        run.error = SimulationError(f"{type(error).__name__}: {error}")
+    except Exception as error:
+        run.status, run.error = stopped_by(error, None, run.time[-1] if run.time
+                                           else settings.t_start)
+    except KeyboardInterrupt as interrupt:      # Ctrl-C or SIGTERM: keep what was solved
+        run.status, run.error = stopped_by(interrupt, None, run.time[-1] if run.time
+                                           else settings.t_start)
+    _keep_recorded(run, settings)
     run.message = str(run.error) if run.error else ""
     run.wall_time_s = clock.perf_counter() - started
     if progress is not None:
         progress(1.0)
     return run
+
+
+def _keep_recorded(run: RawRun, settings) -> None:
+    """Keep every ``record_every``-th point of the grid (and t_end)."""
+    if settings.record_every == 1 or not run.time:
+        return
+    keep = recorded_steps(len(run.time) - 1, settings.steps, settings.record_every)
+    run.time = [run.time[k] for k in keep]
+    run.records = [run.records[k] for k in keep]
 
 
 def _integrate(system: StackedSystem, settings, grid: np.ndarray):
@@ -146,7 +159,7 @@ def _integrate(system: StackedSystem, settings, grid: np.ndarray):
             for t in grid[1:]:
                 try:
                     X = solver.integrate(t)
-                except (ArithmeticError, ValueError, SimulationError):
+                except Exception:
                     if system.failure is None:
                         raise
                     return states, system.failure.time, ""

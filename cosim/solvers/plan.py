@@ -88,6 +88,6 @@ def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
             step(t, x[i], [values[b][p][e] for b, p, e in plan.sources[i]])
     except SimulationError as error:
         return error
-    except (ArithmeticError, ValueError) as error:
+    except Exception as error:          # whatever a block raised: its type and message
         return SimulationError(f"{type(error).__name__}: {error}", block=wiring.names[i], time=t)
     return None

@@ -25,11 +25,11 @@ import numpy as np
 from cosim.codegen.contract import FeedthroughMismatch, check_traced_blocks, trace_blocks
 from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
-from cosim.core.errors import DiagramError
+from cosim.core.errors import DiagramError, ResultSizeError
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble
-from cosim.solvers.raw import Progress, RawRun
+from cosim.solvers.raw import Progress, RawRun, stopped_by
 
 #: every way of running a diagram, one signature:
 #: (diagram, wiring, recorded signals, progress) -> RawRun
@@ -113,21 +113,58 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     Before any work: the settings and wiring are checked, every traceable block's equations
     against its declarations (``cosim.codegen.contract``), and the engine is chosen.
 
-    ``results.summary["status"]`` is ``ok``, ``diverged`` or ``failed``; the results hold
-    every communication point computed before it stopped.
+    ``results.summary["status"]`` is ``ok``, ``diverged``, ``failed`` (a block raised: its
+    exception's type and message, the block and the time) or ``interrupted`` (Ctrl-C, or
+    SIGTERM under the command line); the results hold every communication point recorded
+    before it stopped. Results beyond ``simulation.max_result_bytes`` are refused before
+    any work (ResultSizeError).
     """
     wiring = diagram.check()
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
+    check_result_size(diagram, wiring, recorded)
     choice, _ = check_before_run(diagram, wiring)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             block.start(diagram.settings.t_start, diagram.settings.step)
         raw = _solve(diagram, wiring, recorded, choice, progress)
+    except KeyboardInterrupt as interrupt:  # before the loop started, or in an engine's set-up
+        raw = RawRun(time=[], records=[])
+        raw.status, raw.error = stopped_by(interrupt, None, diagram.settings.t_start)
+        raw.message = str(raw.error)
     finally:
         for block in wiring.blocks:
             block.stop()
     return _results(diagram, wiring, raw, names, recorded, choice)
+
+
+def result_bytes(diagram: Diagram, wiring: Wiring, recorded) -> tuple[int, int]:
+    """The recorded results' size estimate: (bytes, columns), as points x (time and each
+    recorded element) x 8 bytes."""
+    columns = 1 + sum(len(range(*elements.indices(wiring.blocks[b].output_ports[p].size)))
+                      for b, p, elements in recorded)
+    return diagram.settings.recorded_points * columns * 8, columns
+
+
+def check_result_size(diagram: Diagram, wiring: Wiring, recorded) -> None:
+    """ResultSizeError, before any work, for results beyond ``simulation.max_result_bytes``."""
+    settings = diagram.settings
+    size, columns = result_bytes(diagram, wiring, recorded)
+    if size > settings.max_result_bytes:
+        raise ResultSizeError(
+            f"simulation: the results would take {_bytes(size)} ({settings.recorded_points} "
+            f"points x {columns} columns x 8 bytes), more than max_result_bytes = "
+            f"{_bytes(settings.max_result_bytes)}: record fewer signals ('record:'), record "
+            f"every n-th point (simulation.record_every), shorten t_end, or raise "
+            f"simulation.max_result_bytes", file=diagram.file)
+
+
+def _bytes(size: float) -> str:
+    """A size in bytes as a person reads it (1.2 GB)."""
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if size >= scale:
+            return f"{size / scale:.3g} {unit}"
+    return f"{size:.0f} bytes"
 
 
 def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
@@ -174,12 +211,15 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
         "steps": max(len(raw.time) - 1, 0),
         "step": settings.step,
+        "record_every": settings.record_every,
         "wall_time_s": round(raw.wall_time_s, 6),
     }
     if raw.error is not None:
         summary["message"] = raw.message
         summary["block"] = getattr(raw.error, "block", None)
         summary["failed_at"] = getattr(raw.error, "time", None)
+        if raw.status == "interrupted":
+            summary["signal"] = raw.error.signal_name
     summary["metrics"] = compute_metrics(diagram.metrics, results) if raw.time else {}
     results.summary = summary
     return results

@@ -25,11 +25,10 @@ def test_version_comes_from_the_package_metadata():
 
 def test_lazy_names_are_the_real_functions():
     from cosim.analysis.linearize import linearize
+    from cosim.api import load, run
     from cosim.fmi.exporter.package import export_fmu
-    from cosim.loading.loader import load_diagram
-    from cosim.solvers.run import run
     assert (cosim.load, cosim.run, cosim.export_fmu, cosim.linearize) == (
-        load_diagram, run, export_fmu, linearize)
+        load, run, export_fmu, linearize)
 
 
 def test_an_unknown_name_is_an_attribute_error():
