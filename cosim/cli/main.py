@@ -7,11 +7,21 @@ an exit status (see ``cosim.cli.common``). Nothing else imports the cli package.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
+import threading
+from typing import Iterator
 
-from cosim.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser
-from cosim.core.errors import CosimError
+from cosim.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    Parser,
+    interrupted_status,
+    raise_terminated,
+)
+from cosim.core.errors import CosimError, signal_name
 
 #: the modules that each add one subcommand, in the order ``cosim --help`` lists them
 COMMAND_MODULES: tuple[str, ...] = (
@@ -28,18 +38,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextlib.contextmanager
+def terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM stops a command as Ctrl-C does (the loop ends, the results so far are
+    written); the previous handler is put back afterwards (main may run in a test)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the cosim command; return its exit status (errors become one line on stderr)."""
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
-        return args.handler(args)
+        with terminate_as_interrupt():
+            return args.handler(args)
     except CosimError as error:
         print(f"cosim: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:          # output piped into head, less, ...
         sys.stderr.close()
         return EXIT_OK
-    except KeyboardInterrupt:
-        print("cosim: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as interrupt:       # outside a run's loop: nothing to keep
+        name = signal_name(interrupt)
+        print(f"cosim: interrupted by {name}", file=sys.stderr)
+        return interrupted_status(name)

@@ -6,12 +6,23 @@ import argparse
 import sys
 from pathlib import Path
 
-from cosim.cli.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_OK, add_set_option, overrides
+from cosim.cli.common import (
+    EXIT_DIVERGED,
+    EXIT_FAILED,
+    EXIT_OK,
+    add_force_option,
+    add_set_option,
+    interrupted_status,
+    interrupts_held,
+    overrides,
+)
 
 
 def command_run(args: argparse.Namespace) -> int:
-    """Run the diagram; exit 3 if it diverged, 4 if it failed midway (results still written)."""
+    """Run the diagram; exit 3 if it diverged, 4 if it failed midway, 130/143 if SIGINT or
+    SIGTERM stopped it (the results up to then are written in each case)."""
     from cosim.loading.loader import load_diagram
+    from cosim.output.folder import OutputFolder
     from cosim.output.progress import ProgressBar
     from cosim.output.writer import write_outputs
     from cosim.solvers.run import run
@@ -20,19 +31,26 @@ def command_run(args: argparse.Namespace) -> int:
     if args.engine:
         values["simulation.engine"] = args.engine
     diagram = load_diagram(args.diagram, values)
-    progress = ProgressBar("running") if sys.stderr.isatty() else None   # not into logs
-    results = run(diagram, progress=progress)
     out = Path(args.out) if args.out else Path("runs") / Path(args.diagram).stem
-    write_outputs(results, diagram, out)
+    progress = ProgressBar("running") if sys.stderr.isatty() else None   # not into logs
+    with OutputFolder(out, force=args.force) as folder:     # checked before the run
+        results = run(diagram, progress=progress)
+        with interrupts_held():                              # the files, whole
+            folder.record(write_outputs(results, diagram, out))
     print(describe(results.summary, out))
-    status = results.summary["status"]
-    if status == "diverged":
-        print(f"cosim: diverged: {results.summary.get('message', '')}", file=sys.stderr)
-        return EXIT_DIVERGED
-    if status == "failed":
-        print(f"cosim: failed: {results.summary.get('message', '')}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+    return exit_status(results.summary)
+
+
+def exit_status(summary: dict) -> int:
+    """The exit status of a run by its summary, with the message on stderr for a run that
+    did not end ok (the block, the time; for an interrupt, the signal)."""
+    status = summary["status"]
+    if status == "ok":
+        return EXIT_OK
+    print(f"cosim: {status}: {summary.get('message', '')}", file=sys.stderr)
+    if status == "interrupted":
+        return interrupted_status(summary.get("signal", "SIGINT"))
+    return EXIT_DIVERGED if status == "diverged" else EXIT_FAILED
 
 
 def describe(summary: dict, out: Path) -> str:
@@ -52,6 +70,7 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="run a diagram and write results and plots")
     parser.add_argument("diagram", help="the YAML diagram file")
     parser.add_argument("--out", help="output folder (default runs/<diagram name>)")
+    add_force_option(parser)
     add_set_option(parser)
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument("--engine", choices=("generated", "interpreted", "compiled"),

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from cosim.core.errors import DiagramError
+from cosim.output.folder import confined, plain_file_name, write_atomic
 
 LINE_STYLES = ("-", ":", "--", "-.")
 
@@ -33,6 +34,10 @@ def check_plots(entries: Any, diagram) -> dict[str, dict[str, Any]]:
         raise DiagramError("plots: expected a mapping of plot names to {signals: [...]}")
     checked = {}
     for name, spec in entries.items():
+        if not isinstance(name, str) or not plain_file_name(name):
+            raise DiagramError(f"plots: {name!r}: a plot's name is its file name "
+                               f"(<name>.png in the output folder): letters, digits, '-', "
+                               f"'_', no '/' and no leading '.'")
         if isinstance(spec, dict) and spec.get("kind", "time") != "time":
             checked[name] = check_xy_plot(name, spec, diagram)
             continue
@@ -131,8 +136,8 @@ def write_plots(plots: dict[str, dict[str, Any]], results, folder: Path) -> list
         axes.set_ylabel(spec.get("ylabel", ""))
         axes.set_title(spec.get("title", name))
         figure.tight_layout()
-        path = folder / f"{name}.png"
-        figure.savefig(path)
+        path = confined(folder, f"{name}.png")
+        write_atomic(path, lambda temporary: figure.savefig(temporary, format="png"))
         plt.close(figure)
         written.append(path)
     return written

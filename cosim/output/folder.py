@@ -1,0 +1,172 @@
+"""Output locations: checked before any work, claimed by one run at a time, written
+atomically, and never left by a file name.
+
+The policy for ``--out`` (the same for ``cosim run``, ``reproduce`` and ``sweep``):
+
+- the folder must be creatable and writable, and not a file (nor under one): checked before
+  the run starts (``OutputError``, exit 2);
+- one run at a time: a run holds an exclusive lock on ``.cosim.lock`` in the folder while it
+  writes; a second run into the same folder is refused at once (the lock is the kernel's
+  ``flock``, released when the process ends, however it ends);
+- a folder that already holds files is refused unless ``--force`` (``sweep`` also takes
+  ``--resume``); with ``--force``, the files the earlier cosim run wrote there (listed in its
+  ``.cosim-files``) are removed first, so the folder never mixes two runs; other files are
+  left alone;
+- every file is written to a temporary name in the same folder, then renamed over the final
+  name, so a reader never sees half a file.
+"""
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+from pathlib import Path
+from typing import Callable, Iterable
+
+from cosim.core.errors import OutputError
+
+LOCK_NAME = ".cosim.lock"
+MANIFEST_NAME = ".cosim-files"
+
+
+def check_writable_folder(folder: Path, what: str = "--out") -> None:
+    """OutputError unless ``folder`` is a folder, or can be made as one, that we can write."""
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"{what} {folder}: exists and is not a folder")
+    existing = _nearest_existing(folder)
+    if not existing.is_dir():
+        raise OutputError(f"{what} {folder}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} {folder}: {existing} is not writable")
+
+
+def check_writable_file(path: Path, what: str = "-o") -> None:
+    """OutputError unless a file can be written at ``path`` (not a folder, its folder
+    creatable and writable)."""
+    if path.is_dir():
+        raise OutputError(f"{what} {path}: is a folder; give the file to write")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OutputError(f"{what} {path}: exists and is not writable")
+    check_writable_folder(path.parent if str(path.parent) else Path("."), what=f"{what} {path}:"
+                          " its folder")
+
+
+def _nearest_existing(path: Path) -> Path:
+    path = path.absolute()
+    while not path.exists():
+        path = path.parent
+    return path
+
+
+def plain_file_name(name: str) -> bool:
+    """Whether ``name`` names a file in its folder only: no folder parts, no '..', no
+    leading dot, not empty."""
+    return bool(name) and "/" not in name and "\\" not in name and not name.startswith(".") \
+        and name not in ("..", ".") and "\0" not in name
+
+
+def confined(folder: Path, name: str) -> Path:
+    """``folder / name``; OutputError if ``name`` would leave ``folder``."""
+    if not plain_file_name(name):
+        raise OutputError(f"file name {name!r} must be a plain name inside {folder}")
+    return folder / name
+
+
+def write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
+    """Call ``write`` on a temporary path in ``path``'s folder, then rename it to ``path``
+    (keeping the suffix, so writers that go by it still work). Returns ``path``."""
+    temporary = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+    try:
+        write(temporary)
+        os.replace(temporary, path)
+    finally:
+        if temporary.exists():
+            temporary.unlink()
+    return path
+
+
+class OutputFolder:
+    """A claimed output folder: checked, locked, and emptied of an earlier run's files with
+    ``force``. Use as a context manager around the run and its writing."""
+
+    def __init__(self, folder: str | Path, force: bool = False, what: str = "--out",
+                 allow_existing: Iterable[str] = ()):
+        self.path = Path(folder)
+        self.force = force
+        self.what = what
+        self.allow_existing = set(allow_existing)   # names that may be there (resume)
+        self._lock = None
+
+    def __enter__(self) -> "OutputFolder":
+        self.claim()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+    def claim(self) -> None:
+        """Check, create and lock the folder; refuse one in use or holding files."""
+        check_writable_folder(self.path, self.what)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            self._lock = open(self.path / LOCK_NAME, "a")
+        except OSError as error:
+            raise OutputError(f"{self.what} {self.path}: cannot write: {error.strerror}") \
+                from None
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._lock.close()
+            self._lock = None
+            raise OutputError(f"{self.what} {self.path}: another cosim run is writing into "
+                              f"this folder; wait for it, or choose another {self.what}") \
+                from None
+        try:
+            self._check_contents()
+        except OutputError:
+            self.release()
+            raise
+
+    def _check_contents(self) -> None:
+        present = sorted(p.name for p in self.path.iterdir()
+                         if p.name not in (LOCK_NAME, MANIFEST_NAME)
+                         and p.name not in self.allow_existing and not p.name.startswith(".tmp-"))
+        if not present:
+            return
+        if not self.force:
+            shown = ", ".join(present[:3]) + (", ..." if len(present) > 3 else "")
+            raise OutputError(f"{self.what} {self.path}: already holds files ({shown}); add "
+                              f"--force to replace an earlier run's results, or choose "
+                              f"another {self.what}")
+        self.remove_earlier_run()
+
+    def remove_earlier_run(self) -> None:
+        """Remove the files an earlier run listed in the manifest (only inside the folder)."""
+        manifest = self.path / MANIFEST_NAME
+        if not manifest.exists():
+            return
+        try:
+            names = json.loads(manifest.read_text())
+        except (OSError, ValueError):
+            names = []
+        for name in names if isinstance(names, list) else []:
+            parts = Path(str(name)).parts
+            if not parts or any(not plain_file_name(p) for p in parts):
+                continue                       # never outside the folder
+            target = self.path.joinpath(*parts)
+            if target.is_file():
+                target.unlink()
+        manifest.unlink()
+
+    def record(self, written: Iterable[Path]) -> None:
+        """Write the manifest: the files this run wrote, relative to the folder."""
+        names = sorted({str(Path(p).relative_to(self.path)) for p in written})
+        write_atomic(self.path / MANIFEST_NAME,
+                     lambda path: path.write_text(json.dumps(names, indent=0) + "\n"))
+
+    def release(self) -> None:
+        """Let go of the lock (the lock file stays: removing it would race a new claim)."""
+        if self._lock is not None:
+            fcntl.flock(self._lock, fcntl.LOCK_UN)
+            self._lock.close()
+            self._lock = None
