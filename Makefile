@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 reproduce: $(STAMP)   ## the main job: the paper's Section 6, figures and claims
-	$(VENV)/bin/cosim reproduce --out runs/paper
+	$(VENV)/bin/cosim reproduce --out runs/paper --force
 
 test: $(STAMP)        ## the whole test suite
 	$(VENV)/bin/python -m pytest

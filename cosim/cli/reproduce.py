@@ -6,8 +6,9 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
-from cosim.cli.common import EXIT_OK
+from cosim.cli.common import EXIT_OK, add_force_option, interrupted_status
 from cosim.core.settings import SOLVERS
 from cosim.paper.configurations import INITS
 
@@ -19,6 +20,7 @@ def register(subparsers) -> None:
                           "and check its six claims")
     parser.add_argument("--out", default="runs/paper",
                         help="output folder (default runs/paper)")
+    add_force_option(parser)
     parser.add_argument("--init", choices=INITS, default="rest",
                         help="arm at rest (default) or on the desired trajectory at t = 0")
     parser.add_argument("--t-end", type=float, dest="t_end", help="horizon in s (default 20)")
@@ -32,12 +34,18 @@ def register(subparsers) -> None:
 
 def command_reproduce(args: argparse.Namespace) -> int:
     """Run the reproduction, print progress and the claims; 0 when it ran (whatever the
-    verdicts, and even if a configuration diverged: that is a result)."""
+    verdicts, and even if a configuration diverged: that is a result); 130/143 when SIGINT
+    or SIGTERM stopped it (what ran is written)."""
     from cosim.paper.reproduce import ReproduceOptions, reproduce
 
     options = ReproduceOptions(out=args.out, init=args.init, t_end=args.t_end, step=args.step,
-                               solver=args.solver, only=args.only)
+                               solver=args.solver, only=args.only, force=args.force)
     reproduction = reproduce(options)
+    if reproduction.interrupted:
+        print(f"cosim: interrupted by {reproduction.interrupted} after "
+              f"{len(reproduction.outcomes)} configuration(s); what ran is in "
+              f"{options.out}/", file=sys.stderr)
+        return interrupted_status(reproduction.interrupted)
     for claim in reproduction.claims:
         verdict = {True: "holds", False: "does not hold", None: "not evaluated"}[claim["holds"]]
         print(f"claim {claim['id']}: {verdict}: {claim['text']}")

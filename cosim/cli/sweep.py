@@ -16,7 +16,7 @@ import json
 import sys
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides
+from cosim.cli.common import EXIT_OK, add_force_option, add_set_option, overrides
 
 
 def register(subparsers) -> None:
@@ -36,6 +36,7 @@ def register(subparsers) -> None:
     sweep.add_argument("--out", help="output folder (default runs/<diagram name>-sweep)")
     sweep.add_argument("--resume", action="store_true",
                        help="run only the cases missing from the folder's table")
+    add_force_option(sweep)
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on this existing Dask scheduler (e.g. tcp://host:8786)")
@@ -81,7 +82,7 @@ def command_sweep(args: argparse.Namespace) -> int:
             check_metric_name(metric, names)
     try:
         summary = run_sweep(args.diagram, plan, out, overrides(args.set), resume=args.resume,
-                            scheduler=args.scheduler, workers=args.workers,
+                            force=args.force, scheduler=args.scheduler, workers=args.workers,
                             timeout_s=args.timeout)
     except KeyboardInterrupt:
         print(f"cosim: sweep interrupted; finished cases are in {out}/results.csv, "

@@ -20,6 +20,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import tempfile
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -36,8 +37,13 @@ def check_writable_folder(folder: Path, what: str = "--out") -> None:
     existing = _nearest_existing(folder)
     if not existing.is_dir():
         raise OutputError(f"{what} {folder}: {existing} is a file, not a folder")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise OutputError(f"{what} {folder}: {existing} is not writable")
+    try:                       # by trying: permissions, a read-only file system, root
+        descriptor, probe = tempfile.mkstemp(prefix=".tmp-probe-", dir=existing)
+    except OSError as error:
+        raise OutputError(f"{what} {folder}: cannot write in {existing} "
+                          f"({error.strerror})") from None
+    os.close(descriptor)
+    os.unlink(probe)
 
 
 def check_writable_file(path: Path, what: str = "-o") -> None:

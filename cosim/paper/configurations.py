@@ -69,6 +69,7 @@ class ReproduceOptions:
     only: Sequence[str] = ()           # figure numbers or configuration names; () runs all
     diagrams: Path | str = PAPER_DIAGRAMS
     write_runs: bool = True            # each configuration's results.csv and summary.json
+    force: bool = False                # write into an ``out`` that holds files (--force)
 
 
 @dataclass
@@ -89,6 +90,7 @@ class Reproduction:
     run_time_s: float = 0.0            # running the configurations (s)
     wall_time_s: float = 0.0           # everything, writing included (s)
     written: list[Path] = field(default_factory=list)
+    interrupted: str | None = None     # SIGINT or SIGTERM if a signal stopped it early
 
     @property
     def entries(self) -> list[dict[str, Any]]:

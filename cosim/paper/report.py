@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cosim.output.folder import write_atomic
 from cosim.output.plots import plot_signals
 
 if TYPE_CHECKING:
@@ -51,8 +52,8 @@ def write_reproduction(reproduction: "Reproduction", out: Path) -> list[Path]:
         if reproduction.options.write_runs:
             folder = out / outcome.config.name
             folder.mkdir(parents=True, exist_ok=True)
-            outcome.results.write_csv(folder / "results.csv")
-            outcome.results.write_summary(folder / "summary.json")
+            write_atomic(folder / "results.csv", outcome.results.write_csv)
+            write_atomic(folder / "summary.json", outcome.results.write_summary)
             written += [folder / "results.csv", folder / "summary.json"]
         if len(outcome.results.time) > 1:
             written.append(write_figure(outcome, out / figure_name(outcome.entry),
@@ -88,7 +89,7 @@ def write_figure(outcome: "Outcome", path: Path, init: str) -> Path:
         _clip_to_sane(top, results["reference.qbar"])
         _clip_to_sane(bottom, results["estimator.p_hat"])
     figure.subplots_adjust(left=0.12, right=0.97, top=0.94, bottom=0.09, hspace=0.08)
-    figure.savefig(path)
+    write_atomic(path, lambda temporary: figure.savefig(temporary, format="png"))
     plt.close(figure)
     return path
 
@@ -115,7 +116,8 @@ def write_claims(reproduction: "Reproduction", path: Path) -> Path:
     """claims.json: settings, configurations, claims (no NaN or infinity)."""
     document = {"settings": settings_of(reproduction),
                 "configurations": reproduction.entries, "claims": reproduction.claims}
-    path.write_text(json.dumps(_finite(document), indent=2) + "\n")
+    text = json.dumps(_finite(document), indent=2) + "\n"
+    write_atomic(path, lambda temporary: temporary.write_text(text))
     return path
 
 
@@ -247,5 +249,5 @@ def write_report(reproduction: "Reproduction", path: Path) -> Path:
             lines += [f"{e['title']}: {e['message']}", ""]
         else:
             lines += [f"![{e['title']}]({figure_name(e)})", ""]
-    path.write_text("\n".join(lines))
+    write_atomic(path, lambda temporary: temporary.write_text("\n".join(lines)))
     return path

@@ -22,6 +22,7 @@ from cosim.core.diagram import Diagram
 from cosim.core.errors import ReproduceError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.loading.loader import load_diagram
+from cosim.output.folder import OutputFolder, check_writable_folder
 from cosim.output.progress import ProgressBar
 from cosim.output.results import Results
 from cosim.paper.claims import bounds_for, evaluate_claims
@@ -54,12 +55,11 @@ def select(only: Sequence[str]) -> list[Configuration]:
 
 
 def check_options(options: ReproduceOptions) -> None:
-    """Raise ReproduceError for an unknown --init, an --out that is a file, no diagrams."""
+    """Raise ReproduceError for an unknown --init or no diagrams, OutputError for an --out
+    that cannot be written (a file, under a file, read-only)."""
     if options.init not in INITS:
         raise ReproduceError(f"--init must be one of {', '.join(INITS)}, got {options.init!r}")
-    out = Path(options.out)
-    if out.exists() and not out.is_dir():
-        raise ReproduceError(f"--out {out}: exists and is not a folder")
+    check_writable_folder(Path(options.out))
     if not Path(options.diagrams).is_dir():
         raise ReproduceError(f"no paper diagrams folder at {options.diagrams}")
 
@@ -201,17 +201,24 @@ def reproduce(options: ReproduceOptions, say: Callable[[str], None] = print) -> 
 
     check_options(options)
     configs = select(options.only)
-    started = clock.perf_counter()
-    outcomes = []
-    for number, config in enumerate(configs, 1):
-        outcome = run_configuration(config, options)
-        outcomes.append(outcome)
-        say(f"[{number:2d}/{len(configs)}] {_progress_line(outcome)}")
-    claims = evaluate_claims([o.entry for o in outcomes])
-    reproduction = Reproduction(options, outcomes, claims)
-    reproduction.run_time_s = clock.perf_counter() - started
-    reproduction.written = write_reproduction(reproduction, Path(options.out))
-    reproduction.wall_time_s = clock.perf_counter() - started
+    with OutputFolder(options.out, force=options.force) as folder:   # before any run
+        started = clock.perf_counter()
+        outcomes = []
+        for number, config in enumerate(configs, 1):
+            outcome = run_configuration(config, options)
+            outcomes.append(outcome)
+            say(f"[{number:2d}/{len(configs)}] {_progress_line(outcome)}")
+            if outcome.entry["status"] == "interrupted":     # Ctrl-C, SIGTERM: stop here
+                break
+        claims = evaluate_claims([o.entry for o in outcomes])
+        reproduction = Reproduction(options, outcomes, claims)
+        reproduction.interrupted = next(
+            (o.results.summary.get("signal") for o in outcomes if o.results is not None
+             and o.results.summary["status"] == "interrupted"), None)
+        reproduction.run_time_s = clock.perf_counter() - started
+        reproduction.written = write_reproduction(reproduction, Path(options.out))
+        folder.record(reproduction.written)
+        reproduction.wall_time_s = clock.perf_counter() - started
     return reproduction
 
 

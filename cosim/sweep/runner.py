@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 from cosim.core.errors import CosimError, SweepError
+from cosim.output.folder import OutputFolder, check_writable_folder
 from cosim.sweep.cases import SweepPlan, check_paths
 from cosim.sweep.table import FIXED_COLUMNS, SweepTable, read_table
 
@@ -107,8 +108,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None,
     if scheduler:
         try:
             client = Client(scheduler, timeout=f"{timeout_s}s")
-        except (OSError, TimeoutError) as error:
-            raise SweepError(f"--scheduler {scheduler}: cannot connect ({error})") from None
+        except (OSError, TimeoutError, ValueError, TypeError) as error:   # ValueError: not
+            raise SweepError(f"--scheduler {scheduler}: cannot connect ({error})") \
+                from None                                              # an address
         with client:
             yield client
         return
@@ -141,11 +143,14 @@ def _workers_ignore_ctrl_c() -> Iterator[None]:
 
 def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
               fixed: Mapping[str, Any] | None = None, *, resume: bool = False,
-              scheduler: str | None = None, workers: int | None = None,
+              force: bool = False, scheduler: str | None = None, workers: int | None = None,
               timeout_s: float = 10.0, progress: "SweepProgress | None" = None) -> SweepSummary:
     """Run every case of ``plan`` (only the missing ones with ``resume``) into out/results.csv.
 
-    Nothing is written before the arguments are checked and the cluster is up."""
+    Before any cluster starts: the arguments and every grid value are checked (each must
+    load), and ``out`` is claimed (``cosim.output.folder``: writable, locked against a
+    concurrent run, refused if it holds files, unless ``resume`` this same sweep or
+    ``force`` a new one over an earlier one)."""
     diagram = str(Path(diagram).resolve())
     fixed = dict(fixed or {})
     _check_arguments(diagram, plan, fixed)
@@ -153,13 +158,20 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
     out = Path(out)
     record = json.loads(json.dumps({"diagram": diagram, "set": fixed, "plan": plan.describe(),
                                     "cases": cases}, default=str))
-    resuming = _check_folder(out, record, resume)
+    check_writable_folder(out)
+    resuming = _check_folder(out, record, resume, force)
     done = {int(r["case"]) for r in read_table(out / TABLE_NAME)[1]} \
         if resuming and (out / TABLE_NAME).exists() else set()
     todo = [i for i in range(len(cases)) if i not in done]
     progress = progress or SweepProgress(len(cases))
     started = time.perf_counter()
     with contextlib.ExitStack() as stack:
+        folder = stack.enter_context(OutputFolder(
+            out, force=force, allow_existing=_resumed_files(out) if resuming else ()))
+        if force and not resuming:
+            for name in (TABLE_NAME, PLAN_NAME):
+                (out / name).unlink(missing_ok=True)
+        folder.record([out / TABLE_NAME, out / PLAN_NAME])
         client = stack.enter_context(dask_client(scheduler, workers, timeout_s)) if todo \
             else None
         table = _open_table(out, record, FIXED_COLUMNS + plan.swept, resuming)
@@ -176,7 +188,8 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
 
 
 def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) -> None:
-    """Bad arguments are errors before any cluster starts: the --set values must load."""
+    """Bad arguments are errors before any cluster starts: the --set values must load, and
+    so must each grid value (with the --set values; random draws are checked as cases)."""
     from cosim.loading.loader import load_diagram
 
     both = sorted(set(plan.swept) & set(fixed))
@@ -184,20 +197,32 @@ def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) ->
         raise SweepError(f"'{both[0]}' is both swept and --set")
     check_paths(diagram, plan.swept)
     load_diagram(diagram, fixed)
+    for path, values in plan.grid:
+        for value in values:
+            try:
+                load_diagram(diagram, {**fixed, path: value})
+            except CosimError as error:
+                raise SweepError(f"--grid {path}={value!r}: {error}") from None
 
 
-def _check_folder(out: Path, record: dict, resume: bool) -> bool:
-    """Whether ``out`` holds this same sweep to resume; raises if it holds another one."""
+def _check_folder(out: Path, record: dict, resume: bool, force: bool = False) -> bool:
+    """Whether ``out`` holds this same sweep to resume; raises if it holds another one
+    (unless ``force``: then it is replaced)."""
     plan_path = out / PLAN_NAME
     if resume and plan_path.exists():
         if json.loads(plan_path.read_text()) != record:
             raise SweepError(f"--resume: {out} holds a different sweep (other diagram, "
-                             f"--set or cases); use another --out")
+                             f"--set or cases); use another --out, or --force to replace it")
         return True
-    if not resume and (plan_path.exists() or (out / TABLE_NAME).exists()):
-        raise SweepError(f"{out} already holds a sweep; add --resume to finish it or choose "
-                         f"another --out")
+    if not resume and not force and (plan_path.exists() or (out / TABLE_NAME).exists()):
+        raise SweepError(f"{out} already holds a sweep; add --resume to finish it, --force "
+                         f"to replace it, or choose another --out")
     return False
+
+
+def _resumed_files(out: Path) -> list[str]:
+    """The files a resumed sweep finds in its folder: its table, plan and plots."""
+    return [TABLE_NAME, PLAN_NAME] + [p.name for p in out.glob("sweep_*.png")]
 
 
 def _open_table(out: Path, record: dict, columns: list[str], resuming: bool) -> SweepTable:

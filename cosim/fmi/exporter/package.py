@@ -35,6 +35,7 @@ from cosim.fmi.exporter.model_description import (
     model_description_fmi2,
     model_description_fmi3,
 )
+from cosim.output.folder import check_writable_file, write_atomic
 
 TEMPLATES = Path(__file__).parent / "templates"
 WRAPPER_HEADER = "fmi_wrapper.h"          # what fmi2_api.c and fmi3_api.c share
@@ -77,6 +78,7 @@ def export_fmu(diagram: Diagram, block_names: Sequence[str], out: str | Path,
         raise ExportError(f"--fmi must be 2 or 3, got {fmi_version!r}")
     if interface not in ("cs", "me", "both"):
         raise ExportError(f"--interface must be cs, me or both, got {interface!r}")
+    check_writable_file(Path(out))          # before compiling anything
     names = list(dict.fromkeys(block_names))
     if not names:
         raise ExportError("name at least one block to export")
@@ -109,6 +111,7 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
                  stop_time: float | None = None) -> ExportedFmu:
     """Generate, compile and package ``model`` as an FMU at ``out``."""
     out = Path(out)
+    check_writable_file(out)
     identifier = model_identifier(out)
     source = model_source(model)
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "cosim:" + fmi_version + interface
@@ -135,13 +138,16 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
         binary = Path(folder) / f"{identifier}.so"
         compile_shared_library([sources / n for n in compiled], binary, [sources, fmi_headers()])
         out.parent.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("modelDescription.xml", description_xml)
-            archive.write(binary, f"binaries/{PLATFORM_DIRS[fmi_version]}/{identifier}.so")
-            for name, text in files.items():
-                archive.writestr(f"sources/{name}", text)
-            archive.writestr("documentation/index.html",
-                             documentation(model, options, description))
+
+        def write_archive(path: Path) -> None:
+            with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+                archive.writestr("modelDescription.xml", description_xml)
+                archive.write(binary, f"binaries/{PLATFORM_DIRS[fmi_version]}/{identifier}.so")
+                for name, text in files.items():
+                    archive.writestr(f"sources/{name}", text)
+                archive.writestr("documentation/index.html",
+                                 documentation(model, options, description))
+        write_atomic(out, write_archive)        # a reader never sees half an FMU
     interfaces = tuple(k for k, on in (("cs", options.co_simulation),
                                        ("me", options.model_exchange)) if on)
     return ExportedFmu(out, identifier, guid, model, fmi_version, interfaces)
