@@ -21,6 +21,7 @@ when the class is defined or when a block of it is built.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, ClassVar, Sequence
@@ -218,6 +219,8 @@ class Block:
             v = float(v)
             if v != v:
                 raise bad("must be a number, got NaN")
+            if v in (math.inf, -math.inf):
+                raise bad(f"must be a finite number, got {v:g}")
             if spec.minimum is not None:
                 if v < spec.minimum or (spec.exclusive_minimum and v == spec.minimum):
                     raise bad(f"must be {spec.describe_range()}, got {v:g}")

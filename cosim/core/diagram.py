@@ -7,6 +7,7 @@ when the diagram came from a file.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any, Iterable
 
@@ -15,6 +16,9 @@ from cosim.core.errors import CosimError, DiagramError
 from cosim.core.graph import check_no_algebraic_loop, dependency_graph, evaluation_order
 from cosim.core.settings import SimulationSettings
 from cosim.core.signals import SignalRef, parse_signal
+
+#: what a block may be called: the first part of a signal name (``block.port[0]``)
+BLOCK_NAME = re.compile(r"[A-Za-z_][\w-]*")
 
 
 @dataclass(frozen=True)
@@ -64,7 +68,14 @@ class Diagram:
 
     # -- building in code -------------------------------------------------------------
     def add(self, *blocks: Block) -> "Diagram":
+        """Add blocks; a name that signals could not name (``plant.x``) or a name used
+        twice is a DiagramError."""
         for block in blocks:
+            if not isinstance(block.name, str) or not BLOCK_NAME.fullmatch(block.name):
+                raise DiagramError(f"block name {block.name!r}: a block name is letters, "
+                                   f"digits, '_' and '-', starting with a letter or '_' (it "
+                                   f"is the first part of a signal name like "
+                                   f"block.port[0])", file=self.file)
             if block.name in self.blocks:
                 raise DiagramError(f"block '{block.name}' is defined twice")
             self.blocks[block.name] = block

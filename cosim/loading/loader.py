@@ -20,7 +20,7 @@ import copy
 from pathlib import Path
 from typing import Any, Mapping
 
-from cosim.core.diagram import Diagram
+from cosim.core.diagram import BLOCK_NAME, Diagram, resolve_output
 from cosim.core.errors import CosimError, DiagramError, ParameterError, SettingError
 from cosim.core.settings import SimulationSettings
 from cosim.loading.library import block_factories
@@ -100,6 +100,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
     diagram.record = _record(data.get("record"), lines)
     try:
         diagram.check()
+        _check_record(diagram, lines)
         diagram.metrics = check_metrics(data.get("metrics") or {}, diagram)
         diagram.plots = check_plots(data.get("plots") or {}, diagram)
     except CosimError as error:
@@ -131,6 +132,10 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
         if not isinstance(entry, dict) or "type" not in entry:
             raise DiagramError(f"block '{name}': expected a mapping with a 'type'",
                                file=file, line=line)
+        if not isinstance(name, str) or not BLOCK_NAME.fullmatch(name):
+            raise DiagramError(f"block name {name!r}: a block name is letters, digits, '_' "
+                               f"and '-', starting with a letter or '_' (it is the first part "
+                               f"of a signal name like block.port[0])", file=file, line=line)
         params = {k: v for k, v in entry.items() if k != "type"}
         kind = entry["type"]
         if kind not in library:
@@ -164,6 +169,16 @@ def _add_connections(diagram: Diagram, entries: Any, lines: LineMap) -> None:
             raise DiagramError(f"connection {entry!r}: expected [from, to] or "
                                f"{{from: ..., to: ...}}", file=file, line=line)
         diagram.connect(source, target, line=line)
+
+
+def _check_record(diagram: Diagram, lines: LineMap) -> None:
+    """Every recorded signal names an output (the error has the line of the entry)."""
+    for i, signal in enumerate(diagram.record or []):
+        try:
+            resolve_output(diagram, signal)
+        except CosimError as error:
+            error.message = f"record: {error.message}"
+            raise error.located(lines.file, lines.line("record", i))
 
 
 def _record(entries: Any, lines: LineMap) -> list[str] | None:

@@ -114,9 +114,15 @@ def load_yaml(path: str | Path) -> tuple[Any, LineMap]:
     """Read and parse a YAML file; a missing file is a DiagramError."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise DiagramError("no such file", file=str(path)) from None
+    except UnicodeDecodeError as error:
+        raise DiagramError(f"not a text file: a diagram is UTF-8 YAML, but byte "
+                           f"{error.object[error.start]:#04x} at offset {error.start} is not "
+                           f"UTF-8", file=str(path)) from None
+    except IsADirectoryError:
+        raise DiagramError("is a folder, not a YAML diagram file", file=str(path)) from None
     except OSError as error:
         raise DiagramError(f"cannot read file: {error.strerror}", file=str(path)) from None
     return parse_yaml(text, str(path))

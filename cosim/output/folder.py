@@ -110,6 +110,13 @@ class OutputFolder:
     def __exit__(self, *exc) -> None:
         self.release()
 
+    def check(self) -> None:
+        """What ``claim`` refuses, checked without writing anything (before a long set-up);
+        ``claim`` checks again under the lock."""
+        check_writable_folder(self.path, self.what)
+        if self.path.is_dir() and not self.force:
+            self._check_contents()
+
     def claim(self) -> None:
         """Check, create and lock the folder; refuse one in use or holding files."""
         check_writable_folder(self.path, self.what)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 from cosim.core.errors import CosimError, SweepError
-from cosim.output.folder import OutputFolder, check_writable_folder
+from cosim.output.folder import OutputFolder
 from cosim.sweep.cases import SweepPlan, check_paths
 from cosim.sweep.table import FIXED_COLUMNS, SweepTable, read_table
 
@@ -147,10 +147,10 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
               timeout_s: float = 10.0, progress: "SweepProgress | None" = None) -> SweepSummary:
     """Run every case of ``plan`` (only the missing ones with ``resume``) into out/results.csv.
 
-    Before any cluster starts: the arguments and every grid value are checked (each must
-    load), and ``out`` is claimed (``cosim.output.folder``: writable, locked against a
-    concurrent run, refused if it holds files, unless ``resume`` this same sweep or
-    ``force`` a new one over an earlier one)."""
+    Nothing is written before the arguments and ``out`` are checked and the cluster is up;
+    then ``out`` is claimed (``cosim.output.folder``: locked against a concurrent run,
+    refused if it holds files, unless ``resume`` this same sweep or ``force`` a new one
+    over an earlier one)."""
     diagram = str(Path(diagram).resolve())
     fixed = dict(fixed or {})
     _check_arguments(diagram, plan, fixed)
@@ -158,22 +158,23 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
     out = Path(out)
     record = json.loads(json.dumps({"diagram": diagram, "set": fixed, "plan": plan.describe(),
                                     "cases": cases}, default=str))
-    check_writable_folder(out)
     resuming = _check_folder(out, record, resume, force)
+    claim = OutputFolder(out, force=force,
+                         allow_existing=_resumed_files(out) if resuming else ())
+    claim.check()
     done = {int(r["case"]) for r in read_table(out / TABLE_NAME)[1]} \
         if resuming and (out / TABLE_NAME).exists() else set()
     todo = [i for i in range(len(cases)) if i not in done]
     progress = progress or SweepProgress(len(cases))
     started = time.perf_counter()
     with contextlib.ExitStack() as stack:
-        folder = stack.enter_context(OutputFolder(
-            out, force=force, allow_existing=_resumed_files(out) if resuming else ()))
+        client = stack.enter_context(dask_client(scheduler, workers, timeout_s)) if todo \
+            else None
+        stack.enter_context(claim)
         if force and not resuming:
             for name in (TABLE_NAME, PLAN_NAME):
                 (out / name).unlink(missing_ok=True)
-        folder.record([out / TABLE_NAME, out / PLAN_NAME])
-        client = stack.enter_context(dask_client(scheduler, workers, timeout_s)) if todo \
-            else None
+        claim.record([out / TABLE_NAME, out / PLAN_NAME])
         table = _open_table(out, record, FIXED_COLUMNS + plan.swept, resuming)
         progress.start(table.rows)
         try:
@@ -188,8 +189,8 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
 
 
 def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) -> None:
-    """Bad arguments are errors before any cluster starts: the --set values must load, and
-    so must each grid value (with the --set values; random draws are checked as cases)."""
+    """Bad arguments are errors before any cluster starts: the --set values must load (a
+    swept value that does not is a failed case, a row like any other)."""
     from cosim.loading.loader import load_diagram
 
     both = sorted(set(plan.swept) & set(fixed))
@@ -197,12 +198,6 @@ def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) ->
         raise SweepError(f"'{both[0]}' is both swept and --set")
     check_paths(diagram, plan.swept)
     load_diagram(diagram, fixed)
-    for path, values in plan.grid:
-        for value in values:
-            try:
-                load_diagram(diagram, {**fixed, path: value})
-            except CosimError as error:
-                raise SweepError(f"--grid {path}={value!r}: {error}") from None
 
 
 def _check_folder(out: Path, record: dict, resume: bool, force: bool = False) -> bool:

@@ -67,6 +67,8 @@ class FmuBlock(Block):
         for port in outputs:
             self.add_output(port.name, port.size, port.unit, depends_on=feedthrough[port.name])
         self.input_maps, self.output_maps = inputs, outputs
+        FmuInstance(fmu, self.interface, self.name).free(terminate=False)   # its binary
+        # loads: a broken one is an error when the diagram is loaded, with the block's line
         fed = {d for deps in feedthrough.values() for d in deps}
         self._fed = [i for i, port in enumerate(inputs) if port.name in fed]
         self.initial_state = []

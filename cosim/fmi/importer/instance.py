@@ -48,7 +48,9 @@ class FmuInstance:
             self.slave = self._load(instance_name)
         except Exception as error:          # fmpy raises plain Exceptions for load problems
             shutil.rmtree(self.folder, ignore_errors=True)
-            raise FmuError(f"FMU {fmu.path}: cannot load its binary: {error}")
+            inside = str(error).replace(self.folder + "/", f"{fmu.path}:")   # not the
+            raise FmuError(f"FMU {fmu.path}: cannot load its binary: {inside}") \
+                from None                                  # temporary folder's name
         self.instantiated = False
         self.in_error = False
 
