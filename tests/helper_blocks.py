@@ -37,3 +37,25 @@ class BranchesInPython(Block):
 
     def outputs(self, m, t, x, u):
         return [[1.0 if u[0][0] > 0 else -1.0]]
+
+
+class RaisesAt(Block):
+    """y = u until t reaches ``at`` (s); from then on its outputs raise ``error`` (a name of
+    a builtin exception: RuntimeError, KeyError, KeyboardInterrupt, ...), as a user's block
+    with a bug, or Ctrl-C arriving inside a block, would. Written with a Python ``if`` on t,
+    so it cannot be traced: it runs on the interpreted engine."""
+
+    type_name = "raises_at"
+
+    def __init__(self, name: str, at: float, error: str = "RuntimeError"):
+        self.at, self.error = at, error
+        super().__init__(name)
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("y", 1, depends_on=["u"])
+
+    def outputs(self, m, t, x, u):
+        if t >= self.at:
+            raise getattr(__import__("builtins"), self.error)(f"broken at t = {t:g}")
+        return [[u[0][0]]]

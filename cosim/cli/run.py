@@ -25,7 +25,7 @@ def command_run(args: argparse.Namespace) -> int:
     from cosim.output.folder import OutputFolder
     from cosim.output.progress import ProgressBar
     from cosim.output.writer import write_outputs
-    from cosim.solvers.run import run
+    from cosim.solvers.run import check_result_size, run
 
     values = overrides(args.set)
     if args.engine:
@@ -33,6 +33,7 @@ def command_run(args: argparse.Namespace) -> int:
     diagram = load_diagram(args.diagram, values)
     out = Path(args.out) if args.out else Path("runs") / Path(args.diagram).stem
     progress = ProgressBar("running") if sys.stderr.isatty() else None   # not into logs
+    check_result_size(diagram)                               # before --out is made
     with OutputFolder(out, force=args.force) as folder:     # checked before the run
         results = run(diagram, progress=progress)
         with interrupts_held():                              # the files, whole

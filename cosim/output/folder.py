@@ -102,13 +102,27 @@ class OutputFolder:
         self.what = what
         self.allow_existing = set(allow_existing)   # names that may be there (resume)
         self._lock = None
+        self._created = False
+        self._recorded = False
 
     def __enter__(self) -> "OutputFolder":
         self.claim()
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, kind, error, trace) -> None:
         self.release()
+        if kind is not None and not self._recorded:
+            self._undo()
+
+    def _undo(self) -> None:
+        """After an error before anything was written: leave no trace (the lock file, and
+        the folder if this claim made it and it is empty)."""
+        try:
+            (self.path / LOCK_NAME).unlink(missing_ok=True)
+            if self._created and not any(self.path.iterdir()):
+                self.path.rmdir()
+        except OSError:
+            pass
 
     def check(self) -> None:
         """What ``claim`` refuses, checked without writing anything (before a long set-up);
@@ -120,6 +134,7 @@ class OutputFolder:
     def claim(self) -> None:
         """Check, create and lock the folder; refuse one in use or holding files."""
         check_writable_folder(self.path, self.what)
+        self._created = not self.path.exists()
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             self._lock = open(self.path / LOCK_NAME, "a")
@@ -173,6 +188,7 @@ class OutputFolder:
 
     def record(self, written: Iterable[Path]) -> None:
         """Write the manifest: the files this run wrote, relative to the folder."""
+        self._recorded = True
         names = sorted({str(Path(p).relative_to(self.path)) for p in written})
         write_atomic(self.path / MANIFEST_NAME,
                      lambda path: path.write_text(json.dumps(names, indent=0) + "\n"))

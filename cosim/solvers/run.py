@@ -98,10 +98,12 @@ def _split_evaluation(wiring: Wiring) -> str | None:
 
 def check_before_run(diagram: Diagram,
                      wiring: Wiring) -> tuple[EngineChoice, list[FeedthroughMismatch]]:
-    """What every run checks before any work, and ``cosim validate`` reports: each
-    traceable block's equations against its declarations (BlockDefinitionError), then the
-    engine choice (DiagramError if the one asked for cannot run). Returns the choice and
+    """What every run checks before any work, and ``cosim validate`` reports: the size of
+    the results (ResultSizeError), each traceable block's equations against its
+    declarations (BlockDefinitionError), then the engine choice (DiagramError if the one
+    asked for cannot run). Returns the choice and
     the notes (inputs declared fed through but never read)."""
+    check_result_size(diagram, wiring)
     traced = trace_blocks(wiring)
     notes = check_traced_blocks(traced, file=diagram.file)
     return choose_engine(diagram, wiring, traced), notes
@@ -122,7 +124,6 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     wiring = diagram.check()
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
-    check_result_size(diagram, wiring, recorded)
     choice, _ = check_before_run(diagram, wiring)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
@@ -146,9 +147,14 @@ def result_bytes(diagram: Diagram, wiring: Wiring, recorded) -> tuple[int, int]:
     return diagram.settings.recorded_points * columns * 8, columns
 
 
-def check_result_size(diagram: Diagram, wiring: Wiring, recorded) -> None:
+def check_result_size(diagram: Diagram, wiring: Wiring | None = None,
+                      recorded=None) -> None:
     """ResultSizeError, before any work, for results beyond ``simulation.max_result_bytes``."""
     settings = diagram.settings
+    if wiring is None:
+        wiring = diagram.check()
+    if recorded is None:
+        recorded = _recorded(diagram, wiring, diagram.signal_names())
     size, columns = result_bytes(diagram, wiring, recorded)
     if size > settings.max_result_bytes:
         raise ResultSizeError(
@@ -161,7 +167,7 @@ def check_result_size(diagram: Diagram, wiring: Wiring, recorded) -> None:
 
 def _bytes(size: float) -> str:
     """A size in bytes as a person reads it (1.2 GB)."""
-    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if size >= scale:
             return f"{size / scale:.3g} {unit}"
     return f"{size:.0f} bytes"
