@@ -215,7 +215,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         "coupling": "monolithic" if settings.solver == "monolithic" else settings.coupling,
         "method": _method(settings),
         "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
-        "steps": max(len(raw.time) - 1, 0),
+        "steps": int(round((raw.time[-1] - settings.t_start) / settings.step)) if len(raw.time)
+                 else 0,                    # communication steps to the last recorded point
         "step": settings.step,
         "record_every": settings.record_every,
         "wall_time_s": round(raw.wall_time_s, 6),
