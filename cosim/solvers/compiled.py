@@ -11,12 +11,15 @@ the error says which block.
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import os
+import signal
 import time as clock
 from dataclasses import replace
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
@@ -33,7 +36,13 @@ from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError
 from cosim.solvers.plan import locate_failure
-from cosim.solvers.raw import Progress, RawRun, divergence_message, recorded_steps
+from cosim.solvers.raw import (
+    Progress,
+    RawRun,
+    divergence_message,
+    recorded_steps,
+    stopped_by,
+)
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
 #include <string.h>
@@ -149,11 +158,17 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
     records = np.empty((n_steps + 1, max(n_outputs, 1)))
     bad_state = ctypes.c_int(-1)
     started = clock.perf_counter()
-    last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
-                    x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
-                    records.ctypes.data_as(pointer),
-                    ctypes.byref(bad_state))
+    last = None
+    with signals_held() as interrupt:     # the C loop cannot be stopped: keep what it did
+        last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+                        x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
+                        records.ctypes.data_as(pointer),
+                        ctypes.byref(bad_state))
     wall = clock.perf_counter() - started
+    if last is None:                      # interrupted between the call's return and `last`
+        if bad_state.value >= 0:
+            raise interrupt[0]            # where it stopped is lost: nothing to keep
+        last = n_steps
     steps = recorded_steps(last, n_steps, settings.record_every)
     rows = records[steps]
     run = RawRun(time=list(settings.t_start + settings.step * steps), records=[],
@@ -173,9 +188,31 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
                                         block=model.states[bad_state.value].block,
                                         time=t + settings.step)
         run.message = str(run.error)
+    if interrupt and run.status == "ok":      # Ctrl-C or SIGTERM came while C ran
+        run.status, run.error = stopped_by(interrupt[0], None, run.time[-1])
+        run.message = str(run.error)
     if progress is not None:
         progress(1.0)
     return run
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[list[BaseException]]:
+    """Hold SIGINT and SIGTERM in this thread while C code runs (Python cannot stop it
+    there); a signal that came meanwhile is handled on leaving, and its KeyboardInterrupt
+    put in the list yielded, instead of escaping and losing the loop's records."""
+    caught: list[BaseException] = []
+    held = {signal.SIGINT, signal.SIGTERM}
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield caught
+    except KeyboardInterrupt as interrupt:  # the signal went to another thread, and Python
+        caught.append(interrupt)            # raised it as soon as the C call returned
+    finally:
+        try:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)   # handled here
+        except KeyboardInterrupt as interrupt:
+            caught.append(interrupt)
 
 
 def _per_block(x: np.ndarray, model: GroupModel, wiring: Wiring) -> list[list[float]]:

@@ -99,3 +99,26 @@ def test_a_block_failing_in_c_is_named_by_redoing_the_step_in_python(cache):
     assert c.summary["failed_at"] == pytest.approx(1.0)
     assert "math domain error" in c.summary["message"]
     assert np.array_equal(c["root.y"], python["root.y"])
+
+
+def test_a_signal_during_c_code_is_held_and_handed_back_not_raised():
+    """Ctrl-C (and SIGTERM, under the command line's handler) while the C loop runs: the
+    loop is not cut short, and the interrupt comes back as a value, so the run keeps its
+    records and ends with status interrupted."""
+    import signal
+
+    from cosim.cli.common import raise_terminated
+    from cosim.core.errors import Terminated
+    from cosim.solvers.compiled import signals_held
+
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
+    try:
+        for sent, kind in ((signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)):
+            after = []
+            with signals_held() as caught:
+                signal.raise_signal(sent)          # to this thread, as the C loop runs
+                after.append("the body went on")
+            assert after == ["the body went on"]
+            assert len(caught) == 1 and type(caught[0]) is kind
+    finally:
+        signal.signal(signal.SIGTERM, previous)
