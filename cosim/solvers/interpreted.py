@@ -86,6 +86,7 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
         run.status, run.error = "failed", error
     except (Exception, KeyboardInterrupt) as error:    # a block raised, or Ctrl-C / SIGTERM
         run.status, run.error = stopped_by(error, wiring.names[i] if i >= 0 else None, t)
+    del times[len(records):]      # an interrupt between the two appends: the pairs only
     run.message = str(run.error) if run.error else ""
     run.wall_time_s = clock.perf_counter() - started
     if progress is not None:
