@@ -123,6 +123,7 @@ def simulate_monolithic(diagram: Diagram, wiring: Wiring,
     except KeyboardInterrupt as interrupt:      # Ctrl-C or SIGTERM: keep what was solved
         run.status, run.error = stopped_by(interrupt, None, run.time[-1] if run.time
                                            else settings.t_start)
+    del run.time[len(run.records):]       # an interrupt between the two appends
     _keep_recorded(run, settings)
     run.message = str(run.error) if run.error else ""
     run.wall_time_s = clock.perf_counter() - started
