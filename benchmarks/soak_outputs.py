@@ -4,8 +4,9 @@ some stopped by SIGINT or SIGTERM at random times, some two at once into one fol
 Afterwards every folder must hold one complete, consistent run, or nothing but a clear
 refusal: exit 2 (or 130/143 for a signal that came before the loop) with one line on
 stderr and no summary. A complete run is: ``summary.json`` with status ``ok`` (its t_end
-the one asked for) or ``interrupted`` (with the signal sent); ``results.csv`` whose last
-time is the summary's t_end and whose rows are every ``record_every``-th point; the plots;
+the one asked for) or ``interrupted`` (with the signal sent); ``results.csv`` with the
+summary's number of points (none for a signal that came before t_start was computed),
+its last time the summary's t_end, its rows every ``record_every``-th point; the plots;
 a ``.cosim-files`` manifest naming exactly the files there; no temporary file. Runs
 into one folder at once ask for different t_end, so a folder mixing two runs would show.
 
@@ -96,11 +97,14 @@ def check_folder(out: Path, launches: list[Launch]) -> tuple[str, list[str]]:
     with open(out / "results.csv") as f:
         rows = list(csv.reader(f))[1:]
     times = [float(r[0]) for r in rows]
-    if not times or abs(times[-1] - summary["t_end"]) > 1e-9:
-        problems.append(f"results.csv ends at {times[-1] if times else None}, summary says "
-                        f"{summary['t_end']}")
+    if len(rows) != summary["points"]:
+        problems.append(f"{len(rows)} rows, the summary says {summary['points']} points")
+    if times and abs(times[-1] - summary["t_end"]) > 1e-9:
+        problems.append(f"results.csv ends at {times[-1]}, summary says {summary['t_end']}")
+    if not times and summary["status"] == "ok":
+        problems.append("ok with no rows")
     every = summary["record_every"]
-    expected = summary["steps"] // every + 1 + (summary["steps"] % every != 0)
+    expected = summary["steps"] // every + 1 + (summary["steps"] % every != 0) if times else 0
     if len(rows) != expected:
         problems.append(f"{len(rows)} rows, expected {expected} (steps {summary['steps']}, "
                         f"every {every})")

@@ -217,6 +217,7 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
         "steps": int(round((raw.time[-1] - settings.t_start) / settings.step)) if len(raw.time)
                  else 0,                    # communication steps to the last recorded point
+        "points": len(raw.time),            # rows of results.csv (0: stopped before t_start)
         "step": settings.step,
         "record_every": settings.record_every,
         "wall_time_s": round(raw.wall_time_s, 6),
