@@ -227,7 +227,12 @@ def _zoh_functions(model: GroupModel) -> list[str]:
 
 
 def _step_function(model: GroupModel) -> str:
-    """Inputs of every stateful block at t (Jacobi), then each block's own RK4 or ZOH."""
+    """Inputs of every stateful block at t (Jacobi), then each block's own RK4 or ZOH; or,
+    coupling continuous, the method over the group's whole state."""
+    if model.coupling == "continuous":
+        return _continuous_step(model, "void model_step(const double *p, double t, double h, "
+                                       "double *x, const double *u, const double *zoh)",
+                                ("p", "t", "h", "x", "u", "zoh"))
     held = [e for s in model.steppers for e in s.input_exprs]
     body = ["    double ub[MODEL_ARRAY(MODEL_NUB)];"]
     body += emit_assignments(held, [f"ub[{k}]" for k in range(len(held))])
@@ -240,6 +245,11 @@ def step_from_outputs_function(model: GroupModel) -> str:
     """``model_step_from_outputs``: as ``model_step``, but a held input that is one of the
     model's outputs is read from ``y`` (the outputs just computed at t) instead of being
     computed again: the same values, for a whole-diagram loop that has ``y`` at hand."""
+    if model.coupling == "continuous":
+        return _continuous_step(model, "void model_step_from_outputs(const double *p, double t, "
+                                       "double h, double *x, const double *u, const double *y, "
+                                       "const double *zoh)",
+                                ("p", "t", "h", "x", "u", "y", "zoh"))
     column = {e.key: j for j, e in enumerate(model.output_exprs)}
     held = [e for s in model.steppers for e in s.input_exprs]
     body = ["    double ub[MODEL_ARRAY(MODEL_NUB)];"]
@@ -253,6 +263,21 @@ def step_from_outputs_function(model: GroupModel) -> str:
     return _function("void model_step_from_outputs(const double *p, double t, double h, "
                      "double *x, const double *u, const double *y, const double *zoh)",
                      body + _advance_lines(model), "p", "t", "h", "x", "u", "y", "zoh")
+
+
+def _continuous_step(model: GroupModel, signature: str, arguments: tuple[str, ...]) -> str:
+    """A step of the continuous coupling: the method (``cosim_<name>`` from c_runtime) over
+    the whole state, its right-hand side ``model_derivatives`` (every output inside the
+    group evaluated again at each stage), the external inputs ``u`` held."""
+    name = model.method
+    work = (len(METHODS[name].stages) + 1)
+    rhs = (f"static void system_derivatives(void *context, double t, const double *x, "
+           f"const double *u, double *dx) {{\n"
+           f"    model_derivatives((const double *)context, t, x, u, dx);\n}}\n")
+    body = [f"    double work[{work} * MODEL_ARRAY(MODEL_NX)];",
+            f"    if (MODEL_NX > 0) cosim_{name}(system_derivatives, (void *)p, t, h, "
+            f"MODEL_SUBSTEPS, MODEL_NX, x, u, work);"]
+    return rhs + "\n" + _function(signature, body, *arguments)
 
 
 def _advance_lines(model: GroupModel) -> list[str]:

@@ -94,6 +94,11 @@ class GroupModel:
     substeps: int
     description: str = ""
     frozen: list[str] = field(default_factory=list)   # parameters folded in as numbers
+    #: how model_step advances the group: "jacobi" (each block on its own, its inputs held:
+    #: RK4 or exact ZOH) or "continuous" (the group's whole state by the method, the
+    #: outputs inside the group re-evaluated at every stage; external inputs held)
+    coupling: str = "jacobi"
+    method: str = RK4.name
 
 
 def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> GroupModel:

@@ -11,10 +11,14 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable
 
 from cosim.core.block import Block
+from cosim.core.block_options import BlockOptions, check_options
 from cosim.core.errors import CosimError, DiagramError
 from cosim.core.graph import check_no_algebraic_loop, dependency_graph, evaluation_order
 from cosim.core.settings import SimulationSettings
 from cosim.core.signals import SignalRef, parse_signal
+
+
+NO_OPTIONS = BlockOptions()
 
 
 @dataclass(frozen=True)
@@ -59,6 +63,7 @@ class Diagram:
     record: list[str] | None = None        # signals to record; None records every output
     metrics: dict[str, dict[str, Any]] = field(default_factory=dict)
     plots: dict[str, dict[str, Any]] = field(default_factory=dict)
+    options: dict[str, BlockOptions] = field(default_factory=dict)  # sampling, extrapolation
     file: str | None = None                # the YAML file it came from, for messages
     title: str = ""
 
@@ -94,6 +99,7 @@ class Diagram:
             raise error.located(self.file, None)
         if not self.blocks:
             raise DiagramError("the diagram has no blocks", file=self.file)
+        self._check_options()
         names = list(self.blocks)
         index = {name: i for i, name in enumerate(names)}
         sources: list[list[InputSource | None]] = [
@@ -128,6 +134,21 @@ class Diagram:
         return Wiring(names=names, blocks=blocks, sources=sources,  # type: ignore[arg-type]
                       schedule=[index[n] for n in order],
                       stateful=[i for i, b in enumerate(blocks) if b.state_size])
+
+    def options_of(self, name: str) -> BlockOptions:
+        """The master's options of block ``name`` (defaults if none were given)."""
+        return self.options.get(name, NO_OPTIONS)
+
+    def _check_options(self) -> None:
+        for name, options in self.options.items():
+            if name not in self.blocks:
+                raise DiagramError(f"options given for block '{name}', which is not in the "
+                                   f"diagram", file=self.file)
+            try:
+                check_options(name, options, self.blocks[name].self_stepping,
+                              self.settings.step, self.settings.coupling)
+            except CosimError as error:
+                raise error.located(self.file, None)
 
     def signal_names(self) -> list[str]:
         """The recorded signals: ``record`` if given, else every output port."""

@@ -48,6 +48,15 @@ class ParameterError(DiagramError):
         self.parameter = parameter
 
 
+class BlockOptionError(DiagramError):
+    """A block's master option (sample_time, sample_offset, extrapolation) is wrong."""
+
+    def __init__(self, block: str, option: str, problem: str, **location):
+        super().__init__(f"block '{block}': '{option}' {problem}", **location)
+        self.block = block
+        self.option = option
+
+
 class AlgebraicLoopError(DiagramError):
     """The fed-through edges of the diagram form a cycle."""
 

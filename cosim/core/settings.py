@@ -7,7 +7,14 @@ from typing import Any
 from cosim.core.errors import DiagramError, SettingError
 
 SOLVERS = ("cosim", "monolithic")
-COUPLINGS = ("jacobi", "gauss-seidel")
+#: how blocks are coupled over a communication step (docs/master.md):
+#: continuous  blocks with continuous state and the fed-through blocks between them solved
+#:             together as one ODE (their outputs re-evaluated at every stage of the method);
+#: jacobi      every block advanced on its own with its inputs held from the step's start;
+#: gauss-seidel  as jacobi, in evaluation order, each seeing the new outputs of those before
+COUPLINGS = ("continuous", "jacobi", "gauss-seidel")
+#: what to do with an algebraic loop: refuse it (naming the cycle), or solve it by Newton
+ALGEBRAIC_LOOPS = ("refuse", "solve")
 #: how the co-simulation master's loop runs (the numbers are the same in each)
 ENGINES = ("generated", "interpreted", "compiled")
 #: settings that were renamed: old key -> what to write instead
@@ -27,7 +34,8 @@ class SimulationSettings:
     step: float = 1e-3           # communication step h
     solver: str = "cosim"        # cosim (the fixed-step master) or monolithic (scipy)
     substeps: int = 1            # RK4 substeps per communication step for native blocks
-    coupling: str = "jacobi"     # jacobi (inputs held) or gauss-seidel
+    coupling: str = "continuous"  # continuous (solved together), jacobi or gauss-seidel
+    algebraic_loops: str = "refuse"  # refuse (name the cycle) or solve (Newton iteration)
     method: str = "LSODA"        # monolithic solver's method
     rtol: float = 1e-8           # monolithic relative tolerance
     atol: float = 1e-10          # monolithic absolute tolerance
@@ -69,6 +77,7 @@ class SimulationSettings:
         if self.substeps < 1:
             raise SettingError("substeps", f"must be >= 1, got {self.substeps}")
         for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS),
+                             ("algebraic_loops", ALGEBRAIC_LOOPS),
                              ("method", MONOLITHIC_METHODS)):
             if getattr(self, key) not in allowed:
                 raise SettingError(key, f"must be one of {', '.join(allowed)}, "

@@ -5,6 +5,7 @@ The format (see README):
     simulation: {t_end: 20, step: 0.001, solver: cosim}
     blocks:
       plant: {type: two_link_arm, m1: 1.0}
+      controller: {type: gain, k: 2.0, sample_time: 0.01}   # master options beside params
       ...
     connections:
       - [actuator.y, plant.tau]            # or {from: actuator.y, to: plant.tau}
@@ -22,8 +23,15 @@ from typing import Any, Mapping
 
 import yaml
 
+from cosim.core.block_options import OPTION_NAMES, check_options, options_from_entry
 from cosim.core.diagram import Diagram
-from cosim.core.errors import CosimError, DiagramError, ParameterError, SettingError
+from cosim.core.errors import (
+    BlockOptionError,
+    CosimError,
+    DiagramError,
+    ParameterError,
+    SettingError,
+)
 from cosim.core.settings import SimulationSettings
 from cosim.loading.library import block_factories
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml
@@ -137,7 +145,7 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
         if not isinstance(entry, dict) or "type" not in entry:
             raise DiagramError(f"block '{name}': expected a mapping with a 'type'",
                                file=file, line=line)
-        params = {k: v for k, v in entry.items() if k != "type"}
+        params = {k: v for k, v in entry.items() if k != "type" and k not in OPTION_NAMES}
         kind = entry["type"]
         if kind not in library:
             raise DiagramError(f"block '{name}': unknown block type '{kind}' (known: "
@@ -151,6 +159,21 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
         except CosimError as error:
             raise error.located(file, line)
         diagram.add(block)
+        _add_options(diagram, block, entry, lines)
+
+
+def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:
+    """The master's options in a block entry (sample_time, ...), checked with their line."""
+    given = {k: v for k, v in entry.items() if k in OPTION_NAMES}
+    if not given:
+        return
+    try:
+        options = options_from_entry(block.name, given)
+        check_options(block.name, options, block.self_stepping, diagram.settings.step,
+                      diagram.settings.coupling)
+    except BlockOptionError as error:
+        raise error.located(lines.file, lines.line("blocks", block.name, error.option))
+    diagram.options[block.name] = options
 
 
 def _add_connections(diagram: Diagram, entries: Any, lines: LineMap) -> None:

@@ -1,8 +1,9 @@
 """Compiled runs: the whole diagram's time loop in generated C.
 
 The diagram becomes one group model (``cosim.codegen.group_model``, the same generator as FMU
-export), so its C code evaluates the outputs and advances each stateful block with the
-master's schedule, Jacobi coupling, RK4 substeps and exact zero-order holds. A small C
+export), so its C code evaluates the outputs and advances the state as the master does:
+the whole state by RK4 with the outputs re-evaluated at every stage (continuous coupling),
+or each stateful block on its own with RK4 substeps and exact zero-order holds (Jacobi). A small C
 loop around it runs every communication step and records every output into an array that
 Python reads back. The shared library is cached under ``~/.cache/cosim/compiled`` (or
 ``$COSIM_CACHE``) by a hash of its sources, so a second run does not recompile.
@@ -32,7 +33,7 @@ from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError
-from cosim.solvers.plan import locate_failure
+from cosim.solvers.continuous import locate_step_failure
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
@@ -91,7 +92,7 @@ def _step_from_outputs(model: GroupModel) -> str:
     """The one-step advance reading held inputs from the outputs, with the block
     derivative functions it calls (static in loop.c; model.c keeps its own)."""
     parts = [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
-             if s.method != "zoh"]
+             if s.method != "zoh" and model.coupling != "continuous"]
     return "\n".join(parts + [step_from_outputs_function(model)])
 
 
@@ -129,13 +130,13 @@ def build_library(model: GroupModel) -> Path:
 def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int, int, slice]],
                       progress: Progress | None = None) -> RawRun:
     """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
-    settings = diagram.settings        # Jacobi coupling: Diagram.check refuses any other
+    settings = diagram.settings        # continuous or Jacobi: Diagram.check refuses the rest
     try:
         model = group_model(wiring, range(len(wiring.blocks)), settings.step, settings.substeps)
     except ExportError as error:
         raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
                           + " (use simulation.engine: generated or interpreted)") from None
-    model = fold_parameters(model)
+    model = fold_parameters(replace(model, coupling=settings.coupling))
     library = ctypes.CDLL(str(build_library(model)))
     run_loop = library.cosim_run_loop
     run_loop.restype = ctypes.c_long
@@ -162,8 +163,8 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
         t = settings.t_start + last * settings.step
         # a block that fails (raises in Python) gives NaN in C: redo the step in Python to
         # name it; otherwise the state really diverged
-        failure = locate_failure(wiring, _per_block(x_before, model, wiring), t, settings.step,
-                                 settings.substeps)
+        failure = locate_step_failure(diagram, wiring, _per_block(x_before, model, wiring),
+                                      last)
         if failure is not None:
             run.status, run.error = "failed", failure
         else:

@@ -31,7 +31,8 @@ from cosim.codegen.symbolic import Symbol, TracedBlock, nodes_in_order, trace_bl
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.core.methods import RK4, zero_order_hold
-from cosim.solvers.plan import locate_failure
+from cosim.solvers.continuous import locate_step_failure
+from cosim.solvers.plan import Roles, block_roles
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 #: the integration method of native blocks, traced once
@@ -97,6 +98,192 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     return GeneratedLoop(namespace["loop"], columns, source)
 
 
+def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[int, int, slice]],
+                             substeps: int, h: float) -> GeneratedLoop:
+    """The continuous master's loop (``cosim.solvers.continuous``) as one function.
+
+    Per step: outputs at t (a sampled block only at its instants: its variables keep their
+    values in between), the record, the sampled blocks' own steps, then ``substeps`` steps
+    of the method over the stacked continuous state, every stage evaluating the continuous
+    blocks' outputs and derivatives. Raises TracingError if a block cannot be traced."""
+    traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
+    blocks = wiring.blocks
+    writer = Writer()
+    state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(blocks)}
+    all_states = [n for i in sorted(state) for n in state[i]]
+    integrated = [n for i in roles.integrated for n in state[i]]
+    method = RK4_CODE
+    writer.line("rows = []")
+    writer.line("append = rows.append")
+    coefficients = _emit_coefficients(writer, method, substeps)
+    writer.line("k = 0")
+    writer.line("try:")
+    writer.indent += 1
+    writer.line("for k in range(n_steps + 1):")
+    writer.indent += 1
+    writer.line("t = t_start + k * h")
+    for i, period, offset in roles.sampled:
+        writer.line(f"now{i} = k >= {offset} and (k - {offset}) % {period} == 0")
+    sampled = {i for i, _, _ in roles.sampled}
+    outputs: dict = {}
+    for i in wiring.schedule:
+        guarded = i in sampled
+        if guarded:
+            writer.line(f"if k == 0 or now{i}:")
+            writer.indent += 1
+        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
+        if guarded:
+            writer.indent -= 1
+    columns = [(b, p, e) for b, p, elements in recorded
+               for e in range(*elements.indices(blocks[b].output_ports[p].size))]
+    row = ", ".join(outputs[c] for c in columns)
+    writer.line(f"append(({row}{',' if len(columns) == 1 else ''}))")
+    writer.line("if k == n_steps:")
+    writer.line("    break")
+    for i, period, _ in roles.sampled:
+        if blocks[i].state_size:
+            _emit_sampled_step(writer, wiring, traced, i, state[i], outputs, period, substeps,
+                               h)
+    held = {key: name for key, name in outputs.items() if key[0] not in set(roles.continuous)}
+    new = _emit_system_step(writer, wiring, traced, roles, state, outputs, held, substeps,
+                            method, coefficients)
+    if integrated:
+        writer.line(f"{', '.join(integrated)}, = {', '.join(new)},")
+    for i in roles.integrated + [i for i in sampled if blocks[i].state_size]:
+        checks = " and ".join(f"-bound < {n} < bound" for n in state[i])
+        writer.line(f"if not ({checks}):")
+        writer.line(f"    return rows, k, 'diverged', {i}, ({', '.join(state[i])},)")
+    writer.line("if progress is not None and k % stride == 0:")
+    writer.line("    progress(k / n_steps)")
+    writer.indent -= 2
+    writer.line("except (ArithmeticError, ValueError) as error:")
+    writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
+    writer.line("return rows, k, None, None, ()")
+    return _compile(writer, all_states, columns)
+
+
+def _compile(writer: Writer, all_states: list[str], columns) -> GeneratedLoop:
+    """The generated function from the loop's lines."""
+    unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
+    header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, "
+              + ", ".join(f"{name}={name}" for name in RUNTIME) + "):\n")
+    source = header + unpack + "\n".join(writer.lines) + "\n"
+    namespace = dict(RUNTIME)
+    exec(compile(source, "<cosim generated loop>", "exec"), namespace)  # our own code only
+    return GeneratedLoop(namespace["loop"], columns, source)
+
+
+def _emit_coefficients(writer: Writer, method: TracedMethod, substeps: int) -> dict:
+    """The method's step and coefficients, computed once (h is fixed): Symbol -> name."""
+    writer.line(f"dt = h / {substeps}")
+    names: dict = {STEP: "dt"}
+    for name, expr in method.coefficients.items():
+        text = inline(expr, names)
+        if text != "dt":
+            writer.line(f"c_{name} = {text}")
+            text = f"c_{name}"
+        names[coefficient(name)] = text
+    return names
+
+
+def _emit_block_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock], i: int,
+                        time: str, state: list[str], outputs: dict) -> None:
+    """Block i's outputs at ``time`` with ``state``, its inputs from ``outputs`` (updated)."""
+    names: dict = {Symbol("time"): time}
+    names.update({Symbol("state", (j,)): n for j, n in enumerate(state)})
+    names.update(_input_names(wiring, i, outputs))
+    roots = [e for port in traced[i].outputs for e in port]
+    results = emit(writer, roots, names)
+    position = 0
+    for p, port in enumerate(traced[i].outputs):
+        for e in range(len(port)):
+            outputs[(i, p, e)] = results[position]
+            position += 1
+
+
+def _emit_sampled_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock], i: int,
+                       state: list[str], outputs: dict, period: int, substeps: int,
+                       h: float) -> None:
+    """At block i's sample instants: its state over one sample period, inputs held."""
+    block = wiring.blocks[i]
+    writer.line(f"if now{i}:")
+    writer.indent += 1
+    inputs = _input_names(wiring, i, outputs)
+    if block.linear_model() is not None:
+        new = _emit_zoh(writer, block, state, inputs, period * h)
+    else:
+        new = _emit_method(writer, traced[i], state, inputs, substeps, RK4_CODE,
+                           step=f"({period} * h)")
+    writer.line(f"{', '.join(state)}, = {', '.join(new)},")
+    writer.indent -= 1
+
+
+def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock], roles: Roles,
+                      state: dict, outputs: dict, held: dict, substeps: int,
+                      method: TracedMethod, coefficients: dict) -> list[str]:
+    """``substeps`` steps of the method over the stacked continuous state (the same
+    operations as ``ExplicitMethod.step`` over ``_ContinuousSystem.derivatives``); returns
+    the names of the new state."""
+    stacked = [(i, j) for i in roles.integrated for j in range(len(state[i]))]
+    if not stacked:
+        return []
+    s = [writer.temp("s") for _ in stacked]
+    writer.line(f"{', '.join(s)}, = " + ", ".join(state[i][j] for i, j in stacked) + ",")
+    loop = substeps > 1
+    if loop:
+        writer.line(f"for j in range({substeps}):")
+        writer.indent += 1
+        writer.line("tj = t + j * dt")
+    else:
+        writer.line("tj = t + 0 * dt")
+    times: dict = {None: "tj"}
+    ks: list[list[str]] = []
+    for j, time in enumerate(method.stage_times):
+        if time not in times:
+            times[time] = f"t_{time}"
+            writer.line(f"t_{time} = tj + {coefficients[coefficient(time)]}")
+        if method.stage_is_start(j):
+            stage = s
+        else:
+            stage = [writer.temp("a") for _ in stacked]
+            writer.line(f"{', '.join(stage)}, = " + ", ".join(
+                inline(method.stage_states[j], _element(coefficients, s, ks, n))
+                for n in range(len(stacked))) + ",")
+        if j == 0 and not loop:
+            stage_outputs = outputs         # the communication point's, just computed
+        else:
+            stage_outputs = dict(held)
+            names = _per_block(stage, stacked, state)
+            for i in wiring.schedule:
+                if i in set(roles.continuous):
+                    _emit_block_outputs(writer, wiring, traced, i, times[time],
+                                        names.get(i, state[i]), stage_outputs)
+        k = [writer.temp("k") for _ in stacked]
+        derivatives = []
+        names = _per_block(stage, stacked, state)
+        for i in roles.integrated:
+            local: dict = {Symbol("time"): times[time]}
+            local.update({Symbol("state", (e,)): v for e, v in enumerate(names[i])})
+            local.update(_input_names(wiring, i, stage_outputs))
+            derivatives += emit(writer, traced[i].derivatives, local)
+        writer.line(f"{', '.join(k)}, = {', '.join(derivatives)},")
+        ks.append(k)
+    writer.line(f"{', '.join(s)}, = " + ", ".join(
+        inline(method.update, _element(coefficients, s, ks, n)) for n in range(len(stacked)))
+        + ",")
+    if loop:
+        writer.indent -= 1
+    return s
+
+
+def _per_block(stage: list[str], stacked: list[tuple[int, int]], state: dict) -> dict:
+    """The stacked stage state's names, back per block: block -> names."""
+    result: dict[int, list[str]] = {}
+    for name, (i, _) in zip(stage, stacked):
+        result.setdefault(i, []).append(name)
+    return result
+
+
 def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
                   state: dict) -> dict[tuple[int, int, int], str]:
     """Outputs of every block at t, in evaluation order: (block, port, i) -> operand."""
@@ -133,7 +320,7 @@ def _input_names(wiring: Wiring, i: int, outputs: dict) -> dict[Symbol, str]:
 
 
 def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: dict,
-                 substeps: int, method: TracedMethod) -> list[str]:
+                 substeps: int, method: TracedMethod, step: str = "h") -> list[str]:
     """``substeps`` steps of ``method`` over one communication step, inputs held, written
     from the method's traced formulas (the same operations as ``ExplicitMethod.step``)."""
     n = len(state)
@@ -145,7 +332,7 @@ def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: di
     s = [writer.temp("s") for _ in range(n)]
     writer.line(f"{', '.join(s)}, = {', '.join(state)},")
     dt = writer.temp("dt")
-    writer.line(f"{dt} = h / {substeps}")
+    writer.line(f"{dt} = {step} / {substeps}")
     names: dict = {STEP: dt}
     for name, expr in method.coefficients.items():
         text = inline(expr, names)
@@ -215,7 +402,11 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
                        progress: Progress | None = None) -> RawRun:
     """Run the diagram with a generated loop; raises TracingError if it cannot be made."""
     settings = diagram.settings
-    generated = generate_loop(wiring, recorded, settings.substeps, settings.step)
+    if settings.coupling == "continuous":
+        generated = generate_continuous_loop(wiring, block_roles(diagram, wiring), recorded,
+                                             settings.substeps, settings.step)
+    else:
+        generated = generate_loop(wiring, recorded, settings.substeps, settings.step)
     x0 = tuple(v for b in wiring.blocks for v in b.initial_state)
     stride = max(1, settings.steps // 100)
     started = clock.perf_counter()
@@ -233,8 +424,8 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
                                     block=wiring.names[block], time=t + settings.step)
     elif problem is not None:
         run.status = "failed"
-        run.error = locate_failure(wiring, _unflatten(states, wiring), t, settings.step,
-                                   settings.substeps) or SimulationError(
+        run.error = locate_step_failure(diagram, wiring, _unflatten(states, wiring),
+                                        k) or SimulationError(
             f"{type(problem).__name__}: {problem}", time=t)
     run.message = str(run.error) if run.error else ""
     if progress is not None:

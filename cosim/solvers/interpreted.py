@@ -1,11 +1,12 @@
-"""The fixed-step co-simulation master.
+"""The fixed-step co-simulation master on the interpreted engine.
 
-At each communication point t_k = t_start + k h (computed from k, never accumulated):
+The default coupling (continuous) is ``cosim.solvers.continuous``, which this engine runs
+from there; the held-input couplings are here. At each communication point
+t_k = t_start + k h (computed from k, never accumulated):
 1. evaluate every block's outputs in the evaluation order, each with its inputs gathered
    from the outputs it is wired to;
 2. record the outputs;
-3. advance every stateful block from t_k to t_k+1 with its inputs held (Jacobi; the
-   default), or in evaluation order, each seeing the new outputs of those advanced before
+3. advance every stateful block from t_k to t_k+1 with its inputs held (Jacobi), or in evaluation order, each seeing the new outputs of those advanced before
    it (Gauss-Seidel). Native blocks are integrated by classic RK4 with ``substeps`` steps,
    linear blocks exactly by their zero-order-hold discretisation, and blocks that step
    themselves (FMUs) by their own ``advance``.
@@ -21,6 +22,7 @@ import time as clock
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import CosimError, DivergenceError, SimulationError
 from cosim.core.mathops import FLOAT_MATH
+from cosim.solvers.continuous import simulate_continuous
 from cosim.solvers.plan import build_plan, evaluation_steps, initial_buffers
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 
@@ -33,6 +35,8 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
     Records every output (``recorded`` is the engines' common signature; the results pick
     the recorded signals from the full records)."""
     settings = diagram.settings
+    if settings.coupling == "continuous":
+        return simulate_continuous(diagram, wiring, recorded, progress)
     h, n_steps, t_start = settings.step, settings.steps, settings.t_start
     bound = settings.divergence_bound
     gauss_seidel = settings.coupling == "gauss-seidel"

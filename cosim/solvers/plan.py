@@ -8,9 +8,10 @@ monolithic solver uses them as its right-hand side; the generated and compiled e
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from cosim.core.diagram import Wiring
+from cosim.core.block_options import DEFAULT_EXTRAPOLATION, whole_multiple
+from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import SimulationError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.steppers import Stepper, make_stepper
@@ -25,6 +26,44 @@ class Plan:
     schedule: list[int]
     steppers: list[tuple[int, Stepper]]     # in evaluation order
     checked: list[int]                      # blocks whose state is checked for divergence
+
+
+@dataclass
+class Roles:
+    """What each block is to the continuous master (``cosim.solvers.continuous``).
+
+    ``continuous`` blocks are evaluated at every stage of the method, and those of them with
+    state (``integrated``) are integrated together; ``sampled`` ones (index, period, offset,
+    both in communication steps) hold their outputs between sample instants; ``stepped``
+    ones (co-simulation FMUs) step themselves, their outputs and inputs extrapolated with
+    the order in ``extrapolation``."""
+
+    continuous: list[int]
+    integrated: list[int]
+    sampled: list[tuple[int, int, int]]
+    stepped: list[int]
+    extrapolation: dict[int, int] = field(default_factory=dict)
+
+
+def block_roles(diagram: Diagram, wiring: Wiring) -> Roles:
+    """Each block's role, from its kind and its options (sample_time, extrapolation)."""
+    step = diagram.settings.step
+    order = list(dict.fromkeys(wiring.schedule))
+    sampled, stepped, extrapolation = [], [], {}
+    for i in order:
+        options = diagram.options_of(wiring.names[i])
+        if wiring.blocks[i].self_stepping:
+            stepped.append(i)
+            extrapolation[i] = (DEFAULT_EXTRAPOLATION if options.extrapolation is None
+                                else options.extrapolation)
+        elif options.sampled:
+            sampled.append((i, whole_multiple(options.sample_time, step),
+                            whole_multiple(options.sample_offset, step)))
+    special = set(stepped) | {i for i, _, _ in sampled}
+    continuous = [i for i in order if i not in special]
+    return Roles(continuous=continuous,
+                 integrated=[i for i in continuous if wiring.blocks[i].state_size],
+                 sampled=sampled, stepped=stepped, extrapolation=extrapolation)
 
 
 def build_plan(wiring: Wiring, h: float | None, substeps: int = 1) -> Plan:

@@ -149,10 +149,13 @@ def out_of_reach_circle() -> dict:
 
 @pytest.mark.parametrize("engine", ["generated", "interpreted"])
 def test_unreachable_point_stops_the_run_with_time_and_point(circle, engine):
-    # r^2 = 2.25 + 0.36 - 1.8 cos t reaches 4 at t* = acos(-1.39 / 1.8) = 2.45313 s
+    # r^2 = 2.25 + 0.36 - 1.8 cos t reaches 4 at t* = acos(-1.39 / 1.8) = 2.45313 s; the
+    # continuous master evaluates the path at RK4's stage times t_k, t_k + h/2 and t_k + h,
+    # so the first point beyond the reach is the stage at 2.4535 s, in the step from 2.453 s
     crossing = math.acos(-1.39 / 1.8)
     h = 1e-3
-    first_beyond = math.ceil(crossing / h) * h
+    first_beyond = math.ceil(crossing / (h / 2)) * (h / 2)
+    last_completed = math.floor(crossing / h) * h
     results = cosim.run(cosim.load(circle, {**out_of_reach_circle(), "simulation.engine": engine}))
     summary = results.summary
     assert summary["engine"] == engine
@@ -161,9 +164,9 @@ def test_unreachable_point_stops_the_run_with_time_and_point(circle, engine):
     assert summary["failed_at"] == pytest.approx(first_beyond, abs=1e-9)
     assert summary["message"].startswith(f"block 'inverse', t = {first_beyond:g} s: desired "
                                          f"point (")
-    assert "is out of reach: its distance 2.0002" in summary["message"]
-    assert results.time[-1] == pytest.approx(first_beyond - h, abs=1e-9)     # results kept
-    assert len(results["plant.q"]) == len(results.time) == round(first_beyond / h)
+    assert "is out of reach: its distance 2.0001" in summary["message"]
+    assert results.time[-1] == pytest.approx(last_completed, abs=1e-9)     # results kept
+    assert len(results["plant.q"]) == len(results.time) == round(last_completed / h) + 1
     assert np.all(np.isfinite(results["inverse.qd"]))
 
 
@@ -174,8 +177,8 @@ def test_unreachable_point_on_the_command_line(circle, cli, tmp_path):
     code, out, err = cli("run", circle, "--out", tmp_path / "run", *args)
     assert code == 4
     assert err.count("\n") == 1
-    assert err.startswith("cosim: failed: block 'inverse', t = 2.454 s: desired point "
-                          "(1.96367, -0.380807) m is out of reach")
+    assert err.startswith("cosim: failed: block 'inverse', t = 2.4535 s: desired point "
+                          "(1.96348, -0.381039) m is out of reach")
     table = np.loadtxt(tmp_path / "run" / "results.csv", delimiter=",", skiprows=1)
     assert table[-1, 0] == pytest.approx(2.453)
     assert (tmp_path / "run" / "path.png").exists()

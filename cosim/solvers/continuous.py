@@ -1,0 +1,260 @@
+"""The continuous master (the default coupling), on the interpreted engine.
+
+One communication step from t_k to t_k+1 = t_k + h (docs/master.md has a picture):
+
+1. every block's outputs at t_k in evaluation order, recorded (a sampled block only at its
+   sample instants; in between it holds its outputs);
+2. the blocks that step themselves (co-simulation FMUs) take their step over [t_k, t_k+1]
+   with the mean of their extrapolated inputs; sampled blocks at a sample instant advance
+   their state to the next instant with their inputs held;
+3. the continuous system (every other block: those with continuous state, and the
+   fed-through blocks between them) is integrated as one ODE by the method (RK4, with
+   ``substeps`` steps): at every stage the fed-through outputs are evaluated again at the
+   stage's time and state, sampled blocks' outputs held, and a stepped block's outputs
+   extrapolated from past communication points (``cosim.solvers.extrapolation``).
+
+The generated and compiled engines write the same scheme as code; all three give the same
+numbers. ``cosim.solvers.interpreted`` keeps the held-input couplings (Jacobi, Gauss-Seidel).
+"""
+from __future__ import annotations
+
+import time as clock
+
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import CosimError, DivergenceError, SimulationError
+from cosim.core.mathops import FLOAT_MATH
+from cosim.core.methods import RK4
+from cosim.solvers.extrapolation import Extrapolator
+from cosim.solvers.plan import (
+    Roles,
+    block_roles,
+    build_plan,
+    evaluation_steps,
+    initial_buffers,
+    locate_failure,
+)
+from cosim.solvers.raw import Progress, RawRun, divergence_message
+from cosim.solvers.steppers import make_stepper
+
+
+def simulate_continuous(diagram: Diagram, wiring: Wiring,
+                        recorded: list[tuple[int, int, slice]] | None = None,
+                        progress: Progress | None = None) -> RawRun:
+    """Run the diagram with the continuous coupling; never raises for a failure midway."""
+    settings = diagram.settings
+    n_steps, bound = settings.steps, settings.divergence_bound
+    master = ContinuousMaster(diagram, wiring)
+    times: list[float] = []
+    records: list[list] = []
+    run = RawRun(time=times, records=records)
+    stride = max(1, n_steps // 100)
+    started = clock.perf_counter()
+    t = settings.t_start
+    try:
+        for k in range(n_steps + 1):
+            t = master.evaluate(k)
+            times.append(t)
+            records.append(master.values[:])
+            if k == n_steps:
+                break
+            master.step(k)
+            for i in master.checked:
+                xi = master.x[i]
+                if not (max(xi) < bound and min(xi) > -bound and sum(xi) == sum(xi)):
+                    raise DivergenceError(divergence_message(xi, bound),
+                                          block=wiring.names[i], time=t + settings.step)
+            if progress is not None and k % stride == 0:
+                progress(k / n_steps)
+    except DivergenceError as error:
+        run.status, run.error = "diverged", error
+    except CosimError as error:
+        run.status, run.error = "failed", error
+    except (ArithmeticError, ValueError) as error:
+        run.status, run.error = "failed", master.failure(error)
+    run.message = str(run.error) if run.error else ""
+    run.wall_time_s = clock.perf_counter() - started
+    if progress is not None:
+        progress(1.0)
+    return run
+
+
+def locate_step_failure(diagram: Diagram, wiring: Wiring, x: list[list[float]],
+                        k: int) -> SimulationError | None:
+    """Redo step k from the states x with the blocks' own methods, to learn which block
+    fails and when (the generated and compiled engines only know that the step failed)."""
+    settings = diagram.settings
+    if settings.coupling != "continuous":
+        return locate_failure(wiring, x, settings.t_start + k * settings.step, settings.step,
+                              settings.substeps)
+    master = ContinuousMaster(diagram, wiring)
+    master.x[:] = [list(v) for v in x]
+    try:
+        master.evaluate(k, every_block=True)
+        master.step(k)
+    except CosimError as error:
+        return error if isinstance(error, SimulationError) else None
+    except (ArithmeticError, ValueError) as error:
+        return master.failure(error)
+    return None
+
+
+class ContinuousMaster:
+    """The continuous coupling's state and its two moves: evaluate at a communication
+    point, and step to the next one (see the module docstring)."""
+
+    def __init__(self, diagram: Diagram, wiring: Wiring):
+        settings = diagram.settings
+        self.h, self.t_start, self.substeps = settings.step, settings.t_start, settings.substeps
+        self.names = wiring.names
+        roles = block_roles(diagram, wiring)
+        blocks = wiring.blocks
+        plan = build_plan(wiring, None)
+        self.x, self.values, self.inputs = initial_buffers(blocks)
+        self.system = _ContinuousSystem(wiring, plan, roles, self)
+        self.sampled = [(i, period, offset,
+                         make_stepper(blocks[i], period * self.h, self.substeps),
+                         plan.sources[i]) for i, period, offset in roles.sampled]
+        self.stepped = [_SteppedBlock(i, blocks[i], make_stepper(blocks[i], self.h,
+                                                                 self.substeps),
+                                      plan.sources[i], roles.extrapolation[i], self.values)
+                        for i in roles.stepped]
+        self.system.stepped = self.stepped
+        self.held = {i for i, _, _ in roles.sampled}
+        self.every = evaluation_steps(wiring, plan)
+        self.checked = roles.integrated + [i for i in self.held if blocks[i].state_size]
+        self.now: set[int] = set()
+        self.current = -1                 # the block being evaluated, for failures
+        self.time = self.t_start          # the time it is evaluated at
+
+    def evaluate(self, k: int, every_block: bool = False) -> float:
+        """Every block's outputs at communication point k (sampled ones at their instants);
+        returns t_k."""
+        t = self.t_start + k * self.h
+        self.now = {i for i, period, offset, _, _ in self.sampled
+                    if _instant(k, period, offset)}
+        x, values, inputs, held, now = self.x, self.values, self.inputs, self.held, self.now
+        self.time = t
+        m = FLOAT_MATH
+        for i, out, src in self.every:
+            if i in held and k and i not in now and not every_block:
+                continue
+            self.current = i
+            if src is not None:
+                inputs[i] = [values[b][p][e] for b, p, e in src]
+            values[i] = out(m, t, x[i], inputs[i])
+        return t
+
+    def step(self, k: int) -> None:
+        """From communication point k (just evaluated) to k + 1."""
+        t, h, x, values = self.t_start + k * self.h, self.h, self.x, self.values
+        for block in self.stepped:
+            self.current = block.index
+            x[block.index] = block.step(t, h, x[block.index])
+        for i, _, _, step, src in self.sampled:
+            if i in self.now:
+                self.current = i
+                x[i] = step(t, x[i], [values[b][p][e] for b, p, e in src])
+        dt = h / self.substeps
+        state = self.system.start(t)
+        for j in range(self.substeps):
+            state = RK4.step(self.system.derivatives, t + j * dt, state, dt)
+        self.system.finish(state)
+
+    def failure(self, error: Exception) -> SimulationError:
+        """A float error raised by a block's equations, as a failure naming the block."""
+        name = self.names[self.current] if self.current >= 0 else None
+        return SimulationError(f"{type(error).__name__}: {error}", block=name, time=self.time)
+
+
+def _instant(k: int, period: int, offset: int) -> bool:
+    """Communication point k is a sample instant of a block sampled every ``period``
+    steps from step ``offset``."""
+    return k >= offset and (k - offset) % period == 0
+
+
+class _ContinuousSystem:
+    """The continuous blocks as one ODE over their stacked states: f(t, X) -> dX/dt."""
+
+    def __init__(self, wiring: Wiring, plan, roles: Roles, master: "ContinuousMaster"):
+        blocks = wiring.blocks
+        continuous = set(roles.continuous)
+        self.stage_steps = [s for s in evaluation_steps(wiring, plan) if s[0] in continuous]
+        self.integrated = []
+        start = 0
+        for i in roles.integrated:
+            size = blocks[i].state_size
+            self.integrated.append((i, start, start + size, blocks[i].derivatives,
+                                    plan.sources[i]))
+            start += size
+        self.master = master
+        self.x, self.values, self.inputs = master.x, master.values, master.inputs
+        self.stepped: list[_SteppedBlock] = []
+        self.t_now = 0.0
+        self.state_now: list[float] = []
+
+    def start(self, t: float) -> list[float]:
+        """The stacked state at communication point t, whose outputs are just evaluated."""
+        self.t_now = t
+        self.state_now = [v for i, _, _, _, _ in self.integrated for v in self.x[i]]
+        return self.state_now
+
+    def finish(self, state: list[float]) -> None:
+        """Put the stacked state back into the blocks' states."""
+        for i, a, b, _, _ in self.integrated:
+            self.x[i] = state[a:b]
+
+    def derivatives(self, t: float, state: list[float]) -> list[float]:
+        """dX/dt at (t, X): the continuous blocks' outputs at (t, X), then their derivatives.
+
+        At the communication point itself the outputs are those just evaluated (the same
+        numbers: nothing is recomputed)."""
+        x, values, inputs, m = self.x, self.values, self.inputs, FLOAT_MATH
+        master = self.master
+        master.time = t
+        if not (t == self.t_now and state == self.state_now):
+            for i, a, b, _, _ in self.integrated:
+                x[i] = state[a:b]
+            for block in self.stepped:
+                values[block.index] = block.outputs_at(t)
+            for i, out, src in self.stage_steps:
+                master.current = i
+                if src is not None:
+                    inputs[i] = [values[b][p][e] for b, p, e in src]
+                values[i] = out(m, t, x[i], inputs[i])
+        derivatives: list[float] = []
+        for i, _, _, derivative, src in self.integrated:
+            master.current = i
+            derivatives += derivative(m, t, x[i], [values[b][p][e] for b, p, e in src])
+        return derivatives
+
+
+class _SteppedBlock:
+    """A block that steps itself, with the extrapolation of its outputs and inputs."""
+
+    def __init__(self, index: int, block, stepper, sources, order: int, values: list):
+        self.index, self.stepper, self.sources, self.values = index, stepper, sources, values
+        self.input_sizes = [port.size for port in block.input_ports]
+        self.output_sizes = [port.size for port in block.output_ports]
+        self.outputs = Extrapolator(order)
+        self.inputs = Extrapolator(order)
+
+    def step(self, t: float, h: float, x: list) -> list:
+        """Take the block's step from t over h (s), its inputs the predicted mean."""
+        values = self.values
+        self.outputs.push(t, [e for port in values[self.index] for e in port])
+        self.inputs.push(t, [e for b, p, elements in self.sources
+                             for e in values[b][p][elements]])
+        return self.stepper(t, x, _ports(self.inputs.mean(t, h), self.input_sizes))
+
+    def outputs_at(self, t: float) -> list[list[float]]:
+        """The block's outputs as predicted at t (s), one list per port."""
+        return _ports(self.outputs.at(t), self.output_sizes)
+
+
+def _ports(flat: list[float], sizes: list[int]) -> list[list[float]]:
+    """A flat list cut into one list per port."""
+    result, start = [], 0
+    for size in sizes:
+        result.append(flat[start:start + size])
+        start += size
+    return result

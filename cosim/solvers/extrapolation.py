@@ -1,0 +1,69 @@
+"""Polynomial extrapolation from past communication points, for blocks that step themselves.
+
+A co-simulation FMU is only seen at communication points. Over the step [t_k, t_k + h]
+the master predicts
+
+- the FMU's *outputs* as the continuous blocks see them within the step, and
+- the FMU's *inputs* (one value, held by the FMU over its doStep: the prediction's mean
+  over the step, which makes the integral of the input over the step exact to the
+  polynomial's order),
+
+by the polynomial of order 0, 1 or 2 through the last 1, 2 or 3 communication points
+(fewer at the start of a run). In Newton's form around the latest point t0,
+p(t) = y0 + (t - t0)[y0, y1] + (t - t0)(t - t1)[y0, y1, y2], so p(t0) is y0 exactly: at
+the communication point itself nothing is predicted. Times need not be equally spaced
+(step control changes h).
+"""
+from __future__ import annotations
+
+import math
+
+#: the two Gauss-Legendre nodes on [0, 1]: the mean of a cubic over a step, exactly
+_GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
+
+
+class Extrapolator:
+    """The last ``order + 1`` points (t, values) of a signal, and predictions from them."""
+
+    def __init__(self, order: int):
+        self.order = order
+        self.times: list[float] = []
+        self.values: list[list[float]] = []
+
+    def push(self, t: float, values: list[float]) -> None:
+        """Add the values at communication point t (s), newest first."""
+        if self.times and t == self.times[0]:        # a step redone (rollback): replace
+            self.times[0], self.values[0] = t, values
+            return
+        self.times.insert(0, t)
+        self.values.insert(0, values)
+        del self.times[self.order + 1:], self.values[self.order + 1:]
+
+    def forget_after(self, t: float) -> None:
+        """Drop the points later than t (s): a step was rolled back."""
+        while self.times and self.times[0] > t:
+            del self.times[0], self.values[0]
+
+    def at(self, t: float) -> list[float]:
+        """The prediction at t (s)."""
+        times, values = self.times, self.values
+        y0 = values[0]
+        if len(times) == 1:
+            return y0
+        t0, t1 = times[0], times[1]
+        d1 = [(a - b) / (t0 - t1) for a, b in zip(y0, values[1])]
+        s0 = t - t0
+        if len(times) == 2:
+            return [a + s0 * b for a, b in zip(y0, d1)]
+        t2 = times[2]
+        d1_old = [(a - b) / (t1 - t2) for a, b in zip(values[1], values[2])]
+        d2 = [(a - b) / (t0 - t2) for a, b in zip(d1, d1_old)]
+        s1 = s0 * (t - t1)
+        return [a + s0 * b + s1 * c for a, b, c in zip(y0, d1, d2)]
+
+    def mean(self, t: float, h: float) -> list[float]:
+        """The prediction's mean over [t, t + h] (s)."""
+        if len(self.times) == 1:
+            return self.values[0]
+        first, second = (self.at(t + node * h) for node in _GAUSS)
+        return [0.5 * (a + b) for a, b in zip(first, second)]
