@@ -2,9 +2,11 @@
 bandwidth per phi, and simulation checks, as one JSON-ready report.
 
 Two analyses run side by side: the continuous loop (``delay_s = 0``), and the loop with
-the co-simulation master's delay of one communication step h (``delay_s = h``), which is
-what a run of the diagram on the master actually closes. The simulation checks are
-predicted with the second.
+a delay of one communication step h (``delay_s = h``), which is what the master closes
+when it holds the commanded torque over each step (``coupling: jacobi`` or
+``gauss-seidel``). The simulation checks are predicted with the analysis of the loop the
+diagram's coupling closes: the continuous one for the default continuous coupling (the
+actuator and the arm are solved together, there is no hold), else the delayed one.
 """
 from __future__ import annotations
 
@@ -79,16 +81,18 @@ def study_loop(diagram: Diagram, settings: LoopStudySettings,
                          "target_pm_rad_s": study.smallest_cutoff(
                              phi, settings.target_pm_deg, low, high)})
         report["smallest_cutoff"][kind] = rows
-    report["checks"] = _checks(loop, studies["with_step_delay"], report, settings, say) \
+    predicting = "continuous" if diagram.settings.coupling == "continuous" else "with_step_delay"
+    report["checks_predicted_by"] = predicting
+    report["checks"] = _checks(loop, studies[predicting], predicting, report, settings, say) \
         if settings.check else []
     return report
 
 
-def _checks(loop: LoopModel, study: MarginStudy, report: dict,
+def _checks(loop: LoopModel, study: MarginStudy, kind: str, report: dict,
             settings: LoopStudySettings, say: Callable[[str], None]) -> list[dict]:
     phis = _check_phis(settings)
     limits = {row["phi"]: row["stable_rad_s"]
-              for row in report["smallest_cutoff"]["with_step_delay"] if row["phi"] in phis}
+              for row in report["smallest_cutoff"][kind] if row["phi"] in phis}
     for phi in phis:
         if phi not in limits:
             limits[phi] = study.smallest_cutoff(phi, None, *settings.search_range)

@@ -133,6 +133,7 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
             writer.indent += 1
         _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
         if guarded:
+            _hold_outputs(writer, i, outputs)
             writer.indent -= 1
     columns = [(b, p, e) for b, p, elements in recorded
                for e in range(*elements.indices(blocks[b].output_ports[p].size))]
@@ -199,6 +200,15 @@ def _emit_block_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock
         for e in range(len(port)):
             outputs[(i, p, e)] = results[position]
             position += 1
+
+
+def _hold_outputs(writer: Writer, i: int, outputs: dict) -> None:
+    """Copy block i's outputs into variables of their own, which keep the values between
+    its sample instants (an output that is a state variable would follow the state)."""
+    for key in [key for key in outputs if key[0] == i]:
+        name = f"held{i}_{key[1]}_{key[2]}"
+        writer.line(f"{name} = {outputs[key]}")
+        outputs[key] = name
 
 
 def _emit_sampled_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock], i: int,

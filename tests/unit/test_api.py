@@ -27,7 +27,8 @@ def test_build_a_diagram_in_code():
     diagram.connect("one.y", "lag.u")
     diagram.settings.t_end = 0.3
     results = cosim.run(diagram)
-    assert results["lag.y[0]"][-1] == pytest.approx(1 - np.exp(-3.0), abs=1e-12)
+    # RK4 at h a = 0.01: about t a e^(-t a) (h a)^4 / 120 = 1.2e-11 from the exact step
+    assert results["lag.y[0]"][-1] == pytest.approx(1 - np.exp(-3.0), abs=2e-11)
 
 
 def test_diagram_from_text_and_slices():

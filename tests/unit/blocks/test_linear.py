@@ -45,9 +45,19 @@ def test_step_response_of_the_actuator_matches_1_minus_exp(write_yaml):
         connections:
           - [one.y, actuator.u]
         """)
-    results = cosim.run(cosim.load(path))
-    expected = 1.0 - np.exp(-100.0 * results.time)
-    assert np.max(np.abs(results["actuator.y[0]"] - expected)) < 1e-12
+    # Jacobi: the input is held, so the exact zero-order hold leaves only rounding
+    held = cosim.run(cosim.load(path, {"simulation.coupling": "jacobi"}))
+    expected = 1.0 - np.exp(-100.0 * held.time)
+    assert np.max(np.abs(held["actuator.y[0]"] - expected)) < 1e-12
+    # continuous (the default): RK4 on y' = a (1 - y) multiplies 1 - y by its stability
+    # polynomial R = 1 - z + z^2/2 - z^3/6 + z^4/24 (z = h a = 0.1) per step, so
+    # y_k = 1 - R^k exactly: the error is RK4's own (3.3e-7 at most), to rounding
+    solved = cosim.run(cosim.load(path))
+    z = 0.001 * 100.0
+    R = 1.0 - z + z**2 / 2 - z**3 / 6 + z**4 / 24
+    rk4 = 1.0 - R ** np.arange(len(solved.time))
+    assert np.max(np.abs(solved["actuator.y[0]"] - rk4)) < 1e-14
+    assert np.max(np.abs(solved["actuator.y[0]"] - expected)) == pytest.approx(3.33e-7, rel=0.01)
 
 
 def test_state_space_checks_shapes():

@@ -33,7 +33,7 @@ def fmus(tmp_path_factory) -> Path:
 
 
 FILTER = """
-simulation: {{t_end: {t_end}, step: {step}}}
+simulation: {{t_end: {t_end}, step: {step}, coupling: jacobi}}   # inputs held, as fmpy does
 blocks:
   src: {{type: disturbance, form: sine, amplitude: [1.5], frequency: 7.0, size: 1}}
   f:

@@ -25,7 +25,7 @@ def fmus(tmp_path_factory) -> Path:
 
 
 FILTER = """
-simulation: {{t_end: {t_end}, step: {step}}}
+simulation: {{t_end: {t_end}, step: {step}, coupling: jacobi}}   # inputs held, as fmpy does
 blocks:
   src: {{type: disturbance, form: sine, amplitude: [1.5], frequency: 7.0, size: 1}}
   f:
@@ -98,7 +98,7 @@ def test_a_block_can_be_run_twice(fmus):
 
 
 BALL = """
-simulation: {{t_end: {t_end}, step: {step}}}
+simulation: {{t_end: {t_end}, step: {step}, coupling: jacobi}}   # inputs held, as fmpy does
 blocks:
   push: {{type: constant, value: [{a_ext}]}}
   ball:
@@ -226,7 +226,7 @@ def test_me_error_midway_stops_with_the_logged_message(fmus):
 def test_monolithic_solver_refuses_an_fmu_block(fmus, capsys):
     path = fmus / "mono.yaml"
     path.write_text(FILTER.format(t_end=0.1, step=0.001).replace(
-        "step: 0.001}", "step: 0.001, solver: monolithic}"))
+        "step: 0.001,", "step: 0.001, solver: monolithic,"))
     assert main(["run", str(path), "--out", str(fmus / "mono")]) == 2
     assert "steps itself" in capsys.readouterr().err
 

@@ -170,13 +170,15 @@ def test_cli_loop_bad_requests_exit_2(argv, message, capsys, tmp_path):
     assert code == 2 and message in err and err.count("\n") == 1
 
 
-def test_the_communication_step_delay_decides_between_two_runs():
+def test_the_communication_step_delay_decides_between_two_held_input_runs():
     """phi = 0.1, cut-off 19 rad/s: the continuous loop is stable (from 15.0 rad/s), the
     loop with one step of delay is not at h = 1 ms (stable from 23.1 rad/s) but is at
-    h = 0.1 ms (from 15.6 rad/s). The runs side with the delayed model both times."""
+    h = 0.1 ms (from 15.6 rad/s). Runs that hold the torque over each step (Jacobi) side
+    with the delayed model both times."""
     outcomes = {}
     for h in (1e-3, 1e-4):
-        loop = LoopModel(cosim.load(FIGURE2, {"simulation.step": h}))
+        loop = LoopModel(cosim.load(FIGURE2, {"simulation.step": h,
+                                              "simulation.coupling": "jacobi"}))
         times = trajectory_times(loop.diagram, 4)
         continuous, delayed = MarginStudy(loop, times), MarginStudy(loop, times, delay=h)
         assert all(continuous.stable_at(t, 0.1, 19.0) for t in times)
@@ -185,3 +187,15 @@ def test_the_communication_step_delay_decides_between_two_runs():
         assert result.agrees
         outcomes[h] = (predicted, result.outcome)
     assert outcomes == {1e-3: (False, "chatters"), 1e-4: (True, "tracks")}
+
+
+def test_the_continuous_coupling_closes_the_loop_without_the_step_delay():
+    """The same point, phi = 0.1 and 19 rad/s at h = 1 ms, on the default coupling: the
+    actuator and the arm are solved together, so the run tracks as the continuous
+    analysis predicts (the held-input run above chatters)."""
+    loop = LoopModel(cosim.load(FIGURE2))
+    times = trajectory_times(loop.diagram, 4)
+    continuous = MarginStudy(loop, times)
+    predicted = all(continuous.stable_at(t, 0.1, 19.0) for t in times)
+    result = simulate_point(loop, 0.1, 19.0, predicted, t_end=4.0)
+    assert predicted and result.agrees and result.outcome == "tracks"

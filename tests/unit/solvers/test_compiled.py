@@ -96,6 +96,6 @@ def test_a_block_failing_in_c_is_named_by_redoing_the_step_in_python(cache):
     assert python.summary["status"] == c.summary["status"] == "failed"
     assert c.summary["block"] == python.summary["block"] == "root"
     assert c.summary["failed_at"] == pytest.approx(python.summary["failed_at"])
-    assert c.summary["failed_at"] == pytest.approx(1.0)
+    assert c.summary["failed_at"] == pytest.approx(1.05)   # the stage at t_k + h/2 past 1
     assert "math domain error" in c.summary["message"]
     assert np.array_equal(c["root.y"], python["root.y"])

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import cosim
+from cosim.core.block_options import BlockOptions
 from cosim.core.block import Block, Param
 from cosim.core.diagram import Diagram
 from cosim.core.settings import SimulationSettings
@@ -95,12 +96,43 @@ def test_substeps_divide_the_rk4_step():
 
 
 @pytest.mark.parametrize("engine", ["generated", "interpreted"])
-def test_inputs_are_held_over_the_step(engine):
+def test_jacobi_holds_the_inputs_over_the_step(engine):
     """dx/dt = u with u = t held at t_k: x(t_N) = h^2 N (N - 1) / 2 exactly."""
     h, n = 0.01, 50
     results = cosim.run(diagram(Ramp("ramp"), Integrator("x"), connections=[("ramp.y", "x.u")],
-                                t_end=n * h, step=h, engine=engine))
+                                t_end=n * h, step=h, engine=engine, coupling="jacobi"))
     assert results["x.y[0]"][-1] == pytest.approx(h * h * n * (n - 1) / 2, abs=1e-14)
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_the_continuous_coupling_evaluates_the_input_at_every_stage(engine):
+    """dx/dt = u with u = t evaluated at RK4's stages: x(t) = t^2 / 2, which RK4 integrates
+    exactly (to rounding), where holding u would lose h t / 2 (0.0025 here)."""
+    h, n = 0.01, 50
+    results = cosim.run(diagram(Ramp("ramp"), Integrator("x"), connections=[("ramp.y", "x.u")],
+                                t_end=n * h, step=h, engine=engine))
+    assert results.summary["coupling"] == "continuous"
+    assert results["x.y[0]"][-1] == pytest.approx((n * h) ** 2 / 2, abs=1e-14)
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_a_sampled_block_holds_its_input_between_its_instants(engine):
+    """The integrator sampled every 3 steps from step 1 (t = 0.01): it reads u = t at
+    t_j = 0.01 + 0.03 j and integrates it held over 0.03 s, so at t = 0.31 s
+    x = 0.03 (0.01 + 0.04 + ... + 0.28) exactly; its output changes only at its instants."""
+    h = 0.01
+    d = diagram(Ramp("ramp"), Integrator("x"), connections=[("ramp.y", "x.u")],
+                t_end=0.35, step=h, engine=engine)
+    d.options["x"] = BlockOptions(sample_time=0.03, sample_offset=0.01)
+    results = cosim.run(d)
+    y = results["x.y[0]"]
+    instants = [0.01 + 0.03 * j for j in range(12) if 0.01 + 0.03 * j < 0.3501]
+    k_of = {round(t / h) for t in instants}
+    for k in range(1, len(y)):
+        if k not in k_of:
+            assert y[k] == y[k - 1], k          # held between instants
+    expected = 0.03 * sum(0.01 + 0.03 * j for j in range(10))
+    assert y[31] == pytest.approx(expected, abs=1e-14)
 
 
 def test_time_grid_is_computed_from_the_step_index():
@@ -114,7 +146,8 @@ def test_gauss_seidel_uses_new_outputs_of_blocks_advanced_before():
     blocks = lambda: (Ramp("ramp"), Integrator("a"), Integrator("b"))
     wires = [("ramp.y", "a.u"), ("a.y", "b.u")]
     h = 0.1
-    jacobi = cosim.run(diagram(*blocks(), connections=wires, t_end=2 * h, step=h))
+    jacobi = cosim.run(diagram(*blocks(), connections=wires, t_end=2 * h, step=h,
+                               coupling="jacobi"))
     seidel = cosim.run(diagram(*blocks(), connections=wires, t_end=2 * h, step=h,
                                coupling="gauss-seidel"))
     # a(h) = 0 (u = t held at 0), a(2h) = h^2; b sees a's value at t_k (Jacobi) or t_k+1

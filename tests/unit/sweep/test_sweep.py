@@ -96,7 +96,8 @@ def test_diverging_and_failing_cases_do_not_stop_the_sweep(figure2_yaml, cli, tm
     assert diverged["rms_error[0]"] == ""        # metrics of an unfinished run are left empty
 
 
-def _same_metrics_as_figure2(figure2: Path, rows: dict, phis: list[float]) -> None:
+def _same_metrics_as_figure2(figure2: Path, rows: dict, phis: list[float],
+                             **overrides) -> None:
     """Each row's metrics against a single native run of ``figure2`` with that phi.
 
     rel 1e-12: the FMU and the compiled loop are generated C doing the same operations as
@@ -104,7 +105,8 @@ def _same_metrics_as_figure2(figure2: Path, rows: dict, phis: list[float]) -> No
     contracts a*b+c into one fused multiply-add."""
     for case, phi in enumerate(phis):
         assert rows[case]["status"] == "ok", rows[case]["message"]
-        single = cosim.run(cosim.load(figure2, {**SHORT_OVERRIDES, "vsc.phi": phi}))
+        single = cosim.run(cosim.load(figure2, {**SHORT_OVERRIDES, "vsc.phi": phi,
+                                                **overrides}))
         for name, values in single.summary["metrics"].items():
             for i, value in enumerate(values):
                 assert float(rows[case][f"{name}[{i}]"]) == pytest.approx(value, rel=1e-12)
@@ -117,11 +119,15 @@ def test_sweep_with_an_fmu_block_loads_it_in_each_worker(diagrams_dir, fmus_dir,
     if not fmu.exists():
         pytest.skip(f"{fmu} is not built (fmus/build.py builds it)")
     out = tmp_path / "sweep"
+    # Jacobi: the native actuator's inputs are held over each step as the FMU's are, so
+    # the two are the same computation (the FMU is the actuator's own generated C)
     code, stdout, _ = cli("sweep", diagram, "--grid", "vsc.phi=0.1,1,10", *SHORT,
+                          "--set", "simulation.coupling=jacobi",
                           "--out", out, "--scheduler", scheduler)
     assert code == 0 and stdout.startswith("3 cases: 3 ok"), stdout
     _, rows = _rows(out)
-    _same_metrics_as_figure2(figure2_yaml, rows, [0.1, 1, 10])
+    _same_metrics_as_figure2(figure2_yaml, rows, [0.1, 1, 10],
+                             **{"simulation.coupling": "jacobi"})
 
 
 @pytest.mark.needs_cc
