@@ -323,7 +323,7 @@ def operating_point_at(diagram: Diagram, t: float) -> OperatingPoint:
         return OperatingPoint(t=settings.t_start, states={
             name: list(b.initial_state) for name, b in diagram.blocks.items()})
     # the generated and compiled engines never call the blocks' methods: interpreted
-    changes = {"t_end": float(t),
+    changes = {"t_end": float(t), "error_estimate": "none",
                "engine": None if settings.solver == "monolithic" else "interpreted"}
     copy = dataclasses.replace(diagram, settings=dataclasses.replace(settings, **changes))
     seen: dict[str, tuple[float, list[float]]] = {}

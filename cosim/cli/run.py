@@ -39,12 +39,29 @@ def describe(summary: dict, out: Path) -> str:
     """The lines ``cosim run`` prints: status, steps, engine, metrics, where the results are."""
     lines = [f"{summary['status']}: t_end = {summary['t_end']:g} s, {summary['steps']} steps of "
              f"{summary['step']:g} s ({summary['solver']}, {summary['engine']} engine), "
-             f"{summary['wall_time_s']:.3f} s wall"]
+             f"{summary['wall_time_s']:.3f} s wall", f"  coupling: {summary['coupling']}; "
+             f"{accuracy(summary)}"]
     for name, values in summary.get("metrics", {}).items():
         shown = "n/a" if values is None else ", ".join(f"{v:.4g}" for v in values)
         lines.append(f"  {name}: {shown}")
     lines.append(f"results in {out}/")
     return "\n".join(lines)
+
+
+def accuracy(summary: dict) -> str:
+    """How accurate the run is, in one phrase, from its error estimate."""
+    estimate = summary.get("error_estimate")
+    if summary["solver"] == "monolithic":
+        return summary["method"]
+    if not estimate:
+        return "no error estimate (simulation.error_estimate: none)"
+    if estimate.get("max_abs_error") is None:
+        return f"no error estimate: {estimate.get('why', '')}"
+    signals = estimate.get("signals", {})
+    worst = max(signals, key=signals.get) if signals else None
+    text = (f"estimated error {estimate['max_abs_error']:.2g}"
+            + (f" (largest in {worst})" if worst else "") + " by step halving")
+    return text if estimate["reliable"] else text + ", UNRELIABLE: " + estimate["why"]
 
 
 def register(subparsers) -> None:

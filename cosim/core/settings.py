@@ -13,6 +13,9 @@ SOLVERS = ("cosim", "monolithic")
 #: jacobi      every block advanced on its own with its inputs held from the step's start;
 #: gauss-seidel  as jacobi, in evaluation order, each seeing the new outputs of those before
 COUPLINGS = ("continuous", "jacobi", "gauss-seidel")
+#: how a run estimates its error (cosim.solvers.error_estimate): by the run repeated at
+#: h/2 (twice the run's work), or not at all
+ERROR_ESTIMATES = ("halving", "none")
 #: what to do with an algebraic loop: refuse it (naming the cycle), or solve it by Newton
 ALGEBRAIC_LOOPS = ("refuse", "solve")
 #: how the co-simulation master's loop runs (the numbers are the same in each)
@@ -36,6 +39,7 @@ class SimulationSettings:
     substeps: int = 1            # RK4 substeps per communication step for native blocks
     coupling: str = "continuous"  # continuous (solved together), jacobi or gauss-seidel
     algebraic_loops: str = "refuse"  # refuse (name the cycle) or solve (Newton iteration)
+    error_estimate: str = "halving"  # halving (the run repeated at h/2) or none
     method: str = "LSODA"        # monolithic solver's method
     rtol: float = 1e-8           # monolithic relative tolerance
     atol: float = 1e-10          # monolithic absolute tolerance
@@ -78,6 +82,7 @@ class SimulationSettings:
             raise SettingError("substeps", f"must be >= 1, got {self.substeps}")
         for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS),
                              ("algebraic_loops", ALGEBRAIC_LOOPS),
+                             ("error_estimate", ERROR_ESTIMATES),
                              ("method", MONOLITHIC_METHODS)):
             if getattr(self, key) not in allowed:
                 raise SettingError(key, f"must be one of {', '.join(allowed)}, "

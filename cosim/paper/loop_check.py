@@ -56,7 +56,7 @@ def check_diagram(loop: LoopModel, phi: float, cutoff: float, t_end: float):
         half = len(start) // 2
         diagram = with_block_params(diagram, loop.plant, q0=start[:half], qdot0=start[half:])
     reference = loop.reference
-    settings = dataclasses.replace(diagram.settings, t_end=float(t_end))
+    settings = dataclasses.replace(diagram.settings, t_end=float(t_end), error_estimate="none")
     return dataclasses.replace(diagram, settings=settings, metrics={}, plots={},
                                record=[f"{reference}.s", f"{reference}.qbar"])
 

@@ -131,8 +131,11 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
                       progress: Progress | None = None) -> RawRun:
     """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
     settings = diagram.settings        # continuous or Jacobi: Diagram.check refuses the rest
+    # the continuous step takes h at run time and uses no ZOH matrices, so its library is
+    # built for a nominal step of 1 s and serves every h (the error estimate's h/2 too)
+    step = 1.0 if settings.coupling == "continuous" else settings.step
     try:
-        model = group_model(wiring, range(len(wiring.blocks)), settings.step, settings.substeps)
+        model = group_model(wiring, range(len(wiring.blocks)), step, settings.substeps)
     except ExportError as error:
         raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
                           + " (use simulation.engine: generated or interpreted)") from None

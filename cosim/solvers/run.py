@@ -29,6 +29,7 @@ from cosim.core.errors import DiagramError
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble
+from cosim.solvers.error_estimate import estimate_error
 from cosim.solvers.raw import Progress, RawRun
 
 #: every way of running a diagram, one signature:
@@ -71,6 +72,11 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
         raise DiagramError(f"simulation: engine: {asked} needs every block's equations, but "
                            f"{untraceable} (use engine: interpreted, or leave engine unset)",
                            file=diagram.file)
+    sampled = next((name for name in wiring.names if diagram.options_of(name).sampled), None)
+    if sampled is not None and asked == "compiled":
+        raise DiagramError(f"simulation: engine: compiled does not run sampled blocks yet "
+                           f"(block '{sampled}' has a sample_time; use engine: generated or "
+                           f"interpreted, or leave engine unset)", file=diagram.file)
     split = _split_evaluation(wiring)
     if split is not None and asked in (None, "generated"):
         if asked is None:
@@ -117,9 +123,21 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     every communication point computed before it stopped.
     """
     wiring = diagram.check()
+    choice, _ = check_before_run(diagram, wiring)
+    results = _run_checked(diagram, wiring, choice, progress)
+    settings = diagram.settings
+    if settings.solver == "cosim" and settings.error_estimate == "halving":
+        results.summary["error_estimate"] = estimate_error(
+            diagram, wiring, results,
+            lambda again: _run_checked(again, wiring, choice, None, metrics=False))
+    return results
+
+
+def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
+                 progress: Progress | None, metrics: bool = True) -> Results:
+    """One run of a checked diagram: start the blocks, solve, stop them, the results."""
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
-    choice, _ = check_before_run(diagram, wiring)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             block.start(diagram.settings.t_start, diagram.settings.step)
@@ -127,7 +145,7 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     finally:
         for block in wiring.blocks:
             block.stop()
-    return _results(diagram, wiring, raw, names, recorded, choice)
+    return _results(diagram, wiring, raw, names, recorded, choice, metrics)
 
 
 def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
@@ -138,11 +156,28 @@ def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
                                                               progress)
 
 
+#: each coupling in words, for the summary
+COUPLING_WORDS = {
+    "continuous": "continuous blocks solved together: their outputs re-evaluated at every "
+                  "stage of the method; sampled blocks held between their instants; blocks "
+                  "that step themselves fed extrapolated inputs",
+    "jacobi": "held inputs (Jacobi): every block advanced on its own with its inputs held "
+              "from the start of the step",
+    "gauss-seidel": "held inputs (Gauss-Seidel): blocks advanced in evaluation order, each "
+                    "with the new outputs of those advanced before it",
+    "monolithic": "none: the whole diagram as one ODE for scipy",
+}
+
+
 def _method(settings) -> str:
     """How the states were integrated, in words, for the summary."""
     if settings.solver == "monolithic":
         return (f"scipy {settings.method}, rtol {settings.rtol:g}, atol {settings.atol:g}"
                 + (f", max step {settings.max_step:g} s" if settings.max_step else ""))
+    if settings.coupling == "continuous":
+        return (f"{RK4.name} with {settings.substeps} substep(s) per communication step "
+                f"over the continuous blocks' stacked state; sampled linear blocks by their "
+                f"exact zero-order hold")
     return (f"{RK4.name} with {settings.substeps} substep(s) per communication step; "
             f"linear blocks by their exact zero-order hold")
 
@@ -157,19 +192,21 @@ def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[
 
 
 def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], recorded,
-             choice: EngineChoice) -> Results:
+             choice: EngineChoice, metrics: bool = True) -> Results:
     if raw.signals is not None:
         results = Results(time=np.asarray(raw.time, dtype=float),
                           signals=dict(zip(names, raw.signals)))
     else:
         results = assemble(names, raw.time, wiring, raw.records, recorded)
     settings = diagram.settings
+    coupling = "monolithic" if settings.solver == "monolithic" else settings.coupling
     summary = {
         "status": raw.status,
         "solver": settings.solver,
         "engine": choice.engine,
         "engine_reason": choice.reason,
-        "coupling": "monolithic" if settings.solver == "monolithic" else settings.coupling,
+        "coupling": coupling,
+        "coupling_means": COUPLING_WORDS[coupling],
         "method": _method(settings),
         "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
         "steps": max(len(raw.time) - 1, 0),
@@ -180,6 +217,7 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         summary["message"] = raw.message
         summary["block"] = getattr(raw.error, "block", None)
         summary["failed_at"] = getattr(raw.error, "time", None)
-    summary["metrics"] = compute_metrics(diagram.metrics, results) if raw.time else {}
+    summary["metrics"] = compute_metrics(diagram.metrics, results) \
+        if raw.time and metrics else {}
     results.summary = summary
     return results

@@ -107,8 +107,10 @@ def test_a_block_evaluated_twice_runs_interpreted_or_compiled_not_generated():
 
 
 @pytest.mark.parametrize("settings, method", [
-    ({}, "rk4 with 1 substep(s) per communication step; linear blocks by their exact "
-         "zero-order hold"),
+    ({}, "rk4 with 1 substep(s) per communication step over the continuous blocks' "
+         "stacked state"),
+    ({"coupling": "jacobi"}, "rk4 with 1 substep(s) per communication step; linear "
+                             "blocks by their exact zero-order hold"),
     ({"substeps": 3}, "rk4 with 3 substep(s)"),
     ({"solver": "monolithic"}, "scipy LSODA, rtol 1e-08, atol 1e-10"),
 ])

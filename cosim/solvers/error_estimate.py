@@ -1,0 +1,96 @@
+"""How far a run is from the exact solution of its diagram: an estimate by step halving.
+
+The run is repeated at h/2 (same coupling, same engine, same blocks). On the run's own grid,
+with d = max |y_h - y_h/2| per recorded signal, a scheme of order p has
+y_h - y = e and y_h/2 - y = e / 2^p, so the run's error is e = d 2^p / (2^p - 1).
+
+Why halving and not a coarser run (Richardson from 2h and 4h, cheaper): the factor
+2^p / (2^p - 1) is 1.07 for p = 4 and 2 for p = 1, so the estimate hardly depends on the
+order actually reached. That matters here: a kink in the equations (sat, clip), a held
+input or an extrapolated FMU lowers the order, and at 2h or 4h the paper's start-up
+transient is outside RK4's asymptotic range (measured on figure2: observed orders of 1 to
+3 between 1, 2 and 4 ms), where a coarse-run estimate is off by 5x or more. The price is
+the h/2 run: twice the run's own work. ``simulation.error_estimate: none`` skips it.
+
+The order used is the one the scheme should reach (``expected_order``); if the true order
+is lower the estimate is low by at most a factor 2 (p = 1 assumed 4). It is flagged
+unreliable where the h/2 run ends earlier than the run (a failure or divergence that the
+step decides), or where the difference is a tenth of the signal's size or more (no
+convergent regime then), and is missing where the h/2 run cannot be made (an FMU whose
+fixed internal step h/2 does not fit). The monolithic solver has no such estimate: its
+error is set by rtol and atol.
+"""
+from __future__ import annotations
+
+import copy
+import time as clock
+from dataclasses import replace
+from typing import Callable
+
+import numpy as np
+
+from cosim.core.block_options import DEFAULT_EXTRAPOLATION
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import CosimError
+from cosim.output.results import Results
+
+#: a difference this large against the signal's size means no convergent regime
+UNRELIABLE_FRACTION = 0.1
+
+#: (diagram) -> Results of a run with the diagram's settings, without an estimate
+Runner = Callable[[Diagram], Results]
+
+
+def expected_order(diagram: Diagram, wiring: Wiring) -> int:
+    """The order in h the coupling and method should give for this diagram: RK4 over the
+    continuous system 4, a co-simulation FMU with extrapolation of order q at most q + 1,
+    held inputs (Jacobi, Gauss-Seidel) 1."""
+    if diagram.settings.coupling != "continuous":
+        return 1
+    orders = [4]
+    for name, block in zip(wiring.names, wiring.blocks):
+        if block.self_stepping:
+            q = diagram.options_of(name).extrapolation
+            orders.append((DEFAULT_EXTRAPOLATION if q is None else q) + 1)
+    return min(orders)
+
+
+def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
+                   run_again: Runner) -> dict:
+    """The error estimate of ``results`` (the run at h) for the summary: per recorded
+    signal the estimated largest error over the run, and the largest of them."""
+    settings = diagram.settings
+    order = expected_order(diagram, wiring)
+    factor = 2.0 ** order / (2.0 ** order - 1.0)
+    entry: dict = {"method": f"step halving: the run repeated at h/2, error = "
+                             f"{factor:.3g} max|y_h - y_h/2| (order {order})",
+                   "coupling": settings.coupling, "order": order}
+    finer = copy.copy(diagram)
+    finer.settings = replace(settings, step=settings.step / 2.0)
+    started = clock.perf_counter()
+    try:
+        finer.check()
+        half = run_again(finer)
+    except CosimError as error:
+        entry.update(reliable=False, max_abs_error=None,
+                     why=f"the run at h/2 cannot be made: {error.message}")
+        return entry
+    entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
+    n = min(len(results.time), (len(half.time) + 1) // 2)
+    reliable = n == len(results.time)
+    signals = {}
+    for name in results.signals:
+        fine = np.asarray(results[name])[:n]
+        coarse_grid = np.asarray(half[name])[: 2 * n : 2][:n]
+        difference = float(np.max(np.abs(fine - coarse_grid))) if n else 0.0
+        size = float(np.max(np.abs(fine))) if n else 0.0
+        signals[name] = factor * difference
+        if not difference < UNRELIABLE_FRACTION * size and difference > 0:
+            reliable = False
+    entry.update(max_abs_error=max(signals.values(), default=0.0), reliable=reliable,
+                 compared_until=float(results.time[n - 1]) if n else settings.t_start,
+                 signals=signals)
+    if not reliable:
+        entry["why"] = ("the run at h/2 ended earlier, or differs from the run by a tenth "
+                        "of a signal's size or more: the step decides the outcome")
+    return entry
