@@ -1,7 +1,9 @@
 # Figure 2 (diagrams/figure2.yaml) with the plant, the two-link arm, replaced by the FMU our
 # exporter makes of it (fmus/arm.fmu, FMI 2.0 co-simulation, RK4 inside doStep like the
 # master; build it with .venv/bin/python fmus/build.py). Everything else is as in
-# figure2.yaml; q(t) agrees with it to 1e-9 rad (tests/system/test_fmu_swap_in.py).
+# figure2.yaml. With coupling: jacobi q(t) equals figure2's (1e-9 rad); on the default continuous coupling the FMU is coupled at
+# communication points with linear extrapolation, within 2e-4 rad of a tight monolithic
+# solve (1e-6 rad after 5 s): tests/system/test_fmu_swap_in.py.
 title: "Figure 2 with the plant (two-link arm) as an FMU (co-simulation)"
 
 simulation:

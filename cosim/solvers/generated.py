@@ -427,7 +427,7 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     t = settings.t_start + k * settings.step
     run = RawRun(time=list(settings.t_start + settings.step * np.arange(len(rows))),
                  records=[], wall_time_s=wall)
-    run.signals = _split(rows, recorded, wiring)
+    run.signals = split_rows(rows, recorded, wiring)
     if problem == "diverged":
         run.status = "diverged"
         run.error = DivergenceError(divergence_message(states, settings.divergence_bound),
@@ -451,7 +451,7 @@ def _unflatten(states: tuple, wiring: Wiring) -> list[list[float]]:
     return result
 
 
-def _split(rows: list[tuple], recorded, wiring: Wiring) -> list[np.ndarray]:
+def split_rows(rows: list[tuple], recorded, wiring: Wiring) -> list[np.ndarray]:
     """The recorded rows as one array per recorded signal."""
     sizes = [len(range(*e.indices(wiring.blocks[b].output_ports[p].size)))
              for b, p, e in recorded]
@@ -461,3 +461,52 @@ def _split(rows: list[tuple], recorded, wiring: Wiring) -> list[np.ndarray]:
         arrays.append(table[:, start:start + size])
         start += size
     return arrays
+
+
+@dataclass
+class GeneratedRightHandSide:
+    """The diagram's equations as two generated functions of (t, X), X the stacked state
+    (blocks in diagram order): ``derivatives`` -> dX/dt and ``outputs`` -> the recorded
+    values, for the monolithic solver."""
+
+    derivatives: Callable
+    outputs: Callable
+    columns: list[tuple[int, int, int]]
+    source: str
+
+
+def generate_right_hand_side(wiring: Wiring, recorded: list[tuple[int, int, slice]]
+                             ) -> GeneratedRightHandSide:
+    """Write f(t, X) and the outputs at (t, X) from the traced equations, with the same
+    operations as the interpreted evaluation; raises TracingError if a block cannot be."""
+    traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
+    blocks = wiring.blocks
+    state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(blocks)}
+    all_states = [n for i in range(len(blocks)) for n in state[i]]
+    unpack = f"    {', '.join(all_states)}, = X.tolist()\n" if all_states else ""
+    columns = [(b, p, e) for b, p, elements in recorded
+               for e in range(*elements.indices(blocks[b].output_ports[p].size))]
+    sources = {}
+    for function in ("derivatives", "outputs"):
+        writer = Writer()
+        outputs: dict = {}
+        for i in wiring.schedule:
+            _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
+        if function == "derivatives":
+            values = []
+            for i in wiring.stateful:
+                local: dict = {Symbol("time"): "t"}
+                local.update({Symbol("state", (e,)): v for e, v in enumerate(state[i])})
+                local.update(_input_names(wiring, i, outputs))
+                values += emit(writer, traced[i].derivatives, local)
+        else:
+            values = [outputs[c] for c in columns]
+        writer.line(f"return ({', '.join(values)}{',' if len(values) == 1 else ''})")
+        sources[function] = (f"def {function}(t, X, "
+                             + ", ".join(f"{name}={name}" for name in RUNTIME) + "):\n"
+                             + unpack + "\n".join(writer.lines) + "\n")
+    namespace = dict(RUNTIME)
+    source = "\n".join(sources.values())
+    exec(compile(source, "<cosim generated right-hand side>", "exec"), namespace)
+    return GeneratedRightHandSide(namespace["derivatives"], namespace["outputs"], columns,
+                                  source)

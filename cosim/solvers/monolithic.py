@@ -2,6 +2,9 @@
 
 All continuous states are stacked into one vector; at each right-hand-side evaluation the
 outputs are evaluated in the same order as the master's, with no hold between blocks.
+Where every block traces, the right-hand side and the outputs are the generated functions
+of ``cosim.solvers.generated.generate_right_hand_side`` (the same operations, without the
+per-call overhead: the numbers are identical); otherwise the blocks' own methods.
 This is what the co-simulation is measured against: the difference is the price of the
 communication step. Methods: scipy's solve_ivp methods (LSODA by default), or ``adams``,
 the pure Adams predictor-corrector of ``scipy.integrate.ode('vode')`` the paper used.
@@ -12,10 +15,10 @@ import time as clock
 import warnings
 
 import numpy as np
-from scipy.integrate import ode, solve_ivp
+from scipy.integrate import ode, odeint, solve_ivp
 
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import CosimError, DiagramError, SimulationError
+from cosim.core.errors import CosimError, DiagramError, SimulationError, TracingError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.plan import (
     build_plan,
@@ -30,7 +33,7 @@ from cosim.solvers.raw import Progress, RawRun
 class StackedSystem:
     """The diagram's right-hand side f(t, X) over the stacked states."""
 
-    def __init__(self, wiring: Wiring, step: float = 1e-3):
+    def __init__(self, wiring: Wiring, step: float = 1e-3, recorded=None):
         self.wiring = wiring
         self.step = step            # s; used only to name a failing block the master's way
         blocks = wiring.blocks
@@ -52,6 +55,7 @@ class StackedSystem:
         self.steps = evaluation_steps(wiring, plan)
         self.stateful = [(i, blocks[i].derivatives, self.slices[i], plan.sources[i])
                          for i in wiring.stateful]
+        self.generated = _generated(wiring, recorded or [])
 
     def initial_state(self) -> np.ndarray:
         return np.array([v for b in self.wiring.blocks for v in b.initial_state], dtype=float)
@@ -65,6 +69,11 @@ class StackedSystem:
 
     def rhs(self, t: float, X) -> np.ndarray:
         """dX/dt; where a block fails, NaN (so the solver stops) and ``failure`` is set."""
+        if self.generated is not None:
+            try:
+                return np.array(self.generated.derivatives(t, X))
+            except (ArithmeticError, ValueError):
+                pass                        # the blocks' own methods say which failed
         try:
             values, states = self.evaluate(t, X)
             m = FLOAT_MATH
@@ -87,18 +96,30 @@ class StackedSystem:
         return located or SimulationError(f"{type(error).__name__}: {error}", time=t)
 
 
+def _generated(wiring: Wiring, recorded):
+    """The generated right-hand side, or None where a block does not trace."""
+    from cosim.solvers.generated import generate_right_hand_side
+    try:
+        return generate_right_hand_side(wiring, recorded)
+    except (TracingError, NotImplementedError):
+        return None
+
+
 def simulate_monolithic(diagram: Diagram, wiring: Wiring,
                         recorded: list[tuple[int, int, slice]] | None = None,
                         progress: Progress | None = None) -> RawRun:
     """Solve the diagram as one ODE and record every output on the communication grid
     (``recorded``: the solvers' common signature, unused here)."""
     settings = diagram.settings
-    system = StackedSystem(wiring, settings.step)
+    system = StackedSystem(wiring, settings.step, recorded)
     grid = settings.t_start + settings.step * np.arange(settings.steps + 1)
     started = clock.perf_counter()
     run = RawRun(time=[], records=[])
     try:
         states, reached, problem = _integrate(system, settings, grid)
+        if system.generated is not None and system.failure is None:
+            _record_generated(system, grid, states, recorded, run)
+            states = []                 # recorded already
         for t, X in zip(grid[:len(states)], states):
             if system.failure is not None and (t >= system.failure.time
                                                or not np.all(np.isfinite(X))):
@@ -127,6 +148,21 @@ def simulate_monolithic(diagram: Diagram, wiring: Wiring,
     return run
 
 
+def _record_generated(system: StackedSystem, grid, states, recorded, run: RawRun) -> None:
+    """The recorded outputs on the grid, by the generated outputs function; a failure at a
+    grid point falls back to the blocks' methods to name the block."""
+    from cosim.solvers.generated import split_rows
+    rows = []
+    for t, X in zip(grid[:len(states)], states):
+        try:
+            rows.append(system.generated.outputs(float(t), X))
+        except (ArithmeticError, ValueError) as error:
+            system.failure = system.failure_at(float(t), X, error)
+            break
+        run.time.append(float(t))
+    run.signals = split_rows(rows, recorded, system.wiring)
+
+
 def _integrate(system: StackedSystem, settings, grid: np.ndarray):
     """States on the grid (possibly cut short), the time reached, and any problem."""
     X0 = system.initial_state()
@@ -134,6 +170,10 @@ def _integrate(system: StackedSystem, settings, grid: np.ndarray):
     if system.size == 0:
         return [X0] * len(grid), grid[-1], ""
     max_step = settings.max_step or np.inf
+    if settings.method == "LSODA" and system.generated is not None:
+        states = _lsoda_on_the_grid(system, settings, grid, X0)
+        if states is not None:
+            return states, grid[-1], ""
     if settings.method == "adams":
         solver = ode(system.rhs).set_integrator(
             "vode", method="adams", rtol=settings.rtol, atol=settings.atol,
@@ -171,6 +211,27 @@ def _integrate(system: StackedSystem, settings, grid: np.ndarray):
     if solution.status < 0:
         return states, float(solution.t[-1]) if len(solution.t) else grid[0], solution.message
     return states, grid[-1], ""
+
+
+def _lsoda_on_the_grid(system: StackedSystem, settings, grid: np.ndarray, X0):
+    """LSODA through scipy's ``odeint`` (ODEPACK's LSODA stepping to each grid point in
+    Fortran: half the time of ``solve_ivp``'s Python stepping for the paper's diagrams),
+    or None when the run is not a plain success (a block failed, a state passed the bound,
+    the solver gave up): ``solve_ivp`` then redoes it and locates what happened."""
+    derivatives = system.generated.derivatives
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            states, info = odeint(derivatives, X0, grid, rtol=settings.rtol,
+                                  atol=settings.atol, hmax=settings.max_step,
+                                  mxstep=10**6, full_output=True, tfirst=True)
+        except (ArithmeticError, ValueError):
+            return None
+    if info["message"] != "Integration successful.":
+        return None
+    if not (np.all(np.isfinite(states)) and np.max(np.abs(states)) < settings.divergence_bound):
+        return None
+    return list(states)
 
 
 def _bound_problem(X, bound: float) -> str:

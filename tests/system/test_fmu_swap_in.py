@@ -1,5 +1,8 @@
 """The swap-in diagrams: figure2.yaml with the actuator, the plant or the controller
-replaced by the FMU our exporter makes of it, give the same q(t) as figure2.yaml.
+replaced by the FMU our exporter makes of it, give the same q(t) as figure2.yaml when both
+hold inputs over the step (coupling: jacobi), and, on the default continuous coupling
+(the FMU coupled at communication points, its inputs and outputs extrapolated linearly),
+agree with a tight monolithic solve within the coupling error measured for them.
 
 The FMUs are built by the recipe fmus/build.py (`cosim export-fmu`) when missing; the
 tests skip, saying why, if the recipe or the export-fmu subcommand is not there.
@@ -18,9 +21,16 @@ import cosim
 VARIANTS = {"actuator": "actuator", "plant": "arm", "controller": "controller"}
 
 # Co-simulation FMUs whose doStep runs the same integrator as the master on the same
-# inputs held over the step: q(t) must agree to 1e-9 rad (issue 5), i.e. to rounding
-# (the largest difference measured is reported by the test's assertion message).
+# inputs held over the step: under Jacobi q(t) must agree to 1e-9 rad (issue 5), i.e. to
+# rounding (measured: identical).
 Q_TOLERANCE = 1e-9
+# On the default coupling, measured 2026-12-16 (linear extrapolation) against LSODA
+# rtol 1e-11: max |q - q_ref| over 20 s 1.5e-4 (actuator), 1.2e-4 (plant), 7.8e-5
+# (controller) rad, all in the start-up transient; after 5 s 1.3e-7, 8.8e-7, 3.1e-8 rad.
+# Without extrapolation (order 0) the same runs are off by 2.9e-3, 3.1e-3, 1.4e-3 rad.
+# Bounds with 2x room: the coupling error must stay that of linear extrapolation.
+EXTRAPOLATED_TOLERANCE = 3e-4
+EXTRAPOLATED_TOLERANCE_AFTER_5S = 2e-6
 
 
 def ensure_fmu(fmus: Path, group: str) -> Path:
@@ -47,9 +57,19 @@ def ensure_fmu(fmus: Path, group: str) -> Path:
     return target
 
 
+JACOBI = {"simulation.coupling": "jacobi", "simulation.error_estimate": "none"}
+
+
 @pytest.fixture(scope="module")
 def reference(figure2_yaml):
-    return cosim.run(cosim.load(figure2_yaml))
+    return cosim.run(cosim.load(figure2_yaml, JACOBI))
+
+
+@pytest.fixture(scope="module")
+def monolithic(figure2_yaml):
+    return cosim.run(cosim.load(figure2_yaml, {"simulation.solver": "monolithic",
+                                               "simulation.rtol": 1e-11,
+                                               "simulation.atol": 1e-13}))
 
 
 @pytest.mark.slow                # 20 s of Figure 2 with an FMU in the loop: 2-3 s each
@@ -57,7 +77,7 @@ def reference(figure2_yaml):
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_swap_in_gives_the_same_q_as_figure2(diagrams_dir, fmus_dir, variant, reference):
     ensure_fmu(fmus_dir, VARIANTS[variant])
-    diagram = cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml")
+    diagram = cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml", JACOBI)
     assert diagram.blocks[variant].type_name == "fmu"
     results = cosim.run(diagram)
     assert results.summary["status"] == "ok", results.summary.get("message")
@@ -65,6 +85,21 @@ def test_swap_in_gives_the_same_q_as_figure2(diagrams_dir, fmus_dir, variant, re
     difference = np.max(np.abs(results["plant.q"] - reference["plant.q"]))
     assert difference < Q_TOLERANCE, f"max |q - q_figure2| = {difference:.3g} rad"
     assert np.max(np.abs(reference["plant.q"])) > 0.5       # the arm really moved
+
+
+@pytest.mark.slow
+@pytest.mark.needs_cc
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_swap_in_on_the_default_coupling_is_within_the_extrapolation_error(
+        diagrams_dir, fmus_dir, variant, monolithic):
+    ensure_fmu(fmus_dir, VARIANTS[variant])
+    results = cosim.run(cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml",
+                                   {"simulation.error_estimate": "none"}))
+    assert results.summary["coupling"] == "continuous"
+    error = np.abs(results["plant.q"] - monolithic["plant.q"])
+    assert np.max(error) < EXTRAPOLATED_TOLERANCE, f"{np.max(error):.3g} rad"
+    late = np.max(error[results.time >= 5.0])
+    assert late < EXTRAPOLATED_TOLERANCE_AFTER_5S, f"{late:.3g} rad after 5 s"
 
 
 def test_swap_ins_change_only_the_swapped_block(diagrams_dir, figure2_yaml):
@@ -79,7 +114,8 @@ def test_swap_ins_change_only_the_swapped_block(diagrams_dir, figure2_yaml):
         assert others == {k: v for k, v in base["blocks"].items() if k != variant}
 
 
-# Model exchange: our ME block integrates the FMU's states by the master's RK4 formula
+# Model exchange, held inputs (Jacobi): our ME block integrates the FMU's states by the
+# master's RK4 formula
 # (substeps 1). For the plant and the controller the native blocks are integrated by the
 # same formula, so only rounding differs (measured 1.3e-13 rad over 20 s); the native
 # actuator is advanced by its exact zero-order-hold discretisation, RK4 is not exact for
@@ -90,7 +126,7 @@ ME_TOLERANCE = {"actuator": 1e-7, "plant": 1e-11, "controller": 1e-11}
 
 @pytest.fixture(scope="module")
 def reference_5s(figure2_yaml):
-    return cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 5.0}))
+    return cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 5.0, **JACOBI}))
 
 
 @pytest.mark.needs_cc            # builds the FMU if fmus/ lacks it
@@ -99,7 +135,7 @@ def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(diagrams_d
                                                                       variant, reference_5s):
     ensure_fmu(fmus_dir, VARIANTS[variant])
     diagram = cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml",
-                         {"simulation.t_end": 5.0, f"{variant}.interface": "me"})
+                         {"simulation.t_end": 5.0, f"{variant}.interface": "me", **JACOBI})
     results = cosim.run(diagram)
     assert results.summary["status"] == "ok", results.summary.get("message")
     difference = np.max(np.abs(results["plant.q"] - reference_5s["plant.q"]))
@@ -128,7 +164,7 @@ def test_swap_in_with_fmi3_fmus(diagrams_dir, variant, interface, fmi3_fmus, ref
     path = fmi3_fmus / f"{VARIANTS[variant]}.fmu"
     diagram = cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml",
                          {"simulation.t_end": 5.0, f"{variant}.interface": interface,
-                          f"{variant}.path": str(path)})
+                          f"{variant}.path": str(path), **JACOBI})
     assert diagram.blocks[variant].fmu.version == 3
     results = cosim.run(diagram)
     assert results.summary["status"] == "ok", results.summary.get("message")

@@ -3,9 +3,11 @@
 1. The monolithic solve of the diagram (LSODA, rtol 1e-8) against the same equations
    written directly with scipy in this file (no cosim code): 1e-6 rad, the level both
    tolerances allow (the difference is solver noise, ~1e-8).
-2. The co-simulation at 1 ms against the monolithic solve: 1e-4 rad over 5..20 s (the
-   issue's bound). The difference is the communication step: control and actuator
-   inputs are held over h (a first-order error), so it must also shrink with h.
+2. The co-simulation at 1 ms (the default continuous coupling) against a tight monolithic
+   solve (LSODA rtol 1e-12): the same ODE integrated by RK4, so the difference is RK4's
+   error: 1.6e-11 rad after 5 s, 5.3e-6 rad over the start-up transient (measured
+   2026-12-16), and it shrinks as RK4's does when h is halved. With ``coupling: jacobi``
+   the control and actuator inputs are held over h: a first-order error (2.9e-3 rad).
 """
 from __future__ import annotations
 
@@ -70,28 +72,59 @@ def test_monolithic_matches_an_independent_scipy_solve(monolithic):
     assert np.max(np.abs(monolithic["estimator.p_hat"] - direct.y[4:6].T)) < 1e-6
 
 
-def test_cosimulation_at_1ms_is_within_1e4_rad_of_the_monolithic_solve(figure2_yaml, monolithic):
+@pytest.fixture(scope="module")
+def tight(figure2_yaml):
+    """LSODA at rtol 1e-12: its own error is about 1.4e-12 rad after 5 s (where runs at
+    0.5 and 0.25 ms stop improving against it)."""
+    return cosim.run(cosim.load(figure2_yaml, {"simulation.solver": "monolithic",
+                                               "simulation.rtol": 1e-12,
+                                               "simulation.atol": 1e-14}))
+
+
+def test_cosimulation_at_1ms_is_rk4s_error_from_the_tight_solve(figure2_yaml, tight):
     cosimulation = cosim.run(cosim.load(figure2_yaml))
-    late = monolithic.time >= 5.0
-    difference = np.abs(cosimulation["plant.q"] - monolithic["plant.q"])[late]
-    assert np.max(difference) < 1e-4
-    assert cosimulation.summary["metrics"]["max_abs_error_after_5s"] == pytest.approx(
-        monolithic.summary["metrics"]["max_abs_error_after_5s"], abs=1e-4)
+    assert cosimulation.summary["coupling"] == "continuous"
+    difference = np.abs(cosimulation["plant.q"] - tight["plant.q"])
+    late = tight.time >= 5.0
+    assert np.max(difference[late]) < 1e-10           # measured 1.6e-11
+    assert np.max(difference) < 1e-5                  # measured 5.3e-6, in the start-up
+    # the run's own estimate (step halving) is within a factor 3 of that error
+    estimate = cosimulation.summary["error_estimate"]
+    assert estimate["reliable"]
+    assert np.max(difference) / 3 < estimate["signals"]["plant.q"] < 3 * np.max(difference)
 
 
-def test_cosimulation_error_shrinks_with_the_step(figure2_yaml, monolithic):
-    """Compared on a common 2 ms grid. (At 4 ms the error is ~70x that at 2 ms: the
-    sampled loop with the thin boundary layer phi = 0.1 is near its limit there, outside
-    the asymptotic range this test is about.)"""
+def test_cosimulation_error_shrinks_as_rk4s_with_the_step(figure2_yaml, tight):
+    """After 5 s, on a common 4 ms grid, at h = 4, 2, 1 ms: measured 6.0e-9, 1.9e-10,
+    1.6e-11 rad: halving h divides the error by 32 and 12 (order 3.6 to 5; RK4 is 4, the
+    kinks of sat and clip in the start-up transient blur it). Below 1 ms the tight solve's
+    own error (1.4e-12) is reached."""
+    late = tight.time >= 5.0
+    reference = tight["plant.q"][late][::4]
+    errors = []
+    for step in (0.004, 0.002, 0.001):
+        run = cosim.run(cosim.load(figure2_yaml, {"simulation.step": step,
+                                                  "simulation.error_estimate": "none"}))
+        stride = int(round(0.004 / step))
+        samples = run["plant.q"][run.time >= 5.0 - 1e-9][::stride]
+        errors.append(np.max(np.abs(samples - reference)))
+    for coarse, fine in zip(errors, errors[1:]):
+        assert 8.0 < coarse / fine < 40.0, errors
+
+
+def test_held_inputs_are_first_order(figure2_yaml, monolithic):
+    """coupling: jacobi holds the control and actuator inputs over each step: halving h
+    roughly halves the error (compared after 5 s on a common 2 ms grid; at 4 ms the
+    sampled loop with the thin boundary layer phi = 0.1 is near its limit)."""
     late = monolithic.time >= 5.0
     reference = monolithic["plant.q"][late][::2]
     errors = []
     for step in (0.002, 0.001, 0.0005):
-        run = cosim.run(cosim.load(figure2_yaml, {"simulation.step": step}))
+        run = cosim.run(cosim.load(figure2_yaml, {"simulation.step": step,
+                                                  "simulation.coupling": "jacobi"}))
         stride = int(round(0.002 / step))
         samples = run["plant.q"][run.time >= 5.0 - 1e-9][::stride]
         errors.append(np.max(np.abs(samples - reference)))
     assert errors[0] > errors[1] > errors[2]
-    # first order in h: halving the step roughly halves the error
     for coarse, fine in zip(errors, errors[1:]):
         assert 1.5 < coarse / fine < 3.0, errors

@@ -58,7 +58,9 @@ def built(figure2_yaml, tmp_path_factory):
 @pytest.fixture(scope="module")
 def master_run(figure2_yaml):
     """A master run of figure2 recording every output, and its wiring."""
-    diagram = load_diagram(figure2_yaml, {"simulation.t_end": T_END})
+    # Jacobi: the master holds each block's inputs over the step, as a CS FMU's doStep does
+    diagram = load_diagram(figure2_yaml, {"simulation.t_end": T_END,
+                                          "simulation.coupling": "jacobi"})
     diagram.record = None
     return cosim.run(diagram), diagram.check(), diagram.settings.step
 
