@@ -5,6 +5,7 @@ The format (see README):
     simulation: {t_end: 20, step: 0.001, solver: cosim}
     blocks:
       plant: {type: two_link_arm, m1: 1.0}
+      controller: {type: gain, k: 2.0, sample_time: 0.01}   # master options beside params
       ...
     connections:
       - [actuator.y, plant.tau]            # or {from: actuator.y, to: plant.tau}
@@ -20,8 +21,15 @@ import copy
 from pathlib import Path
 from typing import Any, Mapping
 
+from cosim.core.block_options import OPTION_NAMES, check_options, options_from_entry
 from cosim.core.diagram import BLOCK_NAME, Diagram, resolve_output
-from cosim.core.errors import CosimError, DiagramError, ParameterError, SettingError
+from cosim.core.errors import (
+    BlockOptionError,
+    CosimError,
+    DiagramError,
+    ParameterError,
+    SettingError,
+)
 from cosim.core.settings import SimulationSettings
 from cosim.loading.library import block_factories
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
@@ -136,7 +144,7 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
             raise DiagramError(f"block name {name!r}: a block name is letters, digits, '_' "
                                f"and '-', starting with a letter or '_' (it is the first part "
                                f"of a signal name like block.port[0])", file=file, line=line)
-        params = {k: v for k, v in entry.items() if k != "type"}
+        params = {k: v for k, v in entry.items() if k != "type" and k not in OPTION_NAMES}
         kind = entry["type"]
         if kind not in library:
             raise DiagramError(f"block '{name}': unknown block type '{kind}' (known: "
@@ -150,6 +158,21 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
         except CosimError as error:
             raise error.located(file, line)
         diagram.add(block)
+        _add_options(diagram, block, entry, lines)
+
+
+def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:
+    """The master's options in a block entry (sample_time, ...), checked with their line."""
+    given = {k: v for k, v in entry.items() if k in OPTION_NAMES}
+    if not given:
+        return
+    try:
+        options = options_from_entry(block.name, given)
+        check_options(block.name, options, block.self_stepping, diagram.settings.step,
+                      diagram.settings.coupling)
+    except BlockOptionError as error:
+        raise error.located(lines.file, lines.line("blocks", block.name, error.option))
+    diagram.options[block.name] = options
 
 
 def _add_connections(diagram: Diagram, entries: Any, lines: LineMap) -> None:

@@ -25,10 +25,11 @@ import numpy as np
 from cosim.codegen.contract import FeedthroughMismatch, check_traced_blocks, trace_blocks
 from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
-from cosim.core.errors import DiagramError, ResultSizeError
+from cosim.core.errors import DiagramError, ResultSizeError, Terminated
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble
+from cosim.solvers.error_estimate import estimate_error
 from cosim.solvers.raw import Progress, RawRun, stopped_by
 
 #: every way of running a diagram, one signature:
@@ -71,6 +72,11 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
         raise DiagramError(f"simulation: engine: {asked} needs every block's equations, but "
                            f"{untraceable} (use engine: interpreted, or leave engine unset)",
                            file=diagram.file)
+    sampled = next((name for name in wiring.names if diagram.options_of(name).sampled), None)
+    if sampled is not None and asked == "compiled":
+        raise DiagramError(f"simulation: engine: compiled does not run sampled blocks yet "
+                           f"(block '{sampled}' has a sample_time; use engine: generated or "
+                           f"interpreted, or leave engine unset)", file=diagram.file)
     split = _split_evaluation(wiring)
     if split is not None and asked in (None, "generated"):
         if asked is None:
@@ -122,9 +128,43 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     any work (ResultSizeError).
     """
     wiring = diagram.check()
+    choice, _ = check_before_run(diagram, wiring)
+    results = _run_checked(diagram, wiring, choice, progress)
+    settings = diagram.settings
+    if settings.solver == "cosim" and settings.error_estimate == "halving" \
+            and results.status != "interrupted":          # stopped: no second run
+        try:
+            results.summary["error_estimate"] = estimate_error(
+                diagram, wiring, results,
+                lambda again: _run_again(again, wiring, choice))
+        except KeyboardInterrupt as interrupt:            # Ctrl-C during the h/2 run
+            _interrupted_estimate(results, interrupt)
+    return results
+
+
+def _run_again(diagram: Diagram, wiring: Wiring, choice: EngineChoice) -> Results:
+    """The error estimate's run; an interrupt in it is raised again (the estimate stops)."""
+    results = _run_checked(diagram, wiring, choice, None, metrics=False)
+    if results.status == "interrupted":
+        raise Terminated() if results.summary["signal"] == "SIGTERM" else KeyboardInterrupt()
+    return results
+
+
+def _interrupted_estimate(results: Results, interrupt: KeyboardInterrupt) -> None:
+    """The run is complete, but the user stopped the error estimate's run: say so."""
+    _, error = stopped_by(interrupt, None, results.summary["t_end"])
+    results.summary.update(status="interrupted", signal=error.signal_name,
+                           message=f"{error.message} during the error estimate (the run's "
+                                   f"results are complete)")
+    results.summary["error_estimate"] = {"reliable": False, "max_abs_error": None,
+                                         "why": "interrupted"}
+
+
+def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
+                 progress: Progress | None, metrics: bool = True) -> Results:
+    """One run of a checked diagram: start the blocks, solve, stop them, the results."""
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
-    choice, _ = check_before_run(diagram, wiring)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             block.start(diagram.settings.t_start, diagram.settings.step)
@@ -136,7 +176,7 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     finally:
         for block in wiring.blocks:
             block.stop()
-    return _results(diagram, wiring, raw, names, recorded, choice)
+    return _results(diagram, wiring, raw, names, recorded, choice, metrics)
 
 
 def result_bytes(diagram: Diagram, wiring: Wiring, recorded) -> tuple[int, int]:
@@ -181,11 +221,28 @@ def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
                                                               progress)
 
 
+#: each coupling in words, for the summary
+COUPLING_WORDS = {
+    "continuous": "continuous blocks solved together: their outputs re-evaluated at every "
+                  "stage of the method; sampled blocks held between their instants; blocks "
+                  "that step themselves fed extrapolated inputs",
+    "jacobi": "held inputs (Jacobi): every block advanced on its own with its inputs held "
+              "from the start of the step",
+    "gauss-seidel": "held inputs (Gauss-Seidel): blocks advanced in evaluation order, each "
+                    "with the new outputs of those advanced before it",
+    "monolithic": "none: the whole diagram as one ODE for scipy",
+}
+
+
 def _method(settings) -> str:
     """How the states were integrated, in words, for the summary."""
     if settings.solver == "monolithic":
         return (f"scipy {settings.method}, rtol {settings.rtol:g}, atol {settings.atol:g}"
                 + (f", max step {settings.max_step:g} s" if settings.max_step else ""))
+    if settings.coupling == "continuous":
+        return (f"{RK4.name} with {settings.substeps} substep(s) per communication step "
+                f"over the continuous blocks' stacked state; sampled linear blocks by their "
+                f"exact zero-order hold")
     return (f"{RK4.name} with {settings.substeps} substep(s) per communication step; "
             f"linear blocks by their exact zero-order hold")
 
@@ -200,19 +257,21 @@ def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[
 
 
 def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], recorded,
-             choice: EngineChoice) -> Results:
+             choice: EngineChoice, metrics: bool = True) -> Results:
     if raw.signals is not None:
         results = Results(time=np.asarray(raw.time, dtype=float),
                           signals=dict(zip(names, raw.signals)))
     else:
         results = assemble(names, raw.time, wiring, raw.records, recorded)
     settings = diagram.settings
+    coupling = "monolithic" if settings.solver == "monolithic" else settings.coupling
     summary = {
         "status": raw.status,
         "solver": settings.solver,
         "engine": choice.engine,
         "engine_reason": choice.reason,
-        "coupling": "monolithic" if settings.solver == "monolithic" else settings.coupling,
+        "coupling": coupling,
+        "coupling_means": COUPLING_WORDS[coupling],
         "method": _method(settings),
         "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
         "steps": int(round((raw.time[-1] - settings.t_start) / settings.step)) if len(raw.time)
@@ -228,6 +287,7 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         summary["failed_at"] = getattr(raw.error, "time", None)
         if raw.status == "interrupted":
             summary["signal"] = raw.error.signal_name
-    summary["metrics"] = compute_metrics(diagram.metrics, results) if raw.time else {}
+    summary["metrics"] = compute_metrics(diagram.metrics, results) \
+        if raw.time and metrics else {}
     results.summary = summary
     return results
