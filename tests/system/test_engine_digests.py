@@ -1,10 +1,11 @@
 """figure2's results.csv, bit for bit, in every engine and coupling.
 
-The held-input couplings (Jacobi, Gauss-Seidel) and the monolithic solve give the same
-files as before the engine was split into layers (digests taken at commit 2506c75, the
+The held-input couplings (Jacobi, Gauss-Seidel) give the same files as before the engine
+was split into layers (digests taken at commit 2506c75, the
 last flat layout, on this project's Linux x86-64 machine with the locked dependencies of
 that day): the continuous coupling, which became the default afterwards, left them alone.
-The continuous coupling's digests were taken when it was introduced (2026-12-16).
+The continuous coupling's digests were taken when it was introduced (2026-12-16), and
+the monolithic solve's when its LSODA went from solve_ivp to odeint (same day).
 
 The generated, interpreted and compiled engines perform the same floating-point operations
 in the same order, so their files are identical to each other; the monolithic LSODA solve
@@ -25,10 +26,12 @@ import cosim
 DIGESTS = {
     "continuous": "fb9735e5ce07d601f34b85a389261d3e2374d855ce449953a6799c091094904b",
     "continuous, substeps 2": "30b10f219a13db0aa1b1062a447ff134a832caa7fb2e1ec864697a97d36dc227",
+    # LSODA through odeint (stepping to the grid in Fortran) since 2026-12-16; before, through
+    # solve_ivp: 4c1689cb...ffaf (the two differ by 1.5e-7 at rtol 1e-8)
+    "monolithic": "a7eb7b16ea420f4ca5135e9dfc7248f887d0d5682392f9252819930cb5ffb268",
     # unchanged since 2506c75:
     "jacobi": "a0a0b10e1da31590350685cbc046339ac7bf601f73d0b98d8f074d2f7d77d18b",
     "gauss-seidel": "4169b1a1e11dd344e864c6f4c5925a48a83e5dabcf188d563b9ff9bdc78147bb",
-    "monolithic": "4c1689cb107f983794ded5c2519cca20d81b98eba330892f8f0ad0bae682ffaf",
     "jacobi, substeps 2": "dd1f6c8f6bce8848a8ede8cc7f689fc7f41112e5f956e4a26bc71615ce4d4480",
 }
 JACOBI = {"simulation.coupling": "jacobi"}
