@@ -19,7 +19,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from cosim.core.diagram import Diagram
-from cosim.core.errors import ReproduceError
+from cosim.core.errors import CosimError, ReproduceError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.loading.loader import load_diagram
 from cosim.output.progress import ProgressBar
@@ -121,10 +121,22 @@ def overrides_for(options: ReproduceOptions, path: Path) -> dict[str, Any]:
                        ("solver", options.solver)):
         if value is not None:
             overrides[f"simulation.{key}"] = value
+    if options.solver in (None, "cosim") and _has_c_compiler():
+        overrides["simulation.engine"] = "compiled"     # 8 substeps: C is 15x faster
     if options.init == "trajectory":
         q0, qdot0 = trajectory_start(load_diagram(path, overrides))
         overrides["plant.q0"], overrides["plant.qdot0"] = q0, qdot0
     return overrides
+
+
+def _has_c_compiler() -> bool:
+    """Whether the compiled engine can run here (else the generated one runs: same numbers)."""
+    from cosim.codegen.toolchain import find_c_compiler
+    try:
+        find_c_compiler()
+    except CosimError:
+        return False
+    return True
 
 
 # -- measuring ---------------------------------------------------------------------------

@@ -11,7 +11,9 @@ simulation:
   t_end: 20.0
   step: 0.001
   solver: cosim          # cosim (fixed-step master) | monolithic (scipy reference)
-  substeps: 1            # RK4 substeps per communication step
+  substeps: 8            # RK4 substeps per communication step: 8 keeps every metric
+                         # within 1e-5 of a tight LSODA solve (docs/reproduce.md); 1 misses
+                         # by up to 2e-4 (kinks of sat and clip in the start-up transient)
 
 blocks:
   trajectory:            # desired trajectory (6.3)

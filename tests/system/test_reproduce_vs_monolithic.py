@@ -1,85 +1,68 @@
-"""cosim reproduce on the paper's diagrams against the monolithic solve: metrics of the
-co-simulation within the first-order step error, divergence in both solvers, the step
-error halving with h, and the discontinuous law before its first switch.
-
-Horizons are shortened (5.5 s: the metrics' window from 5 s is not empty) and the
-comparisons use a subset of the configurations, to keep the suite quick. (The rest of
-``reproduce`` is tested in tests/unit/paper/test_reproduce.py.)
+"""cosim reproduce on the paper's diagrams against a tight monolithic solve (LSODA rtol
+1e-10): at the diagrams' defaults (continuous coupling, RK4 with 8 substeps of the 1 ms
+step) every metric of the ten paper configurations within 1e-5 relative, and Figure 9's
+divergence time within 5 ms; the held-input coupling's first-order error; the
+discontinuous law before its first switch. (The rest of ``reproduce`` is tested in
+tests/unit/paper/test_reproduce.py.)
 """
 import numpy as np
 import pytest
 
 import cosim
-from cosim.paper.configurations import PAPER_DIAGRAMS
-from cosim.paper.reproduce import ReproduceOptions, reproduce
+from cosim.paper.configurations import CONFIGURATIONS, PAPER_DIAGRAMS
+from cosim.paper.reproduce import measure
 
 QUIET = dict(say=lambda line: None)
+TIGHT = {"simulation.solver": "monolithic", "simulation.rtol": 1e-10,
+         "simulation.atol": 1e-12}
+METRICS = ("max_abs_error_after_5s", "rms_error", "final_p_hat", "max_abs_p_hat_after_5s",
+           "mean_s_kd_s", "mean_s_kphi_s")
 
 
 def load(name: str, **overrides) -> cosim.Diagram:
     return cosim.load(PAPER_DIAGRAMS / f"{name}.yaml", overrides)
 
 
-# -- co-simulation against the monolithic solve -------------------------------------------------
-COMPARED = ["4", "9", "12"]
+def entry(config, **overrides) -> dict:
+    diagram = load(config.name, **overrides)
+    return measure(config, diagram, cosim.run(diagram))
 
 
-@pytest.fixture(scope="module")
-def both_solvers(tmp_path_factory):
-    """Figs 4, 9 and 12 over 5.5 s in both solvers (4-6 s: its tests are marked slow)."""
-    runs = {}
-    for solver in ("cosim", "monolithic"):
-        options = ReproduceOptions(out=tmp_path_factory.mktemp(solver), t_end=5.5,
-                                   solver=solver, only=COMPARED, write_runs=False)
-        runs[solver] = {e["figure"]: e for e in reproduce(options, **QUIET).entries}
-    return runs
-
-
-# Tolerances: the co-simulation holds each block's inputs over the 1 ms communication step,
-# a first-order error (test_step_error_is_first_order shows it halving with h). Measured
-# at t_end 5.5 s for Figs 4 and 12: errors and rms within 7 %, means of S'KS within 5 %,
-# estimates within 0.014 kg (Fig 4's m2-hat: its slow swing is shifted a little by the
-# step error). The bounds leave about 1.5x room: 10 %, 10 %, 0.02 kg.
+# Measured 2026-12-16 (20 s, defaults): largest relative difference 8.9e-6 (Fig 12's
+# rms_error; the others 1e-8 to 9e-7); with 1 substep it was 2.1e-4 (the kinks of sat and
+# clip in the start-up transient cost RK4 its order there). Fig 9 diverges at 4.822 s,
+# LSODA at 4.8207 s. Each configuration is about 2 s here (the monolithic solve most).
 @pytest.mark.slow
-@pytest.mark.parametrize("figure", [4, 12])
-def test_metrics_agree_with_the_monolithic_solve(both_solvers, figure):
-    cosim_entry, reference = both_solvers["cosim"][figure], both_solvers["monolithic"][figure]
-    assert cosim_entry["status"] == reference["status"] == "ok"
-    for name in ("max_abs_error_after_5s", "rms_error"):
-        assert cosim_entry[name] == pytest.approx(reference[name], rel=0.10), name
-    for name in ("final_p_hat", "max_abs_p_hat_after_5s"):
-        assert cosim_entry[name] == pytest.approx(reference[name], abs=0.02), name
-    for name in ("mean_s_kd_s", "mean_s_kphi_s"):
+@pytest.mark.parametrize("config", [c for c in CONFIGURATIONS if c.figure is not None],
+                         ids=lambda c: c.label.replace(" ", ""))
+def test_metrics_within_1e5_of_the_tight_monolithic_solve(config):
+    cosimulated = entry(config, **{"simulation.error_estimate": "none"})
+    reference = entry(config, **TIGHT)
+    assert cosimulated["status"] == reference["status"]
+    if reference["status"] == "diverged":           # Fig 9: the estimates run away
+        assert abs(cosimulated["diverged_at"] - reference["diverged_at"]) < 0.005
+        return
+    for name in METRICS:
         if reference[name] is None:
-            assert cosim_entry[name] is None
-        else:
-            assert cosim_entry[name] == pytest.approx(reference[name], rel=0.10), name
-    assert cosim_entry["bound"] == reference["bound"]
+            assert cosimulated[name] is None, name
+            continue
+        ours, theirs = np.atleast_1d(cosimulated[name]), np.atleast_1d(reference[name])
+        assert np.all(np.abs(ours - theirs) <= 1e-5 * np.abs(theirs)), (name, ours, theirs)
 
 
-@pytest.mark.slow
-def test_fig9_diverges_in_both_solvers_and_the_rest_still_runs(both_solvers):
-    # continuous VSC, phi = 10, with actuator: the estimates run away. The time depends on
-    # the solver (3.5 s co-simulated at 1 ms, 4.8 s monolithic: the growth is explosive and
-    # sensitive), so only that both diverge within the 5.5 s is compared.
-    for solver in ("cosim", "monolithic"):
-        entry = both_solvers[solver][9]
-        assert entry["status"] == "diverged"
-        assert 1.0 < entry["diverged_at"] < 5.5
-        assert entry["bound_holds"] is None
-    assert both_solvers["cosim"][12]["status"] == "ok"     # run after Fig 9
-
-
-def test_step_error_is_first_order(tmp_path):
-    # Fig 7 (phi = 10, no actuator) has the largest step error; halving h halves it.
+def test_held_inputs_are_first_order(tmp_path):
+    # Fig 7 (phi = 10, no actuator) with coupling: jacobi (inputs held over the step) has
+    # the largest step error; halving h halves it.
     def metric(**overrides):
         results = cosim.run(load("fig07_continuous_vsc_phi10", **{"simulation.t_end": 5.5,
+                                                                   "simulation.substeps": 1,
                                                                    **overrides}))
         return np.array(results.summary["metrics"]["max_abs_error_after_5s"])
 
     reference = metric(**{"simulation.solver": "monolithic"})
-    coarse = np.abs(metric() - reference)
-    fine = np.abs(metric(**{"simulation.step": 0.0005}) - reference)
+    held = {"simulation.coupling": "jacobi", "simulation.error_estimate": "none"}
+    coarse = np.abs(metric(**held) - reference)
+    fine = np.abs(metric(**held, **{"simulation.step": 0.0005}) - reference)
     assert np.all(coarse > 1e-4)                     # a real error, not noise
     assert np.all((fine / coarse > 0.35) & (fine / coarse < 0.65))
 
