@@ -43,15 +43,17 @@ Runner = Callable[[Diagram], Results]
 
 def expected_order(diagram: Diagram, wiring: Wiring) -> int:
     """The order in h the coupling and method should give for this diagram: RK4 over the
-    continuous system 4, a co-simulation FMU with extrapolation of order q at most q + 1,
-    held inputs (Jacobi, Gauss-Seidel) 1."""
+    continuous system 4, a co-simulation FMU with extrapolation of order q min(q + 1, 2)
+    (measured in tests/system/test_convergence_orders.py), held inputs (Jacobi,
+    Gauss-Seidel) 1."""
     if diagram.settings.coupling != "continuous":
         return 1
     orders = [4]
     for name, block in zip(wiring.names, wiring.blocks):
         if block.self_stepping:
             q = diagram.options_of(name).extrapolation
-            orders.append((DEFAULT_EXTRAPOLATION if q is None else q) + 1)
+            # the FMU holds the one input it is given over its step: order 2 at most
+            orders.append(min((DEFAULT_EXTRAPOLATION if q is None else q) + 1, 2))
     return min(orders)
 
 
