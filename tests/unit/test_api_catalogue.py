@@ -161,3 +161,21 @@ def test_every_public_error_type_is_a_cosim_error():
         value = getattr(cosim, name)
         if isinstance(value, type) and issubclass(value, BaseException):
             assert issubclass(value, cosim.CosimError), name
+
+
+def test_the_error_estimate_of_a_thinned_run_compares_the_same_points(figure2_yaml):
+    settings = {"simulation.t_end": 2.0, "simulation.error_estimate": "halving"}
+    full = cosim.run(figure2_yaml, settings).summary["error_estimate"]
+    thinned = cosim.run(figure2_yaml, {**settings, "simulation.record_every": 6}
+                        ).summary["error_estimate"]
+    assert full["reliable"] and thinned["reliable"]
+    assert thinned["compared_until"] == pytest.approx(2.0)
+    # the largest error over every 6th point (and t_end, 2000 = 6 x 333 + 2): at most the largest over every point
+    assert 0 < thinned["max_abs_error"] <= full["max_abs_error"]
+
+
+def test_no_error_estimate_run_after_an_interrupt():
+    diagram = cosim.load({**SMALL, "simulation": {**SMALL["simulation"],
+                                                  "error_estimate": "halving"}})
+    summary = cosim.run(diagram, progress=Interrupt(0.5)).summary
+    assert summary["status"] == "interrupted" and "error_estimate" not in summary
