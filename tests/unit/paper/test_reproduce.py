@@ -175,6 +175,9 @@ def test_command_out_is_a_file(tmp_path, capsys):
 def test_no_infinite_numbers_in_claims_json(written):
     out, _, _ = written
     text = (out / "claims.json").read_text()
-    assert "Infinity" not in text and "NaN" not in text
+
+    def not_json(constant):            # NaN, Infinity, -Infinity: not valid JSON numbers
+        raise AssertionError(f"claims.json holds {constant}")
+    json.loads(text, parse_constant=not_json)
     assert all(not (isinstance(v, float) and math.isinf(v))
                for e in json.loads(text)["configurations"] for v in e.values())
