@@ -55,7 +55,7 @@ class GeneratedLoop:
 
 
 def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], substeps: int,
-                  h: float) -> GeneratedLoop:
+                  h: float, record_every: int = 1) -> GeneratedLoop:
     """Generate the time loop for ``wiring``; raises TracingError if a block cannot be."""
     traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
     writer = Writer()
@@ -73,8 +73,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     columns = [(b, p, e) for b, p, elements in recorded
                for e in range(*elements.indices(wiring.blocks[b].output_ports[p].size))]
     row = ", ".join(outputs[c] for c in columns)
-    writer.line("if k % record_every == 0 or k == n_steps:")
-    writer.line(f"    append(({row}{',' if len(columns) == 1 else ''}))")
+    _emit_record(writer, row, len(columns), record_every)
     writer.line("if k == n_steps:")
     writer.line("    break")
     new_states = {}
@@ -98,7 +97,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
 
 
 def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[int, int, slice]],
-                             substeps: int, h: float) -> GeneratedLoop:
+                             substeps: int, h: float, record_every: int = 1) -> GeneratedLoop:
     """The continuous master's loop (``cosim.solvers.continuous``) as one function.
 
     Per step: outputs at t (a sampled block only at its instants: its variables keep their
@@ -137,8 +136,7 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     columns = [(b, p, e) for b, p, elements in recorded
                for e in range(*elements.indices(blocks[b].output_ports[p].size))]
     row = ", ".join(outputs[c] for c in columns)
-    writer.line("if k % record_every == 0 or k == n_steps:")
-    writer.line(f"    append(({row}{',' if len(columns) == 1 else ''}))")
+    _emit_record(writer, row, len(columns), record_every)
     writer.line("if k == n_steps:")
     writer.line("    break")
     for i, period, _ in roles.sampled:
@@ -159,6 +157,17 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     writer.indent -= 2
     _emit_loop_end(writer, all_states)
     return _compile(writer, all_states, columns)
+
+
+def _emit_record(writer: Writer, row: str, count: int, record_every: int) -> None:
+    """Append the row of recorded values: at every step, or (``record_every`` > 1) at every
+    n-th and the last (the test is written only where it is needed: no cost by default)."""
+    if record_every > 1:
+        writer.line("if k % record_every == 0 or k == n_steps:")
+        writer.indent += 1
+    writer.line(f"append(({row}{',' if count == 1 else ''}))")
+    if record_every > 1:
+        writer.indent -= 1
 
 
 def _emit_loop_end(writer: Writer, all_states: list[str]) -> None:
@@ -420,9 +429,11 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     settings = diagram.settings
     if settings.coupling == "continuous":
         generated = generate_continuous_loop(wiring, block_roles(diagram, wiring), recorded,
-                                             settings.substeps, settings.step)
+                                             settings.substeps, settings.step,
+                                             settings.record_every)
     else:
-        generated = generate_loop(wiring, recorded, settings.substeps, settings.step)
+        generated = generate_loop(wiring, recorded, settings.substeps, settings.step,
+                                  settings.record_every)
     x0 = tuple(v for b in wiring.blocks for v in b.initial_state)
     stride = max(1, settings.steps // 100)
     started = clock.perf_counter()
