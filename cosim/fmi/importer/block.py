@@ -16,6 +16,7 @@ step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from fmpy.fmi1 import FMICallException
@@ -67,8 +68,7 @@ class FmuBlock(Block):
         for port in outputs:
             self.add_output(port.name, port.size, port.unit, depends_on=feedthrough[port.name])
         self.input_maps, self.output_maps = inputs, outputs
-        FmuInstance(fmu, self.interface, self.name).free(terminate=False)   # its binary
-        # loads: a broken one is an error when the diagram is loaded, with the block's line
+        check_binary_loads(fmu, self.interface, self.name)
         fed = {d for deps in feedthrough.values() for d in deps}
         self._fed = [i for i, port in enumerate(inputs) if port.name in fed]
         self.initial_state = []
@@ -171,3 +171,19 @@ class CoSimulationFmu(FmuBlock):
             raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
                                   f"simulation at t = {terminated_at:.6g} s",
                                   block=self.name, time=t)
+
+
+#: FMU files whose binary was loaded once in this process: (path, size, mtime, interface)
+_LOADED: set[tuple[str, int, int, str]] = set()
+
+
+def check_binary_loads(fmu: FmuFile, interface: str, name: str) -> None:
+    """Load the FMU's shared library once (and free it), so a broken one is an error when
+    the diagram is loaded, with the block's line, not midway through a run's start. Done
+    once per file and interface in a process (about 25 ms each: extracting and loading)."""
+    stat = Path(fmu.path).stat()
+    key = (str(Path(fmu.path).resolve()), stat.st_size, stat.st_mtime_ns, interface)
+    if key in _LOADED:
+        return
+    FmuInstance(fmu, interface, name).free(terminate=False)
+    _LOADED.add(key)

@@ -149,3 +149,18 @@ def test_fmu_that_refuses_to_instantiate(folder, capsys):
     message = run_error(folder, "wrong_guid.fmu", capsys=capsys, located=False)
     assert message.startswith("cosim: error: block 'f': FMU ")     # found when the run starts
     assert "wrong_guid.fmu: instantiation failed" in message
+
+
+def test_a_broken_shared_library_is_found_when_loading_with_its_path_in_the_fmu(folder,
+                                                                               capsys):
+    broken = folder / "broken_binary.fmu"
+    with zipfile.ZipFile(folder / "filter_cs.fmu") as good, \
+            zipfile.ZipFile(broken, "w") as bad:
+        for item in good.infolist():
+            data = good.read(item)
+            bad.writestr(item, b"not a shared library" if item.filename.endswith(".so")
+                         else data)
+    message = run_error(folder, "broken_binary.fmu", capsys=capsys)
+    assert yaml_line(message) == 4 and "cannot load its binary" in message
+    assert "broken_binary.fmu:binaries/" in message and "cosim-fmu-" not in message
+    assert not (folder / "out").exists()         # found before the run, nothing written
