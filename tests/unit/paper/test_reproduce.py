@@ -181,3 +181,35 @@ def test_no_infinite_numbers_in_claims_json(written):
     json.loads(text, parse_constant=not_json)
     assert all(not (isinstance(v, float) and math.isinf(v))
                for e in json.loads(text)["configurations"] for v in e.values())
+
+
+def test_an_interrupted_reproduction_writes_what_ran_and_exits_130(tmp_path, capsys,
+                                                                   monkeypatch):
+    """Ctrl-C in the second configuration's loop: the first is complete, the second keeps
+    its rows with status interrupted, no third runs, the report is written, exit 130."""
+    import cosim.paper.reproduce as reproduce_module
+
+    real_run, calls = reproduce_module.run, []
+
+    def run_then_interrupt(diagram, progress=None):
+        calls.append(diagram.file)
+        diagram.settings.engine = "generated"      # a loop that reports its progress
+
+        def interrupt(done):
+            if len(calls) == 2 and 0.5 <= done < 1.0:
+                raise KeyboardInterrupt
+        return real_run(diagram, progress=interrupt)
+
+    monkeypatch.setattr(reproduce_module, "run", run_then_interrupt)
+    out = tmp_path / "paper"
+    code = main(["reproduce", "--out", str(out), "--only", "10,11,12", "--t-end", "0.5"])
+    err = capsys.readouterr().err
+    assert code == 130 and "interrupted by SIGINT after 2 configuration(s)" in err
+    assert len(calls) == 2
+    claims = json.loads((out / "claims.json").read_text())
+    statuses = [c["status"] for c in claims["configurations"]]
+    assert statuses == ["ok", "interrupted"]
+    second = json.loads((out / "fig11_combination_phi10" / "summary.json").read_text())
+    assert (out / "report.md").exists() and not (out / "fig12_combination_phi0.1_actuator"
+                                                 ).exists()
+    assert second["status"] == "interrupted" and 0 < second["t_end"] < 0.5
