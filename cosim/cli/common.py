@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import signal
+import threading
 from typing import Any, Iterator
 
 from cosim.core.errors import Terminated, UsageError
@@ -32,6 +33,9 @@ def raise_terminated(signum: int, frame: Any) -> None:
 def interrupts_held() -> Iterator[None]:
     """Hold SIGINT and SIGTERM while the results are written (so a second Ctrl-C does not
     leave a folder half written); a signal that came meanwhile is raised afterwards."""
+    if threading.current_thread() is not threading.main_thread():   # handlers: main only
+        yield
+        return
     pending: list[int] = []
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     for s in previous:

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cosim.core.diagram import Diagram
-from cosim.output.folder import write_atomic
+from cosim.output.folder import check_writable_folder, write_atomic
 from cosim.output.plots import write_plots
 from cosim.output.results import Results
 
@@ -16,6 +16,7 @@ def write_outputs(results: Results, diagram: Diagram, folder: str | Path) -> lis
     """Write results.csv, summary.json and the diagram's plots into ``folder``; return the
     paths written. The summary is written last: a folder with a summary.json is complete."""
     folder = Path(folder)
+    check_writable_folder(folder, "write_outputs:")     # OutputError, not an OSError
     folder.mkdir(parents=True, exist_ok=True)
     written = [write_atomic(folder / "results.csv", results.write_csv)]
     if len(results.time) > 1:

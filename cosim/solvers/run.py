@@ -179,7 +179,8 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
     return _results(diagram, wiring, raw, names, recorded, choice, metrics)
 
 
-def result_bytes(diagram: Diagram, wiring: Wiring, recorded) -> tuple[int, int]:
+def result_bytes(diagram: Diagram, wiring: Wiring,
+                 recorded: list[tuple[int, int, slice]]) -> tuple[int, int]:
     """The recorded results' size estimate: (bytes, columns), as points x (time and each
     recorded element) x 8 bytes."""
     columns = 1 + sum(len(range(*elements.indices(wiring.blocks[b].output_ports[p].size)))
@@ -188,7 +189,7 @@ def result_bytes(diagram: Diagram, wiring: Wiring, recorded) -> tuple[int, int]:
 
 
 def check_result_size(diagram: Diagram, wiring: Wiring | None = None,
-                      recorded=None) -> None:
+                      recorded: list[tuple[int, int, slice]] | None = None) -> None:
     """ResultSizeError, before any work, for results beyond ``simulation.max_result_bytes``."""
     settings = diagram.settings
     if wiring is None:

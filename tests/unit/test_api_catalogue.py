@@ -71,10 +71,13 @@ def test_settings_changed_in_code_are_checked_at_every_run(key, value, words):
     assert words in str(raised.value)
 
 
+@pytest.mark.parametrize("coupling", ["continuous", "jacobi", "gauss-seidel"])
 @pytest.mark.parametrize("error", ["RuntimeError", "KeyError", "AttributeError",
                                    "ZeroDivisionError"])
-def test_a_block_raising_midway_is_status_failed_with_block_time_and_type(error):
-    results = cosim.run(chain(error))
+def test_a_block_raising_midway_is_status_failed_with_block_time_and_type(error, coupling):
+    diagram = chain(error)
+    diagram.settings.coupling = coupling
+    results = cosim.run(diagram)
     summary = results.summary
     assert summary["status"] == "failed" and summary["engine"] == "interpreted"
     assert summary["block"] == "bad" and summary["failed_at"] == pytest.approx(0.25)
@@ -92,8 +95,11 @@ def test_a_block_raising_in_the_monolithic_solve_is_status_failed():
     assert "RuntimeError: broken at t = " in summary["message"]
 
 
-def test_ctrl_c_inside_a_block_is_status_interrupted_with_the_results_so_far():
-    results = cosim.run(chain("KeyboardInterrupt", at=0.3))
+@pytest.mark.parametrize("coupling", ["continuous", "jacobi"])
+def test_ctrl_c_inside_a_block_is_status_interrupted_with_the_results_so_far(coupling):
+    diagram = chain("KeyboardInterrupt", at=0.3)
+    diagram.settings.coupling = coupling
+    results = cosim.run(diagram)
     assert results.summary["status"] == "interrupted"
     assert results.summary["signal"] == "SIGINT"
     assert results.summary["failed_at"] == pytest.approx(0.3)
@@ -112,11 +118,12 @@ class Interrupt:
             raise self.kind()
 
 
+@pytest.mark.parametrize("coupling", ["continuous", "jacobi"])
 @pytest.mark.parametrize("engine", ["generated", "interpreted"])
-def test_an_interrupt_in_the_loop_keeps_every_point_computed(engine):
+def test_an_interrupt_in_the_loop_keeps_every_point_computed(engine, coupling):
     from cosim.core.errors import Terminated
     diagram = cosim.load(SMALL)
-    diagram.settings.engine = engine
+    diagram.settings.engine, diagram.settings.coupling = engine, coupling
     full = cosim.run(diagram)
     for kind, name in ((KeyboardInterrupt, "SIGINT"), (Terminated, "SIGTERM")):
         stopped = cosim.run(diagram, progress=Interrupt(0.5, kind))
@@ -129,10 +136,12 @@ def test_an_interrupt_in_the_loop_keeps_every_point_computed(engine):
         np.testing.assert_array_equal(stopped["lag.y"], full["lag.y"][:n])
 
 
+@pytest.mark.parametrize("coupling", ["continuous", "jacobi"])
 @pytest.mark.parametrize("engine", ["generated", "interpreted", "monolithic",
                                     pytest.param("compiled", marks=pytest.mark.needs_cc)])
-def test_record_every_keeps_every_nth_point_of_the_full_run(engine):
+def test_record_every_keeps_every_nth_point_of_the_full_run(engine, coupling):
     diagram = cosim.load(SMALL)
+    diagram.settings.coupling = coupling
     if engine == "monolithic":
         diagram.settings.solver = "monolithic"
     else:
@@ -179,3 +188,14 @@ def test_no_error_estimate_run_after_an_interrupt():
                                                   "error_estimate": "halving"}})
     summary = cosim.run(diagram, progress=Interrupt(0.5)).summary
     assert summary["status"] == "interrupted" and "error_estimate" not in summary
+
+
+def test_write_outputs_into_a_file_is_an_output_error(tmp_path):
+    diagram = cosim.load(SMALL)
+    results = cosim.run(diagram)
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    with pytest.raises(cosim.OutputError, match="exists and is not a folder"):
+        cosim.write_outputs(results, diagram, a_file)
+    written = cosim.write_outputs(results, diagram, tmp_path / "out")
+    assert [p.name for p in written] == ["results.csv", "summary.json"]

@@ -331,3 +331,23 @@ def test_table_drops_a_torn_last_line_on_resume(tmp_path):
     assert resumed.rows[1]["message"] == "bad, \"quoted\"\nline"
     assert read_table(path)[1] == resumed.rows        # rewritten without the torn line
     assert float(read_table(path)[1][0]["rms_error[0]"]) == 0.25
+
+
+def test_force_starts_a_sweep_over_an_earlier_one_resume_needs_the_same(tmp_path):
+    """The folder rules of a sweep, checked before any cluster: an earlier sweep is refused
+    without --resume or --force, a different one refused by --resume."""
+    from cosim.core.errors import SweepError
+    from cosim.sweep.runner import PLAN_NAME, TABLE_NAME, _check_folder
+
+    out = tmp_path / "s"
+    out.mkdir()
+    record = {"diagram": "d.yaml", "set": {}, "plan": {}, "cases": [{"a.k": 1}]}
+    (out / PLAN_NAME).write_text(json.dumps(record))
+    (out / TABLE_NAME).write_text("case,status\n")
+    with pytest.raises(SweepError, match="already holds a sweep; add --resume to finish it, "
+                                         "--force to replace it"):
+        _check_folder(out, record, resume=False)
+    assert _check_folder(out, record, resume=False, force=True) is False   # a new sweep
+    assert _check_folder(out, record, resume=True) is True                 # the same one
+    with pytest.raises(SweepError, match="holds a different sweep"):
+        _check_folder(out, {**record, "cases": []}, resume=True)
