@@ -9,6 +9,7 @@ fmpy's own ctypes calls. A call that returns error or discard raises fmpy's ``FM
 from __future__ import annotations
 
 import ctypes
+import os
 import shutil
 import tempfile
 from collections import deque
@@ -43,11 +44,13 @@ class FmuInstance:
         self.calls = adapter_for(fmu.version)
         self.messages: deque[str] = deque(maxlen=8)
         self.folder = tempfile.mkdtemp(prefix="cosim-fmu-")
+        working_folder = os.getcwd()
         try:
             fmpy.extract(str(fmu.path), self.folder)
             self.slave = self._load(instance_name)
         except Exception as error:          # fmpy raises plain Exceptions for load problems
-            shutil.rmtree(self.folder, ignore_errors=True)
+            os.chdir(working_folder)        # fmpy's load changes into the binary's folder
+            shutil.rmtree(self.folder, ignore_errors=True)    # and stays there if it fails
             inside = str(error).replace(self.folder + "/", f"{fmu.path}:")   # not the
             raise FmuError(f"FMU {fmu.path}: cannot load its binary: {inside}") \
                 from None                                  # temporary folder's name

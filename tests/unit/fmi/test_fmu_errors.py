@@ -160,7 +160,9 @@ def test_a_broken_shared_library_is_found_when_loading_with_its_path_in_the_fmu(
             data = good.read(item)
             bad.writestr(item, b"not a shared library" if item.filename.endswith(".so")
                          else data)
+    working_folder = Path.cwd()
     message = run_error(folder, "broken_binary.fmu", capsys=capsys)
+    assert Path.cwd() == working_folder     # fmpy changes into the binary's folder to load
     assert yaml_line(message) == 4 and "cannot load its binary" in message
     assert "broken_binary.fmu:binaries/" in message and "cosim-fmu-" not in message
     assert not (folder / "out").exists()         # found before the run, nothing written
