@@ -147,6 +147,23 @@ class Block:
     def stop(self) -> None:
         """Called once after the last step of a run, also after a failure."""
 
+    # -- saving and restoring the state a self-stepping block holds (step control) -------
+    def can_save_state(self) -> bool:
+        """Whether ``save_state``/``restore_state`` work (an FMU that can get and set its
+        state); the master keeps native blocks' state itself, so they need not."""
+        return False
+
+    def save_state(self) -> Any:
+        """A snapshot of the state the block holds, for ``restore_state``."""
+        raise NotImplementedError(f"block '{self.name}' cannot save its state")
+
+    def restore_state(self, saved: Any) -> None:
+        """Go back to a snapshot of ``save_state`` (a step rolled back)."""
+        raise NotImplementedError(f"block '{self.name}' cannot restore its state")
+
+    def discard_state(self, saved: Any) -> None:
+        """A snapshot is no longer needed (free what it holds)."""
+
     # -- helpers for subclasses ------------------------------------------------------
     def add_input(self, name: str, size: int, unit: str = "") -> None:
         self.input_ports.append(Port(name, size, unit))

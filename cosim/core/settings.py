@@ -28,6 +28,35 @@ REPLACED = {
 MONOLITHIC_METHODS = ("LSODA", "adams", "BDF", "Radau", "RK45", "DOP853")
 
 
+@dataclass(frozen=True)
+class StepControl:
+    """``simulation.step_control``: the communication step adapted to an error estimate.
+
+    ``tolerance``: the largest error accepted per step, mixed absolute and relative
+    (|e| <= tolerance (1 + |x|)); ``min_step`` and ``max_step`` (s) bound the step (defaults
+    step / 1e6 and ``step``, the output interval: steps never cross an output point)."""
+
+    tolerance: float
+    min_step: float | None = None
+    max_step: float | None = None
+
+    @classmethod
+    def from_value(cls, value: Any) -> "StepControl | None":
+        if value is None:
+            return None
+        if not isinstance(value, dict) or "tolerance" not in value:
+            raise SettingError("step_control", f"must be a mapping with a tolerance (and "
+                                               f"min_step, max_step), got {value!r}")
+        known = ("tolerance", "min_step", "max_step")
+        for key, item in value.items():
+            if key not in known:
+                raise SettingError("step_control", f"has an unknown key '{key}' (expected "
+                                                   f"one of: {', '.join(known)})")
+            if isinstance(item, bool) or not isinstance(item, (int, float)) or not item > 0:
+                raise SettingError("step_control", f"{key} must be a number > 0, got {item!r}")
+        return cls(**{k: float(v) for k, v in value.items()})
+
+
 @dataclass
 class SimulationSettings:
     """How a diagram is run. Times in s."""
@@ -40,6 +69,7 @@ class SimulationSettings:
     coupling: str = "continuous"  # continuous (solved together), jacobi or gauss-seidel
     algebraic_loops: str = "refuse"  # refuse (name the cycle) or solve (Newton iteration)
     error_estimate: str = "halving"  # halving (the run repeated at h/2) or none
+    step_control: StepControl | None = None  # adapt the step to an error estimate
     method: str = "LSODA"        # monolithic solver's method
     rtol: float = 1e-8           # monolithic relative tolerance
     atol: float = 1e-10          # monolithic absolute tolerance
@@ -62,6 +92,9 @@ class SimulationSettings:
             if key not in known:
                 raise SettingError(key, f"is unknown (expected one of: {', '.join(known)})")
             if key == "engine" and value is None:      # engine: null, as if unset
+                continue
+            if key == "step_control":
+                settings.step_control = StepControl.from_value(value)
                 continue
             kind = str if key == "engine" else type(getattr(settings, key))
             setattr(settings, key, _coerce(key, value, kind))
@@ -88,6 +121,24 @@ class SimulationSettings:
                 raise SettingError(key, f"must be one of {', '.join(allowed)}, "
                                         f"got {getattr(self, key)!r}")
         self._check_engine()
+        self._check_step_control()
+
+    def _check_step_control(self) -> None:
+        control = self.step_control
+        if control is None:
+            return
+        if self.solver != "cosim" or self.coupling != "continuous":
+            raise SettingError("step_control", "needs solver: cosim and coupling: continuous")
+        if self.engine not in (None, "interpreted"):
+            raise SettingError("step_control", f"runs on the interpreted engine, but 'engine' "
+                                               f"is {self.engine} (drop one of the two)")
+        largest = control.max_step if control.max_step is not None else self.step
+        if largest > self.step * (1 + 1e-12):
+            raise SettingError("step_control", f"max_step {largest:g} s is larger than the "
+                                               f"output interval 'step' {self.step:g} s")
+        if control.min_step is not None and control.min_step > largest:
+            raise SettingError("step_control", f"min_step {control.min_step:g} s is larger "
+                                               f"than max_step {largest:g} s")
 
     def _check_engine(self) -> None:
         """The engine exists and fits the solver and the coupling (contradictions name both)."""

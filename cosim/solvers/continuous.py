@@ -114,10 +114,8 @@ class ContinuousMaster:
         self.sampled = [(i, period, offset,
                          make_stepper(blocks[i], period * self.h, self.substeps),
                          plan.sources[i]) for i, period, offset in roles.sampled]
-        self.stepped = [_SteppedBlock(i, blocks[i], make_stepper(blocks[i], self.h,
-                                                                 self.substeps),
-                                      plan.sources[i], roles.extrapolation[i], self.values)
-                        for i in roles.stepped]
+        self.stepped = [_SteppedBlock(i, blocks[i], plan.sources[i], roles.extrapolation[i],
+                                      self.values) for i in roles.stepped]
         self.system.stepped = self.stepped
         self.held = {i for i, _, _ in roles.sampled}
         self.every = evaluation_steps(wiring, plan)
@@ -132,21 +130,29 @@ class ContinuousMaster:
         t = self.t_start + k * self.h
         self.now = {i for i, period, offset, _, _ in self.sampled
                     if _instant(k, period, offset)}
+        self.evaluate_at(t, every_block=every_block or k == 0)
+        return t
+
+    def evaluate_at(self, t: float, every_block: bool = False) -> None:
+        """Every block's outputs at t, a sampled block only at its instants (``now``)."""
         x, values, inputs, held, now = self.x, self.values, self.inputs, self.held, self.now
         self.time = t
         m = FLOAT_MATH
         for i, out, src in self.every:
-            if i in held and k and i not in now and not every_block:
+            if i in held and i not in now and not every_block:
                 continue
             self.current = i
             if src is not None:
                 inputs[i] = [values[b][p][e] for b, p, e in src]
             values[i] = out(m, t, x[i], inputs[i])
-        return t
 
     def step(self, k: int) -> None:
         """From communication point k (just evaluated) to k + 1."""
-        t, h, x, values = self.t_start + k * self.h, self.h, self.x, self.values
+        self.step_at(self.t_start + k * self.h, self.h)
+
+    def step_at(self, t: float, h: float) -> None:
+        """From t (just evaluated; sampled blocks at their instants ``now``) to t + h (s)."""
+        x, values = self.x, self.values
         for block in self.stepped:
             self.current = block.index
             x[block.index] = block.step(t, h, x[block.index])
@@ -154,6 +160,10 @@ class ContinuousMaster:
             if i in self.now:
                 self.current = i
                 x[i] = step(t, x[i], [values[b][p][e] for b, p, e in src])
+        self.integrate(t, h)
+
+    def integrate(self, t: float, h: float) -> None:
+        """The continuous system from t (its outputs just evaluated) over h (s)."""
         dt = h / self.substeps
         state = self.system.start(t)
         for j in range(self.substeps):
@@ -231,8 +241,8 @@ class _ContinuousSystem:
 class _SteppedBlock:
     """A block that steps itself, with the extrapolation of its outputs and inputs."""
 
-    def __init__(self, index: int, block, stepper, sources, order: int, values: list):
-        self.index, self.stepper, self.sources, self.values = index, stepper, sources, values
+    def __init__(self, index: int, block, sources, order: int, values: list):
+        self.index, self.block, self.sources, self.values = index, block, sources, values
         self.input_sizes = [port.size for port in block.input_ports]
         self.output_sizes = [port.size for port in block.output_ports]
         self.outputs = Extrapolator(order)
@@ -244,7 +254,8 @@ class _SteppedBlock:
         self.outputs.push(t, [e for port in values[self.index] for e in port])
         self.inputs.push(t, [e for b, p, elements in self.sources
                              for e in values[b][p][elements]])
-        return self.stepper(t, x, _ports(self.inputs.mean(t, h), self.input_sizes))
+        self.block.advance(t, h, _ports(self.inputs.mean(t, h), self.input_sizes))
+        return x
 
     def outputs_at(self, t: float) -> list[list[float]]:
         """The block's outputs as predicted at t (s), one list per port."""

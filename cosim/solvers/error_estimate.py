@@ -63,12 +63,25 @@ def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
     signal the estimated largest error over the run, and the largest of them."""
     settings = diagram.settings
     order = expected_order(diagram, wiring)
-    factor = 2.0 ** order / (2.0 ** order - 1.0)
-    entry: dict = {"method": f"step halving: the run repeated at h/2, error = "
-                             f"{factor:.3g} max|y_h - y_h/2| (order {order})",
-                   "coupling": settings.coupling, "order": order}
     finer = copy.copy(diagram)
-    finer.settings = replace(settings, step=settings.step / 2.0)
+    if settings.step_control is None:
+        factor = 2.0 ** order / (2.0 ** order - 1.0)
+        method = (f"step halving: the run repeated at h/2, error = {factor:.3g} "
+                  f"max|y_h - y_h/2| (order {order})")
+        finer.settings = replace(settings, step=settings.step / 2.0)
+        stride = 2
+    else:
+        # a local error tolerance tol gives a global error ~ tol^(p/(p+1)): a tenth of it
+        # divides the error by 10^(p/(p+1))
+        ratio = 10.0 ** (-order / (order + 1.0))
+        factor = 1.0 / (1.0 - ratio)
+        tolerance = settings.step_control.tolerance
+        method = (f"tolerance tenth: the run repeated at step_control tolerance "
+                  f"{tolerance / 10:g}, error = {factor:.3g} max|y - y_tight| (order {order})")
+        finer.settings = replace(settings, step_control=replace(settings.step_control,
+                                                                tolerance=tolerance / 10))
+        stride = 1
+    entry: dict = {"method": method, "coupling": settings.coupling, "order": order}
     started = clock.perf_counter()
     try:
         finer.check()
@@ -78,14 +91,14 @@ def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
                      why=f"the run at h/2 cannot be made: {error.message}")
         return entry
     entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
-    n = min(len(results.time), (len(half.time) + 1) // 2)
+    n = min(len(results.time), (len(half.time) + stride - 1) // stride)
     reliable = n == len(results.time)
     signals = {}
     for name in results.signals:
-        fine = np.asarray(results[name])[:n]
-        coarse_grid = np.asarray(half[name])[: 2 * n : 2][:n]
-        difference = float(np.max(np.abs(fine - coarse_grid))) if n else 0.0
-        size = float(np.max(np.abs(fine))) if n else 0.0
+        own = np.asarray(results[name])[:n]
+        finer_run = np.asarray(half[name])[: stride * n : stride][:n]   # on the run's grid
+        difference = float(np.max(np.abs(own - finer_run))) if n else 0.0
+        size = float(np.max(np.abs(own))) if n else 0.0
         signals[name] = factor * difference
         if not difference < UNRELIABLE_FRACTION * size and difference > 0:
             reliable = False

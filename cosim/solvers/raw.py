@@ -21,6 +21,7 @@ class RawRun:
     error: CosimError | None = None
     wall_time_s: float = 0.0
     signals: list | None = None   # one array per recorded signal, when a solver makes them
+    step_control: dict | None = None  # what the step control did, when it ran
 
 
 def divergence_message(x: Sequence[float], bound: float) -> str:

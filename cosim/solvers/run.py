@@ -64,6 +64,8 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
         return EngineChoice("interpreted", "asked for by simulation.engine")
     if asked is None and settings.coupling == "gauss-seidel":
         return EngineChoice("interpreted", "gauss-seidel coupling runs on the interpreted engine")
+    if asked is None and settings.step_control is not None:
+        return EngineChoice("interpreted", "step control runs on the interpreted engine")
     traced = trace_blocks(wiring) if traced is None else traced
     untraceable = next((item for item in traced if isinstance(item, str)), None)
     if untraceable is not None:
@@ -213,6 +215,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         "step": settings.step,
         "wall_time_s": round(raw.wall_time_s, 6),
     }
+    if raw.step_control is not None:
+        summary["step_control"] = raw.step_control
     if raw.error is not None:
         summary["message"] = raw.message
         summary["block"] = getattr(raw.error, "block", None)

@@ -146,6 +146,34 @@ class FmuBlock(Block):
 class CoSimulationFmu(FmuBlock):
     """A co-simulation FMU: set inputs, doStep(t, h), read outputs."""
 
+    def can_save_state(self) -> bool:
+        return bool(self.fmu.description.coSimulation.canGetAndSetFMUstate)
+
+    def save_state(self) -> Any:
+        slave = self.instance.slave
+        try:
+            return slave.getFMUstate() if self.fmu.version == 2 else slave.getFMUState()
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, None, "saving its state")
+
+    def restore_state(self, saved: Any) -> None:
+        slave = self.instance.slave
+        try:
+            if self.fmu.version == 2:
+                slave.setFMUstate(saved)
+            else:
+                slave.setFMUState(saved)
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, None, "restoring its state")
+        self._last_inputs = None            # set them again: the FMU's are the saved ones
+
+    def discard_state(self, saved: Any) -> None:
+        slave = self.instance.slave
+        if self.fmu.version == 2:
+            slave.freeFMUstate(saved)
+        else:
+            slave.freeFMUState(saved)
+
     def check_step(self, h: float) -> None:
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize
         if fixed:
