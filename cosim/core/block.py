@@ -88,6 +88,11 @@ class Block:
     #: True for blocks that advance themselves over a step (``advance``), like FMUs; the
     #: master then does not integrate their state, and the generated engines cannot run them
     self_stepping: ClassVar[bool] = False
+    #: True for self-stepping blocks whose states the master may integrate with the rest of
+    #: the continuous system instead (model-exchange FMUs): they implement ``outputs`` and
+    #: ``derivatives`` on the block contract too, ``join_continuous_system`` and the event
+    #: hooks of ``cosim.solvers.events.ContinuousModel``
+    joins_continuous_system: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Check the class-level declarations when a block class is defined."""

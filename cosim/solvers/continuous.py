@@ -24,6 +24,7 @@ from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import CosimError, DivergenceError, SimulationError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4
+from cosim.solvers.events import EventIntegrator
 from cosim.solvers.extrapolation import Extrapolator
 from cosim.solvers.plan import (
     Roles,
@@ -117,6 +118,11 @@ class ContinuousMaster:
         self.stepped = [_SteppedBlock(i, blocks[i], plan.sources[i], roles.extrapolation[i],
                                       self.values) for i in roles.stepped]
         self.system.stepped = self.stepped
+        self.joined = [i for i in roles.integrated if blocks[i].joins_continuous_system]
+        for i in roles.continuous:
+            if blocks[i].joins_continuous_system:
+                blocks[i].join_continuous_system()
+        self.events = _SystemEvents(self, blocks) if self.joined else None
         self.held = {i for i, _, _ in roles.sampled}
         self.every = evaluation_steps(wiring, plan)
         self.checked = roles.integrated + [i for i in self.held if blocks[i].state_size]
@@ -164,6 +170,9 @@ class ContinuousMaster:
 
     def integrate(self, t: float, h: float) -> None:
         """The continuous system from t (its outputs just evaluated) over h (s)."""
+        if self.events is not None:
+            self.system.finish(self.events.advance(t, h, self.system.start(t)))
+            return
         dt = h / self.substeps
         state = self.system.start(t)
         for j in range(self.substeps):
@@ -236,6 +245,64 @@ class _ContinuousSystem:
             master.current = i
             derivatives += derivative(m, t, x[i], [values[b][p][e] for b, p, e in src])
         return derivatives
+
+
+class _SystemEvents:
+    """The continuous system as the ``ContinuousModel`` of ``EventIntegrator``, for diagrams
+    where model-exchange FMUs joined it: their state events are located for the whole
+    system (regula falsi on the RK4 step from its start), their time events cut the step,
+    and an event is handled in every joined FMU at once (an FMU without one iterates and
+    leaves its states as they are)."""
+
+    def __init__(self, master: "ContinuousMaster", blocks):
+        self.master, self.system = master, master.system
+        self.members = [(i, blocks[i]) for i in master.joined]
+        self.slices = {i: (a, b) for i, a, b, _, _ in master.system.integrated}
+        first = blocks[master.joined[0]]
+        self.integrator = EventIntegrator(self, master.substeps, first.p.event_tolerance,
+                                          block=", ".join(master.names[i] for i in master.joined))
+        self.started = False
+
+    def advance(self, t: float, h: float, state: list[float]) -> list[float]:
+        integrator = self.integrator
+        if not self.started:
+            integrator.start(t, state, self._next_time())
+            self.started = True
+        integrator.x = list(state)
+        # the integrator evaluates at (t, X) again after other points (locating events):
+        # the outputs just evaluated at t must not be taken for granted
+        self.system.t_now = None
+        return integrator.advance(t, h)
+
+    def _next_time(self) -> float | None:
+        times = [b.next_event_time for _, b in self.members if b.next_event_time is not None]
+        return min(times) if times else None
+
+    # -- ContinuousModel ---------------------------------------------------------------
+    def state_derivatives(self, t: float, x: list[float]) -> list[float]:
+        return self.system.derivatives(t, x)
+
+    def indicators(self, t: float, x: list[float]) -> list[float]:
+        self.system.derivatives(t, x)            # every input and state set at (t, x)
+        z: list[float] = []
+        for i, block in self.members:
+            a, b = self.slices[i]
+            z += block.indicators(t, x[a:b])
+        return z
+
+    def step_completed(self) -> bool:
+        return any([block.step_completed() for _, block in self.members])
+
+    def handle_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
+        x = list(x)
+        for i, block in self.members:
+            a, b = self.slices[i]
+            block.indicators(t, x[a:b])
+            new, block.next_event_time = block.handle_event(t, x[a:b])
+            x[a:b] = new
+            block.integrator.event_times.append(t)
+        self.system.t_now = None                 # the outputs at t are not those any more
+        return x, self._next_time()
 
 
 class _SteppedBlock:

@@ -30,6 +30,20 @@ from cosim.solvers.plan import (
 from cosim.solvers.raw import Progress, RawRun
 
 
+def _join(block, name: str) -> None:
+    """A model-exchange FMU without events joins the stacked system; anything else that
+    steps itself is refused (DiagramError)."""
+    if not block.joins_continuous_system:
+        raise DiagramError(f"block '{name}' steps itself (a co-simulation FMU block) and "
+                           f"cannot be part of a monolithic solve; use simulation.solver: "
+                           f"cosim, or its model-exchange interface")
+    if block.nz or block.next_event_time is not None:
+        raise DiagramError(f"block '{name}' is a model-exchange FMU with events (event "
+                           f"indicators or time events), which the monolithic solver does "
+                           f"not locate; use simulation.solver: cosim")
+    block.join_continuous_system()
+
+
 class StackedSystem:
     """The diagram's right-hand side f(t, X) over the stacked states."""
 
@@ -39,9 +53,7 @@ class StackedSystem:
         blocks = wiring.blocks
         for i, block in enumerate(blocks):
             if block.self_stepping:
-                raise DiagramError(f"block '{wiring.names[i]}' steps itself (an FMU block) "
-                                   f"and cannot be part of a monolithic solve; use "
-                                   f"simulation.solver: cosim")
+                _join(block, wiring.names[i])
         self.slices = []
         start = 0
         for block in blocks:
@@ -54,7 +66,7 @@ class StackedSystem:
         plan = build_plan(wiring, None)
         self.steps = evaluation_steps(wiring, plan)
         self.stateful = [(i, blocks[i].derivatives, self.slices[i], plan.sources[i])
-                         for i in wiring.stateful]
+                         for i, block in enumerate(blocks) if block.state_size]
         self.generated = _generated(wiring, recorded or [])
 
     def initial_state(self) -> np.ndarray:

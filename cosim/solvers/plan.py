@@ -52,7 +52,7 @@ def block_roles(diagram: Diagram, wiring: Wiring) -> Roles:
     sampled, stepped, extrapolation = [], [], {}
     for i in order:
         options = diagram.options_of(wiring.names[i])
-        if wiring.blocks[i].self_stepping:
+        if wiring.blocks[i].self_stepping and not wiring.blocks[i].joins_continuous_system:
             stepped.append(i)
             extrapolation[i] = (DEFAULT_EXTRAPOLATION if options.extrapolation is None
                                 else options.extrapolation)

@@ -143,6 +143,43 @@ def test_swap_in_model_exchange_gives_the_same_q_within_its_tolerance(diagrams_d
 
 
 @pytest.fixture(scope="module")
+def continuous_5s(figure2_yaml):
+    return cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 5.0,
+                                               "simulation.error_estimate": "none"}))
+
+
+@pytest.mark.needs_cc
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_model_exchange_joins_the_continuous_system(diagrams_dir, fmus_dir, variant,
+                                                    continuous_5s):
+    """On the default coupling a model-exchange FMU's states are integrated with the
+    native blocks' by the same RK4 stages, its inputs set at each: the same q as the
+    native diagram to rounding (measured 1.1e-14 rad), where the held-input ME run above
+    is 1.9e-8 off its own reference and a CS FMU 1.5e-4."""
+    ensure_fmu(fmus_dir, VARIANTS[variant])
+    results = cosim.run(cosim.load(diagrams_dir / f"figure2-fmu-{variant}.yaml",
+                                   {"simulation.t_end": 5.0, f"{variant}.interface": "me",
+                                    "simulation.error_estimate": "none"}))
+    assert results.summary["status"] == "ok", results.summary.get("message")
+    assert np.max(np.abs(results["plant.q"] - continuous_5s["plant.q"])) < 1e-12
+
+
+@pytest.mark.needs_cc
+def test_the_monolithic_solver_takes_a_model_exchange_fmu(diagrams_dir, fmus_dir,
+                                                          figure2_yaml):
+    ensure_fmu(fmus_dir, "actuator")
+    settings = {"simulation.t_end": 5.0, "simulation.solver": "monolithic",
+                "simulation.rtol": 1e-10, "simulation.atol": 1e-12}
+    native = cosim.run(cosim.load(figure2_yaml, settings))
+    swapped = cosim.run(cosim.load(diagrams_dir / "figure2-fmu-actuator.yaml",
+                                   {**settings, "actuator.interface": "me"}))
+    assert swapped.summary["status"] == "ok", swapped.summary.get("message")
+    # the same ODE, solved by scipy twice (odeint on the generated right-hand side for the
+    # native one, solve_ivp through the FMU): the solvers' tolerance apart
+    assert np.max(np.abs(swapped["plant.q"] - native["plant.q"])) < 1e-8
+
+
+@pytest.fixture(scope="module")
 def fmi3_fmus(figure2_yaml, tmp_path_factory) -> Path:
     """FMI 3.0 exports of the actuator and the plant (CS + ME), in a temporary folder."""
     from cosim.cli.main import COMMAND_MODULES, main

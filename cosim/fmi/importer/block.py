@@ -12,7 +12,7 @@ Without ``inputs``/``outputs`` every Real input/output variable becomes a port o
 named after it. Feedthrough comes from the FMU's ModelStructure. Both kinds step
 themselves (``self_stepping``): a co-simulation FMU by ``doStep`` over each communication
 step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
-(``cosim.fmi.importer.events``). The FMU is instantiated in ``start`` and freed in ``stop``.
+(``cosim.solvers.events``). The FMU is instantiated in ``start`` and freed in ``stop``.
 """
 from __future__ import annotations
 

@@ -1,10 +1,19 @@
 """A model-exchange FMU as a block: RK4 on its states, its events handled.
 
-The block steps itself: ``advance`` sets the inputs (held over the step) and hands the
-step to ``cosim.fmi.importer.events.EventIntegrator``, for which this block is the
-``ContinuousModel``: derivatives, event indicators, completedIntegratorStep and the FMU's
-event iteration (enterEventMode, newDiscreteStates / updateDiscreteStates until no new
-discrete states are needed, enterContinuousTimeMode, the states after the event).
+Two ways, chosen by the master:
+
+- on the continuous coupling the FMU *joins the continuous system*
+  (``joins_continuous_system``): its states are stacked with the native blocks' and
+  integrated together by the master's RK4, its inputs set at every stage (``outputs`` and
+  ``derivatives`` on the block contract), its events located for the whole system
+  (``cosim.solvers.continuous``);
+- on the held-input couplings it steps itself: ``advance`` sets the inputs (held over the
+  step) and hands the step to ``cosim.solvers.events.EventIntegrator``.
+
+Either way this block is the ``ContinuousModel`` of the events module: state
+derivatives, event indicators, completedIntegratorStep and the FMU's event iteration
+(enterEventMode, newDiscreteStates / updateDiscreteStates until no new discrete states are
+needed, enterContinuousTimeMode, the states after the event).
 """
 from __future__ import annotations
 
@@ -14,13 +23,23 @@ from fmpy.fmi1 import FMICallException
 
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.fmi.importer.block import FmuBlock
-from cosim.fmi.importer.events import EventIntegrator
+from cosim.solvers.events import EventIntegrator
 
 MAX_EVENT_ITERATIONS = 1000
 
 
 class ModelExchangeFmu(FmuBlock):
     """A model-exchange FMU integrated by RK4 with ``substeps`` steps per communication step."""
+
+    joins_continuous_system = True
+
+    def start(self, t0: float, h: float) -> None:
+        self.joined = False
+        super().start(t0, h)
+
+    def join_continuous_system(self) -> None:
+        """From now on the master integrates the states (``x`` of outputs, derivatives)."""
+        self.joined = True
 
     def initialized(self, t0: float) -> None:
         d = self.fmu.description
@@ -37,6 +56,8 @@ class ModelExchangeFmu(FmuBlock):
             self.integrator = EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
                                               block=self.name)
             self.integrator.start(t0, x0, next_time)
+            self.initial_state = list(x0)          # for the master, if the FMU joins it
+            self.next_event_time = next_time
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t0, "initialising")
 
@@ -54,8 +75,35 @@ class ModelExchangeFmu(FmuBlock):
         self._get_indicators = lambda: get_z(c, zs, nz)
         self._get_states = lambda: get_x(c, xs, nx)
 
+    # -- the block contract, when the master integrates the states -----------------------
+    def outputs(self, m, t, x, u):
+        if self.joined:
+            self._at(t, x, u)
+        return super().outputs(m, t, x, u)
+
+    def derivatives(self, m, t, x, u):
+        self._at(t, x, u)
+        if not self.nx:
+            return []
+        try:
+            self._get_derivatives()
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "computing derivatives")
+        return self._dx[:self.nx]
+
+    def _at(self, t: float, x, u) -> None:
+        """Put the FMU at time t, state x, inputs u (continuous-time mode)."""
+        try:
+            self._set_time(t)
+            self._set_inputs(u)
+            if self.nx:
+                self._x[:] = x
+                self._set_states()
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "setting time, inputs, states")
+
     # -- the ContinuousModel protocol ------------------------------------------------------
-    def derivatives(self, t: float, x: list[float]) -> list[float]:
+    def state_derivatives(self, t: float, x: list[float]) -> list[float]:
         self._set_time(t)
         if self.nx:
             self._x[:] = x

@@ -114,9 +114,11 @@ connections:
 """
 
 
-def run_ball(fmus, t_end=2.0, step=0.01, a_ext=0.0, parameters="{}", substeps=1):
+def run_ball(fmus, t_end=2.0, step=0.01, a_ext=0.0, parameters="{}", substeps=1,
+             coupling="jacobi"):
     d = load_written(fmus, BALL.format(t_end=t_end, step=step, a_ext=a_ext, parameters=parameters,
-                                  substeps=substeps))
+                                       substeps=substeps).replace("coupling: jacobi",
+                                                                  f"coupling: {coupling}"))
     results = cosim.run(d)
     assert results.summary["status"] == "ok", results.summary
     return results, d.blocks["ball"]
@@ -152,8 +154,11 @@ def bounce_times(reference) -> np.ndarray:
     return np.unique(np.round(t[1:][np.diff(t) == 0], 12))
 
 
-def test_me_bouncing_ball_matches_fmpy_simulate_fmu(fmus):
-    results, ball = run_ball(fmus, t_end=2.0, step=0.01)
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_me_bouncing_ball_matches_fmpy_simulate_fmu(fmus, coupling):
+    # jacobi: the FMU steps itself; continuous: it joins the master's continuous system,
+    # whose events are located for the whole system: the same bounces either way
+    results, ball = run_ball(fmus, t_end=2.0, step=0.01, coupling=coupling)
     reference = reference_ball(fmus, 2.0, 0.01)
     grid = on_grid(reference, results.time)
     assert np.max(np.abs(results["ball.h"][:, 0] - grid["h"])) < ME_TOLERANCE
@@ -171,10 +176,11 @@ def test_me_bouncing_ball_comes_to_rest(fmus):
     assert np.all(results["ball.h"] >= -1e-12)
 
 
-def test_me_time_event_and_input_match_fmpy(fmus):
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_me_time_event_and_input_match_fmpy(fmus, coupling):
     parameters = "{t_kick: 0.3, kick: 4.0}"
     results, ball = run_ball(fmus, t_end=1.5, step=0.005, a_ext=-1.0, parameters=parameters,
-                             substeps=2)
+                             substeps=2, coupling=coupling)
     reference = reference_ball(fmus, 1.5, 0.005, {"t_kick": 0.3, "kick": 4.0}, a_ext=-1.0)
     grid = on_grid(reference, results.time)
     assert np.max(np.abs(results["ball.h"][:, 0] - grid["h"])) < ME_TOLERANCE
@@ -221,6 +227,15 @@ def test_me_error_midway_stops_with_the_logged_message(fmus):
     assert 0.25 <= s["failed_at"] <= 0.26
     assert "fmi2GetDerivatives" in s["message"] and "failed on purpose" in s["message"]
     assert results.time[-1] == pytest.approx(0.25)
+
+
+def test_monolithic_solver_refuses_an_me_fmu_with_events(fmus, capsys):
+    path = fmus / "ball-mono.yaml"
+    path.write_text(BALL.format(t_end=0.1, step=0.01, a_ext=0.0, parameters="{}",
+                                substeps=1).replace("coupling: jacobi", "solver: monolithic"))
+    assert main(["run", str(path), "--out", str(fmus / "ball-mono")]) == 2
+    err = capsys.readouterr().err
+    assert "model-exchange FMU with events" in err and err.count("\n") == 1
 
 
 def test_monolithic_solver_refuses_an_fmu_block(fmus, capsys):

@@ -6,7 +6,7 @@ import math
 import pytest
 
 from cosim.core.errors import SimulationError
-from cosim.fmi.importer.events import EventIntegrator, rk4_step
+from cosim.solvers.events import EventIntegrator, rk4_step
 from cosim.solvers.steppers import method_stepper as rk4_stepper
 
 G, E = 9.81, 0.8
@@ -18,7 +18,7 @@ class Ball:
     def __init__(self):
         self.events = []
 
-    def derivatives(self, t, x):
+    def state_derivatives(self, t, x):
         return [x[1], -G]
 
     def indicators(self, t, x):
@@ -87,7 +87,7 @@ class Clock:
     def __init__(self):
         self.events = []
 
-    def derivatives(self, t, x):
+    def state_derivatives(self, t, x):
         return [1.0]
 
     def indicators(self, t, x):

@@ -28,7 +28,7 @@ MAX_LOCATE_ITERATIONS = 200
 class ContinuousModel(Protocol):
     """What the integrator needs from a model-exchange FMU (inputs already set)."""
 
-    def derivatives(self, t: float, x: list[float]) -> list[float]: ...
+    def state_derivatives(self, t: float, x: list[float]) -> list[float]: ...
 
     def indicators(self, t: float, x: list[float]) -> list[float]:
         """Event indicators at (t, x); leaves the FMU at time t and state x."""
@@ -127,7 +127,7 @@ class EventIntegrator:
         """One RK4 step to ``target``; True if it stopped early at a state event."""
         model = self.model
         t0, x0, z0 = self.time, self.x, self.z
-        x1 = rk4_step(model.derivatives, t0, x0, target - t0)
+        x1 = rk4_step(model.state_derivatives, t0, x0, target - t0)
         z1 = model.indicators(target, x1)
         if not _changed(z0, z1):
             self.time, self.x, self.z = target, x1, z1
@@ -153,7 +153,7 @@ class EventIntegrator:
             tau = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
             if not a < tau < b:
                 tau = 0.5 * (a + b)
-            x_tau = rk4_step(model.derivatives, t0, x0, tau - t0)
+            x_tau = rk4_step(model.state_derivatives, t0, x0, tau - t0)
             z_tau = model.indicators(tau, x_tau)
             if _changed(z0, z_tau):         # crossed before tau: tau is the new b
                 b, zb, xb = tau, z_tau, x_tau
@@ -170,7 +170,7 @@ class EventIntegrator:
                     fb *= 0.5
                 kept = -1
         if xb is None:
-            xb = rk4_step(model.derivatives, t0, x0, b - t0)
+            xb = rk4_step(model.state_derivatives, t0, x0, b - t0)
         return b, xb
 
     @staticmethod
