@@ -6,12 +6,12 @@ from .cartesian import CartesianTrajectory
 from .control import AdaptiveLaw, GradientEstimator, ReferenceGenerator, SwitchingTerm
 from .kinematics import ForwardKinematics, InverseKinematics
 from .linear import StateSpace, TransferFunction
-from .math_blocks import Demux, Gain, Mux, Sum
+from .math_blocks import Demux, Gain, Mux, Polynomial, Sum
 from .sources import Constant, Disturbance, SinusoidTrajectory
 
 LIBRARY = {cls.type_name: cls for cls in (
     Constant, SinusoidTrajectory, Disturbance,
-    Gain, Sum, Mux, Demux,
+    Gain, Sum, Polynomial, Mux, Demux,
     TransferFunction, StateSpace,
     TwoLinkArm,
     CartesianTrajectory, InverseKinematics, ForwardKinematics,

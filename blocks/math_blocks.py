@@ -1,4 +1,4 @@
-"""Generic wiring blocks: gain, sum, mux, demux."""
+"""Generic wiring blocks: gain, sum, polynomial, mux, demux."""
 from __future__ import annotations
 
 from cosim.core.block import Block, Param
@@ -49,6 +49,31 @@ class Sum(Block):
             else:
                 total = [a - b for a, b in zip(total, vector)]
         return [total]
+
+
+class Polynomial(Block):
+    """y = c0 + c1 u + c2 u^2 + ... elementwise (Horner's scheme): a static nonlinearity."""
+
+    type_name = "polynomial"
+    doc = ("Static polynomial y = c0 + c1 u + c2 u^2 + ..., elementwise. Input `u`, "
+           "output `y`.")
+    params = (Param("coefficients", "vector", structural=True,
+                    doc="c0, c1, c2, ...: the constant term first"),
+              Param("size", "int", default=1, minimum=1, structural=True,
+                    doc="number of elements"))
+
+    def configure(self) -> None:
+        self.add_input("u", self.p.size)
+        self.add_output("y", self.p.size, depends_on=["u"])
+
+    def outputs(self, m, t, x, u):
+        result = []
+        for v in u[0]:
+            total = 0.0
+            for c in reversed(self.p.coefficients):
+                total = total * v + c
+            result.append(total)
+        return [result]
 
 
 def _port_sizes(block: Block) -> list[int]:

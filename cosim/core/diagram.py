@@ -1,7 +1,7 @@
 """A diagram: blocks, the connections between their ports, and how to run it.
 
 ``Diagram.check()`` validates the wiring (names, sizes, every input fed exactly once, no
-algebraic loop) and returns the ``Wiring`` every solver runs from: the evaluation order
+algebraic loop unless ``simulation.algebraic_loops`` is ``solve``) and returns the ``Wiring`` every solver runs from: the evaluation order
 and, for each input port, where its value comes from. Errors name the connection's line
 when the diagram came from a file.
 """
@@ -13,7 +13,13 @@ from typing import Any, Iterable
 from cosim.core.block import Block
 from cosim.core.block_options import BlockOptions, check_options
 from cosim.core.errors import CosimError, DiagramError
-from cosim.core.graph import check_no_algebraic_loop, dependency_graph, evaluation_order
+from cosim.core.graph import (
+    LoopGroup,
+    check_no_algebraic_loop,
+    dependency_graph,
+    evaluation_order,
+    loop_groups,
+)
 from cosim.core.settings import SimulationSettings
 from cosim.core.signals import SignalRef, parse_signal
 
@@ -42,6 +48,18 @@ class InputSource:
     elements: slice
 
 
+@dataclass(frozen=True)
+class WiredLoop:
+    """An algebraic loop solved as one unit (``simulation.algebraic_loops: solve``): its
+    blocks are ``schedule[position:position + len(blocks)]``; its unknowns the outputs
+    ``ports`` (block index, port index)."""
+
+    blocks: tuple[int, ...]
+    ports: tuple[tuple[int, int], ...]
+    position: int
+    description: str                       # "loop through blocks a, b (a.y, b.y)"
+
+
 @dataclass
 class Wiring:
     """The checked structure of a diagram, computed once and shared by the solvers."""
@@ -51,6 +69,7 @@ class Wiring:
     sources: list[list[InputSource]]       # per block, per input port
     schedule: list[int]                    # block indices in evaluation order
     stateful: list[int]                    # indices of blocks with continuous state
+    loops: list[WiredLoop] = field(default_factory=list)   # algebraic loops to solve
 
 
 @dataclass
@@ -125,15 +144,45 @@ class Diagram:
                     raise DiagramError(f"input {name}.{port.name} is not connected "
                                        f"(expected {port.size} element(s))", file=self.file)
         graph = dependency_graph(self.blocks, self.connections)
+        groups: list[LoopGroup] = []
         try:
-            check_no_algebraic_loop(graph)
+            if self.settings.algebraic_loops == "solve":
+                groups = loop_groups(self.blocks, graph)
+                self._check_loop_members(groups)
+            else:
+                check_no_algebraic_loop(graph)
         except CosimError as error:
             raise error.located(self.file, None)
-        order = evaluation_order(self.blocks, graph)
+        schedule, loops = self._schedule(evaluation_order(self.blocks, graph, groups), index)
         blocks = [self.blocks[n] for n in names]
         return Wiring(names=names, blocks=blocks, sources=sources,  # type: ignore[arg-type]
-                      schedule=[index[n] for n in order],
+                      schedule=schedule, loops=loops,
                       stateful=[i for i, b in enumerate(blocks) if b.state_size])
+
+    def _schedule(self, order: list, index: dict[str, int]) -> tuple[list[int], list[WiredLoop]]:
+        """The evaluation order as block indices, each loop group's blocks in a row."""
+        schedule: list[int] = []
+        loops: list[WiredLoop] = []
+        for entry in order:
+            if isinstance(entry, LoopGroup):
+                ports = tuple((index[b], self.blocks[b].output_index(p)) for b, p in entry.ports)
+                loops.append(WiredLoop(tuple(index[b] for b in entry.blocks), ports,
+                                       len(schedule), str(entry)))
+                schedule += [index[b] for b in entry.blocks]
+            else:
+                schedule.append(index[entry])
+        return schedule, loops
+
+    def _check_loop_members(self, groups: list[LoopGroup]) -> None:
+        """A sampled block holds its outputs between its instants, which would cut the loop
+        open between them: refused inside an algebraic loop."""
+        for group in groups:
+            for name in group.blocks:
+                if self.options_of(name).sampled:
+                    raise DiagramError(f"block '{name}' has a sample_time but is inside an "
+                                       f"algebraic {group}; a sampled block cannot be part of "
+                                       f"a loop solved by Newton iteration (remove its "
+                                       f"sample_time, or break the loop)")
 
     def options_of(self, name: str) -> BlockOptions:
         """The master's options of block ``name`` (defaults if none were given)."""

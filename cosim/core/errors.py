@@ -75,6 +75,16 @@ class SimulationError(CosimError):
         self.time = time
 
 
+class LoopNotSolvedError(SimulationError):
+    """An algebraic loop's equations were not solved at some time (Newton iteration did not
+    converge, or the loop's Jacobian is singular); ``block`` names every block of the loop."""
+
+    def __init__(self, message: str, *, blocks: tuple[str, ...], time: float | None = None):
+        super().__init__(message, time=time)
+        self.block = ", ".join(blocks)
+        self.blocks = blocks
+
+
 class DivergenceError(SimulationError):
     """A state became NaN, infinite or larger than the divergence bound."""
 

@@ -26,12 +26,14 @@ from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4
 from cosim.solvers.extrapolation import Extrapolator
 from cosim.solvers.plan import (
+    LOOP,
     Roles,
     block_roles,
     build_plan,
     evaluation_steps,
     initial_buffers,
     locate_failure,
+    steps_of,
 )
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 from cosim.solvers.steppers import make_stepper
@@ -139,6 +141,9 @@ class ContinuousMaster:
             if i in held and k and i not in now and not every_block:
                 continue
             self.current = i
+            if src is LOOP:                  # an algebraic loop, solved (a LoopSolver)
+                out(m, t, x, values, inputs)
+                continue
             if src is not None:
                 inputs[i] = [values[b][p][e] for b, p, e in src]
             values[i] = out(m, t, x[i], inputs[i])
@@ -178,7 +183,7 @@ class _ContinuousSystem:
     def __init__(self, wiring: Wiring, plan, roles: Roles, master: "ContinuousMaster"):
         blocks = wiring.blocks
         continuous = set(roles.continuous)
-        self.stage_steps = [s for s in evaluation_steps(wiring, plan) if s[0] in continuous]
+        self.stage_steps = steps_of(evaluation_steps(wiring, plan), continuous)
         self.integrated = []
         start = 0
         for i in roles.integrated:
@@ -218,6 +223,9 @@ class _ContinuousSystem:
                 values[block.index] = block.outputs_at(t)
             for i, out, src in self.stage_steps:
                 master.current = i
+                if src is LOOP:
+                    out(m, t, x, values, inputs)
+                    continue
                 if src is not None:
                     inputs[i] = [values[b][p][e] for b, p, e in src]
                 values[i] = out(m, t, x[i], inputs[i])

@@ -14,6 +14,7 @@ from cosim.core.block_options import DEFAULT_EXTRAPOLATION, whole_multiple
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import SimulationError
 from cosim.core.mathops import FLOAT_MATH
+from cosim.solvers.algebraic import LOOP, loop_solvers
 from cosim.solvers.steppers import Stepper, make_stepper
 
 
@@ -96,17 +97,45 @@ def initial_buffers(blocks) -> tuple[list, list, list]:
 
 def evaluation_steps(wiring: Wiring, plan: "Plan") -> list[tuple]:
     """(index, outputs method, sources) per evaluation; sources None for blocks whose
-    outputs depend on no input, which are evaluated with their last inputs."""
+    outputs depend on no input, which are evaluated with their last inputs. An algebraic
+    loop is one step (its last block, its ``LoopSolver``, ``LOOP``), run as
+    ``solver(m, t, x, values, inputs)``."""
+    solvers = loop_solvers(wiring, plan.outputs, plan.sources)
     steps = []
-    for i in plan.schedule:
+    position = 0
+    while position < len(plan.schedule):
+        if position in solvers:
+            solver = solvers[position]
+            steps.append((solver.loop.blocks[-1], solver, LOOP))
+            position += len(solver.loop.blocks)
+            continue
+        i = plan.schedule[position]
         fed_through = any(wiring.blocks[i].feedthrough.values())
         steps.append((i, plan.outputs[i], plan.sources[i] if fed_through else None))
+        position += 1
     return steps
+
+
+def steps_of(steps: list[tuple], keep: set[int]) -> list[tuple]:
+    """The evaluation steps of the blocks in ``keep``; a loop is solved for those of its
+    blocks that are in ``keep`` (the others' outputs are taken as they are)."""
+    kept = []
+    for i, out, src in steps:
+        if src is LOOP:
+            solver = out.restricted(keep)
+            if solver is not None:
+                kept.append((solver.loop.blocks[-1], solver, LOOP))
+        elif i in keep:
+            kept.append((i, out, src))
+    return kept
 
 
 def evaluate_outputs(steps, m, t: float, x: list, values: list, inputs: list) -> None:
     """Evaluate every block's outputs at t in order, updating ``values`` and ``inputs``."""
     for i, out, src in steps:
+        if src is LOOP:
+            out(m, t, x, values, inputs)
+            continue
         if src is not None:
             inputs[i] = [values[b][p][e] for b, p, e in src]
         values[i] = out(m, t, x[i], inputs[i])
@@ -120,6 +149,9 @@ def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
     i = -1
     try:
         for i, out, src in evaluation_steps(wiring, plan):
+            if src is LOOP:
+                out(FLOAT_MATH, t, x, values, inputs)
+                continue
             if src is not None:
                 inputs[i] = [values[b][p][e] for b, p, e in src]
             values[i] = out(FLOAT_MATH, t, x[i], inputs[i])

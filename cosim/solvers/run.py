@@ -62,6 +62,8 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
     asked = settings.engine
     if asked == "interpreted":
         return EngineChoice("interpreted", "asked for by simulation.engine")
+    if wiring.loops:
+        return _engine_for_loops(diagram, wiring)
     if asked is None and settings.coupling == "gauss-seidel":
         return EngineChoice("interpreted", "gauss-seidel coupling runs on the interpreted engine")
     traced = trace_blocks(wiring) if traced is None else traced
@@ -87,6 +89,19 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
     if asked is None:
         return EngineChoice("generated", "every block's equations trace")
     return EngineChoice(asked, "asked for by simulation.engine")
+
+
+def _engine_for_loops(diagram: Diagram, wiring: Wiring) -> EngineChoice:
+    """Algebraic loops are solved by the interpreted engine only (``cosim.solvers.algebraic``);
+    asking for another is a DiagramError."""
+    loops = "; ".join(loop.description for loop in wiring.loops)
+    asked = diagram.settings.engine
+    if asked is not None:
+        raise DiagramError(f"simulation: engine: {asked} does not solve algebraic loops, but "
+                           f"the diagram has one ({loops}; use engine: interpreted, or leave "
+                           f"engine unset)", file=diagram.file)
+    return EngineChoice("interpreted", f"the interpreted engine solves the algebraic "
+                                       f"{loops} by Newton iteration")
 
 
 def _split_evaluation(wiring: Wiring) -> str | None:

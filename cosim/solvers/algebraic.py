@@ -1,0 +1,187 @@
+"""Algebraic loops solved by Newton iteration (``simulation.algebraic_loops: solve``).
+
+A loop group (``cosim.core.diagram.WiredLoop``) is a set of output ports that depend on
+each other through fed-through inputs. Its unknowns y are those ports' elements (every
+signal on the loop is torn, so no order among the blocks is needed); g(y) evaluates each
+block of the loop once with the inputs that come from the loop taken from y and the others
+from the outputs already evaluated; the loop is solved when r(y) = y - g(y) = 0.
+
+Newton iteration on r with a Jacobian I - dg/dy, dg/dy from the traced equations where
+every block of the loop traces (``cosim.codegen.derivative``), else by forward
+differences (FMUs, blocks written with Python branches); a halving line search keeps each
+step from increasing |r|. The iteration starts from the previous solution (warm start) and
+stops when the full Newton step is within ``RTOL`` |y| + ``ATOL`` of y. A loop that does not
+converge in ``MAX_ITERATIONS`` iterations, or whose Jacobian is singular, is a
+``LoopNotSolvedError`` naming the loop's blocks and the time.
+
+``LoopSolver`` is one evaluation step: ``evaluation_steps`` puts ``(i, solver, LOOP)`` where
+the loop's blocks are in the schedule, and every loop over evaluation steps calls
+``solver(m, t, x, values, inputs)`` for it: the loop's blocks' outputs and inputs are then
+those of the solution.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from cosim.core.diagram import WiredLoop, Wiring
+from cosim.core.errors import LoopNotSolvedError, SimulationError
+
+#: the marker in the third place of an evaluation step that is a loop group
+LOOP = "loop group"
+#: Newton's stopping test: the full step within RTOL |y| + ATOL of y, element by element
+RTOL, ATOL = 1e-12, 1e-14
+MAX_ITERATIONS = 50
+#: halvings of a Newton step tried before the step is taken as it is
+LINE_SEARCH_HALVINGS = 10
+
+Jacobian = Callable[..., np.ndarray]
+
+
+class LoopSolver:
+    """One algebraic loop, solved at each evaluation: an evaluation step of its own."""
+
+    def __init__(self, wiring: Wiring, loop: WiredLoop, outputs: list, sources: list,
+                 keep: set[int] | None = None):
+        """``outputs`` and ``sources`` as in ``Plan``; ``keep``, if given, the blocks to
+        solve for (the others' outputs taken as they are, e.g. extrapolated FMU outputs
+        within a step of the continuous master)."""
+        self.wiring, self.loop = wiring, loop
+        self.all_outputs, self.all_sources = outputs, sources
+        self.names = tuple(wiring.names[i] for i in loop.blocks)
+        self.description = loop.description
+        members = [i for i in loop.blocks if keep is None or i in keep]
+        self.ports = [(b, p) for b, p in loop.ports if b in set(members)]
+        self.offset: dict[tuple[int, int], int] = {}
+        size = 0
+        for b, p in self.ports:
+            self.offset[(b, p)] = size
+            size += wiring.blocks[b].output_ports[p].size
+        self.size = size
+        self.members = [(i, outputs[i], self._gather(i, sources[i]),
+                         [(p, self.offset[(i, p)]) for b, p in self.ports if b == i])
+                        for i in members]
+        self.y = [0.0] * size                  # the last solution: the next warm start
+        self.jacobian: Jacobian = self._differences
+        self.iterations = 0                    # Newton iterations of the last solve
+
+    def restricted(self, keep: set[int]) -> "LoopSolver | None":
+        """The same loop solved for the blocks in ``keep`` only (None if none of them is)."""
+        if not any(i in keep for i in self.loop.blocks):
+            return None
+        solver = LoopSolver(self.wiring, self.loop, self.all_outputs, self.all_sources, keep)
+        if self.jacobian is not self._differences and len(solver.members) == len(self.members):
+            solver.jacobian = self.jacobian
+        return solver
+
+    def _gather(self, i: int, sources) -> list[tuple]:
+        """Per input port of block i: ("y", indices into y) or ("out", block, port, elements)."""
+        gather = []
+        for b, p, elements in sources:
+            if (b, p) in self.offset:
+                start = self.offset[(b, p)]
+                size = self.wiring.blocks[b].output_ports[p].size
+                gather.append(("y", [start + e for e in range(*elements.indices(size))]))
+            else:
+                gather.append(("out", b, p, elements))
+        return gather
+
+    # -- one evaluation -----------------------------------------------------------------
+    def __call__(self, m, t: float, x: list, values: list, inputs: list) -> None:
+        """Solve the loop at t and leave its blocks' outputs and inputs in ``values`` and
+        ``inputs``; LoopNotSolvedError if Newton iteration fails."""
+        y = self.solve(m, t, x, values)
+        for i, out, gather, _ in self.members:
+            inputs[i] = self._inputs(gather, y, values)
+            values[i] = self._call(out, m, t, x[i], inputs[i], i)
+        self.y = y
+
+    def solve(self, m, t: float, x: list, values: list) -> list[float]:
+        """The loop's unknowns at t: Newton iteration from the last solution."""
+        if not self.size:
+            return []
+        y = np.array(self.y, dtype=float)
+        r = y - self.g(m, t, x, values, y)
+        for iteration in range(1, MAX_ITERATIONS + 1):
+            self.iterations = iteration
+            jacobian = np.eye(self.size) - self.jacobian(m, t, x, values, y, y - r)
+            try:
+                step = np.linalg.solve(jacobian, -r)
+            except np.linalg.LinAlgError:
+                step = np.full(self.size, np.nan)
+            if not np.all(np.isfinite(step)):
+                raise self._failure(t, f"its Jacobian is singular at {_vector(y)} (the loop "
+                                       f"has no unique solution there)")
+            if np.all(np.abs(step) <= RTOL * np.abs(y) + ATOL):
+                return (y + step).tolist()
+            y, r = self._line_search(m, t, x, values, y, r, step)
+        raise self._failure(t, f"Newton iteration did not converge in {MAX_ITERATIONS} "
+                               f"iterations (|residual| {np.max(np.abs(r)):.3g} at "
+                               f"{_vector(y)}; the loop may have no solution there)")
+
+    def _line_search(self, m, t, x, values, y, r, step):
+        """y + lambda step with the first lambda = 1, 1/2, ... that decreases |r|."""
+        norm = np.max(np.abs(r))
+        scale = 1.0
+        for _ in range(LINE_SEARCH_HALVINGS):
+            trial = y + scale * step
+            try:
+                r_trial = trial - self.g(m, t, x, values, trial)
+            except (ArithmeticError, ValueError, SimulationError):
+                r_trial = None
+            if r_trial is not None and np.max(np.abs(r_trial)) < norm:
+                return trial, r_trial
+            scale /= 2
+        trial = y + scale * step
+        return trial, trial - self.g(m, t, x, values, trial)
+
+    def g(self, m, t: float, x: list, values: list, y) -> np.ndarray:
+        """The loop's outputs when the signals on the loop are y."""
+        result = np.empty(self.size)
+        y_list = list(y)
+        for i, out, gather, ports in self.members:
+            outputs = self._call(out, m, t, x[i], self._inputs(gather, y_list, values), i)
+            for p, start in ports:
+                port = outputs[p]
+                result[start:start + len(port)] = port
+        return result
+
+    def _differences(self, m, t, x, values, y, gy) -> np.ndarray:
+        """dg/dy by forward differences, one column per unknown."""
+        columns = np.empty((self.size, self.size))
+        for j in range(self.size):
+            delta = math.sqrt(np.finfo(float).eps) * max(1.0, abs(y[j]))
+            shifted = y.copy()
+            shifted[j] += delta
+            columns[:, j] = (self.g(m, t, x, values, shifted) - gy) / delta
+        return columns
+
+    @staticmethod
+    def _inputs(gather, y, values) -> list[list[float]]:
+        return [[y[k] for k in item[1]] if item[0] == "y"
+                else values[item[1]][item[2]][item[3]] for item in gather]
+
+    def _call(self, out, m, t, x, u, i):
+        try:
+            return out(m, t, x, u)
+        except (ArithmeticError, ValueError) as error:
+            raise SimulationError(f"{type(error).__name__}: {error} (solving the algebraic "
+                                  f"{self.description})", block=self.wiring.names[i],
+                                  time=t) from None
+
+    def _failure(self, t: float, why: str) -> LoopNotSolvedError:
+        return LoopNotSolvedError(f"algebraic {self.description} not solved: {why}",
+                                  blocks=self.names, time=t)
+
+
+def loop_solvers(wiring: Wiring, outputs: list, sources: list) -> dict[int, LoopSolver]:
+    """One solver per loop group, by the group's position in the schedule."""
+    return {loop.position: LoopSolver(wiring, loop, outputs, sources) for loop in wiring.loops}
+
+
+def _vector(y) -> str:
+    """y for a message: y = 1.5 or y = [1.5, 2]."""
+    values = [f"{v:.6g}" for v in y]
+    return "y = " + (values[0] if len(values) == 1 else "[" + ", ".join(values) + "]")
