@@ -37,3 +37,18 @@ class BranchesInPython(Block):
 
     def outputs(self, m, t, x, u):
         return [[1.0 if u[0][0] > 0 else -1.0]]
+
+
+class CubeInPython(Block):
+    """y = u^3 written with a Python ``if``: runs on floats but cannot be traced, so an
+    algebraic loop through it gets its Jacobian by finite differences (as an FMU would)."""
+
+    type_name = "cube_in_python"
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("y", 1, depends_on=["u"])
+
+    def outputs(self, m, t, x, u):
+        v = u[0][0]
+        return [[v * v * v if v >= 0 else -((-v) ** 3)]]

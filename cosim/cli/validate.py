@@ -1,6 +1,7 @@
 """``cosim validate DIAGRAM [--set PATH=VALUE ...]``: check a diagram without running it.
 
-Prints the blocks, connections and states, the evaluation order, which engine a run
+Prints the blocks, connections and states, the evaluation order, the algebraic loops
+solved by Newton iteration (``simulation.algebraic_loops: solve``), which engine a run
 would use and why. A block whose traced equations read an input it does not declare as fed
 through (a wrong schedule waiting to happen), or return other sizes than it declares, is
 exit 2; an input declared but never read is a note.
@@ -20,14 +21,45 @@ def command_validate(args: argparse.Namespace) -> int:
     diagram = load_diagram(args.diagram, overrides(args.set))
     wiring = diagram.check()
     choice, notes = check_before_run(diagram, wiring)
-    order = " -> ".join(wiring.names[i] for i in wiring.schedule)
+    order = _order(wiring)
     states = sum(b.state_size for b in wiring.blocks)
     print(f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "
           f"connections, {states} states; evaluation order: {order}")
+    for line in _loop_lines(wiring):
+        print(line)
     print(f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
     for note in notes:
         print(f"note: {note}")
     return EXIT_OK
+
+
+def _order(wiring) -> str:
+    """The evaluation order, each algebraic loop group in brackets: a -> [b, c] -> d."""
+    starts = {loop.position: loop for loop in wiring.loops}
+    entries, position = [], 0
+    while position < len(wiring.schedule):
+        loop = starts.get(position)
+        if loop is None:
+            entries.append(wiring.names[wiring.schedule[position]])
+            position += 1
+        else:
+            entries.append("[" + ", ".join(wiring.names[i] for i in loop.blocks) + "]")
+            position += len(loop.blocks)
+    return " -> ".join(entries)
+
+
+def _loop_lines(wiring) -> list[str]:
+    """One line per algebraic loop group: its blocks and ports, and how its Jacobian is had."""
+    from cosim.solvers.algebraic import loop_solvers
+    from cosim.solvers.plan import build_plan
+
+    plan = build_plan(wiring, None)
+    how = {"traced": "Jacobian from the traced equations",
+           "differences": "Jacobian by finite differences (a block does not trace)"}
+    return [f"algebraic loop {k}: {solver.description}: solved by Newton iteration, "
+            f"{how[solver.jacobian_kind]}"
+            for k, solver in enumerate(loop_solvers(wiring, plan.outputs, plan.sources)
+                                       .values(), start=1)]
 
 
 def register(subparsers) -> None:

@@ -26,8 +26,10 @@ from typing import Callable
 
 import numpy as np
 
+from cosim.codegen.derivative import compile_expressions, derivative
+from cosim.codegen.symbolic import Symbol, trace_block
 from cosim.core.diagram import WiredLoop, Wiring
-from cosim.core.errors import LoopNotSolvedError, SimulationError
+from cosim.core.errors import LoopNotSolvedError, SimulationError, TracingError
 
 #: the marker in the third place of an evaluation step that is a loop group
 LOOP = "loop group"
@@ -64,17 +66,17 @@ class LoopSolver:
                          [(p, self.offset[(i, p)]) for b, p in self.ports if b == i])
                         for i in members]
         self.y = [0.0] * size                  # the last solution: the next warm start
-        self.jacobian: Jacobian = self._differences
+        traced = self._traced_jacobian()
+        #: how dg/dy is computed: "traced" (every block of the loop traces) or "differences"
+        self.jacobian_kind = "differences" if traced is None else "traced"
+        self.jacobian: Jacobian = traced or self._differences
         self.iterations = 0                    # Newton iterations of the last solve
 
     def restricted(self, keep: set[int]) -> "LoopSolver | None":
         """The same loop solved for the blocks in ``keep`` only (None if none of them is)."""
         if not any(i in keep for i in self.loop.blocks):
             return None
-        solver = LoopSolver(self.wiring, self.loop, self.all_outputs, self.all_sources, keep)
-        if self.jacobian is not self._differences and len(solver.members) == len(self.members):
-            solver.jacobian = self.jacobian
-        return solver
+        return LoopSolver(self.wiring, self.loop, self.all_outputs, self.all_sources, keep)
 
     def _gather(self, i: int, sources) -> list[tuple]:
         """Per input port of block i: ("y", indices into y) or ("out", block, port, elements)."""
@@ -157,6 +159,49 @@ class LoopSolver:
             shifted[j] += delta
             columns[:, j] = (self.g(m, t, x, values, shifted) - gy) / delta
         return columns
+
+    def _traced_jacobian(self) -> Jacobian | None:
+        """dg/dy from the derivatives of the traced equations, or None where a block of
+        the loop does not trace (an FMU, Python branches on a signal)."""
+        try:
+            parts = [self._traced_part(i, gather, ports)
+                     for i, _, gather, ports in self.members]
+        except (TracingError, NotImplementedError):
+            return None
+        size = self.size
+
+        def jacobian(m, t, x, values, y, gy) -> np.ndarray:
+            result = np.zeros((size, size))
+            y_list = list(y)
+            for i, gather, evaluate, entries in parts:
+                u = self._inputs(gather, y_list, values)
+                for (row, column), value in zip(entries, evaluate(t, *x[i], *(
+                        v for port in u for v in port))):
+                    result[row, column] += value
+            return result
+        return jacobian
+
+    def _traced_part(self, i: int, gather, ports):
+        """Block i's share of dg/dy: a function of (t, x, u) and the (row, column) of each
+        value it returns."""
+        block = self.wiring.blocks[i]
+        traced = trace_block(block, parameters_as_symbols=False)
+        arguments = [Symbol("time")] + [Symbol("state", (j,)) for j in range(block.state_size)]
+        arguments += [Symbol("input", (q, a)) for q, port in enumerate(block.input_ports)
+                      for a in range(port.size)]
+        entries, roots = [], []
+        for q, item in enumerate(gather):
+            if item[0] != "y":
+                continue
+            for a, column in enumerate(item[1]):
+                wrt, memo = Symbol("input", (q, a)), {}
+                for p, start in ports:
+                    for e, expr in enumerate(traced.outputs[p]):
+                        slope = derivative(expr, wrt, memo)
+                        if not (slope.op == "const" and slope.value == 0.0):
+                            entries.append((start + e, column))
+                            roots.append(slope)
+        return i, gather, compile_expressions(roots, arguments), entries
 
     @staticmethod
     def _inputs(gather, y, values) -> list[list[float]]:
