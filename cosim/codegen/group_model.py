@@ -107,6 +107,11 @@ def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> G
     Raises ExportError naming every block whose equations cannot be generated.
     """
     members = list(dict.fromkeys(i for i in wiring.schedule if i in set(indices)))
+    for loop in wiring.loops:
+        if set(loop.blocks) <= set(members):
+            raise ExportError(f"cannot export: the group contains the algebraic "
+                              f"{loop.description}, which an exported model does not solve "
+                              f"(export a group that leaves out a block of the loop)")
     traced, failures = {}, []
     for i in members:
         try:

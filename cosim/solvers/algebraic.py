@@ -24,8 +24,6 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-import numpy as np
-
 from cosim.codegen.derivative import compile_expressions, derivative
 from cosim.codegen.symbolic import Symbol, trace_block
 from cosim.core.diagram import WiredLoop, Wiring
@@ -39,7 +37,9 @@ MAX_ITERATIONS = 50
 #: halvings of a Newton step tried before the step is taken as it is
 LINE_SEARCH_HALVINGS = 10
 
-Jacobian = Callable[..., np.ndarray]
+SQRT_EPS = math.sqrt(2.0 ** -52)        # forward-difference step, relative
+
+Jacobian = Callable[..., list]
 
 
 class LoopSolver:
@@ -104,61 +104,65 @@ class LoopSolver:
         """The loop's unknowns at t: Newton iteration from the last solution."""
         if not self.size:
             return []
-        y = np.array(self.y, dtype=float)
-        r = y - self.g(m, t, x, values, y)
+        y = list(self.y)
+        gy = self.g(m, t, x, values, y)
+        r = [a - b for a, b in zip(y, gy)]
         for iteration in range(1, MAX_ITERATIONS + 1):
             self.iterations = iteration
-            jacobian = np.eye(self.size) - self.jacobian(m, t, x, values, y, y - r)
-            try:
-                step = np.linalg.solve(jacobian, -r)
-            except np.linalg.LinAlgError:
-                step = np.full(self.size, np.nan)
-            if not np.all(np.isfinite(step)):
+            slopes = self.jacobian(m, t, x, values, y, gy)
+            matrix = [[(1.0 if j == k else 0.0) - v for k, v in enumerate(row)]
+                      for j, row in enumerate(slopes)]
+            step = solve_linear(matrix, [-v for v in r])
+            if step is None:
                 raise self._failure(t, f"its Jacobian is singular at {_vector(y)} (the loop "
                                        f"has no unique solution there)")
-            if np.all(np.abs(step) <= RTOL * np.abs(y) + ATOL):
-                return (y + step).tolist()
-            y, r = self._line_search(m, t, x, values, y, r, step)
+            if all(abs(d) <= RTOL * abs(v) + ATOL for d, v in zip(step, y)):
+                return [v + d for v, d in zip(y, step)]
+            y, gy, r = self._line_search(m, t, x, values, y, r, step)
         raise self._failure(t, f"Newton iteration did not converge in {MAX_ITERATIONS} "
-                               f"iterations (|residual| {np.max(np.abs(r)):.3g} at "
+                               f"iterations (|residual| {_norm(r):.3g} at "
                                f"{_vector(y)}; the loop may have no solution there)")
 
     def _line_search(self, m, t, x, values, y, r, step):
-        """y + lambda step with the first lambda = 1, 1/2, ... that decreases |r|."""
-        norm = np.max(np.abs(r))
+        """y + lambda step with the first lambda = 1, 1/2, ... that decreases |r| (the
+        last one tried if none does); returns y, g(y) and r(y) there."""
+        norm = _norm(r)
         scale = 1.0
-        for _ in range(LINE_SEARCH_HALVINGS):
-            trial = y + scale * step
+        for halving in range(LINE_SEARCH_HALVINGS + 1):
+            trial = [v + scale * d for v, d in zip(y, step)]
             try:
-                r_trial = trial - self.g(m, t, x, values, trial)
+                g_trial = self.g(m, t, x, values, trial)
             except (ArithmeticError, ValueError, SimulationError):
-                r_trial = None
-            if r_trial is not None and np.max(np.abs(r_trial)) < norm:
-                return trial, r_trial
+                if halving == LINE_SEARCH_HALVINGS:
+                    raise
+                scale /= 2
+                continue
+            r_trial = [a - b for a, b in zip(trial, g_trial)]
+            if _norm(r_trial) < norm or halving == LINE_SEARCH_HALVINGS:
+                return trial, g_trial, r_trial
             scale /= 2
-        trial = y + scale * step
-        return trial, trial - self.g(m, t, x, values, trial)
+        raise AssertionError("unreachable")
 
-    def g(self, m, t: float, x: list, values: list, y) -> np.ndarray:
+    def g(self, m, t: float, x: list, values: list, y: list[float]) -> list[float]:
         """The loop's outputs when the signals on the loop are y."""
-        result = np.empty(self.size)
-        y_list = list(y)
+        result = [0.0] * self.size
         for i, out, gather, ports in self.members:
-            outputs = self._call(out, m, t, x[i], self._inputs(gather, y_list, values), i)
+            outputs = self._call(out, m, t, x[i], self._inputs(gather, y, values), i)
             for p, start in ports:
                 port = outputs[p]
                 result[start:start + len(port)] = port
         return result
 
-    def _differences(self, m, t, x, values, y, gy) -> np.ndarray:
+    def _differences(self, m, t, x, values, y, gy) -> list[list[float]]:
         """dg/dy by forward differences, one column per unknown."""
-        columns = np.empty((self.size, self.size))
-        for j in range(self.size):
-            delta = math.sqrt(np.finfo(float).eps) * max(1.0, abs(y[j]))
-            shifted = y.copy()
-            shifted[j] += delta
-            columns[:, j] = (self.g(m, t, x, values, shifted) - gy) / delta
-        return columns
+        rows = [[0.0] * self.size for _ in range(self.size)]
+        for k in range(self.size):
+            delta = SQRT_EPS * max(1.0, abs(y[k]))
+            shifted = list(y)
+            shifted[k] += delta
+            for j, (a, b) in enumerate(zip(self.g(m, t, x, values, shifted), gy)):
+                rows[j][k] = (a - b) / delta
+        return rows
 
     def _traced_jacobian(self) -> Jacobian | None:
         """dg/dy from the derivatives of the traced equations, or None where a block of
@@ -170,15 +174,14 @@ class LoopSolver:
             return None
         size = self.size
 
-        def jacobian(m, t, x, values, y, gy) -> np.ndarray:
-            result = np.zeros((size, size))
-            y_list = list(y)
+        def jacobian(m, t, x, values, y, gy) -> list[list[float]]:
+            rows = [[0.0] * size for _ in range(size)]
             for i, gather, evaluate, entries in parts:
-                u = self._inputs(gather, y_list, values)
+                u = self._inputs(gather, y, values)
                 for (row, column), value in zip(entries, evaluate(t, *x[i], *(
                         v for port in u for v in port))):
-                    result[row, column] += value
-            return result
+                    rows[row][column] += value
+            return rows
         return jacobian
 
     def _traced_part(self, i: int, gather, ports):
@@ -224,6 +227,35 @@ class LoopSolver:
 def loop_solvers(wiring: Wiring, outputs: list, sources: list) -> dict[int, LoopSolver]:
     """One solver per loop group, by the group's position in the schedule."""
     return {loop.position: LoopSolver(wiring, loop, outputs, sources) for loop in wiring.loops}
+
+
+def solve_linear(matrix: list[list[float]], rhs: list[float]) -> list[float] | None:
+    """x with matrix x = rhs, by Gaussian elimination with partial pivoting (the loops are
+    small: plain floats are faster than numpy's per-call overhead); None if singular."""
+    n = len(rhs)
+    if n == 1:                                          # the common case: one signal torn
+        x = rhs[0] / matrix[0][0] if matrix[0][0] else math.nan
+        return [x] if math.isfinite(x) else None
+    a = [row[:] + [b] for row, b in zip(matrix, rhs)]
+    scale = max((abs(v) for row in matrix for v in row), default=0.0)
+    for col in range(n):
+        pivot = max(range(col, n), key=lambda j: abs(a[j][col]))
+        if not abs(a[pivot][col]) > 1e-14 * scale:      # also catches NaN
+            return None
+        a[col], a[pivot] = a[pivot], a[col]
+        for j in range(col + 1, n):
+            factor = a[j][col] / a[col][col]
+            if factor:
+                a[j] = [v - factor * w for v, w in zip(a[j], a[col])]
+    x = [0.0] * n
+    for j in reversed(range(n)):
+        x[j] = (a[j][n] - sum(a[j][k] * x[k] for k in range(j + 1, n))) / a[j][j]
+    return x if all(math.isfinite(v) for v in x) else None
+
+
+def _norm(r: list[float]) -> float:
+    """max |r_i|"""
+    return max(abs(v) for v in r)
 
 
 def _vector(y) -> str:

@@ -79,9 +79,8 @@ def test_the_traced_jacobian_is_the_derivative_of_the_loop():
     wiring = d.check()
     values = [[[2.0]], [[0.0]], [[0.0]]]
     x = [list(b.initial_state) for b in wiring.blocks]
-    y = np.array([1.5, 0.7])
-    jacobian = solver.jacobian(cosim.core.mathops.FLOAT_MATH, 0.0, x, values, y, None)
-    assert jacobian.tolist() == [[0.0, -1.0], [3 * 1.5 ** 2, 0.0]]
+    jacobian = solver.jacobian(cosim.core.mathops.FLOAT_MATH, 0.0, x, values, [1.5, 0.7], None)
+    assert jacobian == [[0.0, -1.0], [3 * 1.5 ** 2, 0.0]]
 
 
 @pytest.mark.parametrize("k", [2.0, 1e3, -0.5])
@@ -225,3 +224,13 @@ def test_a_sampled_block_inside_a_loop_is_refused():
     d.options["cube"] = cosim.core.block_options.BlockOptions(sample_time=0.01)
     with pytest.raises(DiagramError, match="block 'cube' has a sample_time but is inside"):
         d.check()
+
+
+def test_the_small_linear_solve_pivots_and_finds_singular_matrices():
+    from cosim.solvers.algebraic import solve_linear
+    matrix = [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]]     # needs a row swap
+    x = solve_linear(matrix, [5.0, 3.0, 6.0])
+    assert x == pytest.approx(np.linalg.solve(np.array(matrix), [5.0, 3.0, 6.0]), rel=1e-14)
+    assert solve_linear([[1.0, 2.0], [2.0, 4.0]], [1.0, 2.0]) is None
+    assert solve_linear([[0.0]], [1.0]) is None
+    assert solve_linear([[4.0]], [2.0]) == [0.5]
