@@ -123,6 +123,11 @@ class GroupModel:
                  frozen: Sequence[str] = (), cut: Sequence[str] = (),
                  outputs: Sequence[str] | None = None):
         self.wiring: Wiring = diagram.check()
+        if self.wiring.loops:
+            raise LinearizationError(
+                f"the diagram has the algebraic {self.wiring.loops[0].description}, and "
+                f"linearisation does not solve algebraic loops yet (it evaluates the "
+                f"diagram's outputs once, in order)")
         self.point = point
         names = self.wiring.names
         self.group = self._names(diagram, names if blocks is None else blocks, "block")

@@ -10,7 +10,9 @@ Newton iteration on r with a Jacobian I - dg/dy, dg/dy from the traced equations
 every block of the loop traces (``cosim.codegen.derivative``), else by forward
 differences (FMUs, blocks written with Python branches); a halving line search keeps each
 step from increasing |r|. The iteration starts from the previous solution (warm start) and
-stops when the full Newton step is within ``RTOL`` |y| + ``ATOL`` of y. A loop that does not
+stops when the full Newton step, or the error left after it as estimated from the rate of
+convergence (theta / (1 - theta) times the step, theta the ratio of the last two steps), is
+within ``RTOL`` |y| + ``ATOL`` in every element. A loop that does not
 converge in ``MAX_ITERATIONS`` iterations, or whose Jacobian is singular, is a
 ``LoopNotSolvedError`` naming the loop's blocks and the time.
 
@@ -107,6 +109,7 @@ class LoopSolver:
         y = list(self.y)
         gy = self.g(m, t, x, values, y)
         r = [a - b for a, b in zip(y, gy)]
+        previous = 0.0                         # the last step's size, in tolerances
         for iteration in range(1, MAX_ITERATIONS + 1):
             self.iterations = iteration
             slopes = self.jacobian(m, t, x, values, y, gy)
@@ -116,8 +119,11 @@ class LoopSolver:
             if step is None:
                 raise self._failure(t, f"its Jacobian is singular at {_vector(y)} (the loop "
                                        f"has no unique solution there)")
-            if all(abs(d) <= RTOL * abs(v) + ATOL for d, v in zip(step, y)):
+            size = max(abs(d) / (RTOL * abs(v) + ATOL) for d, v in zip(step, y))
+            rate = size / previous if iteration > 1 else 1.0
+            if size <= 1.0 or (rate < 1.0 and rate / (1.0 - rate) * size <= 1.0):
                 return [v + d for v, d in zip(y, step)]
+            previous = size
             y, gy, r = self._line_search(m, t, x, values, y, r, step)
         raise self._failure(t, f"Newton iteration did not converge in {MAX_ITERATIONS} "
                                f"iterations (|residual| {_norm(r):.3g} at "
