@@ -125,6 +125,11 @@ class LoopSolver:
                 return [v + d for v, d in zip(y, step)]
             previous = size
             y, gy, r = self._line_search(m, t, x, values, y, r, step)
+        if _norm(r) <= 1e-8 * max(1.0, _norm(y)):
+            raise self._failure(t, f"Newton iteration did not settle in {MAX_ITERATIONS} "
+                                   f"iterations although |residual| is {_norm(r):.3g} at "
+                                   f"{_vector(y)}: the loop's Jacobian is nearly singular "
+                                   f"there (two solutions meet, or the solution ends)")
         raise self._failure(t, f"Newton iteration did not converge in {MAX_ITERATIONS} "
                                f"iterations (|residual| {_norm(r):.3g} at "
                                f"{_vector(y)}; the loop may have no solution there)")
@@ -239,9 +244,16 @@ def solve_linear(matrix: list[list[float]], rhs: list[float]) -> list[float] | N
     """x with matrix x = rhs, by Gaussian elimination with partial pivoting (the loops are
     small: plain floats are faster than numpy's per-call overhead); None if singular."""
     n = len(rhs)
-    if n == 1:                                          # the common case: one signal torn
+    if n == 1:
         x = rhs[0] / matrix[0][0] if matrix[0][0] else math.nan
         return [x] if math.isfinite(x) else None
+    if n == 2:                                          # two signals on the loop: Cramer
+        (a, b), (c, d) = matrix
+        det = a * d - b * c
+        if not abs(det) > 1e-14 * max(abs(a * d), abs(b * c)):
+            return None
+        x = [(rhs[0] * d - b * rhs[1]) / det, (a * rhs[1] - c * rhs[0]) / det]
+        return x if all(math.isfinite(v) for v in x) else None
     a = [row[:] + [b] for row, b in zip(matrix, rhs)]
     scale = max((abs(v) for row in matrix for v in row), default=0.0)
     for col in range(n):

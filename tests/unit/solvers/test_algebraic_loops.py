@@ -202,6 +202,9 @@ def test_a_loop_that_loses_its_solution_fails_when_it_does():
     assert summary["block"] == "s, square"
     assert "algebraic loop through blocks s, square (s.y, square.y) not solved" \
         in summary["message"]
+    # at the fold the two roots meet: the message says so rather than "no solution"
+    assert "the loop's Jacobian is nearly singular there (two solutions meet, or the " \
+           "solution ends)" in summary["message"]
     # up to then, the root that starts at y(0) = (-1 + sqrt(1.8)) / 2
     u = 0.2 - results.time
     assert np.max(np.abs(results["s.y[0]"] - (-1 + np.sqrt(1 + 4 * u)) / 2)) < 1e-7
@@ -234,3 +237,16 @@ def test_the_small_linear_solve_pivots_and_finds_singular_matrices():
     assert solve_linear([[1.0, 2.0], [2.0, 4.0]], [1.0, 2.0]) is None
     assert solve_linear([[0.0]], [1.0]) is None
     assert solve_linear([[4.0]], [2.0]) == [0.5]
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5])
+def test_the_small_linear_solve_agrees_with_numpy(n):
+    from cosim.solvers.algebraic import solve_linear
+    rng = np.random.default_rng(n)
+    matrix = rng.normal(size=(n, n)) + 3 * np.eye(n)
+    rhs = rng.normal(size=n)
+    assert solve_linear(matrix.tolist(), rhs.tolist()) == \
+        pytest.approx(np.linalg.solve(matrix, rhs), rel=1e-12, abs=1e-14)
+    singular = matrix.copy()
+    singular[-1] = singular[0] * 2.0 if n > 1 else 0.0
+    assert solve_linear(singular.tolist(), rhs.tolist()) is None
