@@ -97,8 +97,11 @@ class StackedSystem:
 
 
 def _generated(wiring: Wiring, recorded):
-    """The generated right-hand side, or None where a block does not trace."""
+    """The generated right-hand side, or None where a block does not trace or the diagram
+    has an algebraic loop (solved by the blocks' own methods, ``cosim.solvers.algebraic``)."""
     from cosim.solvers.generated import generate_right_hand_side
+    if wiring.loops:
+        return None
     try:
         return generate_right_hand_side(wiring, recorded)
     except (TracingError, NotImplementedError):
