@@ -10,7 +10,7 @@ missing). Median of --runs runs for cosim and the C floor, of --peer-runs for th
 Columns: "loop" is the simulation loop alone (cosim's summary wall_time_s, the C program's
 own clock_gettime median); "call" is the whole call (cosim.run, the peer's simulate(), for
 the C floor the same as loop); loop/C and call/C are ratios to the C floor's loop; max |dq| is max over 5..20 s and both
-joints of |q - q_LSODA| (rad).
+joints of |q - q_ref| (rad), q_ref from LSODA at rtol 1e-12.
 
     python benchmarks/bench_peers.py [--runs 5] [--peer-runs 3] [--skip-peers]
 """
@@ -37,12 +37,17 @@ from benchmarks.peer_models import bdsim_model, control_model, pathsim_model  # 
 
 FIGURE2 = HERE.parent / "diagrams" / "figure2.yaml"
 C_SOURCE = HERE / "c_floor" / "figure2_loop.c"
+NO_ESTIMATE = {"simulation.error_estimate": "none"}
 OURS = {
     "cosim generated loop (default)": {},
+    "cosim generated, no error estimate": NO_ESTIMATE,
+    "cosim generated, jacobi (held)": {"simulation.coupling": "jacobi", **NO_ESTIMATE},
     "cosim interpreted master": {"simulation.engine": "interpreted"},
     "cosim compiled": {"simulation.engine": "compiled"},
     "monolithic scipy LSODA": {"simulation.solver": "monolithic"},
 }
+#: the accuracy reference (not timed): LSODA at rtol 1e-12, its own error ~1e-12 rad
+TIGHT = {"simulation.solver": "monolithic", "simulation.rtol": 1e-12, "simulation.atol": 1e-14}
 PEERS = {"bdsim": bdsim_model, "python-control": control_model, "PathSim": pathsim_model}
 
 
@@ -121,14 +126,12 @@ def main() -> None:
             measured[name] = {"skipped": "not installed (pip install -e '.[bench]')"}
         else:
             measured[name] = run_peer(module, args.peer_runs)
-    if not args.skip_peers and bdsim_model.available():
-        # at our master's accuracy (its 1 ms hold): RK45 steps up to 20 ms give the same
-        # deviation from LSODA (1.8e-5 rad), so this is the equal-accuracy comparison
-        measured["bdsim, max step 20 ms"] = run_peer(bdsim_model, args.peer_runs, max_step=0.02)
     floor = measured["C floor (cc -O2)"]["call"]
-    print(f"\nFigure 2, 20 s at 1 ms; medians; ratios to the C floor; "
-          f"deviation from {next(k for k in OURS if 'LSODA' in k)}")
-    print(table(measured, floor, measured["monolithic scipy LSODA"]))
+    reference = run_ours(TIGHT, 1)
+    print("\nFigure 2, 20 s at 1 ms; medians; ratios to the C floor; deviation from LSODA "
+          "at rtol 1e-12 (the call of the default run includes its error estimate, a run "
+          "at h/2)")
+    print(table(measured, floor, reference))
     print("load average after:", os.getloadavg())
 
 
