@@ -23,7 +23,6 @@ from cosim.core.graph import (
 from cosim.core.settings import SimulationSettings
 from cosim.core.signals import SignalRef, parse_signal
 
-
 NO_OPTIONS = BlockOptions()
 
 

@@ -68,17 +68,9 @@ def simulate_continuous(diagram: Diagram, wiring: Wiring,
                                           block=wiring.names[i], time=t + settings.step)
             if progress is not None and k % stride == 0:
                 progress(k / n_steps)
-    except DivergenceError as error:
-        run.status, run.error = "diverged", error
-    except CosimError as error:
-        run.status, run.error = "failed", error
-    except (ArithmeticError, ValueError) as error:
-        run.status, run.error = "failed", master.failure(error)
-    run.message = str(run.error) if run.error else ""
-    run.wall_time_s = clock.perf_counter() - started
-    if progress is not None:
-        progress(1.0)
-    return run
+    except (CosimError, ArithmeticError, ValueError) as error:
+        run.stopped_by(error, master.failure)
+    return run.finish(started, progress)
 
 
 def locate_step_failure(diagram: Diagram, wiring: Wiring, x: list[list[float]],

@@ -55,21 +55,9 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(wiring.blocks)}
     all_states = [n for i in sorted(state) for n in state[i]]
-    writer.line("rows = []")
-    writer.line("append = rows.append")
-    writer.line("k = 0")
-    writer.line("try:")
-    writer.indent += 1
-    writer.line("for k in range(n_steps + 1):")
-    writer.indent += 1
-    writer.line("t = t_start + k * h")
+    _emit_loop_start(writer)
     outputs = _emit_outputs(writer, wiring, traced, state)
-    columns = [(b, p, e) for b, p, elements in recorded
-               for e in range(*elements.indices(wiring.blocks[b].output_ports[p].size))]
-    row = ", ".join(outputs[c] for c in columns)
-    writer.line(f"append(({row}{',' if len(columns) == 1 else ''}))")
-    writer.line("if k == n_steps:")
-    writer.line("    break")
+    columns = _emit_record(writer, wiring, recorded, outputs)
     new_states = {}
     for i in dict.fromkeys(j for j in wiring.schedule if wiring.blocks[j].state_size):
         held = _input_names(wiring, i, outputs)
@@ -80,22 +68,50 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     for i, names in new_states.items():
         if names:
             writer.line(f"{', '.join(state[i])}, = {', '.join(names)},")
-            checks = " and ".join(f"-bound < {n} < bound" for n in state[i])
-            writer.line(f"if not ({checks}):")
-            writer.line(f"    return rows, k, 'diverged', {i}, ({', '.join(state[i])},)")
+            _emit_divergence_check(writer, i, state[i])
+    _emit_loop_end(writer, all_states)
+    return _compile(writer, all_states, columns)
+
+
+def _emit_loop_start(writer: Writer, before_loop=None) -> None:
+    """The record list, then ``try: for k ...: t = t_start + k h`` (indented into)."""
+    writer.line("rows = []")
+    writer.line("append = rows.append")
+    if before_loop is not None:
+        before_loop()
+    writer.line("k = 0")
+    writer.line("try:")
+    writer.indent += 1
+    writer.line("for k in range(n_steps + 1):")
+    writer.indent += 1
+    writer.line("t = t_start + k * h")
+
+
+def _emit_record(writer: Writer, wiring: Wiring, recorded, outputs: dict) -> list:
+    """Append the recorded outputs to the rows; stop after the last point. The columns."""
+    columns = [(b, p, e) for b, p, elements in recorded
+               for e in range(*elements.indices(wiring.blocks[b].output_ports[p].size))]
+    row = ", ".join(outputs[c] for c in columns)
+    writer.line(f"append(({row}{',' if len(columns) == 1 else ''}))")
+    writer.line("if k == n_steps:")
+    writer.line("    break")
+    return columns
+
+
+def _emit_divergence_check(writer: Writer, i: int, state: list[str]) -> None:
+    checks = " and ".join(f"-bound < {n} < bound" for n in state)
+    writer.line(f"if not ({checks}):")
+    writer.line(f"    return rows, k, 'diverged', {i}, ({', '.join(state)},)")
+
+
+def _emit_loop_end(writer: Writer, all_states: list[str]) -> None:
+    """Progress, the end of the loop, and what a float error returns."""
     writer.line("if progress is not None and k % stride == 0:")
     writer.line("    progress(k / n_steps)")
     writer.indent -= 2
     writer.line("except (ArithmeticError, ValueError) as error:")
     writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
     writer.line("return rows, k, None, None, ()")
-    unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
-    header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, "
-              + ", ".join(f"{name}={name}" for name in RUNTIME) + "):\n")
-    source = header + unpack + "\n".join(writer.lines) + "\n"
-    namespace = dict(RUNTIME)
-    exec(compile(source, "<cosim generated loop>", "exec"), namespace)  # our own code only
-    return GeneratedLoop(namespace["loop"], columns, source)
 
 
 def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[int, int, slice]],
@@ -113,15 +129,9 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     all_states = [n for i in sorted(state) for n in state[i]]
     integrated = [n for i in roles.integrated for n in state[i]]
     method = RK4_CODE
-    writer.line("rows = []")
-    writer.line("append = rows.append")
-    coefficients = _emit_coefficients(writer, method, substeps)
-    writer.line("k = 0")
-    writer.line("try:")
-    writer.indent += 1
-    writer.line("for k in range(n_steps + 1):")
-    writer.indent += 1
-    writer.line("t = t_start + k * h")
+    coefficients: dict = {}
+    _emit_loop_start(writer, lambda: coefficients.update(
+        _emit_coefficients(writer, method, substeps)))
     for i, period, offset in roles.sampled:
         writer.line(f"now{i} = k >= {offset} and (k - {offset}) % {period} == 0")
     sampled = {i for i, _, _ in roles.sampled}
@@ -135,12 +145,7 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
         if guarded:
             _hold_outputs(writer, i, outputs)
             writer.indent -= 1
-    columns = [(b, p, e) for b, p, elements in recorded
-               for e in range(*elements.indices(blocks[b].output_ports[p].size))]
-    row = ", ".join(outputs[c] for c in columns)
-    writer.line(f"append(({row}{',' if len(columns) == 1 else ''}))")
-    writer.line("if k == n_steps:")
-    writer.line("    break")
+    columns = _emit_record(writer, wiring, recorded, outputs)
     for i, period, _ in roles.sampled:
         if blocks[i].state_size:
             _emit_sampled_step(writer, wiring, traced, i, state[i], outputs, period, substeps,
@@ -151,15 +156,8 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     if integrated:
         writer.line(f"{', '.join(integrated)}, = {', '.join(new)},")
     for i in roles.integrated + [i for i in sampled if blocks[i].state_size]:
-        checks = " and ".join(f"-bound < {n} < bound" for n in state[i])
-        writer.line(f"if not ({checks}):")
-        writer.line(f"    return rows, k, 'diverged', {i}, ({', '.join(state[i])},)")
-    writer.line("if progress is not None and k % stride == 0:")
-    writer.line("    progress(k / n_steps)")
-    writer.indent -= 2
-    writer.line("except (ArithmeticError, ValueError) as error:")
-    writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
-    writer.line("return rows, k, None, None, ()")
+        _emit_divergence_check(writer, i, state[i])
+    _emit_loop_end(writer, all_states)
     return _compile(writer, all_states, columns)
 
 
@@ -299,16 +297,7 @@ def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
     """Outputs of every block at t, in evaluation order: (block, port, i) -> operand."""
     outputs: dict[tuple[int, int, int], str] = {}
     for i in wiring.schedule:
-        names: dict = {Symbol("time"): "t"}
-        names.update({Symbol("state", (j,)): n for j, n in enumerate(state[i])})
-        names.update(_input_names(wiring, i, outputs))
-        roots = [e for port in traced[i].outputs for e in port]
-        results = emit(writer, roots, names)
-        position = 0
-        for p, port in enumerate(traced[i].outputs):
-            for e in range(len(port)):
-                outputs[(i, p, e)] = results[position]
-                position += 1
+        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
     return outputs
 
 

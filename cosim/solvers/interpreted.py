@@ -88,16 +88,8 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
                                           block=wiring.names[i], time=t + h)
             if progress is not None and k % stride == 0:
                 progress(k / n_steps)
-    except DivergenceError as error:
-        run.status, run.error = "diverged", error
-    except CosimError as error:
-        run.status, run.error = "failed", error
-    except (ArithmeticError, ValueError) as error:
+    except (CosimError, ArithmeticError, ValueError) as error:
         name = wiring.names[i] if i >= 0 else None
-        run.status = "failed"
-        run.error = SimulationError(f"{type(error).__name__}: {error}", block=name, time=t)
-    run.message = str(run.error) if run.error else ""
-    run.wall_time_s = clock.perf_counter() - started
-    if progress is not None:
-        progress(1.0)
-    return run
+        run.stopped_by(error, lambda e: SimulationError(f"{type(e).__name__}: {e}",
+                                                        block=name, time=t))
+    return run.finish(started, progress)

@@ -107,18 +107,10 @@ def simulate_step_controlled(diagram: Diagram, wiring: Wiring,
             else:
                 t = t + h
             h *= min(GROWTH, max(SHRINK, SAFETY * error ** -0.2)) if error > 0 else GROWTH
-    except DivergenceError as failure:
-        run.status, run.error = "diverged", failure
-    except CosimError as failure:
-        run.status, run.error = "failed", failure
-    except (ArithmeticError, ValueError) as failure:
-        run.status, run.error = "failed", master.failure(failure)
-    run.message = str(run.error) if run.error else ""
-    run.wall_time_s = clock.perf_counter() - started
+    except (CosimError, ArithmeticError, ValueError) as failure:
+        run.stopped_by(failure, master.failure)
     run.step_control = stats.summary(control.tolerance)
-    if progress is not None:
-        progress(1.0)
-    return run
+    return run.finish(started, progress)
 
 
 def _attempt(master: ContinuousMaster, t: float, h: float, grid_point: float | None,

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.core.block_options import BlockOptions
 from cosim.core.block import Block, Param
+from cosim.core.block_options import BlockOptions
 from cosim.core.diagram import Diagram
 from cosim.core.settings import SimulationSettings
 
