@@ -216,3 +216,39 @@ def test_generated_loop_gives_the_interpreted_masters_numbers(figure2_yaml):
     for name in generated.signals:
         # the same floating-point operations in the same order: identical, not just close
         assert np.array_equal(generated[name], interpreted[name]), name
+
+
+MULTIRATE = """
+simulation: {t_end: 1.0, step: 0.01, substeps: 2, error_estimate: none, engine: ENGINE}
+blocks:
+  wave: {type: sinusoid_trajectory, amplitudes: [[1.0]], frequencies: [[3.0]]}
+  fast: {type: transfer_function, cutoff: 5.0, sample_time: 0.02}
+  slow: {type: gain, k: [2.0], sample_time: 0.06, sample_offset: 0.03}
+  sum: {type: sum, signs: "+-", size: 1}
+  plant: {type: transfer_function, cutoff: 2.0}
+connections:
+  - [wave.qd, fast.u]
+  - [fast.y, sum.u1]
+  - [plant.y, slow.u]
+  - [slow.y, sum.u2]
+  - [sum.y, plant.u]
+"""
+
+
+def test_multirate_sampled_blocks_are_the_same_in_both_python_engines():
+    """Two rates (20 ms from 0, 60 ms from 30 ms) on a 10 ms step with 2 substeps, a sampled
+    linear block (exact ZOH over its period) and a sampled gain: the generated loop and
+    the interpreted master compute the same numbers, and each sampled output changes only
+    at its instants."""
+    runs = {engine: cosim.run(cosim.diagram_from_text(MULTIRATE.replace("ENGINE", engine)))
+            for engine in ("generated", "interpreted")}
+    assert runs["generated"].summary["engine"] == "generated"
+    for name in ("fast.y", "slow.y", "plant.y"):
+        assert np.array_equal(runs["generated"][name], runs["interpreted"][name]), name
+    k = np.arange(len(runs["interpreted"].time))
+    for name, period, offset in (("fast.y", 2, 0), ("slow.y", 6, 3)):
+        y = runs["interpreted"][name][:, 0]
+        instants = (k >= offset) & ((k - offset) % period == 0)
+        changes = np.flatnonzero(np.diff(y) != 0) + 1
+        assert set(changes) <= set(np.flatnonzero(instants)), name
+        assert len(changes) > 5, name
