@@ -276,8 +276,34 @@ def _continuous_step(model: GroupModel, signature: str, arguments: tuple[str, ..
            f"    model_derivatives((const double *)context, t, x, u, dx);\n}}\n")
     body = [f"    double work[{work} * MODEL_ARRAY(MODEL_NX)];",
             f"    if (MODEL_NX > 0) cosim_{name}(system_derivatives, (void *)p, t, h, "
-            f"MODEL_SUBSTEPS, MODEL_NX, x, u, work);"]
+            f"MODEL_SUBSTEPS, MODEL_NX, x, u, work, NULL);"]
     return rhs + "\n" + _function(signature, body, *arguments)
+
+
+def outputs_and_derivatives_function(model: GroupModel) -> str:
+    """``model_outputs_and_derivatives``: the outputs and dx/dt at (t, x) in one pass (their
+    common sub-expressions once), and ``model_step_from_first``: the continuous step taking
+    that dx/dt as its first stage. For a whole-diagram loop that records the outputs at
+    each communication point: the same numbers as model_outputs then model_step, one
+    evaluation fewer per step."""
+    exprs = list(model.output_exprs) + list(model.derivative_exprs)
+    targets = ([f"y[{k}]" for k in range(len(model.outputs))]
+               + [f"dx[{k}]" for k in range(len(model.states))])
+    both = _function("static void model_outputs_and_derivatives(const double *p, double t, "
+                     "const double *x, const double *u, double *y, double *dx)",
+                     emit_assignments(exprs, targets), "p", "t", "x", "u", "y", "dx")
+    name = model.method
+    work = len(METHODS[name].stages) + 1
+    step = _function("static void model_step_from_first(const double *p, double t, double h, "
+                     "double *x, const double *u, const double *dx)",
+                     [f"    double work[{work} * MODEL_ARRAY(MODEL_NX)];",
+                      f"    if (MODEL_NX > 0) cosim_{name}(loop_system_derivatives, (void *)p, "
+                      f"t, h, MODEL_SUBSTEPS, MODEL_NX, x, u, work, dx);"],
+                     "p", "t", "h", "x", "u", "dx")
+    rhs = ("static void loop_system_derivatives(void *context, double t, const double *x, "
+           "const double *u, double *dx) {\n"
+           "    model_derivatives((const double *)context, t, x, u, dx);\n}\n")
+    return "\n".join([both, rhs, step])
 
 
 def _advance_lines(model: GroupModel) -> list[str]:
@@ -291,7 +317,8 @@ def _advance_lines(model: GroupModel) -> list[str]:
             work = (len(METHODS[s.method].stages) + 1) * n
             body.append(f"    {{ /* {s.block}: {s.method} */ double work[{work}];\n"
                         f"      cosim_{s.method}(block_{k}_derivatives, (void *)p, t, h, "
-                        f"MODEL_SUBSTEPS, {n}, x + {s.offset}, ub + {u_offset}, work); }}")
+                        f"MODEL_SUBSTEPS, {n}, x + {s.offset}, ub + {u_offset}, work, "
+                        f"NULL); }}")
         else:
             m = s.B.shape[1]
             body.append(f"    /* {s.block}: exact zero-order hold */\n"

@@ -6,9 +6,10 @@ written here from the two definitions the Python side uses too:
 
 - the math namespace's C helpers, from ``cosim.core.mathops.MATH_FUNCTIONS``;
 - each integration method of ``cosim.core.methods.METHODS`` as a C stepper
-  ``cosim_<name>(f, context, t, h, substeps, n, x, u, work)`` (``substeps`` steps over
-  [t, t + h] with u held; ``work`` holds (stages + 1) n doubles), written from the
-  method's traced formulas.
+  ``cosim_<name>(f, context, t, h, substeps, n, x, u, work, first)`` (``substeps`` steps
+  over [t, t + h] with u held; ``work`` holds (stages + 1) n doubles; ``first``, if not
+  NULL, is f at (t, x) already computed: the first stage takes it instead of calling f),
+  written from the method's traced formulas.
 """
 from __future__ import annotations
 
@@ -66,7 +67,8 @@ def method_stepper_c(traced: TracedMethod) -> str:
     lines = [f"/* {method.name}: {method.doc} (order {method.order}) */",
              f"static inline void cosim_{method.name}(cosim_derivatives_fn f, void *context, "
              f"double t, double h,",
-             "        int substeps, int n, double *x, const double *u, double *work) {"]
+             "        int substeps, int n, double *x, const double *u, double *work,",
+             "        const double *first) {"]
     lines += [f"    double *k{j} = work + {j} * n;" for j in range(stages)]
     lines += [f"    double *xs = work + {stages} * n;", "    const double dt = h / substeps;"]
     for name, expr in traced.coefficients.items():
@@ -75,7 +77,12 @@ def method_stepper_c(traced: TracedMethod) -> str:
     for j, time in enumerate(traced.stage_times):
         when = "tj" if time is None else f"tj + {name_of(coefficient(time))}"
         if traced.stage_is_start(j):
-            lines.append(f"        f(context, {when}, x, u, k{j});")
+            if j == 0:
+                lines.append(f"        if (j == 0 && first) for (int i = 0; i < n; i++) "
+                             f"k0[i] = first[i];")
+                lines.append(f"        else f(context, {when}, x, u, k{j});")
+            else:
+                lines.append(f"        f(context, {when}, x, u, k{j});")
             continue
         lines.append(f"        for (int i = 0; i < n; i++) xs[i] = "
                      f"{c_expression(traced.stage_states[j], name_of)};")

@@ -25,6 +25,7 @@ from cosim.codegen.c_emitter import (
     block_derivatives_function,
     model_header,
     model_source,
+    outputs_and_derivatives_function,
     step_from_outputs_function,
 )
 from cosim.codegen.c_runtime import runtime_sources
@@ -50,15 +51,17 @@ long cosim_run_loop(double t_start, double h, long n_steps, double bound, double
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {0};
     double zoh[MODEL_ARRAY(MODEL_NZOH)];
+    double dx[MODEL_ARRAY(MODEL_NX)];          /* dx/dt at t_k (continuous coupling) */
+    (void)dx;
     model_zoh_default(zoh);
     *bad_state = -1;
     for (long k = 0; k <= n_steps; k++) {
         double t = t_start + (double)k * h;
-        model_outputs(model_parameter_start, t, x, u, y);
+        LOOP_OUTPUTS(t, x, u, y, dx);
         memcpy(records + k * MODEL_NY, y, sizeof(double) * MODEL_NY);
         if (k == n_steps) return k;
         memcpy(x_before, x, sizeof(double) * MODEL_ARRAY(MODEL_NX));
-        model_step_from_outputs(model_parameter_start, t, h, x, u, y, zoh);
+        LOOP_STEP(t, h, x, u, y, dx, zoh);
         for (int i = 0; i < MODEL_NX; i++) {
             if (!(x[i] > -bound && x[i] < bound)) { *bad_state = i; return k; }
         }
@@ -89,11 +92,26 @@ def fold_parameters(model: GroupModel) -> GroupModel:
 
 
 def _step_from_outputs(model: GroupModel) -> str:
-    """The one-step advance reading held inputs from the outputs, with the block
+    """What the loop calls at each communication point (``LOOP_OUTPUTS``) and to step
+    (``LOOP_STEP``). Continuous coupling: the outputs and dx/dt in one pass, dx/dt then the
+    method's first stage (one evaluation a step fewer than model_outputs + model_step).
+    Jacobi: the one-step advance reading held inputs from the outputs, with the block
     derivative functions it calls (static in loop.c; model.c keeps its own)."""
+    if model.coupling == "continuous":
+        return "\n".join([
+            outputs_and_derivatives_function(model),
+            "#define LOOP_OUTPUTS(t, x, u, y, dx) "
+            "model_outputs_and_derivatives(model_parameter_start, t, x, u, y, dx)",
+            "#define LOOP_STEP(t, h, x, u, y, dx, zoh) "
+            "model_step_from_first(model_parameter_start, t, h, x, u, dx)"])
     parts = [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
-             if s.method != "zoh" and model.coupling != "continuous"]
-    return "\n".join(parts + [step_from_outputs_function(model)])
+             if s.method != "zoh"]
+    return "\n".join(parts + [step_from_outputs_function(model),
+                              "#define LOOP_OUTPUTS(t, x, u, y, dx) "
+                              "model_outputs(model_parameter_start, t, x, u, y)",
+                              "#define LOOP_STEP(t, h, x, u, y, dx, zoh) "
+                              "model_step_from_outputs(model_parameter_start, t, h, x, u, y, "
+                              "zoh)"])
 
 
 def cache_folder() -> Path:
