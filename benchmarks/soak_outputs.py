@@ -3,7 +3,9 @@ some stopped by SIGINT or SIGTERM at random times, some two at once into one fol
 
 Afterwards every folder must hold one complete, consistent run, or nothing but a clear
 refusal: exit 2 (or 130/143 for a signal that came before the loop) with one line on
-stderr and no summary. A complete run is: ``summary.json`` with status ``ok`` (its t_end
+stderr and no summary; a signal that comes while the Python interpreter itself starts
+(before cosim runs) kills the process as the system does by default (exit -2/-15 here,
+130/143 in a shell), and then nothing may be written. A complete run is: ``summary.json`` with status ``ok`` (its t_end
 the one asked for) or ``interrupted`` (with the signal sent); ``results.csv`` with the
 summary's number of points (none for a signal that came before t_start was computed),
 its last time the summary's t_end, its rows every ``record_every``-th point; the plots;
@@ -61,7 +63,8 @@ class Launch:
             command.append("--force")
         self.started = time.perf_counter()
         self.process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL,
-                                        stderr=subprocess.PIPE, text=True)
+                                        stderr=subprocess.PIPE, text=True,
+                                        preexec_fn=default_sigint)
 
     def send(self, which: signal.Signals) -> None:
         if self.process.poll() is None:
@@ -74,11 +77,26 @@ class Launch:
         self.wall = time.perf_counter() - self.started
 
 
+def default_sigint() -> None:
+    """In the child: SIGINT to its default, as in a terminal (a job started in the
+    background of a non-interactive shell inherits it ignored, and Python then keeps
+    ignoring Ctrl-C)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+#: killed by the signal before Python installed its handlers (interpreter start-up)
+KILLED_AT_START = (-signal.SIGINT, -signal.SIGTERM)
+
+
 def check_folder(out: Path, launches: list[Launch]) -> tuple[str, list[str]]:
     """The folder's outcome (which run's results it holds, or none) and any problems."""
     problems = []
     for launch in launches:
         lines = launch.stderr.strip().splitlines()
+        if launch.code in KILLED_AT_START:
+            if launch.stderr.strip():
+                problems.append(f"killed at start-up, but it wrote {lines}")
+            continue
         if launch.code not in (0, 2, 130, 143):
             problems.append(f"exit {launch.code}: {launch.stderr.strip()[-300:]}")
         if launch.code != 0 and len(lines) != 1:
@@ -92,6 +110,8 @@ def check_folder(out: Path, launches: list[Launch]) -> tuple[str, list[str]]:
             problems.append(f"no summary.json but files {left}")
         if any(launch.code == 0 for launch in launches):
             problems.append("a run exited 0 but wrote no summary")
+        if all(launch.code in KILLED_AT_START for launch in launches):
+            return "nothing written (killed during interpreter start-up)", problems
         return "nothing written", problems
     summary = json.loads(summary_path.read_text())
     with open(out / "results.csv") as f:

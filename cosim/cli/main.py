@@ -55,9 +55,9 @@ def terminate_as_interrupt() -> Iterator[None]:
 def main(argv: list[str] | None = None) -> int:
     """Run the cosim command; return its exit status (errors become one line on stderr)."""
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        with terminate_as_interrupt():
+        with terminate_as_interrupt():           # first: SIGTERM while parsing is caught too
+            parser = build_parser()
+            args = parser.parse_args(argv)
             return args.handler(args)
     except CosimError as error:
         print(f"cosim: error: {error}", file=sys.stderr)

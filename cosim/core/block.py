@@ -89,6 +89,11 @@ class Block:
     #: True for blocks that advance themselves over a step (``advance``), like FMUs; the
     #: master then does not integrate their state, and the generated engines cannot run them
     self_stepping: ClassVar[bool] = False
+    #: True for self-stepping blocks whose states the master may integrate with the rest of
+    #: the continuous system instead (model-exchange FMUs): they implement ``outputs`` and
+    #: ``derivatives`` on the block contract too, ``join_continuous_system`` and the event
+    #: hooks of ``cosim.solvers.events.ContinuousModel``
+    joins_continuous_system: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Check the class-level declarations when a block class is defined."""
@@ -147,6 +152,23 @@ class Block:
 
     def stop(self) -> None:
         """Called once after the last step of a run, also after a failure."""
+
+    # -- saving and restoring the state a self-stepping block holds (step control) -------
+    def can_save_state(self) -> bool:
+        """Whether ``save_state``/``restore_state`` work (an FMU that can get and set its
+        state); the master keeps native blocks' state itself, so they need not."""
+        return False
+
+    def save_state(self) -> Any:
+        """A snapshot of the state the block holds, for ``restore_state``."""
+        raise NotImplementedError(f"block '{self.name}' cannot save its state")
+
+    def restore_state(self, saved: Any) -> None:
+        """Go back to a snapshot of ``save_state`` (a step rolled back)."""
+        raise NotImplementedError(f"block '{self.name}' cannot restore its state")
+
+    def discard_state(self, saved: Any) -> None:
+        """A snapshot is no longer needed (free what it holds)."""
 
     # -- helpers for subclasses ------------------------------------------------------
     def add_input(self, name: str, size: int, unit: str = "") -> None:

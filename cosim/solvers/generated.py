@@ -37,8 +37,8 @@ from cosim.solvers.raw import (
     Progress,
     RawRun,
     divergence_message,
+    ended_by,
     recorded_steps,
-    stopped_by,
 )
 
 #: the integration method of native blocks, traced once
@@ -61,21 +61,9 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(wiring.blocks)}
     all_states = [n for i in sorted(state) for n in state[i]]
-    writer.line("rows = []")
-    writer.line("append = rows.append")
-    writer.line("k = 0")
-    writer.line("try:")
-    writer.indent += 1
-    writer.line("for k in range(n_steps + 1):")
-    writer.indent += 1
-    writer.line("t = t_start + k * h")
+    _emit_loop_start(writer)
     outputs = _emit_outputs(writer, wiring, traced, state)
-    columns = [(b, p, e) for b, p, elements in recorded
-               for e in range(*elements.indices(wiring.blocks[b].output_ports[p].size))]
-    row = ", ".join(outputs[c] for c in columns)
-    _emit_record(writer, row, len(columns), record_every)
-    writer.line("if k == n_steps:")
-    writer.line("    break")
+    columns = _emit_record(writer, wiring, recorded, outputs, record_every)
     new_states = {}
     for i in dict.fromkeys(j for j in wiring.schedule if wiring.blocks[j].state_size):
         held = _input_names(wiring, i, outputs)
@@ -86,14 +74,58 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     for i, names in new_states.items():
         if names:
             writer.line(f"{', '.join(state[i])}, = {', '.join(names)},")
-            checks = " and ".join(f"-bound < {n} < bound" for n in state[i])
-            writer.line(f"if not ({checks}):")
-            writer.line(f"    return rows, k, 'diverged', {i}, ({', '.join(state[i])},)")
+            _emit_divergence_check(writer, i, state[i])
+    _emit_loop_end(writer, all_states)
+    return _compile(writer, all_states, columns)
+
+
+def _emit_loop_start(writer: Writer, before_loop=None) -> None:
+    """The record list, then ``try: for k ...: t = t_start + k h`` (indented into)."""
+    writer.line("rows = []")
+    writer.line("append = rows.append")
+    if before_loop is not None:
+        before_loop()
+    writer.line("k = 0")
+    writer.line("try:")
+    writer.indent += 1
+    writer.line("for k in range(n_steps + 1):")
+    writer.indent += 1
+    writer.line("t = t_start + k * h")
+
+
+def _emit_record(writer: Writer, wiring: Wiring, recorded, outputs: dict,
+                 record_every: int = 1) -> list:
+    """Append the recorded outputs to the rows (with ``record_every`` > 1 every n-th point
+    and the last: the test is written only then); stop after the last point. The columns."""
+    columns = [(b, p, e) for b, p, elements in recorded
+               for e in range(*elements.indices(wiring.blocks[b].output_ports[p].size))]
+    row = ", ".join(outputs[c] for c in columns)
+    if record_every > 1:
+        writer.line("if k % record_every == 0 or k == n_steps:")
+        writer.indent += 1
+    writer.line(f"append(({row}{',' if len(columns) == 1 else ''}))")
+    if record_every > 1:
+        writer.indent -= 1
+    writer.line("if k == n_steps:")
+    writer.line("    break")
+    return columns
+
+
+def _emit_divergence_check(writer: Writer, i: int, state: list[str]) -> None:
+    checks = " and ".join(f"-bound < {n} < bound" for n in state)
+    writer.line(f"if not ({checks}):")
+    writer.line(f"    return rows, k, 'diverged', {i}, ({', '.join(state)},)")
+
+
+def _emit_loop_end(writer: Writer, all_states: list[str]) -> None:
+    """Progress, the end of the loop, and what whatever a block raised, or Ctrl-C /
+    SIGTERM (a KeyboardInterrupt), returns: the rows so far and the states."""
     writer.line("if progress is not None and k % stride == 0:")
     writer.line("    progress(k / n_steps)")
     writer.indent -= 2
-    _emit_loop_end(writer, all_states)
-    return _compile(writer, all_states, columns)
+    writer.line("except (Exception, KeyboardInterrupt) as error:   # a block raised, Ctrl-C")
+    writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
+    writer.line("return rows, k, None, None, ()")
 
 
 def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[int, int, slice]],
@@ -111,15 +143,9 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     all_states = [n for i in sorted(state) for n in state[i]]
     integrated = [n for i in roles.integrated for n in state[i]]
     method = RK4_CODE
-    writer.line("rows = []")
-    writer.line("append = rows.append")
-    coefficients = _emit_coefficients(writer, method, substeps)
-    writer.line("k = 0")
-    writer.line("try:")
-    writer.indent += 1
-    writer.line("for k in range(n_steps + 1):")
-    writer.indent += 1
-    writer.line("t = t_start + k * h")
+    coefficients: dict = {}
+    _emit_loop_start(writer, lambda: coefficients.update(
+        _emit_coefficients(writer, method, substeps)))
     for i, period, offset in roles.sampled:
         writer.line(f"now{i} = k >= {offset} and (k - {offset}) % {period} == 0")
     sampled = {i for i, _, _ in roles.sampled}
@@ -133,12 +159,7 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
         if guarded:
             _hold_outputs(writer, i, outputs)
             writer.indent -= 1
-    columns = [(b, p, e) for b, p, elements in recorded
-               for e in range(*elements.indices(blocks[b].output_ports[p].size))]
-    row = ", ".join(outputs[c] for c in columns)
-    _emit_record(writer, row, len(columns), record_every)
-    writer.line("if k == n_steps:")
-    writer.line("    break")
+    columns = _emit_record(writer, wiring, recorded, outputs, record_every)
     for i, period, _ in roles.sampled:
         if blocks[i].state_size:
             _emit_sampled_step(writer, wiring, traced, i, state[i], outputs, period, substeps,
@@ -149,33 +170,9 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     if integrated:
         writer.line(f"{', '.join(integrated)}, = {', '.join(new)},")
     for i in roles.integrated + [i for i in sampled if blocks[i].state_size]:
-        checks = " and ".join(f"-bound < {n} < bound" for n in state[i])
-        writer.line(f"if not ({checks}):")
-        writer.line(f"    return rows, k, 'diverged', {i}, ({', '.join(state[i])},)")
-    writer.line("if progress is not None and k % stride == 0:")
-    writer.line("    progress(k / n_steps)")
-    writer.indent -= 2
+        _emit_divergence_check(writer, i, state[i])
     _emit_loop_end(writer, all_states)
     return _compile(writer, all_states, columns)
-
-
-def _emit_record(writer: Writer, row: str, count: int, record_every: int) -> None:
-    """Append the row of recorded values: at every step, or (``record_every`` > 1) at every
-    n-th and the last (the test is written only where it is needed: no cost by default)."""
-    if record_every > 1:
-        writer.line("if k % record_every == 0 or k == n_steps:")
-        writer.indent += 1
-    writer.line(f"append(({row}{',' if count == 1 else ''}))")
-    if record_every > 1:
-        writer.indent -= 1
-
-
-def _emit_loop_end(writer: Writer, all_states: list[str]) -> None:
-    """After the loop: whatever a block raised, or Ctrl-C / SIGTERM (a KeyboardInterrupt),
-    ends it with the rows recorded so far and the states (to name the failing block)."""
-    writer.line("except (Exception, KeyboardInterrupt) as error:   # a block raised, Ctrl-C")
-    writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
-    writer.line("return rows, k, None, None, ()")
 
 
 def _compile(writer: Writer, all_states: list[str], columns) -> GeneratedLoop:
@@ -314,16 +311,7 @@ def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
     """Outputs of every block at t, in evaluation order: (block, port, i) -> operand."""
     outputs: dict[tuple[int, int, int], str] = {}
     for i in wiring.schedule:
-        names: dict = {Symbol("time"): "t"}
-        names.update({Symbol("state", (j,)): n for j, n in enumerate(state[i])})
-        names.update(_input_names(wiring, i, outputs))
-        roots = [e for port in traced[i].outputs for e in port]
-        results = emit(writer, roots, names)
-        position = 0
-        for p, port in enumerate(traced[i].outputs):
-            for e in range(len(port)):
-                outputs[(i, p, e)] = results[position]
-                position += 1
+        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
     return outputs
 
 
@@ -451,7 +439,7 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
         run.error = DivergenceError(divergence_message(states, settings.divergence_bound),
                                     block=wiring.names[block], time=t + settings.step)
     elif isinstance(problem, KeyboardInterrupt):
-        run.status, run.error = stopped_by(problem, None, t)
+        run.status, run.error = ended_by(problem, None, t)
     elif problem is not None:
         run.status = "failed"
         run.error = locate_step_failure(diagram, wiring, _unflatten(states, wiring),

@@ -20,11 +20,11 @@ from __future__ import annotations
 import time as clock
 
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import CosimError, DivergenceError
+from cosim.core.errors import DivergenceError, SimulationError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.continuous import simulate_continuous
-from cosim.solvers.plan import build_plan, evaluation_steps, initial_buffers
-from cosim.solvers.raw import Progress, RawRun, divergence_message, stopped_by
+from cosim.solvers.plan import LOOP, build_plan, evaluation_steps, initial_buffers
+from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 
 def simulate_interpreted(diagram: Diagram, wiring: Wiring,
@@ -35,6 +35,9 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
     Records every output (``recorded`` is the engines' common signature; the results pick
     the recorded signals from the full records)."""
     settings = diagram.settings
+    if settings.step_control is not None:
+        from cosim.solvers.step_control import simulate_step_controlled
+        return simulate_step_controlled(diagram, wiring, recorded, progress)
     if settings.coupling == "continuous":
         return simulate_continuous(diagram, wiring, recorded, progress)
     h, n_steps, t_start = settings.step, settings.steps, settings.t_start
@@ -58,6 +61,9 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
         for k in range(n_steps + 1):
             t = t_start + k * h
             for i, out, src in steps:
+                if src is LOOP:              # an algebraic loop, solved (a LoopSolver)
+                    out(m, t, x, values, inputs)
+                    continue
                 if src is not None:
                     inputs[i] = [values[b][p][e] for b, p, e in src]
                 values[i] = out(m, t, x[i], inputs[i])
@@ -84,15 +90,9 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
                                           block=wiring.names[i], time=t + h)
             if progress is not None and k % stride == 0:
                 progress(k / n_steps)
-    except DivergenceError as error:
-        run.status, run.error = "diverged", error
-    except CosimError as error:
-        run.status, run.error = "failed", error
     except (Exception, KeyboardInterrupt) as error:    # a block raised, or Ctrl-C / SIGTERM
-        run.status, run.error = stopped_by(error, wiring.names[i] if i >= 0 else None, t)
+        name = wiring.names[i] if i >= 0 else None
+        run.stopped_by(error, lambda e: SimulationError(f"{type(e).__name__}: {e}",
+                                                        block=name, time=t), time=t)
     del times[len(records):]      # an interrupt between the two appends: the pairs only
-    run.message = str(run.error) if run.error else ""
-    run.wall_time_s = clock.perf_counter() - started
-    if progress is not None:
-        progress(1.0)
-    return run
+    return run.finish(started, progress)

@@ -1,12 +1,19 @@
 """What every solver hands back (``RawRun``), and the words for a diverged state."""
 from __future__ import annotations
 
+import time as clock
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
-from cosim.core.errors import CosimError, RunInterrupted, SimulationError, signal_name
+from cosim.core.errors import (
+    CosimError,
+    DivergenceError,
+    RunInterrupted,
+    SimulationError,
+    signal_name,
+)
 
 #: called with the fraction of the run done, 0..1
 Progress = Callable[[float], None]
@@ -23,6 +30,32 @@ class RawRun:
     error: CosimError | None = None
     wall_time_s: float = 0.0
     signals: list | None = None   # one array per recorded signal, when a solver makes them
+    step_control: dict | None = None  # what the step control did, when it ran
+
+    def stopped_by(self, error: BaseException,
+                   name_failure: Callable[[Exception], CosimError | None],
+                   time: float | None = None) -> None:
+        """The run ended early: interrupted (Ctrl-C, SIGTERM: at ``time``), diverged, or
+        failed (any other exception a block raised becomes the failure ``name_failure``
+        makes of it, naming the block and time)."""
+        if isinstance(error, KeyboardInterrupt):
+            self.status, self.error = "interrupted", RunInterrupted(signal_name(error),
+                                                                    time=time)
+        elif isinstance(error, DivergenceError):
+            self.status, self.error = "diverged", error
+        elif isinstance(error, CosimError):
+            self.status, self.error = "failed", error
+        else:
+            self.status, self.error = "failed", name_failure(error) or SimulationError(
+                f"{type(error).__name__}: {error}", time=time)
+
+    def finish(self, started: float, progress: "Progress | None") -> "RawRun":
+        """The message, the loop's wall time since ``started`` (perf_counter), progress 1."""
+        self.message = str(self.error) if self.error else ""
+        self.wall_time_s = clock.perf_counter() - started
+        if progress is not None:
+            progress(1.0)
+        return self
 
 
 def divergence_message(x: Sequence[float], bound: float) -> str:
@@ -41,7 +74,7 @@ def recorded_steps(reached: int, n_steps: int, every: int) -> np.ndarray:
     return steps
 
 
-def stopped_by(error: BaseException, block: str | None, time: float) -> tuple[str, CosimError]:
+def ended_by(error: BaseException, block: str | None, time: float) -> tuple[str, CosimError]:
     """The status and error of a run stopped by ``error`` in ``block`` at ``time``: an
     interrupt (Ctrl-C, SIGTERM), or any exception a block raised (its type and message)."""
     if isinstance(error, KeyboardInterrupt):

@@ -30,7 +30,7 @@ from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble
 from cosim.solvers.error_estimate import estimate_error
-from cosim.solvers.raw import Progress, RawRun, stopped_by
+from cosim.solvers.raw import Progress, RawRun, ended_by
 
 #: every way of running a diagram, one signature:
 #: (diagram, wiring, recorded signals, progress) -> RawRun
@@ -62,8 +62,12 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
     asked = settings.engine
     if asked == "interpreted":
         return EngineChoice("interpreted", "asked for by simulation.engine")
+    if wiring.loops:
+        return _engine_for_loops(diagram, wiring)
     if asked is None and settings.coupling == "gauss-seidel":
         return EngineChoice("interpreted", "gauss-seidel coupling runs on the interpreted engine")
+    if asked is None and settings.step_control is not None:
+        return EngineChoice("interpreted", "step control runs on the interpreted engine")
     traced = trace_blocks(wiring) if traced is None else traced
     untraceable = next((item for item in traced if isinstance(item, str)), None)
     if untraceable is not None:
@@ -87,6 +91,19 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
     if asked is None:
         return EngineChoice("generated", "every block's equations trace")
     return EngineChoice(asked, "asked for by simulation.engine")
+
+
+def _engine_for_loops(diagram: Diagram, wiring: Wiring) -> EngineChoice:
+    """Algebraic loops are solved by the interpreted engine only (``cosim.solvers.algebraic``);
+    asking for another is a DiagramError."""
+    loops = "; ".join(loop.description for loop in wiring.loops)
+    asked = diagram.settings.engine
+    if asked is not None:
+        raise DiagramError(f"simulation: engine: {asked} does not solve algebraic loops, but "
+                           f"the diagram has one ({loops}; use engine: interpreted, or leave "
+                           f"engine unset)", file=diagram.file)
+    return EngineChoice("interpreted", f"the interpreted engine solves the algebraic "
+                                       f"{loops} by Newton iteration")
 
 
 def _split_evaluation(wiring: Wiring) -> str | None:
@@ -152,7 +169,7 @@ def _run_again(diagram: Diagram, wiring: Wiring, choice: EngineChoice) -> Result
 
 def _interrupted_estimate(results: Results, interrupt: KeyboardInterrupt) -> None:
     """The run is complete, but the user stopped the error estimate's run: say so."""
-    _, error = stopped_by(interrupt, None, results.summary["t_end"])
+    _, error = ended_by(interrupt, None, results.summary["t_end"])
     results.summary.update(status="interrupted", signal=error.signal_name,
                            message=f"{error.message} during the error estimate (the run's "
                                    f"results are complete)")
@@ -171,7 +188,7 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
         raw = _solve(diagram, wiring, recorded, choice, progress)
     except KeyboardInterrupt as interrupt:  # before the loop started, or in an engine's set-up
         raw = RawRun(time=[], records=[])
-        raw.status, raw.error = stopped_by(interrupt, None, diagram.settings.t_start)
+        raw.status, raw.error = ended_by(interrupt, None, diagram.settings.t_start)
         raw.message = str(raw.error)
     finally:
         for block in wiring.blocks:
@@ -282,6 +299,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         "record_every": settings.record_every,
         "wall_time_s": round(raw.wall_time_s, 6),
     }
+    if raw.step_control is not None:
+        summary["step_control"] = raw.step_control
     if raw.error is not None:
         summary["message"] = raw.message
         summary["block"] = getattr(raw.error, "block", None)

@@ -22,7 +22,10 @@ LONG = ["--set", "simulation.t_end=2000", "--set", "simulation.record_every=20"]
 def start(figure2_yaml: Path, out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "cosim", "run", str(figure2_yaml),
                              "--out", str(out), *LONG, *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    # (a suite started in the background of a shell has SIGINT ignored: the child would
+    # inherit that, and Python keeps ignoring Ctrl-C)
 
 
 def wait_for_the_loop(process: subprocess.Popen, out: Path, after_s: float) -> None:
