@@ -199,3 +199,18 @@ def test_write_outputs_into_a_file_is_an_output_error(tmp_path):
         cosim.write_outputs(results, diagram, a_file)
     written = cosim.write_outputs(results, diagram, tmp_path / "out")
     assert [p.name for p in written] == ["results.csv", "summary.json"]
+
+
+def test_the_step_controlled_master_thins_and_stops_as_the_others():
+    controlled = {**SMALL, "simulation": {**SMALL["simulation"],
+                                          "step_control": {"tolerance": 1e-6}}}
+    full = cosim.run(cosim.load(controlled))
+    thinned = cosim.run(cosim.load(controlled, {"simulation.record_every": 7}))
+    keep = list(range(0, 501, 7)) + [500]
+    np.testing.assert_array_equal(thinned.time, full.time[keep])
+    np.testing.assert_array_equal(thinned["lag.y"], full["lag.y"][keep])
+    diagram = chain("KeyboardInterrupt", at=0.3)
+    diagram.settings = cosim.load(controlled).settings
+    summary = cosim.run(diagram).summary
+    assert summary["status"] == "interrupted" and summary["signal"] == "SIGINT"
+    assert 0.29 <= summary["t_end"] < 0.3
