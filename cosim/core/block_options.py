@@ -15,6 +15,7 @@ In a diagram file these sit in the block's entry next to ``type``::
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -49,8 +50,9 @@ def options_from_entry(block: str, values: dict[str, Any]) -> BlockOptions:
     """BlockOptions from the option keys of a block entry; BlockOptionError if one is wrong."""
     def number(key: str) -> float:
         value = values[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
-            raise _error(block, key, f"must be a number, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise _error(block, key, f"must be a finite number, got {value!r}")
         return float(value)
 
     sample_time = number("sample_time") if "sample_time" in values else None
@@ -63,7 +65,7 @@ def options_from_entry(block: str, values: dict[str, Any]) -> BlockOptions:
         raise _error(block, "sample_offset", f"must be >= 0 and less than the sample_time, "
                                              f"got {offset:g}")
     extrapolation = values.get("extrapolation")
-    if "extrapolation" in values and (isinstance(extrapolation, bool)
+    if "extrapolation" in values and (type(extrapolation) is not int
                                       or extrapolation not in EXTRAPOLATION_ORDERS):
         raise _error(block, "extrapolation", f"must be one of 0, 1, 2 (the polynomial order), "
                                              f"got {extrapolation!r}")
@@ -73,6 +75,8 @@ def options_from_entry(block: str, values: dict[str, Any]) -> BlockOptions:
 def whole_multiple(value: float, step: float) -> int | None:
     """``value / step`` if it is a whole number (to rounding), else None."""
     ratio = value / step
+    if not math.isfinite(ratio):
+        return None
     n = round(ratio)
     return n if abs(ratio - n) <= MULTIPLE_TOLERANCE * max(1.0, ratio) else None
 
@@ -81,25 +85,39 @@ def _error(block: str, key: str, problem: str) -> BlockOptionError:
     return BlockOptionError(block, key, problem)
 
 
-def check_options(block: str, options: BlockOptions, self_stepping: bool,
-                  step: float, coupling: str) -> None:
-    """The options fit the block, the communication step (s) and the coupling;
-    BlockOptionError if not."""
-    if options.extrapolation is not None and not self_stepping:
-        raise _error(block, "extrapolation", "applies only to blocks that step themselves "
-                                             "(co-simulation FMUs)")
+def check_options(block: str, options: BlockOptions, kind: str, step: float,
+                  coupling: str, solver: str = "cosim") -> None:
+    """The options fit the block, the communication step (s), the coupling and the solver;
+    BlockOptionError if not. ``kind``: "native", "cs" (a block that steps itself) or "me"
+    (a model-exchange FMU, which joins the continuous system)."""
+    if options.extrapolation is not None and kind != "cs":
+        raise _error(block, "extrapolation", "applies only to co-simulation FMUs (blocks "
+                                             "that step themselves)")
     given = "sample_time" if options.sampled else "extrapolation"
-    if (options.sampled or options.extrapolation is not None) and coupling != "continuous":
-        raise _error(block, given, f"needs coupling: continuous (coupling {coupling} holds "
-                                   f"every input over the step)")
+    if options.sampled or options.extrapolation is not None:
+        if solver != "cosim":
+            raise _error(block, given, f"needs solver: cosim (the {solver} solver integrates "
+                                       f"every block continuously)")
+        if coupling != "continuous":
+            raise _error(block, given, f"needs coupling: continuous (coupling {coupling} "
+                                       f"holds every input over the step)")
     if not options.sampled:
         return
-    if self_stepping:
-        raise _error(block, "sample_time", "cannot be given to a block that steps itself "
-                                           "(it is stepped at every communication step)")
-    if whole_multiple(options.sample_time, step) is None:
+    if kind != "native":
+        raise _error(block, "sample_time", "cannot be given to an FMU block (a co-simulation "
+                                           "FMU is stepped at every communication step, a "
+                                           "model-exchange FMU joins the continuous system)")
+    periods = whole_multiple(options.sample_time, step)
+    if not periods:
         raise _error(block, "sample_time", f"{options.sample_time:g} s is not a whole multiple "
                                            f"of the communication step {step:g} s")
     if whole_multiple(options.sample_offset, step) is None:
         raise _error(block, "sample_offset", f"{options.sample_offset:g} s is not a whole "
                                              f"multiple of the communication step {step:g} s")
+
+
+def block_kind(block) -> str:
+    """What ``check_options`` calls a block: native, cs (steps itself) or me."""
+    if not block.self_stepping:
+        return "native"
+    return "me" if block.joins_continuous_system else "cs"

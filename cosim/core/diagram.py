@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable
 
 from cosim.core.block import Block
-from cosim.core.block_options import BlockOptions, check_options
+from cosim.core.block_options import BlockOptions, block_kind, check_options
 from cosim.core.errors import CosimError, DiagramError
 from cosim.core.graph import (
     LoopGroup,
@@ -193,8 +193,8 @@ class Diagram:
                 raise DiagramError(f"options given for block '{name}', which is not in the "
                                    f"diagram", file=self.file)
             try:
-                check_options(name, options, self.blocks[name].self_stepping,
-                              self.settings.step, self.settings.coupling)
+                check_options(name, options, block_kind(self.blocks[name]),
+                              self.settings.step, self.settings.coupling, self.settings.solver)
             except CosimError as error:
                 raise error.located(self.file, None)
 

@@ -52,8 +52,10 @@ class StepControl:
             if key not in known:
                 raise SettingError("step_control", f"has an unknown key '{key}' (expected "
                                                    f"one of: {', '.join(known)})")
-            if isinstance(item, bool) or not isinstance(item, (int, float)) or not item > 0:
-                raise SettingError("step_control", f"{key} must be a number > 0, got {item!r}")
+            if isinstance(item, bool) or not isinstance(item, (int, float)) \
+                    or not 0 < item < float("inf"):
+                raise SettingError("step_control", f"{key} must be a finite number > 0, "
+                                                   f"got {item!r}")
         return cls(**{k: float(v) for k, v in value.items()})
 
 

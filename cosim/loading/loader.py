@@ -23,7 +23,12 @@ from typing import Any, Mapping
 
 import yaml
 
-from cosim.core.block_options import OPTION_NAMES, check_options, options_from_entry
+from cosim.core.block_options import (
+    OPTION_NAMES,
+    block_kind,
+    check_options,
+    options_from_entry,
+)
 from cosim.core.diagram import Diagram
 from cosim.core.errors import (
     BlockOptionError,
@@ -169,8 +174,8 @@ def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:
         return
     try:
         options = options_from_entry(block.name, given)
-        check_options(block.name, options, block.self_stepping, diagram.settings.step,
-                      diagram.settings.coupling)
+        check_options(block.name, options, block_kind(block), diagram.settings.step,
+                      diagram.settings.coupling, diagram.settings.solver)
     except BlockOptionError as error:
         raise error.located(lines.file, lines.line("blocks", block.name, error.option))
     diagram.options[block.name] = options

@@ -158,7 +158,7 @@ class ContinuousMaster:
         x, values = self.x, self.values
         for block in self.stepped:
             self.current = block.index
-            x[block.index] = block.step(t, h, x[block.index])
+            block.step(t, h)
         for i, _, _, step, src in self.sampled:
             if i in self.now:
                 self.current = i
@@ -315,14 +315,14 @@ class _SteppedBlock:
         self.outputs = Extrapolator(order)
         self.inputs = Extrapolator(order)
 
-    def step(self, t: float, h: float, x: list) -> list:
-        """Take the block's step from t over h (s), its inputs the predicted mean."""
+    def step(self, t: float, h: float) -> None:
+        """Take the block's step from t over h (s), its inputs the predicted mean (the
+        block holds its own state)."""
         values = self.values
         self.outputs.push(t, [e for port in values[self.index] for e in port])
         self.inputs.push(t, [e for b, p, elements in self.sources
                              for e in values[b][p][elements]])
         self.block.advance(t, h, _ports(self.inputs.mean(t, h), self.input_sizes))
-        return x
 
     def outputs_at(self, t: float) -> list[list[float]]:
         """The block's outputs as predicted at t (s), one list per port."""

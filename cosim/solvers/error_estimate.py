@@ -50,7 +50,7 @@ def expected_order(diagram: Diagram, wiring: Wiring) -> int:
         return 1
     orders = [4]
     for name, block in zip(wiring.names, wiring.blocks):
-        if block.self_stepping:
+        if block.self_stepping and not block.joins_continuous_system:   # a CS FMU
             q = diagram.options_of(name).extrapolation
             # the FMU holds the one input it is given over its step: order 2 at most
             orders.append(min((DEFAULT_EXTRAPOLATION if q is None else q) + 1, 2))

@@ -31,18 +31,11 @@ class Extrapolator:
         self.values: list[list[float]] = []
 
     def push(self, t: float, values: list[float]) -> None:
-        """Add the values at communication point t (s), newest first."""
-        if self.times and t == self.times[0]:        # a step redone (rollback): replace
-            self.times[0], self.values[0] = t, values
-            return
+        """Add the values at communication point t (s), newest first. (A rolled-back step
+        restores the whole history: ``cosim.solvers.step_control``.)"""
         self.times.insert(0, t)
         self.values.insert(0, values)
         del self.times[self.order + 1:], self.values[self.order + 1:]
-
-    def forget_after(self, t: float) -> None:
-        """Drop the points later than t (s): a step was rolled back."""
-        while self.times and self.times[0] > t:
-            del self.times[0], self.values[0]
 
     def at(self, t: float) -> list[float]:
         """The prediction at t (s)."""

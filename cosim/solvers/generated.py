@@ -336,8 +336,9 @@ def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: di
     for name, expr in method.coefficients.items():
         text = inline(expr, names)
         if text != dt:
-            writer.line(f"c_{name} = {text}")
-            text = f"c_{name}"
+            variable = writer.temp(f"c_{name}_")     # its own: the system's c_* stay
+            writer.line(f"{variable} = {text}")
+            text = variable
         names[coefficient(name)] = text
     loop = substeps > 1
     if loop:

@@ -127,7 +127,21 @@ def check_before_run(diagram: Diagram,
     the notes (inputs declared fed through but never read)."""
     traced = trace_blocks(wiring)
     notes = check_traced_blocks(traced, file=diagram.file)
+    _check_step_control(diagram, wiring)
     return choose_engine(diagram, wiring, traced), notes
+
+
+def _check_step_control(diagram: Diagram, wiring: Wiring) -> None:
+    """Step control takes the continuous system's steps without the event integrator:
+    a model-exchange FMU (whose events it would miss) is refused, before any work."""
+    if diagram.settings.step_control is None:
+        return
+    for name, block in zip(wiring.names, wiring.blocks):
+        if block.joins_continuous_system:
+            raise DiagramError(f"simulation: step_control does not handle model-exchange "
+                               f"FMUs yet (block '{name}': its events would be missed); use "
+                               f"a fixed step, or the FMU's co-simulation interface",
+                               file=diagram.file)
 
 
 def run(diagram: Diagram, progress: Progress | None = None) -> Results:

@@ -120,7 +120,7 @@ def _attempt(master: ContinuousMaster, t: float, h: float, grid_point: float | N
     x, values = master.x, master.values
     for block in master.stepped:
         master.current = block.index
-        x[block.index] = block.step(t, h, x[block.index])
+        block.step(t, h)
     # what the continuous blocks were shown at t + h (the history now ends at t)
     predicted = [block.outputs.at(t + h) if len(block.outputs.times) > 1 else None
                  for block in master.stepped]

@@ -25,9 +25,12 @@ connections:
     ("sample_time: 0.0015", "'sample_time' 0.0015 s is not a whole multiple of the "
                             "communication step 0.001 s"),
     ("sample_time: -0.01", "'sample_time' must be > 0"),
-    ("sample_time: fast", "'sample_time' must be a number, got 'fast'"),
+    ("sample_time: fast", "'sample_time' must be a finite number, got 'fast'"),
+    ("sample_time: .inf", "'sample_time' must be a finite number, got inf"),
+    ("sample_time: 0.000000000001", "'sample_time' 1e-12 s is not a whole multiple of the "
+                                    "communication step 0.001 s"),
     ("sample_offset: 0.002", "'sample_offset' needs a sample_time"),
-    ("extrapolation: 1", "'extrapolation' applies only to blocks that step themselves"),
+    ("extrapolation: 1", "'extrapolation' applies only to co-simulation FMUs"),
 ])
 def test_a_wrong_option_names_file_line_and_block(cli, write_yaml, option, message):
     path = write_yaml(DIAGRAM.format(coupling="", option=option))
@@ -79,4 +82,13 @@ def test_option_parsing_and_multiples():
         options_from_entry("b", {"extrapolation": 3})
     with pytest.raises(BlockOptionError, match="must be one of 0, 1, 2"):
         options_from_entry("b", {"extrapolation": True})
+    with pytest.raises(BlockOptionError, match="must be one of 0, 1, 2"):
+        options_from_entry("b", {"extrapolation": 1.0})
     assert whole_multiple(0.003, 0.001) == 3 and whole_multiple(0.0035, 0.001) is None
+
+
+def test_the_monolithic_solver_refuses_sampled_blocks(cli, write_yaml):
+    # it would integrate the block continuously: silently another system
+    path = write_yaml(DIAGRAM.format(coupling=", solver: monolithic", option="sample_time: 0.01"))
+    code, _, err = cli("validate", path)
+    assert code == 2 and "needs solver: cosim (the monolithic solver" in err

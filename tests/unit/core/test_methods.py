@@ -76,7 +76,7 @@ static void f(void *context, double t, const double *x, const double *u, double 
 }}
 __attribute__((visibility("default"))) void run(double *x, double h, int substeps, int n) {{
     double work[{(len(METHODS[name].stages) + 1) * 2}];
-    for (int k = 0; k < n; k++) cosim_{name}(f, 0, k * h, h, substeps, 2, x, 0, work);
+    for (int k = 0; k < n; k++) cosim_{name}(f, 0, k * h, h, substeps, 2, x, 0, work, 0);
 }}
 """)
     result = subprocess.run(compiler + list(CFLAGS) + ["-Wall", "-Werror", f"-I{tmp_path}",

@@ -253,3 +253,22 @@ def test_a_diagram_with_an_fmu_says_why_it_cannot_run_compiled(fmus, capsys):
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "engine: compiled" in err and "'f'" in err and "engine: interpreted" in err
+
+
+def test_step_control_refuses_a_model_exchange_fmu(fmus, capsys):
+    # its step doubling does not go through the event integrator: the bounces would be lost
+    path = fmus / "ball-steps.yaml"
+    path.write_text(BALL.format(t_end=0.1, step=0.01, a_ext=0.0, parameters="{}",
+                                substeps=1).replace("coupling: jacobi",
+                                                    "step_control: {tolerance: 0.000001}"))
+    assert main(["run", str(path), "--out", str(fmus / "ball-steps")]) == 2
+    err = capsys.readouterr().err
+    assert "step_control does not handle model-exchange FMUs" in err and "'ball'" in err
+
+
+def test_a_model_exchange_fmu_keeps_the_error_estimate_at_rk4s_order(fmus):
+    # it joins the continuous system (no extrapolation): order 4, as for native blocks
+    d = load_written(fmus, BALL.format(t_end=0.5, step=0.01, a_ext=0.0, parameters="{}",
+                                       substeps=1).replace("coupling: jacobi",
+                                                           "coupling: continuous"))
+    assert cosim.run(d).summary["error_estimate"]["order"] == 4

@@ -252,3 +252,20 @@ def test_multirate_sampled_blocks_are_the_same_in_both_python_engines():
         changes = np.flatnonzero(np.diff(y) != 0) + 1
         assert set(changes) <= set(np.flatnonzero(instants)), name
         assert len(changes) > 5, name
+
+
+def test_a_sampled_block_integrated_by_rk4_leaves_the_system_step_alone():
+    """A sampled block without a linear model is advanced by RK4 over its period: its
+    coefficients (for 3 h) must not replace the continuous system's (for h). A clock
+    dx/dt = 1 next to it reads 1 at 1 s in both engines (it read 2 when they clashed)."""
+    def clocked(engine):
+        d = diagram(Ramp("ramp"), Integrator("sampled"), Ramp("one"), Integrator("clock"),
+                    connections=[("ramp.y", "sampled.u"), ("one.y", "clock.u")],
+                    t_end=1.0, step=0.01, engine=engine, error_estimate="none")
+        d.options["sampled"] = BlockOptions(sample_time=0.03)
+        return cosim.run(d)
+    runs = {engine: clocked(engine) for engine in ("generated", "interpreted")}
+    for results in runs.values():
+        assert results["clock.y[0]"][-1] == pytest.approx(0.5, abs=1e-12)   # int_0^1 t dt
+    assert np.array_equal(runs["generated"]["sampled.y"], runs["interpreted"]["sampled.y"])
+    assert np.array_equal(runs["generated"]["clock.y"], runs["interpreted"]["clock.y"])

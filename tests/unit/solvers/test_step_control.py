@@ -110,7 +110,8 @@ def test_an_fmu_that_cannot_save_its_state_is_adapted_forward_only(step_fmu, mon
 @pytest.mark.parametrize("control, message", [
     ("{min_step: 0.001}", "must be a mapping with a tolerance"),
     ("{tolerance: 0.001, tol: 1}", "unknown key 'tol'"),
-    ("{tolerance: -1}", "tolerance must be a number > 0"),
+    ("{tolerance: -1}", "tolerance must be a finite number > 0"),
+    ("{tolerance: .inf}", "tolerance must be a finite number > 0"),
     ("{tolerance: 0.001, max_step: 1.0}", "larger than the output interval"),
     ("0.001", "must be a mapping"),
 ])
