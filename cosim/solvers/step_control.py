@@ -84,6 +84,8 @@ def simulate_step_controlled(diagram: Diagram, wiring: Wiring,
             lands = t + h >= grid_next - 1e-9 * grid_step
             if lands:
                 h = grid_next - t
+            elif t + 2.0 * h > grid_next:        # two even steps, not one and a sliver
+                h = 0.5 * (grid_next - t)
             snapshot = _Snapshot(master, wiring, unsaved)
             error = _attempt(master, t, h, grid_next if lands else None, k + 1 if lands
                              else None, control.tolerance)

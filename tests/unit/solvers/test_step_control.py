@@ -43,7 +43,7 @@ def test_a_native_step_change_takes_few_steps_and_rolls_back_native_state():
     stats = controlled.summary["step_control"]
     assert controlled.summary["engine"] == "interpreted"
     assert stats["rejected"] > 0 and stats["rollback"] == "native and FMU states"
-    assert stats["steps"] < 200 and error < 2e-6           # measured 68 steps, 7.0e-7
+    assert stats["steps"] < 200 and error < 2e-6           # measured 66 steps, 6.3e-7
     assert len(controlled.time) == 21                      # still the 0.1 s output grid
     fixed, fixed_error = run(native(step="0.0001"))
     assert fixed_error > 100 * error                       # 20000 steps: 1.0e-3
@@ -87,7 +87,7 @@ def test_a_step_change_inside_an_fmu_is_tracked_with_rollback(step_fmu):
     controlled, error = run(with_fmu(step_fmu, control=", step_control: {tolerance: 0.00000001}"))
     stats = controlled.summary["step_control"]
     assert stats["rejected"] > 0 and stats["rollback"] == "native and FMU states"
-    assert stats["steps"] < 200 and error < 1e-6           # measured 79 steps, 3.3e-7
+    assert stats["steps"] < 200 and error < 1e-6           # measured 78 steps, 2.9e-7
     fixed, fixed_error = run(with_fmu(step_fmu, step="0.0001"))
     assert fixed.summary["steps"] == 20000 and fixed_error > 100 * error   # 1.0e-3
 
