@@ -28,6 +28,7 @@ from cosim.core.errors import (
     NotLinearError,
     ParameterError,
     ReproduceError,
+    RunFolderError,
     SettingError,
     SimulationError,
     SweepError,
@@ -52,7 +53,7 @@ __all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
            "CosimError", "DiagramError", "ParameterError", "SettingError", "AlgebraicLoopError",
            "BlockDefinitionError", "TracingError", "SimulationError", "DivergenceError",
            "FmuError", "ExportError", "NotLinearError", "LinearizationError", "UsageError",
-           "ReproduceError", "SweepError", "__version__"]
+           "ReproduceError", "RunFolderError", "SweepError", "__version__"]
 
 
 def _version() -> str:

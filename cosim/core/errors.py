@@ -115,3 +115,7 @@ class ReproduceError(CosimError):
 
 class SweepError(CosimError):
     """The sweep's own arguments or its output folder are wrong."""
+
+
+class RunFolderError(CosimError):
+    """The folder of a finished run cannot be read, or lacks a signal asked for."""

@@ -5,7 +5,11 @@
                  ylabel: "error (rad)", labels: ["joint 1", "joint 2"]}
 
 Each plot is ``<name>.png``. Element i of a signal is drawn with line style i (solid,
-dotted, dashed, dash-dot), so joint 1 is solid and joint 2 dotted as in the paper.
+dotted, dashed, dash-dot), so joint 1 is solid and joint 2 dotted as in the paper. Without
+a ``ylabel`` the axis is labelled with the signals' unit. Where the start-up transient
+hides the rest (the last three quarters of the run span less than 1/8 of the whole
+range: figure2's 3.6e-4 rad steady-state error under a 0.03 rad transient), a second
+panel shows the steady state zoomed.
 
 A plot with ``kind: xy`` draws paths in a plane instead: curve i is ``y[i]`` against
 ``x[i]``, each a one-element signal (quoted in YAML: brackets), on equal axis scales:
@@ -23,6 +27,10 @@ import numpy as np
 from cosim.core.errors import DiagramError
 
 LINE_STYLES = ("-", ":", "--", "-.")
+#: the steady state starts this fraction of the run after its start (5 s of 20)
+STEADY_FROM = 0.25
+#: a zoomed panel is added when the whole range is more than this times the steady range
+ZOOM_RATIO = 8.0
 
 
 def check_plots(entries: Any, diagram) -> dict[str, dict[str, Any]]:
@@ -112,6 +120,68 @@ def plot_signals(axes, results, signals: list[str], labels: list[str] | None = N
     axes.legend(loc="best", fontsize=8)
 
 
+def unit_label(results, signals: list[str]) -> str:
+    """``(rad)`` when every signal has the same unit, else "" (units from the ports)."""
+    units = {results.unit(s) if hasattr(results, "unit") else "" for s in signals}
+    return f"({units.pop()})" if len(units) == 1 and "" not in units else ""
+
+
+def steady_state_start(time: np.ndarray, values: np.ndarray) -> float | None:
+    """The time the steady state is taken from, if the start-up transient hides it (the
+    whole range more than ``ZOOM_RATIO`` times the range after it), else None."""
+    if len(time) < 8:
+        return None
+    start = time[0] + STEADY_FROM * (time[-1] - time[0])
+    values = np.asarray(values, dtype=float).reshape(len(time), -1)
+    if not np.all(np.isfinite(values)):
+        return None
+    tail = values[time >= start]
+    whole = np.ptp(values, axis=0).max()
+    steady = np.ptp(tail, axis=0).max()
+    return float(start) if whole > ZOOM_RATIO * max(steady, 1e-300) and whole > 0 else None
+
+
+def zoom_to_steady_state(axes, results, signals: list[str], labels: list[str] | None,
+                         start: float, title: str = "steady state, t >= {start:g} s, zoomed"
+                         ) -> None:
+    """Draw ``signals`` on ``axes`` from ``start`` on, scaled to the steady state."""
+    plot_signals(axes, results, signals, labels)
+    axes.set_xlim(start, results.time[-1])
+    window = results.time >= start
+    values = np.hstack([np.asarray(results[s]).reshape(len(results.time), -1)[window]
+                        for s in signals])
+    low, high = values.min(), values.max()
+    margin = 0.08 * (high - low) or abs(high) or 1.0
+    axes.set_ylim(low - margin, high + margin)
+    axes.set_title(title.format(start=start), fontsize=9, loc="left")
+    axes.get_legend().remove()
+
+
+def _time_figure(plt, results, spec: dict[str, Any]):
+    """A time plot, with a zoomed steady-state panel below when the transient hides it."""
+    signals = spec["signals"]
+    values = np.hstack([np.asarray(results[s]).reshape(len(results.time), -1)
+                        for s in signals])
+    start = steady_state_start(results.time, values)
+    ylabel = spec.get("ylabel") or unit_label(results, signals)
+    if start is None:
+        figure, axes = plt.subplots(figsize=(7, 3.6), dpi=110)
+        panels = [axes]
+    else:
+        figure, panels = plt.subplots(2, 1, figsize=(7, 5.6), dpi=110,
+                                      gridspec_kw={"height_ratios": [1.4, 1]})
+        zoom_to_steady_state(panels[1], results, signals, spec.get("labels"), start)
+        panels[1].set_ylabel(ylabel)
+    axes = panels[0]
+    plot_signals(axes, results, signals, spec.get("labels"))
+    if start is not None:
+        axes.axvspan(start, results.time[-1], color="0.5", alpha=0.08, linewidth=0)
+    for panel in panels:
+        panel.set_xlabel("time (s)")
+    axes.set_ylabel(ylabel)
+    return figure, axes
+
+
 def write_plots(plots: dict[str, dict[str, Any]], results, folder: Path) -> list[Path]:
     """Write one PNG per plot into ``folder``; return their paths."""
     import matplotlib
@@ -123,12 +193,10 @@ def write_plots(plots: dict[str, dict[str, Any]], results, folder: Path) -> list
         if spec.get("kind") == "xy":
             figure, axes = plt.subplots(figsize=(5.6, 5.6), dpi=110)
             plot_paths(axes, results, spec["x"], spec["y"], spec.get("labels"))
-            axes.set_xlabel(spec.get("xlabel", ""))
+            axes.set_xlabel(spec.get("xlabel") or unit_label(results, spec["x"]))
+            axes.set_ylabel(spec.get("ylabel") or unit_label(results, spec["y"]))
         else:
-            figure, axes = plt.subplots(figsize=(7, 3.6), dpi=110)
-            plot_signals(axes, results, spec["signals"], spec.get("labels"))
-            axes.set_xlabel("time (s)")
-        axes.set_ylabel(spec.get("ylabel", ""))
+            figure, axes = _time_figure(plt, results, spec)
         axes.set_title(spec.get("title", name))
         figure.tight_layout()
         path = folder / f"{name}.png"

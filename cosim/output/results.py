@@ -8,8 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from cosim.core.errors import CosimError
+from cosim.core.errors import CosimError, RunFolderError
 from cosim.core.signals import parse_signal
+
+#: how many signals the short repr names before "..."
+REPR_SIGNALS = 6
 
 
 @dataclass
@@ -17,12 +20,14 @@ class Results:
     """Recorded signals on the communication grid.
 
     ``results["plant.q"]`` is an array (samples, 2); ``results["plant.q[1]"]`` one column;
-    ``results.time`` the sample times in s. ``summary`` holds status, timing and metrics.
+    ``results.time`` the sample times in s. ``summary`` holds status, timing and metrics;
+    ``units`` the unit of each recorded signal (from its port; "" when it has none).
     """
 
     time: np.ndarray
     signals: dict[str, np.ndarray]
     summary: dict[str, Any] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name in self.signals:
@@ -48,7 +53,38 @@ class Results:
 
     @property
     def status(self) -> str:
+        """``ok``, ``diverged`` or ``failed`` (from the summary)."""
         return self.summary.get("status", "ok")
+
+    def unit(self, name: str) -> str:
+        """The unit of signal ``name`` (a whole port or an element of one); "" if none."""
+        if name in self.units:
+            return self.units[name]
+        return self.units.get(str(parse_signal(name)).split("[")[0], "")
+
+    def to_dict(self) -> dict[str, np.ndarray]:
+        """``{"time": ..., "<block>.<port>": ...}``: every array by name (not copied)."""
+        return {"time": self.time, **self.signals}
+
+    def time_span(self) -> str:
+        """``0..20 s`` (or ``no samples``)."""
+        if not len(self.time):
+            return "no samples"
+        return f"{self.time[0]:g}..{self.time[-1]:g} s"
+
+    def __repr__(self) -> str:
+        shown = [f"{name}[{values.shape[1]}]" + (f" {self.units[name]}" if
+                                                  self.units.get(name) else "")
+                 for name, values in list(self.signals.items())[:REPR_SIGNALS]]
+        if len(self.signals) > REPR_SIGNALS:
+            shown.append(f"... {len(self.signals) - REPR_SIGNALS} more")
+        return (f"<Results {self.status}: {self.time_span()}, {len(self.time)} samples, "
+                f"signals: {', '.join(shown) or 'none'}>")
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: status, time span, signals with units, metrics."""
+        from cosim.output.html import results_html
+        return results_html(self)
 
     def columns(self) -> tuple[list[str], np.ndarray]:
         """Column names (``time``, then ``<block>.<port>[i]``) and the table."""
@@ -65,6 +101,63 @@ class Results:
 
     def write_summary(self, path: Path) -> None:
         path.write_text(json.dumps(self.summary, indent=2, default=jsonable) + "\n")
+
+    @classmethod
+    def read(cls, folder: str | Path) -> "Results":
+        """The results of a finished run from its folder (results.csv, summary.json)."""
+        folder = Path(folder)
+        table_path = folder / "results.csv"
+        if not table_path.is_file():
+            raise RunFolderError(f"{folder}: not a run folder (no results.csv)")
+        try:
+            names = table_path.open().readline().strip().split(",")
+            table = np.loadtxt(table_path, delimiter=",", skiprows=1, ndmin=2)
+        except (OSError, ValueError) as error:
+            raise RunFolderError(f"{table_path}: cannot read it: {error}") from None
+        if names[:1] != ["time"] or table.shape[1] != len(names):
+            raise RunFolderError(f"{table_path}: expected a 'time' column then one column "
+                                 f"per signal element")
+        summary = _read_summary(folder / "summary.json")
+        return cls(time=table[:, 0], signals=_group_columns(names[1:], table[:, 1:]),
+                   summary=summary, units=dict(summary.get("units", {})))
+
+
+def _read_summary(path: Path) -> dict[str, Any]:
+    """summary.json as a dict ({} if the run folder has none)."""
+    if not path.is_file():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise RunFolderError(f"{path}: cannot read it: {error}") from None
+
+
+def _group_columns(names: list[str], table: np.ndarray) -> dict[str, np.ndarray]:
+    """Columns ``plant.q[0]``, ``plant.q[1]`` back into one array per signal ``plant.q``."""
+    columns: dict[str, list[int]] = {}
+    for i, name in enumerate(names):
+        columns.setdefault(name.split("[")[0], []).append(i)
+    return {signal: table[:, index] for signal, index in columns.items()}
+
+
+def signal_units(diagram, names: list[str]) -> dict[str, str]:
+    """The unit of each recorded signal: its output port's, or else the unit of the input
+    ports it feeds when they all agree (an unlabelled filter into ``plant.tau``: N.m)."""
+    fed: dict[str, set[str]] = {}
+    for connection in diagram.connections:
+        target = diagram.blocks[connection.target.block]
+        port = target.input_ports[target.input_index(connection.target.port)]
+        source = f"{connection.source.block}.{connection.source.port}"
+        fed.setdefault(source, set()).add(port.unit)
+    units = {}
+    for name in names:
+        ref = parse_signal(name)
+        block = diagram.blocks[ref.block]
+        unit = block.output_ports[block.output_index(ref.port)].unit
+        if not unit and len(fed.get(f"{ref.block}.{ref.port}", ())) == 1:
+            unit = next(iter(fed[f"{ref.block}.{ref.port}"]))
+        units[name] = unit
+    return units
 
 
 def jsonable(value: Any) -> Any:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cosim.output.plots import plot_signals
+from cosim.output.plots import plot_signals, steady_state_start, zoom_to_steady_state
 
 if TYPE_CHECKING:
     from cosim.paper.configurations import Outcome, Reproduction
@@ -64,13 +64,25 @@ def write_reproduction(reproduction: "Reproduction", out: Path) -> list[Path]:
 
 # -- figures -------------------------------------------------------------------------------
 def write_figure(outcome: "Outcome", path: Path, init: str) -> Path:
-    """Joint position errors (joint 1 solid, joint 2 dotted) above the estimated parameters."""
+    """Joint position errors (joint 1 solid, joint 2 dotted) above the estimated parameters;
+    between them the errors' steady state zoomed, where the start-up transient hides it."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     entry, results = outcome.entry, outcome.results
-    figure, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5.6), dpi=100, sharex=True)
+    zoom = None if entry["status"] != "ok" else steady_state_start(
+        results.time, results["reference.qbar"])
+    if zoom is None:
+        figure, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5.6), dpi=100, sharex=True)
+    else:
+        figure, (top, middle, bottom) = plt.subplots(
+            3, 1, figsize=(7, 7.6), dpi=100, gridspec_kw={"height_ratios": [1, 0.8, 1]})
+        zoom_to_steady_state(middle, results, ["reference.qbar"], None, zoom,
+                             "joint errors after t = {start:g} s, zoomed")
+        middle.set_ylabel("q - qd (rad)")
+        top.axvspan(zoom, results.time[-1], color="0.5", alpha=0.08, linewidth=0)
+        top.sharex(bottom)
     plot_signals(top, results, ["reference.qbar"], ["joint 1", "joint 2"])
     top.set_ylabel("q - qd (rad)")
     plot_signals(bottom, results, ["estimator.p_hat"], ["m1-hat", "m2-hat"])
@@ -87,7 +99,9 @@ def write_figure(outcome: "Outcome", path: Path, init: str) -> Path:
                  transform=top.transAxes, color="r", fontsize=9)
         _clip_to_sane(top, results["reference.qbar"])
         _clip_to_sane(bottom, results["estimator.p_hat"])
-    figure.subplots_adjust(left=0.12, right=0.97, top=0.94, bottom=0.09, hspace=0.08)
+    figure.subplots_adjust(left=0.12 if zoom is None else 0.14, right=0.97, top=0.95,
+                           bottom=0.09 if zoom is None else 0.07,
+                           hspace=0.08 if zoom is None else 0.38)
     figure.savefig(path)
     plt.close(figure)
     return path

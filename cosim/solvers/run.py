@@ -28,7 +28,7 @@ from cosim.core.diagram import Diagram, Wiring, resolve_output
 from cosim.core.errors import DiagramError
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
-from cosim.output.results import Results, assemble
+from cosim.output.results import Results, assemble, signal_units
 from cosim.solvers.raw import Progress, RawRun
 
 #: every way of running a diagram, one signature:
@@ -181,5 +181,7 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         summary["block"] = getattr(raw.error, "block", None)
         summary["failed_at"] = getattr(raw.error, "time", None)
     summary["metrics"] = compute_metrics(diagram.metrics, results) if raw.time else {}
+    results.units = signal_units(diagram, names)
+    summary["units"] = {"time": "s", **results.units}
     results.summary = summary
     return results
