@@ -8,6 +8,8 @@ their command functions, so ``cosim --help`` stays fast.
 from __future__ import annotations
 
 import argparse
+import logging
+import sys
 from typing import Any
 
 from cosim.core.errors import UsageError
@@ -32,3 +34,45 @@ def add_set_option(parser: argparse.ArgumentParser, help_text: str | None = None
     """The ``--set PATH=VALUE`` option, repeatable."""
     parser.add_argument("--set", action="append", metavar="PATH=VALUE", help=help_text or
                         "override a value: <block>.<param>=V or simulation.<key>=V")
+
+
+def add_verbosity_options(parser: argparse.ArgumentParser) -> None:
+    """``-v/--verbose`` (repeatable: -vv for debug) and ``-q/--quiet``; given before or
+    after the subcommand."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                       help="say more on stderr (-v: what is done, -vv: debug)")
+    group.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                       help="print only errors (and what the command is for: a table, "
+                            "a schema)")
+
+
+def configure_logging(args: argparse.Namespace) -> None:
+    """Log ``cosim`` messages to stderr: warnings by default, more with -v, errors only
+    with -q (run.log, where a command writes one, keeps everything)."""
+    verbose = getattr(args, "verbose", 0)
+    level = logging.ERROR if is_quiet(args) else max(logging.WARNING - 10 * verbose,
+                                                    logging.DEBUG)
+    logger = logging.getLogger("cosim")
+    for handler in [h for h in logger.handlers if getattr(h, "cosim_console", False)]:
+        logger.removeHandler(handler)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.cosim_console = True            # type: ignore[attr-defined]
+    handler.setLevel(level)
+    handler.setFormatter(logging.Formatter("cosim: %(levelname)s: %(message)s"
+                                           if level > logging.DEBUG else
+                                           "cosim: %(levelname)s: %(name)s: %(message)s"))
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    logger.propagate = False
+
+
+def is_quiet(args: argparse.Namespace) -> bool:
+    """True if -q was given."""
+    return bool(getattr(args, "quiet", False))
+
+
+def say(args: argparse.Namespace, text: str) -> None:
+    """Print a command's report (a run's summary, what was written) unless -q."""
+    if not is_quiet(args):
+        print(text)

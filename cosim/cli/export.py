@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides
+from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
 
 
 def command_export_fmu(args: argparse.Namespace) -> int:
@@ -16,7 +16,7 @@ def command_export_fmu(args: argparse.Namespace) -> int:
     fmu = export_fmu(diagram, args.block, args.output, fmi_version=args.fmi,
                      interface=args.interface)
     model = fmu.model
-    print(f"{fmu.path}: FMI {fmu.fmi_version} {'+'.join(i.upper() for i in fmu.interfaces)}, "
+    say(args, f"{fmu.path}: FMI {fmu.fmi_version} {'+'.join(i.upper() for i in fmu.interfaces)}, "
           f"blocks {', '.join(model.names)}: {len(model.inputs)} inputs, "
           f"{len(model.outputs)} outputs, {len(model.params)} parameters, "
           f"{len(model.states)} states")

@@ -10,21 +10,32 @@ import argparse
 import importlib
 import sys
 
-from cosim.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser
+from cosim.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    Parser,
+    add_verbosity_options,
+    configure_logging,
+)
 from cosim.core.errors import CosimError
 
 #: the modules that each add one subcommand, in the order ``cosim --help`` lists them
 COMMAND_MODULES: tuple[str, ...] = (
     "cosim.cli.run", "cosim.cli.validate", "cosim.cli.blocks", "cosim.cli.export",
-    "cosim.cli.inspect", "cosim.cli.sweep", "cosim.cli.reproduce", "cosim.cli.analyze")
+    "cosim.cli.inspect", "cosim.cli.sweep", "cosim.cli.reproduce", "cosim.cli.analyze",
+    "cosim.cli.draw", "cosim.cli.plot", "cosim.cli.schema")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = Parser(prog="cosim", description="Block-diagram co-simulation with FMU export.")
+    add_verbosity_options(parser)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(commands)
+    for command in commands.choices.values():
+        add_verbosity_options(command)
     return parser
 
 
@@ -33,6 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        configure_logging(args)
         return args.handler(args)
     except CosimError as error:
         print(f"cosim: error: {error}", file=sys.stderr)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK
+from cosim.cli.common import EXIT_OK, say
 from cosim.core.settings import SOLVERS
 from cosim.paper.configurations import INITS
 
@@ -40,7 +40,7 @@ def command_reproduce(args: argparse.Namespace) -> int:
     reproduction = reproduce(options)
     for claim in reproduction.claims:
         verdict = {True: "holds", False: "does not hold", None: "not evaluated"}[claim["holds"]]
-        print(f"claim {claim['id']}: {verdict}: {claim['text']}")
-    print(f"{len(reproduction.outcomes)} configurations in {reproduction.wall_time_s:.1f} s; "
+        say(args, f"claim {claim['id']}: {verdict}: {claim['text']}")
+    say(args, f"{len(reproduction.outcomes)} configurations in {reproduction.wall_time_s:.1f} s; "
           f"report in {options.out}/report.md, claims in {options.out}/claims.json")
     return EXIT_OK

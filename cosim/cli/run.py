@@ -1,18 +1,28 @@
 """``cosim run DIAGRAM [--out DIR] [--set PATH=VALUE ...] [--engine NAME]``: run a diagram
-and write its results, summary and plots."""
+and write its results, summary and plots, and ``run.log`` (every log message of the run,
+the FMUs' own included)."""
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
 
-from cosim.cli.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_OK, add_set_option, overrides
+from cosim.cli.common import (
+    EXIT_DIVERGED,
+    EXIT_FAILED,
+    EXIT_OK,
+    add_set_option,
+    is_quiet,
+    overrides,
+    say,
+)
 
 
 def command_run(args: argparse.Namespace) -> int:
     """Run the diagram; exit 3 if it diverged, 4 if it failed midway (results still written)."""
     from cosim.loading.loader import load_diagram
     from cosim.output.progress import ProgressBar
+    from cosim.output.runlog import run_log
     from cosim.output.writer import write_outputs
     from cosim.solvers.run import run
 
@@ -20,11 +30,12 @@ def command_run(args: argparse.Namespace) -> int:
     if args.engine:
         values["simulation.engine"] = args.engine
     diagram = load_diagram(args.diagram, values)
-    progress = ProgressBar("running") if sys.stderr.isatty() else None   # not into logs
-    results = run(diagram, progress=progress)
+    progress = ProgressBar("running") if sys.stderr.isatty() and not is_quiet(args) else None
     out = Path(args.out) if args.out else Path("runs") / Path(args.diagram).stem
-    write_outputs(results, diagram, out)
-    print(describe(results.summary, out))
+    with run_log(out):
+        results = run(diagram, progress=progress)
+        write_outputs(results, diagram, out)
+    say(args, describe(results.summary, out))
     status = results.summary["status"]
     if status == "diverged":
         print(f"cosim: diverged: {results.summary.get('message', '')}", file=sys.stderr)

@@ -16,7 +16,7 @@ import json
 import sys
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides
+from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
 
 
 def register(subparsers) -> None:
@@ -88,16 +88,16 @@ def command_sweep(args: argparse.Namespace) -> int:
               f"--resume runs the rest", file=sys.stderr)
         raise
     earlier = f" ({summary.kept} from an earlier run)" if summary.kept else ""
-    print(f"{summary.cases} cases{earlier}: {summary.ok} ok, {summary.diverged} diverged, "
+    say(args, f"{summary.cases} cases{earlier}: {summary.ok} ok, {summary.diverged} diverged, "
           f"{summary.failed} failed; {summary.wall_s:.1f} s; table {summary.table}")
     for metric in args.plot:
-        print(f"plot {_plot(out, metric, None, None, None)}")
+        say(args, f"plot {_plot(out, metric, None, None, None)}")
     return EXIT_OK
 
 
 def command_sweep_plot(args: argparse.Namespace) -> int:
     """Plot a metric from an existing sweep folder."""
-    print(f"plot {_plot(Path(args.folder), args.metric, args.x, args.y, args.out)}")
+    say(args, f"plot {_plot(Path(args.folder), args.metric, args.x, args.y, args.out)}")
     return EXIT_OK
 
 

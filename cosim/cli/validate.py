@@ -1,5 +1,9 @@
 """``cosim validate DIAGRAM [--set PATH=VALUE ...]``: check a diagram without running it.
 
+First pass: the file as written against the JSON schema of the format (``cosim schema``:
+the types, parameters, kinds, ranges and settings editors see), so the schema and the
+loader cannot drift apart; then the loader's own checks (wiring, sizes, loops, overrides).
+
 Prints the blocks, connections and states, the evaluation order, which engine a run
 would use and why. A block whose traced equations read an input it does not declare as fed
 through (a wrong schedule waiting to happen), or return other sizes than it declares, is
@@ -9,24 +13,28 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides
+from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
 
 
 def command_validate(args: argparse.Namespace) -> int:
     """Load and check the diagram; exit 2 if it is wrong."""
     from cosim.loading.loader import load_diagram
+    from cosim.loading.schema import check_against_schema
+    from cosim.loading.yamlsource import load_yaml
     from cosim.solvers.run import check_before_run
 
-    diagram = load_diagram(args.diagram, overrides(args.set))
+    values = overrides(args.set)
+    check_against_schema(*load_yaml(args.diagram))
+    diagram = load_diagram(args.diagram, values)
     wiring = diagram.check()
     choice, notes = check_before_run(diagram, wiring)
     order = " -> ".join(wiring.names[i] for i in wiring.schedule)
     states = sum(b.state_size for b in wiring.blocks)
-    print(f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "
+    say(args, f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "
           f"connections, {states} states; evaluation order: {order}")
-    print(f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
+    say(args, f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
     for note in notes:
-        print(f"note: {note}")
+        say(args, f"note: {note}")
     return EXIT_OK
 
 

@@ -18,6 +18,7 @@ Each engine's module is imported only when it runs (scipy, ctypes, the C toolcha
 from __future__ import annotations
 
 import importlib
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,8 @@ from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble, signal_units
 from cosim.solvers.raw import Progress, RawRun
+
+LOG = logging.getLogger(__name__)
 
 #: every way of running a diagram, one signature:
 #: (diagram, wiring, recorded signals, progress) -> RawRun
@@ -120,6 +123,8 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
     choice, _ = check_before_run(diagram, wiring)
+    LOG.info("%s: %d blocks, solver %s, engine %s (%s)", diagram.file or "diagram",
+             len(wiring.blocks), diagram.settings.solver, choice.engine, choice.reason)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             block.start(diagram.settings.t_start, diagram.settings.step)
@@ -127,7 +132,11 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     finally:
         for block in wiring.blocks:
             block.stop()
-    return _results(diagram, wiring, raw, names, recorded, choice)
+    results = _results(diagram, wiring, raw, names, recorded, choice)
+    LOG.info("%s at t = %g s after %d steps, %.3f s wall%s", results.summary["status"],
+             results.summary["t_end"], results.summary["steps"], raw.wall_time_s,
+             f": {raw.message}" if raw.error is not None else "")
+    return results
 
 
 def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,

@@ -9,6 +9,7 @@ fmpy's own ctypes calls. A call that returns error or discard raises fmpy's ``FM
 from __future__ import annotations
 
 import ctypes
+import logging
 import shutil
 import tempfile
 from collections import deque
@@ -22,6 +23,10 @@ from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.description import FmuFile
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+#: the logging level of an FMU's message by its FMI status (run.log keeps them all)
+LOG_LEVELS = (logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL,
+              logging.INFO)
+LOG = logging.getLogger("cosim.fmi")
 
 
 class RealBuffer:
@@ -71,6 +76,8 @@ class FmuInstance:
         text = message.decode("utf-8", "replace") if message else ""
         label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
         self.messages.append(f"[{label}] {text.strip()}")
+        level = LOG_LEVELS[status] if 0 <= status < len(LOG_LEVELS) else logging.ERROR
+        LOG.log(level, "FMU %s [%s]: %s", self.fmu.path.name, label, text.strip())
 
     def last_message(self) -> str:
         """The FMU's logged messages of warning level or worse, the latest last."""

@@ -1,0 +1,28 @@
+"""``cosim schema [-o FILE]``: the JSON schema of the diagram format, generated from the
+block library and the run settings (for editors: see the README's modeline)."""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from cosim.cli.common import EXIT_OK
+
+
+def command_schema(args: argparse.Namespace) -> int:
+    """Print (or write) the schema."""
+    from cosim.loading.schema import diagram_schema
+
+    text = json.dumps(diagram_schema(), indent=2) + "\n"
+    if args.output:
+        Path(args.output).write_text(text)
+    else:
+        print(text, end="")
+    return EXIT_OK
+
+
+def register(subparsers) -> None:
+    """Add the schema subcommand."""
+    parser = subparsers.add_parser("schema", help="the JSON schema of the diagram format")
+    parser.add_argument("-o", "--output", help="write it to this file (default: stdout)")
+    parser.set_defaults(handler=command_schema)

@@ -1,0 +1,301 @@
+"""The JSON schema of the diagram format, generated from the block library and the run
+settings, and the first pass of ``cosim validate`` against it.
+
+Nothing here is a hand-written list: the sections are the loader's ``SECTIONS``, the
+``simulation:`` keys the fields of ``SimulationSettings`` (their type from the default,
+their choices from the settings module's tuples, their description from the field's
+comment), the block types ``library_classes()`` and ``fmu``, each with its parameters
+(kind, unit, default, range, choices, doc), the metric operations ``OPERATIONS``. A new
+setting, block type or parameter is in the schema as soon as it is in the code.
+
+Editors read it through the YAML language server (see the README):
+
+    # yaml-language-server: $schema=diagram.schema.json
+"""
+from __future__ import annotations
+
+import inspect
+import re
+from dataclasses import MISSING, fields
+from typing import Any
+
+from cosim.core import settings as settings_module
+from cosim.core.block import REQUIRED, Block, Param
+from cosim.core.errors import DiagramError
+from cosim.core.settings import REPLACED, SimulationSettings
+from cosim.loading import library
+from cosim.loading.yamlsource import LineMap
+
+DIALECT = "https://json-schema.org/draft/2020-12/schema"
+#: settings whose choices are a tuple of the settings module under another name
+CHOICE_TUPLES = {"solver": "SOLVERS", "coupling": "COUPLINGS", "engine": "ENGINES",
+                 "method": "MONOLITHIC_METHODS"}
+PLOT_KEYS = {"time": ("kind", "signals", "title", "ylabel", "labels"),
+             "xy": ("kind", "x", "y", "title", "xlabel", "ylabel", "labels")}
+
+
+# -- the schema -------------------------------------------------------------------------------
+def _number(param: Param) -> dict[str, Any]:
+    """A number with the parameter's range."""
+    schema: dict[str, Any] = {"type": "number"}
+    if param.minimum is not None:
+        schema["exclusiveMinimum" if param.exclusive_minimum else "minimum"] = param.minimum
+    if param.maximum is not None:
+        schema["maximum"] = param.maximum
+    return schema
+
+
+def limits(param: Param) -> str:
+    """A parameter's range in words: ``> 0``, ``>= 0 <= 1`` or ""."""
+    return " ".join(filter(None, [param.describe_range(), f"<= {param.maximum:g}"
+                                  if param.maximum is not None else ""]))
+
+
+def expected(param: Param) -> str:
+    """What a parameter's value must be, in words (for messages)."""
+    limits_text = limits(param)
+    number = "a number" + (f" {limits_text}" if limits_text else "")
+    return {"float": number, "int": "a whole number" + (f" {limits_text}" if limits_text else ""),
+            "bool": "true or false",
+            "str": "one of " + ", ".join(map(str, param.choices)) if param.choices
+            else "a string",
+            "vector": f"{number} or a list of them",
+            "matrix": "a list of rows of numbers, all of one length"}.get(param.kind,
+                                                                        "any value")
+
+
+def parameter_schema(param: Param) -> dict[str, Any]:
+    """The schema of one block parameter: kind, range, choices, unit, default, doc."""
+    kinds: dict[str, dict[str, Any]] = {
+        "float": _number(param),
+        "int": dict(_number(param), type="integer"),
+        "bool": {"type": "boolean"},
+        "str": {"type": "string", **({"enum": list(param.choices)} if param.choices else {})},
+        "vector": {"anyOf": [_number(param),
+                             {"type": "array", "minItems": 1, "items": _number(param)}]},
+        "matrix": {"type": "array", "items": {"type": "array", "items": {"type": "number"}}},
+    }
+    schema = dict(kinds.get(param.kind, {}))
+    if param.default is None and param.kind != "any":     # optional, no value: null allowed
+        schema = {"anyOf": [schema, {"type": "null"}]}
+    words = [param.doc, f"unit: {param.unit}" if param.unit else "", f"kind: {param.kind}",
+             "structural (fixed at export)" if param.structural else ""]
+    schema["description"] = "; ".join(w for w in words if w)
+    if param.default is not REQUIRED and param.default is not None:
+        schema["default"] = param.default
+    if param.unit:
+        schema["x-unit"] = param.unit
+    schema["x-expected"] = expected(param)
+    if limits(param):
+        schema["x-range"] = limits(param)
+    return schema
+
+
+def block_schema(type_name: str, cls: type[Block]) -> dict[str, Any]:
+    """The schema of a block entry of one type: ``type`` and its parameters, no others."""
+    properties: dict[str, Any] = {"type": {"const": type_name}}
+    properties.update({p.name: parameter_schema(p) for p in cls.params})
+    required = ["type"] + [p.name for p in cls.params if p.default is REQUIRED]
+    return {"description": cls.doc, "type": "object", "properties": properties,
+            "required": required, "additionalProperties": False}
+
+
+def block_types() -> dict[str, type[Block]]:
+    """Every type a diagram may name, with its class: the library and ``fmu``."""
+    from cosim.fmi.importer.block import CoSimulationFmu   # its parameters; fmpy with it
+
+    types = dict(library.library_classes())
+    types["fmu"] = CoSimulationFmu
+    return types
+
+
+def _comments() -> dict[str, str]:
+    """The comment after each field of SimulationSettings (its description)."""
+    source = inspect.getsource(SimulationSettings)
+    found = {}
+    for match in re.finditer(r"^\s+(\w+): [^=\n]+=[^#\n]*#\s*(.+)$", source, re.MULTILINE):
+        found[match.group(1)] = match.group(2).strip()
+    return found
+
+
+def settings_schema() -> dict[str, Any]:
+    """The ``simulation:`` section: one key per field of SimulationSettings."""
+    comments, properties = _comments(), {}
+    for field in fields(SimulationSettings):
+        default = field.default if field.default is not MISSING else None
+        if isinstance(default, bool):
+            schema: dict[str, Any] = {"type": "boolean"}
+        elif isinstance(default, int):
+            schema = {"type": "integer"}
+        elif isinstance(default, float):
+            schema = {"type": "number"}
+        else:
+            schema = {"type": ["string", "null"] if default is None else "string"}
+        tuple_name = CHOICE_TUPLES.get(field.name, f"{field.name.upper()}S")
+        choices = getattr(settings_module, tuple_name, None)
+        if isinstance(choices, tuple) and all(isinstance(c, str) for c in choices):
+            schema["enum"] = list(choices) + ([None] if default is None else [])
+        if default is not None:
+            schema["default"] = default
+        if field.name in comments:
+            schema["description"] = comments[field.name]
+        properties[field.name] = schema
+    return {"type": ["object", "null"], "properties": properties, "additionalProperties": False,
+            "description": "how the diagram is run (times in s)"}
+
+
+def _signal_list() -> dict[str, Any]:
+    """One signal or a list of them (``plots: x:``)."""
+    return {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
+
+
+def _plots_schema() -> dict[str, Any]:
+    """A time plot or an xy plot."""
+    strings = {"title": {"type": "string"}, "xlabel": {"type": "string"},
+               "ylabel": {"type": "string"},
+               "labels": {"type": "array", "items": {"type": "string"}}}
+    time_plot = {"type": "object", "required": ["signals"], "additionalProperties": False,
+                 "properties": {"kind": {"const": "time"},
+                                "signals": {"type": "array", "items": {"type": "string"}},
+                                **{k: strings[k] for k in ("title", "ylabel", "labels")}}}
+    xy_plot = {"type": "object", "required": ["kind", "x", "y"], "additionalProperties": False,
+               "properties": {"kind": {"const": "xy"}, "x": _signal_list(), "y": _signal_list(),
+                              **strings}}
+    return {"type": "object", "additionalProperties": {
+        "if": {"type": "object", "required": ["kind"], "properties": {"kind": {"const": "xy"}}},
+        "then": xy_plot, "else": time_plot}}
+
+
+def diagram_schema() -> dict[str, Any]:
+    """The JSON schema (draft 2020-12) of a diagram file."""
+    from cosim.loading.loader import SECTIONS
+    from cosim.output.metrics import OPERATIONS
+
+    types = block_types()
+    dispatch = [{"if": {"properties": {"type": {"const": name}}, "required": ["type"]},
+                 "then": {"$ref": f"#/$defs/{name}"}} for name in sorted(types)]
+    sections: dict[str, Any] = {
+        "title": {"type": "string"}, "description": {"type": "string"},
+        "simulation": settings_schema(),
+        "blocks": {"type": "object", "minProperties": 1,
+                   "additionalProperties": {"$ref": "#/$defs/block"}},
+        "connections": {"type": ["array", "null"], "items": {"anyOf": [
+            {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2},
+            {"type": "object", "required": ["from", "to"], "additionalProperties": False,
+             "properties": {"from": {"type": "string"}, "to": {"type": "string"}}}]}},
+        "record": {"type": ["array", "null"], "items": {"type": "string"}},
+        "metrics": {"type": ["object", "null"], "additionalProperties": {
+            "type": "object", "required": ["signal", "op"], "additionalProperties": False,
+            "properties": {"signal": {"type": "string"}, "op": {"enum": list(OPERATIONS)},
+                           "from": {"type": "number"}, "to": {"type": "number"}}}},
+        "plots": _plots_schema(),
+    }
+    return {
+        "$schema": DIALECT,
+        "title": "cosim diagram",
+        "description": "A block diagram for cosim: blocks, connections and how to run it.",
+        "type": "object",
+        "properties": {name: sections.get(name, {}) for name in SECTIONS},
+        "required": ["blocks"],
+        "additionalProperties": False,
+        "$defs": {"block": {"type": "object", "required": ["type"],
+                            "properties": {"type": {"enum": sorted(types)}},
+                            "allOf": dispatch},
+                  **{name: block_schema(name, cls) for name, cls in types.items()}},
+    }
+
+
+# -- validating against it --------------------------------------------------------------------
+def schema_errors(data: Any, schema: dict[str, Any] | None = None) -> list:
+    """The schema's errors of a parsed diagram, in document order of their paths."""
+    import jsonschema
+
+    schema = schema or diagram_schema()
+    validator = jsonschema.Draft202012Validator(schema)
+    return sorted(validator.iter_errors(data), key=lambda e: [str(p) for p in e.absolute_path])
+
+
+def check_against_schema(data: Any, lines: LineMap) -> None:
+    """Raise a DiagramError (file, line, one sentence) for the first error the schema finds
+    in a parsed diagram (``load_yaml``'s data and lines), or return."""
+    schema = diagram_schema()
+    errors = schema_errors(data, schema)
+    if not errors:
+        return
+    located = [(_line(e, lines), e) for e in errors]
+    line, error = min(located, key=lambda item: (item[0] or 0, -len(item[1].absolute_path)))
+    raise DiagramError(describe(error, schema, data), file=lines.file, line=line)
+
+
+def _extra_keys(error) -> list[str]:
+    """The keys an ``additionalProperties`` error is about."""
+    allowed = error.schema.get("properties", {})
+    return [k for k in error.instance if k not in allowed]
+
+
+def _line(error, lines: LineMap) -> int | None:
+    """The line of what the error is about (the unexpected key itself, for those)."""
+    path = list(error.absolute_path)
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        return lines.key_line(*path, _extra_keys(error)[0])
+    if error.validator == "required":            # a block's missing key: the block's name
+        return lines.key_line(*path)
+    return lines.line(*path)
+
+
+def describe(error, schema: dict[str, Any], data: Any) -> str:
+    """One sentence in the loader's words: block, parameter, setting, what was expected."""
+    path = list(error.absolute_path)
+    where = ".".join(str(p) for p in path)
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        extra = _extra_keys(error)[0]
+        allowed = ", ".join(error.schema.get("properties", {}))
+        if not path:
+            return f"unknown section '{extra}' (expected: {allowed})"
+        if path == ["simulation"]:
+            if extra in REPLACED:
+                return f"simulation: '{extra}' was replaced: write {REPLACED[extra]}"
+            return f"simulation: '{extra}' is unknown (expected one of: {allowed})"
+        if len(path) == 2 and path[0] == "blocks":
+            known = ", ".join(k for k in error.schema.get("properties", {}) if k != "type")
+            return (f"block '{path[1]}': parameter '{extra}' is unknown "
+                    f"(expected one of: {known or 'none'})")
+        return f"{where}: unknown key '{extra}' (expected: {allowed})"
+    if len(path) == 3 and path[0] == "blocks" and path[2] == "type":
+        known = ", ".join(schema["$defs"]["block"]["properties"]["type"]["enum"])
+        return f"block '{path[1]}': unknown block type '{error.instance}' (known: {known})"
+    if error.validator == "required" and len(path) == 2 and path[0] == "blocks":
+        missing = next(k for k in error.validator_value if k not in error.instance)
+        if missing == "type":
+            return f"block '{path[1]}': expected a mapping with a 'type'"
+        return f"block '{path[1]}': parameter '{missing}' is missing"
+    if len(path) >= 3 and path[0] == "blocks":
+        block = path[1]
+        entry = _block_entry(schema, data, block)
+        if entry is not None and path[2] in entry["properties"]:
+            spec = entry["properties"][path[2]]
+            ranges = ("minimum", "exclusiveMinimum", "maximum")
+            inner = [e for e in error.context or () if e.validator in ranges]
+            if error.validator == "anyOf" and inner:
+                error = inner[0]        # the number (or one element of a vector) out of range
+            if error.validator in ranges and "x-range" in spec:
+                return (f"block '{block}': parameter '{path[2]}' must be {spec['x-range']}, "
+                        f"got {error.instance:g}")
+            wanted = spec.get("x-expected", "another value")
+            got = _root_value(error, path)
+            return f"block '{block}': parameter '{path[2]}' must be {wanted}, got {got!r}"
+    if len(path) == 2 and path[0] == "simulation":
+        return f"simulation: '{path[1]}' {error.message}"
+    return f"{where or 'the diagram'}: {error.message}"
+
+
+def _block_entry(schema: dict[str, Any], data: Any, block: str) -> dict[str, Any] | None:
+    """The schema of the type of ``block`` in ``data``, if that type is known."""
+    entry = (data.get("blocks") or {}).get(block) if isinstance(data, dict) else None
+    kind = entry.get("type") if isinstance(entry, dict) else None
+    return schema["$defs"].get(kind) if isinstance(kind, str) and kind != "block" else None
+
+
+def _root_value(error, path: list) -> Any:
+    """The parameter's whole value (the error may be about one element of it)."""
+    return error.instance if len(path) == 3 else f"... {error.instance!r} at {path[3:]}"
