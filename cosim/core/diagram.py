@@ -8,7 +8,7 @@ when the diagram came from a file.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from cosim.core.block import Block
 from cosim.core.errors import CosimError, DiagramError
@@ -61,6 +61,13 @@ class Diagram:
     plots: dict[str, dict[str, Any]] = field(default_factory=dict)
     file: str | None = None                # the YAML file it came from, for messages
     title: str = ""
+    #: draws the diagram as SVG text for a notebook (the loader sets
+    #: cosim.output.drawing.diagram_svg; core does not import the drawing)
+    drawer: Callable[["Diagram"], str] | None = field(default=None, repr=False, compare=False)
+
+    def _repr_html_(self) -> str | None:
+        """The drawn diagram in a notebook (None, i.e. the plain repr, without a drawer)."""
+        return self.drawer(self) if self.drawer is not None else None
 
     # -- building in code -------------------------------------------------------------
     def add(self, *blocks: Block) -> "Diagram":

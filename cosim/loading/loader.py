@@ -27,6 +27,7 @@ from cosim.core.errors import CosimError, DiagramError, ParameterError, SettingE
 from cosim.core.settings import SimulationSettings
 from cosim.loading.library import block_factories
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml
+from cosim.output.drawing import diagram_svg
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
 
@@ -99,7 +100,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
                                file=file, line=lines.key_line(key))
     if overrides:
         data = apply_overrides(data, overrides, file)
-    diagram = Diagram(file=file, title=str(data.get("title", "")))
+    diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=diagram_svg)
     diagram.settings = _settings(data.get("simulation"), lines, overrides or {})
     _add_blocks(diagram, data.get("blocks"), lines, base_dir)
     _add_connections(diagram, data.get("connections"), lines)

@@ -360,4 +360,5 @@ def diagram_svg(diagram: Diagram) -> str:
         figure.savefig(buffer, format="svg")
     plt.close(figure)
     text = buffer.getvalue()
-    return text[text.index("<svg"):]
+    svg = text[text.index("<svg"):]
+    return svg.replace("<svg ", "<svg style=\"max-width:100%;height:auto\" ", 1)
