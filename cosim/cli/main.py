@@ -17,6 +17,7 @@ from cosim.cli.common import (
     Parser,
     add_verbosity_options,
     configure_logging,
+    remove_console_logging,
 )
 from cosim.core.errors import CosimError
 
@@ -55,3 +56,5 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("cosim: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        remove_console_logging()
