@@ -303,15 +303,15 @@ def _draw_wires(axes, plan: Layout) -> float:
 
 def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = None):
     """Draw ``diagram``; write it to ``path`` (format from its suffix, or ``fmt``) if
-    given. Returns the matplotlib figure (closed when written)."""
+    given. Returns the matplotlib figure (made without pyplot: it leaves the backend of a
+    notebook or a GUI alone)."""
     import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
     plan = layout(diagram)
-    with plt.rc_context({"svg.fonttype": "none", "font.family": "DejaVu Sans"}):
-        figure = plt.figure()
+    with matplotlib.rc_context({"svg.fonttype": "none", "font.family": "DejaVu Sans"}):
+        figure = Figure()
         axes = figure.add_axes((0, 0, 1, 1))
         axes.set_axis_off()
         for name, box in plan.boxes.items():
@@ -340,7 +340,6 @@ def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = Non
                       frameon=False, bbox_to_anchor=(0.5, 0.1 / height))
         if path is not None:
             _write(figure, Path(path), fmt)
-            plt.close(figure)
     return figure
 
 
@@ -352,13 +351,12 @@ def _write(figure, path: Path, fmt: str | None) -> None:
 
 def diagram_svg(diagram: Diagram) -> str:
     """The drawing as SVG text (a notebook's HTML repr of a diagram)."""
-    import matplotlib.pyplot as plt
+    import matplotlib
 
     buffer = io.StringIO()
     figure = draw(diagram)
-    with plt.rc_context({"svg.fonttype": "none"}):
+    with matplotlib.rc_context({"svg.fonttype": "none"}):
         figure.savefig(buffer, format="svg")
-    plt.close(figure)
     text = buffer.getvalue()
     svg = text[text.index("<svg"):]
     return svg.replace("<svg ", "<svg style=\"max-width:100%;height:auto\" ", 1)
