@@ -7,12 +7,15 @@ import json
 from pathlib import Path
 
 from cosim.cli.common import EXIT_OK
+from cosim.core.errors import UsageError
 
 
 def command_schema(args: argparse.Namespace) -> int:
     """Print (or write) the schema."""
     from cosim.loading.schema import diagram_schema
 
+    if args.output and not Path(args.output).parent.is_dir():
+        raise UsageError(f"cosim schema: -o {args.output}: no folder {Path(args.output).parent}")
     text = json.dumps(diagram_schema(), indent=2) + "\n"
     if args.output:
         Path(args.output).write_text(text)

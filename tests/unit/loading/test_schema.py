@@ -28,6 +28,8 @@ def test_cosim_schema_prints_a_valid_draft_2020_12_schema(cli, tmp_path):
     assert printed == json.loads(json.dumps(diagram_schema()))
     assert cli("schema", "-o", tmp_path / "s.json")[0] == 0
     assert json.loads((tmp_path / "s.json").read_text()) == printed
+    code, _, err = cli("schema", "-o", tmp_path / "no" / "s.json")
+    assert code == 2 and "no folder" in err and len(err.strip().splitlines()) == 1
 
 
 def test_block_parameters_carry_kind_unit_default_range_and_doc():
