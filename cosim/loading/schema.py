@@ -4,7 +4,8 @@ settings, and the first pass of ``cosim validate`` against it.
 Nothing here is a hand-written list: the sections are the loader's ``SECTIONS``, the
 ``simulation:`` keys the fields of ``SimulationSettings`` (their type from the default,
 their choices from the settings module's tuples, their description from the field's
-comment), the block types ``library_classes()`` and ``fmu``, each with its parameters
+comment; the choices of a field ``x`` are the tuple ``X`` or ``XS``, or one named in
+``CHOICE_TUPLES``), the block types ``library_classes()`` and ``fmu``, each with its parameters
 (kind, unit, default, range, choices, doc), the metric operations ``OPERATIONS``. A new
 setting, block type or parameter is in the schema as soon as it is in the code.
 
@@ -131,8 +132,9 @@ def settings_schema() -> dict[str, Any]:
             schema = {"type": "number"}
         else:
             schema = {"type": ["string", "null"] if default is None else "string"}
-        tuple_name = CHOICE_TUPLES.get(field.name, f"{field.name.upper()}S")
-        choices = getattr(settings_module, tuple_name, None)
+        names = [CHOICE_TUPLES.get(field.name), field.name.upper(), f"{field.name.upper()}S"]
+        choices = next((getattr(settings_module, n) for n in names
+                        if n and hasattr(settings_module, n)), None)
         if isinstance(choices, tuple) and all(isinstance(c, str) for c in choices):
             schema["enum"] = list(choices) + ([None] if default is None else [])
         if default is not None:
@@ -243,10 +245,37 @@ def _line(error, lines: LineMap) -> int | None:
     return lines.line(*path)
 
 
+def _describe_entry(error, path: list) -> str | None:
+    """A metric's or a plot's error in the loader's words (``metrics: 'm' ...``)."""
+    section, name = path[0], path[1]
+    if error.validator == "additionalProperties" and len(path) == 2:
+        return f"{section}: '{name}' has unknown key(s) {', '.join(sorted(_extra_keys(error)))}"
+    if section == "metrics":
+        if error.validator == "required" or len(path) == 2:
+            return f"metrics: '{name}' needs a 'signal' and an 'op'"
+        if path[2] == "op":
+            return (f"metrics: '{name}': op must be one of "
+                    f"{', '.join(error.validator_value)}, got {error.instance!r}")
+        return f"metrics: '{name}': '{path[2]}' {error.message}"
+    if len(path) == 3 and path[2] == "kind":
+        return f"plots: '{name}': kind must be time or xy, got {error.instance!r}"
+    if error.validator == "required" and len(path) == 2:
+        missing = next(k for k in error.validator_value if k not in error.instance)
+        if missing == "signals":
+            return f"plots: '{name}' needs a list 'signals'"
+        return (f"plots: '{name}' (kind xy) needs '{missing}': a signal or a list of signals "
+                f"like block.port[0]")
+    return None
+
+
 def describe(error, schema: dict[str, Any], data: Any) -> str:
     """One sentence in the loader's words: block, parameter, setting, what was expected."""
     path = list(error.absolute_path)
     where = ".".join(str(p) for p in path)
+    if len(path) >= 2 and path[0] in ("metrics", "plots"):
+        entry = _describe_entry(error, path)
+        if entry is not None:
+            return entry
     if error.validator == "additionalProperties" and isinstance(error.instance, dict):
         extra = _extra_keys(error)[0]
         allowed = ", ".join(error.schema.get("properties", {}))

@@ -88,6 +88,7 @@ def test_mutated_figure2_is_rejected(figure2_yaml, mutate):
                                   "none, sgn, sat, got 'smooth'"),
     ("substeps: 1 ", "substeps: 1.5 ", "simulation: 'substeps' 1.5 is not of type 'integer'"),
     ("solver: cosim ", "solver: euler ", "simulation: 'solver' 'euler' is not one of"),
+    ("op: rms}", "op: median}", "metrics: 'rms_error': op must be one of max_abs, rms"),
 ])
 def test_validate_reports_the_schemas_error_on_one_line(cli, figure2_yaml, write_yaml,
                                                         old, new, fragment):
