@@ -20,6 +20,7 @@ import re
 from dataclasses import MISSING, fields
 from typing import Any
 
+from cosim.core import block_options
 from cosim.core import settings as settings_module
 from cosim.core.block import REQUIRED, Block, Param
 from cosim.core.errors import DiagramError
@@ -92,10 +93,37 @@ def parameter_schema(param: Param) -> dict[str, Any]:
     return schema
 
 
+def option_schemas() -> dict[str, dict[str, Any]]:
+    """The master's options a block entry may carry beside its parameters
+    (``block_options.OPTION_NAMES``), typed by the fields of ``BlockOptions`` and described
+    by the module's docstring."""
+    found = re.findall(r"``(\w+)``(?: \([^)]*\))?: ([^\n]+(?:\n  [^\n-][^\n]*)*)",
+                       block_options.__doc__ or "")
+    docs = {name: " ".join(text.split()) for name, text in found}
+    types = {f.name: str(f.type) for f in fields(block_options.BlockOptions)}
+    schemas = {}
+    for name in block_options.OPTION_NAMES:
+        kind = types.get(name, "")
+        if "int" in kind:
+            orders = list(getattr(block_options, "EXTRAPOLATION_ORDERS", ()))
+            schema: dict[str, Any] = {"enum": orders} if orders else {"type": "integer"}
+            wanted = "one of " + ", ".join(map(str, orders)) if orders else "a whole number"
+        else:
+            schema, wanted = {"type": "number", "minimum": 0.0}, "a number >= 0 (s)"
+        if name in docs:
+            schema["description"] = docs[name]
+        schema["x-expected"] = wanted
+        schema["x-option"] = True
+        schemas[name] = schema
+    return schemas
+
+
 def block_schema(type_name: str, cls: type[Block]) -> dict[str, Any]:
-    """The schema of a block entry of one type: ``type`` and its parameters, no others."""
+    """The schema of a block entry of one type: ``type``, its parameters and the master's
+    options, no others."""
     properties: dict[str, Any] = {"type": {"const": type_name}}
     properties.update({p.name: parameter_schema(p) for p in cls.params})
+    properties.update(option_schemas())
     required = ["type"] + [p.name for p in cls.params if p.default is REQUIRED]
     return {"description": cls.doc, "type": "object", "properties": properties,
             "required": required, "additionalProperties": False}
@@ -286,7 +314,8 @@ def describe(error, schema: dict[str, Any], data: Any) -> str:
                 return f"simulation: '{extra}' was replaced: write {REPLACED[extra]}"
             return f"simulation: '{extra}' is unknown (expected one of: {allowed})"
         if len(path) == 2 and path[0] == "blocks":
-            known = ", ".join(k for k in error.schema.get("properties", {}) if k != "type")
+            known = ", ".join(k for k, v in error.schema.get("properties", {}).items()
+                              if k != "type" and not v.get("x-option"))
             return (f"block '{path[1]}': parameter '{extra}' is unknown "
                     f"(expected one of: {known or 'none'})")
         return f"{where}: unknown key '{extra}' (expected: {allowed})"
@@ -307,6 +336,9 @@ def describe(error, schema: dict[str, Any], data: Any) -> str:
             inner = [e for e in error.context or () if e.validator in ranges]
             if error.validator == "anyOf" and inner:
                 error = inner[0]        # the number (or one element of a vector) out of range
+            if spec.get("x-option"):
+                return (f"block '{block}': '{path[2]}' must be {spec['x-expected']}, "
+                        f"got {_root_value(error, path)!r}")
             if error.validator in ranges and "x-range" in spec:
                 return (f"block '{block}': parameter '{path[2]}' must be {spec['x-range']}, "
                         f"got {error.instance:g}")

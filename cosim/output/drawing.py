@@ -4,8 +4,8 @@ along the signal flow, feedback drawn back under the diagram in lanes named by t
 signal, and a legend of the block kinds.
 
 A block's kind (``block_kind``) picks its style (``STYLES``): an FMU, a sampled block
-(one with a ``sample_time``), a block with continuous state, a source, or a block whose
-outputs are all fed through from its inputs. In an SVG the text stays text and each box
+(one with a ``sample_time`` option: it holds its outputs between samples), a block with
+continuous state, a source, or a block whose outputs are all fed through from its inputs. In an SVG the text stays text and each box
 has the id ``block-<name>``, so the picture can be searched and styled.
 """
 from __future__ import annotations
@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim.core.block import Block
-from cosim.core.diagram import Diagram
+from cosim.core.block_options import BlockOptions
+from cosim.core.diagram import NO_OPTIONS, Diagram
 from cosim.output.layout import BOX_GAP, CHANNEL, COLUMN_GAP, HEADER, Box, Layout, layout
 
 FORMATS = ("svg", "png", "pdf")
@@ -45,20 +46,12 @@ STYLES: dict[str, BlockStyle] = {
 }
 
 
-def sample_time(block: Block) -> float | None:
-    """The block's sample time in s, if it is sampled (an attribute or parameter
-    ``sample_time``), else None."""
-    value = getattr(block, "sample_time", None)
-    if value is None:
-        value = getattr(block.p, "sample_time", None)
-    return value if isinstance(value, (int, float)) and value > 0 else None
-
-
-def block_kind(block: Block) -> str:
-    """The key of ``STYLES`` a block is drawn with, by its properties."""
+def block_kind(block: Block, options: BlockOptions = NO_OPTIONS) -> str:
+    """The key of ``STYLES`` a block is drawn with, by its properties and its master's
+    options (``Diagram.options_of``)."""
     if block.type_name == "fmu" or block.self_stepping:
         return "fmu"
-    if sample_time(block) is not None:
+    if options.sampled:
         return "sampled"
     if block.state_size:
         return "stateful"
@@ -67,14 +60,14 @@ def block_kind(block: Block) -> str:
     return "fed-through"
 
 
-def _type_label(block: Block) -> str:
+def _type_label(block: Block, options: BlockOptions) -> str:
     """The type line of a box: ``transfer_function``, ``fmu (cs)``, ``gain, Ts = 0.01 s``."""
     label = block.type_name
     interface = getattr(block, "interface", None)
     if block_kind(block) == "fmu" and isinstance(interface, str):
         label += f" ({interface})"
-    if sample_time(block) is not None:
-        label += f", Ts = {sample_time(block):g} s"
+    if options.sampled:
+        label += f", Ts = {options.sample_time:g} s"
     return label
 
 
@@ -249,11 +242,11 @@ def _inside(p, a, b) -> bool:
     return False
 
 
-def _draw_box(axes, box: Box, block: Block) -> None:
+def _draw_box(axes, box: Box, block: Block, options: BlockOptions) -> None:
     """One block: the box, its name and type, its port labels."""
     from matplotlib.patches import FancyBboxPatch
 
-    style = STYLES[block_kind(block)]
+    style = STYLES[block_kind(block, options)]
     patch = FancyBboxPatch((box.x, box.y), box.width, box.height,
                            boxstyle="round,pad=0,rounding_size=0.06", facecolor=style.face,
                            edgecolor=style.edge, linewidth=1.2, linestyle=style.linestyle,
@@ -263,7 +256,7 @@ def _draw_box(axes, box: Box, block: Block) -> None:
     middle = box.x + box.width / 2
     axes.text(middle, box.y + 0.16, box.name, ha="center", va="center", fontsize=9,
               fontweight="bold", zorder=4)
-    axes.text(middle, box.y + 0.33, _type_label(block), ha="center", va="center",
+    axes.text(middle, box.y + 0.33, _type_label(block, options), ha="center", va="center",
               fontsize=7, style="italic", color="#555555", zorder=4)
     axes.plot([box.x + 0.06, box.x + box.width - 0.06], [box.y + HEADER - 0.05] * 2,
               color=style.edge, linewidth=0.5, alpha=0.5, zorder=4)
@@ -315,7 +308,7 @@ def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = Non
         axes = figure.add_axes((0, 0, 1, 1))
         axes.set_axis_off()
         for name, box in plan.boxes.items():
-            _draw_box(axes, box, diagram.blocks[name])
+            _draw_box(axes, box, diagram.blocks[name], diagram.options_of(name))
         highest, lowest = _draw_wires(axes, plan)
         right = max(max(b.x + b.width for b in plan.boxes.values()),
                     max(x for line in axes.lines for x in line.get_xdata()))
@@ -330,7 +323,8 @@ def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = Non
         if diagram.title:
             axes.text((left + right) / 2, highest - title - MARGIN / 2 + 0.12, diagram.title,
                       ha="center", va="center", fontsize=10)
-        kinds = [k for k in STYLES if any(block_kind(b) == k for b in diagram.blocks.values())]
+        kinds = [k for k in STYLES if any(block_kind(b, diagram.options_of(n)) == k
+                                          for n, b in diagram.blocks.items())]
         handles = [Patch(facecolor=STYLES[k].face, edgecolor=STYLES[k].edge,
                          linestyle=STYLES[k].linestyle, label=STYLES[k].legend) for k in kinds]
         if any(w.feedback for w in plan.wires):

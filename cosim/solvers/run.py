@@ -30,6 +30,7 @@ from cosim.core.errors import DiagramError
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble, signal_units
+from cosim.solvers.error_estimate import estimate_error
 from cosim.solvers.raw import Progress, RawRun
 
 LOG = logging.getLogger(__name__)
@@ -74,6 +75,11 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
         raise DiagramError(f"simulation: engine: {asked} needs every block's equations, but "
                            f"{untraceable} (use engine: interpreted, or leave engine unset)",
                            file=diagram.file)
+    sampled = next((name for name in wiring.names if diagram.options_of(name).sampled), None)
+    if sampled is not None and asked == "compiled":
+        raise DiagramError(f"simulation: engine: compiled does not run sampled blocks yet "
+                           f"(block '{sampled}' has a sample_time; use engine: generated or "
+                           f"interpreted, or leave engine unset)", file=diagram.file)
     split = _split_evaluation(wiring)
     if split is not None and asked in (None, "generated"):
         if asked is None:
@@ -120,11 +126,24 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     every communication point computed before it stopped.
     """
     wiring = diagram.check()
+    choice, _ = check_before_run(diagram, wiring)
+    LOG.info("%s: %d blocks, solver %s, coupling %s, engine %s (%s)",
+             diagram.file or "diagram", len(wiring.blocks), diagram.settings.solver,
+             diagram.settings.coupling, choice.engine, choice.reason)
+    results = _run_checked(diagram, wiring, choice, progress)
+    settings = diagram.settings
+    if settings.solver == "cosim" and settings.error_estimate == "halving":
+        results.summary["error_estimate"] = estimate_error(
+            diagram, wiring, results,
+            lambda again: _run_checked(again, wiring, choice, None, metrics=False))
+    return results
+
+
+def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
+                 progress: Progress | None, metrics: bool = True) -> Results:
+    """One run of a checked diagram: start the blocks, solve, stop them, the results."""
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
-    choice, _ = check_before_run(diagram, wiring)
-    LOG.info("%s: %d blocks, solver %s, engine %s (%s)", diagram.file or "diagram",
-             len(wiring.blocks), diagram.settings.solver, choice.engine, choice.reason)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             block.start(diagram.settings.t_start, diagram.settings.step)
@@ -132,10 +151,10 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     finally:
         for block in wiring.blocks:
             block.stop()
-    results = _results(diagram, wiring, raw, names, recorded, choice)
-    LOG.info("%s at t = %g s after %d steps, %.3f s wall%s", results.summary["status"],
-             results.summary["t_end"], results.summary["steps"], raw.wall_time_s,
-             f": {raw.message}" if raw.error is not None else "")
+    results = _results(diagram, wiring, raw, names, recorded, choice, metrics)
+    LOG.info("%s at t = %g s after %d steps of %g s, %.3f s wall%s", results.summary["status"],
+             results.summary["t_end"], results.summary["steps"], diagram.settings.step,
+             raw.wall_time_s, f": {raw.message}" if raw.error is not None else "")
     return results
 
 
@@ -147,11 +166,28 @@ def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
                                                               progress)
 
 
+#: each coupling in words, for the summary
+COUPLING_WORDS = {
+    "continuous": "continuous blocks solved together: their outputs re-evaluated at every "
+                  "stage of the method; sampled blocks held between their instants; blocks "
+                  "that step themselves fed extrapolated inputs",
+    "jacobi": "held inputs (Jacobi): every block advanced on its own with its inputs held "
+              "from the start of the step",
+    "gauss-seidel": "held inputs (Gauss-Seidel): blocks advanced in evaluation order, each "
+                    "with the new outputs of those advanced before it",
+    "monolithic": "none: the whole diagram as one ODE for scipy",
+}
+
+
 def _method(settings) -> str:
     """How the states were integrated, in words, for the summary."""
     if settings.solver == "monolithic":
         return (f"scipy {settings.method}, rtol {settings.rtol:g}, atol {settings.atol:g}"
                 + (f", max step {settings.max_step:g} s" if settings.max_step else ""))
+    if settings.coupling == "continuous":
+        return (f"{RK4.name} with {settings.substeps} substep(s) per communication step "
+                f"over the continuous blocks' stacked state; sampled linear blocks by their "
+                f"exact zero-order hold")
     return (f"{RK4.name} with {settings.substeps} substep(s) per communication step; "
             f"linear blocks by their exact zero-order hold")
 
@@ -166,19 +202,21 @@ def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[
 
 
 def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], recorded,
-             choice: EngineChoice) -> Results:
+             choice: EngineChoice, metrics: bool = True) -> Results:
     if raw.signals is not None:
         results = Results(time=np.asarray(raw.time, dtype=float),
                           signals=dict(zip(names, raw.signals)))
     else:
         results = assemble(names, raw.time, wiring, raw.records, recorded)
     settings = diagram.settings
+    coupling = "monolithic" if settings.solver == "monolithic" else settings.coupling
     summary = {
         "status": raw.status,
         "solver": settings.solver,
         "engine": choice.engine,
         "engine_reason": choice.reason,
-        "coupling": "monolithic" if settings.solver == "monolithic" else settings.coupling,
+        "coupling": coupling,
+        "coupling_means": COUPLING_WORDS[coupling],
         "method": _method(settings),
         "t_end": float(raw.time[-1]) if len(raw.time) else settings.t_start,
         "steps": max(len(raw.time) - 1, 0),
@@ -189,7 +227,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         summary["message"] = raw.message
         summary["block"] = getattr(raw.error, "block", None)
         summary["failed_at"] = getattr(raw.error, "time", None)
-    summary["metrics"] = compute_metrics(diagram.metrics, results) if raw.time else {}
+    summary["metrics"] = compute_metrics(diagram.metrics, results) \
+        if raw.time and metrics else {}
     results.units = signal_units(diagram, names)
     summary["units"] = {"time": "s", **results.units}
     results.summary = summary

@@ -41,6 +41,10 @@ def test_block_parameters_carry_kind_unit_default_range_and_doc():
     assert mode["enum"] == ["none", "sgn", "sat"] and mode["default"] == "sat"
     assert defs["fmu"]["required"] == ["type", "path"]
     assert set(defs) - {"block"} == set(library.library_classes()) | {"fmu"}
+    options = defs["gain"]["properties"]
+    assert options["sample_time"]["type"] == "number" and "sampled" in \
+        options["sample_time"]["description"]
+    assert options["extrapolation"]["enum"] == [0, 1, 2]
 
 
 @pytest.mark.parametrize("path", DIAGRAMS, ids=lambda p: p.stem)
@@ -89,13 +93,16 @@ def test_mutated_figure2_is_rejected(figure2_yaml, mutate):
     ("substeps: 1 ", "substeps: 1.5 ", "simulation: 'substeps' 1.5 is not of type 'integer'"),
     ("solver: cosim ", "solver: euler ", "simulation: 'solver' 'euler' is not one of"),
     ("op: rms}", "op: median}", "metrics: 'rms_error': op must be one of max_abs, rms"),
+    ("    gain: 1.0\n", "    gain: 1.0\n    extrapolation: 3\n",
+     "block 'actuator': 'extrapolation' must be one of 0, 1, 2, got 3"),
 ])
 def test_validate_reports_the_schemas_error_on_one_line(cli, figure2_yaml, write_yaml,
                                                         old, new, fragment):
     text = figure2_yaml.read_text()
     assert old in text
     path = write_yaml(text.replace(old, new))
-    line = next(i for i, t in enumerate(path.read_text().splitlines(), 1) if new.strip() in t)
+    last = new.strip().splitlines()[-1].strip()
+    line = next(i for i, t in enumerate(path.read_text().splitlines(), 1) if last in t)
     code, out, err = cli("validate", path)
     assert code == 2 and out == ""
     assert err.strip().splitlines() == [err.strip()]

@@ -10,8 +10,7 @@ import matplotlib.image
 import pytest
 
 import cosim
-from cosim.core.block import Block
-from cosim.output.drawing import STYLES, block_kind, sample_time
+from cosim.output.drawing import STYLES, block_kind
 from cosim.output.layout import feedback_connections, layout
 from tests.system.test_fmu_swap_in import ensure_fmu
 
@@ -95,28 +94,29 @@ def test_figure2_layout_flows_left_to_right_with_feedback_back(figure2_yaml):
                 assert apart, f"{a.name} overlaps {b.name}"
 
 
-class Sampled(Block):
-    """A block with a sample time, as sampled blocks will have one."""
-
-    type_name = "sampled_test"
-    doc = "test"
-
-    def configure(self):
-        self.sample_time = 0.01
-        self.add_input("u", 1)
-        self.add_output("y", 1, depends_on=["u"])
-
-    def outputs(self, m, t, x, u):
-        return [u[0]]
+SAMPLED = """
+simulation: {t_end: 0.1, step: 0.01}
+blocks:
+  setpoint: {type: constant, value: [1.0]}
+  controller: {type: gain, k: [2.0], sample_time: 0.02}
+  lag: {type: transfer_function, cutoff: 10.0}
+connections:
+  - [setpoint.y, controller.u]
+  - [controller.y, lag.u]
+"""
 
 
-def test_block_style_is_picked_by_its_properties(figure2_yaml):
+def test_block_style_is_picked_by_its_properties(figure2_yaml, write_yaml, tmp_path, cli):
     diagram = cosim.load(figure2_yaml)
     kinds = {name: block_kind(b) for name, b in diagram.blocks.items()}
     assert kinds["plant"] == kinds["estimator"] == "stateful"
     assert kinds["trajectory"] == "source" and kinds["torque"] == "fed-through"
-    sampled = Sampled("s")
-    assert sample_time(sampled) == 0.01 and block_kind(sampled) == "sampled"
+    sampled = cosim.load(write_yaml(SAMPLED))
+    assert block_kind(sampled.blocks["controller"], sampled.options_of("controller")) \
+        == "sampled"
+    assert cli("draw", sampled.file, "-o", tmp_path / "sampled.svg")[0] == 0
+    texts, _ = svg_texts(tmp_path / "sampled.svg")
+    assert "gain, Ts = 0.02 s" in texts and STYLES["sampled"].legend in texts
     assert len({STYLES[k].face for k in STYLES}) == len(STYLES)      # each kind its colour
 
 
