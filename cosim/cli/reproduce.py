@@ -37,7 +37,7 @@ def command_reproduce(args: argparse.Namespace) -> int:
 
     options = ReproduceOptions(out=args.out, init=args.init, t_end=args.t_end, step=args.step,
                                solver=args.solver, only=args.only)
-    reproduction = reproduce(options)
+    reproduction = reproduce(options, say=lambda text: say(args, text))
     for claim in reproduction.claims:
         verdict = {True: "holds", False: "does not hold", None: "not evaluated"}[claim["holds"]]
         say(args, f"claim {claim['id']}: {verdict}: {claim['text']}")

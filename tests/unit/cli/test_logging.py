@@ -41,6 +41,13 @@ def test_validate_quiet_prints_nothing_when_all_is_well(cli, figure2_yaml):
     assert cli("validate", figure2_yaml, "--quiet")[1:] == ("", "")
 
 
+def test_reproduce_quiet_prints_nothing_and_still_writes(cli, tmp_path):
+    code, out, err = cli("reproduce", "--out", tmp_path, "--only", "12", "--t-end", "0.5",
+                         "-q")
+    assert code == 0 and out == "" and err == ""
+    assert (tmp_path / "fig12.png").exists() and (tmp_path / "report.md").exists()
+
+
 @pytest.mark.needs_cc
 def test_fmu_messages_go_to_run_log(cli, tmp_path):
     fmus = build_fmus(tmp_path / "fmus", "filter_cs")
