@@ -70,6 +70,12 @@ class Diagram:
     #: cosim.output.drawing.diagram_svg; core does not import the drawing)
     drawer: Callable[["Diagram"], str] | None = field(default=None, repr=False, compare=False)
 
+    def __repr__(self) -> str:
+        title = f" '{self.title}'" if self.title else ""
+        source = f" from {self.file}" if self.file else ""
+        return (f"<Diagram{title}{source}: {len(self.blocks)} blocks, "
+                f"{len(self.connections)} connections>")
+
     def _repr_html_(self) -> str | None:
         """The drawn diagram in a notebook (None, i.e. the plain repr, without a drawer)."""
         return self.drawer(self) if self.drawer is not None else None

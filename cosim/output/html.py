@@ -31,6 +31,9 @@ def results_html(results) -> str:
     signals = _table([(name, str(values.shape[1]), results.units.get(name, ""))
                       for name, values in results.signals.items()],
                      ("signal", "elements", "unit"))
+    estimate = summary.get("error_estimate") or {}
+    if estimate.get("max_abs_error") is not None:
+        how += f"; estimated error {estimate['max_abs_error']:.2g} by step halving"
     metrics = summary.get("metrics") or {}
     metric_table = _table([(name, _numbers(values)) for name, values in metrics.items()],
                           ("metric", "per element")) if metrics else ""

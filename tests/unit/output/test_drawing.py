@@ -125,6 +125,9 @@ def test_a_diagram_shows_itself_in_a_notebook(figure2_yaml):
     assert html.startswith("<svg") and "block-plant" in html
     ET.fromstring(html)
     assert cosim.Diagram()._repr_html_() is None          # built in code: no drawer
+    assert repr(cosim.load(figure2_yaml)) == (
+        f"<Diagram 'Figure 2: combination law, phi = 0.1, with actuator' from {figure2_yaml}: "
+        f"10 blocks, 20 connections>")
 
 
 @pytest.mark.parametrize("output, problem", [("figure2.gif", "suffix"),
@@ -133,3 +136,11 @@ def test_a_bad_output_is_one_line_exit_2(cli, figure2_yaml, tmp_path, output, pr
     code, _, err = cli("draw", figure2_yaml, "-o", tmp_path / output)
     assert code == 2 and problem in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / output).exists()
+
+
+def test_the_readmes_drawing_names_every_block_of_figure2(repo_root, figure2_yaml):
+    texts, ids = svg_texts(repo_root / "docs" / "figure2.svg")
+    for name in cosim.load(figure2_yaml).blocks:
+        assert name in texts and f"block-{name}" in ids
+    assert "![figure2.yaml drawn by cosim draw](docs/figure2.svg)" in \
+        (repo_root / "README.md").read_text()
