@@ -32,11 +32,11 @@ def results_html(results) -> str:
                       for name, values in results.signals.items()],
                      ("signal", "elements", "unit"))
     estimate = summary.get("error_estimate") or {}
-    signals = estimate.get("signals") or {}
-    if estimate.get("max_abs_error") is not None and signals:
-        worst = max(signals, key=signals.get)
+    errors = estimate.get("signals") or {}
+    if estimate.get("max_abs_error") is not None and errors:
+        worst = max(errors, key=errors.get)
         unit = results.units.get(worst, "")
-        how += (f"; estimated error {signals[worst]:.2g}{' ' + unit if unit else ''} "
+        how += (f"; estimated error {errors[worst]:.2g}{' ' + unit if unit else ''} "
                 f"(largest, in {worst}) by step halving")
     metrics = summary.get("metrics") or {}
     metric_table = _table([(name, _numbers(values)) for name, values in metrics.items()],
