@@ -59,6 +59,7 @@ def test_html_repr_shows_status_span_units_and_metrics(figure2_run):
     assert "ok" in html and "0..6 s" in html
     assert "<td style='text-align:left'>rad/s</td>" in html
     assert "max_abs_error_after_5s" in html and "final_p_hat" in html
+    assert "(largest, in " in html and "by step halving" in html
     assert len(html) < 6000
 
 
