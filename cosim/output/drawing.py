@@ -209,11 +209,11 @@ def _paths(plan: Layout) -> tuple[list[tuple[str, list[tuple[float, float]], boo
 def _junctions(paths) -> list[tuple[float, float]]:
     """Points where one net branches: three or more directions leave them along its wires."""
     dots = []
-    for net in {p[0] for p in paths}:
+    for net in sorted({p[0] for p in paths}):
         segments = {(a, b) for n, line, _ in paths if n == net
                     for a, b in zip(line, line[1:]) if a != b}
         points = {p for segment in segments for p in segment}
-        for p in points:
+        for p in sorted(points):
             directions = set()
             for a, b in segments:
                 if p in (a, b):
@@ -303,7 +303,8 @@ def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = Non
     from matplotlib.patches import Patch
 
     plan = layout(diagram)
-    with matplotlib.rc_context({"svg.fonttype": "none", "font.family": "DejaVu Sans"}):
+    with matplotlib.rc_context({"svg.fonttype": "none", "font.family": "DejaVu Sans",
+                                "svg.hashsalt": "cosim"}):     # the same ids each time
         figure = Figure()
         axes = figure.add_axes((0, 0, 1, 1))
         axes.set_axis_off()
@@ -340,7 +341,8 @@ def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = Non
 def _write(figure, path: Path, fmt: str | None) -> None:
     """Save the drawing (PNG at 150 dpi)."""
     fmt = fmt or path.suffix.lstrip(".").lower()
-    figure.savefig(path, format=fmt, dpi=150)
+    stamp = {"metadata": {"Date": None}} if fmt in ("svg", "pdf") else {}   # reproducible
+    figure.savefig(path, format=fmt, dpi=150, **stamp)
 
 
 def diagram_svg(diagram: Diagram) -> str:
