@@ -19,7 +19,7 @@ from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
 def command_validate(args: argparse.Namespace) -> int:
     """Load and check the diagram; exit 2 if it is wrong."""
     from cosim.loading.loader import load_diagram
-    from cosim.loading.schema import check_against_schema
+    from cosim.loading.conformance import check_against_schema
     from cosim.loading.yamlsource import load_yaml
     from cosim.solvers.run import check_before_run
 

@@ -13,7 +13,8 @@ import pytest
 
 from cosim.core.block import Block, Param
 from cosim.loading import library, schema
-from cosim.loading.schema import diagram_schema, schema_errors
+from cosim.loading.conformance import schema_errors
+from cosim.loading.schema import diagram_schema
 from cosim.loading.yamlsource import load_yaml
 
 ROOT = Path(__file__).resolve().parents[3]
