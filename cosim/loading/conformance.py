@@ -125,7 +125,7 @@ def describe(error, schema: dict[str, Any], data: Any) -> str:
             got = _root_value(error, path)
             return f"block '{block}': parameter '{path[2]}' must be {wanted}, got {got!r}"
     if len(path) == 2 and path[0] == "simulation":
-        return f"simulation: '{path[1]}' {error.message}"
+        return f"simulation: '{path[1]}' {_setting_problem(error)}"
     return f"{where or 'the diagram'}: {error.message}"
 
 
@@ -139,3 +139,21 @@ def _block_entry(schema: dict[str, Any], data: Any, block: str) -> dict[str, Any
 def _root_value(error, path: list) -> Any:
     """The parameter's whole value (the error may be about one element of it)."""
     return error.instance if len(path) == 3 else f"... {error.instance!r} at {path[3:]}"
+
+
+def _setting_problem(error) -> str:
+    """What is wrong with a setting's value, as ``SimulationSettings.from_dict`` says it."""
+    value = error.instance
+    if error.validator == "enum":
+        choices = ", ".join(str(c) for c in error.validator_value if c is not None)
+        return f"must be one of {choices}, got {value!r}"
+    wanted = error.validator_value if error.validator == "type" else None
+    if wanted == "integer" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"must be a whole number, got {value!r}"
+    if wanted in ("integer", "number"):
+        return f"must be a number, got {value!r}"
+    if wanted == "boolean":
+        return f"must be true or false, got {value!r}"
+    if wanted in ("string", ["string", "null"]):
+        return f"must be a string, got {value!r}"
+    return error.message

@@ -24,14 +24,17 @@ from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import CosimError, DivergenceError, SimulationError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4
+from cosim.solvers.events import EventIntegrator
 from cosim.solvers.extrapolation import Extrapolator
 from cosim.solvers.plan import (
+    LOOP,
     Roles,
     block_roles,
     build_plan,
     evaluation_steps,
     initial_buffers,
     locate_failure,
+    steps_of,
 )
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 from cosim.solvers.steppers import make_stepper
@@ -114,11 +117,14 @@ class ContinuousMaster:
         self.sampled = [(i, period, offset,
                          make_stepper(blocks[i], period * self.h, self.substeps),
                          plan.sources[i]) for i, period, offset in roles.sampled]
-        self.stepped = [_SteppedBlock(i, blocks[i], make_stepper(blocks[i], self.h,
-                                                                 self.substeps),
-                                      plan.sources[i], roles.extrapolation[i], self.values)
-                        for i in roles.stepped]
+        self.stepped = [_SteppedBlock(i, blocks[i], plan.sources[i], roles.extrapolation[i],
+                                      self.values) for i in roles.stepped]
         self.system.stepped = self.stepped
+        self.joined = [i for i in roles.integrated if blocks[i].joins_continuous_system]
+        for i in roles.continuous:
+            if blocks[i].joins_continuous_system:
+                blocks[i].join_continuous_system()
+        self.events = _SystemEvents(self, blocks) if self.joined else None
         self.held = {i for i, _, _ in roles.sampled}
         self.every = evaluation_steps(wiring, plan)
         self.checked = roles.integrated + [i for i in self.held if blocks[i].state_size]
@@ -132,21 +138,32 @@ class ContinuousMaster:
         t = self.t_start + k * self.h
         self.now = {i for i, period, offset, _, _ in self.sampled
                     if _instant(k, period, offset)}
+        self.evaluate_at(t, every_block=every_block or k == 0)
+        return t
+
+    def evaluate_at(self, t: float, every_block: bool = False) -> None:
+        """Every block's outputs at t, a sampled block only at its instants (``now``)."""
         x, values, inputs, held, now = self.x, self.values, self.inputs, self.held, self.now
         self.time = t
         m = FLOAT_MATH
         for i, out, src in self.every:
-            if i in held and k and i not in now and not every_block:
+            if i in held and i not in now and not every_block:
                 continue
             self.current = i
+            if src is LOOP:                  # an algebraic loop, solved (a LoopSolver)
+                out(m, t, x, values, inputs)
+                continue
             if src is not None:
                 inputs[i] = [values[b][p][e] for b, p, e in src]
             values[i] = out(m, t, x[i], inputs[i])
-        return t
 
     def step(self, k: int) -> None:
         """From communication point k (just evaluated) to k + 1."""
-        t, h, x, values = self.t_start + k * self.h, self.h, self.x, self.values
+        self.step_at(self.t_start + k * self.h, self.h)
+
+    def step_at(self, t: float, h: float) -> None:
+        """From t (just evaluated; sampled blocks at their instants ``now``) to t + h (s)."""
+        x, values = self.x, self.values
         for block in self.stepped:
             self.current = block.index
             x[block.index] = block.step(t, h, x[block.index])
@@ -154,6 +171,13 @@ class ContinuousMaster:
             if i in self.now:
                 self.current = i
                 x[i] = step(t, x[i], [values[b][p][e] for b, p, e in src])
+        self.integrate(t, h)
+
+    def integrate(self, t: float, h: float) -> None:
+        """The continuous system from t (its outputs just evaluated) over h (s)."""
+        if self.events is not None:
+            self.system.finish(self.events.advance(t, h, self.system.start(t)))
+            return
         dt = h / self.substeps
         state = self.system.start(t)
         for j in range(self.substeps):
@@ -178,7 +202,7 @@ class _ContinuousSystem:
     def __init__(self, wiring: Wiring, plan, roles: Roles, master: "ContinuousMaster"):
         blocks = wiring.blocks
         continuous = set(roles.continuous)
-        self.stage_steps = [s for s in evaluation_steps(wiring, plan) if s[0] in continuous]
+        self.stage_steps = steps_of(evaluation_steps(wiring, plan), continuous)
         self.integrated = []
         start = 0
         for i in roles.integrated:
@@ -218,6 +242,9 @@ class _ContinuousSystem:
                 values[block.index] = block.outputs_at(t)
             for i, out, src in self.stage_steps:
                 master.current = i
+                if src is LOOP:
+                    out(m, t, x, values, inputs)
+                    continue
                 if src is not None:
                     inputs[i] = [values[b][p][e] for b, p, e in src]
                 values[i] = out(m, t, x[i], inputs[i])
@@ -228,11 +255,69 @@ class _ContinuousSystem:
         return derivatives
 
 
+class _SystemEvents:
+    """The continuous system as the ``ContinuousModel`` of ``EventIntegrator``, for diagrams
+    where model-exchange FMUs joined it: their state events are located for the whole
+    system (regula falsi on the RK4 step from its start), their time events cut the step,
+    and an event is handled in every joined FMU at once (an FMU without one iterates and
+    leaves its states as they are)."""
+
+    def __init__(self, master: "ContinuousMaster", blocks):
+        self.master, self.system = master, master.system
+        self.members = [(i, blocks[i]) for i in master.joined]
+        self.slices = {i: (a, b) for i, a, b, _, _ in master.system.integrated}
+        first = blocks[master.joined[0]]
+        self.integrator = EventIntegrator(self, master.substeps, first.p.event_tolerance,
+                                          block=", ".join(master.names[i] for i in master.joined))
+        self.started = False
+
+    def advance(self, t: float, h: float, state: list[float]) -> list[float]:
+        integrator = self.integrator
+        if not self.started:
+            integrator.start(t, state, self._next_time())
+            self.started = True
+        integrator.x = list(state)
+        # the integrator evaluates at (t, X) again after other points (locating events):
+        # the outputs just evaluated at t must not be taken for granted
+        self.system.t_now = None
+        return integrator.advance(t, h)
+
+    def _next_time(self) -> float | None:
+        times = [b.next_event_time for _, b in self.members if b.next_event_time is not None]
+        return min(times) if times else None
+
+    # -- ContinuousModel ---------------------------------------------------------------
+    def state_derivatives(self, t: float, x: list[float]) -> list[float]:
+        return self.system.derivatives(t, x)
+
+    def indicators(self, t: float, x: list[float]) -> list[float]:
+        self.system.derivatives(t, x)            # every input and state set at (t, x)
+        z: list[float] = []
+        for i, block in self.members:
+            a, b = self.slices[i]
+            z += block.indicators(t, x[a:b])
+        return z
+
+    def step_completed(self) -> bool:
+        return any([block.step_completed() for _, block in self.members])
+
+    def handle_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
+        x = list(x)
+        for i, block in self.members:
+            a, b = self.slices[i]
+            block.indicators(t, x[a:b])
+            new, block.next_event_time = block.handle_event(t, x[a:b])
+            x[a:b] = new
+            block.integrator.event_times.append(t)
+        self.system.t_now = None                 # the outputs at t are not those any more
+        return x, self._next_time()
+
+
 class _SteppedBlock:
     """A block that steps itself, with the extrapolation of its outputs and inputs."""
 
-    def __init__(self, index: int, block, stepper, sources, order: int, values: list):
-        self.index, self.stepper, self.sources, self.values = index, stepper, sources, values
+    def __init__(self, index: int, block, sources, order: int, values: list):
+        self.index, self.block, self.sources, self.values = index, block, sources, values
         self.input_sizes = [port.size for port in block.input_ports]
         self.output_sizes = [port.size for port in block.output_ports]
         self.outputs = Extrapolator(order)
@@ -244,7 +329,8 @@ class _SteppedBlock:
         self.outputs.push(t, [e for port in values[self.index] for e in port])
         self.inputs.push(t, [e for b, p, elements in self.sources
                              for e in values[b][p][elements]])
-        return self.stepper(t, x, _ports(self.inputs.mean(t, h), self.input_sizes))
+        self.block.advance(t, h, _ports(self.inputs.mean(t, h), self.input_sizes))
+        return x
 
     def outputs_at(self, t: float) -> list[list[float]]:
         """The block's outputs as predicted at t (s), one list per port."""

@@ -91,8 +91,8 @@ def test_mutated_figure2_is_rejected(figure2_yaml, mutate):
                              "got 'heavy'"),
     ("mode: sat", "mode: smooth", "block 'vsc': parameter 'mode' must be one of "
                                   "none, sgn, sat, got 'smooth'"),
-    ("substeps: 1 ", "substeps: 1.5 ", "simulation: 'substeps' 1.5 is not of type 'integer'"),
-    ("solver: cosim ", "solver: euler ", "simulation: 'solver' 'euler' is not one of"),
+    ("substeps: 1 ", "substeps: 1.5 ", "simulation: 'substeps' must be a whole number, got 1.5"),
+    ("solver: cosim ", "solver: euler ", "simulation: 'solver' must be one of cosim, monolithic, got 'euler'"),
     ("op: rms}", "op: median}", "metrics: 'rms_error': op must be one of max_abs, rms"),
     ("    gain: 1.0\n", "    gain: 1.0\n    extrapolation: 3\n",
      "block 'actuator': 'extrapolation' must be one of 0, 1, 2, got 3"),
