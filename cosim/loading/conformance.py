@@ -7,8 +7,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from cosim.core.errors import DiagramError
-from cosim.core.settings import REPLACED
+from cosim.core.block_options import options_from_entry
+from cosim.core.errors import BlockOptionError, DiagramError, SettingError
+from cosim.core.settings import REPLACED, SimulationSettings
 from cosim.loading.schema import diagram_schema
 from cosim.loading.yamlsource import LineMap
 
@@ -116,16 +117,18 @@ def describe(error, schema: dict[str, Any], data: Any) -> str:
             if error.validator == "anyOf" and inner:
                 error = inner[0]        # the number (or one element of a vector) out of range
             if spec.get("x-option"):
-                return (f"block '{block}': '{path[2]}' must be {spec['x-expected']}, "
-                        f"got {_root_value(error, path)!r}")
+                return _option_problem(block, path[2], data) or (
+                    f"block '{block}': '{path[2]}' must be {spec['x-expected']}, "
+                    f"got {_root_value(error, path)!r}")
             if error.validator in ranges and "x-range" in spec:
                 return (f"block '{block}': parameter '{path[2]}' must be {spec['x-range']}, "
                         f"got {error.instance:g}")
             wanted = spec.get("x-expected", "another value")
             got = _root_value(error, path)
             return f"block '{block}': parameter '{path[2]}' must be {wanted}, got {got!r}"
-    if len(path) == 2 and path[0] == "simulation":
-        return f"simulation: '{path[1]}' {_setting_problem(error)}"
+    if len(path) >= 2 and path[0] == "simulation":
+        return _setting_words(path[1], data) or \
+            f"simulation: '{path[1]}' {_setting_problem(error)}"
     return f"{where or 'the diagram'}: {error.message}"
 
 
@@ -157,3 +160,22 @@ def _setting_problem(error) -> str:
     if wanted in ("string", ["string", "null"]):
         return f"must be a string, got {value!r}"
     return error.message
+
+
+def _setting_words(key: str, data: dict) -> str | None:
+    """What the settings themselves say of ``simulation.<key>`` alone (the loader's
+    sentence), or None if they accept it."""
+    try:
+        SimulationSettings.from_dict({key: data["simulation"][key]})
+    except SettingError as error:
+        return error.message
+    return None
+
+
+def _option_problem(block: str, option: str, data: dict) -> str | None:
+    """What the block options themselves say of ``option`` alone, or None."""
+    try:
+        options_from_entry(block, {option: data["blocks"][block][option]})
+    except BlockOptionError as error:
+        return error.message
+    return None

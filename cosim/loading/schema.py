@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import inspect
 import re
-from dataclasses import MISSING, fields
+import types
+import typing
+from dataclasses import MISSING, fields, is_dataclass
 from typing import Any
 
 from cosim.core import block_options
@@ -147,19 +149,38 @@ def _comments() -> dict[str, str]:
     return found
 
 
+JSON_TYPES = {bool: "boolean", int: "integer", float: "number", str: "string"}
+
+
+def type_schema(hint: Any) -> dict[str, Any]:
+    """The schema of a field's type: a plain type, ``X | None``, or a dataclass (a mapping
+    of its fields, those without a default required)."""
+    options = [a for a in typing.get_args(hint) if a is not type(None)] \
+        if typing.get_origin(hint) in (typing.Union, types.UnionType) else [hint]
+    optional = len(options) < len(typing.get_args(hint) or [hint])
+    if len(options) == 1 and is_dataclass(options[0]):
+        inner = typing.get_type_hints(options[0])
+        schema: dict[str, Any] = {
+            "type": "object", "additionalProperties": False,
+            "properties": {f.name: type_schema(inner[f.name]) for f in fields(options[0])},
+            "required": [f.name for f in fields(options[0])
+                         if f.default is MISSING and f.default_factory is MISSING]}
+        return {"anyOf": [schema, {"type": "null"}]} if optional else schema
+    names = [JSON_TYPES[o] for o in options if o in JSON_TYPES]
+    if not names:
+        return {}
+    if optional:
+        names.append("null")
+    return {"type": names if len(names) > 1 else names[0]}
+
+
 def settings_schema() -> dict[str, Any]:
     """The ``simulation:`` section: one key per field of SimulationSettings."""
     comments, properties = _comments(), {}
+    hints = typing.get_type_hints(SimulationSettings)
     for field in fields(SimulationSettings):
         default = field.default if field.default is not MISSING else None
-        if isinstance(default, bool):
-            schema: dict[str, Any] = {"type": "boolean"}
-        elif isinstance(default, int):
-            schema = {"type": "integer"}
-        elif isinstance(default, float):
-            schema = {"type": "number"}
-        else:
-            schema = {"type": ["string", "null"] if default is None else "string"}
+        schema = type_schema(hints[field.name])
         names = [CHOICE_TUPLES.get(field.name), field.name.upper(), f"{field.name.upper()}S"]
         choices = next((getattr(settings_module, n) for n in names
                         if n and hasattr(settings_module, n)), None)

@@ -95,7 +95,7 @@ def test_mutated_figure2_is_rejected(figure2_yaml, mutate):
     ("solver: cosim ", "solver: euler ", "simulation: 'solver' must be one of cosim, monolithic, got 'euler'"),
     ("op: rms}", "op: median}", "metrics: 'rms_error': op must be one of max_abs, rms"),
     ("    gain: 1.0\n", "    gain: 1.0\n    extrapolation: 3\n",
-     "block 'actuator': 'extrapolation' must be one of 0, 1, 2, got 3"),
+     "block 'actuator': 'extrapolation' must be one of 0, 1, 2 (the polynomial order), got 3"),
 ])
 def test_validate_reports_the_schemas_error_on_one_line(cli, figure2_yaml, write_yaml,
                                                         old, new, fragment):
@@ -145,3 +145,15 @@ def test_the_schema_follows_the_library_and_the_settings(monkeypatch):
             "blocks": {"v": {"type": "valve_test", "opening": 1.5}}}
     assert [list(e.absolute_path) for e in schema_errors(data, generated)] == [
         ["blocks", "v", "opening"]]
+
+
+def test_a_setting_typed_by_a_dataclass_is_a_mapping_of_its_fields():
+    control = diagram_schema()["properties"]["simulation"]["properties"]["step_control"]
+    mapping, none = control["anyOf"]
+    assert none == {"type": "null"} and mapping["required"] == ["tolerance"]
+    assert set(mapping["properties"]) == {"tolerance", "min_step", "max_step"}
+    data = {"simulation": {"step_control": {"tolerance": 1e-6, "tol": 1}},
+            "blocks": {"c": {"type": "constant", "value": [1.0]}}}
+    assert schema_errors(data)
+    data["simulation"]["step_control"] = {"tolerance": 1e-6, "max_step": 1e-3}
+    assert not schema_errors(data)
