@@ -19,6 +19,10 @@ method, with networkx for the graph:
    possible), keeping the column's order and a gap between boxes.
 
 Sizes are in inches of the final figure, so text sizes in points match the boxes.
+
+Why not a layout engine: graphviz's binaries are not on a fresh machine (and pygraphviz
+needs them and a compiler), the pip-only Sugiyama packages are barely maintained, while
+networkx and matplotlib are already dependencies and these steps are a few hundred lines.
 """
 from __future__ import annotations
 
