@@ -18,6 +18,7 @@ Each engine's module is imported only when it runs (scipy, ctypes, the C toolcha
 from __future__ import annotations
 
 import importlib
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,9 +29,11 @@ from cosim.core.diagram import Diagram, Wiring, resolve_output
 from cosim.core.errors import DiagramError
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
-from cosim.output.results import Results, assemble
+from cosim.output.results import Results, assemble, signal_units
 from cosim.solvers.error_estimate import estimate_error
 from cosim.solvers.raw import Progress, RawRun
+
+LOG = logging.getLogger(__name__)
 
 #: every way of running a diagram, one signature:
 #: (diagram, wiring, recorded signals, progress) -> RawRun
@@ -155,6 +158,9 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     """
     wiring = diagram.check()
     choice, _ = check_before_run(diagram, wiring)
+    LOG.info("%s: %d blocks, solver %s, coupling %s, engine %s (%s)",
+             diagram.file or "diagram", len(wiring.blocks), diagram.settings.solver,
+             diagram.settings.coupling, choice.engine, choice.reason)
     results = _run_checked(diagram, wiring, choice, progress)
     settings = diagram.settings
     if settings.solver == "cosim" and settings.error_estimate == "halving":
@@ -176,7 +182,11 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
     finally:
         for block in wiring.blocks:
             block.stop()
-    return _results(diagram, wiring, raw, names, recorded, choice, metrics)
+    results = _results(diagram, wiring, raw, names, recorded, choice, metrics)
+    LOG.info("%s at t = %g s after %d steps of %g s, %.3f s wall%s", results.summary["status"],
+             results.summary["t_end"], results.summary["steps"], diagram.settings.step,
+             raw.wall_time_s, f": {raw.message}" if raw.error is not None else "")
+    return results
 
 
 def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
@@ -252,5 +262,7 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         summary["failed_at"] = getattr(raw.error, "time", None)
     summary["metrics"] = compute_metrics(diagram.metrics, results) \
         if raw.time and metrics else {}
+    results.units = signal_units(diagram, names)
+    summary["units"] = {"time": "s", **results.units}
     results.summary = summary
     return results
