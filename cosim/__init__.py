@@ -30,6 +30,7 @@ from cosim.core.errors import (
     ParameterError,
     ReproduceError,
     ResultSizeError,
+    RunFolderError,
     RunInterrupted,
     SettingError,
     SimulationError,
@@ -55,8 +56,8 @@ __all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
            "CosimError", "DiagramError", "ParameterError", "SettingError", "AlgebraicLoopError",
            "BlockDefinitionError", "TracingError", "SimulationError", "DivergenceError",
            "FmuError", "ExportError", "NotLinearError", "LinearizationError", "UsageError",
-           "ReproduceError", "SweepError", "OutputError", "ResultSizeError", "RunInterrupted",
-           "__version__"]
+           "ReproduceError", "RunFolderError", "SweepError", "OutputError", "ResultSizeError",
+           "RunInterrupted", "__version__"]
 
 
 def _version() -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cosim.cli.common import EXIT_OK, add_force_option, interrupted_status
+from cosim.cli.common import EXIT_OK, add_force_option, interrupted_status, say
 from cosim.core.settings import SOLVERS
 from cosim.paper.configurations import INITS
 
@@ -40,7 +40,7 @@ def command_reproduce(args: argparse.Namespace) -> int:
 
     options = ReproduceOptions(out=args.out, init=args.init, t_end=args.t_end, step=args.step,
                                solver=args.solver, only=args.only, force=args.force)
-    reproduction = reproduce(options)
+    reproduction = reproduce(options, say=lambda text: say(args, text))
     if reproduction.interrupted:
         print(f"cosim: interrupted by {reproduction.interrupted} after "
               f"{len(reproduction.outcomes)} configuration(s); what ran is in "
@@ -48,7 +48,7 @@ def command_reproduce(args: argparse.Namespace) -> int:
         return interrupted_status(reproduction.interrupted)
     for claim in reproduction.claims:
         verdict = {True: "holds", False: "does not hold", None: "not evaluated"}[claim["holds"]]
-        print(f"claim {claim['id']}: {verdict}: {claim['text']}")
-    print(f"{len(reproduction.outcomes)} configurations in {reproduction.wall_time_s:.1f} s; "
+        say(args, f"claim {claim['id']}: {verdict}: {claim['text']}")
+    say(args, f"{len(reproduction.outcomes)} configurations in {reproduction.wall_time_s:.1f} s; "
           f"report in {options.out}/report.md, claims in {options.out}/claims.json")
     return EXIT_OK

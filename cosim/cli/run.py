@@ -1,5 +1,6 @@
 """``cosim run DIAGRAM [--out DIR] [--set PATH=VALUE ...] [--engine NAME]``: run a diagram
-and write its results, summary and plots."""
+and write its results, summary and plots, and ``run.log`` (every log message of the run,
+the FMUs' own included)."""
 from __future__ import annotations
 
 import argparse
@@ -14,7 +15,9 @@ from cosim.cli.common import (
     add_set_option,
     interrupted_status,
     interrupts_held,
+    is_quiet,
     overrides,
+    say,
 )
 
 
@@ -24,6 +27,7 @@ def command_run(args: argparse.Namespace) -> int:
     from cosim.loading.loader import load_diagram
     from cosim.output.folder import OutputFolder
     from cosim.output.progress import ProgressBar
+    from cosim.output.runlog import run_log
     from cosim.output.writer import write_outputs
     from cosim.solvers.run import check_result_size, run
 
@@ -32,13 +36,15 @@ def command_run(args: argparse.Namespace) -> int:
         values["simulation.engine"] = args.engine
     diagram = load_diagram(args.diagram, values)
     out = Path(args.out) if args.out else Path("runs") / Path(args.diagram).stem
-    progress = ProgressBar("running") if sys.stderr.isatty() else None   # not into logs
+    progress = ProgressBar("running") if sys.stderr.isatty() and not is_quiet(args) else None
     check_result_size(diagram)                               # before --out is made
     with OutputFolder(out, force=args.force) as folder:     # checked before the run
-        results = run(diagram, progress=progress)
+        with run_log(out) as log:
+            folder.adopt(log)                                # this run's, from the start
+            results = run(diagram, progress=progress)
         with interrupts_held():                              # the files, whole
             folder.record(write_outputs(results, diagram, out))
-    print(describe(results.summary, out))
+    say(args, describe(results.summary, out))
     return exit_status(results.summary)
 
 

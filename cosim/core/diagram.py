@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from cosim.core.block import Block
-from cosim.core.block_options import BlockOptions, check_options
+from cosim.core.block_options import BlockOptions, block_kind, check_options
 from cosim.core.errors import CosimError, DiagramError
 from cosim.core.graph import (
     LoopGroup,
@@ -89,6 +89,19 @@ class Diagram:
     options: dict[str, BlockOptions] = field(default_factory=dict)  # sampling, extrapolation
     file: str | None = None                # the YAML file it came from, for messages
     title: str = ""
+    #: draws the diagram as SVG text for a notebook (the loader sets
+    #: cosim.output.drawing.diagram_svg; core does not import the drawing)
+    drawer: Callable[["Diagram"], str] | None = field(default=None, repr=False, compare=False)
+
+    def __repr__(self) -> str:
+        title = f" '{self.title}'" if self.title else ""
+        source = f" from {self.file}" if self.file else ""
+        return (f"<Diagram{title}{source}: {len(self.blocks)} blocks, "
+                f"{len(self.connections)} connections>")
+
+    def _repr_html_(self) -> str | None:
+        """The drawn diagram in a notebook (None, i.e. the plain repr, without a drawer)."""
+        return self.drawer(self) if self.drawer is not None else None
 
     # -- building in code -------------------------------------------------------------
     def add(self, *blocks: Block) -> "Diagram":
@@ -205,8 +218,8 @@ class Diagram:
                 raise DiagramError(f"options given for block '{name}', which is not in the "
                                    f"diagram", file=self.file)
             try:
-                check_options(name, options, self.blocks[name].self_stepping,
-                              self.settings.step, self.settings.coupling)
+                check_options(name, options, block_kind(self.blocks[name]),
+                              self.settings.step, self.settings.coupling, self.settings.solver)
             except CosimError as error:
                 raise error.located(self.file, None)
 

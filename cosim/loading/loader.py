@@ -21,7 +21,12 @@ import copy
 from pathlib import Path
 from typing import Any, Mapping
 
-from cosim.core.block_options import OPTION_NAMES, check_options, options_from_entry
+from cosim.core.block_options import (
+    OPTION_NAMES,
+    block_kind,
+    check_options,
+    options_from_entry,
+)
 from cosim.core.diagram import BLOCK_NAME, Diagram, resolve_output
 from cosim.core.errors import (
     BlockOptionError,
@@ -33,6 +38,7 @@ from cosim.core.errors import (
 from cosim.core.settings import SimulationSettings
 from cosim.loading.library import block_factories
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
+from cosim.output.drawing import diagram_svg
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
 
@@ -101,7 +107,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
                                file=file, line=lines.key_line(key))
     if overrides:
         data = apply_overrides(data, overrides, file)
-    diagram = Diagram(file=file, title=str(data.get("title", "")))
+    diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=diagram_svg)
     diagram.settings = _settings(data.get("simulation"), lines, overrides or {})
     _add_blocks(diagram, data.get("blocks"), lines, base_dir)
     _add_connections(diagram, data.get("connections"), lines)
@@ -168,8 +174,8 @@ def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:
         return
     try:
         options = options_from_entry(block.name, given)
-        check_options(block.name, options, block.self_stepping, diagram.settings.step,
-                      diagram.settings.coupling)
+        check_options(block.name, options, block_kind(block), diagram.settings.step,
+                      diagram.settings.coupling, diagram.settings.solver)
     except BlockOptionError as error:
         raise error.located(lines.file, lines.line("blocks", block.name, error.option))
     diagram.options[block.name] = options

@@ -104,6 +104,7 @@ class OutputFolder:
         self._lock = None
         self._created = False
         self._recorded = False
+        self._adopted: list[Path] = []
 
     def __enter__(self) -> "OutputFolder":
         self.claim()
@@ -115,9 +116,11 @@ class OutputFolder:
             self._undo()
 
     def _undo(self) -> None:
-        """After an error before anything was written: leave no trace (the lock file, and
-        the folder if this claim made it and it is empty)."""
+        """After an error before anything was written: leave no trace (the files adopted,
+        the lock file, and the folder if this claim made it and it is empty)."""
         try:
+            for path in self._adopted:
+                path.unlink(missing_ok=True)
             (self.path / LOCK_NAME).unlink(missing_ok=True)
             if self._created and not any(self.path.iterdir()):
                 self.path.rmdir()
@@ -186,10 +189,17 @@ class OutputFolder:
                 target.unlink()
         manifest.unlink()
 
+    def adopt(self, path: Path) -> None:
+        """A file this run writes as it goes (its log): in the manifest, and removed if the
+        run ends in an error before its results are written."""
+        self._adopted.append(Path(path))
+
     def record(self, written: Iterable[Path]) -> None:
-        """Write the manifest: the files this run wrote, relative to the folder."""
+        """Write the manifest: the files this run wrote (and those adopted), relative to
+        the folder."""
         self._recorded = True
-        names = sorted({str(Path(p).relative_to(self.path)) for p in written})
+        names = sorted({str(Path(p).relative_to(self.path))
+                        for p in [*written, *self._adopted]})
         write_atomic(self.path / MANIFEST_NAME,
                      lambda path: path.write_text(json.dumps(names, indent=0) + "\n"))
 
