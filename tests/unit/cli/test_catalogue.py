@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import fcntl
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -250,3 +251,20 @@ def test_record_every_keeps_every_nth_point_and_the_last(cli, write_yaml, tmp_pa
 
 def file_names(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir())
+
+
+def test_draw_and_plot_check_their_output_before_any_work(cli, tmp_path, figure2_yaml):
+    folder = tmp_path / "picture.svg"
+    folder.mkdir()
+    code, _, err = cli("draw", figure2_yaml, "-o", folder)
+    assert code == 2 and err.count("\n") == 1 and "is a folder" in err
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):          # running as a user who writes anyway (root)
+            pytest.skip("this user can write into a read-only folder")
+        code, _, err = cli("draw", figure2_yaml, "-o", locked / "x.png")
+        assert code == 2 and err.count("\n") == 1
+    finally:
+        locked.chmod(0o700)
