@@ -2,14 +2,19 @@
 
 Prints the FMI version, interfaces and their capability flags, the default experiment,
 then the inputs, outputs and parameters with type, unit, start value and description, and
-a YAML block to start from.
+a YAML block to start from. A diagram resolves an FMU's ``path`` from its own folder, not
+the shell's: the pasted block has the FMU's absolute path (right wherever the YAML is), or,
+with ``--relative-to DIR`` (the YAML's folder), the path from there.
 """
 from __future__ import annotations
 
 import argparse
+import os
+from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
 
 from cosim.cli.common import EXIT_OK
+from cosim.core.errors import UsageError
 
 if TYPE_CHECKING:
     from cosim.fmi.importer.description import FmuFile
@@ -19,8 +24,9 @@ CAPABILITIES = ("canHandleVariableCommunicationStepSize", "fixedInternalStepSize
                 "needsCompletedIntegratorStep", "canBeInstantiatedOnlyOncePerProcess")
 
 
-def describe(fmu: FmuFile) -> list[str]:
-    """The lines ``cosim inspect`` prints."""
+def describe(fmu: FmuFile, relative_to: Path | None = None) -> list[str]:
+    """The lines ``cosim inspect`` prints; the pasted path is relative to ``relative_to``
+    (a YAML file's folder) if given, else absolute."""
     d = fmu.description
     lines = [f"{fmu.path}: FMI {d.fmiVersion}, model '{d.modelName}'"
              + (f" by {d.generationTool}" if d.generationTool else "")]
@@ -51,7 +57,7 @@ def describe(fmu: FmuFile) -> list[str]:
         variables = [v for v in d.modelVariables if v.causality in causalities]
         lines.append(f"  {title} ({len(variables)}):")
         lines += [f"    {line}" for line in _variables(variables)]
-    lines += _yaml_hint(fmu)
+    lines += _yaml_hint(fmu, pasted_path(fmu.path, relative_to))
     return lines
 
 
@@ -81,7 +87,15 @@ def _variables(variables: Iterable) -> list[str]:
     return rows or ["(none)"]
 
 
-def _yaml_hint(fmu: FmuFile) -> list[str]:
+def pasted_path(path: Path, relative_to: Path | None) -> str:
+    """The FMU's path as a diagram in ``relative_to`` reads it (absolute without one)."""
+    absolute = Path(path).resolve()
+    if relative_to is None:
+        return str(absolute)
+    return os.path.relpath(absolute, Path(relative_to).resolve())
+
+
+def _yaml_hint(fmu: FmuFile, path: str) -> list[str]:
     from cosim.fmi.importer.description import REAL_TYPES
     inputs = [v.name for v in fmu.description.modelVariables
               if v.causality == "input" and v.type in REAL_TYPES]
@@ -89,7 +103,7 @@ def _yaml_hint(fmu: FmuFile) -> list[str]:
                if v.causality == "output" and v.type in REAL_TYPES]
     listed = lambda names: "[" + ", ".join(f'"{n}"' for n in names) + "]"
     lines = ["  a block for it (group the variables into ports as you need):",
-             "    my_fmu:", "      type: fmu", f"      path: {fmu.path}",
+             "    my_fmu:", "      type: fmu", f"      path: {path}",
              f"      interface: {fmu.interfaces()[0] if fmu.interfaces() else 'cs'}"]
     if inputs:
         lines.append(f"      inputs:  {{u: {listed(inputs)}}}")
@@ -101,7 +115,10 @@ def _yaml_hint(fmu: FmuFile) -> list[str]:
 def command_inspect(args: argparse.Namespace) -> int:
     """cosim inspect FILE.fmu"""
     from cosim.fmi.importer.description import open_fmu
-    print("\n".join(describe(open_fmu(args.fmu))))
+    if args.relative_to is not None and not Path(args.relative_to).is_dir():
+        raise UsageError(f"cosim inspect: --relative-to {args.relative_to}: not a folder "
+                         f"(give the folder of the YAML file the block goes into)")
+    print("\n".join(describe(open_fmu(args.fmu), args.relative_to)))
     return EXIT_OK
 
 
@@ -109,4 +126,7 @@ def register(subparsers) -> None:
     """Add the inspect subcommand."""
     parser = subparsers.add_parser("inspect", help="list an FMU's variables and capabilities")
     parser.add_argument("fmu", help="the .fmu file")
+    parser.add_argument("--relative-to", metavar="DIR", type=Path, default=None,
+                        help="write the pasted block's path relative to DIR, the folder of "
+                             "the YAML file it goes into (default: absolute)")
     parser.set_defaults(handler=command_inspect)

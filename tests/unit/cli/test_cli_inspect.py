@@ -41,3 +41,26 @@ def test_inspect_lists_variables_and_capabilities(folder, capsys):
     assert "default experiment: startTime=0, stopTime=1, stepSize=0.001" in out
     assert "u  Real [N.m] = 0  (continuous)  filter input" in out
     assert "T  Real [s] = 0.01  (fixed)  time constant" in out
+
+
+def test_the_pasted_block_finds_the_fmu_from_the_yaml_folder(folder, capsys, tmp_path):
+    """The pasted path is absolute by default, or relative to --relative-to (the YAML's
+    folder): a diagram written there with the pasted block loads the FMU."""
+    fmu = folder / "filter_cs.fmu"
+    assert main(["inspect", str(fmu)]) == 0
+    pasted = [line for line in capsys.readouterr().out.splitlines() if "path:" in line]
+    assert pasted == [f"      path: {fmu.resolve()}"]
+    yaml_folder = tmp_path / "elsewhere" / "diagrams"
+    yaml_folder.mkdir(parents=True)
+    assert main(["inspect", str(fmu), "--relative-to", str(yaml_folder)]) == 0
+    line = next(line for line in capsys.readouterr().out.splitlines() if "path:" in line)
+    relative = line.split("path:", 1)[1].strip()
+    assert not relative.startswith("/")
+    assert (yaml_folder / relative).resolve() == fmu.resolve()
+
+
+def test_relative_to_must_be_a_folder(folder, capsys, tmp_path):
+    code = main(["inspect", str(folder / "filter_cs.fmu"), "--relative-to",
+                 str(tmp_path / "missing")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "not a folder" in err
