@@ -102,9 +102,12 @@ def _yaml_hint(fmu: FmuFile, path: str) -> list[str]:
     outputs = [v.name for v in fmu.description.modelVariables
                if v.causality == "output" and v.type in REAL_TYPES]
     listed = lambda names: "[" + ", ".join(f'"{n}"' for n in names) + "]"
+    if not fmu.interfaces():
+        return ["  no block to paste: the FMU offers neither Co-Simulation nor Model "
+                "Exchange (Scheduled Execution only, or nothing), which cosim cannot run"]
     lines = ["  a block for it (group the variables into ports as you need):",
              "    my_fmu:", "      type: fmu", f"      path: {path}",
-             f"      interface: {fmu.interfaces()[0] if fmu.interfaces() else 'cs'}"]
+             f"      interface: {fmu.interfaces()[0]}"]
     if inputs:
         lines.append(f"      inputs:  {{u: {listed(inputs)}}}")
     if outputs:

@@ -63,6 +63,9 @@ class FmuFile:
         """``asked`` if the FMU offers it; by default cs when available, else me."""
         offered = self.interfaces()
         if not offered:
+            if getattr(self.description, "scheduledExecution", None) is not None:
+                raise self.error("offers only Scheduled Execution, which cosim does not run "
+                                 "(it needs Co-Simulation or Model Exchange)")
             raise self.error("offers neither Co-Simulation nor Model Exchange")
         if asked is None:
             return offered[0]

@@ -64,3 +64,35 @@ def test_relative_to_must_be_a_folder(folder, capsys, tmp_path):
                  str(tmp_path / "missing")])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "not a folder" in err
+
+
+SCHEDULED_ONLY = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="clocked" instantiationToken="{x}">
+  <ScheduledExecution modelIdentifier="clocked"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Float64 name="y" valueReference="1" causality="output" variability="discrete"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="1"/>
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def test_a_scheduled_execution_only_fmu_is_named_as_such(tmp_path, capsys):
+    """Inspect pastes no block for it (it pasted `interface: cs`), and a diagram using it is
+    one line saying Scheduled Execution is what it offers and cosim does not run."""
+    import zipfile
+
+    with zipfile.ZipFile(tmp_path / "se.fmu", "w") as archive:
+        archive.writestr("modelDescription.xml", SCHEDULED_ONLY)
+    assert main(["inspect", str(tmp_path / "se.fmu")]) == 0
+    out = capsys.readouterr().out
+    assert "interface:" not in out and "no block to paste" in out
+    (tmp_path / "se.yaml").write_text("simulation: {t_end: 1, step: 0.1}\n"
+                                      "blocks:\n  s: {type: fmu, path: se.fmu}\n")
+    assert main(["validate", str(tmp_path / "se.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "se.yaml:3:" in err
+    assert "offers only Scheduled Execution, which cosim does not run" in err
