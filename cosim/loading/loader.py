@@ -67,13 +67,31 @@ def parse_override(text: str) -> tuple[str, Any]:
     return path.strip(), read_value(raw)
 
 
+def split_path(path: str) -> list[str]:
+    """The keys of a ``--set`` path: split at dots, except inside double quotes, which
+    hold a name with dots of its own (an FMU variable):
+    ``plant.parameters."plant.m1"`` -> plant, parameters, plant.m1."""
+    parts, current, quoted = [], "", False
+    for character in path:
+        if character == '"':
+            quoted = not quoted
+        elif character == "." and not quoted:
+            parts.append(current)
+            current = ""
+        else:
+            current += character
+    if quoted:
+        raise DiagramError(f"--set {path}: a double quote is not closed")
+    return parts + [current]
+
+
 def apply_overrides(data: dict, overrides: Mapping[str, Any], file: str) -> dict:
     """Return a copy of ``data`` with each ``section.key`` or ``block.param`` replaced."""
     data = copy.deepcopy(data)
     for path, value in overrides.items():
         if isinstance(value, str):
             _, value = parse_override(f"{path}={value}")
-        parts = path.split(".")
+        parts = split_path(path)
         if len(parts) < 2 or not all(parts):
             raise DiagramError(f"--set {path}: expected <block>.<param> or simulation.<key>",
                                file=file)

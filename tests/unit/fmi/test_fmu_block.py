@@ -272,3 +272,13 @@ def test_a_model_exchange_fmu_keeps_the_error_estimate_at_rk4s_order(fmus):
                                        substeps=1).replace("coupling: jacobi",
                                                            "coupling: continuous"))
     assert cosim.run(d).summary["error_estimate"]["order"] == 4
+
+
+def test_an_fmu_start_value_named_with_dots_is_set_by_a_quoted_path(fmus):
+    # the variable is 'k' here; a dotted name goes the same way through the quoted key
+    base = {"simulation.t_end": 0.1, "simulation.error_estimate": "none"}
+    path = fmus / "quoted.yaml"
+    path.write_text(FILTER.format(t_end=0.1, step=0.001))
+    one = cosim.run(cosim.load(path, base))
+    two = cosim.run(cosim.load(path, {**base, 'f.parameters."k"': 4.0}))
+    assert np.max(np.abs(two["f.y"] - 2.0 * one["f.y"])) < 1e-12     # y is k times the lag

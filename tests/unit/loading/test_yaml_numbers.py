@@ -6,6 +6,8 @@ import math
 
 import pytest
 
+import cosim
+
 from cosim.loading.loader import parse_override
 from cosim.loading.yamlsource import parse_yaml, read_value
 from cosim.sweep.cases import parse_grid
@@ -41,3 +43,17 @@ def test_set_and_grid():
     assert parse_override("simulation.rtol=1e-10") == ("simulation.rtol", 1e-10)
     assert parse_override("estimator.p0=[1e0, 2e0]") == ("estimator.p0", [1.0, 2.0])
     assert parse_grid("simulation.step=1e-3,5e-4") == ("simulation.step", [1e-3, 5e-4])
+
+
+def test_a_set_path_quotes_a_name_with_dots(tmp_path):
+    """An FMU start value named with dots (``plant.m1``) is one key of a ``--set`` path when
+    double-quoted: ``plant.parameters."plant.m1"=2``; unquoted the dots split it."""
+    from cosim.loading.loader import apply_overrides, split_path
+
+    assert split_path('plant.parameters."plant.m1"') == ["plant", "parameters", "plant.m1"]
+    assert split_path("plant.parameters.plant.m1") == ["plant", "parameters", "plant", "m1"]
+    data = {"blocks": {"plant": {"type": "fmu", "parameters": {}}}}
+    changed = apply_overrides(data, {'plant.parameters."plant.m1"': 2.0}, "x.yaml")
+    assert changed["blocks"]["plant"]["parameters"] == {"plant.m1": 2.0}
+    with pytest.raises(cosim.DiagramError, match="double quote is not closed"):
+        split_path('plant.parameters."plant.m1')
