@@ -42,8 +42,8 @@ from cosim.solvers.raw import (
     Progress,
     RawRun,
     divergence_message,
-    recorded_steps,
     ended_by,
+    recorded_steps,
 )
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */

@@ -27,10 +27,10 @@ from cosim.core.methods import RK4
 from cosim.solvers.events import EventIntegrator
 from cosim.solvers.extrapolation import Extrapolator
 from cosim.solvers.plan import (
-    LOOP,
     Roles,
     block_roles,
     build_plan,
+    evaluate_step,
     evaluation_steps,
     initial_buffers,
     locate_failure,
@@ -145,12 +145,7 @@ class ContinuousMaster:
             if i in held and i not in now and not every_block:
                 continue
             self.current = i
-            if src is LOOP:                  # an algebraic loop, solved (a LoopSolver)
-                out(m, t, x, values, inputs)
-                continue
-            if src is not None:
-                inputs[i] = [values[b][p][e] for b, p, e in src]
-            values[i] = out(m, t, x[i], inputs[i])
+            evaluate_step(i, out, src, m, t, x, values, inputs)
 
     def step(self, k: int) -> None:
         """From communication point k (just evaluated) to k + 1."""
@@ -173,11 +168,17 @@ class ContinuousMaster:
         if self.events is not None:
             self.system.finish(self.events.advance(t, h, self.system.start(t)))
             return
-        dt = h / self.substeps
+        self.system.finish(self.rk4(t, h, self.substeps))
+
+    def rk4(self, t: float, h: float, steps: int) -> list[float]:
+        """``steps`` RK4 steps of h / steps over the continuous system from t (its outputs
+        just evaluated at the blocks' states): the stacked state at t + h, not yet put back
+        into the blocks."""
+        dt = h / steps
         state = self.system.start(t)
-        for j in range(self.substeps):
+        for j in range(steps):
             state = RK4.step(self.system.derivatives, t + j * dt, state, dt)
-        self.system.finish(state)
+        return state
 
     def failure(self, error: Exception) -> SimulationError:
         """A float error raised by a block's equations, as a failure naming the block."""
@@ -237,12 +238,7 @@ class _ContinuousSystem:
                 values[block.index] = block.outputs_at(t)
             for i, out, src in self.stage_steps:
                 master.current = i
-                if src is LOOP:
-                    out(m, t, x, values, inputs)
-                    continue
-                if src is not None:
-                    inputs[i] = [values[b][p][e] for b, p, e in src]
-                values[i] = out(m, t, x[i], inputs[i])
+                evaluate_step(i, out, src, m, t, x, values, inputs)
         derivatives: list[float] = []
         for i, _, _, derivative, src in self.integrated:
             master.current = i

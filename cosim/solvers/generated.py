@@ -249,16 +249,48 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
     stacked = [(i, j) for i in roles.integrated for j in range(len(state[i]))]
     if not stacked:
         return []
-    s = [writer.temp("s") for _ in stacked]
-    writer.line(f"{', '.join(s)}, = " + ", ".join(state[i][j] for i, j in stacked) + ",")
+    continuous = set(roles.continuous)
+
+    def derivatives(time: str, stage: list[str], first: bool) -> list[str]:
+        names = _per_block(stage, stacked, state)
+        if first:
+            stage_outputs = outputs         # the communication point's, just computed
+        else:
+            stage_outputs = dict(held)
+            for i in wiring.schedule:
+                if i in continuous:
+                    _emit_block_outputs(writer, wiring, traced, i, time,
+                                        names.get(i, state[i]), stage_outputs)
+        result = []
+        for i in roles.integrated:
+            local: dict = {Symbol("time"): time}
+            local.update({Symbol("state", (e,)): v for e, v in enumerate(names[i])})
+            local.update(_input_names(wiring, i, stage_outputs))
+            result += emit(writer, traced[i].derivatives, local)
+        return result
+
+    return _emit_stages(writer, method, coefficients, "dt", substeps,
+                        [state[i][j] for i, j in stacked], derivatives)
+
+
+def _emit_stages(writer: Writer, method: TracedMethod, coefficients: dict, dt: str,
+                 substeps: int, start: list[str], derivatives) -> list[str]:
+    """``substeps`` steps of ``method`` from the state named ``start``, written from the
+    method's traced formulas (the operations of ``ExplicitMethod.step``): for each stage,
+    its time and state, then ``derivatives(time, stage state, first)`` (``first``: the
+    stage at the start of the only substep, where the communication point's values hold)
+    writes the derivatives and returns their names. Returns the new state's names."""
+    n = len(start)
+    s = [writer.temp("s") for _ in range(n)]
+    writer.line(f"{', '.join(s)}, = {', '.join(start)},")
     loop = substeps > 1
     if loop:
         writer.line(f"for j in range({substeps}):")
         writer.indent += 1
-        writer.line("tj = t + j * dt")
+        writer.line(f"tj = t + j * {dt}")
     else:
-        writer.line("tj = t + 0 * dt")
-    times: dict = {None: "tj"}
+        writer.line(f"tj = t + 0 * {dt}")
+    times: dict[str | None, str] = {None: "tj"}
     ks: list[list[str]] = []
     for j, time in enumerate(method.stage_times):
         if time not in times:
@@ -267,32 +299,16 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
         if method.stage_is_start(j):
             stage = s
         else:
-            stage = [writer.temp("a") for _ in stacked]
+            stage = [writer.temp("a") for _ in range(n)]
             writer.line(f"{', '.join(stage)}, = " + ", ".join(
-                inline(method.stage_states[j], _element(coefficients, s, ks, n))
-                for n in range(len(stacked))) + ",")
-        if j == 0 and not loop:
-            stage_outputs = outputs         # the communication point's, just computed
-        else:
-            stage_outputs = dict(held)
-            names = _per_block(stage, stacked, state)
-            for i in wiring.schedule:
-                if i in set(roles.continuous):
-                    _emit_block_outputs(writer, wiring, traced, i, times[time],
-                                        names.get(i, state[i]), stage_outputs)
-        k = [writer.temp("k") for _ in stacked]
-        derivatives = []
-        names = _per_block(stage, stacked, state)
-        for i in roles.integrated:
-            local: dict = {Symbol("time"): times[time]}
-            local.update({Symbol("state", (e,)): v for e, v in enumerate(names[i])})
-            local.update(_input_names(wiring, i, stage_outputs))
-            derivatives += emit(writer, traced[i].derivatives, local)
-        writer.line(f"{', '.join(k)}, = {', '.join(derivatives)},")
+                inline(method.stage_states[j], _element(coefficients, s, ks, i))
+                for i in range(n)) + ",")
+        results = derivatives(times[time], stage, j == 0 and not loop)
+        k = [writer.temp("k") for _ in range(n)]
+        writer.line(f"{', '.join(k)}, = {', '.join(results)},")
         ks.append(k)
     writer.line(f"{', '.join(s)}, = " + ", ".join(
-        inline(method.update, _element(coefficients, s, ks, n)) for n in range(len(stacked)))
-        + ",")
+        inline(method.update, _element(coefficients, s, ks, i)) for i in range(n)) + ",")
     if loop:
         writer.indent -= 1
     return s
@@ -334,16 +350,14 @@ def _input_names(wiring: Wiring, i: int, outputs: dict) -> dict[Symbol, str]:
 
 def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: dict,
                  substeps: int, method: TracedMethod, step: str = "h") -> list[str]:
-    """``substeps`` steps of ``method`` over one communication step, inputs held, written
-    from the method's traced formulas (the same operations as ``ExplicitMethod.step``)."""
-    n = len(state)
+    """``substeps`` steps of ``method`` over one communication step of one block, inputs
+    held (the same operations as ``ExplicitMethod.step``); the terms that depend on neither
+    state nor time are computed once, before the stages."""
     roots = traced.derivatives
     invariant_names = dict(held)
     varying = depends_on(roots, {"state", "time"})
     invariant = [node for node in nodes_in_order(roots) if node.key not in varying]
     emit(writer, invariant, invariant_names)
-    s = [writer.temp("s") for _ in range(n)]
-    writer.line(f"{', '.join(s)}, = {', '.join(state)},")
     dt = writer.temp("dt")
     writer.line(f"{dt} = {step} / {substeps}")
     names: dict = {STEP: dt}
@@ -354,38 +368,14 @@ def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: di
             writer.line(f"{variable} = {text}")
             text = variable
         names[coefficient(name)] = text
-    loop = substeps > 1
-    if loop:
-        writer.line(f"for j in range({substeps}):")
-        writer.indent += 1
-        writer.line(f"tj = t + j * {dt}")
-    else:
-        writer.line(f"tj = t + 0 * {dt}")
-    times: dict[str | None, str] = {None: "tj"}
-    ks: list[list[str]] = []
-    for j, time in enumerate(method.stage_times):
-        if time not in times:
-            times[time] = f"t_{time}"
-            writer.line(f"t_{time} = tj + {names[coefficient(time)]}")
-        if method.stage_is_start(j):
-            states = s
-        else:
-            states = [writer.temp("a") for _ in range(n)]
-            writer.line(f"{', '.join(states)}, = " + ", ".join(
-                inline(method.stage_states[j], _element(names, s, ks, i))
-                for i in range(n)) + ",")
+
+    def derivatives(time: str, stage: list[str], first: bool) -> list[str]:
         stage_names = dict(invariant_names)
-        stage_names[Symbol("time")] = times[time]
-        stage_names.update({Symbol("state", (i,)): v for i, v in enumerate(states)})
-        results = emit(writer, roots, stage_names)
-        k = [writer.temp("k") for _ in range(n)]
-        writer.line(f"{', '.join(k)}, = {', '.join(results)},")
-        ks.append(k)
-    writer.line(f"{', '.join(s)}, = " + ", ".join(
-        inline(method.update, _element(names, s, ks, i)) for i in range(n)) + ",")
-    if loop:
-        writer.indent -= 1
-    return s
+        stage_names[Symbol("time")] = time
+        stage_names.update({Symbol("state", (i,)): v for i, v in enumerate(stage)})
+        return emit(writer, roots, stage_names)
+
+    return _emit_stages(writer, method, names, dt, substeps, state, derivatives)
 
 
 def _element(names: dict, state: list[str], ks: list[list[str]], i: int) -> dict:

@@ -23,7 +23,7 @@ from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.continuous import simulate_continuous
-from cosim.solvers.plan import LOOP, build_plan, evaluation_steps, initial_buffers
+from cosim.solvers.plan import build_plan, evaluate_step, evaluation_steps, initial_buffers
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 
 
@@ -61,12 +61,7 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
         for k in range(n_steps + 1):
             t = t_start + k * h
             for i, out, src in steps:
-                if src is LOOP:              # an algebraic loop, solved (a LoopSolver)
-                    out(m, t, x, values, inputs)
-                    continue
-                if src is not None:
-                    inputs[i] = [values[b][p][e] for b, p, e in src]
-                values[i] = out(m, t, x[i], inputs[i])
+                evaluate_step(i, out, src, m, t, x, values, inputs)
             if k % every == 0 or k == n_steps:
                 times.append(t)
                 records.append(values[:])

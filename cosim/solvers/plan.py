@@ -130,15 +130,23 @@ def steps_of(steps: list[tuple], keep: set[int]) -> list[tuple]:
     return kept
 
 
+def evaluate_step(i: int, out, src, m, t: float, x: list, values: list, inputs: list) -> None:
+    """One entry of ``evaluation_steps`` at t: block i's outputs from its inputs gathered
+    from ``values`` (``src`` None: its last inputs, which its outputs do not read), or an
+    algebraic loop solved (``src`` LOOP, ``out`` its LoopSolver). Updates ``values`` and
+    ``inputs``; every engine that calls the blocks' methods evaluates through this."""
+    if src is LOOP:
+        out(m, t, x, values, inputs)
+        return
+    if src is not None:
+        inputs[i] = [values[b][p][e] for b, p, e in src]
+    values[i] = out(m, t, x[i], inputs[i])
+
+
 def evaluate_outputs(steps, m, t: float, x: list, values: list, inputs: list) -> None:
     """Evaluate every block's outputs at t in order, updating ``values`` and ``inputs``."""
     for i, out, src in steps:
-        if src is LOOP:
-            out(m, t, x, values, inputs)
-            continue
-        if src is not None:
-            inputs[i] = [values[b][p][e] for b, p, e in src]
-        values[i] = out(m, t, x[i], inputs[i])
+        evaluate_step(i, out, src, m, t, x, values, inputs)
 
 
 def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
@@ -149,12 +157,7 @@ def locate_failure(wiring: Wiring, x: list[list[float]], t: float, h: float,
     i = -1
     try:
         for i, out, src in evaluation_steps(wiring, plan):
-            if src is LOOP:
-                out(FLOAT_MATH, t, x, values, inputs)
-                continue
-            if src is not None:
-                inputs[i] = [values[b][p][e] for b, p, e in src]
-            values[i] = out(FLOAT_MATH, t, x[i], inputs[i])
+            evaluate_step(i, out, src, FLOAT_MATH, t, x, values, inputs)
         for i, step in plan.steppers:
             step(t, x[i], [values[b][p][e] for b, p, e in plan.sources[i]])
     except SimulationError as error:

@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError
-from cosim.core.methods import RK4
 from cosim.solvers.continuous import ContinuousMaster, _instant
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 
@@ -159,17 +158,10 @@ def _doubled_integration(master: ContinuousMaster, t: float, h: float,
         return 0.0
     saved_values = master.values[:]
     saved_inputs = master.inputs[:]
-    dt = h / master.substeps
-    whole = start
-    for j in range(master.substeps):
-        whole = RK4.step(system.derivatives, t + j * dt, whole, dt)
+    whole = master.rk4(t, h, master.substeps)
     master.values[:], master.inputs[:] = saved_values, saved_inputs   # outputs at (t, X)
     system.finish(start)
-    system.start(t)
-    half = dt / 2.0
-    state = start
-    for j in range(2 * master.substeps):
-        state = RK4.step(system.derivatives, t + j * half, state, half)
+    state = master.rk4(t, h, 2 * master.substeps)     # the two halves, substeps each
     system.finish(state)
     return max((abs(a - b) / 15.0 / (tolerance * (1.0 + abs(a)))
                 for a, b in zip(state, whole)), default=0.0)
