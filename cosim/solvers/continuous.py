@@ -63,11 +63,7 @@ def simulate_continuous(diagram: Diagram, wiring: Wiring,
             if k == n_steps:
                 break
             master.step(k)
-            for i in master.checked:
-                xi = master.x[i]
-                if not (max(xi) < bound and min(xi) > -bound and sum(xi) == sum(xi)):
-                    raise DivergenceError(divergence_message(xi, bound),
-                                          block=wiring.names[i], time=t + settings.step)
+            master.check_divergence(bound, t + settings.step)
             if progress is not None and k % stride == 0:
                 progress(k / n_steps)
     except (Exception, KeyboardInterrupt) as error:  # a block raised, or Ctrl-C / SIGTERM
@@ -179,6 +175,15 @@ class ContinuousMaster:
         for j in range(steps):
             state = RK4.step(self.system.derivatives, t + j * dt, state, dt)
         return state
+
+    def check_divergence(self, bound: float, t: float) -> None:
+        """DivergenceError naming the first block whose state is NaN or beyond the bound
+        at t (s)."""
+        for i in self.checked:
+            xi = self.x[i]
+            if not (max(xi) < bound and min(xi) > -bound and sum(xi) == sum(xi)):
+                raise DivergenceError(divergence_message(xi, bound), block=self.names[i],
+                                      time=t)
 
     def failure(self, error: Exception) -> SimulationError:
         """A float error raised by a block's equations, as a failure naming the block."""

@@ -26,9 +26,8 @@ import time as clock
 from dataclasses import dataclass, field
 
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError
 from cosim.solvers.continuous import ContinuousMaster, _instant
-from cosim.solvers.raw import Progress, RawRun, divergence_message
+from cosim.solvers.raw import Progress, RawRun
 
 #: how much the step may grow and shrink at once, and the safety factor
 GROWTH, SHRINK, SAFETY = 4.0, 0.2, 0.9
@@ -96,8 +95,7 @@ def simulate_step_controlled(diagram: Diagram, wiring: Wiring,
             snapshot.discard(wiring)
             stats.accepted += 1
             stats.smallest, stats.largest = min(stats.smallest, h), max(stats.largest, h)
-            _check_divergence(master, wiring, settings.divergence_bound,
-                              grid_next if lands else t + h)
+            master.check_divergence(settings.divergence_bound, grid_next if lands else t + h)
             if lands:
                 k += 1
                 t = grid_next
@@ -165,14 +163,6 @@ def _doubled_integration(master: ContinuousMaster, t: float, h: float,
     system.finish(state)
     return max((abs(a - b) / 15.0 / (tolerance * (1.0 + abs(a)))
                 for a, b in zip(state, whole)), default=0.0)
-
-
-def _check_divergence(master: ContinuousMaster, wiring: Wiring, bound: float,
-                      t: float) -> None:
-    for i in master.checked:
-        xi = master.x[i]
-        if not (max(xi) < bound and min(xi) > -bound and sum(xi) == sum(xi)):
-            raise DivergenceError(divergence_message(xi, bound), block=wiring.names[i], time=t)
 
 
 class _Snapshot:
