@@ -127,10 +127,13 @@ class ContinuousMaster:
         """Every block's outputs at communication point k (sampled ones at their instants);
         returns t_k."""
         t = self.t_start + k * self.h
-        self.now = {i for i, period, offset, _, _ in self.sampled
-                    if _instant(k, period, offset)}
+        self.now = self.instants(k)
         self.evaluate_at(t, every_block=every_block or k == 0)
         return t
+
+    def instants(self, k: int) -> set[int]:
+        """The sampled blocks whose sample instant communication point k is."""
+        return {i for i, period, offset, _, _ in self.sampled if _instant(k, period, offset)}
 
     def evaluate_at(self, t: float, every_block: bool = False) -> None:
         """Every block's outputs at t, a sampled block only at its instants (``now``)."""

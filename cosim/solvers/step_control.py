@@ -26,7 +26,7 @@ import time as clock
 from dataclasses import dataclass, field
 
 from cosim.core.diagram import Diagram, Wiring
-from cosim.solvers.continuous import ContinuousMaster, _instant
+from cosim.solvers.continuous import ContinuousMaster
 from cosim.solvers.raw import Progress, RawRun
 
 #: how much the step may grow and shrink at once, and the safety factor
@@ -131,8 +131,7 @@ def _attempt(master: ContinuousMaster, t: float, h: float, grid_point: float | N
             x[i] = step(t, x[i], [values[b][p][e] for b, p, e in src])
     error = _doubled_integration(master, t, h, tolerance)
     if k_next is not None:
-        master.now = {i for i, period, offset, _, _ in master.sampled
-                      if _instant(k_next, period, offset)}
+        master.now = master.instants(k_next)
         master.evaluate_at(grid_point)
     else:
         master.now = set()
