@@ -217,7 +217,7 @@ class _ContinuousSystem:
         self.master = master
         self.x, self.values, self.inputs = master.x, master.values, master.inputs
         self.stepped: list[_SteppedBlock] = []
-        self.t_now = 0.0
+        self.t_now: float | None = None       # the point the output buffers hold, if any
         self.state_now: list[float] = []
 
     def start(self, t: float) -> list[float]:
@@ -234,8 +234,9 @@ class _ContinuousSystem:
     def derivatives(self, t: float, state: list[float]) -> list[float]:
         """dX/dt at (t, X): the continuous blocks' outputs at (t, X), then their derivatives.
 
-        At the communication point itself the outputs are those just evaluated (the same
-        numbers: nothing is recomputed)."""
+        At the communication point itself, while the buffers still hold its outputs (until
+        any other point is evaluated), they are used as they are (the same numbers: nothing
+        is recomputed)."""
         x, values, inputs, m = self.x, self.values, self.inputs, FLOAT_MATH
         master = self.master
         master.time = t
@@ -247,6 +248,7 @@ class _ContinuousSystem:
             for i, out, src in self.stage_steps:
                 master.current = i
                 evaluate_step(i, out, src, m, t, x, values, inputs)
+            self.t_now = None                 # the buffers hold another point now
         derivatives: list[float] = []
         for i, _, _, derivative, src in self.integrated:
             master.current = i
@@ -276,9 +278,6 @@ class _SystemEvents:
             integrator.start(t, state, self._next_time())
             self.started = True
         integrator.x = list(state)
-        # the integrator evaluates at (t, X) again after other points (locating events):
-        # the outputs just evaluated at t must not be taken for granted
-        self.system.t_now = None
         return integrator.advance(t, h)
 
     def _next_time(self) -> float | None:
@@ -308,7 +307,7 @@ class _SystemEvents:
             new, block.next_event_time = block.handle_event(t, x[a:b])
             x[a:b] = new
             block.integrator.event_times.append(t)
-        self.system.t_now = None                 # the outputs at t are not those any more
+        self.system.t_now = None    # the FMUs' discrete states changed: so may the outputs
         return x, self._next_time()
 
 
