@@ -92,3 +92,15 @@ def test_the_monolithic_solver_refuses_sampled_blocks(cli, write_yaml):
     path = write_yaml(DIAGRAM.format(coupling=", solver: monolithic", option="sample_time: 0.01"))
     code, _, err = cli("validate", path)
     assert code == 2 and "needs solver: cosim (the monolithic solver" in err
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("coupling: continous", "'coupling' must be one of continuous, jacobi, gauss-seidel, "
+                            "got 'continous'"),
+    ("error_estimate: richardson", "'error_estimate' must be one of halving, none, "
+                                   "got 'richardson'"),
+])
+def test_a_wrong_coupling_or_error_estimate_is_one_line(cli, write_yaml, setting, message):
+    path = write_yaml(DIAGRAM.format(coupling=f", {setting}", option="size: 1"))
+    code, _, err = cli("validate", path)
+    assert code == 2 and err.count("\n") == 1 and f"{path}:1:" in err and message in err
