@@ -2,9 +2,15 @@
 
 Everything else of the importer (the instance, the co-simulation and model-exchange blocks,
 the event integrator) is written once against ``FmiAdapter``; ``adapter_for(version)``
-gives the one for an FMU. The adapters bind fmpy's low-level functions once and return
-small closures over pre-allocated ctypes buffers, so a step adds nothing to fmpy's calls.
-A call that returns error or discard raises fmpy's ``FMICallException``.
+gives the one for an FMU. The per-step calls (set/get Float64, doStep, setTime, the
+continuous states, derivatives, event indicators) are bound once as ctypes function
+pointers taken from the FMU's shared library with fixed argument types
+(``bound_function``), called from small closures over pre-allocated ctypes buffers that
+check the status themselves: not through fmpy's per-call wrappers (a method, a dictionary
+look-up, the call logger's test), which were most of an FMU block's cost per step.
+A call that returns error or discard raises fmpy's ``FMICallException`` with the FMI
+function's name (``FmuInstance.failure`` turns it into the message). The calls made once
+(instantiation, initialization, the event iteration) stay fmpy's.
 """
 from __future__ import annotations
 
@@ -16,6 +22,39 @@ from fmpy.model_description import ModelDescription
 #: get(buffer) -> values and set(buffer, values) through a pre-allocated ``RealBuffer``
 Getter = Callable[[Any], list]
 Setter = Callable[[Any, Sequence[float]], None]
+
+#: the FMI status above which a call failed (0 ok, 1 warning, 2 discard, 3 error, 4 fatal)
+WARNING = 1
+_DOUBLES = ctypes.POINTER(ctypes.c_double)
+_VRS = ctypes.POINTER(ctypes.c_uint32)
+
+
+def bound_function(slave, name: str, argtypes: list) -> Any:
+    """The FMI function ``name`` of the FMU's loaded library as a ctypes function pointer
+    of its own (not fmpy's, whose argument types stay as they are), returning the status."""
+    function = slave.dll[name]
+    function.argtypes = argtypes
+    function.restype = ctypes.c_int
+    return function
+
+
+def checked(function, name: str) -> Callable[..., None]:
+    """``function`` called with the same arguments; FMICallException for a failed status."""
+    from fmpy.fmi1 import FMICallException
+
+    def call(*args) -> None:
+        status = function(*args)
+        if status > WARNING:
+            raise FMICallException(name, status)
+    return call
+
+
+def _continuous_calls(slave, names: dict[str, str]) -> dict[str, Callable]:
+    """The model-exchange calls by role, bound and checked: ``names`` role -> FMI name."""
+    argtypes = {"set_time": [ctypes.c_void_p, ctypes.c_double]}
+    return {role: checked(bound_function(slave, name, argtypes.get(
+        role, [ctypes.c_void_p, _DOUBLES, ctypes.c_size_t])), name)
+        for role, name in names.items()}
 
 
 class FmiAdapter:
@@ -110,22 +149,35 @@ class Fmi2Adapter(FmiAdapter):
                 "String": slave.setString}[kind]
 
     def float_io(self, slave):
-        low_set, low_get, c = slave.fmi2SetReal, slave.fmi2GetReal, slave.component
+        from fmpy.fmi1 import FMICallException
+        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES]
+        low_set = bound_function(slave, "fmi2SetReal", types)
+        low_get = bound_function(slave, "fmi2GetReal", types)
+        c = ctypes.c_void_p(slave.component)
 
         def set_reals(b, values: Sequence[float]) -> None:
             b.values[:] = values
-            low_set(c, b.vrs, b.n, b.values)
+            status = low_set(c, b.vrs, b.n, b.values)
+            if status > WARNING:
+                raise FMICallException("fmi2SetReal", status)
 
         def get_reals(b) -> list[float]:
-            low_get(c, b.vrs, b.n, b.values)
+            status = low_get(c, b.vrs, b.n, b.values)
+            if status > WARNING:
+                raise FMICallException("fmi2GetReal", status)
             return b.values[:]
         return set_reals, get_reals
 
     def do_step(self, slave):
-        low, c = slave.fmi2DoStep, slave.component
+        from fmpy.fmi1 import FMICallException
+        low = bound_function(slave, "fmi2DoStep",
+                             [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int])
+        c = ctypes.c_void_p(slave.component)
 
         def step(t: float, h: float) -> None:
-            low(c, t, h, 1)
+            status = low(c, t, h, 1)
+            if status > WARNING:
+                raise FMICallException("fmi2DoStep", status)
             return None
         return step
 
@@ -136,10 +188,10 @@ class Fmi2Adapter(FmiAdapter):
         return bool(description.modelExchange.needsCompletedIntegratorStep)
 
     def continuous_calls(self, slave):
-        return {"set_time": slave.fmi2SetTime, "set_states": slave.fmi2SetContinuousStates,
-                "get_derivatives": slave.fmi2GetDerivatives,
-                "get_indicators": slave.fmi2GetEventIndicators,
-                "get_states": slave.fmi2GetContinuousStates}
+        return _continuous_calls(slave, {
+            "set_time": "fmi2SetTime", "set_states": "fmi2SetContinuousStates",
+            "get_derivatives": "fmi2GetDerivatives", "get_indicators": "fmi2GetEventIndicators",
+            "get_states": "fmi2GetContinuousStates"})
 
     def update_discrete_states(self, slave):
         def update():
@@ -175,21 +227,42 @@ class Fmi3Adapter(FmiAdapter):
         return getattr(slave, f"set{'Int64' if kind == 'Enumeration' else kind}")
 
     def float_io(self, slave):
-        low_set, low_get, c = slave.fmi3SetFloat64, slave.fmi3GetFloat64, slave.component
+        from fmpy.fmi1 import FMICallException
+        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES, ctypes.c_size_t]
+        low_set = bound_function(slave, "fmi3SetFloat64", types)
+        low_get = bound_function(slave, "fmi3GetFloat64", types)
+        c = ctypes.c_void_p(slave.component)
 
         def set_reals(b, values: Sequence[float]) -> None:
             b.values[:] = values
-            low_set(c, b.vrs, b.n, b.values, b.n_values)
+            status = low_set(c, b.vrs, b.n, b.values, b.n_values)
+            if status > WARNING:
+                raise FMICallException("fmi3SetFloat64", status)
 
         def get_reals(b) -> list[float]:
-            low_get(c, b.vrs, b.n, b.values, b.n_values)
+            status = low_get(c, b.vrs, b.n, b.values, b.n_values)
+            if status > WARNING:
+                raise FMICallException("fmi3GetFloat64", status)
             return b.values[:]
         return set_reals, get_reals
 
     def do_step(self, slave):
+        from fmpy.fmi1 import FMICallException
+        flag = ctypes.POINTER(ctypes.c_bool)
+        low = bound_function(slave, "fmi3DoStep",
+                             [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                              flag, flag, flag, _DOUBLES])
+        c = ctypes.c_void_p(slave.component)
+        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+        last = ctypes.c_double()
+        pointers = (ctypes.pointer(event), ctypes.pointer(terminate), ctypes.pointer(early),
+                    ctypes.pointer(last))
+
         def step(t: float, h: float) -> float | None:
-            _, terminate, _, last = slave.doStep(t, h)
-            return last if terminate else None
+            status = low(c, t, h, True, *pointers)
+            if status > WARNING:
+                raise FMICallException("fmi3DoStep", status)
+            return last.value if terminate.value else None
         return step
 
     def event_indicator_count(self, description) -> int:
@@ -199,10 +272,11 @@ class Fmi3Adapter(FmiAdapter):
         return True        # FMI 3: completedIntegratorStep may always be called
 
     def continuous_calls(self, slave):
-        return {"set_time": slave.fmi3SetTime, "set_states": slave.fmi3SetContinuousStates,
-                "get_derivatives": slave.fmi3GetContinuousStateDerivatives,
-                "get_indicators": slave.fmi3GetEventIndicators,
-                "get_states": slave.fmi3GetContinuousStates}
+        return _continuous_calls(slave, {
+            "set_time": "fmi3SetTime", "set_states": "fmi3SetContinuousStates",
+            "get_derivatives": "fmi3GetContinuousStateDerivatives",
+            "get_indicators": "fmi3GetEventIndicators",
+            "get_states": "fmi3GetContinuousStates"})
 
     def update_discrete_states(self, slave):
         def update():
