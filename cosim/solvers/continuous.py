@@ -108,7 +108,7 @@ class ContinuousMaster:
         self.sampled = [(i, period, offset,
                          make_stepper(blocks[i], period * self.h, self.substeps),
                          plan.sources[i]) for i, period, offset in roles.sampled]
-        self.stepped = [_SteppedBlock(i, blocks[i], plan.sources[i], roles.extrapolation[i],
+        self.stepped = [SteppedBlock(i, blocks[i], plan.sources[i], roles.extrapolation[i],
                                       self.values) for i in roles.stepped]
         self.system.stepped = self.stepped
         self.joined = [i for i in roles.integrated if blocks[i].joins_continuous_system]
@@ -216,7 +216,7 @@ class _ContinuousSystem:
             start += size
         self.master = master
         self.x, self.values, self.inputs = master.x, master.values, master.inputs
-        self.stepped: list[_SteppedBlock] = []
+        self.stepped: list[SteppedBlock] = []
         self.t_now: float | None = None       # the point the output buffers hold, if any
         self.state_now: list[float] = []
 
@@ -311,7 +311,7 @@ class _SystemEvents:
         return x, self._next_time()
 
 
-class _SteppedBlock:
+class SteppedBlock:
     """A block that steps itself, with the extrapolation of its outputs and inputs."""
 
     def __init__(self, index: int, block, sources, order: int, values: list):
@@ -325,9 +325,14 @@ class _SteppedBlock:
         """Take the block's step from t over h (s), its inputs the predicted mean (the
         block holds its own state)."""
         values = self.values
-        self.outputs.push(t, [e for port in values[self.index] for e in port])
-        self.inputs.push(t, [e for b, p, elements in self.sources
-                             for e in values[b][p][elements]])
+        self.step_with(t, h, [e for port in values[self.index] for e in port],
+                       [e for b, p, elements in self.sources for e in values[b][p][elements]])
+
+    def step_with(self, t: float, h: float, outputs: list[float], inputs: list[float]) -> None:
+        """The step from t over h (s) given the block's outputs and inputs at t, flat (what
+        ``step`` reads from the master's buffers; the generated loop passes its own)."""
+        self.outputs.push(t, outputs)
+        self.inputs.push(t, inputs)
         self.block.advance(t, h, _ports(self.inputs.mean(t, h), self.input_sizes))
 
     def outputs_at(self, t: float) -> list[list[float]]:

@@ -9,15 +9,25 @@ variables. It performs the same floating-point operations in the same order as t
 interpreted master, so both give the same numbers (a test checks it); it only removes the
 per-call overhead. The generated source is built from traced expressions only: no text
 from a diagram file enters it.
+
+On the continuous coupling, blocks whose equations do not trace but that the loop can
+call (imported FMUs: ``cosim.solvers.plan.CalledBlock``) are called through the block
+contract, their bound methods held in the generated function's defaults (``outputs_<i>``,
+``derivatives_<i>``, ``stepped_<i>``: the continuous master's ``SteppedBlock`` with its
+extrapolation), with the same calls in the same order as the continuous master makes,
+so the numbers are the interpreted engine's. A model-exchange FMU joined to the
+continuous system is integrated on the event integrator's step grid (each step from the
+last one's end, ``completedIntegratorStep`` after it), as the master does with one.
 """
 from __future__ import annotations
 
 import time as clock
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
+from cosim.codegen.contract import trace_blocks
 from cosim.codegen.method_tracing import (
     STATE,
     STEP,
@@ -29,9 +39,10 @@ from cosim.codegen.method_tracing import (
 from cosim.codegen.python_emitter import RUNTIME, Writer, depends_on, emit, inline, literal
 from cosim.codegen.symbolic import Symbol, TracedBlock, nodes_in_order, trace_block
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError, SimulationError
+from cosim.core.errors import CosimError, DivergenceError, SimulationError, TracingError
+from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4, zero_order_hold
-from cosim.solvers.continuous import locate_step_failure
+from cosim.solvers.continuous import SteppedBlock, locate_step_failure
 from cosim.solvers.plan import Roles, block_roles
 from cosim.solvers.raw import (
     Progress,
@@ -135,9 +146,12 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     Per step: outputs at t (a sampled block only at its instants: its variables keep their
     values in between), the record, the sampled blocks' own steps, then ``substeps`` steps
     of the method over the stacked continuous state, every stage evaluating the continuous
-    blocks' outputs and derivatives. Raises TracingError if a block cannot be traced."""
-    traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
+    blocks' outputs and derivatives. Blocks that do not trace but step themselves or join
+    the continuous system (FMUs) are called (see the module docstring). Raises
+    TracingError for another block that cannot be traced."""
+    traced = _traced_or_called(wiring)
     blocks = wiring.blocks
+    called: dict[str, Any] = {"float_math": FLOAT_MATH}
     writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(blocks)}
     all_states = [n for i in sorted(state) for n in state[i]]
@@ -155,33 +169,115 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
         if guarded:
             writer.line(f"if k == 0 or now{i}:")
             writer.indent += 1
-        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
+        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs, called)
         if guarded:
             _hold_outputs(writer, i, outputs)
             writer.indent -= 1
     columns = _emit_record(writer, wiring, recorded, outputs, record_every)
+    for i in roles.stepped:
+        _emit_stepped_step(writer, wiring, roles, i, outputs, called)
     for i, period, _ in roles.sampled:
         if blocks[i].state_size:
             _emit_sampled_step(writer, wiring, traced, i, state[i], outputs, period, substeps,
                                h)
     held = {key: name for key, name in outputs.items() if key[0] not in set(roles.continuous)}
     new = _emit_system_step(writer, wiring, traced, roles, state, outputs, held, substeps,
-                            method, coefficients)
+                            method, coefficients, called)
     if integrated:
         writer.line(f"{', '.join(integrated)}, = {', '.join(new)},")
     for i in roles.integrated + [i for i in sampled if blocks[i].state_size]:
         _emit_divergence_check(writer, i, state[i])
     _emit_loop_end(writer, all_states)
-    return _compile(writer, all_states, columns)
+    return _compile(writer, all_states, columns, called)
 
 
-def _compile(writer: Writer, all_states: list[str], columns) -> GeneratedLoop:
-    """The generated function from the loop's lines."""
+def _traced_or_called(wiring: Wiring) -> list[TracedBlock | None]:
+    """Each block traced, or None for one the loop calls instead (one that does not trace
+    but steps itself or joins the continuous system); TracingError for any other."""
+    result: list[TracedBlock | None] = []
+    for block, item in zip(wiring.blocks, trace_blocks(wiring)):
+        if isinstance(item, str):
+            if not (block.self_stepping or block.joins_continuous_system):
+                raise TracingError(item)
+            item = None
+        result.append(item)
+    return result
+
+
+def _input_lists(wiring: Wiring, i: int, outputs: dict) -> str:
+    """Block i's inputs as the source of a list of one list per port, for a call of its
+    methods: each element's operand, ``0.0`` for one whose source is not computed yet (an
+    input its outputs do not feed through, so not read by them)."""
+    names = _input_names(wiring, i, outputs)
+    return "[" + ", ".join(
+        "[" + ", ".join(names.get(Symbol("input", (p, j)), "0.0") for j in range(port.size))
+        + "]" for p, port in enumerate(wiring.blocks[i].input_ports)) + "]"
+
+
+def _emit_called_outputs(writer: Writer, wiring: Wiring, i: int, time: str, state: list[str],
+                         outputs: dict, called: dict) -> None:
+    """Block i's outputs at ``time`` by a call of its bound ``outputs`` (a called block)."""
+    block = wiring.blocks[i]
+    function = f"outputs_{i}"
+    called[function] = block.outputs
+    results = [[writer.temp("y") for _ in range(port.size)] for port in block.output_ports]
+    target = "".join("(" + "".join(f"{n}, " for n in port) + "), " for port in results)
+    writer.line(f"{target}= {function}(float_math, {time}, [{', '.join(state)}], "
+                f"{_input_lists(wiring, i, outputs)})")
+    for p, port in enumerate(results):
+        for e, name in enumerate(port):
+            outputs[(i, p, e)] = name
+
+
+def _emit_called_derivatives(writer: Writer, wiring: Wiring, i: int, time: str,
+                             state: list[str], outputs: dict, called: dict) -> list[str]:
+    """Block i's derivatives at ``time`` by a call of its bound ``derivatives``."""
+    function = f"derivatives_{i}"
+    called[function] = wiring.blocks[i].derivatives
+    results = [writer.temp("d") for _ in state]
+    writer.line(f"{''.join(n + ', ' for n in results)}= {function}(float_math, {time}, "
+                f"[{', '.join(state)}], {_input_lists(wiring, i, outputs)})")
+    return results
+
+
+def _emit_stepped_step(writer: Writer, wiring: Wiring, roles: Roles, i: int, outputs: dict,
+                       called: dict) -> None:
+    """A block that steps itself takes its step from t over h, through the continuous
+    master's ``SteppedBlock`` (its extrapolation), given its outputs and inputs at t."""
+    block = wiring.blocks[i]
+    sources = [(s.block, s.port, s.elements) for s in wiring.sources[i]]
+    name = f"stepped_{i}"
+    called[name] = SteppedBlock(i, block, sources, roles.extrapolation[i], [])
+    own = [outputs[(i, p, e)] for p, port in enumerate(block.output_ports)
+           for e in range(port.size)]
+    names = _input_names(wiring, i, outputs)
+    inputs = [names[Symbol("input", (p, j))] for p, port in enumerate(block.input_ports)
+              for j in range(port.size)]
+    writer.line(f"{name}.step_with(t, h, [{', '.join(own)}], [{', '.join(inputs)}])")
+
+
+def _emit_predicted_outputs(writer: Writer, wiring: Wiring, i: int, time: str,
+                            outputs: dict) -> None:
+    """A stepped block's outputs at ``time`` as its extrapolation predicts them."""
+    block = wiring.blocks[i]
+    names = [[writer.temp("e") for _ in range(port.size)] for port in block.output_ports]
+    flat = [n for port in names for n in port]
+    writer.line(f"{''.join(n + ', ' for n in flat)}= stepped_{i}.outputs.at({time})")
+    for p, port in enumerate(names):
+        for e, name in enumerate(port):
+            outputs[(i, p, e)] = name
+
+
+def _compile(writer: Writer, all_states: list[str], columns,
+             called: dict[str, Any] | None = None) -> GeneratedLoop:
+    """The generated function from the loop's lines; ``called``: name -> the called blocks'
+    bound methods (and what they need), locals of the function like the math runtime."""
     unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
+    names = {**RUNTIME, **(called or {})}
     header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, record_every, "
-              + ", ".join(f"{name}={name}" for name in RUNTIME) + "):\n")
+              + ", ".join(f"{name}={name}" for name in names) + "):\n")
     source = header + unpack + "\n".join(writer.lines) + "\n"
-    namespace = dict(RUNTIME)
+    namespace = dict(names)
     exec(compile(source, "<cosim generated loop>", "exec"), namespace)  # our own code only
     return GeneratedLoop(namespace["loop"], columns, source)
 
@@ -189,19 +285,33 @@ def _compile(writer: Writer, all_states: list[str], columns) -> GeneratedLoop:
 def _emit_coefficients(writer: Writer, method: TracedMethod, substeps: int) -> dict:
     """The method's step and coefficients, computed once (h is fixed): Symbol -> name."""
     writer.line(f"dt = h / {substeps}")
-    names: dict = {STEP: "dt"}
+    return _coefficient_names(writer, method, "dt", lambda name: f"c_{name}")
+
+
+def _coefficient_names(writer: Writer, method: TracedMethod, step: str,
+                       variable: Callable[[str], str]) -> dict:
+    """Write the method's coefficients for the step named ``step``, each into
+    ``variable(name)`` (a coefficient that is the step itself is not copied): Symbol ->
+    name."""
+    names: dict = {STEP: step}
     for name, expr in method.coefficients.items():
         text = inline(expr, names)
-        if text != "dt":
-            writer.line(f"c_{name} = {text}")
-            text = f"c_{name}"
+        if text != step:
+            target = variable(name)
+            writer.line(f"{target} = {text}")
+            text = target
         names[coefficient(name)] = text
     return names
 
 
-def _emit_block_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock], i: int,
-                        time: str, state: list[str], outputs: dict) -> None:
-    """Block i's outputs at ``time`` with ``state``, its inputs from ``outputs`` (updated)."""
+def _emit_block_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock | None],
+                        i: int, time: str, state: list[str], outputs: dict,
+                        called: dict | None = None) -> None:
+    """Block i's outputs at ``time`` with ``state``, its inputs from ``outputs`` (updated);
+    a called block (traced None) by a call of its ``outputs``."""
+    if traced[i] is None:
+        _emit_called_outputs(writer, wiring, i, time, state, outputs, called)
+        return
     names: dict = {Symbol("time"): time}
     names.update({Symbol("state", (j,)): n for j, n in enumerate(state)})
     names.update(_input_names(wiring, i, outputs))
@@ -240,12 +350,13 @@ def _emit_sampled_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock]
     writer.indent -= 1
 
 
-def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock], roles: Roles,
-                      state: dict, outputs: dict, held: dict, substeps: int,
-                      method: TracedMethod, coefficients: dict) -> list[str]:
+def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock | None],
+                      roles: Roles, state: dict, outputs: dict, held: dict, substeps: int,
+                      method: TracedMethod, coefficients: dict, called: dict) -> list[str]:
     """``substeps`` steps of the method over the stacked continuous state (the same
-    operations as ``ExplicitMethod.step`` over ``_ContinuousSystem.derivatives``); returns
-    the names of the new state."""
+    operations as ``ExplicitMethod.step`` over ``_ContinuousSystem.derivatives``; with
+    model-exchange FMUs joined, on the event integrator's grid, ``completedIntegratorStep``
+    after each step); returns the names of the new state."""
     stacked = [(i, j) for i in roles.integrated for j in range(len(state[i]))]
     if not stacked:
         return []
@@ -257,39 +368,83 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
             stage_outputs = outputs         # the communication point's, just computed
         else:
             stage_outputs = dict(held)
+            for i in roles.stepped:
+                _emit_predicted_outputs(writer, wiring, i, time, stage_outputs)
             for i in wiring.schedule:
                 if i in continuous:
                     _emit_block_outputs(writer, wiring, traced, i, time,
-                                        names.get(i, state[i]), stage_outputs)
+                                        names.get(i, state[i]), stage_outputs, called)
         result = []
         for i in roles.integrated:
+            if traced[i] is None:
+                result += _emit_called_derivatives(writer, wiring, i, time, names[i],
+                                                   stage_outputs, called)
+                continue
             local: dict = {Symbol("time"): time}
             local.update({Symbol("state", (e,)): v for e, v in enumerate(names[i])})
             local.update(_input_names(wiring, i, stage_outputs))
             result += emit(writer, traced[i].derivatives, local)
         return result
 
+    joined = [i for i in roles.integrated if wiring.blocks[i].joins_continuous_system]
+    completed = None
+    if joined:
+        def completed(time: str, new: list[str]) -> None:
+            """What the event integrator does after a step without events: every block at
+            (time, new state) (its indicators' evaluation), then completedIntegratorStep."""
+            derivatives(time, new, False)
+            names = _per_block(new, stacked, state)
+            for i in joined:
+                function = f"completed_{i}"
+                called[function] = completed_step(wiring.blocks[i], wiring.names[i])
+                writer.line(f"{function}({time}, [{', '.join(names[i])}])")
     return _emit_stages(writer, method, coefficients, "dt", substeps,
-                        [state[i][j] for i, j in stacked], derivatives)
+                        [state[i][j] for i, j in stacked], derivatives, completed)
+
+
+def completed_step(block, name: str) -> Callable[[float, list[float]], None]:
+    """A joined model-exchange FMU's end of a step without events, as the event integrator
+    makes it: the FMU at (t, x) (its ``indicators``), then ``step_completed``; an FMU that
+    asks for event mode there stops the run (the generated loop handles no events)."""
+    def completed(t: float, x: list[float]) -> None:
+        block.indicators(t, x)
+        if block.step_completed():
+            raise SimulationError("the FMU asked for event mode at completedIntegratorStep; "
+                                  "the generated engine handles no FMU events (use "
+                                  "simulation.engine: interpreted)", block=name, time=t)
+    return completed
 
 
 def _emit_stages(writer: Writer, method: TracedMethod, coefficients: dict, dt: str,
-                 substeps: int, start: list[str], derivatives) -> list[str]:
+                 substeps: int, start: list[str], derivatives,
+                 completed: Callable[[str, list[str]], None] | None = None) -> list[str]:
     """``substeps`` steps of ``method`` from the state named ``start``, written from the
     method's traced formulas (the operations of ``ExplicitMethod.step``): for each stage,
     its time and state, then ``derivatives(time, stage state, first)`` (``first``: the
     stage at the start of the only substep, where the communication point's values hold)
-    writes the derivatives and returns their names. Returns the new state's names."""
+    writes the derivatives and returns their names. Returns the new state's names.
+
+    With ``completed`` the steps are the event integrator's (``cosim.solvers.events``):
+    each from the end of the one before to t + (j + 1) dt (the last to t + h), its
+    coefficients computed for that size, then ``completed(end time, new state)``."""
     n = len(start)
     s = [writer.temp("s") for _ in range(n)]
     writer.line(f"{', '.join(s)}, = {', '.join(start)},")
     loop = substeps > 1
+    if completed is not None:
+        writer.line("tj = t")
     if loop:
         writer.line(f"for j in range({substeps}):")
         writer.indent += 1
-        writer.line(f"tj = t + j * {dt}")
-    else:
+        if completed is None:
+            writer.line(f"tj = t + j * {dt}")
+    elif completed is None:
         writer.line(f"tj = t + 0 * {dt}")
+    if completed is not None:
+        writer.line(f"tg = t + h if j == {substeps - 1} else t + (j + 1) * {dt}" if loop
+                    else "tg = t + h")
+        writer.line("dg = tg - tj")
+        coefficients = _coefficient_names(writer, method, "dg", lambda name: f"g_{name}")
     times: dict[str | None, str] = {None: "tj"}
     ks: list[list[str]] = []
     for j, time in enumerate(method.stage_times):
@@ -309,6 +464,9 @@ def _emit_stages(writer: Writer, method: TracedMethod, coefficients: dict, dt: s
         ks.append(k)
     writer.line(f"{', '.join(s)}, = " + ", ".join(
         inline(method.update, _element(coefficients, s, ks, i)) for i in range(n)) + ",")
+    if completed is not None:
+        completed("tg", s)
+        writer.line("tj = tg")
     if loop:
         writer.indent -= 1
     return s
@@ -360,14 +518,8 @@ def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: di
     emit(writer, invariant, invariant_names)
     dt = writer.temp("dt")
     writer.line(f"{dt} = {step} / {substeps}")
-    names: dict = {STEP: dt}
-    for name, expr in method.coefficients.items():
-        text = inline(expr, names)
-        if text != dt:
-            variable = writer.temp(f"c_{name}_")     # its own: the system's c_* stay
-            writer.line(f"{variable} = {text}")
-            text = variable
-        names[coefficient(name)] = text
+    names = _coefficient_names(writer, method, dt,       # its own: the system's c_* stay
+                               lambda name: writer.temp(f"c_{name}_"))
 
     def derivatives(time: str, stage: list[str], first: bool) -> list[str]:
         stage_names = dict(invariant_names)
@@ -407,9 +559,15 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     """Run the diagram with a generated loop; raises TracingError if it cannot be made."""
     settings = diagram.settings
     if settings.coupling == "continuous":
-        generated = generate_continuous_loop(wiring, block_roles(diagram, wiring), recorded,
-                                             settings.substeps, settings.step,
-                                             settings.record_every)
+        roles = block_roles(diagram, wiring)
+        try:
+            _join_continuous_system(wiring, roles)
+        except SimulationError as error:           # before the first point: no rows
+            run = RawRun(time=[], records=[])
+            run.stopped_by(error, None, time=settings.t_start)
+            return run.finish(clock.perf_counter(), progress)
+        generated = generate_continuous_loop(wiring, roles, recorded, settings.substeps,
+                                             settings.step, settings.record_every)
     else:
         generated = generate_loop(wiring, recorded, settings.substeps, settings.step,
                                   settings.record_every)
@@ -433,13 +591,40 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
         run.status, run.error = ended_by(problem, None, t)
     elif problem is not None:
         run.status = "failed"
-        run.error = locate_step_failure(diagram, wiring, _unflatten(states, wiring),
-                                        k) or SimulationError(
-            f"{type(problem).__name__}: {problem}", time=t)
+        run.error = _failure(diagram, wiring, problem, states, k, t)
     run.message = str(run.error) if run.error else ""
     if progress is not None:
         progress(1.0)
     return run
+
+
+def _join_continuous_system(wiring: Wiring, roles: Roles) -> None:
+    """Tell the model-exchange FMUs among the continuous blocks that the master integrates
+    their states (as the continuous master does); SimulationError for one with a time
+    event, which only the interpreted engine's event integrator handles."""
+    for i in roles.continuous:
+        block = wiring.blocks[i]
+        if block.joins_continuous_system:
+            block.join_continuous_system()
+            if getattr(block, "next_event_time", None) is not None:
+                raise SimulationError(f"the FMU has a time event at "
+                                      f"{block.next_event_time:g} s, which the generated "
+                                      f"engine does not handle (use simulation.engine: "
+                                      f"interpreted)", block=wiring.names[i])
+
+
+def _failure(diagram: Diagram, wiring: Wiring, problem: Exception, states: tuple, k: int,
+             t: float) -> SimulationError:
+    """What stopped the generated loop in step k, naming the block: the error itself if it
+    names one (an FMU's failure does), else found by redoing the step with the blocks' own
+    methods (not with called blocks: an FMU cannot redo a step it has taken)."""
+    if isinstance(problem, CosimError) and getattr(problem, "block", None) is not None:
+        return problem
+    if not any(b.self_stepping or b.joins_continuous_system for b in wiring.blocks):
+        located = locate_step_failure(diagram, wiring, _unflatten(states, wiring), k)
+        if located is not None:
+            return located
+    return SimulationError(f"{type(problem).__name__}: {problem}", time=t)
 
 
 def _unflatten(states: tuple, wiring: Wiring) -> list[list[float]]:

@@ -9,6 +9,7 @@ monolithic solver uses them as its right-hand side; the generated and compiled e
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from cosim.core.block_options import DEFAULT_EXTRAPOLATION, whole_multiple
 from cosim.core.diagram import Diagram, Wiring
@@ -44,6 +45,41 @@ class Roles:
     sampled: list[tuple[int, int, int]]
     stepped: list[int]
     extrapolation: dict[int, int] = field(default_factory=dict)
+
+
+class CalledBlock(Protocol):
+    """A block whose equations do not trace (an imported FMU) but that the generated loop
+    can call through the block contract instead of inlining it: one that steps itself
+    (``self_stepping``: ``outputs`` and ``advance``) or joins the continuous system
+    (``joins_continuous_system``: ``outputs`` and ``derivatives``, and of the
+    ``ContinuousModel`` of ``cosim.solvers.events`` ``indicators`` and ``step_completed``,
+    called after each step of the method). ``has_state_events``: it has event indicators,
+    which only the interpreted engine's event integrator locates."""
+
+    has_state_events: bool
+
+    def indicators(self, t: float, x: list[float]) -> list[float]: ...
+
+    def step_completed(self) -> bool: ...
+
+
+def called_block_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None:
+    """Why the generated loop cannot call block i (whose equations do not trace), or None
+    if it can (a ``CalledBlock`` on the continuous coupling)."""
+    block, name = wiring.blocks[i], wiring.names[i]
+    where = f"block '{name}' ({block.type_name})"
+    if not (block.self_stepping or block.joins_continuous_system):
+        return f"{where} has no equations to trace and does not step itself"
+    if diagram.settings.coupling != "continuous":
+        return (f"{where} does not trace, and the generated {diagram.settings.coupling} loop "
+                f"calls FMU blocks only on the continuous coupling")
+    if block.joins_continuous_system:
+        if getattr(block, "has_state_events", True):
+            return (f"{where} has event indicators, whose events only the interpreted "
+                    f"engine's event integrator locates")
+        if diagram.options_of(name).sampled:
+            return f"{where} is sampled, which the generated loop does not do for an FMU"
+    return None
 
 
 def block_roles(diagram: Diagram, wiring: Wiring) -> Roles:

@@ -7,10 +7,13 @@ which compute the same numbers and differ only in speed:
 - ``generated``: the time loop written as one Python function from the traced equations
   (``cosim.solvers.generated``);
 - ``interpreted``: each block's methods called at each step (``cosim.solvers.interpreted``);
-  the one that runs blocks that cannot be traced (FMUs) and Gauss-Seidel coupling;
+  the one that runs blocks that cannot be traced (other than FMUs on the continuous
+  coupling, which the generated loop calls), FMUs with event indicators, Gauss-Seidel;
 - ``compiled``: the whole loop in generated C (``cosim.solvers.compiled``).
 
-``simulation.engine`` unset means generated where every block traces, else interpreted.
+``simulation.engine`` unset means generated where every block traces or is an FMU block
+the generated loop can call (``cosim.solvers.plan.called_block_problem``), else
+interpreted.
 ``choose_engine`` says which will run and why (``cosim validate`` prints it, the summary
 records it); a choice that cannot be honoured is a DiagramError before any work starts.
 Each engine's module is imported only when it runs (scipy, ctypes, the C toolchain).
@@ -72,13 +75,18 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
     if asked is None and settings.step_control is not None:
         return EngineChoice("interpreted", "step control runs on the interpreted engine")
     traced = trace_blocks(wiring) if traced is None else traced
-    untraceable = next((item for item in traced if isinstance(item, str)), None)
+    called = [i for i, item in enumerate(traced) if isinstance(item, str)]
+    untraceable = _untraceable(diagram, wiring, traced, called)
     if untraceable is not None:
         if asked is None:
             return EngineChoice("interpreted", untraceable)
         raise DiagramError(f"simulation: engine: {asked} needs every block's equations, but "
                            f"{untraceable} (use engine: interpreted, or leave engine unset)",
                            file=diagram.file)
+    if called and asked == "compiled":
+        raise DiagramError(f"simulation: engine: compiled does not call FMU blocks yet "
+                           f"(block '{wiring.names[called[0]]}' is one; use engine: generated "
+                           f"or interpreted, or leave engine unset)", file=diagram.file)
     sampled = next((name for name in wiring.names if diagram.options_of(name).sampled), None)
     if sampled is not None and asked == "compiled":
         raise DiagramError(f"simulation: engine: compiled does not run sampled blocks yet "
@@ -92,8 +100,30 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
                            f"(use engine: compiled or interpreted, or leave engine unset)",
                            file=diagram.file)
     if asked is None:
+        if called:
+            return EngineChoice("generated", f"every other block's equations trace; the FMU "
+                                             f"block(s) {_quoted(wiring, called)} are called "
+                                             f"from the generated loop")
         return EngineChoice("generated", "every block's equations trace")
     return EngineChoice(asked, "asked for by simulation.engine")
+
+
+def _untraceable(diagram: Diagram, wiring: Wiring, traced: list, called: list[int]) -> str | None:
+    """Why a block whose equations do not trace keeps the diagram off the generated loop
+    (its tracing error, or why the loop cannot call it), or None."""
+    from cosim.solvers.plan import called_block_problem  # the engines' module: when needed
+    for i in called:
+        block = wiring.blocks[i]
+        if not (block.self_stepping or block.joins_continuous_system):
+            return traced[i]
+        problem = called_block_problem(diagram, wiring, i)
+        if problem is not None:
+            return problem
+    return None
+
+
+def _quoted(wiring: Wiring, indices: list[int]) -> str:
+    return ", ".join(f"'{wiring.names[i]}'" for i in indices)
 
 
 def _engine_for_loops(diagram: Diagram, wiring: Wiring) -> EngineChoice:

@@ -22,6 +22,7 @@ import ctypes
 from fmpy.fmi1 import FMICallException
 
 from cosim.core.errors import DivergenceError, SimulationError
+from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
 from cosim.solvers.events import EventIntegrator
 
@@ -36,6 +37,12 @@ class ModelExchangeFmu(FmuBlock):
     def start(self, t0: float, h: float) -> None:
         self.joined = False
         super().start(t0, h)
+
+    @property
+    def has_state_events(self) -> bool:
+        """The FMU declares event indicators (``cosim.solvers.plan.CalledBlock``): its
+        state events need the interpreted engine's event integrator."""
+        return adapter_for(self.fmu.version).event_indicator_count(self.fmu.description) > 0
 
     def join_continuous_system(self) -> None:
         """From now on the master integrates the states (``x`` of outputs, derivatives)."""
