@@ -1,0 +1,173 @@
+"""FMU blocks on the generated engine: the generated continuous loop calls them (CS FMUs
+with their extrapolation, ME FMUs joined to the continuous system) and gives the
+interpreted engine's numbers exactly (the same calls in the same order, the same
+floating-point operations); a failing FMU stops it as it stops the interpreted engine.
+
+The FMUs are built from tests/fmus/ (C): filter_cs (CS, error injection), van_der_pol_me
+(ME, no events, error injection), bouncing_ball_me (ME with a state event).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim.core.errors import DiagramError
+from cosim.solvers.run import choose_engine
+from tests.fmu_helpers import build_fmus, compiler, load_written
+
+pytestmark = [pytest.mark.needs_cc,
+              pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
+
+#: a CS FMU in a loop with native continuous blocks: the lag reads the FMU's outputs at
+#: every RK4 stage (its extrapolation), the FMU reads the lag's output (fed back)
+CS_LOOP = """
+simulation: {{t_end: 0.5, step: 0.001, substeps: {substeps}{engine}}}
+blocks:
+  src: {{type: disturbance, form: sine, amplitude: [1.5], frequency: 7.0, size: 1}}
+  mix: {{type: sum, signs: "+-", size: 1}}
+  f:
+    type: fmu
+    path: filter_cs.fmu
+    inputs: {{u: [u]}}
+    outputs: {{y: [y], yd: [yd]}}
+    parameters: {{k: 2.0, T: 0.02, d: 0.5{fail}}}
+    extrapolation: {order}
+  lag: {{type: transfer_function, numerator: [0.5], denominator: [0.05, 1.0]}}
+connections:
+  - [src.d, mix.u1]
+  - [lag.y, mix.u2]
+  - [mix.y, f.u]
+  - [f.y, lag.u]
+"""
+
+#: an ME FMU joined to the continuous system, forced by a native lag of its own output
+ME_LOOP = """
+simulation: {{t_end: 0.5, step: 0.001, substeps: {substeps}{engine}}}
+blocks:
+  lag: {{type: transfer_function, numerator: [0.3], denominator: [0.1, 1.0]}}
+  vdp:
+    type: fmu
+    path: van_der_pol_me.fmu
+    interface: me
+    inputs: {{u: [u]}}
+    outputs: {{x: [x], v: [v]}}
+    parameters: {{mu: 1.5{fail}}}
+connections:
+  - [vdp.x, lag.u]
+  - [lag.y, vdp.u]
+"""
+
+BALL = """
+simulation: {t_end: 0.5, step: 0.001}
+blocks:
+  push: {type: constant, value: [0.0]}
+  ball:
+    type: fmu
+    path: bouncing_ball_me.fmu
+    interface: me
+    inputs: {a: [a_ext]}
+    outputs: {h: [h], v: [v]}
+connections:
+  - [push.y, ball.a]
+"""
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory) -> Path:
+    return build_fmus(tmp_path_factory.mktemp("fmus"), "filter_cs", "van_der_pol_me",
+                      "bouncing_ball_me")
+
+
+def diagram(fmus: Path, template: str, engine: str | None = None, substeps: int = 1,
+            order: int = 1, fail: str = "", name: str = "d.yaml"):
+    text = template.format(substeps=substeps, order=order, fail=fail,
+                           engine=f", engine: {engine}" if engine else "")
+    return load_written(fmus, text, name)
+
+
+def both_engines(fmus: Path, template: str, **options):
+    """The interpreted and the generated run of the same diagram."""
+    return [cosim.run(diagram(fmus, template, engine, **options))
+            for engine in ("interpreted", "generated")]
+
+
+def assert_same_numbers(interpreted, generated) -> None:
+    assert generated.summary["engine"] == "generated"
+    assert np.array_equal(interpreted.time, generated.time)
+    for name, values in interpreted.signals.items():
+        assert np.array_equal(values, generated.signals[name]), name
+
+
+@pytest.mark.parametrize("substeps, order", [(1, 1), (2, 1), (1, 2), (1, 0)])
+def test_cs_fmu_on_the_generated_loop_gives_the_interpreted_numbers(fmus, substeps, order):
+    interpreted, generated = both_engines(fmus, CS_LOOP, substeps=substeps, order=order)
+    assert interpreted.summary["status"] == generated.summary["status"] == "ok"
+    assert np.max(np.abs(generated["lag.y"])) > 0.1          # the loop did something
+    assert_same_numbers(interpreted, generated)
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_me_fmu_joined_on_the_generated_loop_gives_the_interpreted_numbers(fmus, substeps):
+    interpreted, generated = both_engines(fmus, ME_LOOP, substeps=substeps)
+    assert interpreted.summary["status"] == generated.summary["status"] == "ok"
+    assert abs(generated["vdp.x"][-1, 0] - 2.0) > 0.1           # it moved
+    assert_same_numbers(interpreted, generated)
+
+
+def test_engine_choice_for_fmu_diagrams(fmus):
+    for template in (CS_LOOP, ME_LOOP):
+        d = diagram(fmus, template)
+        choice = choose_engine(d, d.check())
+        assert choice.engine == "generated"
+        assert "called from the generated loop" in choice.reason
+        assert ("'f'" if template is CS_LOOP else "'vdp'") in choice.reason
+        assert cosim.run(d).summary["engine"] == "generated"
+
+
+def test_an_me_fmu_with_event_indicators_runs_interpreted_and_says_why(fmus):
+    d = load_written(fmus, BALL, "ball.yaml")
+    choice = choose_engine(d, d.check())
+    assert choice.engine == "interpreted"
+    assert "block 'ball' (fmu) has event indicators" in choice.reason
+    with pytest.raises(DiagramError, match="engine: generated needs every block's "
+                                           "equations, but block 'ball'"):
+        cosim.run(load_written(fmus, BALL.replace("step: 0.001", "step: 0.001, engine: "
+                                                  "generated"), "ball-generated.yaml"))
+
+
+def test_jacobi_with_an_fmu_stays_interpreted(fmus):
+    text = CS_LOOP.format(substeps=1, order=1, fail="", engine=", coupling: jacobi")
+    d = load_written(fmus, text.replace("    extrapolation: 1\n", ""), "jacobi.yaml")
+    choice = choose_engine(d, d.check())
+    assert choice.engine == "interpreted" and "continuous coupling" in choice.reason
+
+
+@pytest.mark.parametrize("template", [CS_LOOP, ME_LOOP])
+def test_compiled_refuses_an_fmu_block_before_the_run(fmus, template):
+    with pytest.raises(DiagramError, match="engine: compiled does not call FMU blocks yet"):
+        cosim.run(diagram(fmus, template, "compiled"))
+
+
+def test_a_cs_fmu_failing_midway_in_the_generated_loop(fmus):
+    interpreted, generated = both_engines(fmus, CS_LOOP, fail=", fail_time: 0.2")
+    s = generated.summary
+    assert s["status"] == "failed" and s["block"] == "f"
+    assert s["failed_at"] == pytest.approx(0.2)
+    assert "fail_time = 0.2 s reached" in s["message"]
+    for key in ("status", "block", "failed_at", "message", "points"):
+        assert s[key] == interpreted.summary[key], key
+    assert_same_numbers(interpreted, generated)             # the rows computed are kept
+
+
+def test_an_me_fmu_failing_midway_in_the_generated_loop(fmus):
+    interpreted, generated = both_engines(fmus, ME_LOOP, fail=", fail_time: 0.25")
+    s = generated.summary
+    assert s["status"] == "failed" and s["block"] == "vdp"
+    assert 0.25 <= s["failed_at"] <= 0.251
+    assert "fmi2GetDerivatives" in s["message"] and "failed on purpose" in s["message"]
+    for key in ("status", "block", "failed_at", "message", "points"):
+        assert s[key] == interpreted.summary[key], key
+    assert_same_numbers(interpreted, generated)
