@@ -23,35 +23,54 @@ _GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
 
 
 class Extrapolator:
-    """The last ``order + 1`` points (t, values) of a signal, and predictions from them."""
+    """The last ``order + 1`` points (t, values) of a signal, and predictions from them.
+
+    The divided differences of the points are computed once when a point is added (or the
+    history restored), not in every prediction: the same operations, so the same numbers,
+    for the several predictions a step makes from them."""
 
     def __init__(self, order: int):
         self.order = order
         self.times: list[float] = []
         self.values: list[list[float]] = []
+        self._d1: list[float] | None = None       # [y0, y1]
+        self._d2: list[float] | None = None       # [y0, y1, y2]
 
     def push(self, t: float, values: list[float]) -> None:
-        """Add the values at communication point t (s), newest first. (A rolled-back step
-        restores the whole history: ``cosim.solvers.step_control``.)"""
+        """Add the values at communication point t (s), newest first."""
         self.times.insert(0, t)
         self.values.insert(0, values)
         del self.times[self.order + 1:], self.values[self.order + 1:]
+        self._differences()
+
+    def restore(self, times: list[float], values: list[list[float]]) -> None:
+        """Put back a saved history (a rolled-back step: ``cosim.solvers.step_control``)."""
+        self.times, self.values = times, values
+        self._differences()
+
+    def _differences(self) -> None:
+        times, values = self.times, self.values
+        self._d1 = self._d2 = None
+        if len(times) < 2:
+            return
+        t0, t1 = times[0], times[1]
+        self._d1 = [(a - b) / (t0 - t1) for a, b in zip(values[0], values[1])]
+        if len(times) < 3:
+            return
+        t2 = times[2]
+        d1_old = [(a - b) / (t1 - t2) for a, b in zip(values[1], values[2])]
+        self._d2 = [(a - b) / (t0 - t2) for a, b in zip(self._d1, d1_old)]
 
     def at(self, t: float) -> list[float]:
         """The prediction at t (s)."""
-        times, values = self.times, self.values
-        y0 = values[0]
-        if len(times) == 1:
+        y0, d1 = self.values[0], self._d1
+        if d1 is None:
             return y0
-        t0, t1 = times[0], times[1]
-        d1 = [(a - b) / (t0 - t1) for a, b in zip(y0, values[1])]
-        s0 = t - t0
-        if len(times) == 2:
+        s0 = t - self.times[0]
+        d2 = self._d2
+        if d2 is None:
             return [a + s0 * b for a, b in zip(y0, d1)]
-        t2 = times[2]
-        d1_old = [(a - b) / (t1 - t2) for a, b in zip(values[1], values[2])]
-        d2 = [(a - b) / (t0 - t2) for a, b in zip(d1, d1_old)]
-        s1 = s0 * (t - t1)
+        s1 = s0 * (t - self.times[1])
         return [a + s0 * b + s1 * c for a, b, c in zip(y0, d1, d2)]
 
     def mean(self, t: float, h: float) -> list[float]:

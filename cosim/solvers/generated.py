@@ -361,6 +361,9 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock |
     if not stacked:
         return []
     continuous = set(roles.continuous)
+    # a called block's outputs at a stage only where a continuous block reads them (its
+    # own derivatives put it at the stage's time, state and inputs again)
+    read = {s.block for j in roles.continuous for s in wiring.sources[j]}
 
     def derivatives(time: str, stage: list[str], first: bool) -> list[str]:
         names = _per_block(stage, stacked, state)
@@ -371,7 +374,7 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock |
             for i in roles.stepped:
                 _emit_predicted_outputs(writer, wiring, i, time, stage_outputs)
             for i in wiring.schedule:
-                if i in continuous:
+                if i in continuous and (traced[i] is not None or i in read):
                     _emit_block_outputs(writer, wiring, traced, i, time,
                                         names.get(i, state[i]), stage_outputs, called)
         result = []
@@ -387,14 +390,18 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock |
         return result
 
     joined = [i for i in roles.integrated if wiring.blocks[i].joins_continuous_system]
+    completing = [i for i in joined if wiring.blocks[i].needs_completed]
     completed = None
-    if joined:
+    if joined:                          # the event integrator's steps
         def completed(time: str, new: list[str]) -> None:
-            """What the event integrator does after a step without events: every block at
-            (time, new state) (its indicators' evaluation), then completedIntegratorStep."""
+            """What the event integrator does after a step without events, for FMUs that
+            need completedIntegratorStep: every block at (time, new state) (its
+            indicators' evaluation), then completedIntegratorStep."""
+            if not completing:
+                return
             derivatives(time, new, False)
             names = _per_block(new, stacked, state)
-            for i in joined:
+            for i in completing:
                 function = f"completed_{i}"
                 called[function] = completed_step(wiring.blocks[i], wiring.names[i])
                 writer.line(f"{function}({time}, [{', '.join(names[i])}])")

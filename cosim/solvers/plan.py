@@ -54,9 +54,11 @@ class CalledBlock(Protocol):
     (``joins_continuous_system``: ``outputs`` and ``derivatives``, and of the
     ``ContinuousModel`` of ``cosim.solvers.events`` ``indicators`` and ``step_completed``,
     called after each step of the method). ``has_state_events``: it has event indicators,
-    which only the interpreted engine's event integrator locates."""
+    which only the interpreted engine's event integrator locates; ``needs_completed``
+    (once started): it wants ``completedIntegratorStep`` after every step."""
 
     has_state_events: bool
+    needs_completed: bool
 
     def indicators(self, t: float, x: list[float]) -> list[float]: ...
 

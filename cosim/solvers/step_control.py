@@ -181,8 +181,8 @@ class _Snapshot:
         master.values[:], master.inputs[:] = self.values[:], self.inputs[:]
         master.now = set(self.now)
         for block, (ot, ov, it, iv) in zip(master.stepped, self.histories):
-            block.outputs.times, block.outputs.values = list(ot), list(ov)
-            block.inputs.times, block.inputs.values = list(it), list(iv)
+            block.outputs.restore(list(ot), list(ov))
+            block.inputs.restore(list(it), list(iv))
         for index, saved in self.fmu_states:
             wiring.blocks[index].restore_state(saved)
         self.discard(wiring)

@@ -1,0 +1,30 @@
+"""figure2 with the actuator as an FMU our exporter makes (FMI 2 and 3, co-simulation and
+model exchange) gives the same numbers on the generated engine as on the interpreted one,
+and runs on the generated engine by default (2 s of the 20)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cosim
+from tests.system.test_fmu_swap_in import ensure_fmu
+
+SHORT = {"simulation.t_end": 2.0, "simulation.error_estimate": "none"}
+
+
+@pytest.mark.slow
+@pytest.mark.needs_cc                # builds the FMU if fmus/ lacks it
+@pytest.mark.parametrize("fmu", ["actuator", "actuator_fmi3"])
+@pytest.mark.parametrize("interface", ["cs", "me"])
+def test_the_actuator_fmu_gives_the_same_numbers_on_both_engines(diagrams_dir, fmus_dir, fmu,
+                                                                  interface):
+    ensure_fmu(fmus_dir, fmu)
+    path = diagrams_dir / "figure2-fmu-actuator.yaml"
+    swap = {**SHORT, "actuator.path": f"../fmus/{fmu}.fmu", "actuator.interface": interface}
+    runs = {engine: cosim.run(cosim.load(path, {**swap, "simulation.engine": engine}))
+            for engine in ("interpreted", None)}
+    default = runs[None]
+    assert default.summary["engine"] == "generated", default.summary["engine_reason"]
+    assert "'actuator'" in default.summary["engine_reason"]
+    for name, values in runs["interpreted"].signals.items():
+        assert np.array_equal(values, default.signals[name]), name
