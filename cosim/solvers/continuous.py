@@ -325,14 +325,9 @@ class SteppedBlock:
         """Take the block's step from t over h (s), its inputs the predicted mean (the
         block holds its own state)."""
         values = self.values
-        self.step_with(t, h, [e for port in values[self.index] for e in port],
-                       [e for b, p, elements in self.sources for e in values[b][p][elements]])
-
-    def step_with(self, t: float, h: float, outputs: list[float], inputs: list[float]) -> None:
-        """The step from t over h (s) given the block's outputs and inputs at t, flat (what
-        ``step`` reads from the master's buffers; the generated loop passes its own)."""
-        self.outputs.push(t, outputs)
-        self.inputs.push(t, inputs)
+        self.outputs.push(t, [e for port in values[self.index] for e in port])
+        self.inputs.push(t, [e for b, p, elements in self.sources
+                             for e in values[b][p][elements]])
         self.block.advance(t, h, _ports(self.inputs.mean(t, h), self.input_sizes))
 
     def outputs_at(self, t: float) -> list[list[float]]:

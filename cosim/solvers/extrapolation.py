@@ -19,7 +19,30 @@ from __future__ import annotations
 import math
 
 #: the two Gauss-Legendre nodes on [0, 1]: the mean of a cubic over a step, exactly
-_GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
+GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
+
+
+# The formulas, per element (the generated loop traces and writes these same ones:
+# ``cosim.solvers.generated``).
+def difference(ya, yb, ta, tb):
+    """The divided difference of two values (or of two first differences, ``ta`` and
+    ``tb`` then the outer times)."""
+    return (ya - yb) / (ta - tb)
+
+
+def linear(y0, d1, s0):
+    """y0 + (t - t0)[y0, y1], with s0 = t - t0."""
+    return y0 + s0 * d1
+
+
+def quadratic(y0, d1, d2, s0, s1):
+    """y0 + (t - t0)[y0, y1] + (t - t0)(t - t1)[y0, y1, y2], s1 = (t - t0)(t - t1)."""
+    return y0 + s0 * d1 + s1 * d2
+
+
+def midpoint(a, b):
+    """The mean of the predictions at the two Gauss nodes."""
+    return 0.5 * (a + b)
 
 
 class Extrapolator:
@@ -54,12 +77,12 @@ class Extrapolator:
         if len(times) < 2:
             return
         t0, t1 = times[0], times[1]
-        self._d1 = [(a - b) / (t0 - t1) for a, b in zip(values[0], values[1])]
+        self._d1 = [difference(a, b, t0, t1) for a, b in zip(values[0], values[1])]
         if len(times) < 3:
             return
         t2 = times[2]
-        d1_old = [(a - b) / (t1 - t2) for a, b in zip(values[1], values[2])]
-        self._d2 = [(a - b) / (t0 - t2) for a, b in zip(self._d1, d1_old)]
+        d1_old = [difference(a, b, t1, t2) for a, b in zip(values[1], values[2])]
+        self._d2 = [difference(a, b, t0, t2) for a, b in zip(self._d1, d1_old)]
 
     def at(self, t: float) -> list[float]:
         """The prediction at t (s)."""
@@ -69,13 +92,13 @@ class Extrapolator:
         s0 = t - self.times[0]
         d2 = self._d2
         if d2 is None:
-            return [a + s0 * b for a, b in zip(y0, d1)]
+            return [linear(a, b, s0) for a, b in zip(y0, d1)]
         s1 = s0 * (t - self.times[1])
-        return [a + s0 * b + s1 * c for a, b, c in zip(y0, d1, d2)]
+        return [quadratic(a, b, c, s0, s1) for a, b, c in zip(y0, d1, d2)]
 
     def mean(self, t: float, h: float) -> list[float]:
         """The prediction's mean over [t, t + h] (s)."""
         if len(self.times) == 1:
             return self.values[0]
-        first, second = (self.at(t + node * h) for node in _GAUSS)
-        return [0.5 * (a + b) for a, b in zip(first, second)]
+        first, second = (self.at(t + node * h) for node in GAUSS)
+        return [midpoint(a, b) for a, b in zip(first, second)]

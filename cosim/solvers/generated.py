@@ -13,9 +13,10 @@ from a diagram file enters it.
 On the continuous coupling, blocks whose equations do not trace but that the loop can
 call (imported FMUs: ``cosim.solvers.plan.CalledBlock``) are called through the block
 contract, their bound methods held in the generated function's defaults (``outputs_<i>``,
-``derivatives_<i>``, ``stepped_<i>``: the continuous master's ``SteppedBlock`` with its
-extrapolation), with the same calls in the same order as the continuous master makes,
-so the numbers are the interpreted engine's. A model-exchange FMU joined to the
+``derivatives_<i>``, ``advance_flat_<i>``), and a CS FMU's extrapolation
+(``cosim.solvers.extrapolation``: its traced formulas over the points held in local
+variables) is written into the loop, with the same calls in the same order and the same
+operations as the continuous master's, so the numbers are the interpreted engine's. A model-exchange FMU joined to the
 continuous system is integrated on the event integrator's step grid (each step from the
 last one's end, ``completedIntegratorStep`` after it), as the master does with one.
 """
@@ -37,12 +38,20 @@ from cosim.codegen.method_tracing import (
     trace_method,
 )
 from cosim.codegen.python_emitter import RUNTIME, Writer, depends_on, emit, inline, literal
-from cosim.codegen.symbolic import Symbol, TracedBlock, nodes_in_order, trace_block
+from cosim.codegen.symbolic import (
+    Symbol,
+    TracedBlock,
+    as_expr,
+    nodes_in_order,
+    symbol,
+    trace_block,
+)
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import CosimError, DivergenceError, SimulationError, TracingError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4, zero_order_hold
-from cosim.solvers.continuous import SteppedBlock, locate_step_failure
+from cosim.solvers.continuous import locate_step_failure
+from cosim.solvers.extrapolation import GAUSS, difference, linear, midpoint, quadratic
 from cosim.solvers.plan import Roles, block_roles
 from cosim.solvers.raw import (
     Progress,
@@ -54,6 +63,47 @@ from cosim.solvers.raw import (
 
 #: the integration method of native blocks, traced once
 RK4_CODE = trace_method(RK4)
+
+#: the extrapolation's formulas (``cosim.solvers.extrapolation``), traced once, over the
+#: symbols ``ex`` (name,)
+EXTRAPOLATION = {
+    "difference": as_expr(difference(*(symbol("ex", n) for n in ("a", "b", "ta", "tb")))),
+    "linear": as_expr(linear(*(symbol("ex", n) for n in ("y0", "d1", "s0")))),
+    "quadratic": as_expr(quadratic(*(symbol("ex", n) for n in ("y0", "d1", "d2", "s0",
+                                                                "s1")))),
+    "midpoint": as_expr(midpoint(symbol("ex", "a"), symbol("ex", "b"))),
+}
+
+
+def _formula(name: str, **operands: str) -> str:
+    """An extrapolation formula written over the named operands."""
+    return inline(EXTRAPOLATION[name], {Symbol("ex", (k,)): v for k, v in operands.items()})
+
+
+@dataclass(frozen=True)
+class _History:
+    """An ``Extrapolator``'s last ``order + 1`` points and divided differences as local
+    variables of the generated loop (``prefix``_t<j>, _v<j>_<e>, _d1_<e>, _d2_<e>); at
+    step k it holds min(k + 1, order + 1) points, as the Extrapolator does."""
+
+    prefix: str
+    order: int
+    size: int
+
+    def t(self, j: int) -> str:
+        return f"{self.prefix}_t{j}"
+
+    def v(self, j: int, e: int) -> str:
+        return f"{self.prefix}_v{j}_{e}"
+
+    def d(self, n: int, e: int) -> str:
+        return f"{self.prefix}_d{n}_{e}"
+
+    def variables(self) -> list[str]:
+        """Every variable, for the zeros they start at (read only once set)."""
+        names = [self.t(j) for j in range(self.order + 1)]
+        names += [self.v(j, e) for j in range(self.order + 1) for e in range(self.size)]
+        return names + [self.d(n, e) for n in (1, 2) for e in range(self.size)]
 
 
 @dataclass
@@ -158,8 +208,13 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     integrated = [n for i in roles.integrated for n in state[i]]
     method = RK4_CODE
     coefficients: dict = {}
-    _emit_loop_start(writer, lambda: coefficients.update(
-        _emit_coefficients(writer, method, substeps)))
+    histories = _histories(wiring, roles)
+
+    def before_loop() -> None:
+        coefficients.update(_emit_coefficients(writer, method, substeps))
+        for history in (h for pair in histories.values() for h in pair):
+            writer.line(" = ".join(history.variables()) + " = 0.0")
+    _emit_loop_start(writer, before_loop)
     for i, period, offset in roles.sampled:
         writer.line(f"now{i} = k >= {offset} and (k - {offset}) % {period} == 0")
     sampled = {i for i, _, _ in roles.sampled}
@@ -175,14 +230,14 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
             writer.indent -= 1
     columns = _emit_record(writer, wiring, recorded, outputs, record_every)
     for i in roles.stepped:
-        _emit_stepped_step(writer, wiring, roles, i, outputs, called)
+        _emit_stepped_step(writer, wiring, i, histories, outputs, called)
     for i, period, _ in roles.sampled:
         if blocks[i].state_size:
             _emit_sampled_step(writer, wiring, traced, i, state[i], outputs, period, substeps,
                                h)
     held = {key: name for key, name in outputs.items() if key[0] not in set(roles.continuous)}
     new = _emit_system_step(writer, wiring, traced, roles, state, outputs, held, substeps,
-                            method, coefficients, called)
+                            method, coefficients, called, histories)
     if integrated:
         writer.line(f"{', '.join(integrated)}, = {', '.join(new)},")
     for i in roles.integrated + [i for i in sampled if blocks[i].state_size]:
@@ -218,12 +273,21 @@ def _emit_called_outputs(writer: Writer, wiring: Wiring, i: int, time: str, stat
                          outputs: dict, called: dict) -> None:
     """Block i's outputs at ``time`` by a call of its bound ``outputs`` (a called block)."""
     block = wiring.blocks[i]
-    function = f"outputs_{i}"
-    called[function] = block.outputs
     results = [[writer.temp("y") for _ in range(port.size)] for port in block.output_ports]
-    target = "".join("(" + "".join(f"{n}, " for n in port) + "), " for port in results)
-    writer.line(f"{target}= {function}(float_math, {time}, [{', '.join(state)}], "
-                f"{_input_lists(wiring, i, outputs)})")
+    if block.joins_continuous_system:
+        function = f"outputs_{i}"
+        called[function] = block.outputs
+        target = "".join("(" + "".join(f"{n}, " for n in port) + "), " for port in results)
+        writer.line(f"{target}= {function}(float_math, {time}, [{', '.join(state)}], "
+                    f"{_input_lists(wiring, i, outputs)})")
+    else:                               # flat: the fed-through inputs in, every output out
+        function = f"outputs_flat_{i}"
+        called[function] = block.outputs_flat
+        names = _input_names(wiring, i, outputs)
+        fed = [names[Symbol("input", (p, j))] for p in block.fed_ports
+               for j in range(block.input_ports[p].size)]
+        writer.line(f"{''.join(n + ', ' for port in results for n in port)}= "
+                    f"{function}({time}, [{', '.join(fed)}])")
     for p, port in enumerate(results):
         for e, name in enumerate(port):
             outputs[(i, p, e)] = name
@@ -240,32 +304,126 @@ def _emit_called_derivatives(writer: Writer, wiring: Wiring, i: int, time: str,
     return results
 
 
-def _emit_stepped_step(writer: Writer, wiring: Wiring, roles: Roles, i: int, outputs: dict,
-                       called: dict) -> None:
-    """A block that steps itself takes its step from t over h, through the continuous
-    master's ``SteppedBlock`` (its extrapolation), given its outputs and inputs at t."""
+def _histories(wiring: Wiring, roles: Roles) -> dict[int, tuple[_History, _History]]:
+    """Each stepped block's output and input histories (its extrapolation)."""
+    result = {}
+    for i in roles.stepped:
+        block, order = wiring.blocks[i], roles.extrapolation[i]
+        result[i] = (_History(f"ho{i}", order, sum(p.size for p in block.output_ports)),
+                     _History(f"hi{i}", order, sum(p.size for p in block.input_ports)))
+    return result
+
+
+def _emit_stepped_step(writer: Writer, wiring: Wiring, i: int, histories: dict,
+                       outputs: dict, called: dict) -> None:
+    """A block that steps itself takes its step from t over h, as the continuous master's
+    ``SteppedBlock.step`` does: its outputs and inputs at t added to their histories, its
+    ``advance_flat`` with the inputs' predicted mean over the step."""
     block = wiring.blocks[i]
-    sources = [(s.block, s.port, s.elements) for s in wiring.sources[i]]
-    name = f"stepped_{i}"
-    called[name] = SteppedBlock(i, block, sources, roles.extrapolation[i], [])
     own = [outputs[(i, p, e)] for p, port in enumerate(block.output_ports)
            for e in range(port.size)]
     names = _input_names(wiring, i, outputs)
     inputs = [names[Symbol("input", (p, j))] for p, port in enumerate(block.input_ports)
               for j in range(port.size)]
-    writer.line(f"{name}.step_with(t, h, [{', '.join(own)}], [{', '.join(inputs)}])")
+    held_outputs, held_inputs = histories[i]
+    _emit_push(writer, held_outputs, own)
+    _emit_push(writer, held_inputs, inputs)
+    mean = _emit_mean(writer, held_inputs)
+    function = f"advance_flat_{i}"
+    called[function] = block.advance_flat
+    writer.line(f"{function}(t, h, [{', '.join(mean)}])")
+
+
+def _emit_push(writer: Writer, history: _History, values: list[str]) -> None:
+    """``Extrapolator.push(t, values)``: the points shifted, the divided differences."""
+    for j in range(history.order, 0, -1):
+        writer.line(f"{history.t(j)} = {history.t(j - 1)}")
+        for e in range(history.size):
+            writer.line(f"{history.v(j, e)} = {history.v(j - 1, e)}")
+    writer.line(f"{history.t(0)} = t")
+    for e, value in enumerate(values):
+        writer.line(f"{history.v(0, e)} = {value}")
+    if history.order < 1 or not history.size:
+        return
+    writer.line("if k >= 1:")
+    writer.indent += 1
+    t0, t1, t2 = (history.t(j) for j in range(3))
+    for e in range(history.size):
+        writer.line(f"{history.d(1, e)} = " + _formula(
+            "difference", a=history.v(0, e), b=history.v(1, e), ta=t0, tb=t1))
+    if history.order >= 2:
+        writer.line("if k >= 2:")
+        writer.indent += 1
+        for e in range(history.size):
+            old = writer.temp("q")
+            writer.line(f"{old} = " + _formula("difference", a=history.v(1, e),
+                                               b=history.v(2, e), ta=t1, tb=t2))
+            writer.line(f"{history.d(2, e)} = " + _formula(
+                "difference", a=history.d(1, e), b=old, ta=t0, tb=t2))
+        writer.indent -= 1
+    writer.indent -= 1
+
+
+def _emit_prediction(writer: Writer, history: _History, time: str) -> list[str]:
+    """``Extrapolator.at(time)``: the names of the predicted values."""
+    if history.order == 0 or not history.size:
+        return [history.v(0, e) for e in range(history.size)]
+    results = [writer.temp("p") for _ in range(history.size)]
+    s0, s1 = writer.temp("s0_"), writer.temp("s1_")
+    t0, t1 = history.t(0), history.t(1)
+    if history.order >= 2:
+        writer.line("if k >= 2:")
+        writer.indent += 1
+        writer.line(f"{s0} = {time} - {t0}")
+        writer.line(f"{s1} = {s0} * ({time} - {t1})")
+        for e, name in enumerate(results):
+            writer.line(f"{name} = " + _formula("quadratic", y0=history.v(0, e),
+                                                d1=history.d(1, e), d2=history.d(2, e),
+                                                s0=s0, s1=s1))
+        writer.indent -= 1
+        writer.line("elif k >= 1:")
+    else:
+        writer.line("if k >= 1:")
+    writer.indent += 1
+    writer.line(f"{s0} = {time} - {t0}")
+    for e, name in enumerate(results):
+        writer.line(f"{name} = " + _formula("linear", y0=history.v(0, e), d1=history.d(1, e),
+                                            s0=s0))
+    writer.indent -= 1
+    writer.line("else:")
+    writer.line("    " + "".join(f"{n}, " for n in results) + "= "
+                + "".join(f"{history.v(0, e)}, " for e in range(history.size)))
+    return results
+
+
+def _emit_mean(writer: Writer, history: _History) -> list[str]:
+    """``Extrapolator.mean(t, h)``: the names of the predicted means over the step."""
+    if history.order == 0 or not history.size:
+        return [history.v(0, e) for e in range(history.size)]
+    results = [writer.temp("m") for _ in range(history.size)]
+    writer.line("if k >= 1:")
+    writer.indent += 1
+    nodes = []
+    for node in GAUSS:
+        name = writer.temp("tn")
+        writer.line(f"{name} = t + {literal(node)} * h")
+        nodes.append(_emit_prediction(writer, history, name))
+    for e, name in enumerate(results):
+        writer.line(f"{name} = " + _formula("midpoint", a=nodes[0][e], b=nodes[1][e]))
+    writer.indent -= 1
+    writer.line("else:")
+    writer.line("    " + "".join(f"{n}, " for n in results) + "= "
+                + "".join(f"{history.v(0, e)}, " for e in range(history.size)))
+    return results
 
 
 def _emit_predicted_outputs(writer: Writer, wiring: Wiring, i: int, time: str,
-                            outputs: dict) -> None:
+                            history: _History, outputs: dict) -> None:
     """A stepped block's outputs at ``time`` as its extrapolation predicts them."""
-    block = wiring.blocks[i]
-    names = [[writer.temp("e") for _ in range(port.size)] for port in block.output_ports]
-    flat = [n for port in names for n in port]
-    writer.line(f"{''.join(n + ', ' for n in flat)}= stepped_{i}.outputs.at({time})")
-    for p, port in enumerate(names):
-        for e, name in enumerate(port):
-            outputs[(i, p, e)] = name
+    names = iter(_emit_prediction(writer, history, time))
+    for p, port in enumerate(wiring.blocks[i].output_ports):
+        for e in range(port.size):
+            outputs[(i, p, e)] = next(names)
 
 
 def _compile(writer: Writer, all_states: list[str], columns,
@@ -352,7 +510,8 @@ def _emit_sampled_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock]
 
 def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock | None],
                       roles: Roles, state: dict, outputs: dict, held: dict, substeps: int,
-                      method: TracedMethod, coefficients: dict, called: dict) -> list[str]:
+                      method: TracedMethod, coefficients: dict, called: dict,
+                      histories: dict) -> list[str]:
     """``substeps`` steps of the method over the stacked continuous state (the same
     operations as ``ExplicitMethod.step`` over ``_ContinuousSystem.derivatives``; with
     model-exchange FMUs joined, on the event integrator's grid, ``completedIntegratorStep``
@@ -372,7 +531,8 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock |
         else:
             stage_outputs = dict(held)
             for i in roles.stepped:
-                _emit_predicted_outputs(writer, wiring, i, time, stage_outputs)
+                _emit_predicted_outputs(writer, wiring, i, time, histories[i][0],
+                                        stage_outputs)
             for i in wiring.schedule:
                 if i in continuous and (traced[i] is not None or i in read):
                     _emit_block_outputs(writer, wiring, traced, i, time,

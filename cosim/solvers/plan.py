@@ -50,15 +50,21 @@ class Roles:
 class CalledBlock(Protocol):
     """A block whose equations do not trace (an imported FMU) but that the generated loop
     can call through the block contract instead of inlining it: one that steps itself
-    (``self_stepping``: ``outputs`` and ``advance``) or joins the continuous system
-    (``joins_continuous_system``: ``outputs`` and ``derivatives``, and of the
-    ``ContinuousModel`` of ``cosim.solvers.events`` ``indicators`` and ``step_completed``,
-    called after each step of the method). ``has_state_events``: it has event indicators,
+    (``self_stepping``: ``outputs_flat`` and ``advance_flat``, the contract's ``outputs``
+    and ``advance`` with values flat, the outputs reading only the ``fed_ports``) or joins
+    the continuous system (``joins_continuous_system``: ``outputs`` and ``derivatives``,
+    and of the ``ContinuousModel`` of ``cosim.solvers.events`` ``indicators`` and
+    ``step_completed``, called after each step of the method). ``has_state_events``: it has event indicators,
     which only the interpreted engine's event integrator locates; ``needs_completed``
     (once started): it wants ``completedIntegratorStep`` after every step."""
 
     has_state_events: bool
     needs_completed: bool
+    fed_ports: list[int]
+
+    def outputs_flat(self, t: float, fed: list[float]) -> list[float]: ...
+
+    def advance_flat(self, t: float, h: float, inputs: list[float]) -> None: ...
 
     def indicators(self, t: float, x: list[float]) -> list[float]: ...
 

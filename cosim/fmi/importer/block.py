@@ -127,19 +127,31 @@ class FmuBlock(Block):
 
     # -- per communication point -----------------------------------------------------------
     def outputs(self, m, t, x, u):
-        try:
-            if self._fed:
-                values = [e for i in self._fed for e in u[i]]
-                self._set(self._in_fed, values)
-                if len(self._fed) == len(u):
-                    self._last_inputs = values
-            flat = self._get(self._out)
-        except FMICallException as error:
-            raise self.instance.failure(error, self.name, t, "reading outputs")
+        flat = self.outputs_flat(t, [e for i in self._fed for e in u[i]] if self._fed else [])
         return [flat[a:b] for a, b in self._bounds]
 
+    def outputs_flat(self, t: float, fed: list[float]) -> list[float]:
+        """Every output element at t, in port order, after setting ``fed``: the elements
+        of the inputs the outputs depend on (``fed_ports``), flat (the generated loop's
+        call, ``cosim.solvers.plan.CalledBlock``; ``outputs`` cuts it into ports)."""
+        try:
+            if fed:
+                self._set(self._in_fed, fed)
+                if len(self._fed) == len(self.input_ports):
+                    self._last_inputs = fed
+            return self._get(self._out)
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "reading outputs")
+
+    @property
+    def fed_ports(self) -> list[int]:
+        """The input ports the outputs depend on (from the FMU's ModelStructure)."""
+        return self._fed
+
     def _set_inputs(self, u) -> None:
-        values = [e for port in u for e in port]
+        self._set_flat_inputs([e for port in u for e in port])
+
+    def _set_flat_inputs(self, values: list[float]) -> None:
         if values != self._last_inputs and values:
             self._set(self._in, values)
             self._last_inputs = values
@@ -189,8 +201,12 @@ class CoSimulationFmu(FmuBlock):
 
     def advance(self, t: float, h: float, u) -> None:
         """doStep from t over h (s) with the inputs u held."""
+        self.advance_flat(t, h, [e for port in u for e in port])
+
+    def advance_flat(self, t: float, h: float, inputs: list[float]) -> None:
+        """doStep from t over h (s) with every input element (flat, in port order) held."""
         try:
-            self._set_inputs(u)
+            self._set_flat_inputs(inputs)
             terminated_at = self._do_step(t, h)
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t,
