@@ -14,10 +14,11 @@ measured as a 1-step run). Ratios are of medians of the same rounds.
    at 1 ms, on the generated engine and on the interpreted one; the FMU block's cost per
    step is the difference over 20000 steps (the native actuator's inlined cost, about a
    microsecond, is not subtracted);
-2. the ME Van der Pol FMU (mu = 1, x0 = 2), 20 s at 1 ms: cosim generated (RK4, the FMU
-   joined to the continuous system) against fmpy.simulate_fmu with CVode (output every
-   1 ms, its default tolerance 1e-4 relative... as fmpy sets it), each result's error at
-   the 1 ms points against scipy's LSODA at rtol 1e-12 on the same equations.
+2. the ME Van der Pol FMU of tests/fmus/ (mu = 1, x0 = 2), 20 s at 1 ms: cosim generated
+   (RK4, the FMU joined to the continuous system) and interpreted against
+   fmpy.simulate_fmu with CVode (output every 1 ms), at fmpy's default relative tolerance
+   and at 1e-10; each result's error at the 1 ms points against scipy's LSODA at rtol
+   1e-12 on the same equations.
 """
 from __future__ import annotations
 
@@ -101,40 +102,41 @@ def van_der_pol_reference(times: np.ndarray) -> np.ndarray:
 def van_der_pol(repeat: int, folder: Path) -> None:
     import fmpy
     fmu = build_fmu("van_der_pol_me", folder)
-    diagram = folder / "vdp.yaml"
     for name, engine in (("generated", ""), ("interpreted", ", engine: interpreted")):
         (folder / f"vdp-{name}.yaml").write_text(VDP.format(t_end=20.0, engine=engine))
 
-    def fmpy_run(stop: float):
+    def fmpy_run(stop: float, tolerance: float | None):
         return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode",
                                  stop_time=stop, output_interval=0.001, output=["x"],
-                                 start_values={"mu": 1.0})
+                                 start_values={"mu": 1.0}, relative_tolerance=tolerance)
 
-    def fmpy_seconds() -> float:
+    def fmpy_seconds(tolerance: float | None) -> float:
         started = time.perf_counter()
-        fmpy_run(20.0)
+        fmpy_run(20.0, tolerance)
         whole = time.perf_counter() - started
         started = time.perf_counter()
-        fmpy_run(0.001)
+        fmpy_run(0.001, tolerance)                 # its start-up: extract, load, set up
         return whole - (time.perf_counter() - started)
 
     t = medians({"generated": lambda: loop_seconds(folder / "vdp-generated.yaml", {}),
                  "interpreted": lambda: loop_seconds(folder / "vdp-interpreted.yaml", {}),
-                 "fmpy": fmpy_seconds}, repeat)
+                 "fmpy": lambda: fmpy_seconds(None),
+                 "fmpy tight": lambda: fmpy_seconds(1e-10)}, repeat)
     ours = cosim.run(cosim.load(folder / "vdp-generated.yaml"))
-    theirs = fmpy_run(20.0)
-    reference = van_der_pol_reference(ours.time)
-    error_ours = float(np.max(np.abs(ours["vdp.x"][:, 0] - reference)))
-    reference_fmpy = van_der_pol_reference(theirs["time"])
-    error_fmpy = float(np.max(np.abs(theirs["x"] - reference_fmpy)))
+    error_ours = float(np.max(np.abs(ours["vdp.x"][:, 0] - van_der_pol_reference(ours.time))))
+    errors = {}
+    for name, tolerance in (("fmpy", None), ("fmpy tight", 1e-10)):
+        theirs = fmpy_run(20.0, tolerance)
+        errors[name] = float(np.max(np.abs(theirs["x"]
+                                           - van_der_pol_reference(theirs["time"]))))
     print("ME Van der Pol FMU, 20 s, output every 1 ms, medians:")
-    print(f"  cosim generated (RK4, h = 1 ms)  {t['generated']:.3f} s, max |x - x_ref| "
+    print(f"  cosim generated (RK4, h = 1 ms)   {t['generated']:.3f} s, max |x - x_ref| "
           f"{error_ours:.1e}")
-    print(f"  cosim interpreted                {t['interpreted']:.3f} s")
-    print(f"  fmpy simulate_fmu CVode          {t['fmpy']:.3f} s (start-up removed), max "
-          f"|x - x_ref| {error_fmpy:.1e}")
-    print(f"  cosim generated / fmpy CVode = {t['generated'] / t['fmpy']:.2f}")
-    del diagram
+    print(f"  cosim interpreted                 {t['interpreted']:.3f} s")
+    for name, words in (("fmpy", "default rtol"), ("fmpy tight", "rtol 1e-10")):
+        print(f"  fmpy CVode, {words:12s}          {t[name]:.3f} s (start-up removed), "
+              f"max |x - x_ref| {errors[name]:.1e}; cosim generated / it = "
+              f"{t['generated'] / t[name]:.2f}")
 
 
 def main() -> int:
