@@ -12,16 +12,8 @@ enum { X, DER_X, V, DER_V, MU, U, FAIL_TIME };
 #define DERIVATIVE_VRS {DER_X, DER_V}
 
 typedef struct { int unused; } ModelData;
-struct Instance;
 
-static void model_start(struct Instance *c);
-static void model_update(struct Instance *c);
-static int model_event(struct Instance *c, void *info);
-static void model_indicators(struct Instance *c, double z[]);
-static int model_do_step(struct Instance *c, double t, double h);
-static int model_check(struct Instance *c, const char *function);
-
-#include "fmi2_frame.h"
+#include "fmi2_frame.h"   /* declares the model_* functions defined below */
 
 static void model_start(Instance *c) {
     c->r[X] = 2.0; c->r[V] = 0.0; c->r[MU] = 1.0; c->r[U] = 0.0; c->r[FAIL_TIME] = 1e300;
