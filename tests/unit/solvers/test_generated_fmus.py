@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import cosim
+from cosim.cli.main import main
 from cosim.core.errors import DiagramError
 from cosim.solvers.run import choose_engine
 from tests.fmu_helpers import build_fmus, compiler, load_written
@@ -146,9 +147,13 @@ def test_jacobi_with_an_fmu_stays_interpreted(fmus):
 
 
 @pytest.mark.parametrize("template", [CS_LOOP, ME_LOOP])
-def test_compiled_refuses_an_fmu_block_before_the_run(fmus, template):
+def test_compiled_refuses_an_fmu_block_before_the_run(fmus, template, capsys):
     with pytest.raises(DiagramError, match="engine: compiled does not call FMU blocks yet"):
         cosim.run(diagram(fmus, template, "compiled"))
+    capsys.readouterr()
+    assert main(["run", str(fmus / "d.yaml"), "--out", str(fmus / "out-compiled")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "engine: compiled does not call FMU blocks yet" in err[0]
 
 
 def test_a_cs_fmu_failing_midway_in_the_generated_loop(fmus):
