@@ -286,12 +286,7 @@ def outputs_and_derivatives_function(model: GroupModel) -> str:
     that dx/dt as its first stage. For a whole-diagram loop that records the outputs at
     each communication point: the same numbers as model_outputs then model_step, one
     evaluation fewer per step."""
-    exprs = list(model.output_exprs) + list(model.derivative_exprs)
-    targets = ([f"y[{k}]" for k in range(len(model.outputs))]
-               + [f"dx[{k}]" for k in range(len(model.states))])
-    both = _function("static void model_outputs_and_derivatives(const double *p, double t, "
-                     "const double *x, const double *u, double *y, double *dx)",
-                     emit_assignments(exprs, targets), "p", "t", "x", "u", "y", "dx")
+    both = model_outputs_and_derivatives_function(model)
     name = model.method
     work = len(METHODS[name].stages) + 1
     step = _function("static void model_step_from_first(const double *p, double t, double h, "
@@ -304,6 +299,16 @@ def outputs_and_derivatives_function(model: GroupModel) -> str:
            "const double *u, double *dx) {\n"
            "    model_derivatives((const double *)context, t, x, u, dx);\n}\n")
     return "\n".join([both, rhs, step])
+
+
+def model_outputs_and_derivatives_function(model: GroupModel) -> str:
+    """``model_outputs_and_derivatives`` alone (static): the outputs and dx/dt at (t, x)."""
+    exprs = list(model.output_exprs) + list(model.derivative_exprs)
+    targets = ([f"y[{k}]" for k in range(len(model.outputs))]
+               + [f"dx[{k}]" for k in range(len(model.states))])
+    return _function("static void model_outputs_and_derivatives(const double *p, double t, "
+                     "const double *x, const double *u, double *y, double *dx)",
+                     emit_assignments(exprs, targets), "p", "t", "x", "u", "y", "dx")
 
 
 def _advance_lines(model: GroupModel) -> list[str]:

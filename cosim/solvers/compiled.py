@@ -27,6 +27,7 @@ import numpy as np
 from cosim.codegen.c_emitter import (
     block_derivatives_function,
     model_header,
+    model_outputs_and_derivatives_function,
     model_source,
     outputs_and_derivatives_function,
     step_from_outputs_function,
@@ -37,6 +38,7 @@ from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError
+from cosim.core.methods import METHODS
 from cosim.solvers.continuous import locate_step_failure
 from cosim.solvers.raw import (
     Progress,
@@ -128,12 +130,14 @@ def cache_folder() -> Path:
     return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
 
 
-def build_library(model: GroupModel) -> Path:
-    """Compile the model and the loop into a shared library, or reuse the cached one."""
+def build_library(model: GroupModel, loop: str | None = None) -> Path:
+    """Compile the model and the loop (by default the native one) into a shared library,
+    or reuse the cached one."""
     sources = {
         "model.h": model_header(model, "cosim_compiled", "compiled"),
         "model.c": model_source(model),
-        "loop.c": LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
+        "loop.c": loop if loop is not None
+        else LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
         **runtime_sources(),
     }
     digest = hashlib.sha256()
@@ -158,6 +162,10 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
                       progress: Progress | None = None) -> RawRun:
     """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
     settings = diagram.settings        # continuous or Jacobi: Diagram.check refuses the rest
+    called = [i for i, b in enumerate(wiring.blocks) if b.self_stepping
+              or b.joins_continuous_system]
+    if called:
+        return simulate_compiled_fmus(diagram, wiring, recorded, called, progress)
     # the continuous step takes h at run time and uses no ZOH matrices, so its library is
     # built for a nominal step of 1 s and serves every h (the error estimate's h/2 too)
     step = 1.0 if settings.coupling == "continuous" else settings.step
@@ -218,6 +226,89 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
     return run
 
 
+def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
+                           recorded: list[tuple[int, int, slice]], called: list[int],
+                           progress: Progress | None = None) -> RawRun:
+    """The compiled loop with co-simulation FMUs (``cosim.solvers.compiled_fmus``): the
+    native blocks as one generated model, the FMUs' functions called from the C loop."""
+    from cosim.solvers.compiled_fmus import (
+        FUNCTIONS,
+        CFmu,
+        compiled_fmus,
+        loop_source,
+    )
+    settings = diagram.settings
+    natives = [i for i in range(len(wiring.blocks)) if i not in set(called)]
+    model = fold_parameters(replace(group_model(wiring, natives, 1.0, settings.substeps),
+                                    coupling="continuous"))
+    fmus = compiled_fmus(diagram, wiring, model, called)
+    loop = loop_source(model, fmus, model_outputs_and_derivatives_function(model),
+                       model.method, len(METHODS[model.method].stages))
+    library = ctypes.CDLL(str(build_library(model, loop)))
+    run_loop = library.cosim_run_fmu_loop
+    run_loop.restype = ctypes.c_long
+    pointer, ints = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
+    run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
+                         pointer, pointer, pointer, ints, ctypes.POINTER(CFmu), ints]
+    table = (CFmu * len(fmus))(*[CFmu(*wiring.blocks[f.index].c_functions()) for f in fmus])
+    n_steps, n_fy = settings.steps, max(1, sum(f.n_out for f in fmus))
+    x = np.zeros(max(len(model.states), 1))
+    x_before = np.zeros_like(x)
+    library.cosim_initial_state(x.ctypes.data_as(pointer))
+    records = np.empty((n_steps + 1, len(model.outputs) + n_fy))
+    bad_state, failed = ctypes.c_int(-1), (ctypes.c_int * 3)(-1, 0, 0)
+    started = clock.perf_counter()
+    last = None
+    with signals_held() as interrupt:
+        last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+                        x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
+                        records.ctypes.data_as(pointer), ctypes.byref(bad_state), table,
+                        failed)
+    wall = clock.perf_counter() - started
+    if last is None:
+        raise interrupt[0]                # where it stopped is lost: nothing to keep
+    t = settings.t_start + last * settings.step
+    reached = last - 1 if failed[0] >= 0 and failed[1] == 0 else last  # no row at k
+    steps = recorded_steps(reached, n_steps, settings.record_every) if reached >= 0 \
+        else np.array([], dtype=int)
+    run = RawRun(time=list(settings.t_start + settings.step * steps), records=[],
+                 wall_time_s=wall)
+    names = [slot.name for slot in model.outputs] + [
+        f"{wiring.names[f.index]}.{port.name}[{e}]" for f in fmus
+        for port in wiring.blocks[f.index].output_ports for e in range(port.size)]
+    run.signals = _signals_by_name(records[steps], names, wiring, recorded)
+    if failed[0] >= 0:
+        block = wiring.blocks[fmus[failed[0]].index]
+        run.status = "failed"
+        run.error = block.c_failure(FUNCTIONS[failed[1]], failed[2], t, settings.step)
+    elif bad_state.value >= 0:
+        run.status = "diverged"
+        run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
+                                    block=model.states[bad_state.value].block,
+                                    time=t + settings.step)
+    if run.error is not None:
+        run.message = str(run.error)
+    if interrupt and run.status == "ok":
+        run.status, run.error = ended_by(interrupt[0], None, run.time[-1])
+        run.message = str(run.error)
+    if progress is not None:
+        progress(1.0)
+    return run
+
+
+def _signals_by_name(rows: np.ndarray, names: list[str], wiring: Wiring,
+                     recorded) -> list[np.ndarray]:
+    """One array per recorded signal, picked from the columns named ``names``."""
+    column = {name: k for k, name in enumerate(names)}
+    arrays = []
+    for b, p, elements in recorded:
+        block = wiring.blocks[b]
+        port = block.output_ports[p]
+        indices = range(*elements.indices(port.size))
+        arrays.append(rows[:, [column[f"{block.name}.{port.name}[{e}]"] for e in indices]])
+    return arrays
+
+
 @contextlib.contextmanager
 def signals_held() -> Iterator[list[BaseException]]:
     """Hold SIGINT and SIGTERM in this thread while C code runs (Python cannot stop it
@@ -248,11 +339,4 @@ def _per_block(x: np.ndarray, model: GroupModel, wiring: Wiring) -> list[list[fl
 
 def _signals(rows: np.ndarray, model: GroupModel, wiring: Wiring, recorded) -> list[np.ndarray]:
     """One array per recorded signal, picked from the model's output columns."""
-    column = {slot.name: k for k, slot in enumerate(model.outputs)}
-    arrays = []
-    for b, p, elements in recorded:
-        block = wiring.blocks[b]
-        port = block.output_ports[p]
-        indices = range(*elements.indices(port.size))
-        arrays.append(rows[:, [column[f"{block.name}.{port.name}[{e}]"] for e in indices]])
-    return arrays
+    return _signals_by_name(rows, [slot.name for slot in model.outputs], wiring, recorded)

@@ -84,9 +84,7 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
                            f"{untraceable} (use engine: interpreted, or leave engine unset)",
                            file=diagram.file)
     if called and asked == "compiled":
-        raise DiagramError(f"simulation: engine: compiled does not call FMU blocks yet "
-                           f"(block '{wiring.names[called[0]]}' is one; use engine: generated "
-                           f"or interpreted, or leave engine unset)", file=diagram.file)
+        _check_compiled_fmus(diagram, wiring, called)
     sampled = next((name for name in wiring.names if diagram.options_of(name).sampled), None)
     if sampled is not None and asked == "compiled":
         raise DiagramError(f"simulation: engine: compiled does not run sampled blocks yet "
@@ -120,6 +118,17 @@ def _untraceable(diagram: Diagram, wiring: Wiring, traced: list, called: list[in
         if problem is not None:
             return problem
     return None
+
+
+def _check_compiled_fmus(diagram: Diagram, wiring: Wiring, called: list[int]) -> None:
+    """DiagramError if the compiled loop cannot call one of the FMU blocks ``called``."""
+    from cosim.solvers.compiled_fmus import compiled_fmu_problem  # when needed
+    for i in called:
+        problem = compiled_fmu_problem(diagram, wiring, i)
+        if problem is not None:
+            raise DiagramError(f"simulation: engine: compiled cannot run this diagram: "
+                               f"{problem} (use engine: generated or interpreted, or leave "
+                               f"engine unset)", file=diagram.file)
 
 
 def _quoted(wiring: Wiring, indices: list[int]) -> str:

@@ -16,6 +16,7 @@ step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
 """
 from __future__ import annotations
 
+import ctypes
 from pathlib import Path
 from typing import Any
 
@@ -187,6 +188,29 @@ class CoSimulationFmu(FmuBlock):
             slave.freeFMUstate(saved)
         else:
             slave.freeFMUState(saved)
+
+    @property
+    def c_loop_ready(self) -> bool:
+        """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
+        whose fmi2GetReal/SetReal/DoStep it calls."""
+        return self.fmu.version == 2
+
+    def c_functions(self) -> tuple[int, int, int, int, int, int]:
+        """For the compiled loop, once started: the component, the addresses of
+        fmi2GetReal, fmi2SetReal and fmi2DoStep in the FMU's loaded library, and of the
+        input and output value-reference arrays (kept alive by this block until stop)."""
+        slave = self.instance.slave
+        address = lambda name: ctypes.cast(slave.dll[name], ctypes.c_void_p).value
+        return (slave.component, address("fmi2GetReal"), address("fmi2SetReal"),
+                address("fmi2DoStep"), ctypes.addressof(self._in.vrs),
+                ctypes.addressof(self._out.vrs))
+
+    def c_failure(self, function: str, status: int, t: float, h: float) -> SimulationError:
+        """The failure of an FMI call the compiled loop made at t (s), as the same call
+        made from Python reports it."""
+        doing = "reading outputs" if function == "fmi2GetReal" \
+            else f"stepping from {t:.6g} s over {h:g} s"
+        return self.instance.failure(FMICallException(function, status), self.name, t, doing)
 
     def check_step(self, h: float) -> None:
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize
