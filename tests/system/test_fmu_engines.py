@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import cosim
+from cosim.core.errors import DiagramError
 from tests.system.test_fmu_swap_in import ensure_fmu
 
 SHORT = {"simulation.t_end": 2.0, "simulation.error_estimate": "none"}
@@ -28,3 +29,24 @@ def test_the_actuator_fmu_gives_the_same_numbers_on_both_engines(diagrams_dir, f
     assert "'actuator'" in default.summary["engine_reason"]
     for name, values in runs["interpreted"].signals.items():
         assert np.array_equal(values, default.signals[name]), name
+
+
+@pytest.mark.slow
+@pytest.mark.needs_cc                # builds the FMU, compiles the loop
+def test_the_actuator_cs_fmu_runs_compiled_with_the_same_numbers(diagrams_dir, fmus_dir):
+    ensure_fmu(fmus_dir, "actuator")
+    path = diagrams_dir / "figure2-fmu-actuator.yaml"
+    runs = {engine: cosim.run(cosim.load(path, {**SHORT, "simulation.engine": engine}))
+            for engine in ("interpreted", "compiled")}
+    assert runs["compiled"].summary["status"] == "ok"
+    for name, values in runs["interpreted"].signals.items():
+        assert np.array_equal(values, runs["compiled"].signals[name]), name
+
+
+@pytest.mark.needs_cc
+def test_an_fmi3_fmu_is_refused_by_the_compiled_loop(diagrams_dir, fmus_dir):
+    ensure_fmu(fmus_dir, "actuator_fmi3")
+    path = diagrams_dir / "figure2-fmu-actuator.yaml"
+    with pytest.raises(DiagramError, match="block 'actuator' is not an FMI 2 co-simulation"):
+        cosim.run(cosim.load(path, {**SHORT, "simulation.engine": "compiled",
+                                    "actuator.path": "../fmus/actuator_fmi3.fmu"}))

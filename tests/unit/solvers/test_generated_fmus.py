@@ -1,7 +1,8 @@
-"""FMU blocks on the generated engine: the generated continuous loop calls them (CS FMUs
-with their extrapolation, ME FMUs joined to the continuous system) and gives the
-interpreted engine's numbers exactly (the same calls in the same order, the same
-floating-point operations); a failing FMU stops it as it stops the interpreted engine.
+"""FMU blocks on the generated and compiled engines: the generated continuous loop calls
+them (CS FMUs with their extrapolation, ME FMUs joined to the continuous system), the
+compiled loop calls a CS FMU's C functions, and both give the interpreted engine's numbers
+exactly (the same calls in the same order, the same floating-point operations); a failing
+FMU stops them as it stops the interpreted engine.
 
 The FMUs are built from tests/fmus/ (C): filter_cs (CS, error injection), van_der_pol_me
 (ME, no events, error injection), bouncing_ball_me (ME with a state event).
@@ -43,6 +44,10 @@ connections:
   - [mix.y, f.u]
   - [f.y, lag.u]
 """
+
+#: the same without the output yd, which filter_cs feeds through from u: the compiled loop
+#: calls only FMUs whose outputs do not depend on their inputs at the same time
+CS_LOOP_Y = CS_LOOP.replace(", yd: [yd]", "")
 
 #: an ME FMU joined to the continuous system, forced by a native lag of its own output
 ME_LOOP = """
@@ -89,14 +94,14 @@ def diagram(fmus: Path, template: str, engine: str | None = None, substeps: int 
     return load_written(fmus, text, name)
 
 
-def both_engines(fmus: Path, template: str, **options):
-    """The interpreted and the generated run of the same diagram."""
+def both_engines(fmus: Path, template: str, other: str = "generated", **options):
+    """The interpreted and the ``other`` engine's run of the same diagram."""
     return [cosim.run(diagram(fmus, template, engine, **options))
-            for engine in ("interpreted", "generated")]
+            for engine in ("interpreted", other)]
 
 
-def assert_same_numbers(interpreted, generated) -> None:
-    assert generated.summary["engine"] == "generated"
+def assert_same_numbers(interpreted, generated, engine: str = "generated") -> None:
+    assert generated.summary["engine"] == engine
     assert np.array_equal(interpreted.time, generated.time)
     for name, values in interpreted.signals.items():
         assert np.array_equal(values, generated.signals[name]), name
@@ -146,25 +151,39 @@ def test_jacobi_with_an_fmu_stays_interpreted(fmus):
     assert choice.engine == "interpreted" and "continuous coupling" in choice.reason
 
 
-@pytest.mark.parametrize("template", [CS_LOOP, ME_LOOP])
-def test_compiled_refuses_an_fmu_block_before_the_run(fmus, template, capsys):
-    with pytest.raises(DiagramError, match="engine: compiled does not call FMU blocks yet"):
-        cosim.run(diagram(fmus, template, "compiled"))
+@pytest.mark.parametrize("substeps, order", [(1, 1), (2, 1), (1, 2), (1, 0)])
+def test_cs_fmu_on_the_compiled_loop_gives_the_interpreted_numbers(fmus, substeps, order):
+    interpreted, compiled = both_engines(fmus, CS_LOOP_Y, "compiled", substeps=substeps,
+                                         order=order)
+    assert interpreted.summary["status"] == compiled.summary["status"] == "ok"
+    assert_same_numbers(interpreted, compiled, "compiled")
+
+
+def test_compiled_refuses_a_cs_fmu_that_feeds_through(fmus):
+    with pytest.raises(DiagramError, match="block 'f' feeds inputs through to outputs"):
+        cosim.run(diagram(fmus, CS_LOOP, "compiled"))
+
+
+def test_compiled_refuses_an_me_fmu_before_the_run(fmus, capsys):
+    message = "engine: compiled cannot run this diagram: block 'vdp' is a model-exchange FMU"
+    with pytest.raises(DiagramError, match=message):
+        cosim.run(diagram(fmus, ME_LOOP, "compiled"))
     capsys.readouterr()
     assert main(["run", str(fmus / "d.yaml"), "--out", str(fmus / "out-compiled")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "engine: compiled does not call FMU blocks yet" in err[0]
+    assert len(err) == 1 and message in err[0]
 
 
-def test_a_cs_fmu_failing_midway_in_the_generated_loop(fmus):
-    interpreted, generated = both_engines(fmus, CS_LOOP, fail=", fail_time: 0.2")
-    s = generated.summary
+@pytest.mark.parametrize("engine", ["generated", "compiled"])
+def test_a_cs_fmu_failing_midway_in_the_fast_loops(fmus, engine):
+    interpreted, fast = both_engines(fmus, CS_LOOP_Y, engine, fail=", fail_time: 0.2")
+    s = fast.summary
     assert s["status"] == "failed" and s["block"] == "f"
     assert s["failed_at"] == pytest.approx(0.2)
     assert "fail_time = 0.2 s reached" in s["message"]
     for key in ("status", "block", "failed_at", "message", "points"):
         assert s[key] == interpreted.summary[key], key
-    assert_same_numbers(interpreted, generated)             # the rows computed are kept
+    assert_same_numbers(interpreted, fast, engine)          # the rows computed are kept
 
 
 def test_an_me_fmu_failing_midway_in_the_generated_loop(fmus):
