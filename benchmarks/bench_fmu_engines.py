@@ -11,9 +11,9 @@ the drift over all measurements), each the run's own wall time of its loop
 measured as a 1-step run). Ratios are of medians of the same rounds.
 
 1. figure2.yaml (native) against figure2-fmu-actuator.yaml (the actuator a CS FMU), 20 s
-   at 1 ms, on the generated engine and on the interpreted one; the FMU block's cost per
-   step is the difference over 20000 steps (the native actuator's inlined cost, about a
-   microsecond, is not subtracted);
+   at 1 ms, on the generated, compiled (library cached by a warm-up run) and interpreted
+   engines; the FMU block's cost per step is the difference over 20000 steps (the native
+   actuator's inlined cost is not subtracted);
 2. the ME Van der Pol FMU of tests/fmus/ (mu = 1, x0 = 2), 20 s at 1 ms: cosim generated
    (RK4, the FMU joined to the continuous system) and interpreted against
    fmpy.simulate_fmu with CVode (output every 1 ms), at fmpy's default relative tolerance
@@ -73,18 +73,20 @@ def loop_seconds(path: Path, overrides: dict) -> float:
 def figure2(repeat: int) -> None:
     diagrams = ROOT / "diagrams"
     native, fmu = diagrams / "figure2.yaml", diagrams / "figure2-fmu-actuator.yaml"
+    for path in (native, fmu):                     # compile and cache both libraries
+        loop_seconds(path, {"simulation.engine": "compiled", "simulation.t_end": 0.01})
     measures = {}
-    for engine in ("generated", "interpreted"):
+    for engine in ("generated", "compiled", "interpreted"):
         for name, path in (("native", native), ("fmu", fmu)):
             measures[f"{name} {engine}"] = (
                 lambda p=path, e=engine: loop_seconds(p, {"simulation.engine": e}))
     t = medians(measures, repeat)
     steps = 20000
     print("figure2, 20 s at 1 ms (20000 steps), loop wall time, medians:")
-    for engine in ("generated", "interpreted"):
+    for engine in ("generated", "compiled", "interpreted"):
         a, b = t[f"native {engine}"], t[f"fmu {engine}"]
-        print(f"  {engine:11s}: native {a:.3f} s, actuator as CS FMU {b:.3f} s: ratio "
-              f"{b / a:.2f}, the FMU block {1e6 * (b - a) / steps:.1f} us/step more")
+        print(f"  {engine:11s}: native {a:.4f} s, actuator as CS FMU {b:.4f} s: ratio "
+              f"{b / a:.2f}, the FMU block {1e6 * (b - a) / steps:.2f} us/step more")
     print(f"  the FMU diagram: generated / native generated = "
           f"{t['fmu generated'] / t['native generated']:.2f}; interpreted / generated = "
           f"{t['fmu interpreted'] / t['fmu generated']:.2f}")
