@@ -7,8 +7,8 @@ or each stateful block on its own with RK4 substeps and exact zero-order holds (
 loop around it runs every communication step and records every output into an array that
 Python reads back. The shared library is cached under ``~/.cache/cosim/compiled`` (or
 ``$COSIM_CACHE``) by a hash of its sources, so a second run does not recompile.
-A diagram with a block that cannot be generated (an imported FMU) cannot run compiled:
-the error says which block.
+FMI 2 co-simulation FMUs are called from the C loop (``cosim.solvers.compiled_fmus``);
+other blocks that cannot be generated cannot run compiled: the error says which block.
 """
 from __future__ import annotations
 
