@@ -117,16 +117,28 @@ class GeneratedLoop:
 
 def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], substeps: int,
                   h: float, record_every: int = 1) -> GeneratedLoop:
-    """Generate the time loop for ``wiring``; raises TracingError if a block cannot be."""
-    traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
+    """Generate the held-input (Jacobi) time loop for ``wiring``: co-simulation FMUs are
+    called (``outputs_flat`` at t, ``advance_flat`` with the inputs held); raises
+    TracingError if another block cannot be traced."""
+    traced = _traced_or_called(wiring)
+    called: dict[str, Any] = {}
     writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(wiring.blocks)}
     all_states = [n for i in sorted(state) for n in state[i]]
     _emit_loop_start(writer)
-    outputs = _emit_outputs(writer, wiring, traced, state)
+    outputs = _emit_outputs(writer, wiring, traced, state, called)
     columns = _emit_record(writer, wiring, recorded, outputs, record_every)
     new_states = {}
-    for i in dict.fromkeys(j for j in wiring.schedule if wiring.blocks[j].state_size):
+    for i in dict.fromkeys(j for j in wiring.schedule if wiring.blocks[j].state_size
+                           or traced[j] is None):
+        if traced[i] is None:                   # a CS FMU: doStep with the inputs held
+            names = _input_names(wiring, i, outputs)
+            block = wiring.blocks[i]
+            held = [names[Symbol("input", (p, j))] for p, port in enumerate(block.input_ports)
+                    for j in range(port.size)]
+            called[f"advance_flat_{i}"] = block.advance_flat
+            writer.line(f"advance_flat_{i}(t, h, [{', '.join(held)}])")
+            continue
         held = _input_names(wiring, i, outputs)
         if wiring.blocks[i].linear_model() is not None:
             new_states[i] = _emit_zoh(writer, wiring.blocks[i], state[i], held, h)
@@ -137,7 +149,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
             writer.line(f"{', '.join(state[i])}, = {', '.join(names)},")
             _emit_divergence_check(writer, i, state[i])
     _emit_loop_end(writer, all_states)
-    return _compile(writer, all_states, columns)
+    return _compile(writer, all_states, columns, called)
 
 
 def _emit_loop_start(writer: Writer, before_loop=None) -> None:
@@ -647,12 +659,12 @@ def _per_block(stage: list[str], stacked: list[tuple[int, int]], state: dict) ->
     return result
 
 
-def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
-                  state: dict) -> dict[tuple[int, int, int], str]:
+def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock | None],
+                  state: dict, called: dict) -> dict[tuple[int, int, int], str]:
     """Outputs of every block at t, in evaluation order: (block, port, i) -> operand."""
     outputs: dict[tuple[int, int, int], str] = {}
     for i in wiring.schedule:
-        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
+        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs, called)
     return outputs
 
 

@@ -78,9 +78,12 @@ def called_block_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None
     where = f"block '{name}' ({block.type_name})"
     if not (block.self_stepping or block.joins_continuous_system):
         return f"{where} has no equations to trace and does not step itself"
-    if diagram.settings.coupling != "continuous":
-        return (f"{where} does not trace, and the generated {diagram.settings.coupling} loop "
-                f"calls FMU blocks only on the continuous coupling")
+    coupling = diagram.settings.coupling
+    if coupling == "gauss-seidel" or (coupling != "continuous"
+                                      and block.joins_continuous_system):
+        return (f"{where} does not trace, and the generated {coupling} loop calls FMU "
+                f"blocks only on the continuous coupling (co-simulation FMUs also on "
+                f"jacobi)")
     if block.joins_continuous_system:
         if getattr(block, "has_state_events", True):
             return (f"{where} has event indicators, whose events only the interpreted "

@@ -127,7 +127,7 @@ def _check_compiled_fmus(diagram: Diagram, wiring: Wiring, called: list[int]) ->
         problem = compiled_fmu_problem(diagram, wiring, i)
         if problem is not None:
             raise DiagramError(f"simulation: engine: compiled cannot run this diagram: "
-                               f"{problem} (use engine: generated or interpreted, or leave "
+                               f"{problem} (use engine: interpreted or generated, or leave "
                                f"engine unset)", file=diagram.file)
 
 

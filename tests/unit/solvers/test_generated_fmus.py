@@ -144,11 +144,26 @@ def test_an_me_fmu_with_event_indicators_runs_interpreted_and_says_why(fmus):
                                                   "generated"), "ball-generated.yaml"))
 
 
-def test_jacobi_with_an_fmu_stays_interpreted(fmus):
-    text = CS_LOOP.format(substeps=1, order=1, fail="", engine=", coupling: jacobi")
-    d = load_written(fmus, text.replace("    extrapolation: 1\n", ""), "jacobi.yaml")
+JACOBI_CS = CS_LOOP.replace("    extrapolation: {order}\n", "").replace(
+    "substeps: {substeps}", "substeps: {substeps}, coupling: jacobi")
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+def test_jacobi_with_a_cs_fmu_on_the_generated_loop_gives_the_interpreted_numbers(fmus,
+                                                                                   substeps):
+    d = diagram(fmus, JACOBI_CS, substeps=substeps)
+    assert choose_engine(d, d.check()).engine == "generated"
+    interpreted, generated = both_engines(fmus, JACOBI_CS, substeps=substeps)
+    assert interpreted.summary["status"] == generated.summary["status"] == "ok"
+    assert_same_numbers(interpreted, generated)
+
+
+def test_jacobi_with_an_me_fmu_stays_interpreted(fmus):
+    text = ME_LOOP.replace("substeps: {substeps}", "substeps: {substeps}, coupling: jacobi")
+    d = diagram(fmus, text, name="jacobi-me.yaml")
     choice = choose_engine(d, d.check())
-    assert choice.engine == "interpreted" and "continuous coupling" in choice.reason
+    assert choice.engine == "interpreted" and "co-simulation FMUs also on jacobi" \
+        in choice.reason
 
 
 @pytest.mark.parametrize("substeps, order", [(1, 1), (2, 1), (1, 2), (1, 0)])
