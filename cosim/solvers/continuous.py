@@ -108,7 +108,7 @@ class ContinuousMaster:
         self.sampled = [(i, period, offset,
                          make_stepper(blocks[i], period * self.h, self.substeps),
                          plan.sources[i]) for i, period, offset in roles.sampled]
-        self.stepped = [SteppedBlock(i, blocks[i], plan.sources[i], roles.extrapolation[i],
+        self.stepped = [_SteppedBlock(i, blocks[i], plan.sources[i], roles.extrapolation[i],
                                       self.values) for i in roles.stepped]
         self.system.stepped = self.stepped
         self.joined = [i for i in roles.integrated if blocks[i].joins_continuous_system]
@@ -216,7 +216,7 @@ class _ContinuousSystem:
             start += size
         self.master = master
         self.x, self.values, self.inputs = master.x, master.values, master.inputs
-        self.stepped: list[SteppedBlock] = []
+        self.stepped: list[_SteppedBlock] = []
         self.t_now: float | None = None       # the point the output buffers hold, if any
         self.state_now: list[float] = []
 
@@ -311,7 +311,7 @@ class _SystemEvents:
         return x, self._next_time()
 
 
-class SteppedBlock:
+class _SteppedBlock:
     """A block that steps itself, with the extrapolation of its outputs and inputs."""
 
     def __init__(self, index: int, block, sources, order: int, values: list):
