@@ -329,8 +329,8 @@ def _histories(wiring: Wiring, roles: Roles) -> dict[int, tuple[_History, _Histo
 def _emit_stepped_step(writer: Writer, wiring: Wiring, i: int, histories: dict,
                        outputs: dict, called: dict) -> None:
     """A block that steps itself takes its step from t over h, as the continuous master's
-    ``SteppedBlock.step`` does: its outputs and inputs at t added to their histories, its
-    ``advance_flat`` with the inputs' predicted mean over the step."""
+    ``_SteppedBlock.step`` does: its outputs and inputs at t added to their histories,
+    its ``advance_flat`` with the inputs' predicted mean over the step."""
     block = wiring.blocks[i]
     own = [outputs[(i, p, e)] for p, port in enumerate(block.output_ports)
            for e in range(port.size)]
