@@ -278,7 +278,21 @@ class _SystemEvents:
             integrator.start(t, state, self._next_time())
             self.started = True
         integrator.x = list(state)
+        self._input_events(t)
         return integrator.advance(t, h)
+
+    def _input_events(self, t: float) -> None:
+        """FMUs whose discrete inputs changed at communication point t set them in event
+        mode; the system continues from the states after (they may jump)."""
+        changed = [(i, block) for i, block in self.members if block.pending_input_event()]
+        if not changed:
+            return
+        x = self.integrator.x
+        for i, block in changed:
+            a, b = self.slices[i]
+            x[a:b], block.next_event_time = block.input_event(t, x[a:b])
+        self.system.t_now = None    # the FMUs' states and outputs may have changed
+        self.integrator.jumped(t, x, self._next_time())
 
     def _next_time(self) -> float | None:
         times = [b.next_event_time for _, b in self.members if b.next_event_time is not None]

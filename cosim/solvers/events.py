@@ -180,6 +180,13 @@ class EventIntegrator:
         changed = _changed(za, zb)
         return min(changed, key=lambda k: za[k] / (za[k] - zb[k]) if za[k] != zb[k] else 0.0)
 
+    def jumped(self, t: float, x: list[float], next_time: float | None) -> None:
+        """The model handled an event at t outside the integrator (a discrete input set at
+        a communication point): continue from its states x after it."""
+        self.time, self.x, self.next_time = t, list(x), next_time
+        self.z = self.model.indicators(t, self.x)
+        self.event_times.append(t)
+
     def _event(self, t: float) -> None:
         """Handle an event at (t, self.x) and continue from the states after it."""
         model = self.model

@@ -41,6 +41,11 @@ def _join(block, name: str) -> None:
         raise DiagramError(f"block '{name}' is a model-exchange FMU with events (event "
                            f"indicators or time events), which the monolithic solver does "
                            f"not locate; use simulation.solver: cosim")
+    if getattr(block, "discrete_inputs", None):
+        raise DiagramError(f"block '{name}' is a model-exchange FMU with discrete inputs "
+                           f"({', '.join(block.discrete_inputs)}), which are set in event "
+                           f"mode, which the monolithic solver does not have; use "
+                           f"simulation.solver: cosim")
     block.join_continuous_system()
 
 

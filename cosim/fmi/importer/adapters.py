@@ -45,6 +45,15 @@ class FmiAdapter:
         """(set, get) of Float64/Real values through a ``RealBuffer``."""
         raise NotImplementedError
 
+    def typed_io(self, slave, kind: str) -> tuple[Setter, Getter]:
+        """(set, get) of values of FMI type ``kind`` through a ``TypedBuffer`` of it (values
+        already converted, ``cosim.fmi.importer.values``); the same shape as ``float_io``."""
+        raise NotImplementedError
+
+    def enter_event_mode(self, slave) -> None:
+        """Model exchange: enterEventMode."""
+        slave.enterEventMode()
+
     def do_step(self, slave) -> Callable[[float, float], float | None]:
         """doStep(t, h); the closure returns the time at which the FMU asked to terminate,
         or None."""
@@ -121,6 +130,21 @@ class Fmi2Adapter(FmiAdapter):
             return b.values[:]
         return set_reals, get_reals
 
+    def typed_io(self, slave, kind):
+        name = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer",
+                "Boolean": "Boolean"}[kind]
+        low_set, low_get = getattr(slave, f"fmi2Set{name}"), getattr(slave, f"fmi2Get{name}")
+        c = slave.component
+
+        def set_values(b, values: Sequence) -> None:
+            b.values[:] = values
+            low_set(c, b.vrs, b.n, b.values)
+
+        def get_values(b) -> list:
+            low_get(c, b.vrs, b.n, b.values)
+            return b.values[:]
+        return set_values, get_values
+
     def do_step(self, slave):
         low, c = slave.fmi2DoStep, slave.component
 
@@ -185,6 +209,20 @@ class Fmi3Adapter(FmiAdapter):
             low_get(c, b.vrs, b.n, b.values, b.n_values)
             return b.values[:]
         return set_reals, get_reals
+
+    def typed_io(self, slave, kind):
+        name = "Int64" if kind == "Enumeration" else kind
+        low_set, low_get = getattr(slave, f"fmi3Set{name}"), getattr(slave, f"fmi3Get{name}")
+        c = slave.component
+
+        def set_values(b, values: Sequence) -> None:
+            b.values[:] = values
+            low_set(c, b.vrs, b.n, b.values, b.n_values)
+
+        def get_values(b) -> list:
+            low_get(c, b.vrs, b.n, b.values, b.n_values)
+            return b.values[:]
+        return set_values, get_values
 
     def do_step(self, slave):
         def step(t: float, h: float) -> float | None:

@@ -8,8 +8,11 @@
       outputs: {y: [y1, y2]}       # block port -> the FMU's output variables
       parameters: {k: 100}         # start values, set before initialisation
 
-Without ``inputs``/``outputs`` every Real input/output variable becomes a port of size 1
-named after it. Feedthrough comes from the FMU's ModelStructure. Both kinds step
+Without ``inputs``/``outputs`` every numeric or Boolean input/output variable becomes a
+port named after it (size 1; an FMI 3 array: its elements). Values are converted exactly
+at the FMU boundary (``cosim.fmi.importer.values``); discrete inputs are set only where
+the FMI state machine allows (co-simulation: at communication points; model exchange: in
+event mode, ``model_exchange``). Feedthrough comes from the FMU's ModelStructure. Both kinds step
 themselves (``self_stepping``): a co-simulation FMU by ``doStep`` over each communication
 step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
 (``cosim.solvers.events``). The FMU is instantiated in ``start`` and freed in ``stop``.
@@ -24,7 +27,9 @@ from fmpy.fmi1 import FMICallException
 from cosim.core.block import REQUIRED, Block, Param
 from cosim.core.errors import FmuError, SimulationError
 from cosim.fmi.importer.description import FmuFile
-from cosim.fmi.importer.instance import FmuInstance, RealBuffer
+from cosim.fmi.importer.instance import FmuInstance
+from cosim.fmi.importer.port_io import PortValues
+from cosim.fmi.importer.values import ConversionError
 
 
 class FmuBlock(Block):
@@ -55,13 +60,13 @@ class FmuBlock(Block):
 
     def configure(self) -> None:
         fmu, p = self.fmu, self.p
+        self.start_values = fmu.start_values(p.parameters or {})   # first: array sizes
         inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
         if not outputs:
-            raise fmu.error("has no Real output variables to map to ports")
-        self.start_values = fmu.start_values(p.parameters or {})
+            raise fmu.error("has no numeric or Boolean output variables to map to ports")
         feedthrough = fmu.feedthrough(inputs, outputs, self.interface)
         for port in inputs:
             self.add_input(port.name, port.size, port.unit)
@@ -111,13 +116,10 @@ class FmuBlock(Block):
         """Called after exitInitializationMode."""
 
     def _buffers(self) -> None:
-        self._set, self._get = self.instance.real_io()
-        vrs = lambda ports: [vr for port in ports for vr in port.value_references]
-        size = lambda ports: sum(port.size for port in ports)
-        self._in = RealBuffer(vrs(self.input_maps), size(self.input_maps))
-        fed = [self.input_maps[i] for i in self._fed]
-        self._in_fed = RealBuffer(vrs(fed), size(fed))
-        self._out = RealBuffer(vrs(self.output_maps), size(self.output_maps))
+        instance = self.instance
+        self._in = PortValues(instance, self.input_maps)
+        self._in_fed = PortValues(instance, [self.input_maps[i] for i in self._fed])
+        self._out = PortValues(instance, self.output_maps)
         bounds, start = [], 0
         for port in self.output_maps:
             bounds.append((start, start + port.size))
@@ -130,18 +132,20 @@ class FmuBlock(Block):
         try:
             if self._fed:
                 values = [e for i in self._fed for e in u[i]]
-                self._set(self._in_fed, values)
+                self._in_fed.set(values)
                 if len(self._fed) == len(u):
                     self._last_inputs = values
-            flat = self._get(self._out)
+            flat = self._out.get()
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t, "reading outputs")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
         return [flat[a:b] for a, b in self._bounds]
 
     def _set_inputs(self, u) -> None:
         values = [e for port in u for e in port]
         if values != self._last_inputs and values:
-            self._set(self._in, values)
+            self._in.set(values)
             self._last_inputs = values
 
 
@@ -195,6 +199,8 @@ class CoSimulationFmu(FmuBlock):
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t,
                                         f"stepping from {t:.6g} s over {h:g} s")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
         if terminated_at is not None:
             raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
                                   f"simulation at t = {terminated_at:.6g} s",

@@ -19,6 +19,7 @@ from fmpy.model_description import ModelDescription, ModelVariable, read_model_d
 
 from cosim.core.errors import FmuError
 from cosim.fmi.importer.adapters import adapter_for
+from cosim.fmi.importer.values import PORT_TYPES, check_port_type, parameter_value
 
 INTERFACES = {"cs": "Co-Simulation", "me": "Model Exchange"}
 REAL_TYPES = ("Real", "Float64")
@@ -33,10 +34,17 @@ class PortMap:
     variables: tuple[ModelVariable, ...]
     size: int
     unit: str = ""
+    counts: tuple[int, ...] = ()        # elements of each variable (FMI 3 arrays: more than 1)
 
     @property
     def value_references(self) -> list[int]:
         return [v.valueReference for v in self.variables]
+
+    def elements(self) -> list[tuple[ModelVariable, str]]:
+        """(variable, element name) of each element in port order: 'x' or 'x[2]'."""
+        counts = self.counts or (1,) * len(self.variables)
+        return [(v, v.name if n == 1 and not v.dimensions else f"{v.name}[{k + 1}]")
+                for v, n in zip(self.variables, counts) for k in range(n)]
 
 
 class FmuFile:
@@ -48,6 +56,7 @@ class FmuFile:
         self.names = list(names)
         self.version = description.fmiMajorVersion
         self.variables = {v.name: v for v in description.modelVariables}
+        self.structural: dict[str, int] = {}      # structural parameters set in the YAML
 
     # -- errors ---------------------------------------------------------------------------
     def error(self, problem: str) -> FmuError:
@@ -97,9 +106,10 @@ class FmuFile:
 
     # -- port mappings --------------------------------------------------------------------
     def default_mapping(self, causality: str) -> dict[str, list[str]]:
-        """One port per Real variable of ``causality``, named after the variable."""
+        """One port per numeric or Boolean variable of ``causality`` (an FMI 3 array: one
+        vector port), named after the variable."""
         return {_port_name(v.name): [v.name] for v in self.description.modelVariables
-                if v.causality == causality and v.type in REAL_TYPES}
+                if v.causality == causality and v.type in PORT_TYPES}
 
     def ports(self, mapping: Any, causality: str, what: str) -> list[PortMap]:
         """Check ``{port: [variable, ...]}`` (``what`` is 'inputs' or 'outputs')."""
@@ -117,8 +127,9 @@ class FmuFile:
             variables = tuple(self._mapped(port, name, causality) for name in names)
             units = {v.unit or (v.declaredType.unit if v.declaredType else None) or ""
                      for v in variables}
-            result.append(PortMap(port, variables, sum(_element_count(self, v) for v in variables),
-                                  units.pop() if len(units) == 1 else ""))
+            counts = tuple(self.element_count(v) for v in variables)
+            result.append(PortMap(port, variables, sum(counts),
+                                  units.pop() if len(units) == 1 else "", counts))
         return result
 
     def _mapped(self, port: str, name: Any, causality: str) -> ModelVariable:
@@ -130,10 +141,33 @@ class FmuFile:
         if variable.causality != causality:
             raise self.error(f"port '{port}': variable '{name}' has causality "
                              f"'{variable.causality}', expected '{causality}'")
-        if variable.type not in REAL_TYPES:
-            raise self.error(f"port '{port}': variable '{name}' is of type {variable.type}; "
-                             f"only Real/Float64 variables can be mapped to ports")
+        try:
+            check_port_type(variable.type, port, name)
+        except ValueError as error:
+            raise self.error(str(error)) from None
         return variable
+
+    def element_count(self, variable: ModelVariable) -> int:
+        """Scalars in a variable: 1, or the product of an FMI 3 array's dimensions (a
+        dimension given by a structural parameter: its value from the YAML, else its
+        start)."""
+        count = 1
+        for dimension in variable.dimensions or ():
+            if dimension.start is not None:
+                count *= int(dimension.start)
+                continue
+            size = dimension.variable
+            if size is not None and size.name in self.structural:
+                count *= self.structural[size.name]
+            elif size is not None and size.start is not None:
+                count *= int(size.start)
+            else:
+                raise self.error(f"variable '{variable.name}' has a dimension of unknown size")
+        return count
+
+    def state_count(self) -> int:
+        """Continuous state elements: each derivative's elements (an array: several)."""
+        return sum(self.element_count(u.variable) for u in self.description.derivatives)
 
     def feedthrough(self, inputs: Sequence[PortMap], outputs: Sequence[PortMap],
                     interface: str) -> dict[str, list[str]]:
@@ -168,8 +202,25 @@ class FmuFile:
                 raise self.error(f"parameters: variable '{name}' (causality "
                                  f"'{variable.causality}', variability '{variable.variability}'"
                                  f") cannot be given a start value")
-            result.append((variable, _typed_value(self, variable, value)))
+            result.append((variable, self._start_value(variable, value)))
         return result
+
+    def _start_value(self, variable: ModelVariable, value: Any) -> Any:
+        try:
+            typed = parameter_value(variable.type, self.version, variable.name, value)
+        except ValueError as error:
+            raise self.error(f"parameters: {error}") from None
+        if variable.causality == "structuralParameter" and self._sizes_an_array(variable):
+            if isinstance(typed, bool) or not isinstance(typed, int) or typed < 1:
+                raise self.error(f"parameters: structural parameter '{variable.name}' gives "
+                                 f"an array's size: it must be a positive integer, got "
+                                 f"{value!r}")
+            self.structural[variable.name] = typed
+        return typed
+
+    def _sizes_an_array(self, parameter: ModelVariable) -> bool:
+        return any(d.variable is parameter for v in self.description.modelVariables
+                   for d in v.dimensions or ())
 
     def _settable_names(self) -> list[str]:
         return [v.name for v in self.description.modelVariables if _settable(v)]
@@ -179,34 +230,6 @@ def _settable(variable: ModelVariable) -> bool:
     if variable.variability == "constant":
         return False
     return variable.causality in SETTABLE_CAUSALITIES or variable.initial in ("exact", "approx")
-
-
-def _typed_value(fmu: FmuFile, variable: ModelVariable, value: Any) -> Any:
-    kind = variable.type
-    number = isinstance(value, (int, float)) and not isinstance(value, bool)
-    if kind in ("Real", "Float64", "Float32") and number:
-        return float(value)
-    if kind == "Boolean" and isinstance(value, bool):
-        return value
-    if kind == "String" and isinstance(value, str):
-        return value
-    if kind not in ("Real", "Float64", "Float32", "Boolean", "String", "Binary", "Clock") \
-            and isinstance(value, int) and not isinstance(value, bool):
-        return value
-    raise fmu.error(f"parameters: '{variable.name}' is of type {kind}, got {value!r}")
-
-
-def _element_count(fmu: FmuFile, variable: ModelVariable) -> int:
-    """Scalars in a variable: 1, or the product of an FMI 3 array's dimensions."""
-    count = 1
-    for dimension in variable.dimensions or ():
-        if dimension.start is not None:
-            count *= int(dimension.start)
-        elif dimension.variable is not None and dimension.variable.start is not None:
-            count *= int(dimension.variable.start)
-        else:
-            raise fmu.error(f"variable '{variable.name}' has a dimension of unknown size")
-    return count
 
 
 def _port_name(variable: str) -> str:

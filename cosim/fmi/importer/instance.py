@@ -61,6 +61,7 @@ class FmuInstance:
                 from None                                  # temporary folder's name
         self.instantiated = False
         self.in_error = False
+        self.phase = "no instance"   # the FMI state it is in, for failure messages
 
     # -- creation and destruction ---------------------------------------------------------
     def _load(self, instance_name: str):
@@ -76,6 +77,7 @@ class FmuInstance:
             raise FmuError(f"FMU {self.fmu.path}: instantiation failed: "
                            f"{self.last_message() or error}")
         self.instantiated = True
+        self.phase = "the instantiated state"
 
     def _log(self, status: int, message: bytes | None) -> None:
         text = message.decode("utf-8", "replace") if message else ""
@@ -108,13 +110,37 @@ class FmuInstance:
     # -- initialization -------------------------------------------------------------------
     def enter_initialization(self, t0: float, t_stop: float | None,
                              tolerance: float | None) -> None:
+        self.phase = "initialization mode"
         self.calls.enter_initialization(self.slave, t0, t_stop, tolerance)
 
     def exit_initialization(self) -> None:
         self.slave.exitInitializationMode()
+        self.phase = "event mode" if self.interface == "me" else "step mode"
+
+    def enter_event_mode(self) -> None:
+        """Model exchange: from continuous-time mode into event mode."""
+        self.calls.enter_event_mode(self.slave)
+        self.phase = "event mode"
+
+    def enter_continuous_time_mode(self) -> None:
+        """Model exchange: from event mode into continuous-time mode."""
+        self.slave.enterContinuousTimeMode()
+        self.phase = "continuous-time mode"
 
     def set_start_values(self, values: Sequence[tuple[Any, Any]]) -> None:
-        """Set ``(variable, value)`` pairs, each with the setter of its type."""
+        """Set ``(variable, value)`` pairs, each with the setter of its type; structural
+        parameters first, in configuration mode (FMI 3: the only state they may be set in
+        before initialization)."""
+        structural = [(v, x) for v, x in values if v.causality == "structuralParameter"]
+        if structural:
+            self.phase = "configuration mode"
+            self.slave.enterConfigurationMode()
+            self._set_values(structural)
+            self.slave.exitConfigurationMode()
+            self.phase = "the instantiated state"
+        self._set_values([(v, x) for v, x in values if v.causality != "structuralParameter"])
+
+    def _set_values(self, values: Sequence[tuple[Any, Any]]) -> None:
         for variable, value in values:
             self.calls.start_value_setter(self.slave, variable.type)(
                 [variable.valueReference], [value])
@@ -134,4 +160,5 @@ class FmuInstance:
         logged = self.last_message()
         detail = f": {logged}" if logged else " (the FMU logged no message)"
         return SimulationError(f"FMU {self.fmu.path.name}: {function} returned {status} "
-                               f"while {doing}{detail}", block=block, time=time)
+                               f"while {doing} (FMU in {self.phase}){detail}",
+                               block=block, time=time)

@@ -14,6 +14,16 @@ Either way this block is the ``ContinuousModel`` of the events module: state
 derivatives, event indicators, completedIntegratorStep and the FMU's event iteration
 (enterEventMode, newDiscreteStates / updateDiscreteStates until no new discrete states are
 needed, enterContinuousTimeMode, the states after the event).
+
+Discrete inputs (variability discrete, or any non-float type) may not be set in
+continuous-time mode. They are sampled at communication points: when one changed, the
+block enters event mode there, sets them, runs the event iteration and goes back to
+continuous-time mode; the integrator continues from the states after it (they may jump).
+Self-stepping, this happens in ``outputs`` at the communication point (so outputs fed
+through from a discrete input see the new value); joined to the continuous system, at the
+start of the master's step (``pending_input_event`` / ``input_event``, called by
+``cosim.solvers.continuous``), so the outputs recorded at that point are the ones before
+the event.
 """
 from __future__ import annotations
 
@@ -23,6 +33,8 @@ from fmpy.fmi1 import FMICallException
 
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.fmi.importer.block import FmuBlock
+from cosim.fmi.importer.port_io import PortValues, is_discrete
+from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
 
 MAX_EVENT_ITERATIONS = 1000
@@ -33,9 +45,24 @@ class ModelExchangeFmu(FmuBlock):
 
     joins_continuous_system = True
 
+    def configure(self) -> None:
+        super().configure()
+        #: the discrete input variables: set in event mode only
+        self.discrete_inputs = [v.name for port in self.input_maps for v in port.variables
+                                if is_discrete(v)]
+
     def start(self, t0: float, h: float) -> None:
         self.joined = False
         super().start(t0, h)
+
+    def _buffers(self) -> None:
+        super()._buffers()
+        instance, continuous = self.instance, (lambda v: not is_discrete(v))
+        self._in = PortValues(instance, self.input_maps, continuous)
+        self._in_fed = PortValues(instance, [self.input_maps[i] for i in self._fed], continuous)
+        self._in_discrete = PortValues(instance, self.input_maps, is_discrete)
+        self._discrete_set: list | None = None     # the discrete inputs last set
+        self._pending: list | None = None           # joined: changed ones, not yet set
 
     def join_continuous_system(self) -> None:
         """From now on the master integrates the states (``x`` of outputs, derivatives)."""
@@ -43,7 +70,7 @@ class ModelExchangeFmu(FmuBlock):
 
     def initialized(self, t0: float) -> None:
         d = self.fmu.description
-        self.nx = len(d.derivatives)
+        self.nx = self.fmu.state_count()          # elements: an array state counts each
         calls = self.instance.calls
         self.nz = calls.event_indicator_count(d)
         self._x = (ctypes.c_double * max(self.nx, 1))()
@@ -79,7 +106,52 @@ class ModelExchangeFmu(FmuBlock):
     def outputs(self, m, t, x, u):
         if self.joined:
             self._at(t, x, u)
+            self._pending = self._discrete_change(u)
+        elif not self._in_discrete.empty:
+            self._self_stepping_input_event(t, u)
         return super().outputs(m, t, x, u)
+
+    # -- discrete inputs: in event mode --------------------------------------------------
+    def _discrete_change(self, u) -> list | None:
+        """The inputs' flat vector if a discrete input differs from the value set, else
+        None."""
+        if self._in_discrete.empty:
+            return None
+        flat = [e for port in u for e in port]
+        return None if self._in_discrete.pick(flat) == self._discrete_set else flat
+
+    def pending_input_event(self) -> bool:
+        """Joined: whether a discrete input changed at the communication point."""
+        return self._pending is not None
+
+    def input_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
+        """Joined: set the changed discrete inputs in event mode at (t, x); the states after
+        the event iteration and the next time event."""
+        flat, self._pending = self._pending, None
+        self.integrator.event_times.append(t)
+        return self._set_discrete(t, x, flat)
+
+    def _self_stepping_input_event(self, t: float, u) -> None:
+        flat = self._discrete_change(u)
+        if flat is None:
+            return
+        integrator = self.integrator
+        x, next_time = self._set_discrete(t, integrator.x, flat)
+        integrator.jumped(t, x, next_time)
+        self.next_event_time = next_time
+
+    def _set_discrete(self, t: float, x: list[float], flat: list) -> tuple[list[float],
+                                                                        float | None]:
+        try:
+            self.indicators(t, x)                      # the FMU at (t, x)
+            self.instance.enter_event_mode()
+            self._in_discrete.set(flat)
+            self._discrete_set = self._in_discrete.pick(flat)
+            return self._event_iteration(t)
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "setting discrete inputs")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
 
     def derivatives(self, m, t, x, u):
         self._at(t, x, u)
@@ -131,7 +203,7 @@ class ModelExchangeFmu(FmuBlock):
         return bool(enter)
 
     def handle_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
-        self.instance.slave.enterEventMode()
+        self.instance.enter_event_mode()
         return self._event_iteration(t)
 
     def _event_iteration(self, t: float) -> tuple[list[float], float | None]:
@@ -145,7 +217,7 @@ class ModelExchangeFmu(FmuBlock):
         else:
             raise SimulationError(f"the FMU's event iteration did not settle in "
                                   f"{MAX_EVENT_ITERATIONS} rounds", block=self.name, time=t)
-        self.instance.slave.enterContinuousTimeMode()
+        self.instance.enter_continuous_time_mode()
         if self.nx:
             self._get_states()
         return self._x[:self.nx], (next_time if time_defined else None)
@@ -159,11 +231,14 @@ class ModelExchangeFmu(FmuBlock):
     def advance(self, t: float, h: float, u) -> None:
         """Integrate from t over h (s) with the inputs u held, handling events."""
         try:
+            self._self_stepping_input_event(t, u)
             self._set_inputs(u)
             x = self.integrator.advance(t, h)
         except FMICallException as error:
             raise self.instance.failure(error, self.name, self.integrator.time,
                                         f"integrating from {t:.6g} s over {h:g} s")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
         if any(v != v for v in x):
             raise DivergenceError("a state of the FMU became NaN", block=self.name, time=t + h)
 
