@@ -9,7 +9,9 @@
  *   static void model_indicators(Instance *c, double z[]);             ME
  *   static fmi2Status model_do_step(Instance *c, double t, double h);  CS
  *   static fmi2Status model_check(Instance *c, const char *function);  error injection
- * then includes this file. Value reference k is r[k]; every variable is a Real.
+ * then includes this file. Value reference k is r[k]; every variable is a Real, unless
+ * the model defines MODEL_TYPED_IO and its own fmi2Get/SetInteger, Boolean and String.
+ * ``in_event_mode`` follows the ME state machine (initialization ends in event mode).
  * Every FMI 2 function is exported; those the model does not support return fmi2Error
  * and log why.
  */
@@ -30,6 +32,7 @@ typedef struct Instance {
     char name[64];
     fmi2Type type;
     int initialized;
+    int in_event_mode;
 } Instance;
 
 static void log_error(Instance *c, const char *message) {
@@ -77,6 +80,7 @@ FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefin
 FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
 FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     ((Instance *)c)->initialized = 1;
+    ((Instance *)c)->in_event_mode = ((Instance *)c)->type == fmi2ModelExchange;
     model_update((Instance *)c);
     return fmi2OK;
 }
@@ -116,6 +120,7 @@ FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
     return fmi2OK;
 }
 
+#ifndef MODEL_TYPED_IO
 FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                       fmi2Integer v[]) { return n ? unsupported(c, "fmi2GetInteger") : fmi2OK; }
 FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n,
@@ -128,6 +133,8 @@ FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference 
                                       const fmi2Boolean v[]) { return n ? unsupported(c, "fmi2SetBoolean") : fmi2OK; }
 FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                      const fmi2String v[]) { return n ? unsupported(c, "fmi2SetString") : fmi2OK; }
+
+#endif
 
 FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { return unsupported(c, "fmi2GetFMUstate"); }
 FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { return unsupported(c, "fmi2SetFMUstate"); }
@@ -144,12 +151,18 @@ FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2V
     return unsupported(c, "fmi2GetDirectionalDerivative"); }
 
 /* ---- Model Exchange ---------------------------------------------------------------- */
-FMI2_Export fmi2Status fmi2EnterEventMode(fmi2Component c) { return fmi2OK; }
+FMI2_Export fmi2Status fmi2EnterEventMode(fmi2Component c) {
+    ((Instance *)c)->in_event_mode = 1;
+    return fmi2OK;
+}
 FMI2_Export fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     memset(info, 0, sizeof *info);
     return model_event((Instance *)c, info);
 }
-FMI2_Export fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return fmi2OK; }
+FMI2_Export fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+    ((Instance *)c)->in_event_mode = 0;
+    return fmi2OK;
+}
 FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSet,
                                                    fmi2Boolean *enterEventMode, fmi2Boolean *terminate) {
     *enterEventMode = fmi2False;
