@@ -59,6 +59,13 @@ class FmuBlock(Block):
         super().__init__(name, **values)
 
     def configure(self) -> None:
+        try:
+            self._map_ports()
+        except FmuError as error:       # the loader adds the YAML file and line
+            raise FmuError(f"block '{self.name}': {error}") from None
+
+    def _map_ports(self) -> None:
+        """The ports, start values and feedthrough from the YAML mapping and the FMU."""
         fmu, p = self.fmu, self.p
         self.start_values = fmu.start_values(p.parameters or {})   # first: array sizes
         inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),

@@ -17,8 +17,9 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import cosim
+from cosim.cli.main import main
 from cosim.fmi.importer.description import open_fmu
-from tests.fmu_helpers import build_fmu, compiler, load_written
+from tests.fmu_helpers import build_fmu, compiler, load_written, model_xml
 
 pytestmark = [pytest.mark.needs_cc,
               pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
@@ -350,3 +351,52 @@ def test_the_fmus_refusal_names_the_phase(fmus):
     message = failure(load_written(fmus, text))
     assert "fmi2SetInteger returned error while setting discrete inputs (FMU in event mode)" \
         in message and "not an item of the enumeration Mode" in message
+
+
+# -- what does not fit the YAML: exit 2, one line with the file and line -------------------
+BAD = """\
+simulation: {{t_end: 0.02, step: 0.01}}
+blocks:
+  f:
+    type: fmu
+    path: types3.fmu
+    outputs: {{ya: [ya]}}
+{extra}
+"""
+
+
+def bad_yaml(fmus: Path, extra: str, capsys, fmu: str = "types3.fmu") -> str:
+    path = fmus / "bad.yaml"
+    path.write_text(BAD.format(extra=extra).replace("types3.fmu", fmu))
+    capsys.readouterr()
+    assert main(["run", str(path), "--out", str(fmus / "out")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"cosim: error: {path}:3:"), lines
+    assert f"block 'f': FMU {fmus / fmu}: " in lines[0]
+    return lines[0]
+
+
+def test_a_string_variable_cannot_be_a_port(fmus, capsys):
+    string_input = ('<String name="s_in" valueReference="99" causality="input" '
+                    'variability="discrete"><Start value=""/></String>\n  </ModelVariables>')
+    build_fmu("types3", fmus, platform=fmpy.platform_tuple, name="string_input",
+              xml=model_xml("types3").replace("</ModelVariables>", string_input))
+    message = bad_yaml(fmus, "    inputs: {s: [s_in]}", capsys, "string_input.fmu")
+    assert "block 'f': FMU" in message and "string_input.fmu: port 's': variable 's_in' is " \
+        "of type String; only numeric and Boolean variables can be mapped to ports" in message
+
+
+@pytest.mark.parametrize("extra, says", [
+    ("    parameters: {blob: 12}", "parameters: 'blob' is of type Binary (a string of hex "
+                                   "digits), got 12"),
+    ("    parameters: {blob: 'xyz'}", "'blob' is of type Binary: give it as a string of hex "
+                                      "digits"),
+    ("    parameters: {label: 3}", "parameters: 'label' is of type String (a string), got 3"),
+    ("    parameters: {n: 0}", "structural parameter 'n' gives an array's size: it must be a "
+                               "positive integer, got 0"),
+    ("    parameters: {n: 2.5}", "parameters: 'n' is of type UInt64, got 2.5"),
+    ("    parameters: {i8_in: 200}", "'i8_in' is of type Int8: 200 is outside [-128, 127]"),
+])
+def test_variables_that_do_not_fit_the_yaml(fmus, capsys, extra, says):
+    message = bad_yaml(fmus, extra, capsys)
+    assert says in message and "types3.fmu" in message
