@@ -1,8 +1,9 @@
 """``cosim inspect FILE.fmu``: what an FMU offers, for writing its ``type: fmu`` block.
 
 Prints the FMI version, interfaces and their capability flags, the default experiment,
-then the inputs, outputs and parameters with type, unit, start value and description, and
-a YAML block to start from. A diagram resolves an FMU's ``path`` from its own folder, not
+then the inputs, outputs and parameters with type (and an FMI 3 array's dimensions), unit,
+start value and description, and a YAML block to start from (every numeric and Boolean
+input and output in it). A diagram resolves an FMU's ``path`` from its own folder, not
 the shell's: the pasted block has the FMU's absolute path (right wherever the YAML is), or,
 with ``--relative-to DIR`` (the YAML's folder), the path from there.
 """
@@ -44,7 +45,7 @@ def describe(fmu: FmuFile, relative_to: Path | None = None) -> list[str]:
                      f"{interface.modelIdentifier}; {binary}"
                      + (f"; {', '.join(flags)}" if flags else ""))
     indicators = d.numberOfEventIndicators if fmu.version == 2 else len(d.eventIndicators)
-    lines.append(f"  continuous states: {len(d.derivatives)}, event indicators: {indicators}")
+    lines.append(f"  continuous states: {fmu.state_count()}, event indicators: {indicators}")
     e = d.defaultExperiment
     if e is not None:
         parts = [f"{k}={getattr(e, k)}" for k in ("startTime", "stopTime", "stepSize",
@@ -77,7 +78,7 @@ def _variables(variables: Iterable) -> list[str]:
     rows = []
     for v in variables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
-        row = f"{v.name}  {v.type}" + (f" [{unit}]" if unit else "")
+        row = f"{v.name}  {v.type}{_dimensions(v)}" + (f" [{unit}]" if unit else "")
         if v.start is not None:
             row += f" = {v.start}"
         row += f"  ({v.variability})"
@@ -85,6 +86,20 @@ def _variables(variables: Iterable) -> list[str]:
             row += f"  {v.description}"
         rows.append(row)
     return rows or ["(none)"]
+
+
+def _dimensions(variable) -> str:
+    """An array's dimensions, '[3]' or '[n = 3]' (sized by a structural parameter), or ''."""
+    if not variable.dimensions:
+        return ""
+    sizes = []
+    for dimension in variable.dimensions:
+        if dimension.start is not None:
+            sizes.append(str(dimension.start))
+        else:
+            size = dimension.variable
+            sizes.append(f"{size.name} = {size.start}" if size is not None else "?")
+    return "[" + ", ".join(sizes) + "]"
 
 
 def pasted_path(path: Path, relative_to: Path | None) -> str:
@@ -96,11 +111,11 @@ def pasted_path(path: Path, relative_to: Path | None) -> str:
 
 
 def _yaml_hint(fmu: FmuFile, path: str) -> list[str]:
-    from cosim.fmi.importer.description import REAL_TYPES
+    from cosim.fmi.importer.values import PORT_TYPES
     inputs = [v.name for v in fmu.description.modelVariables
-              if v.causality == "input" and v.type in REAL_TYPES]
+              if v.causality == "input" and v.type in PORT_TYPES]
     outputs = [v.name for v in fmu.description.modelVariables
-               if v.causality == "output" and v.type in REAL_TYPES]
+               if v.causality == "output" and v.type in PORT_TYPES]
     listed = lambda names: "[" + ", ".join(f'"{n}"' for n in names) + "]"
     if not fmu.interfaces():
         return ["  no block to paste: the FMU offers neither Co-Simulation nor Model "

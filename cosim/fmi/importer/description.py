@@ -22,7 +22,6 @@ from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.values import PORT_TYPES, check_port_type, parameter_value
 
 INTERFACES = {"cs": "Co-Simulation", "me": "Model Exchange"}
-REAL_TYPES = ("Real", "Float64")
 SETTABLE_CAUSALITIES = ("parameter", "input", "structuralParameter")
 
 

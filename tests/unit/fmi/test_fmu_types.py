@@ -400,3 +400,24 @@ def test_a_string_variable_cannot_be_a_port(fmus, capsys):
 def test_variables_that_do_not_fit_the_yaml(fmus, capsys, extra, says):
     message = bad_yaml(fmus, extra, capsys)
     assert says in message and "types3.fmu" in message
+
+
+# -- cosim inspect --------------------------------------------------------------------------
+def test_inspect_shows_types_and_dimensions_and_the_pasted_block_runs(fmus, capsys, tmp_path):
+    assert main(["inspect", str(fmus / "types3.fmu")]) == 0
+    out = capsys.readouterr().out
+    assert "continuous states: 3" in out
+    assert "ua  Float64[n = 3] = 0 0 0  (continuous)" in out
+    assert "u64_in  UInt64 = 0  (discrete)" in out and "e_in  Enumeration = 1" in out
+    assert "label  String = abc  (fixed)" in out and "blob  Binary" in out
+    pasted = "\n".join(line for line in out.splitlines()[out.splitlines().index(
+        "  a block for it (group the variables into ports as you need):") + 1:])
+    assert '"b_in"' in pasted and '"ua"' in pasted and '"label"' not in pasted
+    # ua (3), f32_in, eight integers, b_in, e_in (an item of Mode: 1..3)
+    diagram = ("simulation: {t_end: 0.05, step: 0.01}\nblocks:\n"
+               "  src: {type: constant, value: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 2]}\n"
+               + "\n".join(line[2:] for line in pasted.splitlines())
+               + "\nconnections: [[src.y, my_fmu.u]]\n")
+    path = tmp_path / "pasted.yaml"
+    path.write_text(diagram)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0, diagram
