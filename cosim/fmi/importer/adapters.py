@@ -28,9 +28,11 @@ class FmiAdapter:
         """fmpy's classes for the ``cs`` and ``me`` interfaces."""
         raise NotImplementedError
 
-    def instantiate(self, slave, log: Callable[[int, bytes | None], None]) -> Any:
-        """Instantiate with a logger ``log(status, message)``; returns what must be kept
-        alive while the FMU may call back."""
+    def instantiate(self, slave, log: Callable[[int, bytes | None], None],
+                    event_mode: bool = False) -> Any:
+        """Instantiate with a logger ``log(status, message)`` (FMI 3 CS: ``event_mode``
+        asks for event mode and allows early return); returns what must be kept alive while
+        the FMU may call back."""
         raise NotImplementedError
 
     def enter_initialization(self, slave, t0: float, t_stop: float | None,
@@ -58,6 +60,17 @@ class FmiAdapter:
         """doStep(t, h); the closure returns the time at which the FMU asked to terminate,
         or None."""
         raise NotImplementedError
+
+    def do_step_with_events(self, slave) -> Callable[[float, float],
+                                                     tuple[bool, bool, bool, float]]:
+        """FMI 3 CS with event mode: doStep(t, h) -> (event handling needed, terminate,
+        early return, last successful time)."""
+        raise NotImplementedError(f"FMI {self.version} has no co-simulation event mode")
+
+    def clock_calls(self, slave) -> dict[str, Callable]:
+        """FMI 3 clocks: activate(vrs), active(vrs) -> [bool], intervals(vrs) -> [(interval,
+        qualifier)] (0 not yet known, 1 unchanged, 2 changed)."""
+        raise NotImplementedError(f"FMI {self.version} has no clocks")
 
     def event_indicator_count(self, description: ModelDescription) -> int:
         raise NotImplementedError
@@ -90,7 +103,7 @@ class Fmi2Adapter(FmiAdapter):
         from fmpy.fmi2 import FMU2Model, FMU2Slave
         return {"cs": FMU2Slave, "me": FMU2Model}
 
-    def instantiate(self, slave, log) -> Any:
+    def instantiate(self, slave, log, event_mode=False) -> Any:
         from fmpy import calloc, free
         from fmpy.fmi2 import (
             fmi2CallbackAllocateMemoryTYPE,
@@ -186,10 +199,14 @@ class Fmi3Adapter(FmiAdapter):
         from fmpy.fmi3 import FMU3Model, FMU3Slave
         return {"cs": FMU3Slave, "me": FMU3Model}
 
-    def instantiate(self, slave, log) -> Any:
+    def instantiate(self, slave, log, event_mode=False) -> Any:
         def log_message(environment, status, category, message) -> None:
             log(status, message)
-        slave.instantiate(logMessage=log_message)
+        if event_mode:
+            slave.instantiate(logMessage=log_message, eventModeUsed=True,
+                              earlyReturnAllowed=True)
+        else:
+            slave.instantiate(logMessage=log_message)
         return log_message
 
     def enter_initialization(self, slave, t0, t_stop, tolerance) -> None:
@@ -229,6 +246,34 @@ class Fmi3Adapter(FmiAdapter):
             _, terminate, _, last = slave.doStep(t, h)
             return last if terminate else None
         return step
+
+    def do_step_with_events(self, slave):
+        def step(t: float, h: float) -> tuple[bool, bool, bool, float]:
+            needed, terminate, early, last = slave.doStep(t, h)
+            return bool(needed), bool(terminate), bool(early), last
+        return step
+
+    def clock_calls(self, slave):
+        from fmpy.fmi3 import fmi3Clock, fmi3Float64, fmi3IntervalQualifier, fmi3ValueReference
+        c = slave.component
+
+        def activate(vrs: Sequence[int]) -> None:
+            n = len(vrs)
+            slave.fmi3SetClock(c, (fmi3ValueReference * n)(*vrs), n, (fmi3Clock * n)(*[True] * n))
+
+        def active(vrs: Sequence[int]) -> list[bool]:
+            n = len(vrs)
+            values = (fmi3Clock * n)()
+            slave.fmi3GetClock(c, (fmi3ValueReference * n)(*vrs), n, values)
+            return [bool(v) for v in values]
+
+        def intervals(vrs: Sequence[int]) -> list[tuple[float, int]]:
+            n = len(vrs)
+            values, qualifiers = (fmi3Float64 * n)(), (fmi3IntervalQualifier * n)()
+            slave.fmi3GetIntervalDecimal(c, (fmi3ValueReference * n)(*vrs), n, values,
+                                         qualifiers)
+            return list(zip(values, qualifiers))
+        return {"activate": activate, "active": active, "intervals": intervals}
 
     def event_indicator_count(self, description) -> int:
         return len(description.eventIndicators)

@@ -27,9 +27,19 @@ from fmpy.fmi1 import FMICallException
 from cosim.core.block import REQUIRED, Block, Param
 from cosim.core.errors import FmuError, SimulationError
 from cosim.fmi.importer.description import FmuFile
+from cosim.fmi.importer.clocks import ClockSchedule, check_clocks, no_clocks
 from cosim.fmi.importer.instance import FmuInstance
-from cosim.fmi.importer.port_io import PortValues
+from cosim.fmi.importer.port_io import PortValues, is_discrete
 from cosim.fmi.importer.values import ConversionError
+
+
+MAX_EVENT_ITERATIONS = 1000
+#: FMI 3 CS with event mode: doStep calls in one communication step, at most
+MAX_STEPS_PER_STEP = 10_000
+
+
+def _slack(t: float) -> float:
+    return 1e-12 * max(1.0, abs(t))
 
 
 class FmuBlock(Block):
@@ -80,6 +90,11 @@ class FmuBlock(Block):
         for port in outputs:
             self.add_output(port.name, port.size, port.unit, depends_on=feedthrough[port.name])
         self.input_maps, self.output_maps = inputs, outputs
+        cs = fmu.description.coSimulation
+        #: FMI 3 CS with event mode: asked for, with early return allowed
+        self.event_mode = self.interface == "cs" and fmu.version == 3 \
+            and bool(getattr(cs, "hasEventMode", False))
+        check_clocks(fmu, self.interface, self.event_mode)
         check_binary_loads(fmu, self.interface, self.name)
         fed = {d for deps in feedthrough.values() for d in deps}
         self._fed = [i for i, port in enumerate(inputs) if port.name in fed]
@@ -94,11 +109,12 @@ class FmuBlock(Block):
         self.h = h
         instance = self.instance = FmuInstance(self.fmu, self.interface, self.name)
         try:
-            instance.instantiate()
+            instance.instantiate(self.event_mode)
             instance.set_start_values(self.start_values)
             instance.enter_initialization(t0, None, self.p.tolerance)
             instance.exit_initialization()
             self._buffers()
+            self.clocks = self._clock_schedule(t0)
             self.initialized(t0)
         except FMICallException as error:
             failure = instance.failure(error, self.name, t0, "initialising")
@@ -119,13 +135,33 @@ class FmuBlock(Block):
     def check_step(self, h: float) -> None:
         """Raise FmuError if the FMU cannot take communication steps of ``h``."""
 
+    def _discrete_at_point(self, t: float, u) -> None:
+        """At a communication point, before the outputs: set changed discrete inputs where
+        they have their own buffer (in event mode)."""
+
     def initialized(self, t0: float) -> None:
         """Called after exitInitializationMode."""
 
+    def _clock_schedule(self, t0: float) -> ClockSchedule:
+        """The FMU's clocks (FMI 3), their intervals asked now, after initialization."""
+        if self.fmu.version == 2:
+            return no_clocks(self.name)
+        calls = self.instance.calls.clock_calls(self.instance.slave)
+        schedule = ClockSchedule(self.fmu.description.modelVariables, calls, self.name)
+        schedule.start(t0)
+        return schedule
+
     def _buffers(self) -> None:
+        """The ports' value buffers; where discrete inputs are set only in event mode (ME,
+        CS with event mode), they have their own."""
         instance = self.instance
-        self._in = PortValues(instance, self.input_maps)
-        self._in_fed = PortValues(instance, [self.input_maps[i] for i in self._fed])
+        fed_ports = [self.input_maps[i] for i in self._fed]
+        split = self.interface == "me" or self.event_mode
+        continuous = (lambda v: not is_discrete(v)) if split else None
+        self._in = PortValues(instance, self.input_maps, continuous)
+        self._in_fed = PortValues(instance, fed_ports, continuous)
+        self._in_discrete = PortValues(instance, self.input_maps if split else [], is_discrete)
+        self._discrete_set: list | None = None     # the discrete inputs last set
         self._out = PortValues(instance, self.output_maps)
         bounds, start = [], 0
         for port in self.output_maps:
@@ -136,6 +172,7 @@ class FmuBlock(Block):
 
     # -- per communication point -----------------------------------------------------------
     def outputs(self, m, t, x, u):
+        self._discrete_at_point(t, u)
         try:
             if self._fed:
                 values = [e for i in self._fed for e in u[i]]
@@ -154,6 +191,36 @@ class FmuBlock(Block):
         if values != self._last_inputs and values:
             self._in.set(values)
             self._last_inputs = values
+
+    def _discrete_change(self, u) -> list | None:
+        """Where discrete inputs have their own buffer: the inputs' flat vector if one of
+        them differs from the value set, else None."""
+        if self._in_discrete.empty:
+            return None
+        flat = [e for port in u for e in port]
+        return None if self._in_discrete.pick(flat) == self._discrete_set else flat
+
+    def _update_discrete_states(self, t: float) -> float | None:
+        """In event mode at t: activate the clocks ticking now, newDiscreteStates /
+        updateDiscreteStates until settled, read the output clocks; the FMU's next time
+        event, or None."""
+        due = self.clocks.due(t)
+        self.clocks.activate(due)
+        for _ in range(MAX_EVENT_ITERATIONS):
+            needed, terminate, time_defined, next_time = self._update()
+            if terminate:
+                self._terminated()
+            if not needed:
+                break
+        else:
+            raise SimulationError(f"the FMU's event iteration did not settle in "
+                                  f"{MAX_EVENT_ITERATIONS} rounds", block=self.name, time=t)
+        self.clocks.after_iteration(t, due)
+        return next_time if time_defined else None
+
+    def _terminated(self) -> None:
+        raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the simulation",
+                              block=self.name, time=None)
 
 
 class CoSimulationFmu(FmuBlock):
@@ -196,10 +263,74 @@ class CoSimulationFmu(FmuBlock):
                                      f"its fixedInternalStepSize {float(fixed):g} s")
 
     def initialized(self, t0: float) -> None:
-        self._do_step = self.instance.calls.do_step(self.instance.slave)
+        calls, slave = self.instance.calls, self.instance.slave
+        self._do_step = calls.do_step(slave)
+        self._fmu_time_event: float | None = None
+        if self.event_mode:
+            self._step_with_events = calls.do_step_with_events(slave)
+            self._update = calls.update_discrete_states(slave)
+            try:                                  # initialization ends in event mode
+                self._fmu_time_event = self._update_discrete_states(t0)
+                self.instance.enter_step_mode()
+            except FMICallException as error:
+                raise self.instance.failure(error, self.name, t0, "initialising")
+
+    def _discrete_at_point(self, t: float, u) -> None:
+        flat = self._discrete_change(u)
+        if flat is not None:
+            self._event(t, flat)
+
+    def _event(self, t: float, discrete: list | None = None) -> None:
+        """Event mode at t (CS with event mode): set the discrete inputs (if given), the
+        event iteration with the clocks ticking now, back to step mode."""
+        try:
+            self.instance.enter_event_mode()
+            if discrete is not None:
+                self._in_discrete.set(discrete)
+                self._discrete_set = self._in_discrete.pick(discrete)
+            self._fmu_time_event = self._update_discrete_states(t)
+            self.instance.enter_step_mode()
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "in an event")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
+
+    def _advance_with_events(self, t: float, h: float) -> None:
+        """doStep from t to t + h, cut at clock ticks and the FMU's time events; after an
+        early return (lastSuccessfulTime < the end asked) go on from there, through event
+        mode if the FMU asked for it."""
+        end, time = t + h, t
+        for _ in range(MAX_STEPS_PER_STEP):
+            if time >= end - _slack(end):
+                return
+            stop = end
+            for candidate in (self.clocks.next_tick(), self._fmu_time_event):
+                if candidate is not None and time + _slack(time) < candidate < stop:
+                    stop = candidate
+            needed, terminate, early, last = self._step_with_events(time, stop - time)
+            if terminate:
+                raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
+                                      f"simulation at t = {last:.6g} s", block=self.name,
+                                      time=last)
+            time = last if early and last < stop else stop
+            timed = self._fmu_time_event is not None \
+                and abs(self._fmu_time_event - time) <= _slack(time)
+            if needed or timed or self.clocks.due(time):
+                self._event(time)
+        raise SimulationError(f"more than {MAX_STEPS_PER_STEP} doStep calls (early returns, "
+                              f"events) in one communication step", block=self.name, time=t)
 
     def advance(self, t: float, h: float, u) -> None:
         """doStep from t over h (s) with the inputs u held."""
+        if self.event_mode:
+            self._discrete_at_point(t, u)
+            try:
+                self._set_inputs(u)
+                self._advance_with_events(t, h)
+            except FMICallException as error:
+                raise self.instance.failure(error, self.name, t,
+                                            f"stepping from {t:.6g} s over {h:g} s")
+            return
         try:
             self._set_inputs(u)
             terminated_at = self._do_step(t, h)

@@ -70,9 +70,11 @@ class FmuInstance:
                    modelIdentifier=self.fmu.model_identifier(self.interface),
                    unzipDirectory=self.folder, instanceName=instance_name)
 
-    def instantiate(self) -> None:
+    def instantiate(self, event_mode: bool = False) -> None:
+        """Instantiate (FMI 3 CS: with ``event_mode`` used and early return allowed)."""
+        self.event_mode = event_mode or self.interface == "me"
         try:
-            self._callbacks = self.calls.instantiate(self.slave, self._log)
+            self._callbacks = self.calls.instantiate(self.slave, self._log, event_mode)
         except Exception as error:
             raise FmuError(f"FMU {self.fmu.path}: instantiation failed: "
                            f"{self.last_message() or error}")
@@ -115,12 +117,17 @@ class FmuInstance:
 
     def exit_initialization(self) -> None:
         self.slave.exitInitializationMode()
-        self.phase = "event mode" if self.interface == "me" else "step mode"
+        self.phase = "event mode" if self.event_mode else "step mode"
 
     def enter_event_mode(self) -> None:
         """Model exchange: from continuous-time mode into event mode."""
         self.calls.enter_event_mode(self.slave)
         self.phase = "event mode"
+
+    def enter_step_mode(self) -> None:
+        """Co-simulation with event mode: from event mode into step mode."""
+        self.slave.enterStepMode()
+        self.phase = "step mode"
 
     def enter_continuous_time_mode(self) -> None:
         """Model exchange: from event mode into continuous-time mode."""

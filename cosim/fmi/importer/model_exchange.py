@@ -33,12 +33,9 @@ from fmpy.fmi1 import FMICallException
 
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.fmi.importer.block import FmuBlock
-from cosim.fmi.importer.port_io import PortValues, is_discrete
+from cosim.fmi.importer.port_io import is_discrete
 from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
-
-MAX_EVENT_ITERATIONS = 1000
-
 
 class ModelExchangeFmu(FmuBlock):
     """A model-exchange FMU integrated by RK4 with ``substeps`` steps per communication step."""
@@ -57,11 +54,6 @@ class ModelExchangeFmu(FmuBlock):
 
     def _buffers(self) -> None:
         super()._buffers()
-        instance, continuous = self.instance, (lambda v: not is_discrete(v))
-        self._in = PortValues(instance, self.input_maps, continuous)
-        self._in_fed = PortValues(instance, [self.input_maps[i] for i in self._fed], continuous)
-        self._in_discrete = PortValues(instance, self.input_maps, is_discrete)
-        self._discrete_set: list | None = None     # the discrete inputs last set
         self._pending: list | None = None           # joined: changed ones, not yet set
 
     def join_continuous_system(self) -> None:
@@ -106,19 +98,14 @@ class ModelExchangeFmu(FmuBlock):
     def outputs(self, m, t, x, u):
         if self.joined:
             self._at(t, x, u)
-            self._pending = self._discrete_change(u)
-        elif not self._in_discrete.empty:
-            self._self_stepping_input_event(t, u)
         return super().outputs(m, t, x, u)
 
     # -- discrete inputs: in event mode --------------------------------------------------
-    def _discrete_change(self, u) -> list | None:
-        """The inputs' flat vector if a discrete input differs from the value set, else
-        None."""
-        if self._in_discrete.empty:
-            return None
-        flat = [e for port in u for e in port]
-        return None if self._in_discrete.pick(flat) == self._discrete_set else flat
+    def _discrete_at_point(self, t: float, u) -> None:
+        if self.joined:          # set at the start of the master's step (input_event)
+            self._pending = self._discrete_change(u)
+        else:
+            self._self_stepping_input_event(t, u)
 
     def pending_input_event(self) -> bool:
         """Joined: whether a discrete input changed at the communication point."""
@@ -207,20 +194,16 @@ class ModelExchangeFmu(FmuBlock):
         return self._event_iteration(t)
 
     def _event_iteration(self, t: float) -> tuple[list[float], float | None]:
-        """newDiscreteStates until settled, then continuous-time mode; (x, next time event)."""
-        for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, time_defined, next_time = self._update()
-            if terminate:
-                self._terminated()
-            if not needed:
-                break
-        else:
-            raise SimulationError(f"the FMU's event iteration did not settle in "
-                                  f"{MAX_EVENT_ITERATIONS} rounds", block=self.name, time=t)
+        """The event iteration (clocks ticking at t activated), then continuous-time mode;
+        (x, the next time event: the FMU's or a clock tick)."""
+        next_time = self._update_discrete_states(t)
         self.instance.enter_continuous_time_mode()
         if self.nx:
             self._get_states()
-        return self._x[:self.nx], (next_time if time_defined else None)
+        tick = self.clocks.next_tick()
+        if tick is not None and (next_time is None or tick < next_time):
+            next_time = tick
+        return self._x[:self.nx], next_time
 
     def _terminated(self) -> None:
         t = self.integrator.time if hasattr(self, "integrator") else None
