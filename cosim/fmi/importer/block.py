@@ -26,12 +26,11 @@ from fmpy.fmi1 import FMICallException
 
 from cosim.core.block import REQUIRED, Block, Param
 from cosim.core.errors import FmuError, SimulationError
-from cosim.fmi.importer.description import FmuFile
 from cosim.fmi.importer.clocks import ClockSchedule, check_clocks, no_clocks
+from cosim.fmi.importer.description import FmuFile
 from cosim.fmi.importer.instance import FmuInstance
 from cosim.fmi.importer.port_io import PortValues, is_discrete
 from cosim.fmi.importer.values import ConversionError
-
 
 MAX_EVENT_ITERATIONS = 1000
 #: FMI 3 CS with event mode: doStep calls in one communication step, at most
@@ -246,6 +245,7 @@ class CoSimulationFmu(FmuBlock):
         except FMICallException as error:
             raise self.instance.failure(error, self.name, None, "restoring its state")
         self._last_inputs = None            # set them again: the FMU's are the saved ones
+        self._discrete_set = None
 
     def discard_state(self, saved: Any) -> None:
         slave = self.instance.slave

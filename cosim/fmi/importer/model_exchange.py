@@ -37,6 +37,7 @@ from cosim.fmi.importer.port_io import is_discrete
 from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
 
+
 class ModelExchangeFmu(FmuBlock):
     """A model-exchange FMU integrated by RK4 with ``substeps`` steps per communication step."""
 

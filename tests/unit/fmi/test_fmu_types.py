@@ -14,11 +14,13 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 import cosim
 from cosim.cli.main import main
 from cosim.fmi.importer.description import open_fmu
+from cosim.fmi.importer.instance import FmuInstance
 from tests.fmu_helpers import build_fmu, compiler, load_written, model_xml
 
 pytestmark = [pytest.mark.needs_cc,
@@ -181,7 +183,8 @@ def test_an_array_state_and_array_ports(fmus):
     assert ya.shape == (len(results.time), 3)
     assert ya[0].tolist() == [1.0, 2.0, 3.0]                       # x's start values
     t = results.time
-    assert np.all(ya[t > 0.605] < 5.0) and np.max(np.abs(ya[t > 0.605] - ya[t > 0.605][:, :1])) > 0.1
+    after = ya[t > 0.605]                  # reset at 0.6, then each element on its own
+    assert np.all(after < 5.0) and np.max(np.abs(after - after[:, :1])) > 0.1
 
 
 # -- FMI 3 model exchange, both ways -------------------------------------------------------
@@ -216,6 +219,36 @@ def test_fmi3_me_joined_with_discrete_inputs_changing_matches_fmpy(fmus):
     t = results.time
     after = np.isclose(t, 0.61)
     assert np.all(ours["ya"][after] < 0.1)                  # the reset happened at 0.6
+
+
+def test_the_fmu_refuses_a_discrete_input_in_continuous_time_mode(fmus):
+    """What the importer no longer does: without event mode the FMU says no."""
+    instance = FmuInstance(open_fmu(fmus / "types2.fmu"), "me", "probe")
+    instance.instantiate()
+    model = instance.slave
+    try:
+        instance.enter_initialization(0.0, None, None)
+        instance.exit_initialization()
+        model.setInteger([0], [3])                         # event mode: allowed
+        model.newDiscreteStates()
+        instance.enter_continuous_time_mode()
+        with pytest.raises(FMICallException):
+            model.setInteger([0], [4])
+        assert "n_in: a discrete input cannot be set in continuous-time mode" \
+            in instance.last_message()
+    finally:
+        instance.free(terminate=False)
+
+
+def test_the_monolithic_solver_refuses_an_me_fmu_with_discrete_inputs(fmus, capsys):
+    path = fmus / "mono.yaml"
+    path.write_text(TYPES2.format(interface="me", coupling="continuous", substeps=1,
+                                  u_form="constant").replace("substeps: 1", "substeps: 1, "
+                                                             "solver: monolithic"))
+    capsys.readouterr()
+    assert main(["run", str(path), "--out", str(fmus / "mono")]) == 2
+    err = capsys.readouterr().err
+    assert "model-exchange FMU with discrete inputs (n_in, mode_in, b_in)" in err
 
 
 # -- FMI 2: Integer, Enumeration, Boolean, String ------------------------------------------
