@@ -13,14 +13,6 @@ enum { H, DER_H, V, DER_V, G, E, V_MIN, T_KICK, KICK, A_EXT, FAIL_TIME };
 #define DERIVATIVE_VRS {DER_H, DER_V}
 
 typedef struct { int resting; int kicked; } ModelData;
-struct Instance;
-
-static void model_start(struct Instance *c);
-static void model_update(struct Instance *c);
-static int model_event(struct Instance *c, void *info);
-static void model_indicators(struct Instance *c, double z[]);
-static int model_do_step(struct Instance *c, double t, double h);
-static int model_check(struct Instance *c, const char *function);
 
 #include "fmi2_frame.h"
 

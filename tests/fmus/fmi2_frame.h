@@ -3,14 +3,12 @@
  * Written for these tests (not taken from any other project). A model file defines:
  *   N_REALS, N_STATES, N_INDICATORS, STATE_VRS, DERIVATIVE_VRS (value references into r[])
  *   typedef struct { ... } ModelData;          extra discrete data
- *   static void model_start(Instance *c);       start values of r[] and data
- *   static void model_update(Instance *c);      computed variables from states, inputs
- *   static fmi2Status model_event(Instance *c, fmi2EventInfo *info);   ME event update
- *   static void model_indicators(Instance *c, double z[]);             ME
- *   static fmi2Status model_do_step(Instance *c, double t, double h);  CS
- *   static fmi2Status model_check(Instance *c, const char *function);  error injection
- * then includes this file. Value reference k is r[k]; every variable is a Real, unless
- * the model defines MODEL_TYPED_IO and its own fmi2Get/SetInteger, Boolean and String.
+ * then includes this file, and defines the functions it declares below:
+ *   model_start (start values of r[] and data), model_update (computed variables from
+ *   states, inputs), model_event (ME event update; info is an fmi2EventInfo *),
+ *   model_indicators (ME), model_do_step (CS), model_check (error injection).
+ * Value reference k is r[k]; every variable is a Real, unless the model defines
+ * MODEL_TYPED_IO and its own fmi2Get/SetInteger, Boolean and String.
  * ``in_event_mode`` follows the ME state machine (initialization ends in event mode).
  * Every FMI 2 function is exported; those the model does not support return fmi2Error
  * and log why.
@@ -34,6 +32,13 @@ typedef struct Instance {
     int initialized;
     int in_event_mode;
 } Instance;
+
+static void model_start(Instance *c);
+static void model_update(Instance *c);
+static int model_event(Instance *c, void *info);
+static void model_indicators(Instance *c, double z[]);
+static int model_do_step(Instance *c, double t, double h);
+static int model_check(Instance *c, const char *function);
 
 static void log_error(Instance *c, const char *message) {
     if (c->cb.logger) c->cb.logger(c->cb.componentEnvironment, c->name, fmi2Error, "logStatusError",

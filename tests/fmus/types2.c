@@ -20,14 +20,6 @@ enum { B_IN, B_OUT, N_BOOLEANS };                              /* Boolean ones *
 #define DERIVATIVE_VRS {DER_X}
 
 typedef struct { int integers[N_INTEGERS]; int b_in, b_before; char label[64]; } ModelData;
-struct Instance;
-
-static void model_start(struct Instance *c);
-static void model_update(struct Instance *c);
-static int model_event(struct Instance *c, void *info);
-static void model_indicators(struct Instance *c, double z[]);
-static int model_do_step(struct Instance *c, double t, double h);
-static int model_check(struct Instance *c, const char *function);
 
 #include "fmi2_frame.h"
 

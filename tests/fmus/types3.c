@@ -60,6 +60,9 @@ static fmi3Status unsupported(fmi3Instance c, const char *function) {
     return fail((Instance *)c, message);
 }
 
+#define HAS_CONFIGURATION_MODE
+#include "fmi3_common.h"
+
 static void start_values(Instance *c) {
     size_t k;
     memset(c->i, 0, sizeof c->i);
@@ -97,9 +100,6 @@ static Instance *create(fmi3String token, fmi3InstanceEnvironment environment,
     return c;
 }
 
-FMI3_Export const char *fmi3GetVersion(void) { return fmi3Version; }
-FMI3_Export fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n,
-                                           const fmi3String categories[]) { return fmi3OK; }
 
 FMI3_Export fmi3Instance fmi3InstantiateCoSimulation(
         fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
@@ -120,14 +120,6 @@ FMI3_Export fmi3Instance fmi3InstantiateModelExchange(
     return create(token, environment, log, 1);
 }
 
-FMI3_Export fmi3Instance fmi3InstantiateScheduledExecution(
-        fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
-        fmi3Boolean logging, fmi3InstanceEnvironment environment, fmi3LogMessageCallback log,
-        fmi3ClockUpdateCallback clockUpdate, fmi3LockPreemptionCallback lock,
-        fmi3UnlockPreemptionCallback unlock) {
-    if (log) log(environment, fmi3Error, "logStatusError", "no Scheduled Execution interface");
-    return NULL;
-}
 
 FMI3_Export void fmi3FreeInstance(fmi3Instance c) { free(c); }
 
@@ -556,73 +548,3 @@ FMI3_Export fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Floa
 }
 FMI3_Export fmi3Status fmi3EnterStepMode(fmi3Instance c) {
     return unsupported(c, "fmi3EnterStepMode (there is no event mode to leave)"); }
-FMI3_Export fmi3Status fmi3GetOutputDerivatives(fmi3Instance c, const fmi3ValueReference vr[],
-                                                size_t nvr, const fmi3Int32 orders[],
-                                                fmi3Float64 values[], size_t nValues) {
-    return unsupported(c, "fmi3GetOutputDerivatives"); }
-
-FMI3_Export fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance c, fmi3ValueReference vr,
-                                                           size_t *n) {
-    return unsupported(c, "fmi3GetNumberOfVariableDependencies"); }
-FMI3_Export fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueReference dependent,
-                                                   size_t elements[], fmi3ValueReference independents[],
-                                                   size_t independentElements[],
-                                                   fmi3DependencyKind kinds[], size_t n) {
-    return unsupported(c, "fmi3GetVariableDependencies"); }
-FMI3_Export fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *s) {
-    return unsupported(c, "fmi3GetFMUState"); }
-FMI3_Export fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState s) {
-    return unsupported(c, "fmi3SetFMUState"); }
-FMI3_Export fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *s) {
-    return unsupported(c, "fmi3FreeFMUState"); }
-FMI3_Export fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState s, size_t *size) {
-    return unsupported(c, "fmi3SerializedFMUStateSize"); }
-FMI3_Export fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi3Byte bytes[],
-                                             size_t size) {
-    return unsupported(c, "fmi3SerializeFMUState"); }
-FMI3_Export fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_t size,
-                                               fmi3FMUState *s) {
-    return unsupported(c, "fmi3DeserializeFMUState"); }
-FMI3_Export fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
-                                                    size_t nUnknowns, const fmi3ValueReference knowns[],
-                                                    size_t nKnowns, const fmi3Float64 seed[],
-                                                    size_t nSeed, fmi3Float64 sensitivity[],
-                                                    size_t nSensitivity) {
-    return unsupported(c, "fmi3GetDirectionalDerivative"); }
-FMI3_Export fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
-                                                size_t nUnknowns, const fmi3ValueReference knowns[],
-                                                size_t nKnowns, const fmi3Float64 seed[],
-                                                size_t nSeed, fmi3Float64 sensitivity[],
-                                                size_t nSensitivity) {
-    return unsupported(c, "fmi3GetAdjointDerivative"); }
-FMI3_Export fmi3Status fmi3GetIntervalDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                              fmi3Float64 intervals[], fmi3IntervalQualifier q[]) {
-    return unsupported(c, "fmi3GetIntervalDecimal"); }
-FMI3_Export fmi3Status fmi3GetIntervalFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                               fmi3UInt64 counters[], fmi3UInt64 resolutions[],
-                                               fmi3IntervalQualifier q[]) {
-    return unsupported(c, "fmi3GetIntervalFraction"); }
-FMI3_Export fmi3Status fmi3GetShiftDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                           fmi3Float64 shifts[]) {
-    return unsupported(c, "fmi3GetShiftDecimal"); }
-FMI3_Export fmi3Status fmi3GetShiftFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                            fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
-    return unsupported(c, "fmi3GetShiftFraction"); }
-FMI3_Export fmi3Status fmi3SetIntervalDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                              const fmi3Float64 intervals[]) {
-    return unsupported(c, "fmi3SetIntervalDecimal"); }
-FMI3_Export fmi3Status fmi3SetIntervalFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                               const fmi3UInt64 counters[],
-                                               const fmi3UInt64 resolutions[]) {
-    return unsupported(c, "fmi3SetIntervalFraction"); }
-FMI3_Export fmi3Status fmi3SetShiftDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                           const fmi3Float64 shifts[]) {
-    return unsupported(c, "fmi3SetShiftDecimal"); }
-FMI3_Export fmi3Status fmi3SetShiftFraction(fmi3Instance c, const fmi3ValueReference vr[], size_t n,
-                                            const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
-    return unsupported(c, "fmi3SetShiftFraction"); }
-FMI3_Export fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) {
-    return unsupported(c, "fmi3EvaluateDiscreteStates"); }
-FMI3_Export fmi3Status fmi3ActivateModelPartition(fmi3Instance c, fmi3ValueReference clock,
-                                                  fmi3Float64 activationTime) {
-    return unsupported(c, "fmi3ActivateModelPartition"); }
