@@ -279,7 +279,10 @@ class _SystemEvents:
             self.started = True
         integrator.x = list(state)
         self._input_events(t)
-        return integrator.advance(t, h)
+        x = integrator.advance(t, h)
+        for _, block in self.members:
+            block.step_ended()
+        return x
 
     def _input_events(self, t: float) -> None:
         """FMUs whose discrete inputs changed at communication point t set them in event

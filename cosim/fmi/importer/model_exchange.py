@@ -19,11 +19,12 @@ Discrete inputs (variability discrete, or any non-float type) may not be set in
 continuous-time mode. They are sampled at communication points: when one changed, the
 block enters event mode there, sets them, runs the event iteration and goes back to
 continuous-time mode; the integrator continues from the states after it (they may jump).
-Self-stepping, this happens in ``outputs`` at the communication point (so outputs fed
-through from a discrete input see the new value); joined to the continuous system, at the
-start of the master's step (``pending_input_event`` / ``input_event``, called by
-``cosim.solvers.continuous``), so the outputs recorded at that point are the ones before
-the event.
+It happens in ``outputs`` at the communication point, so the outputs recorded there
+are the ones after the event (as fmpy records them). Joined to the continuous system, the
+states after it reach the master at the start of its step (``pending_input_event`` /
+``input_event``, called by ``cosim.solvers.continuous``); an outputs call counts as at a
+communication point until a stage's ``derivatives`` (``step_ended`` marks the end of the
+master's step), and a change seen only at a stage waits for the next step.
 """
 from __future__ import annotations
 
@@ -56,10 +57,17 @@ class ModelExchangeFmu(FmuBlock):
     def _buffers(self) -> None:
         super()._buffers()
         self._pending: list | None = None           # joined: changed ones, not yet set
+        self._jump: tuple[list[float], float | None] | None = None   # joined: handled
+        self._at_point = True          # joined: no stage since the last communication point
 
     def join_continuous_system(self) -> None:
         """From now on the master integrates the states (``x`` of outputs, derivatives)."""
         self.joined = True
+
+    def step_ended(self) -> None:
+        """Joined: the master's step ended; its next outputs call is at a communication
+        point (until a stage's derivatives)."""
+        self._at_point = True
 
     def initialized(self, t0: float) -> None:
         d = self.fmu.description
@@ -104,17 +112,38 @@ class ModelExchangeFmu(FmuBlock):
     # -- discrete inputs: in event mode --------------------------------------------------
     def _discrete_at_point(self, t: float, u) -> None:
         if self.joined:          # set at the start of the master's step (input_event)
-            self._pending = self._discrete_change(u)
+            self._joined_input_event(t, u)
         else:
             self._self_stepping_input_event(t, u)
 
+    def _joined_input_event(self, t: float, u) -> None:
+        """At a communication point (no stage since the master's step ended) a changed
+        discrete input is set now, in event mode, so the outputs read next are the ones
+        after it; the states after it wait for the master (``input_event``). Seen at a
+        stage, it waits for the start of the next step."""
+        flat = self._discrete_change(u)
+        if flat is None:
+            return
+        if not self._at_point:
+            self._pending = flat
+            return
+        self._pending = None
+        self._jump = self._set_discrete(t, self._x[:self.nx], flat)
+        self.integrator.event_times.append(t)
+
     def pending_input_event(self) -> bool:
         """Joined: whether a discrete input changed at the communication point."""
-        return self._pending is not None
+        return self._pending is not None or self._jump is not None
 
     def input_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
-        """Joined: set the changed discrete inputs in event mode at (t, x); the states after
-        the event iteration and the next time event."""
+        """Joined, at the start of the master's step from t: the states after the event of
+        a discrete input (set now if it was seen only at a stage) and the next time
+        event."""
+        if self._jump is not None:
+            jump, self._jump = self._jump, None
+            if self._pending is None:
+                return jump
+            x = jump[0]
         flat, self._pending = self._pending, None
         self.integrator.event_times.append(t)
         return self._set_discrete(t, x, flat)
@@ -142,6 +171,7 @@ class ModelExchangeFmu(FmuBlock):
             raise SimulationError(str(error), block=self.name, time=t) from None
 
     def derivatives(self, m, t, x, u):
+        self._at_point = False
         self._at(t, x, u)
         if not self.nx:
             return []

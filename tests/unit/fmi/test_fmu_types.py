@@ -211,11 +211,14 @@ def test_fmi3_me_joined_with_discrete_inputs_changing_matches_fmpy(fmus):
     d = types3(fmus, interface="me", coupling="continuous", substeps=10)
     results = cosim.run(d)
     assert results.summary["status"] == "ok"
-    # joined: the event is handled at the start of the master's step, so the outputs
-    # recorded at the event's communication point are the ones before it
-    ref = reference3(fmus, results, "ModelExchange", keep="first", relative_tolerance=1e-10)
+    # joined: the event is handled when the block's outputs are evaluated at the
+    # communication point (the states' jump reaches the master at the start of its step):
+    # the outputs recorded there are the ones after it, as fmpy's last rows
+    ref = reference3(fmus, results, "ModelExchange", keep="last", relative_tolerance=1e-10)
     ours = cosim_outputs3(results)
     assert np.max(np.abs(ours["ya"] - ref["ya"])) < 1e-7
+    for name in FED3:
+        assert np.array_equal(ours[name], np.asarray(ref[name], dtype=float)), name
     t = results.time
     after = np.isclose(t, 0.61)
     assert np.all(ours["ya"][after] < 0.1)                  # the reset happened at 0.6
@@ -309,18 +312,19 @@ def test_fmi2_cs_every_type_equals_fmpy(fmus):
     assert discrete[-1].tolist() == [-2.0, 2.0, 0.0]
 
 
-@pytest.mark.parametrize("coupling, keep", [("jacobi", "last"), ("continuous", "first")])
-def test_fmi2_me_discrete_inputs_changing_match_fmpy(fmus, coupling, keep):
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_fmi2_me_discrete_inputs_changing_match_fmpy(fmus, coupling):
     d = types2(fmus, "me", coupling=coupling, substeps=10)
     results = cosim.run(d)
     assert results.summary["status"] == "ok"
-    ref = reference2(fmus, results, "ModelExchange", keep=keep, relative_tolerance=1e-10)
+    ref = reference2(fmus, results, "ModelExchange", relative_tolerance=1e-10)
     assert np.max(np.abs(results["f.y"][:, 0] - ref["y"])) < 1e-7
     assert np.max(np.abs(results["f.y"][:, 0])) > 0.5
     t = results.time
     assert np.all(np.abs(results["f.y"][np.isclose(t, 0.61), 0]) < 0.05)   # reset at 0.6
-    if keep == "last":         # self-stepping: the event at t_k is in the outputs of t_k
-        assert np.array_equal(results["f.discrete_out"][:, 0], ref["n_out"].astype(float))
+    # the event at t_k is in the outputs recorded at t_k, on both couplings
+    for k, name in enumerate(["n_out", "mode_out", "b_out"]):
+        assert np.array_equal(results["f.discrete_out"][:, k], ref[name].astype(float)), name
 
 
 # -- defaults and parameters ---------------------------------------------------------------
@@ -335,8 +339,9 @@ def test_default_mapping_has_every_numeric_and_boolean_port(fmus):
     assert "label" not in outs and len(outs) == 14
 
 
-def test_a_structural_parameter_sizes_the_arrays(fmus):
-    text = TYPES3.format(interface="cs", coupling="jacobi", substeps=1, wide=WIDE,
+@pytest.mark.parametrize("interface", ["cs", "me"])
+def test_a_structural_parameter_sizes_the_arrays(fmus, interface):
+    text = TYPES3.format(interface=interface, coupling="jacobi", substeps=1, wide=WIDE,
                          ua_form="sine").replace(
         'blob: "0a0b0c"}', 'blob: "0a0b0c", n: 2}').replace(
         "amplitude: [1.0, 2.0, 3.0], frequency: 5.0, size: 3", "amplitude: [1.0, 2.0], "
@@ -344,7 +349,10 @@ def test_a_structural_parameter_sizes_the_arrays(fmus):
     d = load_written(fmus, text)
     assert [p.size for p in d.blocks["f"].output_ports if p.name == "ya"] == [2]
     results = cosim.run(d)
+    assert results.summary["status"] == "ok"
     assert results["f.ya"].shape[1] == 2 and results["f.ya"][0].tolist() == [1.0, 2.0]
+    if interface == "me":
+        assert d.blocks["f"].nx == 2                 # the state array: n elements
 
 
 # -- conversions at the boundary -----------------------------------------------------------
