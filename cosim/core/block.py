@@ -91,8 +91,9 @@ class Block:
     self_stepping: ClassVar[bool] = False
     #: True for self-stepping blocks whose states the master may integrate with the rest of
     #: the continuous system instead (model-exchange FMUs): they implement ``outputs`` and
-    #: ``derivatives`` on the block contract too, ``join_continuous_system`` and the event
-    #: hooks of ``cosim.solvers.events.ContinuousModel``
+    #: ``derivatives`` on the block contract too, ``join_continuous_system``, the event
+    #: hooks of ``cosim.solvers.events.ContinuousModel`` and, for discrete inputs set in
+    #: event mode, ``pending_input_event``, ``input_event(t, x)`` and ``step_ended``
     joins_continuous_system: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
