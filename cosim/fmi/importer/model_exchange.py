@@ -111,7 +111,7 @@ class ModelExchangeFmu(FmuBlock):
 
     # -- discrete inputs: in event mode --------------------------------------------------
     def _discrete_at_point(self, t: float, u) -> None:
-        if self.joined:          # set at the start of the master's step (input_event)
+        if self.joined:
             self._joined_input_event(t, u)
         else:
             self._self_stepping_input_event(t, u)
