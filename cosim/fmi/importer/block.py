@@ -330,6 +330,8 @@ class CoSimulationFmu(FmuBlock):
             except FMICallException as error:
                 raise self.instance.failure(error, self.name, t,
                                             f"stepping from {t:.6g} s over {h:g} s")
+            except ConversionError as error:
+                raise SimulationError(str(error), block=self.name, time=t) from None
             return
         try:
             self._set_inputs(u)
