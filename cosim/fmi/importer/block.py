@@ -321,20 +321,15 @@ class CoSimulationFmu(FmuBlock):
                               f"events) in one communication step", block=self.name, time=t)
 
     def advance(self, t: float, h: float, u) -> None:
-        """doStep from t over h (s) with the inputs u held."""
+        """doStep from t over h (s) with the inputs u held (with event mode: possibly
+        several, ``_advance_with_events``)."""
         if self.event_mode:
             self._discrete_at_point(t, u)
-            try:
-                self._set_inputs(u)
-                self._advance_with_events(t, h)
-            except FMICallException as error:
-                raise self.instance.failure(error, self.name, t,
-                                            f"stepping from {t:.6g} s over {h:g} s")
-            except ConversionError as error:
-                raise SimulationError(str(error), block=self.name, time=t) from None
-            return
         try:
             self._set_inputs(u)
+            if self.event_mode:
+                self._advance_with_events(t, h)
+                return
             terminated_at = self._do_step(t, h)
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t,
