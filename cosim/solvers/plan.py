@@ -61,6 +61,7 @@ class CalledBlock(Protocol):
     has_state_events: bool
     needs_completed: bool
     fed_ports: list[int]
+    called_problem: str | None          # why the generated loop cannot call it, or None
 
     def outputs_flat(self, t: float, fed: list[float]) -> list[float]: ...
 
@@ -84,6 +85,9 @@ def called_block_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None
         return (f"{where} does not trace, and the generated {coupling} loop calls FMU "
                 f"blocks only on the continuous coupling (co-simulation FMUs also on "
                 f"jacobi)")
+    problem = getattr(block, "called_problem", None)
+    if problem is not None:
+        return f"{where} {problem}"
     if block.joins_continuous_system:
         if getattr(block, "has_state_events", True):
             return (f"{where} has event indicators, whose events only the interpreted "

@@ -8,8 +8,11 @@
       outputs: {y: [y1, y2]}       # block port -> the FMU's output variables
       parameters: {k: 100}         # start values, set before initialisation
 
-Without ``inputs``/``outputs`` every Real input/output variable becomes a port of size 1
-named after it. Feedthrough comes from the FMU's ModelStructure. Both kinds step
+Without ``inputs``/``outputs`` every numeric or Boolean input/output variable becomes a
+port named after it (size 1; an FMI 3 array: its elements). Values are converted exactly
+at the FMU boundary (``cosim.fmi.importer.values``); discrete inputs are set only where
+the FMI state machine allows (co-simulation: at communication points; model exchange: in
+event mode, ``model_exchange``). Feedthrough comes from the FMU's ModelStructure. Both kinds step
 themselves (``self_stepping``): a co-simulation FMU by ``doStep`` over each communication
 step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
 (``cosim.solvers.events``). The FMU is instantiated in ``start`` and freed in ``stop``.
@@ -24,8 +27,19 @@ from fmpy.fmi1 import FMICallException
 
 from cosim.core.block import REQUIRED, Block, Param
 from cosim.core.errors import FmuError, SimulationError
+from cosim.fmi.importer.clocks import ClockSchedule, check_clocks, no_clocks
 from cosim.fmi.importer.description import FmuFile
-from cosim.fmi.importer.instance import FmuInstance, RealBuffer
+from cosim.fmi.importer.instance import FmuInstance
+from cosim.fmi.importer.port_io import PortValues, is_discrete
+from cosim.fmi.importer.values import ConversionError
+
+MAX_EVENT_ITERATIONS = 1000
+#: FMI 3 CS with event mode: doStep calls in one communication step, at most
+MAX_STEPS_PER_STEP = 10_000
+
+
+def _slack(t: float) -> float:
+    return 1e-12 * max(1.0, abs(t))
 
 
 class FmuBlock(Block):
@@ -55,20 +69,32 @@ class FmuBlock(Block):
         super().__init__(name, **values)
 
     def configure(self) -> None:
+        try:
+            self._map_ports()
+        except FmuError as error:       # the loader adds the YAML file and line
+            raise FmuError(f"block '{self.name}': {error}") from None
+
+    def _map_ports(self) -> None:
+        """The ports, start values and feedthrough from the YAML mapping and the FMU."""
         fmu, p = self.fmu, self.p
+        self.start_values = fmu.start_values(p.parameters or {})   # first: array sizes
         inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
         if not outputs:
-            raise fmu.error("has no Real output variables to map to ports")
-        self.start_values = fmu.start_values(p.parameters or {})
+            raise fmu.error("has no numeric or Boolean output variables to map to ports")
         feedthrough = fmu.feedthrough(inputs, outputs, self.interface)
         for port in inputs:
             self.add_input(port.name, port.size, port.unit)
         for port in outputs:
             self.add_output(port.name, port.size, port.unit, depends_on=feedthrough[port.name])
         self.input_maps, self.output_maps = inputs, outputs
+        cs = fmu.description.coSimulation
+        #: FMI 3 CS with event mode: asked for, with early return allowed
+        self.event_mode = self.interface == "cs" and fmu.version == 3 \
+            and bool(getattr(cs, "hasEventMode", False))
+        check_clocks(fmu, self.interface, self.event_mode)
         check_binary_loads(fmu, self.interface, self.name)
         fed = {d for deps in feedthrough.values() for d in deps}
         self._fed = [i for i, port in enumerate(inputs) if port.name in fed]
@@ -83,11 +109,12 @@ class FmuBlock(Block):
         self.h = h
         instance = self.instance = FmuInstance(self.fmu, self.interface, self.name)
         try:
-            instance.instantiate()
+            instance.instantiate(self.event_mode)
             instance.set_start_values(self.start_values)
             instance.enter_initialization(t0, None, self.p.tolerance)
             instance.exit_initialization()
             self._buffers()
+            self.clocks = self._clock_schedule(t0)
             self.initialized(t0)
         except FMICallException as error:
             failure = instance.failure(error, self.name, t0, "initialising")
@@ -108,17 +135,34 @@ class FmuBlock(Block):
     def check_step(self, h: float) -> None:
         """Raise FmuError if the FMU cannot take communication steps of ``h``."""
 
+    def _discrete_at_point(self, t: float, u) -> None:
+        """At a communication point, before the outputs: set changed discrete inputs where
+        they have their own buffer (in event mode)."""
+
     def initialized(self, t0: float) -> None:
         """Called after exitInitializationMode."""
 
+    def _clock_schedule(self, t0: float) -> ClockSchedule:
+        """The FMU's clocks (FMI 3), their intervals asked now, after initialization."""
+        if self.fmu.version == 2:
+            return no_clocks(self.name)
+        calls = self.instance.calls.clock_calls(self.instance.slave)
+        schedule = ClockSchedule(self.fmu.description.modelVariables, calls, self.name)
+        schedule.start(t0)
+        return schedule
+
     def _buffers(self) -> None:
-        self._set, self._get = self.instance.real_io()
-        vrs = lambda ports: [vr for port in ports for vr in port.value_references]
-        size = lambda ports: sum(port.size for port in ports)
-        self._in = RealBuffer(vrs(self.input_maps), size(self.input_maps))
-        fed = [self.input_maps[i] for i in self._fed]
-        self._in_fed = RealBuffer(vrs(fed), size(fed))
-        self._out = RealBuffer(vrs(self.output_maps), size(self.output_maps))
+        """The ports' value buffers; where discrete inputs are set only in event mode (ME,
+        CS with event mode), they have their own."""
+        instance = self.instance
+        fed_ports = [self.input_maps[i] for i in self._fed]
+        split = self.interface == "me" or self.event_mode
+        continuous = (lambda v: not is_discrete(v)) if split else None
+        self._in = PortValues(instance, self.input_maps, continuous)
+        self._in_fed = PortValues(instance, fed_ports, continuous)
+        self._in_discrete = PortValues(instance, self.input_maps if split else [], is_discrete)
+        self._discrete_set: list | None = None     # the discrete inputs last set
+        self._out = PortValues(instance, self.output_maps)
         bounds, start = [], 0
         for port in self.output_maps:
             bounds.append((start, start + port.size))
@@ -128,6 +172,7 @@ class FmuBlock(Block):
 
     # -- per communication point -----------------------------------------------------------
     def outputs(self, m, t, x, u):
+        self._discrete_at_point(t, u)
         flat = self.outputs_flat(t, [e for i in self._fed for e in u[i]] if self._fed else [])
         return [flat[a:b] for a, b in self._bounds]
 
@@ -137,12 +182,26 @@ class FmuBlock(Block):
         call, ``cosim.solvers.plan.CalledBlock``; ``outputs`` cuts it into ports)."""
         try:
             if fed:
-                self._set(self._in_fed, fed)
+                self._in_fed.set(fed)
                 if len(self._fed) == len(self.input_ports):
                     self._last_inputs = fed
-            return self._get(self._out)
+            return self._out.get()
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t, "reading outputs")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
+
+    @property
+    def called_problem(self) -> str | None:
+        """Why the generated loop cannot call this FMU (``cosim.solvers.plan.CalledBlock``),
+        or None: it calls ``outputs_flat``/``advance_flat``, which set no discrete inputs
+        in event mode and step without it."""
+        if getattr(self, "event_mode", False):
+            return "uses co-simulation event mode, which the generated loop does not call"
+        if getattr(self, "discrete_inputs", None):
+            return (f"has discrete inputs ({', '.join(self.discrete_inputs)}), set in event "
+                    f"mode, which the generated loop does not do")
+        return None
 
     @property
     def fed_ports(self) -> list[int]:
@@ -154,8 +213,38 @@ class FmuBlock(Block):
 
     def _set_flat_inputs(self, values: list[float]) -> None:
         if values != self._last_inputs and values:
-            self._set(self._in, values)
+            self._in.set(values)
             self._last_inputs = values
+
+    def _discrete_change(self, u) -> list | None:
+        """Where discrete inputs have their own buffer: the inputs' flat vector if one of
+        them differs from the value set, else None."""
+        if self._in_discrete.empty:
+            return None
+        flat = [e for port in u for e in port]
+        return None if self._in_discrete.pick(flat) == self._discrete_set else flat
+
+    def _update_discrete_states(self, t: float) -> float | None:
+        """In event mode at t: activate the clocks ticking now, newDiscreteStates /
+        updateDiscreteStates until settled, read the output clocks; the FMU's next time
+        event, or None."""
+        due = self.clocks.due(t)
+        self.clocks.activate(due)
+        for _ in range(MAX_EVENT_ITERATIONS):
+            needed, terminate, time_defined, next_time = self._update()
+            if terminate:
+                self._terminated()
+            if not needed:
+                break
+        else:
+            raise SimulationError(f"the FMU's event iteration did not settle in "
+                                  f"{MAX_EVENT_ITERATIONS} rounds", block=self.name, time=t)
+        self.clocks.after_iteration(t, due)
+        return next_time if time_defined else None
+
+    def _terminated(self) -> None:
+        raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the simulation",
+                              block=self.name, time=None)
 
 
 class CoSimulationFmu(FmuBlock):
@@ -181,6 +270,7 @@ class CoSimulationFmu(FmuBlock):
         except FMICallException as error:
             raise self.instance.failure(error, self.name, None, "restoring its state")
         self._last_inputs = None            # set them again: the FMU's are the saved ones
+        self._discrete_set = None
 
     def discard_state(self, saved: Any) -> None:
         slave = self.instance.slave
@@ -192,8 +282,10 @@ class CoSimulationFmu(FmuBlock):
     @property
     def c_loop_ready(self) -> bool:
         """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
-        whose fmi2GetReal/SetReal/DoStep it calls."""
-        return self.fmu.version == 2
+        every port Real (it calls fmi2GetReal/SetReal/DoStep, no conversions)."""
+        return self.fmu.version == 2 and all(
+            variable.type == "Real" for port in (*self.input_maps, *self.output_maps)
+            for variable in port.variables)
 
     def c_functions(self) -> tuple[int, int, int, int, int, int]:
         """For the compiled loop, once started: the component, the addresses of
@@ -202,8 +294,8 @@ class CoSimulationFmu(FmuBlock):
         slave = self.instance.slave
         address = lambda name: ctypes.cast(slave.dll[name], ctypes.c_void_p).value
         return (slave.component, address("fmi2GetReal"), address("fmi2SetReal"),
-                address("fmi2DoStep"), ctypes.addressof(self._in.vrs),
-                ctypes.addressof(self._out.vrs))
+                address("fmi2DoStep"), ctypes.addressof(self._in.real_buffer.vrs),
+                ctypes.addressof(self._out.real_buffer.vrs))
 
     def c_failure(self, function: str, status: int, t: float, h: float) -> SimulationError:
         """The failure of an FMI call the compiled loop made at t (s), as the same call
@@ -221,20 +313,84 @@ class CoSimulationFmu(FmuBlock):
                                      f"its fixedInternalStepSize {float(fixed):g} s")
 
     def initialized(self, t0: float) -> None:
-        self._do_step = self.instance.calls.do_step(self.instance.slave)
+        calls, slave = self.instance.calls, self.instance.slave
+        self._do_step = calls.do_step(slave)
+        self._fmu_time_event: float | None = None
+        if self.event_mode:
+            self._step_with_events = calls.do_step_with_events(slave)
+            self._update = calls.update_discrete_states(slave)
+            try:                                  # initialization ends in event mode
+                self._fmu_time_event = self._update_discrete_states(t0)
+                self.instance.enter_step_mode()
+            except FMICallException as error:
+                raise self.instance.failure(error, self.name, t0, "initialising")
+
+    def _discrete_at_point(self, t: float, u) -> None:
+        flat = self._discrete_change(u)
+        if flat is not None:
+            self._event(t, flat)
+
+    def _event(self, t: float, discrete: list | None = None) -> None:
+        """Event mode at t (CS with event mode): set the discrete inputs (if given), the
+        event iteration with the clocks ticking now, back to step mode."""
+        try:
+            self.instance.enter_event_mode()
+            if discrete is not None:
+                self._in_discrete.set(discrete)
+                self._discrete_set = self._in_discrete.pick(discrete)
+            self._fmu_time_event = self._update_discrete_states(t)
+            self.instance.enter_step_mode()
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "in an event")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
+
+    def _advance_with_events(self, t: float, h: float) -> None:
+        """doStep from t to t + h, cut at clock ticks and the FMU's time events; after an
+        early return (lastSuccessfulTime < the end asked) go on from there, through event
+        mode if the FMU asked for it."""
+        end, time = t + h, t
+        for _ in range(MAX_STEPS_PER_STEP):
+            if time >= end - _slack(end):
+                return
+            stop = end
+            for candidate in (self.clocks.next_tick(), self._fmu_time_event):
+                if candidate is not None and time + _slack(time) < candidate < stop:
+                    stop = candidate
+            needed, terminate, early, last = self._step_with_events(time, stop - time)
+            if terminate:
+                raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
+                                      f"simulation at t = {last:.6g} s", block=self.name,
+                                      time=last)
+            time = last if early and last < stop else stop
+            timed = self._fmu_time_event is not None \
+                and abs(self._fmu_time_event - time) <= _slack(time)
+            if needed or timed or self.clocks.due(time):
+                self._event(time)
+        raise SimulationError(f"more than {MAX_STEPS_PER_STEP} doStep calls (early returns, "
+                              f"events) in one communication step", block=self.name, time=t)
 
     def advance(self, t: float, h: float, u) -> None:
-        """doStep from t over h (s) with the inputs u held."""
+        """doStep from t over h (s) with the inputs u held (with event mode: possibly
+        several, ``_advance_with_events``)."""
+        if self.event_mode:
+            self._discrete_at_point(t, u)
         self.advance_flat(t, h, [e for port in u for e in port])
 
     def advance_flat(self, t: float, h: float, inputs: list[float]) -> None:
-        """doStep from t over h (s) with every input element (flat, in port order) held."""
+        """doStep from t over h (s) with every input element (flat, in port order) held
+        (the discrete inputs of an FMU with event mode are set by ``advance``)."""
         try:
             self._set_flat_inputs(inputs)
+            if self.event_mode:
+                self._advance_with_events(t, h)
+                return
             terminated_at = self._do_step(t, h)
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t,
                                         f"stepping from {t:.6g} s over {h:g} s")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
         if terminated_at is not None:
             raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
                                   f"simulation at t = {terminated_at:.6g} s",

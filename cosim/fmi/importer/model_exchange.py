@@ -14,6 +14,17 @@ Either way this block is the ``ContinuousModel`` of the events module: state
 derivatives, event indicators, completedIntegratorStep and the FMU's event iteration
 (enterEventMode, newDiscreteStates / updateDiscreteStates until no new discrete states are
 needed, enterContinuousTimeMode, the states after the event).
+
+Discrete inputs (variability discrete, or any non-float type) may not be set in
+continuous-time mode. They are sampled at communication points: when one changed, the
+block enters event mode there, sets them, runs the event iteration and goes back to
+continuous-time mode; the integrator continues from the states after it (they may jump).
+It happens in ``outputs`` at the communication point, so the outputs recorded there
+are the ones after the event (as fmpy records them). Joined to the continuous system, the
+states after it reach the master at the start of its step (``pending_input_event`` /
+``input_event``, called by ``cosim.solvers.continuous``); an outputs call counts as at a
+communication point until a stage's ``derivatives`` (``step_ended`` marks the end of the
+master's step), and a change seen only at a stage waits for the next step.
 """
 from __future__ import annotations
 
@@ -24,9 +35,9 @@ from fmpy.fmi1 import FMICallException
 from cosim.core.errors import DivergenceError, SimulationError
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
+from cosim.fmi.importer.port_io import is_discrete
+from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
-
-MAX_EVENT_ITERATIONS = 1000
 
 
 class ModelExchangeFmu(FmuBlock):
@@ -34,9 +45,21 @@ class ModelExchangeFmu(FmuBlock):
 
     joins_continuous_system = True
 
+    def configure(self) -> None:
+        super().configure()
+        #: the discrete input variables: set in event mode only
+        self.discrete_inputs = [v.name for port in self.input_maps for v in port.variables
+                                if is_discrete(v)]
+
     def start(self, t0: float, h: float) -> None:
         self.joined = False
         super().start(t0, h)
+
+    def _buffers(self) -> None:
+        super()._buffers()
+        self._pending: list | None = None           # joined: changed ones, not yet set
+        self._jump: tuple[list[float], float | None] | None = None   # joined: handled
+        self._at_point = True          # joined: no stage since the last communication point
 
     @property
     def has_state_events(self) -> bool:
@@ -48,9 +71,14 @@ class ModelExchangeFmu(FmuBlock):
         """From now on the master integrates the states (``x`` of outputs, derivatives)."""
         self.joined = True
 
+    def step_ended(self) -> None:
+        """Joined: the master's step ended; its next outputs call is at a communication
+        point (until a stage's derivatives)."""
+        self._at_point = True
+
     def initialized(self, t0: float) -> None:
         d = self.fmu.description
-        self.nx = len(d.derivatives)
+        self.nx = self.fmu.state_count()          # elements: an array state counts each
         calls = self.instance.calls
         self.nz = calls.event_indicator_count(d)
         self._x = (ctypes.c_double * max(self.nx, 1))()
@@ -88,7 +116,69 @@ class ModelExchangeFmu(FmuBlock):
             self._at(t, x, u)
         return super().outputs(m, t, x, u)
 
+    # -- discrete inputs: in event mode --------------------------------------------------
+    def _discrete_at_point(self, t: float, u) -> None:
+        if self.joined:
+            self._joined_input_event(t, u)
+        else:
+            self._self_stepping_input_event(t, u)
+
+    def _joined_input_event(self, t: float, u) -> None:
+        """At a communication point (no stage since the master's step ended) a changed
+        discrete input is set now, in event mode, so the outputs read next are the ones
+        after it; the states after it wait for the master (``input_event``). Seen at a
+        stage, it waits for the start of the next step."""
+        flat = self._discrete_change(u)
+        if flat is None:
+            return
+        if not self._at_point:
+            self._pending = flat
+            return
+        self._pending = None
+        self._jump = self._set_discrete(t, self._x[:self.nx], flat)
+        self.integrator.event_times.append(t)
+
+    def pending_input_event(self) -> bool:
+        """Joined: whether a discrete input changed at the communication point."""
+        return self._pending is not None or self._jump is not None
+
+    def input_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
+        """Joined, at the start of the master's step from t: the states after the event of
+        a discrete input (set now if it was seen only at a stage) and the next time
+        event."""
+        if self._jump is not None:
+            jump, self._jump = self._jump, None
+            if self._pending is None:
+                return jump
+            x = jump[0]
+        flat, self._pending = self._pending, None
+        self.integrator.event_times.append(t)
+        return self._set_discrete(t, x, flat)
+
+    def _self_stepping_input_event(self, t: float, u) -> None:
+        flat = self._discrete_change(u)
+        if flat is None:
+            return
+        integrator = self.integrator
+        x, next_time = self._set_discrete(t, integrator.x, flat)
+        integrator.jumped(t, x, next_time)
+        self.next_event_time = next_time
+
+    def _set_discrete(self, t: float, x: list[float], flat: list) -> tuple[list[float],
+                                                                        float | None]:
+        try:
+            self.indicators(t, x)                      # the FMU at (t, x)
+            self.instance.enter_event_mode()
+            self._in_discrete.set(flat)
+            self._discrete_set = self._in_discrete.pick(flat)
+            return self._event_iteration(t)
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "setting discrete inputs")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
+
     def derivatives(self, m, t, x, u):
+        self._at_point = False
         self._at(t, x, u)
         if not self.nx:
             return []
@@ -138,24 +228,20 @@ class ModelExchangeFmu(FmuBlock):
         return bool(enter)
 
     def handle_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
-        self.instance.slave.enterEventMode()
+        self.instance.enter_event_mode()
         return self._event_iteration(t)
 
     def _event_iteration(self, t: float) -> tuple[list[float], float | None]:
-        """newDiscreteStates until settled, then continuous-time mode; (x, next time event)."""
-        for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, time_defined, next_time = self._update()
-            if terminate:
-                self._terminated()
-            if not needed:
-                break
-        else:
-            raise SimulationError(f"the FMU's event iteration did not settle in "
-                                  f"{MAX_EVENT_ITERATIONS} rounds", block=self.name, time=t)
-        self.instance.slave.enterContinuousTimeMode()
+        """The event iteration (clocks ticking at t activated), then continuous-time mode;
+        (x, the next time event: the FMU's or a clock tick)."""
+        next_time = self._update_discrete_states(t)
+        self.instance.enter_continuous_time_mode()
         if self.nx:
             self._get_states()
-        return self._x[:self.nx], (next_time if time_defined else None)
+        tick = self.clocks.next_tick()
+        if tick is not None and (next_time is None or tick < next_time):
+            next_time = tick
+        return self._x[:self.nx], next_time
 
     def _terminated(self) -> None:
         t = self.integrator.time if hasattr(self, "integrator") else None
@@ -166,11 +252,14 @@ class ModelExchangeFmu(FmuBlock):
     def advance(self, t: float, h: float, u) -> None:
         """Integrate from t over h (s) with the inputs u held, handling events."""
         try:
+            self._self_stepping_input_event(t, u)
             self._set_inputs(u)
             x = self.integrator.advance(t, h)
         except FMICallException as error:
             raise self.instance.failure(error, self.name, self.integrator.time,
                                         f"integrating from {t:.6g} s over {h:g} s")
+        except ConversionError as error:
+            raise SimulationError(str(error), block=self.name, time=t) from None
         if any(v != v for v in x):
             raise DivergenceError("a state of the FMU became NaN", block=self.name, time=t + h)
 
