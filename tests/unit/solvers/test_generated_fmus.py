@@ -210,3 +210,38 @@ def test_an_me_fmu_failing_midway_in_the_generated_loop(fmus):
     for key in ("status", "block", "failed_at", "message", "points"):
         assert s[key] == interpreted.summary[key], key
     assert_same_numbers(interpreted, generated)
+
+
+# -- typed FMU variables (tests/fmus/types2.c: Real, Integer, Enumeration, Boolean) -------
+def typed(fmus: Path, interface: str, engine: str | None = None):
+    from tests.unit.fmi.test_fmu_types import TYPES2
+    text = TYPES2.format(interface=interface, coupling="continuous", substeps=1,
+                         u_form="sine" if interface == "cs" else "constant")
+    if engine is not None:
+        text = text.replace("coupling: continuous", f"coupling: continuous, engine: {engine}")
+    if interface == "cs":     # inputs held: an extrapolated step is no Boolean or Integer
+        text = text.replace("    path: types2.fmu\n", "    path: types2.fmu\n    extrapolation: 0\n")
+    build_fmus(fmus, "types2")
+    return load_written(fmus, text, f"types2-{interface}-{engine}.yaml")
+
+
+def test_a_typed_cs_fmu_on_the_generated_loop_gives_the_interpreted_numbers(fmus):
+    d = typed(fmus, "cs")
+    assert choose_engine(d, d.check()).engine == "generated"
+    interpreted = cosim.run(typed(fmus, "cs", "interpreted"))
+    generated = cosim.run(d)
+    assert interpreted.summary["status"] == generated.summary["status"] == "ok"
+    assert generated["f.discrete_out"][-1].tolist() == [-2.0, 2.0, 0.0]
+    assert_same_numbers(interpreted, generated)
+
+
+def test_an_me_fmu_with_discrete_inputs_stays_interpreted(fmus):
+    d = typed(fmus, "me")
+    choice = choose_engine(d, d.check())
+    assert choice.engine == "interpreted" and "has discrete inputs (n_in" in choice.reason
+
+
+def test_compiled_refuses_a_cs_fmu_with_typed_ports(fmus):
+    with pytest.raises(DiagramError, match="block 'f' is not an FMI 2 co-simulation FMU of "
+                                           "Float64 ports"):
+        cosim.run(typed(fmus, "cs", "compiled"))
