@@ -52,14 +52,6 @@ static fmi2Status unsupported(fmi2Component c, const char *function) {
     return fmi2Error;
 }
 
-/* the model file's functions (a model file may declare them too, before its include) */
-static void model_start(Instance *c);
-static void model_update(Instance *c);
-static int model_event(Instance *c, void *info);
-static void model_indicators(Instance *c, double z[]);
-static int model_do_step(Instance *c, double t, double h);
-static int model_check(Instance *c, const char *function);
-
 static const fmi2ValueReference state_vrs[] = STATE_VRS;
 static const fmi2ValueReference derivative_vrs[] = DERIVATIVE_VRS;
 
