@@ -44,36 +44,58 @@ def generated_header() -> str:
         *helpers, "",
         "/* -- integration methods (cosim.core.methods) -- */",
         "typedef void (*cosim_derivatives_fn)(void *context, double t, const double *x,",
-        "                                     const double *u, double *dx);", "",
+        "                                     const double *u, double *dx);",
+        "typedef void (*cosim_completed_fn)(void *context, double t, const double *x);", "",
         *steppers, "#endif", ""])
 
 
 def method_stepper_c(traced: TracedMethod) -> str:
-    """The C stepper of one method: the same operations as ``ExplicitMethod.step``."""
+    """The C steppers of one method: the same operations as ``ExplicitMethod.step``.
+
+    ``cosim_<name>`` takes ``substeps`` steps of dt = h / substeps from t + j dt;
+    ``cosim_<name>_grid`` takes them on the event integrator's grid
+    (``cosim.solvers.events.EventIntegrator``): each from the end of the one before to
+    t + (j + 1) dt (the last to t + h), its coefficients computed for that size, then
+    ``completed(context, end time, x)`` if not NULL."""
+    return "\n".join([_stepper(traced, grid=False), _stepper(traced, grid=True)])
+
+
+def _stepper(traced: TracedMethod, grid: bool) -> str:
+    """One C stepper of the method (``method_stepper_c``)."""
     method = traced.method
     stages = len(method.stages)
+    step = "dg" if grid else "dt"
 
     def name_of(symbol: Symbol) -> str:
         if symbol == STATE:
             return "x[i]"
         if symbol == STEP:
-            return "dt"
+            return step
         if symbol.kind == "k":
             return f"k{symbol.index[0]}[i]"
         if symbol.kind == "c":
             return f"c_{symbol.index[0]}"
         raise ValueError(f"no C name for {symbol} in a method formula")
 
+    suffix, completed = ("_grid", ", cosim_completed_fn completed") if grid else ("", "")
     lines = [f"/* {method.name}: {method.doc} (order {method.order}) */",
-             f"static inline void cosim_{method.name}(cosim_derivatives_fn f, void *context, "
-             f"double t, double h,",
+             f"static inline void cosim_{method.name}{suffix}(cosim_derivatives_fn f, "
+             f"void *context, double t, double h,",
              "        int substeps, int n, double *x, const double *u, double *work,",
-             "        const double *first) {"]
+             f"        const double *first{completed}) {{"]
     lines += [f"    double *k{j} = work + {j} * n;" for j in range(stages)]
     lines += [f"    double *xs = work + {stages} * n;", "    const double dt = h / substeps;"]
-    for name, expr in traced.coefficients.items():
-        lines.append(f"    const double c_{name} = {c_expression(expr, name_of)};")
-    lines += ["    for (int j = 0; j < substeps; j++) {", "        const double tj = t + j * dt;"]
+    coefficients = [f"const double c_{name} = {c_expression(expr, name_of)};"
+                    for name, expr in traced.coefficients.items()]
+    if grid:
+        lines += ["    double tj = t;", "    for (int j = 0; j < substeps; j++) {",
+                  "        const double tg = j == substeps - 1 ? t + h : t + (double)(j + 1) "
+                  "* dt;", "        const double dg = tg - tj;"]
+        lines += [f"        {line}" for line in coefficients]
+    else:
+        lines += [f"    {line}" for line in coefficients]
+        lines += ["    for (int j = 0; j < substeps; j++) {",
+                  "        const double tj = t + j * dt;"]
     for j, time in enumerate(traced.stage_times):
         when = "tj" if time is None else f"tj + {name_of(coefficient(time))}"
         if traced.stage_is_start(j):
@@ -89,5 +111,7 @@ def method_stepper_c(traced: TracedMethod) -> str:
         lines.append(f"        f(context, {when}, xs, u, k{j});")
     lines.append(f"        for (int i = 0; i < n; i++) x[i] = "
                  f"{c_expression(traced.update, name_of)};")
+    if grid:
+        lines += ["        if (completed) completed(context, tg, x);", "        tj = tg;"]
     lines += ["    }", "}", ""]
     return "\n".join(lines)

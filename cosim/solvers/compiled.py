@@ -7,8 +7,8 @@ or each stateful block on its own with RK4 substeps and exact zero-order holds (
 loop around it runs every communication step and records every output into an array that
 Python reads back. The shared library is cached under ``~/.cache/cosim/compiled`` (or
 ``$COSIM_CACHE``) by a hash of its sources, so a second run does not recompile.
-FMI 2 co-simulation FMUs are called from the C loop (``cosim.solvers.compiled_fmus``);
-other blocks that cannot be generated cannot run compiled: the error says which block.
+FMI 2 FMUs (co-simulation, and model exchange without events) are called from the C loop
+(``cosim.solvers.compiled_fmus``); other blocks that cannot be generated cannot run compiled: the error says which block.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError, ExportError
+from cosim.core.errors import DivergenceError, ExportError, SimulationError
 from cosim.core.methods import METHODS
 from cosim.solvers.continuous import locate_step_failure
 from cosim.solvers.raw import (
@@ -231,12 +231,7 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
                            progress: Progress | None = None) -> RawRun:
     """The compiled loop with co-simulation FMUs (``cosim.solvers.compiled_fmus``): the
     native blocks as one generated model, the FMUs' functions called from the C loop."""
-    from cosim.solvers.compiled_fmus import (
-        FUNCTIONS,
-        CFmu,
-        compiled_fmus,
-        loop_source,
-    )
+    from cosim.solvers.compiled_fmus import CFmu, compiled_fmus, loop_source
     settings = diagram.settings
     natives = [i for i in range(len(wiring.blocks)) if i not in set(called)]
     model = fold_parameters(replace(group_model(wiring, natives, 1.0, settings.substeps),
@@ -249,26 +244,26 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     run_loop.restype = ctypes.c_long
     pointer, ints = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
     run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
-                         pointer, pointer, pointer, ints, ctypes.POINTER(CFmu), ints]
+                         pointer, pointer, pointer, ints, ctypes.POINTER(CFmu), ints, pointer]
     table = (CFmu * len(fmus))(*[CFmu(*wiring.blocks[f.index].c_functions()) for f in fmus])
     n_steps, n_fy = settings.steps, max(1, sum(f.n_out for f in fmus))
-    x = np.zeros(max(len(model.states), 1))
+    x = _initial_state(library, model, fmus, wiring)
     x_before = np.zeros_like(x)
-    library.cosim_initial_state(x.ctypes.data_as(pointer))
     records = np.empty((n_steps + 1, len(model.outputs) + n_fy))
-    bad_state, failed = ctypes.c_int(-1), (ctypes.c_int * 3)(-1, 0, 0)
+    bad_state, failed = ctypes.c_int(-1), (ctypes.c_int * 4)(-1, 0, 0, 0)
+    failed_time = ctypes.c_double(0.0)
     started = clock.perf_counter()
     last = None
     with signals_held() as interrupt:
         last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
                         x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
                         records.ctypes.data_as(pointer), ctypes.byref(bad_state), table,
-                        failed)
+                        failed, ctypes.byref(failed_time))
     wall = clock.perf_counter() - started
     if last is None:
         raise interrupt[0]                # where it stopped is lost: nothing to keep
     t = settings.t_start + last * settings.step
-    reached = last - 1 if failed[0] >= 0 and failed[1] == 0 else last  # no row at k
+    reached = last - 1 if failed[0] >= 0 and failed[3] else last   # no row at k
     steps = recorded_steps(reached, n_steps, settings.record_every) if reached >= 0 \
         else np.array([], dtype=int)
     run = RawRun(time=list(settings.t_start + settings.step * steps), records=[],
@@ -278,13 +273,13 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
         for port in wiring.blocks[f.index].output_ports for e in range(port.size)]
     run.signals = _signals_by_name(records[steps], names, wiring, recorded)
     if failed[0] >= 0:
-        block = wiring.blocks[fmus[failed[0]].index]
         run.status = "failed"
-        run.error = block.c_failure(FUNCTIONS[failed[1]], failed[2], t, settings.step)
+        run.error = _fmu_failure(wiring, fmus[failed[0]].index, failed[1], failed[2],
+                                 failed_time.value, settings.step)
     elif bad_state.value >= 0:
         run.status = "diverged"
         run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
-                                    block=model.states[bad_state.value].block,
+                                    block=_state_owner(bad_state.value, model, fmus, wiring),
                                     time=t + settings.step)
     if run.error is not None:
         run.message = str(run.error)
@@ -294,6 +289,37 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     if progress is not None:
         progress(1.0)
     return run
+
+
+def _initial_state(library: ctypes.CDLL, model: GroupModel, fmus, wiring: Wiring) -> np.ndarray:
+    """The loop's stacked initial state: the native blocks', then each joined FMU's."""
+    n_native = len(model.states)
+    x = np.zeros(max(n_native + sum(f.nx for f in fmus), 1))
+    library.cosim_initial_state(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+    for f in fmus:
+        if f.nx:
+            x[n_native + f.x_offset:n_native + f.x_offset + f.nx] = \
+                wiring.blocks[f.index].initial_state
+    return x
+
+
+def _state_owner(index: int, model: GroupModel, fmus, wiring: Wiring) -> str:
+    """The block of the loop's stacked state element ``index``."""
+    if index < len(model.states):
+        return model.states[index].block
+    offset = index - len(model.states)
+    return next(wiring.names[f.index] for f in fmus
+                if f.x_offset <= offset < f.x_offset + f.nx)
+
+
+def _fmu_failure(wiring: Wiring, i: int, function: int, status: int, t: float,
+                 h: float) -> SimulationError:
+    """The SimulationError of what the C loop reported about FMU block i at t (s)."""
+    from cosim.solvers.compiled_fmus import EVENT_MODE, FUNCTIONS
+    from cosim.solvers.plan import fmu_event_refused
+    if status == EVENT_MODE:
+        return fmu_event_refused("compiled", wiring.names[i], t)
+    return wiring.blocks[i].c_failure(FUNCTIONS[function], status, t, h)
 
 
 def _signals_by_name(rows: np.ndarray, names: list[str], wiring: Wiring,

@@ -52,7 +52,7 @@ from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4, zero_order_hold
 from cosim.solvers.continuous import locate_step_failure
 from cosim.solvers.extrapolation import GAUSS, difference, linear, midpoint, quadratic
-from cosim.solvers.plan import Roles, block_roles
+from cosim.solvers.plan import Roles, block_roles, fmu_event_refused
 from cosim.solvers.raw import (
     Progress,
     RawRun,
@@ -588,9 +588,7 @@ def completed_step(block, name: str) -> Callable[[float, list[float]], None]:
     def completed(t: float, x: list[float]) -> None:
         block.indicators(t, x)
         if block.step_completed():
-            raise SimulationError("the FMU asked for event mode at completedIntegratorStep; "
-                                  "the generated engine handles no FMU events (use "
-                                  "simulation.engine: interpreted)", block=name, time=t)
+            raise fmu_event_refused("generated", name, t)
     return completed
 
 

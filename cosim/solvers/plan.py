@@ -72,6 +72,14 @@ class CalledBlock(Protocol):
     def step_completed(self) -> bool: ...
 
 
+def fmu_event_refused(engine: str, name: str, t: float) -> SimulationError:
+    """What the generated and compiled loops say when a joined ME FMU asks for event mode
+    at completedIntegratorStep (they handle no FMU events)."""
+    return SimulationError(f"the FMU asked for event mode at completedIntegratorStep; the "
+                           f"{engine} engine handles no FMU events (use simulation.engine: "
+                           f"interpreted)", block=name, time=t)
+
+
 def called_block_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None:
     """Why the generated loop cannot call block i (whose equations do not trace), or None
     if it can (a ``CalledBlock`` on the continuous coupling)."""

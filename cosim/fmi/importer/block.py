@@ -246,6 +246,50 @@ class FmuBlock(Block):
         raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the simulation",
                               block=self.name, time=None)
 
+    #: the FMI functions the compiled loop calls, in ``cosim_fmu``'s order (None: not this
+    #: kind of FMU's); ``cosim.solvers.compiled_fmus.FUNCTIONS`` names them by index
+    c_function_names: tuple[str | None, ...] = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
+
+    @property
+    def c_loop_ready(self) -> bool:
+        """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
+        every port Real (it calls fmi2GetReal/SetReal, no conversions)."""
+        return self.fmu.version == 2 and all(
+            variable.type == "Real" for port in (*self.input_maps, *self.output_maps)
+            for variable in port.variables)
+
+    def c_functions(self) -> tuple[int, ...]:
+        """For the compiled loop, once started: the component, the addresses of the
+        functions ``c_function_names`` in the FMU's loaded library (0 for None), the input
+        and output value-reference arrays (kept alive by this block until stop), in
+        ``cosim_fmu``'s order."""
+        slave = self.instance.slave
+
+        def address(name: str | None) -> int:
+            return ctypes.cast(slave.dll[name], ctypes.c_void_p).value if name else 0
+
+        get, set_, step, *more = (address(name) for name in self.c_function_names)
+        return (slave.component, get, set_, step, ctypes.addressof(self._in.real_buffer.vrs),
+                ctypes.addressof(self._out.real_buffer.vrs), *more)
+
+    def c_failure(self, function: str, status: int, t: float, h: float) -> SimulationError:
+        """The failure of an FMI call the compiled loop made at t (s), as the same call
+        made from Python reports it; status -2: completedIntegratorStep asked to terminate."""
+        if status == -2:
+            return SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
+                                   f"simulation", block=self.name, time=t)
+        if function == "fmi2GetReal":
+            doing = "reading outputs"
+        elif function == "fmi2GetDerivatives":
+            doing = "computing derivatives"
+        elif function == "fmi2CompletedIntegratorStep":
+            doing = "completing the integrator step"
+        elif self.interface == "me":
+            doing = "setting time, inputs, states"
+        else:
+            doing = f"stepping from {t:.6g} s over {h:g} s"
+        return self.instance.failure(FMICallException(function, status), self.name, t, doing)
+
 
 class CoSimulationFmu(FmuBlock):
     """A co-simulation FMU: set inputs, doStep(t, h), read outputs."""
@@ -278,31 +322,6 @@ class CoSimulationFmu(FmuBlock):
             slave.freeFMUstate(saved)
         else:
             slave.freeFMUState(saved)
-
-    @property
-    def c_loop_ready(self) -> bool:
-        """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
-        every port Real (it calls fmi2GetReal/SetReal/DoStep, no conversions)."""
-        return self.fmu.version == 2 and all(
-            variable.type == "Real" for port in (*self.input_maps, *self.output_maps)
-            for variable in port.variables)
-
-    def c_functions(self) -> tuple[int, int, int, int, int, int]:
-        """For the compiled loop, once started: the component, the addresses of
-        fmi2GetReal, fmi2SetReal and fmi2DoStep in the FMU's loaded library, and of the
-        input and output value-reference arrays (kept alive by this block until stop)."""
-        slave = self.instance.slave
-        address = lambda name: ctypes.cast(slave.dll[name], ctypes.c_void_p).value
-        return (slave.component, address("fmi2GetReal"), address("fmi2SetReal"),
-                address("fmi2DoStep"), ctypes.addressof(self._in.real_buffer.vrs),
-                ctypes.addressof(self._out.real_buffer.vrs))
-
-    def c_failure(self, function: str, status: int, t: float, h: float) -> SimulationError:
-        """The failure of an FMI call the compiled loop made at t (s), as the same call
-        made from Python reports it."""
-        doing = "reading outputs" if function == "fmi2GetReal" \
-            else f"stepping from {t:.6g} s over {h:g} s"
-        return self.instance.failure(FMICallException(function, status), self.name, t, doing)
 
     def check_step(self, h: float) -> None:
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize

@@ -44,6 +44,9 @@ class ModelExchangeFmu(FmuBlock):
     """A model-exchange FMU integrated by RK4 with ``substeps`` steps per communication step."""
 
     joins_continuous_system = True
+    c_function_names = ("fmi2GetReal", "fmi2SetReal", None, "fmi2SetTime",
+                        "fmi2SetContinuousStates", "fmi2GetDerivatives",
+                        "fmi2CompletedIntegratorStep")
 
     def configure(self) -> None:
         super().configure()

@@ -1,7 +1,7 @@
 """FMU blocks on the generated and compiled engines: the generated continuous loop calls
 them (CS FMUs with their extrapolation, ME FMUs joined to the continuous system), the
-compiled loop calls a CS FMU's C functions, and both give the interpreted engine's numbers
-exactly (the same calls in the same order, the same floating-point operations); a failing
+compiled loop calls a CS FMU's C functions and joins ME FMUs without events to its RK4,
+and all give the interpreted engine's numbers exactly (the same calls in the same order, the same floating-point operations); a failing
 FMU stops them as it stops the interpreted engine.
 
 The FMUs are built from tests/fmus/ (C): filter_cs (CS, error injection), van_der_pol_me
@@ -9,6 +9,7 @@ The FMUs are built from tests/fmus/ (C): filter_cs (CS, error injection), van_de
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -179,12 +180,66 @@ def test_compiled_refuses_a_cs_fmu_that_feeds_through(fmus):
         cosim.run(diagram(fmus, CS_LOOP, "compiled"))
 
 
-def test_compiled_refuses_an_me_fmu_before_the_run(fmus, capsys):
-    message = "engine: compiled cannot run this diagram: block 'vdp' is a model-exchange FMU"
-    with pytest.raises(DiagramError, match=message):
-        cosim.run(diagram(fmus, ME_LOOP, "compiled"))
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_me_fmu_joined_on_the_compiled_loop_gives_the_interpreted_numbers(fmus, substeps):
+    interpreted, compiled = both_engines(fmus, ME_LOOP, "compiled", substeps=substeps)
+    assert interpreted.summary["status"] == compiled.summary["status"] == "ok"
+    assert abs(compiled["vdp.x"][-1, 0] - 2.0) > 0.1            # it moved
+    assert np.max(np.abs(compiled["lag.y"])) > 0.1              # and fed the lag
+    assert_same_numbers(interpreted, compiled, "compiled")
+
+
+#: the Van der Pol ME FMU alone (its input held at zero by a constant)
+ME_ALONE = """
+simulation: {{t_end: 0.5, step: 0.001, substeps: {substeps}{engine}}}
+blocks:
+  zero: {{type: constant, value: [0.0]}}
+  vdp:
+    type: fmu
+    path: van_der_pol_me.fmu
+    interface: me
+    inputs: {{u: [u]}}
+    outputs: {{x: [x], v: [v]}}
+connections:
+  - [zero.y, vdp.u]
+"""
+
+#: a CS FMU and an ME FMU in one diagram: the CS loop, and the lag forcing the ME FMU
+CS_AND_ME = CS_LOOP_Y.replace("connections:", """  vdp:
+    type: fmu
+    path: van_der_pol_me.fmu
+    interface: me
+    inputs: {{u: [u]}}
+    outputs: {{x: [x], v: [v]}}
+  g: {{type: gain, k: 0.2}}
+connections:
+  - [lag.y, g.u]
+  - [g.y, vdp.u]""")
+
+
+def test_an_me_fmu_alone_on_the_compiled_loop_gives_the_interpreted_numbers(fmus):
+    interpreted, compiled = both_engines(fmus, ME_ALONE, "compiled")
+    assert compiled.summary["status"] == "ok"
+    assert_same_numbers(interpreted, compiled, "compiled")
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+def test_cs_and_me_fmus_together_on_the_compiled_loop(fmus, substeps):
+    interpreted, compiled = both_engines(fmus, CS_AND_ME, "compiled", substeps=substeps)
+    assert compiled.summary["status"] == "ok"
+    assert np.max(np.abs(compiled["vdp.v"])) > 0.1
+    assert_same_numbers(interpreted, compiled, "compiled")
+
+
+def test_compiled_refuses_an_me_fmu_with_event_indicators(fmus, capsys):
+    message = ("engine: compiled needs every block's equations, but block 'ball' (fmu) has "
+               "event indicators, whose events only the interpreted engine's event "
+               "integrator locates")
+    text = BALL.replace("step: 0.001}", "step: 0.001, engine: compiled}")
+    with pytest.raises(DiagramError, match=re.escape(message)):
+        cosim.run(load_written(fmus, text, "ball.yaml"))
     capsys.readouterr()
-    assert main(["run", str(fmus / "d.yaml"), "--out", str(fmus / "out-compiled")]) == 2
+    assert main(["run", str(fmus / "ball.yaml"), "--out", str(fmus / "out-ball")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
 
@@ -201,15 +256,16 @@ def test_a_cs_fmu_failing_midway_in_the_fast_loops(fmus, engine):
     assert_same_numbers(interpreted, fast, engine)          # the rows computed are kept
 
 
-def test_an_me_fmu_failing_midway_in_the_generated_loop(fmus):
-    interpreted, generated = both_engines(fmus, ME_LOOP, fail=", fail_time: 0.25")
-    s = generated.summary
+@pytest.mark.parametrize("engine", ["generated", "compiled"])
+def test_an_me_fmu_failing_midway_in_the_fast_loops(fmus, engine):
+    interpreted, fast = both_engines(fmus, ME_LOOP, engine, fail=", fail_time: 0.25")
+    s = fast.summary
     assert s["status"] == "failed" and s["block"] == "vdp"
     assert 0.25 <= s["failed_at"] <= 0.251
     assert "fmi2GetDerivatives" in s["message"] and "failed on purpose" in s["message"]
     for key in ("status", "block", "failed_at", "message", "points"):
         assert s[key] == interpreted.summary[key], key
-    assert_same_numbers(interpreted, generated)
+    assert_same_numbers(interpreted, fast, engine)
 
 
 # -- typed FMU variables (tests/fmus/types2.c: Real, Integer, Enumeration, Boolean) -------
@@ -241,7 +297,13 @@ def test_an_me_fmu_with_discrete_inputs_stays_interpreted(fmus):
     assert choice.engine == "interpreted" and "has discrete inputs (n_in" in choice.reason
 
 
-def test_compiled_refuses_a_cs_fmu_with_typed_ports(fmus):
-    with pytest.raises(DiagramError, match="block 'f' is not an FMI 2 co-simulation FMU of "
-                                           "Float64 ports"):
-        cosim.run(typed(fmus, "cs", "compiled"))
+@pytest.mark.parametrize("interface, message", [
+    ("cs", "block 'f' is not an FMI 2 co-simulation FMU of Float64 ports"),
+    ("me", "block 'f' (fmu) has discrete inputs (n_in, mode_in, b_in)")])
+def test_compiled_refuses_an_fmu_with_typed_ports(fmus, capsys, interface, message):
+    with pytest.raises(DiagramError, match=re.escape(message)):
+        cosim.run(typed(fmus, interface, "compiled"))
+    capsys.readouterr()
+    path = fmus / f"types2-{interface}-compiled.yaml"
+    assert main(["run", str(path), "--out", str(fmus / f"out-{interface}")]) == 2
+    assert message in capsys.readouterr().err
