@@ -1,6 +1,6 @@
 """figure2 with the actuator as an FMU our exporter makes (FMI 2 and 3, co-simulation and
 model exchange) gives the same numbers on the generated engine as on the interpreted one,
-and runs on the generated engine by default (2 s of the 20)."""
+and runs on the generated engine by default (2 s of the 20); the FMI 2 ones (CS, ME) compiled too."""
 from __future__ import annotations
 
 import numpy as np
@@ -33,20 +33,26 @@ def test_the_actuator_fmu_gives_the_same_numbers_on_both_engines(diagrams_dir, f
 
 @pytest.mark.slow
 @pytest.mark.needs_cc                # builds the FMU, compiles the loop
-def test_the_actuator_cs_fmu_runs_compiled_with_the_same_numbers(diagrams_dir, fmus_dir):
+@pytest.mark.parametrize("interface", ["cs", "me"])
+def test_the_actuator_fmu_runs_compiled_with_the_same_numbers(diagrams_dir, fmus_dir,
+                                                              interface):
     ensure_fmu(fmus_dir, "actuator")
     path = diagrams_dir / "figure2-fmu-actuator.yaml"
-    runs = {engine: cosim.run(cosim.load(path, {**SHORT, "simulation.engine": engine}))
+    swap = {**SHORT, "actuator.interface": interface}
+    runs = {engine: cosim.run(cosim.load(path, {**swap, "simulation.engine": engine}))
             for engine in ("interpreted", "compiled")}
     assert runs["compiled"].summary["status"] == "ok"
+    assert runs["compiled"].summary["engine"] == "compiled"
     for name, values in runs["interpreted"].signals.items():
         assert np.array_equal(values, runs["compiled"].signals[name]), name
 
 
 @pytest.mark.needs_cc
-def test_an_fmi3_fmu_is_refused_by_the_compiled_loop(diagrams_dir, fmus_dir):
+@pytest.mark.parametrize("interface, kind", [("cs", "co-simulation"), ("me", "model-exchange")])
+def test_an_fmi3_fmu_is_refused_by_the_compiled_loop(diagrams_dir, fmus_dir, interface, kind):
     ensure_fmu(fmus_dir, "actuator_fmi3")
     path = diagrams_dir / "figure2-fmu-actuator.yaml"
-    with pytest.raises(DiagramError, match="block 'actuator' is not an FMI 2 co-simulation"):
+    with pytest.raises(DiagramError, match=f"block 'actuator' is not an FMI 2 {kind} FMU"):
         cosim.run(cosim.load(path, {**SHORT, "simulation.engine": "compiled",
+                                    "actuator.interface": interface,
                                     "actuator.path": "../fmus/actuator_fmi3.fmu"}))
