@@ -8,7 +8,8 @@ loop around it runs every communication step and records every output into an ar
 Python reads back. The shared library is cached under ``~/.cache/cosim/compiled`` (or
 ``$COSIM_CACHE``) by a hash of its sources, so a second run does not recompile.
 FMI 2 FMUs (co-simulation, and model exchange without events) are called from the C loop
-(``cosim.solvers.compiled_fmus``); other blocks that cannot be generated cannot run compiled: the error says which block.
+(``cosim.solvers.compiled_fmus``); other blocks that cannot be generated cannot run compiled:
+the error says which block.
 """
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """figure2 with the actuator as an FMU our exporter makes (FMI 2 and 3, co-simulation and
 model exchange) gives the same numbers on the generated engine as on the interpreted one,
-and runs on the generated engine by default (2 s of the 20); the FMI 2 ones (CS, ME) compiled too."""
+and runs on the generated engine by default (2 s of the 20); the FMI 2 ones (CS, ME) give
+them compiled too."""
 from __future__ import annotations
 
 import numpy as np

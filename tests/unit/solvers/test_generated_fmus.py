@@ -1,8 +1,9 @@
 """FMU blocks on the generated and compiled engines: the generated continuous loop calls
 them (CS FMUs with their extrapolation, ME FMUs joined to the continuous system), the
 compiled loop calls a CS FMU's C functions and joins ME FMUs without events to its RK4,
-and all give the interpreted engine's numbers exactly (the same calls in the same order, the same floating-point operations); a failing
-FMU stops them as it stops the interpreted engine.
+and all give the interpreted engine's numbers exactly (the same calls in the same order,
+the same floating-point operations); a failing FMU stops them as it stops the interpreted
+engine.
 
 The FMUs are built from tests/fmus/ (C): filter_cs (CS, error injection), van_der_pol_me
 (ME, no events, error injection), bouncing_ball_me (ME with a state event).
