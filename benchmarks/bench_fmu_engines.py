@@ -15,10 +15,12 @@ measured as a 1-step run). Ratios are of medians of the same rounds.
    engines; the FMU block's cost per step is the difference over 20000 steps (the native
    actuator's inlined cost is not subtracted);
 2. the ME Van der Pol FMU of tests/fmus/ (mu = 1, x0 = 2), 20 s at 1 ms: cosim generated
-   (RK4, the FMU joined to the continuous system) and interpreted against
+   and compiled (RK4, the FMU joined to the continuous system; the compiled library cached
+   by a warm-up run) and interpreted against
    fmpy.simulate_fmu with CVode (output every 1 ms), at fmpy's default relative tolerance
    and at 1e-10; each result's error at the 1 ms points against scipy's LSODA at rtol
-   1e-12 on the same equations.
+   1e-12 on the same equations; and the whole calls, compiled cosim.run (load, FMU start,
+   loop, results) against fmpy.simulate_fmu with its start-up.
 """
 from __future__ import annotations
 
@@ -70,6 +72,13 @@ def loop_seconds(path: Path, overrides: dict) -> float:
     return results.summary["wall_time_s"]
 
 
+def whole_seconds(function) -> float:
+    """Wall time of a whole call (loading, start-up, results), in seconds."""
+    started = time.perf_counter()
+    function()
+    return time.perf_counter() - started
+
+
 def figure2(repeat: int) -> None:
     diagrams = ROOT / "diagrams"
     native, fmu = diagrams / "figure2.yaml", diagrams / "figure2-fmu-actuator.yaml"
@@ -104,8 +113,11 @@ def van_der_pol_reference(times: np.ndarray) -> np.ndarray:
 def van_der_pol(repeat: int, folder: Path) -> None:
     import fmpy
     fmu = build_fmu("van_der_pol_me", folder)
-    for name, engine in (("generated", ""), ("interpreted", ", engine: interpreted")):
+    engines = ("generated", "compiled", "interpreted")
+    for name in engines:
+        engine = "" if name == "generated" else f", engine: {name}"
         (folder / f"vdp-{name}.yaml").write_text(VDP.format(t_end=20.0, engine=engine))
+    cosim.run(cosim.load(folder / "vdp-compiled.yaml"))       # warm-up: builds the library
 
     def fmpy_run(stop: float, tolerance: float | None):
         return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode",
@@ -120,12 +132,17 @@ def van_der_pol(repeat: int, folder: Path) -> None:
         fmpy_run(0.001, tolerance)                 # its start-up: extract, load, set up
         return whole - (time.perf_counter() - started)
 
-    t = medians({"generated": lambda: loop_seconds(folder / "vdp-generated.yaml", {}),
-                 "interpreted": lambda: loop_seconds(folder / "vdp-interpreted.yaml", {}),
+    t = medians({**{name: (lambda name=name: loop_seconds(folder / f"vdp-{name}.yaml", {}))
+                    for name in engines},
                  "fmpy": lambda: fmpy_seconds(None),
-                 "fmpy tight": lambda: fmpy_seconds(1e-10)}, repeat)
+                 "fmpy tight": lambda: fmpy_seconds(1e-10),
+                 "compiled whole": lambda: whole_seconds(
+                     lambda: cosim.run(cosim.load(folder / "vdp-compiled.yaml"))),
+                 "fmpy whole": lambda: whole_seconds(lambda: fmpy_run(20.0, None))}, repeat)
     ours = cosim.run(cosim.load(folder / "vdp-generated.yaml"))
     error_ours = float(np.max(np.abs(ours["vdp.x"][:, 0] - van_der_pol_reference(ours.time))))
+    compiled = cosim.run(cosim.load(folder / "vdp-compiled.yaml"))
+    same = all(np.array_equal(compiled[name], ours[name]) for name in ("vdp.x", "vdp.v"))
     errors = {}
     for name, tolerance in (("fmpy", None), ("fmpy tight", 1e-10)):
         theirs = fmpy_run(20.0, tolerance)
@@ -134,11 +151,17 @@ def van_der_pol(repeat: int, folder: Path) -> None:
     print("ME Van der Pol FMU, 20 s, output every 1 ms, medians:")
     print(f"  cosim generated (RK4, h = 1 ms)   {t['generated']:.3f} s, max |x - x_ref| "
           f"{error_ours:.1e}")
+    print(f"  cosim compiled (RK4, h = 1 ms)    {t['compiled']:.4f} s, the generated "
+          f"numbers bit for bit: {same}")
     print(f"  cosim interpreted                 {t['interpreted']:.3f} s")
     for name, words in (("fmpy", "default rtol"), ("fmpy tight", "rtol 1e-10")):
         print(f"  fmpy CVode, {words:12s}          {t[name]:.3f} s (start-up removed), "
               f"max |x - x_ref| {errors[name]:.1e}; cosim generated / it = "
-              f"{t['generated'] / t[name]:.2f}")
+              f"{t['generated'] / t[name]:.2f}, compiled / it = "
+              f"{t['compiled'] / t[name]:.3f}")
+    print(f"  whole calls (load, start-up, results): cosim.run compiled (library cached) "
+          f"{t['compiled whole']:.3f} s, fmpy.simulate_fmu CVode default rtol "
+          f"{t['fmpy whole']:.3f} s; ratio {t['compiled whole'] / t['fmpy whole']:.2f}")
 
 
 def main() -> int:
