@@ -151,6 +151,12 @@ class Block:
         """Self-stepping blocks only: advance from t to t + h (s) with the inputs u held."""
         raise NotImplementedError(f"block '{self.name}' ({self.type_name}) is not self-stepping")
 
+    def held_inputs(self) -> list[int]:
+        """Self-stepping blocks: the positions (in the inputs' flat vector) a master that
+        extrapolates inputs over a step gives at their value at the communication point
+        instead (discrete ones: an integer or a Boolean has no mean over a step)."""
+        return []
+
     def stop(self) -> None:
         """Called once after the last step of a run, also after a failure."""
 

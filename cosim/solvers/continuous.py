@@ -337,15 +337,19 @@ class _SteppedBlock:
         self.output_sizes = [port.size for port in block.output_ports]
         self.outputs = Extrapolator(order)
         self.inputs = Extrapolator(order)
+        self.held = block.held_inputs()       # given as they are at t: discrete inputs
 
     def step(self, t: float, h: float) -> None:
-        """Take the block's step from t over h (s), its inputs the predicted mean (the
-        block holds its own state)."""
+        """Take the block's step from t over h (s), its inputs the predicted mean, the held
+        ones their value at t (the block holds its own state)."""
         values = self.values
         self.outputs.push(t, [e for port in values[self.index] for e in port])
-        self.inputs.push(t, [e for b, p, elements in self.sources
-                             for e in values[b][p][elements]])
-        self.block.advance(t, h, _ports(self.inputs.mean(t, h), self.input_sizes))
+        now = [e for b, p, elements in self.sources for e in values[b][p][elements]]
+        self.inputs.push(t, now)
+        inputs = list(self.inputs.mean(t, h))
+        for k in self.held:
+            inputs[k] = now[k]
+        self.block.advance(t, h, _ports(inputs, self.input_sizes))
 
     def outputs_at(self, t: float) -> list[list[float]]:
         """The block's outputs as predicted at t (s), one list per port."""

@@ -134,6 +134,13 @@ class FmuBlock(Block):
     def check_step(self, h: float) -> None:
         """Raise FmuError if the FMU cannot take communication steps of ``h``."""
 
+    def held_inputs(self) -> list[int]:
+        """The discrete input elements (integer, Boolean, variability discrete): on the
+        continuous coupling they are given at their value at the communication point, not
+        extrapolated, as on the held-input couplings."""
+        elements = [v for port in self.input_maps for v, _ in port.elements()]
+        return [k for k, variable in enumerate(elements) if is_discrete(variable)]
+
     def _discrete_at_point(self, t: float, u) -> None:
         """At a communication point, before the outputs: set changed discrete inputs where
         they have their own buffer (in event mode)."""

@@ -72,12 +72,17 @@ DTYPES3 = {"i8_in": np.int8, "u8_in": np.uint8, "i16_in": np.int16, "u16_in": np
 
 def types3(fmus: Path, interface: str = "cs", coupling: str = "jacobi", substeps: int = 1,
            wide=WIDE):
-    """The diagram; ua is a sine for CS (held over each step by both cosim and fmpy), a
-    constant for ME (fmpy's ME interpolates inputs linearly, cosim holds them (jacobi) or
-    evaluates them at each stage (continuous): only a constant is the same input)."""
+    """The diagram; ua is a sine for CS on jacobi (held over each step by both cosim and
+    fmpy), else a constant (fmpy's ME interpolates inputs linearly, cosim's ME holds them
+    (jacobi) or evaluates them at each stage (continuous), cosim's CS on the continuous
+    coupling gets their extrapolated mean: only a constant is the same input)."""
     return load_written(fmus, TYPES3.format(interface=interface, coupling=coupling,
                                             substeps=substeps, wide=list(wide),
-                                            ua_form="sine" if interface == "cs" else "constant"))
+                                            ua_form=sine_or_constant(interface, coupling)))
+
+
+def sine_or_constant(interface: str, coupling: str) -> str:
+    return "sine" if (interface, coupling) == ("cs", "jacobi") else "constant"
 
 
 def fmpy_inputs3(results) -> np.ndarray:
@@ -147,8 +152,11 @@ def test_the_fmus_pass_fmpy_validation(fmus):
 
 
 # -- FMI 3 co-simulation: every type in and out --------------------------------------------
-def test_fmi3_cs_every_type_equals_fmpy(fmus):
-    results = cosim.run(types3(fmus))
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_fmi3_cs_every_type_equals_fmpy(fmus, coupling):
+    """On the continuous coupling the discrete inputs are given at their value at the
+    communication point (not the extrapolated mean), as fmpy holds them."""
+    results = cosim.run(types3(fmus, coupling=coupling))
     assert results.summary["status"] == "ok"
     ours = cosim_outputs3(results)
     ref = reference3(fmus, results, "CoSimulation")
@@ -278,10 +286,10 @@ connections:
 
 
 def types2(fmus: Path, interface: str, coupling: str = "jacobi", substeps: int = 1):
-    """u: a sine for CS, a constant for ME (see types3)."""
+    """u: a sine for CS on jacobi, else a constant (see types3)."""
     return load_written(fmus, TYPES2.format(interface=interface, coupling=coupling,
                                             substeps=substeps,
-                                            u_form="sine" if interface == "cs" else "constant"))
+                                            u_form=sine_or_constant(interface, coupling)))
 
 
 def reference2(fmus: Path, results, fmi_type: str, keep: str = "last", **options):
@@ -298,8 +306,9 @@ def reference2(fmus: Path, results, fmi_type: str, keep: str = "last", **options
     return _one_row_per_time(r, keep)
 
 
-def test_fmi2_cs_every_type_equals_fmpy(fmus):
-    results = cosim.run(types2(fmus, "cs"))
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_fmi2_cs_every_type_equals_fmpy(fmus, coupling):
+    results = cosim.run(types2(fmus, "cs", coupling=coupling))
     assert results.summary["status"] == "ok"
     ref = reference2(fmus, results, "CoSimulation")
     # the state to rounding (fmpy interpolates u at its own times), the fed-through outputs
@@ -310,6 +319,24 @@ def test_fmi2_cs_every_type_equals_fmpy(fmus):
     assert_fed_through(ours, ref, ours)
     assert results["f.label"][0, 0] == 4.0                            # len("four")
     assert discrete[-1].tolist() == [-2.0, 2.0, 0.0]
+
+
+@pytest.mark.parametrize("boolean_step", [0.6, 5.0])
+def test_continuous_coupling_holds_a_cs_fmus_discrete_inputs_over_the_step(fmus, boolean_step):
+    """Not the extrapolated mean: the Boolean steps 0 -> 1 at 0.6 s (a mean of 1.5 is no
+    Boolean: the run failed), the integer 0 -> 2 at 0.3 s (the FMU had a mean of 3 over the
+    step from 0.3 s: the state differed by 1e-2 from fmpy's; tested without the Boolean's
+    step too)."""
+    text = TYPES3.format(interface="cs", coupling="continuous", substeps=1, wide=WIDE,
+                         ua_form="constant").replace("start: 0.6", f"start: {boolean_step}")
+    d = load_written(fmus, text)
+    assert d.blocks["f"].held_inputs() == list(range(10))     # the integers, b_in, e_in
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok", results.summary["message"]
+    ref = reference3(fmus, results, "CoSimulation")
+    t = results.time
+    after = (t > 0.3 - 1e-9) & (t < 0.6 - 1e-9)      # x' = 1 + i32_in - x: i32_in = 2 there
+    assert np.max(np.abs(results["f.ya"][after] - ref["ya"][after])) < 1e-13
 
 
 @pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
