@@ -93,7 +93,7 @@ class Block:
     #: the continuous system instead (model-exchange FMUs): they implement ``outputs`` and
     #: ``derivatives`` on the block contract too, ``join_continuous_system``, the event
     #: hooks of ``cosim.solvers.events.ContinuousModel`` and, for discrete inputs set in
-    #: event mode, ``pending_input_event``, ``input_event(t, x)`` and ``step_ended``
+    #: event mode, ``pending_input_event(u)``, ``input_event(t, x)`` and ``step_ended``
     joins_continuous_system: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:

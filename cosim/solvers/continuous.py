@@ -267,6 +267,7 @@ class _SystemEvents:
         self.master, self.system = master, master.system
         self.members = [(i, blocks[i]) for i in master.joined]
         self.slices = {i: (a, b) for i, a, b, _, _ in master.system.integrated}
+        self.sources = {i: src for i, _, _, _, src in master.system.integrated}
         first = blocks[master.joined[0]]
         self.integrator = EventIntegrator(self, master.substeps, first.p.event_tolerance,
                                           block=", ".join(master.names[i] for i in master.joined))
@@ -287,7 +288,9 @@ class _SystemEvents:
     def _input_events(self, t: float) -> None:
         """FMUs whose discrete inputs changed at communication point t set them in event
         mode; the system continues from the states after (they may jump)."""
-        changed = [(i, block) for i, block in self.members if block.pending_input_event()]
+        values = self.system.values
+        changed = [(i, block) for i, block in self.members if block.pending_input_event(
+            [values[b][p][e] for b, p, e in self.sources[i]])]
         if not changed:
             return
         x = self.integrator.x

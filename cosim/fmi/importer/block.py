@@ -168,6 +168,13 @@ class FmuBlock(Block):
         self._in_fed = PortValues(instance, fed_ports, continuous)
         self._in_discrete = PortValues(instance, self.input_maps if split else [], is_discrete)
         self._discrete_set: list | None = None     # the discrete inputs last set
+        held = {i for i, port in enumerate(self.input_maps)
+                if any(is_discrete(v) for v in port.variables)}
+        #: ``outputs`` reads the discrete inputs only if every port holding one is fed through:
+        #: another's value there may be the last point's (its source can come after this block
+        #: in the evaluation order); they are then set at the step (``advance``; joined ME: the
+        #: start of the master's step), with the inputs of the point
+        self._discrete_in_outputs = held <= set(self._fed)
         self._out = PortValues(instance, self.output_maps)
         bounds, start = [], 0
         for port in self.output_maps:
@@ -178,7 +185,8 @@ class FmuBlock(Block):
 
     # -- per communication point -----------------------------------------------------------
     def outputs(self, m, t, x, u):
-        self._discrete_at_point(t, u)
+        if self._discrete_in_outputs:
+            self._discrete_at_point(t, u)
         try:
             if self._fed:
                 values = [e for i in self._fed for e in u[i]]

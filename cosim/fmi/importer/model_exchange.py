@@ -24,7 +24,10 @@ are the ones after the event (as fmpy records them). Joined to the continuous sy
 states after it reach the master at the start of its step (``pending_input_event`` /
 ``input_event``, called by ``cosim.solvers.continuous``); an outputs call counts as at a
 communication point until a stage's ``derivatives`` (``step_ended`` marks the end of the
-master's step), and a change seen only at a stage waits for the next step.
+master's step); at stages discrete inputs are not read (a change there and gone by the next
+point is not seen, as on the held-input couplings). Where ``outputs`` cannot trust them (a
+port not fed through, ``FmuBlock._discrete_in_outputs``) they are set at the step instead:
+``advance``, or the start of the master's step (``pending_input_event(u)``).
 """
 from __future__ import annotations
 
@@ -119,20 +122,22 @@ class ModelExchangeFmu(FmuBlock):
     def _joined_input_event(self, t: float, u) -> None:
         """At a communication point (no stage since the master's step ended) a changed
         discrete input is set now, in event mode, so the outputs read next are the ones
-        after it; the states after it wait for the master (``input_event``). Seen at a
-        stage, it waits for the start of the next step."""
+        after it; the states after it wait for the master (``input_event``). At a stage
+        discrete inputs are not read: they are sampled at communication points only."""
+        if not self._at_point:
+            return
         flat = self._discrete_change(u)
         if flat is None:
             return
-        if not self._at_point:
-            self._pending = flat
-            return
-        self._pending = None
         self._jump = self._set_discrete(t, self._x[:self.nx], flat)
         self.integrator.event_times.append(t)
 
-    def pending_input_event(self) -> bool:
-        """Joined: whether a discrete input changed at the communication point."""
+    def pending_input_event(self, u) -> bool:
+        """Joined, at the start of the master's step, u the inputs at its communication
+        point (every output there evaluated): whether there is a discrete input event to
+        hand over (set when the outputs were evaluated, or a change not seen then: an
+        input ``outputs`` does not read)."""
+        self._pending = self._discrete_change(u)
         return self._pending is not None or self._jump is not None
 
     def input_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:

@@ -354,6 +354,58 @@ def test_fmi2_me_discrete_inputs_changing_match_fmpy(fmus, coupling):
         assert np.array_equal(results["f.discrete_out"][:, k], ref[name].astype(float)), name
 
 
+PULSE = """
+simulation: {{t_end: 0.4, step: 0.01, coupling: {coupling}, substeps: 1}}
+blocks:
+  up: {{type: disturbance, form: step, start: 0.304, amplitude: [1.0], size: 1}}
+  down: {{type: disturbance, form: step, start: 0.306, amplitude: [1.0], size: 1}}
+  p: {{type: sum, signs: "+-", size: 1}}
+  u: {{type: constant, value: [0.5]}}
+  n: {{type: constant, value: [0]}}
+  m: {{type: constant, value: [1]}}
+  f: {{type: fmu, path: types2.fmu, interface: me, inputs: {{u: [u], n: [n_in], mode: [mode_in],
+      b: [b_in]}}, outputs: {{y: [y], bo: [b_out]}}}}
+connections:
+  - [up.d, p.u1]
+  - [down.d, p.u2]
+  - [p.y, f.b]
+  - [u.y, f.u]
+  - [n.y, f.n]
+  - [m.y, f.mode]
+"""
+
+
+def test_a_discrete_pulse_between_communication_points_is_not_seen_on_either_coupling(fmus):
+    """b_in is 1 only in [0.304, 0.306): at an RK4 stage (0.305) of the step from 0.3, at
+    no communication point. Joined, the change seen at the stage was set at 0.31 (a reset
+    of x there); discrete inputs are sampled at communication points only, as on jacobi."""
+    runs = {c: cosim.run(load_written(fmus, PULSE.format(coupling=c), name=f"pulse_{c}.yaml"))
+            for c in ("jacobi", "continuous")}
+    for results in runs.values():
+        assert results.summary["status"] == "ok"
+        assert np.all(results["f.bo"][:, 0] == 1.0)               # b_out = not b_in
+        y = results["f.y"][:, 0]
+        assert np.all(np.diff(y) < 0) and y[-1] > 0.5     # from 1 towards 0.5: no reset to 0
+    assert np.max(np.abs(runs["jacobi"]["f.y"] - runs["continuous"]["f.y"])) < 1e-12
+
+
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_discrete_inputs_not_fed_through_are_set_with_the_points_values(fmus, coupling):
+    """Only y mapped: no output depends on an input, so the block is evaluated with its last
+    inputs (at t0 the buffers' zeros: mode_in = 0 was set, and refused by the FMU); the
+    discrete inputs are set at the step with the inputs of the point instead, after the
+    outputs there are recorded (the ones before the event: fmpy's first row)."""
+    text = TYPES2.format(interface="me", coupling=coupling, substeps=10, u_form="constant")
+    d = load_written(fmus, text.replace("outputs: {y: [y], discrete_out: [n_out, mode_out, "
+                                        "b_out], label: [label_length]}", "outputs: {y: [y]}"))
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok", results.summary["message"]
+    ref = reference2(fmus, results, "ModelExchange", keep="first", relative_tolerance=1e-10)
+    assert np.max(np.abs(results["f.y"][:, 0] - ref["y"])) < 1e-7
+    t = results.time
+    assert np.all(np.abs(results["f.y"][np.isclose(t, 0.61), 0]) < 0.05)   # reset at 0.6
+
+
 # -- defaults and parameters ---------------------------------------------------------------
 def test_default_mapping_has_every_numeric_and_boolean_port(fmus):
     fmu = open_fmu(fmus / "types3.fmu")
