@@ -185,14 +185,14 @@ class FmuBlock(Block):
 
     # -- per communication point -----------------------------------------------------------
     def outputs(self, m, t, x, u):
-        if self._discrete_in_outputs:
-            self._discrete_at_point(t, u)
         try:
             if self._fed:
                 values = [e for i in self._fed for e in u[i]]
-                self._in_fed.set(values)
+                self._in_fed.set(values)        # first: an event at t sees them
                 if len(self._fed) == len(u):
                     self._last_inputs = values
+            if self._discrete_in_outputs:
+                self._discrete_at_point(t, u)
             flat = self._out.get()
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t, "reading outputs")

@@ -250,8 +250,8 @@ class ModelExchangeFmu(FmuBlock):
     def advance(self, t: float, h: float, u) -> None:
         """Integrate from t over h (s) with the inputs u held, handling events."""
         try:
+            self._set_inputs(u)                 # first: an input event at t sees them
             self._self_stepping_input_event(t, u)
-            self._set_inputs(u)
             x = self.integrator.advance(t, h)
         except FMICallException as error:
             raise self.instance.failure(error, self.name, self.integrator.time,

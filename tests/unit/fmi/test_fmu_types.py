@@ -406,6 +406,26 @@ def test_discrete_inputs_not_fed_through_are_set_with_the_points_values(fmus, co
     assert np.all(np.abs(results["f.y"][np.isclose(t, 0.61), 0]) < 0.05)   # reset at 0.6
 
 
+def test_an_input_event_sees_the_continuous_inputs_of_its_time(fmus, monkeypatch):
+    """Self-stepping, discrete inputs set at the step (outputs reads none: only y mapped):
+    when the FMU enters event mode at t_k for them, u(t_k) is already set."""
+    text = TYPES2.format(interface="me", coupling="jacobi", substeps=1, u_form="sine")
+    d = load_written(fmus, text.replace("outputs: {y: [y], discrete_out: [n_out, mode_out, "
+                                        "b_out], label: [label_length]}", "outputs: {y: [y]}"))
+    block, seen = d.blocks["f"], []
+    enter = FmuInstance.enter_event_mode
+
+    def spy(instance):
+        seen.append((block._last_inputs or [None])[0])
+        return enter(instance)
+    monkeypatch.setattr(FmuInstance, "enter_event_mode", spy)
+    d.settings.error_estimate = "none"               # one run: the spy sees its events only
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok"
+    u = {round(t, 9): v for t, v in zip(results.time, results["u.d"][:, 0])}
+    assert seen == [u[0.0], u[0.3], u[0.6]] and u[0.3] != u[0.29]
+
+
 # -- defaults and parameters ---------------------------------------------------------------
 def test_default_mapping_has_every_numeric_and_boolean_port(fmus):
     fmu = open_fmu(fmus / "types3.fmu")
