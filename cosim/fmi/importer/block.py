@@ -241,7 +241,11 @@ class CoSimulationFmu(FmuBlock):
     """A co-simulation FMU: set inputs, doStep(t, h), read outputs."""
 
     def can_save_state(self) -> bool:
-        return bool(self.fmu.description.coSimulation.canGetAndSetFMUstate)
+        """Not with event mode: the FMU's state would come back, but not what this block
+        keeps of its events (the clocks' ticks, the FMU's next time event, the discrete
+        inputs set); step control then goes forward only."""
+        return bool(self.fmu.description.coSimulation.canGetAndSetFMUstate) \
+            and not self.event_mode
 
     def save_state(self) -> Any:
         slave = self.instance.slave

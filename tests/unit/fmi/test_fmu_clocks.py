@@ -94,6 +94,25 @@ def test_cs_with_event_mode_and_early_return_matches_fmpy(fmus):
     check_clock(results, block, 1e-12)
 
 
+def test_step_control_goes_forward_only_with_event_mode(fmus):
+    """Restoring the FMU's state would not restore the block's clock schedule and time
+    event: the block says it cannot save its state, so no step is redone; the clock ticks
+    once at each of its times. (The FMU here claims canGetAndSetFMUState; its
+    fmi3GetFMUState, never called now, refuses.)"""
+    xml = model_xml("events3").replace('hasEventMode="true"',
+                                       'hasEventMode="true" canGetAndSetFMUState="true"')
+    build_fmu("events3", fmus, xml=xml, platform=fmpy.platform_tuple, name="with_state")
+    text = DIAGRAM.format(interface="cs", coupling="continuous", path="with_state.fmu",
+                          period=PERIOD, level=LEVEL).replace(
+        "substeps: 4}", "substeps: 4, step_control: {tolerance: 0.000001}}")
+    d = load_written(fmus, text, name="controlled.yaml")
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok"
+    stats = results.summary["step_control"]
+    assert stats["rejected"] == 0 and stats["rollback"].startswith("forward only: f")
+    check_clock(results, d.blocks["f"], 1e-12)
+
+
 @pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
 def test_me_state_events_and_clock_ticks_match_fmpy(fmus, coupling):
     d = diagram(fmus, "me", coupling)
