@@ -95,6 +95,9 @@ class Block:
     #: hooks of ``cosim.solvers.events.ContinuousModel`` and, for discrete inputs set in
     #: event mode, ``pending_input_event(u)``, ``input_event(t, x)`` and ``step_ended``
     joins_continuous_system: ClassVar[bool] = False
+    #: the line of the block's entry in its YAML file (set by the loader), for errors
+    #: found when a run starts it
+    source_line: int | None = None
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Check the class-level declarations when a block class is defined."""

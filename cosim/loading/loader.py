@@ -182,6 +182,7 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
         except CosimError as error:
             raise error.located(file, line)
         diagram.add(block)
+        block.source_line = line
         _add_options(diagram, block, entry, lines)
 
 

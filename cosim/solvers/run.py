@@ -26,7 +26,7 @@ import numpy as np
 from cosim.codegen.contract import FeedthroughMismatch, check_traced_blocks, trace_blocks
 from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
-from cosim.core.errors import DiagramError, ResultSizeError, Terminated
+from cosim.core.errors import DiagramError, FmuError, ResultSizeError, Terminated
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble, signal_units
@@ -204,7 +204,7 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
     recorded = _recorded(diagram, wiring, names)
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
-            block.start(diagram.settings.t_start, diagram.settings.step)
+            _start(block, diagram)
         raw = _solve(diagram, wiring, recorded, choice, progress)
     except KeyboardInterrupt as interrupt:  # before the loop started, or in an engine's set-up
         raw = RawRun(time=[], records=[])
@@ -218,6 +218,15 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
              results.summary["t_end"], results.summary["steps"], diagram.settings.step,
              raw.wall_time_s, f": {raw.message}" if raw.error is not None else "")
     return results
+
+
+def _start(block, diagram: Diagram) -> None:
+    """``block.start``; an FmuError there (the FMU refused a start value while being
+    initialised) gets the file and line of the block's entry."""
+    try:
+        block.start(diagram.settings.t_start, diagram.settings.step)
+    except FmuError as error:
+        raise error.located(diagram.file, block.source_line)
 
 
 def result_bytes(diagram: Diagram, wiring: Wiring,

@@ -146,8 +146,9 @@ def test_block_options(folder, capsys):
 def test_fmu_that_refuses_to_instantiate(folder, capsys):
     xml = model_xml("filter_cs").replace("f001}", "ffff}")       # a GUID its binary rejects
     build_fmu("filter_cs", folder, xml=xml, name="wrong_guid")
-    message = run_error(folder, "wrong_guid.fmu", capsys=capsys, located=False)
-    assert message.startswith("cosim: error: block 'f': FMU ")     # found when the run starts
+    message = run_error(folder, "wrong_guid.fmu", capsys=capsys)
+    # found when the run starts: the line of the block's entry all the same
+    assert message.startswith(f"cosim: error: {folder / 'd.yaml'}:4: block 'f': FMU ")
     assert "wrong_guid.fmu: instantiation failed" in message
 
 

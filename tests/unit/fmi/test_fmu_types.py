@@ -542,6 +542,17 @@ def test_variables_that_do_not_fit_the_yaml(fmus, capsys, extra, says):
     assert says in message and "types3.fmu" in message
 
 
+def test_a_parameter_the_fmu_refuses_at_initialization_has_the_blocks_line(fmus, capsys):
+    path = fmus / "refused.yaml"
+    path.write_text(BAD.format(extra="    inputs: {}\n    parameters: {n: 7}"))
+    capsys.readouterr()
+    assert main(["run", str(path), "--out", str(fmus / "out")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[-1].startswith(f"cosim: error: {path}:3: block 'f', t = 0 s: FMU "), lines
+    assert "fmi3SetUInt64 returned error while initialising (FMU in configuration mode): " \
+        "[error] n must be 1..4" in lines[-1]
+
+
 # -- cosim inspect --------------------------------------------------------------------------
 def test_inspect_shows_types_and_dimensions_and_the_pasted_block_runs(fmus, capsys, tmp_path):
     assert main(["inspect", str(fmus / "types3.fmu")]) == 0
