@@ -76,7 +76,8 @@ class FmuBlock(Block):
     def _map_ports(self) -> None:
         """The ports, start values and feedthrough from the YAML mapping and the FMU."""
         fmu, p = self.fmu, self.p
-        self.start_values = fmu.start_values(p.parameters or {})   # first: array sizes
+        self.start_values = fmu.start_values(p.parameters or {})
+        fmu.structural = fmu.array_sizes(self.start_values)        # the ports' sizes use them
         inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None

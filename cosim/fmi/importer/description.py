@@ -55,7 +55,9 @@ class FmuFile:
         self.names = list(names)
         self.version = description.fmiMajorVersion
         self.variables = {v.name: v for v in description.modelVariables}
-        self.structural: dict[str, int] = {}      # structural parameters set in the YAML
+        #: structural parameters set in the YAML, sizing arrays (``array_sizes``; before
+        #: ``ports`` and ``state_count``)
+        self.structural: dict[str, int] = {}
 
     # -- errors ---------------------------------------------------------------------------
     def error(self, problem: str) -> FmuError:
@@ -214,8 +216,12 @@ class FmuFile:
                 raise self.error(f"parameters: structural parameter '{variable.name}' gives "
                                  f"an array's size: it must be a positive integer, got "
                                  f"{value!r}")
-            self.structural[variable.name] = typed
         return typed
+
+    def array_sizes(self, start_values: list[tuple[ModelVariable, Any]]) -> dict[str, int]:
+        """The structural parameters among checked start values that size an array."""
+        return {variable.name: value for variable, value in start_values
+                if variable.causality == "structuralParameter" and self._sizes_an_array(variable)}
 
     def _sizes_an_array(self, parameter: ModelVariable) -> bool:
         return any(d.variable is parameter for v in self.description.modelVariables
