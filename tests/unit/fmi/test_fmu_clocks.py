@@ -78,8 +78,9 @@ def check_clock(results, block, tolerance: float) -> None:
     assert np.max(results["f.sampled"]) > 0.1
 
 
-def test_cs_with_event_mode_and_early_return_matches_fmpy(fmus):
-    d = diagram(fmus, "cs")
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_cs_with_event_mode_and_early_return_matches_fmpy(fmus, coupling):
+    d = diagram(fmus, "cs", coupling)
     block = d.blocks["f"]
     assert block.event_mode
     results = cosim.run(d)
