@@ -63,7 +63,7 @@ def compiled_fmu_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None
     if block.joins_continuous_system:
         return f"{where} is a model-exchange FMU, which the compiled loop does not call yet"
     if not getattr(block, "c_loop_ready", False):
-        return f"{where} is not an FMI 2 co-simulation FMU of Float64 ports"
+        return f"{where} is not an FMI 2 co-simulation FMU of continuous Float64 ports"
     if block.fed_ports:
         return f"{where} feeds inputs through to outputs, which the compiled loop does not order"
     for source in wiring.sources[i]:

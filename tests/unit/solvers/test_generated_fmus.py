@@ -243,5 +243,5 @@ def test_an_me_fmu_with_discrete_inputs_stays_interpreted(fmus):
 
 def test_compiled_refuses_a_cs_fmu_with_typed_ports(fmus):
     with pytest.raises(DiagramError, match="block 'f' is not an FMI 2 co-simulation FMU of "
-                                           "Float64 ports"):
+                                           "continuous Float64 ports"):
         cosim.run(typed(fmus, "cs", "compiled"))
