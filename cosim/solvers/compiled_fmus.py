@@ -83,7 +83,7 @@ def compiled_fmu_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None
         return f"{where} is an FMU, which the compiled loop calls on the continuous coupling only"
     kind = "model-exchange" if block.joins_continuous_system else "co-simulation"
     if not getattr(block, "c_loop_ready", False):
-        return f"{where} is not an FMI 2 {kind} FMU of Float64 ports"
+        return f"{where} is not an FMI 2 {kind} FMU of continuous Float64 ports"
     if block.fed_ports:
         return f"{where} feeds inputs through to outputs, which the compiled loop does not order"
     for source in wiring.sources[i]:

@@ -341,6 +341,8 @@ def _emit_stepped_step(writer: Writer, wiring: Wiring, i: int, histories: dict,
     _emit_push(writer, held_outputs, own)
     _emit_push(writer, held_inputs, inputs)
     mean = _emit_mean(writer, held_inputs)
+    for k in block.held_inputs():           # discrete inputs: their value at t
+        mean[k] = inputs[k]
     function = f"advance_flat_{i}"
     called[function] = block.advance_flat
     writer.line(f"{function}(t, h, [{', '.join(mean)}])")

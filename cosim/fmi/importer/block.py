@@ -77,7 +77,8 @@ class FmuBlock(Block):
     def _map_ports(self) -> None:
         """The ports, start values and feedthrough from the YAML mapping and the FMU."""
         fmu, p = self.fmu, self.p
-        self.start_values = fmu.start_values(p.parameters or {})   # first: array sizes
+        self.start_values = fmu.start_values(p.parameters or {})
+        fmu.structural = fmu.array_sizes(self.start_values)        # the ports' sizes use them
         inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
@@ -135,6 +136,13 @@ class FmuBlock(Block):
     def check_step(self, h: float) -> None:
         """Raise FmuError if the FMU cannot take communication steps of ``h``."""
 
+    def held_inputs(self) -> list[int]:
+        """The discrete input elements (integer, Boolean, variability discrete): on the
+        continuous coupling they are given at their value at the communication point, not
+        extrapolated, as on the held-input couplings."""
+        elements = [v for port in self.input_maps for v, _ in port.elements()]
+        return [k for k, variable in enumerate(elements) if is_discrete(variable)]
+
     def _discrete_at_point(self, t: float, u) -> None:
         """At a communication point, before the outputs: set changed discrete inputs where
         they have their own buffer (in event mode)."""
@@ -162,6 +170,13 @@ class FmuBlock(Block):
         self._in_fed = PortValues(instance, fed_ports, continuous)
         self._in_discrete = PortValues(instance, self.input_maps if split else [], is_discrete)
         self._discrete_set: list | None = None     # the discrete inputs last set
+        held = {i for i, port in enumerate(self.input_maps)
+                if any(is_discrete(v) for v in port.variables)}
+        #: ``outputs`` reads the discrete inputs only if every port holding one is fed through:
+        #: another's value there may be the last point's (its source can come after this block
+        #: in the evaluation order); they are then set at the step (``advance``; joined ME: the
+        #: start of the master's step), with the inputs of the point
+        self._discrete_in_outputs = held <= set(self._fed)
         self._out = PortValues(instance, self.output_maps)
         bounds, start = [], 0
         for port in self.output_maps:
@@ -172,8 +187,17 @@ class FmuBlock(Block):
 
     # -- per communication point -----------------------------------------------------------
     def outputs(self, m, t, x, u):
-        self._discrete_at_point(t, u)
-        flat = self.outputs_flat(t, [e for i in self._fed for e in u[i]] if self._fed else [])
+        fed = [e for i in self._fed for e in u[i]] if self._fed else []
+        if self._discrete_in_outputs and not self._in_discrete.empty:
+            try:
+                if fed:
+                    self._in_fed.set(fed)           # first: an event at t sees them
+                self._discrete_at_point(t, u)
+            except FMICallException as error:
+                raise self.instance.failure(error, self.name, t, "reading outputs")
+            except ConversionError as error:
+                raise SimulationError(str(error), block=self.name, time=t) from None
+        flat = self.outputs_flat(t, fed)
         return [flat[a:b] for a, b in self._bounds]
 
     def outputs_flat(self, t: float, fed: list[float]) -> list[float]:
@@ -253,8 +277,10 @@ class FmuBlock(Block):
     @property
     def c_loop_ready(self) -> bool:
         """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
-        every port Real (it calls fmi2GetReal/SetReal, no conversions)."""
-        return self.fmu.version == 2 and all(
+        every port Real (it calls fmi2GetReal/SetReal, no conversions), none discrete
+        (the C loop gives a CS FMU's inputs their extrapolated mean, an ME FMU's the
+        stage's values)."""
+        return self.fmu.version == 2 and not self.held_inputs() and all(
             variable.type == "Real" for port in (*self.input_maps, *self.output_maps)
             for variable in port.variables)
 
@@ -295,7 +321,11 @@ class CoSimulationFmu(FmuBlock):
     """A co-simulation FMU: set inputs, doStep(t, h), read outputs."""
 
     def can_save_state(self) -> bool:
-        return bool(self.fmu.description.coSimulation.canGetAndSetFMUstate)
+        """Not with event mode: the FMU's state would come back, but not what this block
+        keeps of its events (the clocks' ticks, the FMU's next time event, the discrete
+        inputs set); step control then goes forward only."""
+        return bool(self.fmu.description.coSimulation.canGetAndSetFMUstate) \
+            and not self.event_mode
 
     def save_state(self) -> Any:
         slave = self.instance.slave

@@ -72,12 +72,17 @@ DTYPES3 = {"i8_in": np.int8, "u8_in": np.uint8, "i16_in": np.int16, "u16_in": np
 
 def types3(fmus: Path, interface: str = "cs", coupling: str = "jacobi", substeps: int = 1,
            wide=WIDE):
-    """The diagram; ua is a sine for CS (held over each step by both cosim and fmpy), a
-    constant for ME (fmpy's ME interpolates inputs linearly, cosim holds them (jacobi) or
-    evaluates them at each stage (continuous): only a constant is the same input)."""
+    """The diagram; ua is a sine for CS on jacobi (held over each step by both cosim and
+    fmpy), else a constant (fmpy's ME interpolates inputs linearly, cosim's ME holds them
+    (jacobi) or evaluates them at each stage (continuous), cosim's CS on the continuous
+    coupling gets their extrapolated mean: only a constant is the same input)."""
     return load_written(fmus, TYPES3.format(interface=interface, coupling=coupling,
                                             substeps=substeps, wide=list(wide),
-                                            ua_form="sine" if interface == "cs" else "constant"))
+                                            ua_form=sine_or_constant(interface, coupling)))
+
+
+def sine_or_constant(interface: str, coupling: str) -> str:
+    return "sine" if (interface, coupling) == ("cs", "jacobi") else "constant"
 
 
 def fmpy_inputs3(results) -> np.ndarray:
@@ -147,8 +152,11 @@ def test_the_fmus_pass_fmpy_validation(fmus):
 
 
 # -- FMI 3 co-simulation: every type in and out --------------------------------------------
-def test_fmi3_cs_every_type_equals_fmpy(fmus):
-    results = cosim.run(types3(fmus))
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_fmi3_cs_every_type_equals_fmpy(fmus, coupling):
+    """On the continuous coupling the discrete inputs are given at their value at the
+    communication point (not the extrapolated mean), as fmpy holds them."""
+    results = cosim.run(types3(fmus, coupling=coupling))
     assert results.summary["status"] == "ok"
     ours = cosim_outputs3(results)
     ref = reference3(fmus, results, "CoSimulation")
@@ -278,10 +286,10 @@ connections:
 
 
 def types2(fmus: Path, interface: str, coupling: str = "jacobi", substeps: int = 1):
-    """u: a sine for CS, a constant for ME (see types3)."""
+    """u: a sine for CS on jacobi, else a constant (see types3)."""
     return load_written(fmus, TYPES2.format(interface=interface, coupling=coupling,
                                             substeps=substeps,
-                                            u_form="sine" if interface == "cs" else "constant"))
+                                            u_form=sine_or_constant(interface, coupling)))
 
 
 def reference2(fmus: Path, results, fmi_type: str, keep: str = "last", **options):
@@ -298,8 +306,9 @@ def reference2(fmus: Path, results, fmi_type: str, keep: str = "last", **options
     return _one_row_per_time(r, keep)
 
 
-def test_fmi2_cs_every_type_equals_fmpy(fmus):
-    results = cosim.run(types2(fmus, "cs"))
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_fmi2_cs_every_type_equals_fmpy(fmus, coupling):
+    results = cosim.run(types2(fmus, "cs", coupling=coupling))
     assert results.summary["status"] == "ok"
     ref = reference2(fmus, results, "CoSimulation")
     # the state to rounding (fmpy interpolates u at its own times), the fed-through outputs
@@ -310,6 +319,24 @@ def test_fmi2_cs_every_type_equals_fmpy(fmus):
     assert_fed_through(ours, ref, ours)
     assert results["f.label"][0, 0] == 4.0                            # len("four")
     assert discrete[-1].tolist() == [-2.0, 2.0, 0.0]
+
+
+@pytest.mark.parametrize("boolean_step", [0.6, 5.0])
+def test_continuous_coupling_holds_a_cs_fmus_discrete_inputs_over_the_step(fmus, boolean_step):
+    """Not the extrapolated mean: the Boolean steps 0 -> 1 at 0.6 s (a mean of 1.5 is no
+    Boolean: the run failed), the integer 0 -> 2 at 0.3 s (the FMU had a mean of 3 over the
+    step from 0.3 s: the state differed by 1e-2 from fmpy's; tested without the Boolean's
+    step too)."""
+    text = TYPES3.format(interface="cs", coupling="continuous", substeps=1, wide=WIDE,
+                         ua_form="constant").replace("start: 0.6", f"start: {boolean_step}")
+    d = load_written(fmus, text)
+    assert d.blocks["f"].held_inputs() == list(range(10))     # the integers, b_in, e_in
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok", results.summary["message"]
+    ref = reference3(fmus, results, "CoSimulation")
+    t = results.time
+    after = (t > 0.3 - 1e-9) & (t < 0.6 - 1e-9)      # x' = 1 + i32_in - x: i32_in = 2 there
+    assert np.max(np.abs(results["f.ya"][after] - ref["ya"][after])) < 1e-13
 
 
 @pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
@@ -325,6 +352,78 @@ def test_fmi2_me_discrete_inputs_changing_match_fmpy(fmus, coupling):
     # the event at t_k is in the outputs recorded at t_k, on both couplings
     for k, name in enumerate(["n_out", "mode_out", "b_out"]):
         assert np.array_equal(results["f.discrete_out"][:, k], ref[name].astype(float)), name
+
+
+PULSE = """
+simulation: {{t_end: 0.4, step: 0.01, coupling: {coupling}, substeps: 1}}
+blocks:
+  up: {{type: disturbance, form: step, start: 0.304, amplitude: [1.0], size: 1}}
+  down: {{type: disturbance, form: step, start: 0.306, amplitude: [1.0], size: 1}}
+  p: {{type: sum, signs: "+-", size: 1}}
+  u: {{type: constant, value: [0.5]}}
+  n: {{type: constant, value: [0]}}
+  m: {{type: constant, value: [1]}}
+  f: {{type: fmu, path: types2.fmu, interface: me, inputs: {{u: [u], n: [n_in], mode: [mode_in],
+      b: [b_in]}}, outputs: {{y: [y], bo: [b_out]}}}}
+connections:
+  - [up.d, p.u1]
+  - [down.d, p.u2]
+  - [p.y, f.b]
+  - [u.y, f.u]
+  - [n.y, f.n]
+  - [m.y, f.mode]
+"""
+
+
+def test_a_discrete_pulse_between_communication_points_is_not_seen_on_either_coupling(fmus):
+    """b_in is 1 only in [0.304, 0.306): at an RK4 stage (0.305) of the step from 0.3, at
+    no communication point. Joined, the change seen at the stage was set at 0.31 (a reset
+    of x there); discrete inputs are sampled at communication points only, as on jacobi."""
+    runs = {c: cosim.run(load_written(fmus, PULSE.format(coupling=c), name=f"pulse_{c}.yaml"))
+            for c in ("jacobi", "continuous")}
+    for results in runs.values():
+        assert results.summary["status"] == "ok"
+        assert np.all(results["f.bo"][:, 0] == 1.0)               # b_out = not b_in
+        y = results["f.y"][:, 0]
+        assert np.all(np.diff(y) < 0) and y[-1] > 0.5     # from 1 towards 0.5: no reset to 0
+    assert np.max(np.abs(runs["jacobi"]["f.y"] - runs["continuous"]["f.y"])) < 1e-12
+
+
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_discrete_inputs_not_fed_through_are_set_with_the_points_values(fmus, coupling):
+    """Only y mapped: no output depends on an input, so the block is evaluated with its last
+    inputs (at t0 the buffers' zeros: mode_in = 0 was set, and refused by the FMU); the
+    discrete inputs are set at the step with the inputs of the point instead, after the
+    outputs there are recorded (the ones before the event: fmpy's first row)."""
+    text = TYPES2.format(interface="me", coupling=coupling, substeps=10, u_form="constant")
+    d = load_written(fmus, text.replace("outputs: {y: [y], discrete_out: [n_out, mode_out, "
+                                        "b_out], label: [label_length]}", "outputs: {y: [y]}"))
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok", results.summary["message"]
+    ref = reference2(fmus, results, "ModelExchange", keep="first", relative_tolerance=1e-10)
+    assert np.max(np.abs(results["f.y"][:, 0] - ref["y"])) < 1e-7
+    t = results.time
+    assert np.all(np.abs(results["f.y"][np.isclose(t, 0.61), 0]) < 0.05)   # reset at 0.6
+
+
+def test_an_input_event_sees_the_continuous_inputs_of_its_time(fmus, monkeypatch):
+    """Self-stepping, discrete inputs set at the step (outputs reads none: only y mapped):
+    when the FMU enters event mode at t_k for them, u(t_k) is already set."""
+    text = TYPES2.format(interface="me", coupling="jacobi", substeps=1, u_form="sine")
+    d = load_written(fmus, text.replace("outputs: {y: [y], discrete_out: [n_out, mode_out, "
+                                        "b_out], label: [label_length]}", "outputs: {y: [y]}"))
+    block, seen = d.blocks["f"], []
+    enter = FmuInstance.enter_event_mode
+
+    def spy(instance):
+        seen.append((block._last_inputs or [None])[0])
+        return enter(instance)
+    monkeypatch.setattr(FmuInstance, "enter_event_mode", spy)
+    d.settings.error_estimate = "none"               # one run: the spy sees its events only
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok"
+    u = {round(t, 9): v for t, v in zip(results.time, results["u.d"][:, 0])}
+    assert seen == [u[0.0], u[0.3], u[0.6]] and u[0.3] != u[0.29]
 
 
 # -- defaults and parameters ---------------------------------------------------------------
@@ -441,6 +540,17 @@ def test_a_string_variable_cannot_be_a_port(fmus, capsys):
 def test_variables_that_do_not_fit_the_yaml(fmus, capsys, extra, says):
     message = bad_yaml(fmus, extra, capsys)
     assert says in message and "types3.fmu" in message
+
+
+def test_a_parameter_the_fmu_refuses_at_initialization_has_the_blocks_line(fmus, capsys):
+    path = fmus / "refused.yaml"
+    path.write_text(BAD.format(extra="    inputs: {}\n    parameters: {n: 7}"))
+    capsys.readouterr()
+    assert main(["run", str(path), "--out", str(fmus / "out")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[-1].startswith(f"cosim: error: {path}:3: block 'f', t = 0 s: FMU "), lines
+    assert "fmi3SetUInt64 returned error while initialising (FMU in configuration mode): " \
+        "[error] n must be 1..4" in lines[-1]
 
 
 # -- cosim inspect --------------------------------------------------------------------------

@@ -299,7 +299,7 @@ def test_an_me_fmu_with_discrete_inputs_stays_interpreted(fmus):
 
 
 @pytest.mark.parametrize("interface, message", [
-    ("cs", "block 'f' is not an FMI 2 co-simulation FMU of Float64 ports"),
+    ("cs", "block 'f' is not an FMI 2 co-simulation FMU of continuous Float64 ports"),
     ("me", "block 'f' (fmu) has discrete inputs (n_in, mode_in, b_in)")])
 def test_compiled_refuses_an_fmu_with_typed_ports(fmus, capsys, interface, message):
     with pytest.raises(DiagramError, match=re.escape(message)):
