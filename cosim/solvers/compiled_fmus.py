@@ -70,6 +70,7 @@ class CompiledFmu:
     nx: int = 0                             # model exchange: its states,
     x_offset: int = 0                       # after the native ones (MODEL_NX + x_offset)
     needs_completed: bool = False           # model exchange: completedIntegratorStep
+    feeds_through: bool = False             # model exchange: outputs depend on inputs
 
 
 def compiled_fmu_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None:
@@ -85,7 +86,15 @@ def compiled_fmu_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None
     if not getattr(block, "c_loop_ready", False):
         return f"{where} is not an FMI 2 {kind} FMU of continuous Float64 ports"
     if block.fed_ports:
-        return f"{where} feeds inputs through to outputs, which the compiled loop does not order"
+        if not block.joins_continuous_system:
+            return (f"{where} is a co-simulation FMU that feeds inputs through to outputs, "
+                    f"which the compiled loop does not order")
+        others = [wiring.names[j] for j, other in enumerate(wiring.blocks) if j != i
+                  and other.joins_continuous_system and getattr(other, "fed_ports", None)]
+        if others:
+            return (f"{where} and {', '.join(repr(n) for n in others)} are model-exchange "
+                    f"FMUs that feed inputs through to outputs; the compiled loop orders "
+                    f"one such FMU only")
     for source in wiring.sources[i]:
         other = wiring.blocks[source.block]
         if other.self_stepping or other.joins_continuous_system:
@@ -113,7 +122,8 @@ def compiled_fmus(diagram: Diagram, wiring: Wiring, model: GroupModel,
         result.append(CompiledFmu(i, roles.extrapolation[i] if not joined else 0,
                                   sum(p.size for p in block.output_ports), offset, inputs, [],
                                   joined, nx, x_offset,
-                                  joined and bool(block.needs_completed)))
+                                  joined and bool(block.needs_completed),
+                                  joined and bool(block.fed_ports)))
         offset += result[-1].n_out
         x_offset += nx
     by_block = {f.index: f for f in result}
@@ -200,24 +210,39 @@ def _cs_steps(fmus: list[CompiledFmu], width: int) -> list[str]:
     return steps
 
 
-def _joined_outputs(fmus: list[CompiledFmu]) -> list[str]:
-    """C in ``system_evaluate``: each model-exchange FMU at (time, its states), its outputs
-    into ``fy`` and ``u`` (at a stage only if a native block reads them)."""
+def _joined_outputs(fmus: list[CompiledFmu], fed: bool) -> list[str]:
+    """C in ``system_evaluate``: each model-exchange FMU whose outputs feed through from its
+    inputs (``fed``) or not, at (time, its states) (a fed one with its inputs from ``y``
+    first), its outputs into ``fy`` and ``u`` (at a stage only if a native block reads
+    them)."""
     lines = []
     for k, f in enumerate(fmus):
-        if not f.model_exchange:
+        if not f.model_exchange or f.feeds_through != fed:
             continue
         c = f"fmus[{k}].component"
         lines.append(f"    FMI_CALL({k}, {SET_TIME}, 1, fmus[{k}].set_time({c}, time), );")
         if f.nx:
             lines.append(f"    FMI_CALL({k}, {SET_STATES}, 1, fmus[{k}].set_states({c}, "
                          f"x + MODEL_NX + {f.x_offset}, {f.nx}), );")
+        if fed:
+            lines += _set_inputs(k, f, outputs=1)
         read = "1" if f.u_slots else "ctx->at_point"
         lines.append(f"    if ({read}) {{ FMI_CALL({k}, {GET}, 1, fmus[{k}].get({c}, "
                      f"fmus[{k}].vr_out, {f.n_out}, fy + {f.out_offset}), );")
         lines.append("        " + " ".join(f"u[{slot}] = fy[{f.out_offset + e}];"
                                            for slot, e in f.u_slots) + " }")
     return lines
+
+
+def _set_inputs(k: int, f: CompiledFmu, outputs: int) -> list[str]:
+    """C: a model-exchange FMU's inputs set from the native outputs ``y``."""
+    n_in = len(f.input_columns)
+    if not n_in:
+        return []
+    return [f"    {{ double in[{n_in}]; "
+            + " ".join(f"in[{e}] = y[{col}];" for e, col in enumerate(f.input_columns))
+            + f" FMI_CALL({k}, {SET}, {outputs}, fmus[{k}].set(fmus[{k}].component, "
+            f"fmus[{k}].vr_in, {n_in}, in), ); }}"]
 
 
 def _joined_derivatives(fmus: list[CompiledFmu]) -> list[str]:
@@ -227,13 +252,9 @@ def _joined_derivatives(fmus: list[CompiledFmu]) -> list[str]:
     for k, f in enumerate(fmus):
         if not f.model_exchange:
             continue
-        c, n_in = f"fmus[{k}].component", len(f.input_columns)
-        if n_in:
-            lines.append(f"    {{ double in[{n_in}]; "
-                         + " ".join(f"in[{e}] = y[{col}];"
-                                    for e, col in enumerate(f.input_columns))
-                         + f" FMI_CALL({k}, {SET}, 0, fmus[{k}].set({c}, fmus[{k}].vr_in, "
-                         f"{n_in}, in), ); }}")
+        c = f"fmus[{k}].component"
+        if not f.feeds_through:                 # a fed one's are set already
+            lines += _set_inputs(k, f, outputs=0)
         if f.nx:
             lines.append(f"    FMI_CALL({k}, {GET_DERIVATIVES}, 0, fmus[{k}].get_derivatives("
                          f"{c}, dx + MODEL_NX + {f.x_offset}, {f.nx}), );")
@@ -296,14 +317,21 @@ def loop_source(model: GroupModel, fmus: list[CompiledFmu], outputs_and_derivati
         point = "        model_outputs_and_derivatives(model_parameter_start, t, x, u, y, dx);"
         step = (f"cosim_{method}(fmu_system_derivatives, (void *)ctx, t, h, MODEL_SUBSTEPS, "
                 f"LOOP_NX, x, u, work, dx)")
+    fed = _joined_outputs(fmus, fed=True)
+    # the fed FMU's inputs: native outputs that do not depend on its outputs (one such FMU,
+    # no algebraic loop), so a first evaluation of the native model gives them
+    fed_first = "\n".join(["    model_outputs_and_derivatives(ctx->p, time, x, u, y, dx);",
+                           *fed]) if fed else ""
     evaluate = f"""
-/* every block at (time, x): the joined FMUs' outputs into fy and u, the native outputs y
-   and dx/dt, then (with_derivatives) the joined FMUs' inputs and derivatives */
+/* every block at (time, x): the joined FMUs' outputs into fy and u (one that feeds
+   through after its inputs, from a first native evaluation), the native outputs y and
+   dx/dt, then (with_derivatives) the joined FMUs' inputs and derivatives */
 static void system_evaluate(loop_context *ctx, double time, const double *x, double *u,
                             double *y, double *fy, double *dx, int with_derivatives) {{
     const cosim_fmu *fmus = ctx->fmus;
     if (ctx->failed[0] >= 0) {{ for (int i = 0; i < LOOP_NX; i++) dx[i] = 0.0; return; }}
-{chr(10).join(_joined_outputs(fmus))}
+{chr(10).join(_joined_outputs(fmus, fed=False))}
+{fed_first}
     model_outputs_and_derivatives(ctx->p, time, x, u, y, dx);
     if (!with_derivatives) return;
 {chr(10).join(_joined_derivatives(fmus))}

@@ -6,7 +6,8 @@ the same floating-point operations); a failing FMU stops them as it stops the in
 engine.
 
 The FMUs are built from tests/fmus/ (C): filter_cs (CS, error injection), van_der_pol_me
-(ME, no events, error injection), bouncing_ball_me (ME with a state event).
+(ME, no events, error injection), bouncing_ball_me (ME with a state event), lag_me (ME, its
+output fed through from its input).
 """
 from __future__ import annotations
 
@@ -86,7 +87,7 @@ connections:
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> Path:
     return build_fmus(tmp_path_factory.mktemp("fmus"), "filter_cs", "van_der_pol_me",
-                      "bouncing_ball_me")
+                      "bouncing_ball_me", "lag_me")
 
 
 def diagram(fmus: Path, template: str, engine: str | None = None, substeps: int = 1,
@@ -177,7 +178,8 @@ def test_cs_fmu_on_the_compiled_loop_gives_the_interpreted_numbers(fmus, substep
 
 
 def test_compiled_refuses_a_cs_fmu_that_feeds_through(fmus):
-    with pytest.raises(DiagramError, match="block 'f' feeds inputs through to outputs"):
+    with pytest.raises(DiagramError, match="block 'f' is a co-simulation FMU that feeds "
+                                           "inputs through to outputs"):
         cosim.run(diagram(fmus, CS_LOOP, "compiled"))
 
 
@@ -230,6 +232,51 @@ def test_cs_and_me_fmus_together_on_the_compiled_loop(fmus, substeps):
     assert compiled.summary["status"] == "ok"
     assert np.max(np.abs(compiled["vdp.v"])) > 0.1
     assert_same_numbers(interpreted, compiled, "compiled")
+
+
+#: an ME FMU whose output feeds through from its input (lag_me: y = x + d u) in a loop
+#: closed by a native lag: its inputs must be set before its outputs are read, at every stage
+ME_FED = """
+simulation: {{t_end: 0.5, step: 0.001, substeps: {substeps}{engine}}}
+blocks:
+  src: {{type: disturbance, form: sine, amplitude: [1.5], frequency: 7.0, size: 1}}
+  mix: {{type: sum, signs: "+-", size: 1}}
+  f:
+    type: fmu
+    path: lag_me.fmu
+    interface: me
+    inputs: {{u: [u]}}
+    outputs: {{y: [y]}}
+    parameters: {{d: 0.5}}
+  lag: {{type: transfer_function, numerator: [0.5], denominator: [0.05, 1.0]}}
+connections:
+  - [src.d, mix.u1]
+  - [lag.y, mix.u2]
+  - [mix.y, f.u]
+  - [f.y, lag.u]
+"""
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_an_me_fmu_that_feeds_through_on_the_compiled_loop(fmus, substeps):
+    interpreted, compiled = both_engines(fmus, ME_FED, "compiled", substeps=substeps)
+    assert compiled.summary["status"] == "ok"
+    assert np.max(np.abs(compiled["lag.y"])) > 0.1
+    assert_same_numbers(interpreted, compiled, "compiled")
+
+
+def test_compiled_refuses_two_me_fmus_that_feed_through(fmus):
+    text = ME_FED.replace("  lag: {{", """  f2:
+    type: fmu
+    path: lag_me.fmu
+    interface: me
+    inputs: {{u: [u]}}
+    outputs: {{y: [y]}}
+  lag: {{""").replace("  - [f.y, lag.u]", "  - [f.y, f2.u]\n  - [f2.y, lag.u]")
+    with pytest.raises(DiagramError, match="block 'f' and 'f2' are model-exchange FMUs that "
+                                           "feed inputs through to outputs; the compiled "
+                                           "loop orders one such FMU only"):
+        cosim.run(diagram(fmus, text, "compiled"))
 
 
 def test_compiled_refuses_an_me_fmu_with_event_indicators(fmus, capsys):

@@ -1,0 +1,32 @@
+/* Test FMU (FMI 2.0 Model Exchange): a first-order lag whose output feeds through from its
+ * input, no events.  State x; x' = (u - x) / T, output y = x + d u (d: direct feedthrough).
+ * Written for the cosim tests (an ME FMU the fast loops must evaluate after its inputs).
+ */
+#define MODEL_GUID "{8b2e4c1a-7d3f-4e9b-b6a0-2c5d9e1f7a34}"
+#define N_REALS 6
+#define N_STATES 1
+#define N_INDICATORS 0
+enum { X, DER_X, U, Y, T_LAG, D };
+#define STATE_VRS {X}
+#define DERIVATIVE_VRS {DER_X}
+
+typedef struct { int unused; } ModelData;
+
+#include "fmi2_frame.h"   /* declares the model_* functions defined below */
+
+static void model_start(Instance *c) {
+    c->r[X] = 0.0; c->r[U] = 0.0; c->r[T_LAG] = 0.1; c->r[D] = 0.5;
+}
+
+static void model_update(Instance *c) {
+    c->r[DER_X] = (c->r[U] - c->r[X]) / c->r[T_LAG];
+    c->r[Y] = c->r[X] + c->r[D] * c->r[U];
+}
+
+static void model_indicators(Instance *c, double z[]) { (void)c; (void)z; }
+
+static int model_check(Instance *c, const char *function) { (void)c; (void)function; return fmi2OK; }
+
+static int model_event(Instance *c, void *p) { (void)p; model_update(c); return fmi2OK; }
+
+static int model_do_step(Instance *c, double t, double h) { return unsupported(c, "fmi2DoStep"); }
