@@ -8,7 +8,8 @@
  *   states, inputs), model_event (ME event update; info is an fmi2EventInfo *),
  *   model_indicators (ME), model_do_step (CS), model_check (error injection).
  * Value reference k is r[k]; every variable is a Real, unless the model defines
- * MODEL_TYPED_IO and its own fmi2Get/SetInteger, Boolean and String.
+ * MODEL_TYPED_IO and its own fmi2Get/SetInteger, Boolean and String.  A model defining
+ * MODEL_COMPLETED answers fmi2CompletedIntegratorStep (model_completed).
  * ``in_event_mode`` follows the ME state machine (initialization ends in event mode).
  * Every FMI 2 function is exported; those the model does not support return fmi2Error
  * and log why.
@@ -39,6 +40,9 @@ static int model_event(Instance *c, void *info);
 static void model_indicators(Instance *c, double z[]);
 static int model_do_step(Instance *c, double t, double h);
 static int model_check(Instance *c, const char *function);
+#ifdef MODEL_COMPLETED
+static void model_completed(Instance *c, fmi2Boolean *enter, fmi2Boolean *terminate);
+#endif
 
 static void log_error(Instance *c, const char *message) {
     if (c->cb.logger) c->cb.logger(c->cb.componentEnvironment, c->name, fmi2Error, "logStatusError",
@@ -172,6 +176,9 @@ FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean 
                                                    fmi2Boolean *enterEventMode, fmi2Boolean *terminate) {
     *enterEventMode = fmi2False;
     *terminate = fmi2False;
+#ifdef MODEL_COMPLETED
+    model_completed((Instance *)c, enterEventMode, terminate);
+#endif
     return fmi2OK;
 }
 FMI2_Export fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { ((Instance *)c)->time = t; return fmi2OK; }

@@ -1,12 +1,15 @@
 /* Test FMU (FMI 2.0 Model Exchange): a first-order lag whose output feeds through from its
  * input, no events.  State x; x' = (u - x) / T, output y = x + d u (d: direct feedthrough).
- * Written for the cosim tests (an ME FMU the fast loops must evaluate after its inputs).
+ * After enter_time (terminate_time) fmi2CompletedIntegratorStep asks for event mode (to
+ * terminate).  Written for the cosim tests (an ME FMU the fast loops must evaluate after
+ * its inputs).
  */
 #define MODEL_GUID "{8b2e4c1a-7d3f-4e9b-b6a0-2c5d9e1f7a34}"
-#define N_REALS 6
+#define N_REALS 8
+#define MODEL_COMPLETED
 #define N_STATES 1
 #define N_INDICATORS 0
-enum { X, DER_X, U, Y, T_LAG, D };
+enum { X, DER_X, U, Y, T_LAG, D, ENTER_TIME, TERMINATE_TIME };
 #define STATE_VRS {X}
 #define DERIVATIVE_VRS {DER_X}
 
@@ -14,8 +17,14 @@ typedef struct { int unused; } ModelData;
 
 #include "fmi2_frame.h"   /* declares the model_* functions defined below */
 
+static void model_completed(Instance *c, fmi2Boolean *enter, fmi2Boolean *terminate) {
+    *enter = c->time > c->r[ENTER_TIME];
+    *terminate = c->time > c->r[TERMINATE_TIME];
+}
+
 static void model_start(Instance *c) {
     c->r[X] = 0.0; c->r[U] = 0.0; c->r[T_LAG] = 0.1; c->r[D] = 0.5;
+    c->r[ENTER_TIME] = 1e300; c->r[TERMINATE_TIME] = 1e300;
 }
 
 static void model_update(Instance *c) {

@@ -18,6 +18,10 @@
         initial="exact"><Real start="0.1"/></ScalarVariable>
     <ScalarVariable name="d" valueReference="5" causality="parameter" variability="fixed"
         initial="exact"><Real start="0.5"/></ScalarVariable>
+    <ScalarVariable name="enter_time" valueReference="6" causality="parameter" variability="fixed"
+        initial="exact" description="completedIntegratorStep asks for event mode after it"><Real start="1e300"/></ScalarVariable>
+    <ScalarVariable name="terminate_time" valueReference="7" causality="parameter"
+        variability="fixed" initial="exact" description="completedIntegratorStep asks to terminate after it"><Real start="1e300"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

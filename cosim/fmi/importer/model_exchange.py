@@ -218,6 +218,7 @@ class ModelExchangeFmu(FmuBlock):
         return []
 
     def indicators(self, t: float, x: list[float]) -> list[float]:
+        self._indicated_at = t          # the time completedIntegratorStep follows
         self._set_time(t)
         if self.nx:
             self._x[:] = x
@@ -252,7 +253,9 @@ class ModelExchangeFmu(FmuBlock):
         return self._x[:self.nx], next_time
 
     def _terminated(self) -> None:
-        t = self.integrator.time if hasattr(self, "integrator") else None
+        """completedIntegratorStep asked to terminate: at the end of the step it completed
+        (joined, the block's own integrator's time is not the master's)."""
+        t = getattr(self, "_indicated_at", None)
         raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the simulation",
                               block=self.name, time=t)
 

@@ -265,6 +265,34 @@ def test_an_me_fmu_that_feeds_through_on_the_compiled_loop(fmus, substeps):
     assert_same_numbers(interpreted, compiled, "compiled")
 
 
+def me_fed_with(fmus: Path, engine: str, parameter: str):
+    """ME_FED's run on ``engine`` with lag_me's ``parameter`` (a time) set to 0.2 s."""
+    text = ME_FED.replace("{{d: 0.5}}", f"{{{{d: 0.5, {parameter}: 0.2}}}}")
+    return cosim.run(diagram(fmus, text, engine))
+
+
+@pytest.mark.parametrize("engine", ["generated", "compiled"])
+def test_an_me_fmu_asking_to_terminate_stops_the_fast_loops_as_the_interpreted(fmus, engine):
+    interpreted = me_fed_with(fmus, "interpreted", "terminate_time")
+    fast = me_fed_with(fmus, engine, "terminate_time")
+    s = fast.summary
+    assert s["status"] == "failed" and s["failed_at"] == pytest.approx(0.201)
+    assert "FMU lag_me.fmu asked to terminate the simulation" in s["message"]
+    for key in ("status", "block", "failed_at", "message", "points"):
+        assert s[key] == interpreted.summary[key], key
+    assert_same_numbers(interpreted, fast, engine)
+
+
+@pytest.mark.parametrize("engine", ["generated", "compiled"])
+def test_an_me_fmu_asking_for_event_mode_stops_the_fast_loops(fmus, engine):
+    assert me_fed_with(fmus, "interpreted", "enter_time").summary["status"] == "ok"
+    s = me_fed_with(fmus, engine, "enter_time").summary
+    assert s["status"] == "failed" and s["block"] == "f"
+    assert s["failed_at"] == pytest.approx(0.201) and s["points"] == 201
+    assert (f"the FMU asked for event mode at completedIntegratorStep; the {engine} engine "
+            f"handles no FMU events (use simulation.engine: interpreted)") in s["message"]
+
+
 def test_compiled_refuses_two_me_fmus_that_feed_through(fmus):
     text = ME_FED.replace("  lag: {{", """  f2:
     type: fmu
