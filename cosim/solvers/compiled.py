@@ -233,7 +233,14 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     """The compiled loop with co-simulation FMUs (``cosim.solvers.compiled_fmus``): the
     native blocks as one generated model, the FMUs' functions called from the C loop."""
     from cosim.solvers.compiled_fmus import CFmu, compiled_fmus, loop_source
+    from cosim.solvers.generated import join_continuous_system
     settings = diagram.settings
+    try:
+        join_continuous_system(wiring, called, "compiled")
+    except SimulationError as error:              # before the first point: no rows
+        run = RawRun(time=[], records=[])
+        run.stopped_by(error, None, time=settings.t_start)
+        return run.finish(clock.perf_counter(), progress)
     natives = [i for i in range(len(wiring.blocks)) if i not in set(called)]
     model = fold_parameters(replace(group_model(wiring, natives, 1.0, settings.substeps),
                                     coupling="continuous"))

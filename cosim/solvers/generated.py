@@ -740,7 +740,7 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     if settings.coupling == "continuous":
         roles = block_roles(diagram, wiring)
         try:
-            _join_continuous_system(wiring, roles)
+            join_continuous_system(wiring, roles.continuous)
         except SimulationError as error:           # before the first point: no rows
             run = RawRun(time=[], records=[])
             run.stopped_by(error, None, time=settings.t_start)
@@ -777,17 +777,17 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     return run
 
 
-def _join_continuous_system(wiring: Wiring, roles: Roles) -> None:
-    """Tell the model-exchange FMUs among the continuous blocks that the master integrates
+def join_continuous_system(wiring: Wiring, indices, engine: str = "generated") -> None:
+    """Tell the model-exchange FMUs among the blocks ``indices`` that the master integrates
     their states (as the continuous master does); SimulationError for one with a time
     event, which only the interpreted engine's event integrator handles."""
-    for i in roles.continuous:
+    for i in indices:
         block = wiring.blocks[i]
         if block.joins_continuous_system:
             block.join_continuous_system()
             if getattr(block, "next_event_time", None) is not None:
                 raise SimulationError(f"the FMU has a time event at "
-                                      f"{block.next_event_time:g} s, which the generated "
+                                      f"{block.next_event_time:g} s, which the {engine} "
                                       f"engine does not handle (use simulation.engine: "
                                       f"interpreted)", block=wiring.names[i])
 
