@@ -75,6 +75,12 @@ class SimulationError(CosimError):
         self.time = time
 
 
+class EngineCannotRun(SimulationError):
+    """Once the blocks started, the engine found something only the interpreted engine
+    does (an FMU's time event, known only after its initialization); when the engine was
+    not asked for, the run starts again on the interpreted engine."""
+
+
 class LoopNotSolvedError(SimulationError):
     """An algebraic loop's equations were not solved at some time (Newton iteration did not
     converge, or the loop's Jacobian is singular); ``block`` names every block of the loop."""

@@ -47,7 +47,13 @@ from cosim.codegen.symbolic import (
     trace_block,
 )
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import CosimError, DivergenceError, SimulationError, TracingError
+from cosim.core.errors import (
+    CosimError,
+    DivergenceError,
+    EngineCannotRun,
+    SimulationError,
+    TracingError,
+)
 from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4, zero_order_hold
 from cosim.solvers.continuous import locate_step_failure
@@ -743,7 +749,12 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
         roles = block_roles(diagram, wiring)
         try:
             _join_continuous_system(wiring, roles)
-        except SimulationError as error:           # before the first point: no rows
+        except EngineCannotRun as error:           # before the first point: no rows
+            if settings.engine is None:            # the default choice: run() starts again
+                raise
+            run = RawRun(time=[], records=[])
+            run.stopped_by(error, None, time=settings.t_start)
+            return run.finish(clock.perf_counter(), progress)
             run = RawRun(time=[], records=[])
             run.stopped_by(error, None, time=settings.t_start)
             return run.finish(clock.perf_counter(), progress)
@@ -781,17 +792,16 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
 
 def _join_continuous_system(wiring: Wiring, roles: Roles) -> None:
     """Tell the model-exchange FMUs among the continuous blocks that the master integrates
-    their states (as the continuous master does); SimulationError for one with a time
+    their states (as the continuous master does); EngineCannotRun for one with a time
     event, which only the interpreted engine's event integrator handles."""
     for i in roles.continuous:
         block = wiring.blocks[i]
         if block.joins_continuous_system:
             block.join_continuous_system()
             if getattr(block, "next_event_time", None) is not None:
-                raise SimulationError(f"the FMU has a time event at "
-                                      f"{block.next_event_time:g} s, which the generated "
-                                      f"engine does not handle (use simulation.engine: "
-                                      f"interpreted)", block=wiring.names[i])
+                raise EngineCannotRun(f"the FMU has a time event at "
+                                      f"{block.next_event_time:g} s, which only the "
+                                      f"interpreted engine handles", block=wiring.names[i])
 
 
 def _failure(diagram: Diagram, wiring: Wiring, problem: Exception, states: tuple, k: int,

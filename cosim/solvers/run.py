@@ -29,7 +29,13 @@ import numpy as np
 from cosim.codegen.contract import FeedthroughMismatch, check_traced_blocks, trace_blocks
 from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
-from cosim.core.errors import DiagramError, FmuError, ResultSizeError, Terminated
+from cosim.core.errors import (
+    DiagramError,
+    EngineCannotRun,
+    FmuError,
+    ResultSizeError,
+    Terminated,
+)
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble, signal_units
@@ -205,7 +211,13 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     LOG.info("%s: %d blocks, solver %s, coupling %s, engine %s (%s)",
              diagram.file or "diagram", len(wiring.blocks), diagram.settings.solver,
              diagram.settings.coupling, choice.engine, choice.reason)
-    results = _run_checked(diagram, wiring, choice, progress)
+    try:
+        results = _run_checked(diagram, wiring, choice, progress)
+    except EngineCannotRun as error:        # the default engine, stopped before its loop
+        choice = EngineChoice("interpreted", f"{error} (the generated loop stopped "
+                                             f"before its first step)")
+        LOG.info("%s: engine interpreted (%s)", diagram.file or "diagram", choice.reason)
+        results = _run_checked(diagram, wiring, choice, progress)
     settings = diagram.settings
     if settings.solver == "cosim" and settings.error_estimate == "halving" \
             and results.status != "interrupted":          # stopped: no second run

@@ -39,6 +39,9 @@ static int model_event(Instance *c, void *info);
 static void model_indicators(Instance *c, double z[]);
 static int model_do_step(Instance *c, double t, double h);
 static int model_check(Instance *c, const char *function);
+#ifdef MODEL_COMPLETED
+static int model_completed(Instance *c);   /* 1: ask to terminate (completedIntegratorStep) */
+#endif
 
 static void log_error(Instance *c, const char *message) {
     if (c->cb.logger) c->cb.logger(c->cb.componentEnvironment, c->name, fmi2Error, "logStatusError",
@@ -172,6 +175,9 @@ FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean 
                                                    fmi2Boolean *enterEventMode, fmi2Boolean *terminate) {
     *enterEventMode = fmi2False;
     *terminate = fmi2False;
+#ifdef MODEL_COMPLETED          /* the model's own check: does it ask to terminate? */
+    *terminate = model_completed((Instance *)c);
+#endif
     return fmi2OK;
 }
 FMI2_Export fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { ((Instance *)c)->time = t; return fmi2OK; }

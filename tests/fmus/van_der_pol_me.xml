@@ -20,6 +20,10 @@
         description="forcing"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="fail_time" valueReference="6" causality="parameter" variability="fixed"
         initial="exact" description="fmi2GetDerivatives fails after this time"><Real start="1e300"/></ScalarVariable>
+    <ScalarVariable name="time_event" valueReference="7" causality="parameter" variability="fixed"
+        initial="exact" description="a time event at this time"><Real start="1e300"/></ScalarVariable>
+    <ScalarVariable name="terminate_time" valueReference="8" causality="parameter" variability="fixed"
+        initial="exact" description="completedIntegratorStep asks to terminate after this time"><Real start="1e300"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -222,6 +222,8 @@ class FmuBlock(Block):
         in event mode and step without it."""
         if getattr(self, "event_mode", False):
             return "uses co-simulation event mode, which the generated loop does not call"
+        if any(v.type == "Clock" for v in self.fmu.description.modelVariables):
+            return "has clocks, whose ticks only the interpreted engine handles"
         if getattr(self, "discrete_inputs", None):
             return (f"has discrete inputs ({', '.join(self.discrete_inputs)}), set in event "
                     f"mode, which the generated loop does not do")

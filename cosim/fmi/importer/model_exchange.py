@@ -107,7 +107,10 @@ class ModelExchangeFmu(FmuBlock):
         get_z, get_x = f["get_indicators"], f["get_states"]
         self._update = calls.update_discrete_states(slave)
         nx, nz, xs, dxs, zs = self.nx, self.nz, self._x, self._dx, self._z
-        self._set_time = lambda t: set_time(c, t)
+        def set_model_time(t: float) -> None:
+            self.model_time = t            # for a failure's time: a joined FMU's own
+            set_time(c, t)                 # integrator does not advance
+        self._set_time = set_model_time
         self._set_states = lambda: set_x(c, xs, nx)
         self._get_derivatives = lambda: get_dx(c, dxs, nx)
         self._get_indicators = lambda: get_z(c, zs, nz)
@@ -215,19 +218,26 @@ class ModelExchangeFmu(FmuBlock):
         return []
 
     def indicators(self, t: float, x: list[float]) -> list[float]:
-        self._set_time(t)
-        if self.nx:
-            self._x[:] = x
-            self._set_states()
-        if self.nz:
-            self._get_indicators()
-            return self._z[:self.nz]
+        try:
+            self._set_time(t)
+            if self.nx:
+                self._x[:] = x
+                self._set_states()
+            if self.nz:
+                self._get_indicators()
+                return self._z[:self.nz]
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, t, "computing event indicators")
         return []
 
     def step_completed(self) -> bool:
         if not self.needs_completed:
             return False
-        enter, terminate = self.instance.slave.completedIntegratorStep()
+        try:
+            enter, terminate = self.instance.slave.completedIntegratorStep()
+        except FMICallException as error:
+            raise self.instance.failure(error, self.name, getattr(self, "model_time", None),
+                                        "completing an integrator step")
         if terminate:
             self._terminated()
         return bool(enter)
@@ -249,7 +259,7 @@ class ModelExchangeFmu(FmuBlock):
         return self._x[:self.nx], next_time
 
     def _terminated(self) -> None:
-        t = self.integrator.time if hasattr(self, "integrator") else None
+        t = getattr(self, "model_time", None)
         raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the simulation",
                               block=self.name, time=t)
 

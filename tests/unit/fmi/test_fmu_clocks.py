@@ -128,6 +128,25 @@ def test_me_state_events_and_clock_ticks_match_fmpy(fmus, coupling):
     check_clock(results, d.blocks["f"], 1e-9)
 
 
+def test_an_me_fmu_with_clocks_runs_interpreted_by_default(fmus):
+    """Without event indicators the generated loop would call the FMU, but not tick its
+    clocks: the engine choice keeps it interpreted and says why, and the clock ticks at its
+    times (x is not checked: without the indicator its crossings are seen only at ticks)."""
+    from cosim.solvers.run import choose_engine
+
+    xml = "\n".join(line for line in model_xml("events3").splitlines()
+                     if "<EventIndicator" not in line)
+    build_fmu("events3", fmus, xml=xml, platform=fmpy.platform_tuple, name="no_indicators")
+    d = diagram(fmus, "me", "continuous", path="no_indicators.fmu")
+    choice = choose_engine(d, d.check())
+    assert choice.engine == "interpreted" and "has clocks" in choice.reason
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok"
+    assert np.allclose(d.blocks["f"].clocks.ticks["tick"], TICKS, rtol=0, atol=1e-9)
+    assert results["f.ticks"][:, 0].tolist() == [1.0 + np.floor(t / PERIOD + 1e-9)
+                                                 for t in results.time]
+
+
 def test_an_input_clock_that_is_not_time_based_is_refused(fmus, capsys):
     xml = model_xml("events3").replace('intervalVariability="fixed"',
                                        'intervalVariability="countdown"')

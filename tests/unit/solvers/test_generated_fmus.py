@@ -105,6 +105,9 @@ def assert_same_numbers(interpreted, generated, engine: str = "generated") -> No
     assert np.array_equal(interpreted.time, generated.time)
     for name, values in interpreted.signals.items():
         assert np.array_equal(values, generated.signals[name]), name
+    without_wall_time = lambda run: {k: v for k, v in (run.summary.get("error_estimate")
+                                                        or {}).items() if k != "wall_time_s"}
+    assert without_wall_time(interpreted) == without_wall_time(generated)  # the h/2 run too
 
 
 @pytest.mark.parametrize("substeps, order", [(1, 1), (2, 1), (1, 2), (1, 0)])
@@ -245,3 +248,33 @@ def test_compiled_refuses_a_cs_fmu_with_typed_ports(fmus):
     with pytest.raises(DiagramError, match="block 'f' is not an FMI 2 co-simulation FMU of "
                                            "continuous Float64 ports"):
         cosim.run(typed(fmus, "cs", "compiled"))
+
+
+def test_an_me_fmu_with_a_time_event_runs_interpreted_by_default(fmus):
+    """The time event is known only once the FMU is initialized: the default engine
+    (generated) stops before its first step and the run starts again interpreted, with the
+    reason; the numbers are the interpreted engine's."""
+    default = cosim.run(diagram(fmus, ME_LOOP, fail=", time_event: 0.2"))
+    interpreted = cosim.run(diagram(fmus, ME_LOOP, "interpreted", fail=", time_event: 0.2"))
+    assert default.summary["status"] == "ok" and default.summary["engine"] == "interpreted"
+    assert "time event at 0.2 s, which only the interpreted engine handles" in \
+        default.summary["engine_reason"]
+    assert_same_numbers(interpreted, default, engine="interpreted")
+
+
+def test_an_me_fmu_with_a_time_event_on_the_generated_engine_asked_for(fmus):
+    run = cosim.run(diagram(fmus, ME_LOOP, "generated", fail=", time_event: 0.2"))
+    assert run.summary["status"] == "failed" and run.summary["points"] == 0
+    assert "block 'vdp'" in run.summary["message"] and "time event at 0.2 s" in run.summary["message"]
+
+
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_an_me_fmu_asking_to_terminate_names_the_time(fmus, engine):
+    """completedIntegratorStep asks to terminate after 0.25 s: the failure's time is the
+    FMU's (the end of the step that completed), not the start of the run."""
+    run = cosim.run(diagram(fmus, ME_LOOP, engine, fail=", terminate_time: 0.25"))
+    assert run.summary["status"] == "failed"
+    assert "asked to terminate" in run.summary["message"]
+    assert run.summary["engine"] == engine
+    assert abs(run.summary["t_end"] - 0.25) <= 0.0015, run.summary["t_end"]
+    assert "t = 0.251 s" in run.summary["message"], run.summary["message"]
