@@ -117,6 +117,23 @@ class FmuError(CosimError):
     """An FMU file is missing, malformed, or not usable as asked."""
 
 
+class SspError(CosimError):
+    """An SSP file (System Structure and Parameterization) is malformed, refers to
+    something missing, or asks for what cosim does not do; the message names the .ssp file,
+    the file inside it, the element and its line."""
+
+    def __init__(self, ssp: str, problem: str, *, member: str | None = None,
+                 line: int | None = None, element: str | None = None):
+        where = "".join([f"{member}" if member else "",
+                         f":{line}" if member and line else "",
+                         ": " if member else "",
+                         f"{element}: " if element else ""])
+        super().__init__(where + problem, file=ssp)
+        self.ssp = ssp
+        self.member = member
+        self.element = element
+
+
 class ExportError(CosimError):
     """A block or group cannot be exported, or the C compiler failed."""
 

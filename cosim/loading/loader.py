@@ -46,9 +46,22 @@ SECTIONS = ("title", "description", "simulation", "blocks", "connections", "reco
             "metrics", "plots")
 
 def load_diagram(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Diagram:
-    """Load a diagram file and apply ``overrides`` (``{"vsc.phi": 10}``; values or strings)."""
+    """Load a diagram file (YAML, or an .ssp system of FMUs) and apply ``overrides``
+    (``{"vsc.phi": 10}``; values or strings)."""
+    if Path(path).suffix.lower() == ".ssp":
+        return load_ssp(path, overrides)
     data, lines = load_yaml(path)
     return build_diagram(data, lines, Path(path).parent, overrides)
+
+
+def load_ssp(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Diagram:
+    """An SSP file as a diagram of FMU blocks (``cosim.ssp.description``); ``overrides``
+    as for YAML (the blocks are named after the SSP's components)."""
+    from cosim.ssp.description import read_ssp
+
+    coupling = dict(overrides or {}).get("simulation.coupling")
+    data = read_ssp(path, coupling=str(coupling) if coupling is not None else None)
+    return build_diagram(data, LineMap(str(path), {}), Path(path).parent, overrides)
 
 
 def diagram_from_text(text: str, file: str = "<text>",

@@ -1,0 +1,1 @@
+"""SSP (System Structure and Parameterization 1.0): systems of FMUs in and out."""

@@ -1,0 +1,134 @@
+"""An .ssp file opened for reading: the zip archive, its XML members parsed with their
+line numbers, and every problem an ``SspError`` naming the .ssp file, the member, the
+element and its line.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path, PurePosixPath
+
+from lxml import etree
+
+from cosim.core.errors import SspError
+
+SSD_MEMBER = "SystemStructure.ssd"
+
+#: the SSP 1.0 namespaces, by the prefixes the standard uses
+NS = {
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
+    "ssb": "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary",
+}
+
+
+def local_name(element: etree._Element) -> str:
+    """The tag without its namespace: ``Connection``."""
+    return etree.QName(element).localname
+
+
+def describe(element: etree._Element, *attributes: str) -> str:
+    """``<Connection startElement="a" ...>``: the element as a message names it."""
+    shown = " ".join(f'{a}="{element.get(a)}"' for a in attributes if element.get(a) is not None)
+    return f"<{local_name(element)}{' ' + shown if shown else ''}>"
+
+
+class SspArchive:
+    """A checked .ssp zip archive."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.name = str(path)
+        if not self.path.is_file():
+            raise SspError(self.name, "no such file" if not self.path.exists()
+                           else "is not a file")
+        if not zipfile.is_zipfile(self.path):
+            raise SspError(self.name, "is not an SSP (not a zip archive)")
+        try:
+            with zipfile.ZipFile(self.path) as archive:
+                self.members = archive.namelist()
+        except zipfile.BadZipFile as error:
+            raise SspError(self.name, f"is not a valid zip archive ({error})") from None
+
+    def error(self, problem: str, member: str | None = None,
+              element: etree._Element | None = None, *attributes: str) -> SspError:
+        """An SspError at ``element`` (its line) of ``member``."""
+        return SspError(self.name, problem, member=member,
+                        line=element.sourceline if element is not None else None,
+                        element=describe(element, *attributes) if element is not None else None)
+
+    def has(self, member: str) -> bool:
+        return member in self.members
+
+    def read(self, member: str) -> bytes:
+        if not self.has(member):
+            raise SspError(self.name, f"has no {member}")
+        with zipfile.ZipFile(self.path) as archive:
+            return archive.read(member)
+
+    def read_xml(self, member: str, what: str = "") -> etree._Element:
+        """The root element of an XML member; a syntax error names its line."""
+        if not self.has(member):
+            raise SspError(self.name, f"has no {member}{what}")
+        parser = etree.XMLParser(resolve_entities=False, no_network=True)
+        try:
+            return etree.fromstring(self.read(member), parser)
+        except etree.XMLSyntaxError as error:
+            raise SspError(self.name, f"XML syntax error: {error.msg}", member=member,
+                           line=error.lineno) from None
+
+    def resolve(self, base_member: str, uri: str) -> str:
+        """The member a relative URI of ``base_member`` names (``resources/x.fmu``)."""
+        if uri.startswith("file:"):
+            uri = uri[len("file:"):]
+        folder = PurePosixPath(base_member).parent
+        parts = []
+        for part in (folder / uri).parts:
+            if part == "..":
+                if parts:
+                    parts.pop()
+            elif part not in (".", ""):
+                parts.append(part)
+        return "/".join(parts)
+
+    def digest(self) -> str:
+        hasher = hashlib.sha256()
+        with open(self.path, "rb") as stream:
+            for chunk in iter(lambda: stream.read(1 << 20), b""):
+                hasher.update(chunk)
+        return hasher.hexdigest()[:20]
+
+    def extract(self, members: list[str], folder: Path) -> None:
+        """Write ``members`` under ``folder`` (their paths inside the archive kept)."""
+        with zipfile.ZipFile(self.path) as archive:
+            for member in members:
+                target = folder / member
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with archive.open(member) as source, open(target, "wb") as out:
+                    shutil.copyfileobj(source, out)
+
+    def extracted(self, members: list[str]) -> Path:
+        """A cache folder holding ``members`` extracted (``$COSIM_CACHE/ssp/<hash>``, by
+        the archive's contents; made once, under a temporary name then renamed)."""
+        cache = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
+        folder = cache / "ssp" / self.digest()
+        if all((folder / m).is_file() for m in members):
+            return folder
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        temporary = Path(tempfile.mkdtemp(prefix=".tmp-", dir=folder.parent))
+        try:
+            self.extract(members, temporary)
+            if folder.exists():
+                shutil.rmtree(folder, ignore_errors=True)
+            os.replace(temporary, folder)
+        except OSError:
+            if not all((folder / m).is_file() for m in members):   # not another process
+                raise
+        finally:
+            shutil.rmtree(temporary, ignore_errors=True)
+        return folder

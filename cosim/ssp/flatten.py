@@ -1,0 +1,223 @@
+"""Nested SSP systems flattened into components and the connections between them.
+
+Every input connector of a component is traced back through the connectors of the
+systems around it to the component output (or the top-level system input) it comes from;
+the unit conversions and linear transformations met on the way are composed into one
+``Linear`` map, applied in the order of the path (each connection converts from its start
+connector's unit to its end connector's, then applies its own transformation, as SSP 1.0
+says). Parameter values are gathered per component: those bound to the component first,
+then those of each enclosing system, outermost last (a binding higher up overrides one
+lower down); within one element a later binding overrides an earlier one.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from cosim.core.errors import SspError
+from cosim.ssp.archive import SspArchive
+from cosim.ssp.ssd import Component, Connection, Connector, Linear, ParameterValue, Ssd, System
+
+Key = tuple[tuple[str, ...], str]          # (path of the element owning it, connector name)
+
+
+@dataclass
+class FlatComponent:
+    """A component of some (sub)system, with the block name it will have."""
+
+    block: str
+    path: tuple[str, ...]
+    component: Component
+    parameters: dict[str, ParameterValue] = field(default_factory=dict)
+
+
+@dataclass
+class FlatConnection:
+    """Where one component input (or top-level output) gets its value from."""
+
+    source: Key                      # a component output, or a top-level system input
+    target: Key                      # a component input, or a top-level system output
+    linear: Linear
+    connection: Connection           # the last connection of the path, for messages
+    system_path: tuple[str, ...]     # the system holding it
+
+
+@dataclass
+class FlatSystem:
+    ssd: Ssd
+    components: dict[tuple[str, ...], FlatComponent]
+    connections: list[FlatConnection]
+
+    def block_of(self, key: Key) -> str | None:
+        flat = self.components.get(key[0])
+        return flat.block if flat else None
+
+
+class Flattener:
+    def __init__(self, archive: SspArchive, ssd: Ssd):
+        self.archive, self.ssd = archive, ssd
+        self.components: dict[tuple[str, ...], FlatComponent] = {}
+        self.systems: dict[tuple[str, ...], System] = {}
+        self.connectors: dict[Key, Connector] = {}
+        self.incoming: dict[Key, tuple[Key, Connection, tuple[str, ...]]] = {}
+
+    def error(self, problem: str, connection: Connection | None = None, line=None):
+        where = f"<Connection {connection}>" if connection else None
+        return SspError(self.archive.name, problem, member=self.ssd.member,
+                        line=connection.line if connection else line, element=where)
+
+    # -- collecting -------------------------------------------------------------------
+    def collect(self, system: System, path: tuple[str, ...]) -> None:
+        self.systems[path] = system
+        for name, connector in system.connectors.items():
+            self.connectors[(path, name)] = connector
+        for name, element in system.elements.items():
+            child = path + (name,)
+            if isinstance(element, System):
+                self.collect(element, child)
+            else:
+                self.components[child] = FlatComponent(block_name(child, self.components),
+                                                       child, element)
+                for cname, connector in element.connectors.items():
+                    self.connectors[(child, cname)] = connector
+        for connection in system.connections:
+            start = self.key(path, connection.start_element, connection.start_connector,
+                             connection)
+            end = self.key(path, connection.end_element, connection.end_connector, connection)
+            if end in self.incoming:
+                raise self.error(f"'{connection.end_connector}' is the end of two connections "
+                                 f"(the other at line {self.incoming[end][1].line})", connection)
+            self.incoming[end] = (start, connection, path)
+
+    def key(self, path: tuple[str, ...], element: str | None, connector: str,
+            connection: Connection) -> Key:
+        owner = path if not element else path + (element,)
+        if element and element not in self.systems[path].elements:
+            raise self.error(f"no element '{element}' in system "
+                             f"'{self.systems[path].name}' (elements: "
+                             f"{', '.join(self.systems[path].elements) or 'none'})", connection)
+        if (owner, connector) not in self.connectors:
+            known = sorted(c for (o, c) in self.connectors if o == owner)
+            where = f"element '{element}'" if element else f"system '{self.systems[path].name}'"
+            raise self.error(f"{where} has no connector '{connector}' (its connectors: "
+                             f"{', '.join(known) or 'none'})", connection)
+        return owner, connector
+
+    # -- tracing ----------------------------------------------------------------------
+    def trace(self, end: Key) -> FlatConnection | None:
+        """The source of ``end`` through system connectors, with the composed map."""
+        if end not in self.incoming:
+            return None
+        linear, seen, last = Linear(), {end}, self.incoming[end]
+        path: list[tuple[Key, Key, Connection]] = []
+        key = end
+        while key in self.incoming:
+            start, connection, _ = self.incoming[key]
+            path.append((start, key, connection))
+            if start[0] in self.components or start[0] == ():
+                break
+            if start in seen:
+                raise self.error("the connections through system connectors form a cycle",
+                                 connection)
+            seen.add(start)
+            key = start
+        else:
+            start, _, connection = path[-1]
+            raise self.error(f"system connector '{start[1]}' is not connected to anything "
+                             f"inside or outside", connection)
+        source = path[-1][0]
+        unit = self.unit_of(source)
+        for start, stop, connection in reversed(path):
+            end_unit = self.unit_of(stop)
+            if unit and end_unit and unit != end_unit and not connection.suppress_unit_conversion:
+                linear = linear.then(self.conversion(unit, end_unit, connection))
+            if end_unit:
+                unit = end_unit
+            if connection.transformation is not None:
+                linear = linear.then(connection.transformation)
+        return FlatConnection(source, end, linear, last[1], last[2])
+
+    def unit_of(self, key: Key) -> str | None:
+        return self.connectors[key].unit
+
+    def conversion(self, start: str, end: str, connection: Connection) -> Linear:
+        units = self.ssd.units
+        missing = [u for u in (start, end) if u not in units]
+        if missing:
+            raise self.error(f"unit '{missing[0]}' is not defined in the SSD's ssd:Units, "
+                             f"so '{start}' cannot be converted to '{end}'", connection)
+        a, b = units[start], units[end]
+        if a.exponents != b.exponents:
+            raise self.error(f"units '{start}' and '{end}' are of different dimensions",
+                             connection)
+        # value_SI = f_a v + o_a = f_b w + o_b  ->  w = (f_a / f_b) v + (o_a - o_b) / f_b
+        return Linear(a.factor / b.factor, (a.offset - b.offset) / b.factor)
+
+    # -- parameters -------------------------------------------------------------------
+    def parameters(self) -> None:
+        for path, flat in self.components.items():
+            for value in flat.component.parameters:
+                flat.parameters[value.name] = value
+        for path in sorted(self.systems, key=len, reverse=True):     # innermost first
+            for value in self.systems[path].parameters:
+                target, name = self.parameter_target(path, value)
+                target.parameters[name] = value
+
+    def parameter_target(self, path: tuple[str, ...], value: ParameterValue):
+        """The component and variable a system-level parameter name addresses."""
+        system = self.systems[path]
+        for name, element in system.elements.items():
+            if value.name.startswith(name + "."):
+                rest = value.name[len(name) + 1:]
+                if isinstance(element, System):
+                    return self.parameter_target(path + (name,),
+                                                 ParameterValue(rest, value.value, value.unit,
+                                                                value.member, value.line))
+                return self.components[path + (name,)], rest
+        raise SspError(self.archive.name, f"parameter '{value.name}' names no element of "
+                       f"system '{system.name}' (a system's parameters are "
+                       f"<element>.<variable>; elements: {', '.join(system.elements)})",
+                       member=value.member, line=value.line, element="<Parameter>")
+
+
+def block_name(path: tuple[str, ...], taken: dict) -> str:
+    """The block a component becomes: its name, prefixed by its systems' below the top
+    (``sub_plant``), made a valid block name."""
+    name = re.sub(r"[^A-Za-z0-9_-]+", "_", "_".join(path)).strip("_") or "component"
+    if not re.match(r"[A-Za-z_]", name):
+        name = "_" + name
+    used = {c.block for c in taken.values()}
+    candidate, n = name, 2
+    while candidate in used:
+        candidate, n = f"{name}_{n}", n + 1
+    return candidate
+
+
+def flatten(archive: SspArchive, ssd: Ssd) -> FlatSystem:
+    """The components of ``ssd`` and, for each connected component input and each
+    top-level output, its source and composed map."""
+    flattener = Flattener(archive, ssd)
+    flattener.collect(ssd.system, ())
+    flattener.parameters()
+    connections = []
+    for key in sorted(flattener.connectors, key=lambda k: (len(k[0]), k)):
+        owner, name = key
+        connector = flattener.connectors[key]
+        sink = (owner in flattener.components and connector.kind == "input") or \
+            (owner == () and connector.kind == "output")
+        if sink:
+            traced = flattener.trace(key)
+            if traced is not None:
+                check_source(flattener, traced)
+                connections.append(traced)
+    return FlatSystem(ssd, flattener.components, connections)
+
+
+def check_source(flattener: Flattener, traced: FlatConnection) -> None:
+    owner, name = traced.source
+    kind = flattener.connectors[traced.source].kind
+    wanted = "output" if owner in flattener.components else "input"
+    if kind != wanted:
+        what = "a component's" if owner in flattener.components else "the system's"
+        raise flattener.error(f"'{name}' is {what} {kind} connector; a signal starts at a "
+                              f"component output or a system input", traced.connection)

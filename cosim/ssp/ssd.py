@@ -1,0 +1,337 @@
+"""Reading a SystemStructure.ssd (and the .ssv parameter sets it binds) into a model:
+``read_ssd(archive)`` -> ``Ssd`` with its ``System`` tree, units and default experiment.
+
+What cosim cannot honour is refused here, at the element, rather than ignored: signal
+dictionaries, parameter mappings, mapping transformations (boolean, integer,
+enumeration), components that are not FMUs, inout connectors.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from lxml import etree
+
+from cosim.ssp.archive import NS, SSD_MEMBER, SspArchive, local_name
+
+FMU_TYPE = "application/x-fmu-sharedlibrary"
+#: the annotation cosim writes in DefaultExperiment: the run settings the SSD has no place for
+COSIM_ANNOTATION = "org.cosim.simulation"
+COSIM_NS = "urn:cosim:ssp:simulation"
+UNSUPPORTED_TRANSFORMATIONS = ("BooleanMappingTransformation", "IntegerMappingTransformation",
+                               "EnumerationMappingTransformation")
+BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+@dataclass(frozen=True)
+class Unit:
+    """An ssc:Unit: SI exponents, and value_SI = factor * value + offset."""
+
+    name: str
+    exponents: tuple[int, ...]
+    factor: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
+class Linear:
+    """target = factor * source + offset."""
+
+    factor: float = 1.0
+    offset: float = 0.0
+
+    def then(self, later: "Linear") -> "Linear":
+        """This map followed by ``later``."""
+        return Linear(later.factor * self.factor, later.factor * self.offset + later.offset)
+
+    @property
+    def is_identity(self) -> bool:
+        return self.factor == 1.0 and self.offset == 0.0
+
+
+@dataclass
+class Connector:
+    name: str
+    kind: str
+    unit: str | None
+    line: int | None
+
+
+@dataclass
+class ParameterValue:
+    """One ssv:Parameter, its name relative to the element it is bound to."""
+
+    name: str
+    value: Any
+    unit: str | None
+    member: str
+    line: int | None
+
+
+@dataclass
+class Connection:
+    start_element: str | None        # None: the system's own connector
+    start_connector: str
+    end_element: str | None
+    end_connector: str
+    transformation: Linear | None
+    suppress_unit_conversion: bool
+    line: int | None
+
+    def __str__(self) -> str:
+        start = f"{self.start_element}.{self.start_connector}" if self.start_element \
+            else self.start_connector
+        end = f"{self.end_element}.{self.end_connector}" if self.end_element \
+            else self.end_connector
+        return f"{start} -> {end}"
+
+
+@dataclass
+class Component:
+    name: str
+    source: str                      # the member of the archive (resolved)
+    implementation: str              # any | ModelExchange | CoSimulation
+    connectors: dict[str, Connector]
+    parameters: list[ParameterValue]
+    line: int | None
+
+
+@dataclass
+class System:
+    name: str
+    connectors: dict[str, Connector]
+    elements: dict[str, "Component | System"]
+    connections: list[Connection]
+    parameters: list[ParameterValue]
+    line: int | None
+
+
+@dataclass
+class Ssd:
+    name: str
+    system: System
+    units: dict[str, Unit]
+    start_time: float | None
+    stop_time: float | None
+    settings: dict[str, Any] = field(default_factory=dict)   # cosim's annotation
+    member: str = SSD_MEMBER
+
+
+def q(prefix: str, name: str) -> str:
+    """``{namespace}name`` for a prefix of ``NS``."""
+    return f"{{{NS[prefix]}}}{name}"
+
+
+class SsdReader:
+    """Reads one SSD of an archive; every error names the member, element and line."""
+
+    def __init__(self, archive: SspArchive, member: str = SSD_MEMBER):
+        self.archive = archive
+        self.member = member
+
+    def error(self, problem: str, element: etree._Element, *attributes: str):
+        return self.archive.error(problem, self.member, element, *attributes)
+
+    # -- the document -----------------------------------------------------------------
+    def read(self) -> Ssd:
+        root = self.archive.read_xml(self.member, " (every SSP has its system there)")
+        if root.tag != q("ssd", "SystemStructureDescription"):
+            raise self.error(f"the root element must be ssd:SystemStructureDescription "
+                             f"(namespace {NS['ssd']})", root)
+        version = root.get("version", "")
+        if not version.startswith("1."):
+            raise self.error(f"SSD version '{version}': only SSP 1.x is read", root, "version")
+        system = root.find(q("ssd", "System"))
+        if system is None:
+            raise self.error("has no ssd:System", root, "name")
+        units = self.units(root.find(q("ssd", "Units")))
+        start, stop, settings = self.experiment(root.find(q("ssd", "DefaultExperiment")))
+        return Ssd(root.get("name", ""), self.system(system), units, start, stop, settings,
+                   self.member)
+
+    def units(self, element: etree._Element | None) -> dict[str, Unit]:
+        units = {}
+        for unit in ([] if element is None else element.findall(q("ssc", "Unit"))):
+            base = unit.find(q("ssc", "BaseUnit"))
+            if base is None:
+                raise self.error("a unit needs an ssc:BaseUnit", unit, "name")
+            units[unit.get("name")] = Unit(
+                unit.get("name"), tuple(int(base.get(b, "0")) for b in BASE_UNITS),
+                self.number(base, "factor", 1.0), self.number(base, "offset", 0.0))
+        return units
+
+    def experiment(self, element: etree._Element | None):
+        if element is None:
+            return None, None, {}
+        settings: dict[str, Any] = {}
+        for annotation in element.iter(q("ssc", "Annotation")):
+            if annotation.get("type") == COSIM_ANNOTATION:
+                simulation = annotation.find(f"{{{COSIM_NS}}}Simulation")
+                if simulation is not None:
+                    settings = {k: _setting_value(v) for k, v in simulation.attrib.items()}
+        return (self.number(element, "startTime", None), self.number(element, "stopTime", None),
+                settings)
+
+    def number(self, element: etree._Element, attribute: str, default):
+        text = element.get(attribute)
+        if text is None:
+            return default
+        try:
+            return float(text)
+        except ValueError:
+            raise self.error(f"{attribute}='{text}' is not a number", element) from None
+
+    # -- elements ---------------------------------------------------------------------
+    def system(self, element: etree._Element) -> System:
+        elements: dict[str, Component | System] = {}
+        holder = element.find(q("ssd", "Elements"))
+        for child in ([] if holder is None else holder):
+            if not isinstance(child.tag, str):
+                continue                                  # comments
+            kind = local_name(child)
+            if kind == "Component":
+                made = self.component(child)
+            elif kind == "System":
+                made = self.system(child)
+            else:
+                raise self.error(f"{kind} elements are not supported (signal dictionaries "
+                                 f"are not read)", child, "name")
+            if made.name in elements:
+                raise self.error(f"two elements are named '{made.name}'", child, "name")
+            elements[made.name] = made
+        name = element.get("name") or ""
+        return System(name, self.connectors(element), elements, self.connections(element),
+                      self.bindings(element), element.sourceline)
+
+    def component(self, element: etree._Element) -> Component:
+        kind = element.get("type", FMU_TYPE)
+        if kind != FMU_TYPE:
+            raise self.error(f"component type '{kind}': only FMUs ({FMU_TYPE}) are run",
+                             element, "name")
+        source = element.get("source")
+        if not source:
+            raise self.error("a component needs a source (its .fmu)", element, "name")
+        member = self.archive.resolve(self.member, source)
+        if not self.archive.has(member):
+            raise self.error(f"the FMU {source} is not in the archive (no {member})",
+                             element, "name", "source")
+        return Component(element.get("name") or "", member,
+                         element.get("implementation", "any"), self.connectors(element),
+                         self.bindings(element), element.sourceline)
+
+    def connectors(self, element: etree._Element) -> dict[str, Connector]:
+        result = {}
+        for c in element.findall(f"{q('ssd', 'Connectors')}/{q('ssd', 'Connector')}"):
+            if c.get("kind") == "inout":
+                raise self.error("inout connectors are not supported", c, "name", "kind")
+            real = c.find(q("ssc", "Real"))
+            for other in ("Integer", "Boolean", "String", "Enumeration", "Binary"):
+                if c.find(q("ssc", other)) is not None:
+                    raise self.error(f"{other} connectors are not supported (only Real "
+                                     f"signals flow between cosim blocks)", c, "name")
+            result[c.get("name")] = Connector(c.get("name"), c.get("kind"),
+                                              real.get("unit") if real is not None else None,
+                                              c.sourceline)
+        return result
+
+    def connections(self, element: etree._Element) -> list[Connection]:
+        result = []
+        for c in element.findall(f"{q('ssd', 'Connections')}/{q('ssd', 'Connection')}"):
+            transformation = None
+            for child in c:
+                if not isinstance(child.tag, str):
+                    continue
+                name = local_name(child)
+                if name == "LinearTransformation":
+                    transformation = Linear(self.number(child, "factor", 1.0),
+                                            self.number(child, "offset", 0.0))
+                elif name in UNSUPPORTED_TRANSFORMATIONS:
+                    raise self.error(f"ssc:{name} is not supported (only "
+                                     f"ssc:LinearTransformation and unit conversions)",
+                                     c, "startElement", "startConnector", "endElement",
+                                     "endConnector")
+            result.append(Connection(c.get("startElement"), c.get("startConnector"),
+                                     c.get("endElement"), c.get("endConnector"), transformation,
+                                     c.get("suppressUnitConversion") in ("true", "1"),
+                                     c.sourceline))
+        return result
+
+    # -- parameters -------------------------------------------------------------------
+    def bindings(self, element: etree._Element) -> list[ParameterValue]:
+        values: list[ParameterValue] = []
+        path = f"{q('ssd', 'ParameterBindings')}/{q('ssd', 'ParameterBinding')}"
+        for binding in element.findall(path):
+            if binding.find(q("ssd", "ParameterMapping")) is not None:
+                raise self.error("ssd:ParameterMapping is not supported (name the FMU's "
+                                 "variables in the parameter set)", binding, "source")
+            if binding.get("sourceBase", "SSD") != "SSD":
+                raise self.error("sourceBase='component' is not supported", binding,
+                                 "source")
+            prefix = binding.get("prefix", "")
+            source = binding.get("source")
+            if source:
+                member = self.archive.resolve(self.member, source)
+                if not self.archive.has(member):
+                    raise self.error(f"the parameter set {source} is not in the archive",
+                                     binding, "source")
+                sets = [(member, self.archive.read_xml(member))]
+            else:
+                inline = binding.find(q("ssd", "ParameterValues"))
+                found = [] if inline is None else inline.findall(q("ssv", "ParameterSet"))
+                sets = [(self.member, s) for s in found]
+            for member, parameter_set in sets:
+                values += self.parameter_set(member, parameter_set, prefix)
+        return values
+
+    def parameter_set(self, member: str, root: etree._Element,
+                      prefix: str) -> list[ParameterValue]:
+        if root.tag != q("ssv", "ParameterSet"):
+            raise self.archive.error(f"a parameter set must be ssv:ParameterSet (namespace "
+                                     f"{NS['ssv']})", member, root)
+        values = []
+        for p in root.findall(f"{q('ssv', 'Parameters')}/{q('ssv', 'Parameter')}"):
+            name = p.get("name") or ""
+            if not name.startswith(prefix):
+                raise self.archive.error(f"does not start with the binding's prefix "
+                                         f"'{prefix}'", member, p, "name")
+            value, unit = self.parameter_value(member, p)
+            values.append(ParameterValue(name[len(prefix):], value, unit, member, p.sourceline))
+        return values
+
+    def parameter_value(self, member: str, p: etree._Element):
+        for child in p:
+            if not isinstance(child.tag, str) or etree.QName(child).namespace != NS["ssv"]:
+                continue
+            kind, text = local_name(child), child.get("value")
+            try:
+                if kind == "Real":
+                    return float(text), child.get("unit")
+                if kind == "Integer":
+                    return int(text), None
+                if kind == "Boolean":
+                    if text not in ("true", "false", "1", "0"):
+                        raise ValueError(text)
+                    return text in ("true", "1"), None
+                if kind == "String":
+                    return text or "", None
+            except (TypeError, ValueError):
+                raise self.archive.error(f"value {text!r} is not a valid {kind}", member,
+                                         p, "name") from None
+            raise self.archive.error(f"{kind} parameter values are not supported", member,
+                                     p, "name")
+        raise self.archive.error("has no value (ssv:Real, Integer, Boolean or String)",
+                                 member, p, "name")
+
+
+def _setting_value(text: str) -> Any:
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def read_ssd(archive: SspArchive, member: str = SSD_MEMBER) -> Ssd:
+    """The SSD ``member`` of ``archive`` with its parameter sets."""
+    return SsdReader(archive, member).read()
