@@ -29,7 +29,7 @@ from cosim.core.errors import CosimError, signal_name
 #: the modules that each add one subcommand, in the order ``cosim --help`` lists them
 COMMAND_MODULES: tuple[str, ...] = (
     "cosim.cli.run", "cosim.cli.validate", "cosim.cli.blocks", "cosim.cli.export",
-    "cosim.cli.inspect", "cosim.cli.sweep", "cosim.cli.reproduce", "cosim.cli.analyze",
+    "cosim.cli.ssp", "cosim.cli.inspect", "cosim.cli.sweep", "cosim.cli.reproduce", "cosim.cli.analyze",
     "cosim.cli.draw", "cosim.cli.plot", "cosim.cli.schema")
 
 
