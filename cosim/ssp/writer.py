@@ -236,7 +236,7 @@ class SsdWriter:
         experiment = etree.SubElement(root, _q("ssd", "DefaultExperiment"),
                                       startTime=_number(settings.t_start),
                                       stopTime=_number(settings.t_end))
-        annotations = etree.SubElement(experiment, _q("ssc", "Annotations"))
+        annotations = etree.SubElement(experiment, _q("ssd", "Annotations"))
         annotation = etree.SubElement(annotations, _q("ssc", "Annotation"),
                                       type=COSIM_ANNOTATION)
         etree.SubElement(annotation, f"{{{COSIM_NS}}}Simulation",
