@@ -158,7 +158,7 @@ class DescriptionBuilder:
                                f"but nothing feeds it: a system with inputs runs only as a "
                                f"block of a diagram (type: ssp)",
                                member=self.flat.ssd.member, line=connection.connection.line,
-                               element=f"<Connection {connection.connection}>")
+                               element=connection.connection.element())
         fed: dict[tuple[str, ...], set[str]] = {}
         for connection in to_components:
             fed.setdefault(connection.target[0], set()).add(connection.target[1])

@@ -62,7 +62,7 @@ class Flattener:
         self.incoming: dict[Key, tuple[Key, Connection, tuple[str, ...]]] = {}
 
     def error(self, problem: str, connection: Connection | None = None, line=None):
-        where = f"<Connection {connection}>" if connection else None
+        where = connection.element() if connection else None
         return SspError(self.archive.name, problem, member=self.ssd.member,
                         line=connection.line if connection else line, element=where)
 
@@ -177,7 +177,8 @@ class Flattener:
         raise SspError(self.archive.name, f"parameter '{value.name}' names no element of "
                        f"system '{system.name}' (a system's parameters are "
                        f"<element>.<variable>; elements: {', '.join(system.elements)})",
-                       member=value.member, line=value.line, element="<Parameter>")
+                       member=value.member, line=value.line,
+                       element=f'<Parameter name="{value.name}">')
 
 
 def block_name(path: tuple[str, ...], taken: dict) -> str:

@@ -85,6 +85,14 @@ class Connection:
             else self.end_connector
         return f"{start} -> {end}"
 
+    def element(self) -> str:
+        """The element as messages name it: ``<Connection startElement="a" ...>``."""
+        shown = [(k, v) for k, v in (("startElement", self.start_element),
+                                     ("startConnector", self.start_connector),
+                                     ("endElement", self.end_element),
+                                     ("endConnector", self.end_connector)) if v is not None]
+        return "<Connection " + " ".join(f'{k}="{v}"' for k, v in shown) + ">"
+
 
 @dataclass
 class Component:

@@ -1,0 +1,238 @@
+"""cosim run X.ssp on an SSP written by hand (not by our exporter): a referenced .ssv and
+an inline parameter set with a prefix, a nested system, a unit conversion and a linear
+transformation in one connection; and bad SSPs, each exit 2 with one line naming the .ssp,
+the file inside it, the element and its line.
+
+The reference is the same system written as a YAML diagram of native blocks, the
+connection's map worked out by hand: N.m -> mN.m multiplies by 1000, then factor 0.5 and
+offset 0.25, so u = 500 d + 0.25, a polynomial block [0.25, 500]; the source's amplitude
+1.5 (top-level .ssv) and the gain 4 (inline set) instead of the FMUs' 2 and 3. The FMUs
+(exported once per module from the native blocks) run the blocks' own equations, so the
+runs agree to rounding under either coupling.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim.fmi.exporter.package import export_fmu
+from cosim.loading.loader import diagram_from_text, load_diagram
+from tests.ssp_helpers import CHAIN_YAML, SSD_NAMESPACES, ssp_schema, write_ssp
+
+pytestmark = [pytest.mark.needs_cc, pytest.mark.slow]
+
+HAND_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {SSD_NAMESPACES} version="1.0" name="hand-written">
+  <ssd:System name="top">
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding source="params/top.ssv"/>
+    </ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/source.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="source.d[0]" kind="output"><ssc:Real unit="N.m"/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+      <ssd:System name="inner">
+        <ssd:Connectors>
+          <ssd:Connector name="in" kind="input"><ssc:Real unit="mN.m"/></ssd:Connector>
+          <ssd:Connector name="out" kind="output"/>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding prefix="inner_">
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="gains">
+                <ssv:Parameters>
+                  <ssv:Parameter name="inner_scale.scale.k[0]"><ssv:Real value="4.0"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+        <ssd:Elements>
+          <ssd:Component name="lag" source="resources/lag.fmu">
+            <ssd:Connectors>
+              <ssd:Connector name="lag.u[0]" kind="input"/>
+              <ssd:Connector name="lag.y[0]" kind="output"/>
+            </ssd:Connectors>
+          </ssd:Component>
+          <ssd:Component name="scale" source="resources/scale.fmu">
+            <ssd:Connectors>
+              <ssd:Connector name="scale.u[0]" kind="input"/>
+              <ssd:Connector name="scale.y[0]" kind="output"/>
+            </ssd:Connectors>
+          </ssd:Component>
+        </ssd:Elements>
+        <ssd:Connections>
+          <ssd:Connection startConnector="in" endElement="lag" endConnector="lag.u[0]"/>
+          <ssd:Connection startElement="lag" startConnector="lag.y[0]" endElement="scale" endConnector="scale.u[0]"/>
+          <ssd:Connection startElement="scale" startConnector="scale.y[0]" endConnector="out"/>
+        </ssd:Connections>
+      </ssd:System>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="source" startConnector="source.d[0]" endElement="inner" endConnector="in">
+        <ssc:LinearTransformation factor="0.5" offset="0.25"/>
+      </ssd:Connection>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:Units>
+    <ssc:Unit name="N.m"><ssc:BaseUnit kg="1" m="2" s="-2"/></ssc:Unit>
+    <ssc:Unit name="mN.m"><ssc:BaseUnit kg="1" m="2" s="-2" factor="0.001"/></ssc:Unit>
+  </ssd:Units>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="1.0"/>
+</ssd:SystemStructureDescription>
+"""
+
+TOP_SSV = """<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    version="1.0" name="top">
+  <ssv:Parameters>
+    <ssv:Parameter name="source.source.amplitude[0]"><ssv:Real value="1.5"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+"""
+
+REFERENCE_YAML = """\
+simulation: {t_end: 1.0, step: 0.01, error_estimate: none}
+blocks:
+  source: {type: disturbance, form: sine, amplitude: 1.5, frequency: 3.0, size: 1}
+  conversion: {type: polynomial, coefficients: [0.25, 500.0]}
+  lag: {type: transfer_function, cutoff: 5.0, size: 1}
+  scale: {type: gain, k: 4.0, size: 1}
+connections:
+  - [source.d, conversion.u]
+  - [conversion.y, lag.u]
+  - [lag.y, scale.u]
+"""
+
+
+@pytest.fixture(scope="module")
+def component_fmus(tmp_path_factory):
+    """source.fmu, lag.fmu and scale.fmu (FMI 2, CS + ME), each one block of the chain."""
+    folder = tmp_path_factory.mktemp("components")
+    diagram = diagram_from_text(CHAIN_YAML)
+    return {name: export_fmu(diagram, [name], folder / f"{name}.fmu", "2", "both").path
+            for name in ("source", "lag", "scale")}
+
+
+def hand_ssp(path, fmus, ssd: str = HAND_SSD, ssv: str = TOP_SSV, leave_out=()):
+    members = {"SystemStructure.ssd": ssd, "params/top.ssv": ssv}
+    members.update({f"resources/{name}.fmu": fmu for name, fmu in fmus.items()})
+    for name in leave_out:
+        members.pop(name)
+    return write_ssp(path, members)
+
+
+def test_the_hand_written_ssd_is_standard():
+    ssp_schema().validate(HAND_SSD)
+    ssp_schema("SystemStructureParameterValues.xsd").validate(TOP_SSV)
+
+
+def test_flattened_with_parameters_and_the_composed_map(tmp_path, component_fmus):
+    diagram = load_diagram(hand_ssp(tmp_path / "hand.ssp", component_fmus))
+    assert sorted(diagram.blocks) == ["inner_lag", "inner_lag_lag_u_0_map", "inner_scale",
+                                      "source"]
+    conversion = diagram.blocks["inner_lag_lag_u_0_map"]
+    assert conversion.type_name == "polynomial"
+    assert list(conversion.p.coefficients) == [0.25, 500.0]
+    assert diagram.blocks["inner_scale"].p.parameters == {"scale.k[0]": 4.0}
+    assert diagram.blocks["source"].p.parameters == {"source.amplitude[0]": 1.5}
+    assert diagram.settings.step == 0.01            # the FMUs' default step: none in the SSD
+    assert diagram.settings.t_end == 1.0
+
+
+@pytest.mark.parametrize("coupling, interface", [("jacobi", "cs"), ("continuous", "me")])
+def test_runs_as_the_yaml_reference(tmp_path, component_fmus, coupling, interface):
+    ssp = hand_ssp(tmp_path / "hand.ssp", component_fmus)
+    diagram = load_diagram(ssp, {"simulation.coupling": coupling,
+                                 "simulation.error_estimate": "none"})
+    assert {b.interface for n, b in diagram.blocks.items() if n != "inner_lag_lag_u_0_map"} \
+        == {interface}
+    ours = cosim.run(diagram)
+    reference = cosim.run(diagram_from_text(REFERENCE_YAML,
+                                            overrides={"simulation.coupling": coupling}))
+    assert ours.summary["status"] == "ok"
+    scale = np.max(np.abs(reference["scale.y"]))
+    assert scale > 100.0
+    for theirs, mine in [("scale.y", "inner_scale.scale_y_0"), ("lag.y", "inner_lag.lag_y_0"),
+                         ("source.d", "source.source_d_0")]:
+        difference = np.max(np.abs(reference[theirs][:, 0] - ours[mine][:, 0]))
+        assert difference <= 1e-12 * scale, (theirs, difference)
+
+
+def line_of(text: str, marker: str) -> int:
+    return text[:text.index(marker)].count("\n") + 1
+
+
+BROKEN = {
+    "unknown connector": (
+        HAND_SSD.replace('endElement="scale" endConnector="scale.u[0]"',
+                         'endElement="scale" endConnector="scale.v[0]"'),
+        'endConnector="scale.v[0]"', ["SystemStructure.ssd:", "<Connection startElement=\"lag\" "
+                                      "startConnector=\"lag.y[0]\" endElement=\"scale\" "
+                                      "endConnector=\"scale.v[0]\">", "no connector 'scale.v[0]'"]),
+    "unsupported transformation": (
+        HAND_SSD.replace('<ssc:LinearTransformation factor="0.5" offset="0.25"/>',
+                         '<ssc:IntegerMappingTransformation><ssc:MapEntry source="1" '
+                         'target="2"/></ssc:IntegerMappingTransformation>'),
+        '<ssd:Connection startElement="source"',
+        ["SystemStructure.ssd:", '<Connection startElement="source"',
+         "IntegerMappingTransformation is not supported"]),
+    "connector the FMU lacks": (
+        HAND_SSD.replace('<ssd:Connector name="lag.y[0]" kind="output"/>',
+                         '<ssd:Connector name="lag.y[0]" kind="output"/>'
+                         '<ssd:Connector name="lag.z" kind="output"/>'),
+        'name="lag.z"', ["SystemStructure.ssd:", '<Connector name="lag.z" kind="output">',
+                         "has no variable 'lag.z'"]),
+    "parameter of no element": (
+        HAND_SSD, None, ["params/top.ssv:5", '<Parameter name="nowhere.source.amplitude[0]">',
+                 "names no element"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BROKEN))
+def test_a_bad_ssp_is_exit_2_naming_file_member_element_and_line(tmp_path, cli, component_fmus,
+                                                                 case):
+    ssd, marker, wanted = BROKEN[case]
+    ssv = TOP_SSV.replace('\n  <ssv:Parameters>\n    <ssv:Parameter name="source.',
+                          '\n  <ssv:Parameters>\n    <ssv:Parameter name="nowhere.') \
+        if case == "parameter of no element" else TOP_SSV
+    ssp = hand_ssp(tmp_path / "bad.ssp", component_fmus, ssd=ssd, ssv=ssv)
+    code, out, err = cli("run", str(ssp), "--out", str(tmp_path / "run"))
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"cosim: error: {ssp}: "), err
+    if marker is not None:
+        wanted = wanted + [f"SystemStructure.ssd:{line_of(ssd, marker)}:"]
+    for part in wanted:
+        assert part in err, (part, err)
+    assert not (tmp_path / "run").exists()
+
+
+def test_missing_ssd_and_missing_fmu(tmp_path, cli, component_fmus):
+    ssp = hand_ssp(tmp_path / "no-ssd.ssp", component_fmus, leave_out=["SystemStructure.ssd"])
+    code, _, err = cli("run", str(ssp))
+    assert code == 2 and err.count("\n") == 1
+    assert f"{ssp}: has no SystemStructure.ssd" in err
+    ssp = hand_ssp(tmp_path / "no-fmu.ssp", component_fmus, leave_out=["resources/scale.fmu"])
+    code, _, err = cli("run", str(ssp))
+    assert code == 2 and err.count("\n") == 1
+    line = line_of(HAND_SSD, '<ssd:Component name="scale"')
+    assert f"{ssp}: SystemStructure.ssd:{line}: <Component name=\"scale\" " \
+           f"source=\"resources/scale.fmu\">: the FMU resources/scale.fmu is not in the " \
+           f"archive" in err, err
+
+
+def test_not_a_zip_and_a_system_input_fed_from_nothing(tmp_path, cli, component_fmus):
+    text = tmp_path / "text.ssp"
+    text.write_text("not a zip")
+    code, _, err = cli("run", str(text))
+    assert code == 2 and f"{text}: is not an SSP (not a zip archive)" in err
+    ssd = HAND_SSD.replace('<ssd:System name="top">',
+                           '<ssd:System name="top"><ssd:Connectors><ssd:Connector name="ext" '
+                           'kind="input"/></ssd:Connectors>').replace(
+        'startElement="source" startConnector="source.d[0]"', 'startConnector="ext"')
+    ssp = hand_ssp(tmp_path / "open.ssp", component_fmus, ssd=ssd)
+    code, _, err = cli("run", str(ssp))
+    assert code == 2 and "input connector 'ext'" in err and "type: ssp" in err, err
