@@ -1,0 +1,120 @@
+"""Round trips through SSP: ``cosim export-ssp`` then ``cosim run X.ssp`` gives the YAML
+run's numbers, under ``coupling: jacobi`` (co-simulation FMUs, inputs held over the step,
+as the native blocks under jacobi) and the default continuous coupling (the components'
+model-exchange interface, which joins the continuous system as the native blocks do);
+``cosim import-ssp`` of our own export gives back an equivalent diagram that runs to the
+same numbers. The small chain, and figure2 over 2 s.
+
+The FMUs compute the blocks' own equations in C in the master's order of operations, so
+only rounding differs: 1e-12 relative to each signal's largest value (measured: chain
+4.4e-16 jacobi, 2.7e-15 continuous absolute).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+import cosim
+from cosim.loading.loader import load_diagram
+from cosim.ssp.writer import default_components
+from tests.ssp_helpers import CHAIN_YAML
+
+pytestmark = [pytest.mark.needs_cc, pytest.mark.slow]
+RELATIVE_TOLERANCE = 1e-12
+QUICK = {"simulation.error_estimate": "none"}
+
+
+def exported(cli, yaml_path, *extra):
+    out = yaml_path.with_suffix(".ssp")
+    code, _, err = cli("export-ssp", str(yaml_path), "-o", str(out), "-q", *extra)
+    assert code == 0, err
+    return out
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    from cosim.cli.main import main
+    folder = tmp_path_factory.mktemp("chain")
+    path = folder / "chain.yaml"
+    path.write_text(CHAIN_YAML)
+    assert main(["export-ssp", str(path), "-o", str(folder / "chain.ssp"), "-q"]) == 0
+    return path, folder / "chain.ssp"
+
+
+@pytest.fixture(scope="module")
+def figure2(figure2_yaml, tmp_path_factory):
+    from cosim.cli.main import main
+    out = tmp_path_factory.mktemp("figure2") / "figure2.ssp"
+    assert main(["export-ssp", str(figure2_yaml), "-o", str(out), "-q",
+                 "--set", "simulation.t_end=2.0"]) == 0
+    return out
+
+
+def assert_same_numbers(native, diagram, through_ssp, components):
+    """Every output element of the native run against its connector in the SSP run."""
+    group_of = {b: g for g, blocks in components.items() for b in blocks}
+    worst = 0.0
+    for name, block in diagram.blocks.items():
+        for port in block.output_ports:
+            for i in range(port.size):
+                mine = native[f"{name}.{port.name}"][:, i]
+                theirs = through_ssp[f"{group_of[name]}.{name}_{port.name}_{i}"][:, 0]
+                scale = max(np.max(np.abs(mine)), 1e-300)
+                difference = float(np.max(np.abs(mine - theirs)))
+                worst = max(worst, difference / scale)
+                assert difference <= RELATIVE_TOLERANCE * scale, (name, port.name, i, difference)
+    return worst
+
+
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_chain_round_trip(chain, coupling):
+    yaml_path, ssp = chain
+    values = dict(QUICK, **{"simulation.coupling": coupling})
+    diagram = load_diagram(yaml_path, values)
+    native = cosim.run(diagram)
+    through_ssp = cosim.run(load_diagram(ssp, values))
+    assert through_ssp.summary["status"] == "ok"
+    assert np.array_equal(native.time, through_ssp.time)
+    components = default_components(diagram, diagram.check())
+    print(coupling, assert_same_numbers(native, diagram, through_ssp, components))
+
+
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_figure2_round_trip(figure2, figure2_yaml, coupling):
+    values = dict(QUICK, **{"simulation.coupling": coupling, "simulation.t_end": 2.0})
+    diagram = load_diagram(figure2_yaml, values)
+    diagram.record = None
+    native = cosim.run(diagram)
+    through_ssp = cosim.run(load_diagram(figure2, values))
+    assert through_ssp.summary["status"] == "ok"
+    components = default_components(diagram, diagram.check())
+    assert len(components) == 5
+    print(coupling, assert_same_numbers(native, diagram, through_ssp, components))
+
+
+def test_import_ssp_of_our_export_is_an_equivalent_diagram(chain, tmp_path, cli):
+    yaml_path, ssp = chain
+    out = tmp_path / "imported" / "chain.yaml"
+    out.parent.mkdir()
+    code, _, err = cli("import-ssp", str(ssp), "-o", str(out))
+    assert code == 0, err
+    data = yaml.safe_load(out.read_text())
+    assert (out.parent / "chain_fmus" / "resources" / "lag.fmu").is_file()
+    assert data["blocks"]["lag"] == {
+        "type": "fmu", "path": "chain_fmus/resources/lag.fmu", "interface": "cs",
+        "inputs": {"lag_u_0": ["lag.u[0]"]},
+        "outputs": {"lag_y_0": ["lag.y[0]"], "scale_y_0": ["scale.y[0]"]},
+        "parameters": {"scale.k[0]": 3.0}}
+    assert data["blocks"]["source"]["parameters"] == {"source.amplitude[0]": 2.0,
+                                                      "source.frequency": 3.0}
+    assert data["connections"] == [["source.source_d_0", "lag.lag_u_0"]]
+    assert data["simulation"] == {"step": 0.01, "substeps": 1, "coupling": "jacobi",
+                                  "error_estimate": "none", "algebraic_loops": "refuse",
+                                  "t_start": 0.0, "t_end": 1.0}
+    imported = cosim.run(load_diagram(out))
+    direct = cosim.run(load_diagram(ssp))
+    for signal in ("lag.scale_y_0", "lag.lag_y_0", "source.source_d_0"):
+        assert np.array_equal(imported[signal], direct[signal])
+    native = cosim.run(load_diagram(yaml_path))
+    assert np.max(np.abs(imported["lag.scale_y_0"][:, 0] - native["scale.y"][:, 0])) < 1e-12
