@@ -18,6 +18,7 @@ Every error carries the file and the line of the value it is about.
 from __future__ import annotations
 
 import copy
+import os
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -183,6 +184,9 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
                                f"of a signal name like block.port[0])", file=file, line=line)
         params = {k: v for k, v in entry.items() if k != "type" and k not in OPTION_NAMES}
         kind = entry["type"]
+        if kind == "ssp":
+            _add_ssp_system(diagram, str(name), params, base_dir, library, lines)
+            continue
         if kind not in library:
             raise DiagramError(f"block '{name}': unknown block type '{kind}' (known: "
                                f"{', '.join(sorted(library))})",
@@ -196,6 +200,33 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
             raise error.located(file, line)
         diagram.add(block)
         _add_options(diagram, block, entry, lines)
+
+
+def _add_ssp_system(diagram: Diagram, name: str, params: dict[str, Any], base_dir: Path,
+                    library: dict, lines: LineMap) -> None:
+    """A ``type: ssp`` block: the system's blocks ``<name>__<component>``, their
+    connections, and the boundary block ``<name>`` (cosim.ssp.system_block)."""
+    from cosim.ssp.description import read_ssp
+    from cosim.ssp.system_block import SspSystem
+
+    line = lines.key_line("blocks", name)
+    unknown = sorted(set(params) - {"path"})
+    if unknown or not isinstance(params.get("path"), str) or not params["path"]:
+        problem = (f"unknown parameter '{unknown[0]}' (an ssp block has only 'path')"
+                   if unknown else "needs 'path', the .ssp file")
+        raise DiagramError(f"block '{name}': {problem}", file=lines.file, line=line)
+    path = Path(os.path.normpath(base_dir / params["path"]))
+    try:
+        data = read_ssp(path, coupling=diagram.settings.coupling, boundary=name)
+        ports = data["system"]
+        diagram.add(SspSystem(name, ports["input"], ports["output"], path=str(path)))
+        for inner, entry in data["blocks"].items():
+            values = {k: v for k, v in entry.items() if k != "type"}
+            diagram.add(library[entry["type"]](inner, values, path.parent))
+    except CosimError as error:            # the SSP's own location after the diagram's
+        raise DiagramError(f"block '{name}': {error}", file=lines.file, line=line) from None
+    for source, target in data["connections"]:
+        diagram.connect(source, target, line=line)
 
 
 def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:

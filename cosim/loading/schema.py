@@ -132,11 +132,13 @@ def block_schema(type_name: str, cls: type[Block]) -> dict[str, Any]:
 
 
 def block_types() -> dict[str, type[Block]]:
-    """Every type a diagram may name, with its class: the library and ``fmu``."""
-    from cosim.fmi.importer.block import CoSimulationFmu   # its parameters; fmpy with it
+    """Every type a diagram may name, with its class: the library, ``fmu`` and ``ssp``."""
+    from cosim.fmi.importer.block import CoSimulationFmu  # its parameters; fmpy with it
+    from cosim.ssp.system_block import SspSystem
 
     types = dict(library.library_classes())
     types["fmu"] = CoSimulationFmu
+    types["ssp"] = SspSystem
     return types
 
 

@@ -46,9 +46,14 @@ def port_name(connector: str, taken: set[str]) -> str:
 
 
 class DescriptionBuilder:
+    """Builds the diagram description of one flattened SSP (see the module docstring)."""
+
     def __init__(self, archive: SspArchive, flat: FlatSystem, fmu_root: Path,
-                 relative_to: Path | None, coupling: str | None):
+                 relative_to: Path | None, coupling: str | None, boundary: str | None = None):
         self.archive, self.flat = archive, flat
+        self.boundary = boundary                   # the type: ssp block's name, if one
+        self.prefix = f"{boundary}__" if boundary else ""
+        self.system_ports: dict[str, str] = {}    # top-level connector -> boundary port
         self.fmu_root, self.relative_to = fmu_root, relative_to
         self.coupling = coupling or str(flat.ssd.settings.get("coupling", "continuous"))
         self.fmus: dict[tuple[str, ...], FmuFile] = {}
@@ -145,14 +150,20 @@ class DescriptionBuilder:
         return name
 
     def signal(self, key: Key) -> str:
+        """A connector as a signal: ``block.port``; a top-level connector of a ``type: ssp``
+        block is the boundary block's inner side, ``<name>.inside_<port>``."""
+        if key[0] == ():
+            port = self.system_ports.setdefault(key[1], port_name(
+                key[1], set(self.system_ports.values())))
+            return f"{self.boundary}.inside_{port}"
         flat = self.flat.components[key[0]]
-        return f"{flat.block}.{self.ports[key]}"
+        return f"{self.prefix}{flat.block}.{self.ports[key]}"
 
     # -- the whole --------------------------------------------------------------------
     def data(self) -> dict[str, Any]:
         to_components = [c for c in self.flat.connections if c.target[0] in self.flat.components]
         for connection in to_components:
-            if connection.source[0] not in self.flat.components:
+            if connection.source[0] not in self.flat.components and self.boundary is None:
                 raise SspError(self.archive.name, f"the top-level system's input connector "
                                f"'{connection.source[1]}' feeds '{connection.target[1]}' "
                                f"but nothing feeds it: a system with inputs runs only as a "
@@ -162,13 +173,29 @@ class DescriptionBuilder:
         fed: dict[tuple[str, ...], set[str]] = {}
         for connection in to_components:
             fed.setdefault(connection.target[0], set()).add(connection.target[1])
-        blocks = {flat.block: self.block(flat, fed.get(path, set()))
+        blocks = {self.prefix + flat.block: self.block(flat, fed.get(path, set()))
                   for path, flat in self.flat.components.items()}
         connections = []
-        for connection in to_components:
+        wired = to_components if self.boundary is None else self.flat.connections
+        for connection in wired:
             connections += self.wire(connection, blocks)
-        return {"title": self.flat.ssd.name or Path(self.archive.name).stem,
+        data = {"title": self.flat.ssd.name or Path(self.archive.name).stem,
                 "simulation": self.settings(), "blocks": blocks, "connections": connections}
+        if self.boundary is not None:
+            data["system"] = self.system_connectors()
+        return data
+
+    def system_connectors(self) -> dict[str, list[str]]:
+        """The boundary block's ports: the top-level input connectors (every one) and
+        output connectors (those connected inside), as port names."""
+        top = self.flat.ssd.system.connectors
+        for kind in ("input", "output"):
+            for name, connector in top.items():
+                if connector.kind == kind and (kind == "input" or name in self.system_ports):
+                    self.signal(((), name))
+        return {kind: [self.system_ports[n] for n, c in top.items()
+                       if c.kind == kind and n in self.system_ports]
+                for kind in ("input", "output")}
 
     def wire(self, connection: FlatConnection, blocks: dict) -> list[list[str]]:
         source, target = self.signal(connection.source), self.signal(connection.target)
@@ -196,13 +223,15 @@ class DescriptionBuilder:
 
 
 def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | None = None,
-             relative_to: Path | None = None) -> dict[str, Any]:
+             relative_to: Path | None = None, boundary: str | None = None) -> dict[str, Any]:
     """The diagram description of the SSP at ``path``.
 
     The FMUs are read from ``fmu_root`` (the archive's members below it; by default a cache
     folder they are extracted to once); block paths are absolute, or relative to
     ``relative_to``. ``coupling`` (the one the run will use) decides the interface of
-    components whose implementation is "any".
+    components whose implementation is "any". With ``boundary`` (the name of a ``type:
+    ssp`` block) the blocks are named ``<boundary>__<component>``, the top-level connectors
+    are wired to the boundary block's inner side, and ``data["system"]`` lists its ports.
     """
     archive = SspArchive(path)
     ssd = read_ssd(archive)
@@ -211,4 +240,4 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
     root = fmu_root if fmu_root is not None else archive.extracted(members)
     if fmu_root is not None:
         archive.extract(members, fmu_root)
-    return DescriptionBuilder(archive, flat, root, relative_to, coupling).data()
+    return DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary).data()

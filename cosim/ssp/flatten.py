@@ -54,6 +54,8 @@ class FlatSystem:
 
 
 class Flattener:
+    """Collects the connectors and connections of every (sub)system, then traces them."""
+
     def __init__(self, archive: SspArchive, ssd: Ssd):
         self.archive, self.ssd = archive, ssd
         self.components: dict[tuple[str, ...], FlatComponent] = {}
@@ -215,6 +217,7 @@ def flatten(archive: SspArchive, ssd: Ssd) -> FlatSystem:
 
 
 def check_source(flattener: Flattener, traced: FlatConnection) -> None:
+    """A traced signal starts at a component output or a top-level system input."""
     owner, name = traced.source
     kind = flattener.connectors[traced.source].kind
     wanted = "output" if owner in flattener.components else "input"

@@ -51,6 +51,8 @@ class Linear:
 
 @dataclass
 class Connector:
+    """An ssd:Connector: name, kind (input, output, parameter, ...), its ssc:Real unit."""
+
     name: str
     kind: str
     unit: str | None
@@ -70,6 +72,8 @@ class ParameterValue:
 
 @dataclass
 class Connection:
+    """An ssd:Connection, with its linear transformation if it has one."""
+
     start_element: str | None        # None: the system's own connector
     start_connector: str
     end_element: str | None
@@ -96,6 +100,8 @@ class Connection:
 
 @dataclass
 class Component:
+    """An ssd:Component (an FMU): its source member, connectors and bound parameters."""
+
     name: str
     source: str                      # the member of the archive (resolved)
     implementation: str              # any | ModelExchange | CoSimulation
@@ -106,6 +112,8 @@ class Component:
 
 @dataclass
 class System:
+    """An ssd:System: its connectors, elements (components and systems), connections."""
+
     name: str
     connectors: dict[str, Connector]
     elements: dict[str, "Component | System"]
@@ -116,6 +124,8 @@ class System:
 
 @dataclass
 class Ssd:
+    """A whole SSD: the root system, units, default experiment and cosim's settings."""
+
     name: str
     system: System
     units: dict[str, Unit]

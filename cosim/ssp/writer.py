@@ -166,6 +166,8 @@ def _number(value: float) -> str:
 
 
 class SsdWriter:
+    """Writes the SystemStructure.ssd of the components' models."""
+
     def __init__(self, diagram: Diagram, wiring: Wiring, models: Mapping[str, GroupModel],
                  components: Mapping[str, Sequence[str]]):
         self.diagram, self.wiring, self.models = diagram, wiring, models

@@ -236,3 +236,56 @@ def test_not_a_zip_and_a_system_input_fed_from_nothing(tmp_path, cli, component_
     ssp = hand_ssp(tmp_path / "open.ssp", component_fmus, ssd=ssd)
     code, _, err = cli("run", str(ssp))
     assert code == 2 and "input connector 'ext'" in err and "type: ssp" in err, err
+
+
+# the hand-written system with its input and output at the top level: no source inside
+OPEN_SSD = HAND_SSD.replace(
+    '<ssd:System name="top">',
+    '<ssd:System name="top"><ssd:Connectors><ssd:Connector name="ext" kind="input">'
+    '<ssc:Real unit="N.m"/></ssd:Connector><ssd:Connector name="result" kind="output"/>'
+    '</ssd:Connectors>').replace(
+    'startElement="source" startConnector="source.d[0]"', 'startConnector="ext"').replace(
+    '</ssd:Connection>\n    </ssd:Connections>',
+    '</ssd:Connection>\n      <ssd:Connection startElement="inner" startConnector="out" '
+    'endConnector="result"/>\n    </ssd:Connections>')
+
+SYSTEM_BLOCK_YAML = """\
+simulation: {t_end: 1.0, step: 0.01, error_estimate: none, coupling: COUPLING}
+blocks:
+  source: {type: disturbance, form: sine, amplitude: 1.5, frequency: 3.0, size: 1}
+  motor: {type: ssp, path: open.ssp}
+  after: {type: gain, k: 2.0, size: 1}
+connections:
+  - [source.d, motor.ext]
+  - [motor.result, after.u]
+"""
+
+
+@pytest.mark.parametrize("coupling", ["jacobi", "continuous"])
+def test_a_whole_ssp_as_one_block_of_a_yaml_diagram(tmp_path, component_fmus, coupling):
+    """type: ssp: the system's top-level connectors are the block's ports; its numbers are
+    the YAML reference's (the reference's source outside, the gain 2 after it)."""
+    ssp_schema().validate(OPEN_SSD)
+    hand_ssp(tmp_path / "open.ssp", component_fmus, ssd=OPEN_SSD,
+             ssv=TOP_SSV.replace("source.source.amplitude[0]", "inner.scale.scale.k[0]")
+             .replace('"1.5"', '"4.0"'))
+    path = tmp_path / "with-system.yaml"
+    path.write_text(SYSTEM_BLOCK_YAML.replace("COUPLING", coupling))
+    diagram = load_diagram(path)
+    assert [p.name for p in diagram.blocks["motor"].input_ports] == ["ext", "inside_result"]
+    assert [p.name for p in diagram.blocks["motor"].output_ports] == ["inside_ext", "result"]
+    assert {"motor__inner_lag", "motor__inner_scale"} <= set(diagram.blocks)
+    ours = cosim.run(diagram)
+    reference = cosim.run(diagram_from_text(
+        REFERENCE_YAML, overrides={"simulation.coupling": coupling}))
+    expected = 2.0 * reference["scale.y"][:, 0]
+    assert np.max(np.abs(ours["after.y"][:, 0] - expected)) <= 1e-12 * np.max(np.abs(expected))
+    assert np.array_equal(ours["motor.result"][:, 0] * 2.0, ours["after.y"][:, 0])
+
+
+def test_a_bad_ssp_block_names_the_yaml_line_and_the_ssp(tmp_path, cli, component_fmus):
+    path = tmp_path / "with-system.yaml"
+    path.write_text(SYSTEM_BLOCK_YAML.replace("COUPLING", "jacobi"))
+    code, _, err = cli("validate", str(path))
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"{path}:4: block 'motor': {tmp_path / 'open.ssp'}: no such file" in err, err
