@@ -19,13 +19,14 @@ from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
 
 def command_validate(args: argparse.Namespace) -> int:
     """Load and check the diagram; exit 2 if it is wrong."""
-    from cosim.loading.loader import load_diagram
     from cosim.loading.conformance import check_against_schema
+    from cosim.loading.loader import load_diagram
     from cosim.loading.yamlsource import load_yaml
     from cosim.solvers.run import check_before_run
 
     values = overrides(args.set)
-    check_against_schema(*load_yaml(args.diagram))
+    if not str(args.diagram).lower().endswith(".ssp"):     # an SSP is checked as it is read
+        check_against_schema(*load_yaml(args.diagram))
     diagram = load_diagram(args.diagram, values)
     wiring = diagram.check()
     choice, notes = check_before_run(diagram, wiring)

@@ -12,10 +12,9 @@ the same way.
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
-
-import re
 
 import yaml
 

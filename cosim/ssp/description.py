@@ -28,7 +28,7 @@ from cosim.core.errors import FmuError, SspError
 from cosim.fmi.importer.description import FmuFile, open_fmu
 from cosim.ssp.archive import SspArchive
 from cosim.ssp.flatten import FlatComponent, FlatConnection, FlatSystem, Key, flatten
-from cosim.ssp.ssd import Ssd, read_ssd
+from cosim.ssp.ssd import Component, Ssd, System, read_ssd
 
 INTERFACE_OF_IMPLEMENTATION = {"CoSimulation": "cs", "ModelExchange": "me"}
 
@@ -222,6 +222,31 @@ class DescriptionBuilder:
         return simulation
 
 
+def components_of(system: System) -> list[Component]:
+    """Every component of ``system`` and of the systems inside it."""
+    found = []
+    for element in system.elements.values():
+        found += components_of(element) if isinstance(element, System) else [element]
+    return found
+
+
+def take_units_from_fmus(archive: SspArchive, ssd: Ssd, root: Path) -> None:
+    """A component connector without an ssc:Real unit has its FMU variable's unit (as
+    SSP 1.0 says), so that unit conversions see it."""
+    for component in components_of(ssd.system):
+        try:
+            fmu = open_fmu(root / component.source)
+        except FmuError as error:
+            raise SspError(archive.name, error.message, member=ssd.member, line=component.line,
+                           element=f'<Component name="{component.name}" source="'
+                           f'{component.source}">') from None
+        for connector in component.connectors.values():
+            variable = fmu.variables.get(connector.name)
+            if connector.unit is None and variable is not None:
+                connector.unit = variable.unit or (variable.declaredType.unit
+                                                   if variable.declaredType else None)
+
+
 def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | None = None,
              relative_to: Path | None = None, boundary: str | None = None) -> dict[str, Any]:
     """The diagram description of the SSP at ``path``.
@@ -235,9 +260,10 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
     """
     archive = SspArchive(path)
     ssd = read_ssd(archive)
-    flat = flatten(archive, ssd)
-    members = sorted({c.component.source for c in flat.components.values()})
+    members = sorted({c.source for c in components_of(ssd.system)})
     root = fmu_root if fmu_root is not None else archive.extracted(members)
     if fmu_root is not None:
         archive.extract(members, fmu_root)
+    take_units_from_fmus(archive, ssd, root)
+    flat = flatten(archive, ssd)
     return DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary).data()

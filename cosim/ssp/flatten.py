@@ -86,6 +86,10 @@ class Flattener:
             start = self.key(path, connection.start_element, connection.start_connector,
                              connection)
             end = self.key(path, connection.end_element, connection.end_connector, connection)
+            kind = self.connectors[end].kind
+            if end[0] in self.components and kind != "input":
+                raise self.error(f"'{end[1]}' is a {kind} connector of component "
+                                 f"'{end[0][-1]}'; a connection ends at an input", connection)
             if end in self.incoming:
                 raise self.error(f"'{connection.end_connector}' is the end of two connections "
                                  f"(the other at line {self.incoming[end][1].line})", connection)

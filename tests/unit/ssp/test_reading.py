@@ -289,3 +289,19 @@ def test_a_bad_ssp_block_names_the_yaml_line_and_the_ssp(tmp_path, cli, componen
     code, _, err = cli("validate", str(path))
     assert code == 2 and err.count("\n") == 1, err
     assert f"{path}:4: block 'motor': {tmp_path / 'open.ssp'}: no such file" in err, err
+
+
+def test_a_component_connector_without_a_unit_has_its_fmu_variables(tmp_path, component_fmus):
+    """source.d[0] is N.m in the FMU: left off the connector, the conversion to mN.m is
+    still made; with suppressUnitConversion it is not."""
+    no_unit = HAND_SSD.replace('<ssd:Connector name="source.d[0]" kind="output">'
+                               '<ssc:Real unit="N.m"/></ssd:Connector>',
+                               '<ssd:Connector name="source.d[0]" kind="output"/>')
+    assert no_unit != HAND_SSD
+    diagram = load_diagram(hand_ssp(tmp_path / "a.ssp", component_fmus, ssd=no_unit))
+    assert list(diagram.blocks["inner_lag_lag_u_0_map"].p.coefficients) == [0.25, 500.0]
+    suppressed = no_unit.replace('endElement="inner" endConnector="in">',
+                                 'endElement="inner" endConnector="in" '
+                                 'suppressUnitConversion="true">')
+    diagram = load_diagram(hand_ssp(tmp_path / "b.ssp", component_fmus, ssd=suppressed))
+    assert list(diagram.blocks["inner_lag_lag_u_0_map"].p.coefficients) == [0.25, 0.5]
