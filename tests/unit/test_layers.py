@@ -3,7 +3,7 @@
 Two independent checks of the import graph of ``cosim/`` and ``blocks/``:
 
 * the import-linter contracts in ``.importlinter`` at the repository root (a ``layers``
-  contract cli > paper|sweep > analysis > loading > blocks > fmi > solvers > codegen|output >
+  contract cli > paper|sweep > analysis > loading > blocks|ssp > fmi > solvers > codegen|output >
   core, and ``forbidden`` contracts: blocks imports only cosim.core of the engine, only
   cosim.loading imports blocks, nothing but cosim.__main__ imports cosim.cli), run by
   ``lint-imports`` in a subprocess;
