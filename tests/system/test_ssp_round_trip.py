@@ -118,3 +118,19 @@ def test_import_ssp_of_our_export_is_an_equivalent_diagram(chain, tmp_path, cli)
         assert np.array_equal(imported[signal], direct[signal])
     native = cosim.run(load_diagram(yaml_path))
     assert np.max(np.abs(imported["lag.scale_y_0"][:, 0] - native["scale.y"][:, 0])) < 1e-12
+
+
+def test_fmi3_co_simulation_export_round_trip(chain, tmp_path, cli):
+    """--fmi 3 --interface cs: FMI 3 FMUs in the SSP; under jacobi the same numbers."""
+    yaml_path, _ = chain
+    out = tmp_path / "chain3.ssp"
+    code, _, err = cli("export-ssp", str(yaml_path), "-o", str(out), "--fmi", "3",
+                       "--interface", "cs", "-q")
+    assert code == 0, err
+    diagram = load_diagram(out)
+    assert {b.fmu.version for b in diagram.blocks.values()} == {3}
+    assert {b.interface for b in diagram.blocks.values()} == {"cs"}
+    native_diagram = load_diagram(yaml_path)
+    worst = assert_same_numbers(cosim.run(native_diagram), native_diagram, cosim.run(diagram),
+                                {"source": ["source"], "lag": ["lag", "scale"]})
+    assert worst <= RELATIVE_TOLERANCE
