@@ -2,10 +2,13 @@
 ``connections``, ``simulation``), which ``cosim.loading`` builds into a Diagram (``cosim run
 X.ssp``) and ``cosim import-ssp`` writes out as YAML.
 
-- each component is a ``type: fmu`` block; each of its connectors a port of size 1 (SSP
-  connectors are scalar), named after the connector (``tf.y[0]`` -> ``tf_y_0``); the
-  inputs are those connected, the outputs every output connector (every Real output of
-  the FMU if the SSD declares none);
+- each component is a ``type: fmu`` block. SSP connectors are scalar: the connectors
+  ``<base>[0]`` ... ``<base>[n-1]`` (as cosim's exporter names a port's elements) make one
+  port of size n named after the base (``tf.y[0]``, ``tf.y[1]`` -> ``tf_y``), any other
+  connector a port of size 1 named after it; an input group is kept whole only where
+  contiguous elements of one output port feed it, in order and unchanged (else each
+  element is a port of its own). The inputs are the connected input connectors, the
+  outputs every output connector (every Real output of the FMU if the SSD lists none);
 - parameter values bound to it become the block's ``parameters`` (start values);
 - a connection whose composed unit conversion and linear transformation is not the
   identity gets a ``polynomial`` block ``[offset, factor]`` (y = factor u + offset) in it;
@@ -21,8 +24,9 @@ from __future__ import annotations
 
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from cosim.core.errors import FmuError, SspError
 from cosim.fmi.importer.description import FmuFile, open_fmu
@@ -31,6 +35,45 @@ from cosim.ssp.flatten import FlatComponent, FlatConnection, FlatSystem, Key, fl
 from cosim.ssp.ssd import Component, Ssd, System, read_ssd
 
 INTERFACE_OF_IMPLEMENTATION = {"CoSimulation": "cs", "ModelExchange": "me"}
+
+
+ELEMENT = re.compile(r"(.+)\[(\d+)\]")
+
+
+@dataclass(frozen=True)
+class PortRef:
+    """Where a connector is in the diagram: block, port, element, the port's size."""
+
+    block: str
+    port: str
+    index: int
+    size: int
+
+
+def vector_groups(names: Sequence[str]) -> list[tuple[str, list[str]]]:
+    """Connector names as ports: ``<base>[0]`` ... ``<base>[n-1]``, all there (as cosim's
+    exporter names a port's elements), make the port ``base`` of size n, in element order;
+    any other name is a port of its own."""
+    bases: dict[str, dict[int, str]] = {}
+    for name in names:
+        match = ELEMENT.fullmatch(name)
+        if match:
+            bases.setdefault(match.group(1), {})[int(match.group(2))] = name
+    groups, placed = [], set()
+    for name in names:
+        if name in placed:
+            continue
+        match = ELEMENT.fullmatch(name)
+        members = bases.get(match.group(1)) if match else None
+        if members is not None and sorted(members) == list(range(len(members))) \
+                and match.group(1) not in names:
+            ordered = [members[i] for i in range(len(members))]
+            groups.append((match.group(1), ordered))
+            placed.update(ordered)
+        else:
+            groups.append((name, [name]))
+            placed.add(name)
+    return groups
 
 
 def port_name(connector: str, taken: set[str]) -> str:
@@ -57,7 +100,8 @@ class DescriptionBuilder:
         self.fmu_root, self.relative_to = fmu_root, relative_to
         self.coupling = coupling or str(flat.ssd.settings.get("coupling", "continuous"))
         self.fmus: dict[tuple[str, ...], FmuFile] = {}
-        self.ports: dict[Key, str] = {}            # connector -> port name of its block
+        self.ports: dict[Key, PortRef] = {}        # connector -> its block's port, element
+        self.taken: dict[tuple[str, ...], set[str]] = {}   # port names used, per component
 
     def component_error(self, flat: FlatComponent, problem: str) -> SspError:
         return SspError(self.archive.name, problem, member=self.flat.ssd.member,
@@ -123,41 +167,79 @@ class DescriptionBuilder:
             return str(path)
         return Path(os.path.relpath(path, self.relative_to.resolve())).as_posix()
 
-    def block(self, flat: FlatComponent, fed: set[str]) -> dict[str, Any]:
+    def block(self, flat: FlatComponent) -> dict[str, Any]:
+        """The component's fmu block; its output ports registered (inputs come later)."""
         fmu = self.fmus[flat.path] = self.open(flat)
         self.check_connectors(flat, fmu)
         parameters = self.check_parameters(flat, fmu)
-        taken: set[str] = set()
-        inputs, outputs = {}, {}
         connectors = flat.component.connectors
-        output_names = [c.name for c in connectors.values() if c.kind == "output"] or [
+        names = [c.name for c in connectors.values() if c.kind == "output"] or [
             v.name for v in fmu.description.modelVariables
             if v.causality == "output" and v.type in ("Real", "Float64")]
-        for name in [c.name for c in connectors.values() if c.kind == "input" and c.name in fed]:
-            inputs[self.port(flat, name, taken)] = [name]
-        for name in output_names:
-            outputs[self.port(flat, name, taken)] = [name]
+        self.taken[flat.path] = set()
+        outputs = {}
+        for base, members in vector_groups(names):
+            outputs[self.register(flat, base, members)] = members
         entry: dict[str, Any] = {"type": "fmu", "path": self.fmu_path(flat),
                                  "interface": self.interface(flat, fmu),
-                                 "inputs": inputs, "outputs": outputs}
+                                 "inputs": {}, "outputs": outputs}
         if parameters:
             entry["parameters"] = parameters
         return entry
 
-    def port(self, flat: FlatComponent, connector: str, taken: set[str]) -> str:
-        name = port_name(connector, taken)
-        self.ports[(flat.path, connector)] = name
+    def register(self, flat: FlatComponent, base: str, members: list[str]) -> str:
+        """A port of ``flat``'s block made of the connectors ``members`` (in element order)."""
+        name = port_name(base, self.taken[flat.path])
+        block = self.prefix + flat.block
+        for index, member in enumerate(members):
+            self.ports[(flat.path, member)] = PortRef(block, name, index, len(members))
         return name
 
-    def signal(self, key: Key) -> str:
-        """A connector as a signal: ``block.port``; a top-level connector of a ``type: ssp``
-        block is the boundary block's inner side, ``<name>.inside_<port>``."""
+    def inputs(self, flat: FlatComponent, entry: dict[str, Any],
+               incoming: dict[Key, FlatConnection]) -> list[tuple[list[str], list[FlatConnection]]]:
+        """The component's input ports (connected connectors only, grouped where one output
+        port's contiguous elements feed them unchanged), and what feeds each."""
+        names = [c.name for c in flat.component.connectors.values()
+                 if c.kind == "input" and (flat.path, c.name) in incoming]
+        wired = []
+        for base, members in vector_groups(names):
+            feeding = [incoming[(flat.path, m)] for m in members]
+            whole = len(members) == 1 or self.vector_source(feeding) is not None
+            groups = [(base, members)] if whole else [(m, [m]) for m in members]
+            for port_base, group in groups:
+                port = self.register(flat, port_base, group)
+                entry["inputs"][port] = group
+                wired.append(([self.prefix + flat.block, port],
+                              [incoming[(flat.path, m)] for m in group]))
+        return wired
+
+    def vector_source(self, feeding: list[FlatConnection]) -> str | None:
+        """``block.port`` or ``block.port[a:b]`` if the connections take contiguous
+        elements of one output port in order, unchanged; else None."""
+        if not all(c.linear.is_identity and c.source in self.ports for c in feeding):
+            return None
+        refs = [self.ports[c.source] for c in feeding]
+        first = refs[0]
+        if any((r.block, r.port, r.index) != (first.block, first.port, first.index + i)
+               for i, r in enumerate(refs)):
+            return None
+        if first.index == 0 and len(refs) == first.size:
+            return f"{first.block}.{first.port}"
+        return f"{first.block}.{first.port}[{first.index}:{first.index + len(refs)}]"
+
+    def element(self, key: Key) -> str:
+        """One connector as a source signal: ``block.port`` or ``block.port[i]``; a
+        top-level input of a ``type: ssp`` block is the boundary's ``inside_<port>``."""
         if key[0] == ():
-            port = self.system_ports.setdefault(key[1], port_name(
-                key[1], set(self.system_ports.values())))
-            return f"{self.boundary}.inside_{port}"
-        flat = self.flat.components[key[0]]
-        return f"{self.prefix}{flat.block}.{self.ports[key]}"
+            return self.boundary_port(key[1])
+        ref = self.ports[key]
+        return f"{ref.block}.{ref.port}" if ref.size == 1 else \
+            f"{ref.block}.{ref.port}[{ref.index}]"
+
+    def boundary_port(self, connector: str) -> str:
+        port = self.system_ports.setdefault(connector, port_name(
+            connector, set(self.system_ports.values())))
+        return f"{self.boundary}.inside_{port}"
 
     # -- the whole --------------------------------------------------------------------
     def data(self) -> dict[str, Any]:
@@ -170,15 +252,26 @@ class DescriptionBuilder:
                                f"block of a diagram (type: ssp)",
                                member=self.flat.ssd.member, line=connection.connection.line,
                                element=connection.connection.element())
-        fed: dict[tuple[str, ...], set[str]] = {}
-        for connection in to_components:
-            fed.setdefault(connection.target[0], set()).add(connection.target[1])
-        blocks = {self.prefix + flat.block: self.block(flat, fed.get(path, set()))
-                  for path, flat in self.flat.components.items()}
-        connections = []
-        wired = to_components if self.boundary is None else self.flat.connections
-        for connection in wired:
-            connections += self.wire(connection, blocks)
+        incoming = {c.target: c for c in to_components}
+        blocks = {self.prefix + flat.block: self.block(flat)
+                  for flat in self.flat.components.values()}
+        connections: list[list[str]] = []
+        for flat in self.flat.components.values():
+            for (block, port), feeding in self.inputs(flat, blocks[self.prefix + flat.block],
+                                                      incoming):
+                target = f"{block}.{port}"
+                source = self.vector_source(feeding) if len(feeding) > 1 else None
+                if source is not None:
+                    connections.append([source, target])
+                else:
+                    connections += self.wire(self.element(feeding[0].source), target,
+                                             feeding[0].linear, blocks)
+        if self.boundary is not None:
+            for connection in self.flat.connections:
+                if connection.target[0] == ():
+                    connections += self.wire(self.element(connection.source),
+                                             self.boundary_port(connection.target[1]),
+                                             connection.linear, blocks)
         data = {"title": self.flat.ssd.name or Path(self.archive.name).stem,
                 "simulation": self.settings(), "blocks": blocks, "connections": connections}
         if self.boundary is not None:
@@ -189,21 +282,20 @@ class DescriptionBuilder:
         """The boundary block's ports: the top-level input connectors (every one) and
         output connectors (those connected inside), as port names."""
         top = self.flat.ssd.system.connectors
-        for kind in ("input", "output"):
-            for name, connector in top.items():
-                if connector.kind == kind and (kind == "input" or name in self.system_ports):
-                    self.signal(((), name))
+        for name, connector in top.items():
+            if connector.kind == "input":
+                self.boundary_port(name)
         return {kind: [self.system_ports[n] for n, c in top.items()
                        if c.kind == kind and n in self.system_ports]
                 for kind in ("input", "output")}
 
-    def wire(self, connection: FlatConnection, blocks: dict) -> list[list[str]]:
-        source, target = self.signal(connection.source), self.signal(connection.target)
-        if connection.linear.is_identity:
+    def wire(self, source: str, target: str, linear, blocks: dict) -> list[list[str]]:
+        """``source`` into ``target``, through a polynomial block if ``linear`` is not the
+        identity."""
+        if linear.is_identity:
             return [[source, target]]
         name = port_name(target.replace(".", "_") + "_map", set(blocks))
-        blocks[name] = {"type": "polynomial",
-                        "coefficients": [connection.linear.offset, connection.linear.factor]}
+        blocks[name] = {"type": "polynomial", "coefficients": [linear.offset, linear.factor]}
         return [[source, f"{name}.u"], [f"{name}.y", target]]
 
     def settings(self) -> dict[str, Any]:

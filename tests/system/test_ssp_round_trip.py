@@ -59,7 +59,7 @@ def assert_same_numbers(native, diagram, through_ssp, components):
         for port in block.output_ports:
             for i in range(port.size):
                 mine = native[f"{name}.{port.name}"][:, i]
-                theirs = through_ssp[f"{group_of[name]}.{name}_{port.name}_{i}"][:, 0]
+                theirs = through_ssp[f"{group_of[name]}.{name}_{port.name}"][:, i]
                 scale = max(np.max(np.abs(mine)), 1e-300)
                 difference = float(np.max(np.abs(mine - theirs)))
                 worst = max(worst, difference / scale)
@@ -103,21 +103,21 @@ def test_import_ssp_of_our_export_is_an_equivalent_diagram(chain, tmp_path, cli)
     assert (out.parent / "chain_fmus" / "resources" / "lag.fmu").is_file()
     assert data["blocks"]["lag"] == {
         "type": "fmu", "path": "chain_fmus/resources/lag.fmu", "interface": "cs",
-        "inputs": {"lag_u_0": ["lag.u[0]"]},
-        "outputs": {"lag_y_0": ["lag.y[0]"], "scale_y_0": ["scale.y[0]"]},
+        "inputs": {"lag_u": ["lag.u[0]"]},
+        "outputs": {"lag_y": ["lag.y[0]"], "scale_y": ["scale.y[0]"]},
         "parameters": {"scale.k[0]": 3.0}}
     assert data["blocks"]["source"]["parameters"] == {"source.amplitude[0]": 2.0,
                                                       "source.frequency": 3.0}
-    assert data["connections"] == [["source.source_d_0", "lag.lag_u_0"]]
+    assert data["connections"] == [["source.source_d", "lag.lag_u"]]
     assert data["simulation"] == {"step": 0.01, "substeps": 1, "coupling": "jacobi",
                                   "error_estimate": "none", "algebraic_loops": "refuse",
                                   "t_start": 0.0, "t_end": 1.0}
     imported = cosim.run(load_diagram(out))
     direct = cosim.run(load_diagram(ssp))
-    for signal in ("lag.scale_y_0", "lag.lag_y_0", "source.source_d_0"):
+    for signal in ("lag.scale_y", "lag.lag_y", "source.source_d"):
         assert np.array_equal(imported[signal], direct[signal])
     native = cosim.run(load_diagram(yaml_path))
-    assert np.max(np.abs(imported["lag.scale_y_0"][:, 0] - native["scale.y"][:, 0])) < 1e-12
+    assert np.max(np.abs(imported["lag.scale_y"][:, 0] - native["scale.y"][:, 0])) < 1e-12
 
 
 def test_fmi3_co_simulation_export_round_trip(chain, tmp_path, cli):

@@ -132,9 +132,9 @@ def test_the_hand_written_ssd_is_standard():
 
 def test_flattened_with_parameters_and_the_composed_map(tmp_path, component_fmus):
     diagram = load_diagram(hand_ssp(tmp_path / "hand.ssp", component_fmus))
-    assert sorted(diagram.blocks) == ["inner_lag", "inner_lag_lag_u_0_map", "inner_scale",
+    assert sorted(diagram.blocks) == ["inner_lag", "inner_lag_lag_u_map", "inner_scale",
                                       "source"]
-    conversion = diagram.blocks["inner_lag_lag_u_0_map"]
+    conversion = diagram.blocks["inner_lag_lag_u_map"]
     assert conversion.type_name == "polynomial"
     assert list(conversion.p.coefficients) == [0.25, 500.0]
     assert diagram.blocks["inner_scale"].p.parameters == {"scale.k[0]": 4.0}
@@ -148,7 +148,7 @@ def test_runs_as_the_yaml_reference(tmp_path, component_fmus, coupling, interfac
     ssp = hand_ssp(tmp_path / "hand.ssp", component_fmus)
     diagram = load_diagram(ssp, {"simulation.coupling": coupling,
                                  "simulation.error_estimate": "none"})
-    assert {b.interface for n, b in diagram.blocks.items() if n != "inner_lag_lag_u_0_map"} \
+    assert {b.interface for n, b in diagram.blocks.items() if n != "inner_lag_lag_u_map"} \
         == {interface}
     ours = cosim.run(diagram)
     reference = cosim.run(diagram_from_text(REFERENCE_YAML,
@@ -156,8 +156,8 @@ def test_runs_as_the_yaml_reference(tmp_path, component_fmus, coupling, interfac
     assert ours.summary["status"] == "ok"
     scale = np.max(np.abs(reference["scale.y"]))
     assert scale > 100.0
-    for theirs, mine in [("scale.y", "inner_scale.scale_y_0"), ("lag.y", "inner_lag.lag_y_0"),
-                         ("source.d", "source.source_d_0")]:
+    for theirs, mine in [("scale.y", "inner_scale.scale_y"), ("lag.y", "inner_lag.lag_y"),
+                         ("source.d", "source.source_d")]:
         difference = np.max(np.abs(reference[theirs][:, 0] - ours[mine][:, 0]))
         assert difference <= 1e-12 * scale, (theirs, difference)
 
@@ -299,9 +299,9 @@ def test_a_component_connector_without_a_unit_has_its_fmu_variables(tmp_path, co
                                '<ssd:Connector name="source.d[0]" kind="output"/>')
     assert no_unit != HAND_SSD
     diagram = load_diagram(hand_ssp(tmp_path / "a.ssp", component_fmus, ssd=no_unit))
-    assert list(diagram.blocks["inner_lag_lag_u_0_map"].p.coefficients) == [0.25, 500.0]
+    assert list(diagram.blocks["inner_lag_lag_u_map"].p.coefficients) == [0.25, 500.0]
     suppressed = no_unit.replace('endElement="inner" endConnector="in">',
                                  'endElement="inner" endConnector="in" '
                                  'suppressUnitConversion="true">')
     diagram = load_diagram(hand_ssp(tmp_path / "b.ssp", component_fmus, ssd=suppressed))
-    assert list(diagram.blocks["inner_lag_lag_u_0_map"].p.coefficients) == [0.25, 0.5]
+    assert list(diagram.blocks["inner_lag_lag_u_map"].p.coefficients) == [0.25, 0.5]

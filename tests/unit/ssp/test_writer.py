@@ -166,8 +166,8 @@ def test_fmpy_simulates_our_ssp_as_cosim_does_under_jacobi(chain_ssp, chain_yaml
     ours = cosim.run(load_diagram(chain_ssp))
     native = cosim.run(load_diagram(chain_yaml))
     assert len(theirs) == 100 and np.allclose(theirs["time"], native.time[:-1])
-    for fmpy_name, port, native_name in [("lag.scale.y[0]", "lag.scale_y_0", "scale.y"),
-                                         ("lag.lag.y[0]", "lag.lag_y_0", "lag.y")]:
+    for fmpy_name, port, native_name in [("lag.scale.y[0]", "lag.scale_y", "scale.y"),
+                                         ("lag.lag.y[0]", "lag.lag_y", "lag.y")]:
         assert np.max(np.abs(theirs[fmpy_name] - ours[port][1:, 0])) < FMPY_TOLERANCE
         assert np.max(np.abs(theirs[fmpy_name] - native[native_name][1:, 0])) < FMPY_TOLERANCE
     assert np.max(np.abs(native["scale.y"])) > 0.5        # not a trivially zero signal
