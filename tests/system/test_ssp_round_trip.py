@@ -134,3 +134,26 @@ def test_fmi3_co_simulation_export_round_trip(chain, tmp_path, cli):
     worst = assert_same_numbers(cosim.run(native_diagram), native_diagram, cosim.run(diagram),
                                 {"source": ["source"], "lag": ["lag", "scale"]})
     assert worst <= RELATIVE_TOLERANCE
+
+
+def test_import_ssp_of_figure2_has_figure2s_connections_across_components(figure2, figure2_yaml,
+                                                                           tmp_path, cli):
+    """Every connection of figure2 between two components, and no other, comes back, with
+    the components' vector ports; the parameters are figure2's values."""
+    out = tmp_path / "figure2.yaml"
+    code, _, err = cli("import-ssp", str(figure2), "-o", str(out), "-q")
+    assert code == 0, err
+    data = yaml.safe_load(out.read_text())
+    native = load_diagram(figure2_yaml)
+    group_of = {b: g for g, blocks in default_components(native, native.check()).items()
+                for b in blocks}
+    expected = []
+    for c in native.connections:
+        if group_of[c.source.block] != group_of[c.target.block]:
+            source = f"{group_of[c.source.block]}.{c.source.block}_{c.source.port}"
+            expected.append([source, f"{group_of[c.target.block]}.{c.target.block}_"
+                                      f"{c.target.port}"])
+    assert sorted(data["connections"]) == sorted(expected) and len(expected) == 12
+    plant = data["blocks"]["plant"]["parameters"]
+    assert plant["plant.m1"] == native.blocks["plant"].p.m1
+    assert plant["plant.q0[1]"] == native.blocks["plant"].p.q0[1]
