@@ -34,6 +34,7 @@ from cosim.core.errors import (
     RunInterrupted,
     SettingError,
     SimulationError,
+    SspError,
     SweepError,
     TracingError,
     UsageError,
@@ -48,14 +49,17 @@ _LAZY = {
     "write_outputs": ("cosim.output.writer", "write_outputs"),
     "Results": ("cosim.output.results", "Results"),
     "export_fmu": ("cosim.fmi.exporter.package", "export_fmu"),
+    "export_ssp": ("cosim.ssp.writer", "export_ssp"),
+    "import_ssp": ("cosim.ssp.importer", "import_ssp"),
     "linearize": ("cosim.analysis.linearize", "linearize"),
 }
 
 __all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
-           "diagram_from_text", "run", "write_outputs", "Results", "export_fmu", "linearize",
+           "diagram_from_text", "run", "write_outputs", "Results", "export_fmu", "export_ssp",
+           "import_ssp", "linearize",
            "CosimError", "DiagramError", "ParameterError", "SettingError", "AlgebraicLoopError",
            "BlockDefinitionError", "TracingError", "SimulationError", "DivergenceError",
-           "FmuError", "ExportError", "NotLinearError", "LinearizationError", "UsageError",
+           "FmuError", "ExportError", "SspError", "NotLinearError", "LinearizationError", "UsageError",
            "ReproduceError", "RunFolderError", "SweepError", "OutputError", "ResultSizeError",
            "RunInterrupted", "__version__"]
 
