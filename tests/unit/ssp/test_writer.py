@@ -171,3 +171,27 @@ def test_fmpy_simulates_our_ssp_as_cosim_does_under_jacobi(chain_ssp, chain_yaml
         assert np.max(np.abs(theirs[fmpy_name] - ours[port][1:, 0])) < FMPY_TOLERANCE
         assert np.max(np.abs(theirs[fmpy_name] - native[native_name][1:, 0])) < FMPY_TOLERANCE
     assert np.max(np.abs(native["scale.y"])) > 0.5        # not a trivially zero signal
+
+
+def test_one_named_group_for_everything(tmp_path, cli, chain_yaml):
+    """--group all=...: one component, so no connection; valid, and the same numbers."""
+    out = tmp_path / "one.ssp"
+    code, stdout, err = cli("export-ssp", str(chain_yaml), "-o", str(out),
+                            "--group", "all=source,lag,scale")
+    assert code == 0, err
+    assert "1 FMUs" in stdout and "0 connections" in stdout
+    ssp_schema().validate(ssp_member(out, "SystemStructure.ssd").decode())
+    assert ssd_root(out).find(f".//{{{NS['ssd']}}}Connections") is None
+    ours = cosim.run(load_diagram(out))
+    native = cosim.run(load_diagram(chain_yaml))
+    assert np.max(np.abs(ours["all.scale_y"] - native["scale.y"])) < 1e-12
+
+
+def test_a_sampled_block_is_refused_before_compiling(tmp_path, cli):
+    yaml = tmp_path / "sampled.yaml"
+    yaml.write_text(CHAIN_YAML.replace("scale: {type: gain, k: 3.0, size: 1}",
+                                       "scale: {type: gain, k: 3.0, size: 1, sample_time: 0.02}")
+                    .replace("coupling: jacobi", "coupling: continuous"))
+    code, _, err = cli("export-ssp", str(yaml), "-o", str(tmp_path / "x.ssp"))
+    assert code == 2 and "block 'scale': its master options" in err, err
+    assert not (tmp_path / "x.ssp").exists()
