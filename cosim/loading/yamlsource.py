@@ -12,9 +12,10 @@ the same way.
 """
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Any
+
+import re
 
 import yaml
 
