@@ -31,7 +31,14 @@ from typing import Any, Sequence
 from cosim.core.errors import FmuError, SspError
 from cosim.fmi.importer.description import FmuFile, open_fmu
 from cosim.ssp.archive import SspArchive
-from cosim.ssp.flatten import FlatComponent, FlatConnection, FlatSystem, Key, flatten
+from cosim.ssp.flatten import (
+    FlatComponent,
+    FlatConnection,
+    FlatSystem,
+    Key,
+    flatten,
+    ignored,
+)
 from cosim.ssp.ssd import Component, Ssd, System, read_ssd
 
 INTERFACE_OF_IMPLEMENTATION = {"CoSimulation": "cs", "ModelExchange": "me"}
@@ -136,9 +143,10 @@ class DescriptionBuilder:
             variable = fmu.variables.get(name)
             where = dict(member=value.member, line=value.line,
                          element=f'<Parameter name="{name}">')
-            if variable is None:
-                raise SspError(self.archive.name, f"component '{flat.component.name}': its FMU "
-                               f"has no variable '{name}'", **where)
+            if variable is None:            # SSP 1.0: a name matching no variable is ignored
+                ignored(SspError(self.archive.name, f"component '{flat.component.name}': its "
+                                 f"FMU has no variable '{name}'; ignored", **where))
+                continue
             unit = variable.unit or (variable.declaredType.unit if variable.declaredType
                                      else None)
             if value.unit and unit and value.unit != unit:

@@ -11,6 +11,7 @@ lower down); within one element a later binding overrides an earlier one.
 """
 from __future__ import annotations
 
+import logging
 import re
 from dataclasses import dataclass, field
 
@@ -166,11 +167,13 @@ class Flattener:
                 flat.parameters[value.name] = value
         for path in sorted(self.systems, key=len, reverse=True):     # innermost first
             for value in self.systems[path].parameters:
-                target, name = self.parameter_target(path, value)
-                target.parameters[name] = value
+                found = self.parameter_target(path, value)
+                if found is not None:
+                    found[0].parameters[found[1]] = value
 
     def parameter_target(self, path: tuple[str, ...], value: ParameterValue):
-        """The component and variable a system-level parameter name addresses."""
+        """The component and variable a system-level parameter name addresses; None (and a
+        warning) for a name that matches no element: SSP 1.0 says such names are ignored."""
         system = self.systems[path]
         for name, element in system.elements.items():
             if value.name.startswith(name + "."):
@@ -180,11 +183,17 @@ class Flattener:
                                                  ParameterValue(rest, value.value, value.unit,
                                                                 value.member, value.line))
                 return self.components[path + (name,)], rest
-        raise SspError(self.archive.name, f"parameter '{value.name}' names no element of "
-                       f"system '{system.name}' (a system's parameters are "
-                       f"<element>.<variable>; elements: {', '.join(system.elements)})",
-                       member=value.member, line=value.line,
-                       element=f'<Parameter name="{value.name}">')
+        ignored(SspError(self.archive.name, f"parameter '{value.name}' names no element of "
+                         f"system '{system.name}' (a system's parameters are "
+                         f"<element>.<variable>; elements: {', '.join(system.elements)}); "
+                         f"ignored", member=value.member, line=value.line,
+                         element=f'<Parameter name="{value.name}">'))
+        return None
+
+
+def ignored(problem: SspError) -> None:
+    """Log a parameter value that SSP 1.0 says to ignore (it matches nothing)."""
+    logging.getLogger("cosim.ssp").warning("%s", problem)
 
 
 def block_name(path: tuple[str, ...], taken: dict) -> str:

@@ -186,9 +186,6 @@ BROKEN = {
                          '<ssd:Connector name="lag.z" kind="output"/>'),
         'name="lag.z"', ["SystemStructure.ssd:", '<Connector name="lag.z" kind="output">',
                          "has no variable 'lag.z'"]),
-    "parameter of no element": (
-        HAND_SSD, None, ["params/top.ssv:5", '<Parameter name="nowhere.source.amplitude[0]">',
-                 "names no element"]),
 }
 
 
@@ -196,10 +193,7 @@ BROKEN = {
 def test_a_bad_ssp_is_exit_2_naming_file_member_element_and_line(tmp_path, cli, component_fmus,
                                                                  case):
     ssd, marker, wanted = BROKEN[case]
-    ssv = TOP_SSV.replace('\n  <ssv:Parameters>\n    <ssv:Parameter name="source.',
-                          '\n  <ssv:Parameters>\n    <ssv:Parameter name="nowhere.') \
-        if case == "parameter of no element" else TOP_SSV
-    ssp = hand_ssp(tmp_path / "bad.ssp", component_fmus, ssd=ssd, ssv=ssv)
+    ssp = hand_ssp(tmp_path / "bad.ssp", component_fmus, ssd=ssd)
     code, out, err = cli("run", str(ssp), "--out", str(tmp_path / "run"))
     assert code == 2 and err.count("\n") == 1, err
     assert err.startswith(f"cosim: error: {ssp}: "), err
@@ -208,6 +202,27 @@ def test_a_bad_ssp_is_exit_2_naming_file_member_element_and_line(tmp_path, cli, 
     for part in wanted:
         assert part in err, (part, err)
     assert not (tmp_path / "run").exists()
+
+
+def test_parameters_that_match_nothing_are_ignored_with_a_warning(tmp_path, component_fmus,
+                                                                 caplog):
+    """SSP 1.0: names in a parameter source that match no element or variable are ignored;
+    cosim warns, naming the file, line and parameter."""
+    ssv = TOP_SSV.replace('<ssv:Parameter name="source.source.amplitude[0]">',
+                          '<ssv:Parameter name="nowhere.amplitude[0]"><ssv:Real value="9"/>'
+                          '</ssv:Parameter><ssv:Parameter name="source.source.gain">'
+                          '<ssv:Real value="9"/></ssv:Parameter>'
+                          '<ssv:Parameter name="source.source.amplitude[0]">')
+    ssp = hand_ssp(tmp_path / "extra.ssp", component_fmus, ssv=ssv)
+    with caplog.at_level("WARNING", logger="cosim.ssp"):
+        diagram = load_diagram(ssp)
+    assert diagram.blocks["source"].p.parameters == {"source.amplitude[0]": 1.5}
+    messages = [r.getMessage() for r in caplog.records if r.name == "cosim.ssp"]
+    assert len(messages) == 2, messages
+    assert f"{ssp}: params/top.ssv:5: <Parameter name=\"nowhere.amplitude[0]\">: parameter " \
+           f"'nowhere.amplitude[0]' names no element of system 'top'" in messages[0]
+    assert "params/top.ssv:5: <Parameter name=\"source.gain\">: component 'source': its FMU " \
+           "has no variable 'source.gain'; ignored" in messages[1]
 
 
 def test_missing_ssd_and_missing_fmu(tmp_path, cli, component_fmus):
