@@ -320,3 +320,12 @@ def test_a_component_connector_without_a_unit_has_its_fmu_variables(tmp_path, co
                                  'suppressUnitConversion="true">')
     diagram = load_diagram(hand_ssp(tmp_path / "b.ssp", component_fmus, ssd=suppressed))
     assert list(diagram.blocks["inner_lag_lag_u_map"].p.coefficients) == [0.25, 0.5]
+
+
+def test_an_xml_syntax_error_names_its_line(tmp_path, cli, component_fmus):
+    broken = HAND_SSD.replace('<ssd:Connector name="lag.u[0]" kind="input"/>',
+                              '<ssd:Connector name="lag.u[0]" kind="input">')
+    ssp = hand_ssp(tmp_path / "syntax.ssp", component_fmus, ssd=broken)
+    code, _, err = cli("run", str(ssp))
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"{ssp}: SystemStructure.ssd:" in err and "XML syntax error" in err, err
