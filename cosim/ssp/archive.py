@@ -117,18 +117,22 @@ class SspArchive:
         the archive's contents; made once, under a temporary name then renamed)."""
         cache = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
         folder = cache / "ssp" / self.digest()
-        if all((folder / m).is_file() for m in members):
+
+        def complete() -> bool:
+            return all((folder / m).is_file() for m in members)
+
+        if complete():
             return folder
         folder.parent.mkdir(parents=True, exist_ok=True)
         temporary = Path(tempfile.mkdtemp(prefix=".tmp-", dir=folder.parent))
         try:
             self.extract(members, temporary)
-            if folder.exists():
-                shutil.rmtree(folder, ignore_errors=True)
-            os.replace(temporary, folder)
-        except OSError:
-            if not all((folder / m).is_file() for m in members):   # not another process
-                raise
+            try:
+                os.replace(temporary, folder)      # atomic; fails if the folder is there
+            except OSError:
+                if not complete():                 # not another process's whole copy
+                    shutil.rmtree(folder, ignore_errors=True)
+                    os.replace(temporary, folder)
         finally:
             shutil.rmtree(temporary, ignore_errors=True)
         return folder

@@ -1,0 +1,37 @@
+"""The .ssp archive: members resolved, extracted once into the cache, errors named."""
+from __future__ import annotations
+
+import pytest
+
+from cosim.core.errors import SspError
+from cosim.ssp.archive import SspArchive
+from tests.ssp_helpers import write_ssp
+
+
+@pytest.fixture
+def archive(tmp_path, monkeypatch):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    return SspArchive(write_ssp(tmp_path / "a.ssp", {"SystemStructure.ssd": "<x/>",
+                                                    "resources/m.fmu": b"fmu bytes"}))
+
+
+def test_extracted_once_and_made_whole_again(archive):
+    folder = archive.extracted(["resources/m.fmu"])
+    assert (folder / "resources/m.fmu").read_bytes() == b"fmu bytes"
+    assert folder.parent.name == "ssp"
+    assert archive.extracted(["resources/m.fmu"]) == folder
+    (folder / "resources/m.fmu").unlink()                 # a damaged copy is replaced
+    assert archive.extracted(["resources/m.fmu"]) == folder
+    assert (folder / "resources/m.fmu").read_bytes() == b"fmu bytes"
+    assert [p.name for p in folder.parent.iterdir()] == [folder.name]   # no temporary left
+
+
+def test_uris_resolve_relative_to_the_member(archive):
+    assert archive.resolve("SystemStructure.ssd", "resources/m.fmu") == "resources/m.fmu"
+    assert archive.resolve("sub/x.ssd", "../resources/./m.fmu") == "resources/m.fmu"
+    assert archive.resolve("SystemStructure.ssd", "file:resources/m.fmu") == "resources/m.fmu"
+
+
+def test_a_missing_member_is_named(archive):
+    with pytest.raises(SspError, match=r"a\.ssp: has no params\.ssv"):
+        archive.read_xml("params.ssv")
