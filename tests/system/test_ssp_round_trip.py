@@ -101,6 +101,8 @@ def test_import_ssp_of_our_export_is_an_equivalent_diagram(chain, tmp_path, cli)
     assert code == 0, err
     data = yaml.safe_load(out.read_text())
     assert (out.parent / "chain_fmus" / "resources" / "lag.fmu").is_file()
+    code, _, err = cli("validate", str(out))           # the JSON schema, then the wiring
+    assert code == 0, err
     assert data["blocks"]["lag"] == {
         "type": "fmu", "path": "chain_fmus/resources/lag.fmu", "interface": "cs",
         "inputs": {"lag_u": ["lag.u[0]"]},
