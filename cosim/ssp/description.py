@@ -42,8 +42,6 @@ from cosim.ssp.flatten import (
 from cosim.ssp.ssd import Component, Ssd, System, read_ssd
 
 INTERFACE_OF_IMPLEMENTATION = {"CoSimulation": "cs", "ModelExchange": "me"}
-
-
 ELEMENT = re.compile(r"(.+)\[(\d+)\]")
 
 
@@ -250,8 +248,8 @@ class DescriptionBuilder:
         return f"{self.boundary}.inside_{port}"
 
     # -- the whole --------------------------------------------------------------------
-    def data(self) -> dict[str, Any]:
-        to_components = [c for c in self.flat.connections if c.target[0] in self.flat.components]
+    def check_top_inputs(self, to_components: list[FlatConnection]) -> None:
+        """``cosim run`` has nothing to feed a top-level input connector with."""
         for connection in to_components:
             if connection.source[0] not in self.flat.components and self.boundary is None:
                 raise SspError(self.archive.name, f"the top-level system's input connector "
@@ -260,9 +258,10 @@ class DescriptionBuilder:
                                f"block of a diagram (type: ssp)",
                                member=self.flat.ssd.member, line=connection.connection.line,
                                element=connection.connection.element())
-        incoming = {c.target: c for c in to_components}
-        blocks = {self.prefix + flat.block: self.block(flat)
-                  for flat in self.flat.components.values()}
+
+    def component_connections(self, blocks: dict[str, Any],
+                              incoming: dict[Key, FlatConnection]) -> list[list[str]]:
+        """Every component input port's connection (a vector one where grouped)."""
         connections: list[list[str]] = []
         for flat in self.flat.components.values():
             for (block, port), feeding in self.inputs(flat, blocks[self.prefix + flat.block],
@@ -274,6 +273,14 @@ class DescriptionBuilder:
                 else:
                     connections += self.wire(self.element(feeding[0].source), target,
                                              feeding[0].linear, blocks)
+        return connections
+
+    def data(self) -> dict[str, Any]:
+        to_components = [c for c in self.flat.connections if c.target[0] in self.flat.components]
+        self.check_top_inputs(to_components)
+        blocks = {self.prefix + flat.block: self.block(flat)
+                  for flat in self.flat.components.values()}
+        connections = self.component_connections(blocks, {c.target: c for c in to_components})
         if self.boundary is not None:
             for connection in self.flat.connections:
                 if connection.target[0] == ():
