@@ -162,6 +162,7 @@ class DescriptionBuilder:
                 "cs" if "cs" in offered else "me")
         try:
             fmu.choose_interface(asked)
+            fmu.check_binary(asked)
         except FmuError as error:
             raise self.component_error(flat, error.message) from None
         return asked

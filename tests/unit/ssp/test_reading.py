@@ -329,3 +329,20 @@ def test_an_xml_syntax_error_names_its_line(tmp_path, cli, component_fmus):
     code, _, err = cli("run", str(ssp))
     assert code == 2 and err.count("\n") == 1, err
     assert f"{ssp}: SystemStructure.ssd:" in err and "XML syntax error" in err, err
+
+
+def test_an_fmu_without_a_binary_for_this_platform_names_its_component(tmp_path, cli,
+                                                                        component_fmus):
+    import zipfile
+    stripped = tmp_path / "scale.fmu"
+    with zipfile.ZipFile(component_fmus["scale"]) as source, \
+            zipfile.ZipFile(stripped, "w") as target:
+        for name in source.namelist():
+            if not name.startswith("binaries/"):
+                target.writestr(name, source.read(name))
+    ssp = hand_ssp(tmp_path / "nobinary.ssp", dict(component_fmus, scale=stripped))
+    code, _, err = cli("run", str(ssp))
+    assert code == 2 and err.count("\n") == 1, err
+    line = line_of(HAND_SSD, '<ssd:Component name="scale"')
+    assert f"{ssp}: SystemStructure.ssd:{line}: <Component name=\"scale\"" in err
+    assert "has no binary for this platform" in err, err
