@@ -346,3 +346,81 @@ def test_an_fmu_without_a_binary_for_this_platform_names_its_component(tmp_path,
     line = line_of(HAND_SSD, '<ssd:Component name="scale"')
     assert f"{ssp}: SystemStructure.ssd:{line}: <Component name=\"scale\"" in err
     assert "has no binary for this platform" in err, err
+
+
+FOREIGN_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {SSD_NAMESPACES} version="1.0" name="two filters">
+  <ssd:System name="filters">
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/source.fmu">
+        <ssd:Connectors><ssd:Connector name="source.d[0]" kind="output"/></ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="first" source="resources/filter.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"/><ssd:Connector name="y" kind="output"/>
+        </ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="first"><ssv:Parameters>
+            <ssv:Parameter name="k"><ssv:Real value="2.0"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="second" source="resources/filter.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"/><ssd:Connector name="yd" kind="output"/>
+        </ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="second"><ssv:Parameters>
+            <ssv:Parameter name="T"><ssv:Real value="0.05"/></ssv:Parameter>
+            <ssv:Parameter name="d"><ssv:Real value="0.5"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="source" startConnector="source.d[0]" endElement="first" endConnector="u"/>
+      <ssd:Connection startElement="first" startConnector="y" endElement="second" endConnector="u">
+        <ssc:LinearTransformation factor="-1.5"/>
+      </ssd:Connection>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="0.5"/>
+</ssd:SystemStructureDescription>
+"""
+
+FOREIGN_REFERENCE = """\
+simulation: {t_end: 0.5, step: 0.001, error_estimate: none}
+blocks:
+  source: {type: disturbance, form: sine, amplitude: 2.0, frequency: 3.0, size: 1}
+  first: {type: fmu, path: filter.fmu, parameters: {k: 2.0}}
+  minus: {type: gain, k: -1.5, size: 1}
+  second: {type: fmu, path: filter.fmu, parameters: {T: 0.05, d: 0.5}}
+connections:
+  - [source.d, first.u]
+  - [first.y, minus.u]
+  - [minus.y, second.u]
+"""
+
+
+def test_fmus_of_another_tool_with_plain_variable_names(tmp_path, component_fmus):
+    """Two CS-only FMUs written in C for the tests (tests/fmus/filter_cs), connectors named
+    u, y, yd: ports of size 1 named after them, co-simulation under the default continuous
+    coupling (there is no ME), the same numbers as the YAML diagram of the same FMUs."""
+    from tests.fmu_helpers import build_fmu
+    ssp_schema().validate(FOREIGN_SSD)
+    fmu = build_fmu("filter_cs", tmp_path / "fmus", name="filter")
+    ssp = write_ssp(tmp_path / "filters.ssp", {"SystemStructure.ssd": FOREIGN_SSD,
+                                                "resources/source.fmu": component_fmus["source"],
+                                                "resources/filter.fmu": fmu})
+    diagram = load_diagram(ssp)
+    assert diagram.blocks["second"].interface == "cs"
+    assert [p.name for p in diagram.blocks["second"].input_ports] == ["u"]
+    assert [p.name for p in diagram.blocks["second"].output_ports] == ["yd"]
+    assert list(diagram.blocks["second_u_map"].p.coefficients) == [0.0, -1.5]
+    assert diagram.settings.step == 0.001   # the FMUs' smaller stepSize: filter 1 ms, source 10 ms
+    ours = cosim.run(diagram)
+    (tmp_path / "fmus" / "reference.yaml").write_text(FOREIGN_REFERENCE)
+    reference = cosim.run(load_diagram(tmp_path / "fmus" / "reference.yaml"))
+    assert ours.summary["status"] == reference.summary["status"] == "ok"
+    np.testing.assert_array_equal(ours["second.yd"], reference["second.yd"])
+    assert np.max(np.abs(reference["second.yd"])) > 0.1
