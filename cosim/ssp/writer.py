@@ -50,10 +50,10 @@ def parse_groups(texts: Sequence[str] | None) -> dict[str, list[str]]:
     """``["ctrl=reference,vsc"]`` -> ``{"ctrl": ["reference", "vsc"]}``."""
     groups: dict[str, list[str]] = {}
     for text in texts or []:
-        name, _, blocks = text.partition("=")
+        name, equals, blocks = text.partition("=")
         name = name.strip()
         members = [b.strip() for b in blocks.split(",") if b.strip()]
-        if not _ or not GROUP_NAME.fullmatch(name) or not members:
+        if not equals or not GROUP_NAME.fullmatch(name) or not members:
             raise ExportError(f"--group {text}: expected NAME=BLOCK,BLOCK,... with NAME "
                               f"letters, digits and '_'")
         if name in groups:
