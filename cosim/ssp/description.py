@@ -8,7 +8,8 @@ X.ssp``) and ``cosim import-ssp`` writes out as YAML.
   connector a port of size 1 named after it; an input group is kept whole only where
   contiguous elements of one output port feed it, in order and unchanged (else each
   element is a port of its own). The inputs are the connected input connectors, the
-  outputs every output connector (every Real output of the FMU if the SSD lists none);
+  outputs every output connector (every numeric or Boolean output of the FMU if the SSD
+  lists none);
 - parameter values bound to it become the block's ``parameters`` (start values);
 - a connection whose composed unit conversion and linear transformation is not the
   identity gets a ``polynomial`` block ``[offset, factor]`` (y = factor u + offset) in it;
@@ -30,6 +31,7 @@ from typing import Any, Sequence
 
 from cosim.core.errors import FmuError, SspError
 from cosim.fmi.importer.description import FmuFile, open_fmu
+from cosim.fmi.importer.values import PORT_TYPES
 from cosim.ssp.archive import SspArchive
 from cosim.ssp.flatten import (
     FlatComponent,
@@ -182,7 +184,7 @@ class DescriptionBuilder:
         connectors = flat.component.connectors
         names = [c.name for c in connectors.values() if c.kind == "output"] or [
             v.name for v in fmu.description.modelVariables
-            if v.causality == "output" and v.type in ("Real", "Float64")]
+            if v.causality == "output" and v.type in PORT_TYPES]
         self.taken[flat.path] = set()
         outputs = {}
         for base, members in vector_groups(names):

@@ -3,7 +3,9 @@
 
 What cosim cannot honour is refused here, at the element, rather than ignored: signal
 dictionaries, parameter mappings, mapping transformations (boolean, integer,
-enumeration), components that are not FMUs, inout connectors.
+enumeration), components that are not FMUs, inout connectors, String and Binary
+connectors. Real, Integer, Boolean and Enumeration connectors are ports (the FMU block
+converts at its boundary).
 """
 from __future__ import annotations
 
@@ -243,10 +245,10 @@ class SsdReader:
             if c.get("kind") == "inout":
                 raise self.error("inout connectors are not supported", c, "name", "kind")
             real = c.find(q("ssc", "Real"))
-            for other in ("Integer", "Boolean", "String", "Enumeration", "Binary"):
+            for other in ("String", "Binary"):
                 if c.find(q("ssc", other)) is not None:
-                    raise self.error(f"{other} connectors are not supported (only Real "
-                                     f"signals flow between cosim blocks)", c, "name")
+                    raise self.error(f"{other} connectors are not supported (numeric and "
+                                     f"Boolean signals flow between cosim blocks)", c, "name")
             result[c.get("name")] = Connector(c.get("name"), c.get("kind"),
                                               real.get("unit") if real is not None else None,
                                               c.sourceline)

@@ -424,3 +424,71 @@ def test_fmus_of_another_tool_with_plain_variable_names(tmp_path, component_fmus
     assert ours.summary["status"] == reference.summary["status"] == "ok"
     np.testing.assert_array_equal(ours["second.yd"], reference["second.yd"])
     assert np.max(np.abs(reference["second.yd"])) > 0.1
+
+
+TYPED_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {SSD_NAMESPACES} version="1.0" name="typed">
+  <ssd:System name="typed">
+    <ssd:Elements>
+      <ssd:Component name="a" source="resources/types2.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="label_length" kind="output"><ssc:Integer/></ssd:Connector>
+          <ssd:Connector name="b_out" kind="output"><ssc:Boolean/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="a"><ssv:Parameters>
+            <ssv:Parameter name="label"><ssv:String value="abcde"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="b" source="resources/types2.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="n_in" kind="input"><ssc:Integer/></ssd:Connector>
+          <ssd:Connector name="b_in" kind="input"><ssc:Boolean/></ssd:Connector>
+          <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="b"><ssv:Parameters>
+            <ssv:Parameter name="k"><ssv:Real value="2.0"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="label_length" endElement="b" endConnector="n_in"/>
+      <ssd:Connection startElement="a" startConnector="b_out" endElement="b" endConnector="b_in"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="1.0"/>
+</ssd:SystemStructureDescription>
+"""
+
+TYPED_REFERENCE = """\
+simulation: {t_end: 1.0, step: STEP, error_estimate: none, coupling: jacobi}
+blocks:
+  a: {type: fmu, path: types2.fmu, interface: cs, inputs: {},
+      outputs: {label_length: [label_length], b_out: [b_out]}, parameters: {label: abcde}}
+  b: {type: fmu, path: types2.fmu, interface: cs, inputs: {n_in: [n_in], b_in: [b_in]},
+      outputs: {y: [y]}, parameters: {k: 2.0}}
+connections: [[a.label_length, b.n_in], [a.b_out, b.b_in]]
+"""
+
+
+def test_integer_and_boolean_connectors_and_a_string_parameter(tmp_path):
+    """Typed FMU variables (tests/fmus/types2: n_out/label_length Integer, b_out Boolean)
+    flow through SSP connections as through YAML ones; a String parameter value is set."""
+    from tests.fmu_helpers import build_fmu
+    ssp_schema().validate(TYPED_SSD)
+    fmu = build_fmu("types2", tmp_path / "fmus")
+    ssp = write_ssp(tmp_path / "typed.ssp", {"SystemStructure.ssd": TYPED_SSD,
+                                              "resources/types2.fmu": fmu})
+    diagram = load_diagram(ssp, {"simulation.coupling": "jacobi"})
+    assert diagram.blocks["a"].p.parameters == {"label": "abcde"}
+    ours = cosim.run(diagram)
+    (tmp_path / "fmus" / "reference.yaml").write_text(
+        TYPED_REFERENCE.replace("STEP", repr(diagram.settings.step)))
+    reference = cosim.run(load_diagram(tmp_path / "fmus" / "reference.yaml"))
+    assert ours.summary["status"] == reference.summary["status"] == "ok"
+    assert np.all(ours["a.label_length"] == 5.0) and np.all(ours["a.b_out"] == 1.0)
+    np.testing.assert_array_equal(ours["b.y"], reference["b.y"])
+    assert 4.0 < ours["b.y"][-1, 0] < 5.0           # x' = 2 (0 + 5 - x): toward 5
