@@ -26,6 +26,17 @@ SSD_NAMESPACES = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescri
                   'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"')
 
 
+def inline_parameters(name: str, values: dict[str, tuple[str, str]]) -> str:
+    """An ssd:ParameterBindings element holding one inline ssv:ParameterSet:
+    ``{"k": ("Real", "2.0")}``."""
+    parameters = "".join(f'<ssv:Parameter name="{n}"><ssv:{kind} value="{v}"/></ssv:Parameter>'
+                         for n, (kind, v) in values.items())
+    return (f'<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>'
+            f'<ssv:ParameterSet version="1.0" name="{name}"><ssv:Parameters>{parameters}'
+            f'</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
+            f'</ssd:ParameterBindings>')
+
+
 def ssp_schema(name: str = "SystemStructureDescription.xsd"):
     """The SSP 1.0 schema ``name`` of pyssp-standard, as an xmlschema validator."""
     import pyssp_standard

@@ -18,7 +18,13 @@ import pytest
 import cosim
 from cosim.fmi.exporter.package import export_fmu
 from cosim.loading.loader import diagram_from_text, load_diagram
-from tests.ssp_helpers import CHAIN_YAML, SSD_NAMESPACES, ssp_schema, write_ssp
+from tests.ssp_helpers import (
+    CHAIN_YAML,
+    SSD_NAMESPACES,
+    inline_parameters,
+    ssp_schema,
+    write_ssp,
+)
 
 pytestmark = [pytest.mark.needs_cc, pytest.mark.slow]
 
@@ -359,22 +365,13 @@ FOREIGN_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
         <ssd:Connectors>
           <ssd:Connector name="u" kind="input"/><ssd:Connector name="y" kind="output"/>
         </ssd:Connectors>
-        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
-          <ssv:ParameterSet version="1.0" name="first"><ssv:Parameters>
-            <ssv:Parameter name="k"><ssv:Real value="2.0"/></ssv:Parameter>
-          </ssv:Parameters></ssv:ParameterSet>
-        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+        {inline_parameters("first", {"k": ("Real", "2.0")})}
       </ssd:Component>
       <ssd:Component name="second" source="resources/filter.fmu">
         <ssd:Connectors>
           <ssd:Connector name="u" kind="input"/><ssd:Connector name="yd" kind="output"/>
         </ssd:Connectors>
-        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
-          <ssv:ParameterSet version="1.0" name="second"><ssv:Parameters>
-            <ssv:Parameter name="T"><ssv:Real value="0.05"/></ssv:Parameter>
-            <ssv:Parameter name="d"><ssv:Real value="0.5"/></ssv:Parameter>
-          </ssv:Parameters></ssv:ParameterSet>
-        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+        {inline_parameters("second", {"T": ("Real", "0.05"), "d": ("Real", "0.5")})}
       </ssd:Component>
     </ssd:Elements>
     <ssd:Connections>
@@ -435,11 +432,7 @@ TYPED_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
           <ssd:Connector name="label_length" kind="output"><ssc:Integer/></ssd:Connector>
           <ssd:Connector name="b_out" kind="output"><ssc:Boolean/></ssd:Connector>
         </ssd:Connectors>
-        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
-          <ssv:ParameterSet version="1.0" name="a"><ssv:Parameters>
-            <ssv:Parameter name="label"><ssv:String value="abcde"/></ssv:Parameter>
-          </ssv:Parameters></ssv:ParameterSet>
-        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+        {inline_parameters("a", {"label": ("String", "abcde")})}
       </ssd:Component>
       <ssd:Component name="b" source="resources/types2.fmu">
         <ssd:Connectors>
@@ -447,11 +440,7 @@ TYPED_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
           <ssd:Connector name="b_in" kind="input"><ssc:Boolean/></ssd:Connector>
           <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
         </ssd:Connectors>
-        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
-          <ssv:ParameterSet version="1.0" name="b"><ssv:Parameters>
-            <ssv:Parameter name="k"><ssv:Real value="2.0"/></ssv:Parameter>
-          </ssv:Parameters></ssv:ParameterSet>
-        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+        {inline_parameters("b", {"k": ("Real", "2.0")})}
       </ssd:Component>
     </ssd:Elements>
     <ssd:Connections>
