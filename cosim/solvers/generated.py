@@ -9,15 +9,26 @@ variables. It performs the same floating-point operations in the same order as t
 interpreted master, so both give the same numbers (a test checks it); it only removes the
 per-call overhead. The generated source is built from traced expressions only: no text
 from a diagram file enters it.
+
+On the continuous coupling, blocks whose equations do not trace but that the loop can
+call (imported FMUs: ``cosim.solvers.plan.CalledBlock``) are called through the block
+contract, their bound methods held in the generated function's defaults (``outputs_<i>``,
+``derivatives_<i>``, ``advance_flat_<i>``), and a CS FMU's extrapolation
+(``cosim.solvers.extrapolation``: its traced formulas over the points held in local
+variables) is written into the loop, with the same calls in the same order and the same
+operations as the continuous master's, so the numbers are the interpreted engine's. A model-exchange FMU joined to the
+continuous system is integrated on the event integrator's step grid (each step from the
+last one's end, ``completedIntegratorStep`` after it), as the master does with one.
 """
 from __future__ import annotations
 
 import time as clock
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
+from cosim.codegen.contract import trace_blocks
 from cosim.codegen.method_tracing import (
     STATE,
     STEP,
@@ -27,11 +38,20 @@ from cosim.codegen.method_tracing import (
     trace_method,
 )
 from cosim.codegen.python_emitter import RUNTIME, Writer, depends_on, emit, inline, literal
-from cosim.codegen.symbolic import Symbol, TracedBlock, nodes_in_order, trace_block
+from cosim.codegen.symbolic import (
+    Symbol,
+    TracedBlock,
+    as_expr,
+    nodes_in_order,
+    symbol,
+    trace_block,
+)
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError, SimulationError
+from cosim.core.errors import CosimError, DivergenceError, SimulationError, TracingError
+from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4, zero_order_hold
 from cosim.solvers.continuous import locate_step_failure
+from cosim.solvers.extrapolation import GAUSS, difference, linear, midpoint, quadratic
 from cosim.solvers.plan import Roles, block_roles
 from cosim.solvers.raw import (
     Progress,
@@ -43,6 +63,47 @@ from cosim.solvers.raw import (
 
 #: the integration method of native blocks, traced once
 RK4_CODE = trace_method(RK4)
+
+#: the extrapolation's formulas (``cosim.solvers.extrapolation``), traced once, over the
+#: symbols ``ex`` (name,)
+EXTRAPOLATION = {
+    "difference": as_expr(difference(*(symbol("ex", n) for n in ("a", "b", "ta", "tb")))),
+    "linear": as_expr(linear(*(symbol("ex", n) for n in ("y0", "d1", "s0")))),
+    "quadratic": as_expr(quadratic(*(symbol("ex", n) for n in ("y0", "d1", "d2", "s0",
+                                                                "s1")))),
+    "midpoint": as_expr(midpoint(symbol("ex", "a"), symbol("ex", "b"))),
+}
+
+
+def _formula(name: str, **operands: str) -> str:
+    """An extrapolation formula written over the named operands."""
+    return inline(EXTRAPOLATION[name], {Symbol("ex", (k,)): v for k, v in operands.items()})
+
+
+@dataclass(frozen=True)
+class _History:
+    """An ``Extrapolator``'s last ``order + 1`` points and divided differences as local
+    variables of the generated loop (``prefix``_t<j>, _v<j>_<e>, _d1_<e>, _d2_<e>); at
+    step k it holds min(k + 1, order + 1) points, as the Extrapolator does."""
+
+    prefix: str
+    order: int
+    size: int
+
+    def t(self, j: int) -> str:
+        return f"{self.prefix}_t{j}"
+
+    def v(self, j: int, e: int) -> str:
+        return f"{self.prefix}_v{j}_{e}"
+
+    def d(self, n: int, e: int) -> str:
+        return f"{self.prefix}_d{n}_{e}"
+
+    def variables(self) -> list[str]:
+        """Every variable, for the zeros they start at (read only once set)."""
+        names = [self.t(j) for j in range(self.order + 1)]
+        names += [self.v(j, e) for j in range(self.order + 1) for e in range(self.size)]
+        return names + [self.d(n, e) for n in (1, 2) for e in range(self.size)]
 
 
 @dataclass
@@ -56,16 +117,28 @@ class GeneratedLoop:
 
 def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], substeps: int,
                   h: float, record_every: int = 1) -> GeneratedLoop:
-    """Generate the time loop for ``wiring``; raises TracingError if a block cannot be."""
-    traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
+    """Generate the held-input (Jacobi) time loop for ``wiring``: co-simulation FMUs are
+    called (``outputs_flat`` at t, ``advance_flat`` with the inputs held); raises
+    TracingError if another block cannot be traced."""
+    traced = _traced_or_called(wiring)
+    called: dict[str, Any] = {}
     writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(wiring.blocks)}
     all_states = [n for i in sorted(state) for n in state[i]]
     _emit_loop_start(writer)
-    outputs = _emit_outputs(writer, wiring, traced, state)
+    outputs = _emit_outputs(writer, wiring, traced, state, called)
     columns = _emit_record(writer, wiring, recorded, outputs, record_every)
     new_states = {}
-    for i in dict.fromkeys(j for j in wiring.schedule if wiring.blocks[j].state_size):
+    for i in dict.fromkeys(j for j in wiring.schedule if wiring.blocks[j].state_size
+                           or traced[j] is None):
+        if traced[i] is None:                   # a CS FMU: doStep with the inputs held
+            names = _input_names(wiring, i, outputs)
+            block = wiring.blocks[i]
+            held = [names[Symbol("input", (p, j))] for p, port in enumerate(block.input_ports)
+                    for j in range(port.size)]
+            called[f"advance_flat_{i}"] = block.advance_flat
+            writer.line(f"advance_flat_{i}(t, h, [{', '.join(held)}])")
+            continue
         held = _input_names(wiring, i, outputs)
         if wiring.blocks[i].linear_model() is not None:
             new_states[i] = _emit_zoh(writer, wiring.blocks[i], state[i], held, h)
@@ -76,7 +149,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
             writer.line(f"{', '.join(state[i])}, = {', '.join(names)},")
             _emit_divergence_check(writer, i, state[i])
     _emit_loop_end(writer, all_states)
-    return _compile(writer, all_states, columns)
+    return _compile(writer, all_states, columns, called)
 
 
 def _emit_loop_start(writer: Writer, before_loop=None) -> None:
@@ -135,17 +208,25 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     Per step: outputs at t (a sampled block only at its instants: its variables keep their
     values in between), the record, the sampled blocks' own steps, then ``substeps`` steps
     of the method over the stacked continuous state, every stage evaluating the continuous
-    blocks' outputs and derivatives. Raises TracingError if a block cannot be traced."""
-    traced = [trace_block(b, parameters_as_symbols=False) for b in wiring.blocks]
+    blocks' outputs and derivatives. Blocks that do not trace but step themselves or join
+    the continuous system (FMUs) are called (see the module docstring). Raises
+    TracingError for another block that cannot be traced."""
+    traced = _traced_or_called(wiring)
     blocks = wiring.blocks
+    called: dict[str, Any] = {"float_math": FLOAT_MATH}
     writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(blocks)}
     all_states = [n for i in sorted(state) for n in state[i]]
     integrated = [n for i in roles.integrated for n in state[i]]
     method = RK4_CODE
     coefficients: dict = {}
-    _emit_loop_start(writer, lambda: coefficients.update(
-        _emit_coefficients(writer, method, substeps)))
+    histories = _histories(wiring, roles)
+
+    def before_loop() -> None:
+        coefficients.update(_emit_coefficients(writer, method, substeps))
+        for history in (h for pair in histories.values() for h in pair):
+            writer.line(" = ".join(history.variables()) + " = 0.0")
+    _emit_loop_start(writer, before_loop)
     for i, period, offset in roles.sampled:
         writer.line(f"now{i} = k >= {offset} and (k - {offset}) % {period} == 0")
     sampled = {i for i, _, _ in roles.sampled}
@@ -155,33 +236,218 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
         if guarded:
             writer.line(f"if k == 0 or now{i}:")
             writer.indent += 1
-        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
+        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs, called)
         if guarded:
             _hold_outputs(writer, i, outputs)
             writer.indent -= 1
     columns = _emit_record(writer, wiring, recorded, outputs, record_every)
+    for i in roles.stepped:
+        _emit_stepped_step(writer, wiring, i, histories, outputs, called)
     for i, period, _ in roles.sampled:
         if blocks[i].state_size:
             _emit_sampled_step(writer, wiring, traced, i, state[i], outputs, period, substeps,
                                h)
     held = {key: name for key, name in outputs.items() if key[0] not in set(roles.continuous)}
     new = _emit_system_step(writer, wiring, traced, roles, state, outputs, held, substeps,
-                            method, coefficients)
+                            method, coefficients, called, histories)
     if integrated:
         writer.line(f"{', '.join(integrated)}, = {', '.join(new)},")
     for i in roles.integrated + [i for i in sampled if blocks[i].state_size]:
         _emit_divergence_check(writer, i, state[i])
     _emit_loop_end(writer, all_states)
-    return _compile(writer, all_states, columns)
+    return _compile(writer, all_states, columns, called)
 
 
-def _compile(writer: Writer, all_states: list[str], columns) -> GeneratedLoop:
-    """The generated function from the loop's lines."""
+def _traced_or_called(wiring: Wiring) -> list[TracedBlock | None]:
+    """Each block traced, or None for one the loop calls instead (one that does not trace
+    but steps itself or joins the continuous system); TracingError for any other."""
+    result: list[TracedBlock | None] = []
+    for block, item in zip(wiring.blocks, trace_blocks(wiring)):
+        if isinstance(item, str):
+            if not (block.self_stepping or block.joins_continuous_system):
+                raise TracingError(item)
+            item = None
+        result.append(item)
+    return result
+
+
+def _input_lists(wiring: Wiring, i: int, outputs: dict) -> str:
+    """Block i's inputs as the source of a list of one list per port, for a call of its
+    methods: each element's operand, ``0.0`` for one whose source is not computed yet (an
+    input its outputs do not feed through, so not read by them)."""
+    names = _input_names(wiring, i, outputs)
+    return "[" + ", ".join(
+        "[" + ", ".join(names.get(Symbol("input", (p, j)), "0.0") for j in range(port.size))
+        + "]" for p, port in enumerate(wiring.blocks[i].input_ports)) + "]"
+
+
+def _emit_called_outputs(writer: Writer, wiring: Wiring, i: int, time: str, state: list[str],
+                         outputs: dict, called: dict) -> None:
+    """Block i's outputs at ``time`` by a call of its bound ``outputs`` (a called block)."""
+    block = wiring.blocks[i]
+    results = [[writer.temp("y") for _ in range(port.size)] for port in block.output_ports]
+    if block.joins_continuous_system:
+        function = f"outputs_{i}"
+        called[function] = block.outputs
+        target = "".join("(" + "".join(f"{n}, " for n in port) + "), " for port in results)
+        writer.line(f"{target}= {function}(float_math, {time}, [{', '.join(state)}], "
+                    f"{_input_lists(wiring, i, outputs)})")
+    else:                               # flat: the fed-through inputs in, every output out
+        function = f"outputs_flat_{i}"
+        called[function] = block.outputs_flat
+        names = _input_names(wiring, i, outputs)
+        fed = [names[Symbol("input", (p, j))] for p in block.fed_ports
+               for j in range(block.input_ports[p].size)]
+        writer.line(f"{''.join(n + ', ' for port in results for n in port)}= "
+                    f"{function}({time}, [{', '.join(fed)}])")
+    for p, port in enumerate(results):
+        for e, name in enumerate(port):
+            outputs[(i, p, e)] = name
+
+
+def _emit_called_derivatives(writer: Writer, wiring: Wiring, i: int, time: str,
+                             state: list[str], outputs: dict, called: dict) -> list[str]:
+    """Block i's derivatives at ``time`` by a call of its bound ``derivatives``."""
+    function = f"derivatives_{i}"
+    called[function] = wiring.blocks[i].derivatives
+    results = [writer.temp("d") for _ in state]
+    writer.line(f"{''.join(n + ', ' for n in results)}= {function}(float_math, {time}, "
+                f"[{', '.join(state)}], {_input_lists(wiring, i, outputs)})")
+    return results
+
+
+def _histories(wiring: Wiring, roles: Roles) -> dict[int, tuple[_History, _History]]:
+    """Each stepped block's output and input histories (its extrapolation)."""
+    result = {}
+    for i in roles.stepped:
+        block, order = wiring.blocks[i], roles.extrapolation[i]
+        result[i] = (_History(f"ho{i}", order, sum(p.size for p in block.output_ports)),
+                     _History(f"hi{i}", order, sum(p.size for p in block.input_ports)))
+    return result
+
+
+def _emit_stepped_step(writer: Writer, wiring: Wiring, i: int, histories: dict,
+                       outputs: dict, called: dict) -> None:
+    """A block that steps itself takes its step from t over h, as the continuous master's
+    ``_SteppedBlock.step`` does: its outputs and inputs at t added to their histories,
+    its ``advance_flat`` with the inputs' predicted mean over the step."""
+    block = wiring.blocks[i]
+    own = [outputs[(i, p, e)] for p, port in enumerate(block.output_ports)
+           for e in range(port.size)]
+    names = _input_names(wiring, i, outputs)
+    inputs = [names[Symbol("input", (p, j))] for p, port in enumerate(block.input_ports)
+              for j in range(port.size)]
+    held_outputs, held_inputs = histories[i]
+    _emit_push(writer, held_outputs, own)
+    _emit_push(writer, held_inputs, inputs)
+    mean = _emit_mean(writer, held_inputs)
+    function = f"advance_flat_{i}"
+    called[function] = block.advance_flat
+    writer.line(f"{function}(t, h, [{', '.join(mean)}])")
+
+
+def _emit_push(writer: Writer, history: _History, values: list[str]) -> None:
+    """``Extrapolator.push(t, values)``: the points shifted, the divided differences."""
+    for j in range(history.order, 0, -1):
+        writer.line(f"{history.t(j)} = {history.t(j - 1)}")
+        for e in range(history.size):
+            writer.line(f"{history.v(j, e)} = {history.v(j - 1, e)}")
+    writer.line(f"{history.t(0)} = t")
+    for e, value in enumerate(values):
+        writer.line(f"{history.v(0, e)} = {value}")
+    if history.order < 1 or not history.size:
+        return
+    writer.line("if k >= 1:")
+    writer.indent += 1
+    t0, t1, t2 = (history.t(j) for j in range(3))
+    for e in range(history.size):
+        writer.line(f"{history.d(1, e)} = " + _formula(
+            "difference", a=history.v(0, e), b=history.v(1, e), ta=t0, tb=t1))
+    if history.order >= 2:
+        writer.line("if k >= 2:")
+        writer.indent += 1
+        for e in range(history.size):
+            old = writer.temp("q")
+            writer.line(f"{old} = " + _formula("difference", a=history.v(1, e),
+                                               b=history.v(2, e), ta=t1, tb=t2))
+            writer.line(f"{history.d(2, e)} = " + _formula(
+                "difference", a=history.d(1, e), b=old, ta=t0, tb=t2))
+        writer.indent -= 1
+    writer.indent -= 1
+
+
+def _emit_prediction(writer: Writer, history: _History, time: str) -> list[str]:
+    """``Extrapolator.at(time)``: the names of the predicted values."""
+    if history.order == 0 or not history.size:
+        return [history.v(0, e) for e in range(history.size)]
+    results = [writer.temp("p") for _ in range(history.size)]
+    s0, s1 = writer.temp("s0_"), writer.temp("s1_")
+    t0, t1 = history.t(0), history.t(1)
+    if history.order >= 2:
+        writer.line("if k >= 2:")
+        writer.indent += 1
+        writer.line(f"{s0} = {time} - {t0}")
+        writer.line(f"{s1} = {s0} * ({time} - {t1})")
+        for e, name in enumerate(results):
+            writer.line(f"{name} = " + _formula("quadratic", y0=history.v(0, e),
+                                                d1=history.d(1, e), d2=history.d(2, e),
+                                                s0=s0, s1=s1))
+        writer.indent -= 1
+        writer.line("elif k >= 1:")
+    else:
+        writer.line("if k >= 1:")
+    writer.indent += 1
+    writer.line(f"{s0} = {time} - {t0}")
+    for e, name in enumerate(results):
+        writer.line(f"{name} = " + _formula("linear", y0=history.v(0, e), d1=history.d(1, e),
+                                            s0=s0))
+    writer.indent -= 1
+    writer.line("else:")
+    writer.line("    " + "".join(f"{n}, " for n in results) + "= "
+                + "".join(f"{history.v(0, e)}, " for e in range(history.size)))
+    return results
+
+
+def _emit_mean(writer: Writer, history: _History) -> list[str]:
+    """``Extrapolator.mean(t, h)``: the names of the predicted means over the step."""
+    if history.order == 0 or not history.size:
+        return [history.v(0, e) for e in range(history.size)]
+    results = [writer.temp("m") for _ in range(history.size)]
+    writer.line("if k >= 1:")
+    writer.indent += 1
+    nodes = []
+    for node in GAUSS:
+        name = writer.temp("tn")
+        writer.line(f"{name} = t + {literal(node)} * h")
+        nodes.append(_emit_prediction(writer, history, name))
+    for e, name in enumerate(results):
+        writer.line(f"{name} = " + _formula("midpoint", a=nodes[0][e], b=nodes[1][e]))
+    writer.indent -= 1
+    writer.line("else:")
+    writer.line("    " + "".join(f"{n}, " for n in results) + "= "
+                + "".join(f"{history.v(0, e)}, " for e in range(history.size)))
+    return results
+
+
+def _emit_predicted_outputs(writer: Writer, wiring: Wiring, i: int, time: str,
+                            history: _History, outputs: dict) -> None:
+    """A stepped block's outputs at ``time`` as its extrapolation predicts them."""
+    names = iter(_emit_prediction(writer, history, time))
+    for p, port in enumerate(wiring.blocks[i].output_ports):
+        for e in range(port.size):
+            outputs[(i, p, e)] = next(names)
+
+
+def _compile(writer: Writer, all_states: list[str], columns,
+             called: dict[str, Any] | None = None) -> GeneratedLoop:
+    """The generated function from the loop's lines; ``called``: name -> the called blocks'
+    bound methods (and what they need), locals of the function like the math runtime."""
     unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
+    names = {**RUNTIME, **(called or {})}
     header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, record_every, "
-              + ", ".join(f"{name}={name}" for name in RUNTIME) + "):\n")
+              + ", ".join(f"{name}={name}" for name in names) + "):\n")
     source = header + unpack + "\n".join(writer.lines) + "\n"
-    namespace = dict(RUNTIME)
+    namespace = dict(names)
     exec(compile(source, "<cosim generated loop>", "exec"), namespace)  # our own code only
     return GeneratedLoop(namespace["loop"], columns, source)
 
@@ -189,19 +455,33 @@ def _compile(writer: Writer, all_states: list[str], columns) -> GeneratedLoop:
 def _emit_coefficients(writer: Writer, method: TracedMethod, substeps: int) -> dict:
     """The method's step and coefficients, computed once (h is fixed): Symbol -> name."""
     writer.line(f"dt = h / {substeps}")
-    names: dict = {STEP: "dt"}
+    return _coefficient_names(writer, method, "dt", lambda name: f"c_{name}")
+
+
+def _coefficient_names(writer: Writer, method: TracedMethod, step: str,
+                       variable: Callable[[str], str]) -> dict:
+    """Write the method's coefficients for the step named ``step``, each into
+    ``variable(name)`` (a coefficient that is the step itself is not copied): Symbol ->
+    name."""
+    names: dict = {STEP: step}
     for name, expr in method.coefficients.items():
         text = inline(expr, names)
-        if text != "dt":
-            writer.line(f"c_{name} = {text}")
-            text = f"c_{name}"
+        if text != step:
+            target = variable(name)
+            writer.line(f"{target} = {text}")
+            text = target
         names[coefficient(name)] = text
     return names
 
 
-def _emit_block_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock], i: int,
-                        time: str, state: list[str], outputs: dict) -> None:
-    """Block i's outputs at ``time`` with ``state``, its inputs from ``outputs`` (updated)."""
+def _emit_block_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock | None],
+                        i: int, time: str, state: list[str], outputs: dict,
+                        called: dict | None = None) -> None:
+    """Block i's outputs at ``time`` with ``state``, its inputs from ``outputs`` (updated);
+    a called block (traced None) by a call of its ``outputs``."""
+    if traced[i] is None:
+        _emit_called_outputs(writer, wiring, i, time, state, outputs, called)
+        return
     names: dict = {Symbol("time"): time}
     names.update({Symbol("state", (j,)): n for j, n in enumerate(state)})
     names.update(_input_names(wiring, i, outputs))
@@ -240,16 +520,21 @@ def _emit_sampled_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock]
     writer.indent -= 1
 
 
-def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock], roles: Roles,
-                      state: dict, outputs: dict, held: dict, substeps: int,
-                      method: TracedMethod, coefficients: dict) -> list[str]:
+def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock | None],
+                      roles: Roles, state: dict, outputs: dict, held: dict, substeps: int,
+                      method: TracedMethod, coefficients: dict, called: dict,
+                      histories: dict) -> list[str]:
     """``substeps`` steps of the method over the stacked continuous state (the same
-    operations as ``ExplicitMethod.step`` over ``_ContinuousSystem.derivatives``); returns
-    the names of the new state."""
+    operations as ``ExplicitMethod.step`` over ``_ContinuousSystem.derivatives``; with
+    model-exchange FMUs joined, on the event integrator's grid, ``completedIntegratorStep``
+    after each step); returns the names of the new state."""
     stacked = [(i, j) for i in roles.integrated for j in range(len(state[i]))]
     if not stacked:
         return []
     continuous = set(roles.continuous)
+    # a called block's outputs at a stage only where a continuous block reads them (its
+    # own derivatives put it at the stage's time, state and inputs again)
+    read = {s.block for j in roles.continuous for s in wiring.sources[j]}
 
     def derivatives(time: str, stage: list[str], first: bool) -> list[str]:
         names = _per_block(stage, stacked, state)
@@ -257,39 +542,88 @@ def _emit_system_step(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
             stage_outputs = outputs         # the communication point's, just computed
         else:
             stage_outputs = dict(held)
+            for i in roles.stepped:
+                _emit_predicted_outputs(writer, wiring, i, time, histories[i][0],
+                                        stage_outputs)
             for i in wiring.schedule:
-                if i in continuous:
+                if i in continuous and (traced[i] is not None or i in read):
                     _emit_block_outputs(writer, wiring, traced, i, time,
-                                        names.get(i, state[i]), stage_outputs)
+                                        names.get(i, state[i]), stage_outputs, called)
         result = []
         for i in roles.integrated:
+            if traced[i] is None:
+                result += _emit_called_derivatives(writer, wiring, i, time, names[i],
+                                                   stage_outputs, called)
+                continue
             local: dict = {Symbol("time"): time}
             local.update({Symbol("state", (e,)): v for e, v in enumerate(names[i])})
             local.update(_input_names(wiring, i, stage_outputs))
             result += emit(writer, traced[i].derivatives, local)
         return result
 
+    joined = [i for i in roles.integrated if wiring.blocks[i].joins_continuous_system]
+    completing = [i for i in joined if wiring.blocks[i].needs_completed]
+    completed = None
+    if joined:                          # the event integrator's steps
+        def completed(time: str, new: list[str]) -> None:
+            """What the event integrator does after a step without events, for FMUs that
+            need completedIntegratorStep: every block at (time, new state) (its
+            indicators' evaluation), then completedIntegratorStep."""
+            if not completing:
+                return
+            derivatives(time, new, False)
+            names = _per_block(new, stacked, state)
+            for i in completing:
+                function = f"completed_{i}"
+                called[function] = completed_step(wiring.blocks[i], wiring.names[i])
+                writer.line(f"{function}({time}, [{', '.join(names[i])}])")
     return _emit_stages(writer, method, coefficients, "dt", substeps,
-                        [state[i][j] for i, j in stacked], derivatives)
+                        [state[i][j] for i, j in stacked], derivatives, completed)
+
+
+def completed_step(block, name: str) -> Callable[[float, list[float]], None]:
+    """A joined model-exchange FMU's end of a step without events, as the event integrator
+    makes it: the FMU at (t, x) (its ``indicators``), then ``step_completed``; an FMU that
+    asks for event mode there stops the run (the generated loop handles no events)."""
+    def completed(t: float, x: list[float]) -> None:
+        block.indicators(t, x)
+        if block.step_completed():
+            raise SimulationError("the FMU asked for event mode at completedIntegratorStep; "
+                                  "the generated engine handles no FMU events (use "
+                                  "simulation.engine: interpreted)", block=name, time=t)
+    return completed
 
 
 def _emit_stages(writer: Writer, method: TracedMethod, coefficients: dict, dt: str,
-                 substeps: int, start: list[str], derivatives) -> list[str]:
+                 substeps: int, start: list[str], derivatives,
+                 completed: Callable[[str, list[str]], None] | None = None) -> list[str]:
     """``substeps`` steps of ``method`` from the state named ``start``, written from the
     method's traced formulas (the operations of ``ExplicitMethod.step``): for each stage,
     its time and state, then ``derivatives(time, stage state, first)`` (``first``: the
     stage at the start of the only substep, where the communication point's values hold)
-    writes the derivatives and returns their names. Returns the new state's names."""
+    writes the derivatives and returns their names. Returns the new state's names.
+
+    With ``completed`` the steps are the event integrator's (``cosim.solvers.events``):
+    each from the end of the one before to t + (j + 1) dt (the last to t + h), its
+    coefficients computed for that size, then ``completed(end time, new state)``."""
     n = len(start)
     s = [writer.temp("s") for _ in range(n)]
     writer.line(f"{', '.join(s)}, = {', '.join(start)},")
     loop = substeps > 1
+    if completed is not None:
+        writer.line("tj = t")
     if loop:
         writer.line(f"for j in range({substeps}):")
         writer.indent += 1
-        writer.line(f"tj = t + j * {dt}")
-    else:
+        if completed is None:
+            writer.line(f"tj = t + j * {dt}")
+    elif completed is None:
         writer.line(f"tj = t + 0 * {dt}")
+    if completed is not None:
+        writer.line(f"tg = t + h if j == {substeps - 1} else t + (j + 1) * {dt}" if loop
+                    else "tg = t + h")
+        writer.line("dg = tg - tj")
+        coefficients = _coefficient_names(writer, method, "dg", lambda name: f"g_{name}")
     times: dict[str | None, str] = {None: "tj"}
     ks: list[list[str]] = []
     for j, time in enumerate(method.stage_times):
@@ -309,6 +643,9 @@ def _emit_stages(writer: Writer, method: TracedMethod, coefficients: dict, dt: s
         ks.append(k)
     writer.line(f"{', '.join(s)}, = " + ", ".join(
         inline(method.update, _element(coefficients, s, ks, i)) for i in range(n)) + ",")
+    if completed is not None:
+        completed("tg", s)
+        writer.line("tj = tg")
     if loop:
         writer.indent -= 1
     return s
@@ -322,12 +659,12 @@ def _per_block(stage: list[str], stacked: list[tuple[int, int]], state: dict) ->
     return result
 
 
-def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock],
-                  state: dict) -> dict[tuple[int, int, int], str]:
+def _emit_outputs(writer: Writer, wiring: Wiring, traced: list[TracedBlock | None],
+                  state: dict, called: dict) -> dict[tuple[int, int, int], str]:
     """Outputs of every block at t, in evaluation order: (block, port, i) -> operand."""
     outputs: dict[tuple[int, int, int], str] = {}
     for i in wiring.schedule:
-        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs)
+        _emit_block_outputs(writer, wiring, traced, i, "t", state[i], outputs, called)
     return outputs
 
 
@@ -360,14 +697,8 @@ def _emit_method(writer: Writer, traced: TracedBlock, state: list[str], held: di
     emit(writer, invariant, invariant_names)
     dt = writer.temp("dt")
     writer.line(f"{dt} = {step} / {substeps}")
-    names: dict = {STEP: dt}
-    for name, expr in method.coefficients.items():
-        text = inline(expr, names)
-        if text != dt:
-            variable = writer.temp(f"c_{name}_")     # its own: the system's c_* stay
-            writer.line(f"{variable} = {text}")
-            text = variable
-        names[coefficient(name)] = text
+    names = _coefficient_names(writer, method, dt,       # its own: the system's c_* stay
+                               lambda name: writer.temp(f"c_{name}_"))
 
     def derivatives(time: str, stage: list[str], first: bool) -> list[str]:
         stage_names = dict(invariant_names)
@@ -407,9 +738,15 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     """Run the diagram with a generated loop; raises TracingError if it cannot be made."""
     settings = diagram.settings
     if settings.coupling == "continuous":
-        generated = generate_continuous_loop(wiring, block_roles(diagram, wiring), recorded,
-                                             settings.substeps, settings.step,
-                                             settings.record_every)
+        roles = block_roles(diagram, wiring)
+        try:
+            _join_continuous_system(wiring, roles)
+        except SimulationError as error:           # before the first point: no rows
+            run = RawRun(time=[], records=[])
+            run.stopped_by(error, None, time=settings.t_start)
+            return run.finish(clock.perf_counter(), progress)
+        generated = generate_continuous_loop(wiring, roles, recorded, settings.substeps,
+                                             settings.step, settings.record_every)
     else:
         generated = generate_loop(wiring, recorded, settings.substeps, settings.step,
                                   settings.record_every)
@@ -433,13 +770,40 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
         run.status, run.error = ended_by(problem, None, t)
     elif problem is not None:
         run.status = "failed"
-        run.error = locate_step_failure(diagram, wiring, _unflatten(states, wiring),
-                                        k) or SimulationError(
-            f"{type(problem).__name__}: {problem}", time=t)
+        run.error = _failure(diagram, wiring, problem, states, k, t)
     run.message = str(run.error) if run.error else ""
     if progress is not None:
         progress(1.0)
     return run
+
+
+def _join_continuous_system(wiring: Wiring, roles: Roles) -> None:
+    """Tell the model-exchange FMUs among the continuous blocks that the master integrates
+    their states (as the continuous master does); SimulationError for one with a time
+    event, which only the interpreted engine's event integrator handles."""
+    for i in roles.continuous:
+        block = wiring.blocks[i]
+        if block.joins_continuous_system:
+            block.join_continuous_system()
+            if getattr(block, "next_event_time", None) is not None:
+                raise SimulationError(f"the FMU has a time event at "
+                                      f"{block.next_event_time:g} s, which the generated "
+                                      f"engine does not handle (use simulation.engine: "
+                                      f"interpreted)", block=wiring.names[i])
+
+
+def _failure(diagram: Diagram, wiring: Wiring, problem: Exception, states: tuple, k: int,
+             t: float) -> SimulationError:
+    """What stopped the generated loop in step k, naming the block: the error itself if it
+    names one (an FMU's failure does), else found by redoing the step with the blocks' own
+    methods (not with called blocks: an FMU cannot redo a step it has taken)."""
+    if isinstance(problem, CosimError) and getattr(problem, "block", None) is not None:
+        return problem
+    if not any(b.self_stepping or b.joins_continuous_system for b in wiring.blocks):
+        located = locate_step_failure(diagram, wiring, _unflatten(states, wiring), k)
+        if located is not None:
+            return located
+    return SimulationError(f"{type(problem).__name__}: {problem}", time=t)
 
 
 def _unflatten(states: tuple, wiring: Wiring) -> list[list[float]]:

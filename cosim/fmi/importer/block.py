@@ -19,6 +19,7 @@ step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
 """
 from __future__ import annotations
 
+import ctypes
 from pathlib import Path
 from typing import Any
 
@@ -172,21 +173,45 @@ class FmuBlock(Block):
     # -- per communication point -----------------------------------------------------------
     def outputs(self, m, t, x, u):
         self._discrete_at_point(t, u)
+        flat = self.outputs_flat(t, [e for i in self._fed for e in u[i]] if self._fed else [])
+        return [flat[a:b] for a, b in self._bounds]
+
+    def outputs_flat(self, t: float, fed: list[float]) -> list[float]:
+        """Every output element at t, in port order, after setting ``fed``: the elements
+        of the inputs the outputs depend on (``fed_ports``), flat (the generated loop's
+        call, ``cosim.solvers.plan.CalledBlock``; ``outputs`` cuts it into ports)."""
         try:
-            if self._fed:
-                values = [e for i in self._fed for e in u[i]]
-                self._in_fed.set(values)
-                if len(self._fed) == len(u):
-                    self._last_inputs = values
-            flat = self._out.get()
+            if fed:
+                self._in_fed.set(fed)
+                if len(self._fed) == len(self.input_ports):
+                    self._last_inputs = fed
+            return self._out.get()
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t, "reading outputs")
         except ConversionError as error:
             raise SimulationError(str(error), block=self.name, time=t) from None
-        return [flat[a:b] for a, b in self._bounds]
+
+    @property
+    def called_problem(self) -> str | None:
+        """Why the generated loop cannot call this FMU (``cosim.solvers.plan.CalledBlock``),
+        or None: it calls ``outputs_flat``/``advance_flat``, which set no discrete inputs
+        in event mode and step without it."""
+        if getattr(self, "event_mode", False):
+            return "uses co-simulation event mode, which the generated loop does not call"
+        if getattr(self, "discrete_inputs", None):
+            return (f"has discrete inputs ({', '.join(self.discrete_inputs)}), set in event "
+                    f"mode, which the generated loop does not do")
+        return None
+
+    @property
+    def fed_ports(self) -> list[int]:
+        """The input ports the outputs depend on (from the FMU's ModelStructure)."""
+        return self._fed
 
     def _set_inputs(self, u) -> None:
-        values = [e for port in u for e in port]
+        self._set_flat_inputs([e for port in u for e in port])
+
+    def _set_flat_inputs(self, values: list[float]) -> None:
         if values != self._last_inputs and values:
             self._in.set(values)
             self._last_inputs = values
@@ -253,6 +278,31 @@ class CoSimulationFmu(FmuBlock):
             slave.freeFMUstate(saved)
         else:
             slave.freeFMUState(saved)
+
+    @property
+    def c_loop_ready(self) -> bool:
+        """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
+        every port Real (it calls fmi2GetReal/SetReal/DoStep, no conversions)."""
+        return self.fmu.version == 2 and all(
+            variable.type == "Real" for port in (*self.input_maps, *self.output_maps)
+            for variable in port.variables)
+
+    def c_functions(self) -> tuple[int, int, int, int, int, int]:
+        """For the compiled loop, once started: the component, the addresses of
+        fmi2GetReal, fmi2SetReal and fmi2DoStep in the FMU's loaded library, and of the
+        input and output value-reference arrays (kept alive by this block until stop)."""
+        slave = self.instance.slave
+        address = lambda name: ctypes.cast(slave.dll[name], ctypes.c_void_p).value
+        return (slave.component, address("fmi2GetReal"), address("fmi2SetReal"),
+                address("fmi2DoStep"), ctypes.addressof(self._in.real_buffer.vrs),
+                ctypes.addressof(self._out.real_buffer.vrs))
+
+    def c_failure(self, function: str, status: int, t: float, h: float) -> SimulationError:
+        """The failure of an FMI call the compiled loop made at t (s), as the same call
+        made from Python reports it."""
+        doing = "reading outputs" if function == "fmi2GetReal" \
+            else f"stepping from {t:.6g} s over {h:g} s"
+        return self.instance.failure(FMICallException(function, status), self.name, t, doing)
 
     def check_step(self, h: float) -> None:
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize
@@ -325,8 +375,13 @@ class CoSimulationFmu(FmuBlock):
         several, ``_advance_with_events``)."""
         if self.event_mode:
             self._discrete_at_point(t, u)
+        self.advance_flat(t, h, [e for port in u for e in port])
+
+    def advance_flat(self, t: float, h: float, inputs: list[float]) -> None:
+        """doStep from t over h (s) with every input element (flat, in port order) held
+        (the discrete inputs of an FMU with event mode are set by ``advance``)."""
         try:
-            self._set_inputs(u)
+            self._set_flat_inputs(inputs)
             if self.event_mode:
                 self._advance_with_events(t, h)
                 return

@@ -33,6 +33,7 @@ import ctypes
 from fmpy.fmi1 import FMICallException
 
 from cosim.core.errors import DivergenceError, SimulationError
+from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
 from cosim.fmi.importer.port_io import is_discrete
 from cosim.fmi.importer.values import ConversionError
@@ -59,6 +60,12 @@ class ModelExchangeFmu(FmuBlock):
         self._pending: list | None = None           # joined: changed ones, not yet set
         self._jump: tuple[list[float], float | None] | None = None   # joined: handled
         self._at_point = True          # joined: no stage since the last communication point
+
+    @property
+    def has_state_events(self) -> bool:
+        """The FMU declares event indicators (``cosim.solvers.plan.CalledBlock``): its
+        state events need the interpreted engine's event integrator."""
+        return adapter_for(self.fmu.version).event_indicator_count(self.fmu.description) > 0
 
     def join_continuous_system(self) -> None:
         """From now on the master integrates the states (``x`` of outputs, derivatives)."""

@@ -47,7 +47,9 @@ class PortValues:
             buffer = RealBuffer(_vrs(elements, self.positions), self.size)
             self.set = partial(low_set, buffer)          # the all-Float64 path: unchanged
             self.get = partial(low_get, buffer)
+            self.real_buffer: RealBuffer | None = buffer   # the compiled loop's, too
             return
+        self.real_buffer = None
         self._groups = []
         for kind, positions in groups.items():
             buffer = TypedBuffer(kind, version, _vrs(elements, positions),
