@@ -93,8 +93,11 @@ class Block:
     #: the continuous system instead (model-exchange FMUs): they implement ``outputs`` and
     #: ``derivatives`` on the block contract too, ``join_continuous_system``, the event
     #: hooks of ``cosim.solvers.events.ContinuousModel`` and, for discrete inputs set in
-    #: event mode, ``pending_input_event``, ``input_event(t, x)`` and ``step_ended``
+    #: event mode, ``pending_input_event(u)``, ``input_event(t, x)`` and ``step_ended``
     joins_continuous_system: ClassVar[bool] = False
+    #: the line of the block's entry in its YAML file (set by the loader), for errors
+    #: found when a run starts it
+    source_line: int | None = None
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Check the class-level declarations when a block class is defined."""
@@ -150,6 +153,12 @@ class Block:
     def advance(self, t: float, h: float, u: Sequence[Sequence[float]]) -> None:
         """Self-stepping blocks only: advance from t to t + h (s) with the inputs u held."""
         raise NotImplementedError(f"block '{self.name}' ({self.type_name}) is not self-stepping")
+
+    def held_inputs(self) -> list[int]:
+        """Self-stepping blocks: the positions (in the inputs' flat vector) a master that
+        extrapolates inputs over a step gives at their value at the communication point
+        instead (discrete ones: an integer or a Boolean has no mean over a step)."""
+        return []
 
     def stop(self) -> None:
         """Called once after the last step of a run, also after a failure."""
