@@ -75,6 +75,12 @@ class SimulationError(CosimError):
         self.time = time
 
 
+class EngineCannotRun(SimulationError):
+    """Once the blocks started, the engine found something only the interpreted engine
+    does (an FMU's time event, known only after its initialization); when the engine was
+    not asked for, the run starts again on the interpreted engine."""
+
+
 class LoopNotSolvedError(SimulationError):
     """An algebraic loop's equations were not solved at some time (Newton iteration did not
     converge, or the loop's Jacobian is singular); ``block`` names every block of the loop."""
@@ -115,6 +121,23 @@ class OutputError(CosimError):
 
 class FmuError(CosimError):
     """An FMU file is missing, malformed, or not usable as asked."""
+
+
+class SspError(CosimError):
+    """An SSP file (System Structure and Parameterization) is malformed, refers to
+    something missing, or asks for what cosim does not do; the message names the .ssp file,
+    the file inside it, the element and its line."""
+
+    def __init__(self, ssp: str, problem: str, *, member: str | None = None,
+                 line: int | None = None, element: str | None = None):
+        where = "".join([f"{member}" if member else "",
+                         f":{line}" if member and line else "",
+                         ": " if member else "",
+                         f"{element}: " if element else ""])
+        super().__init__(where + problem, file=ssp)
+        self.ssp = ssp
+        self.member = member
+        self.element = element
 
 
 class ExportError(CosimError):

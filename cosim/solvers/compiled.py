@@ -38,7 +38,7 @@ from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError, ExportError, SimulationError
+from cosim.core.errors import DivergenceError, EngineCannotRun, ExportError, SimulationError
 from cosim.core.methods import METHODS
 from cosim.solvers.continuous import locate_step_failure
 from cosim.solvers.raw import (
@@ -236,8 +236,8 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     from cosim.solvers.generated import join_continuous_system
     settings = diagram.settings
     try:
-        join_continuous_system(wiring, called, "compiled")
-    except SimulationError as error:              # before the first point: no rows
+        join_continuous_system(wiring, called)
+    except EngineCannotRun as error:              # before the first point: no rows
         run = RawRun(time=[], records=[])
         run.stopped_by(error, None, time=settings.t_start)
         return run.finish(clock.perf_counter(), progress)

@@ -9,7 +9,8 @@
  *   model_indicators (ME), model_do_step (CS), model_check (error injection).
  * Value reference k is r[k]; every variable is a Real, unless the model defines
  * MODEL_TYPED_IO and its own fmi2Get/SetInteger, Boolean and String.  A model defining
- * MODEL_COMPLETED answers fmi2CompletedIntegratorStep (model_completed).
+ * MODEL_COMPLETED (MODEL_ENTERS_EVENT) says in model_completed (model_enters_event) whether
+ * fmi2CompletedIntegratorStep asks to terminate (for event mode).
  * ``in_event_mode`` follows the ME state machine (initialization ends in event mode).
  * Every FMI 2 function is exported; those the model does not support return fmi2Error
  * and log why.
@@ -41,7 +42,10 @@ static void model_indicators(Instance *c, double z[]);
 static int model_do_step(Instance *c, double t, double h);
 static int model_check(Instance *c, const char *function);
 #ifdef MODEL_COMPLETED
-static void model_completed(Instance *c, fmi2Boolean *enter, fmi2Boolean *terminate);
+static int model_completed(Instance *c);   /* 1: ask to terminate (completedIntegratorStep) */
+#endif
+#ifdef MODEL_ENTERS_EVENT
+static int model_enters_event(Instance *c);  /* 1: ask for event mode (completedIntegratorStep) */
 #endif
 
 static void log_error(Instance *c, const char *message) {
@@ -176,8 +180,11 @@ FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean 
                                                    fmi2Boolean *enterEventMode, fmi2Boolean *terminate) {
     *enterEventMode = fmi2False;
     *terminate = fmi2False;
-#ifdef MODEL_COMPLETED
-    model_completed((Instance *)c, enterEventMode, terminate);
+#ifdef MODEL_COMPLETED          /* the model's own check: does it ask to terminate? */
+    *terminate = model_completed((Instance *)c);
+#endif
+#ifdef MODEL_ENTERS_EVENT       /* ... or for event mode? */
+    *enterEventMode = model_enters_event((Instance *)c);
 #endif
     return fmi2OK;
 }

@@ -7,6 +7,7 @@
 #define MODEL_GUID "{8b2e4c1a-7d3f-4e9b-b6a0-2c5d9e1f7a34}"
 #define N_REALS 8
 #define MODEL_COMPLETED
+#define MODEL_ENTERS_EVENT
 #define N_STATES 1
 #define N_INDICATORS 0
 enum { X, DER_X, U, Y, T_LAG, D, ENTER_TIME, TERMINATE_TIME };
@@ -17,10 +18,9 @@ typedef struct { int unused; } ModelData;
 
 #include "fmi2_frame.h"   /* declares the model_* functions defined below */
 
-static void model_completed(Instance *c, fmi2Boolean *enter, fmi2Boolean *terminate) {
-    *enter = c->time > c->r[ENTER_TIME];
-    *terminate = c->time > c->r[TERMINATE_TIME];
-}
+static int model_completed(Instance *c) { return c->time > c->r[TERMINATE_TIME]; }
+
+static int model_enters_event(Instance *c) { return c->time > c->r[ENTER_TIME]; }
 
 static void model_start(Instance *c) {
     c->r[X] = 0.0; c->r[U] = 0.0; c->r[T_LAG] = 0.1; c->r[D] = 0.5;
