@@ -212,8 +212,8 @@ class Fmi2Adapter(FmiAdapter):
         c = ctypes.c_void_p(slave.component)
 
         def step(t: float, h: float) -> None:
-            status = low(c, t, h, 1)
-            if status > WARNING:
+            status = low(c, t, h, 0)      # noSetFMUStatePriorToCurrentPoint false: step
+            if status > WARNING:          # control may restore a state saved before it
                 raise FMICallException("fmi2DoStep", status)
             return None
         return step
@@ -314,7 +314,7 @@ class Fmi3Adapter(FmiAdapter):
                     ctypes.pointer(last))
 
         def step(t: float, h: float) -> float | None:
-            status = low(c, t, h, True, *pointers)
+            status = low(c, t, h, False, *pointers)     # as FMI 2's: step control's rollback
             if status > WARNING:
                 raise FMICallException("fmi3DoStep", status)
             return last.value if terminate.value else None
