@@ -323,11 +323,12 @@ def _state_owner(index: int, model: GroupModel, fmus, wiring: Wiring) -> str:
 def _fmu_failure(wiring: Wiring, i: int, function: int, status: int, t: float,
                  h: float) -> SimulationError:
     """The SimulationError of what the C loop reported about FMU block i at t (s)."""
-    from cosim.solvers.compiled_fmus import EVENT_MODE, FUNCTIONS
+    from cosim.solvers.compiled_fmus import EVENT_MODE
     from cosim.solvers.plan import fmu_event_refused
     if status == EVENT_MODE:
         return fmu_event_refused("compiled", wiring.names[i], t)
-    return wiring.blocks[i].c_failure(FUNCTIONS[function], status, t, h)
+    block = wiring.blocks[i]
+    return block.c_failure(block.c_function_names[function], status, t, h)
 
 
 def _signals_by_name(rows: np.ndarray, names: list[str], wiring: Wiring,

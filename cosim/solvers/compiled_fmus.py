@@ -71,6 +71,9 @@ class CompiledFmu:
     x_offset: int = 0                       # after the native ones (MODEL_NX + x_offset)
     needs_completed: bool = False           # model exchange: completedIntegratorStep
     feeds_through: bool = False             # model exchange: outputs depend on inputs
+    version: int = 2                        # FMI 3: model exchange only
+    n_vr_in: int = 0                        # value references (FMI 3 arrays: fewer than
+    n_vr_out: int = 0                       # the values)
 
 
 def compiled_fmu_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None:
@@ -84,7 +87,8 @@ def compiled_fmu_problem(diagram: Diagram, wiring: Wiring, i: int) -> str | None
         return f"{where} is an FMU, which the compiled loop calls on the continuous coupling only"
     kind = "model-exchange" if block.joins_continuous_system else "co-simulation"
     if not getattr(block, "c_loop_ready", False):
-        return f"{where} is not an FMI 2 {kind} FMU of continuous Float64 ports"
+        versions = "FMI 2 or 3" if block.joins_continuous_system else "FMI 2"
+        return f"{where} is not an {versions} {kind} FMU of continuous Float64 ports"
     if block.fed_ports:
         if not block.joins_continuous_system:
             return (f"{where} is a co-simulation FMU that feeds inputs through to outputs, "
@@ -123,7 +127,8 @@ def compiled_fmus(diagram: Diagram, wiring: Wiring, model: GroupModel,
                                   sum(p.size for p in block.output_ports), offset, inputs, [],
                                   joined, nx, x_offset,
                                   joined and bool(block.needs_completed),
-                                  joined and bool(block.fed_ports)))
+                                  joined and bool(block.fed_ports), block.fmu.version,
+                                  *block.c_value_reference_counts()))
         offset += result[-1].n_out
         x_offset += nx
     by_block = {f.index: f for f in result}
@@ -228,8 +233,8 @@ def _joined_outputs(fmus: list[CompiledFmu], fed: bool) -> list[str]:
         if fed:
             lines += _set_inputs(k, f, outputs=1)
         read = "1" if f.u_slots else "ctx->at_point"
-        lines.append(f"    if ({read}) {{ FMI_CALL({k}, {GET}, 1, fmus[{k}].get({c}, "
-                     f"fmus[{k}].vr_out, {f.n_out}, fy + {f.out_offset}), );")
+        lines.append(f"    if ({read}) {{ FMI_CALL({k}, {GET}, 1, "
+                     f"{_get_call(k, f, f'fy + {f.out_offset}')}, );")
         lines.append("        " + " ".join(f"u[{slot}] = fy[{f.out_offset + e}];"
                                            for slot, e in f.u_slots) + " }")
     return lines
@@ -242,8 +247,24 @@ def _set_inputs(k: int, f: CompiledFmu, outputs: int) -> list[str]:
         return []
     return [f"    {{ double in[{n_in}]; "
             + " ".join(f"in[{e}] = y[{col}];" for e, col in enumerate(f.input_columns))
-            + f" FMI_CALL({k}, {SET}, {outputs}, fmus[{k}].set(fmus[{k}].component, "
-            f"fmus[{k}].vr_in, {n_in}, in), ); }}"]
+            + f" FMI_CALL({k}, {SET}, {outputs}, {_set_call(k, f, 'in')}, ); }}"]
+
+
+def _get_call(k: int, f: CompiledFmu, values: str) -> str:
+    """C: FMU k's outputs into ``values`` (fmi2GetReal, or fmi3GetFloat64 with its count)."""
+    if f.version == 3:
+        return (f"((fmu3_get_fn)fmus[{k}].get)(fmus[{k}].component, fmus[{k}].vr_out, "
+                f"{f.n_vr_out}, {values}, {f.n_out})")
+    return f"fmus[{k}].get(fmus[{k}].component, fmus[{k}].vr_out, {f.n_out}, {values})"
+
+
+def _set_call(k: int, f: CompiledFmu, values: str) -> str:
+    """C: FMU k's inputs from ``values`` (fmi2SetReal, or fmi3SetFloat64 with its count)."""
+    n_in = len(f.input_columns)
+    if f.version == 3:
+        return (f"((fmu3_set_fn)fmus[{k}].set)(fmus[{k}].component, fmus[{k}].vr_in, "
+                f"{f.n_vr_in}, {values}, {n_in})")
+    return f"fmus[{k}].set(fmus[{k}].component, fmus[{k}].vr_in, {n_in}, {values})"
 
 
 def _joined_derivatives(fmus: list[CompiledFmu]) -> list[str]:
@@ -275,8 +296,14 @@ def _completions(fmus: list[CompiledFmu]) -> list[str]:
         if f.nx:
             lines.append(f"      FMI_CALL({k}, {SET_STATES}, 0, fmus[{k}].set_states({c}, "
                          f"x + MODEL_NX + {f.x_offset}, {f.nx}), );")
-        lines += [f"      FMI_CALL({k}, {COMPLETED}, 0, fmus[{k}].completed({c}, 1, &enter, "
-                  f"&terminate), );",
+        if f.version == 3:               # fmi3Boolean out-flags
+            call = (f"{{ bool e3 = false, t3 = false; FMI_CALL({k}, {COMPLETED}, 0, "
+                    f"((fmu3_completed_fn)fmus[{k}].completed)({c}, true, &e3, &t3), ); "
+                    f"enter = e3; terminate = t3; }}")
+        else:
+            call = (f"FMI_CALL({k}, {COMPLETED}, 0, fmus[{k}].completed({c}, 1, &enter, "
+                    f"&terminate), );")
+        lines += [f"      {call}",
                   f"      if (terminate) {{ loop_failed(ctx, {k}, {COMPLETED}, {TERMINATE}, "
                   f"time, 0); return; }}",
                   f"      if (enter) {{ loop_failed(ctx, {k}, {COMPLETED}, {EVENT_MODE}, "
@@ -357,6 +384,7 @@ static void system_completed(void *context, double time, const double *x) {{
 #include <string.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdbool.h>
 #include "cosim_runtime.h"
 #include "model.h"
 
@@ -368,6 +396,9 @@ typedef int (*fmu_time_fn)(void *, double);
 typedef int (*fmu_states_fn)(void *, const double *, size_t);
 typedef int (*fmu_derivatives_fn)(void *, double *, size_t);
 typedef int (*fmu_completed_fn)(void *, int, int *, int *);
+typedef int (*fmu3_get_fn)(void *, const unsigned int *, size_t, double *, size_t);
+typedef int (*fmu3_set_fn)(void *, const unsigned int *, size_t, const double *, size_t);
+typedef int (*fmu3_completed_fn)(void *, bool, bool *, bool *);
 typedef struct {{ void *component; fmu_get_fn get; fmu_set_fn set; fmu_step_fn step;
                  const unsigned int *vr_in; const unsigned int *vr_out;
                  fmu_time_fn set_time; fmu_states_fn set_states;

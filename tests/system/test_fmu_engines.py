@@ -1,7 +1,7 @@
 """figure2 with the actuator as an FMU our exporter makes (FMI 2 and 3, co-simulation and
 model exchange) gives the same numbers on the generated engine as on the interpreted one,
-and runs on the generated engine by default (2 s of the 20); the FMI 2 ones (CS, ME) give
-them compiled too."""
+and runs on the generated engine by default (2 s of the 20); FMI 2 CS and ME, FMI 3 ME
+give them compiled too."""
 from __future__ import annotations
 
 import numpy as np
@@ -34,12 +34,13 @@ def test_the_actuator_fmu_gives_the_same_numbers_on_both_engines(diagrams_dir, f
 
 @pytest.mark.slow
 @pytest.mark.needs_cc                # builds the FMU, compiles the loop
-@pytest.mark.parametrize("interface", ["cs", "me"])
-def test_the_actuator_fmu_runs_compiled_with_the_same_numbers(diagrams_dir, fmus_dir,
+@pytest.mark.parametrize("fmu, interface", [("actuator", "cs"), ("actuator", "me"),
+                                            ("actuator_fmi3", "me")])
+def test_the_actuator_fmu_runs_compiled_with_the_same_numbers(diagrams_dir, fmus_dir, fmu,
                                                               interface):
-    ensure_fmu(fmus_dir, "actuator")
+    ensure_fmu(fmus_dir, fmu)
     path = diagrams_dir / "figure2-fmu-actuator.yaml"
-    swap = {**SHORT, "actuator.interface": interface}
+    swap = {**SHORT, "actuator.interface": interface, "actuator.path": f"../fmus/{fmu}.fmu"}
     runs = {engine: cosim.run(cosim.load(path, {**swap, "simulation.engine": engine}))
             for engine in ("interpreted", "compiled")}
     assert runs["compiled"].summary["status"] == "ok"
@@ -49,11 +50,10 @@ def test_the_actuator_fmu_runs_compiled_with_the_same_numbers(diagrams_dir, fmus
 
 
 @pytest.mark.needs_cc
-@pytest.mark.parametrize("interface, kind", [("cs", "co-simulation"), ("me", "model-exchange")])
-def test_an_fmi3_fmu_is_refused_by_the_compiled_loop(diagrams_dir, fmus_dir, interface, kind):
+def test_an_fmi3_cs_fmu_is_refused_by_the_compiled_loop(diagrams_dir, fmus_dir):
     ensure_fmu(fmus_dir, "actuator_fmi3")
     path = diagrams_dir / "figure2-fmu-actuator.yaml"
-    with pytest.raises(DiagramError, match=f"block 'actuator' is not an FMI 2 {kind} FMU"):
+    with pytest.raises(DiagramError, match="block 'actuator' is not an FMI 2 co-simulation "
+                                           "FMU"):
         cosim.run(cosim.load(path, {**SHORT, "simulation.engine": "compiled",
-                                    "actuator.interface": interface,
                                     "actuator.path": "../fmus/actuator_fmi3.fmu"}))

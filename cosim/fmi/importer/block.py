@@ -278,13 +278,23 @@ class FmuBlock(Block):
 
     @property
     def c_loop_ready(self) -> bool:
-        """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
-        every port Real (it calls fmi2GetReal/SetReal, no conversions), none discrete
-        (the C loop gives a CS FMU's inputs their extrapolated mean, an ME FMU's the
-        stage's values)."""
-        return self.fmu.version == 2 and not self.held_inputs() and all(
-            variable.type == "Real" for port in (*self.input_maps, *self.output_maps)
+        """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2
+        (FMI 3 too for model exchange), every port Real / Float64 (it calls
+        fmi2GetReal/SetReal or fmi3Get/SetFloat64, no conversions), none discrete (the C
+        loop gives a CS FMU's inputs their extrapolated mean, an ME FMU's the stage's
+        values)."""
+        version = self.fmu.version
+        if version not in ((2, 3) if self.joins_continuous_system else (2,)):
+            return False
+        real = "Real" if version == 2 else "Float64"
+        return not self.held_inputs() and all(
+            variable.type == real for port in (*self.input_maps, *self.output_maps)
             for variable in port.variables)
+
+    def c_value_reference_counts(self) -> tuple[int, int]:
+        """The number of input and output value references (FMI 3 arrays: fewer than the
+        values)."""
+        return self._in.real_buffer.n, self._out.real_buffer.n
 
     def c_functions(self) -> tuple[int, ...]:
         """For the compiled loop, once started: the component, the addresses of the
@@ -306,11 +316,11 @@ class FmuBlock(Block):
         if status == -2:
             return SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
                                    f"simulation", block=self.name, time=t)
-        if function == "fmi2GetReal":
+        if function in ("fmi2GetReal", "fmi3GetFloat64"):
             doing = "reading outputs"
-        elif function == "fmi2GetDerivatives":
+        elif function in ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"):
             doing = "computing derivatives"
-        elif function == "fmi2CompletedIntegratorStep":
+        elif function.endswith("CompletedIntegratorStep"):
             doing = "completing the integrator step"
         elif self.interface == "me":
             doing = "setting time, inputs, states"

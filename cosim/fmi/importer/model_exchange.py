@@ -47,9 +47,16 @@ class ModelExchangeFmu(FmuBlock):
     """A model-exchange FMU integrated by RK4 with ``substeps`` steps per communication step."""
 
     joins_continuous_system = True
-    c_function_names = ("fmi2GetReal", "fmi2SetReal", None, "fmi2SetTime",
-                        "fmi2SetContinuousStates", "fmi2GetDerivatives",
-                        "fmi2CompletedIntegratorStep")
+
+    @property
+    def c_function_names(self) -> tuple[str | None, ...]:
+        """The FMI functions the compiled loop calls (``FmuBlock.c_functions``)."""
+        if self.fmu.version == 3:
+            return ("fmi3GetFloat64", "fmi3SetFloat64", None, "fmi3SetTime",
+                    "fmi3SetContinuousStates", "fmi3GetContinuousStateDerivatives",
+                    "fmi3CompletedIntegratorStep")
+        return ("fmi2GetReal", "fmi2SetReal", None, "fmi2SetTime", "fmi2SetContinuousStates",
+                "fmi2GetDerivatives", "fmi2CompletedIntegratorStep")
 
     def configure(self) -> None:
         super().configure()
