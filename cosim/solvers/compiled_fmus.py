@@ -10,8 +10,8 @@ with ``u`` predicted at every stage's time by the FMU's extrapolation. The extra
 formulas are the Extrapolator's own, traced (``cosim.solvers.generated.EXTRAPOLATION``) and
 written as C; so the numbers are the other engines'.
 
-Model-exchange FMUs join the continuous system: their states are stacked after the native
-ones, and at every stage (``system_evaluate``) each is put at the stage's time and state
+Model-exchange FMUs (FMI 2, or FMI 3 with its Float64 calls) join the continuous system:
+their states are stacked after the native ones, and at every stage (``system_evaluate``) each is put at the stage's time and state
 (fmi2SetTime, fmi2SetContinuousStates), its outputs read (fmi2GetReal) into ``u``, the
 native model evaluated, its inputs set from ``y`` (fmi2SetReal) and its derivatives read
 (fmi2GetDerivatives). As on the other engines, the steps are then the event integrator's
@@ -35,7 +35,8 @@ from cosim.solvers.extrapolation import GAUSS
 from cosim.solvers.generated import EXTRAPOLATION
 from cosim.solvers.plan import block_roles
 
-#: what the C loop reports when an FMI call fails: the function, by its index
+#: what the C loop reports when an FMI call fails: the function, by its index in
+#: ``cosim_fmu`` (the block's ``c_function_names`` gives its name: FMI 2's here)
 FUNCTIONS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "fmi2SetTime",
              "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2CompletedIntegratorStep")
 GET, SET, STEP, SET_TIME, SET_STATES, GET_DERIVATIVES, COMPLETED = range(len(FUNCTIONS))
