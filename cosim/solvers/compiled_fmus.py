@@ -12,11 +12,12 @@ written as C; so the numbers are the other engines'.
 
 Model-exchange FMUs (FMI 2, or FMI 3 with its Float64 calls) join the continuous system:
 their states are stacked after the native ones, and at every stage (``system_evaluate``)
-each is put at the stage's time and state (fmi2SetTime, fmi2SetContinuousStates), its outputs read (fmi2GetReal) into ``u``, the
-native model evaluated, its inputs set from ``y`` (fmi2SetReal) and its derivatives read
-(fmi2GetDerivatives). As on the other engines, the steps are then the event integrator's
-(``cosim_<method>_grid``, ``cosim.codegen.c_runtime``), with fmi2CompletedIntegratorStep
-after each for FMUs that need it; one asking for event mode or to terminate stops the run.
+each is put at the stage's time and state (fmi2SetTime, fmi2SetContinuousStates), its
+outputs read (fmi2GetReal) into ``u``, the native model evaluated, its inputs set from
+``y`` (fmi2SetReal) and its derivatives read (fmi2GetDerivatives). As on the other
+engines, the steps are then the event integrator's (``cosim_<method>_grid``,
+``cosim.codegen.c_runtime``), with fmi2CompletedIntegratorStep after each for FMUs that
+need it; one asking for event mode or to terminate stops the run.
 
 The FMI functions are resolved once by the FMU block (``c_functions``: addresses from its
 loaded library, the component, the value references) and handed to the loop as an array
