@@ -160,6 +160,12 @@ class Block:
         instead (discrete ones: an integer or a Boolean has no mean over a step)."""
         return []
 
+    def held_outputs(self) -> list[int]:
+        """Self-stepping blocks: the positions (in the outputs' flat vector) a master that
+        extrapolates outputs within a step holds at their value at the communication point
+        instead (discrete ones change only at points)."""
+        return []
+
     def stop(self) -> None:
         """Called once after the last step of a run, also after a failure."""
 

@@ -341,6 +341,7 @@ class _SteppedBlock:
         self.outputs = Extrapolator(order)
         self.inputs = Extrapolator(order)
         self.held = block.held_inputs()       # given as they are at t: discrete inputs
+        self.held_outputs = block.held_outputs()     # and held within the step
 
     def step(self, t: float, h: float) -> None:
         """Take the block's step from t over h (s), its inputs the predicted mean, the held
@@ -355,8 +356,14 @@ class _SteppedBlock:
         self.block.advance(t, h, _ports(inputs, self.input_sizes))
 
     def outputs_at(self, t: float) -> list[list[float]]:
-        """The block's outputs as predicted at t (s), one list per port."""
-        return _ports(self.outputs.at(t), self.output_sizes)
+        """The block's outputs as predicted at t (s), one list per port; the held ones
+        (discrete) as they were at the communication point."""
+        predicted = self.outputs.at(t)
+        if self.held_outputs:
+            predicted, last = list(predicted), self.outputs.values[0]
+            for k in self.held_outputs:
+                predicted[k] = last[k]
+        return _ports(predicted, self.output_sizes)
 
 
 def _ports(flat: list[float], sizes: list[int]) -> list[list[float]]:

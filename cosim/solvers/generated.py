@@ -440,7 +440,10 @@ def _emit_mean(writer: Writer, history: _History) -> list[str]:
 def _emit_predicted_outputs(writer: Writer, wiring: Wiring, i: int, time: str,
                             history: _History, outputs: dict) -> None:
     """A stepped block's outputs at ``time`` as its extrapolation predicts them."""
-    names = iter(_emit_prediction(writer, history, time))
+    predicted = _emit_prediction(writer, history, time)
+    for k in wiring.blocks[i].held_outputs():    # discrete: as at the communication point
+        predicted[k] = history.v(0, k)
+    names = iter(predicted)
     for p, port in enumerate(wiring.blocks[i].output_ports):
         for e in range(port.size):
             outputs[(i, p, e)] = next(names)

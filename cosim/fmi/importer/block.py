@@ -143,6 +143,12 @@ class FmuBlock(Block):
         elements = [v for port in self.input_maps for v, _ in port.elements()]
         return [k for k, variable in enumerate(elements) if is_discrete(variable)]
 
+    def held_outputs(self) -> list[int]:
+        """The discrete output elements: held between communication points on the
+        continuous coupling, not extrapolated (an integer output stays an integer)."""
+        elements = [v for port in self.output_maps for v, _ in port.elements()]
+        return [k for k, variable in enumerate(elements) if is_discrete(variable)]
+
     def _discrete_at_point(self, t: float, u) -> None:
         """At a communication point, before the outputs: set changed discrete inputs where
         they have their own buffer (in event mode)."""
@@ -314,7 +320,8 @@ class CoSimulationFmu(FmuBlock):
         """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2,
         every port Real (it calls fmi2GetReal/SetReal/DoStep, no conversions), none
         discrete (the C loop gives every input its extrapolated mean)."""
-        return self.fmu.version == 2 and not self.held_inputs() and all(
+        return self.fmu.version == 2 and not self.held_inputs() \
+            and not self.held_outputs() and all(
             variable.type == "Real" for port in (*self.input_maps, *self.output_maps)
             for variable in port.variables)
 

@@ -572,3 +572,35 @@ def test_inspect_shows_types_and_dimensions_and_the_pasted_block_runs(fmus, caps
     path = tmp_path / "pasted.yaml"
     path.write_text(diagram)
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0, diagram
+
+
+HELD_OUTPUT = """
+simulation: {{t_end: 1.0, step: 0.01{engine}}}
+blocks:
+  steps: {{type: disturbance, form: step, amplitude: [2.0], start: 0.305, size: 1}}
+  f:
+    type: fmu
+    path: types2.fmu
+    interface: cs
+    inputs: {{n: [n_in]}}
+    outputs: {{count: [n_out]}}
+  sum: {{type: transfer_function, numerator: [1.0], denominator: [1.0, 0.0]}}
+connections:
+  - [steps.d, f.n]
+  - [f.count, sum.u]
+"""
+
+
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_continuous_coupling_holds_a_cs_fmus_discrete_outputs_within_the_step(fmus, engine):
+    """The integer n_out (= n_in, 0 then 2 from 0.31 s) feeds an integrator: held between
+    communication points it is 2 over each step from 0.31 s, and the integral at 1 s is
+    0.01 * 2 * 69 = 1.38 (RK4 is exact for a constant input); linearly extrapolated it
+    would be 2 + 2c within the step from 0.31 s, 0.01 more."""
+    d = load_written(fmus, HELD_OUTPUT.format(engine=f", engine: {engine}"),
+                     name=f"held-{engine}.yaml")
+    assert d.blocks["f"].held_outputs() == [0]
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok", results.summary["message"]
+    assert results["f.count"][-1, 0] == 2.0
+    assert abs(results["sum.y"][-1, 0] - 1.38) < 1e-12, results["sum.y"][-1, 0]
