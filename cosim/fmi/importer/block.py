@@ -143,6 +143,12 @@ class FmuBlock(Block):
         elements = [v for port in self.input_maps for v, _ in port.elements()]
         return [k for k, variable in enumerate(elements) if is_discrete(variable)]
 
+    def held_outputs(self) -> list[int]:
+        """The discrete output elements: held between communication points on the
+        continuous coupling, not extrapolated (an integer output stays an integer)."""
+        elements = [v for port in self.output_maps for v, _ in port.elements()]
+        return [k for k, variable in enumerate(elements) if is_discrete(variable)]
+
     def _discrete_at_point(self, t: float, u) -> None:
         """At a communication point, before the outputs: set changed discrete inputs where
         they have their own buffer (in event mode)."""
@@ -280,14 +286,14 @@ class FmuBlock(Block):
     def c_loop_ready(self) -> bool:
         """The compiled loop can call this FMU (``cosim.solvers.compiled_fmus``): FMI 2
         (FMI 3 too for model exchange), every port Real / Float64 (it calls
-        fmi2GetReal/SetReal or fmi3Get/SetFloat64, no conversions), none discrete (the C
-        loop gives a CS FMU's inputs their extrapolated mean, an ME FMU's the stage's
-        values)."""
+        fmi2GetReal/SetReal or fmi3Get/SetFloat64, no conversions), no input or output
+        discrete (the C loop gives a CS FMU's inputs their extrapolated mean and
+        extrapolates its outputs, an ME FMU's inputs are the stage's values)."""
         version = self.fmu.version
         if version not in ((2, 3) if self.joins_continuous_system else (2,)):
             return False
         real = "Real" if version == 2 else "Float64"
-        return not self.held_inputs() and all(
+        return not self.held_inputs() and not self.held_outputs() and all(
             variable.type == real for port in (*self.input_maps, *self.output_maps)
             for variable in port.variables)
 
