@@ -310,12 +310,9 @@ class SsdReader:
                                      f"{NS['ssv']})", member, root)
         values = []
         for p in root.findall(f"{q('ssv', 'Parameters')}/{q('ssv', 'Parameter')}"):
-            name = p.get("name") or ""
-            if not name.startswith(prefix):
-                raise self.archive.error(f"does not start with the binding's prefix "
-                                         f"'{prefix}'", member, p, "name")
+            name = prefix + (p.get("name") or "")       # SSP 1.0: the prefix is prepended
             value, unit = self.parameter_value(member, p)
-            values.append(ParameterValue(name[len(prefix):], value, unit, member, p.sourceline))
+            values.append(ParameterValue(name, value, unit, member, p.sourceline))
         return values
 
     def parameter_value(self, member: str, p: etree._Element):

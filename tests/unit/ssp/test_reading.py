@@ -46,11 +46,11 @@ HAND_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
           <ssd:Connector name="out" kind="output"/>
         </ssd:Connectors>
         <ssd:ParameterBindings>
-          <ssd:ParameterBinding prefix="inner_">
+          <ssd:ParameterBinding prefix="scale.">
             <ssd:ParameterValues>
               <ssv:ParameterSet version="1.0" name="gains">
                 <ssv:Parameters>
-                  <ssv:Parameter name="inner_scale.scale.k[0]"><ssv:Real value="4.0"/></ssv:Parameter>
+                  <ssv:Parameter name="scale.k[0]"><ssv:Real value="4.0"/></ssv:Parameter>
                 </ssv:Parameters>
               </ssv:ParameterSet>
             </ssd:ParameterValues>
