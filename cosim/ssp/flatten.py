@@ -112,7 +112,9 @@ class Flattener:
 
     # -- tracing ----------------------------------------------------------------------
     def trace(self, end: Key) -> FlatConnection | None:
-        """The source of ``end`` through system connectors, with the composed map."""
+        """The source of ``end`` through system connectors, with the composed map; None
+        where the path ends at a system connector connected to nothing further (legal SSP:
+        the input keeps its start value, as an unconnected component input does)."""
         if end not in self.incoming:
             return None
         linear, seen, last = Linear(), {end}, self.incoming[end]
@@ -129,9 +131,7 @@ class Flattener:
             seen.add(start)
             key = start
         else:
-            start, _, connection = path[-1]
-            raise self.error(f"system connector '{start[1]}' is not connected to anything "
-                             f"inside or outside", connection)
+            return None
         source = path[-1][0]
         unit = self.unit_of(source)
         for start, stop, connection in reversed(path):

@@ -481,3 +481,20 @@ def test_integer_and_boolean_connectors_and_a_string_parameter(tmp_path):
     assert np.all(ours["a.label_length"] == 5.0) and np.all(ours["a.b_out"] == 1.0)
     np.testing.assert_array_equal(ours["b.y"], reference["b.y"])
     assert 4.0 < ours["b.y"][-1, 0] < 5.0           # x' = 2 (0 + 5 - x): toward 5
+
+
+def test_a_nested_system_input_connected_to_nothing_leaves_its_inputs_at_their_start(
+        tmp_path, component_fmus):
+    """Legal SSP: inner's input connector fed by nothing; lag's input keeps its start value
+    (0), as an unconnected component input does, so lag and scale stay at 0."""
+    connection = HAND_SSD[HAND_SSD.index('<ssd:Connection startElement="source"'):]
+    connection = connection[:connection.index("</ssd:Connection>") + len("</ssd:Connection>")]
+    ssd = HAND_SSD.replace(f"<ssd:Connections>\n      {connection}\n    </ssd:Connections>", "")
+    assert ssd != HAND_SSD
+    ssp_schema().validate(ssd)
+    diagram = load_diagram(hand_ssp(tmp_path / "open-inner.ssp", component_fmus, ssd=ssd))
+    assert sorted(diagram.blocks) == ["inner_lag", "inner_scale", "source"]
+    result = cosim.run(diagram)
+    assert result.summary["status"] == "ok"
+    assert np.max(np.abs(result["source.source_d"])) > 1.0
+    assert np.max(np.abs(result["inner_scale.scale_y"])) == 0.0
