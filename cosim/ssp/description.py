@@ -99,12 +99,14 @@ class DescriptionBuilder:
     """Builds the diagram description of one flattened SSP (see the module docstring)."""
 
     def __init__(self, archive: SspArchive, flat: FlatSystem, fmu_root: Path,
-                 relative_to: Path | None, coupling: str | None, boundary: str | None = None):
+                 relative_to: Path | None, coupling: str | None, boundary: str | None = None,
+                 path_root: Path | None = None):
         self.archive, self.flat = archive, flat
         self.boundary = boundary                   # the type: ssp block's name, if one
         self.prefix = f"{boundary}__" if boundary else ""
         self.system_ports: dict[str, str] = {}    # top-level connector -> boundary port
-        self.fmu_root, self.relative_to = fmu_root, relative_to
+        self.fmu_root, self.relative_to = fmu_root, relative_to   # the FMUs read from there
+        self.path_root = path_root or fmu_root     # the blocks' paths point there
         self.coupling = coupling or str(flat.ssd.settings.get("coupling", "continuous"))
         self.fmus: dict[tuple[str, ...], FmuFile] = {}
         self.ports: dict[Key, PortRef] = {}        # connector -> its block's port, element
@@ -171,7 +173,7 @@ class DescriptionBuilder:
 
     # -- blocks -----------------------------------------------------------------------
     def fmu_path(self, flat: FlatComponent) -> str:
-        path = (self.fmu_root / flat.component.source).resolve()
+        path = (self.path_root / flat.component.source).resolve()
         if self.relative_to is None:
             return str(path)
         return Path(os.path.relpath(path, self.relative_to.resolve())).as_posix()
@@ -361,8 +363,9 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
              relative_to: Path | None = None, boundary: str | None = None) -> dict[str, Any]:
     """The diagram description of the SSP at ``path``.
 
-    The FMUs are read from ``fmu_root`` (the archive's members below it; by default a cache
-    folder they are extracted to once); block paths are absolute, or relative to
+    The FMUs are read from a cache folder they are extracted to once; with ``fmu_root``
+    the block paths point below it instead, and the FMUs are copied there (the archive's
+    paths kept) once everything is checked; block paths are absolute, or relative to
     ``relative_to``. ``coupling`` (the one the run will use) decides the interface of
     components whose implementation is "any". With ``boundary`` (the name of a ``type:
     ssp`` block) the blocks are named ``<boundary>__<component>``, the top-level connectors
@@ -371,9 +374,11 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
     archive = SspArchive(path)
     ssd = read_ssd(archive)
     members = sorted({c.source for c in components_of(ssd.system)})
-    root = fmu_root if fmu_root is not None else archive.extracted(members)
-    if fmu_root is not None:
-        archive.extract(members, fmu_root)
+    root = archive.extracted(members)
     take_units_from_fmus(archive, ssd, root)
     flat = flatten(archive, ssd)
-    return DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary).data()
+    data = DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary,
+                              path_root=fmu_root).data()
+    if fmu_root is not None:                      # only once the SSP is known to be good
+        archive.extract(members, fmu_root)
+    return data

@@ -498,3 +498,23 @@ def test_a_nested_system_input_connected_to_nothing_leaves_its_inputs_at_their_s
     assert result.summary["status"] == "ok"
     assert np.max(np.abs(result["source.source_d"])) > 1.0
     assert np.max(np.abs(result["inner_scale.scale_y"])) == 0.0
+
+
+def test_import_ssp_of_a_bad_ssp_writes_nothing(tmp_path, cli, component_fmus):
+    """The SSP is checked whole before the FMUs are copied out: no <stem>_fmus left."""
+    ssd = BROKEN["unknown connector"][0]
+    ssp = hand_ssp(tmp_path / "bad.ssp", component_fmus, ssd=ssd)
+    out = tmp_path / "imported" / "bad.yaml"
+    code, _, err = cli("import-ssp", str(ssp), "-o", str(out))
+    assert code == 2 and err.count("\n") == 1 and "no connector 'scale.v[0]'" in err, err
+    assert not out.exists() and not (tmp_path / "imported" / "bad_fmus").exists()
+
+
+def test_import_ssp_with_a_file_where_the_fmu_folder_goes(tmp_path, cli, component_fmus):
+    ssp = hand_ssp(tmp_path / "hand.ssp", component_fmus)
+    (tmp_path / "hand_fmus").write_text("in the way")
+    out = tmp_path / "hand.yaml"
+    code, _, err = cli("import-ssp", str(ssp), "-o", str(out))
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"the FMU folder {tmp_path / 'hand_fmus'}: exists and is not a folder" in err, err
+    assert not out.exists()
