@@ -22,6 +22,7 @@ COSIM_ANNOTATION = "org.cosim.simulation"
 COSIM_NS = "urn:cosim:ssp:simulation"
 UNSUPPORTED_TRANSFORMATIONS = ("BooleanMappingTransformation", "IntegerMappingTransformation",
                                "EnumerationMappingTransformation")
+CONNECTOR_KINDS = ("input", "output", "parameter", "calculatedParameter", "inout")
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
@@ -152,6 +153,15 @@ class SsdReader:
     def error(self, problem: str, element: etree._Element, *attributes: str):
         return self.archive.error(problem, self.member, element, *attributes)
 
+    def required(self, element: etree._Element, attribute: str, *shown: str) -> str:
+        """The value of a required attribute; an SspError at the element if it is missing."""
+        value = element.get(attribute)
+        if not value:
+            article = "an" if attribute[0] in "aeiou" else "a"
+            raise self.error(f"{qualified_name(element)} needs {article} {attribute} "
+                             f"attribute", element, *shown)
+        return value
+
     # -- the document -----------------------------------------------------------------
     def read(self) -> Ssd:
         root = self.archive.read_xml(self.member, " (every SSP has its system there)")
@@ -175,8 +185,9 @@ class SsdReader:
             base = unit.find(q("ssc", "BaseUnit"))
             if base is None:
                 raise self.error("a unit needs an ssc:BaseUnit", unit, "name")
-            units[unit.get("name")] = Unit(
-                unit.get("name"), tuple(int(base.get(b, "0")) for b in BASE_UNITS),
+            name = self.required(unit, "name")
+            units[name] = Unit(
+                name, tuple(int(base.get(b, "0")) for b in BASE_UNITS),
                 self.number(base, "factor", 1.0), self.number(base, "offset", 0.0))
         return units
 
@@ -228,6 +239,7 @@ class SsdReader:
         if kind != FMU_TYPE:
             raise self.error(f"component type '{kind}': only FMUs ({FMU_TYPE}) are run",
                              element, "name")
+        name = self.required(element, "name", "source")
         source = element.get("source")
         if not source:
             raise self.error("a component needs a source (its .fmu)", element, "name")
@@ -235,21 +247,26 @@ class SsdReader:
         if not self.archive.has(member):
             raise self.error(f"the FMU {source} is not in the archive (no {member})",
                              element, "name", "source")
-        return Component(element.get("name") or "", member,
+        return Component(name, member,
                          element.get("implementation", "any"), self.connectors(element),
                          self.bindings(element), element.sourceline)
 
     def connectors(self, element: etree._Element) -> dict[str, Connector]:
         result = {}
         for c in element.findall(f"{q('ssd', 'Connectors')}/{q('ssd', 'Connector')}"):
-            if c.get("kind") == "inout":
+            name = self.required(c, "name", "kind")
+            kind = self.required(c, "kind", "name")
+            if kind not in CONNECTOR_KINDS:
+                raise self.error(f"kind '{kind}' is not an SSP 1.0 connector kind (one of "
+                                 f"{', '.join(CONNECTOR_KINDS)})", c, "name", "kind")
+            if kind == "inout":
                 raise self.error("inout connectors are not supported", c, "name", "kind")
             real = c.find(q("ssc", "Real"))
             for other in ("String", "Binary"):
                 if c.find(q("ssc", other)) is not None:
                     raise self.error(f"{other} connectors are not supported (numeric and "
                                      f"Boolean signals flow between cosim blocks)", c, "name")
-            result[c.get("name")] = Connector(c.get("name"), c.get("kind"),
+            result[name] = Connector(name, kind,
                                               real.get("unit") if real is not None else None,
                                               c.sourceline)
         return result
@@ -257,6 +274,9 @@ class SsdReader:
     def connections(self, element: etree._Element) -> list[Connection]:
         result = []
         for c in element.findall(f"{q('ssd', 'Connections')}/{q('ssd', 'Connection')}"):
+            shown = ("startElement", "startConnector", "endElement", "endConnector")
+            start = self.required(c, "startConnector", *shown)
+            end = self.required(c, "endConnector", *shown)
             transformation = None
             for child in c:
                 if not isinstance(child.tag, str):
@@ -270,8 +290,8 @@ class SsdReader:
                                      f"ssc:LinearTransformation and unit conversions)",
                                      c, "startElement", "startConnector", "endElement",
                                      "endConnector")
-            result.append(Connection(c.get("startElement"), c.get("startConnector"),
-                                     c.get("endElement"), c.get("endConnector"), transformation,
+            result.append(Connection(c.get("startElement"), start,
+                                     c.get("endElement"), end, transformation,
                                      c.get("suppressUnitConversion") in ("true", "1"),
                                      c.sourceline))
         return result
@@ -338,6 +358,13 @@ class SsdReader:
                                      p, "name")
         raise self.archive.error("has no value (ssv:Real, Integer, Boolean or String)",
                                  member, p, "name")
+
+
+def qualified_name(element: etree._Element) -> str:
+    """``ssd:Connector``: the tag with the prefix SSP 1.0 uses for its namespace."""
+    prefixes = {uri: prefix for prefix, uri in NS.items()}
+    prefix = prefixes.get(etree.QName(element).namespace)
+    return f"{prefix}:{local_name(element)}" if prefix else local_name(element)
 
 
 def _setting_value(text: str) -> Any:

@@ -192,6 +192,37 @@ BROKEN = {
                          '<ssd:Connector name="lag.z" kind="output"/>'),
         'name="lag.z"', ["SystemStructure.ssd:", '<Connector name="lag.z" kind="output">',
                          "has no variable 'lag.z'"]),
+    "connector without a name": (
+        HAND_SSD.replace('<ssd:Connector name="lag.y[0]" kind="output"/>',
+                         '<ssd:Connector kind="output"/>'),
+        '<ssd:Connector kind="output"/>',
+        ['<Connector kind="output">: ssd:Connector needs a name attribute']),
+    "connector without a kind": (
+        HAND_SSD.replace('<ssd:Connector name="lag.y[0]" kind="output"/>',
+                         '<ssd:Connector name="lag.y[0]"/>'),
+        '<ssd:Connector name="lag.y[0]"/>',
+        ['<Connector name="lag.y[0]">: ssd:Connector needs a kind attribute']),
+    "connector of no SSP kind": (
+        HAND_SSD.replace('<ssd:Connector name="lag.y[0]" kind="output"/>',
+                         '<ssd:Connector name="lag.y[0]" kind="outptu"/>'),
+        '<ssd:Connector name="lag.y[0]" kind="outptu"/>',
+        ["kind 'outptu' is not an SSP 1.0 connector kind"]),
+    "connection without a start connector": (
+        HAND_SSD.replace('startElement="lag" startConnector="lag.y[0]"', 'startElement="lag"'),
+        '<ssd:Connection startElement="lag" endElement',
+        ['<Connection startElement="lag" endElement="scale" endConnector="scale.u[0]">: '
+         'ssd:Connection needs a startConnector attribute']),
+    "connection without an end connector": (
+        HAND_SSD.replace('endElement="scale" endConnector="scale.u[0]"', 'endElement="scale"'),
+        'endElement="scale"/>',
+        ["ssd:Connection needs an endConnector attribute"]),
+    "component without a name": (
+        HAND_SSD.replace('<ssd:Component name="lag" source=', '<ssd:Component source='),
+        '<ssd:Component source="resources/lag.fmu"',
+        ['<Component source="resources/lag.fmu">: ssd:Component needs a name attribute']),
+    "unit without a name": (
+        HAND_SSD.replace('<ssc:Unit name="N.m">', '<ssc:Unit>'), "<ssc:Unit>",
+        ["<Unit>: ssc:Unit needs a name attribute"]),
 }
 
 
@@ -518,3 +549,16 @@ def test_import_ssp_with_a_file_where_the_fmu_folder_goes(tmp_path, cli, compone
     assert code == 2 and err.count("\n") == 1, err
     assert f"the FMU folder {tmp_path / 'hand_fmus'}: exists and is not a folder" in err, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["validate", "import-ssp"])
+def test_a_connector_without_a_name_is_one_line_from_validate_and_import(tmp_path, cli,
+                                                                         component_fmus, command):
+    ssd = BROKEN["connector without a name"][0]
+    ssp = hand_ssp(tmp_path / "bad.ssp", component_fmus, ssd=ssd)
+    extra = ["-o", str(tmp_path / "bad.yaml")] if command == "import-ssp" else []
+    code, _, err = cli(command, str(ssp), *extra)
+    line = line_of(ssd, '<ssd:Connector kind="output"/>')
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"{ssp}: SystemStructure.ssd:{line}: <Connector kind=\"output\">: ssd:Connector " \
+           f"needs a name attribute" in err, err
