@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import tempfile
 import zipfile
@@ -36,6 +37,14 @@ def describe(element: etree._Element, *attributes: str) -> str:
     """``<Connection startElement="a" ...>``: the element as a message names it."""
     shown = " ".join(f'{a}="{element.get(a)}"' for a in attributes if element.get(a) is not None)
     return f"<{local_name(element)}{' ' + shown if shown else ''}>"
+
+
+def syntax_problem(error: etree.XMLSyntaxError) -> str:
+    """lxml's message without the ", line L, column C" it appends (the line is named
+    before it): ``Premature end of data in tag x line 2 (column 7)``."""
+    problem = re.sub(r", line \d+, column \d+$", "", error.msg or str(error))
+    column = error.position[1] if error.position else None
+    return f"{problem} (column {column})" if column else problem
 
 
 class SspArchive:
@@ -79,8 +88,8 @@ class SspArchive:
         try:
             return etree.fromstring(self.read(member), parser)
         except etree.XMLSyntaxError as error:
-            raise SspError(self.name, f"XML syntax error: {error.msg}", member=member,
-                           line=error.lineno) from None
+            raise SspError(self.name, f"XML syntax error: {syntax_problem(error)}",
+                           member=member, line=error.lineno) from None
 
     def resolve(self, base_member: str, uri: str) -> str:
         """The member a relative URI of ``base_member`` names (``resources/x.fmu``)."""
@@ -103,6 +112,11 @@ class SspArchive:
                 hasher.update(chunk)
         return hasher.hexdigest()[:20]
 
+    def sizes(self, members: list[str]) -> dict[str, int]:
+        """The uncompressed size of each of ``members``."""
+        with zipfile.ZipFile(self.path) as archive:
+            return {m: archive.getinfo(m).file_size for m in members}
+
     def extract(self, members: list[str], folder: Path) -> None:
         """Write ``members`` under ``folder`` (their paths inside the archive kept)."""
         with zipfile.ZipFile(self.path) as archive:
@@ -118,8 +132,11 @@ class SspArchive:
         cache = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
         folder = cache / "ssp" / self.digest()
 
-        def complete() -> bool:
-            return all((folder / m).is_file() for m in members)
+        sizes = self.sizes(members)
+
+        def complete() -> bool:                   # a truncated copy is not complete
+            return all((folder / m).is_file() and (folder / m).stat().st_size == sizes[m]
+                       for m in members)
 
         if complete():
             return folder

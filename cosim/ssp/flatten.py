@@ -89,7 +89,8 @@ class Flattener:
             end = self.key(path, connection.end_element, connection.end_connector, connection)
             kind = self.connectors[end].kind
             if end[0] in self.components and kind != "input":
-                raise self.error(f"'{end[1]}' is a {kind} connector of component "
+                article = "an" if kind[0] in "aeiou" else "a"
+                raise self.error(f"'{end[1]}' is {article} {kind} connector of component "
                                  f"'{end[0][-1]}'; a connection ends at an input", connection)
             if end in self.incoming:
                 raise self.error(f"'{connection.end_connector}' is the end of two connections "

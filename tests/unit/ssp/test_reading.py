@@ -366,6 +366,14 @@ def test_an_xml_syntax_error_names_its_line(tmp_path, cli, component_fmus):
     code, _, err = cli("run", str(ssp))
     assert code == 2 and err.count("\n") == 1, err
     assert f"{ssp}: SystemStructure.ssd:" in err and "XML syntax error" in err, err
+    assert err.count("line") <= 1 and "(column " in err, err      # not "line 2, line 2"
+
+
+def test_a_connection_ending_at_an_output_says_an_output(tmp_path, cli, component_fmus):
+    ssd = HAND_SSD.replace('endElement="scale" endConnector="scale.u[0]"',
+                           'endElement="scale" endConnector="scale.y[0]"')
+    code, _, err = cli("run", str(hand_ssp(tmp_path / "out.ssp", component_fmus, ssd=ssd)))
+    assert code == 2 and "'scale.y[0]' is an output connector of component 'scale'" in err, err
 
 
 def test_an_fmu_without_a_binary_for_this_platform_names_its_component(tmp_path, cli,
