@@ -155,8 +155,21 @@ class DescriptionBuilder:
                 raise SspError(self.archive.name, f"unit '{value.unit}' differs from the "
                                f"variable's '{unit}' (parameter values are not converted)",
                                **where)
+            self.check_start_value(flat, fmu, name, value.value, where)
             values[name] = value.value
         return values
+
+    def check_start_value(self, flat: FlatComponent, fmu: FmuFile, name: str, value: Any,
+                          where: dict) -> None:
+        """The FMU block's own check (settable variable, right type), here so that its
+        error names the parameter's place in the SSP rather than the FMU's cache path."""
+        try:
+            fmu.start_values({name: value})
+        except FmuError as error:
+            problem = error.message.removeprefix(f"FMU {fmu.path}: ").removeprefix(
+                "parameters: ")
+            raise SspError(self.archive.name, f"component '{flat.component.name}': "
+                           f"{problem}", **where) from None
 
     def interface(self, flat: FlatComponent, fmu: FmuFile) -> str:
         asked = INTERFACE_OF_IMPLEMENTATION.get(flat.component.implementation)

@@ -220,6 +220,17 @@ BROKEN = {
         HAND_SSD.replace('<ssd:Component name="lag" source=', '<ssd:Component source='),
         '<ssd:Component source="resources/lag.fmu"',
         ['<Component source="resources/lag.fmu">: ssd:Component needs a name attribute']),
+    "value bound to an output": (
+        HAND_SSD.replace('<ssv:Parameter name="scale.k[0]"><ssv:Real value="4.0"/>',
+                         '<ssv:Parameter name="scale.y[0]"><ssv:Real value="4.0"/>'),
+        '<ssv:Parameter name="scale.y[0]">',
+        ["<Parameter name=\"scale.y[0]\">: component 'scale': variable 'scale.y[0]' (causality "
+         "'output', variability 'continuous') cannot be given a start value"]),
+    "Boolean bound to a Real": (
+        HAND_SSD.replace('<ssv:Parameter name="scale.k[0]"><ssv:Real value="4.0"/>',
+                         '<ssv:Parameter name="scale.k[0]"><ssv:Boolean value="true"/>'),
+        '<ssv:Parameter name="scale.k[0]">',
+        ["<Parameter name=\"scale.k[0]\">: component 'scale': 'scale.k[0]' is of type Real"]),
     "unit without a name": (
         HAND_SSD.replace('<ssc:Unit name="N.m">', '<ssc:Unit>'), "<ssc:Unit>",
         ["<Unit>: ssc:Unit needs a name attribute"]),
