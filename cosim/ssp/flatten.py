@@ -7,7 +7,9 @@ the unit conversions and linear transformations met on the way are composed into
 connector's unit to its end connector's, then applies its own transformation, as SSP 1.0
 says). Parameter values are gathered per component: those bound to the component first,
 then those of each enclosing system, outermost last (a binding higher up overrides one
-lower down); within one element a later binding overrides an earlier one.
+lower down); within one element a later binding overrides an earlier one. A system's
+parameter connector holds the value bound to its name and passes it along connections to
+component parameter connectors, overriding the component's own bindings.
 """
 from __future__ import annotations
 
@@ -63,6 +65,8 @@ class Flattener:
         self.systems: dict[tuple[str, ...], System] = {}
         self.connectors: dict[Key, Connector] = {}
         self.incoming: dict[Key, tuple[Key, Connection, tuple[str, ...]]] = {}
+        self.parameter_links: dict[Key, Connection] = {}    # component parameter connectors
+        self.system_values: dict[Key, ParameterValue] = {}  # bound to system connectors
 
     def error(self, problem: str, connection: Connection | None = None, line=None):
         where = connection.element() if connection else None
@@ -88,7 +92,10 @@ class Flattener:
                              connection)
             end = self.key(path, connection.end_element, connection.end_connector, connection)
             kind = self.connectors[end].kind
-            if end[0] in self.components and kind != "input":
+            if end[0] in self.components and kind == "parameter":
+                self.check_parameter_link(start, end, connection)
+                self.parameter_links[end] = connection
+            elif end[0] in self.components and kind != "input":
                 article = "an" if kind[0] in "aeiou" else "a"
                 raise self.error(f"'{end[1]}' is {article} {kind} connector of component "
                                  f"'{end[0][-1]}'; a connection ends at an input", connection)
@@ -96,6 +103,15 @@ class Flattener:
                 raise self.error(f"'{connection.end_connector}' is the end of two connections "
                                  f"(the other at line {self.incoming[end][1].line})", connection)
             self.incoming[end] = (start, connection, path)
+
+    def check_parameter_link(self, start: Key, end: Key, connection: Connection) -> None:
+        """A component parameter connector is fed only by a system's parameter connector
+        (its bound value); anything else would be a signal, which a parameter is not."""
+        if start[0] in self.components or self.connectors[start].kind != "parameter":
+            raise self.error(f"parameter connector '{end[1]}' of component '{end[0][-1]}' "
+                             f"can only be connected from a system's parameter connector "
+                             f"(its bound value), not from '{start[1]}' "
+                             f"({self.connectors[start].kind})", connection)
 
     def key(self, path: tuple[str, ...], element: str | None, connector: str,
             connection: Connection) -> Key:
@@ -132,6 +148,10 @@ class Flattener:
             seen.add(start)
             key = start
         else:
+            if self.connectors[path[-1][0]].kind == "parameter":
+                raise self.error(f"system parameter connector '{path[-1][0][1]}' feeds an "
+                                 f"input: parameter connectors feed only component parameter "
+                                 f"connectors", path[-1][2])
             return None
         source = path[-1][0]
         unit = self.unit_of(source)
@@ -171,11 +191,32 @@ class Flattener:
                 found = self.parameter_target(path, value)
                 if found is not None:
                     found[0].parameters[found[1]] = value
+        self.link_parameters()
+
+    def link_parameters(self) -> None:
+        """Each connected component parameter connector takes the value bound to the system
+        parameter connector it is connected from (through enclosing systems' parameter
+        connectors). A connection rules over a binding where both give a value: the
+        outermost connector with a bound value gives it, and it overrides the component's
+        own bindings. No value bound along the way: none set."""
+        for end in self.parameter_links:
+            value, key, seen = None, end, {end}
+            while key in self.incoming and self.incoming[key][0] not in seen:
+                key = self.incoming[key][0]
+                seen.add(key)
+                value = self.system_values.get(key, value)
+            if value is not None:
+                self.components[end[0]].parameters[end[1]] = ParameterValue(
+                    end[1], value.value, value.unit, value.member, value.line)
 
     def parameter_target(self, path: tuple[str, ...], value: ParameterValue):
         """The component and variable a system-level parameter name addresses; None (and a
         warning) for a name that matches no element: SSP 1.0 says such names are ignored."""
         system = self.systems[path]
+        connector = system.connectors.get(value.name)
+        if connector is not None and connector.kind == "parameter":
+            self.system_values[(path, value.name)] = value    # outer bindings come later
+            return None
         for name, element in system.elements.items():
             if value.name.startswith(name + "."):
                 rest = value.name[len(name) + 1:]

@@ -581,3 +581,61 @@ def test_a_connector_without_a_name_is_one_line_from_validate_and_import(tmp_pat
     assert code == 2 and err.count("\n") == 1, err
     assert f"{ssp}: SystemStructure.ssd:{line}: <Connector kind=\"output\">: ssd:Connector " \
            f"needs a name attribute" in err, err
+
+
+# inner gets a parameter connector K connected to scale's parameter connector scale.k[0];
+# the top-level .ssv binds inner.K = 6, over inner's own binding of scale.k[0] = 4
+PARAMETER_CONNECTOR_SSD = HAND_SSD.replace(
+    '<ssd:Connector name="out" kind="output"/>',
+    '<ssd:Connector name="out" kind="output"/><ssd:Connector name="K" kind="parameter"/>'
+).replace(
+    '<ssd:Connector name="scale.y[0]" kind="output"/>',
+    '<ssd:Connector name="scale.y[0]" kind="output"/>'
+    '<ssd:Connector name="scale.k[0]" kind="parameter"/>'
+).replace(
+    '<ssd:Connection startConnector="in" endElement="lag" endConnector="lag.u[0]"/>',
+    '<ssd:Connection startConnector="in" endElement="lag" endConnector="lag.u[0]"/>\n'
+    '          <ssd:Connection startConnector="K" endElement="scale" endConnector="scale.k[0]"/>')
+K_SSV = TOP_SSV.replace(
+    "</ssv:Parameters>",
+    '<ssv:Parameter name="inner.K"><ssv:Real value="6.0"/></ssv:Parameter></ssv:Parameters>')
+
+
+def test_a_system_parameter_connector_gives_its_bound_value_to_the_component(tmp_path,
+                                                                              component_fmus):
+    ssp_schema().validate(PARAMETER_CONNECTOR_SSD)
+    ssp = hand_ssp(tmp_path / "k.ssp", component_fmus, ssd=PARAMETER_CONNECTOR_SSD, ssv=K_SSV)
+    diagram = load_diagram(ssp, {"simulation.coupling": "jacobi"})
+    assert diagram.blocks["inner_scale"].p.parameters == {"scale.k[0]": 6.0}
+    ours = cosim.run(diagram)
+    reference = cosim.run(diagram_from_text(REFERENCE_YAML.replace("k: 4.0", "k: 6.0"),
+                                            overrides={"simulation.coupling": "jacobi"}))
+    scale = np.max(np.abs(reference["scale.y"]))
+    assert np.max(np.abs(reference["scale.y"][:, 0] - ours["inner_scale.scale_y"][:, 0])) \
+        <= 1e-12 * scale
+
+
+@pytest.mark.parametrize("start, wanted", [
+    ('startElement="lag" startConnector="lag.y[0]"',
+     "parameter connector 'scale.k[0]' of component 'scale' can only be connected from a "
+     "system's parameter connector"),
+    ('startConnector="in"', "not from 'in' (input)")])
+def test_a_component_parameter_connector_fed_by_a_signal_is_refused(tmp_path, cli,
+                                                                    component_fmus, start,
+                                                                    wanted):
+    ssd = PARAMETER_CONNECTOR_SSD.replace(
+        '<ssd:Connection startConnector="K" endElement="scale" endConnector="scale.k[0]"/>',
+        f'<ssd:Connection {start} endElement="scale" endConnector="scale.k[0]"/>')
+    code, _, err = cli("run", str(hand_ssp(tmp_path / "s.ssp", component_fmus, ssd=ssd)))
+    assert code == 2 and err.count("\n") == 1 and wanted in err, err
+
+
+def test_a_system_parameter_connector_feeding_an_input_is_refused(tmp_path, cli,
+                                                                  component_fmus):
+    ssd = PARAMETER_CONNECTOR_SSD.replace(
+        '<ssd:Connection startConnector="in" endElement="lag" endConnector="lag.u[0]"/>',
+        '<ssd:Connection startConnector="K" endElement="lag" endConnector="lag.u[0]"/>')
+    code, _, err = cli("run", str(hand_ssp(tmp_path / "s.ssp", component_fmus, ssd=ssd,
+                                           ssv=K_SSV)))
+    assert code == 2 and err.count("\n") == 1, err
+    assert "system parameter connector 'K' feeds an input" in err, err
