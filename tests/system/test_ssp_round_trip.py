@@ -159,3 +159,28 @@ def test_import_ssp_of_figure2_has_figure2s_connections_across_components(figure
     plant = data["blocks"]["plant"]["parameters"]
     assert plant["plant.m1"] == native.blocks["plant"].p.m1
     assert plant["plant.q0[1]"] == native.blocks["plant"].p.q0[1]
+
+
+def test_an_edited_ssv_value_changes_the_run_as_the_yaml_change_would(chain, tmp_path):
+    """The exported .ssv values equal the FMUs' built-in start values, so the round trips
+    alone cannot tell whether bindings are applied: here lag.ssv's scale.k[0] is edited
+    in the archive (3 -> 5) and the run must be the YAML diagram's with k: 5."""
+    import zipfile
+
+    yaml_path, ssp = chain
+    edited = tmp_path / "edited.ssp"
+    with zipfile.ZipFile(ssp) as source, zipfile.ZipFile(edited, "w") as target:
+        for info in source.infolist():
+            data = source.read(info)
+            if info.filename == "resources/lag.ssv":
+                assert b'<ssv:Real value="3.0"/>' in data
+                data = data.replace(b'<ssv:Real value="3.0"/>', b'<ssv:Real value="5.0"/>')
+            target.writestr(info, data)
+    through_ssp = cosim.run(load_diagram(edited))
+    native = cosim.run(load_diagram(yaml_path, {"scale.k": 5.0}))
+    unedited = cosim.run(load_diagram(ssp))
+    scale = np.max(np.abs(native["scale.y"]))
+    assert np.max(np.abs(through_ssp["lag.scale_y"][:, 0] - native["scale.y"][:, 0])) \
+        <= RELATIVE_TOLERANCE * scale
+    assert np.allclose(through_ssp["lag.scale_y"], unedited["lag.scale_y"] * 5.0 / 3.0,
+                       rtol=1e-12, atol=1e-15)
