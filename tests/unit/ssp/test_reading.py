@@ -639,3 +639,88 @@ def test_a_system_parameter_connector_feeding_an_input_is_refused(tmp_path, cli,
                                            ssv=K_SSV)))
     assert code == 2 and err.count("\n") == 1, err
     assert "system parameter connector 'K' feeds an input" in err, err
+
+
+def test_an_offset_unit_conversion_degc_to_kelvin(tmp_path, component_fmus):
+    """source.d in degC into inner.in in K: K = degC + 273.15, then the connection's
+    factor 0.5 and offset 0.25: u = 0.5 d + (0.5 * 273.15 + 0.25)."""
+    ssd = HAND_SSD.replace('<ssc:Real unit="N.m"/>', '<ssc:Real unit="degC"/>').replace(
+        '<ssc:Real unit="mN.m"/>', '<ssc:Real unit="K"/>').replace(
+        '<ssc:Unit name="N.m"><ssc:BaseUnit kg="1" m="2" s="-2"/></ssc:Unit>',
+        '<ssc:Unit name="degC"><ssc:BaseUnit K="1" offset="273.15"/></ssc:Unit>').replace(
+        '<ssc:Unit name="mN.m"><ssc:BaseUnit kg="1" m="2" s="-2" factor="0.001"/></ssc:Unit>',
+        '<ssc:Unit name="K"><ssc:BaseUnit K="1"/></ssc:Unit>')
+    assert ssd.count("degC") == 2 and ssd.count('"K"') == 2
+    ssp_schema().validate(ssd)
+    diagram = load_diagram(hand_ssp(tmp_path / "kelvin.ssp", component_fmus, ssd=ssd),
+                           {"simulation.coupling": "jacobi"})
+    offset = 0.5 * 273.15 + 0.25
+    assert list(diagram.blocks["inner_lag_lag_u_map"].p.coefficients) == [offset, 0.5]
+    ours = cosim.run(diagram)
+    reference = cosim.run(diagram_from_text(
+        REFERENCE_YAML.replace("[0.25, 500.0]", f"[{offset!r}, 0.5]"),
+        overrides={"simulation.coupling": "jacobi"}))
+    scale = np.max(np.abs(reference["scale.y"]))
+    assert scale > 100.0
+    assert np.max(np.abs(reference["scale.y"][:, 0] - ours["inner_scale.scale_y"][:, 0])) \
+        <= 1e-12 * scale
+
+
+def two_bindings(first: dict, second: dict) -> str:
+    """One ssd:ParameterBindings with two inline bindings, ``first`` then ``second``."""
+    a, b = inline_parameters("first", first), inline_parameters("second", second)
+    inner = b[len("<ssd:ParameterBindings>"):-len("</ssd:ParameterBindings>")]
+    return a.replace("</ssd:ParameterBindings>", inner + "</ssd:ParameterBindings>")
+
+
+PRECEDENCE_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {SSD_NAMESPACES} version="1.0" name="precedence">
+  <ssd:System name="top">
+    {inline_parameters("top", {"inner.scale.scale.k[0]": ("Real", "4.0")})}
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/source.fmu">
+        <ssd:Connectors><ssd:Connector name="source.d[0]" kind="output"/></ssd:Connectors>
+        {two_bindings({"source.amplitude[0]": ("Real", "5.0")},
+                      {"source.amplitude[0]": ("Real", "6.0")})}
+      </ssd:Component>
+      <ssd:System name="inner">
+        <ssd:Connectors><ssd:Connector name="in" kind="input"/></ssd:Connectors>
+        {inline_parameters("inner", {"scale.scale.k[0]": ("Real", "3.0")})}
+        <ssd:Elements>
+          <ssd:Component name="scale" source="resources/scale.fmu">
+            <ssd:Connectors>
+              <ssd:Connector name="scale.u[0]" kind="input"/>
+              <ssd:Connector name="scale.y[0]" kind="output"/>
+            </ssd:Connectors>
+            {inline_parameters("own", {"scale.k[0]": ("Real", "2.0")})}
+          </ssd:Component>
+        </ssd:Elements>
+        <ssd:Connections>
+          <ssd:Connection startConnector="in" endElement="scale" endConnector="scale.u[0]"/>
+        </ssd:Connections>
+      </ssd:System>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="source" startConnector="source.d[0]" endElement="inner" endConnector="in"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="0.1"/>
+</ssd:SystemStructureDescription>
+"""
+
+
+def test_conflicting_bindings_higher_up_and_later_win(tmp_path, component_fmus):
+    """scale.k[0]: 2 on the component, 3 on inner, 4 on top -> 4 (higher overrides lower);
+    source.amplitude[0]: 5 then 6 in two bindings of one element -> 6 (later wins)."""
+    ssp_schema().validate(PRECEDENCE_SSD)
+    ssp = write_ssp(tmp_path / "precedence.ssp", {
+        "SystemStructure.ssd": PRECEDENCE_SSD,
+        "resources/source.fmu": component_fmus["source"],
+        "resources/scale.fmu": component_fmus["scale"]})
+    diagram = load_diagram(ssp, {"simulation.coupling": "jacobi"})
+    assert diagram.blocks["inner_scale"].p.parameters == {"scale.k[0]": 4.0}
+    assert diagram.blocks["source"].p.parameters == {"source.amplitude[0]": 6.0}
+    result = cosim.run(diagram)
+    assert np.allclose(result["inner_scale.scale_y"], 4.0 * result["source.source_d"],
+                       rtol=1e-14, atol=0.0)
+    assert abs(result["source.source_d"][-1, 0] - 6.0 * np.sin(3.0 * 0.1)) < 1e-12  # at t_end
