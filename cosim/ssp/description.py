@@ -113,6 +113,7 @@ class DescriptionBuilder:
         self.taken: dict[tuple[str, ...], set[str]] = {}   # port names used, per component
 
     def component_error(self, flat: FlatComponent, problem: str) -> SspError:
+        problem = in_archive_terms(problem, self.fmu_root, flat.component.source)
         return SspError(self.archive.name, problem, member=self.flat.ssd.member,
                         line=flat.component.line, element=f'<Component name="'
                         f'{flat.component.name}" source="{flat.component.source}">')
@@ -355,6 +356,11 @@ def components_of(system: System) -> list[Component]:
     return found
 
 
+def in_archive_terms(problem: str, root: Path, member: str) -> str:
+    """An FMU error naming the member (``resources/x.fmu``) rather than the cache copy."""
+    return problem.replace(f"FMU {root / member}", f"FMU {member}")
+
+
 def take_units_from_fmus(archive: SspArchive, ssd: Ssd, root: Path) -> None:
     """A component connector without an ssc:Real unit has its FMU variable's unit (as
     SSP 1.0 says), so that unit conversions see it."""
@@ -362,7 +368,8 @@ def take_units_from_fmus(archive: SspArchive, ssd: Ssd, root: Path) -> None:
         try:
             fmu = open_fmu(root / component.source)
         except FmuError as error:
-            raise SspError(archive.name, error.message, member=ssd.member, line=component.line,
+            raise SspError(archive.name, in_archive_terms(error.message, root, component.source),
+                           member=ssd.member, line=component.line,
                            element=f'<Component name="{component.name}" source="'
                            f'{component.source}">') from None
         for connector in component.connectors.values():

@@ -724,3 +724,15 @@ def test_conflicting_bindings_higher_up_and_later_win(tmp_path, component_fmus):
     assert np.allclose(result["inner_scale.scale_y"], 4.0 * result["source.source_d"],
                        rtol=1e-14, atol=0.0)
     assert abs(result["source.source_d"][-1, 0] - 6.0 * np.sin(3.0 * 0.1)) < 1e-12  # at t_end
+
+
+def test_a_broken_fmu_is_named_as_the_archive_member_not_its_cache_copy(tmp_path, cli,
+                                                                        component_fmus,
+                                                                        monkeypatch):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    ssp = hand_ssp(tmp_path / "garbage.ssp", {**component_fmus, "source": b"garbage"})
+    code, _, err = cli("run", str(ssp))
+    assert code == 2 and err.count("\n") == 1, err
+    assert "<Component name=\"source\" source=\"resources/source.fmu\">: FMU " \
+           "resources/source.fmu: is not an FMU" in err, err
+    assert str(tmp_path / "cache") not in err, err
