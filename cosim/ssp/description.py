@@ -99,18 +99,21 @@ class DescriptionBuilder:
     """Builds the diagram description of one flattened SSP (see the module docstring)."""
 
     def __init__(self, archive: SspArchive, flat: FlatSystem, fmu_root: Path,
-                 relative_to: Path | None, coupling: str | None, boundary: str | None = None):
+                 relative_to: Path | None, coupling: str | None, boundary: str | None = None,
+                 path_root: Path | None = None):
         self.archive, self.flat = archive, flat
         self.boundary = boundary                   # the type: ssp block's name, if one
         self.prefix = f"{boundary}__" if boundary else ""
         self.system_ports: dict[str, str] = {}    # top-level connector -> boundary port
-        self.fmu_root, self.relative_to = fmu_root, relative_to
+        self.fmu_root, self.relative_to = fmu_root, relative_to   # the FMUs read from there
+        self.path_root = path_root or fmu_root     # the blocks' paths point there
         self.coupling = coupling or str(flat.ssd.settings.get("coupling", "continuous"))
         self.fmus: dict[tuple[str, ...], FmuFile] = {}
         self.ports: dict[Key, PortRef] = {}        # connector -> its block's port, element
         self.taken: dict[tuple[str, ...], set[str]] = {}   # port names used, per component
 
     def component_error(self, flat: FlatComponent, problem: str) -> SspError:
+        problem = in_archive_terms(problem, self.fmu_root, flat.component.source)
         return SspError(self.archive.name, problem, member=self.flat.ssd.member,
                         line=flat.component.line, element=f'<Component name="'
                         f'{flat.component.name}" source="{flat.component.source}">')
@@ -153,8 +156,21 @@ class DescriptionBuilder:
                 raise SspError(self.archive.name, f"unit '{value.unit}' differs from the "
                                f"variable's '{unit}' (parameter values are not converted)",
                                **where)
+            self.check_start_value(flat, fmu, name, value.value, where)
             values[name] = value.value
         return values
+
+    def check_start_value(self, flat: FlatComponent, fmu: FmuFile, name: str, value: Any,
+                          where: dict) -> None:
+        """The FMU block's own check (settable variable, right type), here so that its
+        error names the parameter's place in the SSP rather than the FMU's cache path."""
+        try:
+            fmu.start_values({name: value})
+        except FmuError as error:
+            problem = error.message.removeprefix(f"FMU {fmu.path}: ").removeprefix(
+                "parameters: ")
+            raise SspError(self.archive.name, f"component '{flat.component.name}': "
+                           f"{problem}", **where) from None
 
     def interface(self, flat: FlatComponent, fmu: FmuFile) -> str:
         asked = INTERFACE_OF_IMPLEMENTATION.get(flat.component.implementation)
@@ -171,7 +187,7 @@ class DescriptionBuilder:
 
     # -- blocks -----------------------------------------------------------------------
     def fmu_path(self, flat: FlatComponent) -> str:
-        path = (self.fmu_root / flat.component.source).resolve()
+        path = (self.path_root / flat.component.source).resolve()
         if self.relative_to is None:
             return str(path)
         return Path(os.path.relpath(path, self.relative_to.resolve())).as_posix()
@@ -340,6 +356,11 @@ def components_of(system: System) -> list[Component]:
     return found
 
 
+def in_archive_terms(problem: str, root: Path, member: str) -> str:
+    """An FMU error naming the member (``resources/x.fmu``) rather than the cache copy."""
+    return problem.replace(f"FMU {root / member}", f"FMU {member}")
+
+
 def take_units_from_fmus(archive: SspArchive, ssd: Ssd, root: Path) -> None:
     """A component connector without an ssc:Real unit has its FMU variable's unit (as
     SSP 1.0 says), so that unit conversions see it."""
@@ -347,7 +368,8 @@ def take_units_from_fmus(archive: SspArchive, ssd: Ssd, root: Path) -> None:
         try:
             fmu = open_fmu(root / component.source)
         except FmuError as error:
-            raise SspError(archive.name, error.message, member=ssd.member, line=component.line,
+            raise SspError(archive.name, in_archive_terms(error.message, root, component.source),
+                           member=ssd.member, line=component.line,
                            element=f'<Component name="{component.name}" source="'
                            f'{component.source}">') from None
         for connector in component.connectors.values():
@@ -361,8 +383,9 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
              relative_to: Path | None = None, boundary: str | None = None) -> dict[str, Any]:
     """The diagram description of the SSP at ``path``.
 
-    The FMUs are read from ``fmu_root`` (the archive's members below it; by default a cache
-    folder they are extracted to once); block paths are absolute, or relative to
+    The FMUs are read from a cache folder they are extracted to once; with ``fmu_root``
+    the block paths point below it instead, and the FMUs are copied there (the archive's
+    paths kept) once everything is checked; block paths are absolute, or relative to
     ``relative_to``. ``coupling`` (the one the run will use) decides the interface of
     components whose implementation is "any". With ``boundary`` (the name of a ``type:
     ssp`` block) the blocks are named ``<boundary>__<component>``, the top-level connectors
@@ -371,9 +394,11 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
     archive = SspArchive(path)
     ssd = read_ssd(archive)
     members = sorted({c.source for c in components_of(ssd.system)})
-    root = fmu_root if fmu_root is not None else archive.extracted(members)
-    if fmu_root is not None:
-        archive.extract(members, fmu_root)
+    root = archive.extracted(members)
     take_units_from_fmus(archive, ssd, root)
     flat = flatten(archive, ssd)
-    return DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary).data()
+    data = DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary,
+                              path_root=fmu_root).data()
+    if fmu_root is not None:                      # only once the SSP is known to be good
+        archive.extract(members, fmu_root)
+    return data

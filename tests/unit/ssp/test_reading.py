@@ -46,11 +46,11 @@ HAND_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
           <ssd:Connector name="out" kind="output"/>
         </ssd:Connectors>
         <ssd:ParameterBindings>
-          <ssd:ParameterBinding prefix="inner_">
+          <ssd:ParameterBinding prefix="scale.">
             <ssd:ParameterValues>
               <ssv:ParameterSet version="1.0" name="gains">
                 <ssv:Parameters>
-                  <ssv:Parameter name="inner_scale.scale.k[0]"><ssv:Real value="4.0"/></ssv:Parameter>
+                  <ssv:Parameter name="scale.k[0]"><ssv:Real value="4.0"/></ssv:Parameter>
                 </ssv:Parameters>
               </ssv:ParameterSet>
             </ssd:ParameterValues>
@@ -192,6 +192,48 @@ BROKEN = {
                          '<ssd:Connector name="lag.z" kind="output"/>'),
         'name="lag.z"', ["SystemStructure.ssd:", '<Connector name="lag.z" kind="output">',
                          "has no variable 'lag.z'"]),
+    "connector without a name": (
+        HAND_SSD.replace('<ssd:Connector name="lag.y[0]" kind="output"/>',
+                         '<ssd:Connector kind="output"/>'),
+        '<ssd:Connector kind="output"/>',
+        ['<Connector kind="output">: ssd:Connector needs a name attribute']),
+    "connector without a kind": (
+        HAND_SSD.replace('<ssd:Connector name="lag.y[0]" kind="output"/>',
+                         '<ssd:Connector name="lag.y[0]"/>'),
+        '<ssd:Connector name="lag.y[0]"/>',
+        ['<Connector name="lag.y[0]">: ssd:Connector needs a kind attribute']),
+    "connector of no SSP kind": (
+        HAND_SSD.replace('<ssd:Connector name="lag.y[0]" kind="output"/>',
+                         '<ssd:Connector name="lag.y[0]" kind="outptu"/>'),
+        '<ssd:Connector name="lag.y[0]" kind="outptu"/>',
+        ["kind 'outptu' is not an SSP 1.0 connector kind"]),
+    "connection without a start connector": (
+        HAND_SSD.replace('startElement="lag" startConnector="lag.y[0]"', 'startElement="lag"'),
+        '<ssd:Connection startElement="lag" endElement',
+        ['<Connection startElement="lag" endElement="scale" endConnector="scale.u[0]">: '
+         'ssd:Connection needs a startConnector attribute']),
+    "connection without an end connector": (
+        HAND_SSD.replace('endElement="scale" endConnector="scale.u[0]"', 'endElement="scale"'),
+        'endElement="scale"/>',
+        ["ssd:Connection needs an endConnector attribute"]),
+    "component without a name": (
+        HAND_SSD.replace('<ssd:Component name="lag" source=', '<ssd:Component source='),
+        '<ssd:Component source="resources/lag.fmu"',
+        ['<Component source="resources/lag.fmu">: ssd:Component needs a name attribute']),
+    "value bound to an output": (
+        HAND_SSD.replace('<ssv:Parameter name="scale.k[0]"><ssv:Real value="4.0"/>',
+                         '<ssv:Parameter name="scale.y[0]"><ssv:Real value="4.0"/>'),
+        '<ssv:Parameter name="scale.y[0]">',
+        ["<Parameter name=\"scale.y[0]\">: component 'scale': variable 'scale.y[0]' (causality "
+         "'output', variability 'continuous') cannot be given a start value"]),
+    "Boolean bound to a Real": (
+        HAND_SSD.replace('<ssv:Parameter name="scale.k[0]"><ssv:Real value="4.0"/>',
+                         '<ssv:Parameter name="scale.k[0]"><ssv:Boolean value="true"/>'),
+        '<ssv:Parameter name="scale.k[0]">',
+        ["<Parameter name=\"scale.k[0]\">: component 'scale': 'scale.k[0]' is of type Real"]),
+    "unit without a name": (
+        HAND_SSD.replace('<ssc:Unit name="N.m">', '<ssc:Unit>'), "<ssc:Unit>",
+        ["<Unit>: ssc:Unit needs a name attribute"]),
 }
 
 
@@ -335,6 +377,14 @@ def test_an_xml_syntax_error_names_its_line(tmp_path, cli, component_fmus):
     code, _, err = cli("run", str(ssp))
     assert code == 2 and err.count("\n") == 1, err
     assert f"{ssp}: SystemStructure.ssd:" in err and "XML syntax error" in err, err
+    assert err.count("line") <= 1 and "(column " in err, err      # not "line 2, line 2"
+
+
+def test_a_connection_ending_at_an_output_says_an_output(tmp_path, cli, component_fmus):
+    ssd = HAND_SSD.replace('endElement="scale" endConnector="scale.u[0]"',
+                           'endElement="scale" endConnector="scale.y[0]"')
+    code, _, err = cli("run", str(hand_ssp(tmp_path / "out.ssp", component_fmus, ssd=ssd)))
+    assert code == 2 and "'scale.y[0]' is an output connector of component 'scale'" in err, err
 
 
 def test_an_fmu_without_a_binary_for_this_platform_names_its_component(tmp_path, cli,
@@ -481,3 +531,208 @@ def test_integer_and_boolean_connectors_and_a_string_parameter(tmp_path):
     assert np.all(ours["a.label_length"] == 5.0) and np.all(ours["a.b_out"] == 1.0)
     np.testing.assert_array_equal(ours["b.y"], reference["b.y"])
     assert 4.0 < ours["b.y"][-1, 0] < 5.0           # x' = 2 (0 + 5 - x): toward 5
+
+
+def test_a_nested_system_input_connected_to_nothing_leaves_its_inputs_at_their_start(
+        tmp_path, component_fmus):
+    """Legal SSP: inner's input connector fed by nothing; lag's input keeps its start value
+    (0), as an unconnected component input does, so lag and scale stay at 0."""
+    connection = HAND_SSD[HAND_SSD.index('<ssd:Connection startElement="source"'):]
+    connection = connection[:connection.index("</ssd:Connection>") + len("</ssd:Connection>")]
+    ssd = HAND_SSD.replace(f"<ssd:Connections>\n      {connection}\n    </ssd:Connections>", "")
+    assert ssd != HAND_SSD
+    ssp_schema().validate(ssd)
+    diagram = load_diagram(hand_ssp(tmp_path / "open-inner.ssp", component_fmus, ssd=ssd))
+    assert sorted(diagram.blocks) == ["inner_lag", "inner_scale", "source"]
+    result = cosim.run(diagram)
+    assert result.summary["status"] == "ok"
+    assert np.max(np.abs(result["source.source_d"])) > 1.0
+    assert np.max(np.abs(result["inner_scale.scale_y"])) == 0.0
+
+
+def test_import_ssp_of_a_bad_ssp_writes_nothing(tmp_path, cli, component_fmus):
+    """The SSP is checked whole before the FMUs are copied out: no <stem>_fmus left."""
+    ssd = BROKEN["unknown connector"][0]
+    ssp = hand_ssp(tmp_path / "bad.ssp", component_fmus, ssd=ssd)
+    out = tmp_path / "imported" / "bad.yaml"
+    code, _, err = cli("import-ssp", str(ssp), "-o", str(out))
+    assert code == 2 and err.count("\n") == 1 and "no connector 'scale.v[0]'" in err, err
+    assert not out.exists() and not (tmp_path / "imported" / "bad_fmus").exists()
+
+
+def test_import_ssp_with_a_file_where_the_fmu_folder_goes(tmp_path, cli, component_fmus):
+    ssp = hand_ssp(tmp_path / "hand.ssp", component_fmus)
+    (tmp_path / "hand_fmus").write_text("in the way")
+    out = tmp_path / "hand.yaml"
+    code, _, err = cli("import-ssp", str(ssp), "-o", str(out))
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"the FMU folder {tmp_path / 'hand_fmus'}: exists and is not a folder" in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["validate", "import-ssp"])
+def test_a_connector_without_a_name_is_one_line_from_validate_and_import(tmp_path, cli,
+                                                                         component_fmus, command):
+    ssd = BROKEN["connector without a name"][0]
+    ssp = hand_ssp(tmp_path / "bad.ssp", component_fmus, ssd=ssd)
+    extra = ["-o", str(tmp_path / "bad.yaml")] if command == "import-ssp" else []
+    code, _, err = cli(command, str(ssp), *extra)
+    line = line_of(ssd, '<ssd:Connector kind="output"/>')
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"{ssp}: SystemStructure.ssd:{line}: <Connector kind=\"output\">: ssd:Connector " \
+           f"needs a name attribute" in err, err
+
+
+# inner gets a parameter connector K connected to scale's parameter connector scale.k[0];
+# the top-level .ssv binds inner.K = 6, over inner's own binding of scale.k[0] = 4
+PARAMETER_CONNECTOR_SSD = HAND_SSD.replace(
+    '<ssd:Connector name="out" kind="output"/>',
+    '<ssd:Connector name="out" kind="output"/><ssd:Connector name="K" kind="parameter"/>'
+).replace(
+    '<ssd:Connector name="scale.y[0]" kind="output"/>',
+    '<ssd:Connector name="scale.y[0]" kind="output"/>'
+    '<ssd:Connector name="scale.k[0]" kind="parameter"/>'
+).replace(
+    '<ssd:Connection startConnector="in" endElement="lag" endConnector="lag.u[0]"/>',
+    '<ssd:Connection startConnector="in" endElement="lag" endConnector="lag.u[0]"/>\n'
+    '          <ssd:Connection startConnector="K" endElement="scale" endConnector="scale.k[0]"/>')
+K_SSV = TOP_SSV.replace(
+    "</ssv:Parameters>",
+    '<ssv:Parameter name="inner.K"><ssv:Real value="6.0"/></ssv:Parameter></ssv:Parameters>')
+
+
+def test_a_system_parameter_connector_gives_its_bound_value_to_the_component(tmp_path,
+                                                                              component_fmus):
+    ssp_schema().validate(PARAMETER_CONNECTOR_SSD)
+    ssp = hand_ssp(tmp_path / "k.ssp", component_fmus, ssd=PARAMETER_CONNECTOR_SSD, ssv=K_SSV)
+    diagram = load_diagram(ssp, {"simulation.coupling": "jacobi"})
+    assert diagram.blocks["inner_scale"].p.parameters == {"scale.k[0]": 6.0}
+    ours = cosim.run(diagram)
+    reference = cosim.run(diagram_from_text(REFERENCE_YAML.replace("k: 4.0", "k: 6.0"),
+                                            overrides={"simulation.coupling": "jacobi"}))
+    scale = np.max(np.abs(reference["scale.y"]))
+    assert np.max(np.abs(reference["scale.y"][:, 0] - ours["inner_scale.scale_y"][:, 0])) \
+        <= 1e-12 * scale
+
+
+@pytest.mark.parametrize("start, wanted", [
+    ('startElement="lag" startConnector="lag.y[0]"',
+     "parameter connector 'scale.k[0]' of component 'scale' can only be connected from a "
+     "system's parameter connector"),
+    ('startConnector="in"', "not from 'in' (input)")])
+def test_a_component_parameter_connector_fed_by_a_signal_is_refused(tmp_path, cli,
+                                                                    component_fmus, start,
+                                                                    wanted):
+    ssd = PARAMETER_CONNECTOR_SSD.replace(
+        '<ssd:Connection startConnector="K" endElement="scale" endConnector="scale.k[0]"/>',
+        f'<ssd:Connection {start} endElement="scale" endConnector="scale.k[0]"/>')
+    code, _, err = cli("run", str(hand_ssp(tmp_path / "s.ssp", component_fmus, ssd=ssd)))
+    assert code == 2 and err.count("\n") == 1 and wanted in err, err
+
+
+def test_a_system_parameter_connector_feeding_an_input_is_refused(tmp_path, cli,
+                                                                  component_fmus):
+    ssd = PARAMETER_CONNECTOR_SSD.replace(
+        '<ssd:Connection startConnector="in" endElement="lag" endConnector="lag.u[0]"/>',
+        '<ssd:Connection startConnector="K" endElement="lag" endConnector="lag.u[0]"/>')
+    code, _, err = cli("run", str(hand_ssp(tmp_path / "s.ssp", component_fmus, ssd=ssd,
+                                           ssv=K_SSV)))
+    assert code == 2 and err.count("\n") == 1, err
+    assert "system parameter connector 'K' feeds an input" in err, err
+
+
+def test_an_offset_unit_conversion_degc_to_kelvin(tmp_path, component_fmus):
+    """source.d in degC into inner.in in K: K = degC + 273.15, then the connection's
+    factor 0.5 and offset 0.25: u = 0.5 d + (0.5 * 273.15 + 0.25)."""
+    ssd = HAND_SSD.replace('<ssc:Real unit="N.m"/>', '<ssc:Real unit="degC"/>').replace(
+        '<ssc:Real unit="mN.m"/>', '<ssc:Real unit="K"/>').replace(
+        '<ssc:Unit name="N.m"><ssc:BaseUnit kg="1" m="2" s="-2"/></ssc:Unit>',
+        '<ssc:Unit name="degC"><ssc:BaseUnit K="1" offset="273.15"/></ssc:Unit>').replace(
+        '<ssc:Unit name="mN.m"><ssc:BaseUnit kg="1" m="2" s="-2" factor="0.001"/></ssc:Unit>',
+        '<ssc:Unit name="K"><ssc:BaseUnit K="1"/></ssc:Unit>')
+    assert ssd.count("degC") == 2 and ssd.count('"K"') == 2
+    ssp_schema().validate(ssd)
+    diagram = load_diagram(hand_ssp(tmp_path / "kelvin.ssp", component_fmus, ssd=ssd),
+                           {"simulation.coupling": "jacobi"})
+    offset = 0.5 * 273.15 + 0.25
+    assert list(diagram.blocks["inner_lag_lag_u_map"].p.coefficients) == [offset, 0.5]
+    ours = cosim.run(diagram)
+    reference = cosim.run(diagram_from_text(
+        REFERENCE_YAML.replace("[0.25, 500.0]", f"[{offset!r}, 0.5]"),
+        overrides={"simulation.coupling": "jacobi"}))
+    scale = np.max(np.abs(reference["scale.y"]))
+    assert scale > 100.0
+    assert np.max(np.abs(reference["scale.y"][:, 0] - ours["inner_scale.scale_y"][:, 0])) \
+        <= 1e-12 * scale
+
+
+def two_bindings(first: dict, second: dict) -> str:
+    """One ssd:ParameterBindings with two inline bindings, ``first`` then ``second``."""
+    a, b = inline_parameters("first", first), inline_parameters("second", second)
+    inner = b[len("<ssd:ParameterBindings>"):-len("</ssd:ParameterBindings>")]
+    return a.replace("</ssd:ParameterBindings>", inner + "</ssd:ParameterBindings>")
+
+
+PRECEDENCE_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {SSD_NAMESPACES} version="1.0" name="precedence">
+  <ssd:System name="top">
+    {inline_parameters("top", {"inner.scale.scale.k[0]": ("Real", "4.0")})}
+    <ssd:Elements>
+      <ssd:Component name="source" source="resources/source.fmu">
+        <ssd:Connectors><ssd:Connector name="source.d[0]" kind="output"/></ssd:Connectors>
+        {two_bindings({"source.amplitude[0]": ("Real", "5.0")},
+                      {"source.amplitude[0]": ("Real", "6.0")})}
+      </ssd:Component>
+      <ssd:System name="inner">
+        <ssd:Connectors><ssd:Connector name="in" kind="input"/></ssd:Connectors>
+        {inline_parameters("inner", {"scale.scale.k[0]": ("Real", "3.0")})}
+        <ssd:Elements>
+          <ssd:Component name="scale" source="resources/scale.fmu">
+            <ssd:Connectors>
+              <ssd:Connector name="scale.u[0]" kind="input"/>
+              <ssd:Connector name="scale.y[0]" kind="output"/>
+            </ssd:Connectors>
+            {inline_parameters("own", {"scale.k[0]": ("Real", "2.0")})}
+          </ssd:Component>
+        </ssd:Elements>
+        <ssd:Connections>
+          <ssd:Connection startConnector="in" endElement="scale" endConnector="scale.u[0]"/>
+        </ssd:Connections>
+      </ssd:System>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="source" startConnector="source.d[0]" endElement="inner" endConnector="in"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="0.1"/>
+</ssd:SystemStructureDescription>
+"""
+
+
+def test_conflicting_bindings_higher_up_and_later_win(tmp_path, component_fmus):
+    """scale.k[0]: 2 on the component, 3 on inner, 4 on top -> 4 (higher overrides lower);
+    source.amplitude[0]: 5 then 6 in two bindings of one element -> 6 (later wins)."""
+    ssp_schema().validate(PRECEDENCE_SSD)
+    ssp = write_ssp(tmp_path / "precedence.ssp", {
+        "SystemStructure.ssd": PRECEDENCE_SSD,
+        "resources/source.fmu": component_fmus["source"],
+        "resources/scale.fmu": component_fmus["scale"]})
+    diagram = load_diagram(ssp, {"simulation.coupling": "jacobi"})
+    assert diagram.blocks["inner_scale"].p.parameters == {"scale.k[0]": 4.0}
+    assert diagram.blocks["source"].p.parameters == {"source.amplitude[0]": 6.0}
+    result = cosim.run(diagram)
+    assert np.allclose(result["inner_scale.scale_y"], 4.0 * result["source.source_d"],
+                       rtol=1e-14, atol=0.0)
+    assert abs(result["source.source_d"][-1, 0] - 6.0 * np.sin(3.0 * 0.1)) < 1e-12  # at t_end
+
+
+def test_a_broken_fmu_is_named_as_the_archive_member_not_its_cache_copy(tmp_path, cli,
+                                                                        component_fmus,
+                                                                        monkeypatch):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    ssp = hand_ssp(tmp_path / "garbage.ssp", {**component_fmus, "source": b"garbage"})
+    code, _, err = cli("run", str(ssp))
+    assert code == 2 and err.count("\n") == 1, err
+    assert "<Component name=\"source\" source=\"resources/source.fmu\">: FMU " \
+           "resources/source.fmu: is not an FMU" in err, err
+    assert str(tmp_path / "cache") not in err, err
