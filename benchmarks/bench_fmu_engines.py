@@ -2,6 +2,7 @@
 figure2, and an ME Van der Pol FMU in cosim against fmpy's own CVode.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_fmu_engines.py [--repeat 5]
+        [--figure2-generated]     # only part 1's generated engine (native against CS FMU)
 
 Needs fmus/actuator.fmu (``.venv/bin/python fmus/build.py``) and a C compiler (the Van der
 Pol test FMU of tests/fmus/ is built here). Every figure is the median of --repeat runs
@@ -79,26 +80,32 @@ def whole_seconds(function) -> float:
     return time.perf_counter() - started
 
 
-def figure2(repeat: int) -> None:
+def figure2(repeat: int, engines: tuple[str, ...] = ("generated", "compiled",
+                                                     "interpreted")) -> None:
     diagrams = ROOT / "diagrams"
     native, fmu = diagrams / "figure2.yaml", diagrams / "figure2-fmu-actuator.yaml"
-    for path in (native, fmu):                     # compile and cache both libraries
-        loop_seconds(path, {"simulation.engine": "compiled", "simulation.t_end": 0.01})
+    if "compiled" in engines:
+        for path in (native, fmu):                 # compile and cache both libraries
+            loop_seconds(path, {"simulation.engine": "compiled", "simulation.t_end": 0.01})
+    else:                                          # warm-up: imports, the FMU's cache
+        for path in (native, fmu):
+            loop_seconds(path, {"simulation.engine": engines[0], "simulation.t_end": 0.01})
     measures = {}
-    for engine in ("generated", "compiled", "interpreted"):
+    for engine in engines:
         for name, path in (("native", native), ("fmu", fmu)):
             measures[f"{name} {engine}"] = (
                 lambda p=path, e=engine: loop_seconds(p, {"simulation.engine": e}))
     t = medians(measures, repeat)
     steps = 20000
     print("figure2, 20 s at 1 ms (20000 steps), loop wall time, medians:")
-    for engine in ("generated", "compiled", "interpreted"):
+    for engine in engines:
         a, b = t[f"native {engine}"], t[f"fmu {engine}"]
         print(f"  {engine:11s}: native {a:.4f} s, actuator as CS FMU {b:.4f} s: ratio "
               f"{b / a:.2f}, the FMU block {1e6 * (b - a) / steps:.2f} us/step more")
-    print(f"  the FMU diagram: generated / native generated = "
-          f"{t['fmu generated'] / t['native generated']:.2f}; interpreted / generated = "
-          f"{t['fmu interpreted'] / t['fmu generated']:.2f}")
+    if "interpreted" in engines and "generated" in engines:
+        print(f"  the FMU diagram: generated / native generated = "
+              f"{t['fmu generated'] / t['native generated']:.2f}; interpreted / generated "
+              f"= {t['fmu interpreted'] / t['fmu generated']:.2f}")
 
 
 def van_der_pol_reference(times: np.ndarray) -> np.ndarray:
@@ -167,16 +174,20 @@ def van_der_pol(repeat: int, folder: Path) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--figure2-generated", action="store_true",
+                        help="only figure2 native against the CS FMU, generated engine")
     args = parser.parse_args()
     import os
-    print(f"load average {os.getloadavg()[0]:.2f} at the start")
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} at the start")
     if (ROOT / "fmus" / "actuator.fmu").exists():
-        figure2(args.repeat)
+        figure2(args.repeat, ("generated",) if args.figure2_generated
+                else ("generated", "compiled", "interpreted"))
     else:
         print("fmus/actuator.fmu is missing: run .venv/bin/python fmus/build.py")
-    with tempfile.TemporaryDirectory() as tmp:
-        van_der_pol(args.repeat, Path(tmp))
-    print(f"load average {os.getloadavg()[0]:.2f} at the end")
+    if not args.figure2_generated:
+        with tempfile.TemporaryDirectory() as tmp:
+            van_der_pol(args.repeat, Path(tmp))
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} at the end")
     return 0
 
 

@@ -18,7 +18,12 @@ contract, their bound methods held in the generated function's defaults (``outpu
 variables) is written into the loop, with the same calls in the same order and the same
 operations as the continuous master's, so the numbers are the interpreted engine's. A model-exchange FMU joined to the
 continuous system is integrated on the event integrator's step grid (each step from the
-last one's end, ``completedIntegratorStep`` after it), as the master does with one.
+last one's end, ``completedIntegratorStep`` after it), as the master does with one. A CS
+FMU that offers ``direct_calls`` (every port Float64/Real, no events) is not called
+through ``outputs_flat``/``advance_flat``: the FMI calls they reduce to are written
+inline (``d<i>_get(d<i>_c, ...)``, the status checked there, a failure raised by the
+block's own ``fail``), SetReal skipped when the inputs equal the last set, as the block
+does, so the FMU sees the same calls.
 """
 from __future__ import annotations
 
@@ -142,8 +147,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
             block = wiring.blocks[i]
             held = [names[Symbol("input", (p, j))] for p, port in enumerate(block.input_ports)
                     for j in range(port.size)]
-            called[f"advance_flat_{i}"] = block.advance_flat
-            writer.line(f"advance_flat_{i}(t, h, [{', '.join(held)}])")
+            _emit_advance(writer, block, i, held, called)
             continue
         held = _input_names(wiring, i, outputs)
         if wiring.blocks[i].linear_model() is not None:
@@ -299,13 +303,18 @@ def _emit_called_outputs(writer: Writer, wiring: Wiring, i: int, time: str, stat
         writer.line(f"{target}= {function}(float_math, {time}, [{', '.join(state)}], "
                     f"{_input_lists(wiring, i, outputs)})")
     else:                               # flat: the fed-through inputs in, every output out
-        function = f"outputs_flat_{i}"
-        called[function] = block.outputs_flat
         names = _input_names(wiring, i, outputs)
         fed = [names[Symbol("input", (p, j))] for p in block.fed_ports
                for j in range(block.input_ports[p].size)]
-        writer.line(f"{''.join(n + ', ' for port in results for n in port)}= "
-                    f"{function}({time}, [{', '.join(fed)}])")
+        flat = [n for port in results for n in port]
+        direct = _direct_calls(block, i, called)
+        if direct is not None:
+            _emit_direct_outputs(writer, block, direct, time, fed, flat)
+        else:
+            function = f"outputs_flat_{i}"
+            called[function] = block.outputs_flat
+            writer.line(f"{''.join(n + ', ' for n in flat)}= "
+                        f"{function}({time}, [{', '.join(fed)}])")
     for p, port in enumerate(results):
         for e, name in enumerate(port):
             outputs[(i, p, e)] = name
@@ -349,9 +358,93 @@ def _emit_stepped_step(writer: Writer, wiring: Wiring, i: int, histories: dict,
     mean = _emit_mean(writer, held_inputs)
     for k in block.held_inputs():           # discrete inputs: their value at t
         mean[k] = inputs[k]
-    function = f"advance_flat_{i}"
-    called[function] = block.advance_flat
-    writer.line(f"{function}(t, h, [{', '.join(mean)}])")
+    _emit_advance(writer, block, i, mean, called)
+
+
+def _emit_advance(writer: Writer, block, i: int, inputs: list[str], called: dict) -> None:
+    """Block i's step from t over h with ``inputs`` (every input element) held: its
+    ``advance_flat``, or the FMI calls it reduces to written inline (``_direct_calls``)."""
+    direct = _direct_calls(block, i, called)
+    if direct is None:
+        function = f"advance_flat_{i}"
+        called[function] = block.advance_flat
+        writer.line(f"{function}(t, h, [{', '.join(inputs)}])")
+        return
+    set_name, _, step_name = direct["names"]
+    if inputs:                              # as _set_flat_inputs: skipped when unchanged
+        held = writer.temp("u")
+        writer.line(f"{held} = ({''.join(n + ', ' for n in inputs)})")
+        writer.line(f"if {held} != {direct['last']}:")
+        writer.indent += 1
+        for k, name in enumerate(inputs):
+            writer.line(f"{direct['inputs_values']}[{k}] = {name}")
+        writer.line(f"fmi_status = {direct['set']}({direct['c']}, {direct['inputs']})")
+        writer.line(f"if fmi_status > 1: {direct['fail']}({set_name!r}, fmi_status, t, h, "
+                    f"'step')")
+        writer.line(f"{direct['last']} = {held}")
+        writer.indent -= 1
+    step_args = "".join(f", {n}" for n in direct["step_args"])
+    writer.line(f"fmi_status = {direct['step']}({direct['c']}, t, h{step_args})")
+    terminated = f" or {direct['terminated']}.value" if direct["terminated"] else ""
+    writer.line(f"if fmi_status > 1{terminated}: {direct['fail']}({step_name!r}, fmi_status, "
+                f"t, h, 'step')")
+
+
+def _direct_calls(block, i: int, called: dict) -> dict | None:
+    """The names, bound in ``called``, of block i's direct calls
+    (``cosim.solvers.plan.CalledBlock.direct_calls``: the FMI calls its ``outputs_flat`` and
+    ``advance_flat`` reduce to), or None if it has none; made once per block and loop."""
+    key = f"direct_{i}"
+    if key not in called:
+        offer = getattr(block, "direct_calls", None)
+        calls = offer() if offer is not None else None
+        called[key] = calls
+    calls = called[key]
+    if calls is None:
+        return None
+    names: dict[str, Any] = {"names": calls["names"], "terminated": None}
+    for role in ("set", "get", "step", "fail"):
+        names[role] = f"d{i}_{role}"
+        called[names[role]] = calls[role]
+    names["c"], called[f"d{i}_c"] = f"d{i}_c", calls["component"]
+    names["last"], called[f"d{i}_last"] = f"d{i}_last", calls["last_inputs"]
+    if calls["terminated"] is not None:
+        names["terminated"], called[f"d{i}_term"] = f"d{i}_term", calls["terminated"]
+    for role in ("inputs", "outputs", "fed"):
+        buffer = calls[role]
+        if buffer is None:
+            continue
+        arguments = []
+        for k, value in enumerate(buffer["args"]):
+            arguments.append(f"d{i}_{role}{k}")
+            called[arguments[-1]] = value
+        names[role] = ", ".join(arguments)
+        names[f"{role}_values"], called[f"d{i}_{role}_v"] = f"d{i}_{role}_v", buffer["values"]
+    names["step_args"] = []
+    for k, value in enumerate(calls["step_args"]):
+        names["step_args"].append(f"d{i}_s{k}")
+        called[names["step_args"][-1]] = value
+    return names
+
+
+def _emit_direct_outputs(writer: Writer, block, direct: dict, time: str, fed: list[str],
+                         results: list[str]) -> None:
+    """``outputs_flat`` as the FMI calls it reduces to: the fed inputs set (then the last
+    inputs set, if they are all of them), every output read."""
+    set_name, get_name, _ = direct["names"]
+    if fed:
+        for k, name in enumerate(fed):
+            writer.line(f"{direct['fed_values']}[{k}] = {name}")
+        writer.line(f"fmi_status = {direct['set']}({direct['c']}, {direct['fed']})")
+        writer.line(f"if fmi_status > 1: {direct['fail']}({set_name!r}, fmi_status, {time}, "
+                    f"h, 'outputs')")
+        if len(block.fed_ports) == len(block.input_ports):
+            writer.line(f"{direct['last']} = ({''.join(n + ', ' for n in fed)})")
+    writer.line(f"fmi_status = {direct['get']}({direct['c']}, {direct['outputs']})")
+    writer.line(f"if fmi_status > 1: {direct['fail']}({get_name!r}, fmi_status, {time}, h, "
+                f"'outputs')")
+    for k, name in enumerate(results):
+        writer.line(f"{name} = {direct['outputs_values']}[{k}]")
 
 
 def _emit_push(writer: Writer, history: _History, values: list[str]) -> None:
@@ -454,7 +547,8 @@ def _compile(writer: Writer, all_states: list[str], columns,
     """The generated function from the loop's lines; ``called``: name -> the called blocks'
     bound methods (and what they need), locals of the function like the math runtime."""
     unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
-    names = {**RUNTIME, **(called or {})}
+    names = {**RUNTIME, **{name: value for name, value in (called or {}).items()
+                           if not name.startswith("direct_")}}    # _direct_calls' own
     header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, record_every, "
               + ", ".join(f"{name}={name}" for name in names) + "):\n")
     source = header + unpack + "\n".join(writer.lines) + "\n"

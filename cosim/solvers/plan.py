@@ -71,6 +71,14 @@ class CalledBlock(Protocol):
 
     def step_completed(self) -> bool: ...
 
+    def direct_calls(self) -> dict | None:
+        """Once started: the FMI calls ``outputs_flat``/``advance_flat`` reduce to, for the
+        generated loop to write inline (``set``/``get``/``step`` bound functions,
+        ``component``, ``inputs``/``fed``/``outputs`` buffers as ``{"args", "values"}``,
+        ``step_args``, ``names``, ``terminated``, ``last_inputs``, ``fail``), or None to be
+        called through its methods (``cosim.fmi.importer.block.CoSimulationFmu``)."""
+        ...
+
 
 def fmu_event_refused(engine: str, name: str, t: float) -> SimulationError:
     """What the generated and compiled loops say when a joined ME FMU asks for event mode

@@ -86,6 +86,15 @@ class FmiAdapter:
         """(set, get) of Float64/Real values through a ``RealBuffer``."""
         raise NotImplementedError
 
+    def direct_calls(self, slave) -> dict[str, Any]:
+        """The all-Float64 co-simulation step's FMI functions, bound (fixed argtypes, status
+        returned, not checked: the caller checks it), for the generated loop to call inline:
+        ``set``/``get``(component, *buffer_args(RealBuffer)), ``step``(component, t, h,
+        *step_args); ``names``: the three FMI names (for the failure); ``terminated``: the
+        c_bool doStep sets when the FMU asks to terminate (None: FMI 2, no such flag),
+        ``last``: the c_double of its last successful time."""
+        raise NotImplementedError
+
     def typed_io(self, slave, kind: str) -> tuple[Setter, Getter]:
         """(set, get) of values of FMI type ``kind`` through a ``TypedBuffer`` of it (values
         already converted, ``cosim.fmi.importer.values``); the same shape as ``float_io``."""
@@ -190,6 +199,18 @@ class Fmi2Adapter(FmiAdapter):
             return b.values[:]
         return set_reals, get_reals
 
+    def direct_calls(self, slave):
+        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES]
+        return {"set": bound_function(slave, "fmi2SetReal", types),
+                "get": bound_function(slave, "fmi2GetReal", types),
+                "step": bound_function(slave, "fmi2DoStep", [ctypes.c_void_p, ctypes.c_double,
+                                                             ctypes.c_double, ctypes.c_int]),
+                "component": ctypes.c_void_p(slave.component),
+                "buffer_args": lambda b: (b.vrs, b.n, b.values),
+                "step_args": (0,),            # as do_step: noSetFMUStatePriorToCurrentPoint
+                "names": ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"),
+                "terminated": None, "last": None}
+
     def typed_io(self, slave, kind):
         name = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer",
                 "Boolean": "Boolean"}[kind]
@@ -286,6 +307,23 @@ class Fmi3Adapter(FmiAdapter):
                 raise FMICallException("fmi3GetFloat64", status)
             return b.values[:]
         return set_reals, get_reals
+
+    def direct_calls(self, slave):
+        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES, ctypes.c_size_t]
+        flag = ctypes.POINTER(ctypes.c_bool)
+        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+        last = ctypes.c_double()
+        return {"set": bound_function(slave, "fmi3SetFloat64", types),
+                "get": bound_function(slave, "fmi3GetFloat64", types),
+                "step": bound_function(slave, "fmi3DoStep", [
+                    ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                    flag, flag, flag, _DOUBLES]),
+                "component": ctypes.c_void_p(slave.component),
+                "buffer_args": lambda b: (b.vrs, b.n, b.values, b.n_values),
+                "step_args": (False, ctypes.pointer(event), ctypes.pointer(terminate),
+                              ctypes.pointer(early), ctypes.pointer(last)),   # as do_step
+                "names": ("fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep"),
+                "terminated": terminate, "last": last}
 
     def typed_io(self, slave, kind):
         name = "Int64" if kind == "Enumeration" else kind

@@ -235,6 +235,12 @@ class FmuBlock(Block):
                     f"mode, which the generated loop does not do")
         return None
 
+    def direct_calls(self) -> dict | None:
+        """For the generated loop (``cosim.solvers.plan.CalledBlock``), once started: the FMI
+        calls that ``outputs_flat``/``advance_flat`` reduce to, to be written inline, or None
+        where they do more (see ``CoSimulationFmu.direct_calls``)."""
+        return None
+
     @property
     def fed_ports(self) -> list[int]:
         """The input ports the outputs depend on (from the FMU's ModelStructure)."""
@@ -436,6 +442,56 @@ class CoSimulationFmu(FmuBlock):
                 self._event(time)
         raise SimulationError(f"more than {MAX_STEPS_PER_STEP} doStep calls (early returns, "
                               f"events) in one communication step", block=self.name, time=t)
+
+    def direct_calls(self) -> dict | None:
+        """Where ``outputs_flat`` and ``advance_flat`` are only SetReal (the fed inputs),
+        GetReal, SetReal (every input, skipped when equal to the last set) and doStep, on
+        one Float64/Real buffer each (every port Float64/Real, no event mode, no clocks, no
+        discrete inputs or outputs): the bound FMI functions (``FmiAdapter.direct_calls``),
+        the component, each buffer's call arguments (``inputs``, ``fed``: None if no input
+        is fed through, ``outputs``; ``values``: its ctypes double array), ``step_args``,
+        ``terminated``, ``last_inputs`` (the inputs last set, a tuple, or None) and
+        ``fail(function, status, t, h, doing)``, which raises what the block's own path
+        raises for that call's status (``doing``: "outputs" or "step"). The caller keeps
+        the skip of ``_set_flat_inputs`` itself, so the FMU sees the same calls. Else None."""
+        if self.called_problem is not None or self.event_mode or self.held_inputs() \
+                or self.held_outputs():
+            return None
+        buffers = (self._in.real_buffer, self._out.real_buffer,
+                   self._in_fed.real_buffer if self._fed else None)
+        if buffers[0] is None and self.input_maps or buffers[1] is None \
+                or self._fed and buffers[2] is None:
+            return None
+        calls = self.instance.calls.direct_calls(self.instance.slave)
+        args = calls.pop("buffer_args")
+
+        def buffer(b):
+            return None if b is None else {"args": args(b), "values": b.values}
+
+        last_time = calls["last"]
+
+        def fail(function: str, status: int, t: float, h: float, doing: str) -> None:
+            self._direct_failure(function, status, t, h, doing, last_time)
+
+        last = self._last_inputs
+        return {**calls, "inputs": buffer(buffers[0]), "outputs": buffer(buffers[1]),
+                "fed": buffer(buffers[2]),
+                "last_inputs": None if last is None else tuple(last), "fail": fail}
+
+    def _direct_failure(self, function: str, status: int, t: float, h: float,
+                        doing: str, last_time) -> None:
+        """Raise what ``outputs_flat`` (``doing`` "outputs") or ``advance_flat`` ("step")
+        raises when the FMI call ``function`` returned ``status`` (a status of warning or
+        better at the step: the FMU asked to terminate at ``last_time.value``)."""
+        if status > 1:
+            words = "reading outputs" if doing == "outputs" \
+                else f"stepping from {t:.6g} s over {h:g} s"
+            raise self.instance.failure(FMICallException(function, status), self.name, t,
+                                        words)
+        terminated_at = last_time.value
+        raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
+                              f"simulation at t = {terminated_at:.6g} s",
+                              block=self.name, time=t)
 
     def advance(self, t: float, h: float, u) -> None:
         """doStep from t over h (s) with the inputs u held (with event mode: possibly

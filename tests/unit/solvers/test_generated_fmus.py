@@ -323,6 +323,39 @@ def test_compiled_refuses_an_me_fmu_with_event_indicators(fmus, capsys):
     assert len(err) == 1 and message in err[0]
 
 
+def generated_sources(monkeypatch) -> list[str]:
+    """The sources of the loops the generated engine compiles from now on."""
+    from cosim.solvers import generated
+    sources, compile_loop = [], generated._compile
+
+    def spy(*args, **kwargs):
+        loop = compile_loop(*args, **kwargs)
+        sources.append(loop.source)
+        return loop
+    monkeypatch.setattr(generated, "_compile", spy)
+    return sources
+
+
+@pytest.mark.parametrize("template", [CS_LOOP, CS_LOOP_Y])
+def test_a_real_cs_fmu_is_called_directly_by_the_generated_loop(fmus, monkeypatch, template):
+    """Every port Real, no events: the generated loop writes the FMI calls inline (its
+    fed-through input set before GetReal in CS_LOOP, SetReal skipped when the inputs are
+    the last set, doStep), not the block's methods; the numbers are the interpreted's."""
+    sources = generated_sources(monkeypatch)
+    interpreted, generated = both_engines(fmus, template)
+    assert_same_numbers(interpreted, generated)
+    source = sources[0]
+    assert "fmi2GetReal" in source and "fmi2DoStep" in source
+    assert "outputs_flat_" not in source and "advance_flat_" not in source
+    assert source.count("= d2_set(") == (2 if template is CS_LOOP else 1)
+
+
+def test_a_typed_cs_fmu_is_called_through_its_methods(fmus, monkeypatch):
+    sources = generated_sources(monkeypatch)
+    assert cosim.run(typed(fmus, "cs")).summary["status"] == "ok"         # below: types2
+    assert "advance_flat_" in sources[0] and "_set(" not in sources[0]
+
+
 @pytest.mark.parametrize("engine", ["generated", "compiled"])
 def test_a_cs_fmu_failing_midway_in_the_fast_loops(fmus, engine):
     interpreted, fast = both_engines(fmus, CS_LOOP_Y, engine, fail=", fail_time: 0.2")
