@@ -199,10 +199,8 @@ class FmuBlock(Block):
                 if fed:
                     self._in_fed.set(fed)           # first: an event at t sees them
                 self._discrete_at_point(t, u)
-            except FMICallException as error:
-                raise self.instance.failure(error, self.name, t, "reading outputs")
-            except ConversionError as error:
-                raise SimulationError(str(error), block=self.name, time=t) from None
+            except (FMICallException, ConversionError) as error:
+                raise self._call_failure(error, t, "reading outputs")
         flat = self.outputs_flat(t, fed)
         return [flat[a:b] for a, b in self._bounds]
 
@@ -216,10 +214,19 @@ class FmuBlock(Block):
                 if len(self._fed) == len(self.input_ports):
                     self._last_inputs = fed
             return self._out.get()
-        except FMICallException as error:
-            raise self.instance.failure(error, self.name, t, "reading outputs")
-        except ConversionError as error:
-            raise SimulationError(str(error), block=self.name, time=t) from None
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, "reading outputs")
+
+    def _call_failure(self, error: Exception, t: float, doing: str,
+                      fmu_time: float | None = None) -> SimulationError:
+        """What went wrong in FMI calls at t (s), naming the block and the time: a call that
+        failed (FMICallException: the FMU's status and logged message while ``doing``; at
+        ``fmu_time`` if the FMU was elsewhere, e.g. within a step) or a value the variable's
+        type cannot hold (ConversionError)."""
+        if isinstance(error, ConversionError):
+            return SimulationError(str(error), block=self.name, time=t)
+        return self.instance.failure(error, self.name, t if fmu_time is None else fmu_time,
+                                     doing)
 
     @property
     def called_problem(self) -> str | None:
@@ -413,10 +420,8 @@ class CoSimulationFmu(FmuBlock):
                 self._discrete_set = self._in_discrete.pick(discrete)
             self._fmu_time_event = self._update_discrete_states(t)
             self.instance.enter_step_mode()
-        except FMICallException as error:
-            raise self.instance.failure(error, self.name, t, "in an event")
-        except ConversionError as error:
-            raise SimulationError(str(error), block=self.name, time=t) from None
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, "in an event")
 
     def _advance_with_events(self, t: float, h: float) -> None:
         """doStep from t to t + h, cut at clock ticks and the FMU's time events; after an
@@ -509,11 +514,8 @@ class CoSimulationFmu(FmuBlock):
                 self._advance_with_events(t, h)
                 return
             terminated_at = self._do_step(t, h)
-        except FMICallException as error:
-            raise self.instance.failure(error, self.name, t,
-                                        f"stepping from {t:.6g} s over {h:g} s")
-        except ConversionError as error:
-            raise SimulationError(str(error), block=self.name, time=t) from None
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, f"stepping from {t:.6g} s over {h:g} s")
         if terminated_at is not None:
             raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
                                   f"simulation at t = {terminated_at:.6g} s",

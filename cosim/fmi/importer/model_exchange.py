@@ -190,10 +190,8 @@ class ModelExchangeFmu(FmuBlock):
             self._in_discrete.set(flat)
             self._discrete_set = self._in_discrete.pick(flat)
             return self._event_iteration(t)
-        except FMICallException as error:
-            raise self.instance.failure(error, self.name, t, "setting discrete inputs")
-        except ConversionError as error:
-            raise SimulationError(str(error), block=self.name, time=t) from None
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, "setting discrete inputs")
 
     def derivatives(self, m, t, x, u):
         self._at_point = False
@@ -280,11 +278,9 @@ class ModelExchangeFmu(FmuBlock):
             self._set_inputs(u)                 # first: an input event at t sees them
             self._self_stepping_input_event(t, u)
             x = self.integrator.advance(t, h)
-        except FMICallException as error:
-            raise self.instance.failure(error, self.name, self.integrator.time,
-                                        f"integrating from {t:.6g} s over {h:g} s")
-        except ConversionError as error:
-            raise SimulationError(str(error), block=self.name, time=t) from None
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, f"integrating from {t:.6g} s over {h:g} s",
+                                     fmu_time=self.integrator.time)
         if any(v != v for v in x):
             raise DivergenceError("a state of the FMU became NaN", block=self.name, time=t + h)
 
