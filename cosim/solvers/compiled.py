@@ -38,7 +38,7 @@ from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError, EngineCannotRun, ExportError, SimulationError
+from cosim.core.errors import DivergenceError, ExportError, SimulationError
 from cosim.core.methods import METHODS
 from cosim.solvers.continuous import locate_step_failure
 from cosim.solvers.raw import (
@@ -218,13 +218,7 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
             run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
                                         block=model.states[bad_state.value].block,
                                         time=t + settings.step)
-        run.message = str(run.error)
-    if interrupt and run.status == "ok":      # Ctrl-C or SIGTERM came while C ran
-        run.status, run.error = ended_by(interrupt[0], None, run.time[-1])
-        run.message = str(run.error)
-    if progress is not None:
-        progress(1.0)
-    return run
+    return _ended(run, interrupt, progress)
 
 
 def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
@@ -233,14 +227,11 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     """The compiled loop with co-simulation FMUs (``cosim.solvers.compiled_fmus``): the
     native blocks as one generated model, the FMUs' functions called from the C loop."""
     from cosim.solvers.compiled_fmus import CFmu, compiled_fmus, loop_source
-    from cosim.solvers.generated import join_continuous_system
+    from cosim.solvers.generated import join_or_stop
     settings = diagram.settings
-    try:
-        join_continuous_system(wiring, called)
-    except EngineCannotRun as error:              # before the first point: no rows
-        run = RawRun(time=[], records=[])
-        run.stopped_by(error, None, time=settings.t_start)
-        return run.finish(clock.perf_counter(), progress)
+    stopped = join_or_stop(diagram, wiring, called, progress)
+    if stopped is not None:
+        return stopped
     natives = [i for i in range(len(wiring.blocks)) if i not in set(called)]
     model = fold_parameters(replace(group_model(wiring, natives, 1.0, settings.substeps),
                                     coupling="continuous"))
@@ -289,11 +280,15 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
         run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
                                     block=_state_owner(bad_state.value, model, fmus, wiring),
                                     time=t + settings.step)
-    if run.error is not None:
-        run.message = str(run.error)
+    return _ended(run, interrupt, progress)
+
+
+def _ended(run: RawRun, interrupt: list[BaseException], progress: Progress | None) -> RawRun:
+    """The C loop's run finished: a Ctrl-C or SIGTERM that came while C ran (if nothing
+    else stopped it), the message, progress 1."""
     if interrupt and run.status == "ok":
         run.status, run.error = ended_by(interrupt[0], None, run.time[-1])
-        run.message = str(run.error)
+    run.message = str(run.error) if run.error is not None else ""
     if progress is not None:
         progress(1.0)
     return run

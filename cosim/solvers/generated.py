@@ -842,14 +842,9 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     settings = diagram.settings
     if settings.coupling == "continuous":
         roles = block_roles(diagram, wiring)
-        try:
-            join_continuous_system(wiring, roles.continuous)
-        except EngineCannotRun as error:           # before the first point: no rows
-            if settings.engine is None:            # the default choice: run() starts again
-                raise
-            run = RawRun(time=[], records=[])
-            run.stopped_by(error, None, time=settings.t_start)
-            return run.finish(clock.perf_counter(), progress)
+        stopped = join_or_stop(diagram, wiring, roles.continuous, progress)
+        if stopped is not None:
+            return stopped
         generated = generate_continuous_loop(wiring, roles, recorded, settings.substeps,
                                              settings.step, settings.record_every)
     else:
@@ -894,6 +889,22 @@ def join_continuous_system(wiring: Wiring, indices) -> None:
                 raise EngineCannotRun(f"the FMU has a time event at "
                                       f"{block.next_event_time:g} s, which only the "
                                       f"interpreted engine handles", block=wiring.names[i])
+
+
+def join_or_stop(diagram: Diagram, wiring: Wiring, indices,
+                 progress: Progress | None) -> RawRun | None:
+    """``join_continuous_system``, then None; if an FMU has a time event: raised again for
+    the default engine (``run`` starts again on the interpreted one), else the run asked
+    for stops before its first point (no rows)."""
+    try:
+        join_continuous_system(wiring, indices)
+    except EngineCannotRun as error:
+        if diagram.settings.engine is None:
+            raise
+        run = RawRun(time=[], records=[])
+        run.stopped_by(error, None, time=diagram.settings.t_start)
+        return run.finish(clock.perf_counter(), progress)
+    return None
 
 
 def _failure(diagram: Diagram, wiring: Wiring, problem: Exception, states: tuple, k: int,
