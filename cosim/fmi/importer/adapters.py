@@ -27,6 +27,25 @@ Setter = Callable[[Any, Sequence[float]], None]
 WARNING = 1
 _DOUBLES = ctypes.POINTER(ctypes.c_double)
 _VRS = ctypes.POINTER(ctypes.c_uint32)
+_FLAG = ctypes.POINTER(ctypes.c_bool)
+#: the argument types of the bound Float64/Real setters and getters and of doStep
+_FMI2_FLOAT_TYPES = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES]
+_FMI3_FLOAT_TYPES = [*_FMI2_FLOAT_TYPES, ctypes.c_size_t]        # + nValues
+_FMI2_STEP_TYPES = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+_FMI3_STEP_TYPES = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                    _FLAG, _FLAG, _FLAG, _DOUBLES]
+#: doStep's noSetFMUStatePriorToCurrentPoint: false, step control may restore an FMU state
+#: saved before the current point
+NO_SET_STATE_PRIOR = 0
+
+
+def _fmi3_step_outputs() -> tuple[ctypes.c_bool, ctypes.c_double, tuple]:
+    """fmi3DoStep's out-arguments, allocated once: (terminate, lastSuccessfulTime, the four
+    pointers to pass: eventHandlingNeeded, terminateSimulation, earlyReturn, last time)."""
+    event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+    last = ctypes.c_double()
+    return terminate, last, (ctypes.pointer(event), ctypes.pointer(terminate),
+                             ctypes.pointer(early), ctypes.pointer(last))
 
 
 def bound_function(slave, name: str, argtypes: list) -> Any:
@@ -181,9 +200,8 @@ class Fmi2Adapter(FmiAdapter):
 
     def float_io(self, slave):
         from fmpy.fmi1 import FMICallException
-        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES]
-        low_set = bound_function(slave, "fmi2SetReal", types)
-        low_get = bound_function(slave, "fmi2GetReal", types)
+        low_set = bound_function(slave, "fmi2SetReal", _FMI2_FLOAT_TYPES)
+        low_get = bound_function(slave, "fmi2GetReal", _FMI2_FLOAT_TYPES)
         c = ctypes.c_void_p(slave.component)
 
         def set_reals(b, values: Sequence[float]) -> None:
@@ -200,14 +218,12 @@ class Fmi2Adapter(FmiAdapter):
         return set_reals, get_reals
 
     def direct_calls(self, slave):
-        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES]
-        return {"set": bound_function(slave, "fmi2SetReal", types),
-                "get": bound_function(slave, "fmi2GetReal", types),
-                "step": bound_function(slave, "fmi2DoStep", [ctypes.c_void_p, ctypes.c_double,
-                                                             ctypes.c_double, ctypes.c_int]),
+        return {"set": bound_function(slave, "fmi2SetReal", _FMI2_FLOAT_TYPES),
+                "get": bound_function(slave, "fmi2GetReal", _FMI2_FLOAT_TYPES),
+                "step": bound_function(slave, "fmi2DoStep", _FMI2_STEP_TYPES),
                 "component": ctypes.c_void_p(slave.component),
                 "buffer_args": lambda b: (b.vrs, b.n, b.values),
-                "step_args": (0,),            # as do_step: noSetFMUStatePriorToCurrentPoint
+                "step_args": (NO_SET_STATE_PRIOR,),
                 "names": ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"),
                 "terminated": None, "last": None}
 
@@ -228,13 +244,12 @@ class Fmi2Adapter(FmiAdapter):
 
     def do_step(self, slave):
         from fmpy.fmi1 import FMICallException
-        low = bound_function(slave, "fmi2DoStep",
-                             [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int])
+        low = bound_function(slave, "fmi2DoStep", _FMI2_STEP_TYPES)
         c = ctypes.c_void_p(slave.component)
 
         def step(t: float, h: float) -> None:
-            status = low(c, t, h, 0)      # noSetFMUStatePriorToCurrentPoint false: step
-            if status > WARNING:          # control may restore a state saved before it
+            status = low(c, t, h, NO_SET_STATE_PRIOR)
+            if status > WARNING:
                 raise FMICallException("fmi2DoStep", status)
             return None
         return step
@@ -290,9 +305,8 @@ class Fmi3Adapter(FmiAdapter):
 
     def float_io(self, slave):
         from fmpy.fmi1 import FMICallException
-        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES, ctypes.c_size_t]
-        low_set = bound_function(slave, "fmi3SetFloat64", types)
-        low_get = bound_function(slave, "fmi3GetFloat64", types)
+        low_set = bound_function(slave, "fmi3SetFloat64", _FMI3_FLOAT_TYPES)
+        low_get = bound_function(slave, "fmi3GetFloat64", _FMI3_FLOAT_TYPES)
         c = ctypes.c_void_p(slave.component)
 
         def set_reals(b, values: Sequence[float]) -> None:
@@ -309,19 +323,13 @@ class Fmi3Adapter(FmiAdapter):
         return set_reals, get_reals
 
     def direct_calls(self, slave):
-        types = [ctypes.c_void_p, _VRS, ctypes.c_size_t, _DOUBLES, ctypes.c_size_t]
-        flag = ctypes.POINTER(ctypes.c_bool)
-        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
-        last = ctypes.c_double()
-        return {"set": bound_function(slave, "fmi3SetFloat64", types),
-                "get": bound_function(slave, "fmi3GetFloat64", types),
-                "step": bound_function(slave, "fmi3DoStep", [
-                    ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
-                    flag, flag, flag, _DOUBLES]),
+        terminate, last, pointers = _fmi3_step_outputs()
+        return {"set": bound_function(slave, "fmi3SetFloat64", _FMI3_FLOAT_TYPES),
+                "get": bound_function(slave, "fmi3GetFloat64", _FMI3_FLOAT_TYPES),
+                "step": bound_function(slave, "fmi3DoStep", _FMI3_STEP_TYPES),
                 "component": ctypes.c_void_p(slave.component),
                 "buffer_args": lambda b: (b.vrs, b.n, b.values, b.n_values),
-                "step_args": (False, ctypes.pointer(event), ctypes.pointer(terminate),
-                              ctypes.pointer(early), ctypes.pointer(last)),   # as do_step
+                "step_args": (bool(NO_SET_STATE_PRIOR), *pointers),      # as do_step
                 "names": ("fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep"),
                 "terminated": terminate, "last": last}
 
@@ -341,18 +349,13 @@ class Fmi3Adapter(FmiAdapter):
 
     def do_step(self, slave):
         from fmpy.fmi1 import FMICallException
-        flag = ctypes.POINTER(ctypes.c_bool)
-        low = bound_function(slave, "fmi3DoStep",
-                             [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
-                              flag, flag, flag, _DOUBLES])
+        low = bound_function(slave, "fmi3DoStep", _FMI3_STEP_TYPES)
         c = ctypes.c_void_p(slave.component)
-        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
-        last = ctypes.c_double()
-        pointers = (ctypes.pointer(event), ctypes.pointer(terminate), ctypes.pointer(early),
-                    ctypes.pointer(last))
+        terminate, last, pointers = _fmi3_step_outputs()
+        no_set_state_prior = bool(NO_SET_STATE_PRIOR)
 
         def step(t: float, h: float) -> float | None:
-            status = low(c, t, h, False, *pointers)     # as FMI 2's: step control's rollback
+            status = low(c, t, h, no_set_state_prior, *pointers)
             if status > WARNING:
                 raise FMICallException("fmi3DoStep", status)
             return last.value if terminate.value else None
