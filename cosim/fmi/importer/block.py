@@ -140,14 +140,12 @@ class FmuBlock(Block):
         """The discrete input elements (integer, Boolean, variability discrete): on the
         continuous coupling they are given at their value at the communication point, not
         extrapolated, as on the held-input couplings."""
-        elements = [v for port in self.input_maps for v, _ in port.elements()]
-        return [k for k, variable in enumerate(elements) if is_discrete(variable)]
+        return _discrete_positions(self.input_maps)
 
     def held_outputs(self) -> list[int]:
         """The discrete output elements: held between communication points on the
         continuous coupling, not extrapolated (an integer output stays an integer)."""
-        elements = [v for port in self.output_maps for v, _ in port.elements()]
-        return [k for k, variable in enumerate(elements) if is_discrete(variable)]
+        return _discrete_positions(self.output_maps)
 
     def _discrete_at_point(self, t: float, u) -> None:
         """At a communication point, before the outputs: set changed discrete inputs where
@@ -288,8 +286,14 @@ class FmuBlock(Block):
         return next_time if time_defined else None
 
     def _terminated(self) -> None:
-        raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the simulation",
-                              block=self.name, time=None)
+        raise self._termination(None)
+
+    def _termination(self, time: float | None, at: float | None = None) -> SimulationError:
+        """The FMU asked to terminate the simulation (at t = ``at`` s, where it says when),
+        as a failure of this block at ``time`` (s)."""
+        when = "" if at is None else f" at t = {at:.6g} s"
+        return SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
+                               f"simulation{when}", block=self.name, time=time)
 
     #: the FMI functions the compiled loop calls, in ``cosim_fmu``'s order (None: not this
     #: kind of FMU's); ``cosim.solvers.compiled_fmus.FUNCTIONS`` names them by index
@@ -333,8 +337,7 @@ class FmuBlock(Block):
         """The failure of an FMI call the compiled loop made at t (s), as the same call
         made from Python reports it; status -2: completedIntegratorStep asked to terminate."""
         if status == -2:
-            return SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
-                                   f"simulation", block=self.name, time=t)
+            return self._termination(t)
         if function in ("fmi2GetReal", "fmi3GetFloat64"):
             doing = "reading outputs"
         elif function in ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"):
@@ -437,9 +440,7 @@ class CoSimulationFmu(FmuBlock):
                     stop = candidate
             needed, terminate, early, last = self._step_with_events(time, stop - time)
             if terminate:
-                raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
-                                      f"simulation at t = {last:.6g} s", block=self.name,
-                                      time=last)
+                raise self._termination(last, at=last)
             time = last if early and last < stop else stop
             timed = self._fmu_time_event is not None \
                 and abs(self._fmu_time_event - time) <= _slack(time)
@@ -491,12 +492,8 @@ class CoSimulationFmu(FmuBlock):
         if status > 1:
             words = "reading outputs" if doing == "outputs" \
                 else f"stepping from {t:.6g} s over {h:g} s"
-            raise self.instance.failure(FMICallException(function, status), self.name, t,
-                                        words)
-        terminated_at = last_time.value
-        raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
-                              f"simulation at t = {terminated_at:.6g} s",
-                              block=self.name, time=t)
+            raise self._call_failure(FMICallException(function, status), t, words)
+        raise self._termination(t, at=last_time.value)
 
     def advance(self, t: float, h: float, u) -> None:
         """doStep from t over h (s) with the inputs u held (with event mode: possibly
@@ -517,9 +514,7 @@ class CoSimulationFmu(FmuBlock):
         except (FMICallException, ConversionError) as error:
             raise self._call_failure(error, t, f"stepping from {t:.6g} s over {h:g} s")
         if terminated_at is not None:
-            raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
-                                  f"simulation at t = {terminated_at:.6g} s",
-                                  block=self.name, time=t)
+            raise self._termination(t, at=terminated_at)
 
 
 #: FMU files whose binary was loaded once in this process: (path, size, mtime, interface)
@@ -536,3 +531,9 @@ def check_binary_loads(fmu: FmuFile, interface: str, name: str) -> None:
         return
     FmuInstance(fmu, interface, name).free(terminate=False)
     _LOADED.add(key)
+
+
+def _discrete_positions(ports) -> list[int]:
+    """The positions, in the ports' flat vector of elements, of the discrete variables."""
+    elements = [v for port in ports for v, _ in port.elements()]
+    return [k for k, variable in enumerate(elements) if is_discrete(variable)]

@@ -2,9 +2,10 @@
 
 ``FmuInstance`` drives an FMU through one small set of calls (the differences between the
 FMI versions are in ``cosim.fmi.importer.adapters``), keeps the messages the FMU logs (the
-last few), and reuses pre-allocated ctypes buffers so a communication step adds nothing to
-fmpy's own ctypes calls. A call that returns error or discard raises fmpy's ``FMICallException``; ``failure`` turns it into a
-``SimulationError`` with the FMU's logged message, the block and the time.
+last few), and reuses pre-allocated ctypes buffers; the per-step calls are the FMU's own
+functions bound once by the adapters. A call that returns error or discard raises fmpy's
+``FMICallException``; ``failure`` turns it into a ``SimulationError`` with the FMU's
+logged message, the block and the time.
 """
 from __future__ import annotations
 

@@ -35,7 +35,7 @@ import ctypes
 
 from fmpy.fmi1 import FMICallException
 
-from cosim.core.errors import DivergenceError, SimulationError
+from cosim.core.errors import DivergenceError
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
 from cosim.fmi.importer.port_io import is_discrete
@@ -267,9 +267,7 @@ class ModelExchangeFmu(FmuBlock):
         return self._x[:self.nx], next_time
 
     def _terminated(self) -> None:
-        t = getattr(self, "model_time", None)
-        raise SimulationError(f"FMU {self.fmu.path.name} asked to terminate the simulation",
-                              block=self.name, time=t)
+        raise self._termination(getattr(self, "model_time", None))
 
     # -- per communication step ------------------------------------------------------------
     def advance(self, t: float, h: float, u) -> None:
