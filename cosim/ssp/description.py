@@ -133,9 +133,7 @@ class DescriptionBuilder:
             if variable is None:
                 raise SspError(self.archive.name, f"component '{flat.component.name}': its FMU "
                                f"has no variable '{connector.name}'", **where)
-            causality = {"calculatedParameter": "calculatedParameter"}.get(connector.kind,
-                                                                          connector.kind)
-            if variable.causality != causality:
+            if variable.causality != connector.kind:
                 raise SspError(self.archive.name, f"component '{flat.component.name}': "
                                f"variable '{connector.name}' has causality "
                                f"'{variable.causality}', not '{connector.kind}'", **where)

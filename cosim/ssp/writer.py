@@ -27,7 +27,7 @@ from cosim.core.errors import ExportError
 from cosim.fmi.exporter.package import export_fmu, model_identifier
 from cosim.output.folder import check_writable_file, write_atomic
 from cosim.ssp.archive import NS, SSD_MEMBER
-from cosim.ssp.ssd import COSIM_ANNOTATION, COSIM_NS, FMU_TYPE
+from cosim.ssp.ssd import COSIM_ANNOTATION, COSIM_NS, FMU_TYPE, q
 from cosim.ssp.units import BASE, si_exponents
 
 #: the run settings written into cosim's annotation of the DefaultExperiment
@@ -157,10 +157,6 @@ def check_components(diagram: Diagram, wiring: Wiring,
 
 # -- the SSD ----------------------------------------------------------------------------
 
-def _q(prefix: str, name: str) -> str:
-    return f"{{{NS[prefix]}}}{name}"
-
-
 def _number(value: float) -> str:
     return repr(float(value))
 
@@ -176,8 +172,8 @@ class SsdWriter:
         self.unknown_units: set[str] = set()
 
     def connector(self, parent: etree._Element, name: str, kind: str, unit: str) -> None:
-        connector = etree.SubElement(parent, _q("ssd", "Connector"), name=name, kind=kind)
-        real = etree.SubElement(connector, _q("ssc", "Real"))
+        connector = etree.SubElement(parent, q("ssd", "Connector"), name=name, kind=kind)
+        real = etree.SubElement(connector, q("ssc", "Real"))
         if unit and si_exponents(unit) is not None:
             real.set("unit", unit)
             self.units.add(unit)
@@ -185,16 +181,16 @@ class SsdWriter:
             self.unknown_units.add(unit)
 
     def component(self, parent: etree._Element, name: str, model: GroupModel) -> None:
-        element = etree.SubElement(parent, _q("ssd", "Component"), name=name,
+        element = etree.SubElement(parent, q("ssd", "Component"), name=name,
                                    type=FMU_TYPE, source=f"resources/{name}.fmu")
-        connectors = etree.SubElement(element, _q("ssd", "Connectors"))
+        connectors = etree.SubElement(element, q("ssd", "Connectors"))
         for slot in model.inputs:
             self.connector(connectors, slot.name, "input", slot.unit)
         for slot in model.outputs:
             self.connector(connectors, slot.name, "output", slot.unit)
         if model.params:
-            bindings = etree.SubElement(element, _q("ssd", "ParameterBindings"))
-            etree.SubElement(bindings, _q("ssd", "ParameterBinding"),
+            bindings = etree.SubElement(element, q("ssd", "ParameterBindings"))
+            etree.SubElement(bindings, q("ssd", "ParameterBinding"),
                              source=f"resources/{name}.ssv")
 
     def source_element(self, slot) -> tuple[str, str]:
@@ -208,12 +204,12 @@ class SsdWriter:
         return self.group_of[block], f"{block}.{out.name}[{element}]"
 
     def connections(self, parent: etree._Element) -> int:
-        holder = etree.SubElement(parent, _q("ssd", "Connections"))
+        holder = etree.SubElement(parent, q("ssd", "Connections"))
         count = 0
         for name, model in self.models.items():
             for slot in model.inputs:
                 start, connector = self.source_element(slot)
-                etree.SubElement(holder, _q("ssd", "Connection"), startElement=start,
+                etree.SubElement(holder, q("ssd", "Connection"), startElement=start,
                                  startConnector=connector, endElement=name,
                                  endConnector=slot.name)
                 count += 1
@@ -224,22 +220,22 @@ class SsdWriter:
     def unit_definitions(self, root: etree._Element) -> None:
         if not self.units:
             return
-        units = etree.SubElement(root, _q("ssd", "Units"))
+        units = etree.SubElement(root, q("ssd", "Units"))
         for name in sorted(self.units):
             exponents, factor = si_exponents(name)
-            unit = etree.SubElement(units, _q("ssc", "Unit"), name=name)
-            base = etree.SubElement(unit, _q("ssc", "BaseUnit"),
+            unit = etree.SubElement(units, q("ssc", "Unit"), name=name)
+            base = etree.SubElement(unit, q("ssc", "BaseUnit"),
                                     {b: str(exponents[b]) for b in BASE if b in exponents})
             if factor != 1.0:
                 base.set("factor", _number(factor))
 
     def experiment(self, root: etree._Element) -> None:
         settings = self.diagram.settings
-        experiment = etree.SubElement(root, _q("ssd", "DefaultExperiment"),
+        experiment = etree.SubElement(root, q("ssd", "DefaultExperiment"),
                                       startTime=_number(settings.t_start),
                                       stopTime=_number(settings.t_end))
-        annotations = etree.SubElement(experiment, _q("ssd", "Annotations"))
-        annotation = etree.SubElement(annotations, _q("ssc", "Annotation"),
+        annotations = etree.SubElement(experiment, q("ssd", "Annotations"))
+        annotation = etree.SubElement(annotations, q("ssc", "Annotation"),
                                       type=COSIM_ANNOTATION)
         etree.SubElement(annotation, f"{{{COSIM_NS}}}Simulation",
                          {k: _setting(getattr(settings, k)) for k in ANNOTATED_SETTINGS},
@@ -248,13 +244,13 @@ class SsdWriter:
     def document(self) -> tuple[bytes, int]:
         title = self.diagram.title or Path(self.diagram.file or "diagram").stem
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-        root = etree.Element(_q("ssd", "SystemStructureDescription"),
+        root = etree.Element(q("ssd", "SystemStructureDescription"),
                              nsmap={"ssd": NS["ssd"], "ssc": NS["ssc"]}, version="1.0",
                              name=title, generationTool="cosim",
                              generationDateAndTime=stamp)
-        system = etree.SubElement(root, _q("ssd", "System"),
+        system = etree.SubElement(root, q("ssd", "System"),
                                   name=Path(self.diagram.file or "system").stem)
-        elements = etree.SubElement(system, _q("ssd", "Elements"))
+        elements = etree.SubElement(system, q("ssd", "Elements"))
         for name, model in self.models.items():
             self.component(elements, name, model)
         count = self.connections(system)
@@ -270,12 +266,12 @@ def _setting(value) -> str:
 
 def parameter_set(name: str, model: GroupModel) -> bytes:
     """The .ssv of a component: every exposed parameter with the diagram's value."""
-    root = etree.Element(_q("ssv", "ParameterSet"), nsmap={"ssv": NS["ssv"]},
+    root = etree.Element(q("ssv", "ParameterSet"), nsmap={"ssv": NS["ssv"]},
                          version="1.0", name=name)
-    parameters = etree.SubElement(root, _q("ssv", "Parameters"))
+    parameters = etree.SubElement(root, q("ssv", "Parameters"))
     for p in model.params:
-        parameter = etree.SubElement(parameters, _q("ssv", "Parameter"), name=p.name)
-        etree.SubElement(parameter, _q("ssv", "Real"), value=_number(p.value))
+        parameter = etree.SubElement(parameters, q("ssv", "Parameter"), name=p.name)
+        etree.SubElement(parameter, q("ssv", "Real"), value=_number(p.value))
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
