@@ -4,8 +4,8 @@ Imports nothing else of cosim (a test enforces it), so a block library needs onl
 
     from cosim.core import Block, Param
 """
-from cosim.core.block import Block, Param, Port
+from cosim.core.block import Block, Param, Port, Reset
 from cosim.core.diagram import Diagram
 from cosim.core.settings import SimulationSettings
 
-__all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings"]
+__all__ = ["Block", "Param", "Port", "Reset", "Diagram", "SimulationSettings"]

@@ -15,6 +15,12 @@ the master's business: RK4 with substeps, or the exact zero-order-hold discretis
 ``self_stepping`` and implement ``advance``; ``start`` and ``stop`` bracket every run.
 docs/blocks.md shows how to write, test and export a block.
 
+A *hybrid* block also has a discrete state ``d``, sample instants with ``update``, zero
+crossings, time events and ``on_event`` returning a ``Reset`` (``cosim.core.hybrid``: a
+block has a discrete state iff ``initial_discrete_state`` is non-empty, and then every
+equation method takes ``d`` after ``u``). The ``call_*`` methods call an equation with or
+without ``d`` as the block takes it, for the master and the tracer.
+
 A mistake of a block's author (a parameter declared twice, a port named twice, a
 feedthrough naming an input that does not exist) is a ``BlockDefinitionError``, raised
 when the class is defined or when a block of it is built.
@@ -27,6 +33,11 @@ from types import SimpleNamespace
 from typing import Any, ClassVar, Sequence
 
 from cosim.core.errors import BlockDefinitionError, ParameterError
+from cosim.core.hybrid import (DIRECTIONS, TIME_EVENT, Reset, ZeroCrossing, check_hybrid,
+                               new_zero_crossing, overrides)
+
+__all__ = ["Block", "Param", "Port", "Reset", "ZeroCrossing", "DIRECTIONS", "TIME_EVENT",
+           "REQUIRED"]
 
 REQUIRED = object()
 
@@ -122,6 +133,13 @@ class Block:
         self.output_ports: list[Port] = []
         self.feedthrough: dict[str, tuple[str, ...]] = {}
         self.initial_state: list[float] = []
+        #: the discrete state's initial value; non-empty makes every equation take d
+        self.initial_discrete_state: list[float] = []
+        #: the sample period and phase (s) of ``update``, for blocks with one
+        self.sample_time: float | None = None
+        self.sample_offset: float = 0.0
+        #: the declared zero crossings, in the order zero_crossings returns their values
+        self.zero_crossing_list: list[ZeroCrossing] = []
         self.configure()
         self._check_configured()
 
@@ -137,6 +155,27 @@ class Block:
 
     def derivatives(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]]) -> list:
         return []
+
+    # -- hybrid equations (cosim.core.hybrid; with a discrete state each takes d after u) --
+    def zero_crossings(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]],
+                       *d) -> list:
+        """One value per declared zero crossing (an event when one changes sign)."""
+        return []
+
+    def on_event(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]],
+                 *d_event) -> Reset | None:
+        """At one of the block's events (``event``: the crossing's name or ``TIME_EVENT``):
+        a ``Reset`` of x, d or a stop, or None (nothing changes)."""
+        return None
+
+    def update(self, m, t: float, x: Sequence[float], u: Sequence[Sequence[float]],
+               d: Sequence[float]) -> list:
+        """The next discrete state, at each sample instant t (s), after the outputs at t."""
+        return list(d)
+
+    def next_time_event(self, t: float) -> float | None:
+        """The block's next switch time (s) after t, or None: the master cuts the step there."""
+        return None
 
     def linear_model(self):
         """(A, B, C, D) as nested lists if the block is linear time-invariant, else None.
@@ -196,6 +235,12 @@ class Block:
         self.output_ports.append(Port(name, size, unit))
         self.feedthrough[name] = tuple(depends_on)
 
+    def add_zero_crossing(self, name: str, direction: str = "either") -> None:
+        """Declare a zero crossing: ``direction`` rising (- to +), falling or either."""
+        where = f"block '{self.name}' ({self.type_name or type(self).__name__})"
+        self.zero_crossing_list.append(new_zero_crossing(where, self.zero_crossing_list,
+                                                         name, direction))
+
     def vector(self, name: str, size: int) -> list[float]:
         """Parameter ``name`` as a list of ``size`` floats (a single value is broadcast)."""
         value = getattr(self.p, name)
@@ -215,6 +260,46 @@ class Block:
     @property
     def state_size(self) -> int:
         return len(self.initial_state)
+
+    @property
+    def discrete_size(self) -> int:
+        return len(self.initial_discrete_state)
+
+    @property
+    def has_discrete_state(self) -> bool:
+        """True iff initial_discrete_state is non-empty: then every equation takes d."""
+        return bool(self.initial_discrete_state)
+
+    @property
+    def has_time_events(self) -> bool:
+        return overrides(self, "next_time_event")
+
+    @property
+    def has_update(self) -> bool:
+        return overrides(self, "update")
+
+    @property
+    def is_hybrid(self) -> bool:
+        """A discrete state, zero crossings, time events, update or on_event."""
+        return bool(self.initial_discrete_state or self.zero_crossing_list
+                    or self.has_time_events or self.has_update or overrides(self, "on_event"))
+
+    # -- the equations called with d when the block takes it (master, tracer) ----------
+    def call_outputs(self, m, t, x, u, d=()) -> list:
+        return self.outputs(m, t, x, u, d) if self.initial_discrete_state \
+            else self.outputs(m, t, x, u)
+
+    def call_derivatives(self, m, t, x, u, d=()) -> list:
+        return self.derivatives(m, t, x, u, d) if self.initial_discrete_state \
+            else self.derivatives(m, t, x, u)
+
+    def call_zero_crossings(self, m, t, x, u, d=()) -> list:
+        return self.zero_crossings(m, t, x, u, d) if self.initial_discrete_state \
+            else self.zero_crossings(m, t, x, u)
+
+    def call_on_event(self, m, t, x, u, d, event: str) -> Reset | None:
+        return self.on_event(m, t, x, u, d, event) if self.initial_discrete_state \
+            else self.on_event(m, t, x, u, event)
 
     def input_index(self, port: str) -> int | None:
         return next((i for i, p in enumerate(self.input_ports) if p.name == port), None)
@@ -321,6 +406,7 @@ class Block:
             if unknown:
                 raise BlockDefinitionError(f"{where}: output '{out}' depends_on unknown "
                                            f"input(s) {', '.join(unknown)}")
+        check_hybrid(self, where)
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} '{self.name}'>"

@@ -175,10 +175,21 @@ def check_before_run(diagram: Diagram,
     asked for cannot run). Returns the choice and
     the notes (inputs declared fed through but never read)."""
     check_result_size(diagram, wiring)
+    _refuse_hybrid(diagram, wiring)
     traced = trace_blocks(wiring)
     notes = check_traced_blocks(traced, file=diagram.file)
     _check_step_control(diagram, wiring)
     return choose_engine(diagram, wiring, traced), notes
+
+
+def _refuse_hybrid(diagram: Diagram, wiring: Wiring) -> None:
+    """The block contract has hybrid blocks (``cosim.core.hybrid``), the master does not run
+    them yet: a DiagramError before any work rather than numbers without their events."""
+    for name, block in zip(wiring.names, wiring.blocks):
+        if block.is_hybrid:
+            raise DiagramError(f"block '{name}' is a hybrid block (discrete state, zero "
+                               f"crossings, time events or on_event), which the master does "
+                               f"not run yet", file=diagram.file, line=block.source_line)
 
 
 def _check_step_control(diagram: Diagram, wiring: Wiring) -> None:
