@@ -88,8 +88,10 @@ def _error(block: str, key: str, problem: str) -> BlockOptionError:
 def check_options(block: str, options: BlockOptions, kind: str, step: float,
                   coupling: str, solver: str = "cosim") -> None:
     """The options fit the block, the communication step (s), the coupling and the solver;
-    BlockOptionError if not. ``kind``: "native", "cs" (a block that steps itself) or "me"
-    (a model-exchange FMU, which joins the continuous system)."""
+    BlockOptionError if not. ``kind``: "native", "discrete" (a native block with
+    ``update``: the option is its sample period, any multiple of the step or none), "cs" (a
+    block that steps itself) or "me" (a model-exchange FMU, which joins the continuous
+    system)."""
     if options.extrapolation is not None and kind != "cs":
         raise _error(block, "extrapolation", "applies only to co-simulation FMUs (blocks "
                                              "that step themselves)")
@@ -102,6 +104,8 @@ def check_options(block: str, options: BlockOptions, kind: str, step: float,
             raise _error(block, given, f"needs coupling: continuous (coupling {coupling} "
                                        f"holds every input over the step)")
     if not options.sampled:
+        return
+    if kind == "discrete":               # update at its instants: any period, any phase
         return
     if kind != "native":
         raise _error(block, "sample_time", "cannot be given to an FMU block (a co-simulation "
@@ -117,7 +121,7 @@ def check_options(block: str, options: BlockOptions, kind: str, step: float,
 
 
 def block_kind(block) -> str:
-    """What ``check_options`` calls a block: native, cs (steps itself) or me."""
+    """What ``check_options`` calls a block: native, discrete, cs (steps itself) or me."""
     if not block.self_stepping:
-        return "native"
+        return "discrete" if getattr(block, "has_update", False) else "native"
     return "me" if block.joins_continuous_system else "cs"

@@ -82,6 +82,10 @@ class SimulationSettings:
                                  # every block traces, else interpreted (solver cosim only)
     record_every: int = 1        # record every n-th communication point (and the last)
     max_result_bytes: float = 2e9  # refuse a run whose recorded results would be larger
+    event_tolerance: float = 1e-12  # a zero crossing is located to within this (s)
+    max_event_iterations: int = 100  # event iterations at one instant before it is an error
+    min_event_interval: float = 1e-12  # a block's events closer than this x max(1, |t|) s
+                                       # are chattering or Zeno: an error
 
     @classmethod
     def from_dict(cls, values: dict[str, Any] | None) -> "SimulationSettings":
@@ -109,7 +113,8 @@ class SimulationSettings:
     def check(self) -> None:
         """Raise SettingError for a setting out of range or settings that contradict."""
         self._check_finite()
-        positive = ("step", "rtol", "atol", "divergence_bound", "max_result_bytes")
+        positive = ("step", "rtol", "atol", "divergence_bound", "max_result_bytes",
+                    "event_tolerance", "min_event_interval")
         for key in positive:
             if not getattr(self, key) > 0:
                 raise SettingError(key, f"must be > 0, got {getattr(self, key):g}")
@@ -119,7 +124,7 @@ class SimulationSettings:
             raise SettingError("t_end", f"must be greater than t_start ({self.t_start:g}), "
                                         f"got {self.t_end:g}")
         self._check_grid()
-        for key in ("substeps", "record_every"):
+        for key in ("substeps", "record_every", "max_event_iterations"):
             if getattr(self, key) < 1:
                 raise SettingError(key, f"must be >= 1, got {getattr(self, key)}")
         for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS),
@@ -152,7 +157,8 @@ class SimulationSettings:
     def _check_finite(self) -> None:
         """Times, steps and tolerances are finite numbers (``divergence_bound: .inf`` is
         allowed: then only NaN counts as divergence)."""
-        for key in ("t_start", "t_end", "step", "rtol", "atol", "max_step", "max_result_bytes"):
+        for key in ("t_start", "t_end", "step", "rtol", "atol", "max_step", "max_result_bytes",
+                    "event_tolerance", "min_event_interval"):
             value = getattr(self, key)
             if not isinstance(value, (int, float)) or isinstance(value, bool):
                 raise SettingError(key, f"must be a number, got {value!r}")

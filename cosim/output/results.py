@@ -22,12 +22,16 @@ class Results:
     ``results["plant.q"]`` is an array (samples, 2); ``results["plant.q[1]"]`` one column;
     ``results.time`` the sample times in s. ``summary`` holds status, timing and metrics;
     ``units`` the unit of each recorded signal (from its port; "" when it has none).
+    ``events`` (hybrid runs): one (time s, block, kind, function) per event handled, kind
+    ``zero_crossing`` (function: the crossing's name) or ``time`` (``next_time_event``); at
+    an event's time ``time`` has two rows, the values just before and just after it.
     """
 
     time: np.ndarray
     signals: dict[str, np.ndarray]
     summary: dict[str, Any] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
+    events: list[tuple[float, str, str, str]] = field(default_factory=list)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name in self.signals:
@@ -99,6 +103,13 @@ class Results:
         names, table = self.columns()
         np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.12g")
 
+    def write_events(self, path: Path) -> None:
+        """events.csv: time, block, kind, function; one line per event."""
+        lines = ["time,block,kind,function"]
+        lines += [f"{t:.17g},{block},{kind},{function}" for t, block, kind, function in
+                  self.events]
+        path.write_text("\n".join(lines) + "\n")
+
     def write_summary(self, path: Path) -> None:
         path.write_text(json.dumps(self.summary, indent=2, default=jsonable) + "\n")
 
@@ -119,7 +130,23 @@ class Results:
                                  f"per signal element")
         summary = _read_summary(folder / "summary.json")
         return cls(time=table[:, 0], signals=_group_columns(names[1:], table[:, 1:]),
-                   summary=summary, units=dict(summary.get("units", {})))
+                   summary=summary, units=dict(summary.get("units", {})),
+                   events=_read_events(folder / "events.csv"))
+
+
+def _read_events(path: Path) -> list[tuple[float, str, str, str]]:
+    """events.csv as (time, block, kind, function) tuples ([] if the run folder has none)."""
+    if not path.is_file():
+        return []
+    events = []
+    for number, line in enumerate(path.read_text().splitlines()[1:], 2):
+        parts = line.split(",")
+        try:
+            events.append((float(parts[0]), parts[1], parts[2], parts[3]))
+        except (ValueError, IndexError):
+            raise RunFolderError(f"{path}:{number}: expected time,block,kind,function") \
+                from None
+    return events
 
 
 def _read_summary(path: Path) -> dict[str, Any]:

@@ -19,6 +19,8 @@ def write_outputs(results: Results, diagram: Diagram, folder: str | Path) -> lis
     check_writable_folder(folder, "write_outputs:")     # OutputError, not an OSError
     folder.mkdir(parents=True, exist_ok=True)
     written = [write_atomic(folder / "results.csv", results.write_csv)]
+    if "events" in results.summary:                 # a hybrid run: its events, even none
+        written.append(write_atomic(folder / "events.csv", results.write_events))
     if len(results.time) > 1:
         written += write_plots(diagram.plots, results, folder)
     written.append(write_atomic(folder / "summary.json", results.write_summary))

@@ -96,13 +96,14 @@ class ContinuousMaster:
     """The continuous coupling's state and its two moves: evaluate at a communication
     point, and step to the next one (see the module docstring)."""
 
-    def __init__(self, diagram: Diagram, wiring: Wiring):
+    def __init__(self, diagram: Diagram, wiring: Wiring,
+                 discrete: list[list[float]] | None = None):
         settings = diagram.settings
         self.h, self.t_start, self.substeps = settings.step, settings.t_start, settings.substeps
         self.names = wiring.names
-        roles = block_roles(diagram, wiring)
+        roles = self.roles = block_roles(diagram, wiring)
         blocks = wiring.blocks
-        plan = build_plan(wiring, None)
+        plan = self.plan = build_plan(wiring, None, discrete=discrete)
         self.x, self.values, self.inputs = initial_buffers(blocks)
         self.system = _ContinuousSystem(wiring, plan, roles, self)
         self.sampled = [(i, period, offset,
@@ -116,7 +117,7 @@ class ContinuousMaster:
             if blocks[i].joins_continuous_system:
                 blocks[i].join_continuous_system()
         self.events = _SystemEvents(self, blocks) if self.joined else None
-        self.held = {i for i, _, _ in roles.sampled}
+        self.held = {i for i, _, _ in roles.sampled} | set(roles.discrete)
         self.every = evaluation_steps(wiring, plan)
         self.checked = roles.integrated + [i for i in self.held if blocks[i].state_size]
         self.now: set[int] = set()
@@ -211,7 +212,7 @@ class _ContinuousSystem:
         start = 0
         for i in roles.integrated:
             size = blocks[i].state_size
-            self.integrated.append((i, start, start + size, blocks[i].derivatives,
+            self.integrated.append((i, start, start + size, plan.derivatives[i],
                                     plan.sources[i]))
             start += size
         self.master = master

@@ -16,7 +16,7 @@ business (``ContinuousModel.handle_event``); this module only decides when.
 """
 from __future__ import annotations
 
-from typing import Callable, Protocol, Sequence
+from typing import Any, Callable, Protocol, Sequence
 
 from cosim.core.errors import SimulationError
 from cosim.core.methods import RK4
@@ -49,6 +49,54 @@ def rk4_step(f: Callable, t: float, x: list[float], dt: float) -> list[float]:
 def _changed(before: Sequence[float], after: Sequence[float]) -> list[int]:
     """Indices of indicators that changed domain (z > 0 versus z <= 0)."""
     return [i for i, (a, b) in enumerate(zip(before, after)) if (a > 0.0) != (b > 0.0)]
+
+
+def locate_crossing(probe: Callable[[float], tuple[list[float], Any]], t0: float,
+                    z0: Sequence[float], t1: float, z1: Sequence[float],
+                    crossed: Callable[[Sequence[float]], list[int]],
+                    tolerance: Callable[[float], float]) -> tuple[float, Any, list[float]]:
+    """The earliest crossing in (t0, t1] by the Illinois variant of regula falsi: the one
+    event search of the master, for model-exchange FMUs' indicators and native zero
+    crossings alike.
+
+    ``probe(tau)`` -> (crossing values at tau, what the caller needs there: its state);
+    ``crossed(z)`` -> the indices whose crossing lies between t0 and a point with values z
+    (z1 has at least one); ``tolerance(b)`` the bracket width (s) at which the search stops.
+    Returns (b, probe's payload at b or None if b is t1, the values at b): b is just after
+    the crossing, within the tolerance of it, on the crossed side."""
+    a, b = t0, t1
+    za, zb = z0, z1
+    payload = None
+    kept = 0                  # +1: a was kept last time, -1: b was kept
+    i = _earliest(za, zb, crossed(zb))
+    fa, fb = za[i], zb[i]
+    for _ in range(MAX_LOCATE_ITERATIONS):
+        if b - a <= tolerance(b):
+            break
+        tau = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        if not a < tau < b:
+            tau = 0.5 * (a + b)
+        z_tau, at_tau = probe(tau)
+        if crossed(z_tau):              # crossed before tau: tau is the new b
+            b, zb, payload = tau, z_tau, at_tau
+            first = _earliest(za, zb, crossed(zb))
+            if first != i:
+                i, fa = first, za[first]
+            elif kept == 1:             # a kept twice in a row: Illinois halving
+                fa *= 0.5
+            fb, kept = zb[i], 1
+        else:                           # not yet crossed: tau is the new a
+            a, za = tau, z_tau
+            fa = za[i]
+            if kept == -1:
+                fb *= 0.5
+            kept = -1
+    return b, payload, list(zb)
+
+
+def _earliest(za: Sequence[float], zb: Sequence[float], changed: list[int]) -> int:
+    """Of the crossings ``changed`` between a and b, the earliest by linear interpolation."""
+    return min(changed, key=lambda k: za[k] / (za[k] - zb[k]) if za[k] != zb[k] else 0.0)
 
 
 class EventIntegrator:
@@ -141,44 +189,16 @@ class EventIntegrator:
                 z1: list[float]) -> tuple[float, list[float]]:
         """The earliest indicator crossing in (t0, t1]: the time just after it, and x there."""
         model = self.model
-        a, b = t0, t1
-        za, zb = z0, z1
-        xb = None
-        kept = 0                  # +1: a was kept last time, -1: b was kept
-        i = self._first(z0, z1)
-        fa, fb = za[i], zb[i]
-        for _ in range(MAX_LOCATE_ITERATIONS):
-            if b - a <= self.tolerance * max(1.0, abs(b)):
-                break
-            tau = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
-            if not a < tau < b:
-                tau = 0.5 * (a + b)
+
+        def probe(tau: float) -> tuple[list[float], list[float]]:
             x_tau = rk4_step(model.state_derivatives, t0, x0, tau - t0)
-            z_tau = model.indicators(tau, x_tau)
-            if _changed(z0, z_tau):         # crossed before tau: tau is the new b
-                b, zb, xb = tau, z_tau, x_tau
-                first = self._first(za, zb)
-                if first != i:
-                    i, fa = first, za[first]
-                elif kept == 1:             # a kept twice in a row: Illinois halving
-                    fa *= 0.5
-                fb, kept = zb[i], 1
-            else:                           # not yet crossed: tau is the new a
-                a, za = tau, z_tau
-                fa = za[i]
-                if kept == -1:
-                    fb *= 0.5
-                kept = -1
+            return model.indicators(tau, x_tau), x_tau
+
+        b, xb, _ = locate_crossing(probe, t0, z0, t1, z1, lambda z: _changed(z0, z),
+                                   lambda b: self.tolerance * max(1.0, abs(b)))
         if xb is None:
             xb = rk4_step(model.state_derivatives, t0, x0, b - t0)
         return b, xb
-
-    @staticmethod
-    def _first(za: Sequence[float], zb: Sequence[float]) -> int:
-        """Of the indicators that changed between a and b, the one crossing earliest
-        by linear interpolation."""
-        changed = _changed(za, zb)
-        return min(changed, key=lambda k: za[k] / (za[k] - zb[k]) if za[k] != zb[k] else 0.0)
 
     def jumped(self, t: float, x: list[float], next_time: float | None) -> None:
         """The model handled an event at t outside the integrator (a discrete input set at

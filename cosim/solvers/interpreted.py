@@ -35,6 +35,9 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
     Records every output (``recorded`` is the engines' common signature; the results pick
     the recorded signals from the full records)."""
     settings = diagram.settings
+    if any(block.is_hybrid for block in wiring.blocks):
+        from cosim.solvers.hybrid import simulate_hybrid
+        return simulate_hybrid(diagram, wiring, recorded, progress)
     if settings.step_control is not None:
         from cosim.solvers.step_control import simulate_step_controlled
         return simulate_step_controlled(diagram, wiring, recorded, progress)

@@ -28,6 +28,7 @@ class Plan:
     schedule: list[int]
     steppers: list[tuple[int, Stepper]]     # in evaluation order
     checked: list[int]                      # blocks whose state is checked for divergence
+    derivatives: list = field(default_factory=list)   # each block's, d bound (as outputs)
 
 
 @dataclass
@@ -38,13 +39,15 @@ class Roles:
     state (``integrated``) are integrated together; ``sampled`` ones (index, period, offset,
     both in communication steps) hold their outputs between sample instants; ``stepped``
     ones (co-simulation FMUs) step themselves, their outputs and inputs extrapolated with
-    the order in ``extrapolation``."""
+    the order in ``extrapolation``; ``discrete`` ones (blocks with ``update``, hybrid
+    diagrams) are evaluated at their sample instants only (``cosim.solvers.discrete``)."""
 
     continuous: list[int]
     integrated: list[int]
     sampled: list[tuple[int, int, int]]
     stepped: list[int]
     extrapolation: dict[int, int] = field(default_factory=dict)
+    discrete: list[int] = field(default_factory=list)
 
 
 class CalledBlock(Protocol):
@@ -117,41 +120,59 @@ def block_roles(diagram: Diagram, wiring: Wiring) -> Roles:
     """Each block's role, from its kind and its options (sample_time, extrapolation)."""
     step = diagram.settings.step
     order = list(dict.fromkeys(wiring.schedule))
-    sampled, stepped, extrapolation = [], [], {}
+    sampled, stepped, discrete, extrapolation = [], [], [], {}
     for i in order:
         options = diagram.options_of(wiring.names[i])
         if wiring.blocks[i].self_stepping and not wiring.blocks[i].joins_continuous_system:
             stepped.append(i)
             extrapolation[i] = (DEFAULT_EXTRAPOLATION if options.extrapolation is None
                                 else options.extrapolation)
+        elif wiring.blocks[i].has_update:
+            discrete.append(i)
         elif options.sampled:
             sampled.append((i, whole_multiple(options.sample_time, step),
                             whole_multiple(options.sample_offset, step)))
-    special = set(stepped) | {i for i, _, _ in sampled}
+    special = set(stepped) | {i for i, _, _ in sampled} | set(discrete)
     continuous = [i for i in order if i not in special]
     return Roles(continuous=continuous,
                  integrated=[i for i in continuous if wiring.blocks[i].state_size],
-                 sampled=sampled, stepped=stepped, extrapolation=extrapolation)
+                 sampled=sampled, stepped=stepped, extrapolation=extrapolation,
+                 discrete=discrete)
 
 
-def build_plan(wiring: Wiring, h: float | None, substeps: int = 1) -> Plan:
+def build_plan(wiring: Wiring, h: float | None, substeps: int = 1,
+               discrete: list[list[float]] | None = None) -> Plan:
     """What the loop needs, computed once: methods, sources and a stepper per block.
 
     With ``h`` None no steppers are made: what a solver that only evaluates the blocks (the
     monolithic one) needs, without discretising linear blocks for a step it never takes.
+    ``discrete``: the hybrid master's discrete states, one list per block; the outputs and
+    derivatives of a block with a discrete state are then bound to read ``discrete[i]``
+    (whatever list it holds when called), so they take (m, t, x, u) like any other.
     """
     blocks = wiring.blocks
     advancing = [i for i in wiring.schedule if blocks[i].state_size
                  or blocks[i].self_stepping]
     advancing = list(dict.fromkeys(advancing))
     return Plan(
-        outputs=[b.outputs for b in blocks],
+        outputs=[_with_d(b.outputs, i, discrete) if b.has_discrete_state else b.outputs
+                 for i, b in enumerate(blocks)],
+        derivatives=[_with_d(b.derivatives, i, discrete) if b.has_discrete_state
+                     else b.derivatives for i, b in enumerate(blocks)],
         sources=[tuple((s.block, s.port, s.elements) for s in row) for row in wiring.sources],
         schedule=wiring.schedule,
         steppers=[] if h is None else [(i, make_stepper(blocks[i], h, substeps))
                                        for i in advancing],
         checked=[i for i in advancing if blocks[i].state_size],
     )
+
+
+def _with_d(method, i: int, discrete: list[list[float]] | None):
+    """``method(m, t, x, u)`` calling the block's ``method(m, t, x, u, discrete[i])``."""
+    if discrete is None:
+        raise ValueError("a block with a discrete state needs the hybrid master's discrete "
+                         "states (build_plan(..., discrete=...))")
+    return lambda m, t, x, u: method(m, t, x, u, discrete[i])
 
 
 def initial_buffers(blocks) -> tuple[list, list, list]:

@@ -31,6 +31,8 @@ class RawRun:
     wall_time_s: float = 0.0
     signals: list | None = None   # one array per recorded signal, when a solver makes them
     step_control: dict | None = None  # what the step control did, when it ran
+    events: list | None = None    # hybrid runs: (time s, block, kind, function) per event
+    stop_reason: str | None = None  # a block's Reset(stop=True) ended the run (status stopped)
 
     def stopped_by(self, error: BaseException,
                    name_failure: Callable[[Exception], CosimError | None],

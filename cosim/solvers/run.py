@@ -68,6 +68,9 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
 
     ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
     settings = diagram.settings
+    hybrid = hybrid_choice(diagram, wiring)
+    if hybrid is not None:
+        return hybrid
     if settings.solver == "monolithic":
         return EngineChoice("monolithic", f"solver monolithic: scipy {settings.method} with "
                                           f"the blocks' own methods as right-hand side")
@@ -175,21 +178,59 @@ def check_before_run(diagram: Diagram,
     asked for cannot run). Returns the choice and
     the notes (inputs declared fed through but never read)."""
     check_result_size(diagram, wiring)
-    _refuse_hybrid(diagram, wiring)
     traced = trace_blocks(wiring)
     notes = check_traced_blocks(traced, file=diagram.file)
     _check_step_control(diagram, wiring)
     return choose_engine(diagram, wiring, traced), notes
 
 
-def _refuse_hybrid(diagram: Diagram, wiring: Wiring) -> None:
-    """The block contract has hybrid blocks (``cosim.core.hybrid``), the master does not run
-    them yet: a DiagramError before any work rather than numbers without their events."""
-    for name, block in zip(wiring.names, wiring.blocks):
-        if block.is_hybrid:
-            raise DiagramError(f"block '{name}' is a hybrid block (discrete state, zero "
-                               f"crossings, time events or on_event), which the master does "
-                               f"not run yet", file=diagram.file, line=block.source_line)
+def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
+    """For a diagram with hybrid blocks (``cosim.core.hybrid``): the interpreted engine, the
+    only one that runs their events and discrete states yet, or a DiagramError (before any
+    work) for what cannot run them; None for a diagram without any."""
+    hybrid = [(n, b) for n, b in zip(wiring.names, wiring.blocks) if b.is_hybrid]
+    if not hybrid:
+        return None
+    from cosim.solvers.discrete import sample_period_problem   # the engines': when needed
+    settings = diagram.settings
+    name, block = hybrid[0]
+
+    def refuse(what: str, instead: str) -> DiagramError:
+        return DiagramError(f"{what}, but block '{name}' ({block.type_name}) is hybrid "
+                            f"(discrete state, zero crossings or time events): {instead}",
+                            file=diagram.file, line=block.source_line)
+    if settings.solver == "monolithic":
+        raise refuse("the monolithic solver does not locate events or run discrete "
+                     "updates yet", "use solver: cosim")
+    if settings.engine in ("generated", "compiled"):
+        raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
+                     "use engine: interpreted, or leave engine unset")
+    if settings.coupling != "continuous":
+        raise refuse(f"coupling {settings.coupling} holds inputs over a step",
+                     "use coupling: continuous")
+    if settings.step_control is not None:
+        raise refuse("step_control does not cut its steps at events yet",
+                     "use a fixed step")
+    for other, b in zip(wiring.names, wiring.blocks):
+        if b.self_stepping:
+            raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: the "
+                               f"hybrid master does not run FMUs yet", file=diagram.file,
+                               line=b.source_line)
+        if b.has_update:
+            problem = sample_period_problem(diagram, other, b)
+            if problem is not None:
+                raise DiagramError(problem, file=diagram.file, line=b.source_line)
+            if b.state_size:
+                raise DiagramError(f"block '{other}' ({b.type_name}) has update and a "
+                                   f"continuous state; the master runs discrete blocks "
+                                   f"without one", file=diagram.file, line=b.source_line)
+    for loop in wiring.loops:
+        if any(wiring.blocks[i].is_hybrid for i in loop.blocks):
+            raise refuse(f"the algebraic {loop.description} contains a hybrid block",
+                         "break the loop")
+    names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
+    return EngineChoice("interpreted", f"hybrid block(s) {names}: only the interpreted engine "
+                                       f"runs events and discrete states yet")
 
 
 def _check_step_control(diagram: Diagram, wiring: Wiring) -> None:
@@ -396,6 +437,13 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
     }
     if raw.step_control is not None:
         summary["step_control"] = raw.step_control
+    if raw.events is not None:
+        summary["events"] = len(raw.events)
+        results.events = list(raw.events)
+    if raw.stop_reason is not None:
+        summary["stop_reason"] = raw.stop_reason
+    if raw.status == "stopped":
+        summary["message"] = raw.message
     if raw.error is not None:
         summary["message"] = raw.message
         summary["block"] = getattr(raw.error, "block", None)

@@ -1,0 +1,356 @@
+"""The hybrid master: the continuous master with discrete states, sample instants, time
+events and zero crossings (the blocks' hybrid contract, ``cosim.core.hybrid``).
+
+The run goes from point to point; a segment ends at the next of: the communication grid
+point t_start + k h, a discrete block's sample instant (``cosim.solvers.discrete``), a
+block's time event (``next_time_event``): each landed on exactly, the step cut there. Over
+a segment the continuous system is integrated as on the continuous master (RK4 with
+``substeps`` steps; a full grid step gives the continuous master's numbers). At its end
+the zero crossings are compared with the sides they were on (``cosim.solvers.crossings``);
+if one is an event, it is located by the Illinois search of ``cosim.solvers.events``
+(re-integrating from the segment's start) to ``event_tolerance`` seconds, and the segment
+ends just after it. At a point, in this order (docs/master.md):
+
+1. the events, if any: the outputs just before are recorded; the time events first, then
+   the zero crossings, call ``on_event``; the ``Reset``s are applied; the outputs are
+   evaluated again; crossings that fire because of it iterate (``max_event_iterations``);
+2. the outputs, discrete blocks at their instants: ``outputs(m, t_k, x, u(t_k), d_k)``
+   (recorded: the row after the event, or the grid's row);
+3. the discrete updates ``d = update(m, t_k, x, u(t_k), d_k)``, held blocks (the
+   ``sample_time`` option) stepped.
+
+A ``Reset(stop=True)`` ends the run after step 1 (status "stopped"). A block's events
+closer than ``min_event_interval`` x max(1, |t|) s apart, an event iteration that does not
+settle, or more than ``MAX_EVENTS_PER_STEP`` events within one communication step are a
+SimulationError naming the block and time (chattering or Zeno); the results up to there
+are kept, with the events (``RawRun.events``: time, block, kind, function).
+"""
+from __future__ import annotations
+
+import math
+import time as clock
+
+from cosim.core.block import TIME_EVENT, Reset
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import SimulationError
+from cosim.core.mathops import FLOAT_MATH
+from cosim.core.methods import RK4
+from cosim.solvers.continuous import ContinuousMaster
+from cosim.solvers.crossings import Crossing, CrossingSet
+from cosim.solvers.discrete import coincident, sample_clocks
+from cosim.solvers.events import locate_crossing
+from cosim.solvers.plan import evaluate_step
+from cosim.solvers.raw import Progress, RawRun
+
+#: more events than this within one communication step is chattering
+MAX_EVENTS_PER_STEP = 10_000
+
+
+class HybridMaster(ContinuousMaster):
+    """The continuous master's buffers and equations, with ``d``, clocks and crossings."""
+
+    def __init__(self, diagram: Diagram, wiring: Wiring):
+        blocks = wiring.blocks
+        self.d = [list(b.initial_discrete_state) for b in blocks]
+        super().__init__(diagram, wiring, discrete=self.d)
+        settings = diagram.settings
+        self.blocks = blocks
+        self.n_steps = settings.steps
+        self.record_every = settings.record_every
+        self.bound = settings.divergence_bound
+        self.tolerance = settings.event_tolerance
+        self.max_iterations = settings.max_event_iterations
+        self.min_interval = settings.min_event_interval
+        self.clocks = sample_clocks(diagram, wiring, self.roles.discrete)
+        self.timed = [i for i, b in enumerate(blocks) if b.has_time_events]
+        self.next_time: dict[int, float | None] = {}
+        self.crossings = CrossingSet([Crossing(i, self.names[i], c.name, c.direction)
+                                      for i, b in enumerate(blocks)
+                                      for c in b.zero_crossing_list])
+        self.crossing_blocks = [(i, blocks[i], self.plan.sources[i], len(blocks[i].zero_crossing_list))
+                                for i in dict.fromkeys(c.block for c in self.crossings.crossings)]
+        self.events: list[tuple[float, str, str, str]] = []
+        self.last_event: dict[int, float] = {}
+        self.stop_reason: str | None = None
+        self.k = 0                         # the last grid point reached
+        self.t = self.t_start              # where the run is
+        self.z: list[float] = []           # the crossings' values at t
+        self.events_in_step = 0
+
+    # -- evaluating ------------------------------------------------------------------
+    def inputs_of(self, i: int) -> list[list[float]]:
+        values = self.values
+        return [values[b][p][e] for b, p, e in self.plan.sources[i]]
+
+    def crossing_values(self, t: float) -> list[float]:
+        """Every crossing's value at t, from the outputs the buffers hold."""
+        x, d, m = self.x, self.d, FLOAT_MATH
+        z: list[float] = []
+        for i, block, src, count in self.crossing_blocks:
+            self.current = i
+            values = self.values
+            got = block.call_zero_crossings(m, t, x[i], [values[b][p][e] for b, p, e in src],
+                                            d[i])
+            if len(got) != count:
+                raise SimulationError(f"zero_crossings returned {len(got)} value(s), but the "
+                                      f"block declares {count} crossing(s)",
+                                      block=self.names[i], time=t)
+            z += [float(v) for v in got]
+        return z
+
+    def evaluate_state(self, t: float, state: list[float]) -> None:
+        """The continuous blocks' outputs at t with the stacked state ``state`` (put into
+        the blocks' states); held blocks keep theirs."""
+        system, x, m = self.system, self.x, FLOAT_MATH
+        for i, a, b, _, _ in system.integrated:
+            x[i] = state[a:b]
+        self.time = t
+        for i, out, src in system.stage_steps:
+            self.current = i
+            evaluate_step(i, out, src, m, t, x, self.values, self.inputs)
+        system.t_now = None
+
+    def integrate_from(self, t: float, state: list[float], h: float) -> list[float]:
+        """The stacked state after h (s) from (t, state): RK4 with ``substeps`` steps."""
+        dt = h / self.substeps
+        for j in range(self.substeps):
+            state = RK4.step(self.system.derivatives, t + j * dt, state, dt)
+        return state
+
+    # -- the run ---------------------------------------------------------------------
+    def begin(self, record) -> None:
+        """Everything at t_start: outputs (all blocks), the first row, then the updates."""
+        t = self.t_start
+        for i in self.timed:
+            self.next_time[i] = self._next_time_event(i, t)
+        self.now = self.instants(0) | {c.index for c in self.clocks if coincident(c.next, t)}
+        self.evaluate_at(t, every_block=True)
+        self.z = self.crossing_values(t)
+        self.crossings.start(self.z)
+        record(t, self.values[:], grid=True)
+        self._updates(t, 0)
+
+    def advance(self, record) -> bool:
+        """One segment and the point it ends at; False once the run is over."""
+        t, k = self.t, self.k
+        grid = self.t_start + (k + 1) * self.h
+        target = min([grid] + [c.next for c in self.clocks]
+                     + [v for v in self.next_time.values() if v is not None])
+        at_grid = coincident(target, grid)
+        if at_grid:
+            target = grid
+        if self.crossings.at_zero:           # a reset left a crossing at 0: probe it
+            probe = t + self.min_interval * max(1.0, abs(t))
+            if probe < target:
+                target, at_grid = probe, False
+            self.crossings.at_zero = []
+        start = self.system.start(t)
+        state = self.integrate_from(t, start, target - t)
+        self.evaluate_state(target, state)
+        z = self.crossing_values(target) if len(self.crossings) else []
+        fired = self.crossings.fired(z)
+        if fired:
+            target, state, z = self._locate(t, start, target, z)
+            at_grid = False
+            self.evaluate_state(target, state)
+            z = self.crossing_values(target)
+            fired = self.crossings.fired(z)
+        self.system.finish(state)
+        self.t = target
+        self._point(target, z, fired, at_grid, record)
+        if at_grid:
+            self.k += 1
+            self.events_in_step = 0
+            self.check_divergence(self.bound, target)
+        return self.stop_reason is None and self.k < self.n_steps
+
+    def _locate(self, t: float, start: list[float], t1: float, z1: list[float]):
+        """The earliest crossing event in (t, t1]: (its time, the state and values there)."""
+        def probe(tau: float):
+            state = self.integrate_from(t, start, tau - t)
+            self.evaluate_state(tau, state)
+            return self.crossing_values(tau), state
+
+        def width(b: float) -> float:
+            return max(self.tolerance, 4.0 * math.ulp(b))
+
+        b, state, zb = locate_crossing(probe, t, self.z, t1, z1, self.crossings.fired, width)
+        if state is None:                    # the segment's end itself
+            state = self.integrate_from(t, start, t1 - t)
+        return b, state, zb
+
+    def _point(self, t: float, z: list[float], fired: list[int], at_grid: bool,
+               record) -> None:
+        """What happens at the point t the segment ended at (module docstring, 1 to 3)."""
+        timed = [i for i, v in self.next_time.items() if v is not None and coincident(v, t)]
+        clocks = [c for c in self.clocks if coincident(c.next, t)]
+        k = self.k + 1 if at_grid else None
+        self.now = (self.instants(k) if at_grid else set()) | {c.index for c in clocks}
+        event = bool(fired or timed)
+        if event:
+            record(t, self.values[:], grid=False)            # just before the event
+            self._events(t, z, fired, timed)
+        else:
+            self.crossings.accept(z)
+        if event or self.now:       # at a plain grid point evaluate_state did it all
+            self.evaluate_at(t)
+            if self.now and len(self.crossings):            # outputs that jumped at an
+                z = self.crossing_values(t)                  # instant may fire crossings
+                again = self.crossings.fired(z)
+                if again:
+                    record(t, self.values[:], grid=False)   # just before these events
+                    self._events(t, z, again, [])
+                    self.evaluate_at(t)
+                    event = True
+        if event or (at_grid and (k % self.record_every == 0 or k == self.n_steps)):
+            record(t, self.values[:], grid=at_grid)
+        for i in timed:
+            self.next_time[i] = self._next_time_event(i, t)
+        if self.stop_reason is None:
+            self._updates(t, k)
+        if not (event or self.now):
+            self.z = z
+        elif len(self.crossings):
+            self.z = self.crossing_values(t)
+            self.crossings.accept(self.z)
+
+    def _updates(self, t: float, k: int | None) -> None:
+        """The discrete updates of the blocks at their instant t, and the held (sampled)
+        blocks' steps at grid point k; after the outputs at t."""
+        x, d, m = self.x, self.d, FLOAT_MATH
+        for c in self.clocks:
+            if coincident(c.next, t):
+                i = c.index
+                self.current = i
+                new = self.blocks[i].update(m, t, x[i], self.inputs_of(i), d[i])
+                if len(new) != len(d[i]):
+                    raise SimulationError(f"update returned {len(new)} value(s) for a discrete "
+                                          f"state of {len(d[i])}", block=self.names[i], time=t)
+                d[i] = [float(v) for v in new]
+                c.taken()
+        if k is None:
+            return
+        for i, _, _, step, src in self.sampled:
+            if i in self.now:
+                self.current = i
+                x[i] = step(t, x[i], [self.values[b][p][e] for b, p, e in src])
+
+    # -- events ----------------------------------------------------------------------
+    def _events(self, t: float, z: list[float], fired: list[int], timed: list[int]) -> None:
+        """The events at t: time events first, then crossings; resets, outputs again, and
+        the event iteration until no crossing fires (module docstring)."""
+        crossings = self.crossings
+        before = crossings.side[:]
+        crossings.accept(z)
+        pending = [(i, TIME_EVENT, "time", "next_time_event") for i in timed]
+        pending += [(crossings.crossings[j].block, crossings.crossings[j].name,
+                     "zero_crossing", crossings.crossings[j].name) for j in fired]
+        for _ in range(self.max_iterations):
+            self._count(t, pending)
+            resets = []
+            for i, name, kind, function in pending:
+                self.current = i
+                self.events.append((t, self.names[i], kind, function))
+                resets.append((i, name, self.blocks[i].call_on_event(
+                    FLOAT_MATH, t, self.x[i], self.inputs_of(i), self.d[i], name)))
+            changed = {i for i, name, reset in resets if self._apply(t, i, name, reset)}
+            instants = self.now
+            self.now = instants | (changed & self.held)   # a reset held block: evaluated
+            self.evaluate_at(t)
+            self.now = instants
+            again = crossings.settle(before, self.crossing_values(t)) if len(crossings) else []
+            if not again:
+                return
+            pending = [(crossings.crossings[j].block, crossings.crossings[j].name,
+                        "zero_crossing", crossings.crossings[j].name) for j in again]
+        names = sorted({self.names[i] for i, _, _, _ in pending})
+        raise SimulationError(f"the event iteration did not settle after "
+                              f"max_event_iterations = {self.max_iterations} iterations at one "
+                              f"instant (crossings of block(s) {', '.join(names)} keep firing)",
+                              block=names[0], time=t)
+
+    def _count(self, t: float, pending: list) -> None:
+        """Chattering and Zeno: a block's crossing events closer than min_event_interval,
+        or too many events in one communication step, are a SimulationError."""
+        self.events_in_step += len(pending)
+        if self.events_in_step > MAX_EVENTS_PER_STEP:
+            raise SimulationError(f"more than {MAX_EVENTS_PER_STEP} events within one "
+                                  f"communication step (chattering)",
+                                  block=self.names[pending[0][0]], time=t)
+        window = self.min_interval * max(1.0, abs(t))
+        for i, _, kind, function in pending:
+            last = self.last_event.get(i)
+            if kind == "zero_crossing" and last is not None and 0.0 < t - last <= window:
+                raise SimulationError(f"crossing '{function}' fired {t - last:.3g} s after the "
+                                      f"block's previous event, closer than min_event_interval "
+                                      f"x max(1, |t|) = {window:.3g} s (chattering or Zeno)",
+                                      block=self.names[i], time=t)
+            if kind == "zero_crossing":
+                self.last_event[i] = t
+
+    def _apply(self, t: float, i: int, name: str, reset) -> bool:
+        """Apply block i's Reset of its event ``name``; True if it changed x or d."""
+        if reset is None:
+            return False
+        block, where = self.blocks[i], self.names[i]
+        if not isinstance(reset, Reset):
+            raise SimulationError(f"on_event returned {type(reset).__name__} (expected a Reset "
+                                  f"or None)", block=where, time=t)
+        if reset.stop and self.stop_reason is None:
+            self.stop_reason = reset.reason or (f"block '{where}' asked to stop at its event "
+                                                f"'{name}' at t = {t:.12g} s")
+        changed = False
+        for kind, new, size in (("x", reset.x, block.state_size),
+                                ("d", reset.d, block.discrete_size)):
+            if new is None:
+                continue
+            if len(new) != size:
+                raise SimulationError(f"Reset({kind}=...) of event '{name}' has {len(new)} "
+                                      f"value(s), for a state of {size}", block=where, time=t)
+            (self.x if kind == "x" else self.d)[i] = [float(v) for v in new]
+            changed = True
+        return changed
+
+    def _next_time_event(self, i: int, t: float) -> float | None:
+        """Block i's next time event after t, checked to be after t."""
+        self.current = i
+        value = self.blocks[i].next_time_event(t)
+        if value is None:
+            return None
+        value = float(value)
+        if not value > t or coincident(value, t) or not math.isfinite(value):
+            raise SimulationError(f"next_time_event({t:.12g}) returned {value!r}, not a time "
+                                  f"after t", block=self.names[i], time=t)
+        return value
+
+
+def simulate_hybrid(diagram: Diagram, wiring: Wiring,
+                    recorded: list[tuple[int, int, slice]] | None = None,
+                    progress: Progress | None = None) -> RawRun:
+    """Run a diagram with hybrid blocks on the interpreted engine; never raises for a
+    failure midway (the rows and events up to it are kept)."""
+    master = HybridMaster(diagram, wiring)
+    times: list[float] = []
+    records: list[list] = []
+    run = RawRun(time=times, records=records)
+    run.events = master.events
+    stride = max(1, master.n_steps // 100)
+    started = clock.perf_counter()
+
+    def record(t: float, values: list, grid: bool) -> None:
+        records.append(values)
+        times.append(t)
+
+    try:
+        master.begin(record)
+        while master.advance(record):
+            if progress is not None and master.k % stride == 0:
+                progress(master.k / master.n_steps)
+    except (Exception, KeyboardInterrupt) as error:  # a block raised, or Ctrl-C / SIGTERM
+        run.stopped_by(error, master.failure, time=master.time)
+    del records[len(times):]
+    run.finish(started, progress)
+    if run.error is None and master.stop_reason is not None:
+        run.status, run.message = "stopped", master.stop_reason
+        run.stop_reason = master.stop_reason
+    return run
