@@ -69,15 +69,15 @@ class CrossingSet:
             elif self.side[j] != 0 and not self.zero[j]:
                 self.side[j], self.zero[j] = -self.side[j], True
 
-    def settle(self, before: list[int], z: list[float]) -> list[int]:
+    def settle(self, before: list[int], at_event: list[float], z: list[float]) -> list[int]:
         """After an event's resets, the values z: the crossings that fire again (the event
-        iteration goes on), each side following its value; a value at exactly 0 fires
-        nothing and takes the side it had before the event (``before``), noted in
-        ``at_zero``."""
+        iteration goes on), each side following its value; a value the event put at
+        exactly 0 (it was ``at_event`` before) fires nothing and takes the side it had
+        before the event (``before``), noted in ``at_zero``."""
         again = []
         for j, v in enumerate(z):
             if v == 0.0:
-                if before[j] != 0:
+                if before[j] != 0 and at_event[j] != 0.0:
                     self.side[j] = before[j]
                     if j not in self.at_zero:
                         self.at_zero.append(j)

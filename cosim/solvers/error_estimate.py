@@ -92,21 +92,42 @@ def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
                      why=f"the run at h/2 cannot be made: {error.message}")
         return entry
     entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
-    n = min(len(results.time), (len(half.time) + stride - 1) // stride)
-    reliable = n == len(results.time)
+    if "events" in results.summary:      # a hybrid run: rows at events are not on the grid
+        own_rows, finer_rows = _common_rows(results.time, half.time)
+        n = len(own_rows)
+        reliable = bool(half.summary.get("status") == results.summary.get("status")) \
+            and len(half.time) > 0 and bool(half.time[-1] == results.time[-1])
+    else:
+        n = min(len(results.time), (len(half.time) + stride - 1) // stride)
+        reliable = n == len(results.time)
+        own_rows, finer_rows = slice(0, n), slice(0, stride * n, stride)
     signals = {}
     for name in results.signals:
-        own = np.asarray(results[name])[:n]
-        finer_run = np.asarray(half[name])[: stride * n : stride][:n]   # on the run's grid
+        own = np.asarray(results[name])[own_rows][:n]
+        finer_run = np.asarray(half[name])[finer_rows][:n]   # on the run's grid
         difference = float(np.max(np.abs(own - finer_run))) if n else 0.0
         size = float(np.max(np.abs(own))) if n else 0.0
         signals[name] = factor * difference
         if not difference < UNRELIABLE_FRACTION * size and difference > 0:
             reliable = False
     entry.update(max_abs_error=max(signals.values(), default=0.0), reliable=reliable,
-                 compared_until=float(results.time[n - 1]) if n else settings.t_start,
+                 compared_until=float(results.time[own_rows][n - 1]) if n
+                 else settings.t_start,
                  signals=signals)
     if not reliable:
         entry["why"] = ("the run at h/2 ended earlier, or differs from the run by a tenth "
                         "of a signal's size or more: the step decides the outcome")
     return entry
+
+
+def _common_rows(own: np.ndarray, finer: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of two hybrid runs at the times both have (the grid, and time events that
+    land on the same number), the row after any event at that time: a step is never
+    judged across an event (located events differ by the event tolerance, so their rows
+    are not compared)."""
+    def last_rows(time: np.ndarray) -> dict[float, int]:
+        return {float(t): i for i, t in enumerate(time)}
+    mine, theirs = last_rows(np.asarray(own)), last_rows(np.asarray(finer))
+    common = [t for t in mine if t in theirs]
+    return (np.array([mine[t] for t in common], dtype=int),
+            np.array([theirs[t] for t in common], dtype=int))

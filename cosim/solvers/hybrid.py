@@ -258,7 +258,8 @@ class HybridMaster(ContinuousMaster):
             self.now = instants | (changed & self.held)   # a reset held block: evaluated
             self.evaluate_at(t)
             self.now = instants
-            again = crossings.settle(before, self.crossing_values(t)) if len(crossings) else []
+            again = crossings.settle(before, z, self.crossing_values(t)) if len(crossings) \
+                else []
             if not again:
                 return
             pending = [(crossings.crossings[j].block, crossings.crossings[j].name,

@@ -48,3 +48,18 @@ def test_an_infinite_divergence_bound_means_only_nan_is_divergence():
 def test_recorded_points(steps, every, points):
     settings = SimulationSettings(t_end=steps * 0.1, step=0.1, record_every=every)
     assert settings.recorded_points == points
+
+
+def test_the_event_settings_have_defaults_and_are_checked():
+    import pytest as _pytest
+
+    from cosim.core.errors import SettingError
+    from cosim.core.settings import SimulationSettings
+    settings = SimulationSettings()
+    assert (settings.event_tolerance, settings.max_event_iterations,
+            settings.min_event_interval) == (1e-12, 100, 1e-12)
+    assert SimulationSettings.from_dict({"event_tolerance": 1e-10}).event_tolerance == 1e-10
+    for key, value in (("event_tolerance", 0.0), ("min_event_interval", -1.0),
+                       ("max_event_iterations", 0)):
+        with _pytest.raises(SettingError, match=key):
+            SimulationSettings.from_dict({key: value})

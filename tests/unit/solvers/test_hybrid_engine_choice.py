@@ -1,0 +1,96 @@
+"""Which engine runs a diagram with hybrid blocks, and what is refused before any work."""
+from __future__ import annotations
+
+import pytest
+
+from cosim.core.block import Block, Param
+from cosim.core.errors import DiagramError
+from cosim.solvers.run import check_before_run, choose_engine
+from tests.hybrid_blocks import BouncingBall, DiscretePI, FirstOrder, Integrator, diagram
+
+
+def test_a_hybrid_diagram_runs_on_the_interpreted_engine_with_the_reason():
+    d = diagram(BouncingBall("ball"))
+    choice = choose_engine(d, d.check())
+    assert choice.engine == "interpreted" and "'ball'" in choice.reason
+    assert "only the interpreted engine runs events" in choice.reason
+
+
+def test_a_diagram_without_hybrid_blocks_keeps_the_generated_engine():
+    d = diagram(Integrator("i"), Integrator("j"), connections=[("j.y", "i.u"),
+                                                              ("i.y", "j.u")])
+    assert choose_engine(d, d.check()).engine == "generated"
+
+
+@pytest.mark.parametrize("setting, value, words", [
+    ("engine", "generated", "engine: generated does not run hybrid blocks yet"),
+    ("engine", "compiled", "engine: compiled does not run hybrid blocks yet"),
+    ("solver", "monolithic", "the monolithic solver does not locate events"),
+    ("coupling", "gauss-seidel", "coupling gauss-seidel holds inputs"),
+])
+def test_what_cannot_run_hybrid_blocks_is_refused_naming_the_block(setting, value, words):
+    d = diagram(BouncingBall("ball"), **{setting: value})
+    with pytest.raises(DiagramError, match=words) as raised:
+        check_before_run(d, d.check())
+    assert "block 'ball'" in str(raised.value)
+
+
+class NoPeriod(DiscretePI):
+    type_name = "test_no_period"
+    params = DiscretePI.params
+
+    def configure(self):
+        super().configure()
+        self.sample_time = None
+
+
+def test_a_discrete_block_needs_a_sample_time_from_itself_or_its_entry():
+    d = diagram(FirstOrder("plant"), NoPeriod("pi"),
+                connections=[("plant.y", "pi.y"), ("pi.u", "plant.u")])
+    with pytest.raises(DiagramError, match="has update but no sample_time"):
+        check_before_run(d, d.check())
+
+
+def test_a_discrete_block_with_its_own_sample_time_refuses_the_option():
+    from cosim.core.block_options import BlockOptions
+    d = diagram(FirstOrder("plant"), DiscretePI("pi"),
+                connections=[("plant.y", "pi.y"), ("pi.u", "plant.u")])
+    d.options["pi"] = BlockOptions(sample_time=0.02)
+    with pytest.raises(DiagramError, match="sets its own sample_time"):
+        check_before_run(d, d.check())
+
+
+def test_the_option_gives_a_discrete_block_its_period_off_the_grid():
+    import cosim
+    from cosim.core.block_options import BlockOptions
+    d = diagram(FirstOrder("plant"), NoPeriod("pi"),
+                connections=[("plant.y", "pi.y"), ("pi.u", "plant.u")], t_end=0.01)
+    d.options["pi"] = BlockOptions(sample_time=2.5e-3)
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok"
+    u = results["pi.u[0]"]
+    assert u[2] == u[1] != u[3]            # instants at 0, 2.5, 5, 7.5 ms
+
+
+class Kinked(Block):
+    """A block whose crossing exists only to end the step at a kink (no on_event)."""
+
+    type_name = "test_kinked"
+    params = (Param("at", "float", default=0.5),)
+
+    def configure(self):
+        self.add_output("y", 1, depends_on=[])
+        self.add_zero_crossing("kink")
+
+    def outputs(self, m, t, x, u):
+        return [[m.fabs(t - self.p.at) if hasattr(m, "fabs") else abs(t - self.p.at)]]
+
+    def zero_crossings(self, m, t, x, u):
+        return [t - self.p.at]
+
+
+def test_a_crossing_without_on_event_only_cuts_the_step():
+    import cosim
+    results = cosim.run(diagram(Kinked("k"), t_end=1.0))
+    assert results.summary["status"] == "ok"
+    assert [e[3] for e in results.events] == ["kink"]
