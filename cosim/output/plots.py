@@ -107,6 +107,23 @@ def plot_paths(axes, results, xs: list[str], ys: list[str],
     axes.legend(loc="best", fontsize=8)
 
 
+#: at most this many event markers per panel (a Zeno run has hundreds at one spot)
+MAX_EVENT_MARKERS = 500
+
+
+def mark_events(axes, results, t_from: float | None = None,
+                t_to: float | None = None) -> int:
+    """A thin vertical line at each event of a hybrid run (``results.events``) between
+    t_from and t_to (s); returns how many were drawn."""
+    times = [e[0] for e in getattr(results, "events", [])
+             if (t_from is None or e[0] >= t_from) and (t_to is None or e[0] <= t_to)]
+    times = sorted(set(times))[:MAX_EVENT_MARKERS]
+    for n, t in enumerate(times):
+        axes.axvline(t, color="tab:red", linestyle=":", linewidth=0.7, alpha=0.7,
+                     label=f"events ({len(times)})" if n == 0 else None)
+    return len(times)
+
+
 def plot_signals(axes, results, signals: list[str], labels: list[str] | None = None) -> None:
     """Draw each element of each signal on ``axes`` against time."""
     colors = ("C0", "C1", "C2", "C3", "C4", "C5")
@@ -121,6 +138,7 @@ def plot_signals(axes, results, signals: list[str], labels: list[str] | None = N
                       color=colors[s % len(colors)] if len(signals) > 1 else "k", label=label,
                       linewidth=1.0)
             count += 1
+    mark_events(axes, results)
     axes.grid(True, alpha=0.3)
     axes.legend(loc="best", fontsize=8)
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.core.errors import RunFolderError, UsageError
-from cosim.output.plots import LINE_STYLES
+from cosim.output.plots import LINE_STYLES, mark_events
 from cosim.output.results import Results
 
 
@@ -117,6 +117,9 @@ def plot_runs(runs: list[Run], signals: list[str], path: Path, *,
                     axes.plot(results.time[window], y, LINE_STYLES[i % len(LINE_STYLES)],
                               color=colour, linewidth=1.0, label=label)
                     count += 1
+        if not diff:
+            for run in drawn:
+                count += mark_events(axes, run.results, t_from, t_to) > 0
         if log:
             axes.set_yscale("log")
         what = members[0] if len(members) == 1 else "value"

@@ -91,3 +91,17 @@ def test_what_cannot_run_hybrid_blocks_refuses_with_exit_status_2(registered, tm
     err = capsys.readouterr().err
     assert words in err and "block 'ball'" in err and "Traceback" not in err
     assert err.count("\n") == 1
+
+
+def test_cosim_plot_marks_the_events_of_a_run_folder(tmp_path, monkeypatch):
+    d = diagram(BouncingBall("ball"), t_end=4.0)
+    write_outputs(cosim.run(d), d, tmp_path / "run")
+    drawn = []
+    import cosim.output.viewer as viewer
+    real = viewer.mark_events
+    monkeypatch.setattr(viewer, "mark_events",
+                        lambda axes, results, *a: drawn.append(real(axes, results, *a))
+                        or drawn[-1])
+    assert main(["plot", str(tmp_path / "run"), "ball.h", "--output",
+                 str(tmp_path / "ball.png")]) == 0
+    assert drawn == [2] and (tmp_path / "ball.png").stat().st_size > 0
