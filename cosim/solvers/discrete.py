@@ -8,6 +8,7 @@ None, its diagram entry's ``sample_time`` option (the offset likewise). The hybr
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 #: two times closer than this times max(1, |t|) are one instant (rounding of t_start + j T)
@@ -16,7 +17,9 @@ COINCIDENT = 1e-12
 
 def coincident(a: float, b: float) -> bool:
     """Whether the times a and b (s) are the same instant, up to rounding."""
-    return abs(a - b) <= COINCIDENT * max(1.0, abs(a), abs(b))
+    if a == b:
+        return True
+    return abs(a - b) <= COINCIDENT * max(1.0, abs(a), abs(b)) < math.inf
 
 
 @dataclass

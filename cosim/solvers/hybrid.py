@@ -76,6 +76,7 @@ class HybridMaster(ContinuousMaster):
         self.t = self.t_start              # where the run is
         self.z: list[float] = []           # the crossings' values at t
         self.events_in_step = 0
+        self.upcoming = math.inf           # the next sample instant or time event (s)
 
     # -- evaluating ------------------------------------------------------------------
     def inputs_of(self, i: int) -> list[list[float]]:
@@ -129,13 +130,18 @@ class HybridMaster(ContinuousMaster):
         self.crossings.start(self.z)
         record(t, self.values[:], grid=True)
         self._updates(t, 0)
+        self.upcoming = self._upcoming()
+
+    def _upcoming(self) -> float:
+        """The next sample instant or time event (s), inf if there is none."""
+        return min([c.next for c in self.clocks]
+                   + [v for v in self.next_time.values() if v is not None], default=math.inf)
 
     def advance(self, record) -> bool:
         """One segment and the point it ends at; False once the run is over."""
         t, k = self.t, self.k
         grid = self.t_start + (k + 1) * self.h
-        target = min([grid] + [c.next for c in self.clocks]
-                     + [v for v in self.next_time.values() if v is not None])
+        target = min(grid, self.upcoming)
         at_grid = coincident(target, grid)
         if at_grid:
             target = grid
@@ -182,8 +188,11 @@ class HybridMaster(ContinuousMaster):
     def _point(self, t: float, z: list[float], fired: list[int], at_grid: bool,
                record) -> None:
         """What happens at the point t the segment ended at (module docstring, 1 to 3)."""
-        timed = [i for i, v in self.next_time.items() if v is not None and coincident(v, t)]
-        clocks = [c for c in self.clocks if coincident(c.next, t)]
+        if coincident(t, self.upcoming):
+            timed = [i for i, v in self.next_time.items() if v is not None and coincident(v, t)]
+            clocks = [c for c in self.clocks if coincident(c.next, t)]
+        else:
+            timed, clocks = [], []
         k = self.k + 1 if at_grid else None
         self.now = (self.instants(k) if at_grid else set()) | {c.index for c in clocks}
         event = bool(fired or timed)
@@ -208,6 +217,8 @@ class HybridMaster(ContinuousMaster):
             self.next_time[i] = self._next_time_event(i, t)
         if self.stop_reason is None:
             self._updates(t, k)
+        if timed or clocks:
+            self.upcoming = self._upcoming()
         if not (event or self.now):
             self.z = z
         elif len(self.crossings):

@@ -22,3 +22,7 @@ def test_an_offset_shifts_every_instant():
 def test_coincident_is_rounding_only():
     assert coincident(0.07, 70 * 0.001) and coincident(1e6, 1e6 * (1 + 1e-13))
     assert not coincident(0.07, 0.07 + 1e-11)
+
+
+def test_no_time_coincides_with_infinity():
+    assert not coincident(1.0, float("inf")) and not coincident(float("inf"), 1e300)
