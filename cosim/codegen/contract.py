@@ -14,13 +14,22 @@ equations shows what they really do, so before any run (``cosim.run``) and in
   where it is not: a note.
 
 Blocks that cannot be traced (FMUs: their feedthrough comes from their model description)
-are skipped; ``trace_blocks`` says why each one cannot be.
+are skipped; ``trace_blocks`` says why each one cannot be. Hybrid blocks are not traced for
+the engines yet, but their outputs are, with the discrete state as symbols, for the
+feedthrough check alone (``hybrid_feedthrough``; skipped if they branch in Python).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cosim.codegen.symbolic import TracedBlock, symbols_in, trace_block
+from cosim.codegen.symbolic import (
+    SYMBOLIC_MATH,
+    TracedBlock,
+    as_expr,
+    symbol,
+    symbols_in,
+    trace_block,
+)
 from cosim.core.errors import BlockDefinitionError, TracingError
 
 
@@ -108,6 +117,37 @@ def check_traced_blocks(traced: list[TracedBlock | str],
         if problems:
             raise BlockDefinitionError(problems[0], file=file)
         for mismatch in feedthrough_mismatches(item):
+            if mismatch.undeclared:
+                raise BlockDefinitionError(str(mismatch), file=file)
+            notes.append(mismatch)
+    return notes
+
+
+def hybrid_feedthrough(block) -> list[FeedthroughMismatch] | None:
+    """A hybrid block's outputs traced with its discrete state d as symbols (kind
+    ``discrete``), their reads against its declared feedthrough; None if its outputs do not
+    trace (a Python branch on a value: then nothing can be checked)."""
+    t = symbol("time")
+    x = [symbol("state", i) for i in range(block.state_size)]
+    u = [[symbol("input", port, i) for i in range(p.size)]
+         for port, p in enumerate(block.input_ports)]
+    d = [symbol("discrete", i) for i in range(block.discrete_size)]
+    try:
+        outputs = [[as_expr(v) for v in port]
+                   for port in block.call_outputs(SYMBOLIC_MATH, t, x, u, d)]
+    except Exception:               # noqa: BLE001 (whatever untraceable Python raises)
+        return None
+    return feedthrough_mismatches(TracedBlock(block, outputs, [], {}))
+
+
+def check_hybrid_feedthrough(wiring, file: str | None = None) -> list[FeedthroughMismatch]:
+    """BlockDefinitionError for a hybrid block's output reading an input it does not declare
+    (it would be evaluated before that input is known); returns the notes."""
+    notes = []
+    for block in wiring.blocks:
+        if not block.is_hybrid:
+            continue
+        for mismatch in hybrid_feedthrough(block) or []:
             if mismatch.undeclared:
                 raise BlockDefinitionError(str(mismatch), file=file)
             notes.append(mismatch)

@@ -26,7 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.codegen.contract import FeedthroughMismatch, check_traced_blocks, trace_blocks
+from cosim.codegen.contract import (
+    FeedthroughMismatch,
+    check_hybrid_feedthrough,
+    check_traced_blocks,
+    trace_blocks,
+)
 from cosim.codegen.symbolic import TracedBlock
 from cosim.core.diagram import Diagram, Wiring, resolve_output
 from cosim.core.errors import (
@@ -180,6 +185,7 @@ def check_before_run(diagram: Diagram,
     check_result_size(diagram, wiring)
     traced = trace_blocks(wiring)
     notes = check_traced_blocks(traced, file=diagram.file)
+    notes += check_hybrid_feedthrough(wiring, file=diagram.file)
     _check_step_control(diagram, wiring)
     return choose_engine(diagram, wiring, traced), notes
 

@@ -94,3 +94,26 @@ def test_a_crossing_without_on_event_only_cuts_the_step():
     results = cosim.run(diagram(Kinked("k"), t_end=1.0))
     assert results.summary["status"] == "ok"
     assert [e[3] for e in results.events] == ["kink"]
+
+
+def test_a_hybrid_output_reading_an_undeclared_input_is_refused():
+    from cosim.core.errors import BlockDefinitionError
+    from tests.hybrid_blocks import Relay
+
+    class Leaky(Relay):
+        type_name = "test_leaky_relay"
+
+        def outputs(self, m, t, x, u, d):
+            return [[d[0] + 1e-3 * u[0][0]]]
+    d = diagram(FirstOrder("plant"), Leaky("relay"),
+                connections=[("plant.y", "relay.u"), ("relay.y", "plant.u")])
+    with pytest.raises(BlockDefinitionError, match="output 'y' reads u but does not declare"):
+        check_before_run(d, d.check())
+
+
+def test_a_hybrid_block_that_branches_in_python_is_not_checked_but_runs():
+    import cosim
+    from tests.hybrid_blocks import Toggle
+    d = diagram(Toggle("toggle"), t_end=0.01)
+    assert check_before_run(d, d.check())[0].engine == "interpreted"
+    assert cosim.run(d).summary["status"] == "ok"
