@@ -77,6 +77,7 @@ class HybridMaster(ContinuousMaster):
         self.z: list[float] = []           # the crossings' values at t
         self.events_in_step = 0
         self.upcoming = math.inf           # the next sample instant or time event (s)
+        self.epoch = 0                     # counts the points where something jumped
 
     # -- evaluating ------------------------------------------------------------------
     def inputs_of(self, i: int) -> list[list[float]]:
@@ -219,6 +220,8 @@ class HybridMaster(ContinuousMaster):
             self._updates(t, k)
         if timed or clocks:
             self.upcoming = self._upcoming()
+        if event or self.now:
+            self.epoch += 1                  # x, d or held outputs may have jumped
         if not (event or self.now):
             self.z = z
         elif len(self.crossings):
@@ -338,10 +341,11 @@ class HybridMaster(ContinuousMaster):
 
 def simulate_hybrid(diagram: Diagram, wiring: Wiring,
                     recorded: list[tuple[int, int, slice]] | None = None,
-                    progress: Progress | None = None) -> RawRun:
-    """Run a diagram with hybrid blocks on the interpreted engine; never raises for a
-    failure midway (the rows and events up to it are kept)."""
-    master = HybridMaster(diagram, wiring)
+                    progress: Progress | None = None, master=None) -> RawRun:
+    """Run a diagram with hybrid blocks on the interpreted engine (or on ``master``, a
+    HybridMaster class: the monolithic one); never raises for a failure midway (the rows
+    and events up to it are kept)."""
+    master = (master or HybridMaster)(diagram, wiring)
     times: list[float] = []
     records: list[list] = []
     run = RawRun(time=times, records=records)

@@ -130,6 +130,9 @@ def simulate_monolithic(diagram: Diagram, wiring: Wiring,
                         progress: Progress | None = None) -> RawRun:
     """Solve the diagram as one ODE and record every output on the communication grid
     (``recorded``: the solvers' common signature, unused here)."""
+    if any(block.is_hybrid for block in wiring.blocks):
+        from cosim.solvers.hybrid_monolithic import simulate_hybrid_monolithic
+        return simulate_hybrid_monolithic(diagram, wiring, recorded, progress)
     settings = diagram.settings
     system = StackedSystem(wiring, settings.step, recorded)
     grid = settings.t_start + settings.step * np.arange(settings.steps + 1)

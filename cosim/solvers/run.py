@@ -192,8 +192,9 @@ def check_before_run(diagram: Diagram,
 
 def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
     """For a diagram with hybrid blocks (``cosim.core.hybrid``): the interpreted engine, the
-    only one that runs their events and discrete states yet, or a DiagramError (before any
-    work) for what cannot run them; None for a diagram without any."""
+    only one of the master's that runs their events and discrete states yet (or the
+    monolithic solver, if asked for), or a DiagramError (before any work) for what cannot
+    run them; None for a diagram without any."""
     hybrid = [(n, b) for n, b in zip(wiring.names, wiring.blocks) if b.is_hybrid]
     if not hybrid:
         return None
@@ -205,13 +206,13 @@ def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
         return DiagramError(f"{what}, but block '{name}' ({block.type_name}) is hybrid "
                             f"(discrete state, zero crossings or time events): {instead}",
                             file=diagram.file, line=block.source_line)
-    if settings.solver == "monolithic":
-        raise refuse("the monolithic solver does not locate events or run discrete "
-                     "updates yet", "use solver: cosim")
-    if settings.engine in ("generated", "compiled"):
+    if settings.solver == "monolithic" and settings.method == "adams":
+        raise refuse("method adams (odeint) has no dense output for the event search",
+                     "use method: LSODA, BDF, Radau, RK45 or DOP853")
+    if settings.engine in ("generated", "compiled") and settings.solver == "cosim":
         raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
                      "use engine: interpreted, or leave engine unset")
-    if settings.coupling != "continuous":
+    if settings.coupling != "continuous" and settings.solver == "cosim":
         raise refuse(f"coupling {settings.coupling} holds inputs over a step",
                      "use coupling: continuous")
     if settings.step_control is not None:
@@ -235,6 +236,10 @@ def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
             raise refuse(f"the algebraic {loop.description} contains a hybrid block",
                          "break the loop")
     names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
+    if settings.solver == "monolithic":
+        return EngineChoice("monolithic", f"solver monolithic: scipy {settings.method} "
+                                          f"(solve_ivp) between the events and instants of "
+                                          f"hybrid block(s) {names}")
     return EngineChoice("interpreted", f"hybrid block(s) {names}: only the interpreted engine "
                                        f"runs events and discrete states yet")
 

@@ -80,7 +80,7 @@ def test_the_command_line_stops_cleanly_with_exit_status_0(registered, tmp_path,
 @pytest.mark.parametrize("extra, words", [
     (", engine: generated", "engine: generated does not run hybrid blocks yet"),
     (", engine: compiled", "engine: compiled does not run hybrid blocks yet"),
-    (", solver: monolithic", "monolithic solver does not locate events"),
+    (", solver: monolithic, method: adams", "method adams (odeint) has no dense output"),
     (", coupling: jacobi", "coupling jacobi holds inputs"),
 ])
 def test_what_cannot_run_hybrid_blocks_refuses_with_exit_status_2(registered, tmp_path,

@@ -25,11 +25,12 @@ def test_a_diagram_without_hybrid_blocks_keeps_the_generated_engine():
 @pytest.mark.parametrize("setting, value, words", [
     ("engine", "generated", "engine: generated does not run hybrid blocks yet"),
     ("engine", "compiled", "engine: compiled does not run hybrid blocks yet"),
-    ("solver", "monolithic", "the monolithic solver does not locate events"),
+    ("method", "adams", "method adams"),
     ("coupling", "gauss-seidel", "coupling gauss-seidel holds inputs"),
 ])
 def test_what_cannot_run_hybrid_blocks_is_refused_naming_the_block(setting, value, words):
-    d = diagram(BouncingBall("ball"), **{setting: value})
+    extra = {"solver": "monolithic"} if setting == "method" else {}
+    d = diagram(BouncingBall("ball"), **{setting: value}, **extra)
     with pytest.raises(DiagramError, match=words) as raised:
         check_before_run(d, d.check())
     assert "block 'ball'" in str(raised.value)
