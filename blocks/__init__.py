@@ -1,21 +1,37 @@
-"""The block library. ``LIBRARY`` maps each YAML ``type`` to its block class."""
+"""The block library. ``LIBRARY`` maps each YAML ``type`` to its block class.
+
+The general library is one module per category (``sources``, ``math_blocks``, ``linear``
+and ``continuous``, ``discrete``, ``nonlinear``, ``sinks``); the paper's application is
+``blocks.paper``. ``CATEGORIES`` lists the general library's classes by category (the
+reference page docs/library.md is generated from it).
+"""
 from __future__ import annotations
 
-from .arm import TwoLinkArm
-from .cartesian import CartesianTrajectory
-from .control import AdaptiveLaw, GradientEstimator, ReferenceGenerator, SwitchingTerm
-from .kinematics import ForwardKinematics, InverseKinematics
-from .linear import StateSpace, TransferFunction
-from .math_blocks import Demux, Gain, Mux, Polynomial, Sum
-from .sources import Constant, Disturbance, SinusoidTrajectory
-
-LIBRARY = {cls.type_name: cls for cls in (
-    Constant, SinusoidTrajectory, Disturbance,
-    Gain, Sum, Polynomial, Mux, Demux,
-    TransferFunction, StateSpace,
+from blocks.linear import StateSpace, TransferFunction
+from blocks.math_blocks import Demux, Gain, Mux, Polynomial, Sum
+from blocks.paper import (
+    PAPER_BLOCKS,
+    AdaptiveLaw,
+    CartesianTrajectory,
+    Disturbance,
+    ForwardKinematics,
+    GradientEstimator,
+    InverseKinematics,
+    ReferenceGenerator,
+    SinusoidTrajectory,
+    SwitchingTerm,
     TwoLinkArm,
-    CartesianTrajectory, InverseKinematics, ForwardKinematics,
-    ReferenceGenerator, AdaptiveLaw, SwitchingTerm, GradientEstimator,
-)}
+)
+from blocks.sources import Constant
 
-__all__ = ["LIBRARY"] + [cls.__name__ for cls in LIBRARY.values()]
+#: the general library's block classes by category, in the order of docs/library.md
+CATEGORIES: dict[str, tuple[type, ...]] = {
+    "sources": (Constant,),
+    "math": (Gain, Sum, Polynomial, Mux, Demux),
+    "continuous": (TransferFunction, StateSpace),
+}
+
+LIBRARY = {cls.type_name: cls for group in (*CATEGORIES.values(), PAPER_BLOCKS)
+           for cls in group}
+
+__all__ = ["LIBRARY", "CATEGORIES", "PAPER_BLOCKS"] + [cls.__name__ for cls in LIBRARY.values()]

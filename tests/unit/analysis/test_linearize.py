@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import cosim
-from blocks.arm import TwoLinkArm
+from blocks.paper.arm import TwoLinkArm
 from cosim.analysis.linearize import OperatingPoint, linearize, linearize_block, operating_point_at
 from cosim.analysis.lti import linear_system
 from cosim.core.errors import DiagramError, LinearizationError

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import cosim
-from blocks.cartesian import CartesianTrajectory
-from blocks.kinematics import InverseKinematics, inverse_position
-from blocks.sources import SinusoidTrajectory
+from blocks.paper.cartesian import CartesianTrajectory
+from blocks.paper.kinematics import InverseKinematics, inverse_position
+from blocks.paper.trajectories import SinusoidTrajectory
 from cosim.core.errors import ParameterError
 from cosim.core.mathops import FLOAT_MATH as m
 

@@ -11,7 +11,7 @@ import random
 
 import pytest
 
-from blocks.kinematics import (
+from blocks.paper.kinematics import (
     ForwardKinematics,
     InverseKinematics,
     SingularPathError,

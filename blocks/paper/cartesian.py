@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from cosim.core.block import Block, Param
 
-from .sources import sum_of_sinusoids
+from blocks.paper.trajectories import sum_of_sinusoids
 
 _POSITIVE = dict(minimum=0.0, exclusive_minimum=True)
 
