@@ -42,6 +42,14 @@ def _where(condition_positive: float, if_true: float, if_false: float) -> float:
     return if_true if condition_positive > 0.0 else if_false
 
 
+def _round(x: float) -> float:
+    """Round half away from zero (C's round; Python's round() rounds half to even)."""
+    if not math.isfinite(x):
+        return x
+    whole = float(math.trunc(x))
+    return whole + math.copysign(1.0, x) if abs(x - whole) >= 0.5 else whole
+
+
 def _clip(x: float, low: float, high: float) -> float:
     """x limited to [low, high]."""
     return low if x < low else (high if x > high else x)
@@ -71,6 +79,15 @@ MATH_FUNCTIONS: tuple[MathFunction, ...] = (
     MathFunction("exp", 1, math.exp, "exp", doc="exponential"),
     MathFunction("log", 1, math.log, "log", doc="natural logarithm"),
     MathFunction("sqrt", 1, math.sqrt, "sqrt", doc="square root"),
+    MathFunction("log10", 1, math.log10, "log10", doc="base-10 logarithm"),
+    MathFunction("sinh", 1, math.sinh, "sinh", doc="hyperbolic sine"),
+    MathFunction("cosh", 1, math.cosh, "cosh", doc="hyperbolic cosine"),
+    MathFunction("tanh", 1, math.tanh, "tanh", doc="hyperbolic tangent"),
+    MathFunction("floor", 1, lambda x: float(math.floor(x)) if math.isfinite(x) else x,
+                 "floor", doc="largest whole number <= x"),
+    MathFunction("ceil", 1, lambda x: float(math.ceil(x)) if math.isfinite(x) else x,
+                 "ceil", doc="smallest whole number >= x"),
+    MathFunction("round", 1, _round, "round", doc=_round.__doc__),
     MathFunction("atan2", 2, math.atan2, "atan2", doc="atan2(y, x), rad in (-pi, pi]"),
     MathFunction("asin", 1, math.asin, "asin", doc="arc sine (rad)"),
     MathFunction("acos", 1, math.acos, "acos", doc="arc cosine (rad)"),

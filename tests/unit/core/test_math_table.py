@@ -15,7 +15,7 @@ from cosim.codegen.toolchain import CFLAGS, find_c_compiler
 from cosim.core.errors import ExportError
 from cosim.core.mathops import FLOAT_MATH, MATH_FUNCTIONS
 
-SAMPLES = [-2.5, -1.0, -0.3, 0.0, 0.7, 1.0, 3.25]
+SAMPLES = [-2.5, -1.0, -0.5, -0.3, 0.0, 0.5, 0.7, 1.0, 3.25]
 
 
 def arguments(arity: int) -> list[tuple[float, ...]]:
@@ -28,7 +28,7 @@ def arguments(arity: int) -> list[tuple[float, ...]]:
 
 
 def in_domain(name: str, args: tuple) -> bool:
-    return not ((name == "log" and args[0] <= 0) or (name == "sqrt" and args[0] < 0)
+    return not ((name in ("log", "log10") and args[0] <= 0) or (name == "sqrt" and args[0] < 0)
                 or (name in ("asin", "acos") and abs(args[0]) > 1))
 
 
