@@ -7,8 +7,11 @@ reference page docs/library.md is generated from it).
 """
 from __future__ import annotations
 
+from blocks.continuous import Derivative, FirstOrder, Pid, SecondOrder, ZeroPoleGain
+from blocks.functions import Expression, Function, MinMax, Product
 from blocks.linear import StateSpace, TransferFunction
-from blocks.math_blocks import Demux, Gain, Mux, Polynomial, Sum
+from blocks.lookup import LookupTable, LookupTable2D
+from blocks.math_blocks import Demux, Gain, Mux, Polynomial, Selector, Sum
 from blocks.paper import (
     PAPER_BLOCKS,
     AdaptiveLaw,
@@ -22,13 +25,16 @@ from blocks.paper import (
     SwitchingTerm,
     TwoLinkArm,
 )
-from blocks.sources import Constant
+from blocks.sources import Chirp, Clock, Constant, Ramp, Sine
 
 #: the general library's block classes by category, in the order of docs/library.md
 CATEGORIES: dict[str, tuple[type, ...]] = {
-    "sources": (Constant,),
-    "math": (Gain, Sum, Polynomial, Mux, Demux),
-    "continuous": (TransferFunction, StateSpace),
+    "sources": (Constant, Ramp, Sine, Chirp, Clock),
+    "math": (Gain, Sum, Product, Polynomial, Function, MinMax, Selector, Expression, Mux,
+             Demux),
+    "continuous": (TransferFunction, StateSpace, FirstOrder, SecondOrder, Derivative,
+                   ZeroPoleGain, Pid),
+    "nonlinear": (LookupTable, LookupTable2D),
 }
 
 LIBRARY = {cls.type_name: cls for group in (*CATEGORIES.values(), PAPER_BLOCKS)

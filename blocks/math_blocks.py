@@ -1,26 +1,53 @@
-"""Generic wiring blocks: gain, sum, polynomial, mux, demux."""
+"""Static blocks (no state): gain, sum, polynomial, mux, demux, product, function, min_max,
+selector, expression."""
 from __future__ import annotations
 
 from cosim.core.block import Block, Param
 
 
 class Gain(Block):
-    """y = k * u, elementwise (a single k is applied to every element)."""
+    """y = k * u elementwise (a single k is applied to every element), or y = K u."""
 
     type_name = "gain"
-    doc = "Elementwise gain y = k u. Input `u`, output `y`."
-    params = (Param("k", "vector", doc="gain per element"),
+    doc = "Gain: elementwise y = k u, or matrix y = K u. Input `u`, output `y`."
+    equations = "y_i = k_i u_i (vector k), or y = K u (matrix K: rows = outputs)"
+    example = {"K": [[1.0, 2.0], [0.0, -1.0]]}
+    params = (Param("k", "vector", default=None, doc="gain per element"),
+              Param("K", "matrix", default=None, doc="gain matrix (one row per output)"),
               Param("size", "int", default=None, minimum=1, structural=True,
                     doc="number of elements (default: length of k)"))
 
     def configure(self) -> None:
-        n = self.p.size or len(self.p.k)
+        p = self.p
+        if (p.k is None) == (p.K is None):
+            raise self.fail("k", "or K is needed (one of them, not both)")
+        if p.K is not None:
+            rows, columns = len(p.K), len(p.K[0]) if p.K else 0
+            if not rows or not columns:
+                raise self.fail("K", "must have at least one row and one column")
+            if p.size is not None and p.size != columns:
+                raise self.fail("size", f"must be the number of columns of K ({columns}), "
+                                        f"got {p.size}")
+            self.add_input("u", columns)
+            self.add_output("y", rows, depends_on=["u"])
+            return
+        n = p.size or len(p.k)
         self.vector("k", n)
         self.add_input("u", n)
         self.add_output("y", n, depends_on=["u"])
 
     def outputs(self, m, t, x, u):
+        if self.p.K is not None:
+            return [[_dot(row, u[0]) for row in self.p.K]]
         return [[k * v for k, v in zip(self.p.k, u[0])]]
+
+
+def _dot(row, vector) -> object:
+    """sum_j row_j vector_j, left to right (the first product starts the sum)."""
+    total = None
+    for a, b in zip(row, vector):
+        total = a * b if total is None else total + a * b
+    return total
 
 
 class Sum(Block):
@@ -121,3 +148,30 @@ class Demux(Block):
 
     def outputs(self, m, t, x, u):
         return [list(u[0][a:b]) for a, b in self.bounds]
+
+
+class Selector(Block):
+    """y = (u[i] for i in indices), indices counted from 0 as in signal names."""
+
+    type_name = "selector"
+    doc = "Pick elements of `u` by index (from 0, as in `u[0]`): y_j = u[indices_j]. Output `y`."
+    equations = "y_j = u_(indices_j), indices from 0 (a signal's u[0] is its first element)"
+    example = {"indices": [2, 0], "size": 3}
+    params = (Param("indices", "vector", structural=True,
+                    doc="the elements of u to output, in order (repeats allowed)"),
+              Param("size", "int", default=None, minimum=1, structural=True,
+                    doc="elements of u (default: the largest index + 1)"))
+
+    def configure(self) -> None:
+        indices = [int(i) for i in self.p.indices]
+        if any(i < 0 or i != v for i, v in zip(indices, self.p.indices)):
+            raise self.fail("indices", "must be whole numbers >= 0")
+        size = self.p.size or max(indices) + 1
+        if max(indices) >= size:
+            raise self.fail("indices", f"must be < size {size}, got {max(indices)}")
+        self.selected = indices
+        self.add_input("u", size)
+        self.add_output("y", len(indices), depends_on=["u"])
+
+    def outputs(self, m, t, x, u):
+        return [[u[0][i] for i in self.selected]]
