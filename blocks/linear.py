@@ -90,9 +90,15 @@ class TransferFunction(_LinearBlock):
     type_name = "transfer_function"
     doc = ("SISO transfer function per channel: `numerator`/`denominator`, or first-order "
            "low-pass `gain`·`cutoff`/(s+`cutoff`). Input `u`, output `y` (size `size`).")
+    equations = ("G(s) = numerator(s) / denominator(s) (coefficients highest power first), "
+                 "realised in controllable canonical form as python-control does; or "
+                 "gain cutoff / (s + cutoff)")
+    example = {"numerator": [1.0, 3.0], "denominator": [1.0, 2.0, 5.0]}
     params = (
-        Param("numerator", "vector", default=None, structural=True),
-        Param("denominator", "vector", default=None, structural=True),
+        Param("numerator", "vector", default=None, structural=True,
+              doc="numerator coefficients, highest power of s first"),
+        Param("denominator", "vector", default=None, structural=True,
+              doc="denominator coefficients, highest power of s first"),
         Param("cutoff", "float", default=None, minimum=0.0, exclusive_minimum=True,
               unit="rad/s", structural=True, doc="low-pass cut-off frequency"),
         Param("gain", "float", default=1.0, structural=True, doc="DC gain of the low-pass"),
@@ -125,9 +131,14 @@ class StateSpace(_LinearBlock):
 
     type_name = "state_space"
     doc = "Linear state space (A, B, C, D, x0). Input `u`, output `y`."
+    equations = "x' = A x + B u, y = C x + D u, x(0) = x0"
+    example = {"A": [[0.0, 1.0], [-4.0, -0.4]], "B": [[0.0], [1.0]], "C": [[1.0, 0.0]]}
     params = (
-        Param("A", "matrix", structural=True), Param("B", "matrix", structural=True),
-        Param("C", "matrix", structural=True), Param("D", "matrix", default=None, structural=True),
+        Param("A", "matrix", structural=True, doc="state matrix (n x n)"),
+        Param("B", "matrix", structural=True, doc="input matrix (n x inputs)"),
+        Param("C", "matrix", structural=True, doc="output matrix (outputs x n)"),
+        Param("D", "matrix", default=None, structural=True,
+              doc="feedthrough matrix (default 0)"),
         Param("x0", "vector", default=None, doc="initial state (default 0)"),
     )
 

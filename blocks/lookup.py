@@ -42,7 +42,7 @@ class LookupTable(Block):
     equations = ("y = v_k + (v_k+1 - v_k) (u - b_k) / (b_k+1 - b_k) for b_k <= u <= b_k+1; "
                  "outside [b_0, b_n]: v_0 or v_n (extrapolation clip) or the end segment "
                  "continued (linear)")
-    events = "none (linear interpolation is continuous)"
+    events = "Linear interpolation is continuous: no switch."
     example = {"breakpoints": [0.0, 1.0, 2.0], "values": [0.0, 1.0, 4.0]}
     params = (Param("breakpoints", "vector", doc="b_0 < b_1 < ... (unit of u)"),
               Param("values", "vector", doc="y at each breakpoint (unit of y)"),
@@ -75,7 +75,7 @@ class LookupTable2D(Block):
     equations = ("y = bilinear interpolation of table[i][j] (row i at row_breakpoints_i, "
                  "column j at column_breakpoints_j) at (u1, u2): first along u1 in each "
                  "column, then along u2; extrapolation as lookup_table, in each direction")
-    events = "none (bilinear interpolation is continuous)"
+    events = "Bilinear interpolation is continuous: no switch."
     example = {"row_breakpoints": [0.0, 1.0], "column_breakpoints": [0.0, 1.0, 2.0],
                "table": [[0.0, 1.0, 2.0], [1.0, 2.0, 4.0]]}
     params = (Param("row_breakpoints", "vector", doc="breakpoints of u1 (rows)"),

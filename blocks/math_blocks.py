@@ -55,6 +55,8 @@ class Sum(Block):
 
     type_name = "sum"
     doc = "Signed sum of inputs `u1`, `u2`, ... (signs like \"++-\"). Output `y`."
+    equations = "y = s1 u1 + s2 u2 + ..., s_i = +1 or -1 from signs"
+    example = {"signs": "+-", "size": 1}
     params = (Param("signs", "str", default="++", structural=True,
                     doc="one + or - per input port"),
               Param("size", "int", minimum=1, structural=True, doc="elements per port"))
@@ -84,6 +86,8 @@ class Polynomial(Block):
     type_name = "polynomial"
     doc = ("Static polynomial y = c0 + c1 u + c2 u^2 + ..., elementwise. Input `u`, "
            "output `y`.")
+    equations = "y = c0 + c1 u + c2 u^2 + ... (Horner's scheme), element-wise"
+    example = {"coefficients": [1.0, 0.0, -0.5]}
     params = (Param("coefficients", "vector", structural=True,
                     doc="c0, c1, c2, ...: the constant term first"),
               Param("size", "int", default=1, minimum=1, structural=True,
@@ -116,6 +120,8 @@ class Mux(Block):
 
     type_name = "mux"
     doc = "Concatenate inputs `u1`, `u2`, ... (sizes given) into output `y`."
+    equations = "y = (u1, u2, ...) concatenated"
+    example = {"sizes": [1, 2]}
     params = (Param("sizes", "vector", structural=True, doc="size of each input port"),)
 
     def configure(self) -> None:
@@ -134,6 +140,8 @@ class Demux(Block):
 
     type_name = "demux"
     doc = "Split input `u` into outputs `y1`, `y2`, ... of the given sizes."
+    equations = "(y1, y2, ...) = u split in order"
+    example = {"sizes": [2, 1]}
     params = (Param("sizes", "vector", structural=True, doc="size of each output port"),)
 
     def configure(self) -> None:

@@ -9,6 +9,8 @@ class Constant(Block):
 
     type_name = "constant"
     doc = "Constant vector. Output `y` (size of `value`)."
+    equations = "y = value"
+    example = {"value": [1.0, -2.0]}
     params = (Param("value", "vector", doc="the constant output"),)
 
     def configure(self) -> None:
@@ -37,7 +39,7 @@ class Ramp(Block):
     type_name = "ramp"
     doc = "Ramp from `start_time`: y = initial + slope max(t - start_time, 0). Output `y`."
     equations = "y(t) = initial + slope * max(t - start_time, 0)"
-    events = ("none: the kink at start_time is not an event (the master steps over it; "
+    events = ("The kink at start_time is not an event (the master steps over it; "
               "put start_time on the step grid for an exact integral)")
     example = {"slope": 2.0, "start_time": 1.0, "initial": 0.5}
     params = (Param("slope", "vector", default=[1.0], unit="1/s", doc="rate (unit of y per s)"),
