@@ -26,6 +26,9 @@ from cosim.core.signals import SignalRef, parse_signal
 
 #: what a block may be called: the first part of a signal name (``block.port[0]``)
 BLOCK_NAME = re.compile(r"[A-Za-z_][\w-]*")
+#: the name of a block inside subsystems: the path of names (``loop.ctrl.pid``), made by
+#: the loader when it flattens a subsystem (Diagram.add takes BLOCK_NAME only)
+BLOCK_PATH = re.compile(r"[A-Za-z_][\w-]*(?:\.[A-Za-z_][\w-]*)*")
 
 
 NO_OPTIONS = BlockOptions()

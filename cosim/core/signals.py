@@ -6,7 +6,9 @@ from dataclasses import dataclass
 
 from cosim.core.errors import DiagramError
 
-_REFERENCE = re.compile(r"^\s*([A-Za-z_][\w-]*)\.([A-Za-z_]\w*)\s*(?:\[\s*(\d+)\s*(?::\s*(\d+)\s*)?\])?\s*$")
+#: a block name may be dotted (``ctrl1.pi``: a block inside subsystem ctrl1); the port is
+#: the part after the last dot
+_REFERENCE = re.compile(r"^\s*([A-Za-z_][\w-]*(?:\.[A-Za-z_][\w-]*)*)\.([A-Za-z_]\w*)\s*(?:\[\s*(\d+)\s*(?::\s*(\d+)\s*)?\])?\s*$")
 
 
 @dataclass(frozen=True)

@@ -25,14 +25,32 @@ def schema_errors(data: Any, schema: dict[str, Any] | None = None) -> list:
 
 def check_against_schema(data: Any, lines: LineMap) -> None:
     """Raise a DiagramError (file, line, one sentence) for the first error the schema finds
-    in a parsed diagram (``load_yaml``'s data and lines), or return."""
-    schema = diagram_schema()
+    in a parsed diagram (``load_yaml``'s data and lines), or return. The block types of the
+    diagram's ``library:`` (files relative to the diagram's folder) are known to it."""
+    schema = diagram_schema(_own_types(data, lines))
     errors = schema_errors(data, schema)
     if not errors:
         return
     located = [(_line(e, lines), e) for e in errors]
     line, error = min(located, key=lambda item: (item[0] or 0, -len(item[1].absolute_path)))
     raise DiagramError(describe(error, schema, data), file=lines.file, line=line)
+
+
+def _own_types(data: Any, lines: LineMap) -> dict:
+    """The classes of a diagram's ``library:`` by type (an import error is raised here)."""
+    from pathlib import Path
+
+    from cosim.loading.library import library_types, reserved_types
+    from cosim.loading.user_library import with_diagram_libraries
+
+    listed = data.get("library") if isinstance(data, dict) else None
+    if not isinstance(listed, list):
+        return {}
+    known = library_types()
+    types = reserved_types(with_diagram_libraries(
+        known, listed, lines.file, lambda i: lines.line("library", *(() if i is None else (i,))),
+        Path(lines.file).parent), lines.file, lines.line("library"))
+    return {name: entry.cls for name, entry in types.items() if name not in known}
 
 
 def _extra_keys(error) -> list[str]:

@@ -1,4 +1,6 @@
-"""The block types a diagram may name: the block library (``blocks/``) and ``fmu``.
+"""The block types a diagram may name: the block library (``blocks/``), the block types of
+installed ``cosim.blocks`` entry points, a diagram's own ``library:`` files and modules
+(``cosim.loading.user_library``), and ``fmu``.
 
 This is the only module of the engine that imports ``blocks``: everything else asks here,
 so the library can grow (or be replaced) without the engine knowing its classes.
@@ -9,25 +11,51 @@ from pathlib import Path
 from typing import Any, Callable
 
 from cosim.core.block import Block
+from cosim.core.errors import DiagramError
+from cosim.loading.user_library import BlockType, entry_point_types
 
 #: builds a block from (name, parameters, the folder of the YAML file)
 BlockFactory = Callable[[str, dict[str, Any], Path], Block]
+#: the types the loader expands itself, with what they are (``cosim blocks``)
+LOADER_TYPES = {"fmu": "an FMU (cosim.fmi)", "ssp": "an SSP system (cosim.ssp)",
+                "subsystem": "a diagram inside a diagram (cosim.loading.subsystems)"}
 
 
 def library_classes() -> dict[str, type[Block]]:
-    """The library's block classes by their YAML ``type``."""
+    """The library's block classes by their YAML ``type`` (blocks.LIBRARY)."""
     import blocks
     return dict(blocks.LIBRARY)
 
 
-def block_factories() -> dict[str, BlockFactory]:
-    """Every YAML ``type`` and how to build a block of it: the library's classes, and
-    ``fmu`` (opened from a file relative to the YAML's folder)."""
+def library_types() -> dict[str, BlockType]:
+    """Every block type of every diagram: the library's, then the entry points' (a clash
+    between them is a DiagramError)."""
+    builtin = {name: BlockType(cls, cls.__module__) for name, cls in library_classes().items()}
+    return entry_point_types(builtin)
+
+
+def block_factories(types: dict[str, BlockType] | None = None) -> dict[str, BlockFactory]:
+    """Every YAML ``type`` and how to build a block of it: the classes of ``types`` (default
+    ``library_types()``), and ``fmu`` (opened from a file relative to the YAML's folder)."""
+    types = library_types() if types is None else types
     factories: dict[str, BlockFactory] = {
-        name: (lambda cls: lambda block, params, base: cls(block, **params))(cls)
-        for name, cls in library_classes().items()}
+        name: (lambda cls: lambda block, params, base: cls(block, **params))(entry.cls)
+        for name, entry in types.items()}
     factories["fmu"] = _fmu_block
     return factories
+
+
+def reserved_types(types: dict[str, BlockType], file: str | None = None,
+                   line: int | None = None) -> dict[str, BlockType]:
+    """``types``, refusing a user type that takes a name the loader expands itself (a
+    DiagramError located at ``file``, ``line``: the diagram's ``library:``)."""
+    for name, entry in types.items():
+        if name in LOADER_TYPES:
+            raise DiagramError(f"block type '{name}' of {entry.origin} (class "
+                               f"{entry.cls.__name__}) takes the name of cosim's own type "
+                               f"'{name}' ({LOADER_TYPES[name]}): rename its type_name",
+                               file=file, line=line)
+    return types
 
 
 def _fmu_block(name: str, params: dict[str, Any], base_dir: Path) -> Block:

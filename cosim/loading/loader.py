@@ -29,6 +29,7 @@ from cosim.core.block_options import (
     options_from_entry,
 )
 from cosim.core.diagram import BLOCK_NAME, Diagram, resolve_output
+from cosim.core.signals import parse_signal
 from cosim.core.errors import (
     BlockOptionError,
     CosimError,
@@ -37,14 +38,23 @@ from cosim.core.errors import (
     SettingError,
 )
 from cosim.core.settings import SimulationSettings
-from cosim.loading.library import block_factories
+from cosim.loading.library import block_factories, library_types, reserved_types
+from cosim.loading.subsystems import (
+    SUBSYSTEM_KEYS,
+    FlatBlock,
+    FlatConnection,
+    Scope,
+    flatten,
+    resolve,
+)
+from cosim.loading.user_library import with_diagram_libraries
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
 from cosim.output.drawing import diagram_svg
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
 
-SECTIONS = ("title", "description", "simulation", "blocks", "connections", "record",
-            "metrics", "plots")
+SECTIONS = ("title", "description", "library", "simulation", "blocks", "connections",
+            "record", "metrics", "plots")
 
 def load_diagram(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Diagram:
     """Load a diagram file (YAML, or an .ssp system of FMUs) and apply ``overrides``
@@ -118,6 +128,11 @@ def apply_overrides(data: dict, overrides: Mapping[str, Any], file: str) -> dict
                 raise DiagramError(f"--set {path}: no block '{head}' "
                                    f"(blocks: {', '.join(blocks)})", file=file)
             target = blocks[head]
+            if isinstance(target, dict) and target.get("type") == "subsystem" \
+                    and keys[0] not in SUBSYSTEM_KEYS and len(keys) >= 2:
+                # --set ctrl.pid.kp=3: an inner parameter, as the subsystem's parameters:
+                target.setdefault("parameters", {})[".".join(keys)] = value
+                continue
         for key in keys[:-1]:
             target = target.setdefault(key, {})
             if not isinstance(target, dict):
@@ -141,18 +156,70 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
         data = apply_overrides(data, overrides, file)
     diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=diagram_svg)
     diagram.settings = _settings(data.get("simulation"), lines, overrides or {})
-    _add_blocks(diagram, data.get("blocks"), lines, base_dir)
-    _add_connections(diagram, data.get("connections"), lines)
+    types = reserved_types(with_diagram_libraries(
+        library_types(), data.get("library"), file,
+        lambda i: lines.line("library", *(() if i is None else (i,))), base_dir),
+        file, lines.line("library"))
+    scope = _flat_scope(data, lines, base_dir, types)
+    _add_blocks(diagram, scope.blocks)
+    _add_connections(diagram, scope.connections)
+    data = _with_aliases(data, scope, lines)
     diagram.record = _record(data.get("record"), lines)
     try:
+        _check_flat_connections(diagram, scope)
         diagram.check()
         _check_record(diagram, lines)
         diagram.metrics = check_metrics(data.get("metrics") or {}, diagram)
         diagram.plots = check_plots(data.get("plots") or {}, diagram)
     except CosimError as error:
+        _relocate(error, scope)
         section = next((k for k in ("metrics", "plots") if k in str(error.message)), None)
         raise error.located(file, lines.line(section) if section else None)
     return diagram
+
+
+def _flat_scope(data: dict, lines: LineMap, base_dir: Path, types: dict) -> Scope:
+    """The diagram's blocks and connections with every subsystem flattened."""
+    file = lines.file
+    entries = data.get("blocks")
+    if not isinstance(entries, dict) or not entries:
+        raise DiagramError("'blocks' must be a mapping of block names to their type and "
+                           "parameters", file=file, line=lines.line("blocks"))
+    connections = data.get("connections")
+    if connections is not None and not isinstance(connections, list):
+        raise DiagramError("'connections' must be a list of [from, to] pairs",
+                           file=file, line=lines.line("connections"))
+    top = Path(file)
+    return flatten(entries, connections, lines, base_dir, types,
+                   files=(top.resolve(),) if top.is_file() else ())
+
+
+def _with_aliases(data: dict, scope: Scope, lines: LineMap) -> dict:
+    """``record``, ``metrics`` and ``plots`` with the subsystems' output aliases replaced
+    by the inner outputs they name (``ctrl1.u`` -> ``ctrl1.sat.y``)."""
+    if not scope.outputs:
+        return data
+    data = copy.deepcopy(data)
+
+    def inner(text: Any, *path: Any) -> Any:
+        if not isinstance(text, str):
+            return text
+        try:
+            return resolve(scope, text, "", lines.file, lines.line(*path))
+        except CosimError:
+            return text                     # left for the usual check and its message
+    if isinstance(data.get("record"), list):
+        data["record"] = [inner(s, "record", i) for i, s in enumerate(data["record"])]
+    for name, spec in (data.get("metrics") or {}).items():
+        if isinstance(spec, dict) and "signal" in spec:
+            spec["signal"] = inner(spec["signal"], "metrics", name)
+    for name, spec in (data.get("plots") or {}).items():
+        for key in ("signals", "x", "y"):
+            if isinstance(spec, dict) and key in spec:
+                value = spec[key]
+                spec[key] = [inner(v, "plots", name) for v in value] \
+                    if isinstance(value, list) else inner(value, "plots", name)
+    return data
 
 
 def _settings(values: Any, lines: LineMap, overrides: Mapping[str, Any]) -> SimulationSettings:
@@ -167,50 +234,57 @@ def _settings(values: Any, lines: LineMap, overrides: Mapping[str, Any]) -> Simu
         raise error.located(lines.file, lines.line("simulation"))
 
 
-def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) -> None:
-    file = lines.file
-    if not isinstance(entries, dict) or not entries:
-        raise DiagramError("'blocks' must be a mapping of block names to their type and "
-                           "parameters", file=file, line=lines.line("blocks"))
-    library = block_factories()
-    for name, entry in entries.items():
-        line = lines.key_line("blocks", name)
-        if not isinstance(entry, dict) or "type" not in entry:
-            raise DiagramError(f"block '{name}': expected a mapping with a 'type'",
-                               file=file, line=line)
-        if not isinstance(name, str) or not BLOCK_NAME.fullmatch(name):
-            raise DiagramError(f"block name {name!r}: a block name is letters, digits, '_' "
-                               f"and '-', starting with a letter or '_' (it is the first part "
-                               f"of a signal name like block.port[0])", file=file, line=line)
+def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
+    """Build each block of the flat diagram; errors carry the file and line it came from
+    (a parameter set by a subsystem's ``parameters:``, that line)."""
+    factories: dict[int, dict] = {}
+    for item in flat:
+        lines, name, entry = item.lines, item.name, item.entry
+        file, line = lines.file, lines.key_line("blocks", item.key)
+        library = factories.setdefault(id(item.types), block_factories(item.types))
         params = {k: v for k, v in entry.items() if k != "type" and k not in OPTION_NAMES}
         kind = entry["type"]
         if kind == "ssp":
-            _add_ssp_system(diagram, str(name), params, base_dir, library, lines)
+            _add_ssp_system(diagram, name, params, item.base_dir, library, lines, item.key)
             continue
         if kind not in library:
             raise DiagramError(f"block '{name}': unknown block type '{kind}' (known: "
-                               f"{', '.join(sorted(library))})",
-                               file=file, line=lines.line("blocks", name, "type"))
+                               f"{', '.join(sorted(library))}, subsystem)",
+                               file=file, line=lines.line("blocks", item.key, "type"))
         try:
-            block = library[kind](str(name), params, base_dir)
+            block = library[kind](str(name), params, item.base_dir)
         except ParameterError as error:
+            origin = item.overridden.get(error.parameter)
+            if origin is not None:
+                raise error.located(*origin)
             where = error.parameter if error.parameter in params else None
-            raise error.located(file, lines.line("blocks", name, where) if where else line)
+            raise error.located(file, lines.line("blocks", item.key, where) if where else line)
         except CosimError as error:
             raise error.located(file, line)
-        diagram.add(block)
+        _insert(diagram, block, file, line)
         block.source_line = line
-        _add_options(diagram, block, entry, lines)
+        _add_options(diagram, block, entry, lines, item.key)
+
+
+def _insert(diagram: Diagram, block, file: str, line: int | None) -> None:
+    """Add a block; one inside a subsystem has a dotted path name (``ctrl.pid``), which
+    Diagram.add (for names written in a diagram) refuses."""
+    if "." not in block.name:
+        diagram.add(block)
+        return
+    if block.name in diagram.blocks:
+        raise DiagramError(f"block '{block.name}' is defined twice", file=file, line=line)
+    diagram.blocks[block.name] = block
 
 
 def _add_ssp_system(diagram: Diagram, name: str, params: dict[str, Any], base_dir: Path,
-                    library: dict, lines: LineMap) -> None:
+                    library: dict, lines, key: str) -> None:
     """A ``type: ssp`` block: the system's blocks ``<name>__<component>``, their
     connections, and the boundary block ``<name>`` (cosim.ssp.system_block)."""
     from cosim.ssp.description import read_ssp
     from cosim.ssp.system_block import SspSystem
 
-    line = lines.key_line("blocks", name)
+    line = lines.key_line("blocks", key)
     unknown = sorted(set(params) - {"path"})
     if unknown or not isinstance(params.get("path"), str) or not params["path"]:
         problem = (f"unknown parameter '{unknown[0]}' (an ssp block has only 'path')"
@@ -220,17 +294,19 @@ def _add_ssp_system(diagram: Diagram, name: str, params: dict[str, Any], base_di
     try:
         data = read_ssp(path, coupling=diagram.settings.coupling, boundary=name)
         ports = data["system"]
-        diagram.add(SspSystem(name, ports["input"], ports["output"], path=str(path)))
+        _insert(diagram, SspSystem(name, ports["input"], ports["output"], path=str(path)),
+                lines.file, line)
         for inner, entry in data["blocks"].items():
             values = {k: v for k, v in entry.items() if k != "type"}
-            diagram.add(library[entry["type"]](inner, values, path.parent))
+            _insert(diagram, library[entry["type"]](inner, values, path.parent), lines.file,
+                    line)
     except CosimError as error:            # the SSP's own location after the diagram's
         raise DiagramError(f"block '{name}': {error}", file=lines.file, line=line) from None
     for source, target in data["connections"]:
         diagram.connect(source, target, line=line)
 
 
-def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:
+def _add_options(diagram: Diagram, block, entry: dict, lines, key: str) -> None:
     """The master's options in a block entry (sample_time, ...), checked with their line."""
     given = {k: v for k, v in entry.items() if k in OPTION_NAMES}
     if not given:
@@ -240,27 +316,60 @@ def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:
         check_options(block.name, options, block_kind(block), diagram.settings.step,
                       diagram.settings.coupling, diagram.settings.solver)
     except BlockOptionError as error:
-        raise error.located(lines.file, lines.line("blocks", block.name, error.option))
+        raise error.located(lines.file, lines.line("blocks", key, error.option))
     diagram.options[block.name] = options
 
 
-def _add_connections(diagram: Diagram, entries: Any, lines: LineMap) -> None:
-    file = lines.file
-    if entries is None:
-        return
-    if not isinstance(entries, list):
-        raise DiagramError("'connections' must be a list of [from, to] pairs",
-                           file=file, line=lines.line("connections"))
-    for i, entry in enumerate(entries):
-        line = lines.line("connections", i)
-        if isinstance(entry, dict) and set(entry) == {"from", "to"}:
-            source, target = entry["from"], entry["to"]
-        elif isinstance(entry, list) and len(entry) == 2:
-            source, target = entry
-        else:
-            raise DiagramError(f"connection {entry!r}: expected [from, to] or "
-                               f"{{from: ..., to: ...}}", file=file, line=line)
-        diagram.connect(source, target, line=line)
+def _add_connections(diagram: Diagram, connections: list[FlatConnection]) -> None:
+    for connection in connections:
+        try:
+            diagram.connect(connection.source, connection.target, line=connection.line)
+        except CosimError as error:
+            error.file = connection.file
+            raise error
+
+
+def _check_flat_connections(diagram: Diagram, scope: Scope) -> None:
+    """Every connection names blocks and ports that exist: checked here, where the file and
+    line of a connection inside a subsystem are known."""
+    for connection in scope.connections:
+        if connection.file == diagram.file:
+            continue                       # Diagram.check names the file and line itself
+        where = dict(file=connection.file, line=connection.line)
+        try:
+            resolve_output(diagram, connection.source)
+        except CosimError as error:
+            raise error.located(**where)
+        target = parse_signal(connection.target)
+        block = diagram.blocks.get(target.block)
+        if block is None or block.input_index(target.port) is None:
+            raise DiagramError(f"connection {connection.source} -> {connection.target}: "
+                               + (f"unknown block '{target.block}'" if block is None else
+                                  f"block '{target.block}' has no input '{target.port}' "
+                                  f"(inputs: {', '.join(p.name for p in block.input_ports)})"),
+                               **where)
+
+
+def _relocate(error: CosimError, scope: Scope) -> None:
+    """Point an error of Diagram.check about a connection or input inside a subsystem at
+    the subsystem's file and line (Diagram.check knows the top file only)."""
+    message = str(error.message)
+    named = [c for c in scope.connections if f"{c.target} " in message + " "]
+    named.sort(key=lambda c: c.line != error.line)          # the one Diagram.check meant
+    for connection in named:
+        if connection.file != error.file:
+            error.file, error.line = connection.file, connection.line
+            return
+    for (subsystem, port), refs in scope.inputs.items():
+        if any(f"input {ref} is not connected" in message for ref in refs):
+            error.message = f"input {subsystem}.{port} of subsystem '{subsystem}' is not " \
+                            f"connected (it feeds {', '.join(map(str, refs))})"
+            error.file, error.line = scope.alias_lines[(subsystem, port)]
+            return
+    for item in scope.blocks:
+        if f"input {item.name}." in message and item.lines.file != error.file:
+            error.file, error.line = item.lines.file, item.lines.key_line("blocks", item.key)
+            return
 
 
 def _check_record(diagram: Diagram, lines: LineMap) -> None:

@@ -131,15 +131,32 @@ def block_schema(type_name: str, cls: type[Block]) -> dict[str, Any]:
             "required": required, "additionalProperties": False}
 
 
-def block_types() -> dict[str, type[Block]]:
-    """Every type a diagram may name, with its class: the library, ``fmu`` and ``ssp``."""
+def block_types(extra: dict[str, type[Block]] | None = None) -> dict[str, type[Block]]:
+    """Every type a diagram may name, with its class: the library, the entry points' types,
+    ``extra`` (a diagram's ``library:``), ``fmu`` and ``ssp`` (``subsystem`` has a schema of
+    its own, ``subsystem_schema``)."""
     from cosim.fmi.importer.block import CoSimulationFmu  # its parameters; fmpy with it
     from cosim.ssp.system_block import SspSystem
 
-    types = dict(library.library_classes())
+    types = {name: entry.cls for name, entry in library.library_types().items()}
+    types.update(extra or {})
     types["fmu"] = CoSimulationFmu
     types["ssp"] = SspSystem
     return types
+
+
+def subsystem_schema() -> dict[str, Any]:
+    """A ``type: subsystem`` entry (its inner blocks are checked when it is flattened)."""
+    mapping = {"type": "object", "additionalProperties": {
+        "anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}}
+    return {"description": "a diagram inside the diagram (docs/blocks.md section 8)",
+            "type": "object", "additionalProperties": False, "required": ["type"],
+            "properties": {"type": {"const": "subsystem"}, "diagram": {"type": "string"},
+                           "blocks": {"type": "object"},
+                           "connections": {"type": ["array", "null"]},
+                           "inputs": mapping, "outputs": mapping,
+                           "parameters": {"type": "object"},
+                           "library": {"type": "array", "items": {"type": "string"}}}}
 
 
 def _comments() -> dict[str, str]:
@@ -219,16 +236,21 @@ def _plots_schema() -> dict[str, Any]:
         "then": xy_plot, "else": time_plot}}
 
 
-def diagram_schema() -> dict[str, Any]:
-    """The JSON schema (draft 2020-12) of a diagram file."""
+def diagram_schema(extra: dict[str, type[Block]] | None = None) -> dict[str, Any]:
+    """The JSON schema (draft 2020-12) of a diagram file; ``extra``: block types of the
+    diagram's own ``library:``."""
     from cosim.loading.loader import SECTIONS
     from cosim.output.metrics import OPERATIONS
 
-    types = block_types()
+    types = block_types(extra)
+    names = sorted([*types, "subsystem"])
     dispatch = [{"if": {"properties": {"type": {"const": name}}, "required": ["type"]},
-                 "then": {"$ref": f"#/$defs/{name}"}} for name in sorted(types)]
+                 "then": {"$ref": f"#/$defs/{name}"}} for name in names]
     sections: dict[str, Any] = {
         "title": {"type": "string"}, "description": {"type": "string"},
+        "library": {"type": ["array", "null"], "items": {"type": "string"},
+                    "description": "Python files (relative to this file) or modules of "
+                                   "block types of one's own"},
         "simulation": settings_schema(),
         "blocks": {"type": "object", "minProperties": 1,
                    "additionalProperties": {"$ref": "#/$defs/block"}},
@@ -252,7 +274,8 @@ def diagram_schema() -> dict[str, Any]:
         "required": ["blocks"],
         "additionalProperties": False,
         "$defs": {"block": {"type": "object", "required": ["type"],
-                            "properties": {"type": {"enum": sorted(types)}},
+                            "properties": {"type": {"enum": names}},
                             "allOf": dispatch},
-                  **{name: block_schema(name, cls) for name, cls in types.items()}},
+                  **{name: block_schema(name, cls) for name, cls in types.items()},
+                  "subsystem": subsystem_schema()},
     }

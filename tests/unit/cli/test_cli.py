@@ -67,7 +67,7 @@ def test_block_list_names_every_library_block(cli):
     code, out, _ = cli("blocks")
     assert code == 0
     for name in blocks.LIBRARY:
-        assert f"{name}:" in out
+        assert f"{name} (" in out
 
 
 def test_progress_bar_appears_only_on_long_runs():

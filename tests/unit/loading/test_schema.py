@@ -41,7 +41,7 @@ def test_block_parameters_carry_kind_unit_default_range_and_doc():
     mode = defs["vsc"]["properties"]["mode"]
     assert mode["enum"] == ["none", "sgn", "sat"] and mode["default"] == "sat"
     assert defs["fmu"]["required"] == ["type", "path"]
-    assert set(defs) - {"block"} == set(library.library_classes()) | {"fmu", "ssp"}
+    assert set(defs) - {"block"} == set(library.library_classes()) | {"fmu", "ssp", "subsystem"}
     options = defs["gain"]["properties"]
     assert options["sample_time"]["type"] == "number" and "sampled" in \
         options["sample_time"]["description"]
