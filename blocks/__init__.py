@@ -8,10 +8,20 @@ reference page docs/library.md is generated from it).
 from __future__ import annotations
 
 from blocks.continuous import Derivative, FirstOrder, Pid, SecondOrder, ZeroPoleGain
+from blocks.discrete import (
+    DiscreteIntegrator,
+    DiscreteStateSpace,
+    DiscreteTransferFunction,
+    UnitDelay,
+    ZeroOrderHold,
+)
+from blocks.discrete_pid import DiscretePid
 from blocks.functions import Expression, Function, MinMax, Product
+from blocks.integrator import Integrator
 from blocks.linear import StateSpace, TransferFunction
 from blocks.lookup import LookupTable, LookupTable2D
 from blocks.math_blocks import Demux, Gain, Mux, Polynomial, Selector, Sum
+from blocks.nonlinear import Compare, DeadZone, Logic, Quantizer, Relay, Saturation, Switch
 from blocks.paper import (
     PAPER_BLOCKS,
     AdaptiveLaw,
@@ -25,16 +35,22 @@ from blocks.paper import (
     SwitchingTerm,
     TwoLinkArm,
 )
+from blocks.sinks import Stop
 from blocks.sources import Chirp, Clock, Constant, Ramp, Sine
+from blocks.timed_sources import Pulse, Step, Table, WhiteNoise
 
 #: the general library's block classes by category, in the order of docs/library.md
 CATEGORIES: dict[str, tuple[type, ...]] = {
-    "sources": (Constant, Ramp, Sine, Chirp, Clock),
+    "sources": (Constant, Step, Ramp, Sine, Pulse, Chirp, Clock, WhiteNoise, Table),
     "math": (Gain, Sum, Product, Polynomial, Function, MinMax, Selector, Expression, Mux,
              Demux),
-    "continuous": (TransferFunction, StateSpace, FirstOrder, SecondOrder, Derivative,
-                   ZeroPoleGain, Pid),
-    "nonlinear": (LookupTable, LookupTable2D),
+    "continuous": (Integrator, TransferFunction, StateSpace, FirstOrder, SecondOrder,
+                   Derivative, ZeroPoleGain, Pid),
+    "discrete": (UnitDelay, ZeroOrderHold, DiscreteTransferFunction, DiscreteStateSpace,
+                 DiscreteIntegrator, DiscretePid),
+    "nonlinear": (Saturation, DeadZone, Relay, Quantizer, Switch, Compare, Logic, LookupTable,
+                  LookupTable2D),
+    "sinks": (Stop,),
 }
 
 LIBRARY = {cls.type_name: cls for group in (*CATEGORIES.values(), PAPER_BLOCKS)

@@ -39,10 +39,20 @@ def block_factories(types: dict[str, BlockType] | None = None) -> dict[str, Bloc
     ``library_types()``), and ``fmu`` (opened from a file relative to the YAML's folder)."""
     types = library_types() if types is None else types
     factories: dict[str, BlockFactory] = {
-        name: (lambda cls: lambda block, params, base: cls(block, **params))(entry.cls)
-        for name, entry in types.items()}
+        name: (lambda cls: lambda block, params, base: cls(block, **_paths(cls, params, base)))(
+            entry.cls) for name, entry in types.items()}
     factories["fmu"] = _fmu_block
     return factories
+
+
+def _paths(cls: type[Block], params: dict[str, Any], base: Path) -> dict[str, Any]:
+    """The parameters a class names in ``path_parameters`` (a table's ``file``) made
+    relative to the YAML's folder."""
+    names = getattr(cls, "path_parameters", ())
+    if not names:
+        return params
+    return {k: str(base / v) if k in names and isinstance(v, str) else v
+            for k, v in params.items()}
 
 
 def reserved_types(types: dict[str, BlockType], file: str | None = None,

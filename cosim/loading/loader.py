@@ -242,8 +242,13 @@ def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
         lines, name, entry = item.lines, item.name, item.entry
         file, line = lines.file, lines.key_line("blocks", item.key)
         library = factories.setdefault(id(item.types), block_factories(item.types))
-        params = {k: v for k, v in entry.items() if k != "type" and k not in OPTION_NAMES}
         kind = entry["type"]
+        # a discrete block declares sample_time (and sample_offset) as parameters of its
+        # own: then they are its parameters, not the master's options
+        declared = item.types[kind].cls if kind in item.types else None
+        own = {n for n in OPTION_NAMES if declared is not None and declared.param_spec(n)}
+        params = {k: v for k, v in entry.items()
+                  if k != "type" and (k not in OPTION_NAMES or k in own)}
         if kind == "ssp":
             _add_ssp_system(diagram, name, params, item.base_dir, library, lines, item.key)
             continue
@@ -263,7 +268,8 @@ def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
             raise error.located(file, line)
         _insert(diagram, block, file, line)
         block.source_line = line
-        _add_options(diagram, block, entry, lines, item.key)
+        _add_options(diagram, block, {k: v for k, v in entry.items() if k not in own},
+                     lines, item.key)
 
 
 def _insert(diagram: Diagram, block, file: str, line: int | None) -> None:
