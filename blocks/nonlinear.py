@@ -7,6 +7,15 @@ its step on it instead of stepping over it; the outputs are written with ``m.whe
 mode in the discrete state that its crossings' ``on_event`` switch. Element-wise on
 vectors; ``size`` follows from vector parameters. They run on the hybrid master (the
 interpreted engine, docs/master.md).
+
+A limitation of the outputs written on the input at the instant (all but relay): the
+step that ends just after a located switch has RK4's last stage (weight 1/6) already on
+the new value, so a jump J of the output at t_s adds J (t_s - t_k) / 6 to the integral of
+that one step (t_k the step's start): O(h) per switch for the discontinuous ones
+(quantizer, switch, compare, logic), O(h^2) for the kinks of saturation and dead_zone.
+tests/unit/blocks/test_library_hybrid.py measures it to 1e-9 on a quantized ramp. Holding
+each switch's side as a mode in ``d`` (as relay does) would remove it; the modes' initial
+values would have to come from the inputs at the start, which the contract does not give.
 """
 from __future__ import annotations
 
@@ -102,8 +111,9 @@ class Relay(Block):
                     doc="u at which it switches off"),
               Param("on_value", "vector", default=[1.0], doc="y when on"),
               Param("off_value", "vector", default=[0.0], doc="y when off"),
-              Param("initial", "str", default="off", choices=("on", "off"), structural=True,
-                    doc="the mode at the start"), _SIZE)
+              Param("initial", "any", default="off", structural=True,
+                    doc="the mode at the start: on or off (YAML's on/off booleans too)"),
+              _SIZE)
 
     def configure(self) -> None:
         n = _elements(self, "on_threshold", "off_threshold", "on_value", "off_value")
@@ -111,7 +121,10 @@ class Relay(Block):
             raise self.fail("off_threshold", "must not be above on_threshold")
         self.add_input("u", n)
         self.add_output("y", n, depends_on=[])
-        self.initial_discrete_state = [1.0 if self.p.initial == "on" else 0.0] * n
+        initial = {"on": 1.0, True: 1.0, "off": 0.0, False: 0.0}.get(self.p.initial)
+        if initial is None:
+            raise self.fail("initial", f"must be on or off, got {self.p.initial!r}")
+        self.initial_discrete_state = [initial] * n
         for i in range(n):
             self.add_zero_crossing(f"on_{i}", "rising")
             self.add_zero_crossing(f"off_{i}", "falling")

@@ -22,6 +22,9 @@ class Stop(Block):
         for i in range(self.p.size):
             self.add_zero_crossing(f"nonzero_{i}", "rising")
 
+    def outputs(self, m, t, x, u):
+        return []
+
     def zero_crossings(self, m, t, x, u):
         return [m.where(m.abs(v), 1.0, -1.0) for v in u[0]]
 
