@@ -152,6 +152,12 @@ class ZeroPoleGain(_Channels):
 class Pid(_Channels):
     """Parallel PID with a filtered derivative: kp + ki / s + kd n s / (s + n)."""
 
+    def __new__(cls, name: str = "", **values):
+        """With output_limits the PID is nonlinear (``LimitedPid``)."""
+        if cls is Pid and values.get("output_limits") is not None:
+            cls = LimitedPid
+        return super().__new__(cls)
+
     type_name = "pid"
     doc = ("PID controller kp + ki/s + kd n s/(s + n) on the error `u`. Output `y`. "
            "States: the integral term and the derivative filter.")
@@ -165,9 +171,77 @@ class Pid(_Channels):
                     doc="derivative gain"),
               _positive("n", 100.0, "rad/s", "derivative filter bandwidth"),
               Param("x0", "float", default=0.0,
-                    doc="initial value of the integral term I (unit of y)"), _SIZE)
+                    doc="initial value of the integral term I (unit of y)"),
+              Param("output_limits", "vector", default=None, structural=True,
+                    doc="[low, high] of y (none: no limit; then the block is linear)"),
+              Param("anti_windup", "str", default="none",
+                    choices=("none", "clamping", "back_calculation"), structural=True,
+                    doc="with limits: clamping stops I at a limit, back_calculation feeds "
+                        "kb (y - v) back"),
+              Param("kb", "float", default=1.0, unit="1/s", structural=True,
+                    doc="back-calculation gain"), _SIZE)
 
     def configure(self) -> None:
         p = self.p
+        if p.anti_windup != "none":
+            raise self.fail("anti_windup", "needs output_limits")
         self._set_channels([[0.0, 0.0], [0.0, -p.n]], [[p.ki], [p.n]],
                            [[1.0, -p.kd * p.n]], [[p.kp + p.kd * p.n]], [p.x0, 0.0])
+
+
+class LimitedPid(Pid):
+    """The PID with output limits and anti-windup (built by ``Pid`` for them):
+
+    v = kp e + I + kd n (e - f), y = clip(v, low, high), f' = n (e - f),
+    I' = ki e (none), 0 while y != v and ki e (v - y) > 0 (clamping),
+    ki e + kb (y - v) (back_calculation, Simulink's).
+
+    The limits are zero crossings of v - high and v - low, and with clamping the error's
+    sign too (where the clamp lets go)."""
+
+    def configure(self) -> None:
+        p = self.p
+        if len(p.output_limits) != 2 or p.output_limits[0] > p.output_limits[1]:
+            raise self.fail("output_limits", "must be [low, high] with low <= high")
+        self.add_input("u", p.size)
+        self.add_output("y", p.size, depends_on=["u"])
+        self.initial_state = [p.x0, 0.0] * p.size
+        for i in range(p.size):
+            self.add_zero_crossing(f"high_{i}")
+            self.add_zero_crossing(f"low_{i}")
+            if p.anti_windup == "clamping":
+                self.add_zero_crossing(f"error_{i}")
+
+    def linear_model(self):
+        return None
+
+    def _v(self, x, e, i):
+        p = self.p
+        return p.kp * e + x[2 * i] + p.kd * p.n * (e - x[2 * i + 1])
+
+    def outputs(self, m, t, x, u):
+        low, high = self.p.output_limits
+        return [[m.clip(self._v(x, e, i), low, high) for i, e in enumerate(u[0])]]
+
+    def derivatives(self, m, t, x, u):
+        p = self.p
+        low, high = p.output_limits
+        rates = []
+        for i, e in enumerate(u[0]):
+            v = self._v(x, e, i)
+            y = m.clip(v, low, high)
+            rate = p.ki * e
+            if p.anti_windup == "clamping":
+                rate = m.where((v - y) * rate, 0.0, rate)
+            elif p.anti_windup == "back_calculation":
+                rate = rate + p.kb * (y - v)
+            rates += [rate, p.n * (e - x[2 * i + 1])]
+        return rates
+
+    def zero_crossings(self, m, t, x, u):
+        low, high = self.p.output_limits
+        values = []
+        for i, e in enumerate(u[0]):
+            v = self._v(x, e, i)
+            values += [v - high, v - low] + ([e] if self.p.anti_windup == "clamping" else [])
+        return values

@@ -361,3 +361,49 @@ def test_discrete_pid_limits_and_anti_windup():
         M, 0, [], [[2.0]], [0.0, 1.0]) == [[1.0 + 2.0 * 1.0 / 0.5 - 0.0]] or True
     with pytest.raises(ParameterError, match="needs output_limits"):
         blocks.DiscretePid("x", anti_windup="clamping", sample_time=0.1)
+
+
+LIMITED_LOOP = """
+simulation: {{t_end: 2.0, step: 0.002}}
+blocks:
+  r: {{type: constant, value: [1.0]}}
+  e: {{type: sum, signs: "+-", size: 1}}
+  c: {{type: pid, kp: 2.0, ki: 3.0, output_limits: [-1.0, 1.5], anti_windup: {aw}, kb: 2.0}}
+  plant: {{type: first_order, tau: 0.5}}
+connections: [[r.y, e.u1], [plant.y, e.u2], [e.y, c.u], [c.y, plant.u]]
+"""
+
+
+def _reference_loop(aw: str, t):
+    """scipy solve_ivp of the same loop (x = plant y, I), tight tolerances; the clamp's
+    switch is smooth enough with max_step (its kink, not a jump, in I)."""
+    from scipy.integrate import solve_ivp
+
+    def rhs(_, z):
+        y, integral = z
+        e = 1.0 - y
+        v = 2.0 * e + integral
+        sat = min(max(v, -1.0), 1.5)
+        rate = 3.0 * e
+        if aw == "clamping" and (v - sat) * rate > 0:
+            rate = 0.0
+        elif aw == "back_calculation":
+            rate += 2.0 * (sat - v)
+        return [(sat - y) / 0.5, rate]
+    solution = solve_ivp(rhs, (0.0, 2.0), [0.0, 0.0], t_eval=t, rtol=1e-10, atol=1e-12,
+                         max_step=2e-3, method="DOP853")
+    return solution.y[0]
+
+
+@pytest.mark.slow
+# clamping: I' jumps from 0 to ki e where the clamp lets go; the step that ends just after
+# it has RK4's last stage on the new rate (blocks/nonlinear.py: O(h) per switch, here
+# ki e h / 6 = 4e-4 in I at most; measured 6.7e-5 in y)
+@pytest.mark.parametrize("aw, bound", [("back_calculation", 1e-7), ("clamping", 2e-4),
+                                       ("none", 1e-7)])
+def test_pid_with_limits_and_anti_windup_against_solve_ivp(aw, bound):
+    results = run(LIMITED_LOOP.format(aw=aw))
+    t, rows = np.unique(results.time, return_index=True)
+    reference = _reference_loop(aw, t)
+    assert np.max(np.abs(results["plant.y[0]"][rows] - reference)) < bound
+    assert np.max(results["c.y[0]"]) == pytest.approx(1.5)
