@@ -9,6 +9,8 @@ class Constant(Block):
 
     type_name = "constant"
     doc = "Constant vector. Output `y` (size of `value`)."
+    equations = "y = value"
+    example = {"value": [1.0, -2.0]}
     params = (Param("value", "vector", doc="the constant output"),)
 
     def configure(self) -> None:
@@ -18,92 +20,105 @@ class Constant(Block):
         return [list(self.p.value)]
 
 
-class SinusoidTrajectory(Block):
-    """Sum of sinusoids per element, with exact first and second derivatives.
+def _size(block: Block, *names: str) -> int:
+    """The ``size`` parameter, or the longest of the vector parameters ``names``; each of
+    them is then made that long (one value is broadcast)."""
+    size = block.p.size or max(len(getattr(block.p, n)) for n in names)
+    for name in names:
+        block.vector(name, size)
+    return size
 
-    element i: offset_i + sum_j a_ij sin(w_ij t + phase_ij)
-    """
 
-    type_name = "sinusoid_trajectory"
-    doc = ("Desired trajectory, a sum of sinusoids per element. Outputs `qd`, `qd_dot`, "
-           "`qd_ddot`.")
-    params = (
-        Param("amplitudes", "matrix", doc="a_ij, one row per element", unit="rad"),
-        Param("frequencies", "matrix", doc="w_ij, same shape", unit="rad/s"),
-        Param("phases", "matrix", default=None, doc="phase_ij, same shape (default 0)",
-              unit="rad"),
-        Param("offset", "vector", default=[0.0], doc="constant offset per element", unit="rad"),
-    )
+_SIZE = Param("size", "int", default=None, minimum=1, structural=True,
+              doc="number of elements (default: the longest vector parameter)")
+
+
+class Ramp(Block):
+    """y = initial + slope * max(t - start_time, 0), element-wise."""
+
+    type_name = "ramp"
+    doc = "Ramp from `start_time`: y = initial + slope max(t - start_time, 0). Output `y`."
+    equations = "y(t) = initial + slope * max(t - start_time, 0)"
+    events = ("The kink at start_time is not an event (the master steps over it; "
+              "put start_time on the step grid for an exact integral)")
+    example = {"slope": 2.0, "start_time": 1.0, "initial": 0.5}
+    params = (Param("slope", "vector", default=[1.0], unit="1/s", doc="rate (unit of y per s)"),
+              Param("start_time", "float", default=0.0, unit="s", doc="when the ramp starts"),
+              Param("initial", "vector", default=[0.0], doc="value before start_time"),
+              _SIZE)
 
     def configure(self) -> None:
-        p = self.p
-        n = len(p.amplitudes)
-        if p.phases is None:
-            p.phases = [[0.0] * len(row) for row in p.amplitudes]
-        for name in ("frequencies", "phases"):
-            rows = getattr(p, name)
-            if [len(r) for r in rows] != [len(r) for r in p.amplitudes]:
-                raise self.fail(name, "must have the same shape as amplitudes")
-        self.vector("offset", n)
-        self.add_output("qd", n, "rad")
-        self.add_output("qd_dot", n, "rad/s")
-        self.add_output("qd_ddot", n, "rad/s2")
+        self.add_output("y", _size(self, "slope", "initial"))
 
     def outputs(self, m, t, x, u):
         p = self.p
-        return sum_of_sinusoids(m, t, p.amplitudes, p.frequencies, p.phases, p.offset)
+        elapsed = m.max(t - p.start_time, 0.0)
+        return [[y0 + k * elapsed for y0, k in zip(p.initial, p.slope)]]
 
 
-def sum_of_sinusoids(m, t, amplitudes, frequencies, phases, offsets) -> list:
-    """Per element i: offset_i + sum_j a_ij sin(w_ij t + phase_ij), and its first and
-    second time derivatives, as [values, rates, accelerations]."""
-    position, velocity, acceleration = [], [], []
-    for row_a, row_w, row_phase, offset in zip(amplitudes, frequencies, phases, offsets):
-        value, rate, curvature = offset, 0.0, 0.0
-        for a, w, phase in zip(row_a, row_w, row_phase):
-            angle = w * t + phase
-            s = m.sin(angle)
-            value = value + a * s
-            rate = rate + a * w * m.cos(angle)
-            curvature = curvature - a * w * w * s
-        position.append(value)
-        velocity.append(rate)
-        acceleration.append(curvature)
-    return [position, velocity, acceleration]
+class Sine(Block):
+    """y = amplitude sin(frequency t + phase) + bias, element-wise (frequency in rad/s)."""
 
-
-class Disturbance(Block):
-    """A disturbance torque of a common form, the same on every element.
-
-    forms: ``decaying`` a/(1 + t/T) (the paper's 2/(1+t): a=2, T=1), ``constant`` a,
-    ``sine`` a sin(w t), ``step`` a for t >= t0, else 0.
-    """
-
-    type_name = "disturbance"
-    doc = "Disturbance d(t), forms decaying a/(1+t/T), constant, sine, step. Output `d`."
-    params = (
-        Param("form", "str", default="decaying", choices=("decaying", "constant", "sine", "step"),
-              structural=True),
-        Param("amplitude", "vector", default=[2.0], doc="a per element", unit="N.m"),
-        Param("time_constant", "float", default=1.0, minimum=0.0, exclusive_minimum=True,
-              doc="T of the decaying form", unit="s"),
-        Param("frequency", "float", default=1.0, doc="w of the sine form", unit="rad/s"),
-        Param("start", "float", default=0.0, doc="t0 of the step form", unit="s"),
-        Param("size", "int", default=2, minimum=1, structural=True),
-    )
+    type_name = "sine"
+    doc = "Sine wave y = amplitude sin(frequency t + phase) + bias (rad/s). Output `y`."
+    equations = "y(t) = amplitude * sin(frequency * t + phase) + bias"
+    example = {"amplitude": 2.0, "frequency": 6.283185307179586, "phase": 0.0, "bias": 1.0}
+    params = (Param("amplitude", "vector", default=[1.0], doc="peak value (unit of y)"),
+              Param("frequency", "vector", default=[1.0], unit="rad/s",
+                    doc="angular frequency"),
+              Param("phase", "vector", default=[0.0], unit="rad", doc="phase at t = 0"),
+              Param("bias", "vector", default=[0.0], doc="offset (unit of y)"),
+              _SIZE)
 
     def configure(self) -> None:
-        self.vector("amplitude", self.p.size)
-        self.add_output("d", self.p.size, "N.m")
+        self.add_output("y", _size(self, "amplitude", "frequency", "phase", "bias"))
 
     def outputs(self, m, t, x, u):
         p = self.p
-        if p.form == "decaying":
-            shape = 1.0 / (1.0 + t / p.time_constant)
-        elif p.form == "sine":
-            shape = m.sin(p.frequency * t)
-        elif p.form == "step":
-            shape = m.where(t - p.start + 1e-12, 1.0, 0.0)
-        else:
-            shape = 1.0
-        return [[a * shape for a in p.amplitude]]
+        return [[a * m.sin(w * t + ph) + b
+                 for a, w, ph, b in zip(p.amplitude, p.frequency, p.phase, p.bias)]]
+
+
+class Chirp(Block):
+    """A linear frequency sweep from f0 (at t = 0) to f1 (at t = t1), in Hz."""
+
+    type_name = "chirp"
+    doc = ("Linear chirp: frequency f0 Hz at t = 0 to f1 Hz at t1, y = amplitude "
+           "sin(2 pi (f0 t + (f1 - f0) t^2 / (2 t1))). Output `y`.")
+    equations = ("f(t) = f0 + (f1 - f0) t / t1 (Hz; the sweep goes on at the same rate after "
+                 "t1, as Simulink's Chirp Signal); y(t) = amplitude * sin(2 pi (f0 t + "
+                 "(f1 - f0) t^2 / (2 t1)))")
+    example = {"amplitude": 1.0, "f0": 0.1, "f1": 10.0, "t1": 10.0}
+    params = (Param("amplitude", "float", default=1.0, doc="peak value (unit of y)"),
+              Param("f0", "float", default=0.1, minimum=0.0, unit="Hz",
+                    doc="frequency at t = 0"),
+              Param("f1", "float", default=1.0, minimum=0.0, unit="Hz",
+                    doc="frequency at t = t1"),
+              Param("t1", "float", default=100.0, minimum=0.0, exclusive_minimum=True,
+                    unit="s", doc="time at which the frequency is f1"),
+              Param("size", "int", default=1, minimum=1, structural=True,
+                    doc="number of elements (each the same signal)"))
+
+    def configure(self) -> None:
+        self.add_output("y", self.p.size)
+
+    def outputs(self, m, t, x, u):
+        p = self.p
+        phase = 2.0 * m.pi * (p.f0 * t + (p.f1 - p.f0) * t * t / (2.0 * p.t1))
+        return [[p.amplitude * m.sin(phase)] * p.size]
+
+
+class Clock(Block):
+    """y = t, the simulation time."""
+
+    type_name = "clock"
+    doc = "The simulation time: y = t (s). Output `y`."
+    equations = "y(t) = t"
+    example = {}
+    params = ()
+
+    def configure(self) -> None:
+        self.add_output("y", 1, "s")
+
+    def outputs(self, m, t, x, u):
+        return [[t + 0.0]]
