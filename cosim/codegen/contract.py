@@ -6,7 +6,8 @@ equations shows what they really do, so before any run (``cosim.run``) and in
 ``cosim validate`` each traceable block is checked:
 
 - ``outputs`` must return one list per output port, each of the port's size, and
-  ``derivatives`` one value per state (else the engines disagree or fail obscurely);
+  ``derivatives`` one value per state (else the engines disagree or fail obscurely); a
+  hybrid block's ``update``, ``zero_crossings`` and ``Reset``s likewise;
 - an output whose equations read an input it did not declare is evaluated before that
   input is known: the interpreted engine would silently use the input's value from the
   step before (a hidden delay), the generated engines cannot be built. That is an error;
@@ -20,7 +21,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cosim.codegen.symbolic import TracedBlock, symbols_in, trace_block
+from cosim.codegen.hybrid_tracing import TracedHybridBlock, hybrid_size_problems, trace_equations
+from cosim.codegen.symbolic import TracedBlock, symbols_in
 from cosim.core.errors import BlockDefinitionError, TracingError
 
 
@@ -50,13 +52,8 @@ def trace_blocks(wiring) -> list[TracedBlock | str]:
     """Each block of the wiring traced (parameters as numbers), or why it cannot be."""
     traced: list[TracedBlock | str] = []
     for block in wiring.blocks:
-        if block.is_hybrid:             # not traced yet: runs on the interpreted engine
-            traced.append(f"block '{block.name}' ({block.type_name}) is hybrid (discrete "
-                          f"state, zero crossings or time events), which only the "
-                          f"interpreted engine runs yet")
-            continue
         try:
-            traced.append(trace_block(block, parameters_as_symbols=False))
+            traced.append(trace_equations(block, parameters_as_symbols=False))
         except TracingError as error:
             traced.append(error.message)
         except NotImplementedError:
@@ -93,6 +90,8 @@ def size_problems(traced: TracedBlock) -> list[str]:
     if len(traced.derivatives) != block.state_size:
         problems.append(f"{where}: derivatives() returns {len(traced.derivatives)} value(s) "
                         f"for a state of size {block.state_size}")
+    if isinstance(traced, TracedHybridBlock):
+        problems += hybrid_size_problems(traced)
     return problems
 
 

@@ -16,6 +16,8 @@ stateful block over one communication step: ``zoh`` (linear blocks, exact) or ``
 (``substeps`` classic RK4 steps on the block's own derivatives, in the block-local
 symbols ``xb`` (i,) and ``ub`` (i,) for its state and its held inputs), with the block's
 inputs at the start of the step as group-level expressions (Jacobi coupling).
+A group with hybrid blocks also has ``hybrid`` (``cosim.codegen.hybrid_group``): its
+discrete states ``Symbol("d", (k,))``, updates, zero crossings and resets.
 """
 from __future__ import annotations
 
@@ -24,6 +26,14 @@ from typing import Sequence
 
 import numpy as np
 
+from cosim.codegen.hybrid_group import (
+    HybridGroup,
+    compose_hybrid,
+    discrete_mapping,
+    discrete_offsets,
+    hybrid_expressions,
+)
+from cosim.codegen.hybrid_tracing import trace_equations
 from cosim.codegen.symbolic import (
     Expr,
     Symbol,
@@ -31,7 +41,6 @@ from cosim.codegen.symbolic import (
     substitute,
     symbol,
     symbols_in,
-    trace_block,
     tunable_parameters,
 )
 from cosim.core.errors import ExportError, TracingError
@@ -99,6 +108,9 @@ class GroupModel:
     #: outputs inside the group re-evaluated at every stage; external inputs held)
     coupling: str = "jacobi"
     method: str = RK4.name
+    #: discrete states, updates, zero crossings and resets (``cosim.codegen.hybrid_group``;
+    #: expressions also over Symbol("d", (k,))); None for a group without hybrid blocks
+    hybrid: HybridGroup | None = None
 
 
 def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> GroupModel:
@@ -115,7 +127,7 @@ def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> G
     traced, failures = {}, []
     for i in members:
         try:
-            traced[i] = trace_block(wiring.blocks[i])
+            traced[i] = trace_equations(wiring.blocks[i])
         except NotImplementedError:
             failures.append(f"'{wiring.names[i]}' ({wiring.blocks[i].type_name}): "
                             f"no equations to generate")
@@ -140,6 +152,7 @@ class _Composer:
         self.outputs_memo: dict[tuple, list[Expr]] = {}
         self.visiting: set = set()
         self.memo: dict = {}
+        self.d_offset = discrete_offsets(wiring, members)
 
     def build(self) -> GroupModel:
         starts = self._parameters()
@@ -161,10 +174,13 @@ class _Composer:
             mapping.update({Symbol("ub", (k,)): e for k, e in enumerate(s.input_exprs)})
             derivative_exprs += [substitute(d, mapping, {}) for d in s.derivatives]
         names = [self.wiring.names[i] for i in self.members]
+        hybrid = compose_hybrid(self.wiring, self.members, self.traced, self.d_offset,
+                                self.state_offset, self._local)
         return GroupModel(names=names, params=self.params, inputs=inputs, outputs=outputs,
                           states=states, state_start=starts, output_exprs=output_exprs,
                           derivative_exprs=derivative_exprs, steppers=steppers,
-                          step=self.step, substeps=self.substeps, frozen=self.frozen)
+                          step=self.step, substeps=self.substeps, frozen=self.frozen,
+                          hybrid=hybrid)
 
     # -- slots ----------------------------------------------------------------------------
     def _parameters(self) -> list[Expr]:
@@ -176,7 +192,8 @@ class _Composer:
         starts: list[Expr] = []
         for i in self.members:
             block, traced = self.wiring.blocks[i], self.traced[i]
-            used = _symbols_of(traced.outputs, traced.derivatives)
+            used = _symbols_of(traced.outputs,
+                               list(traced.derivatives) + hybrid_expressions(traced))
             state_params, nontrivial = initial_state_parameters(block)
             # a linear block is stepped by ZOH matrices computed once, from today's values:
             # a parameter its equations use cannot be tuned later, so it is folded in
@@ -262,6 +279,7 @@ class _Composer:
                 mapping[Symbol("input", (port, e))] = value
         mapping.update({Symbol("state", (k,)): symbol("x", self.state_offset[i] + k)
                         for k in range(block.state_size)})
+        mapping.update(discrete_mapping(block, self.d_offset[i]))
         result = [substitute(e, mapping, {}) for e in exprs]
         self.visiting.discard(key)
         self.outputs_memo[key] = result
@@ -275,6 +293,7 @@ class _Composer:
                 local[Symbol("input", (port_index, e))] = symbol("ub", len(input_exprs))
                 input_exprs.append(expr)
         local.update({Symbol("state", (k,)): symbol("xb", k) for k in range(block.state_size)})
+        local.update(discrete_mapping(block, self.d_offset[i]))
         derivatives = [substitute(d, local, {}) for d in self.traced[i].derivatives]
         model = block.linear_model()
         stepper = Stepper(block.name, RK4.name if model is None else "zoh", self.state_offset[i],
@@ -283,6 +302,19 @@ class _Composer:
             stepper.A = np.asarray(model[0], dtype=float)
             stepper.B = np.asarray(model[1], dtype=float).reshape(block.state_size, -1)
         return stepper
+
+
+    def _local(self, i: int, exprs: list[Expr]) -> list[Expr]:
+        """Block i's expressions over the group's symbols (its parameters, states, inputs
+        and discrete state), for its hybrid part."""
+        block, mapping = self.wiring.blocks[i], self._block_mapping(i)
+        for port, _ in _input_ports_used(exprs):
+            for e, value in enumerate(self._input_expr(i, port)):
+                mapping[Symbol("input", (port, e))] = value
+        mapping.update({Symbol("state", (k,)): symbol("x", self.state_offset[i] + k)
+                        for k in range(block.state_size)})
+        mapping.update(discrete_mapping(block, self.d_offset[i]))
+        return [substitute(e, mapping, {}) for e in exprs]
 
 
 def _symbols_of(outputs: list[list[Expr]], derivatives: list[Expr]) -> set[Symbol]:

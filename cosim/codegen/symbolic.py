@@ -66,6 +66,9 @@ class Expr:
                            "with m.where, m.sgn, m.sat or m.clip so it can be generated")
 
     __lt__ = __le__ = __gt__ = __ge__ = lambda self, other: self.__bool__()
+    # == on a signal (``if d[0] == 1.0``) would be identity, silently False: an error too
+    __eq__ = __ne__ = lambda self, other: self.__bool__()
+    __hash__ = object.__hash__
 
     def __float__(self):
         if self.op == "const":
@@ -211,8 +214,13 @@ def tunable_parameters(block) -> dict[str, Any]:
 def trace_block(block, parameters_as_symbols: bool = True) -> TracedBlock:
     """Trace ``block``'s outputs and derivatives into expressions.
 
-    With ``parameters_as_symbols`` False, parameters are folded in as numbers.
+    With ``parameters_as_symbols`` False, parameters are folded in as numbers. A hybrid
+    block (``cosim.core.hybrid``) is traced whole, with its discrete state, update, zero
+    crossings and events, by ``cosim.codegen.hybrid_tracing.trace_equations``.
     """
+    if block.is_hybrid:
+        raise TracingError(f"block '{block.name}' ({block.type_name}) is hybrid: its "
+                           f"equations are traced by hybrid_tracing.trace_equations")
     if block.self_stepping:
         raise TracingError(f"block '{block.name}' steps itself (an FMU) and has no "
                            f"equations to generate")
