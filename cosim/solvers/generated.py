@@ -839,6 +839,9 @@ def _emit_zoh(writer: Writer, block, state: list[str], held: dict, h: float) -> 
 def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int, int, slice]],
                        progress: Progress | None = None) -> RawRun:
     """Run the diagram with a generated loop; raises TracingError if it cannot be made."""
+    if any(block.is_hybrid for block in wiring.blocks):
+        from cosim.solvers.generated_hybrid import simulate_generated_hybrid
+        return simulate_generated_hybrid(diagram, wiring, recorded, progress)
     settings = diagram.settings
     if settings.coupling == "continuous":
         roles = block_roles(diagram, wiring)

@@ -68,7 +68,7 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
 
     ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
     settings = diagram.settings
-    hybrid = hybrid_choice(diagram, wiring)
+    hybrid = hybrid_choice(diagram, wiring, traced)
     if hybrid is not None:
         return hybrid
     if settings.solver == "monolithic":
@@ -184,10 +184,12 @@ def check_before_run(diagram: Diagram,
     return choose_engine(diagram, wiring, traced), notes
 
 
-def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
-    """For a diagram with hybrid blocks (``cosim.core.hybrid``): the interpreted engine, the
-    only one that runs their events and discrete states yet, or a DiagramError (before any
-    work) for what cannot run them; None for a diagram without any."""
+def hybrid_choice(diagram: Diagram, wiring: Wiring,
+                  traced: list[TracedBlock | str] | None = None) -> EngineChoice | None:
+    """For a diagram with hybrid blocks (``cosim.core.hybrid``): the generated engine where
+    every block traces (``cosim.solvers.generated_hybrid``), else the interpreted one, or a
+    DiagramError (before any work) for what cannot run them; None for a diagram without
+    any. ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
     hybrid = [(n, b) for n, b in zip(wiring.names, wiring.blocks) if b.is_hybrid]
     if not hybrid:
         return None
@@ -202,9 +204,9 @@ def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
     if settings.solver == "monolithic":
         raise refuse("the monolithic solver does not locate events or run discrete "
                      "updates yet", "use solver: cosim")
-    if settings.engine in ("generated", "compiled"):
+    if settings.engine == "compiled":
         raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
-                     "use engine: interpreted, or leave engine unset")
+                     "use engine: generated or interpreted, or leave engine unset")
     if settings.coupling != "continuous":
         raise refuse(f"coupling {settings.coupling} holds inputs over a step",
                      "use coupling: continuous")
@@ -229,8 +231,29 @@ def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
             raise refuse(f"the algebraic {loop.description} contains a hybrid block",
                          "break the loop")
     names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
-    return EngineChoice("interpreted", f"hybrid block(s) {names}: only the interpreted engine "
-                                       f"runs events and discrete states yet")
+    return _hybrid_engine(diagram, wiring, traced, names)
+
+
+def _hybrid_engine(diagram: Diagram, wiring: Wiring, traced: list | None,
+                   names: str) -> EngineChoice:
+    """Generated where every block of a hybrid diagram traces, else interpreted (or a
+    DiagramError if the generated engine was asked for)."""
+    asked = diagram.settings.engine
+    if asked == "interpreted":
+        return EngineChoice("interpreted", "asked for by simulation.engine")
+    traced = trace_blocks(wiring) if traced is None else traced
+    why = next((item for item in traced if isinstance(item, str)), None)
+    if why is None and wiring.loops:
+        why = f"the diagram has the algebraic {wiring.loops[0].description}"
+    if why is None:
+        return EngineChoice("generated", f"hybrid block(s) {names}: every block's equations "
+                                         f"trace (the hybrid master with generated equations)")
+    if asked == "generated":
+        raise DiagramError(f"simulation: engine: generated needs every block's equations, "
+                           f"but {why} (use engine: interpreted, or leave engine unset)",
+                           file=diagram.file)
+    return EngineChoice("interpreted", f"hybrid block(s) {names}: {why}, so the interpreted "
+                                       f"engine runs the diagram")
 
 
 def _check_step_control(diagram: Diagram, wiring: Wiring) -> None:
