@@ -9,7 +9,10 @@ computes the equations: every block's ``outputs``, ``derivatives``, ``zero_cross
 ``update`` and ``on_event`` are Python functions generated from its traced expressions
 (``cosim.codegen.hybrid_python``), parameters folded in as numbers; ``next_time_event``
 (times, not signals) is the block's own. Each block is wrapped in a ``GeneratedBlock``
-that answers the block contract with those functions and everything else from the block.
+that answers the block contract with those functions and everything else from the block;
+the continuous system's right-hand side, the hot part (four evaluations per RK4 step,
+more while an event is located), is one generated function of the whole system
+(``cosim.solvers.generated_system``).
 
 ``choose_engine`` picks this engine for a hybrid diagram when every block traces
 (``cosim.codegen.hybrid_tracing``) and no algebraic loop is to be solved.
@@ -22,14 +25,16 @@ from cosim.codegen.hybrid_python import BlockFunctions, block_functions
 from cosim.codegen.hybrid_tracing import trace_equations
 from cosim.core.block import Reset
 from cosim.core.diagram import Diagram, Wiring
+from cosim.solvers.generated_system import system_function
 from cosim.solvers.raw import Progress, RawRun
 
 
 class GeneratedBlock:
     """A block whose equations are generated functions; the rest is the block's own."""
 
-    def __init__(self, block, functions: BlockFunctions):
+    def __init__(self, block, traced, functions: BlockFunctions):
         self.block = block
+        self.traced = traced
         self.functions = functions
         self.outputs = functions.outputs
         self.derivatives = functions.derivatives
@@ -64,9 +69,31 @@ class GeneratedBlock:
 
 def generated_wiring(wiring: Wiring) -> Wiring:
     """The wiring with every block a ``GeneratedBlock``; TracingError if one cannot be."""
-    blocks = [GeneratedBlock(b, block_functions(trace_equations(b, parameters_as_symbols=False)))
-              for b in wiring.blocks]
+    blocks = []
+    for block in wiring.blocks:
+        traced = trace_equations(block, parameters_as_symbols=False)
+        blocks.append(GeneratedBlock(block, traced, block_functions(traced)))
     return replace(wiring, blocks=blocks)
+
+
+def generate_system(master) -> None:
+    """The master's continuous right-hand side replaced by one generated function of the
+    whole continuous system (``cosim.solvers.generated_system``); if it raises, the
+    blocks' functions are called one by one instead, so the failure names its block."""
+    system, wiring = master.system, master.generated_wiring
+    if not system.integrated:
+        return
+    function = system_function(wiring, master.roles, [b.traced for b in wiring.blocks],
+                               system.integrated, master.values, master.d)
+    one_by_one = system.derivatives
+
+    def derivatives(t: float, state: list[float]) -> list[float]:
+        try:
+            return function(t, state)
+        except Exception:               # ZeroDivisionError, a domain error, ...: say where
+            system.t_now = None
+            return one_by_one(t, state)
+    system.derivatives = derivatives
 
 
 def simulate_generated_hybrid(diagram: Diagram, wiring: Wiring,
@@ -75,4 +102,9 @@ def simulate_generated_hybrid(diagram: Diagram, wiring: Wiring,
     """Run a hybrid diagram on the generated engine (module docstring); like the
     interpreted hybrid master, never raises for a failure midway."""
     from cosim.solvers.hybrid import simulate_hybrid
-    return simulate_hybrid(diagram, generated_wiring(wiring), recorded, progress)
+    generated = generated_wiring(wiring)
+
+    def prepare(master) -> None:
+        master.generated_wiring = generated
+        generate_system(master)
+    return simulate_hybrid(diagram, generated, recorded, progress, prepare=prepare)

@@ -326,10 +326,13 @@ class HybridMaster(ContinuousMaster):
 
 def simulate_hybrid(diagram: Diagram, wiring: Wiring,
                     recorded: list[tuple[int, int, slice]] | None = None,
-                    progress: Progress | None = None) -> RawRun:
+                    progress: Progress | None = None, prepare=None) -> RawRun:
     """Run a diagram with hybrid blocks on the interpreted engine; never raises for a
-    failure midway (the rows and events up to it are kept)."""
+    failure midway (the rows and events up to it are kept). ``prepare(master)``, if
+    given, is called on the HybridMaster before the run (the generated engine's hook)."""
     master = HybridMaster(diagram, wiring)
+    if prepare is not None:
+        prepare(master)
     times: list[float] = []
     records: list[list] = []
     run = RawRun(time=times, records=records)
