@@ -14,7 +14,8 @@ class CountingBall(Block):
 
     type_name = "test_counting_ball"
     params = (Param("g", "float", default=9.81), Param("e", "float", default=0.8),
-              Param("h0", "float", default=10.0), Param("stop_at", "float", default=0.0))
+              Param("h0", "float", default=10.0),
+              Param("stop_at", "float", default=0.0, structural=True))
 
     def configure(self):
         self.add_output("h", 1, "m", depends_on=[])

@@ -132,6 +132,9 @@ def trace_hybrid_block(block, parameters_as_symbols: bool = True) -> TracedHybri
         raise TracingError(f"{where}: its equations apply something other than arithmetic "
                            f"and the m.* namespace to a signal ({error}); write it with "
                            f"m.abs, m.sin, m.where, ...") from None
+    except Exception as error:     # whatever Python code on symbols raised: not traceable
+        raise TracingError(f"{where}: its equations could not be traced ({type(error).__name__}"
+                           f": {error})") from None
     finally:
         _restore(block, attributes)
         block.p = saved_p

@@ -169,3 +169,22 @@ def test_the_compiled_engine_refuses_hybrid_diagrams_before_any_work():
     d.settings.engine = "compiled"
     with pytest.raises(DiagramError, match="engine: compiled does not run hybrid blocks"):
         choose_engine(d, d.check())
+
+
+class Pole(Integrator):
+    """x' = 1 / (t - 0.5): a ZeroDivisionError at t = 0.5 s (an RK4 stage lands there)."""
+
+    type_name = "test_pole"
+
+    def derivatives(self, m, t, x, u):
+        return [1.0 / (t - 0.5)]
+
+
+def test_a_failure_midway_names_the_same_block_and_time_on_both_engines():
+    make = lambda: diagram(Step("step"), Pole("pole"),   # noqa: E731
+                           connections=[("step.y", "pole.u")], t_end=1.0)
+    generated, interpreted = run(make, "generated"), run(make, "interpreted")
+    assert generated.summary["status"] == interpreted.summary["status"] == "failed"
+    assert generated.summary["message"] == interpreted.summary["message"]
+    assert "pole" in generated.summary["message"]
+    assert_agree(generated, interpreted)

@@ -164,3 +164,15 @@ def test_a_group_without_hybrid_blocks_has_none():
     d.connect("lag.y", "plant.u")
     w = d.check()
     assert group_model(w, [0, 1], 1e-3, 1).hybrid is None
+
+
+def test_an_on_event_that_fails_on_symbols_is_untraceable_not_a_crash():
+    class Lookup(Step):
+        type_name = "test_lookup_step"
+        levels = (0.0, 1.0)
+
+        def on_event(self, m, t, x, u, d, event):
+            return Reset(d=[self.levels[d[0]]])        # indexing with a signal
+
+    with pytest.raises(TracingError, match="could not be traced|arithmetic"):
+        trace_block(Lookup("lookup"))
