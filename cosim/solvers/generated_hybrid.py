@@ -25,7 +25,7 @@ from cosim.codegen.hybrid_python import BlockFunctions, block_functions
 from cosim.codegen.hybrid_tracing import trace_equations
 from cosim.core.block import Reset
 from cosim.core.diagram import Diagram, Wiring
-from cosim.solvers.generated_system import system_function
+from cosim.solvers.generated_system import rk4_integrator, system_function
 from cosim.solvers.raw import Progress, RawRun
 
 
@@ -94,6 +94,9 @@ def generate_system(master) -> None:
             system.t_now = None
             return one_by_one(t, state)
     system.derivatives = derivatives
+    integrate = rk4_integrator(derivatives, system.integrated[-1][2])
+    substeps = master.substeps
+    master.integrate_from = lambda t, state, h: integrate(t, state, h, substeps)
 
 
 def simulate_generated_hybrid(diagram: Diagram, wiring: Wiring,

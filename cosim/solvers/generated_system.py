@@ -9,13 +9,22 @@ block, a discrete or sampled one, reads the master's output buffer, constant ove
 segment; d reads the master's discrete states) and the derivatives written as one function
 ``f(t, X)`` (``python_emitter``: one assignment per distinct node). The same operations
 on the same numbers as the blocks' own equations: the same results, fewer calls.
+``rk4_integrator`` writes the master's RK4 over a segment out the same way.
 """
 from __future__ import annotations
 
 from typing import Callable
 
-from cosim.codegen.python_emitter import RUNTIME, Writer, emit
+from cosim.codegen.method_tracing import (
+    STATE,
+    STEP,
+    coefficient,
+    stage_derivative,
+    trace_method,
+)
+from cosim.codegen.python_emitter import RUNTIME, Writer, emit, inline
 from cosim.codegen.symbolic import Expr, Symbol, substitute, symbol, symbols_in
+from cosim.core.methods import RK4
 
 
 def _held(b: int, p: int, e: int) -> Expr:
@@ -77,3 +86,42 @@ def system_function(wiring, roles, traced: list, integrated: list[tuple],
     namespace = dict(RUNTIME, values=values, d=discrete)
     exec(compile(source, "<cosim hybrid system>", "exec"), namespace)
     return namespace["system"]
+
+
+def rk4_integrator(system: Callable[[float, list], list], size: int
+                   ) -> Callable[[float, list, float, int], list]:
+    """``integrate(t, X, h, substeps)``: ``substeps`` RK4 steps of h / substeps from (t, X)
+    on ``system``, the master's ``integrate_from`` with the method's formulas written out
+    element by element (``method_tracing``: the same operations as ``RK4.step``)."""
+    method = trace_method(RK4)
+    writer = Writer()
+    writer.line("dt = h / substeps")
+    names: dict = {STEP: "dt"}
+    for name, expr in method.coefficients.items():
+        writer.line(f"c_{name} = {inline(expr, names)}")
+    writer.line("for j in range(substeps):")
+    writer.indent += 1
+    writer.line("tj = t + j * dt")
+    for j, time in enumerate(method.stage_times):
+        at = "tj" if time is None else f"tj + c_{time}"
+        if method.stage_is_start(j):
+            writer.line(f"k{j} = f({at}, X)")
+            continue
+        elements = []
+        for i in range(size):
+            local = {STATE: f"X[{i}]", **{coefficient(n): f"c_{n}" for n in method.coefficients},
+                     **{stage_derivative(q): f"k{q}[{i}]" for q in range(j)}}
+            elements.append(inline(method.stage_states[j], local))
+        writer.line(f"k{j} = f({at}, [{', '.join(elements)}])")
+    elements = []
+    for i in range(size):
+        local = {STATE: f"X[{i}]", **{coefficient(n): f"c_{n}" for n in method.coefficients},
+                 **{stage_derivative(q): f"k{q}[{i}]" for q in range(len(method.stage_times))}}
+        elements.append(inline(method.update, local))
+    writer.line(f"X = [{', '.join(elements)}]")
+    writer.indent -= 1
+    writer.line("return X")
+    source = "def integrate(t, X, h, substeps, f=f):\n" + "\n".join(writer.lines) + "\n"
+    namespace = {"f": system}
+    exec(compile(source, "<cosim hybrid rk4>", "exec"), namespace)
+    return namespace["integrate"]
