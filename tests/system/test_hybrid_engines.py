@@ -131,6 +131,7 @@ def test_the_discrete_pi_is_the_difference_equation_on_the_generated_engine():
         integral = integral + 3.0 * 0.01 * e
 
 
+@pytest.mark.slow
 def test_the_zeno_end_is_the_same_error_on_both_engines():
     make = lambda: ball(t_end=14.0)   # noqa: E731 - the impacts accumulate at 12.85 s
     generated, interpreted = run(make, "generated"), run(make, "interpreted")
