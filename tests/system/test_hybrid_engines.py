@@ -189,3 +189,16 @@ def test_a_failure_midway_names_the_same_block_and_time_on_both_engines():
     assert generated.summary["message"] == interpreted.summary["message"]
     assert "pole" in generated.summary["message"]
     assert_agree(generated, interpreted)
+
+
+def test_a_block_sampled_by_its_entry_runs_the_same_on_both_engines():
+    from cosim.core.block_options import BlockOptions
+
+    def make():
+        d = diagram(FirstOrder("plant"), DiscretePI("pi"), FirstOrder("sensor", tau=0.02),
+                    connections=[("pi.u", "plant.u"), ("plant.y", "sensor.u"),
+                                 ("sensor.y", "pi.y")], t_end=0.5)
+        d.options["sensor"] = BlockOptions(sample_time=0.005)   # held, stepped every 5 ms
+        return d
+    assert choose_engine(make(), make().check()).engine == "generated"
+    assert_agree(run(make, "generated"), run(make, "interpreted"))
