@@ -109,3 +109,25 @@ class Cosine(Block):
 
     def outputs(self, m, t, x, u):
         return [[m.cos(self.p.w * t)]]
+
+
+class TracedToggle(Block):
+    """tests/hybrid_blocks.Toggle written with m.where: a crossing of (t - at) whose event
+    puts its value at -1, the next at +1, and so on: an event iteration that never settles."""
+
+    type_name = "test_traced_toggle"
+    params = (Param("at", "float", default=0.0503),)
+
+    def configure(self):
+        self.add_output("y", 1, depends_on=[])
+        self.initial_discrete_state = [0.0]             # 0 before, then 1, 2, 1, 2, ...
+        self.add_zero_crossing("flip", direction="either")
+
+    def outputs(self, m, t, x, u, d):
+        return [[d[0]]]
+
+    def zero_crossings(self, m, t, x, u, d):
+        return [m.where(0.5 - d[0], t - self.p.at, m.where(1.5 - d[0], -1.0, 1.0))]
+
+    def on_event(self, m, t, x, u, d, event):
+        return Reset(d=[m.where(0.5 - m.abs(d[0] - 1.0), 2.0, 1.0)])

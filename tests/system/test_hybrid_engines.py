@@ -202,3 +202,18 @@ def test_a_block_sampled_by_its_entry_runs_the_same_on_both_engines():
         return d
     assert choose_engine(make(), make().check()).engine == "generated"
     assert_agree(run(make, "generated"), run(make, "interpreted"))
+
+
+def test_an_event_iteration_that_never_settles_is_the_same_error_on_both_engines():
+    from hybrid_blocks import Toggle
+    from hybrid_traceable_blocks import TracedToggle
+    make = lambda: diagram(TracedToggle("toggle"), t_end=0.1)   # noqa: E731
+    generated, interpreted = run(make, "generated"), run(make, "interpreted")
+    assert generated.summary["engine"] == "generated"
+    assert generated.summary["status"] == "failed"
+    assert "max_event_iterations" in generated.summary["message"]
+    assert "toggle" in generated.summary["message"]
+    assert generated.summary["message"] == interpreted.summary["message"]
+    assert_agree(generated, interpreted)
+    python = cosim.run(diagram(Toggle("toggle"), t_end=0.1))      # the untraceable original
+    assert python.summary["message"] == generated.summary["message"]
