@@ -341,11 +341,15 @@ class HybridMaster(ContinuousMaster):
 
 def simulate_hybrid(diagram: Diagram, wiring: Wiring,
                     recorded: list[tuple[int, int, slice]] | None = None,
-                    progress: Progress | None = None, master=None) -> RawRun:
+                    progress: Progress | None = None, master=None,
+                    prepare=None) -> RawRun:
     """Run a diagram with hybrid blocks on the interpreted engine (or on ``master``, a
     HybridMaster class: the monolithic one); never raises for a failure midway (the rows
-    and events up to it are kept)."""
+    and events up to it are kept). ``prepare(master)``, if given, is called on the master
+    before the run (the generated engine's hook)."""
     master = (master or HybridMaster)(diagram, wiring)
+    if prepare is not None:
+        prepare(master)
     times: list[float] = []
     records: list[list] = []
     run = RawRun(time=times, records=records)

@@ -73,7 +73,7 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
 
     ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
     settings = diagram.settings
-    hybrid = hybrid_choice(diagram, wiring)
+    hybrid = hybrid_choice(diagram, wiring, traced)
     if hybrid is not None:
         return hybrid
     if settings.solver == "monolithic":
@@ -190,11 +190,13 @@ def check_before_run(diagram: Diagram,
     return choose_engine(diagram, wiring, traced), notes
 
 
-def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
-    """For a diagram with hybrid blocks (``cosim.core.hybrid``): the interpreted engine, the
-    only one of the master's that runs their events and discrete states yet (or the
-    monolithic solver, if asked for), or a DiagramError (before any work) for what cannot
-    run them; None for a diagram without any."""
+def hybrid_choice(diagram: Diagram, wiring: Wiring,
+                  traced: list[TracedBlock | str] | None = None) -> EngineChoice | None:
+    """For a diagram with hybrid blocks (``cosim.core.hybrid``): the generated engine where
+    every block traces (``cosim.solvers.generated_hybrid``), else the interpreted one (or
+    the monolithic solver, if asked for), or a DiagramError (before any work) for what
+    cannot run them; None for a diagram without any. ``traced`` is
+    ``trace_blocks(wiring)`` when the caller has it already."""
     hybrid = [(n, b) for n, b in zip(wiring.names, wiring.blocks) if b.is_hybrid]
     if not hybrid:
         return None
@@ -209,9 +211,9 @@ def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
     if settings.solver == "monolithic" and settings.method == "adams":
         raise refuse("method adams (odeint) has no dense output for the event search",
                      "use method: LSODA, BDF, Radau, RK45 or DOP853")
-    if settings.engine in ("generated", "compiled") and settings.solver == "cosim":
+    if settings.engine == "compiled" and settings.solver == "cosim":
         raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
-                     "use engine: interpreted, or leave engine unset")
+                     "use engine: generated or interpreted, or leave engine unset")
     if settings.coupling != "continuous" and settings.solver == "cosim":
         raise refuse(f"coupling {settings.coupling} holds inputs over a step",
                      "use coupling: continuous")
@@ -240,8 +242,29 @@ def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
         return EngineChoice("monolithic", f"solver monolithic: scipy {settings.method} "
                                           f"(solve_ivp) between the events and instants of "
                                           f"hybrid block(s) {names}")
-    return EngineChoice("interpreted", f"hybrid block(s) {names}: only the interpreted engine "
-                                       f"runs events and discrete states yet")
+    return _hybrid_engine(diagram, wiring, traced, names)
+
+
+def _hybrid_engine(diagram: Diagram, wiring: Wiring, traced: list | None,
+                   names: str) -> EngineChoice:
+    """Generated where every block of a hybrid diagram traces, else interpreted (or a
+    DiagramError if the generated engine was asked for)."""
+    asked = diagram.settings.engine
+    if asked == "interpreted":
+        return EngineChoice("interpreted", "asked for by simulation.engine")
+    traced = trace_blocks(wiring) if traced is None else traced
+    why = next((item for item in traced if isinstance(item, str)), None)
+    if why is None and wiring.loops:
+        why = f"the diagram has the algebraic {wiring.loops[0].description}"
+    if why is None:
+        return EngineChoice("generated", f"hybrid block(s) {names}: every block's equations "
+                                         f"trace (the hybrid master with generated equations)")
+    if asked == "generated":
+        raise DiagramError(f"simulation: engine: generated needs every block's equations, "
+                           f"but {why} (use engine: interpreted, or leave engine unset)",
+                           file=diagram.file)
+    return EngineChoice("interpreted", f"hybrid block(s) {names}: {why}, so the interpreted "
+                                       f"engine runs the diagram")
 
 
 def _check_step_control(diagram: Diagram, wiring: Wiring) -> None:
