@@ -13,7 +13,7 @@ def test_a_hybrid_diagram_runs_on_the_interpreted_engine_with_the_reason():
     d = diagram(BouncingBall("ball"))
     choice = choose_engine(d, d.check())
     assert choice.engine == "interpreted" and "'ball'" in choice.reason
-    assert "only the interpreted engine runs events" in choice.reason
+    assert "Python state generated code cannot keep" in choice.reason   # it counts impacts
 
 
 def test_a_diagram_without_hybrid_blocks_keeps_the_generated_engine():
@@ -23,7 +23,7 @@ def test_a_diagram_without_hybrid_blocks_keeps_the_generated_engine():
 
 
 @pytest.mark.parametrize("setting, value, words", [
-    ("engine", "generated", "engine: generated does not run hybrid blocks yet"),
+    ("engine", "generated", "engine: generated needs every block's equations"),
     ("engine", "compiled", "engine: compiled does not run hybrid blocks yet"),
     ("method", "adams", "method adams"),
     ("coupling", "gauss-seidel", "coupling gauss-seidel holds inputs"),

@@ -14,9 +14,11 @@ def run_ball(**methods):
     return cosim.run(diagram(cls("ball"), t_end=2.0))
 
 
+# The equations branch in Python on a signal (x[1] < 0, t >= 0), so they do not trace and
+# the checks before the run cannot see the sizes: the master's own checks while it runs do.
 @pytest.mark.parametrize("on_event, words", [
-    (lambda self, m, t, x, u, event: Reset(x=[0.0]), r"Reset\(x=...\) of event 'impact' has "
-                                                      r"1 value\(s\), for a state of 2"),
+    (lambda self, m, t, x, u, event: Reset(x=[0.0]) if x[1] < 0 else None,
+     r"Reset\(x=...\) of event 'impact' has 1 value\(s\), for a state of 2"),
     (lambda self, m, t, x, u, event: [0.0, 1.0], "on_event returned list"),
 ])
 def test_a_bad_reset_fails_naming_the_block_at_the_event(on_event, words):
@@ -26,6 +28,13 @@ def test_a_bad_reset_fails_naming_the_block_at_the_event(on_event, words):
     assert summary["failed_at"] == pytest.approx(1.4278431229, abs=1e-9)
     assert pytest.importorskip("re").search(words, summary["message"])
     assert len(results.time) > 1000                       # the rows up to there
+
+
+def test_a_traceable_bad_reset_is_refused_before_the_run():
+    from cosim.core.errors import BlockDefinitionError
+    with pytest.raises(BlockDefinitionError, match=r"Reset\(x=...\) of event 'impact' has 1 "
+                                                   r"value\(s\), for a state of size 2"):
+        run_ball(on_event=lambda self, m, t, x, u, event: Reset(x=[0.0]))
 
 
 def test_zero_crossings_of_the_wrong_length_fail():
@@ -43,7 +52,8 @@ def test_a_time_event_not_after_t_fails():
 
 def test_an_update_of_the_wrong_length_fails():
     cls = type("Long", (DiscretePI,), {"type_name": "long",
-                                       "update": lambda self, m, t, x, u, d: [0.0, 0.0]})
+                                       "update": lambda self, m, t, x, u, d:
+                                       [0.0, 0.0] if t >= 0 else [0.0]})
     results = cosim.run(diagram(FirstOrder("plant"), cls("pi"),
                                 connections=[("plant.y", "pi.y"), ("pi.u", "plant.u")],
                                 t_end=0.1))
