@@ -24,7 +24,7 @@ from lxml import etree
 from cosim.codegen.group_model import GroupModel, group_model
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import ExportError
-from cosim.fmi.exporter.package import export_fmu, model_identifier
+from cosim.fmi.exporter.package import check_master_options, export_fmu, model_identifier
 from cosim.output.folder import check_writable_file, write_atomic
 from cosim.ssp.archive import NS, SSD_MEMBER
 from cosim.ssp.ssd import COSIM_ANNOTATION, COSIM_NS, FMU_TYPE, q
@@ -141,10 +141,8 @@ def check_components(diagram: Diagram, wiring: Wiring,
             raise ExportError(f"components '{identifiers[identifier]}' and '{name}' would "
                               f"have the same model identifier '{identifier}'")
         identifiers[identifier] = name
-    for block, options in diagram.options.items():
-        if options != type(options)():
-            raise ExportError(f"block '{block}': its master options ({options}) cannot be "
-                              f"exported (an exported FMU has no sample times)")
+    check_master_options(diagram, [b for members in components.values()
+                                   for b in members])
     models = {}
     for name, members in components.items():
         indices = [wiring.names.index(b) for b in members]

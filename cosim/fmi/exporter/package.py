@@ -86,6 +86,8 @@ def export_fmu(diagram: Diagram, block_names: Sequence[str], out: str | Path,
     if unknown:
         raise ExportError(f"unknown block(s) {', '.join(map(repr, unknown))} "
                           f"(blocks: {', '.join(diagram.blocks)})")
+    check_master_options(diagram, names)
+    check_hybrid_exportable(diagram, names)
     wiring = diagram.check()
     indices = [wiring.names.index(n) for n in names]
     model = group_model(wiring, indices, diagram.settings.step, diagram.settings.substeps)
@@ -94,6 +96,39 @@ def export_fmu(diagram: Diagram, block_names: Sequence[str], out: str | Path,
     return export_model(model, out, fmi_version, interface,
                         description=f"{', '.join(names)} of {title}",
                         stop_time=diagram.settings.t_end)
+
+
+def check_master_options(diagram: Diagram, names: Sequence[str]) -> None:
+    """The blocks' master options can be exported; ExportError (at the block's file and
+    line) if not. A continuous block sampled by its entry's ``sample_time`` option would
+    lose its sampling in an FMU (the FMU integrates it continuously), and
+    ``extrapolation`` is the master's treatment of an FMU it runs: both are refused. A
+    discrete block's (with ``update``) ``sample_time`` option is its sample period, which
+    the FMU carries."""
+    for name in names:
+        block, options = diagram.blocks[name], diagram.options_of(name)
+        where = dict(file=diagram.file, line=block.source_line)
+        if options.sampled and not block.has_update:
+            raise ExportError(f"block '{name}' ({block.type_name}): its sample_time option "
+                              f"({options.sample_time:g} s) cannot be exported: an FMU would "
+                              f"run the block continuously and lose the sampling (remove "
+                              f"the option, or export a discrete block with update)", **where)
+        if options.extrapolation is not None:
+            raise ExportError(f"block '{name}' ({block.type_name}): its extrapolation option "
+                              f"is the master's coupling of an FMU it runs and cannot be "
+                              f"exported (remove it)", **where)
+
+
+def check_hybrid_exportable(diagram: Diagram, names: Sequence[str]) -> None:
+    """Hybrid blocks (discrete state, zero crossings, time events) are not exported yet: an
+    FMU of their continuous part alone would step over their events (a bouncing ball would
+    fall through the floor); ExportError at the block's file and line."""
+    for name in names:
+        block = diagram.blocks[name]
+        if block.is_hybrid:
+            raise ExportError(f"block '{name}' ({block.type_name}) is hybrid (discrete state, "
+                              f"zero crossings or time events), which FMU export does not "
+                              f"carry yet", file=diagram.file, line=block.source_line)
 
 
 def _check_exportable(model: GroupModel) -> None:

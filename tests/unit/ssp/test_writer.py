@@ -193,5 +193,9 @@ def test_a_sampled_block_is_refused_before_compiling(tmp_path, cli):
                                        "scale: {type: gain, k: 3.0, size: 1, sample_time: 0.02}")
                     .replace("coupling: jacobi", "coupling: continuous"))
     code, _, err = cli("export-ssp", str(yaml), "-o", str(tmp_path / "x.ssp"))
-    assert code == 2 and "block 'scale': its master options" in err, err
+    assert code == 2, err
+    # one line naming the file, the block's line, the block and why; no Python repr
+    assert err.strip().count("\n") == 0 and "BlockOptions" not in err, err
+    assert f"{yaml}:6: block 'scale' (gain): its sample_time option (0.02 s) cannot be " \
+           f"exported" in err, err
     assert not (tmp_path / "x.ssp").exists()
