@@ -34,6 +34,14 @@ from cosim.codegen.symbolic import (
     trace_block,
     tunable_parameters,
 )
+from cosim.codegen.hybrid_model import (
+    HybridClock,
+    HybridEvent,
+    HybridParts,
+    discrete_symbol_map,
+    time_event_table,
+    trace_hybrid,
+)
 from cosim.core.errors import ExportError, TracingError
 from cosim.core.methods import RK4
 
@@ -99,12 +107,18 @@ class GroupModel:
     #: outputs inside the group re-evaluated at every stage; external inputs held)
     coupling: str = "jacobi"
     method: str = RK4.name
+    #: discrete states, sample instants, time events, zero crossings (cosim.codegen.
+    #: hybrid_model); None for a group without hybrid blocks
+    hybrid: HybridParts | None = None
 
 
-def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> GroupModel:
+def group_model(wiring, indices: Sequence[int], step: float, substeps: int,
+                diagram=None) -> GroupModel:
     """The group of blocks ``indices`` (into ``wiring.blocks``) as one model.
 
-    Raises ExportError naming every block whose equations cannot be generated.
+    A group with hybrid blocks needs its ``diagram`` (sample periods, event settings, the
+    time span its time events are tabulated over). Raises ExportError naming every block
+    whose equations cannot be generated.
     """
     members = list(dict.fromkeys(i for i in wiring.schedule if i in set(indices)))
     for loop in wiring.loops:
@@ -115,7 +129,8 @@ def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> G
     traced, failures = {}, []
     for i in members:
         try:
-            traced[i] = trace_block(wiring.blocks[i])
+            block = wiring.blocks[i]
+            traced[i] = trace_hybrid(block) if block.is_hybrid else trace_block(block)
         except NotImplementedError:
             failures.append(f"'{wiring.names[i]}' ({wiring.blocks[i].type_name}): "
                             f"no equations to generate")
@@ -123,14 +138,20 @@ def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> G
             failures.append(error.message)
     if failures:
         raise ExportError("cannot export: " + "; ".join(failures))
-    return _Composer(wiring, members, traced, step, substeps).build()
+    if diagram is None and any(wiring.blocks[i].is_hybrid for i in members):
+        raise ExportError("a group with hybrid blocks needs its diagram (group_model(..., "
+                          "diagram=))")
+    return _Composer(wiring, members, traced, step, substeps, diagram).build()
 
 
 class _Composer:
     """Builds a GroupModel: slots first, then the composed expressions."""
 
-    def __init__(self, wiring, members, traced, step, substeps):
+    def __init__(self, wiring, members, traced, step, substeps, diagram=None):
         self.wiring, self.members, self.traced = wiring, members, traced
+        self.diagram = diagram
+        self.d_offset: dict[int, int] = {}         # block idx -> first d index
+        self.held_offset: dict[int, int] = {}      # discrete block idx -> first yh index
         self.step, self.substeps = step, substeps
         self.param_map: dict[tuple, Expr] = {}      # (block idx, Symbol) -> group Expr
         self.params: list[ParamSlot] = []
@@ -145,6 +166,7 @@ class _Composer:
         starts = self._parameters()
         states = self._states()
         inputs = self._inputs()
+        self._discrete_slots()
         outputs, output_exprs = [], []
         for i in self.members:
             block = self.wiring.blocks[i]
@@ -164,7 +186,9 @@ class _Composer:
         return GroupModel(names=names, params=self.params, inputs=inputs, outputs=outputs,
                           states=states, state_start=starts, output_exprs=output_exprs,
                           derivative_exprs=derivative_exprs, steppers=steppers,
-                          step=self.step, substeps=self.substeps, frozen=self.frozen)
+                          step=self.step, substeps=self.substeps, frozen=self.frozen,
+                          hybrid=self._hybrid() if self.d_offset else None,
+                          coupling="continuous" if self.d_offset else "jacobi")
 
     # -- slots ----------------------------------------------------------------------------
     def _parameters(self) -> list[Expr]:
@@ -176,7 +200,7 @@ class _Composer:
         starts: list[Expr] = []
         for i in self.members:
             block, traced = self.wiring.blocks[i], self.traced[i]
-            used = _symbols_of(traced.outputs, traced.derivatives)
+            used = _symbols_of(traced.outputs, traced.derivatives + _hybrid_exprs(traced))
             state_params, nontrivial = initial_state_parameters(block)
             # a linear block is stepped by ZOH matrices computed once, from today's values:
             # a parameter its equations use cannot be tuned later, so it is folded in
@@ -247,6 +271,15 @@ class _Composer:
         return {sym: expr for (b, sym), expr in self.param_map.items() if b == i}
 
     def _output(self, i: int, port_index: int) -> list[Expr]:
+        """Group-level expressions of an output port: a discrete block's are held (``yh``)."""
+        if i in self.held_offset:
+            first = self.held_offset[i] + sum(p.size for p in
+                                              self.wiring.blocks[i].output_ports[:port_index])
+            size = self.wiring.blocks[i].output_ports[port_index].size
+            return [symbol("yh", first + e) for e in range(size)]
+        return self._composed_output(i, port_index)
+
+    def _composed_output(self, i: int, port_index: int) -> list[Expr]:
         key = (i, port_index)
         if key in self.outputs_memo:
             return self.outputs_memo[key]
@@ -254,18 +287,74 @@ class _Composer:
             raise ExportError(f"block '{self.wiring.names[i]}': an output uses an input it "
                               f"does not declare as fed through (a hidden algebraic loop)")
         self.visiting.add(key)
+        result = self._group_exprs(i, self.traced[i].outputs[port_index])
+        self.visiting.discard(key)
+        self.outputs_memo[key] = result
+        return result
+
+    def _group_exprs(self, i: int, exprs: list[Expr]) -> list[Expr]:
+        """Block i's local expressions over group-level symbols (its inputs composed)."""
         block = self.wiring.blocks[i]
         mapping = self._block_mapping(i)
-        exprs = self.traced[i].outputs[port_index]
         for port, _ in _input_ports_used(exprs):
             for e, value in enumerate(self._input_expr(i, port)):
                 mapping[Symbol("input", (port, e))] = value
         mapping.update({Symbol("state", (k,)): symbol("x", self.state_offset[i] + k)
                         for k in range(block.state_size)})
-        result = [substitute(e, mapping, {}) for e in exprs]
-        self.visiting.discard(key)
-        self.outputs_memo[key] = result
-        return result
+        if i in self.d_offset:
+            mapping.update(discrete_symbol_map(self.d_offset[i], block.discrete_size))
+        return [substitute(e, mapping, {}) for e in exprs]
+
+    # -- hybrid ---------------------------------------------------------------------------
+    def _discrete_slots(self) -> None:
+        d, held = 0, 0
+        for i in self.members:
+            block = self.wiring.blocks[i]
+            if block.is_hybrid:
+                self.d_offset[i] = d
+                d += block.discrete_size
+            if block.has_update:
+                self.held_offset[i] = held
+                held += sum(p.size for p in block.output_ports)
+        self.held_size = held
+
+    def _hybrid(self) -> HybridParts:
+        diagram, settings = self.diagram, self.diagram.settings
+        crossings, timed, clocks, starts = [], [], [], []
+        for position, i in enumerate(self.members):
+            if i not in self.d_offset:
+                continue
+            block, traced = self.wiring.blocks[i], self.traced[i]
+            starts += [float(v) for v in block.initial_discrete_state]
+            values = self._group_exprs(i, traced.crossings)
+
+            def event(name: str, **extra) -> HybridEvent:
+                reset = traced.resets[name]
+                return HybridEvent(position, block.name, name, self.state_offset[i],
+                                   None if reset.x is None else self._group_exprs(i, reset.x),
+                                   self.d_offset[i],
+                                   None if reset.d is None else self._group_exprs(i, reset.d),
+                                   reset.stop, **extra)
+
+            for c, value in zip(block.zero_crossing_list, values):
+                crossings.append(event(c.name, direction=c.direction, crossing=value))
+            if block.has_time_events:
+                timed.append(event("time", times=time_event_table(
+                    block, settings.t_start, settings.t_end)))
+            if block.has_update:
+                options = diagram.options_of(block.name)
+                period, offset = ((block.sample_time, block.sample_offset)
+                                  if block.sample_time is not None
+                                  else (options.sample_time, options.sample_offset))
+                held = [e for p in range(len(block.output_ports))
+                        for e in self._composed_output(i, p)]
+                clocks.append(HybridClock(position, block.name, float(period), float(offset),
+                                          self.d_offset[i], self._group_exprs(i, traced.update),
+                                          self.held_offset[i], held))
+        return HybridParts(starts, crossings, timed, clocks, self.held_size,
+                           [self.wiring.names[i] for i in self.members],
+                           settings.event_tolerance, settings.max_event_iterations,
+                           settings.min_event_interval)
 
     def _stepper(self, i: int) -> Stepper:
         block = self.wiring.blocks[i]
@@ -275,6 +364,8 @@ class _Composer:
                 local[Symbol("input", (port_index, e))] = symbol("ub", len(input_exprs))
                 input_exprs.append(expr)
         local.update({Symbol("state", (k,)): symbol("xb", k) for k in range(block.state_size)})
+        if i in self.d_offset:
+            local.update(discrete_symbol_map(self.d_offset[i], block.discrete_size))
         derivatives = [substitute(d, local, {}) for d in self.traced[i].derivatives]
         model = block.linear_model()
         stepper = Stepper(block.name, RK4.name if model is None else "zoh", self.state_offset[i],
@@ -283,6 +374,14 @@ class _Composer:
             stepper.A = np.asarray(model[0], dtype=float)
             stepper.B = np.asarray(model[1], dtype=float).reshape(block.state_size, -1)
         return stepper
+
+
+def _hybrid_exprs(traced) -> list[Expr]:
+    """A hybrid block's crossings, update and reset expressions (none for the others)."""
+    exprs = list(getattr(traced, "crossings", [])) + list(getattr(traced, "update", []))
+    for reset in getattr(traced, "resets", {}).values():
+        exprs += (reset.x or []) + (reset.d or [])
+    return exprs
 
 
 def _symbols_of(outputs: list[list[Expr]], derivatives: list[Expr]) -> set[Symbol]:

@@ -147,7 +147,7 @@ def check_components(diagram: Diagram, wiring: Wiring,
     for name, members in components.items():
         indices = [wiring.names.index(b) for b in members]
         models[name] = group_model(wiring, indices, diagram.settings.step,
-                                   diagram.settings.substeps)
+                                   diagram.settings.substeps, diagram)
         if not models[name].outputs:
             raise ExportError(f"component '{name}' ({', '.join(members)}) has no outputs")
     return models

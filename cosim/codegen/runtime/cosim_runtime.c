@@ -90,12 +90,19 @@ void cosim_data_init(CosimData *d, double start_time) {
     model_zoh_default(d->zoh);
     d->zoh_h = MODEL_STEP;
     states_from_parameters(d);
+#if MODEL_HYBRID
+    cosim_hybrid_init(d);
+#endif
 }
 
 void cosim_data_start(CosimData *d) {
     states_from_parameters(d);
     d->initialized = 1;
     invalidate(d);
+#if MODEL_HYBRID
+    char msg[8];
+    cosim_hybrid_begin(d, msg, sizeof msg);
+#endif
 }
 
 static int fail(char *msg, size_t size, const char *format, const char *name, double value) {
@@ -133,14 +140,22 @@ int cosim_set_real(CosimData *d, unsigned vr, double value, char *msg, size_t si
 
 static void update_outputs(CosimData *d) {
     if (!d->outputs_valid) {
+#if MODEL_HYBRID
+        cosim_hybrid_outputs(d, d->y);
+#else
         model_outputs(d->p, d->time, d->x, d->u, d->y);
+#endif
         d->outputs_valid = 1;
     }
 }
 
 static void update_derivatives(CosimData *d) {
     if (!d->derivatives_valid) {
+#if MODEL_HYBRID
+        cosim_hybrid_derivatives(d, d->dx);
+#else
         model_derivatives(d->p, d->time, d->x, d->u, d->dx);
+#endif
         d->derivatives_valid = 1;
     }
 }
@@ -153,7 +168,14 @@ int cosim_get_real(CosimData *d, unsigned vr, double *value, char *msg, size_t s
     else if (vr < VR_Y) *value = d->u[vr - VR_U];
     else if (vr < VR_X) { update_outputs(d); *value = d->y[vr - VR_Y]; }
     else if (vr < VR_DX) *value = d->x[vr - VR_X];
-    else { update_derivatives(d); *value = d->dx[vr - VR_DX]; }
+    else if (vr < VR_Z) { update_derivatives(d); *value = d->dx[vr - VR_DX]; }
+#if MODEL_HYBRID
+    else {
+        double z[MODEL_ARRAY(MODEL_NZ)];
+        cosim_hybrid_indicators(d, z);
+        *value = z[vr - VR_Z];
+    }
+#endif
     return 0;
 }
 
@@ -169,7 +191,7 @@ static int check_finite(CosimData *d, char *msg, size_t size) {
 }
 
 int cosim_do_step(CosimData *d, double t, double h, char *msg, size_t size) {
-    char where[96];
+    char where[512];
     if (!(h > 0.0) || !isfinite(h))
         return fail(msg, size, "%s: the communication step size must be > 0, got %g",
                     "doStep", h);
@@ -182,8 +204,16 @@ int cosim_do_step(CosimData *d, double t, double h, char *msg, size_t size) {
         model_zoh(h, d->zoh);
         d->zoh_h = h;
     }
+#if MODEL_HYBRID
+    invalidate(d);
+    if (cosim_hybrid_do_step(d, t, h, where, sizeof where)) {
+        snprintf(msg, size, "doStep from t = %.17g: %s", t, where);
+        return 1;
+    }
+#else
     model_step(d->p, t, h, d->x, d->u, d->zoh);
     d->time = t + h;
+#endif
     invalidate(d);
     if (check_finite(d, where, sizeof where)) {
         snprintf(msg, size, "doStep from t = %.17g: %s", t, where);

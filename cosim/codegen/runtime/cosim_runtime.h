@@ -22,6 +22,31 @@ void cosim_zoh(int n, int m, const double *A, const double *B, double h, double 
 /* -- the model instance ----------------------------------------------------------------- */
 #include "model.h"
 
+#ifndef MODEL_HYBRID
+#define MODEL_HYBRID 0
+#endif
+
+#if MODEL_HYBRID
+/* what the hybrid master keeps between points (cosim_hybrid.c) */
+typedef struct {
+    double d[MODEL_ARRAY(MODEL_ND)];          /* the discrete states */
+    double yh[MODEL_ARRAY(MODEL_NH)];         /* the held outputs of the discrete blocks */
+    double z[MODEL_ARRAY(MODEL_NZ)];          /* the crossings at the last point */
+    int side[MODEL_ARRAY(MODEL_NZ)];          /* +1, -1, 0: the side of the last value != 0 */
+    int zero[MODEL_ARRAY(MODEL_NZ)];          /* at 0, its side already past the crossing */
+    int at_zero;                              /* a reset left a crossing at exactly 0 */
+    long clock_j[MODEL_ARRAY(MODEL_NCLOCK)];  /* the number of each clock's next instant */
+    int timed_pos[MODEL_ARRAY(MODEL_NTIMED)]; /* the position in each time-event table */
+    double last_event[MODEL_ARRAY(MODEL_NBLOCKS)];
+    int has_last[MODEL_ARRAY(MODEL_NBLOCKS)];
+    long events_in_step;
+    double t0;                                /* the start time: grid t0 + k MODEL_STEP */
+    long k;                                   /* the last grid point reached */
+    int stopped;                              /* a Reset(stop=True) ended the run */
+    char stop_reason[256];
+} CosimHybrid;
+#endif
+
 typedef struct {
     double time;
     double p[MODEL_ARRAY(MODEL_NP)];
@@ -35,6 +60,9 @@ typedef struct {
     int outputs_valid;
     int derivatives_valid;
     int initialized;                    /* initialization mode has been left */
+#if MODEL_HYBRID
+    CosimHybrid hy;
+#endif
 } CosimData;
 
 /* every function returning int: 0 ok, 1 error with a message written to msg */
@@ -46,6 +74,18 @@ int cosim_do_step(CosimData *d, double t, double h, char *msg, size_t size);
 int cosim_set_time(CosimData *d, double t, char *msg, size_t size);
 int cosim_set_states(CosimData *d, const double *x, size_t nx, char *msg, size_t size);
 int cosim_get_derivatives(CosimData *d, double *dx, size_t nx, char *msg, size_t size);
+
+#if MODEL_HYBRID
+/* the hybrid master (cosim_hybrid.c): 0 ok, 1 error with a message written to msg */
+void cosim_hybrid_init(CosimData *d);
+int cosim_hybrid_begin(CosimData *d, char *msg, size_t size);
+void cosim_hybrid_outputs(const CosimData *d, double *y);
+void cosim_hybrid_derivatives(const CosimData *d, double *dx);
+void cosim_hybrid_indicators(const CosimData *d, double *z);
+double cosim_hybrid_next_time(const CosimData *d);      /* INFINITY: none */
+int cosim_hybrid_do_step(CosimData *d, double t, double h, char *msg, size_t size);
+int cosim_hybrid_event(CosimData *d, int *x_changed, char *msg, size_t size);
+#endif
 
 /* FMU state serialisation: a header with the GUID, then the bytes of CosimData */
 size_t cosim_serialized_size(void);

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Sequence
 
 from cosim.codegen.c_emitter import model_header, model_source
-from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.c_runtime import RUNTIME, runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.toolchain import compile_shared_library
 from cosim.core.diagram import Diagram
@@ -40,6 +40,7 @@ from cosim.output.folder import check_writable_file, write_atomic
 TEMPLATES = Path(__file__).parent / "templates"
 WRAPPER_HEADER = "fmi_wrapper.h"          # what fmi2_api.c and fmi3_api.c share
 API_FILES = {"2": "fmi2_api.c", "3": "fmi3_api.c"}
+HYBRID_RUNTIME = "cosim_hybrid.c"        # the hybrid master in C, for hybrid models
 PLATFORM_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 MAX_LINEAR_ORDER = 64
 
@@ -87,10 +88,10 @@ def export_fmu(diagram: Diagram, block_names: Sequence[str], out: str | Path,
         raise ExportError(f"unknown block(s) {', '.join(map(repr, unknown))} "
                           f"(blocks: {', '.join(diagram.blocks)})")
     check_master_options(diagram, names)
-    check_hybrid_exportable(diagram, names)
     wiring = diagram.check()
     indices = [wiring.names.index(n) for n in names]
-    model = group_model(wiring, indices, diagram.settings.step, diagram.settings.substeps)
+    model = group_model(wiring, indices, diagram.settings.step, diagram.settings.substeps,
+                        diagram)
     _check_exportable(model)
     title = diagram.title or Path(diagram.file or "diagram").stem
     return export_model(model, out, fmi_version, interface,
@@ -119,18 +120,6 @@ def check_master_options(diagram: Diagram, names: Sequence[str]) -> None:
                               f"exported (remove it)", **where)
 
 
-def check_hybrid_exportable(diagram: Diagram, names: Sequence[str]) -> None:
-    """Hybrid blocks (discrete state, zero crossings, time events) are not exported yet: an
-    FMU of their continuous part alone would step over their events (a bouncing ball would
-    fall through the floor); ExportError at the block's file and line."""
-    for name in names:
-        block = diagram.blocks[name]
-        if block.is_hybrid:
-            raise ExportError(f"block '{name}' ({block.type_name}) is hybrid (discrete state, "
-                              f"zero crossings or time events), which FMU export does not "
-                              f"carry yet", file=diagram.file, line=block.source_line)
-
-
 def _check_exportable(model: GroupModel) -> None:
     for s in model.steppers:
         if s.method == "zoh" and s.size + s.B.shape[1] > MAX_LINEAR_ORDER:
@@ -157,6 +146,8 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
                             stop_time=stop_time)
     files = {"model.h": model_header(model, identifier, guid), "model.c": source}
     files.update(runtime_sources())
+    if model.hybrid is not None:
+        files[HYBRID_RUNTIME] = (RUNTIME / HYBRID_RUNTIME).read_text()
     for name in (API_FILES[fmi_version], WRAPPER_HEADER):
         files[name] = (TEMPLATES / name).read_text()
     compiled = [n for n in files if n.endswith(".c")]
