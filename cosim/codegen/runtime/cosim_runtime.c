@@ -253,6 +253,46 @@ int cosim_get_derivatives(CosimData *d, double *dx, size_t nx, char *msg, size_t
     return 0;
 }
 
+/* -- events (Model Exchange event mode; all no-ops for a model without events) ----------- */
+int cosim_event_update(CosimData *d, int *x_changed, int *terminate, int *next_defined,
+                       double *next_time, char *msg, size_t size) {
+    *x_changed = 0;
+    *terminate = 0;
+    *next_defined = 0;
+    *next_time = 0.0;
+#if MODEL_HYBRID
+    invalidate(d);
+    if (cosim_hybrid_event(d, x_changed, msg, size)) return 1;
+    invalidate(d);
+    *terminate = d->hy.stopped;
+    const double next = cosim_hybrid_next_time(d);
+    if (isfinite(next)) { *next_defined = 1; *next_time = next; }
+#else
+    (void)d; (void)msg; (void)size;
+#endif
+    return 0;
+}
+
+int cosim_get_indicators(CosimData *d, double *z, size_t n, char *msg, size_t size) {
+    if (n != MODEL_NZ) return fail(msg, size, "%s: expected %g event indicators",
+                                   "getEventIndicators", (double)MODEL_NZ);
+#if MODEL_HYBRID
+    if (n > 0) cosim_hybrid_indicators(d, z);
+#else
+    (void)d; (void)z;
+#endif
+    return 0;
+}
+
+int cosim_terminated(const CosimData *d) {
+#if MODEL_HYBRID
+    return d->hy.stopped;
+#else
+    (void)d;
+    return 0;
+#endif
+}
+
 /* -- FMU state serialisation ------------------------------------------------------------ */
 #define HEADER_SIZE 64
 

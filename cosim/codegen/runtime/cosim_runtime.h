@@ -75,6 +75,14 @@ int cosim_set_time(CosimData *d, double t, char *msg, size_t size);
 int cosim_set_states(CosimData *d, const double *x, size_t nx, char *msg, size_t size);
 int cosim_get_derivatives(CosimData *d, double *dx, size_t nx, char *msg, size_t size);
 
+/* Model Exchange event mode: the events at d->time, the next time event (if any), whether
+ * the states changed and the run is to end; the event indicators (n = MODEL_NZ); whether a
+ * Reset(stop=True) ended the run */
+int cosim_event_update(CosimData *d, int *x_changed, int *terminate, int *next_defined,
+                       double *next_time, char *msg, size_t size);
+int cosim_get_indicators(CosimData *d, double *z, size_t n, char *msg, size_t size);
+int cosim_terminated(const CosimData *d);
+
 #if MODEL_HYBRID
 /* the hybrid master (cosim_hybrid.c): 0 ok, 1 error with a message written to msg */
 void cosim_hybrid_init(CosimData *d);

@@ -39,7 +39,13 @@ def value_references(model: GroupModel) -> dict[str, int]:
     u = p + len(model.params)
     y = u + len(model.inputs)
     x = y + len(model.outputs)
-    return {"time": 0, "p": p, "u": u, "y": y, "x": x, "dx": x + len(model.states)}
+    dx = x + len(model.states)
+    return {"time": 0, "p": p, "u": u, "y": y, "x": x, "dx": dx, "z": dx + len(model.states)}
+
+
+def crossings_of(model: GroupModel) -> list:
+    """The model's zero crossings (its event indicators), none for a model without."""
+    return model.hybrid.crossings if model.hybrid is not None else []
 
 
 def dependency_references(expr: Expr, model: GroupModel, with_states: bool) -> list[int]:
@@ -95,6 +101,11 @@ def _variables(model: GroupModel, me: bool) -> Iterable[tuple[int, dict, dict]]:
             yield vr["dx"] + k, dict(name=f"der({s.name})", causality="local",
                                      variability="continuous", initial="calculated"), \
                 dict(derivative=vr["x"] + k)
+    for k, c in enumerate(crossings_of(model)):
+        yield vr["z"] + k, dict(name=f"{c.block_name}.{c.name}", causality="local",
+                                variability="continuous", initial="calculated",
+                                description=f"zero crossing ({c.direction}): the event "
+                                            f"indicator of on_event '{c.name}'"), {}
 
 
 def _header(options: ExportOptions, version: str, token: str) -> str:
@@ -127,7 +138,8 @@ def model_description_fmi2(model: GroupModel, options: ExportOptions,
     files = "".join(f'\n      <File name="{f}"/>' for f in sources)
     flags = dict(modelIdentifier=options.identifier, canGetAndSetFMUstate="true",
                  canSerializeFMUstate="true", providesDirectionalDerivative="false")
-    lines = [_header(options, "2.0", "guid") + _attrs(numberOfEventIndicators="0") + ">"]
+    lines = [_header(options, "2.0", "guid")
+             + _attrs(numberOfEventIndicators=str(len(crossings_of(model)) if me else 0)) + ">"]
     if me:
         lines.append(f"  <ModelExchange{_attrs(**flags, completedIntegratorStepNotNeeded='true')}>"
                      f"\n    <SourceFiles>{files}\n    </SourceFiles>\n  </ModelExchange>")
@@ -191,6 +203,8 @@ def model_description_fmi3(model: GroupModel, options: ExportOptions) -> str:
     if me:
         for k in range(len(model.states)):
             lines.append(f'    <InitialUnknown valueReference="{vr["dx"] + k}"/>')
+        for k in range(len(crossings_of(model))):
+            lines.append(f'    <EventIndicator valueReference="{vr["z"] + k}"/>')
     lines.append("  </ModelStructure>\n</fmiModelDescription>\n")
     return "\n".join(lines)
 

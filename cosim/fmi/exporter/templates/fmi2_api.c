@@ -250,12 +250,17 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     ME_CHECK(c, "fmi2NewDiscreteStates", IN(STEPPING))
-    info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
+    int changed, terminate, defined;
+    double next;
+    info->newDiscreteStatesNeeded = fmi2False;       /* the event iteration is done inside */
     info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
+    if (cosim_event_update(&inst->data, &changed, &terminate, &defined, &next, inst->message,
+                           sizeof inst->message))
+        return runtime_error(inst, "fmi2NewDiscreteStates");
+    info->terminateSimulation = terminate ? fmi2True : fmi2False;
+    info->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
+    info->nextEventTimeDefined = defined ? fmi2True : fmi2False;
+    info->nextEventTime = next;
     return fmi2OK;
 }
 
@@ -297,9 +302,9 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real indicators[], size_t ni) {
     ME_CHECK(c, "fmi2GetEventIndicators", ANY_PHASE)
-    (void)indicators;
-    return ni == 0 ? fmi2OK : error(inst, "fmi2GetEventIndicators",
-                                    "this FMU has no event indicators");
+    if (cosim_get_indicators(&inst->data, indicators, ni, inst->message, sizeof inst->message))
+        return error(inst, "fmi2GetEventIndicators", inst->message);
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
@@ -346,6 +351,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     (void)noSetPrior;
     if (cosim_do_step(&inst->data, t, h, inst->message, sizeof inst->message))
         return runtime_error(inst, "fmi2DoStep");
+    if (cosim_terminated(&inst->data)) {    /* a Reset(stop=True): the run ends there */
+        log_message(inst, fmi2Discard, "logStatusError", "fmi2DoStep: the model asked to "
+                    "stop the simulation (fmi2Terminated, fmi2LastSuccessfulTime)");
+        return fmi2Discard;
+    }
     return fmi2OK;
 }
 
@@ -376,7 +386,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     CS_CHECK(c, "fmi2GetBooleanStatus", ANY_PHASE | IN(FAILED))
     if (s != fmi2Terminated) return fmi2Discard;
-    *value = fmi2False;
+    *value = cosim_terminated(&inst->data) ? fmi2True : fmi2False;
     return fmi2OK;
 }
 

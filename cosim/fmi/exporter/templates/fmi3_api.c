@@ -363,12 +363,17 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *needUpdate,
                                     fmi3Boolean *valuesChanged, fmi3Boolean *nextDefined,
                                     fmi3Float64 *nextTime) {
     CHECK(c, "fmi3UpdateDiscreteStates", IN(STEPPING))
-    *needUpdate = fmi3False;
-    *terminate = fmi3False;
+    int changed = 0, stop = 0, defined = 0;
+    double next = 0.0;
+    *needUpdate = fmi3False;                /* the event iteration is done inside */
     *nominalsChanged = fmi3False;
-    *valuesChanged = fmi3False;
-    *nextDefined = fmi3False;
-    *nextTime = 0.0;
+    if (inst->kind == ME && cosim_event_update(&inst->data, &changed, &stop, &defined, &next,
+                                               inst->message, sizeof inst->message))
+        return runtime_error(inst, "fmi3UpdateDiscreteStates");
+    *terminate = stop ? fmi3True : fmi3False;
+    *valuesChanged = changed ? fmi3True : fmi3False;
+    *nextDefined = defined ? fmi3True : fmi3False;
+    *nextTime = next;
     return fmi3OK;
 }
 
@@ -412,9 +417,9 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], s
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 indicators[], size_t ni) {
     KIND_CHECK(c, "fmi3GetEventIndicators", ANY_PHASE, ME)
-    (void)indicators;
-    return ni == 0 ? fmi3OK : error(inst, "fmi3GetEventIndicators",
-                                    "this FMU has no event indicators");
+    if (cosim_get_indicators(&inst->data, indicators, ni, inst->message, sizeof inst->message))
+        return error(inst, "fmi3GetEventIndicators", inst->message);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx) {
@@ -435,7 +440,7 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominal
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) {
     CHECK(c, "fmi3GetNumberOfEventIndicators", ANY_PHASE | IN(FAILED))
-    *n = 0;
+    *n = MODEL_NZ;
     return fmi3OK;
 }
 
@@ -470,5 +475,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
     int failed = cosim_do_step(&inst->data, t, h, inst->message, sizeof inst->message);
     *lastSuccessfulTime = failed ? t : inst->data.time;
     if (failed) return runtime_error(inst, "fmi3DoStep");
+    /* a Reset(stop=True) ends the run at its event, lastSuccessfulTime */
+    *terminateSimulation = cosim_terminated(&inst->data) ? fmi3True : fmi3False;
     return fmi3OK;
 }
