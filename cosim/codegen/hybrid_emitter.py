@@ -1,5 +1,6 @@
-"""The C of a hybrid model (``GroupModel.hybrid``, ``cosim.codegen.hybrid_model``): the
-functions and tables ``runtime/cosim_hybrid.c`` (the hybrid master in C) calls.
+"""The C of a hybrid model (``GroupModel.hybrid``, ``cosim.codegen.hybrid_group``, with its
+``cosim.codegen.hybrid_schedule``): the functions and tables ``runtime/cosim_hybrid.c``
+(the hybrid master in C) calls.
 
     model_h_outputs(p, t, x, u, d, yh, y)       every output (discrete blocks' held ones)
     model_h_derivatives(p, t, x, u, d, yh, dx)  dx/dt, the outputs inside the group
@@ -16,29 +17,66 @@ one time event per block with ``next_time_event``.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from cosim.codegen.c_emitter import _array, _c_string, _function, c_literal, emit_assignments
-from cosim.codegen.hybrid_model import DIRECTION_CODES, HybridParts
+from cosim.codegen.hybrid_group import GroupReset, HeldOutputs
+from cosim.codegen.hybrid_schedule import HybridSchedule
+from cosim.codegen.symbolic import Expr
+from cosim.core.hybrid import TIME_EVENT
 
 ARGS = "const double *p, double t, const double *x, const double *u, const double *d, " \
        "const double *yh"
 ARG_NAMES = ("p", "t", "x", "u", "d", "yh")
+DIRECTION_CODES = {"rising": 1, "falling": -1, "either": 0}
 
 
-def hybrid_header(hybrid: HybridParts, n_states: int) -> str:
+@dataclass
+class _Clock:
+    """A discrete block's instants, update and held outputs, for the C tables."""
+
+    block: int
+    name: str
+    period: float
+    offset: float
+    d_offset: int
+    update: list[Expr]
+    held: HeldOutputs | None
+
+
+def _events(model) -> list[tuple[int, str, GroupReset]]:
+    """(block index, event name, Reset) of every event: the crossings in order, then one
+    time event per block with next_time_event."""
+    hybrid = model.hybrid
+    resets = {(r.block, r.event): r for r in hybrid.events}
+    events = [(model.names.index(c.block), c.name, resets[(c.block, c.name)])
+              for c in hybrid.crossings]
+    events += [(model.names.index(b), TIME_EVENT, resets[(b, TIME_EVENT)])
+               for b in hybrid.time_event_blocks]
+    return events
+
+
+def _clocks(model, schedule: HybridSchedule) -> list[_Clock]:
+    held = {h.block: h for h in model.hybrid.held}
+    return [_Clock(model.names.index(u.block), u.block, *schedule.periods[u.block], u.offset,
+                   u.exprs, held.get(u.block)) for u in model.hybrid.updates]
+
+
+def hybrid_header(model, schedule: HybridSchedule) -> str:
     """The defines and declarations model.h adds for a hybrid model."""
-    n_events = len(hybrid.events)
+    hybrid = model.hybrid
     return f"""
 /* hybrid: discrete states, held outputs, crossings, clocks, time events (cosim_hybrid.c) */
 #define MODEL_HYBRID 1
 #define MODEL_ND {len(hybrid.discrete_start)}
 #define MODEL_NH {hybrid.held_size}
-#define MODEL_NCLOCK {len(hybrid.clocks)}
-#define MODEL_NTIMED {len(hybrid.timed)}
-#define MODEL_NEVENTS {n_events}
-#define MODEL_NBLOCKS {len(hybrid.block_names)}
-#define MODEL_EVENT_TOLERANCE {c_literal(hybrid.event_tolerance)}
-#define MODEL_MAX_EVENT_ITERATIONS {int(hybrid.max_event_iterations)}
-#define MODEL_MIN_EVENT_INTERVAL {c_literal(hybrid.min_event_interval)}
+#define MODEL_NCLOCK {len(hybrid.updates)}
+#define MODEL_NTIMED {len(hybrid.time_event_blocks)}
+#define MODEL_NEVENTS {len(hybrid.crossings) + len(hybrid.time_event_blocks)}
+#define MODEL_NBLOCKS {len(model.names)}
+#define MODEL_EVENT_TOLERANCE {c_literal(schedule.event_tolerance)}
+#define MODEL_MAX_EVENT_ITERATIONS {int(schedule.max_event_iterations)}
+#define MODEL_MIN_EVENT_INTERVAL {c_literal(schedule.min_event_interval)}
 
 extern const double model_discrete_start[MODEL_ARRAY(MODEL_ND)];
 extern const int model_crossing_direction[MODEL_ARRAY(MODEL_NZ)];
@@ -62,28 +100,29 @@ int model_h_event(int e, {ARGS}, double *xn, double *dn, int *set);
 """
 
 
-def hybrid_source(model) -> list[str]:
+def hybrid_source(model, schedule: HybridSchedule) -> list[str]:
     """The tables and functions of model.c for a hybrid GroupModel."""
-    hybrid: HybridParts = model.hybrid
-    events = hybrid.events
-    times, first = [], []
-    for event in hybrid.timed:
+    hybrid = model.hybrid
+    events, clocks = _events(model), _clocks(model, schedule)
+    times, first, counts = [], [], []
+    for name in hybrid.time_event_blocks:
         first.append(len(times))
-        times += event.times
-    parts = [
+        counts.append(len(schedule.time_events[name]))
+        times += schedule.time_events[name]
+    return [
         _array("model_discrete_start", hybrid.discrete_start, "const double"),
         _int_array("model_crossing_direction",
                    [DIRECTION_CODES[c.direction] for c in hybrid.crossings]),
-        _int_array("model_event_block", [e.block for e in events]),
+        _int_array("model_event_block", [b for b, _, _ in events]),
         "const char *const model_event_names[MODEL_ARRAY(MODEL_NEVENTS)] = {"
-        + (", ".join(_c_string(e.name) for e in events) or "0") + "};",
+        + (", ".join(_c_string(n) for _, n, _ in events) or "0") + "};",
         "const char *const model_block_names[MODEL_ARRAY(MODEL_NBLOCKS)] = {"
-        + ", ".join(_c_string(n) for n in hybrid.block_names) + "};",
-        _array("model_clock_period", [c.period for c in hybrid.clocks], "const double"),
-        _array("model_clock_offset", [c.offset for c in hybrid.clocks], "const double"),
-        _int_array("model_clock_block", [c.block for c in hybrid.clocks]),
+        + ", ".join(_c_string(n) for n in model.names) + "};",
+        _array("model_clock_period", [c.period for c in clocks], "const double"),
+        _array("model_clock_offset", [c.offset for c in clocks], "const double"),
+        _int_array("model_clock_block", [c.block for c in clocks]),
         _int_array("model_timed_first", first),
-        _int_array("model_timed_count", [len(e.times) for e in hybrid.timed]),
+        _int_array("model_timed_count", counts),
         _array("model_timed_times", times, "const double"), "",
         _function(f"void model_h_outputs({ARGS}, double *y)",
                   emit_assignments(model.output_exprs,
@@ -94,36 +133,38 @@ def hybrid_source(model) -> list[str]:
                                    [f"dx[{k}]" for k in range(len(model.states))]),
                   *ARG_NAMES, "dx"),
         _function(f"void model_h_crossings({ARGS}, double *z)",
-                  emit_assignments([c.crossing for c in hybrid.crossings],
+                  emit_assignments([c.expr for c in hybrid.crossings],
                                    [f"z[{k}]" for k in range(len(hybrid.crossings))]),
                   *ARG_NAMES, "z"),
-        _held_function(hybrid),
-        _update_function(hybrid),
-        _event_function(hybrid),
+        _held_function(clocks),
+        _update_function(clocks),
+        _event_function(events),
     ]
-    return parts
 
 
 def _int_array(name: str, values: list[int]) -> str:
     return f"const int {name}[{max(1, len(values))}] = {{{', '.join(map(str, values)) or '0'}}};"
 
 
-def _held_function(hybrid: HybridParts) -> str:
+def _held_function(clocks: list[_Clock]) -> str:
     body = []
-    for c, clock in enumerate(hybrid.clocks):
-        body.append(f"    if (now[{c}]) {{ /* {clock.block_name} */")
-        body += emit_assignments(clock.held, [f"yh[{clock.held_offset + k}]"
-                                              for k in range(len(clock.held))], indent="        ")
+    for c, clock in enumerate(clocks):
+        if clock.held is None:
+            continue
+        body.append(f"    if (now[{c}]) {{ /* {clock.name} */")
+        body += emit_assignments(clock.held.exprs, [f"yh[{clock.held.offset + k}]"
+                                                    for k in range(len(clock.held.exprs))],
+                                 indent="        ")
         body.append("    }")
     return _function("void model_h_held(const int *now, const double *p, double t, "
                      "const double *x, const double *u, const double *d, double *yh)",
                      body, "now", "p", "t", "x", "u", "d", "yh")
 
 
-def _update_function(hybrid: HybridParts) -> str:
+def _update_function(clocks: list[_Clock]) -> str:
     body = ["    switch (c) {"]
-    for c, clock in enumerate(hybrid.clocks):
-        body.append(f"    case {c}: {{ /* {clock.block_name} */")
+    for c, clock in enumerate(clocks):
+        body.append(f"    case {c}: {{ /* {clock.name} */")
         body += emit_assignments(clock.update, [f"dn[{clock.d_offset + k}]"
                                                 for k in range(len(clock.update))],
                                  indent="        ")
@@ -133,21 +174,21 @@ def _update_function(hybrid: HybridParts) -> str:
                      "c", *ARG_NAMES, "dn")
 
 
-def _event_function(hybrid: HybridParts) -> str:
+def _event_function(events: list[tuple[int, str, GroupReset]]) -> str:
     body = ["    *set = 0;", "    switch (e) {"]
-    for e, event in enumerate(hybrid.events):
-        body.append(f"    case {e}: {{ /* {event.block_name}: {event.name} */")
-        roots, targets = [], []
-        if event.x is not None:
-            roots += event.x
-            targets += [f"xn[{event.x_offset + k}]" for k in range(len(event.x))]
-        if event.d is not None:
-            roots += event.d
-            targets += [f"dn[{event.d_offset + k}]" for k in range(len(event.d))]
+    for e, (_, name, reset) in enumerate(events):
+        body.append(f"    case {e}: {{ /* {reset.block}: {name} */")
+        roots, targets = [reset.stop], ["const double stop"]
+        if reset.x is not None:
+            roots += reset.x
+            targets += [f"xn[{reset.x_offset + k}]" for k in range(len(reset.x))]
+        if reset.d is not None:
+            roots += reset.d
+            targets += [f"dn[{reset.d_offset + k}]" for k in range(len(reset.d))]
         body += emit_assignments(roots, targets, indent="        ")
-        if targets:
+        if len(targets) > 1:
             body.append("        *set = 1;")
-        body.append(f"        return {1 if event.stop else 0}; }}")
+        body.append("        return stop != 0.0; }")
     body.append("    default: return 0;\n    }")
     return _function(f"int model_h_event(int e, {ARGS}, double *xn, double *dn, int *set)",
                      body, "e", *ARG_NAMES, "xn", "dn", "set")

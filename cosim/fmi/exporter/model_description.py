@@ -102,7 +102,7 @@ def _variables(model: GroupModel, me: bool) -> Iterable[tuple[int, dict, dict]]:
                                      variability="continuous", initial="calculated"), \
                 dict(derivative=vr["x"] + k)
     for k, c in enumerate(crossings_of(model)):
-        yield vr["z"] + k, dict(name=f"{c.block_name}.{c.name}", causality="local",
+        yield vr["z"] + k, dict(name=f"{c.block}.{c.name}", causality="local",
                                 variability="continuous", initial="calculated",
                                 description=f"zero crossing ({c.direction}): the event "
                                             f"indicator of on_event '{c.name}'"), {}

@@ -26,6 +26,7 @@ from typing import Sequence
 from cosim.codegen.c_emitter import model_header, model_source
 from cosim.codegen.c_runtime import RUNTIME, runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
+from cosim.codegen.hybrid_schedule import HybridSchedule, hybrid_schedule
 from cosim.codegen.toolchain import compile_shared_library
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ExportError
@@ -90,13 +91,13 @@ def export_fmu(diagram: Diagram, block_names: Sequence[str], out: str | Path,
     check_master_options(diagram, names)
     wiring = diagram.check()
     indices = [wiring.names.index(n) for n in names]
-    model = group_model(wiring, indices, diagram.settings.step, diagram.settings.substeps,
-                        diagram)
+    model = group_model(wiring, indices, diagram.settings.step, diagram.settings.substeps)
     _check_exportable(model)
     title = diagram.title or Path(diagram.file or "diagram").stem
+    schedule = hybrid_schedule(model, diagram) if model.hybrid is not None else None
     return export_model(model, out, fmi_version, interface,
                         description=f"{', '.join(names)} of {title}",
-                        stop_time=diagram.settings.t_end)
+                        stop_time=diagram.settings.t_end, schedule=schedule)
 
 
 def check_master_options(diagram: Diagram, names: Sequence[str]) -> None:
@@ -132,19 +133,23 @@ def _check_exportable(model: GroupModel) -> None:
 
 def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
                  interface: str = "both", description: str = "",
-                 stop_time: float | None = None) -> ExportedFmu:
-    """Generate, compile and package ``model`` as an FMU at ``out``."""
+                 stop_time: float | None = None,
+                 schedule: HybridSchedule | None = None) -> ExportedFmu:
+    """Generate, compile and package ``model`` as an FMU at ``out`` (a hybrid model with
+    its ``schedule``: sample periods, time events, event settings)."""
     out = Path(out)
+    if model.hybrid is not None and schedule is None:
+        raise ExportError("a hybrid model is exported with its schedule (hybrid_schedule)")
     check_writable_file(out)
     identifier = model_identifier(out)
-    source = model_source(model)
+    source = model_source(model, schedule)
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "cosim:" + fmi_version + interface
                                  + hashlib.sha256(source.encode()).hexdigest())) + "}"
     options = ExportOptions(fmi_version=fmi_version, model_exchange=interface in ("me", "both"),
                             co_simulation=interface in ("cs", "both"), identifier=identifier,
                             guid=guid, model_name=identifier, description=description,
                             stop_time=stop_time)
-    files = {"model.h": model_header(model, identifier, guid), "model.c": source}
+    files = {"model.h": model_header(model, identifier, guid, schedule), "model.c": source}
     files.update(runtime_sources())
     if model.hybrid is not None:
         files[HYBRID_RUNTIME] = (RUNTIME / HYBRID_RUNTIME).read_text()

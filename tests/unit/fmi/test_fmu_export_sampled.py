@@ -56,14 +56,15 @@ def test_extrapolation_is_refused_in_one_line(tmp_path, cli):
         raise AssertionError("extrapolation was not refused")
 
 
-def test_a_hybrid_block_is_not_exported_without_its_events(tmp_path):
-    """Until its events are exported, a bouncing ball is refused (it used to be exported
-    as its continuous part alone, falling through the floor)."""
+def test_a_hybrid_block_that_cannot_be_traced_is_refused_by_name(tmp_path):
+    """The issue's ball counting its impacts in Python (``self.impacts += 1``) cannot be
+    generated: refused before compiling, naming the block (it used to be exported as its
+    continuous part alone, falling through the floor)."""
     import pytest
 
     from cosim.core.errors import ExportError
     from cosim.fmi.exporter.package import export_fmu
     from tests.hybrid_blocks import BouncingBall, diagram
-    with pytest.raises(ExportError, match=r"block 'ball' \(test_bouncing_ball\) is hybrid"):
+    with pytest.raises(ExportError, match=r"cannot export: .*'ball' \(test_bouncing_ball\)"):
         export_fmu(diagram(BouncingBall("ball")), ["ball"], tmp_path / "ball.fmu")
     assert not (tmp_path / "ball.fmu").exists()
