@@ -253,29 +253,20 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
     return 1;
 }
 
-/* what happens at the point t (cosim.solvers.hybrid.HybridMaster._point): z the crossings
- * there, which[j] those that fired */
-static int at_point(CosimData *d, double t, double *z, const int *which, char *msg,
-                    size_t size) {
-    CosimHybrid *h = &d->hy;
-    int pending[MODEL_ARRAY(MODEL_NEVENTS)], instants[NCLOCK], timed[MODEL_ARRAY(MODEL_NTIMED)];
-    int event = 0, any_now = 0;
-    for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = 0;
-    for (int j = 0; j < MODEL_NZ; j++) { pending[j] = which[j]; event |= which[j]; }
-    for (int k = 0; k < MODEL_NTIMED; k++) {
-        timed[k] = coincident(timed_next(h, k), t);
-        pending[MODEL_NZ + k] = timed[k];
-        event |= timed[k];
-    }
+static void instants_at(const CosimHybrid *h, double t, int *instants, int *any) {
+    *any = 0;
     for (int c = 0; c < MODEL_NCLOCK; c++) {
         instants[c] = coincident(clock_next(h, c), t);
-        any_now |= instants[c];
+        *any |= instants[c];
     }
-    if (event) {
-        if (handle_events(d, t, z, pending, instants, msg, size)) return 1;
-    } else {
-        accept(h, z);
-    }
+}
+
+/* the second half of a point: the held outputs of the blocks at their instants (and the
+ * crossings they fire), then their updates */
+static int instants_tail(CosimData *d, double t, double *z, const int *instants, int any_now,
+                         int event, char *msg, size_t size) {
+    CosimHybrid *h = &d->hy;
+    int pending[MODEL_ARRAY(MODEL_NEVENTS)];
     if (event || any_now) {
         evaluate_held(d, t, instants);
         if (any_now && MODEL_NZ > 0) {          /* outputs that jumped may fire crossings */
@@ -289,8 +280,6 @@ static int at_point(CosimData *d, double t, double *z, const int *which, char *m
             }
         }
     }
-    for (int k = 0; k < MODEL_NTIMED; k++)
-        if (timed[k]) h->timed_pos[k]++;
     if (!h->stopped) {                           /* the updates, after the outputs */
         double dn[ND];
         for (int i = 0; i < MODEL_ND; i++) dn[i] = h->d[i];
@@ -308,6 +297,49 @@ static int at_point(CosimData *d, double t, double *z, const int *which, char *m
         accept(h, h->z);
     }
     return 0;
+}
+
+/* what happens at the point t (cosim.solvers.hybrid.HybridMaster._point): z the crossings
+ * there, which[j] those that fired. With ``defer`` (the end of a doStep), sample instants
+ * there wait for the importer's inputs at t: their half of the point runs at the next
+ * output read or doStep (cosim_hybrid_flush), so a discrete block reads u(t_k) as on the
+ * master */
+static int at_point(CosimData *d, double t, double *z, const int *which, int defer,
+                    char *msg, size_t size) {
+    CosimHybrid *h = &d->hy;
+    int pending[MODEL_ARRAY(MODEL_NEVENTS)], instants[NCLOCK], timed[MODEL_ARRAY(MODEL_NTIMED)];
+    int event = 0, any_now = 0;
+    for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = 0;
+    for (int j = 0; j < MODEL_NZ; j++) { pending[j] = which[j]; event |= which[j]; }
+    for (int k = 0; k < MODEL_NTIMED; k++) {
+        timed[k] = coincident(timed_next(h, k), t);
+        pending[MODEL_NZ + k] = timed[k];
+        event |= timed[k];
+    }
+    instants_at(h, t, instants, &any_now);
+    if (event) {
+        if (handle_events(d, t, z, pending, instants, msg, size)) return 1;
+    } else {
+        accept(h, z);
+    }
+    for (int k = 0; k < MODEL_NTIMED; k++)
+        if (timed[k]) h->timed_pos[k]++;
+    if (defer && any_now) {
+        h->deferred = 1;
+        return 0;
+    }
+    return instants_tail(d, t, z, instants, any_now, event, msg, size);
+}
+
+int cosim_hybrid_flush(CosimData *d, char *msg, size_t size) {
+    CosimHybrid *h = &d->hy;
+    int instants[NCLOCK], any_now;
+    double z[NZ];
+    if (!h->deferred) return 0;
+    h->deferred = 0;
+    instants_at(h, d->time, instants, &any_now);
+    crossings_at(d, d->time, d->x, z);
+    return instants_tail(d, d->time, z, instants, any_now, 0, msg, size);
 }
 
 /* -- the run ----------------------------------------------------------------------------- */
@@ -395,7 +427,7 @@ static int advance(CosimData *d, double t_end, char *msg, size_t size) {
     }
     for (int i = 0; i < MODEL_NX; i++) d->x[i] = x[i];
     d->time = target;
-    if (at_point(d, target, z, which, msg, size)) return 1;
+    if (at_point(d, target, z, which, coincident(target, t_end), msg, size)) return 1;
     if (at_grid) {
         h->k++;
         h->events_in_step = 0;
@@ -410,6 +442,11 @@ int cosim_hybrid_do_step(CosimData *d, double t, double H, char *msg, size_t siz
         snprintf(msg, size, "the simulation was asked to stop: %s", h->stop_reason);
         return 1;
     }
+    if (h->failed) {
+        snprintf(msg, size, "%s", h->error);
+        return 1;
+    }
+    if (cosim_hybrid_flush(d, msg, size)) return 1;     /* the last point's instants */
     while (!h->stopped && d->time < t_end && !coincident(d->time, t_end)) {
         if (advance(d, t_end, msg, size)) return 1;
         for (int i = 0; i < MODEL_NX; i++)
@@ -428,7 +465,8 @@ int cosim_hybrid_event(CosimData *d, int *x_changed, char *msg, size_t size) {
     for (int j = 0; j < MODEL_NZ; j++) which[j] = 0;
     if (MODEL_NZ > 0) fired(h, z, which);
     h->events_in_step = 0;
-    if (at_point(d, d->time, z, which, msg, size)) return 1;
+    if (cosim_hybrid_flush(d, msg, size)) return 1;
+    if (at_point(d, d->time, z, which, 0, msg, size)) return 1;
     h->at_zero = 0;
     *x_changed = 0;
     for (int i = 0; i < MODEL_NX; i++) *x_changed |= d->x[i] != x_before[i];

@@ -141,6 +141,9 @@ int cosim_set_real(CosimData *d, unsigned vr, double value, char *msg, size_t si
 static void update_outputs(CosimData *d) {
     if (!d->outputs_valid) {
 #if MODEL_HYBRID
+        /* an error here (an event iteration that does not settle) is the next doStep's */
+        if (d->hy.deferred && cosim_hybrid_flush(d, d->hy.error, sizeof d->hy.error))
+            d->hy.failed = 1;
         cosim_hybrid_outputs(d, d->y);
 #else
         model_outputs(d->p, d->time, d->x, d->u, d->y);
@@ -183,6 +186,9 @@ static int check_finite(CosimData *d, char *msg, size_t size) {
     for (int i = 0; i < MODEL_NX; i++)
         if (!isfinite(d->x[i]))
             return fail(msg, size, "state %s became %g", model_variable_names[VR_X + i], d->x[i]);
+#if MODEL_HYBRID
+    if (d->hy.deferred) return 0;       /* the outputs wait for the inputs at the instant */
+#endif
     update_outputs(d);
     for (int i = 0; i < MODEL_NY; i++)
         if (!isfinite(d->y[i]))

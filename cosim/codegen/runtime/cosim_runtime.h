@@ -42,8 +42,11 @@ typedef struct {
     long events_in_step;
     double t0;                                /* the start time: grid t0 + k MODEL_STEP */
     long k;                                   /* the last grid point reached */
+    int deferred;                             /* the last point's instants wait for u */
     int stopped;                              /* a Reset(stop=True) ended the run */
     char stop_reason[256];
+    int failed;                               /* a deferred instant failed: error says why */
+    char error[256];
 } CosimHybrid;
 #endif
 
@@ -93,6 +96,8 @@ void cosim_hybrid_indicators(const CosimData *d, double *z);
 double cosim_hybrid_next_time(const CosimData *d);      /* INFINITY: none */
 int cosim_hybrid_do_step(CosimData *d, double t, double h, char *msg, size_t size);
 int cosim_hybrid_event(CosimData *d, int *x_changed, char *msg, size_t size);
+/* the sample instants at the end of the last doStep, with the inputs now set */
+int cosim_hybrid_flush(CosimData *d, char *msg, size_t size);
 #endif
 
 /* FMU state serialisation: a header with the GUID, then the bytes of CosimData */
