@@ -255,3 +255,52 @@ def test_a_chattering_ball_is_an_error_naming_the_block(tmp_path):
                      output_interval=STEP, logger=logger)
     assert any("block 'ball'" in m and ("chattering" in m or "Zeno" in m)
                for m in messages), messages
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_a_discrete_block_exported_alone_reads_its_input_at_the_instant(tmp_path, version):
+    """The PI exported alone (input y fed through to u), driven the way a master drives a
+    fed-through FMU: at each point set y(t_k) from the master's run, read u, doStep. Its
+    instants at the end of a doStep wait for that input (held outputs and update then), so
+    u equals the master's at every point (1e-10; measured bit for bit)."""
+    d = discrete_pi()
+    run = cosim.run(d)
+    _, y = grid_values(run.time, run["plant.y"])
+    _, u_master = grid_values(run.time, run["pi.u"])
+    path = export_fmu(d, ["pi"], tmp_path / f"pi{version}.fmu", version, "cs").path
+    description = read_model_description(str(path))
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    y_ref, u_ref = refs["pi.y[0]"], refs["pi.u[0]"]
+    slave = (FMU2Slave if version == "2" else FMU3Slave)(
+        guid=description.guid, unzipDirectory=extract(str(path)), instanceName="pi",
+        modelIdentifier=description.coSimulation.modelIdentifier)
+    slave.instantiate()
+    if version == "2":
+        slave.setupExperiment(startTime=0.0)
+    set_y = slave.setReal if version == "2" else slave.setFloat64
+    get_u = slave.getReal if version == "2" else slave.getFloat64
+    slave.enterInitializationMode()
+    set_y([y_ref], [y[0]])
+    slave.exitInitializationMode()
+    u = []
+    for k in range(len(y) - 1):
+        set_y([y_ref], [y[k]])
+        u.append(get_u([u_ref])[0])
+        slave.doStep(k * STEP, STEP)
+    slave.terminate()
+    slave.freeInstance()
+    assert np.max(np.abs(np.array(u) - u_master[:-1])) <= CS_TOLERANCE
+    assert len(set(np.round(u[:50], 12))) == 5           # it changes at its 10 ms instants
+
+
+def test_export_ssp_carries_a_discrete_block_and_its_sampling(tmp_path, cli):
+    """export-ssp of the PI loop (one component): the SSP runs in cosim with the master's
+    numbers (1e-12; measured 2e-15)."""
+    from cosim.ssp.writer import export_ssp
+    d = discrete_pi()
+    run = cosim.run(d)
+    _, y_master = grid_values(run.time, run["plant.y"])
+    out = tmp_path / "loop.ssp"
+    export_ssp(d, out, {"loop": ["pi", "plant"]})
+    ours = cosim.run(load_diagram(out))
+    assert np.max(np.abs(np.asarray(ours["loop.plant_y"]).ravel() - y_master)) <= 1e-12
