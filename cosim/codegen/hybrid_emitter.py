@@ -19,7 +19,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cosim.codegen.c_emitter import _array, _c_string, _function, c_literal, emit_assignments
+from cosim.codegen.c_emitter import (
+    _array,
+    _c_string,
+    _function,
+    c_literal,
+    emit_assignments,
+)
 from cosim.codegen.hybrid_group import GroupReset, HeldOutputs
 from cosim.codegen.hybrid_schedule import HybridSchedule
 from cosim.codegen.symbolic import Expr

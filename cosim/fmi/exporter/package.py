@@ -26,6 +26,7 @@ from typing import Sequence
 from cosim.codegen.c_emitter import model_header, model_source
 from cosim.codegen.c_runtime import RUNTIME, runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
+from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
 from cosim.codegen.hybrid_schedule import HybridSchedule, hybrid_schedule
 from cosim.codegen.toolchain import compile_shared_library
 from cosim.core.diagram import Diagram
@@ -142,14 +143,18 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
         raise ExportError("a hybrid model is exported with its schedule (hybrid_schedule)")
     check_writable_file(out)
     identifier = model_identifier(out)
-    source = model_source(model, schedule)
+    if model.hybrid is None:
+        source, declarations = model_source(model), ""
+    else:                           # the hybrid master in C and the model's functions for it
+        source = model_source(model, hybrid_source(model, schedule))
+        declarations = hybrid_header(model, schedule)
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "cosim:" + fmi_version + interface
                                  + hashlib.sha256(source.encode()).hexdigest())) + "}"
     options = ExportOptions(fmi_version=fmi_version, model_exchange=interface in ("me", "both"),
                             co_simulation=interface in ("cs", "both"), identifier=identifier,
                             guid=guid, model_name=identifier, description=description,
                             stop_time=stop_time)
-    files = {"model.h": model_header(model, identifier, guid, schedule), "model.c": source}
+    files = {"model.h": model_header(model, identifier, guid, declarations), "model.c": source}
     files.update(runtime_sources())
     if model.hybrid is not None:
         files[HYBRID_RUNTIME] = (RUNTIME / HYBRID_RUNTIME).read_text()
@@ -197,6 +202,13 @@ def documentation(model: GroupModel, options: ExportOptions, description: str) -
     frozen = (f"<p>Parameters folded in as numbers (they set the initial state in a way "
               f"that cannot be exposed): {escape(', '.join(model.frozen))}</p>"
               if model.frozen else "")
+    me_text = ("States, derivatives and outputs; no event indicators (switching terms such "
+               "as sat and sgn are continuous in time or left to the integrator)."
+               if model.hybrid is None else
+               "States, derivatives and outputs; the zero crossings are the event indicators, "
+               "the sample instants and time events the next event times, and event mode "
+               "applies the events, resets and updates as the cosim master does. In "
+               "Co-Simulation doStep handles them inside (docs/fmu-export.md).")
     return f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{escape(options.identifier)}</title></head><body>
 <h1>{escape(options.identifier)}</h1>
@@ -208,8 +220,7 @@ step: outputs at t, inputs held over the step, every stateful block advanced fro
 at t (Jacobi coupling):</p><ul>{methods or "<li>no states</li>"}</ul>
 <p>Default step {model.step:g} s. Other step sizes are accepted (the ZOH matrices are then
 recomputed with a matrix exponential in C).</p>
-<h2>Model Exchange</h2><p>States, derivatives and outputs; no event indicators (switching
-terms such as sat and sgn are continuous in time or left to the integrator).</p>
+<h2>Model Exchange</h2><p>{me_text}</p>
 <h2>Variables</h2><table><tr><th>name</th><th>kind</th><th>unit</th></tr>{rows}</table>
 {frozen}
 <h2>Errors</h2><p>A NaN or infinite input or parameter, a state or output that becomes
