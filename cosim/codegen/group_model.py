@@ -27,6 +27,7 @@ from typing import Sequence
 import numpy as np
 
 from cosim.codegen.hybrid_group import (
+    HeldOutputs,
     HybridGroup,
     compose_hybrid,
     discrete_mapping,
@@ -153,6 +154,14 @@ class _Composer:
         self.visiting: set = set()
         self.memo: dict = {}
         self.d_offset = discrete_offsets(wiring, members)
+        # a discrete block's (one with update) outputs are held between its instants: the
+        # rest of the group reads them as Symbol("yh", (k,)) from this offset
+        self.held_offset: dict[int, int] = {}
+        held = 0
+        for i in members:
+            if wiring.blocks[i].has_update:
+                self.held_offset[i] = held
+                held += sum(p.size for p in wiring.blocks[i].output_ports)
 
     def build(self) -> GroupModel:
         starts = self._parameters()
@@ -176,11 +185,18 @@ class _Composer:
         names = [self.wiring.names[i] for i in self.members]
         hybrid = compose_hybrid(self.wiring, self.members, self.traced, self.d_offset,
                                 self.state_offset, self._local)
+        if hybrid is not None:
+            hybrid.held = [HeldOutputs(self.wiring.names[i], offset,
+                                       [e for p in range(len(self.wiring.blocks[i].output_ports))
+                                        for e in self._composed_output(i, p)])
+                           for i, offset in self.held_offset.items()]
         return GroupModel(names=names, params=self.params, inputs=inputs, outputs=outputs,
                           states=states, state_start=starts, output_exprs=output_exprs,
                           derivative_exprs=derivative_exprs, steppers=steppers,
                           step=self.step, substeps=self.substeps, frozen=self.frozen,
-                          hybrid=hybrid)
+                          hybrid=hybrid,
+                          # the hybrid master integrates the group's state as one system
+                          coupling="continuous" if hybrid is not None else "jacobi")
 
     # -- slots ----------------------------------------------------------------------------
     def _parameters(self) -> list[Expr]:
@@ -264,6 +280,15 @@ class _Composer:
         return {sym: expr for (b, sym), expr in self.param_map.items() if b == i}
 
     def _output(self, i: int, port_index: int) -> list[Expr]:
+        """Group-level expressions of an output port; a discrete block's are held (yh)."""
+        if i in self.held_offset:
+            ports = self.wiring.blocks[i].output_ports
+            first = self.held_offset[i] + sum(p.size for p in ports[:port_index])
+            return [symbol("yh", first + e) for e in range(ports[port_index].size)]
+        return self._composed_output(i, port_index)
+
+    def _composed_output(self, i: int, port_index: int) -> list[Expr]:
+        """An output port composed from the block's equations (its inputs substituted)."""
         key = (i, port_index)
         if key in self.outputs_memo:
             return self.outputs_memo[key]

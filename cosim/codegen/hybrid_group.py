@@ -60,6 +60,16 @@ class GroupReset:
 
 
 @dataclass
+class HeldOutputs:
+    """A discrete block's outputs (all ports, flat) as evaluated at its instants, held in
+    ``Symbol("yh", (offset + k,))`` between them (the rest of the group reads those)."""
+
+    block: str
+    offset: int
+    exprs: list[Expr]
+
+
+@dataclass
 class HybridGroup:
     """What a group's hybrid blocks add to its model (module docstring)."""
 
@@ -69,6 +79,11 @@ class HybridGroup:
     crossings: list[GroupCrossing] = field(default_factory=list)
     events: list[GroupReset] = field(default_factory=list)
     time_event_blocks: list[str] = field(default_factory=list)   # next_time_event, called
+    held: list[HeldOutputs] = field(default_factory=list)        # discrete blocks' outputs
+
+    @property
+    def held_size(self) -> int:
+        return sum(len(h.exprs) for h in self.held)
 
 
 def hybrid_expressions(traced) -> list[Expr]:

@@ -90,12 +90,19 @@ void cosim_data_init(CosimData *d, double start_time) {
     model_zoh_default(d->zoh);
     d->zoh_h = MODEL_STEP;
     states_from_parameters(d);
+#if MODEL_HYBRID
+    cosim_hybrid_init(d);
+#endif
 }
 
 void cosim_data_start(CosimData *d) {
     states_from_parameters(d);
     d->initialized = 1;
     invalidate(d);
+#if MODEL_HYBRID
+    char msg[8];
+    cosim_hybrid_begin(d, msg, sizeof msg);
+#endif
 }
 
 static int fail(char *msg, size_t size, const char *format, const char *name, double value) {
@@ -133,14 +140,25 @@ int cosim_set_real(CosimData *d, unsigned vr, double value, char *msg, size_t si
 
 static void update_outputs(CosimData *d) {
     if (!d->outputs_valid) {
+#if MODEL_HYBRID
+        /* an error here (an event iteration that does not settle) is the next doStep's */
+        if (d->hy.deferred && cosim_hybrid_flush(d, d->hy.error, sizeof d->hy.error))
+            d->hy.failed = 1;
+        cosim_hybrid_outputs(d, d->y);
+#else
         model_outputs(d->p, d->time, d->x, d->u, d->y);
+#endif
         d->outputs_valid = 1;
     }
 }
 
 static void update_derivatives(CosimData *d) {
     if (!d->derivatives_valid) {
+#if MODEL_HYBRID
+        cosim_hybrid_derivatives(d, d->dx);
+#else
         model_derivatives(d->p, d->time, d->x, d->u, d->dx);
+#endif
         d->derivatives_valid = 1;
     }
 }
@@ -153,7 +171,14 @@ int cosim_get_real(CosimData *d, unsigned vr, double *value, char *msg, size_t s
     else if (vr < VR_Y) *value = d->u[vr - VR_U];
     else if (vr < VR_X) { update_outputs(d); *value = d->y[vr - VR_Y]; }
     else if (vr < VR_DX) *value = d->x[vr - VR_X];
-    else { update_derivatives(d); *value = d->dx[vr - VR_DX]; }
+    else if (vr < VR_Z) { update_derivatives(d); *value = d->dx[vr - VR_DX]; }
+#if MODEL_HYBRID
+    else {
+        double z[MODEL_ARRAY(MODEL_NZ)];
+        cosim_hybrid_indicators(d, z);
+        *value = z[vr - VR_Z];
+    }
+#endif
     return 0;
 }
 
@@ -161,6 +186,9 @@ static int check_finite(CosimData *d, char *msg, size_t size) {
     for (int i = 0; i < MODEL_NX; i++)
         if (!isfinite(d->x[i]))
             return fail(msg, size, "state %s became %g", model_variable_names[VR_X + i], d->x[i]);
+#if MODEL_HYBRID
+    if (d->hy.deferred) return 0;       /* the outputs wait for the inputs at the instant */
+#endif
     update_outputs(d);
     for (int i = 0; i < MODEL_NY; i++)
         if (!isfinite(d->y[i]))
@@ -169,7 +197,7 @@ static int check_finite(CosimData *d, char *msg, size_t size) {
 }
 
 int cosim_do_step(CosimData *d, double t, double h, char *msg, size_t size) {
-    char where[96];
+    char where[512];
     if (!(h > 0.0) || !isfinite(h))
         return fail(msg, size, "%s: the communication step size must be > 0, got %g",
                     "doStep", h);
@@ -182,8 +210,16 @@ int cosim_do_step(CosimData *d, double t, double h, char *msg, size_t size) {
         model_zoh(h, d->zoh);
         d->zoh_h = h;
     }
+#if MODEL_HYBRID
+    invalidate(d);
+    if (cosim_hybrid_do_step(d, t, h, where, sizeof where)) {
+        snprintf(msg, size, "doStep from t = %.17g: %s", t, where);
+        return 1;
+    }
+#else
     model_step(d->p, t, h, d->x, d->u, d->zoh);
     d->time = t + h;
+#endif
     invalidate(d);
     if (check_finite(d, where, sizeof where)) {
         snprintf(msg, size, "doStep from t = %.17g: %s", t, where);
@@ -221,6 +257,46 @@ int cosim_get_derivatives(CosimData *d, double *dx, size_t nx, char *msg, size_t
         dx[i] = d->dx[i];
     }
     return 0;
+}
+
+/* -- events (Model Exchange event mode; all no-ops for a model without events) ----------- */
+int cosim_event_update(CosimData *d, int *x_changed, int *terminate, int *next_defined,
+                       double *next_time, char *msg, size_t size) {
+    *x_changed = 0;
+    *terminate = 0;
+    *next_defined = 0;
+    *next_time = 0.0;
+#if MODEL_HYBRID
+    invalidate(d);
+    if (cosim_hybrid_event(d, x_changed, msg, size)) return 1;
+    invalidate(d);
+    *terminate = d->hy.stopped;
+    const double next = cosim_hybrid_next_time(d);
+    if (isfinite(next)) { *next_defined = 1; *next_time = next; }
+#else
+    (void)d; (void)msg; (void)size;
+#endif
+    return 0;
+}
+
+int cosim_get_indicators(CosimData *d, double *z, size_t n, char *msg, size_t size) {
+    if (n != MODEL_NZ) return fail(msg, size, "%s: expected %g event indicators",
+                                   "getEventIndicators", (double)MODEL_NZ);
+#if MODEL_HYBRID
+    if (n > 0) cosim_hybrid_indicators(d, z);
+#else
+    (void)d; (void)z;
+#endif
+    return 0;
+}
+
+int cosim_terminated(const CosimData *d) {
+#if MODEL_HYBRID
+    return d->hy.stopped;
+#else
+    (void)d;
+    return 0;
+#endif
 }
 
 /* -- FMU state serialisation ------------------------------------------------------------ */

@@ -24,8 +24,10 @@ from pathlib import Path
 from typing import Sequence
 
 from cosim.codegen.c_emitter import model_header, model_source
-from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.c_runtime import RUNTIME, runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
+from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
+from cosim.codegen.hybrid_schedule import HybridSchedule, hybrid_schedule
 from cosim.codegen.toolchain import compile_shared_library
 from cosim.core.diagram import Diagram
 from cosim.core.errors import ExportError
@@ -40,6 +42,7 @@ from cosim.output.folder import check_writable_file, write_atomic
 TEMPLATES = Path(__file__).parent / "templates"
 WRAPPER_HEADER = "fmi_wrapper.h"          # what fmi2_api.c and fmi3_api.c share
 API_FILES = {"2": "fmi2_api.c", "3": "fmi3_api.c"}
+HYBRID_RUNTIME = "cosim_hybrid.c"        # the hybrid master in C, for hybrid models
 PLATFORM_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 MAX_LINEAR_ORDER = 64
 
@@ -86,14 +89,37 @@ def export_fmu(diagram: Diagram, block_names: Sequence[str], out: str | Path,
     if unknown:
         raise ExportError(f"unknown block(s) {', '.join(map(repr, unknown))} "
                           f"(blocks: {', '.join(diagram.blocks)})")
+    check_master_options(diagram, names)
     wiring = diagram.check()
     indices = [wiring.names.index(n) for n in names]
     model = group_model(wiring, indices, diagram.settings.step, diagram.settings.substeps)
     _check_exportable(model)
     title = diagram.title or Path(diagram.file or "diagram").stem
+    schedule = hybrid_schedule(model, diagram) if model.hybrid is not None else None
     return export_model(model, out, fmi_version, interface,
                         description=f"{', '.join(names)} of {title}",
-                        stop_time=diagram.settings.t_end)
+                        stop_time=diagram.settings.t_end, schedule=schedule)
+
+
+def check_master_options(diagram: Diagram, names: Sequence[str]) -> None:
+    """The blocks' master options can be exported; ExportError (at the block's file and
+    line) if not. A continuous block sampled by its entry's ``sample_time`` option would
+    lose its sampling in an FMU (the FMU integrates it continuously), and
+    ``extrapolation`` is the master's treatment of an FMU it runs: both are refused. A
+    discrete block's (with ``update``) ``sample_time`` option is its sample period, which
+    the FMU carries."""
+    for name in names:
+        block, options = diagram.blocks[name], diagram.options_of(name)
+        where = dict(file=diagram.file, line=block.source_line)
+        if options.sampled and not block.has_update:
+            raise ExportError(f"block '{name}' ({block.type_name}): its sample_time option "
+                              f"({options.sample_time:g} s) cannot be exported: an FMU would "
+                              f"run the block continuously and lose the sampling (remove "
+                              f"the option, or export a discrete block with update)", **where)
+        if options.extrapolation is not None:
+            raise ExportError(f"block '{name}' ({block.type_name}): its extrapolation option "
+                              f"is the master's coupling of an FMU it runs and cannot be "
+                              f"exported (remove it)", **where)
 
 
 def _check_exportable(model: GroupModel) -> None:
@@ -112,20 +138,30 @@ def _check_exportable(model: GroupModel) -> None:
 
 def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
                  interface: str = "both", description: str = "",
-                 stop_time: float | None = None) -> ExportedFmu:
-    """Generate, compile and package ``model`` as an FMU at ``out``."""
+                 stop_time: float | None = None,
+                 schedule: HybridSchedule | None = None) -> ExportedFmu:
+    """Generate, compile and package ``model`` as an FMU at ``out`` (a hybrid model with
+    its ``schedule``: sample periods, time events, event settings)."""
     out = Path(out)
+    if model.hybrid is not None and schedule is None:
+        raise ExportError("a hybrid model is exported with its schedule (hybrid_schedule)")
     check_writable_file(out)
     identifier = model_identifier(out)
-    source = model_source(model)
+    if model.hybrid is None:
+        source, declarations = model_source(model), ""
+    else:                           # the hybrid master in C and the model's functions for it
+        source = model_source(model, hybrid_source(model, schedule))
+        declarations = hybrid_header(model, schedule)
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "cosim:" + fmi_version + interface
                                  + hashlib.sha256(source.encode()).hexdigest())) + "}"
     options = ExportOptions(fmi_version=fmi_version, model_exchange=interface in ("me", "both"),
                             co_simulation=interface in ("cs", "both"), identifier=identifier,
                             guid=guid, model_name=identifier, description=description,
                             stop_time=stop_time)
-    files = {"model.h": model_header(model, identifier, guid), "model.c": source}
+    files = {"model.h": model_header(model, identifier, guid, declarations), "model.c": source}
     files.update(runtime_sources())
+    if model.hybrid is not None:
+        files[HYBRID_RUNTIME] = (RUNTIME / HYBRID_RUNTIME).read_text()
     for name in (API_FILES[fmi_version], WRAPPER_HEADER):
         files[name] = (TEMPLATES / name).read_text()
     compiled = [n for n in files if n.endswith(".c")]
@@ -170,6 +206,13 @@ def documentation(model: GroupModel, options: ExportOptions, description: str) -
     frozen = (f"<p>Parameters folded in as numbers (they set the initial state in a way "
               f"that cannot be exposed): {escape(', '.join(model.frozen))}</p>"
               if model.frozen else "")
+    me_text = ("States, derivatives and outputs; no event indicators (switching terms such "
+               "as sat and sgn are continuous in time or left to the integrator)."
+               if model.hybrid is None else
+               "States, derivatives and outputs; the zero crossings are the event indicators, "
+               "the sample instants and time events the next event times, and event mode "
+               "applies the events, resets and updates as the cosim master does. In "
+               "Co-Simulation doStep handles them inside (docs/fmu-export.md).")
     return f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{escape(options.identifier)}</title></head><body>
 <h1>{escape(options.identifier)}</h1>
@@ -181,8 +224,7 @@ step: outputs at t, inputs held over the step, every stateful block advanced fro
 at t (Jacobi coupling):</p><ul>{methods or "<li>no states</li>"}</ul>
 <p>Default step {model.step:g} s. Other step sizes are accepted (the ZOH matrices are then
 recomputed with a matrix exponential in C).</p>
-<h2>Model Exchange</h2><p>States, derivatives and outputs; no event indicators (switching
-terms such as sat and sgn are continuous in time or left to the integrator).</p>
+<h2>Model Exchange</h2><p>{me_text}</p>
 <h2>Variables</h2><table><tr><th>name</th><th>kind</th><th>unit</th></tr>{rows}</table>
 {frozen}
 <h2>Errors</h2><p>A NaN or infinite input or parameter, a state or output that becomes

@@ -152,8 +152,12 @@ def test_the_group_model_holds_the_hybrid_part_over_group_symbols():
     assert {s.kind for s in symbols_in(reset.x + reset.d + [reset.stop])} <= {"x", "d", "p"}
     ball_d = next(k for k, n in enumerate(hybrid.discrete_names) if n.startswith("ball"))
     assert reset.d_offset == ball_d
+    # the PI's output is held between its instants (the master's semantics): the group
+    # reads it as yh, evaluated from d at the instants
     pi_y = model.output_exprs[[o.name for o in model.outputs].index("pi.u[0]")]
-    assert Symbol("d", (update.offset,)) in symbols_in([pi_y])
+    (held,) = hybrid.held
+    assert held.block == "pi" and pi_y.key == ("sym", Symbol("yh", (held.offset,)))
+    assert Symbol("d", (update.offset,)) in symbols_in(held.exprs)
     assert "ball.e" in [p.name for p in model.params]   # used only by the reset: exposed
 
 
