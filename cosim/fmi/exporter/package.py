@@ -123,10 +123,6 @@ def check_master_options(diagram: Diagram, names: Sequence[str]) -> None:
 
 
 def _check_exportable(model: GroupModel) -> None:
-    if model.hybrid is not None:       # its events and updates are not exported yet
-        raise ExportError(f"cannot export: the group has hybrid blocks (discrete states, "
-                          f"zero crossings or time events), whose events and updates an "
-                          f"exported FMU does not run yet")
     for s in model.steppers:
         if s.method == "zoh" and s.size + s.B.shape[1] > MAX_LINEAR_ORDER:
             raise ExportError(f"block '{s.block}': a linear block with {s.size} states and "
