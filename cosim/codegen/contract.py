@@ -59,11 +59,6 @@ def trace_blocks(wiring) -> list[TracedBlock | str]:
     """Each block of the wiring traced (parameters as numbers), or why it cannot be."""
     traced: list[TracedBlock | str] = []
     for block in wiring.blocks:
-        if block.is_hybrid:             # not traced yet: runs on the interpreted engine
-            traced.append(f"block '{block.name}' ({block.type_name}) is hybrid (discrete "
-                          f"state, zero crossings or time events), which only the "
-                          f"interpreted engine runs yet")
-            continue
         try:
             traced.append(trace_block(block, parameters_as_symbols=False))
         except TracingError as error:

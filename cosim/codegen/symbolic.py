@@ -216,6 +216,12 @@ def trace_block(block, parameters_as_symbols: bool = True) -> TracedBlock:
     if block.self_stepping:
         raise TracingError(f"block '{block.name}' steps itself (an FMU) and has no "
                            f"equations to generate")
+    if getattr(block, "is_hybrid", False):
+        raise TracingError(f"block '{block.name}' ({block.type_name}) is hybrid (discrete "
+                           f"state, zero crossings or time events), which only the "
+                           f"interpreted engine runs yet: its update, zero_crossings and "
+                           f"on_event are not traced (no generated, compiled or exported "
+                           f"code for it)")
     tunable = tunable_parameters(block)
     saved = block.p
     values = dict(vars(saved))

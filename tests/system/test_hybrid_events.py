@@ -105,3 +105,30 @@ def test_cosim_plot_marks_the_events_of_a_run_folder(tmp_path, monkeypatch):
     assert main(["plot", str(tmp_path / "run"), "ball.h", "--output",
                  str(tmp_path / "ball.png")]) == 0
     assert drawn == [2] and (tmp_path / "ball.png").stat().st_size > 0
+
+
+def test_exporting_a_hybrid_block_is_refused_not_exported_without_its_events(registered,
+                                                                             tmp_path,
+                                                                             capsys):
+    path = tmp_path / "ball.yaml"
+    path.write_text(YAML.format(extra=""))
+    assert main(["export-fmu", str(path), "--block", "ball", "-o",
+                 str(tmp_path / "ball.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert "block 'ball' (test_bouncing_ball) is hybrid" in err and "Traceback" not in err
+    assert not (tmp_path / "ball.fmu").exists()
+
+
+def test_a_discrete_blocks_sample_time_option_may_be_off_the_grid(registered, tmp_path,
+                                                                  monkeypatch):
+    from tests.unit.solvers.test_hybrid_engine_choice import NoPeriod
+    from tests.hybrid_blocks import FirstOrder
+    monkeypatch.setitem(blocks.LIBRARY, "test_no_period", NoPeriod)
+    monkeypatch.setitem(blocks.LIBRARY, "test_first_order", FirstOrder)
+    path = tmp_path / "pi.yaml"
+    path.write_text("simulation: {t_end: 0.01, step: 0.001, error_estimate: none}\n"
+                    "blocks:\n  plant: {type: test_first_order}\n"
+                    "  pi: {type: test_no_period, sample_time: 0.0003, sample_offset: 0.0001}\n"
+                    "connections:\n  - [plant.y, pi.y]\n  - [pi.u, plant.u]\n")
+    results = cosim.run(cosim.load(path))
+    assert results.summary["status"] == "ok"

@@ -104,3 +104,14 @@ def test_a_wrong_coupling_or_error_estimate_is_one_line(cli, write_yaml, setting
     path = write_yaml(DIAGRAM.format(coupling=f", {setting}", option="size: 1"))
     code, _, err = cli("validate", path)
     assert code == 2 and err.count("\n") == 1 and f"{path}:1:" in err and message in err
+
+
+def test_a_discrete_blocks_period_need_not_be_a_multiple_of_the_step():
+    import pytest as _pytest
+
+    from cosim.core.block_options import BlockOptions, check_options
+    from cosim.core.errors import BlockOptionError
+    options = BlockOptions(sample_time=3e-4, sample_offset=1e-4)
+    check_options("pi", options, "discrete", 1e-3, "continuous")      # no error
+    with _pytest.raises(BlockOptionError, match="not a whole multiple"):
+        check_options("pi", options, "native", 1e-3, "continuous")
