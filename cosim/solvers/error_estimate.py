@@ -95,8 +95,11 @@ def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
     if "events" in results.summary:      # a hybrid run: rows at events are not on the grid
         own_rows, finer_rows = _common_rows(results.time, half.time)
         n = len(own_rows)
+        on_grid = [t for t in results.time
+                   if settings.t_start + round((t - settings.t_start) / settings.step)
+                   * settings.step == t]
         reliable = bool(half.summary.get("status") == results.summary.get("status")) \
-            and len(half.time) > 0 and bool(half.time[-1] == results.time[-1])
+            and len(set(on_grid) - {float(t) for t in half.time}) == 0
     else:
         n = min(len(results.time), (len(half.time) + stride - 1) // stride)
         reliable = n == len(results.time)

@@ -132,3 +132,12 @@ def test_a_discrete_blocks_sample_time_option_may_be_off_the_grid(registered, tm
                     "connections:\n  - [plant.y, pi.y]\n  - [pi.u, plant.u]\n")
     results = cosim.run(cosim.load(path))
     assert results.summary["status"] == "ok"
+
+
+@pytest.mark.parametrize("make, t_end", [(lambda: BouncingBall("ball"), 4.0),
+                                         (lambda: BouncingBall("ball", stop_at=1), 4.0)])
+def test_the_error_estimate_compares_the_grid_rows_and_is_reliable(make, t_end):
+    d = diagram(make(), t_end=t_end, error_estimate="halving")
+    estimate = cosim.run(d).summary["error_estimate"]
+    assert estimate["reliable"] is True, estimate
+    assert estimate["max_abs_error"] < 1e-9         # RK4 is exact between impacts
