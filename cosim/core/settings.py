@@ -84,8 +84,7 @@ class SimulationSettings:
     max_result_bytes: float = 2e9  # refuse a run whose recorded results would be larger
     event_tolerance: float = 1e-12  # a zero crossing is located to within this (s)
     max_event_iterations: int = 100  # event iterations at one instant before it is an error
-    min_event_interval: float = 1e-12  # a block's events closer than this x max(1, |t|) s
-                                       # are chattering or Zeno: an error
+    min_event_interval: float = 1e-12  # events of a block closer than this x max(1,|t|) s: Zeno
 
     @classmethod
     def from_dict(cls, values: dict[str, Any] | None) -> "SimulationSettings":

@@ -24,6 +24,13 @@ closer than ``min_event_interval`` x max(1, |t|) s apart, an event iteration tha
 settle, or more than ``MAX_EVENTS_PER_STEP`` events within one communication step are a
 SimulationError naming the block and time (chattering or Zeno); the results up to there
 are kept, with the events (``RawRun.events``: time, block, kind, function).
+
+What an FMU exporter of a hybrid block will need is on the master and the contract: the
+crossings in one flat list (``crossings.crossings``: block, name, direction: the event
+indicators), the sample clocks (``clocks``: period and offset, FMI 3 clocks or time
+events), the next instant or time event (``upcoming``: nextEventTime), the states ``x``
+and ``d``, and ``begin``/``advance`` to run the loop point by point (a CS doStep would run
+``advance`` to its end with its inputs held).
 """
 from __future__ import annotations
 
@@ -67,7 +74,8 @@ class HybridMaster(ContinuousMaster):
         self.crossings = CrossingSet([Crossing(i, self.names[i], c.name, c.direction)
                                       for i, b in enumerate(blocks)
                                       for c in b.zero_crossing_list])
-        self.crossing_blocks = [(i, blocks[i], self.plan.sources[i], len(blocks[i].zero_crossing_list))
+        self.crossing_blocks = [(i, blocks[i], self.plan.sources[i],
+                                 len(blocks[i].zero_crossing_list))
                                 for i in dict.fromkeys(c.block for c in self.crossings.crossings)]
         self.events: list[tuple[float, str, str, str]] = []
         self.last_event: dict[int, float] = {}

@@ -118,3 +118,33 @@ def test_a_hybrid_block_that_branches_in_python_is_not_checked_but_runs():
     d = diagram(Toggle("toggle"), t_end=0.01)
     assert check_before_run(d, d.check())[0].engine == "interpreted"
     assert cosim.run(d).summary["status"] == "ok"
+
+
+class SelfStepping(Block):
+    """Stands for an FMU: a block that steps itself."""
+
+    type_name = "test_self_stepping"
+    self_stepping = True
+
+    def configure(self):
+        self.add_output("y", 1, depends_on=[])
+
+    def outputs(self, m, t, x, u):
+        return [[0.0]]
+
+    def advance(self, t, h, u):
+        pass
+
+
+def test_an_fmu_beside_a_hybrid_block_is_refused():
+    d = diagram(BouncingBall("ball"), SelfStepping("fmu"))
+    with pytest.raises(DiagramError, match="block 'fmu' is an FMU and block 'ball' is hybrid"):
+        check_before_run(d, d.check())
+
+
+def test_step_control_with_a_hybrid_block_is_refused():
+    from cosim.core.settings import StepControl
+    d = diagram(BouncingBall("ball"), step_control=StepControl(tolerance=1e-6),
+                engine="interpreted")
+    with pytest.raises(DiagramError, match="step_control does not cut its steps at events"):
+        check_before_run(d, d.check())
