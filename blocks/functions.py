@@ -150,10 +150,11 @@ class Expression(Block):
                 isinstance(k, str) and k.isidentifier() and isinstance(v, (int, float))
                 and not isinstance(v, bool) for k, v in values.items()):
             raise self.fail("parameters", f"must map names to numbers, got {values!r}")
-        clash = sorted(set(inputs) & set(values) | ({"t"} & (set(inputs) | set(values))))
+        clash = sorted(set(inputs) & set(values) | ({"t", "y"} & set(inputs))
+                       | ({"t"} & set(values)))
         if clash:
             raise self.fail("inputs", f"name(s) {', '.join(clash)} used twice (inputs, "
-                                      f"parameters and t must differ)")
+                                      f"parameters, t and the output y must differ)")
         try:
             self.tree = parse_expression(p.expression, set(inputs) | set(values))
         except ExpressionError as error:

@@ -123,6 +123,18 @@ def test_expression_refuses_what_is_not_a_formula(text, message):
         blocks.Expression("e", expression=text, inputs=["u1", "u2"], parameters={"k": 2.0})
 
 
+def test_expression_input_names_must_differ_from_t_y_and_parameters():
+    for inputs, parameters in ((["y"], {}), (["t"], {}), (["k"], {"k": 1.0})):
+        with pytest.raises(ParameterError, match="used twice"):
+            blocks.Expression("e", expression="1", inputs=inputs, parameters=parameters)
+
+
+@pytest.mark.parametrize("text, message", [("k*u9", "unknown name 'u9'")])
+def test_expression_names_an_unknown_input(text, message):
+    with pytest.raises(ParameterError, match=message):
+        blocks.Expression("e", expression=text, inputs=["u1", "u2"], parameters={"k": 2.0})
+
+
 def test_lookup_tables_are_numpys_interpolation():
     breakpoints, table = [-1.0, 0.0, 0.5, 2.0], [1.0, 0.0, 2.0, -1.0]
     clip = blocks.LookupTable("l", breakpoints=breakpoints, values=table, size=1)
