@@ -161,8 +161,13 @@ class Pid(_Channels):
     type_name = "pid"
     doc = ("PID controller kp + ki/s + kd n s/(s + n) on the error `u`. Output `y`. "
            "States: the integral term and the derivative filter.")
-    equations = ("y = kp u + I + kd n (u - f), I' = ki u (I(0) = x0), f' = n (u - f) "
-                 "(f(0) = 0): C(s) = kp + ki / s + kd n s / (s + n)")
+    equations = ("v = kp u + I + kd n (u - f), I' = ki u (I(0) = x0), f' = n (u - f) "
+                 "(f(0) = 0): C(s) = kp + ki / s + kd n s / (s + n), y = v; with "
+                 "output_limits y = clip(v, low, high) and I' = ki u (anti_windup none), 0 "
+                 "while saturated with ki u pushing further (clamping), ki u + kb (y - v) "
+                 "(back_calculation, Simulink's)")
+    events = ("With output_limits: zero crossings v - high, v - low (and u, clamping); the "
+              "block is then nonlinear (no linear_model).")
     example = {"kp": 2.0, "ki": 1.0, "kd": 0.1, "n": 100.0}
     params = (Param("kp", "float", default=1.0, structural=True, doc="proportional gain"),
               Param("ki", "float", default=0.0, structural=True, unit="1/s",

@@ -44,7 +44,7 @@ def _parameters(cls: type[Block]) -> list[str]:
         return ["Parameters: none.", ""]
     rows = ["| parameter | kind | unit | default | meaning |", "|---|---|---|---|---|"]
     for p in cls.params:
-        kind = p.kind + (f" ({' | '.join(map(str, p.choices))})" if p.choices else "")
+        kind = p.kind + (f" ({', '.join(map(str, p.choices))})" if p.choices else "")
         if p.describe_range():
             kind += f", {p.describe_range()}"
         rows.append(f"| `{p.name}` | {kind} | {p.unit} | {_default(p)} | {p.doc} |")
