@@ -21,6 +21,7 @@ from blocks.integrator import Integrator
 from blocks.linear import StateSpace, TransferFunction
 from blocks.lookup import LookupTable, LookupTable2D
 from blocks.math_blocks import Demux, Gain, Mux, Polynomial, Selector, Sum
+from blocks.memory import Backlash, RateLimiter
 from blocks.nonlinear import Compare, DeadZone, Logic, Quantizer, Relay, Saturation, Switch
 from blocks.paper import (
     PAPER_BLOCKS,
@@ -48,8 +49,8 @@ CATEGORIES: dict[str, tuple[type, ...]] = {
                    Derivative, ZeroPoleGain, Pid),
     "discrete": (UnitDelay, ZeroOrderHold, DiscreteTransferFunction, DiscreteStateSpace,
                  DiscreteIntegrator, DiscretePid),
-    "nonlinear": (Saturation, DeadZone, Relay, Quantizer, Switch, Compare, Logic, LookupTable,
-                  LookupTable2D),
+    "nonlinear": (Saturation, DeadZone, Relay, Quantizer, Switch, Compare, Logic,
+                  RateLimiter, Backlash, LookupTable, LookupTable2D),
     "sinks": (Stop,),
 }
 

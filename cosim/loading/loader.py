@@ -249,6 +249,9 @@ def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
         own = {n for n in OPTION_NAMES if declared is not None and declared.param_spec(n)}
         params = {k: v for k, v in entry.items()
                   if k != "type" and (k not in OPTION_NAMES or k in own)}
+        if getattr(declared, "sample_time_default", None) == "step" \
+                and "sample_time" not in params:
+            params["sample_time"] = diagram.settings.step     # acts at communication points
         if kind == "ssp":
             _add_ssp_system(diagram, name, params, item.base_dir, library, lines, item.key)
             continue

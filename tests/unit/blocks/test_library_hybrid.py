@@ -407,3 +407,32 @@ def test_pid_with_limits_and_anti_windup_against_solve_ivp(aw, bound):
     reference = _reference_loop(aw, t)
     assert np.max(np.abs(results["plant.y[0]"][rows] - reference)) < bound
     assert np.max(results["c.y[0]"]) == pytest.approx(1.5)
+
+
+def test_a_rate_limited_set_point_and_backlash_at_the_communication_points():
+    results = run("""
+simulation: {t_end: 2.0, step: 0.01}
+blocks:
+  r: {type: step, time: 0.5, initial: 0.0, final: 1.0}
+  limited: {type: rate_limiter, rising: 2.0, falling: -4.0}
+  s: {type: sine, amplitude: 1.0, frequency: 3.0}
+  play: {type: backlash, width: 0.4}
+connections: [[r.y, limited.u], [s.y, play.u]]
+""")
+    t, rows = np.unique(results.time[::-1], return_index=True)
+    y = results["limited.y[0]"][::-1][rows]
+    # Simulink's rate limiter against the output at the previous step: the point after
+    # the step at 0.5 starts the ramp, 2 per s, reaching 1 at 0.5 + 0.5
+    on_grid = np.isclose(t / 0.01, np.round(t / 0.01), atol=1e-6)
+    expected = np.clip(2.0 * (t - 0.49), 0.0, 1.0)
+    assert np.max(np.abs(y[on_grid] - expected[on_grid])) < 1e-12
+    # backlash by hand: y_k = clip(y_k-1, u_k - 0.2, u_k + 0.2)
+    u = np.sin(3.0 * t[on_grid])
+    last, hand = 0.0, []
+    for v in u:
+        last = min(max(last, v - 0.2), v + 0.2)
+        hand.append(last)
+    assert np.max(np.abs(results["play.y[0]"][::-1][rows][on_grid] - hand)) < 1e-14
+    limiter = blocks.RateLimiter("l", rising=1.0, falling=-1.0, sample_time=0.1)
+    assert limiter.outputs(M, 0, [], [[5.0]], [0.0, 0.0]) == [[5.0]]        # y_0 = u_0
+    assert limiter.outputs(M, 0, [], [[5.0]], [0.0, 1.0]) == [[0.1]]
