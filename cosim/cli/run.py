@@ -54,6 +54,9 @@ def exit_status(summary: dict) -> int:
     status = summary["status"]
     if status == "ok":
         return EXIT_OK
+    if status == "stopped":                  # a block asked to end the run: a normal end
+        print(f"cosim: stopped: {summary.get('stop_reason', '')}", file=sys.stderr)
+        return EXIT_OK
     print(f"cosim: {status}: {summary.get('message', '')}", file=sys.stderr)
     if status == "interrupted":
         return interrupted_status(summary.get("signal", "SIGINT"))

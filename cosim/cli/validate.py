@@ -30,6 +30,8 @@ def command_validate(args: argparse.Namespace) -> int:
     diagram = load_diagram(args.diagram, values)
     wiring = diagram.check()
     choice, notes = check_before_run(diagram, wiring)
+    if args.strict:
+        _refuse_invalid_fmus(diagram, wiring)
     order = _order(wiring)
     states = sum(b.state_size for b in wiring.blocks)
     say(args, f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "
@@ -40,6 +42,20 @@ def command_validate(args: argparse.Namespace) -> int:
     for note in notes:
         say(args, f"note: {note}")
     return EXIT_OK
+
+
+def _refuse_invalid_fmus(diagram, wiring) -> None:
+    """--strict: an FMU whose modelDescription.xml does not validate is an error (a run
+    warns and goes on), naming the file, the block's line and the first problem."""
+    from cosim.core.errors import FmuError
+
+    for name, block in zip(wiring.names, wiring.blocks):
+        problems = getattr(getattr(block, "fmu", None), "problems", None)
+        if problems:
+            more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+            raise FmuError(f"block '{name}': FMU {block.fmu.path}: invalid "
+                           f"modelDescription.xml (--strict): {problems[0]}{more}",
+                           file=diagram.file, line=getattr(block, "source_line", None))
 
 
 def _order(wiring) -> str:
@@ -76,4 +92,7 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("validate", help="check a diagram without running it")
     parser.add_argument("diagram", help="the YAML diagram file")
     add_set_option(parser)
+    parser.add_argument("--strict", action="store_true",
+                        help="refuse FMUs whose modelDescription.xml does not validate "
+                             "(a run warns and goes on, as fmpy does)")
     parser.set_defaults(handler=command_validate)

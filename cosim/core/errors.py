@@ -75,6 +75,12 @@ class SimulationError(CosimError):
         self.time = time
 
 
+class SimulationStopped(SimulationError):
+    """A block asked to end the run (an FMU's terminate request): a normal end, not a
+    failure. The run's status is ``stopped``, the message says who asked and when, and the
+    results hold every communication point up to the step in which it asked."""
+
+
 class EngineCannotRun(SimulationError):
     """Once the blocks started, the engine found something only the interpreted engine
     does (an FMU's time event, known only after its initialization); when the engine was

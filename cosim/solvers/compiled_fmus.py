@@ -212,8 +212,8 @@ def _cs_steps(fmus: list[CompiledFmu], width: int) -> list[str]:
                   f"    else for (int e = 0; e < {n_in}; e++) mean[e] = ctx->g{k}.v[0][e];",
                   f"    if ({n_in} > 0) FMI_CALL({k}, {SET}, 0, fmus[{k}].set("
                   f"fmus[{k}].component, fmus[{k}].vr_in, {n_in}, mean), k);",
-                  # noSetFMUStatePriorToCurrentPoint false, as the Python engines call it
-                  f"    FMI_CALL({k}, {STEP}, 0, fmus[{k}].step(fmus[{k}].component, t, h, 0), "
+                  # noSetFMUStatePriorToCurrentPoint true: no rollback in this loop
+                  f"    FMI_CALL({k}, {STEP}, 0, fmus[{k}].step(fmus[{k}].component, t, h, 1), "
                   f"k); }}"]
     return steps
 

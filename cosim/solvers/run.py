@@ -34,6 +34,7 @@ from cosim.core.errors import (
     EngineCannotRun,
     FmuError,
     ResultSizeError,
+    SimulationStopped,
     Terminated,
 )
 from cosim.core.methods import RK4
@@ -200,9 +201,10 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     Before any work: the settings and wiring are checked, every traceable block's equations
     against its declarations (``cosim.codegen.contract``), and the engine is chosen.
 
-    ``results.summary["status"]`` is ``ok``, ``diverged``, ``failed`` (a block raised: its
-    exception's type and message, the block and the time) or ``interrupted`` (Ctrl-C, or
-    SIGTERM under the command line); the results hold every communication point recorded
+    ``results.summary["status"]`` is ``ok``, ``stopped`` (a block asked to end the run, as
+    an FMU's terminate request: a normal end; ``stop_reason`` says who and when),
+    ``diverged``, ``failed`` (a block raised: its exception's type and message, the block
+    and the time) or ``interrupted`` (Ctrl-C, or SIGTERM under the command line); the results hold every communication point recorded
     before it stopped. Results beyond ``simulation.max_result_bytes`` are refused before
     any work (ResultSizeError).
     """
@@ -367,6 +369,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         results = assemble(names, raw.time, wiring, raw.records, recorded)
     settings = diagram.settings
     coupling = "monolithic" if settings.solver == "monolithic" else settings.coupling
+    if isinstance(raw.error, SimulationStopped):     # a block asked to end: a normal end
+        raw.status = "stopped"
     summary = {
         "status": raw.status,
         "solver": settings.solver,
@@ -391,6 +395,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         summary["failed_at"] = getattr(raw.error, "time", None)
         if raw.status == "interrupted":
             summary["signal"] = raw.error.signal_name
+        if raw.status == "stopped":
+            summary["stop_reason"] = raw.error.message
     summary["metrics"] = compute_metrics(diagram.metrics, results) \
         if raw.time and metrics else {}
     results.units = signal_units(diagram, names)

@@ -67,6 +67,9 @@ def simulate_step_controlled(diagram: Diagram, wiring: Wiring,
     if unsaved:
         stats.rollback = (f"forward only: {', '.join(unsaved)} cannot save its state, so "
                           f"a step is never redone, the next one is made smaller")
+    else:                       # a step may be redone: FMUs are told (doStep's flag)
+        for b in master.stepped:
+            getattr(wiring.blocks[b.index], "allow_rollback", lambda: None)()
     times: list[float] = []
     records: list[list] = []
     run = RawRun(time=times, records=records)

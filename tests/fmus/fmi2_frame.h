@@ -11,6 +11,8 @@
  * MODEL_TYPED_IO and its own fmi2Get/SetInteger, Boolean and String.  A model defining
  * MODEL_COMPLETED (MODEL_ENTERS_EVENT) says in model_completed (model_enters_event) whether
  * fmi2CompletedIntegratorStep asks to terminate (for event mode).
+ * A model defining MODEL_SETUP is called from fmi2SetupExperiment (model_setup); one defining
+ * MODEL_STATES can get and set its FMU state (a copy of the instance).
  * ``in_event_mode`` follows the ME state machine (initialization ends in event mode).
  * Every FMI 2 function is exported; those the model does not support return fmi2Error
  * and log why.
@@ -33,6 +35,8 @@ typedef struct Instance {
     fmi2Type type;
     int initialized;
     int in_event_mode;
+    int no_set_prior;   /* the last doStep's noSetFMUStatePriorToCurrentPoint */
+    int terminated;     /* the model asked to terminate (fmi2GetBooleanStatus(fmi2Terminated)) */
 } Instance;
 
 static void model_start(Instance *c);
@@ -46,6 +50,9 @@ static int model_completed(Instance *c);   /* 1: ask to terminate (completedInte
 #endif
 #ifdef MODEL_ENTERS_EVENT
 static int model_enters_event(Instance *c);  /* 1: ask for event mode (completedIntegratorStep) */
+#endif
+#ifdef MODEL_SETUP
+static void model_setup(Instance *c, int tolerance_defined, double tolerance);  /* setupExperiment */
 #endif
 
 static void log_error(Instance *c, const char *message) {
@@ -87,6 +94,9 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) { free(c); }
 FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol,
                                            fmi2Real start, fmi2Boolean stopDefined, fmi2Real stop) {
     ((Instance *)c)->time = start;
+#ifdef MODEL_SETUP
+    model_setup((Instance *)c, tolDefined, tol);
+#endif
     return fmi2OK;
 }
 
@@ -149,9 +159,28 @@ FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference v
 
 #endif
 
+#ifdef MODEL_STATES             /* the FMU state: a copy of the instance */
+FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    Instance *copy = (Instance *)(*s ? *s : malloc(sizeof(Instance)));
+    if (!copy) return fmi2Error;
+    *copy = *(Instance *)c;
+    *s = copy;
+    return fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
+    if (!s) return unsupported(c, "fmi2SetFMUstate(NULL)");
+    *(Instance *)c = *(Instance *)s;
+    return fmi2OK;
+}
+FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    if (s) { free(*s); *s = NULL; }
+    return fmi2OK;
+}
+#else
 FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { return unsupported(c, "fmi2GetFMUstate"); }
 FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { return unsupported(c, "fmi2SetFMUstate"); }
 FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { return unsupported(c, "fmi2FreeFMUstate"); }
+#endif
 FMI2_Export fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
     return unsupported(c, "fmi2SerializedFMUstateSize"); }
 FMI2_Export fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
@@ -229,7 +258,9 @@ FMI2_Export fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2V
     return unsupported(c, "fmi2GetRealOutputDerivatives"); }
 FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet) {
     Instance *i = (Instance *)c;
-    fmi2Status status = model_do_step(i, t, h);
+    fmi2Status status;
+    i->no_set_prior = noSet;
+    status = model_do_step(i, t, h);
     if (status <= fmi2Warning) i->time = t + h;
     return status;
 }
@@ -245,7 +276,7 @@ FMI2_Export fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKin
     return unsupported(c, "fmi2GetIntegerStatus"); }
 FMI2_Export fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) {
     if (s != fmi2Terminated) return unsupported(c, "fmi2GetBooleanStatus");
-    *v = fmi2False;
+    *v = ((Instance *)c)->terminated ? fmi2True : fmi2False;
     return fmi2OK;
 }
 FMI2_Export fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v) {

@@ -34,9 +34,11 @@ _FMI3_FLOAT_TYPES = [*_FMI2_FLOAT_TYPES, ctypes.c_size_t]        # + nValues
 _FMI2_STEP_TYPES = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
 _FMI3_STEP_TYPES = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
                     _FLAG, _FLAG, _FLAG, _DOUBLES]
-#: doStep's noSetFMUStatePriorToCurrentPoint: false, step control may restore an FMU state
-#: saved before the current point
-NO_SET_STATE_PRIOR = 0
+#: doStep's noSetFMUStatePriorToCurrentPoint by default: true, no FMU state saved before
+#: the current point will be restored (an FMU may then free what it kept for a rollback; a
+#: libcosim quarter-truck FMU does not advance otherwise); false only where step control
+#: may roll the step back (``FmuBlock.allow_rollback``)
+NO_SET_STATE_PRIOR = 1
 
 
 def _fmi3_step_outputs() -> tuple[ctypes.c_bool, ctypes.c_double, tuple]:
@@ -93,6 +95,12 @@ class FmiAdapter:
         the FMU may call back."""
         raise NotImplementedError
 
+    def setup_experiment(self, slave, t0: float, t_stop: float | None,
+                         tolerance: float | None) -> None:
+        """FMI 2: fmi2SetupExperiment, before the start values are set (an FMU may apply
+        its defaults there, as libcosim, fmpy and FMI Library expect); FMI 3: nothing
+        (enterInitializationMode takes the experiment)."""
+
     def enter_initialization(self, slave, t0: float, t_stop: float | None,
                              tolerance: float | None) -> None:
         raise NotImplementedError
@@ -119,13 +127,21 @@ class FmiAdapter:
         already converted, ``cosim.fmi.importer.values``); the same shape as ``float_io``."""
         raise NotImplementedError
 
+    def terminated_after_discard(self, slave) -> float | None:
+        """After doStep returned discard: the FMU's last successful time (s; NaN if it does
+        not say) if it asked to terminate the simulation (FMI 2:
+        fmi2GetBooleanStatus(fmi2Terminated)), else None (FMI 3 says so in doStep's own
+        terminateSimulation)."""
+        return None
+
     def enter_event_mode(self, slave) -> None:
         """Model exchange: enterEventMode."""
         slave.enterEventMode()
 
-    def do_step(self, slave) -> Callable[[float, float], float | None]:
-        """doStep(t, h); the closure returns the time at which the FMU asked to terminate,
-        or None."""
+    def do_step(self, slave, no_set_prior: bool = bool(NO_SET_STATE_PRIOR)
+                ) -> Callable[[float, float], float | None]:
+        """doStep(t, h) with noSetFMUStatePriorToCurrentPoint = ``no_set_prior``; the
+        closure returns the time at which the FMU asked to terminate, or None."""
         raise NotImplementedError
 
     def do_step_with_events(self, slave) -> Callable[[float, float],
@@ -189,8 +205,10 @@ class Fmi2Adapter(FmiAdapter):
         slave.instantiate(callbacks=callbacks)
         return callbacks
 
-    def enter_initialization(self, slave, t0, t_stop, tolerance) -> None:
+    def setup_experiment(self, slave, t0, t_stop, tolerance) -> None:
         slave.setupExperiment(tolerance=tolerance, startTime=t0, stopTime=t_stop)
+
+    def enter_initialization(self, slave, t0, t_stop, tolerance) -> None:
         slave.enterInitializationMode()
 
     def start_value_setter(self, slave, kind):
@@ -242,17 +260,33 @@ class Fmi2Adapter(FmiAdapter):
             return b.values[:]
         return set_values, get_values
 
-    def do_step(self, slave):
+    def do_step(self, slave, no_set_prior=bool(NO_SET_STATE_PRIOR)):
         from fmpy.fmi1 import FMICallException
         low = bound_function(slave, "fmi2DoStep", _FMI2_STEP_TYPES)
         c = ctypes.c_void_p(slave.component)
+        flag = int(no_set_prior)
 
-        def step(t: float, h: float) -> None:
-            status = low(c, t, h, NO_SET_STATE_PRIOR)
+        def step(t: float, h: float) -> float | None:
+            status = low(c, t, h, flag)
             if status > WARNING:
-                raise FMICallException("fmi2DoStep", status)
+                terminated_at = self.terminated_after_discard(slave) if status == 2 else None
+                if terminated_at is None:
+                    raise FMICallException("fmi2DoStep", status)
+                return terminated_at
             return None
         return step
+
+    def terminated_after_discard(self, slave) -> float | None:
+        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+        terminated = ctypes.c_int(0)
+        status = slave.dll.fmi2GetBooleanStatus(ctypes.c_void_p(slave.component),
+                                                fmi2Terminated, ctypes.byref(terminated))
+        if status > WARNING or not terminated.value:
+            return None
+        last = ctypes.c_double(float("nan"))
+        status = slave.dll.fmi2GetRealStatus(ctypes.c_void_p(slave.component),
+                                             fmi2LastSuccessfulTime, ctypes.byref(last))
+        return last.value if status <= WARNING else float("nan")     # when: not known
 
     def event_indicator_count(self, description) -> int:
         return description.numberOfEventIndicators
@@ -347,12 +381,12 @@ class Fmi3Adapter(FmiAdapter):
             return b.values[:]
         return set_values, get_values
 
-    def do_step(self, slave):
+    def do_step(self, slave, no_set_prior=bool(NO_SET_STATE_PRIOR)):
         from fmpy.fmi1 import FMICallException
         low = bound_function(slave, "fmi3DoStep", _FMI3_STEP_TYPES)
         c = ctypes.c_void_p(slave.component)
         terminate, last, pointers = _fmi3_step_outputs()
-        no_set_state_prior = bool(NO_SET_STATE_PRIOR)
+        no_set_state_prior = bool(no_set_prior)
 
         def step(t: float, h: float) -> float | None:
             status = low(c, t, h, no_set_state_prior, *pointers)

@@ -20,19 +20,23 @@ step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
 from __future__ import annotations
 
 import ctypes
+import logging
 from pathlib import Path
 from typing import Any
 
 from fmpy.fmi1 import FMICallException
 
 from cosim.core.block import REQUIRED, Block, Param
-from cosim.core.errors import FmuError, SimulationError
+from cosim.core.errors import FmuError, SimulationError, SimulationStopped
 from cosim.fmi.importer.clocks import ClockSchedule, check_clocks, no_clocks
 from cosim.fmi.importer.description import FmuFile
 from cosim.fmi.importer.instance import FmuInstance
 from cosim.fmi.importer.port_io import PortValues, is_discrete
 from cosim.fmi.importer.values import ConversionError
 
+#: the importer's own warnings (not "cosim.fmi", whose messages, the FMUs', the console
+#: shows only with -v)
+LOG = logging.getLogger("cosim.fmu")
 MAX_EVENT_ITERATIONS = 1000
 #: FMI 3 CS with event mode: doStep calls in one communication step, at most
 MAX_STEPS_PER_STEP = 10_000
@@ -55,6 +59,12 @@ class FmuBlock(Block):
         Param("inputs", "any", default=None, doc="{port: [input variables]}"),
         Param("outputs", "any", default=None, doc="{port: [output variables]}"),
         Param("parameters", "any", default=None, doc="{variable: start value}"),
+        Param("record", "any", default=None,
+              doc="[variables] of any causality (locals, der(x)) as extra output ports, "
+                  "named after them (der(x): der_x_), read with the outputs"),
+        Param("strict", "bool", default=False,
+              doc="refuse an FMU whose modelDescription.xml has validation problems "
+                  "(default: warn and run, as fmpy does)"),
         Param("substeps", "int", default=1, minimum=1, doc="ME: RK4 steps per communication step"),
         Param("tolerance", "float", default=None, minimum=0.0, exclusive_minimum=True,
               doc="relative tolerance passed to the FMU at setup"),
@@ -83,9 +93,11 @@ class FmuBlock(Block):
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
-        if not outputs:
-            raise fmu.error("has no numeric or Boolean output variables to map to ports")
         feedthrough = fmu.feedthrough(inputs, outputs, self.interface)
+        if p.record is not None:            # read, not fed through: recording only
+            recorded = fmu.recorded_ports(p.record, [port.name for port in outputs])
+            outputs = outputs + recorded
+            feedthrough.update({port.name: [] for port in recorded})
         for port in inputs:
             self.add_input(port.name, port.size, port.unit)
         for port in outputs:
@@ -110,9 +122,12 @@ class FmuBlock(Block):
         self.h = h
         instance = self.instance = FmuInstance(self.fmu, self.interface, self.name)
         try:
-            instance.instantiate(self.event_mode)
+            self._instantiate(instance)
+            instance = self.instance               # a second one if the first was refused
+            tolerance = self.tolerance
+            instance.setup_experiment(t0, None, tolerance)        # FMI 2; then the values
             instance.set_start_values(self.start_values)
-            instance.enter_initialization(t0, None, self.p.tolerance)
+            instance.enter_initialization(t0, None, tolerance)
             instance.exit_initialization()
             self._buffers()
             self.clocks = self._clock_schedule(t0)
@@ -127,6 +142,34 @@ class FmuBlock(Block):
         except Exception:
             self.stop()
             raise
+
+    @property
+    def tolerance(self) -> float | None:
+        """The relative tolerance passed to the FMU: the block's ``tolerance``, else its
+        DefaultExperiment's (as fmpy passes it), else none."""
+        if self.p.tolerance is not None:
+            return self.p.tolerance
+        experiment = self.fmu.description.defaultExperiment
+        value = getattr(experiment, "tolerance", None) if experiment is not None else None
+        return float(value) if value not in (None, "") else None
+
+    def _instantiate(self, instance: FmuInstance) -> None:
+        """Instantiate (FMI 3 CS with event mode: if the FMU refuses instantiation with
+        it, again without, as fmpy does, with a warning; the block then steps without
+        event mode)."""
+        if not self.event_mode:
+            instance.instantiate(False)
+            return
+        try:
+            instance.instantiate(True)
+        except FmuError as error:
+            LOG.warning("block '%s': %s; instantiated again without event mode (as fmpy "
+                        "does): the FMU's events are then handled inside its doStep",
+                        self.name, error)
+            instance.free(terminate=False)
+            self.instance = instance = FmuInstance(self.fmu, self.interface, self.name)
+            instance.instantiate(False)
+            self.event_mode = False
 
     def stop(self) -> None:
         if self.instance is not None:
@@ -288,12 +331,13 @@ class FmuBlock(Block):
     def _terminated(self) -> None:
         raise self._termination(None)
 
-    def _termination(self, time: float | None, at: float | None = None) -> SimulationError:
-        """The FMU asked to terminate the simulation (at t = ``at`` s, where it says when),
-        as a failure of this block at ``time`` (s)."""
-        when = "" if at is None else f" at t = {at:.6g} s"
-        return SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
-                               f"simulation{when}", block=self.name, time=time)
+    def _termination(self, time: float | None, at: float | None = None) -> SimulationStopped:
+        """The FMU asked to terminate the simulation (at t = ``at`` s, where it says when):
+        the run's normal end (status ``stopped``, as fmpy ends it), raised by this block at
+        ``time`` (s)."""
+        when = "" if at is None or at != at else f" at t = {at:.6g} s"
+        return SimulationStopped(f"FMU {self.fmu.path.name} asked to terminate the "
+                                 f"simulation{when}", block=self.name, time=time)
 
     #: the FMI functions the compiled loop calls, in ``cosim_fmu``'s order (None: not this
     #: kind of FMU's); ``cosim.solvers.compiled_fmus.FUNCTIONS`` names them by index
@@ -338,6 +382,10 @@ class FmuBlock(Block):
         made from Python reports it; status -2: completedIntegratorStep asked to terminate."""
         if status == -2:
             return self._termination(t)
+        if status == 2 and function == "fmi2DoStep":
+            terminated_at = self.instance.calls.terminated_after_discard(self.instance.slave)
+            if terminated_at is not None:
+                return self._termination(t, at=terminated_at)
         if function in ("fmi2GetReal", "fmi3GetFloat64"):
             doing = "reading outputs"
         elif function in ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"):
@@ -394,6 +442,12 @@ class CoSimulationFmu(FmuBlock):
             if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
                 raise self.fmu.error(f"the communication step {h:g} s is not a multiple of "
                                      f"its fixedInternalStepSize {float(fixed):g} s")
+
+    def allow_rollback(self) -> None:
+        """Step control may restore a state saved before the current point: doStep gets
+        noSetFMUStatePriorToCurrentPoint false from now on (true otherwise, as fmpy and
+        libcosim pass it)."""
+        self._do_step = self.instance.calls.do_step(self.instance.slave, no_set_prior=False)
 
     def initialized(self, t0: float) -> None:
         calls, slave = self.instance.calls, self.instance.slave
@@ -489,6 +543,10 @@ class CoSimulationFmu(FmuBlock):
         """Raise what ``outputs_flat`` (``doing`` "outputs") or ``advance_flat`` ("step")
         raises when the FMI call ``function`` returned ``status`` (a status of warning or
         better at the step: the FMU asked to terminate at ``last_time.value``)."""
+        terminated_at = self.instance.calls.terminated_after_discard(self.instance.slave) \
+            if status == 2 and doing == "step" else None
+        if terminated_at is not None:
+            raise self._termination(t, at=terminated_at)
         if status > 1:
             words = "reading outputs" if doing == "outputs" \
                 else f"stepping from {t:.6g} s over {h:g} s"

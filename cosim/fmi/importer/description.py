@@ -8,6 +8,7 @@ from the ModelStructure. Every problem is an ``FmuError`` naming the file.
 """
 from __future__ import annotations
 
+import logging
 import re
 import zipfile
 from dataclasses import dataclass
@@ -49,8 +50,12 @@ class PortMap:
 class FmuFile:
     """A checked FMU file: its model description and what the file contains."""
 
-    def __init__(self, path: Path, description: ModelDescription, names: Sequence[str]):
+    def __init__(self, path: Path, description: ModelDescription, names: Sequence[str],
+                 problems: Sequence[str] = ()):
         self.path = path
+        #: what fmpy's validation of modelDescription.xml found (warned about, not refused,
+        #: unless strict)
+        self.problems = list(problems)
         self.description = description
         self.names = list(names)
         self.version = description.fmiMajorVersion
@@ -131,6 +136,34 @@ class FmuFile:
             counts = tuple(self.element_count(v) for v in variables)
             result.append(PortMap(port, variables, sum(counts),
                                   units.pop() if len(units) == 1 else "", counts))
+        return result
+
+    def recorded_ports(self, names: Any, taken: Sequence[str]) -> list[PortMap]:
+        """The block's ``record: [variable, ...]``: one output port per variable, of any
+        causality (locals, parameters, derivatives such as ``der(h)``), named after it
+        (``der(h)`` -> ``der_h_``); ``taken``: the port names already used."""
+        if isinstance(names, str):
+            names = [names]
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise self.error(f"'record' must be a list of variable names, got {names!r}")
+        result, used = [], set(taken)
+        for name in names:
+            variable = self.variables.get(name)
+            if variable is None:
+                raise self.error(f"record: no variable '{name}'")
+            try:
+                check_port_type(variable.type, _port_name(name), name)
+            except ValueError as error:
+                raise self.error(f"record: {error}") from None
+            port = _port_name(name)
+            if port in used:
+                raise self.error(f"record: '{name}' would be port '{port}', which the block "
+                                 f"already has (an output is recorded without 'record')")
+            used.add(port)
+            unit = variable.unit or (variable.declaredType.unit if variable.declaredType
+                                     else None) or ""
+            result.append(PortMap(port, (variable,), self.element_count(variable), unit,
+                                  (self.element_count(variable),)))
         return result
 
     def _mapped(self, port: str, name: Any, causality: str) -> ModelVariable:
@@ -242,8 +275,11 @@ def _port_name(variable: str) -> str:
     return name if re.match(r"[A-Za-z_]", name) else "_" + name
 
 
-def open_fmu(path: str | Path) -> FmuFile:
-    """Open and check an FMU file; raise ``FmuError`` naming it and what is wrong."""
+def open_fmu(path: str | Path, strict: bool = False) -> FmuFile:
+    """Open and check an FMU file; raise ``FmuError`` naming it and what is wrong. A
+    modelDescription.xml that fmpy's validation finds problems in (schema, structure) is
+    read anyway, the problems logged as a warning and kept in ``FmuFile.problems``, as
+    fmpy and the other tools run such FMUs; ``strict``: refused instead."""
     path = Path(path)
     if not path.is_file():
         raise FmuError(f"FMU {path}: file not found" if not path.exists()
@@ -262,13 +298,45 @@ def open_fmu(path: str | Path) -> FmuFile:
         raise FmuError(f"FMU {path}: is an FMI 1.0 FMU; only FMI 2.0 and 3.0 are supported")
     if version != "2.0" and not version.startswith("3."):
         raise FmuError(f"FMU {path}: unsupported fmiVersion '{version}' (expected 2.0 or 3.0)")
+    problems: list[str] = []
     try:
         description = read_model_description(str(path), validate=True)
     except Exception as error:          # fmpy raises ValidationError, lxml or plain errors
-        problems = getattr(error, "problems", None) or [str(error)]
-        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-        raise FmuError(f"FMU {path}: invalid modelDescription.xml: {problems[0]}{more}")
-    return FmuFile(path, description, names)
+        problems = _problems(error)
+        if strict:
+            raise _invalid(path, problems, " (strict)")
+        try:
+            description = read_model_description(str(path), validate=False)
+        except Exception as unreadable:
+            raise _invalid(path, _problems(unreadable), "")
+        _warn_once(path, problems)
+    return FmuFile(path, description, names, problems)
+
+
+def _problems(error: Exception) -> list[str]:
+    return [str(p) for p in getattr(error, "problems", None) or [str(error)]]
+
+
+def _invalid(path: Path, problems: list[str], why: str) -> FmuError:
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    return FmuError(f"FMU {path}: invalid modelDescription.xml{why}: {problems[0]}{more}")
+
+
+#: FMU files whose validation problems were warned about in this process
+_WARNED: set[str] = set()
+
+
+def _warn_once(path: Path, problems: list[str]) -> None:
+    """Log the validation problems as a warning, once per file in a process."""
+    key = str(path.resolve())
+    if key in _WARNED:
+        return
+    _WARNED.add(key)
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    logging.getLogger("cosim.fmu").warning(
+        "FMU %s: modelDescription.xml does not validate: %s%s; run anyway, as fmpy does "
+        "(strict: true on the block, or cosim validate --strict, refuses it)",
+        path, problems[0], more)
 
 
 def _fmi_version(path: Path, xml: bytes) -> str:

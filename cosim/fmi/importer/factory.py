@@ -27,7 +27,10 @@ def make_fmu_block(name: str, params: dict, base_dir: Path) -> Block:
         raise ParameterError(name, "interface", f"must be cs or me, got {interface!r}")
     resolved = Path(os.path.normpath(Path(base_dir) / path))
     params["path"] = str(resolved)
-    fmu = open_fmu(resolved)
+    strict = params.get("strict", False)
+    if not isinstance(strict, bool):
+        raise ParameterError(name, "strict", f"must be true or false, got {strict!r}")
+    fmu = open_fmu(resolved, strict=strict)
     interface = fmu.choose_interface(interface)
     fmu.check_binary(interface)
     if interface == "me":

@@ -111,6 +111,14 @@ class FmuInstance:
             shutil.rmtree(self.folder, ignore_errors=True)
 
     # -- initialization -------------------------------------------------------------------
+    def setup_experiment(self, t0: float, t_stop: float | None,
+                         tolerance: float | None) -> None:
+        """FMI 2: fmi2SetupExperiment (start and stop time in s, relative tolerance); the
+        start values are set after it. FMI 3: nothing."""
+        self.phase = "the instantiated state (setting up the experiment)"
+        self.calls.setup_experiment(self.slave, t0, t_stop, tolerance)
+        self.phase = "the instantiated state"
+
     def enter_initialization(self, t0: float, t_stop: float | None,
                              tolerance: float | None) -> None:
         self.phase = "initialization mode"

@@ -238,6 +238,7 @@ def test_the_fmu_refuses_a_discrete_input_in_continuous_time_mode(fmus):
     instance.instantiate()
     model = instance.slave
     try:
+        instance.setup_experiment(0.0, None, None)
         instance.enter_initialization(0.0, None, None)
         instance.exit_initialization()
         model.setInteger([0], [3])                         # event mode: allowed

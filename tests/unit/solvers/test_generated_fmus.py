@@ -279,7 +279,7 @@ def test_an_me_fmu_asking_to_terminate_stops_the_fast_loops_as_the_interpreted(f
     interpreted = me_fed_with(fmus, "interpreted", "terminate_time")
     fast = me_fed_with(fmus, engine, "terminate_time")
     s = fast.summary
-    assert s["status"] == "failed" and s["failed_at"] == pytest.approx(0.201)
+    assert s["status"] == "stopped" and s["failed_at"] == pytest.approx(0.201)
     assert "FMU lag_me.fmu asked to terminate the simulation" in s["message"]
     for key in ("status", "block", "failed_at", "message", "points"):
         assert s[key] == interpreted.summary[key], key
@@ -447,7 +447,7 @@ def test_an_me_fmu_asking_to_terminate_names_the_time(fmus, engine):
     """completedIntegratorStep asks to terminate after 0.25 s: the failure's time is the
     FMU's (the end of the step that completed), not the start of the run."""
     run = cosim.run(diagram(fmus, ME_LOOP, engine, fail=", terminate_time: 0.25"))
-    assert run.summary["status"] == "failed"
+    assert run.summary["status"] == "stopped"         # a normal end, not a failure
     assert "asked to terminate" in run.summary["message"]
     assert run.summary["engine"] == engine
     assert abs(run.summary["t_end"] - 0.25) <= 0.0015, run.summary["t_end"]

@@ -1,0 +1,216 @@
+"""FMUs with the habits of other tools' FMUs run as fmpy runs them (issue 25): a terminate
+request ends the run normally; modelDescription.xml validation problems warn (strict
+refuses); no outputs is fine and any variable can be recorded; doStep's
+noSetFMUStatePriorToCurrentPoint is true unless step control may roll back; start values
+survive an FMU that applies its defaults in fmi2SetupExperiment; the DefaultExperiment's
+tolerance is passed; an FMI 3 FMU refusing event mode is instantiated without it.
+
+tests/fmus/quirks_cs.c (FMI 2 CS: y = k u + x, x' = u) keeps what it was given (tol_seen,
+no_set_seen) as locals the tests record.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim.cli.main import main
+from tests.fmu_helpers import build_fmu, compiler, model_xml
+
+pytestmark = [pytest.mark.needs_cc,
+              pytest.mark.skipif(compiler() is None, reason="no C compiler to build test FMUs")]
+
+#: quirks_cs.xml variants: (name, replacements)
+VARIANTS = {
+    # y declared as depending on x only (u is a constant in these tests): the compiled loop
+    "quirks_nofeed": [('<Unknown index="2" dependencies="1 4"/>',
+                       '<Unknown index="2" dependencies="4"/>')],
+    # a unit no UnitDefinitions declare: fmpy's validation objects, fmpy's simulate_fmu
+    # (validate=False) and the other tools run it
+    "quirks_invalid": [('initial="calculated"><Real/></ScalarVariable>',
+                        'initial="calculated"><Real unit="m"/></ScalarVariable>')],
+    # no output at all: y is a local
+    "quirks_no_outputs": [('name="y" valueReference="1" causality="output"',
+                           'name="y" valueReference="1" causality="local"'),
+                          ('    <Outputs>\n      <Unknown index="2" dependencies="1 4"/>\n'
+                           '    </Outputs>\n', ''),
+                          ('    <InitialUnknowns>\n      <Unknown index="2" dependencies="1 3"/>'
+                           '\n    </InitialUnknowns>\n', '')],
+    # the FMU state can be got and set: step control may roll a step back
+    "quirks_states": [('canHandleVariableCommunicationStepSize="true"',
+                       'canHandleVariableCommunicationStepSize="true" '
+                       'canGetAndSetFMUstate="true"')],
+}
+
+
+def variant_xml(name: str) -> str:
+    xml = model_xml("quirks_cs")
+    for old, new in VARIANTS[name]:
+        assert old in xml, (name, old)
+        xml = xml.replace(old, new)
+    return xml
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("quirks")
+    build_fmu("quirks_cs", folder)
+    for name in VARIANTS:
+        build_fmu("quirks_cs", folder, xml=variant_xml(name), name=name)
+    return folder
+
+
+def diagram(folder: Path, fmu: str = "quirks_cs", extra: str = "", settings: str = "",
+            name: str = "d.yaml") -> Path:
+    path = folder / name
+    path.write_text(f"""\
+simulation: {{t_end: 1.0, step: 0.1{settings}}}
+blocks:
+  src: {{type: constant, value: [1.0]}}
+  q:
+    type: fmu
+    path: {fmu}.fmu
+{extra}
+connections:
+  - [src.y, q.u]
+""")
+    return path
+
+
+def run_cli(args: list[str], capsys) -> tuple[int, str]:
+    capsys.readouterr()
+    status = main(args)
+    return status, capsys.readouterr().err
+
+
+# -- 1. a terminate request is the run's normal end -------------------------------------------
+@pytest.mark.parametrize("engine,fmu", [("interpreted", "quirks_cs"), ("generated", "quirks_cs"),
+                                        ("compiled", "quirks_nofeed")])
+def test_a_terminate_request_ends_the_run_normally(fmus, engine, fmu, capsys):
+    """stop_time 0.45 s: doStep(0.4, 0.1) returns discard with fmi2Terminated: exit 0,
+    status stopped with the reason in summary.json, the results up to 0.4 s."""
+    path = diagram(fmus, fmu, "    parameters: {stop_time: 0.45}", name=f"t_{engine}.yaml")
+    out = fmus / f"out_t_{engine}"
+    status, err = run_cli(["run", str(path), "--out", str(out), "--engine", engine,
+                           "--force"], capsys)
+    assert status == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "stopped"
+    assert summary["engine"] == engine
+    assert "FMU " + fmu + ".fmu asked to terminate the simulation at t = 0.45 s" \
+        in summary["stop_reason"]
+    assert summary["t_end"] == pytest.approx(0.4) and summary["points"] == 5
+    rows = (out / "results.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 5 and rows[-1].startswith("0.4,")
+    assert "Traceback" not in err
+
+
+def test_an_fmu_that_does_not_terminate_still_ends_ok(fmus):
+    assert cosim.run(cosim.load(diagram(fmus))).summary["status"] == "ok"
+
+
+# -- 2. validation problems warn; strict refuses ----------------------------------------------
+def test_an_invalid_model_description_warns_and_runs(fmus, capsys):
+    path = diagram(fmus, "quirks_invalid", name="invalid.yaml")
+    status, err = run_cli(["run", str(path), "--out", str(fmus / "out_inv"), "--force"],
+                          capsys)
+    assert status == 0, err
+    assert "WARNING" in err and "quirks_invalid.fmu: modelDescription.xml does not validate" \
+        in err and 'The unit "m" of variable "y"' in err
+    status, err = run_cli(["validate", str(path)], capsys)
+    assert status == 0, err
+
+
+def test_strict_refuses_an_invalid_model_description(fmus, capsys):
+    path = diagram(fmus, "quirks_invalid", "    strict: true", name="strict.yaml")
+    status, err = run_cli(["run", str(path), "--out", str(fmus / "out_strict")], capsys)
+    assert status == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"cosim: error: {path}:4:"), err
+    assert "invalid modelDescription.xml (strict)" in lines[0] and '"m"' in lines[0]
+
+
+def test_validate_strict_refuses_an_invalid_model_description(fmus, capsys):
+    path = diagram(fmus, "quirks_invalid", name="vstrict.yaml")
+    status, err = run_cli(["validate", "--strict", str(path)], capsys)
+    assert status == 2
+    lines = [line for line in err.strip().splitlines() if "error" in line]
+    assert len(lines) == 1 and f"{path}:4:" in lines[0], err
+    assert "block 'q'" in lines[0] and "(--strict)" in lines[0]
+    good = diagram(fmus, name="vgood.yaml")
+    assert run_cli(["validate", "--strict", str(good)], capsys)[0] == 0
+
+
+# -- 3. no outputs; record any variable -------------------------------------------------------
+def test_an_fmu_with_no_outputs_records_its_locals(fmus):
+    run = cosim.run(cosim.load(diagram(fmus, "quirks_no_outputs",
+                                       "    record: [x, der(x), y]", name="no_out.yaml")))
+    assert run.summary["status"] == "ok", run.summary.get("message")
+    t = run.time
+    assert np.allclose(run["q.x"][:, 0], t, atol=1e-12)           # x' = u = 1
+    # a recorded variable is not fed through: read before the point's inputs are set (at
+    # t0 the start value u = 0), after the step's (u = 1) at the later points
+    assert run["q.der_x_"][0, 0] == 0.0 and np.allclose(run["q.der_x_"][1:, 0], 1.0)
+    assert np.allclose(run["q.y"][1:, 0], 1.0 + t[1:], atol=1e-12)  # y = k u + x, a local
+
+
+def test_an_fmu_with_no_outputs_runs_unrecorded(fmus):
+    run = cosim.run(cosim.load(diagram(fmus, "quirks_no_outputs", name="no_out2.yaml")))
+    assert run.summary["status"] == "ok"
+
+
+def test_record_names_a_missing_variable(fmus, capsys):
+    path = diagram(fmus, extra="    record: [nothing]", name="rec_bad.yaml")
+    status, err = run_cli(["run", str(path), "--out", str(fmus / "out_rb")], capsys)
+    assert status == 2 and "record: no variable 'nothing'" in err and f"{path}:4:" in err
+
+
+def test_record_of_an_output_already_a_port_is_refused(fmus, capsys):
+    path = diagram(fmus, extra="    record: [y]", name="rec_dup.yaml")
+    status, err = run_cli(["run", str(path), "--out", str(fmus / "out_rd")], capsys)
+    assert status == 2 and "which the block already has" in err
+
+
+# -- 4. noSetFMUStatePriorToCurrentPoint ------------------------------------------------------
+def test_no_set_state_prior_is_true_at_fixed_step(fmus):
+    for engine in ("interpreted", "generated"):
+        run = cosim.run(cosim.load(diagram(fmus, extra="    record: [no_set_seen]",
+                                           settings=f", engine: {engine}",
+                                           name=f"ns_{engine}.yaml")))
+        assert run.summary["engine"] == engine
+        assert np.all(run["q.no_set_seen"][:, 0][1:] == 1.0), engine
+
+
+def test_no_set_state_prior_is_false_where_step_control_may_roll_back(fmus):
+    controlled = ", step_control: {tolerance: 1e-6}"
+    can = cosim.run(cosim.load(diagram(fmus, "quirks_states", "    record: [no_set_seen]",
+                                       settings=controlled, name="sc_states.yaml")))
+    assert can.summary["step_control"]["rollback"] == "native and FMU states"
+    assert np.all(can["q.no_set_seen"][1:, 0] == 0.0)
+    cannot = cosim.run(cosim.load(diagram(fmus, extra="    record: [no_set_seen]",
+                                          settings=controlled, name="sc_plain.yaml")))
+    assert cannot.summary["step_control"]["rollback"].startswith("forward only")
+    assert np.all(cannot["q.no_set_seen"][1:, 0] == 1.0)
+
+
+# -- 5. start values after fmi2SetupExperiment ------------------------------------------------
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_a_parameter_survives_the_fmus_setup_experiment(fmus, engine):
+    """quirks_cs applies its default k = 1 in fmi2SetupExperiment: k = 3 set before it
+    would be lost (y = 1 + t), set after it gives y = 3 + t, as fmpy."""
+    run = cosim.run(cosim.load(diagram(fmus, extra="    parameters: {k: 3.0}",
+                                       settings=f", engine: {engine}",
+                                       name=f"k_{engine}.yaml")))
+    assert np.allclose(run["q.y"][:, 0], 3.0 + run.time, atol=1e-12)
+
+
+# -- 7. the DefaultExperiment's tolerance -----------------------------------------------------
+def test_the_default_experiment_tolerance_is_passed(fmus):
+    run = cosim.run(cosim.load(diagram(fmus, extra="    record: [tol_seen]", name="tol.yaml")))
+    assert np.all(run["q.tol_seen"][:, 0] == 1e-5)                 # quirks_cs.xml's tolerance
+    given = cosim.run(cosim.load(diagram(fmus, extra="    record: [tol_seen]\n"
+                                         "    tolerance: 1e-7", name="tol2.yaml")))
+    assert np.all(given["q.tol_seen"][:, 0] == 1e-7)
