@@ -436,12 +436,21 @@ class CoSimulationFmu(FmuBlock):
             slave.freeFMUState(saved)
 
     def check_step(self, h: float) -> None:
+        """An FMI 3 fixedInternalStepSize that does not divide the communication step h
+        (s): a warning naming a step that would (FMI 3 makes the attribute informative; the
+        FMU steps internally at its own rate, as in fmpy, which ignores it), not a refusal."""
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize
-        if fixed:
-            ratio = h / float(fixed)
-            if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-                raise self.fmu.error(f"the communication step {h:g} s is not a multiple of "
-                                     f"its fixedInternalStepSize {float(fixed):g} s")
+        if not fixed:
+            return
+        fixed = float(fixed)
+        ratio = h / fixed
+        if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1:
+            return
+        compatible = max(1, round(ratio)) * fixed
+        LOG.warning("block '%s': FMU %s: the communication step %g s is not a multiple of "
+                    "its fixedInternalStepSize %g s: run anyway (the FMU steps at its own "
+                    "rate; its outputs may lag by up to %g s); simulation.step: %g would be "
+                    "compatible", self.name, self.fmu.path.name, h, fixed, fixed, compatible)
 
     def allow_rollback(self) -> None:
         """Step control may restore a state saved before the current point: doStep gets

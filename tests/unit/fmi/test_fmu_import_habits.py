@@ -214,3 +214,52 @@ def test_the_default_experiment_tolerance_is_passed(fmus):
     given = cosim.run(cosim.load(diagram(fmus, extra="    record: [tol_seen]\n"
                                          "    tolerance: 1e-7", name="tol2.yaml")))
     assert np.all(given["q.tol_seen"][:, 0] == 1e-7)
+
+
+# -- 6, 7. FMI 3: event mode refused at instantiation; fixedInternalStepSize ------------------
+@pytest.fixture(scope="module")
+def fmus3(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("quirks3")
+    build_fmu("filter3_cs", folder, platform="x86_64-linux")
+    xml = model_xml("filter3_cs")
+    # claims event mode, which its fmi3InstantiateCoSimulation refuses (as Reference
+    # FMUs' Roberts does)
+    build_fmu("filter3_cs", folder, platform="x86_64-linux", name="claims_event_mode",
+              xml=xml.replace('hasEventMode="false"', 'hasEventMode="true"'))
+    build_fmu("filter3_cs", folder, platform="x86_64-linux", name="fixed_step",
+              xml=xml.replace('hasEventMode="false"',
+                              'hasEventMode="false" fixedInternalStepSize="0.003"'))
+    return folder
+
+
+def filter3_run(folder: Path, fmu: str, name: str):
+    path = folder / name
+    path.write_text(f"""\
+simulation: {{t_end: 0.05, step: 0.001}}
+blocks:
+  src: {{type: constant, value: [1.0]}}
+  f: {{type: fmu, path: {fmu}.fmu}}
+connections:
+  - [src.y, f.u]
+""")
+    return cosim.run(cosim.load(path))
+
+
+def test_an_fmi3_fmu_refusing_event_mode_is_instantiated_without_it(fmus3, caplog):
+    reference = filter3_run(fmus3, "filter3_cs", "plain.yaml")
+    with caplog.at_level("WARNING", logger="cosim.fmu"):
+        retried = filter3_run(fmus3, "claims_event_mode", "claims.yaml")
+    assert retried.summary["status"] == "ok", retried.summary.get("message")
+    assert np.array_equal(retried["f.y"], reference["f.y"])
+    assert np.max(reference["f.y"]) > 0.9
+    assert any("instantiated again without event mode" in r.getMessage()
+               and "event mode is not supported" in r.getMessage() for r in caplog.records)
+
+
+def test_a_fixed_internal_step_that_does_not_divide_the_step_warns(fmus3, caplog):
+    with caplog.at_level("WARNING", logger="cosim.fmu"):
+        run = filter3_run(fmus3, "fixed_step", "fixed.yaml")
+    assert run.summary["status"] == "ok", run.summary.get("message")
+    messages = [r.getMessage() for r in caplog.records]
+    assert any("not a multiple of its fixedInternalStepSize 0.003 s" in m
+               and "simulation.step: 0.003 would be compatible" in m for m in messages), messages
