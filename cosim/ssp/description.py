@@ -18,11 +18,13 @@ X.ssp``) and ``cosim import-ssp`` writes out as YAML.
   continuous one (so the FMU joins the continuous system, as a native block would), else
   co-simulation;
 - the run settings: DefaultExperiment's startTime and stopTime, the step and the other
-  settings from cosim's annotation where there is one; else the smallest default step of
-  the FMUs.
+  settings from cosim's annotation where there is one; else libcosim's
+  osp:FixedStepAlgorithm baseStepSize (with a warning saying so); else the smallest default
+  step of the FMUs.
 """
 from __future__ import annotations
 
+import logging
 import os
 import re
 from dataclasses import dataclass
@@ -41,8 +43,9 @@ from cosim.ssp.flatten import (
     flatten,
     ignored,
 )
-from cosim.ssp.ssd import Component, Ssd, System, read_ssd
+from cosim.ssp.ssd import Component, ParameterValue, Ssd, System, read_ssd
 
+LOG = logging.getLogger("cosim.ssp")
 INTERFACE_OF_IMPLEMENTATION = {"CoSimulation": "cs", "ModelExchange": "me"}
 ELEMENT = re.compile(r"(.+)\[(\d+)\]")
 
@@ -268,7 +271,8 @@ class DescriptionBuilder:
     def check_top_inputs(self, to_components: list[FlatConnection]) -> None:
         """``cosim run`` has nothing to feed a top-level input connector with."""
         for connection in to_components:
-            if connection.source[0] not in self.flat.components and self.boundary is None:
+            if connection.source[0] not in self.flat.components and self.boundary is None \
+                    and connection.bound is None:
                 raise SspError(self.archive.name, f"the top-level system's input connector "
                                f"'{connection.source[1]}' feeds '{connection.target[1]}' "
                                f"but nothing feeds it: a system with inputs runs only as a "
@@ -294,6 +298,13 @@ class DescriptionBuilder:
 
     def data(self) -> dict[str, Any]:
         to_components = [c for c in self.flat.connections if c.target[0] in self.flat.components]
+        if self.boundary is None:        # nothing feeds the top level: its bound values
+            for c in [c for c in to_components if c.bound is not None]:
+                flat = self.flat.components[c.target[0]]
+                last = c.connection
+                flat.parameters[c.target[1]] = ParameterValue(
+                    c.target[1], c.bound, None, self.flat.ssd.member, last.line)
+            to_components = [c for c in to_components if c.bound is None]
         self.check_top_inputs(to_components)
         blocks = {self.prefix + flat.block: self.block(flat)
                   for flat in self.flat.components.values()}
@@ -337,6 +348,11 @@ class DescriptionBuilder:
             simulation["t_start"] = ssd.start_time
         if ssd.stop_time is not None:
             simulation["t_end"] = ssd.stop_time
+        if "step" not in simulation and ssd.osp_step is not None:
+            simulation["step"] = ssd.osp_step
+            LOG.warning("%s: step %g s from libcosim's osp:FixedStepAlgorithm annotation "
+                        "(baseStepSize; the SSP gives no other)", self.archive.name,
+                        ssd.osp_step)
         if "step" not in simulation:
             steps = [f.description.defaultExperiment.stepSize for f in self.fmus.values()
                      if f.description.defaultExperiment is not None
@@ -391,6 +407,10 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
     """
     archive = SspArchive(path)
     ssd = read_ssd(archive)
+    if not components_of(ssd.system):
+        raise SspError(archive.name, f"system '{ssd.system.name}' holds no component (no FMU "
+                       f"to run; cosim runs systems of FMUs)", member=ssd.member,
+                       line=ssd.system.line, element=f'<System name="{ssd.system.name}">')
     members = sorted({c.source for c in components_of(ssd.system)})
     root = archive.extracted(members)
     take_units_from_fmus(archive, ssd, root)

@@ -9,7 +9,10 @@ says). Parameter values are gathered per component: those bound to the component
 then those of each enclosing system, outermost last (a binding higher up overrides one
 lower down); within one element a later binding overrides an earlier one. A system's
 parameter connector holds the value bound to its name and passes it along connections to
-component parameter connectors, overriding the component's own bindings.
+component parameter connectors, overriding the component's own bindings. A value bound
+to a system's input connector (SSP 1.0 lets every kind be parameterised) is the start value
+of the component inputs it reaches, converted on the way, where nothing outside feeds the
+connector (``FlatConnection.bound``: the top-level system's inputs under ``cosim run``).
 """
 from __future__ import annotations
 
@@ -43,6 +46,10 @@ class FlatConnection:
     linear: Linear
     connection: Connection           # the last connection of the path, for messages
     system_path: tuple[str, ...]     # the system holding it
+    #: a value bound to the system input connector it comes from (SSP 1.0 lets every kind
+    #: of system connector be parameterised), converted along the path: the input's start
+    #: value where nothing outside feeds that connector
+    bound: float | None = None
 
 
 @dataclass
@@ -91,6 +98,9 @@ class Flattener:
             start = self.key(path, connection.start_element, connection.start_connector,
                              connection)
             end = self.key(path, connection.end_element, connection.end_connector, connection)
+            if self.role(path, start) == "sink" and self.role(path, end) == "source":
+                connection = self.reversed(connection)      # written end-to-start
+                start, end = end, start
             kind = self.connectors[end].kind
             if end[0] in self.components and kind == "parameter":
                 self.check_parameter_link(start, end, connection)
@@ -103,6 +113,35 @@ class Flattener:
                 raise self.error(f"'{connection.end_connector}' is the end of two connections "
                                  f"(the other at line {self.incoming[end][1].line})", connection)
             self.incoming[end] = (start, connection, path)
+
+    def role(self, path: tuple[str, ...], key: Key) -> str:
+        """What a connector is to a connection of the system at ``path``: a ``source``
+        (the system's own input or parameter, an element's output or calculated
+        parameter) or a ``sink`` (the system's own output, an element's input or
+        parameter)."""
+        kind = self.connectors[key].kind
+        if key[0] == path:
+            return "sink" if kind == "output" else "source"
+        return "source" if kind in ("output", "calculatedParameter") else "sink"
+
+    def reversed(self, connection: Connection) -> Connection:
+        """A connection written from its sink to its source (SSP 1.0: start and end "do
+        not denote directionality"), turned around; a linear transformation (end = factor
+        start + offset) becomes its inverse, since the data flow from end to start."""
+        linear = connection.transformation
+        if linear is not None:
+            if linear.factor == 0:
+                raise self.error("a connection written from its input to its output has a "
+                                 "linear transformation of factor 0, which cannot be "
+                                 "turned around", connection)
+            linear = Linear(1.0 / linear.factor, -linear.offset / linear.factor)
+        logging.getLogger("cosim.ssp").info(
+            "%s: %s:%s: %s written from its input to its output: read the other way (SSP "
+            "1.0: start and end do not denote direction)", self.archive.name,
+            self.ssd.member, connection.line, connection.element())
+        return Connection(connection.end_element, connection.end_connector,
+                          connection.start_element, connection.start_connector, linear,
+                          connection.suppress_unit_conversion, connection.line)
 
     def check_parameter_link(self, start: Key, end: Key, connection: Connection) -> None:
         """A component parameter connector is fed only by a system's parameter connector
@@ -165,6 +204,42 @@ class Flattener:
                 linear = linear.then(connection.transformation)
         return FlatConnection(source, end, linear, last[1], last[2])
 
+    def bound_input(self, end: Key) -> tuple[ParameterValue, Linear] | None:
+        """The value bound to a system input connector on the way to component input
+        ``end`` (the outermost one where several are), and the map from it to ``end``
+        (the unit conversions and transformations between), or None."""
+        path: list[tuple[Key, Key, Connection]] = []
+        key, seen, found = end, {end}, None
+        while key in self.incoming:
+            start, connection, _ = self.incoming[key]
+            path.append((start, key, connection))
+            if start in self.system_values and self.connectors[start].kind == "input":
+                found = len(path)
+            if start[0] in self.components or start in seen:
+                break
+            seen.add(start)
+            key = start
+        if found is None:
+            return None
+        value = self.system_values[path[found - 1][0]]
+        if not isinstance(value.value, (int, float)) or isinstance(value.value, bool):
+            return value, Linear()
+        return value, self.composed(path[:found])
+
+    def composed(self, path: list[tuple[Key, Key, Connection]]) -> Linear:
+        """The unit conversions and transformations of ``path`` (end first), composed."""
+        linear = Linear()
+        unit = self.unit_of(path[-1][0])
+        for start, stop, connection in reversed(path):
+            end_unit = self.unit_of(stop)
+            if unit and end_unit and unit != end_unit and not connection.suppress_unit_conversion:
+                linear = linear.then(self.conversion(unit, end_unit, connection))
+            if end_unit:
+                unit = end_unit
+            if connection.transformation is not None:
+                linear = linear.then(connection.transformation)
+        return linear
+
     def unit_of(self, key: Key) -> str | None:
         return self.connectors[key].unit
 
@@ -214,7 +289,7 @@ class Flattener:
         warning) for a name that matches no element: SSP 1.0 says such names are ignored."""
         system = self.systems[path]
         connector = system.connectors.get(value.name)
-        if connector is not None and connector.kind == "parameter":
+        if connector is not None and connector.kind in ("parameter", "input"):
             self.system_values[(path, value.name)] = value    # outer bindings come later
             return None
         for name, element in system.elements.items():
@@ -265,9 +340,19 @@ def flatten(archive: SspArchive, ssd: Ssd) -> FlatSystem:
             (owner == () and connector.kind == "output")
         if sink:
             traced = flattener.trace(key)
+            bound = flattener.bound_input(key) if owner in flattener.components else None
             if traced is not None:
                 check_source(flattener, traced)
                 connections.append(traced)
+            if bound is not None and (traced is None or traced.source[0] == ()):
+                value, linear = bound          # nothing feeds it, or only the top level
+                start = value.value if linear.is_identity else \
+                    linear.factor * float(value.value) + linear.offset
+                if traced is not None:
+                    traced.bound = start
+                else:
+                    flattener.components[owner].parameters[name] = ParameterValue(
+                        name, start, None, value.member, value.line)
     return FlatSystem(ssd, flattener.components, connections)
 
 

@@ -9,6 +9,7 @@ converts at its boundary).
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,6 +21,11 @@ FMU_TYPE = "application/x-fmu-sharedlibrary"
 #: the annotation cosim writes in DefaultExperiment: the run settings the SSD has no place for
 COSIM_ANNOTATION = "org.cosim.simulation"
 COSIM_NS = "urn:cosim:ssp:simulation"
+#: libcosim's (Open Simulation Platform's) annotation of the DefaultExperiment: its
+#: osp:FixedStepAlgorithm baseStepSize is the step when the SSP gives no other
+OSP_ANNOTATION = "com.opensimulationplatform"
+#: a URI scheme at the start of a source: only file: (and none) names an archive member
+SCHEME = re.compile(r"([A-Za-z][A-Za-z0-9+.-]*):")
 UNSUPPORTED_TRANSFORMATIONS = ("BooleanMappingTransformation", "IntegerMappingTransformation",
                                "EnumerationMappingTransformation")
 CONNECTOR_KINDS = ("input", "output", "parameter", "calculatedParameter", "inout")
@@ -136,6 +142,7 @@ class Ssd:
     stop_time: float | None
     settings: dict[str, Any] = field(default_factory=dict)   # cosim's annotation
     member: str = SSD_MEMBER
+    osp_step: float | None = None     # libcosim's osp:FixedStepAlgorithm baseStepSize (s)
 
 
 def q(prefix: str, name: str) -> str:
@@ -175,9 +182,10 @@ class SsdReader:
         if system is None:
             raise self.error("has no ssd:System", root, "name")
         units = self.units(root.find(q("ssd", "Units")))
-        start, stop, settings = self.experiment(root.find(q("ssd", "DefaultExperiment")))
+        experiment = root.find(q("ssd", "DefaultExperiment"))
+        start, stop, settings = self.experiment(experiment)
         return Ssd(root.get("name", ""), self.system(system), units, start, stop, settings,
-                   self.member)
+                   self.member, self.osp_step(experiment))
 
     def units(self, element: etree._Element | None) -> dict[str, Unit]:
         units = {}
@@ -202,6 +210,24 @@ class SsdReader:
                     settings = {k: _setting_value(v) for k, v in simulation.attrib.items()}
         return (self.number(element, "startTime", None), self.number(element, "stopTime", None),
                 settings)
+
+    def osp_step(self, element: etree._Element | None) -> float | None:
+        """libcosim's step: DefaultExperiment/Annotations/Annotation
+        type="com.opensimulationplatform"/.../osp:FixedStepAlgorithm baseStepSize."""
+        if element is None:
+            return None
+        for annotation in element.iter(q("ssc", "Annotation")):
+            if annotation.get("type") != OSP_ANNOTATION:
+                continue
+            for algorithm in annotation.iter():
+                if isinstance(algorithm.tag, str) and local_name(algorithm) \
+                        == "FixedStepAlgorithm" and algorithm.get("baseStepSize"):
+                    step = self.number(algorithm, "baseStepSize", None)
+                    if not step > 0:
+                        raise self.error(f"baseStepSize='{algorithm.get('baseStepSize')}' "
+                                         f"must be > 0", algorithm)
+                    return step
+        return None
 
     def number(self, element: etree._Element, attribute: str, default):
         text = element.get(attribute)
@@ -243,6 +269,7 @@ class SsdReader:
         source = element.get("source")
         if not source:
             raise self.error("a component needs a source (its .fmu)", element, "name")
+        self.check_scheme(source, element, "a component's source")
         member = self.archive.resolve(self.member, source)
         if not self.archive.has(member):
             raise self.error(f"the FMU {source} is not in the archive (no {member})",
@@ -250,6 +277,15 @@ class SsdReader:
         return Component(name, member,
                          element.get("implementation", "any"), self.connectors(element),
                          self.bindings(element), element.sourceline)
+
+    def check_scheme(self, source: str, element: etree._Element, what: str) -> None:
+        """Only members of the archive are read: a relative path or a file: URI. Another
+        scheme (libcosim's proxyfmu://, http:, ...) is refused, not read as a path."""
+        match = SCHEME.match(source)
+        if match and match.group(1).lower() != "file":
+            raise self.error(f"{what} '{source}' has the URI scheme '{match.group(1)}', "
+                             f"which cosim does not read (only files in the archive: a "
+                             f"relative path or file:)", element, "name", "source")
 
     def connectors(self, element: etree._Element) -> dict[str, Connector]:
         result = {}
@@ -310,6 +346,7 @@ class SsdReader:
             prefix = binding.get("prefix", "")
             source = binding.get("source")
             if source:
+                self.check_scheme(source, binding, "a parameter binding's source")
                 member = self.archive.resolve(self.member, source)
                 if not self.archive.has(member):
                     raise self.error(f"the parameter set {source} is not in the archive",
