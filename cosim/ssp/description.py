@@ -211,6 +211,16 @@ class DescriptionBuilder:
                                  "inputs": {}, "outputs": outputs}
         if parameters:
             entry["parameters"] = parameters
+        undeclared = fmu.undeclared_outputs()
+        if entry["interface"] == "cs" and self.coupling in ("jacobi", "gauss-seidel") \
+                and undeclared:
+            entry["undeclared_dependencies"] = "none"
+            LOG.warning("%s: component '%s': outputs %s declare no dependencies (FMI 2.0: "
+                        "on every input); coupled at communication points (coupling %s) "
+                        "they are read there with the inputs of the step before, as libcosim "
+                        "reads them, so they make no algebraic loop", self.archive.name,
+                        flat.component.name, ", ".join(undeclared[:3]) +
+                        (" ..." if len(undeclared) > 3 else ""), self.coupling)
         return entry
 
     def register(self, flat: FlatComponent, base: str, members: list[str]) -> str:

@@ -62,6 +62,10 @@ class FmuBlock(Block):
         Param("record", "any", default=None,
               doc="[variables] of any causality (locals, der(x)) as extra output ports, "
                   "named after them (der(x): der_x_), read with the outputs"),
+        Param("undeclared_dependencies", "str", default="all", choices=("all", "none"),
+              doc="CS: an output whose ModelStructure lists no dependencies depends on every "
+                  "input (all, as FMI 2.0 says) or on none (read at communication points "
+                  "with the inputs of the step before, as libcosim reads it)"),
         Param("strict", "bool", default=False,
               doc="refuse an FMU whose modelDescription.xml has validation problems "
                   "(default: warn and run, as fmpy does)"),
@@ -93,7 +97,12 @@ class FmuBlock(Block):
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
-        feedthrough = fmu.feedthrough(inputs, outputs, self.interface)
+        if p.undeclared_dependencies == "none" and self.interface != "cs":
+            raise fmu.error("undeclared_dependencies: none applies to the co-simulation "
+                            "interface only (a model-exchange FMU's outputs are read at "
+                            "every stage, after its inputs)")
+        feedthrough = fmu.feedthrough(inputs, outputs, self.interface,
+                                      undeclared_all=p.undeclared_dependencies == "all")
         if p.record is not None:            # read, not fed through: recording only
             recorded = fmu.recorded_ports(p.record, [port.name for port in outputs])
             outputs = outputs + recorded

@@ -203,9 +203,19 @@ class FmuFile:
         """Continuous state elements: each derivative's elements (an array: several)."""
         return sum(self.element_count(u.variable) for u in self.description.derivatives)
 
+    def undeclared_outputs(self) -> list[str]:
+        """The outputs whose ModelStructure entry lists no dependencies attribute (FMI 2.0:
+        they depend on every input)."""
+        declared = {u.variable.name for u in self.description.outputs
+                    if u.variable is not None and u.dependencies is not None}
+        return [v.name for v in self.description.modelVariables
+                if v.causality == "output" and v.name not in declared]
+
     def feedthrough(self, inputs: Sequence[PortMap], outputs: Sequence[PortMap],
-                    interface: str) -> dict[str, list[str]]:
-        """Per output port, the input ports it depends on directly (ModelStructure)."""
+                    interface: str, undeclared_all: bool = True) -> dict[str, list[str]]:
+        """Per output port, the input ports it depends on directly (ModelStructure); an
+        output listing no dependencies depends on every input (``undeclared_all``, as FMI
+        2.0 says) or on none."""
         declared = {u.variable.name: u.dependencies for u in self.description.outputs
                     if u.variable is not None}
         by_variable = {v.name: p.name for p in inputs for v in p.variables}
@@ -215,7 +225,8 @@ class FmuFile:
             for variable in port.variables:
                 listed = declared.get(variable.name)
                 if listed is None:          # no dependencies attribute: depends on all knowns
-                    deps.update(p.name for p in inputs)
+                    if undeclared_all:
+                        deps.update(p.name for p in inputs)
                 else:
                     deps.update(by_variable[d.name] for d in listed if d.name in by_variable)
             result[port.name] = [p.name for p in inputs if p.name in deps]

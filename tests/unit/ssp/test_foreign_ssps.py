@@ -10,7 +10,7 @@ import pytest
 
 import cosim
 from cosim.loading.loader import diagram_from_text, load_diagram
-from tests.ssp_helpers import SSD_NAMESPACES, ssp_schema, write_ssp
+from tests.ssp_helpers import SSD_NAMESPACES, inline_parameters, ssp_schema, write_ssp
 from tests.unit.ssp.test_reading import (  # noqa: F401  (component_fmus: a fixture)
     HAND_SSD,
     OPEN_SSD,
@@ -133,3 +133,94 @@ def test_a_system_without_components_is_one_line_and_import_writes_nothing(tmp_p
     code, _, err = cli("import-ssp", str(ssp), "-o", str(out))
     assert code == 2 and err.count("\n") == 1 and "holds no component" in err, err
     assert not out.exists()
+
+
+# -- CS FMUs declaring no output dependencies, in a loop -------------------------------------
+LOOP_SSD = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {SSD_NAMESPACES} version="1.0" name="loop">
+  <ssd:System name="top">
+    <ssd:Elements>
+      <ssd:Component name="a" source="resources/undeclared.fmu" implementation="CoSimulation">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"/>
+          <ssd:Connector name="y" kind="output"/>
+        </ssd:Connectors>
+        PARAMETERS
+      </ssd:Component>
+      <ssd:Component name="b" source="resources/undeclared.fmu" implementation="CoSimulation">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"/>
+          <ssd:Connector name="y" kind="output"/>
+        </ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"/>
+      <ssd:Connection startElement="b" startConnector="y" endElement="a" endConnector="u"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="0.2"/>
+</ssd:SystemStructureDescription>
+"""
+
+LOOP_YAML = """\
+simulation: {{t_end: 0.2, step: 0.001, coupling: jacobi, error_estimate: none}}
+blocks:
+  a: {{type: fmu, path: {fmu}, parameters: {{y: 1.0}}{extra}}}
+  b: {{type: fmu, path: {fmu}{extra}}}
+connections:
+  - [a.y, b.u]
+  - [b.y, a.u]
+"""
+
+
+@pytest.fixture(scope="module")
+def undeclared_fmus(tmp_path_factory):
+    """filter_cs (y: no feedthrough) and a copy whose y lists no dependencies attribute
+    (FMI 2.0: then it depends on every input)."""
+    from tests.fmu_helpers import build_fmu, model_xml
+    folder = tmp_path_factory.mktemp("undeclared")
+    xml = model_xml("filter_cs")
+    assert '<Unknown index="2" dependencies=""/>' in xml
+    build_fmu("filter_cs", folder)
+    build_fmu("filter_cs", folder, name="undeclared",
+              xml=xml.replace('<Unknown index="2" dependencies=""/>', '<Unknown index="2"/>'))
+    return folder
+
+
+def loop_yaml(folder, fmu: str, extra: str = ""):
+    return LOOP_YAML.format(fmu=folder / f"{fmu}.fmu", extra=f", {extra}" if extra else "")
+
+
+def test_cs_fmus_without_declared_dependencies_in_a_jacobi_loop_run(tmp_path, undeclared_fmus,
+                                                                    caplog):
+    """libcosim runs this loop; cosim did not (y counted as fed through from u). Coupled at
+    communication points they are read with the inputs of the step before: the numbers of
+    the same FMUs declaring no feedthrough."""
+    ssd = LOOP_SSD.replace("PARAMETERS", inline_parameters("start", {"y": ("Real", "1.0")}))
+    ssp_schema().validate(ssd)
+    ssp = write_ssp(tmp_path / "loop.ssp", {"SystemStructure.ssd": ssd,
+                                           "resources/undeclared.fmu":
+                                               undeclared_fmus / "undeclared.fmu"})
+    with caplog.at_level("WARNING", logger="cosim.ssp"):
+        diagram = load_diagram(ssp, {"simulation.coupling": "jacobi", "simulation.step": 0.001,
+                                     "simulation.error_estimate": "none"})
+    assert diagram.blocks["a"].p.undeclared_dependencies == "none"
+    assert any("declare no dependencies" in r.getMessage() and "coupling jacobi" in
+               r.getMessage() for r in caplog.records)
+    ours = cosim.run(diagram)
+    assert ours.summary["status"] == "ok", ours.summary.get("message")
+    reference = cosim.run(diagram_from_text(loop_yaml(undeclared_fmus, "filter_cs")))
+    assert np.max(np.abs(reference["a.y"])) > 0.5
+    for block in ("a", "b"):
+        assert np.array_equal(ours[f"{block}.y"], reference[f"{block}.y"]), block
+
+
+def test_the_yaml_loop_needs_undeclared_dependencies_none(tmp_path, undeclared_fmus):
+    from cosim.core.errors import AlgebraicLoopError
+    with pytest.raises(AlgebraicLoopError):
+        diagram_from_text(loop_yaml(undeclared_fmus, "undeclared")).check()
+    run = cosim.run(diagram_from_text(loop_yaml(undeclared_fmus, "undeclared",
+                                                "undeclared_dependencies: none")))
+    reference = cosim.run(diagram_from_text(loop_yaml(undeclared_fmus, "filter_cs")))
+    assert np.array_equal(run["a.y"], reference["a.y"])
