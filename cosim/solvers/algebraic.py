@@ -162,7 +162,22 @@ class LoopSolver:
             for p, start in ports:
                 port = outputs[p]
                 result[start:start + len(port)] = port
+                if any(v != v for v in port):
+                    raise self._not_a_number(i, p, port, t)
         return result
+
+    def _not_a_number(self, i: int, p: int, port: list, t: float) -> SimulationError:
+        """Block i's output port p gave NaN at t (s): name the block, the output (an FMU:
+        its variable) and the time, rather than let Newton iteration call the loop's
+        Jacobian singular."""
+        block = self.wiring.blocks[i]
+        e = next(k for k, v in enumerate(port) if v != v)
+        what = f"output {block.output_ports[p].name}" + (f"[{e}]" if len(port) > 1 else "")
+        maps = getattr(block, "output_maps", None)       # an FMU block: its variables
+        if maps is not None and p < len(maps):
+            what += f" (FMU variable '{maps[p].elements()[e][1]}')"
+        return SimulationError(f"{what} is NaN while solving the algebraic "
+                               f"{self.description}", block=self.wiring.names[i], time=t)
 
     def _differences(self, m, t, x, values, y, gy) -> list[list[float]]:
         """dg/dy by forward differences, one column per unknown."""

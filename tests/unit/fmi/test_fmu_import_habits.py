@@ -263,3 +263,28 @@ def test_a_fixed_internal_step_that_does_not_divide_the_step_warns(fmus3, caplog
     messages = [r.getMessage() for r in caplog.records]
     assert any("not a multiple of its fixedInternalStepSize 0.003 s" in m
                and "simulation.step: 0.003 would be compatible" in m for m in messages), messages
+
+
+# -- an FMU's NaN inside a solved algebraic loop ----------------------------------------------
+def test_an_fmus_nan_in_a_solved_loop_names_the_fmu_variable_and_time(fmus):
+    """y = k u + x fed back through a sum (u = 1 - y): solved by Newton iteration; with k
+    NaN the FMU's y is NaN: named, with the variable and the time, not 'singular'."""
+    path = fmus / "nan_loop.yaml"
+    path.write_text(f"""\
+simulation: {{t_end: 1.0, step: 0.1, algebraic_loops: solve, error_estimate: none,
+             engine: interpreted}}
+blocks:
+  src: {{type: constant, value: [1.0]}}
+  s: {{type: sum, signs: "+-", size: 1}}
+  q: {{type: fmu, path: quirks_cs.fmu, parameters: {{k: .nan}}}}
+connections:
+  - [src.y, s.u1]
+  - [q.y, s.u2]
+  - [s.y, q.u]
+""")
+    run = cosim.run(cosim.load(path))
+    assert run.summary["status"] == "failed"
+    message = run.summary["message"]
+    assert "block 'q'" in message and "t = 0 s" in message, message
+    assert "output y (FMU variable 'y') is NaN while solving the algebraic loop" in message
+    assert "singular" not in message
