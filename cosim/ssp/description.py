@@ -214,7 +214,7 @@ class DescriptionBuilder:
         undeclared = fmu.undeclared_outputs()
         if entry["interface"] == "cs" and self.coupling in ("jacobi", "gauss-seidel") \
                 and undeclared:
-            entry["undeclared_dependencies"] = "none"
+            entry["output_dependencies"] = "declared_only"
             LOG.warning("%s: component '%s': outputs %s declare no dependencies (FMI 2.0: "
                         "on every input); coupled at communication points (coupling %s) "
                         "they are read there with the inputs of the step before, as libcosim "

@@ -62,10 +62,13 @@ class FmuBlock(Block):
         Param("record", "any", default=None,
               doc="[variables] of any causality (locals, der(x)) as extra output ports, "
                   "named after them (der(x): der_x_), read with the outputs"),
-        Param("undeclared_dependencies", "str", default="all", choices=("all", "none"),
-              doc="CS: an output whose ModelStructure lists no dependencies depends on every "
-                  "input (all, as FMI 2.0 says) or on none (read at communication points "
-                  "with the inputs of the step before, as libcosim reads it)"),
+        Param("output_dependencies", "str", default="declared",
+              choices=("declared", "declared_only", "none"),
+              doc="CS: which inputs the outputs depend on at a communication point: declared "
+                  "(the ModelStructure's; an output listing none depends on every input, as "
+                  "FMI 2.0 says), declared_only (an output listing none depends on no "
+                  "input), none (outputs read before the point's inputs are set: after the "
+                  "step, with its inputs, libcosim's ordering)"),
         Param("strict", "bool", default=False,
               doc="refuse an FMU whose modelDescription.xml has validation problems "
                   "(default: warn and run, as fmpy does)"),
@@ -97,12 +100,14 @@ class FmuBlock(Block):
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
-        if p.undeclared_dependencies == "none" and self.interface != "cs":
-            raise fmu.error("undeclared_dependencies: none applies to the co-simulation "
-                            "interface only (a model-exchange FMU's outputs are read at "
-                            "every stage, after its inputs)")
+        if p.output_dependencies != "declared" and self.interface != "cs":
+            raise fmu.error(f"output_dependencies: {p.output_dependencies} applies to the "
+                            f"co-simulation interface only (a model-exchange FMU's outputs "
+                            f"are read at every stage, after its inputs)")
         feedthrough = fmu.feedthrough(inputs, outputs, self.interface,
-                                      undeclared_all=p.undeclared_dependencies == "all")
+                                      undeclared_all=p.output_dependencies == "declared")
+        if p.output_dependencies == "none":
+            feedthrough = {port: [] for port in feedthrough}
         if p.record is not None:            # read, not fed through: recording only
             recorded = fmu.recorded_ports(p.record, [port.name for port in outputs])
             outputs = outputs + recorded

@@ -205,7 +205,7 @@ def test_cs_fmus_without_declared_dependencies_in_a_jacobi_loop_run(tmp_path, un
     with caplog.at_level("WARNING", logger="cosim.ssp"):
         diagram = load_diagram(ssp, {"simulation.coupling": "jacobi", "simulation.step": 0.001,
                                      "simulation.error_estimate": "none"})
-    assert diagram.blocks["a"].p.undeclared_dependencies == "none"
+    assert diagram.blocks["a"].p.output_dependencies == "declared_only"
     assert any("declare no dependencies" in r.getMessage() and "coupling jacobi" in
                r.getMessage() for r in caplog.records)
     ours = cosim.run(diagram)
@@ -216,11 +216,11 @@ def test_cs_fmus_without_declared_dependencies_in_a_jacobi_loop_run(tmp_path, un
         assert np.array_equal(ours[f"{block}.y"], reference[f"{block}.y"]), block
 
 
-def test_the_yaml_loop_needs_undeclared_dependencies_none(tmp_path, undeclared_fmus):
+def test_the_yaml_loop_needs_output_dependencies_declared_only(tmp_path, undeclared_fmus):
     from cosim.core.errors import AlgebraicLoopError
     with pytest.raises(AlgebraicLoopError):
         diagram_from_text(loop_yaml(undeclared_fmus, "undeclared")).check()
     run = cosim.run(diagram_from_text(loop_yaml(undeclared_fmus, "undeclared",
-                                                "undeclared_dependencies: none")))
+                                                "output_dependencies: declared_only")))
     reference = cosim.run(diagram_from_text(loop_yaml(undeclared_fmus, "filter_cs")))
     assert np.array_equal(run["a.y"], reference["a.y"])
