@@ -13,6 +13,8 @@ converted to its FMI type (``to_fmu``) and back (``from_fmu``):
 
 Outputs come back as floats: exact for every integer up to 2**53 in magnitude (all of
 Int8..Int32/UInt32); Int64/UInt64 values beyond 2**53 are rounded to the nearest double.
+The types' extremes still come back exactly: -2**63 is a double, and 2**63 (2**64), the
+double Int64's (UInt64's) largest value rounds to, is taken as that largest value.
 String and Binary variables are start values only (``parameter_value``).
 """
 from __future__ import annotations
@@ -70,6 +72,9 @@ def to_fmu(kind: str, version: int, value: float) -> Any:
     if not math.isfinite(value) or value != math.floor(value):
         raise ConversionError(f"{value!r} is not an integer, as {kind} needs")
     number = int(value)
+    if number == high + 1 and float(high) == value:
+        return high       # Int64/UInt64's largest value, which a double rounds up to 2**63
+        #                   (2**64): the extreme, carried through a double signal, comes back
     if not low <= number <= high:
         raise ConversionError(f"{value!r} is outside the range of {kind} [{low}, {high}]")
     return number

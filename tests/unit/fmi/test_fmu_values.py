@@ -17,6 +17,8 @@ from cosim.fmi.importer.values import ConversionError, parameter_value, to_fmu
     ("UInt8", 3, 255.0, 255), ("UInt16", 3, 65535.0, 65535),
     ("Int32", 3, -2.0**31, -2**31), ("UInt32", 3, 2.0**32 - 1, 2**32 - 1),
     ("Int64", 3, -2.0**63, -2**63), ("UInt64", 3, 2.0**63, 2**63),
+    # the largest Int64 / UInt64 reach a double signal as 2**63 / 2**64: carried back
+    ("Int64", 3, float(2**63 - 1), 2**63 - 1), ("UInt64", 3, float(2**64 - 1), 2**64 - 1),
     ("Integer", 2, 2.0**31 - 1, 2**31 - 1),
     ("Enumeration", 2, 3.0, 3), ("Enumeration", 3, 2.0**40, 2**40),
     ("Boolean", 2, 1.0, True), ("Boolean", 3, 0.0, False), ("Boolean", 3, -0.0, False),
@@ -30,8 +32,9 @@ def test_values_the_type_holds(kind, version, value, expected):
     ("Int8", 3, 128.0, "outside the range of Int8 [-128, 127]"),
     ("UInt8", 3, -1.0, "outside the range of UInt8"),
     ("Int32", 3, 0.5, "not an integer"),
-    ("Int64", 3, 2.0**63, "outside the range of Int64"),      # 2**63 - 1 is no double
-    ("UInt64", 3, 2.0**64, "outside the range of UInt64"),
+    ("Int64", 3, math.nextafter(2.0**63, math.inf), "outside the range of Int64"),
+    ("UInt64", 3, math.nextafter(2.0**64, math.inf), "outside the range of UInt64"),
+    ("Int64", 3, math.nextafter(-2.0**63, -math.inf), "outside the range of Int64"),
     ("Int16", 3, math.nan, "not an integer"),
     ("Integer", 2, math.inf, "not an integer"),
     ("Enumeration", 2, 2.0**31, "outside the range of Enumeration"),
