@@ -69,6 +69,12 @@ class FmuBlock(Block):
                   "FMI 2.0 says), declared_only (an output listing none depends on no "
                   "input), none (outputs read before the point's inputs are set: after the "
                   "step, with its inputs, libcosim's ordering)"),
+        Param("integrator", "str", default="rk4", choices=("rk4", "bdf", "radau"),
+              doc="ME: rk4 (the master's RK4, joined to the continuous system on the "
+                  "continuous coupling) or scipy's implicit bdf / radau (variable step, for "
+                  "stiff FMUs: the block steps itself, inputs held over each step)"),
+        Param("atol", "float", default=None, minimum=0.0, exclusive_minimum=True,
+              doc="ME with bdf/radau: solve_ivp's absolute tolerance (default rtol * 1e-3)"),
         Param("strict", "bool", default=False,
               doc="refuse an FMU whose modelDescription.xml has validation problems "
                   "(default: warn and run, as fmpy does)"),
@@ -100,6 +106,9 @@ class FmuBlock(Block):
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
+        if p.integrator != "rk4" and self.interface != "me":
+            raise fmu.error(f"integrator: {p.integrator} applies to the model-exchange "
+                            f"interface only (a co-simulation FMU integrates itself)")
         if p.output_dependencies != "declared" and self.interface != "cs":
             raise fmu.error(f"output_dependencies: {p.output_dependencies} applies to the "
                             f"co-simulation interface only (a model-exchange FMU's outputs "

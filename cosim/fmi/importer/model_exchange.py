@@ -8,7 +8,9 @@ Two ways, chosen by the master:
   ``derivatives`` on the block contract), its events located for the whole system
   (``cosim.solvers.continuous``);
 - on the held-input couplings it steps itself: ``advance`` sets the inputs (held over the
-  step) and hands the step to ``cosim.solvers.events.EventIntegrator``.
+  step) and hands the step to ``cosim.solvers.events.EventIntegrator``;
+- with ``integrator: bdf`` or ``radau`` it steps itself on every coupling, by scipy's
+  implicit methods (``cosim.fmi.importer.implicit``), for stiff FMUs.
 
 Either way this block is the ``ContinuousModel`` of the events module: state
 derivatives, event indicators, completedIntegratorStep and the FMU's event iteration
@@ -38,6 +40,7 @@ from fmpy.fmi1 import FMICallException
 from cosim.core.errors import DivergenceError
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
+from cosim.fmi.importer.implicit import ImplicitIntegrator
 from cosim.fmi.importer.port_io import is_discrete
 from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
@@ -59,6 +62,8 @@ class ModelExchangeFmu(FmuBlock):
                 "fmi2GetDerivatives", "fmi2CompletedIntegratorStep")
 
     def configure(self) -> None:
+        #: rk4 on the continuous coupling joins the master's RK4; bdf/radau step themselves
+        self.joins_continuous_system = self.p.integrator == "rk4"
         super().configure()
         #: the discrete input variables: set in event mode only
         self.discrete_inputs = [v.name for port in self.input_maps for v in port.variables
@@ -101,13 +106,33 @@ class ModelExchangeFmu(FmuBlock):
         self.needs_completed = calls.needs_completed_integrator_step(d)
         try:
             x0, next_time = self._event_iteration(t0)
-            self.integrator = EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
-                                              block=self.name)
+            self.integrator = self._integrator()
             self.integrator.start(t0, x0, next_time)
             self.initial_state = list(x0)          # for the master, if the FMU joins it
             self.next_event_time = next_time
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t0, "initialising")
+
+    def _integrator(self):
+        """RK4 with ``substeps`` (``EventIntegrator``), or scipy's BDF/Radau with rtol the
+        block's tolerance (else the FMU's default experiment's, else 1e-6)."""
+        if self.p.integrator == "rk4":
+            return EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
+                                   block=self.name)
+        rtol = self.tolerance or 1e-6
+        atol = self.p.atol if self.p.atol is not None else rtol * 1e-3
+        return ImplicitIntegrator(self, self.p.integrator, rtol, atol, block=self.name)
+
+    @property
+    def called_problem(self) -> str | None:
+        if self.p.integrator != "rk4":
+            return (f"integrates itself with scipy's {self.p.integrator}, which only the "
+                    f"interpreted engine calls")
+        return super().called_problem
+
+    @property
+    def c_loop_ready(self) -> bool:
+        return self.p.integrator == "rk4" and super().c_loop_ready
 
     def _bind(self) -> None:
         slave, calls = self.instance.slave, self.instance.calls
@@ -273,9 +298,15 @@ class ModelExchangeFmu(FmuBlock):
     def advance(self, t: float, h: float, u) -> None:
         """Integrate from t over h (s) with the inputs u held, handling events."""
         try:
+            flat = [e for port in u for e in port]
+            same = flat == getattr(self, "_advanced_with", None)
+            self._advanced_with = flat
             self._set_inputs(u)                 # first: an input event at t sees them
             self._self_stepping_input_event(t, u)
-            x = self.integrator.advance(t, h)
+            if self.p.integrator == "rk4":
+                x = self.integrator.advance(t, h)
+            else:                               # the same inputs: the solver goes on
+                x = self.integrator.advance(t, h, same_inputs=same)
         except (FMICallException, ConversionError) as error:
             raise self._call_failure(error, t, f"integrating from {t:.6g} s over {h:g} s",
                                      fmu_time=self.integrator.time)
