@@ -103,10 +103,10 @@ def check_options(block: str, options: BlockOptions, kind: str, step: float,
                                        f"holds every input over the step)")
     if not options.sampled:
         return
-    if kind != "native":
-        raise _error(block, "sample_time", "cannot be given to an FMU block (a co-simulation "
-                                           "FMU is stepped at every communication step, a "
-                                           "model-exchange FMU joins the continuous system)")
+    if kind == "me":
+        raise _error(block, "sample_time", "cannot be given to a model-exchange FMU block (it "
+                                           "joins the continuous system; a co-simulation "
+                                           "FMU can be sampled: doStep at its instants)")
     periods = whole_multiple(options.sample_time, step)
     if not periods:
         raise _error(block, "sample_time", f"{options.sample_time:g} s is not a whole multiple "

@@ -242,6 +242,8 @@ def _add_options(diagram: Diagram, block, entry: dict, lines: LineMap) -> None:
     except BlockOptionError as error:
         raise error.located(lines.file, lines.line("blocks", block.name, error.option))
     diagram.options[block.name] = options
+    if options.sampled and hasattr(block, "sample_at"):   # a CS FMU samples itself
+        block.sample_at(options.sample_time, options.sample_offset)
 
 
 def _add_connections(diagram: Diagram, entries: Any, lines: LineMap) -> None:

@@ -458,6 +458,30 @@ class CoSimulationFmu(FmuBlock):
         else:
             slave.freeFMUState(saved)
 
+    #: (sample_time, sample_offset) in s when the block is sampled, else None
+    sampling: tuple[float, float] | None = None
+
+    def sample_at(self, period: float, offset: float) -> None:
+        """``sample_time``/``sample_offset`` (s, whole multiples of the communication step,
+        checked by the loader): doStep(t_j, period) at each instant t_j = offset + j
+        period with the inputs at t_j, the outputs read at t_j and held until the next
+        instant (as a sampled native block); nothing in between."""
+        self.sampling = (period, offset)
+
+    def _instant(self, t: float) -> bool:
+        """Whether t (s) is a sample instant (always, when not sampled)."""
+        if self.sampling is None:
+            return True
+        period, offset = self.sampling
+        j = (t - self.t0 - offset) / period
+        return j > -1e-9 and abs(j - round(j)) <= 1e-9 * max(1.0, abs(j))
+
+    def held_inputs(self) -> list[int]:
+        """Sampled: every input element is taken at its value at the instant."""
+        if self.sampling is not None:
+            return list(range(sum(port.size for port in self.input_maps)))
+        return super().held_inputs()
+
     def check_step(self, h: float) -> None:
         """An FMI 3 fixedInternalStepSize that does not divide the communication step h
         (s): a warning naming a step that would (FMI 3 makes the attribute informative; the
@@ -483,6 +507,8 @@ class CoSimulationFmu(FmuBlock):
 
     def initialized(self, t0: float) -> None:
         calls, slave = self.instance.calls, self.instance.slave
+        self.t0 = t0
+        self._held_outputs: list[float] | None = None       # sampled: since the instant
         self._do_step = calls.do_step(slave)
         self._fmu_time_event: float | None = None
         if self.event_mode:
@@ -547,7 +573,7 @@ class CoSimulationFmu(FmuBlock):
         raises for that call's status (``doing``: "outputs" or "step"). The caller keeps
         the skip of ``_set_flat_inputs`` itself, so the FMU sees the same calls. Else None."""
         if self.called_problem is not None or self.event_mode or self.held_inputs() \
-                or self.held_outputs():
+                or self.held_outputs() or self.sampling is not None:
             return None
         buffers = (self._in.real_buffer, self._out.real_buffer,
                    self._in_fed.real_buffer if self._fed else None)
@@ -592,9 +618,22 @@ class CoSimulationFmu(FmuBlock):
             self._discrete_at_point(t, u)
         self.advance_flat(t, h, [e for port in u for e in port])
 
+    def outputs_flat(self, t: float, fed: list[float]) -> list[float]:
+        """As ``FmuBlock.outputs_flat``; sampled: read at an instant, held in between."""
+        if self.sampling is None:
+            return super().outputs_flat(t, fed)
+        if self._instant(t) or self._held_outputs is None:
+            self._held_outputs = super().outputs_flat(t, fed)
+        return self._held_outputs
+
     def advance_flat(self, t: float, h: float, inputs: list[float]) -> None:
         """doStep from t over h (s) with every input element (flat, in port order) held
-        (the discrete inputs of an FMU with event mode are set by ``advance``)."""
+        (the discrete inputs of an FMU with event mode are set by ``advance``); sampled:
+        doStep(t, sample_time) at an instant t, nothing otherwise."""
+        if self.sampling is not None:
+            if not self._instant(t):
+                return
+            h = self.sampling[0]
         try:
             self._set_flat_inputs(inputs)
             if self.event_mode:

@@ -302,3 +302,34 @@ def test_output_dependencies_none_reads_outputs_before_the_points_inputs(fmus):
     assert np.allclose(declared["q.y"][:, 0], 1.0 + t, atol=1e-12)
     assert none["q.y"][0, 0] == 0.0
     assert np.allclose(none["q.y"][1:, 0], 1.0 + t[1:], atol=1e-12)
+
+
+# -- sample_time on a CS FMU block ------------------------------------------------------------
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_a_sampled_cs_fmu_steps_at_its_instants(fmus, engine):
+    """sample_time 0.3 s at a 0.1 s step: doStep(t_j, 0.3) at t_j = 0, 0.3, 0.6, 0.9 with
+    u(t_j) = 1, the outputs read there and held: y = 1 + t_j (x = t_j)."""
+    run = cosim.run(cosim.load(diagram(fmus, extra="    sample_time: 0.3\n"
+                                       "    record: [x]", settings=f", engine: {engine}",
+                                       name=f"sampled_{engine}.yaml")))
+    assert run.summary["status"] == "ok", run.summary.get("message")
+    assert run.summary["engine"] == engine
+    held = np.floor(run.time / 0.3 + 1e-9) * 0.3
+    assert np.allclose(run["q.y"][:, 0], 1.0 + held, atol=1e-12)
+    assert np.allclose(run["q.x"][:, 0], held, atol=1e-12)
+
+
+def test_sample_time_on_an_me_fmu_is_refused(tmp_path, capsys):
+    folder = build_fmu("lag_me", tmp_path).parent
+    path = folder / "me_sampled.yaml"
+    path.write_text("""\
+simulation: {t_end: 0.1, step: 0.01}
+blocks:
+  src: {type: constant, value: [1.0]}
+  lag: {type: fmu, path: lag_me.fmu, sample_time: 0.02}
+connections:
+  - [src.y, lag.u]
+""")
+    status, err = run_cli(["run", str(path), "--out", str(folder / "o")], capsys)
+    assert status == 2 and "cannot be given to a model-exchange FMU block" in err
+    assert f"{path}:4:" in err
