@@ -41,6 +41,7 @@ from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble, signal_units
 from cosim.solvers.error_estimate import estimate_error
+from cosim.solvers.held_sources import mark_held_inputs
 from cosim.solvers.raw import Progress, RawRun, ended_by
 
 LOG = logging.getLogger(__name__)
@@ -255,6 +256,7 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
     """One run of a checked diagram: start the blocks, solve, stop them, the results."""
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
+    mark_held_inputs(diagram, wiring)       # inputs fed by piecewise-constant sources
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             _start(block, diagram)

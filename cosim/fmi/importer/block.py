@@ -202,11 +202,20 @@ class FmuBlock(Block):
     def check_step(self, h: float) -> None:
         """Raise FmuError if the FMU cannot take communication steps of ``h``."""
 
+    #: input elements fed by piecewise-constant sources (``hold_inputs``)
+    _held_sources: tuple[int, ...] = ()
+
+    def hold_inputs(self, positions: list[int]) -> None:
+        """The input elements whose sources are piecewise constant (a sampled block, a CS
+        FMU's discrete output; ``cosim.solvers.held_sources``): held, not extrapolated."""
+        self._held_sources = tuple(positions)
+
     def held_inputs(self) -> list[int]:
-        """The discrete input elements (integer, Boolean, variability discrete): on the
-        continuous coupling they are given at their value at the communication point, not
-        extrapolated, as on the held-input couplings."""
-        return _discrete_positions(self.input_maps)
+        """The discrete input elements (integer, Boolean, variability discrete) and those
+        fed by piecewise-constant sources: on the continuous coupling they are given at
+        their value at the communication point, not extrapolated, as on the held-input
+        couplings."""
+        return sorted(set(_discrete_positions(self.input_maps)) | set(self._held_sources))
 
     def held_outputs(self) -> list[int]:
         """The discrete output elements: held between communication points on the
@@ -481,6 +490,12 @@ class CoSimulationFmu(FmuBlock):
         if self.sampling is not None:
             return list(range(sum(port.size for port in self.input_maps)))
         return super().held_inputs()
+
+    def held_outputs(self) -> list[int]:
+        """Sampled: every output element is held between instants."""
+        if self.sampling is not None:
+            return list(range(sum(port.size for port in self.output_maps)))
+        return super().held_outputs()
 
     def check_step(self, h: float) -> None:
         """An FMI 3 fixedInternalStepSize that does not divide the communication step h

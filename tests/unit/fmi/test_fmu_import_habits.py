@@ -333,3 +333,30 @@ connections:
     status, err = run_cli(["run", str(path), "--out", str(folder / "o")], capsys)
     assert status == 2 and "cannot be given to a model-exchange FMU block" in err
     assert f"{path}:4:" in err
+
+
+# -- a CS FMU fed by a piecewise-constant source ----------------------------------------------
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_an_input_from_a_sampled_source_is_held_not_extrapolated(fmus, engine):
+    """A sine sampled every 0.3 s into quirks_cs (x' = u over each step, u held): on the
+    continuous coupling x grows by exactly u(t_k) h each step, the staircase's value, not
+    the mean of an extrapolation through its jumps."""
+    path = fmus / f"held_{engine}.yaml"
+    path.write_text(f"""\
+simulation: {{t_end: 2.0, step: 0.1, engine: {engine}, error_estimate: none}}
+blocks:
+  s: {{type: disturbance, form: sine, amplitude: 1.0, frequency: 1.0, size: 1}}
+  g: {{type: gain, k: 1.0, size: 1, sample_time: 0.3}}
+  q: {{type: fmu, path: quirks_cs.fmu, record: [x]}}
+connections:
+  - [s.d, g.u]
+  - [g.y, q.u]
+""")
+    diagram = cosim.load(path)
+    run = cosim.run(diagram)
+    assert run.summary["status"] == "ok", run.summary.get("message")
+    staircase = run["g.y"][:, 0]
+    assert len(set(np.round(staircase, 12))) > 3
+    increments = np.diff(run["q.x"][:, 0])
+    assert np.max(np.abs(increments - 0.1 * staircase[:-1])) < 1e-12
+    assert diagram.blocks["q"].held_inputs() == [0]
