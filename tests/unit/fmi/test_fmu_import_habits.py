@@ -226,16 +226,17 @@ def fmus3(tmp_path_factory) -> Path:
     # FMUs' Roberts does)
     build_fmu("filter3_cs", folder, platform="x86_64-linux", name="claims_event_mode",
               xml=xml.replace('hasEventMode="false"', 'hasEventMode="true"'))
-    build_fmu("filter3_cs", folder, platform="x86_64-linux", name="fixed_step",
-              xml=xml.replace('hasEventMode="false"',
-                              'hasEventMode="false" fixedInternalStepSize="0.003"'))
+    for name, fixed in (("fixed_step", "0.003"), ("fixed_odd", "0.0025")):
+        build_fmu("filter3_cs", folder, platform="x86_64-linux", name=name,
+                  xml=xml.replace('hasEventMode="false"',
+                                  f'hasEventMode="false" fixedInternalStepSize="{fixed}"'))
     return folder
 
 
-def filter3_run(folder: Path, fmu: str, name: str):
+def filter3_run(folder: Path, fmu: str, name: str, step: float = 0.001):
     path = folder / name
     path.write_text(f"""\
-simulation: {{t_end: 0.05, step: 0.001}}
+simulation: {{t_end: 0.051, step: {step}}}
 blocks:
   src: {{type: constant, value: [1.0]}}
   f: {{type: fmu, path: {fmu}.fmu}}
@@ -256,13 +257,30 @@ def test_an_fmi3_fmu_refusing_event_mode_is_instantiated_without_it(fmus3, caplo
                and "event mode is not supported" in r.getMessage() for r in caplog.records)
 
 
-def test_a_fixed_internal_step_that_does_not_divide_the_step_warns(fmus3, caplog):
+def test_a_fixed_internal_step_that_is_a_multiple_of_the_step_samples_the_fmu(fmus3, caplog):
+    """fixedInternalStepSize 0.003 s at a 1 ms step: the FMU is stepped every 3 ms (with a
+    warning), its outputs held between: at the 3 ms points the numbers of a run at 3 ms."""
     with caplog.at_level("WARNING", logger="cosim.fmu"):
         run = filter3_run(fmus3, "fixed_step", "fixed.yaml")
     assert run.summary["status"] == "ok", run.summary.get("message")
     messages = [r.getMessage() for r in caplog.records]
-    assert any("not a multiple of its fixedInternalStepSize 0.003 s" in m
-               and "simulation.step: 0.003 would be compatible" in m for m in messages), messages
+    assert any("not a multiple of its fixedInternalStepSize 0.003 s: the FMU is stepped "
+               "every 0.003 s" in m for m in messages), messages
+    coarse = filter3_run(fmus3, "fixed_step", "fixed_coarse.yaml", step=0.003)
+    y, y3 = run["f.y"][:, 0], coarse["f.y"][:, 0]
+    assert np.max(y3) > 0.9
+    assert np.array_equal(y[::3], y3)
+    assert np.array_equal(y[1::3], y3[:len(y[1::3])]) and np.array_equal(y[2::3],
+                                                                           y3[:len(y[2::3])])
+
+
+def test_a_fixed_internal_step_that_does_not_fit_warns_and_runs(fmus3, caplog):
+    with caplog.at_level("WARNING", logger="cosim.fmu"):
+        run = filter3_run(fmus3, "fixed_odd", "odd.yaml")
+    assert run.summary["status"] == "ok", run.summary.get("message")
+    messages = [r.getMessage() for r in caplog.records]
+    assert any("not a multiple of its fixedInternalStepSize 0.0025 s: run anyway" in m
+               and "simulation.step: 0.0025 would be compatible" in m for m in messages)
 
 
 # -- an FMU's NaN inside a solved algebraic loop ----------------------------------------------
