@@ -65,6 +65,11 @@ class ModelExchangeFmu(FmuBlock):
         #: rk4 on the continuous coupling joins the master's RK4; bdf/radau step themselves
         self.joins_continuous_system = self.p.integrator == "rk4"
         super().configure()
+        if not self.fmu.state_count():
+            # no continuous state: nothing for the master to integrate, and the master's
+            # event handling only sees blocks with states; stepping itself, its time events
+            # (and events of its indicators) are handled at each step (Stair, Ticker)
+            self.joins_continuous_system = False
         #: the discrete input variables: set in event mode only
         self.discrete_inputs = [v.name for port in self.input_maps for v in port.variables
                                 if is_discrete(v)]
@@ -128,11 +133,14 @@ class ModelExchangeFmu(FmuBlock):
         if self.p.integrator != "rk4":
             return (f"integrates itself with scipy's {self.p.integrator}, which only the "
                     f"interpreted engine calls")
+        if not self.joins_continuous_system:
+            return ("has no continuous state: it steps itself through its events, which "
+                    "only the interpreted engine calls")
         return super().called_problem
 
     @property
     def c_loop_ready(self) -> bool:
-        return self.p.integrator == "rk4" and super().c_loop_ready
+        return self.joins_continuous_system and super().c_loop_ready
 
     def _bind(self) -> None:
         slave, calls = self.instance.slave, self.instance.calls

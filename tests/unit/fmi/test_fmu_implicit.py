@@ -128,3 +128,29 @@ blocks:
     err = capsys.readouterr().err
     assert "integrator: bdf applies to the model-exchange interface only" in err
     assert f"{path}:3:" in err
+
+
+# -- an ME FMU without continuous states: its time events --------------------------------------
+def test_time_events_of_an_me_fmu_without_states(tmp_path):
+    """tests/fmus/stair_me (no state, a counter going up at t = 1, 2, 3 s): it steps
+    itself, so its time events are handled (they were never, when it joined the continuous
+    system: only blocks with states are the master's); at an event time the value after
+    it, as fmpy's second row there."""
+    import fmpy
+    from tests.fmu_helpers import build_fmu
+    fmu = build_fmu("stair_me", tmp_path)
+    path = tmp_path / "stair.yaml"
+    path.write_text("""\
+simulation: {t_end: 3.5, step: 0.25, error_estimate: none}
+blocks:
+  s: {type: fmu, path: stair_me.fmu}
+""")
+    run = cosim.run(cosim.load(path))
+    assert run.summary["status"] == "ok", run.summary.get("message")
+    assert run.summary["engine"] == "interpreted"
+    assert "has no continuous state" in run.summary["engine_reason"]
+    reference = fmpy.simulate_fmu(str(fmu), stop_time=3.5, output_interval=0.25,
+                                  output=["counter"])
+    after = {float(t): float(v) for t, v in reference.tolist()}     # the later row wins
+    assert [float(v) for v in run["s.counter"][:, 0]] == [after[float(t)] for t in run.time]
+    assert run["s.counter"][-1, 0] == 4.0
