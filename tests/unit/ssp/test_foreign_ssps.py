@@ -224,3 +224,34 @@ def test_the_yaml_loop_needs_output_dependencies_declared_only(tmp_path, undecla
                                                 "output_dependencies: declared_only")))
     reference = cosim.run(diagram_from_text(loop_yaml(undeclared_fmus, "filter_cs")))
     assert np.array_equal(run["a.y"], reference["a.y"])
+
+
+def test_an_ssv_binding_survives_an_fmu_that_resets_in_setup_experiment(tmp_path):
+    """quirks_cs applies its default k = 1 in fmi2SetupExperiment: the bound k = 3 is set
+    after it (as libcosim and fmpy set it; before, the run gave y = 1 + t); the unconnected
+    input u has the bound start value 1: y = k u + x = 3 + t."""
+    from tests.fmu_helpers import build_fmu
+    fmu = build_fmu("quirks_cs", tmp_path / "fmu")
+    ssd = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {SSD_NAMESPACES} version="1.0" name="reset">
+  <ssd:System name="top">
+    <ssd:Elements>
+      <ssd:Component name="q" source="resources/quirks_cs.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="y" kind="output"/>
+        </ssd:Connectors>
+        {inline_parameters("values", {"k": ("Real", "3.0"), "u": ("Real", "1.0")})}
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="0.5"/>
+</ssd:SystemStructureDescription>
+"""
+    ssp_schema().validate(ssd)
+    ssp = write_ssp(tmp_path / "reset.ssp", {"SystemStructure.ssd": ssd,
+                                            "resources/quirks_cs.fmu": fmu})
+    run = cosim.run(load_diagram(ssp, {"simulation.step": 0.1,
+                                       "simulation.error_estimate": "none"}))
+    assert run.summary["status"] == "ok", run.summary.get("message")
+    # u = 1 (its start value from the .ssv), k = 3: y = 3 + x, x = t
+    assert np.allclose(run["q.y"][:, 0], 3.0 + run.time, atol=1e-12)
