@@ -327,6 +327,8 @@ def _add_options(diagram: Diagram, block, entry: dict, lines, key: str) -> None:
     except BlockOptionError as error:
         raise error.located(lines.file, lines.line("blocks", key, error.option))
     diagram.options[block.name] = options
+    if options.sampled and hasattr(block, "sample_at"):   # a CS FMU samples itself
+        block.sample_at(options.sample_time, options.sample_offset)
 
 
 def _add_connections(diagram: Diagram, connections: list[FlatConnection]) -> None:

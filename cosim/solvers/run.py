@@ -39,12 +39,14 @@ from cosim.core.errors import (
     EngineCannotRun,
     FmuError,
     ResultSizeError,
+    SimulationStopped,
     Terminated,
 )
 from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble, signal_units
 from cosim.solvers.error_estimate import estimate_error
+from cosim.solvers.held_sources import mark_held_inputs
 from cosim.solvers.raw import Progress, RawRun, ended_by
 
 LOG = logging.getLogger(__name__)
@@ -286,9 +288,10 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
     Before any work: the settings and wiring are checked, every traceable block's equations
     against its declarations (``cosim.codegen.contract``), and the engine is chosen.
 
-    ``results.summary["status"]`` is ``ok``, ``diverged``, ``failed`` (a block raised: its
-    exception's type and message, the block and the time) or ``interrupted`` (Ctrl-C, or
-    SIGTERM under the command line); the results hold every communication point recorded
+    ``results.summary["status"]`` is ``ok``, ``stopped`` (a block asked to end the run, as
+    an FMU's terminate request: a normal end; ``stop_reason`` says who and when),
+    ``diverged``, ``failed`` (a block raised: its exception's type and message, the block
+    and the time) or ``interrupted`` (Ctrl-C, or SIGTERM under the command line); the results hold every communication point recorded
     before it stopped. Results beyond ``simulation.max_result_bytes`` are refused before
     any work (ResultSizeError).
     """
@@ -339,6 +342,7 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
     """One run of a checked diagram: start the blocks, solve, stop them, the results."""
     names = diagram.signal_names()
     recorded = _recorded(diagram, wiring, names)
+    mark_held_inputs(diagram, wiring)       # inputs fed by piecewise-constant sources
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             _start(block, diagram)
@@ -453,6 +457,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         results = assemble(names, raw.time, wiring, raw.records, recorded)
     settings = diagram.settings
     coupling = "monolithic" if settings.solver == "monolithic" else settings.coupling
+    if isinstance(raw.error, SimulationStopped):     # a block asked to end: a normal end
+        raw.status = "stopped"
     summary = {
         "status": raw.status,
         "solver": settings.solver,
@@ -484,6 +490,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         summary["failed_at"] = getattr(raw.error, "time", None)
         if raw.status == "interrupted":
             summary["signal"] = raw.error.signal_name
+        if raw.status == "stopped":
+            summary["stop_reason"] = raw.error.message
     summary["metrics"] = compute_metrics(diagram.metrics, results) \
         if raw.time and metrics else {}
     results.units = signal_units(diagram, names)

@@ -20,19 +20,23 @@ step; a model-exchange FMU by RK4 with ``substeps`` steps and its events handled
 from __future__ import annotations
 
 import ctypes
+import logging
 from pathlib import Path
 from typing import Any
 
 from fmpy.fmi1 import FMICallException
 
 from cosim.core.block import REQUIRED, Block, Param
-from cosim.core.errors import FmuError, SimulationError
+from cosim.core.errors import FmuError, SimulationError, SimulationStopped
 from cosim.fmi.importer.clocks import ClockSchedule, check_clocks, no_clocks
 from cosim.fmi.importer.description import FmuFile
 from cosim.fmi.importer.instance import FmuInstance
 from cosim.fmi.importer.port_io import PortValues, is_discrete
 from cosim.fmi.importer.values import ConversionError
 
+#: the importer's own warnings (not "cosim.fmi", whose messages, the FMUs', the console
+#: shows only with -v)
+LOG = logging.getLogger("cosim.fmu")
 MAX_EVENT_ITERATIONS = 1000
 #: FMI 3 CS with event mode: doStep calls in one communication step, at most
 MAX_STEPS_PER_STEP = 10_000
@@ -55,6 +59,25 @@ class FmuBlock(Block):
         Param("inputs", "any", default=None, doc="{port: [input variables]}"),
         Param("outputs", "any", default=None, doc="{port: [output variables]}"),
         Param("parameters", "any", default=None, doc="{variable: start value}"),
+        Param("record", "any", default=None,
+              doc="[variables] of any causality (locals, der(x)) as extra output ports, "
+                  "named after them (der(x): der_x_), read with the outputs"),
+        Param("output_dependencies", "str", default="declared",
+              choices=("declared", "declared_only", "none"),
+              doc="CS: which inputs the outputs depend on at a communication point: declared "
+                  "(the ModelStructure's; an output listing none depends on every input, as "
+                  "FMI 2.0 says), declared_only (an output listing none depends on no "
+                  "input), none (outputs read before the point's inputs are set: after the "
+                  "step, with its inputs, libcosim's ordering)"),
+        Param("integrator", "str", default="rk4", choices=("rk4", "bdf", "radau"),
+              doc="ME: rk4 (the master's RK4, joined to the continuous system on the "
+                  "continuous coupling) or scipy's implicit bdf / radau (variable step, for "
+                  "stiff FMUs: the block steps itself, inputs held over each step)"),
+        Param("atol", "float", default=None, minimum=0.0, exclusive_minimum=True,
+              doc="ME with bdf/radau: solve_ivp's absolute tolerance (default rtol * 1e-3)"),
+        Param("strict", "bool", default=False,
+              doc="refuse an FMU whose modelDescription.xml has validation problems "
+                  "(default: warn and run, as fmpy does)"),
         Param("substeps", "int", default=1, minimum=1, doc="ME: RK4 steps per communication step"),
         Param("tolerance", "float", default=None, minimum=0.0, exclusive_minimum=True,
               doc="relative tolerance passed to the FMU at setup"),
@@ -83,9 +106,21 @@ class FmuBlock(Block):
                            "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
-        if not outputs:
-            raise fmu.error("has no numeric or Boolean output variables to map to ports")
-        feedthrough = fmu.feedthrough(inputs, outputs, self.interface)
+        if p.integrator != "rk4" and self.interface != "me":
+            raise fmu.error(f"integrator: {p.integrator} applies to the model-exchange "
+                            f"interface only (a co-simulation FMU integrates itself)")
+        if p.output_dependencies != "declared" and self.interface != "cs":
+            raise fmu.error(f"output_dependencies: {p.output_dependencies} applies to the "
+                            f"co-simulation interface only (a model-exchange FMU's outputs "
+                            f"are read at every stage, after its inputs)")
+        feedthrough = fmu.feedthrough(inputs, outputs, self.interface,
+                                      undeclared_all=p.output_dependencies == "declared")
+        if p.output_dependencies == "none":
+            feedthrough = {port: [] for port in feedthrough}
+        if p.record is not None:            # read, not fed through: recording only
+            recorded = fmu.recorded_ports(p.record, [port.name for port in outputs])
+            outputs = outputs + recorded
+            feedthrough.update({port.name: [] for port in recorded})
         for port in inputs:
             self.add_input(port.name, port.size, port.unit)
         for port in outputs:
@@ -110,9 +145,12 @@ class FmuBlock(Block):
         self.h = h
         instance = self.instance = FmuInstance(self.fmu, self.interface, self.name)
         try:
-            instance.instantiate(self.event_mode)
+            self._instantiate(instance)
+            instance = self.instance               # a second one if the first was refused
+            tolerance = self.tolerance
+            instance.setup_experiment(t0, None, tolerance)        # FMI 2; then the values
             instance.set_start_values(self.start_values)
-            instance.enter_initialization(t0, None, self.p.tolerance)
+            instance.enter_initialization(t0, None, tolerance)
             instance.exit_initialization()
             self._buffers()
             self.clocks = self._clock_schedule(t0)
@@ -128,6 +166,34 @@ class FmuBlock(Block):
             self.stop()
             raise
 
+    @property
+    def tolerance(self) -> float | None:
+        """The relative tolerance passed to the FMU: the block's ``tolerance``, else its
+        DefaultExperiment's (as fmpy passes it), else none."""
+        if self.p.tolerance is not None:
+            return self.p.tolerance
+        experiment = self.fmu.description.defaultExperiment
+        value = getattr(experiment, "tolerance", None) if experiment is not None else None
+        return float(value) if value not in (None, "") else None
+
+    def _instantiate(self, instance: FmuInstance) -> None:
+        """Instantiate (FMI 3 CS with event mode: if the FMU refuses instantiation with
+        it, again without, as fmpy does, with a warning; the block then steps without
+        event mode)."""
+        if not self.event_mode:
+            instance.instantiate(False)
+            return
+        try:
+            instance.instantiate(True)
+        except FmuError as error:
+            LOG.warning("block '%s': %s; instantiated again without event mode (as fmpy "
+                        "does): the FMU's events are then handled inside its doStep",
+                        self.name, error)
+            instance.free(terminate=False)
+            self.instance = instance = FmuInstance(self.fmu, self.interface, self.name)
+            instance.instantiate(False)
+            self.event_mode = False
+
     def stop(self) -> None:
         if self.instance is not None:
             instance, self.instance = self.instance, None
@@ -136,11 +202,20 @@ class FmuBlock(Block):
     def check_step(self, h: float) -> None:
         """Raise FmuError if the FMU cannot take communication steps of ``h``."""
 
+    #: input elements fed by piecewise-constant sources (``hold_inputs``)
+    _held_sources: tuple[int, ...] = ()
+
+    def hold_inputs(self, positions: list[int]) -> None:
+        """The input elements whose sources are piecewise constant (a sampled block, a CS
+        FMU's discrete output; ``cosim.solvers.held_sources``): held, not extrapolated."""
+        self._held_sources = tuple(positions)
+
     def held_inputs(self) -> list[int]:
-        """The discrete input elements (integer, Boolean, variability discrete): on the
-        continuous coupling they are given at their value at the communication point, not
-        extrapolated, as on the held-input couplings."""
-        return _discrete_positions(self.input_maps)
+        """The discrete input elements (integer, Boolean, variability discrete) and those
+        fed by piecewise-constant sources: on the continuous coupling they are given at
+        their value at the communication point, not extrapolated, as on the held-input
+        couplings."""
+        return sorted(set(_discrete_positions(self.input_maps)) | set(self._held_sources))
 
     def held_outputs(self) -> list[int]:
         """The discrete output elements: held between communication points on the
@@ -288,12 +363,13 @@ class FmuBlock(Block):
     def _terminated(self) -> None:
         raise self._termination(None)
 
-    def _termination(self, time: float | None, at: float | None = None) -> SimulationError:
-        """The FMU asked to terminate the simulation (at t = ``at`` s, where it says when),
-        as a failure of this block at ``time`` (s)."""
-        when = "" if at is None else f" at t = {at:.6g} s"
-        return SimulationError(f"FMU {self.fmu.path.name} asked to terminate the "
-                               f"simulation{when}", block=self.name, time=time)
+    def _termination(self, time: float | None, at: float | None = None) -> SimulationStopped:
+        """The FMU asked to terminate the simulation (at t = ``at`` s, where it says when):
+        the run's normal end (status ``stopped``, as fmpy ends it), raised by this block at
+        ``time`` (s)."""
+        when = "" if at is None or at != at else f" at t = {at:.6g} s"
+        return SimulationStopped(f"FMU {self.fmu.path.name} asked to terminate the "
+                                 f"simulation{when}", block=self.name, time=time)
 
     #: the FMI functions the compiled loop calls, in ``cosim_fmu``'s order (None: not this
     #: kind of FMU's); ``cosim.solvers.compiled_fmus.FUNCTIONS`` names them by index
@@ -338,6 +414,10 @@ class FmuBlock(Block):
         made from Python reports it; status -2: completedIntegratorStep asked to terminate."""
         if status == -2:
             return self._termination(t)
+        if status == 2 and function == "fmi2DoStep":
+            terminated_at = self.instance.calls.terminated_after_discard(self.instance.slave)
+            if terminated_at is not None:
+                return self._termination(t, at=terminated_at)
         if function in ("fmi2GetReal", "fmi3GetFloat64"):
             doing = "reading outputs"
         elif function in ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"):
@@ -387,16 +467,76 @@ class CoSimulationFmu(FmuBlock):
         else:
             slave.freeFMUState(saved)
 
+    #: (sample_time, sample_offset) in s when the block is sampled, else None
+    sampling: tuple[float, float] | None = None
+
+    def sample_at(self, period: float, offset: float) -> None:
+        """``sample_time``/``sample_offset`` (s, whole multiples of the communication step,
+        checked by the loader): doStep(t_j, period) at each instant t_j = offset + j
+        period with the inputs at t_j, the outputs read at t_j and held until the next
+        instant (as a sampled native block); nothing in between."""
+        self.sampling = (period, offset)
+
+    def _instant(self, t: float) -> bool:
+        """Whether t (s) is a sample instant (always, when not sampled)."""
+        if self.sampling is None:
+            return True
+        period, offset = self.sampling
+        j = (t - self.t0 - offset) / period
+        return j > -1e-9 and abs(j - round(j)) <= 1e-9 * max(1.0, abs(j))
+
+    def held_inputs(self) -> list[int]:
+        """Sampled: every input element is taken at its value at the instant."""
+        if self.sampling is not None:
+            return list(range(sum(port.size for port in self.input_maps)))
+        return super().held_inputs()
+
+    def held_outputs(self) -> list[int]:
+        """Sampled: every output element is held between instants."""
+        if self.sampling is not None:
+            return list(range(sum(port.size for port in self.output_maps)))
+        return super().held_outputs()
+
     def check_step(self, h: float) -> None:
+        """An FMI 3 fixedInternalStepSize f that does not divide the communication step h
+        (s): where f is a whole multiple of h the block samples itself every f (doStep(t_j,
+        f), outputs held between: a compatible step chosen), else it runs at h; either way
+        a warning says so (the attribute is informative in FMI 3; fmpy ignores it)."""
+        if self._sampled_by_fixed_step:                     # chosen at an earlier start
+            self.sampling, self._sampled_by_fixed_step = None, False
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize
-        if fixed:
-            ratio = h / float(fixed)
-            if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-                raise self.fmu.error(f"the communication step {h:g} s is not a multiple of "
-                                     f"its fixedInternalStepSize {float(fixed):g} s")
+        if not fixed:
+            return
+        fixed = float(fixed)
+        ratio = h / fixed
+        if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1:
+            return
+        periods = fixed / h
+        if self.sampling is None and abs(periods - round(periods)) <= 1e-9 * periods:
+            self.sampling, self._sampled_by_fixed_step = (fixed, 0.0), True
+            LOG.warning("block '%s': FMU %s: the communication step %g s is not a multiple "
+                        "of its fixedInternalStepSize %g s: the FMU is stepped every %g s "
+                        "(doStep at those instants, its outputs held between, as with "
+                        "sample_time)", self.name, self.fmu.path.name, h, fixed, fixed)
+            return
+        compatible = max(1, round(ratio)) * fixed
+        LOG.warning("block '%s': FMU %s: the communication step %g s is not a multiple of "
+                    "its fixedInternalStepSize %g s: run anyway (the FMU steps at its own "
+                    "rate; its outputs may lag by up to %g s); simulation.step: %g would be "
+                    "compatible", self.name, self.fmu.path.name, h, fixed, fixed, compatible)
+
+    _sampled_by_fixed_step = False
+
+    def allow_rollback(self) -> None:
+        """Step control may restore a state saved before the current point: doStep gets
+        noSetFMUStatePriorToCurrentPoint false from now on (true otherwise, as fmpy and
+        libcosim pass it)."""
+        self._do_step = self.instance.calls.do_step(self.instance.slave, no_set_prior=False)
 
     def initialized(self, t0: float) -> None:
         calls, slave = self.instance.calls, self.instance.slave
+        self.t0 = t0
+        self._held_outputs: list[float] | None = None       # sampled: since the instant
         self._do_step = calls.do_step(slave)
         self._fmu_time_event: float | None = None
         if self.event_mode:
@@ -461,7 +601,7 @@ class CoSimulationFmu(FmuBlock):
         raises for that call's status (``doing``: "outputs" or "step"). The caller keeps
         the skip of ``_set_flat_inputs`` itself, so the FMU sees the same calls. Else None."""
         if self.called_problem is not None or self.event_mode or self.held_inputs() \
-                or self.held_outputs():
+                or self.held_outputs() or self.sampling is not None:
             return None
         buffers = (self._in.real_buffer, self._out.real_buffer,
                    self._in_fed.real_buffer if self._fed else None)
@@ -489,6 +629,10 @@ class CoSimulationFmu(FmuBlock):
         """Raise what ``outputs_flat`` (``doing`` "outputs") or ``advance_flat`` ("step")
         raises when the FMI call ``function`` returned ``status`` (a status of warning or
         better at the step: the FMU asked to terminate at ``last_time.value``)."""
+        terminated_at = self.instance.calls.terminated_after_discard(self.instance.slave) \
+            if status == 2 and doing == "step" else None
+        if terminated_at is not None:
+            raise self._termination(t, at=terminated_at)
         if status > 1:
             words = "reading outputs" if doing == "outputs" \
                 else f"stepping from {t:.6g} s over {h:g} s"
@@ -502,9 +646,22 @@ class CoSimulationFmu(FmuBlock):
             self._discrete_at_point(t, u)
         self.advance_flat(t, h, [e for port in u for e in port])
 
+    def outputs_flat(self, t: float, fed: list[float]) -> list[float]:
+        """As ``FmuBlock.outputs_flat``; sampled: read at an instant, held in between."""
+        if self.sampling is None:
+            return super().outputs_flat(t, fed)
+        if self._instant(t) or self._held_outputs is None:
+            self._held_outputs = super().outputs_flat(t, fed)
+        return self._held_outputs
+
     def advance_flat(self, t: float, h: float, inputs: list[float]) -> None:
         """doStep from t over h (s) with every input element (flat, in port order) held
-        (the discrete inputs of an FMU with event mode are set by ``advance``)."""
+        (the discrete inputs of an FMU with event mode are set by ``advance``); sampled:
+        doStep(t, sample_time) at an instant t, nothing otherwise."""
+        if self.sampling is not None:
+            if not self._instant(t):
+                return
+            h = self.sampling[0]
         try:
             self._set_flat_inputs(inputs)
             if self.event_mode:

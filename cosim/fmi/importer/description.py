@@ -8,6 +8,7 @@ from the ModelStructure. Every problem is an ``FmuError`` naming the file.
 """
 from __future__ import annotations
 
+import logging
 import re
 import zipfile
 from dataclasses import dataclass
@@ -49,8 +50,12 @@ class PortMap:
 class FmuFile:
     """A checked FMU file: its model description and what the file contains."""
 
-    def __init__(self, path: Path, description: ModelDescription, names: Sequence[str]):
+    def __init__(self, path: Path, description: ModelDescription, names: Sequence[str],
+                 problems: Sequence[str] = ()):
         self.path = path
+        #: what fmpy's validation of modelDescription.xml found (warned about, not refused,
+        #: unless strict)
+        self.problems = list(problems)
         self.description = description
         self.names = list(names)
         self.version = description.fmiMajorVersion
@@ -133,6 +138,34 @@ class FmuFile:
                                   units.pop() if len(units) == 1 else "", counts))
         return result
 
+    def recorded_ports(self, names: Any, taken: Sequence[str]) -> list[PortMap]:
+        """The block's ``record: [variable, ...]``: one output port per variable, of any
+        causality (locals, parameters, derivatives such as ``der(h)``), named after it
+        (``der(h)`` -> ``der_h_``); ``taken``: the port names already used."""
+        if isinstance(names, str):
+            names = [names]
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise self.error(f"'record' must be a list of variable names, got {names!r}")
+        result, used = [], set(taken)
+        for name in names:
+            variable = self.variables.get(name)
+            if variable is None:
+                raise self.error(f"record: no variable '{name}'")
+            try:
+                check_port_type(variable.type, _port_name(name), name)
+            except ValueError as error:
+                raise self.error(f"record: {error}") from None
+            port = _port_name(name)
+            if port in used:
+                raise self.error(f"record: '{name}' would be port '{port}', which the block "
+                                 f"already has (an output is recorded without 'record')")
+            used.add(port)
+            unit = variable.unit or (variable.declaredType.unit if variable.declaredType
+                                     else None) or ""
+            result.append(PortMap(port, (variable,), self.element_count(variable), unit,
+                                  (self.element_count(variable),)))
+        return result
+
     def _mapped(self, port: str, name: Any, causality: str) -> ModelVariable:
         variable = self.variables.get(name) if isinstance(name, str) else None
         if variable is None:
@@ -170,9 +203,19 @@ class FmuFile:
         """Continuous state elements: each derivative's elements (an array: several)."""
         return sum(self.element_count(u.variable) for u in self.description.derivatives)
 
+    def undeclared_outputs(self) -> list[str]:
+        """The outputs whose ModelStructure entry lists no dependencies attribute (FMI 2.0:
+        they depend on every input)."""
+        declared = {u.variable.name for u in self.description.outputs
+                    if u.variable is not None and u.dependencies is not None}
+        return [v.name for v in self.description.modelVariables
+                if v.causality == "output" and v.name not in declared]
+
     def feedthrough(self, inputs: Sequence[PortMap], outputs: Sequence[PortMap],
-                    interface: str) -> dict[str, list[str]]:
-        """Per output port, the input ports it depends on directly (ModelStructure)."""
+                    interface: str, undeclared_all: bool = True) -> dict[str, list[str]]:
+        """Per output port, the input ports it depends on directly (ModelStructure); an
+        output listing no dependencies depends on every input (``undeclared_all``, as FMI
+        2.0 says) or on none."""
         declared = {u.variable.name: u.dependencies for u in self.description.outputs
                     if u.variable is not None}
         by_variable = {v.name: p.name for p in inputs for v in p.variables}
@@ -182,7 +225,8 @@ class FmuFile:
             for variable in port.variables:
                 listed = declared.get(variable.name)
                 if listed is None:          # no dependencies attribute: depends on all knowns
-                    deps.update(p.name for p in inputs)
+                    if undeclared_all:
+                        deps.update(p.name for p in inputs)
                 else:
                     deps.update(by_variable[d.name] for d in listed if d.name in by_variable)
             result[port.name] = [p.name for p in inputs if p.name in deps]
@@ -242,8 +286,11 @@ def _port_name(variable: str) -> str:
     return name if re.match(r"[A-Za-z_]", name) else "_" + name
 
 
-def open_fmu(path: str | Path) -> FmuFile:
-    """Open and check an FMU file; raise ``FmuError`` naming it and what is wrong."""
+def open_fmu(path: str | Path, strict: bool = False) -> FmuFile:
+    """Open and check an FMU file; raise ``FmuError`` naming it and what is wrong. A
+    modelDescription.xml that fmpy's validation finds problems in (schema, structure) is
+    read anyway, the problems logged as a warning and kept in ``FmuFile.problems``, as
+    fmpy and the other tools run such FMUs; ``strict``: refused instead."""
     path = Path(path)
     if not path.is_file():
         raise FmuError(f"FMU {path}: file not found" if not path.exists()
@@ -262,13 +309,45 @@ def open_fmu(path: str | Path) -> FmuFile:
         raise FmuError(f"FMU {path}: is an FMI 1.0 FMU; only FMI 2.0 and 3.0 are supported")
     if version != "2.0" and not version.startswith("3."):
         raise FmuError(f"FMU {path}: unsupported fmiVersion '{version}' (expected 2.0 or 3.0)")
+    problems: list[str] = []
     try:
         description = read_model_description(str(path), validate=True)
     except Exception as error:          # fmpy raises ValidationError, lxml or plain errors
-        problems = getattr(error, "problems", None) or [str(error)]
-        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-        raise FmuError(f"FMU {path}: invalid modelDescription.xml: {problems[0]}{more}")
-    return FmuFile(path, description, names)
+        problems = _problems(error)
+        if strict:
+            raise _invalid(path, problems, " (strict)")
+        try:
+            description = read_model_description(str(path), validate=False)
+        except Exception as unreadable:
+            raise _invalid(path, _problems(unreadable), "")
+        _warn_once(path, problems)
+    return FmuFile(path, description, names, problems)
+
+
+def _problems(error: Exception) -> list[str]:
+    return [str(p) for p in getattr(error, "problems", None) or [str(error)]]
+
+
+def _invalid(path: Path, problems: list[str], why: str) -> FmuError:
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    return FmuError(f"FMU {path}: invalid modelDescription.xml{why}: {problems[0]}{more}")
+
+
+#: FMU files whose validation problems were warned about in this process
+_WARNED: set[str] = set()
+
+
+def _warn_once(path: Path, problems: list[str]) -> None:
+    """Log the validation problems as a warning, once per file in a process."""
+    key = str(path.resolve())
+    if key in _WARNED:
+        return
+    _WARNED.add(key)
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    logging.getLogger("cosim.fmu").warning(
+        "FMU %s: modelDescription.xml does not validate: %s%s; run anyway, as fmpy does "
+        "(strict: true on the block, or cosim validate --strict, refuses it)",
+        path, problems[0], more)
 
 
 def _fmi_version(path: Path, xml: bytes) -> str:
