@@ -1,5 +1,10 @@
-"""``cosim analyze``: linear analysis of a block, and of the loop opened at the actuator.
+"""``cosim analyze``: linear models of any diagram between named signals, loops opened and
+their margins, a block on its own, and the paper's loop study.
 
+    cosim analyze pid.yaml --input ref.y --output plant.y            # closed loop r -> y
+    cosim analyze pid.yaml --loop-at pid.y                           # L(s), margins, Ms
+    cosim analyze pid.yaml --input pid.y --output plant.y --open-at pid.y --trim
+    cosim analyze diagrams/figure2.yaml --output plant.q --at 1.0    # poles at t = 1 s
     cosim analyze diagrams/figure2.yaml --block actuator --out runs/analysis
     cosim analyze diagrams/figure2.yaml --block plant --at 1.0
     cosim analyze diagrams/figure2.yaml --block plant --state plant=0.1,0,0,0 \\
@@ -34,19 +39,79 @@ def _assignments(values: list[str] | None, what: str) -> dict[str, list[float]]:
     return result
 
 
+def _point_inputs(args: argparse.Namespace) -> list[str]:
+    """The --input values that set an operating point's input (BLOCK.PORT=v1,...)."""
+    return [v for v in args.input or [] if "=" in v]
+
+
+def _signal_inputs(args: argparse.Namespace) -> list[str]:
+    """The --input values that name a signal (an input of the linear model)."""
+    return [v for v in args.input or [] if "=" not in v]
+
+
 def _operating_point(args: argparse.Namespace, diagram):
     from cosim.analysis.linearize import OperatingPoint, operating_point_at
 
-    given = args.state or args.input or args.time is not None
+    given = args.state or _point_inputs(args) or args.time is not None
     if args.at is not None and given:
         raise UsageError("give either --at T or --time/--state/--input, not both")
+    if args.trim and (given or args.at is not None):
+        raise UsageError("give either --trim or --at T / --time/--state, not both")
+    if args.trim:
+        from cosim.analysis.trim import trim
+        return trim(diagram, args.time)
     if args.at is not None:
         return operating_point_at(diagram, args.at)
     if given:
         t = diagram.settings.t_start if args.time is None else args.time
         return OperatingPoint(t=t, states=_assignments(args.state, "--state"),
-                              inputs=_assignments(args.input, "--input"))
+                              inputs=_assignments(_point_inputs(args), "--input"))
     return None
+
+
+def _where(args: argparse.Namespace) -> str:
+    if args.trim:
+        return "trimmed (dx/dt = 0)"
+    if args.at is not None:
+        return f"the state a run reaches at t = {args.at:g} s"
+    if args.state or args.time is not None:
+        return "given (--time/--state)"
+    return "initial state at t_start"
+
+
+def _signals(args: argparse.Namespace, diagram, out: Path) -> None:
+    """The linear model between --input and --output signals, and/or the loop at
+    --loop-at."""
+    from cosim.analysis.linearize import OperatingPoint
+    from cosim.analysis.loop import loop_report
+    from cosim.analysis.model import linear_model
+    from cosim.analysis.signal_report import model_report, write_signal_report
+
+    if _point_inputs(args):
+        raise UsageError(f"--input {_point_inputs(args)[0]}: an operating point's input "
+                         f"applies to --block; for a linear model name a signal "
+                         f"(--input block.port)")
+    point = _operating_point(args, diagram) or OperatingPoint(t=diagram.settings.t_start)
+    outputs = args.output or ([args.loop_at] if args.loop_at else [])
+    model = linear_model(diagram, _signal_inputs(args), outputs, args.open_at or [], point)
+    loop, loops = (None, [])
+    if args.loop_at:
+        loop, loops = loop_report(diagram, args.loop_at, point, args.open_at or [])
+    report = model_report(model, point, _where(args))
+    paths = write_signal_report(report, model, loop, loops, out)
+    kind = f"discrete-time, T = {model.sample_time:g} s" if model.sample_time else "continuous"
+    print(f"linear model ({kind}): {len(model.inputs)} input(s), {len(model.outputs)} "
+          f"output(s), {model.system.nstates} state(s); stable: "
+          f"{'yes' if report['stable'] else 'no'}")
+    for note in model.notes:
+        print(f"note: {note}")
+    for element in (loop or {}).get("elements", []):
+        print(f"loop at {element['signal']} (L = -T): PM {_show(element['phase_margin_deg'])} "
+              f"deg at {_show(element['gain_crossover_rad_s'])} rad/s, GM "
+              f"{_show(element['gain_margin_db'])} dB at "
+              f"{_show(element['phase_crossover_rad_s'])} rad/s, delay margin "
+              f"{_show(element['delay_margin_s'])} s, Ms {_show(element['sensitivity_peak_ms'])}")
+    print(f"report in {out}/ ({', '.join(p.name for p in paths)})")
 
 
 def _block(args: argparse.Namespace, diagram, out: Path) -> None:
@@ -95,16 +160,27 @@ def _loop(args: argparse.Namespace, diagram, out: Path) -> None:
 
 
 def command_analyze(args: argparse.Namespace) -> int:
-    """cosim analyze DIAGRAM (--block NAME [--at T | --state/--input] | --loop)"""
+    """cosim analyze DIAGRAM (--output SIGNAL ... | --loop-at SIGNAL | --block NAME | --loop)"""
     from cosim.loading.loader import load_diagram
 
-    if not args.block and not args.loop:
-        raise UsageError("cosim analyze: say what to analyse: --block NAME and/or --loop")
+    by_signal = bool(args.output or args.loop_at or _signal_inputs(args) or args.open_at)
+    if not args.block and not args.loop and not by_signal:
+        raise UsageError("cosim analyze: say what to analyse: --output SIGNAL (with --input/"
+                         "--open-at), --loop-at SIGNAL, --block NAME or --loop")
+    if by_signal and (args.block or args.loop):
+        raise UsageError("--input/--output/--open-at/--loop-at analyse signals; --block and "
+                         "--loop are separate analyses: give one kind")
+    if by_signal and not (args.output or args.loop_at):
+        raise UsageError("name the output signal(s): --output block.port (or --loop-at)")
+    if args.trim and (args.block or args.loop):
+        raise UsageError("--trim applies to --input/--output/--loop-at")
     if args.loop and not args.block and (args.at is not None or args.state or args.input):
         raise UsageError("--at/--state/--input apply to --block; the loop is "
                                 "linearised about the desired trajectory")
     diagram = load_diagram(args.diagram, overrides(args.set))
     out = Path(args.out)
+    if by_signal:
+        _signals(args, diagram, out)
     if args.block:
         _block(args, diagram, out)
     if args.loop:
@@ -115,8 +191,18 @@ def command_analyze(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     """Add ``analyze`` to the ``cosim`` command."""
     parser = subparsers.add_parser(
-        "analyze", help="linear analysis: a block (poles, Bode, step, ZOH) or the loop's margins")
+        "analyze", help="linear analysis: the model between signals, loop margins, a block")
     parser.add_argument("diagram", help="the YAML diagram file")
+    parser.add_argument("--output", action="append", metavar="SIGNAL",
+                        help="output of the linear model: block.port[i] or block.port")
+    parser.add_argument("--open-at", action="append", metavar="SIGNAL",
+                        help="open the loop at this signal (its readers see only what is "
+                             "injected there)")
+    parser.add_argument("--loop-at", metavar="SIGNAL",
+                        help="loop transfer L = -T at this signal (closed loop 1/(1+L)): "
+                             "gain, phase and delay margins, crossovers, Ms")
+    parser.add_argument("--trim", action="store_true",
+                        help="linearise at a steady state (dx/dt = 0, at --time or t_start)")
     parser.add_argument("--block", help="block to analyse (linear, or linearised with --at)")
     parser.add_argument("--at", type=float, metavar="T",
                         help="linearise at the state a run reaches at time T (s)")
@@ -124,8 +210,9 @@ def register(subparsers) -> None:
                         help="time (s) of a given operating point (with --state/--input)")
     parser.add_argument("--state", action="append", metavar="BLOCK=v1,v2,...",
                         help="state of a block at the operating point (default: initial)")
-    parser.add_argument("--input", action="append", metavar="BLOCK.PORT=v1,...",
-                        help="input of the block at the operating point (default: as wired)")
+    parser.add_argument("--input", action="append", metavar="SIGNAL | BLOCK.PORT=v1,...",
+                        help="input of the linear model (a signal, injected there); with "
+                             "--block, BLOCK.PORT=v1,... sets an input of the operating point")
     parser.add_argument("--freq", type=float, nargs="+", metavar="W",
                         help="frequencies (rad/s) for gain and phase (default: trajectory's)")
     parser.add_argument("--loop", action="store_true",

@@ -1,0 +1,134 @@
+"""One block's Jacobians (A, B, C, D) at an operating point, and how they were had.
+
+In order of preference:
+
+* ``exact``: the block's ``linear_model()`` (a linear time-invariant block);
+* ``traced``: the derivatives of its traced equations (``cosim.codegen.symbolic``, by the
+  chain rule of ``cosim.codegen.derivative``) evaluated at the point: exact to rounding,
+  for every native block whose equations trace (a ``gain`` or ``sum`` gives its own
+  coefficients);
+* ``directional derivatives``: a model-exchange FMU that provides them
+  (``providesDirectionalDerivative`` in FMI 2, ``providesDirectionalDerivatives`` in FMI 3);
+* ``finite differences``: central differences on ``outputs`` / ``derivatives``
+  (``cosim.analysis.linearize.central_jacobian``), for everything else.
+
+A co-simulation FMU (a block that steps itself without joining the continuous system) has
+no equations to differentiate: a ``LinearizationError``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from cosim.core.block import Block
+from cosim.core.errors import CosimError, LinearizationError
+from cosim.core.mathops import FLOAT_MATH
+
+HOW = ("exact", "traced", "directional derivatives", "finite differences")
+
+
+@dataclass
+class BlockJacobian:
+    """dx = A dx + B du, dy = C dx + D du of one block; ``how`` one of ``HOW``."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    how: str
+
+
+def _flat(u: Sequence[Sequence[float]]) -> list[float]:
+    return [float(v) for port in u for v in port]
+
+
+def _split(vector: Sequence[float], sizes: Sequence[int]) -> list[list[float]]:
+    parts, start = [], 0
+    for size in sizes:
+        parts.append([float(v) for v in vector[start:start + size]])
+        start += size
+    return parts
+
+
+def _shape(block: Block) -> tuple[int, int, int]:
+    return (block.state_size, sum(p.size for p in block.input_ports),
+            sum(p.size for p in block.output_ports))
+
+
+def exact_jacobian(block: Block) -> BlockJacobian | None:
+    """The block's ``linear_model()``, or None if it has none."""
+    model = block.linear_model()
+    if model is None:
+        return None
+    n_x, n_u, n_y = _shape(block)
+    A, B, C, D = (np.asarray(M, dtype=float) for M in model)
+    return BlockJacobian(A.reshape(n_x, n_x), B.reshape(n_x, n_u), C.reshape(n_y, n_x),
+                         D.reshape(n_y, n_u), "exact")
+
+
+def traced_jacobian(block: Block, t: float, x: Sequence[float],
+                    u: Sequence[Sequence[float]]) -> BlockJacobian | None:
+    """The derivatives of the block's traced equations at (t, x, u), or None if it does
+    not trace (or an operation has no derivative rule)."""
+    from cosim.codegen.derivative import compile_expressions, derivative
+    from cosim.codegen.symbolic import Symbol, trace_block
+
+    if block.self_stepping:
+        return None
+    try:
+        traced = trace_block(block, parameters_as_symbols=False)
+    except (CosimError, NotImplementedError, ArithmeticError, ValueError, TypeError):
+        return None
+    n_x, n_u, n_y = _shape(block)
+    wrt = [Symbol("state", (j,)) for j in range(n_x)]
+    wrt += [Symbol("input", (q, a)) for q, port in enumerate(block.input_ports)
+            for a in range(port.size)]
+    rows = list(traced.derivatives) + [e for port in traced.outputs for e in port]
+    roots = []
+    try:
+        for expr in rows:                  # a memo holds derivatives by one symbol only
+            roots += [derivative(expr, s, {}) for s in wrt]
+    except NotImplementedError:
+        return None
+    arguments = [Symbol("time")] + wrt
+    values = compile_expressions(roots, arguments)(float(t), *map(float, x), *_flat(u))
+    J = np.asarray(values, dtype=float).reshape(n_x + n_y, n_x + n_u)
+    return BlockJacobian(J[:n_x, :n_x], J[:n_x, n_x:], J[n_x:, :n_x], J[n_x:, n_x:], "traced")
+
+
+def difference_jacobian(block: Block, t: float, x: Sequence[float],
+                        u: Sequence[Sequence[float]]) -> BlockJacobian:
+    """Central differences on the block's ``derivatives`` and ``outputs`` at (t, x, u)."""
+    from cosim.analysis.linearize import central_jacobian
+
+    n_x, n_u, n_y = _shape(block)
+    sizes = [p.size for p in block.input_ports]
+
+    def evaluate(z: np.ndarray) -> np.ndarray:
+        xs, us = [float(v) for v in z[:n_x]], _split(z[n_x:], sizes)
+        y = [v for port in block.outputs(FLOAT_MATH, t, xs, us) for v in port]
+        dx = list(block.derivatives(FLOAT_MATH, t, xs, us)) if n_x else []
+        return np.array(dx + y, dtype=float)
+
+    J = central_jacobian(evaluate, np.array(list(map(float, x)) + _flat(u), dtype=float))
+    J = J.reshape(n_x + n_y, n_x + n_u)
+    return BlockJacobian(J[:n_x, :n_x], J[:n_x, n_x:], J[n_x:, :n_x], J[n_x:, n_x:],
+                         "finite differences")
+
+
+def block_jacobian(block: Block, t: float, x: Sequence[float],
+                   u: Sequence[Sequence[float]]) -> BlockJacobian:
+    """The block's Jacobians at (t, x, u), the best way it allows (see module doc)."""
+    if block.self_stepping and not block.joins_continuous_system:
+        raise LinearizationError(f"block '{block.name}' ({block.type_name}) steps itself (a "
+                                 f"co-simulation FMU): it has no equations to linearise; use "
+                                 f"its model-exchange version")
+    found = exact_jacobian(block)
+    if found is None and block.self_stepping:
+        directional = getattr(block, "directional_jacobian", None)
+        found = directional(t, x, u) if directional is not None else None
+    if found is None:
+        found = traced_jacobian(block, t, x, u)
+    return found if found is not None else difference_jacobian(block, t, x, u)
