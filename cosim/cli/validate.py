@@ -9,6 +9,10 @@ solved by Newton iteration (``simulation.algebraic_loops: solve``), which engine
 would use and why. A block whose traced equations read an input it does not declare as fed
 through (a wrong schedule waiting to happen), or return other sizes than it declares, is
 exit 2; an input declared but never read is a note.
+
+``--stability``: the co-simulation stability predictor (``cosim.analysis.stability``): the
+spectral radius of the master's one-step map at t_start, the verdict and the largest stable
+step.
 """
 from __future__ import annotations
 
@@ -39,7 +43,22 @@ def command_validate(args: argparse.Namespace) -> int:
     say(args, f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
     for note in notes:
         say(args, f"note: {note}")
+    if getattr(args, "stability", False):
+        _stability(args, diagram)
     return EXIT_OK
+
+
+def _stability(args: argparse.Namespace, diagram) -> None:
+    """Print the stability predictor's verdict (cosim.analysis.stability)."""
+    from cosim.analysis.stability import stability_report
+
+    report = stability_report(diagram)
+    largest = report["largest_stable_step_s"]
+    say(args, f"stability (h = {report['step_s']:g} s, coupling {report['coupling']}): "
+              f"spectral radius of the master's one-step map {report['spectral_radius']:.9g} "
+              f"(the linearised diagram's exact flow: {report['model_spectral_radius']:.9g}); "
+              f"{report['verdict']}; largest stable step "
+              + (f"{largest:.4g} s" if largest is not None else f"- ({report['search']})"))
 
 
 def _order(wiring) -> str:
@@ -76,4 +95,8 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("validate", help="check a diagram without running it")
     parser.add_argument("diagram", help="the YAML diagram file")
     add_set_option(parser)
+    parser.add_argument("--stability", action="store_true",
+                        help="predict the co-simulation's stability: the master's one-step "
+                             "map linearised at t_start, its spectral radius, the largest "
+                             "stable step")
     parser.set_defaults(handler=command_validate)
