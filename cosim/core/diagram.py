@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
-from cosim.core.block import Block
+from cosim.core.block import Block, Port
 from cosim.core.block_options import BlockOptions, block_kind, check_options
 from cosim.core.errors import CosimError, DiagramError
 from cosim.core.graph import (
@@ -23,6 +23,7 @@ from cosim.core.graph import (
 )
 from cosim.core.settings import SimulationSettings
 from cosim.core.signals import SignalRef, parse_signal
+from cosim.core.units import check_connection
 
 #: what a block may be called: the first part of a signal name (``block.port[0]``)
 BLOCK_NAME = re.compile(r"[A-Za-z_][\w-]*")
@@ -155,6 +156,7 @@ class Diagram:
                 raise self._error(connection, f"size mismatch: {connection.source} has {size} "
                                               f"element(s), {connection.target} expects "
                                               f"{tgt_port.size}")
+            self._check_units(connection, src_port, tgt_port)
             slot = tgt_block.input_index(tgt_port.name)
             row = sources[index[tgt_block.name]]
             if row[slot] is not None:
@@ -240,6 +242,16 @@ class Diagram:
             return names
         return [f"{name}.{port.name}" for name, block in self.blocks.items()
                 for port in block.output_ports]
+
+    def _check_units(self, connection: Connection, source: Port, target: Port) -> None:
+        """The connection joins compatible units (``cosim.core.units``), else a UnitError
+        with the connection's file and line."""
+        if source.unit == target.unit or not source.unit or not target.unit:
+            return
+        try:
+            check_connection(source.unit, target.unit, f"connection {connection}")
+        except CosimError as error:
+            raise error.located(self.file, connection.line)
 
     def _error(self, connection: Connection, message: str) -> DiagramError:
         return DiagramError(message, file=self.file, line=connection.line)

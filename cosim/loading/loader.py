@@ -37,6 +37,8 @@ from cosim.core.errors import (
     SettingError,
 )
 from cosim.core.settings import SimulationSettings
+from cosim.core.signals import parse_signal
+from cosim.core.units import UnitError, check_scale, set_units
 from cosim.loading.library import block_factories
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
 from cosim.output.drawing import diagram_svg
@@ -182,7 +184,8 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
             raise DiagramError(f"block name {name!r}: a block name is letters, digits, '_' "
                                f"and '-', starting with a letter or '_' (it is the first part "
                                f"of a signal name like block.port[0])", file=file, line=line)
-        params = {k: v for k, v in entry.items() if k != "type" and k not in OPTION_NAMES}
+        params = {k: v for k, v in entry.items()
+                  if k not in ("type", "units") and k not in OPTION_NAMES}
         kind = entry["type"]
         if kind == "ssp":
             _add_ssp_system(diagram, str(name), params, base_dir, library, lines)
@@ -201,6 +204,21 @@ def _add_blocks(diagram: Diagram, entries: Any, lines: LineMap, base_dir: Path) 
         diagram.add(block)
         block.source_line = line
         _add_options(diagram, block, entry, lines)
+        _add_units(block, entry, lines)
+
+
+def _add_units(block, entry: dict, lines: LineMap) -> None:
+    """A block entry's ``units: {port: unit}`` given to its ports (cosim.core.units)."""
+    if "units" not in entry:
+        return
+    where = lines.line("blocks", block.name, "units")
+    if not isinstance(entry["units"], dict):
+        raise UnitError(f"block '{block.name}': units: expected a mapping of port names to "
+                        f"units, like {{y: rad/s}}", file=lines.file, line=where)
+    try:
+        set_units(block, entry["units"])
+    except UnitError as error:
+        raise error.located(lines.file, where)
 
 
 def _add_ssp_system(diagram: Diagram, name: str, params: dict[str, Any], base_dir: Path,
@@ -253,14 +271,57 @@ def _add_connections(diagram: Diagram, entries: Any, lines: LineMap) -> None:
                            file=file, line=lines.line("connections"))
     for i, entry in enumerate(entries):
         line = lines.line("connections", i)
-        if isinstance(entry, dict) and set(entry) == {"from", "to"}:
+        if isinstance(entry, dict) and set(entry) in ({"from", "to"}, {"from", "to", "scale"}):
             source, target = entry["from"], entry["to"]
         elif isinstance(entry, list) and len(entry) == 2:
             source, target = entry
         else:
             raise DiagramError(f"connection {entry!r}: expected [from, to] or "
-                               f"{{from: ..., to: ...}}", file=file, line=line)
-        diagram.connect(source, target, line=line)
+                               f"{{from: ..., to: ..., scale: ...}}", file=file, line=line)
+        if isinstance(entry, dict) and "scale" in entry:
+            _add_scaled(diagram, source, target, entry["scale"], line, file)
+        else:
+            diagram.connect(source, target, line=line)
+
+
+def _add_scaled(diagram: Diagram, source: Any, target: Any, scale: Any, line: int | None,
+                file: str | None) -> None:
+    """A connection with ``scale:``: a ``gain`` block ``<target block>_<port>_scale`` of that
+    value between source and target, its ports in their units (the scale must convert them)."""
+    where = f"connection {source} -> {target}"
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or scale != scale:
+        raise DiagramError(f"{where}: scale must be a number, got {scale!r}", file=file,
+                           line=line)
+    try:
+        src, tgt = parse_signal(source), parse_signal(target)
+        src_port, size = _port_of(diagram, src, "output")
+        tgt_port, _ = _port_of(diagram, tgt, "input")
+        if tgt.is_slice:
+            raise DiagramError(f"{where}: the target must be a whole input port")
+        check_scale(float(scale), src_port.unit, tgt_port.unit, where)
+        gain = block_factories()["gain"](f"{tgt.block}_{tgt.port}_scale",
+                                         {"k": [float(scale)] * size}, Path("."))
+        set_units(gain, {"u": src_port.unit, "y": tgt_port.unit})
+        diagram.add(gain)
+    except CosimError as error:
+        raise error.located(file, line)
+    gain.source_line = line
+    diagram.connect(source, f"{gain.name}.u", line=line)
+    diagram.connect(f"{gain.name}.y", target, line=line)
+
+
+def _port_of(diagram: Diagram, ref, kind: str):
+    """(port, elements referred to) of a signal of a scaled connection (a DiagramError if
+    the block or port is unknown)."""
+    block = diagram.blocks.get(ref.block)
+    if block is None:
+        raise DiagramError(f"unknown block '{ref.block}' in signal '{ref}'")
+    index = block.output_index(ref.port) if kind == "output" else block.input_index(ref.port)
+    if index is None:
+        raise DiagramError(f"block '{ref.block}' has no {kind} port '{ref.port}'")
+    port = (block.output_ports if kind == "output" else block.input_ports)[index]
+    size = ref.stop - ref.start if ref.is_slice else port.size
+    return port, size
 
 
 def _check_record(diagram: Diagram, lines: LineMap) -> None:

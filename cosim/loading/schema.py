@@ -120,12 +120,21 @@ def option_schemas() -> dict[str, dict[str, Any]]:
     return schemas
 
 
+#: a block entry's ``units:`` (cosim.core.units)
+UNITS_SCHEMA = {"type": "object", "additionalProperties": {"type": "string"},
+                "description": "units of the block's ports, {port: unit}, e.g. {y: rad/s}, "
+                               "for ports whose block type declares none"}
+SCALE_DOC = ("factor converting the source's unit into the target's (mm into m: 0.001); a "
+             "gain block <target block>_<port>_scale of that value is put in the connection")
+
+
 def block_schema(type_name: str, cls: type[Block]) -> dict[str, Any]:
     """The schema of a block entry of one type: ``type``, its parameters and the master's
     options, no others."""
     properties: dict[str, Any] = {"type": {"const": type_name}}
     properties.update({p.name: parameter_schema(p) for p in cls.params})
     properties.update(option_schemas())
+    properties["units"] = UNITS_SCHEMA
     required = ["type"] + [p.name for p in cls.params if p.default is REQUIRED]
     return {"description": cls.doc, "type": "object", "properties": properties,
             "required": required, "additionalProperties": False}
@@ -235,7 +244,8 @@ def diagram_schema() -> dict[str, Any]:
         "connections": {"type": ["array", "null"], "items": {"anyOf": [
             {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2},
             {"type": "object", "required": ["from", "to"], "additionalProperties": False,
-             "properties": {"from": {"type": "string"}, "to": {"type": "string"}}}]}},
+             "properties": {"from": {"type": "string"}, "to": {"type": "string"},
+                            "scale": {"type": "number", "description": SCALE_DOC}}}]}},
         "record": {"type": ["array", "null"], "items": {"type": "string"}},
         "metrics": {"type": ["object", "null"], "additionalProperties": {
             "type": "object", "required": ["signal", "op"], "additionalProperties": False,

@@ -33,7 +33,7 @@ def test_summary_json_carries_each_signals_unit(figure2_run):
     assert units["plant.q"] == "rad" and units["plant.qdot"] == "rad/s"
     assert units["estimator.p_hat"] == "kg"
     assert units["actuator.y"] == "N.m"          # no unit of its own: that of plant.tau
-    assert units["torque.y"] == ""               # feeds an input without a unit
+    assert units["torque.y"] == "N.m"            # units: {y: N.m} in figure2.yaml
 
 
 def test_reading_a_run_folder_gives_back_the_arrays(figure2_yaml, figure2_run):
