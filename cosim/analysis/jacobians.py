@@ -127,8 +127,9 @@ def block_jacobian(block: Block, t: float, x: Sequence[float],
                                  f"its model-exchange version")
     found = exact_jacobian(block)
     if found is None and block.self_stepping:
-        directional = getattr(block, "directional_jacobian", None)
-        found = directional(t, x, u) if directional is not None else None
+        from cosim.analysis.fmu_jacobian import directional_jacobian
+        found = directional_jacobian(block, t, x, u)
+        return found if found is not None else difference_jacobian(block, t, x, u)
     if found is None:
         found = traced_jacobian(block, t, x, u)
     return found if found is not None else difference_jacobian(block, t, x, u)

@@ -9,7 +9,8 @@ Python-control names cannot hold dots: the system's labels are ``block/port[i]``
 """
 from __future__ import annotations
 
-from typing import Sequence
+from contextlib import contextmanager
+from typing import Iterator, Sequence
 
 import control
 import numpy as np
@@ -45,13 +46,39 @@ def sample_time_of(diagram: Diagram) -> float | None:
     return times[0] if times else None
 
 
+@contextmanager
+def started(diagram: Diagram) -> Iterator[None]:
+    """Model-exchange FMU blocks instantiated, initialised and joined to the continuous
+    system (their states known, their equations callable) for the duration; stopped after."""
+    fmus = [b for b in diagram.blocks.values() if b.self_stepping]
+    try:
+        for block in fmus:
+            if not block.joins_continuous_system:
+                raise LinearizationError(f"block '{block.name}' ({block.type_name}) steps "
+                                         f"itself (a co-simulation FMU): it has no equations "
+                                         f"to linearise; use its model-exchange version")
+            block.start(diagram.settings.t_start, diagram.settings.step)
+            block.join_continuous_system()
+        yield
+    finally:
+        for block in fmus:
+            block.stop()
+
+
 def linear_model(diagram: Diagram, inputs: Sequence[str] = (), outputs: Sequence[str] = (),
                  open_at: Sequence[str] = (), point: OperatingPoint | None = None
                  ) -> LinearModel:
     """The linear model from ``inputs`` to ``outputs`` (signal names), opened at ``open_at``,
-    about ``point`` (default: t_start and the initial states)."""
+    about ``point`` (default: t_start and the initial states). Model-exchange FMUs are
+    started for it (``started``)."""
     if not outputs:
         raise UsageError("name at least one output signal (--output block.port)")
+    with started(diagram):
+        return _linear_model(diagram, inputs, outputs, open_at, point)
+
+
+def _linear_model(diagram: Diagram, inputs: Sequence[str], outputs: Sequence[str],
+                  open_at: Sequence[str], point: OperatingPoint | None) -> LinearModel:
     wiring = diagram.check()
     point = point or OperatingPoint(t=diagram.settings.t_start)
     signals = Signals.of(wiring)
@@ -67,7 +94,10 @@ def linear_model(diagram: Diagram, inputs: Sequence[str] = (), outputs: Sequence
     T = sample_time_of(diagram)
     sampled = [i for i, name in enumerate(wiring.names)
                if diagram.options_of(name).sampled]
-    notes: list[str] = []
+    notes: list[str] = [f"block '{name}': the FMU's Jacobians by finite differences (it "
+                         f"does not provide directional derivatives)"
+                         for name, block, m in zip(wiring.names, wiring.blocks, models)
+                         if block.self_stepping and m.how == "finite differences"]
     if T is None:
         A, B, C, D = connect(models, reading_matrix(wiring, signals), P, E)
         states = _state_labels(wiring, range(len(models)))

@@ -47,6 +47,9 @@ static int model_completed(Instance *c);   /* 1: ask to terminate (completedInte
 #ifdef MODEL_ENTERS_EVENT
 static int model_enters_event(Instance *c);  /* 1: ask for event mode (completedIntegratorStep) */
 #endif
+#ifdef MODEL_DIRECTIONAL   /* d unknown / d known at the current point, for fmi2GetDirectionalDerivative */
+static double model_partial(Instance *c, fmi2ValueReference unknown, fmi2ValueReference known);
+#endif
 
 static void log_error(Instance *c, const char *message) {
     if (c->cb.logger) c->cb.logger(c->cb.componentEnvironment, c->name, fmi2Error, "logStatusError",
@@ -161,7 +164,16 @@ FMI2_Export fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b
 FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[],
                                                     size_t nu, const fmi2ValueReference z[], size_t nz,
                                                     const fmi2Real dv[], fmi2Real dz[]) {
-    return unsupported(c, "fmi2GetDirectionalDerivative"); }
+#ifdef MODEL_DIRECTIONAL   /* the model's partial derivatives: model_partial(c, unknown, known) */
+    for (size_t i = 0; i < nu; i++) {          /* fmpy passes the unknowns first */
+        dz[i] = 0.0;
+        for (size_t j = 0; j < nz; j++) dz[i] += model_partial((Instance *)c, u[i], z[j]) * dv[j];
+    }
+    return fmi2OK;
+#else
+    return unsupported(c, "fmi2GetDirectionalDerivative");
+#endif
+}
 
 /* ---- Model Exchange ---------------------------------------------------------------- */
 FMI2_Export fmi2Status fmi2EnterEventMode(fmi2Component c) {

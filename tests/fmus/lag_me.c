@@ -2,12 +2,14 @@
  * input, no events.  State x; x' = (u - x) / T, output y = x + d u (d: direct feedthrough).
  * After enter_time (terminate_time) fmi2CompletedIntegratorStep asks for event mode (to
  * terminate).  Written for the cosim tests (an ME FMU the fast loops must evaluate after
- * its inputs).
+ * its inputs). Its directional derivatives are exact (MODEL_DIRECTIONAL); an XML declaring
+ * providesDirectionalDerivative="true" lets an importer use them.
  */
 #define MODEL_GUID "{8b2e4c1a-7d3f-4e9b-b6a0-2c5d9e1f7a34}"
 #define N_REALS 8
 #define MODEL_COMPLETED
 #define MODEL_ENTERS_EVENT
+#define MODEL_DIRECTIONAL
 #define N_STATES 1
 #define N_INDICATORS 0
 enum { X, DER_X, U, Y, T_LAG, D, ENTER_TIME, TERMINATE_TIME };
@@ -30,6 +32,13 @@ static void model_start(Instance *c) {
 static void model_update(Instance *c) {
     c->r[DER_X] = (c->r[U] - c->r[X]) / c->r[T_LAG];
     c->r[Y] = c->r[X] + c->r[D] * c->r[U];
+}
+
+static double model_partial(Instance *c, fmi2ValueReference unknown, fmi2ValueReference known) {
+    double T = c->r[T_LAG];
+    if (unknown == DER_X) return known == X ? -1.0 / T : known == U ? 1.0 / T : 0.0;
+    if (unknown == Y) return known == X ? 1.0 : known == U ? c->r[D] : 0.0;
+    return 0.0;
 }
 
 static void model_indicators(Instance *c, double z[]) { (void)c; (void)z; }
