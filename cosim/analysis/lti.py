@@ -45,8 +45,21 @@ def block_system(diagram: Diagram, name: str,
             raise NotLinearError(f"block '{name}' ({block.type_name}) is not linear: give an "
                                  f"operating point (--at T, or --state/--input) to linearise "
                                  f"it")
-        return control.ss(system), "exact"
-    return linearize(diagram, [name], point=point), "linearised"
+        return _sampled(diagram, name, control.ss(system), "exact")
+    return _sampled(diagram, name, linearize(diagram, [name], point=point), "linearised")
+
+
+def _sampled(diagram: Diagram, name: str, system: control.StateSpace,
+             how: str) -> tuple[control.StateSpace, str]:
+    """A sampled block (``sample_time`` T) as the discrete-time system the master runs: its
+    zero-order-hold discretisation at T (inputs held from one sample to the next)."""
+    options = diagram.options_of(name)
+    if not options.sampled:
+        return system, how
+    discrete = control.c2d(system, options.sample_time, method="zoh")
+    return control.ss(discrete.A, discrete.B, discrete.C, discrete.D, options.sample_time,
+                      inputs=system.input_labels, outputs=system.output_labels,
+                      states=system.state_labels), how
 
 
 def desired_frequencies(diagram: Diagram) -> list[float]:
@@ -127,14 +140,19 @@ def channel_report(system: control.StateSpace, frequencies: Sequence[float],
                    step: float | None) -> dict:
     """The report of one SISO channel (see module doc); ``step`` the ZOH step h (s)."""
     poles = control.poles(system)
-    stable = bool(np.all(np.real(poles) < 0))
-    dc = _finite(control.dcgain(system)) if not np.any(np.abs(poles) == 0) else None
+    discrete = system.isdtime(strict=True)
+    if discrete:           # a sampled block: already discrete-time, no further hold
+        step = None
+    stable = bool(np.all(np.abs(poles) < 1.0)) if discrete else bool(np.all(np.real(poles) < 0))
+    integrating = np.any(np.abs(poles - 1.0) == 0) if discrete else np.any(np.abs(poles) == 0)
+    dc = _finite(control.dcgain(system)) if not integrating else None
     report: dict = {"poles": _complex_list(poles), "zeros": _complex_list(control.zeros(system)),
                     "stable": stable, "dc_gain": dc}
     bandwidth = None
     if dc not in (None, 0.0):
-        value = float(control.bandwidth(system, dbdrop=HALF_POWER_DB))
-        bandwidth = value if np.isfinite(value) else None
+        value = _discrete_bandwidth(system, dc) if discrete else \
+            float(control.bandwidth(system, dbdrop=HALF_POWER_DB))
+        bandwidth = value if value is not None and np.isfinite(value) else None
     report["bandwidth_rad_s"] = bandwidth
     report["at_frequencies"] = _at_frequencies(system, frequencies, step)
     report["step"] = _step(system, poles, dc) if stable else {
@@ -145,11 +163,28 @@ def channel_report(system: control.StateSpace, frequencies: Sequence[float],
     return report
 
 
+def _discrete_bandwidth(system, dc: float) -> float | None:
+    """The first frequency (rad/s, below pi/T) where a discrete system's gain falls to
+    |dc|/sqrt(2); None if it does not below the Nyquist frequency."""
+    from scipy.optimize import brentq
+
+    def excess(w: float) -> float:
+        return abs(complex(system(np.exp(1j * w * system.dt)))) - abs(dc) / np.sqrt(2.0)
+
+    grid = np.logspace(-6, 0, 600) * np.pi / system.dt
+    values = [excess(w) for w in grid]
+    for k in range(1, len(grid)):
+        if values[k - 1] > 0 >= values[k]:
+            return float(brentq(excess, grid[k - 1], grid[k], xtol=1e-14, rtol=1e-13))
+    return None
+
+
 def _at_frequencies(system, frequencies: Sequence[float], step: float | None) -> list[dict]:
     rows = []
     discrete = control.c2d(system, step, method="zoh") if step else None
     for w in frequencies:
-        value = complex(system(1j * w))
+        value = complex(system(np.exp(1j * w * system.dt) if system.isdtime(strict=True)
+                               else 1j * w))
         row = {"w_rad_s": float(w), "gain": abs(value),
                "gain_db": float(20.0 * np.log10(abs(value))) if value else None,
                "phase_rad": float(np.angle(value)), "phase_deg": float(np.degrees(np.angle(value)))}
@@ -164,8 +199,11 @@ def _at_frequencies(system, frequencies: Sequence[float], step: float | None) ->
 
 
 def _step(system, poles: np.ndarray, dc: float | None) -> dict:
-    horizon = _step_horizon(poles)
-    t = np.linspace(0.0, horizon, 40001)
+    if system.isdtime(strict=True):
+        slowest = max([abs(p) for p in poles] + [1e-300])
+        t = np.arange(int(min(1e5, max(100, 12.0 / -np.log(slowest))))) * system.dt
+    else:
+        t = np.linspace(0.0, _step_horizon(poles), 40001)
     response = control.step_response(system, t)
     y = np.asarray(response.outputs, dtype=float).reshape(-1)
     return step_times(t, y, dc if dc is not None else float(y[-1]))
@@ -175,15 +213,21 @@ def _channels(system: control.StateSpace, block) -> list[tuple[str, str, control
     """(input, output, SISO system) for each channel that is not identically zero; a
     transfer_function block's channels are identical, so only the first is kept."""
     channel = channel_system(block)
+    if channel is not None and system.isdtime(strict=True):
+        channel = control.c2d(channel, system.dt, method="zoh")
     if channel is not None and system.ninputs > 1:
         return [(system.input_labels[0], system.output_labels[0], channel)]
     probe = np.array([0.0, 1.0, 10.0, 100.0])
+    if system.isdtime(strict=True):
+        probe = np.exp(1j * probe * system.dt)
     channels = []
     for i in range(system.ninputs):
         for o in range(system.noutputs):
             siso = control.ss(system.A, np.asarray(system.B)[:, [i]],
-                              np.asarray(system.C)[[o], :], np.asarray(system.D)[[o]][:, [i]])
-            if np.all(np.abs([siso(1j * w) for w in probe]) == 0.0):
+                              np.asarray(system.C)[[o], :], np.asarray(system.D)[[o]][:, [i]],
+                              system.dt)
+            if np.all(np.abs([siso(w if system.isdtime(strict=True) else 1j * w)
+                              for w in probe]) == 0.0):
                 continue
             channels.append((system.input_labels[i], system.output_labels[o], siso))
     return channels
@@ -202,6 +246,8 @@ def analyze_block(diagram: Diagram, name: str, point: OperatingPoint | None = No
     if frequencies is None:
         frequencies = desired_frequencies(diagram) or [1.0]
     step = diagram.settings.step if step is None else step
+    if system.isdtime(strict=True):
+        step = None              # sampled: the report is of the discrete-time system itself
     channels = _channels(system, block)
     report = {
         "block": name, "type": block.type_name, "model": how,
@@ -211,6 +257,7 @@ def analyze_block(diagram: Diagram, name: str, point: OperatingPoint | None = No
         "outputs": list(system.output_labels),
         "poles": _complex_list(control.poles(system)) if system.nstates else [],
         "step_s": step,
+        "sample_time_s": system.dt if system.isdtime(strict=True) else None,
         "channels": [{"input": i, "output": o, **channel_report(s, frequencies, step)}
                      for i, o, s in channels],
     }

@@ -65,12 +65,16 @@ def block_markdown(report: dict) -> str:
         f"a numerical linearisation at t = {report['operating_point']['t']:g} s"
     lines.append(f"Model: {model}; {report['states']} state(s), inputs "
                  f"{', '.join(report['inputs'])}, outputs {', '.join(report['outputs'])}.")
+    if report.get("sample_time_s"):
+        lines.append(f"Sampled every T = {report['sample_time_s']:g} s: the discrete-time model "
+                     f"the master runs (zero-order hold of the block at T); poles are in z.")
     if report.get("identical_channels"):
         lines.append(f"The {report['identical_channels']} channels are identical; one is shown.")
     lines += ["", f"Poles: {_complex_text(report['poles'])}", ""]
     for ch in report["channels"]:
         lines += [f"## {ch['input']} -> {ch['output']}", "",
-                  f"- poles: {_complex_text(ch['poles'])} rad/s; zeros: "
+                  f"- poles: {_complex_text(ch['poles'])} "
+                  f"{'(z)' if report.get('sample_time_s') else 'rad/s'}; zeros: "
                   f"{_complex_text(ch['zeros'])}",
                   f"- DC gain: {_fmt(ch['dc_gain'], 10)}; bandwidth (half power, -3.01 dB): "
                   f"{_fmt(ch['bandwidth_rad_s'], 10)} rad/s; stable: {_fmt(ch['stable'])}",
@@ -142,8 +146,12 @@ def plot_step(channels: list, report: dict, path: Path) -> None:
         if not ch["stable"]:
             continue
         poles = np.real(control.poles(system))
-        horizon = 8.0 / np.min(-poles) if poles.size else 1.0
-        t = np.linspace(0.0, horizon, 2000)
+        if system.isdtime(strict=True):             # a sampled block: its own samples
+            horizon = 200 * system.dt
+        else:
+            horizon = 8.0 / np.min(-poles) if poles.size else 1.0
+        t = np.arange(0.0, horizon, system.dt) if system.isdtime(strict=True) else \
+            np.linspace(0.0, horizon, 2000)
         response = control.step_response(system, t)
         axes.plot(t, np.asarray(response.outputs).reshape(-1), color=f"C{k % 10}",
                   label=f"{i} -> {o}")

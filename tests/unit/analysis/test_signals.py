@@ -179,3 +179,29 @@ def test_cli_trim_that_does_not_converge_exits_2(tmp_path, capsys):
 def test_errors_are_cosim_errors():
     with pytest.raises(CosimError):
         linear_model(cosim.load(PID), [], [])
+
+
+SAMPLED_BLOCK = """
+simulation: {t_end: 1.0, step: 0.01}
+blocks:
+  src: {type: constant, value: [1.0]}
+  lag: {type: transfer_function, cutoff: 10.0, sample_time: 0.05}
+connections:
+  - [src.y, lag.u]
+"""
+
+
+def test_block_report_of_a_sampled_block_is_its_discrete_time_model(tmp_path):
+    from cosim.analysis.lti import analyze_block
+
+    path = tmp_path / "sampled.yaml"
+    path.write_text(SAMPLED_BLOCK)
+    report, channels = analyze_block(cosim.load(str(path)), "lag", frequencies=[1.0])
+    assert report["sample_time_s"] == 0.05
+    (channel,) = report["channels"]
+    assert channel["poles"] == [[pytest.approx(np.exp(-10 * 0.05), rel=1e-12), 0.0]]
+    assert channel["dc_gain"] == pytest.approx(1.0, rel=1e-12) and channel["stable"]
+    hand = control.c2d(control.tf([10.0], [1.0, 10.0]), 0.05, "zoh")
+    row = channel["at_frequencies"][0]
+    assert row["gain"] == pytest.approx(abs(complex(hand(np.exp(0.05j)))), rel=1e-12)
+    assert "discrete" not in channel                     # no second hold on top
