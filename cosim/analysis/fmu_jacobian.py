@@ -15,7 +15,6 @@ from typing import Sequence
 
 import numpy as np
 
-from cosim.analysis.jacobians import BlockJacobian
 from cosim.core.errors import LinearizationError
 from cosim.core.mathops import FLOAT_MATH
 
@@ -48,8 +47,8 @@ def _state_vrs(block) -> tuple[list[int], list[int]] | None:
     return [s.valueReference for s in states], [d.variable.valueReference for d in derivatives]
 
 
-def directional_jacobian(block, t: float, x: Sequence[float],
-                         u: Sequence[Sequence[float]]) -> BlockJacobian | None:
+def directional_jacobian(block, t: float, x: Sequence[float], u: Sequence[Sequence[float]]
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """(A, B, C, D) of a started model-exchange FMU block at (t, x, u) from its directional
     derivatives, or None (see module doc)."""
     if not provides_directional_derivatives(block) or block.instance is None:
@@ -74,5 +73,4 @@ def directional_jacobian(block, t: float, x: Sequence[float],
             raise LinearizationError(f"block '{block.name}': the FMU's directional "
                                      f"derivative failed ({error})") from None
         J[:, column] = np.asarray(values, dtype=float)
-    return BlockJacobian(J[:n_x, :n_x], J[:n_x, n_x:], J[n_x:, :n_x], J[n_x:, n_x:],
-                         "directional derivatives")
+    return J[:n_x, :n_x], J[:n_x, n_x:], J[n_x:, :n_x], J[n_x:, n_x:]

@@ -128,8 +128,10 @@ def block_jacobian(block: Block, t: float, x: Sequence[float],
     found = exact_jacobian(block)
     if found is None and block.self_stepping:
         from cosim.analysis.fmu_jacobian import directional_jacobian
-        found = directional_jacobian(block, t, x, u)
-        return found if found is not None else difference_jacobian(block, t, x, u)
+        matrices = directional_jacobian(block, t, x, u)
+        if matrices is None:
+            return difference_jacobian(block, t, x, u)
+        return BlockJacobian(*matrices, how="directional derivatives")
     if found is None:
         found = traced_jacobian(block, t, x, u)
     return found if found is not None else difference_jacobian(block, t, x, u)
