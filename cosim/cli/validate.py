@@ -33,6 +33,7 @@ def command_validate(args: argparse.Namespace) -> int:
         check_against_schema(*load_yaml(args.diagram))
     diagram = load_diagram(args.diagram, values)
     wiring = diagram.check()
+    _check_units(diagram)
     choice, notes = check_before_run(diagram, wiring)
     order = _order(wiring)
     states = sum(b.state_size for b in wiring.blocks)
@@ -46,6 +47,19 @@ def command_validate(args: argparse.Namespace) -> int:
     if getattr(args, "stability", False):
         _stability(args, diagram)
     return EXIT_OK
+
+
+def _check_units(diagram) -> None:
+    """Every unit of the native blocks is one pint reads (a run checks only those it
+    compares); the error has the line of the block's entry."""
+    from cosim.core.errors import CosimError
+    from cosim.core.units import check_readable
+
+    for block in diagram.blocks.values():
+        try:
+            check_readable([block])
+        except CosimError as error:
+            raise error.located(diagram.file, block.source_line)
 
 
 def _stability(args: argparse.Namespace, diagram) -> None:

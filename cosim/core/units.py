@@ -4,8 +4,7 @@ A port's unit is a string as FMI and Modelica write them (``N.m``, ``rad/s``, ``
 ``kg.m2``): pint reads them after one rewrite, an exponent written after a unit (``s2``,
 ``m-1``) becoming ``s**2``. A connection may join
 
-* any port to one whose unit is unknown (``""``, or a name pint cannot read, such as an
-  FMU's own) or dimensionless (``rad``, ``1``: pint
+* any port to one whose unit is unknown (``""``) or dimensionless (``rad``, ``1``: pint
   counts radians as dimensionless);
 * ports of the same dimension and scale (``N.m`` into ``J``, ``rad/s`` into ``1/s``);
 * ports of the same dimension but another scale (``mm`` into ``m``) only through a
@@ -13,12 +12,19 @@ A port's unit is a string as FMI and Modelica write them (``N.m``, ``rad/s``, ``
   ``conversion`` is the factor it must be);
 
 and never ports of different dimensions (``m`` into ``rad/s``): a ``UnitError``.
+
+pint is imported only when a connection joins two different units (importing it and
+reading its definitions costs about 0.6 s of CPU): ``set_units`` stores a unit as written,
+and a unit pint cannot read is an error where it is compared, or in ``check_readable``
+(``cosim validate``), which reads every unit of the diagram's native blocks.
 """
 from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 import re
+from pathlib import Path
 from typing import Any, Mapping
 
 from cosim.core.errors import DiagramError
@@ -35,9 +41,15 @@ class UnitError(DiagramError):
 
 @functools.lru_cache(maxsize=None)
 def _registry():
+    """pint's registry, its parsed definitions cached in $COSIM_CACHE/pint (else
+    ~/.cache/cosim/compiled/pint): reading them takes most of a second otherwise."""
     import pint
 
-    return pint.UnitRegistry()
+    folder = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
+    try:
+        return pint.UnitRegistry(cache_folder=folder / "pint")
+    except OSError:                      # a cache folder that cannot be written
+        return pint.UnitRegistry()
 
 
 @functools.lru_cache(maxsize=None)
@@ -52,14 +64,9 @@ def quantity(unit: str) -> Any:
 
 
 def is_free(unit: str) -> bool:
-    """Unknown ("", or a string pint cannot read: an FMU's own unit name) or
-    dimensionless: connects to anything. (``set_units`` refuses what pint cannot read.)"""
-    if not unit.strip():
-        return True
-    try:
-        return bool(quantity(unit).dimensionless)
-    except UnitError:
-        return True
+    """Unknown ("") or dimensionless: connects to anything; a UnitError if pint cannot
+    read it."""
+    return not unit.strip() or bool(quantity(unit).dimensionless)
 
 
 def conversion(source: str, target: str) -> float | None:
@@ -120,15 +127,24 @@ def set_units(block, units: Mapping[str, Any]) -> None:
         if not isinstance(unit, str):
             raise UnitError(f"block '{block.name}': units: {name}: expected a unit like "
                             f"'rad/s', got {unit!r}")
-        if unit.strip():
-            try:
-                quantity(unit)
-            except UnitError as error:
-                raise UnitError(f"block '{block.name}': units: {name}: {error.message}") \
-                    from None
         kind, k = ports[name]
         port = getattr(block, kind)[k]
         if port.unit and port.unit != unit:
             raise UnitError(f"block '{block.name}': units: port '{name}' is in {port.unit} "
                             f"(declared by its block type); it cannot be given {unit}")
         getattr(block, kind)[k] = dataclasses.replace(port, unit=unit)
+
+
+def check_readable(blocks) -> None:
+    """Every port unit of the native blocks (not FMUs, whose units are their own) is one
+    pint can read: a UnitError naming the block and port if not."""
+    for block in blocks:
+        if block.self_stepping:
+            continue
+        for port in block.input_ports + block.output_ports:
+            if port.unit.strip():
+                try:
+                    quantity(port.unit)
+                except UnitError as error:
+                    raise UnitError(f"block '{block.name}': port '{port.name}': "
+                                    f"{error.message}") from None

@@ -50,8 +50,6 @@ def test_set_units_refuses_unknown_ports_and_units_and_a_declared_unit():
     block = Gain("g", k=[1.0])
     with pytest.raises(UnitError, match="no port 'z' \\(its ports: u, y\\)"):
         set_units(block, {"z": "m"})
-    with pytest.raises(UnitError, match="units: y: unit 'mmm' is not a unit pint knows"):
-        set_units(block, {"y": "mmm"})
     set_units(block, {"y": "m"})
     with pytest.raises(UnitError, match="port 'y' is in m .*cannot be given s"):
         set_units(block, {"y": "s"})
@@ -83,7 +81,7 @@ def test_a_scaled_connection_converts_through_a_gain(tmp_path):
     ((", scale: 0.001", ""), 7, "mm into m needs a conversion by 0.001"),
     (("scale: 0.001", "scale: 1000"), 7, "scale 1000 does not convert mm into m"),
     (("y: mm", "y: rad/s"), 7, "incompatible units: rad/s (1 / [time]) into m ([length])"),
-    (("y: mm", "y: mmm"), 4, "block 'src': units: y: unit 'mmm' is not a unit pint knows"),
+    (("y: mm", "y: mmm"), 7, "unit 'mmm' is not a unit pint knows"),
     (("units: {u: m}", "units: [m]"), 5, "units: expected a mapping of port names"),
     (("scale: 0.001", "scale: fast"), 7, "scale must be a number"),
 ])
@@ -106,3 +104,27 @@ def test_unit_mistakes_are_one_line_errors_with_the_line(tmp_path, capsys, chang
 def test_figure2_torque_is_in_newton_metres():
     diagram = cosim.load("diagrams/figure2.yaml")
     assert diagram.blocks["torque"].output_ports[0].unit == "N.m"
+
+
+def test_validate_reads_every_unit_even_one_no_connection_compares(tmp_path, capsys):
+    path = tmp_path / "typo.yaml"
+    path.write_text(SCALED.replace("units: {u: m}", "units: {y: mmm}").replace(
+        ", scale: 0.001", ""))
+    assert main(["run", str(path), "--out", str(tmp_path / "run")]) == 0   # mm into ""
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "typo.yaml:5: block 'sink': port 'y': unit 'mmm' is not a unit pint knows" in err
+
+
+def test_loading_figure2_does_not_import_pint():
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[3]
+    code = ("import sys, cosim; cosim.load('diagrams/figure2.yaml'); "
+            "print('pint' in sys.modules)")
+    env = dict(os.environ, PYTHONPATH=str(root))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=root, env=env).stdout
+    assert out.strip() == "False"
