@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from cosim.cli.common import EXIT_OK, add_set_option, overrides
-from cosim.core.errors import UsageError
+from cosim.core.errors import CosimError, UsageError
 
 
 def _numbers(text: str, what: str) -> list[float]:
@@ -180,7 +180,10 @@ def command_analyze(args: argparse.Namespace) -> int:
     diagram = load_diagram(args.diagram, overrides(args.set))
     out = Path(args.out)
     if by_signal:
-        _signals(args, diagram, out)
+        try:
+            _signals(args, diagram, out)
+        except CosimError as error:          # a bad signal: the message names the file
+            raise error.located(diagram.file, None)
     if args.block:
         _block(args, diagram, out)
     if args.loop:

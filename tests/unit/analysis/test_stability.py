@@ -130,3 +130,16 @@ def test_validate_stability_refuses_the_monolithic_solver_in_one_line(tmp_path, 
     err = capsys.readouterr().err
     assert "linearises the co-simulation master; solver: monolithic has none" in err
     assert err.count("\n") == 1
+
+
+def test_sampled_blocks_map_over_their_period_per_step():
+    from cosim.core.block_options import BlockOptions
+
+    diagram = cosim.load("diagrams/pid-loop.yaml")
+    diagram.options["pid"] = BlockOptions(sample_time=0.05)       # 5 steps of 10 ms
+    found = step_map(diagram)
+    assert found.steps == 5 and found.verdict == "stable"
+    # against the sampled-data model's own poles (continuous part: RK4 against its ZOH)
+    assert found.spectral_radius == pytest.approx(found.model_radius, rel=1e-6)
+    with pytest.raises(Exception, match="not searched for a diagram with sampled blocks"):
+        largest_stable_step(diagram)
