@@ -9,6 +9,10 @@ solved by Newton iteration (``simulation.algebraic_loops: solve``), which engine
 would use and why. A block whose traced equations read an input it does not declare as fed
 through (a wrong schedule waiting to happen), or return other sizes than it declares, is
 exit 2; an input declared but never read is a note.
+
+``--stability``: the co-simulation stability predictor (``cosim.analysis.stability``): the
+spectral radius of the master's one-step map at t_start, the verdict and the largest stable
+step.
 """
 from __future__ import annotations
 
@@ -29,6 +33,7 @@ def command_validate(args: argparse.Namespace) -> int:
         check_against_schema(*load_yaml(args.diagram))
     diagram = load_diagram(args.diagram, values)
     wiring = diagram.check()
+    _check_units(diagram)
     choice, notes = check_before_run(diagram, wiring)
     if args.strict:
         _refuse_invalid_fmus(diagram, wiring)
@@ -41,6 +46,8 @@ def command_validate(args: argparse.Namespace) -> int:
     say(args, f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
     for note in notes:
         say(args, f"note: {note}")
+    if getattr(args, "stability", False):
+        _stability(args, diagram)
     return EXIT_OK
 
 
@@ -56,6 +63,30 @@ def _refuse_invalid_fmus(diagram, wiring) -> None:
             raise FmuError(f"block '{name}': FMU {block.fmu.path}: invalid "
                            f"modelDescription.xml (--strict): {problems[0]}{more}",
                            file=diagram.file, line=getattr(block, "source_line", None))
+def _check_units(diagram) -> None:
+    """Every unit of the native blocks is one pint reads (a run checks only those it
+    compares); the error has the line of the block's entry."""
+    from cosim.core.errors import CosimError
+    from cosim.core.units import check_readable
+
+    for block in diagram.blocks.values():
+        try:
+            check_readable([block])
+        except CosimError as error:
+            raise error.located(diagram.file, block.source_line)
+
+
+def _stability(args: argparse.Namespace, diagram) -> None:
+    """Print the stability predictor's verdict (cosim.analysis.stability)."""
+    from cosim.analysis.stability import stability_report
+
+    report = stability_report(diagram)
+    largest = report["largest_stable_step_s"]
+    say(args, f"stability (h = {report['step_s']:g} s, coupling {report['coupling']}): "
+              f"spectral radius of the master's one-step map {report['spectral_radius']:.9g} "
+              f"(the linearised diagram's exact flow: {report['model_spectral_radius']:.9g}); "
+              f"{report['verdict']}; largest stable step "
+              + (f"{largest:.4g} s" if largest is not None else f"- ({report['search']})"))
 
 
 def _order(wiring) -> str:
@@ -95,4 +126,8 @@ def register(subparsers) -> None:
     parser.add_argument("--strict", action="store_true",
                         help="refuse FMUs whose modelDescription.xml does not validate "
                              "(a run warns and goes on, as fmpy does)")
+    parser.add_argument("--stability", action="store_true",
+                        help="predict the co-simulation's stability: the master's one-step "
+                             "map linearised at t_start, its spectral radius, the largest "
+                             "stable step")
     parser.set_defaults(handler=command_validate)

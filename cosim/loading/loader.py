@@ -48,6 +48,8 @@ from cosim.loading.subsystems import (
     resolve,
 )
 from cosim.loading.user_library import with_diagram_libraries
+from cosim.core.signals import parse_signal
+from cosim.core.units import UnitError, check_scale, set_units
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
 from cosim.output.drawing import diagram_svg
 from cosim.output.metrics import check_metrics
@@ -248,7 +250,7 @@ def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
         declared = item.types[kind].cls if kind in item.types else None
         own = {n for n in OPTION_NAMES if declared is not None and declared.param_spec(n)}
         params = {k: v for k, v in entry.items()
-                  if k != "type" and (k not in OPTION_NAMES or k in own)}
+                  if k not in ("type", "units") and (k not in OPTION_NAMES or k in own)}
         if getattr(declared, "sample_time_default", None) == "step" \
                 and "sample_time" not in params:
             params["sample_time"] = diagram.settings.step     # acts at communication points
@@ -273,6 +275,7 @@ def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
         block.source_line = line
         _add_options(diagram, block, {k: v for k, v in entry.items() if k not in own},
                      lines, item.key)
+        _add_units(block, entry, lines, item.key)
 
 
 def _insert(diagram: Diagram, block, file: str, line: int | None) -> None:
@@ -284,6 +287,20 @@ def _insert(diagram: Diagram, block, file: str, line: int | None) -> None:
     if block.name in diagram.blocks:
         raise DiagramError(f"block '{block.name}' is defined twice", file=file, line=line)
     diagram.blocks[block.name] = block
+
+
+def _add_units(block, entry: dict, lines: LineMap, key: Any) -> None:
+    """A block entry's ``units: {port: unit}`` given to its ports (cosim.core.units)."""
+    if "units" not in entry:
+        return
+    where = lines.line("blocks", key, "units")
+    if not isinstance(entry["units"], dict):
+        raise UnitError(f"block '{block.name}': units: expected a mapping of port names to "
+                        f"units, like {{y: rad/s}}", file=lines.file, line=where)
+    try:
+        set_units(block, entry["units"])
+    except UnitError as error:
+        raise error.located(lines.file, where)
 
 
 def _add_ssp_system(diagram: Diagram, name: str, params: dict[str, Any], base_dir: Path,
@@ -333,6 +350,10 @@ def _add_options(diagram: Diagram, block, entry: dict, lines, key: str) -> None:
 
 def _add_connections(diagram: Diagram, connections: list[FlatConnection]) -> None:
     for connection in connections:
+        if connection.scale is not None:
+            _add_scaled(diagram, connection.source, connection.target, connection.scale,
+                        connection.line, connection.file)
+            continue
         try:
             diagram.connect(connection.source, connection.target, line=connection.line)
         except CosimError as error:
@@ -381,6 +402,46 @@ def _relocate(error: CosimError, scope: Scope) -> None:
         if f"input {item.name}." in message and item.lines.file != error.file:
             error.file, error.line = item.lines.file, item.lines.key_line("blocks", item.key)
             return
+
+
+def _add_scaled(diagram: Diagram, source: Any, target: Any, scale: Any, line: int | None,
+                file: str | None) -> None:
+    """A connection with ``scale:``: a ``gain`` block ``<target block>_<port>_scale`` of that
+    value between source and target, its ports in their units (the scale must convert them)."""
+    where = f"connection {source} -> {target}"
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or scale != scale:
+        raise DiagramError(f"{where}: scale must be a number, got {scale!r}", file=file,
+                           line=line)
+    try:
+        src, tgt = parse_signal(source), parse_signal(target)
+        src_port, size = _port_of(diagram, src, "output")
+        tgt_port, _ = _port_of(diagram, tgt, "input")
+        if tgt.is_slice:
+            raise DiagramError(f"{where}: the target must be a whole input port")
+        check_scale(float(scale), src_port.unit, tgt_port.unit, where)
+        gain = block_factories()["gain"](f"{tgt.block}_{tgt.port}_scale",
+                                         {"k": [float(scale)] * size}, Path("."))
+        set_units(gain, {"u": src_port.unit, "y": tgt_port.unit})
+        diagram.add(gain)
+    except CosimError as error:
+        raise error.located(file, line)
+    gain.source_line = line
+    diagram.connect(source, f"{gain.name}.u", line=line)
+    diagram.connect(f"{gain.name}.y", target, line=line)
+
+
+def _port_of(diagram: Diagram, ref, kind: str):
+    """(port, elements referred to) of a signal of a scaled connection (a DiagramError if
+    the block or port is unknown)."""
+    block = diagram.blocks.get(ref.block)
+    if block is None:
+        raise DiagramError(f"unknown block '{ref.block}' in signal '{ref}'")
+    index = block.output_index(ref.port) if kind == "output" else block.input_index(ref.port)
+    if index is None:
+        raise DiagramError(f"block '{ref.block}' has no {kind} port '{ref.port}'")
+    port = (block.output_ports if kind == "output" else block.input_ports)[index]
+    size = ref.stop - ref.start if ref.is_slice else port.size
+    return port, size
 
 
 def _check_record(diagram: Diagram, lines: LineMap) -> None:

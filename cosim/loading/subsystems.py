@@ -70,6 +70,8 @@ class FlatConnection:
     target: str
     file: str
     line: int | None
+    #: a connection's ``scale:`` (the loader puts a gain of that value between the ends)
+    scale: Any = None
 
 
 @dataclass
@@ -115,17 +117,19 @@ def flatten(blocks: dict, connections: Any, lines, base_dir: Path,
         pair = _pair(connection, lines.file, line)
         sources = [resolve(scope, pair[0], prefix, lines.file, line)]
         targets = resolve_inputs(scope, pair[1], prefix, lines.file, line)
-        scope.connections += [FlatConnection(sources[0], t, lines.file, line) for t in targets]
+        scope.connections += [FlatConnection(sources[0], t, lines.file, line, pair[2])
+                              for t in targets]
     return scope
 
 
-def _pair(entry: Any, file: str, line: int | None) -> tuple[Any, Any]:
-    if isinstance(entry, dict) and set(entry) == {"from", "to"}:
-        return entry["from"], entry["to"]
+def _pair(entry: Any, file: str, line: int | None) -> tuple[Any, Any, Any]:
+    """(from, to, scale or None) of one connection entry."""
+    if isinstance(entry, dict) and set(entry) in ({"from", "to"}, {"from", "to", "scale"}):
+        return entry["from"], entry["to"], entry.get("scale")
     if isinstance(entry, list) and len(entry) == 2:
-        return entry[0], entry[1]
-    raise DiagramError(f"connection {entry!r}: expected [from, to] or {{from: ..., to: ...}}",
-                       file=file, line=line)
+        return entry[0], entry[1], None
+    raise DiagramError(f"connection {entry!r}: expected [from, to] or "
+                       f"{{from: ..., to: ..., scale: ...}}", file=file, line=line)
 
 
 def _ref(text: Any, prefix: str, file: str, line: int | None) -> SignalRef:
