@@ -14,6 +14,7 @@ from pathlib import Path, PurePosixPath
 
 from lxml import etree
 
+from cosim.core.archives import check_members, extract_members, private_folder, read_member
 from cosim.core.errors import SspError
 
 SSD_MEMBER = "SystemStructure.ssd"
@@ -53,6 +54,7 @@ class SspArchive:
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.name = str(path)
+        self.made: Path | None = None        # the cache folder extracted() made
         if not self.path.is_file():
             raise SspError(self.name, "no such file" if not self.path.exists()
                            else "is not a file")
@@ -60,9 +62,13 @@ class SspArchive:
             raise SspError(self.name, "is not an SSP (not a zip archive)")
         try:
             with zipfile.ZipFile(self.path) as archive:
+                check_members(archive, self._refusal)    # names, kinds, sizes: first
                 self.members = archive.namelist()
         except zipfile.BadZipFile as error:
             raise SspError(self.name, f"is not a valid zip archive ({error})") from None
+
+    def _refusal(self, problem: str) -> SspError:
+        return SspError(self.name, problem)
 
     def error(self, problem: str, member: str | None = None,
               element: etree._Element | None = None, *attributes: str) -> SspError:
@@ -78,7 +84,9 @@ class SspArchive:
         if not self.has(member):
             raise SspError(self.name, f"has no {member}")
         with zipfile.ZipFile(self.path) as archive:
-            return archive.read(member)
+            return read_member(archive, member, self._refusal,
+                               "xml_bytes" if member.endswith((".ssd", ".ssv", ".ssm", ".ssb",
+                                                                ".xml")) else "member_bytes")
 
     def read_xml(self, member: str, what: str = "") -> etree._Element:
         """The root element of an XML member; a syntax error names its line."""
@@ -92,15 +100,22 @@ class SspArchive:
                            member=member, line=error.lineno) from None
 
     def resolve(self, base_member: str, uri: str) -> str:
-        """The member a relative URI of ``base_member`` names (``resources/x.fmu``)."""
+        """The member a relative URI of ``base_member`` names (``resources/x.fmu``); an
+        SspError for a URI that leaves the archive (absolute, a drive, '..' above its root)."""
         if uri.startswith("file:"):
             uri = uri[len("file:"):]
+        if uri.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", uri) or "\\" in uri \
+                or "\0" in uri:
+            raise SspError(self.name, f"the reference {uri!r} is not a relative path inside "
+                           f"the archive", member=base_member)
         folder = PurePosixPath(base_member).parent
-        parts = []
+        parts: list[str] = []
         for part in (folder / uri).parts:
             if part == "..":
-                if parts:
-                    parts.pop()
+                if not parts:
+                    raise SspError(self.name, f"the reference {uri!r} leaves the archive "
+                                   f"('..' above its root)", member=base_member)
+                parts.pop()
             elif part not in (".", ""):
                 parts.append(part)
         return "/".join(parts)
@@ -118,13 +133,24 @@ class SspArchive:
             return {m: archive.getinfo(m).file_size for m in members}
 
     def extract(self, members: list[str], folder: Path) -> None:
-        """Write ``members`` under ``folder`` (their paths inside the archive kept)."""
-        with zipfile.ZipFile(self.path) as archive:
+        """Write ``members`` under ``folder`` (their paths inside the archive kept, never
+        outside ``folder``, never through a link): extracted into a temporary folder in
+        ``folder`` first, then each renamed into place; the temporary folder is removed
+        however it ends."""
+        folder.mkdir(parents=True, exist_ok=True)
+        temporary = Path(tempfile.mkdtemp(prefix=".tmp-", dir=folder))
+        try:
+            extract_members(self.path, temporary, self._refusal, members)
             for member in members:
                 target = folder / member
-                target.parent.mkdir(parents=True, exist_ok=True)
-                with archive.open(member) as source, open(target, "wb") as out:
-                    shutil.copyfileobj(source, out)
+                for parent in [*reversed(target.relative_to(folder).parents)][1:]:
+                    if (folder / parent).is_symlink():
+                        raise SspError(self.name, f"cannot write {member} into {folder}: "
+                                       f"{folder / parent} is a symbolic link")
+                    (folder / parent).mkdir(exist_ok=True)
+                os.replace(temporary / member, target)   # replaces a link, never follows it
+        finally:
+            shutil.rmtree(temporary, ignore_errors=True)
 
     def extracted(self, members: list[str]) -> Path:
         """A cache folder holding ``members`` extracted (``$COSIM_CACHE/ssp/<hash>``, by
@@ -140,12 +166,13 @@ class SspArchive:
 
         if complete():
             return folder
-        folder.parent.mkdir(parents=True, exist_ok=True)
+        private_folder(folder.parent)              # the cache is private (docs/security.md)
         temporary = Path(tempfile.mkdtemp(prefix=".tmp-", dir=folder.parent))
         try:
-            self.extract(members, temporary)
+            extract_members(self.path, temporary, self._refusal, members)
             try:
                 os.replace(temporary, folder)      # atomic; fails if the folder is there
+                self.made = folder
             except OSError:
                 if not complete():                 # not another process's whole copy
                     shutil.rmtree(folder, ignore_errors=True)
@@ -153,3 +180,10 @@ class SspArchive:
         finally:
             shutil.rmtree(temporary, ignore_errors=True)
         return folder
+
+    def discard(self) -> None:
+        """Remove the cache folder ``extracted`` made in this process, once the SSP is
+        refused (nothing of a refused SSP stays in the cache)."""
+        if self.made is not None:
+            shutil.rmtree(self.made, ignore_errors=True)
+            self.made = None

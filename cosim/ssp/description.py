@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from cosim.core.errors import FmuError, SspError
+from cosim.core.errors import CosimError, FmuError, SspError
 from cosim.fmi.importer.description import FmuFile, open_fmu
 from cosim.fmi.importer.values import PORT_TYPES
 from cosim.ssp.archive import SspArchive
@@ -393,10 +393,14 @@ def read_ssp(path: str | Path, coupling: str | None = None, fmu_root: Path | Non
     ssd = read_ssd(archive)
     members = sorted({c.source for c in components_of(ssd.system)})
     root = archive.extracted(members)
-    take_units_from_fmus(archive, ssd, root)
-    flat = flatten(archive, ssd)
-    data = DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary,
-                              path_root=fmu_root).data()
+    try:
+        take_units_from_fmus(archive, ssd, root)
+        flat = flatten(archive, ssd)
+        data = DescriptionBuilder(archive, flat, root, relative_to, coupling, boundary,
+                                  path_root=fmu_root).data()
+    except CosimError:
+        archive.discard()                         # a refused SSP leaves nothing in the cache
+        raise
     if fmu_root is not None:                      # only once the SSP is known to be good
         archive.extract(members, fmu_root)
     return data

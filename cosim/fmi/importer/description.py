@@ -19,6 +19,7 @@ from fmpy.model_description import ModelDescription, ModelVariable, read_model_d
 
 from cosim.core.errors import FmuError
 from cosim.fmi.importer.adapters import adapter_for
+from cosim.fmi.importer.screening import screened_model_description
 from cosim.fmi.importer.values import PORT_TYPES, check_port_type, parameter_value
 
 INTERFACES = {"cs": "Co-Simulation", "me": "Model Exchange"}
@@ -255,7 +256,7 @@ def open_fmu(path: str | Path) -> FmuFile:
             names = archive.namelist()
             if "modelDescription.xml" not in names:
                 raise FmuError(f"FMU {path}: has no modelDescription.xml")
-            version = _fmi_version(path, archive.read("modelDescription.xml"))
+            version = _fmi_version(path, screened_model_description(path, archive))
     except zipfile.BadZipFile as error:
         raise FmuError(f"FMU {path}: is not a valid zip archive ({error})")
     if version == "1.0":

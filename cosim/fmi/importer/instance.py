@@ -17,9 +17,9 @@ import tempfile
 from collections import deque
 from typing import Any, Sequence
 
-import fmpy
 from fmpy.fmi1 import FMICallException
 
+from cosim.core.archives import extract_members
 from cosim.core.errors import FmuError, SimulationError
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.description import FmuFile
@@ -52,8 +52,12 @@ class FmuInstance:
         self.folder = tempfile.mkdtemp(prefix="cosim-fmu-")
         working_folder = os.getcwd()
         try:
-            fmpy.extract(str(fmu.path), self.folder)
+            extract_members(fmu.path, self.folder,      # confined, sizes checked
+                            lambda problem: FmuError(f"FMU {fmu.path}: {problem}"))
             self.slave = self._load(instance_name)
+        except FmuError:
+            shutil.rmtree(self.folder, ignore_errors=True)
+            raise
         except Exception as error:          # fmpy raises plain Exceptions for load problems
             os.chdir(working_folder)        # fmpy's load changes into the binary's folder
             shutil.rmtree(self.folder, ignore_errors=True)    # and stays there if it fails
