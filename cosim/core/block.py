@@ -23,10 +23,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from types import SimpleNamespace
 from typing import Any, ClassVar, Sequence
 
-from cosim.core.errors import BlockDefinitionError, ParameterError
+from cosim.core.errors import BlockDefinitionError, DiagramError, ParameterError
+from cosim.core.limits import how_to_raise, limit
+from cosim.core.parameters import Parameters, freeze
 
 REQUIRED = object()
 
@@ -117,13 +118,14 @@ class Block:
 
     def __init__(self, name: str, **values: Any):
         self.name = name
-        self.p = SimpleNamespace(**self._validated(values))
+        self.p = Parameters(name, self._validated(values))
         self.input_ports: list[Port] = []
         self.output_ports: list[Port] = []
         self.feedthrough: dict[str, tuple[str, ...]] = {}
         self.initial_state: list[float] = []
         self.configure()
         self._check_configured()
+        freeze(self.p)                # read-only from now on: Diagram.set changes one
 
     # -- what subclasses write -------------------------------------------------------
     def configure(self) -> None:
@@ -272,6 +274,9 @@ class Block:
         if kind == "int":
             if not isinstance(value, int) or isinstance(value, bool):
                 raise bad(f"must be a whole number, got {value!r}")
+            if spec.structural and value > limit("port_size"):    # before any allocation
+                raise bad(f"is {value}: more elements than a port may have "
+                          f"{how_to_raise('port_size')}")
             return int(check_number(value))
         if kind == "bool":
             if not isinstance(value, bool):
@@ -316,6 +321,9 @@ class Block:
             if not isinstance(port.size, int) or port.size < 1:
                 raise BlockDefinitionError(f"{where}: port '{port.name}' has size "
                                            f"{port.size!r} (expected a whole number >= 1)")
+            if port.size > limit("port_size"):
+                raise DiagramError(f"{where}: port '{port.name}' has {port.size} elements "
+                                   f"{how_to_raise('port_size')}")
         for out, deps in self.feedthrough.items():
             unknown = [d for d in deps if self.input_index(d) is None]
             if unknown:

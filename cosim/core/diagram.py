@@ -7,13 +7,14 @@ when the diagram came from a file.
 """
 from __future__ import annotations
 
+import copy
 import re
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
 from cosim.core.block import Block
 from cosim.core.block_options import BlockOptions, block_kind, check_options
-from cosim.core.errors import CosimError, DiagramError
+from cosim.core.errors import CosimError, DiagramError, ParameterError
 from cosim.core.graph import (
     LoopGroup,
     check_no_algebraic_loop,
@@ -116,6 +117,25 @@ class Diagram:
             if block.name in self.blocks:
                 raise DiagramError(f"block '{block.name}' is defined twice")
             self.blocks[block.name] = block
+        return self
+
+    def set(self, path: str, value: Any) -> "Diagram":
+        """Change one parameter of a built block, ``diagram.set("plant.m2", 1.5)``: the
+        value is checked as the YAML's are (a ParameterError otherwise, the block left as
+        it was) and the block is built again with it (``block.p`` is read-only)."""
+        name, _, parameter = path.partition(".")
+        block = self.blocks.get(name)
+        if block is None or not parameter:
+            raise DiagramError(f"set {path!r}: expected <block>.<parameter> of one of the "
+                               f"blocks ({', '.join(self.blocks)})")
+        values = block.parameter_values()
+        if parameter not in values:
+            known = ", ".join(sorted(values)) or "none"
+            raise ParameterError(name, parameter, f"is unknown (expected one of: {known})")
+        values[parameter] = value
+        rebuilt = copy.copy(block)          # keeps what the subclass set before building
+        Block.__init__(rebuilt, name, **values)
+        self.blocks[name] = rebuilt
         return self
 
     def connect(self, source: str, target: str, line: int | None = None) -> "Diagram":

@@ -33,7 +33,7 @@ LIMITS: dict[str, Limit] = {limit.name: limit for limit in (
     Limit("yaml_bytes", 16 * MIB, "size of a YAML diagram file (bytes)"),
     Limit("yaml_values", 1_000_000, "values of a YAML document, aliases expanded (count)"),
     Limit("yaml_depth", 100, "nesting depth of lists and mappings in a YAML document"),
-    Limit("scalar_chars", 10_000, "characters of one YAML number (digits)"),
+    Limit("number_chars", 100, "characters of one number in a YAML document"),
     Limit("port_size", 1_000_000, "elements of one block port (count)"),
     Limit("fmu_variables", 200_000, "variables declared by one modelDescription.xml (count)"),
     Limit("xml_bytes", 64 * MIB, "size of one XML member: modelDescription.xml, .ssd (bytes)"),
