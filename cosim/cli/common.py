@@ -77,6 +77,14 @@ def add_force_option(parser: argparse.ArgumentParser) -> None:
                              "earlier cosim run's results there")
 
 
+def add_replace_option(parser: argparse.ArgumentParser) -> None:
+    """``--force`` of a command writing one file: replace an existing file there (a link,
+    a FIFO or a device is refused all the same; docs/security.md)."""
+    parser.add_argument("--force", action="store_true",
+                        help="replace the output file if it exists (a symbolic link, a "
+                             "FIFO or a device is refused even so)")
+
+
 def add_verbosity_options(parser: argparse.ArgumentParser) -> None:
     """``-v/--verbose`` (repeatable: -vv for debug) and ``-q/--quiet``; given before or
     after the subcommand."""

@@ -6,23 +6,24 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
+from cosim.cli.common import EXIT_OK, add_replace_option, add_set_option, overrides, say
 from cosim.core.errors import UsageError
-from cosim.output.folder import check_writable_file
+from cosim.output.folder import check_output_file, write_atomic
 
 FORMATS = ("svg", "png", "pdf")
 
 
-def output_path(text: str | None, diagram: str) -> Path:
+def output_path(text: str | None, diagram: str, force: bool = False) -> Path:
     """Where the drawing goes: ``-o`` (svg, png or pdf, in an existing folder), or
-    ``<diagram name>.svg`` here. A UsageError before any work if it cannot be written."""
+    ``<diagram name>.svg`` in the current folder (said so). An error before any work if it
+    cannot be written, or exists without ``force``."""
     path = Path(text) if text else Path(f"{Path(diagram).stem}.svg")
     if path.suffix.lstrip(".").lower() not in FORMATS:
         raise UsageError(f"cosim draw: -o {path}: the picture's format comes from its "
                          f"suffix: .{', .'.join(FORMATS)}")
     if not path.parent.is_dir():
         raise UsageError(f"cosim draw: -o {path}: no folder {path.parent}")
-    check_writable_file(path)              # not a folder, writable: before any work
+    check_output_file(path, force)         # the output policy: before any work
     return path
 
 
@@ -31,10 +32,12 @@ def command_draw(args: argparse.Namespace) -> int:
     from cosim.loading.loader import load_diagram
     from cosim.output.drawing import draw
 
-    path = output_path(args.output, args.diagram)
+    path = output_path(args.output, args.diagram, args.force)
     diagram = load_diagram(args.diagram, overrides(args.set))
-    draw(diagram, path)
-    say(args, f"{path}: {len(diagram.blocks)} blocks, {len(diagram.connections)} connections")
+    write_atomic(path, lambda temporary: draw(diagram, temporary))
+    where = "" if args.output else " (in the current folder: -o chooses another place)"
+    say(args, f"{path}: {len(diagram.blocks)} blocks, {len(diagram.connections)} "
+              f"connections{where}")
     return EXIT_OK
 
 
@@ -45,4 +48,5 @@ def register(subparsers) -> None:
     parser.add_argument("-o", "--output", help="the picture: .svg, .png or .pdf "
                                                "(default <diagram name>.svg here)")
     add_set_option(parser)
+    add_replace_option(parser)
     parser.set_defaults(handler=command_draw)

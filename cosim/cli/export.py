@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
+from cosim.cli.common import EXIT_OK, add_replace_option, add_set_option, overrides, say
 
 
 def command_export_fmu(args: argparse.Namespace) -> int:
@@ -12,6 +12,9 @@ def command_export_fmu(args: argparse.Namespace) -> int:
     from cosim.fmi.exporter.package import export_fmu
     from cosim.loading.loader import load_diagram
 
+    from cosim.output.folder import check_output_file
+
+    check_output_file(args.output, args.force)          # before loading or compiling
     diagram = load_diagram(args.diagram, overrides(args.set))
     fmu = export_fmu(diagram, args.block, args.output, fmi_version=args.fmi,
                      interface=args.interface)
@@ -34,4 +37,5 @@ def register(subparsers) -> None:
     parser.add_argument("--interface", choices=("cs", "me", "both"), default="both",
                         help="Co-Simulation, Model Exchange or both (default both)")
     add_set_option(parser, "override a diagram value before exporting")
+    add_replace_option(parser)
     parser.set_defaults(handler=command_export_fmu)

@@ -6,9 +6,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK, say
+from cosim.cli.common import EXIT_OK, add_replace_option, say
 from cosim.core.errors import RunFolderError, UsageError
-from cosim.output.folder import check_writable_file
+from cosim.output.folder import check_output_file, write_atomic
 
 FORMATS = ("png", "svg", "pdf")
 
@@ -40,7 +40,7 @@ def _output(args: argparse.Namespace, folders: list[str], signals: list[str]) ->
         raise UsageError(f"cosim plot: -o {path}: expected a .png, .svg or .pdf file")
     if not path.parent.is_dir():
         raise UsageError(f"cosim plot: -o {path}: no folder {path.parent}")
-    check_writable_file(path)              # not a folder, writable: before any work
+    check_output_file(path, args.force)    # the output policy: before any work
     return path
 
 
@@ -58,8 +58,9 @@ def command_plot(args: argparse.Namespace) -> int:
                                  f"cosim run --out {folder} makes one)")
     path = _output(args, folders, signals)
     runs = read_runs(folders)
-    plot_runs(runs, signals, path, t_from=args.t_from, t_to=args.t_to, log=args.log,
-              diff=bool(args.diff))
+    write_atomic(path, lambda temporary: plot_runs(runs, signals, temporary, t_from=args.t_from,
+                                                   t_to=args.t_to, log=args.log,
+                                                   diff=bool(args.diff)))
     say(args, f"plot {path}")
     return EXIT_OK
 
@@ -83,4 +84,5 @@ def register(subparsers) -> None:
                         help="draw the same signals of another run over these (repeatable)")
     parser.add_argument("--diff", nargs=2, metavar=("RUN_A", "RUN_B"),
                         help="draw run A minus run B (then every positional is a signal)")
+    add_replace_option(parser)
     parser.set_defaults(handler=command_plot)

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK
+from cosim.cli.common import EXIT_OK, add_replace_option
 from cosim.core.errors import UsageError
 
 
@@ -14,11 +14,15 @@ def command_schema(args: argparse.Namespace) -> int:
     """Print (or write) the schema."""
     from cosim.loading.schema import diagram_schema
 
+    from cosim.output.folder import check_output_file, write_atomic
+
     if args.output and not Path(args.output).parent.is_dir():
         raise UsageError(f"cosim schema: -o {args.output}: no folder {Path(args.output).parent}")
+    if args.output:
+        check_output_file(args.output, args.force)
     text = json.dumps(diagram_schema(), indent=2) + "\n"
     if args.output:
-        Path(args.output).write_text(text)
+        write_atomic(Path(args.output), lambda path: path.write_text(text))
     else:
         print(text, end="")
     return EXIT_OK
@@ -28,4 +32,5 @@ def register(subparsers) -> None:
     """Add the schema subcommand."""
     parser = subparsers.add_parser("schema", help="the JSON schema of the diagram format")
     parser.add_argument("-o", "--output", help="write it to this file (default: stdout)")
+    add_replace_option(parser)
     parser.set_defaults(handler=command_schema)

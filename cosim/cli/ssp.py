@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
+from cosim.cli.common import EXIT_OK, add_replace_option, add_set_option, overrides, say
 
 
 def command_export_ssp(args: argparse.Namespace) -> int:
@@ -13,7 +13,10 @@ def command_export_ssp(args: argparse.Namespace) -> int:
     from cosim.loading.loader import load_diagram
     from cosim.ssp.writer import export_ssp, parse_groups
 
+    from cosim.output.folder import check_output_file
+
     groups = parse_groups(args.group)                     # before loading anything
+    check_output_file(args.output, args.force)
     diagram = load_diagram(args.diagram, overrides(args.set))
     exported = export_ssp(diagram, args.output, groups, fmi_version=args.fmi,
                           interface=args.interface)
@@ -31,8 +34,18 @@ def command_import_ssp(args: argparse.Namespace) -> int:
     """cosim import-ssp: an SSP as a YAML diagram with its FMUs beside it."""
     from pathlib import Path
 
+    from cosim.core.errors import OutputError
+    from cosim.output.folder import check_output_file
     from cosim.ssp.importer import fmu_folder, import_ssp
 
+    check_output_file(args.output, args.force)
+    fmus = fmu_folder(Path(args.output))
+    if fmus.is_symlink():
+        raise OutputError(f"-o {args.output}: its FMU folder {fmus} is a symbolic link; "
+                          f"cosim does not write through links")
+    if fmus.is_dir() and any(fmus.iterdir()) and not args.force:
+        raise OutputError(f"-o {args.output}: its FMU folder {fmus} already holds files; "
+                          f"add --force to replace the FMUs there, or choose another -o")
     data = import_ssp(args.ssp, args.output)
     say(args, f"{args.output}: {len(data['blocks'])} blocks, {len(data['connections'])} "
               f"connections; FMUs in {fmu_folder(Path(args.output))}")
@@ -52,9 +65,11 @@ def register(subparsers) -> None:
                         help="the FMUs' interfaces (default both: CS for other tools, ME so "
                              "that cosim's continuous coupling runs the SSP as the diagram)")
     add_set_option(parser, "override a diagram value before exporting")
+    add_replace_option(parser)
     parser.set_defaults(handler=command_export_ssp)
 
     parser = subparsers.add_parser("import-ssp", help="an SSP as an editable YAML diagram")
     parser.add_argument("ssp", help="the .ssp file")
     parser.add_argument("-o", "--output", required=True, help="the YAML diagram to write")
+    add_replace_option(parser)
     parser.set_defaults(handler=command_import_ssp)

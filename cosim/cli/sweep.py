@@ -16,7 +16,14 @@ import json
 import sys
 from pathlib import Path
 
-from cosim.cli.common import EXIT_OK, add_force_option, add_set_option, overrides, say
+from cosim.cli.common import (
+    EXIT_OK,
+    add_force_option,
+    add_replace_option,
+    add_set_option,
+    overrides,
+    say,
+)
 
 
 def register(subparsers) -> None:
@@ -56,6 +63,7 @@ def register(subparsers) -> None:
                                   "neither --x nor --y, a heat map over the first two)")
     plot.add_argument("--y", help="second parameter: a heat map over x and y")
     plot.add_argument("--out", help="image file (default FOLDER/sweep_<metric>.png)")
+    add_replace_option(plot)
     plot.set_defaults(handler=command_sweep_plot)
 
 
@@ -92,18 +100,23 @@ def command_sweep(args: argparse.Namespace) -> int:
     say(args, f"{summary.cases} cases{earlier}: {summary.ok} ok, {summary.diverged} diverged, "
           f"{summary.failed} failed; {summary.wall_s:.1f} s; table {summary.table}")
     for metric in args.plot:
-        say(args, f"plot {_plot(out, metric, None, None, None)}")
+        say(args, f"plot {_plot(out, metric, None, None, None, force=True)}")
     return EXIT_OK
 
 
 def command_sweep_plot(args: argparse.Namespace) -> int:
     """Plot a metric from an existing sweep folder."""
-    say(args, f"plot {_plot(Path(args.folder), args.metric, args.x, args.y, args.out)}")
+    image = _plot(Path(args.folder), args.metric, args.x, args.y, args.out, args.force)
+    say(args, f"plot {image}")
     return EXIT_OK
 
 
-def _plot(folder: Path, metric: str, x: str | None, y: str | None, image: str | None) -> Path:
+def _plot(folder: Path, metric: str, x: str | None, y: str | None, image: str | None,
+          force: bool = False) -> Path:
+    """Plot ``metric`` of the sweep in ``folder`` into ``image`` (the output policy: an
+    existing file only with ``force``, written atomically)."""
     from cosim.core.errors import SweepError
+    from cosim.output.folder import check_output_file, write_atomic
     from cosim.sweep.plots import plot_heatmap, plot_metric
     from cosim.sweep.runner import PLAN_NAME, TABLE_NAME
     from cosim.sweep.table import read_table
@@ -117,10 +130,12 @@ def _plot(folder: Path, metric: str, x: str | None, y: str | None, image: str | 
     if x is None and y is None:                 # default: a heat map when two are swept
         x, y = swept[0], (swept[1] if len(swept) > 1 else None)
     x = x or swept[0]
-    path = Path(image) if image else folder / f"sweep_{_file_name(metric)}.png"
+    path = check_output_file(Path(image) if image else folder / f"sweep_{_file_name(metric)}.png",
+                             force, "--out" if image else "the plot")
     if y:
-        return plot_heatmap(rows, metric, x, y, path, swept, grid)
-    return plot_metric(rows, metric, x, path, swept)
+        return write_atomic(path, lambda temporary: plot_heatmap(rows, metric, x, y, temporary,
+                                                                 swept, grid))
+    return write_atomic(path, lambda temporary: plot_metric(rows, metric, x, temporary, swept))
 
 
 def _swept(plan: dict) -> list[str]:

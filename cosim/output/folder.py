@@ -14,12 +14,24 @@ The policy for ``--out`` (the same for ``cosim run``, ``reproduce`` and ``sweep`
   left alone;
 - every file is written to a temporary name in the same folder, then renamed over the final
   name, so a reader never sees half a file.
+
+The policy for a single output file (``-o`` of ``import-ssp``, ``export-fmu``,
+``export-ssp``, ``schema``, ``draw``, ``plot``, ``sweep-plot``, and their default names),
+``check_output_file``: an existing file is refused unless ``--force``; a symbolic link, a
+FIFO, a device or a folder is refused even with ``--force``; so is a path inside cosim's own
+package; the file is written atomically (``write_atomic``: a temporary made with
+``O_EXCL`` in the same folder, then renamed, which replaces a name and never follows it).
+
+Nothing is deleted through a link: ``--force`` removes an earlier run's files with
+``unlink(name, dir_fd=...)`` relative to the folder opened with ``O_NOFOLLOW``, and only
+regular files (``lstat``), never a file under a linked subfolder.
 """
 from __future__ import annotations
 
 import fcntl
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Callable, Iterable
@@ -46,15 +58,59 @@ def check_writable_folder(folder: Path, what: str = "--out") -> None:
     os.unlink(probe)
 
 
+#: cosim's own package folder and the block library beside it: never an output
+PACKAGE_FOLDERS = (Path(__file__).resolve().parents[1], Path(__file__).resolve().parents[2]
+                   / "blocks")
+
+
 def check_writable_file(path: Path, what: str = "-o") -> None:
-    """OutputError unless a file can be written at ``path`` (not a folder, its folder
-    creatable and writable)."""
-    if path.is_dir():
-        raise OutputError(f"{what} {path}: is a folder; give the file to write")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise OutputError(f"{what} {path}: exists and is not writable")
+    """OutputError unless a file can be written at ``path``: not a folder, a link, a FIFO
+    or a device, not inside cosim's package, its folder creatable and writable (an existing
+    regular file may be replaced: ``check_output_file`` refuses that without --force)."""
+    path = Path(path)
+    try:
+        info = os.lstat(path)
+    except FileNotFoundError:
+        info = None
+    except OSError as error:
+        raise OutputError(f"{what} {path}: cannot be checked ({error.strerror})") from None
+    if info is not None:
+        if stat.S_ISLNK(info.st_mode):
+            raise OutputError(f"{what} {path}: is a symbolic link; cosim does not write "
+                              f"through links (remove it, or name the file it points to)")
+        if stat.S_ISDIR(info.st_mode):
+            raise OutputError(f"{what} {path}: is a folder; give the file to write")
+        if not stat.S_ISREG(info.st_mode):
+            raise OutputError(f"{what} {path}: is not a regular file (a FIFO, a socket or a "
+                              f"device); cosim writes only regular files")
+        if not os.access(path, os.W_OK):
+            raise OutputError(f"{what} {path}: exists and is not writable")
+    inside = _inside_package(path)
+    if inside is not None:
+        raise OutputError(f"{what} {path}: is inside cosim's own package ({inside}); "
+                          f"write it elsewhere")
     check_writable_folder(path.parent if str(path.parent) else Path("."), what=f"{what} {path}:"
                           " its folder")
+
+
+def check_output_file(path: str | Path, force: bool = False, what: str = "-o") -> Path:
+    """The single-file output policy (see the module's docstring): ``check_writable_file``,
+    and an existing file refused unless ``force``. Returns the path; checked before any
+    work starts."""
+    path = Path(path)
+    check_writable_file(path, what)
+    if os.path.lexists(path) and not force:
+        raise OutputError(f"{what} {path}: already exists; add --force to replace it, or "
+                          f"choose another file")
+    return path
+
+
+def _inside_package(path: Path) -> Path | None:
+    resolved = path.absolute().resolve()
+    for folder in PACKAGE_FOLDERS:
+        if resolved == folder or folder in resolved.parents:
+            return folder
+    return None
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -81,12 +137,15 @@ def confined(folder: Path, name: str) -> Path:
 def write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
     """Call ``write`` on a temporary path in ``path``'s folder, then rename it to ``path``
     (keeping the suffix, so writers that go by it still work). Returns ``path``."""
-    temporary = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+    descriptor, name = tempfile.mkstemp(prefix=".tmp-", suffix=f"-{path.name}",
+                                        dir=path.parent if str(path.parent) else ".")
+    os.close(descriptor)                    # made by us (O_EXCL): no planted name followed
+    temporary = Path(name)
     try:
         write(temporary)
-        os.replace(temporary, path)
+        os.replace(temporary, path)         # replaces the name; never follows a link there
     finally:
-        if temporary.exists():
+        if os.path.lexists(temporary):
             temporary.unlink()
     return path
 
@@ -140,10 +199,14 @@ class OutputFolder:
         self._created = not self.path.exists()
         try:
             self.path.mkdir(parents=True, exist_ok=True)
-            self._lock = open(self.path / LOCK_NAME, "a")
+            self._lock = open_no_follow(self.path / LOCK_NAME, "a")
         except OSError as error:
             raise OutputError(f"{self.what} {self.path}: cannot write: {error.strerror}") \
                 from None
+        if self.path.is_symlink():
+            self._lock.close()
+            raise OutputError(f"{self.what} {self.path}: is a symbolic link; cosim does not "
+                              f"write through links")
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -184,9 +247,7 @@ class OutputFolder:
             parts = Path(str(name)).parts
             if not parts or any(not plain_file_name(p) for p in parts):
                 continue                       # never outside the folder
-            target = self.path.joinpath(*parts)
-            if target.is_file():
-                target.unlink()
+            remove_regular_file(self.path, parts)
         manifest.unlink()
 
     def adopt(self, path: Path) -> None:
@@ -209,3 +270,52 @@ class OutputFolder:
             fcntl.flock(self._lock, fcntl.LOCK_UN)
             self._lock.close()
             self._lock = None
+
+
+def remove_regular_file(folder: Path, parts: tuple[str, ...]) -> bool:
+    """Remove ``folder/<parts>`` if it is a regular file reached without following any
+    link (each subfolder opened with ``O_NOFOLLOW``, the file unlinked by ``dir_fd``);
+    a link, at the end or on the way, is left alone. Returns whether a file was removed."""
+    flags = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        descriptor = os.open(folder, flags)
+    except OSError:
+        return False
+    try:
+        for part in parts[:-1]:
+            try:
+                inner = os.open(part, flags, dir_fd=descriptor)
+            except OSError:                  # a link (ELOOP), missing, not a folder
+                return False
+            os.close(descriptor)
+            descriptor = inner
+        try:
+            info = os.lstat(parts[-1], dir_fd=descriptor)
+        except OSError:
+            return False
+        if not stat.S_ISREG(info.st_mode):
+            return False
+        os.unlink(parts[-1], dir_fd=descriptor)
+        return True
+    finally:
+        os.close(descriptor)
+
+
+def open_no_follow(path: Path, mode: str = "w", encoding: str = "utf-8"):
+    """A text file opened for writing (``w``) or appending (``a``) at ``path``; a symbolic
+    link, a FIFO or a device there is an OutputError, never written through (``O_NOFOLLOW``,
+    and ``O_NONBLOCK`` so a FIFO does not hang the open)."""
+    flags = os.O_WRONLY | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | os.O_NONBLOCK
+    flags |= os.O_APPEND if mode == "a" else os.O_TRUNC
+    if os.path.islink(path):
+        raise OutputError(f"{path}: is a symbolic link; cosim does not write through links")
+    try:
+        descriptor = os.open(path, flags, 0o644)
+    except OSError as error:              # ELOOP: a link planted since the check; ENXIO
+        raise OutputError(f"{path}: cannot write ({error.strerror})") from None
+    if not stat.S_ISREG(os.fstat(descriptor).st_mode):
+        os.close(descriptor)
+        raise OutputError(f"{path}: is not a regular file (a FIFO or a device); cosim "
+                          f"writes only regular files")
+    os.set_blocking(descriptor, True)
+    return os.fdopen(descriptor, mode, encoding=encoding)

@@ -12,6 +12,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from cosim.output.folder import open_no_follow
+
 LOG_FORMAT = "%(asctime)s %(levelname)-7s %(name)s: %(message)s"
 
 
@@ -20,7 +22,8 @@ def run_log(folder: str | Path, name: str = "run.log") -> Iterator[Path]:
     """Write every ``cosim`` log record into ``folder/name`` until the block ends."""
     path = Path(folder) / name
     path.parent.mkdir(parents=True, exist_ok=True)
-    handler = logging.FileHandler(path, mode="w", encoding="utf-8")
+    stream = open_no_follow(path, "w")     # a planted link is refused, never followed
+    handler = logging.StreamHandler(stream)
     handler.setLevel(logging.DEBUG)
     handler.setFormatter(logging.Formatter(LOG_FORMAT))
     logger = logging.getLogger("cosim")
@@ -33,3 +36,4 @@ def run_log(folder: str | Path, name: str = "run.log") -> Iterator[Path]:
         logger.removeHandler(handler)
         logger.setLevel(previous)
         handler.close()
+        stream.close()
