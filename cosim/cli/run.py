@@ -43,33 +43,49 @@ def command_run(args: argparse.Namespace) -> int:
             folder.adopt(log)                                # this run's, from the start
             results = run(diagram, progress=progress)
         with interrupts_held():                              # the files, whole
-            folder.record(write_outputs(results, diagram, out))
-    say(args, describe(results.summary, out))
-    return exit_status(results.summary)
+            written = write_outputs(results, diagram, out)
+            folder.record(written)
+    say(args, describe(results.summary, out, [Path(p).name for p in written]))
+    return exit_status(results.summary, out)
 
 
-def exit_status(summary: dict) -> int:
+def exit_status(summary: dict, out: Path | None = None) -> int:
     """The exit status of a run by its summary, with the message on stderr for a run that
-    did not end ok (the block, the time; for an interrupt, the signal)."""
+    did not end ok (the block, the time; for an interrupt, the signal, the time it came and
+    where the results up to then are)."""
     status = summary["status"]
     if status == "ok":
         return EXIT_OK
-    print(f"cosim: {status}: {summary.get('message', '')}", file=sys.stderr)
     if status == "interrupted":
-        return interrupted_status(summary.get("signal", "SIGINT"))
+        signal = summary.get("signal", "SIGINT")
+        at = summary.get("failed_at")
+        when = f" at t = {at:.6g} s" if at is not None else ""
+        saved = f"; the results up to t = {summary['t_end']:g} s are saved in {out}/" \
+            if out is not None else ""
+        print(f"cosim: interrupted by {signal}{when}{saved}", file=sys.stderr)
+        return interrupted_status(signal)
+    print(f"cosim: {status}: {summary.get('message', '')}", file=sys.stderr)
     return EXIT_DIVERGED if status == "diverged" else EXIT_FAILED
 
 
-def describe(summary: dict, out: Path) -> str:
-    """The lines ``cosim run`` prints: status, steps, engine, metrics, where the results are."""
-    lines = [f"{summary['status']}: t_end = {summary['t_end']:g} s, {summary['steps']} steps of "
+def describe(summary: dict, out: Path, written: list[str] | None = None) -> str:
+    """The lines ``cosim run`` prints: status, steps, engine, metrics, where the results are
+    (for a run that did not end ok: up to when, and which files)."""
+    status = summary["status"]
+    head = f"{status}: t_end = {summary['t_end']:g} s" if status == "ok" else \
+        f"{status} at t = {summary.get('failed_at', summary['t_end']):.6g} s (results up to " \
+        f"t = {summary['t_end']:g} s)"
+    lines = [f"{head}, {summary['steps']} steps of "
              f"{summary['step']:g} s ({summary['solver']}, {summary['engine']} engine), "
              f"{summary['wall_time_s']:.3f} s wall", f"  coupling: {summary['coupling']}; "
              f"{accuracy(summary)}"]
     for name, values in summary.get("metrics", {}).items():
         shown = "n/a" if values is None else ", ".join(f"{v:.4g}" for v in values)
         lines.append(f"  {name}: {shown}")
-    lines.append(f"results in {out}/")
+    if status == "ok" or not written:
+        lines.append(f"results in {out}/")
+    else:
+        lines.append(f"saved in {out}/: {', '.join(sorted(written))}")
     return "\n".join(lines)
 
 
@@ -78,6 +94,8 @@ def accuracy(summary: dict) -> str:
     estimate = summary.get("error_estimate")
     if summary["solver"] == "monolithic":
         return summary["method"]
+    if not estimate and summary["status"] != "ok":
+        return f"no error estimate (the run was {summary['status']} before its end)"
     if not estimate:
         return "no error estimate (simulation.error_estimate: none)"
     if estimate.get("max_abs_error") is None:
