@@ -51,6 +51,9 @@ def register(subparsers) -> None:
                        help="give up connecting to --scheduler after this long (default 10)")
     where.add_argument("--workers", type=int,
                        help="worker processes of the local cluster (default: one per core)")
+    sweep.add_argument("--dashboard", action="store_true",
+                       help="serve the local cluster's Dask dashboard (on 127.0.0.1 only; "
+                            "off by default)")
     sweep.add_argument("--plot", action="append", default=[], metavar="METRIC",
                        help="after the sweep, plot METRIC (a column like rms_error[0], or a "
                             "metric name for the max over its elements)")
@@ -91,7 +94,7 @@ def command_sweep(args: argparse.Namespace) -> int:
     try:
         summary = run_sweep(args.diagram, plan, out, overrides(args.set), resume=args.resume,
                             force=args.force, scheduler=args.scheduler, workers=args.workers,
-                            timeout_s=args.timeout)
+                            timeout_s=args.timeout, dashboard=args.dashboard)
     except KeyboardInterrupt:
         print(f"cosim: sweep interrupted; finished cases are in {out}/results.csv, "
               f"--resume runs the rest", file=sys.stderr)

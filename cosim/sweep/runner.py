@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 import sys
 import time
@@ -29,6 +30,9 @@ from cosim.sweep.cases import SweepPlan, check_paths
 from cosim.sweep.table import FIXED_COLUMNS, SweepTable, read_table
 
 TABLE_NAME = "results.csv"
+#: the only interface a local cluster listens on
+LOCAL_HOST = "127.0.0.1"
+LOG = logging.getLogger(__name__)
 PLAN_NAME = "sweep.json"
 
 
@@ -97,12 +101,12 @@ def _metric_cells(diagram, results, finished: bool) -> dict[str, float | None]:
 
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None,
-                timeout_s: float = 10.0) -> Iterator[Any]:
+                timeout_s: float = 10.0, dashboard: bool = False) -> Iterator[Any]:
     """A dask.distributed Client on ``scheduler`` (given up after ``timeout_s``), or on a
     LocalCluster started (and always closed) here: ``workers`` processes (default: one per
-    core), one thread each."""
-    import logging
-
+    core), one thread each, every one of them listening on 127.0.0.1 only (the scheduler
+    runs whatever it is sent: never reachable from another machine), and the dashboard
+    (also on 127.0.0.1) only with ``dashboard``."""
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -118,9 +122,16 @@ def dask_client(scheduler: str | None = None, workers: int | None = None,
     if count < 1:
         raise SweepError(f"--workers must be >= 1, got {count}")
     with _workers_ignore_ctrl_c():
+        # the scheduler's HTTP server (health, metrics; the dashboard only if asked) on a
+        # free port of 127.0.0.1, not on 8787 of every interface
         cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+                               host=LOCAL_HOST, silence_logs=logging.CRITICAL,
+                               dashboard_address=f"{LOCAL_HOST}:0",
+                               scheduler_kwargs={"dashboard": dashboard})
     with cluster, Client(cluster) as client:
+        if dashboard:
+            LOG.warning("the sweep's dashboard: %s (this machine only)",
+                        client.dashboard_link)
         yield client
 
 
@@ -144,7 +155,8 @@ def _workers_ignore_ctrl_c() -> Iterator[None]:
 def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
               fixed: Mapping[str, Any] | None = None, *, resume: bool = False,
               force: bool = False, scheduler: str | None = None, workers: int | None = None,
-              timeout_s: float = 10.0, progress: "SweepProgress | None" = None) -> SweepSummary:
+              timeout_s: float = 10.0, progress: "SweepProgress | None" = None,
+              dashboard: bool = False) -> SweepSummary:
     """Run every case of ``plan`` (only the missing ones with ``resume``) into out/results.csv.
 
     Nothing is written before the arguments and ``out`` are checked and the cluster is up;
@@ -168,8 +180,8 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
     progress = progress or SweepProgress(len(cases))
     started = time.perf_counter()
     with contextlib.ExitStack() as stack:
-        client = stack.enter_context(dask_client(scheduler, workers, timeout_s)) if todo \
-            else None
+        client = stack.enter_context(dask_client(scheduler, workers, timeout_s, dashboard)) \
+            if todo else None
         stack.enter_context(claim)
         if force and not resuming:
             for name in (TABLE_NAME, PLAN_NAME):
@@ -189,8 +201,9 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
 
 
 def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) -> None:
-    """Bad arguments are errors before any cluster starts: the --set values must load (a
-    swept value that does not is a failed case, a row like any other)."""
+    """Bad arguments are errors before any cluster starts: the --set values must load, and
+    so must each value of each --grid (with the others as --set leaves them) and each end
+    of each --uniform and the mean of each --normal, validated as in the YAML."""
     from cosim.loading.loader import load_diagram
 
     both = sorted(set(plan.swept) & set(fixed))
@@ -198,6 +211,26 @@ def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) ->
         raise SweepError(f"'{both[0]}' is both swept and --set")
     check_paths(diagram, plan.swept)
     load_diagram(diagram, fixed)
+    for option, path, value in _values_to_check(plan):
+        try:
+            load_diagram(diagram, {**fixed, path: value})
+        except CosimError as error:
+            raise SweepError(f"{option} {path}={value!r}: {error}") from None
+
+
+def _values_to_check(plan: SweepPlan) -> list[tuple[str, str, Any]]:
+    """(option, path, value): every distinct grid value, the ends of a uniform range, the
+    mean of a normal distribution."""
+    checks: list[tuple[str, str, Any]] = []
+    for path, values in plan.grid:
+        distinct: list[Any] = []
+        for value in values:
+            if value not in distinct:
+                distinct.append(value)
+        checks += [("--grid", path, v) for v in distinct]
+    checks += [("--uniform", path, v) for path, lo, hi in plan.uniform for v in (lo, hi)]
+    checks += [("--normal", path, mean) for path, mean, _ in plan.normal]
+    return checks
 
 
 def _check_folder(out: Path, record: dict, resume: bool, force: bool = False) -> bool:
