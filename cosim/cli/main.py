@@ -33,9 +33,27 @@ COMMAND_MODULES: tuple[str, ...] = (
     "cosim.cli.draw", "cosim.cli.plot", "cosim.cli.schema")
 
 
+class VersionShown(Exception):
+    """``--version`` was printed: the command ends there, exit 0."""
+
+
+class VersionAction(argparse.Action):
+    """``cosim --version``: print ``cosim <version>`` and stop (before the subcommand,
+    which is otherwise required)."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="print cosim's version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import cosim
+        print(f"cosim {cosim.__version__}")
+        raise VersionShown()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = Parser(prog="cosim", description="Block-diagram co-simulation with FMU export.")
+    parser.add_argument("--version", action=VersionAction)
     add_verbosity_options(parser)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for module in COMMAND_MODULES:
@@ -67,6 +85,8 @@ def main(argv: list[str] | None = None) -> int:
             args = parser.parse_args(argv)
             configure_logging(args)
             return args.handler(args)
+    except VersionShown:
+        return EXIT_OK
     except CosimError as error:
         print(f"cosim: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -31,15 +31,25 @@ def command_validate(args: argparse.Namespace) -> int:
     wiring = diagram.check()
     choice, notes = check_before_run(diagram, wiring)
     order = _order(wiring)
-    states = sum(b.state_size for b in wiring.blocks)
     say(args, f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "
-          f"connections, {states} states; evaluation order: {order}")
+          f"connections, {_states(wiring)}; evaluation order: {order}")
     for line in _loop_lines(wiring):
         say(args, line)
     say(args, f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
     for note in notes:
         say(args, f"note: {note}")
     return EXIT_OK
+
+
+def _states(wiring) -> str:
+    """``8 states``, or ``6 states (4 of them inside FMUs)``: an FMU's continuous states
+    (its model description's derivatives) count though the FMU keeps them itself."""
+    native = sum(b.state_size for b in wiring.blocks)
+    inside = sum(len(b.fmu.description.derivatives) for b in wiring.blocks
+                 if getattr(b, "fmu", None) is not None and not b.state_size)
+    total = native + inside
+    return f"{total} state{'' if total == 1 else 's'}" + (
+        f" ({inside} of them inside FMUs)" if inside else "")
 
 
 def _order(wiring) -> str:

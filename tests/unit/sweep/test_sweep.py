@@ -76,17 +76,23 @@ def test_grid_sweep_table_matches_single_runs(figure2_yaml, cli, tmp_path, sched
 
 def test_diverging_and_failing_cases_do_not_stop_the_sweep(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
-    code, stdout, _ = cli("sweep", figure2_yaml, "--grid", "simulation.step=0.001,0.05",
-                          "--grid", "plant.m1=1,-1", *SHORT, "--out", out,
+    code, _, err = cli("sweep", figure2_yaml, "--grid", "simulation.step=0.001,0.05",
+                       "--grid", "plant.m1=1,-1", *SHORT, "--out", out,
+                       "--scheduler", scheduler)     # a value the loader refuses: exit 2
+    assert code == 2 and "--grid plant.m1=-1: " in err and "must be > 0, got -1" in err
+    assert not out.exists()
+    code, stdout, _ = cli("sweep", figure2_yaml, "--grid", "simulation.step=0.001,0.05,0.2",
+                          "--grid", "simulation.t_end=0.5,0.6",
+                          "--set", "metrics.max_abs_error_after_5s.from=0.2", "--out", out,
                           "--scheduler", scheduler)
     assert code == 0
-    assert stdout.startswith("4 cases: 1 ok, 1 diverged, 2 failed")
+    assert stdout.startswith("6 cases: 2 ok, 3 diverged, 1 failed"), stdout
     _, rows = _rows(out)
     assert rows[0]["status"] == "ok" and float(rows[0]["rms_error[0]"]) > 0
-    for case in (1, 3):      # m1 = -1 is rejected when the worker loads the diagram
-        assert rows[case]["status"] == "failed"
-        assert "parameter 'm1' must be > 0, got -1" in rows[case]["message"]
-        assert rows[case]["at_s"] == "" and rows[case]["rms_error[0]"] == ""
+    failed = rows[4]         # each value loads alone; 0.2 s does not divide 0.5 s
+    assert failed["simulation.step"] == "0.2" and failed["simulation.t_end"] == "0.5"
+    assert failed["status"] == "failed" and "0.5" in failed["message"]
+    assert failed["at_s"] == "" and failed["rms_error[0]"] == ""
     diverged = rows[2]       # a 50 ms communication step makes the loop unstable
     single = cosim.run(cosim.load(figure2_yaml, {**SHORT_OVERRIDES, "simulation.step": 0.05}))
     assert single.summary["status"] == diverged["status"] == "diverged"
@@ -214,8 +220,9 @@ def test_monte_carlo_sweep_and_plots(figure2_yaml, cli, tmp_path, scheduler):
 
 def test_heat_map_marks_diverged_and_failed_cells(figure2_yaml, cli, tmp_path, scheduler):
     out = tmp_path / "sweep"
-    code, _, _ = cli("sweep", figure2_yaml, "--grid", "simulation.step=0.001,0.05",
-                     "--grid", "plant.m1=1,2,-1", *SHORT, "--out", out,
+    code, _, _ = cli("sweep", figure2_yaml, "--grid", "simulation.step=0.001,0.05,0.2",
+                     "--grid", "simulation.t_end=0.5,0.6",
+                     "--set", "metrics.max_abs_error_after_5s.from=0.2", "--out", out,
                      "--scheduler", scheduler)
     assert code == 0
     code, _, _ = cli("sweep-plot", out, "max_abs_error_after_5s")
@@ -223,16 +230,19 @@ def test_heat_map_marks_diverged_and_failed_cells(figure2_yaml, cli, tmp_path, s
     _, rows = read_table(out / "results.csv")
     values = metric_values(rows, "max_abs_error_after_5s")
     xs, ys, grid, marks = heat_grid(rows, values, [r["simulation.step"] for r in rows],
-                                    [r["plant.m1"] for r in rows])
-    assert xs == ["0.001", "0.05"] and ys == ["-1", "1", "2"]
-    assert marks == {(0, 0): {"F"}, (0, 1): {"F"}, (1, 1): {"D"}, (2, 1): {"D"}}
-    for r, m1 in ((1, 1), (2, 2)):               # the ok cells hold the worst joint's error
-        single = cosim.run(cosim.load(figure2_yaml, {**SHORT_OVERRIDES, "plant.m1": m1}))
+                                    [r["simulation.t_end"] for r in rows])
+    assert xs == ["0.001", "0.05", "0.2"] and ys == ["0.5", "0.6"]
+    # 0.2 s does not divide 0.5 s: that case fails as the worker loads it (each value
+    # loads alone, so the sweep starts); 50 and 200 ms steps diverge
+    assert marks == {(0, 1): {"D"}, (0, 2): {"F"}, (1, 1): {"D"}, (1, 2): {"D"}}
+    for r, t_end in ((0, 0.5), (1, 0.6)):      # the ok cells hold the worst joint's error
+        single = cosim.run(cosim.load(figure2_yaml, {**SHORT_OVERRIDES,
+                                                     "simulation.t_end": t_end}))
         assert grid[r, 0] == max(single.summary["metrics"]["max_abs_error_after_5s"])
-    assert np.isnan(grid[0, 0]) and np.isnan(grid[1, 1])
-    code, _, _ = cli("sweep-plot", out, "rms_error[0]", "--x", "plant.m1", "--out",
-                     tmp_path / "vs_m1.png")             # one line per step, marks below
-    assert code == 0 and (tmp_path / "vs_m1.png").stat().st_size > 5_000
+    assert np.isnan(grid[0, 2]) and np.isnan(grid[0, 1])
+    code, _, _ = cli("sweep-plot", out, "rms_error[0]", "--x", "simulation.t_end", "--out",
+                     tmp_path / "vs_t_end.png")          # one line per step, marks below
+    assert code == 0 and (tmp_path / "vs_t_end.png").stat().st_size > 5_000
 
 
 def test_local_cluster_is_closed_on_error():
