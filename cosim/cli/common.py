@@ -51,6 +51,22 @@ def interrupts_held() -> Iterator[None]:
             raise Terminated() if pending[0] == signal.SIGTERM else KeyboardInterrupt()
 
 
+def printable(text: str) -> str:
+    """``text`` safe to print on a terminal on one line: control characters (an ESC that
+    would start a terminal sequence, a newline, a carriage return), Unicode format
+    characters (a right-to-left override) and lone surrogates shown as escapes (``\\x1b``,
+    ``\\u202e``); everything else, accented letters included, as it is."""
+    import unicodedata
+
+    def shown(character: str) -> str:
+        if unicodedata.category(character) in ("Cc", "Cf", "Cs", "Co", "Cn") \
+                and character not in "\t":
+            return repr(character)[1:-1] if character.isascii() or ord(character) < 0x100 \
+                else f"\\u{ord(character):04x}"
+        return character
+    return "".join(shown(c) for c in text)
+
+
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are a UsageError (one line, exit 2), not a usage dump."""
 

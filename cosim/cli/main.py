@@ -21,6 +21,7 @@ from cosim.cli.common import (
     add_verbosity_options,
     configure_logging,
     interrupted_status,
+    printable,
     raise_terminated,
     remove_console_logging,
 )
@@ -88,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     except VersionShown:
         return EXIT_OK
     except CosimError as error:
-        print(f"cosim: error: {error}", file=sys.stderr)
+        print(f"cosim: error: {printable(str(error))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:          # output piped into head, less, ...
         sys.stderr.close()

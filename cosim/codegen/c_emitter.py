@@ -101,7 +101,20 @@ def _array(name: str, values: Sequence[float], kind: str = "static const double"
 
 
 def _c_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """``text`` as a C string literal that is safe whatever it holds: its UTF-8 bytes,
+    each one outside printable ASCII (a newline, an ESC, a NUL, a non-ASCII byte) as a
+    three-digit octal escape (which, unlike ``\\x``, never swallows the next character),
+    ``\\``, ``"`` escaped, and ``?`` as ``\\?`` so no trigraph (``??/``) can form."""
+    parts = []
+    for byte in text.encode("utf-8"):
+        character = chr(byte)
+        if character in '\\"?':
+            parts.append("\\" + character)
+        elif 0x20 <= byte < 0x7f:
+            parts.append(character)
+        else:
+            parts.append(f"\\{byte:03o}")
+    return '"' + "".join(parts) + '"'
 
 
 def zoh_size(model: GroupModel) -> int:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -137,6 +138,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
         if key not in SECTIONS:
             raise DiagramError(f"unknown section '{key}' (expected: {', '.join(SECTIONS)})",
                                file=file, line=lines.key_line(key))
+    check_text_sections(data, lines)
     if overrides:
         data = apply_overrides(data, overrides, file)
     diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=diagram_svg)
@@ -280,3 +282,20 @@ def _record(entries: Any, lines: LineMap) -> list[str] | None:
         raise DiagramError("'record' must be a list of signals like plant.q",
                            file=lines.file, line=lines.line("record"))
     return entries
+
+
+#: characters XML 1.0 cannot hold (not even escaped), which a title or description would
+#: carry into an exported modelDescription.xml or .ssd (and a terminal would obey: ESC)
+NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\ud800-\udfff\ufffe\uffff]")
+
+
+def check_text_sections(data: dict, lines: LineMap) -> None:
+    """``title`` and ``description``: text without control characters (tabs and line
+    breaks allowed), so an export always writes well-formed XML."""
+    for key in ("title", "description"):
+        text = data.get(key)
+        found = NOT_XML.search(text) if isinstance(text, str) else None
+        if found:
+            raise DiagramError(f"{key}: holds the control character {found.group()!r} at "
+                               f"position {found.start()}; a {key} is plain text",
+                               file=lines.file, line=lines.line(key))

@@ -10,6 +10,7 @@ so an importer learns exactly which outputs feed an input through).
 from __future__ import annotations
 
 import datetime
+import re
 from dataclasses import dataclass
 from typing import Iterable
 from xml.sax.saxutils import quoteattr
@@ -61,8 +62,15 @@ def units_of(model: GroupModel) -> list[str]:
     return sorted({v.unit for v in [*model.params, *model.inputs, *model.outputs] if v.unit})
 
 
+#: characters XML 1.0 cannot hold, not even escaped
+NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
 def _attrs(**values) -> str:
-    return "".join(f" {k}={quoteattr(str(v))}" for k, v in values.items() if v is not None)
+    """XML attributes; a character XML cannot hold (a control character) becomes U+FFFD,
+    so the file is well-formed whatever a diagram's title holds."""
+    return "".join(f" {k}={quoteattr(NOT_XML.sub(chr(0xFFFD), str(v)))}"
+                   for k, v in values.items() if v is not None)
 
 
 def _num(value: float) -> str:
