@@ -67,6 +67,21 @@ def printable(text: str) -> str:
     return "".join(shown(c) for c in text)
 
 
+def fmu_blocks(diagram) -> list:
+    """The diagram's FMU blocks (``type: fmu``, and those an SSP brought): each one's
+    shared library is native code a run loads."""
+    return [b for b in diagram.blocks.values() if getattr(b, "fmu", None) is not None]
+
+
+def native_code_note(blocks: list) -> str:
+    """``runs native code: the binaries of FMUs a.fmu (block 'x', made by Tool), ...``."""
+    shown = [f"{b.fmu.path.name} (block '{b.name}', made by "
+             f"{printable(b.fmu.description.generationTool or 'an unnamed tool')})"
+             for b in blocks]
+    return (f"running this diagram loads and runs native code, the shared libraries of "
+            f"{', '.join(shown)}, with your rights (docs/security.md)")
+
+
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are a UsageError (one line, exit 2), not a usage dump."""
 

@@ -13,9 +13,11 @@ from cosim.cli.common import (
     EXIT_OK,
     add_force_option,
     add_set_option,
+    fmu_blocks,
     interrupted_status,
     interrupts_held,
     is_quiet,
+    native_code_note,
     overrides,
     say,
 )
@@ -46,6 +48,9 @@ def command_run(args: argparse.Namespace) -> int:
             written = write_outputs(results, diagram, out)
             folder.record(written)
     say(args, describe(results.summary, out, [Path(p).name for p in written]))
+    foreign = [b for b in fmu_blocks(diagram) if b.fmu.description.generationTool != "cosim"]
+    if foreign:
+        say(args, f"note: {native_code_note(foreign)}")
     return exit_status(results.summary, out)
 
 

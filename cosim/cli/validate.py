@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
+from cosim.cli.common import EXIT_OK, add_set_option, fmu_blocks, native_code_note, overrides, say
 
 
 def command_validate(args: argparse.Namespace) -> int:
@@ -38,7 +38,27 @@ def command_validate(args: argparse.Namespace) -> int:
     say(args, f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
     for note in notes:
         say(args, f"note: {note}")
+    fmus = fmu_blocks(diagram)
+    if fmus:
+        say(args, f"note: {native_code_note(fmus)}")
+        if args.load:
+            _load_binaries(diagram, fmus)
+            say(args, f"the FMUs' shared libraries load ({len(fmus)} checked)")
+        else:
+            say(args, "note: their libraries were not loaded; --load checks that they load")
     return EXIT_OK
+
+
+def _load_binaries(diagram, fmus: list) -> None:
+    """Load (and free) each FMU's shared library; an FmuError names the block's line."""
+    from cosim.core.errors import FmuError
+    from cosim.fmi.importer.block import check_binary_loads
+
+    for block in fmus:
+        try:
+            check_binary_loads(block.fmu, block.interface, block.name)
+        except FmuError as error:
+            raise error.located(diagram.file, block.source_line)
 
 
 def _states(wiring) -> str:
@@ -86,4 +106,9 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("validate", help="check a diagram without running it")
     parser.add_argument("diagram", help="the YAML diagram file")
     add_set_option(parser)
+    loading = parser.add_mutually_exclusive_group()
+    loading.add_argument("--load", action="store_true",
+                         help="also load each FMU's shared library (runs its native code)")
+    loading.add_argument("--no-load", dest="load", action="store_false",
+                         help="read FMUs without loading their libraries (the default)")
     parser.set_defaults(handler=command_validate)

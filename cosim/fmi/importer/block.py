@@ -96,7 +96,8 @@ class FmuBlock(Block):
         self.event_mode = self.interface == "cs" and fmu.version == 3 \
             and bool(getattr(cs, "hasEventMode", False))
         check_clocks(fmu, self.interface, self.event_mode)
-        check_binary_loads(fmu, self.interface, self.name)
+        # the shared library is not loaded here: only a run (``start``) or `cosim validate
+        # --load` (``check_binary_loads``) runs an FMU's native code (docs/security.md)
         fed = {d for deps in feedthrough.values() for d in deps}
         self._fed = [i for i, port in enumerate(inputs) if port.name in fed]
         self.initial_state = []
@@ -522,9 +523,9 @@ _LOADED: set[tuple[str, int, int, str]] = set()
 
 
 def check_binary_loads(fmu: FmuFile, interface: str, name: str) -> None:
-    """Load the FMU's shared library once (and free it), so a broken one is an error when
-    the diagram is loaded, with the block's line, not midway through a run's start. Done
-    once per file and interface in a process (about 25 ms each: extracting and loading)."""
+    """Load the FMU's shared library once (and free it): ``cosim validate --load``. This
+    runs the library's native code (its initialisers). Done once per file and interface in
+    a process (about 25 ms each: extracting and loading)."""
     stat = Path(fmu.path).stat()
     key = (str(Path(fmu.path).resolve()), stat.st_size, stat.st_mtime_ns, interface)
     if key in _LOADED:
