@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import hashlib
+import logging
 import os
 import signal
 import time as clock
@@ -37,6 +38,7 @@ from cosim.codegen.c_runtime import runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
+from cosim.core.archives import private_folder
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError, SimulationError
 from cosim.core.methods import METHODS
@@ -48,6 +50,8 @@ from cosim.solvers.raw import (
     ended_by,
     recorded_steps,
 )
+
+LOG = logging.getLogger(__name__)
 
 LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated model. */
 #include <string.h>
@@ -127,8 +131,28 @@ def _step_from_outputs(model: GroupModel) -> str:
 
 
 def cache_folder() -> Path:
-    """Where compiled diagrams are kept: $COSIM_CACHE, else ~/.cache/cosim/compiled."""
-    return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
+    """Where compiled diagrams are kept: $COSIM_CACHE, else ~/.cache/cosim/compiled; made
+    private (0700: no other user can plant a library there; docs/security.md)."""
+    folder = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
+    try:
+        return private_folder(folder)
+    except OSError as error:
+        raise ExportError(f"the compiled engine's cache {folder}: {error}") from None
+
+
+def library_digest(library: Path) -> str:
+    """The sha256 of a compiled library's bytes."""
+    return hashlib.sha256(library.read_bytes()).hexdigest()
+
+
+def _trusted(library: Path) -> bool:
+    """Whether ``library`` is the one this cache compiled: its content hash is the one
+    written beside it when it was built (a library changed or planted since is not)."""
+    recorded = library.with_name(library.name + ".sha256")
+    try:
+        return recorded.read_text().strip() == library_digest(library)
+    except OSError:
+        return False
 
 
 def build_library(model: GroupModel, loop: str | None = None) -> Path:
@@ -147,14 +171,20 @@ def build_library(model: GroupModel, loop: str | None = None) -> Path:
     digest.update(" ".join(CFLAGS).encode())
     folder = cache_folder() / digest.hexdigest()[:24]
     library = folder / "diagram.so"
-    if library.exists():
+    if library.exists() and _trusted(library):
         return library
-    folder.mkdir(parents=True, exist_ok=True)
+    if library.exists():
+        LOG.warning("%s: its content hash is not the one recorded when it was compiled; "
+                    "compiling it again", library)
+    folder.mkdir(parents=True, exist_ok=True, mode=0o700)
     for name, text in sources.items():
         (folder / name).write_text(text)
     partial = folder / f"diagram.{os.getpid()}.so"
     compile_shared_library([folder / "model.c", folder / "cosim_runtime.c", folder / "loop.c"],
                            partial, [folder])
+    recorded = folder / f"diagram.{os.getpid()}.so.sha256"
+    recorded.write_text(library_digest(partial) + "\n")
+    recorded.replace(folder / "diagram.so.sha256")
     partial.replace(library)          # atomic: a concurrent run sees all or nothing
     return library
 
