@@ -77,9 +77,10 @@ def describe(summary: dict, out: Path, written: list[str] | None = None) -> str:
     """The lines ``cosim run`` prints: status, steps, engine, metrics, where the results are
     (for a run that did not end ok: up to when, and which files)."""
     status = summary["status"]
+    stopped = summary.get("failed_at")
+    stopped = summary["t_end"] if stopped is None else stopped
     head = f"{status}: t_end = {summary['t_end']:g} s" if status == "ok" else \
-        f"{status} at t = {summary.get('failed_at', summary['t_end']):.6g} s (results up to " \
-        f"t = {summary['t_end']:g} s)"
+        f"{status} at t = {stopped:.6g} s (results up to t = {summary['t_end']:g} s)"
     lines = [f"{head}, {summary['steps']} steps of "
              f"{summary['step']:g} s ({summary['solver']}, {summary['engine']} engine), "
              f"{summary['wall_time_s']:.3f} s wall", f"  coupling: {summary['coupling']}; "
