@@ -137,6 +137,9 @@ def confined(folder: Path, name: str) -> Path:
 def write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
     """Call ``write`` on a temporary path in ``path``'s folder, then rename it to ``path``
     (keeping the suffix, so writers that go by it still work). Returns ``path``."""
+    if os.path.islink(path):
+        raise OutputError(f"{path}: is a symbolic link; cosim does not replace or write "
+                          f"through links")
     descriptor, name = tempfile.mkstemp(prefix=".tmp-", suffix=f"-{path.name}",
                                         dir=path.parent if str(path.parent) else ".")
     os.close(descriptor)                    # made by us (O_EXCL): no planted name followed
@@ -222,6 +225,11 @@ class OutputFolder:
             raise
 
     def _check_contents(self) -> None:
+        links = sorted(p.name for p in self.path.iterdir() if p.is_symlink())
+        if links:
+            raise OutputError(f"{self.what} {self.path}: holds a symbolic link ({links[0]}); "
+                              f"cosim neither writes nor deletes through links in an output "
+                              f"folder: remove it, or choose another {self.what}")
         present = sorted(p.name for p in self.path.iterdir()
                          if p.name not in (LOCK_NAME, MANIFEST_NAME)
                          and p.name not in self.allow_existing and not p.name.startswith(".tmp-"))

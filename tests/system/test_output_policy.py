@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 import cosim
+from cosim.core.errors import OutputError
 from cosim.output.folder import MANIFEST_NAME, OutputFolder, write_atomic
 from tests.hostile import refused
 
@@ -109,9 +110,10 @@ def test_force_never_deletes_through_a_linked_subfolder(tmp_path, cli, small):
     (run / "plots").symlink_to(home)
     (run / "results.csv").write_text("t\n")
     (run / MANIFEST_NAME).write_text(json.dumps(["results.csv", "plots/thesis.tex"]))
-    with OutputFolder(run, force=True):
-        pass
-    assert (home / "thesis.tex").read_text() == "years of work"
+    refused(cli("run", small, "--out", run, "--force"), r"holds a symbolic link \(plots\)")
+    assert (run / "results.csv").exists()                 # refused before removing anything
+    OutputFolder(run, force=True).remove_earlier_run()    # and the removal by itself:
+    assert (home / "thesis.tex").read_text() == "years of work"   # not through the link
     assert not (run / "results.csv").exists()
 
 
@@ -121,8 +123,17 @@ def test_a_planted_run_log_link_is_refused(tmp_path, cli, small):
     victim = tmp_path / "victim.txt"
     victim.write_text("precious")
     (run / "run.log").symlink_to(victim)
-    refused(cli("run", small, "--out", run, "--force"), r"run\.log: is a symbolic link")
+    refused(cli("run", small, "--out", run, "--force"), r"holds a symbolic link \(run\.log\)")
     assert victim.read_text() == "precious"
+
+
+def test_a_link_at_the_final_name_is_not_replaced(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    (tmp_path / "results.csv").symlink_to(victim)
+    with pytest.raises(OutputError, match="is a symbolic link"):
+        write_atomic(tmp_path / "results.csv", lambda path: path.write_text("new"))
+    assert victim.read_text() == "precious" and (tmp_path / "results.csv").is_symlink()
 
 
 def test_a_planted_temporary_name_is_not_followed(tmp_path):
