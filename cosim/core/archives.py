@@ -78,10 +78,10 @@ def check_size(info: zipfile.ZipInfo, fail: Fail) -> None:
     if info.file_size > limit("member_bytes"):
         raise fail(f"member {info.filename!r}: {info.file_size} bytes uncompressed "
                    f"{how_to_raise('member_bytes')}")
-    if info.file_size > MIB and info.file_size > limit("compression_ratio") * max(
-            info.compress_size, 1):
-        raise fail(f"member {info.filename!r}: compressed {info.file_size // max(info.compress_size, 1)}"
-                   f" to 1 (a zip bomb?) {how_to_raise('compression_ratio')}")
+    ratio = info.file_size // max(info.compress_size, 1)
+    if info.file_size > MIB and ratio > limit("compression_ratio"):
+        raise fail(f"member {info.filename!r}: compressed {ratio} to 1 (a zip bomb?) "
+                   f"{how_to_raise('compression_ratio')}")
 
 
 def read_member(archive: zipfile.ZipFile, name: str, fail: Fail,

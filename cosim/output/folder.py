@@ -46,6 +46,10 @@ def check_writable_folder(folder: Path, what: str = "--out") -> None:
     """OutputError unless ``folder`` is a folder, or can be made as one, that we can write."""
     if folder.exists() and not folder.is_dir():
         raise OutputError(f"{what} {folder}: exists and is not a folder")
+    inside = _inside_package(folder)
+    if inside is not None:
+        raise OutputError(f"{what} {folder}: is inside cosim's own package ({inside}); "
+                          f"write it elsewhere")
     existing = _nearest_existing(folder)
     if not existing.is_dir():
         raise OutputError(f"{what} {folder}: {existing} is a file, not a folder")

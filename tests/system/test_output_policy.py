@@ -76,6 +76,9 @@ def test_a_path_inside_the_package_is_refused(cli, small):
     inside = Path(cosim.__file__).parent / "schema-out.json"
     refused(cli("schema", "-o", inside), r"inside cosim's own package")
     assert not inside.exists()
+    folder = Path(cosim.__file__).parent / "runs-here"
+    refused(cli("run", small, "--out", folder), r"--out .*runs-here: is inside cosim's own")
+    assert not folder.exists()
 
 
 def test_force_replaces_atomically_and_draw_says_where_it_wrote(tmp_path, cli, small,
