@@ -109,3 +109,24 @@ def test_an_fmu_declaring_too_many_variables_is_refused_before_fmpy_reads_it(
                                       r"COSIM_MAX_FMU_VARIABLES")
     monkeypatch.setenv("COSIM_MAX_XML_BYTES", "100")
     refused(cli("validate", diagram), r"'modelDescription\.xml': \d+ bytes \(limit 100")
+
+
+def test_a_quarter_million_variables_are_refused_at_the_default_limit_in_seconds(
+        tmp_path, cli, write_yaml):
+    import time
+
+    variables = "".join(f'<ScalarVariable name="v{i}" valueReference="{i}"><Real/>'
+                        f'</ScalarVariable>' for i in range(250_000))
+    xml = (f'<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">'
+           f'<ModelVariables>{variables}</ModelVariables></fmiModelDescription>')
+    zip_members(tmp_path / "m.fmu", {"modelDescription.xml": xml},
+                compression=zipfile.ZIP_DEFLATED)
+    diagram = write_yaml("""
+        simulation: {t_end: 0.1, step: 0.01}
+        blocks:
+          m: {type: fmu, path: m.fmu}
+        connections: []
+        """)
+    started = time.perf_counter()
+    refused(cli("validate", diagram), r"declares more than 200000 variables \(limit 200000")
+X

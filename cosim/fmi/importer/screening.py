@@ -1,14 +1,12 @@
 """An FMU screened before fmpy reads it: its archive members (names, kinds, sizes:
 ``cosim.core.archives``), the size of its modelDescription.xml and the number of variables
-it declares (``cosim.core.limits``), counted by streaming the XML, so a hostile FMU is
+it declares (``cosim.core.limits``), counted by scanning the XML, so a hostile FMU is
 refused in milliseconds instead of being built into a million Python objects."""
 from __future__ import annotations
 
-import io
+import re
 import zipfile
 from pathlib import Path
-
-from lxml import etree
 
 from cosim.core.archives import check_members, read_member
 from cosim.core.errors import FmuError
@@ -30,27 +28,18 @@ def screened_model_description(path: Path, archive: zipfile.ZipFile) -> bytes:
     return xml
 
 
+#: the elements of one variable in FMI 3 (FMI 2's are all ScalarVariable)
+FMI3_VARIABLE = re.compile(rb"<(?:Float32|Float64|U?Int(?:8|16|32|64)|Boolean|String|Binary|"
+                           rb"Enumeration|Clock)[\s/>]")
+
+
 def count_variables(xml: bytes) -> int:
-    """The children of <ModelVariables> (streamed; stops one past the limit; 0 if the XML
-    is malformed, which the full parse then reports with its line)."""
-    most = limit("fmu_variables")
-    count, depth, inside = 0, 0, False
-    try:
-        for event, element in etree.iterparse(io.BytesIO(xml), events=("start", "end"),
-                                              resolve_entities=False, no_network=True,
-                                              huge_tree=False):
-            if event == "start":
-                depth += 1
-                if depth == 2:
-                    inside = element.tag == "ModelVariables"
-                elif depth == 3 and inside:
-                    count += 1
-                    if count > most:
-                        return count
-            else:
-                depth -= 1
-                if depth >= 2:
-                    element.clear()
-    except etree.XMLSyntaxError:
-        return count
-    return count
+    """The variables in <ModelVariables>, counted by scanning its bytes (20 MB in tens of
+    milliseconds; building the tree of a million variables takes a minute): FMI 2's
+    ScalarVariable elements, or else FMI 3's typed ones. A count is only a bound checked
+    before fmpy parses the XML; a malformed file is then reported by that parse."""
+    start = xml.find(b"<ModelVariables")
+    end = xml.find(b"</ModelVariables>", start)
+    section = xml[start:end if end >= 0 else len(xml)] if start >= 0 else b""
+    fmi2 = section.count(b"<ScalarVariable")
+    return fmi2 if fmi2 else sum(1 for _ in FMI3_VARIABLE.finditer(section))
