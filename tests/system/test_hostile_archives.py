@@ -129,4 +129,4 @@ def test_a_quarter_million_variables_are_refused_at_the_default_limit_in_seconds
         """)
     started = time.perf_counter()
     refused(cli("validate", diagram), r"declares more than 200000 variables \(limit 200000")
-X
+    assert time.perf_counter() - started < 20   # issue 27: fmpy read a million in 40-75 s
