@@ -35,6 +35,10 @@ class Parameters(SimpleNamespace):
             raise self._read_only(name)
         super().__delattr__(name)
 
+    def __reduce__(self):
+        """Copied and pickled whole: the values, the block's name, read-only or not."""
+        return _rebuilt, (self._block_name, dict(vars(self)), self._frozen)
+
     def _read_only(self, name: str) -> ParameterError:
         block = self._block_name
         return ParameterError(block, name, f"cannot be changed on a built block (its ports "
@@ -47,3 +51,10 @@ def freeze(parameters: Any) -> None:
     """Make ``parameters`` (a ``Parameters``) read-only; anything else is left alone."""
     if isinstance(parameters, Parameters):
         object.__setattr__(parameters, "_frozen", True)
+
+
+def _rebuilt(block_name: str, values: dict[str, Any], frozen: bool) -> Parameters:
+    parameters = Parameters(block_name, values)
+    if frozen:
+        freeze(parameters)
+    return parameters

@@ -40,3 +40,14 @@ def test_diagram_set_rebuilds_the_block_and_the_run_uses_the_new_value(figure2):
     assert figure2.blocks["vsc"] is not old and figure2.blocks["vsc"].p.phi == [0.2, 0.2]
     assert old.p.phi == [0.1, 0.1]
     assert figure2.blocks["vsc"].source_line == old.source_line
+
+
+def test_a_copied_or_pickled_block_keeps_its_parameters_read_only(figure2):
+    import copy
+    import pickle
+
+    block = figure2.blocks["vsc"]
+    for twin in (copy.copy(block), copy.deepcopy(block), pickle.loads(pickle.dumps(block))):
+        assert twin.p.phi == [0.1, 0.1]
+        with pytest.raises(ParameterError, match="cannot be changed on a built block"):
+            twin.p.phi = 1.0
