@@ -1,4 +1,6 @@
-"""``cosim blocks [DIAGRAM]``: every block type, where it comes from, and its parameters."""
+"""``cosim blocks [DIAGRAM]``: every block type a diagram may name, where it comes from (the
+library, an entry point, the diagram's ``library:``, cosim's own ``fmu``, ``ssp`` and
+``subsystem``) with its parameters, then the master's options any block entry may carry."""
 from __future__ import annotations
 
 import argparse
@@ -25,17 +27,40 @@ def command_blocks(args: argparse.Namespace) -> int:
             types, listed, lines.file,
             lambda i: lines.line("library", *(() if i is None else (i,))),
             Path(args.diagram).parent), lines.file, lines.line("library"))
-    for name, entry in sorted(types.items()):
-        cls = entry.cls
-        print(f"{name} ({entry.origin}): {cls.doc}")
+    listed = {name: (entry.origin, entry.cls) for name, entry in types.items()}
+    listed.update({name: ("cosim", cls) for name, cls in _loader_classes().items()})
+    for name, (origin, cls) in sorted(listed.items()):
+        print(f"{name} ({origin}): {cls.doc}")
         for p in cls.params:
             default = "" if p.default is None or p.default is REQUIRED \
                 else f" = {json.dumps(p.default)}"
             unit = f" [{p.unit}]" if p.unit else ""
             print(f"    {p.name} ({p.kind}){unit}{default}  {p.doc}")
     for name, what in sorted(LOADER_TYPES.items()):
-        print(f"{name} (cosim): {what}")
+        if name not in listed:
+            print(f"{name} (cosim): {what}")
+    print("master options (any block's entry, beside its type and parameters):")
+    for line in MASTER_OPTIONS:
+        print(f"    {line}")
     return EXIT_OK
+
+
+def _loader_classes() -> dict:
+    """The classes of cosim's own ``fmu`` and ``ssp`` types, for their parameters."""
+    from cosim.fmi.importer.block import CoSimulationFmu
+    from cosim.ssp.system_block import SspSystem
+    return {"fmu": CoSimulationFmu, "ssp": SspSystem}
+
+
+#: the options of cosim.core.block_options, as ``cosim blocks`` lists them
+MASTER_OPTIONS = (
+    "sample_time (float) [s]  sampled: inputs read at offset + j T, outputs held between "
+    "(a whole multiple of the step; for a discrete block, one with update, its sample "
+    "period: any value, the master lands on each instant)",
+    "sample_offset (float) [s] = 0.0  the first sample instant",
+    "extrapolation (int) = 1  blocks that step themselves (co-simulation FMUs): order 0, 1 "
+    "or 2 of the prediction of their inputs over a step",
+)
 
 
 def register(subparsers) -> None:

@@ -51,6 +51,37 @@ def interrupts_held() -> Iterator[None]:
             raise Terminated() if pending[0] == signal.SIGTERM else KeyboardInterrupt()
 
 
+def printable(text: str) -> str:
+    """``text`` safe to print on a terminal on one line: control characters (an ESC that
+    would start a terminal sequence, a newline, a carriage return), Unicode format
+    characters (a right-to-left override) and lone surrogates shown as escapes (``\\x1b``,
+    ``\\u202e``); everything else, accented letters included, as it is."""
+    import unicodedata
+
+    def shown(character: str) -> str:
+        if unicodedata.category(character) in ("Cc", "Cf", "Cs", "Co", "Cn") \
+                and character not in "\t":
+            return repr(character)[1:-1] if character.isascii() or ord(character) < 0x100 \
+                else f"\\u{ord(character):04x}"
+        return character
+    return "".join(shown(c) for c in text)
+
+
+def fmu_blocks(diagram) -> list:
+    """The diagram's FMU blocks (``type: fmu``, and those an SSP brought): each one's
+    shared library is native code a run loads."""
+    return [b for b in diagram.blocks.values() if getattr(b, "fmu", None) is not None]
+
+
+def native_code_note(blocks: list) -> str:
+    """``runs native code: the binaries of FMUs a.fmu (block 'x', made by Tool), ...``."""
+    shown = [f"{b.fmu.path.name} (block '{b.name}', made by "
+             f"{printable(b.fmu.description.generationTool or 'an unnamed tool')})"
+             for b in blocks]
+    return (f"running this diagram loads and runs native code, the shared libraries of "
+            f"{', '.join(shown)}, with your rights (docs/security.md)")
+
+
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are a UsageError (one line, exit 2), not a usage dump."""
 
@@ -75,6 +106,14 @@ def add_force_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true",
                         help="write into an --out that already holds files, replacing an "
                              "earlier cosim run's results there")
+
+
+def add_replace_option(parser: argparse.ArgumentParser) -> None:
+    """``--force`` of a command writing one file: replace an existing file there (a link,
+    a FIFO or a device is refused all the same; docs/security.md)."""
+    parser.add_argument("--force", action="store_true",
+                        help="replace the output file if it exists (a symbolic link, a "
+                             "FIFO or a device is refused even so)")
 
 
 def add_verbosity_options(parser: argparse.ArgumentParser) -> None:

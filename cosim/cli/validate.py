@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
+from cosim.cli.common import EXIT_OK, add_set_option, fmu_blocks, native_code_note, overrides, say
 
 
 def command_validate(args: argparse.Namespace) -> int:
@@ -38,9 +38,8 @@ def command_validate(args: argparse.Namespace) -> int:
     if args.strict:
         _refuse_invalid_fmus(diagram, wiring)
     order = _order(wiring)
-    states = sum(b.state_size for b in wiring.blocks)
     say(args, f"{args.diagram}: ok: {len(wiring.blocks)} blocks, {len(diagram.connections)} "
-          f"connections, {states} states; evaluation order: {order}")
+          f"connections, {_states(wiring)}; evaluation order: {order}")
     for line in _loop_lines(wiring):
         say(args, line)
     say(args, f"solver: {diagram.settings.solver}; engine: {choice.engine} ({choice.reason})")
@@ -48,6 +47,14 @@ def command_validate(args: argparse.Namespace) -> int:
         say(args, f"note: {note}")
     if getattr(args, "stability", False):
         _stability(args, diagram)
+    fmus = fmu_blocks(diagram)
+    if fmus:
+        say(args, f"note: {native_code_note(fmus)}")
+        if args.load:
+            _load_binaries(diagram, fmus)
+            say(args, f"the FMUs' shared libraries load ({len(fmus)} checked)")
+        else:
+            say(args, "note: their libraries were not loaded; --load checks that they load")
     return EXIT_OK
 
 
@@ -63,6 +70,8 @@ def _refuse_invalid_fmus(diagram, wiring) -> None:
             raise FmuError(f"block '{name}': FMU {block.fmu.path}: invalid "
                            f"modelDescription.xml (--strict): {problems[0]}{more}",
                            file=diagram.file, line=getattr(block, "source_line", None))
+
+
 def _check_units(diagram) -> None:
     """Every unit of the native blocks is one pint reads (a run checks only those it
     compares); the error has the line of the block's entry."""
@@ -87,6 +96,29 @@ def _stability(args: argparse.Namespace, diagram) -> None:
               f"(the linearised diagram's exact flow: {report['model_spectral_radius']:.9g}); "
               f"{report['verdict']}; largest stable step "
               + (f"{largest:.4g} s" if largest is not None else f"- ({report['search']})"))
+
+
+def _load_binaries(diagram, fmus: list) -> None:
+    """Load (and free) each FMU's shared library; an FmuError names the block's line."""
+    from cosim.core.errors import FmuError
+    from cosim.fmi.importer.block import check_binary_loads
+
+    for block in fmus:
+        try:
+            check_binary_loads(block.fmu, block.interface, block.name)
+        except FmuError as error:
+            raise error.located(diagram.file, block.source_line)
+
+
+def _states(wiring) -> str:
+    """``8 states``, or ``6 states (4 of them inside FMUs)``: an FMU's continuous states
+    (its model description's derivatives) count though the FMU keeps them itself."""
+    native = sum(b.state_size for b in wiring.blocks)
+    inside = sum(len(b.fmu.description.derivatives) for b in wiring.blocks
+                 if getattr(b, "fmu", None) is not None and not b.state_size)
+    total = native + inside
+    return f"{total} state{'' if total == 1 else 's'}" + (
+        f" ({inside} of them inside FMUs)" if inside else "")
 
 
 def _order(wiring) -> str:
@@ -130,4 +162,9 @@ def register(subparsers) -> None:
                         help="predict the co-simulation's stability: the master's one-step "
                              "map linearised at t_start, its spectral radius, the largest "
                              "stable step")
+    loading = parser.add_mutually_exclusive_group()
+    loading.add_argument("--load", action="store_true",
+                         help="also load each FMU's shared library (runs its native code)")
+    loading.add_argument("--no-load", dest="load", action="store_false",
+                         help="read FMUs without loading their libraries (the default)")
     parser.set_defaults(handler=command_validate)
