@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import importlib
 
-from cosim.core.block import Block, Param, Port
-from cosim.core.diagram import Diagram
 from cosim.core.errors import (
     AlgebraicLoopError,
     BlockDefinitionError,
@@ -39,10 +37,15 @@ from cosim.core.errors import (
     TracingError,
     UsageError,
 )
-from cosim.core.settings import SimulationSettings
 
-#: public names imported on first use: name -> (module, attribute)
+#: public names imported on first use: name -> (module, attribute); the block contract
+#: too, so that ``cosim --help`` (which imports only the errors) stays fast
 _LAZY = {
+    "Block": ("cosim.core.block", "Block"),
+    "Param": ("cosim.core.block", "Param"),
+    "Port": ("cosim.core.block", "Port"),
+    "Diagram": ("cosim.core.diagram", "Diagram"),
+    "SimulationSettings": ("cosim.core.settings", "SimulationSettings"),
     "load": ("cosim.api", "load"),
     "diagram_from_text": ("cosim.loading.loader", "diagram_from_text"),
     "run": ("cosim.api", "run"),

@@ -8,7 +8,6 @@ from pathlib import Path
 
 from cosim.cli.common import EXIT_OK, add_set_option, overrides, say
 from cosim.core.errors import UsageError
-from cosim.output.folder import check_writable_file
 
 FORMATS = ("svg", "png", "pdf")
 
@@ -22,6 +21,7 @@ def output_path(text: str | None, diagram: str) -> Path:
                          f"suffix: .{', .'.join(FORMATS)}")
     if not path.parent.is_dir():
         raise UsageError(f"cosim draw: -o {path}: no folder {path.parent}")
+    from cosim.output.folder import check_writable_file   # when the command runs
     check_writable_file(path)              # not a folder, writable: before any work
     return path
 

@@ -8,7 +8,6 @@ from pathlib import Path
 
 from cosim.cli.common import EXIT_OK, say
 from cosim.core.errors import RunFolderError, UsageError
-from cosim.output.folder import check_writable_file
 
 FORMATS = ("png", "svg", "pdf")
 
@@ -40,6 +39,7 @@ def _output(args: argparse.Namespace, folders: list[str], signals: list[str]) ->
         raise UsageError(f"cosim plot: -o {path}: expected a .png, .svg or .pdf file")
     if not path.parent.is_dir():
         raise UsageError(f"cosim plot: -o {path}: no folder {path.parent}")
+    from cosim.output.folder import check_writable_file   # when the command runs
     check_writable_file(path)              # not a folder, writable: before any work
     return path
 

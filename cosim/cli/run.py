@@ -1,6 +1,7 @@
-"""``cosim run DIAGRAM [--out DIR] [--set PATH=VALUE ...] [--engine NAME]``: run a diagram
-and write its results, summary and plots, and ``run.log`` (every log message of the run,
-the FMUs' own included)."""
+"""``cosim run DIAGRAM [--out DIR] [--set PATH=VALUE ...] [--engine NAME] [--plots]
+[--precision N|exact]``: run a diagram and write its results and summary, its plots when
+asked (``--plots``; ``cosim plot`` draws any signal afterwards), and ``run.log`` (every log
+message of the run, the FMUs' own included)."""
 from __future__ import annotations
 
 import argparse
@@ -19,6 +20,12 @@ from cosim.cli.common import (
     overrides,
     say,
 )
+
+#: results.csv's digits by default and exactly (``cosim.output.writer.RUN_PRECISION``,
+#: ``cosim.output.results.EXACT_PRECISION``; repeated so that ``--help`` imports neither;
+#: tests/unit/cli/test_run_outputs.py checks they agree)
+RUN_PRECISION = 6
+EXACT_PRECISION = 17
 
 
 def command_run(args: argparse.Namespace) -> int:
@@ -43,7 +50,8 @@ def command_run(args: argparse.Namespace) -> int:
             folder.adopt(log)                                # this run's, from the start
             results = run(diagram, progress=progress)
         with interrupts_held():                              # the files, whole
-            folder.record(write_outputs(results, diagram, out))
+            folder.record(write_outputs(results, diagram, out, plots=args.plots,
+                                        precision=args.precision))
     say(args, describe(results.summary, out))
     return exit_status(results.summary)
 
@@ -85,13 +93,21 @@ def accuracy(summary: dict) -> str:
     signals = estimate.get("signals", {})
     worst = max(signals, key=signals.get) if signals else None
     text = (f"estimated error {estimate['max_abs_error']:.2g}"
-            + (f" (largest in {worst})" if worst else "") + " by step halving")
+            + (f" (largest in {worst})" if worst else "") + f" by {_method_name(estimate)}")
     return text if estimate["reliable"] else text + ", UNRELIABLE: " + estimate["why"]
+
+
+def _method_name(estimate: dict) -> str:
+    """How the estimate was made, in a few words (its ``method``'s first words)."""
+    method = estimate.get("method", "")
+    if method.startswith("richardson"):
+        return "Richardson extrapolation from runs at 2h and 8h"
+    return method.split(":")[0] or "another run"
 
 
 def register(subparsers) -> None:
     """Add the run subcommand."""
-    parser = subparsers.add_parser("run", help="run a diagram and write results and plots")
+    parser = subparsers.add_parser("run", help="run a diagram and write its results (plots with --plots)")
     parser.add_argument("diagram", help="the YAML diagram file")
     parser.add_argument("--out", help="output folder (default runs/<diagram name>)")
     add_force_option(parser)
@@ -101,4 +117,26 @@ def register(subparsers) -> None:
                         help="the co-simulation engine (same as simulation.engine)")
     engine.add_argument("--compiled", action="store_const", const="compiled", dest="engine",
                         help="short for --engine compiled")
+    parser.add_argument("--plots", action="store_true",
+                        help="also draw the diagram's plots (its plots: section) into the "
+                             "folder (matplotlib; off by default, `cosim plot` draws any "
+                             "signal later)")
+    parser.add_argument("--precision", type=precision, default=RUN_PRECISION,
+                        metavar="N|exact",
+                        help=f"significant digits of results.csv (default {RUN_PRECISION}; "
+                             f"'exact' or 17: every number as computed, read back bit for bit)")
     parser.set_defaults(handler=command_run)
+
+
+def precision(text: str) -> int:
+    """``--precision``'s value: 1..17 significant digits, or ``exact`` (17)."""
+    if text == "exact":
+        return EXACT_PRECISION
+    try:
+        digits = int(text)
+    except ValueError:
+        digits = 0
+    if not 1 <= digits <= EXACT_PRECISION:
+        raise argparse.ArgumentTypeError(f"expected 1..{EXACT_PRECISION} significant digits "
+                                         f"or 'exact', not '{text}'")
+    return digits

@@ -34,9 +34,15 @@ def find_c_compiler() -> list[str]:
                       "FMU export compiles the generated C code")
 
 
+#: how many times this process has run the C compiler (``compile_shared_library``): a
+#: sweep over tunable parameters compiles once per diagram structure (tests count it)
+COMPILES = {"count": 0}
+
+
 def compile_shared_library(sources: Sequence[Path], target: Path,
                            include_dirs: Sequence[Path]) -> None:
     """``cc -O2 -fPIC -shared -fvisibility=hidden`` the sources into ``target`` (-lm only)."""
+    COMPILES["count"] += 1
     command = find_c_compiler() + list(CFLAGS) + [f"-I{d}" for d in include_dirs] \
         + [str(s) for s in sources] + ["-o", str(target), "-lm"]
     try:

@@ -39,7 +39,6 @@ from cosim.core.errors import (
 from cosim.core.settings import SimulationSettings
 from cosim.loading.library import block_factories
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
-from cosim.output.drawing import diagram_svg
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
 
@@ -139,7 +138,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
                                file=file, line=lines.key_line(key))
     if overrides:
         data = apply_overrides(data, overrides, file)
-    diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=diagram_svg)
+    diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=_diagram_svg)
     diagram.settings = _settings(data.get("simulation"), lines, overrides or {})
     _add_blocks(diagram, data.get("blocks"), lines, base_dir)
     _add_connections(diagram, data.get("connections"), lines)
@@ -280,3 +279,10 @@ def _record(entries: Any, lines: LineMap) -> list[str] | None:
         raise DiagramError("'record' must be a list of signals like plant.q",
                            file=lines.file, line=lines.line("record"))
     return entries
+
+
+def _diagram_svg(diagram: Diagram) -> str:
+    """The diagram drawn as SVG (``cosim.output.drawing``: matplotlib and networkx, imported
+    only when a notebook asks for the picture)."""
+    from cosim.output.drawing import diagram_svg
+    return diagram_svg(diagram)

@@ -14,6 +14,14 @@ from cosim.core.signals import parse_signal
 #: how many signals the short repr names before "..."
 REPR_SIGNALS = 6
 
+#: significant digits with which every float64 is written and read back bit for bit
+EXACT_PRECISION = 17
+#: significant digits of ``Results.write_csv`` unless asked (the file's format since the
+#: first release: tests/system/test_engine_digests.py holds its digests)
+CSV_PRECISION = 12
+#: the time column is never written with fewer digits (t_k = t0 + k h stays distinct)
+TIME_PRECISION = 12
+
 
 @dataclass
 class Results:
@@ -95,9 +103,21 @@ class Results:
             parts.append(values)
         return names, np.hstack(parts)
 
-    def write_csv(self, path: Path) -> None:
+    def write_csv(self, path: Path, precision: int = CSV_PRECISION) -> None:
+        """results.csv: a header (``time``, ``<block>.<port>[i]``), then one row per point,
+        each value as ``%.<precision>g`` (the time column with at least 12 digits);
+        ``precision`` 17 (``EXACT_PRECISION``) writes every number exactly, so that
+        ``Results.read`` gives back the run's own floats bit for bit. The same bytes as
+        ``np.savetxt`` with that format, without its per-row overhead."""
+        if not 1 <= precision <= EXACT_PRECISION:
+            raise ValueError(f"precision must be 1..{EXACT_PRECISION} significant digits, "
+                             f"not {precision}")
         names, table = self.columns()
-        np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.12g")
+        formats = [f"%.{max(precision, TIME_PRECISION)}g"] + [f"%.{precision}g"] * (len(names) - 1)
+        row = ",".join(formats) + "\n"
+        with open(path, "w") as file:
+            file.write(",".join(names) + "\n")
+            file.writelines([row % values for values in map(tuple, table.tolist())])
 
     def write_summary(self, path: Path) -> None:
         path.write_text(json.dumps(self.summary, indent=2, default=jsonable) + "\n")

@@ -58,8 +58,8 @@ LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated 
 STEP_FROM_OUTPUTS
 
 __attribute__((visibility("default")))
-long cosim_run_loop(double t_start, double h, long n_steps, double bound, double *x,
-                    double *x_before, double *records, int *bad_state) {
+long cosim_run_loop(const double *p, double t_start, double h, long n_steps, double bound,
+                    double *x, double *x_before, double *records, int *bad_state) {
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {0};
     double zoh[MODEL_ARRAY(MODEL_NZOH)];
@@ -82,7 +82,7 @@ long cosim_run_loop(double t_start, double h, long n_steps, double bound, double
 }
 
 __attribute__((visibility("default")))
-void cosim_initial_state(double *x) { model_initial_state(model_parameter_start, x); }
+void cosim_initial_state(const double *p, double *x) { model_initial_state(p, x); }
 """
 
 
@@ -103,6 +103,21 @@ def fold_parameters(model: GroupModel) -> GroupModel:
                    state_start=fold(model.state_start), steppers=steppers)
 
 
+def without_parameter_values(model: GroupModel) -> GroupModel:
+    """The model with its parameters' values left out of its source (zeros in
+    ``model_parameter_start``): the compiled loop is given them at run time
+    (``cosim_run_loop(p, ...)``), so the library, cached by a hash of its sources, serves
+    every value of the tunable parameters; structural ones shape the expressions and still
+    make a library of their own, as do numbers computed from parameters in Python (the
+    exact ZOH matrices of linear blocks on the Jacobi coupling)."""
+    return replace(model, params=[replace(slot, value=0.0) for slot in model.params])
+
+
+def parameter_vector(model: GroupModel) -> np.ndarray:
+    """The values of the model's parameters, in its order (the loop's ``p``)."""
+    return np.array([float(slot.value) for slot in model.params] or [0.0])
+
+
 def _step_from_outputs(model: GroupModel) -> str:
     """What the loop calls at each communication point (``LOOP_OUTPUTS``) and to step
     (``LOOP_STEP``). Continuous coupling: the outputs and dx/dt in one pass, dx/dt then the
@@ -113,17 +128,16 @@ def _step_from_outputs(model: GroupModel) -> str:
         return "\n".join([
             outputs_and_derivatives_function(model),
             "#define LOOP_OUTPUTS(t, x, u, y, dx) "
-            "model_outputs_and_derivatives(model_parameter_start, t, x, u, y, dx)",
+            "model_outputs_and_derivatives(p, t, x, u, y, dx)",
             "#define LOOP_STEP(t, h, x, u, y, dx, zoh) "
-            "model_step_from_first(model_parameter_start, t, h, x, u, dx)"])
+            "model_step_from_first(p, t, h, x, u, dx)"])
     parts = [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
              if s.method != "zoh"]
     return "\n".join(parts + [step_from_outputs_function(model),
                               "#define LOOP_OUTPUTS(t, x, u, y, dx) "
-                              "model_outputs(model_parameter_start, t, x, u, y)",
+                              "model_outputs(p, t, x, u, y)",
                               "#define LOOP_STEP(t, h, x, u, y, dx, zoh) "
-                              "model_step_from_outputs(model_parameter_start, t, h, x, u, y, "
-                              "zoh)"])
+                              "model_step_from_outputs(p, t, h, x, u, y, zoh)"])
 
 
 def cache_folder() -> Path:
@@ -150,13 +164,28 @@ def build_library(model: GroupModel, loop: str | None = None) -> Path:
     if library.exists():
         return library
     folder.mkdir(parents=True, exist_ok=True)
-    for name, text in sources.items():
-        (folder / name).write_text(text)
-    partial = folder / f"diagram.{os.getpid()}.so"
-    compile_shared_library([folder / "model.c", folder / "cosim_runtime.c", folder / "loop.c"],
-                           partial, [folder])
-    partial.replace(library)          # atomic: a concurrent run sees all or nothing
+    with _locked(folder / ".lock"):   # one compile when a sweep's workers start together
+        if library.exists():
+            return library
+        for name, text in sources.items():
+            (folder / name).write_text(text)
+        partial = folder / f"diagram.{os.getpid()}.so"
+        compile_shared_library([folder / "model.c", folder / "cosim_runtime.c",
+                                folder / "loop.c"], partial, [folder])
+        partial.replace(library)      # atomic: a concurrent run sees all or nothing
     return library
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """An exclusive lock on ``path`` (flock: released however the process ends)."""
+    import fcntl
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int, int, slice]],
@@ -175,23 +204,25 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
     except ExportError as error:
         raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
                           + " (use simulation.engine: generated or interpreted)") from None
-    model = fold_parameters(replace(model, coupling=settings.coupling))
-    library = ctypes.CDLL(str(build_library(model)))
+    model = replace(model, coupling=settings.coupling)
+    parameters = parameter_vector(model)
+    library = ctypes.CDLL(str(build_library(without_parameter_values(model))))
     run_loop = library.cosim_run_loop
     run_loop.restype = ctypes.c_long
     pointer = ctypes.POINTER(ctypes.c_double)
-    run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
-                         pointer, pointer, pointer, ctypes.POINTER(ctypes.c_int)]
+    run_loop.argtypes = [pointer, ctypes.c_double, ctypes.c_double, ctypes.c_long,
+                         ctypes.c_double, pointer, pointer, pointer, ctypes.POINTER(ctypes.c_int)]
     n_steps, n_outputs = settings.steps, len(model.outputs)
     x = np.zeros(max(len(model.states), 1))
     x_before = np.zeros_like(x)
-    library.cosim_initial_state(x.ctypes.data_as(pointer))
+    library.cosim_initial_state(parameters.ctypes.data_as(pointer), x.ctypes.data_as(pointer))
     records = np.empty((n_steps + 1, max(n_outputs, 1)))
     bad_state = ctypes.c_int(-1)
     started = clock.perf_counter()
     last = None
     with signals_held() as interrupt:     # the C loop cannot be stopped: keep what it did
-        last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+        last = run_loop(parameters.ctypes.data_as(pointer), settings.t_start, settings.step,
+                        n_steps, settings.divergence_bound,
                         x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
                         records.ctypes.data_as(pointer),
                         ctypes.byref(bad_state))

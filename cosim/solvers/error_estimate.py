@@ -1,24 +1,34 @@
-"""How far a run is from the exact solution of its diagram: an estimate by step halving.
+"""How far a run is from the exact solution of its diagram: an estimate from coarser runs.
 
-The run is repeated at h/2 (same coupling, same engine, same blocks). On the run's own grid,
-with d = max |y_h - y_h/2| per recorded signal, a scheme of order p has
-y_h - y = e and y_h/2 - y = e / 2^p, so the run's error is e = d 2^p / (2^p - 1).
+``simulation.error_estimate: richardson`` (the default) repeats the run at 2h and at 8h
+(same coupling, engine and blocks): 0.5 + 0.125 = 0.625 of the run's work. On the common
+grid, per recorded signal, with d_1 = max|y_h - y_2h| and d_3 = max|y_2h - y_8h| (both
+on the 8h grid), a scheme of order p has y_mh - y = e m^p, so
 
-Why halving and not a coarser run (Richardson from 2h and 4h, cheaper): the factor
-2^p / (2^p - 1) is 1.07 for p = 4 and 2 for p = 1, so the estimate hardly depends on the
-order actually reached. That matters here: a kink in the equations (sat, clip), a held
-input or an extrapolated FMU lowers the order, and at 2h or 4h the paper's start-up
-transient is outside RK4's asymptotic range (measured on figure2: observed orders of 1 to
-3 between 1, 2 and 4 ms), where a coarse-run estimate is off by 5x or more. The price is
-the h/2 run: twice the run's own work. ``simulation.error_estimate: none`` skips it.
+    d_3 / d_1 = (8^p - 2^p) / (2^p - 1) = 2^p (2^p + 1),
 
-The order used is the one the scheme should reach (``expected_order``); if the true order
-is lower the estimate is low by at most a factor 2 (p = 1 assumed 4). It is flagged
-unreliable where the h/2 run ends earlier than the run (a failure or divergence that the
-step decides), or where the difference is a tenth of the signal's size or more (no
-convergent regime then), and is missing where the h/2 run cannot be made (an FMU whose
-fixed internal step h/2 does not fit). The monolithic solver has no such estimate: its
-error is set by rtol and atol.
+which gives the order actually observed, p_obs (kept within 1 .. the scheme's order, the
+scheme's order where d_1 is 0); then the run's error is e = D_1 / (2^p_obs - 1), D_1 the
+largest difference to the 2h run on the whole 2h grid. Why the observed order and not the
+scheme's: a kink in the equations (sat, clip), a held input or an extrapolated FMU lowers
+the order, and on figure2 the start-up transient is outside RK4's asymptotic range at 1 to
+8 ms (observed orders 1 to 3): Richardson with order 4 from 2h alone is 7x under the true
+error there (torque.y), with the observed order within 0.36 .. 2.7x of it on every signal
+(tests/system/test_error_estimate.py holds the measured factors). Where the 8h run cannot
+be made (its step does not divide the run, or it fails or diverges) the scheme's order is
+used, and the entry says so.
+
+``halving`` repeats the run at h/2 instead (twice the run's work; the factor 2^p/(2^p-1) is
+1.07 for p = 4 and 2 for p = 1, so it hardly depends on the order reached: the more robust
+and expensive choice), and is what richardson falls back to when 2h does not divide the
+run. With step control the run is repeated at a tenth of the tolerance.
+
+The order used is the one the scheme should reach (``expected_order``), or observed. The
+estimate is flagged unreliable where a coarser run ends earlier than the run (a failure or
+divergence that the step decides), or where the difference is a tenth of the signal's size
+or more (no convergent regime then), and is missing where the other run cannot be made (an
+FMU whose fixed internal step does not fit). The monolithic solver has no such estimate:
+its error is set by rtol and atol.
 """
 from __future__ import annotations
 
@@ -63,50 +73,182 @@ def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
     signal the estimated largest error over the run, and the largest of them."""
     settings = diagram.settings
     order = expected_order(diagram, wiring)
-    finer = copy.copy(diagram)
-    if settings.step_control is None:
-        factor = 2.0 ** order / (2.0 ** order - 1.0)
-        method = (f"step halving: the run repeated at h/2, error = {factor:.3g} "
-                  f"max|y_h - y_h/2| (order {order})")
-        finer.settings = replace(settings, step=settings.step / 2.0,     # recorded on the
-                                 record_every=2 * settings.record_every)  # run's own grid
-        stride = 1
-    else:
-        # a local error tolerance tol gives a global error ~ tol^(p/(p+1)): a tenth of it
-        # divides the error by 10^(p/(p+1))
-        ratio = 10.0 ** (-order / (order + 1.0))
-        factor = 1.0 / (1.0 - ratio)
-        tolerance = settings.step_control.tolerance
-        method = (f"tolerance tenth: the run repeated at step_control tolerance "
-                  f"{tolerance / 10:g}, error = {factor:.3g} max|y - y_tight| (order {order})")
-        finer.settings = replace(settings, step_control=replace(settings.step_control,
-                                                                tolerance=tolerance / 10))
-        stride = 1
-    entry: dict = {"method": method, "coupling": settings.coupling, "order": order}
-    started = clock.perf_counter()
-    try:
-        finer.check()
-        half = run_again(finer)
-    except CosimError as error:
-        entry.update(reliable=False, max_abs_error=None,
-                     why=f"the run at h/2 cannot be made: {error.message}")
-        return entry
-    entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
-    n = min(len(results.time), (len(half.time) + stride - 1) // stride)
-    reliable = n == len(results.time)
-    signals = {}
+    if settings.step_control is not None:
+        return _tolerance_tenth(diagram, results, run_again, order)
+    if settings.error_estimate == "halving" or settings.steps % 2:
+        return _halving(diagram, results, run_again, order)
+    return _richardson(diagram, results, run_again, order)
+
+
+def _with_step(diagram: Diagram, factor: float) -> Diagram:
+    """The diagram with its step multiplied by ``factor``, recording every point."""
+    other = copy.copy(diagram)
+    other.settings = replace(diagram.settings, step=diagram.settings.step * factor,
+                             record_every=1)
+    return other
+
+
+def _run(other: Diagram, run_again: Runner) -> Results:
+    """The other run (CosimError if it cannot be made)."""
+    other.check()
+    return run_again(other)
+
+
+def _on_grid(results: Results, other: Results, step: float, t0: float
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Which rows of ``results`` and of ``other`` fall on the same communication points
+    (the points as step numbers of ``step`` from ``t0``)."""
+    own = np.rint((np.asarray(results.time) - t0) / step).astype(np.int64)
+    theirs = np.rint((np.asarray(other.time) - t0) / step).astype(np.int64)
+    _, mine, yours = np.intersect1d(own, theirs, assume_unique=True, return_indices=True)
+    return mine, yours
+
+
+def _cannot(entry: dict, what: str, error: CosimError) -> dict:
+    entry.update(reliable=False, max_abs_error=None,
+                 why=f"the run at {what} cannot be made: {error.message}")
+    return entry
+
+
+def _differences(results: Results, other: Results, step: float, t0: float
+                 ) -> tuple[dict[str, float], dict[str, float], bool, float]:
+    """Per signal max |y - y_other| on the common points and the signal's size there; and
+    whether ``other`` covered the run to its end, and the last time compared."""
+    mine, yours = _on_grid(results, other, step, t0)
+    covered = len(yours) > 0 and other.time[yours[-1]] >= results.time[-1] - 0.5 * step
+    differences, sizes = {}, {}
     for name in results.signals:
-        own = np.asarray(results[name])[:n]
-        finer_run = np.asarray(half[name])[: stride * n : stride][:n]   # on the run's grid
-        difference = float(np.max(np.abs(own - finer_run))) if n else 0.0
-        size = float(np.max(np.abs(own))) if n else 0.0
-        signals[name] = factor * difference
-        if not difference < UNRELIABLE_FRACTION * size and difference > 0:
-            reliable = False
+        own = np.asarray(results[name])[mine]
+        theirs = np.asarray(other[name])[yours]
+        differences[name] = float(np.max(np.abs(own - theirs))) if len(mine) else 0.0
+        sizes[name] = float(np.max(np.abs(own))) if len(mine) else 0.0
+    last = float(results.time[mine[-1]]) if len(mine) else float(results.time[0])
+    return differences, sizes, covered, last
+
+
+def _finish(entry: dict, signals: dict[str, float], differences: dict[str, float],
+            sizes: dict[str, float], covered: bool, last: float) -> dict:
+    reliable = covered and all(not (d >= UNRELIABLE_FRACTION * sizes[name] and d > 0)
+                               for name, d in differences.items())
     entry.update(max_abs_error=max(signals.values(), default=0.0), reliable=reliable,
-                 compared_until=float(results.time[n - 1]) if n else settings.t_start,
-                 signals=signals)
+                 compared_until=last, signals=signals)
     if not reliable:
-        entry["why"] = ("the run at h/2 ended earlier, or differs from the run by a tenth "
+        entry["why"] = ("the other run ended earlier, or differs from the run by a tenth "
                         "of a signal's size or more: the step decides the outcome")
     return entry
+
+
+def _richardson(diagram: Diagram, results: Results, run_again: Runner, order: int) -> dict:
+    """From runs at 2h and 8h, the order observed per signal (module docstring)."""
+    settings = diagram.settings
+    h, t0 = settings.step, settings.t_start
+    entry: dict = {"method": f"richardson: runs at 2h and 8h, error = max|y_h - y_2h| / "
+                             f"(2^p - 1), p the order observed per signal (1..{order})",
+                   "coupling": settings.coupling, "order": order}
+    started = clock.perf_counter()
+    try:
+        double = _run(_with_step(diagram, 2.0), run_again)
+    except CosimError as error:
+        return _cannot(entry, "2h", error)
+    eighth = None
+    why_not = None
+    if settings.steps % 8 == 0 and not len(results.time) < 2:
+        try:
+            eighth = _run(_with_step(diagram, 8.0), run_again)
+        except CosimError as error:
+            why_not = error.message
+        else:
+            if eighth.status != "ok":
+                why_not, eighth = f"it ended {eighth.status}", None
+    else:
+        why_not = "8h does not divide the run"
+    entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
+    differences, sizes, covered, last = _differences(results, double, h, t0)
+    orders = {name: float(order) for name in results.signals}
+    if eighth is not None:
+        fine, coarse = _three_way(results, double, eighth, h, t0)
+        orders = {name: observed_order(fine[name], coarse[name], order)
+                  for name in results.signals}
+        entry["observed_orders"] = orders
+    else:
+        entry["why_order"] = f"no run at 8h ({why_not}): order {order} assumed"
+    signals = {name: d / (2.0 ** orders[name] - 1.0) for name, d in differences.items()}
+    return _finish(entry, signals, differences, sizes, covered, last)
+
+
+def _three_way(results: Results, double: Results, eighth: Results, h: float, t0: float
+               ) -> tuple[dict[str, float], dict[str, float]]:
+    """Per signal max|y_h - y_2h| and max|y_2h - y_8h| on the points the three runs share."""
+    steps = [np.rint((np.asarray(run.time) - t0) / h).astype(np.int64)
+             for run in (results, double, eighth)]
+    common = np.intersect1d(np.intersect1d(steps[0], steps[1]), steps[2])
+    rows = [np.searchsorted(k, common) for k in steps]
+    fine, coarse = {}, {}
+    for name in results.signals:
+        y1, y2, y8 = (np.asarray(run[name])[r] for run, r in zip((results, double, eighth),
+                                                                  rows))
+        fine[name] = float(np.max(np.abs(y1 - y2))) if len(common) else 0.0
+        coarse[name] = float(np.max(np.abs(y2 - y8))) if len(common) else 0.0
+    return fine, coarse
+
+
+def observed_order(fine: float, coarse: float, order: int) -> float:
+    """The order p with coarse / fine = 2^p (2^p + 1) (fine = max|y_h - y_2h|, coarse =
+    max|y_2h - y_8h|), kept within 1 .. ``order``; ``order`` where fine is 0."""
+    if not fine > 0 or not np.isfinite(coarse):
+        return float(order)
+    ratio = coarse / fine
+    power = (-1.0 + np.sqrt(1.0 + 4.0 * ratio)) / 2.0           # 2^p
+    if not power > 0:
+        return 1.0
+    return float(min(max(np.log2(power), 1.0), float(order)))
+
+
+def _halving(diagram: Diagram, results: Results, run_again: Runner, order: int) -> dict:
+    """The run repeated at h/2: error = 2^p / (2^p - 1) max|y_h - y_h/2|."""
+    settings = diagram.settings
+    factor = 2.0 ** order / (2.0 ** order - 1.0)
+    entry: dict = {"method": f"step halving: the run repeated at h/2, error = {factor:.3g} "
+                             f"max|y_h - y_h/2| (order {order})",
+                   "coupling": settings.coupling, "order": order}
+    if settings.error_estimate != "halving":
+        entry["why_method"] = "2h does not divide the run"
+    finer = copy.copy(diagram)
+    finer.settings = replace(settings, step=settings.step / 2.0,     # recorded on the
+                             record_every=2 * settings.record_every)  # run's own grid
+    return _repeat(entry, finer, results, run_again, factor, settings.step)
+
+
+def _tolerance_tenth(diagram: Diagram, results: Results, run_again: Runner, order: int
+                     ) -> dict:
+    """Step control: the run repeated at a tenth of the tolerance. A local error tolerance
+    tol gives a global error ~ tol^(p/(p+1)): a tenth of it divides the error by
+    10^(p/(p+1))."""
+    settings = diagram.settings
+    ratio = 10.0 ** (-order / (order + 1.0))
+    factor = 1.0 / (1.0 - ratio)
+    tolerance = settings.step_control.tolerance
+    entry: dict = {"method": f"tolerance tenth: the run repeated at step_control tolerance "
+                             f"{tolerance / 10:g}, error = {factor:.3g} max|y - y_tight| "
+                             f"(order {order})",
+                   "coupling": settings.coupling, "order": order}
+    tighter = copy.copy(diagram)
+    tighter.settings = replace(settings, step_control=replace(settings.step_control,
+                                                              tolerance=tolerance / 10))
+    return _repeat(entry, tighter, results, run_again, factor, settings.step)
+
+
+def _repeat(entry: dict, other: Diagram, results: Results, run_again: Runner, factor: float,
+            step: float) -> dict:
+    """The other run on the run's own grid: error = factor max|y - y_other|."""
+    started = clock.perf_counter()
+    try:
+        again = _run(other, run_again)
+    except CosimError as error:
+        return _cannot(entry, "h/2" if "halving" in entry["method"] else "a tenth of the "
+                       "tolerance", error)
+    entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
+    differences, sizes, covered, last = _differences(results, again, step,
+                                                     other.settings.t_start)
+    signals = {name: factor * d for name, d in differences.items()}
+    return _finish(entry, signals, differences, sizes, covered, last)

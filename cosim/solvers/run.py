@@ -219,7 +219,7 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
         LOG.info("%s: engine interpreted (%s)", diagram.file or "diagram", choice.reason)
         results = _run_checked(diagram, wiring, choice, progress)
     settings = diagram.settings
-    if settings.solver == "cosim" and settings.error_estimate == "halving" \
+    if settings.solver == "cosim" and settings.error_estimate != "none" \
             and results.status != "interrupted":          # stopped: no second run
         try:
             results.summary["error_estimate"] = estimate_error(

@@ -148,28 +148,31 @@ def test_sampled_controller_is_the_zoh_sampled_system():
     assert np.all(u[instants[0] + 1: instants[1]] == u[instants[0]])
 
 
-def _estimate_and_truth(text: str) -> tuple[dict, float]:
+def _estimate_and_truth(text: str, method: str = "richardson") -> tuple[dict, float]:
     diagram = cosim.diagram_from_text(text.replace("error_estimate: none",
-                                                   "error_estimate: halving"))
+                                                   f"error_estimate: {method}"))
     results = cosim.run(diagram)
     exact = exact_positions(results.time)
     got = np.column_stack([results["mass1.y[0]"], results["mass2.y[0]"]])
     return results.summary["error_estimate"], float(np.max(np.abs(got - exact)))
 
 
+@pytest.mark.parametrize("method", ["richardson", "halving"])
 @pytest.mark.parametrize("coupling", ["continuous", "jacobi"])
-def test_the_error_estimate_is_within_3x_of_the_true_error(coupling):
-    estimate, truth = _estimate_and_truth(oscillator_text(0.01, coupling))
+def test_the_error_estimate_is_within_3x_of_the_true_error(coupling, method):
+    estimate, truth = _estimate_and_truth(oscillator_text(0.01, coupling), method)
     assert estimate["reliable"] and estimate["coupling"] == coupling
+    assert estimate["method"].startswith("richardson" if method == "richardson" else "step")
     assert truth / 3 < estimate["max_abs_error"] < 3 * truth, (estimate, truth)
 
 
 @pytest.mark.needs_cc
+@pytest.mark.parametrize("method", ["richardson", "halving"])
 @pytest.mark.parametrize("extrapolation", [0, 1])
-def test_the_error_estimate_across_an_fmu_is_within_3x(mass2_fmu, extrapolation):
+def test_the_error_estimate_across_an_fmu_is_within_3x(mass2_fmu, extrapolation, method):
     fmu_block = ("{type: fmu, path: %s, interface: cs, inputs: {u: ['mass2.u[0]']}, "
                  "outputs: {y: ['mass2.y[0]']}, extrapolation: %d}"
                  % (mass2_fmu, extrapolation))
-    estimate, truth = _estimate_and_truth(oscillator_text(0.004, mass2=fmu_block))
+    estimate, truth = _estimate_and_truth(oscillator_text(0.004, mass2=fmu_block), method)
     assert estimate["order"] == extrapolation + 1
     assert truth / 3 < estimate["max_abs_error"] < 3 * truth, (estimate, truth)

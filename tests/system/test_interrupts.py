@@ -49,7 +49,7 @@ def test_a_signal_stops_the_run_and_the_results_so_far_are_written(figure2_yaml,
                                                                    engine, after_s, sent,
                                                                    status):
     out = tmp_path / "out"
-    process = start(figure2_yaml, out, "--engine", engine)
+    process = start(figure2_yaml, out, "--engine", engine, "--plots")
     wait_for_the_loop(process, out, after_s)
     process.send_signal(sent)
     stdout, stderr = process.communicate(timeout=120)

@@ -174,7 +174,7 @@ def test_unreachable_point_on_the_command_line(circle, cli, tmp_path):
     args = []
     for key, value in out_of_reach_circle().items():
         args += ["--set", f"{key}={value}"]
-    code, out, err = cli("run", circle, "--out", tmp_path / "run", *args)
+    code, out, err = cli("run", circle, "--out", tmp_path / "run", "--plots", *args)
     assert code == 4
     assert err.count("\n") == 1
     assert err.startswith("cosim: failed: block 'inverse', t = 2.4535 s: desired point "

@@ -152,7 +152,7 @@ def test_an_out_that_cannot_be_written_is_refused(cli, write_yaml):
 def test_an_out_holding_files_is_refused_unless_force(cli, write_yaml, tmp_path):
     path = write_yaml(SMALL)
     out = tmp_path / "out"
-    assert cli("run", path, "--out", out)[0] == 0
+    assert cli("run", path, "--out", out, "--plots")[0] == 0
     before = (out / "results.csv").read_text()
     code, _, err = cli("run", path, "--out", out, "--set", "simulation.t_end=0.2")
     assert code == 2 and "already holds files" in err and "--force" in err
@@ -160,7 +160,8 @@ def test_an_out_holding_files_is_refused_unless_force(cli, write_yaml, tmp_path)
     # --force replaces the earlier run's files, here the plot it had and this run has not
     (out / "notes.txt").write_text("mine")
     renamed = write_yaml(small(**{"  response:": "  step_response:"}), "renamed.yaml")
-    code, _, err = cli("run", renamed, "--out", out, "--force", "--set", "simulation.t_end=0.2")
+    code, _, err = cli("run", renamed, "--out", out, "--force", "--plots", "--set",
+                       "simulation.t_end=0.2")
     assert code == 0, err
     assert not (out / "response.png").exists() and (out / "step_response.png").exists()
     assert (out / "notes.txt").read_text() == "mine"                # not ours: left alone
@@ -182,7 +183,7 @@ def test_a_folder_another_run_is_writing_into_is_refused(cli, write_yaml, tmp_pa
 
 def test_no_temporary_file_is_left_after_a_run(cli, write_yaml, tmp_path):
     out = tmp_path / "out"
-    assert cli("run", write_yaml(SMALL), "--out", out)[0] == 0
+    assert cli("run", write_yaml(SMALL), "--out", out, "--plots")[0] == 0
     assert sorted(p.name for p in out.iterdir()) == [
         ".cosim-files", ".cosim.lock", "response.png", "results.csv", "run.log",
         "summary.json"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import json
 
+import numpy as np
 import pytest
 
 
@@ -11,7 +12,8 @@ import pytest
 def figure2_run(figure2_yaml, tmp_path_factory):
     from cosim.cli.main import main
     out = tmp_path_factory.mktemp("figure2")
-    code = main(["run", str(figure2_yaml), "--out", str(out), "--set", "simulation.t_end=2"])
+    code = main(["run", str(figure2_yaml), "--out", str(out), "--set", "simulation.t_end=2",
+                 "--plots"])
     return code, out
 
 
@@ -34,9 +36,61 @@ def test_run_writes_results_summary_and_plots(figure2_run):
     assert metrics["max_abs_error_after_5s"] is None          # the run ended before 5 s
     assert len(metrics["rms_error"]) == 2 and len(metrics["final_p_hat"]) == 2
     final = [float(rows[-1][header.index(f"estimator.p_hat[{i}]")]) for i in range(2)]
-    assert metrics["final_p_hat"] == pytest.approx(final, rel=1e-9)
-    for plot in ("tracking.png", "estimates.png"):
+    # results.csv has 6 significant digits by default (--precision)
+    assert summary["csv_precision"] == 6
+    assert metrics["final_p_hat"] == pytest.approx(final, rel=5e-6)
+    assert metrics["final_p_hat"] != pytest.approx(final, rel=1e-12)
+    for plot in ("tracking.png", "estimates.png"):               # asked for with --plots
         assert (out / plot).stat().st_size > 10_000
+
+
+def test_run_writes_no_plots_unless_asked_and_no_matplotlib(figure2_yaml, tmp_path):
+    import subprocess
+    import sys
+    probe = ("import sys; from cosim.cli.main import main; code = main(sys.argv[1:]); "
+             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'; sys.exit(code)")
+    done = subprocess.run([sys.executable, "-c", probe, "run", str(figure2_yaml), "--out",
+                           str(tmp_path / "out"), "--set", "simulation.t_end=0.2", "-q"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        ".cosim-files", ".cosim.lock", "results.csv", "run.log", "summary.json"]
+
+
+def test_run_precision_exact_reads_back_the_runs_numbers_bit_for_bit(figure2_yaml, tmp_path):
+    import cosim
+    from cosim.cli.main import main
+    from cosim.output.results import Results
+    overrides = {"simulation.t_end": 0.5, "simulation.error_estimate": "none"}
+    args = [f"--set={key}={value}" for key, value in overrides.items()]
+    assert main(["run", str(figure2_yaml), "--out", str(tmp_path / "x"), "--precision",
+                 "exact", "-q", *args]) == 0
+    assert main(["run", str(figure2_yaml), "--out", str(tmp_path / "six"), "-q", *args]) == 0
+    run = cosim.run(cosim.load(figure2_yaml, overrides))
+    exact, six = Results.read(tmp_path / "x"), Results.read(tmp_path / "six")
+    assert np.array_equal(exact.time, run.time)
+    for name in run.signals:
+        assert np.array_equal(exact[name], run[name]), name        # every bit
+        assert np.allclose(six[name], run[name], rtol=5e-6, atol=0)
+    assert exact.summary["csv_precision"] == 17 and six.summary["csv_precision"] == 6
+    # and what Results.read gives is exactly what the file holds
+    text = (tmp_path / "six" / "results.csv").read_text().splitlines()[-1].split(",")
+    assert [float(v) for v in text] == [six.time[-1], *np.concatenate(
+        [six[name][-1] for name in six.signals])]
+
+
+@pytest.mark.parametrize("value", ["0", "18", "six"])
+def test_run_precision_out_of_range_is_one_line(figure2_yaml, cli, tmp_path, value):
+    code, _, err = cli("run", figure2_yaml, "--out", tmp_path / "p", "--precision", value)
+    assert code == 2 and err.count("\n") == 1 and "significant digits" in err
+    assert not (tmp_path / "p").exists()
+
+
+def test_the_cli_precision_constants_are_the_writers(figure2_yaml):
+    from cosim.cli import run
+    from cosim.output.results import EXACT_PRECISION
+    from cosim.output.writer import RUN_PRECISION
+    assert (run.RUN_PRECISION, run.EXACT_PRECISION) == (RUN_PRECISION, EXACT_PRECISION)
 
 
 def test_set_overrides_a_block_parameter(figure2_yaml, cli, tmp_path):

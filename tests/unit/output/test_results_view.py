@@ -22,7 +22,7 @@ def figure2_run(figure2_yaml, tmp_path_factory):
     from cosim.cli.main import main
     folder = tmp_path_factory.mktemp("figure2")
     assert main(["run", str(figure2_yaml), "--out", str(folder), "-q",
-                 "--set", "simulation.t_end=6"]) == 0
+                 "--set", "simulation.t_end=6", "--plots"]) == 0
     return Results.read(folder), folder
 
 
@@ -41,7 +41,9 @@ def test_reading_a_run_folder_gives_back_the_arrays(figure2_yaml, figure2_run):
     results = cosim.run(cosim.load(figure2_yaml, SHORT))
     assert list(read.signals) == list(results.signals)
     np.testing.assert_allclose(read.time, results.time)
-    np.testing.assert_allclose(read["plant.q"], results["plant.q"], rtol=1e-11, atol=1e-14)
+    # cosim run writes 6 significant digits by default (--precision exact: every bit,
+    # tests/unit/cli/test_cli.py)
+    np.testing.assert_allclose(read["plant.q"], results["plant.q"], rtol=5e-6, atol=1e-300)
     assert read.unit("plant.q[1]") == "rad" and read.status == "ok"
 
 

@@ -40,12 +40,16 @@ def test_second_run_reuses_the_cached_library(figure2_yaml, cache, monkeypatch):
         raise AssertionError("recompiled")
     monkeypatch.setattr(compiled, "compile_shared_library", no_compiler)
     assert cosim.run(diagram()).summary["status"] == "ok"
-    # a changed parameter is a different program
+    # a changed tunable parameter is a run-time value of the same program (issue 26) ...
+    assert cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.1,
+                                               "simulation.engine": "compiled",
+                                               "vsc.phi": 10})).summary["status"] == "ok"
+    # ... a structural one a different program
     monkeypatch.undo()
     monkeypatch.setenv("COSIM_CACHE", str(cache))
     cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.1,
                                         "simulation.engine": "compiled",
-                                        "vsc.phi": 10}))
+                                        "vsc.mode": "sgn"}))
     assert len(list(cache.rglob("diagram.so"))) == 2
 
 

@@ -1,0 +1,65 @@
+"""The default error estimate (Richardson from runs at 2h and 8h, the order observed per
+signal; cosim/solvers/error_estimate.py) against the true error of figure2's run, from
+LSODA at rtol 1e-12 (its own error about 1.4e-12 rad, far below the run's).
+
+Measured (2026-12-23): estimate / true error per signal plant.q 2.7, plant.qdot 0.86,
+reference.s 1.4, estimator.p_hat 0.49, torque.y 0.46, actuator.y 0.36; observed orders
+2.0 to 2.7 (RK4's 4 is not reached at 1 to 8 ms in the start-up transient, where the
+largest errors are). Richardson with order 4 from 2h alone would be 0.13x on actuator.y.
+The two-mass oscillator (tests/system/test_convergence_orders.py) checks the same within
+3x where the order is reached (continuous), where it is 1 (Jacobi) and across a CS FMU.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim.solvers.error_estimate import observed_order
+
+
+@pytest.fixture(scope="module")
+def tight(figure2_yaml):
+    return cosim.run(cosim.load(figure2_yaml, {"simulation.solver": "monolithic",
+                                               "simulation.rtol": 1e-12,
+                                               "simulation.atol": 1e-14}))
+
+
+@pytest.mark.slow
+def test_figure2_estimate_is_within_3x_of_the_true_error_on_every_signal(figure2_yaml, tight):
+    run = cosim.run(cosim.load(figure2_yaml))
+    estimate = run.summary["error_estimate"]
+    assert estimate["method"].startswith("richardson") and estimate["reliable"]
+    assert np.array_equal(run.time, tight.time)
+    for name in run.signals:
+        truth = float(np.max(np.abs(run[name] - tight[name])))
+        if truth < 1e-9:                      # trajectory.qd: a source, exact in both
+            assert estimate["signals"][name] < 1e-9
+            continue
+        assert truth / 3 < estimate["signals"][name] < 3 * truth, (name, truth, estimate)
+    assert 1.0 <= min(estimate["observed_orders"].values())
+    assert max(estimate["observed_orders"].values()) <= 4.0
+
+
+def test_the_observed_order_inverts_the_three_runs_differences():
+    for p in (1.0, 2.0, 3.5, 4.0):
+        fine = 2.0 ** p - 1.0                  # |y_h - y_2h| for e_h = 1
+        coarse = 8.0 ** p - 2.0 ** p           # |y_2h - y_8h|
+        assert observed_order(fine, coarse, 4) == pytest.approx(p)
+    assert observed_order(1.0, 1e6, 4) == 4.0          # above the scheme's order: its order
+    assert observed_order(1.0, 0.5, 4) == 1.0          # below 1 (no convergence): 1
+    assert observed_order(0.0, 1.0, 4) == 4.0          # no difference: the scheme's order
+
+
+def test_a_run_whose_step_count_is_odd_falls_back_to_halving(figure2_yaml):
+    run = cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.101}))
+    estimate = run.summary["error_estimate"]
+    assert estimate["method"].startswith("step halving")
+    assert estimate["why_method"] == "2h does not divide the run"
+
+
+def test_a_run_whose_step_count_8h_does_not_divide_assumes_the_schemes_order(figure2_yaml):
+    run = cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.102}))
+    estimate = run.summary["error_estimate"]
+    assert estimate["method"].startswith("richardson") and "observed_orders" not in estimate
+    assert estimate["why_order"] == "no run at 8h (8h does not divide the run): order 4 assumed"
