@@ -10,12 +10,24 @@ the large chains stay short. The last column is the spread of the chain's final 
 between the three modes (same method and step, so it should be rounding, ~1e-15).
 
     python benchmarks/bench_chain.py [--runs 3] [--sizes 10 30 100 300 1000]
+
+With ``--compile`` it measures instead what a first compiled run costs (issue 26): for each
+N, ``--runs`` runs of the chain (100 steps) on the compiled engine each with an empty
+cache (a fresh ``$COSIM_CACHE``), the median of the whole ``cosim.run`` call and of the C
+compiler's part of it (wall and the compiler processes' CPU time), and the ratio of each
+size's time to the previous size's:
+
+    python benchmarks/bench_chain.py --compile --runs 5 --sizes 1000 3000
 """
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import statistics
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -60,11 +72,75 @@ def measure(n: int, overrides: dict, runs: int) -> tuple[float, float]:
     return statistics.median(times), last
 
 
+def children_cpu() -> float:
+    """CPU time (s) of this process's finished children (the C compiler)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def measure_compile(n: int, runs: int) -> tuple[float, float, float]:
+    """Medians over ``runs`` cold-cache compiled runs of the N-chain (100 steps): the whole
+    cosim.run call (s), the compiler's wall time in it (s), the compiler's CPU time (s)."""
+    from cosim.codegen import toolchain
+    from cosim.solvers import compiled
+    original = toolchain.compile_shared_library
+    spent: list[float] = []
+
+    def timed(*args, **kwargs):
+        started = time.perf_counter()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            spent.append(time.perf_counter() - started)
+
+    compiled.compile_shared_library = timed
+    text = chain_yaml(n, 100)
+    calls, compiler, cpu = [], [], []
+    try:
+        for _ in range(runs):
+            with tempfile.TemporaryDirectory() as cache:
+                os.environ["COSIM_CACHE"] = cache
+                diagram = diagram_from_text(text, overrides={"simulation.engine": "compiled",
+                                                             "simulation.error_estimate":
+                                                             "none"})
+                spent.clear()
+                before = children_cpu()
+                started = time.perf_counter()
+                results = cosim.run(diagram)
+                calls.append(time.perf_counter() - started)
+                assert results.summary["status"] == "ok" and len(spent) == 1
+                compiler.append(spent[0])
+                cpu.append(children_cpu() - before)
+    finally:
+        compiled.compile_shared_library = original
+    return statistics.median(calls), statistics.median(compiler), statistics.median(cpu)
+
+
+def main_compile(args) -> None:
+    print(f"compiled chain, cold cache, median of {args.runs} runs (load average "
+          f"{os.getloadavg()[0]:.2f} at the start)")
+    print(f"{'N':>6s} {'run call s':>11s} {'cc wall s':>10s} {'cc cpu s':>9s} "
+          f"{'call ratio':>11s} {'cpu ratio':>10s}")
+    previous = None
+    for n in args.sizes:
+        call, wall, cpu = measure_compile(n, args.runs)
+        ratios = ("" if previous is None else
+                  f"{call / previous[0]:11.2f} {cpu / previous[1]:10.2f}")
+        print(f"{n:6d} {call:11.2f} {wall:10.2f} {cpu:9.2f} {ratios}", flush=True)
+        previous = (call, cpu)
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 100, 300, 1000])
+    parser.add_argument("--compile", action="store_true",
+                        help="the first compiled run's cost (cold cache) instead")
     args = parser.parse_args()
+    if args.compile:
+        main_compile(args)
+        return
     print(f"chain benchmark, median of {args.runs} runs, ns per block per step")
     print(f"{'N':>5s} {'steps':>6s} " + " ".join(f"{m:>16s}" for m in MODES)
           + f" {'last y agree':>13s}")

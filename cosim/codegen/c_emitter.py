@@ -153,8 +153,15 @@ void model_step(const double *p, double t, double h, double *x, const double *u,
 """
 
 
-def model_source(model: GroupModel) -> str:
-    """``model.c``: the group's equations and its one-step advance, in C."""
+#: the functions of model.c besides the arrays and ``model_initial_state``
+MODEL_FUNCTIONS = ("outputs", "derivatives", "step", "zoh")
+
+
+def model_source(model: GroupModel, functions: tuple[str, ...] = MODEL_FUNCTIONS) -> str:
+    """``model.c``: the group's equations and its one-step advance, in C. ``functions``
+    says which of ``MODEL_FUNCTIONS`` to write (an FMU needs all; a compiled run's loop
+    has its own step, so writing only what it calls halves what the compiler reads);
+    without ``zoh`` the ZOH functions are stubs (no matrix exponential computed)."""
     names = (["time"] + [p.name for p in model.params] + [s.name for s in model.inputs]
              + [s.name for s in model.outputs] + [s.name for s in model.states]
              + [f"der({s.name})" for s in model.states])
@@ -170,22 +177,57 @@ def model_source(model: GroupModel) -> str:
                   emit_assignments(model.state_start, [f"x[{k}]" for k in
                                                        range(len(model.states))]),
                   "p", "x"),
-        _function("void model_outputs(const double *p, double t, const double *x, "
-                  "const double *u, double *y)",
-                  emit_assignments(model.output_exprs,
-                                   [f"y[{k}]" for k in range(len(model.outputs))]),
-                  "p", "t", "x", "u", "y"),
-        _function("void model_derivatives(const double *p, double t, const double *x, "
-                  "const double *u, double *dx)",
-                  emit_assignments(model.derivative_exprs,
-                                   [f"dx[{k}]" for k in range(len(model.states))]),
-                  "p", "t", "x", "u", "dx"),
     ]
-    parts += [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
-              if s.method in METHODS]
-    parts += _zoh_functions(model)
-    parts.append(_step_function(model))
+    if "outputs" in functions:
+        parts.append(_function("void model_outputs(const double *p, double t, const double *x, "
+                               "const double *u, double *y)",
+                               emit_assignments(model.output_exprs,
+                                                [f"y[{k}]" for k in range(len(model.outputs))]),
+                               "p", "t", "x", "u", "y"))
+    if "derivatives" in functions or "step" in functions:
+        parts.append(_function("void model_derivatives(const double *p, double t, "
+                               "const double *x, const double *u, double *dx)",
+                               emit_assignments(model.derivative_exprs,
+                                                [f"dx[{k}]" for k in range(len(model.states))]),
+                               "p", "t", "x", "u", "dx"))
+    if "step" in functions:
+        parts += [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
+                  if s.method in METHODS]
+    parts += _zoh_functions(model) if "zoh" in functions else _zoh_stubs()
+    if "step" in functions:
+        parts.append(_step_function(model))
+    parts += _unused_stubs(functions)
     return "\n".join(parts) + "\n"
+
+
+#: the signatures the runtime's model instance links against (cosim_runtime.c)
+_SIGNATURES = {
+    "outputs": "void model_outputs(const double *p, double t, const double *x, "
+               "const double *u, double *y)",
+    "derivatives": "void model_derivatives(const double *p, double t, const double *x, "
+                   "const double *u, double *dx)",
+    "step": "void model_step(const double *p, double t, double h, double *x, "
+            "const double *u, const double *zoh)",
+}
+
+
+def _unused_stubs(functions: tuple[str, ...]) -> list[str]:
+    """For a model.c written for a compiled run's own loop: the functions it leaves out,
+    which the runtime's FMU instance (linked, never used there) refers to, abort if
+    called."""
+    missing = [name for name in _SIGNATURES if name not in functions
+               and not (name == "derivatives" and "step" in functions)]
+    if not missing:
+        return []
+    return ["void abort(void);"] + [_SIGNATURES[name] + " {\n    abort();\n}\n"
+                                    for name in missing]
+
+
+def _zoh_stubs() -> list[str]:
+    """``model_zoh_default`` and ``model_zoh`` doing nothing: for a loop that uses no ZOH
+    matrices (the continuous coupling)."""
+    return [_function("void model_zoh_default(double *zoh)", [], "zoh"),
+            _function("void model_zoh(double h, double *zoh)", [], "h", "zoh")]
 
 
 def _function(signature: str, body: list[str], *arguments: str) -> str:

@@ -40,17 +40,51 @@ COMPILES = {"count": 0}
 
 
 def compile_shared_library(sources: Sequence[Path], target: Path,
-                           include_dirs: Sequence[Path]) -> None:
-    """``cc -O2 -fPIC -shared -fvisibility=hidden`` the sources into ``target`` (-lm only)."""
+                           include_dirs: Sequence[Path], optimisation: str = "-O2") -> None:
+    """``cc -O2 -fPIC -shared -fvisibility=hidden`` the sources into ``target`` (-lm only).
+
+    Each source is compiled to an object file in its own compiler process, all at once
+    (the generated model and loop of a large diagram are two large files: on two cores
+    they compile side by side), then linked; the same translation units, so the same code
+    as one command. ``optimisation`` replaces -O2 (-O1 for very large models: the
+    floating-point operations are the same at any level, -ffp-contract=off and no
+    -ffast-math)."""
     COMPILES["count"] += 1
-    command = find_c_compiler() + list(CFLAGS) + [f"-I{d}" for d in include_dirs] \
-        + [str(s) for s in sources] + ["-o", str(target), "-lm"]
+    compiler = find_c_compiler()
+    flags = [optimisation if flag == "-O2" else flag for flag in CFLAGS if flag != "-shared"]
+    includes = [f"-I{d}" for d in include_dirs]
+    objects = [target.with_name(f"{target.name}.{k}.o") for k in range(len(sources))]
     try:
-        result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+        jobs = [_start(compiler + flags + includes + ["-c", str(source), "-o", str(obj)])
+                for source, obj in zip(sources, objects)]
+        for job in jobs:
+            _finish(job, compiler)
+        _finish(_start(compiler + [flag for flag in CFLAGS if flag in ("-fPIC", "-shared")]
+                       + [str(o) for o in objects] + ["-o", str(target), "-lm"]), compiler)
+    finally:
+        for obj in objects:
+            obj.unlink(missing_ok=True)
+
+
+def _start(command: list[str]) -> subprocess.Popen:
+    """The compiler running ``command`` (its messages captured)."""
+    try:
+        return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
     except OSError as error:
         raise ExportError(f"the C compiler could not be run ({command[0]}): {error}") from None
-    if result.returncode != 0:
-        first = next((line for line in result.stderr.splitlines() if "error" in line),
-                     result.stderr.strip().splitlines()[0] if result.stderr.strip() else "")
-        raise ExportError(f"the C compiler failed ({command[0]}, status {result.returncode}): "
+
+
+def _finish(job: subprocess.Popen, compiler: list[str]) -> None:
+    """Wait for the compiler; ExportError with its first error line if it failed."""
+    try:
+        _, stderr = job.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        job.kill()
+        job.communicate()
+        raise ExportError(f"the C compiler ({compiler[0]}) took more than 300 s") from None
+    if job.returncode != 0:
+        first = next((line for line in stderr.splitlines() if "error" in line),
+                     stderr.strip().splitlines()[0] if stderr.strip() else "")
+        raise ExportError(f"the C compiler failed ({compiler[0]}, status {job.returncode}): "
                           f"{first}")

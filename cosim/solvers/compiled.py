@@ -26,6 +26,7 @@ from typing import Iterator
 import numpy as np
 
 from cosim.codegen.c_emitter import (
+    MODEL_FUNCTIONS,
     block_derivatives_function,
     model_header,
     model_outputs_and_derivatives_function,
@@ -145,12 +146,28 @@ def cache_folder() -> Path:
     return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
 
 
+#: from this many blocks a compiled run's library is built at -O1: GCC's time at -O2 grows
+#: faster than the model (one function holds the whole diagram), measured with
+#: benchmarks/bench_chain.py --compile (docs/performance.md)
+LARGE_MODEL_BLOCKS = 300
+
+
+def optimisation(model: GroupModel) -> str:
+    """The -O level of a compiled run's library: -O2, or -O1 for a large model."""
+    return "-O1" if len(model.names) >= LARGE_MODEL_BLOCKS else "-O2"
+
+
 def build_library(model: GroupModel, loop: str | None = None) -> Path:
     """Compile the model and the loop (by default the native one) into a shared library,
-    or reuse the cached one."""
+    or reuse the cached one. The native loop has its own step: model.c then holds only
+    what it calls (the initial state and the derivatives; on the Jacobi coupling the
+    outputs and the ZOH matrices). A model of ``LARGE_MODEL_BLOCKS`` blocks or more is
+    compiled at -O1 (``optimisation``)."""
+    functions = MODEL_FUNCTIONS if loop is not None else \
+        (("derivatives",) if model.coupling == "continuous" else ("outputs", "zoh"))
     sources = {
         "model.h": model_header(model, "cosim_compiled", "compiled"),
-        "model.c": model_source(model),
+        "model.c": model_source(model, functions),
         "loop.c": loop if loop is not None
         else LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
         **runtime_sources(),
@@ -158,7 +175,8 @@ def build_library(model: GroupModel, loop: str | None = None) -> Path:
     digest = hashlib.sha256()
     for name in sorted(sources):
         digest.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
-    digest.update(" ".join(CFLAGS).encode())
+    level = optimisation(model)
+    digest.update(" ".join(CFLAGS).encode() + level.encode())
     folder = cache_folder() / digest.hexdigest()[:24]
     library = folder / "diagram.so"
     if library.exists():
@@ -171,7 +189,7 @@ def build_library(model: GroupModel, loop: str | None = None) -> Path:
             (folder / name).write_text(text)
         partial = folder / f"diagram.{os.getpid()}.so"
         compile_shared_library([folder / "model.c", folder / "cosim_runtime.c",
-                                folder / "loop.c"], partial, [folder])
+                                folder / "loop.c"], partial, [folder], level)
         partial.replace(library)      # atomic: a concurrent run sees all or nothing
     return library
 

@@ -1,0 +1,115 @@
+"""What a user waits for (issue 26): ``cosim run diagrams/figure2.yaml`` as a whole, in a
+fresh process with the defaults, against its loop and error estimate; ``cosim --help``;
+writing 20 000 rows x 60 columns of results; the size of figure2's results folder.
+
+Each figure is the median of ``--runs`` (default 5); the ratios are of medians measured in
+this one invocation. Wall times, and the CPU time of the child process (user + system),
+which the other load on a shared machine moves less. The load average is printed at the
+start and the end.
+
+    python benchmarks/bench_whole_run.py [--runs 5]
+
+Targets: the whole run <= 2x (loop + error estimate); the estimate <= 0.6x the loop;
+writing 20 000 x 60 in <= 0.3 s; ``cosim --help`` <= 0.3 s; the folder <= 2 MB.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+FIGURE2 = ROOT / "diagrams" / "figure2.yaml"
+COSIM = [sys.executable, "-m", "cosim"]
+
+
+def child_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(command: list[str]) -> tuple[float, float]:
+    """(wall s, CPU s) of one run of ``command`` in a fresh process."""
+    before = child_cpu()
+    started = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, check=True, capture_output=True)
+    return time.perf_counter() - started, child_cpu() - before
+
+
+def whole_runs(runs: int, extra: list[str]) -> dict[str, float]:
+    """Medians over ``runs`` fresh ``cosim run figure2`` processes: the process (wall, CPU),
+    the loop and the error estimate (summary.json's wall times), the folder's size."""
+    walls, cpus, loops, estimates, sizes = [], [], [], [], []
+    with tempfile.TemporaryDirectory() as scratch:
+        for k in range(runs):
+            out = Path(scratch) / f"run{k}"
+            wall, cpu = timed(COSIM + ["run", str(FIGURE2), "--out", str(out), "-q", *extra])
+            summary = json.loads((out / "summary.json").read_text())
+            walls.append(wall)
+            cpus.append(cpu)
+            loops.append(summary["wall_time_s"])
+            estimates.append(summary.get("error_estimate", {}).get("wall_time_s", 0.0))
+            sizes.append(sum(p.stat().st_size for p in out.iterdir()))
+    return {"wall": statistics.median(walls), "cpu": statistics.median(cpus),
+            "loop": statistics.median(loops), "estimate": statistics.median(estimates),
+            "bytes": statistics.median(sizes)}
+
+
+def csv_writing(runs: int, precision: int) -> float:
+    """Median time (s) to write 20 000 rows x 60 columns with ``Results.write_csv``."""
+    import numpy as np
+    sys.path.insert(0, str(ROOT))
+    from cosim.output.results import Results
+    rng = np.random.default_rng(0)
+    results = Results(time=np.arange(20000) * 1e-3,
+                      signals={f"b{i}.y": rng.standard_normal((20000, 1)) * 10.0 ** (i % 7 - 3)
+                               for i in range(59)})
+    times = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for _ in range(runs):
+            started = time.perf_counter()
+            results.write_csv(Path(scratch) / "results.csv", precision)
+            times.append(time.perf_counter() - started)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=5)
+    args = parser.parse_args()
+    env_note = os.environ.get("COSIM_CACHE", "(default cache)")
+    print(f"load average at the start {os.getloadavg()[0]:.2f}; median of {args.runs}; "
+          f"COSIM_CACHE {env_note}")
+    default = whole_runs(args.runs, [])
+    print(f"cosim run figure2 (defaults): process {default['wall']:.3f} s wall, "
+          f"{default['cpu']:.3f} s CPU; loop {default['loop']:.3f} s; error estimate "
+          f"{default['estimate']:.3f} s; folder {default['bytes'] / 1e6:.2f} MB")
+    inner = default["loop"] + default["estimate"]
+    print(f"  whole / (loop + estimate) = {default['wall'] / inner:.2f} (target <= 2); "
+          f"estimate / loop = {default['estimate'] / default['loop']:.2f} (target <= 0.6)")
+    halving = whole_runs(args.runs, ["--set", "simulation.error_estimate=halving"])
+    print(f"the same with error_estimate: halving (the former default): process "
+          f"{halving['wall']:.3f} s; loop {halving['loop']:.3f} s; estimate "
+          f"{halving['estimate']:.3f} s (estimate / loop {halving['estimate'] / halving['loop']:.2f})")
+    plots = whole_runs(args.runs, ["--plots"])
+    print(f"the same with --plots: process {plots['wall']:.3f} s "
+          f"(+{plots['wall'] - default['wall']:.3f} s over the default)")
+    helps = [timed(COSIM + ["--help"]) for _ in range(args.runs)]
+    bare = [timed([sys.executable, "-c", "pass"]) for _ in range(args.runs)]
+    print(f"cosim --help: {statistics.median(w for w, _ in helps):.3f} s wall "
+          f"(python -c pass: {statistics.median(w for w, _ in bare):.3f} s) (target <= 0.3)")
+    for precision in (6, 12, 17):
+        print(f"write_csv 20000 x 60 at {precision} digits: "
+              f"{csv_writing(args.runs, precision):.3f} s (target <= 0.3 at the default 6)")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
