@@ -59,8 +59,9 @@ LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated 
 STEP_FROM_OUTPUTS
 
 __attribute__((visibility("default")))
-long cosim_run_loop(const double *p, double t_start, double h, long n_steps, double bound,
-                    double *x, double *x_before, double *records, int *bad_state) {
+long cosim_run_loop(const double *restrict p, double t_start, double h, long n_steps,
+                    double bound, double *x, double *x_before, double *records,
+                    int *bad_state) {
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {0};
     double zoh[MODEL_ARRAY(MODEL_NZOH)];
