@@ -36,7 +36,6 @@ from cosim.codegen.c_emitter import (
 )
 from cosim.codegen.c_runtime import runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
-from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError, SimulationError
@@ -86,23 +85,6 @@ long cosim_run_loop(const double *restrict p, double t_start, double h, long n_s
 __attribute__((visibility("default")))
 void cosim_initial_state(const double *p, double *x) { model_initial_state(p, x); }
 """
-
-
-def fold_parameters(model: GroupModel) -> GroupModel:
-    """The model with every parameter replaced by its value, so the C compiler sees
-    constants (a compiled run has no tunable parameters). Only sub-expressions made of
-    constants alone are folded, each with the same operations, so values do not change."""
-    mapping = {Symbol("p", (k,)): constant(slot.value) for k, slot in enumerate(model.params)}
-    memo: dict = {}
-
-    def fold(exprs):
-        return [substitute(e, mapping, memo) for e in exprs]
-
-    steppers = [replace(s, input_exprs=fold(s.input_exprs), derivatives=fold(s.derivatives))
-                for s in model.steppers]
-    return replace(model, output_exprs=fold(model.output_exprs),
-                   derivative_exprs=fold(model.derivative_exprs),
-                   state_start=fold(model.state_start), steppers=steppers)
 
 
 def without_parameter_values(model: GroupModel) -> GroupModel:
@@ -283,8 +265,9 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     if stopped is not None:
         return stopped
     natives = [i for i in range(len(wiring.blocks)) if i not in set(called)]
-    model = fold_parameters(replace(group_model(wiring, natives, 1.0, settings.substeps),
-                                    coupling="continuous"))
+    model = replace(group_model(wiring, natives, 1.0, settings.substeps), coupling="continuous")
+    parameters = parameter_vector(model)
+    model = without_parameter_values(model)          # given at run time, not in the source
     fmus = compiled_fmus(diagram, wiring, model, called)
     loop = loop_source(model, fmus, model_outputs_and_derivatives_function(model),
                        model.method, len(METHODS[model.method].stages))
@@ -292,11 +275,12 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     run_loop = library.cosim_run_fmu_loop
     run_loop.restype = ctypes.c_long
     pointer, ints = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
-    run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
-                         pointer, pointer, pointer, ints, ctypes.POINTER(CFmu), ints, pointer]
+    run_loop.argtypes = [pointer, ctypes.c_double, ctypes.c_double, ctypes.c_long,
+                         ctypes.c_double, pointer, pointer, pointer, ints,
+                         ctypes.POINTER(CFmu), ints, pointer]
     table = (CFmu * len(fmus))(*[CFmu(*wiring.blocks[f.index].c_functions()) for f in fmus])
     n_steps, n_fy = settings.steps, max(1, sum(f.n_out for f in fmus))
-    x = _initial_state(library, model, fmus, wiring)
+    x = _initial_state(library, model, fmus, wiring, parameters)
     x_before = np.zeros_like(x)
     records = np.empty((n_steps + 1, len(model.outputs) + n_fy))
     bad_state, failed = ctypes.c_int(-1), (ctypes.c_int * 4)(-1, 0, 0, 0)
@@ -304,7 +288,8 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     started = clock.perf_counter()
     last = None
     with signals_held() as interrupt:
-        last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+        last = run_loop(parameters.ctypes.data_as(pointer), settings.t_start, settings.step,
+                        n_steps, settings.divergence_bound,
                         x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
                         records.ctypes.data_as(pointer), ctypes.byref(bad_state), table,
                         failed, ctypes.byref(failed_time))
@@ -344,11 +329,13 @@ def _ended(run: RawRun, interrupt: list[BaseException], progress: Progress | Non
     return run
 
 
-def _initial_state(library: ctypes.CDLL, model: GroupModel, fmus, wiring: Wiring) -> np.ndarray:
+def _initial_state(library: ctypes.CDLL, model: GroupModel, fmus, wiring: Wiring,
+                   parameters: np.ndarray) -> np.ndarray:
     """The loop's stacked initial state: the native blocks', then each joined FMU's."""
     n_native = len(model.states)
     x = np.zeros(max(n_native + sum(f.nx for f in fmus), 1))
-    library.cosim_initial_state(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+    pointer = ctypes.POINTER(ctypes.c_double)
+    library.cosim_initial_state(parameters.ctypes.data_as(pointer), x.ctypes.data_as(pointer))
     for f in fmus:
         if f.nx:
             x[n_native + f.x_offset:n_native + f.x_offset + f.nx] = \

@@ -344,7 +344,7 @@ def loop_source(model: GroupModel, fmus: list[CompiledFmu], outputs_and_derivati
                 f"{'system_completed' if completing else 'NULL'})")
     else:
         stage = "    model_derivatives(ctx->p, time, x, u, dx);"
-        point = "        model_outputs_and_derivatives(model_parameter_start, t, x, u, y, dx);"
+        point = "        model_outputs_and_derivatives(ctx->p, t, x, u, y, dx);"
         step = (f"cosim_{method}(fmu_system_derivatives, (void *)ctx, t, h, MODEL_SUBSTEPS, "
                 f"LOOP_NX, x, u, work, dx)")
     fed = _joined_outputs(fmus, fed=True)
@@ -441,9 +441,10 @@ static void fmu_system_derivatives(void *context, double time, const double *x,
 }}
 {completed}
 __attribute__((visibility("default")))
-long cosim_run_fmu_loop(double t_start, double h, long n_steps, double bound, double *x,
-                        double *x_before, double *records, int *bad_state,
-                        const cosim_fmu *fmus, int *failed, double *failed_time) {{
+long cosim_run_fmu_loop(const double *p, double t_start, double h, long n_steps,
+                        double bound, double *x, double *x_before, double *records,
+                        int *bad_state, const cosim_fmu *fmus, int *failed,
+                        double *failed_time) {{
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {{0}};
     double dx[MODEL_ARRAY(LOOP_NX)];
@@ -451,7 +452,7 @@ long cosim_run_fmu_loop(double t_start, double h, long n_steps, double bound, do
     double work[{stages + 1} * MODEL_ARRAY(LOOP_NX)];
     loop_context context, *ctx = &context;
     memset(ctx, 0, sizeof context);
-    ctx->p = model_parameter_start;
+    ctx->p = p;
     ctx->fmus = fmus;
     ctx->failed = failed;
     ctx->failed_time = failed_time;
@@ -481,5 +482,5 @@ long cosim_run_fmu_loop(double t_start, double h, long n_steps, double bound, do
 }}
 
 __attribute__((visibility("default")))
-void cosim_initial_state(double *x) {{ model_initial_state(model_parameter_start, x); }}
+void cosim_initial_state(const double *p, double *x) {{ model_initial_state(p, x); }}
 """

@@ -115,6 +115,9 @@ def _differences(results: Results, other: Results, step: float, t0: float
     """Per signal max |y - y_other| on the common points and the signal's size there; and
     whether ``other`` covered the run to its end, and the last time compared."""
     mine, yours = _on_grid(results, other, step, t0)
+    if not len(results.time):                     # the run stopped before its first point
+        return {name: 0.0 for name in results.signals}, \
+            {name: 0.0 for name in results.signals}, True, t0
     covered = len(yours) > 0 and other.time[yours[-1]] >= results.time[-1] - 0.5 * step
     differences, sizes = {}, {}
     for name in results.signals:
@@ -152,7 +155,7 @@ def _richardson(diagram: Diagram, results: Results, run_again: Runner, order: in
         return _cannot(entry, "2h", error)
     eighth = None
     why_not = None
-    if settings.steps % 8 == 0 and not len(results.time) < 2:
+    if settings.steps % 8 == 0 and len(results.time) >= 2:
         try:
             eighth = _run(_with_step(diagram, 8.0), run_again)
         except CosimError as error:
