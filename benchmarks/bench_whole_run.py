@@ -62,8 +62,9 @@ def whole_runs(runs: int, extra: list[str]) -> dict[str, float]:
             "bytes": statistics.median(sizes)}
 
 
-def csv_writing(runs: int, precision: int) -> float:
-    """Median time (s) to write 20 000 rows x 60 columns with ``Results.write_csv``."""
+def csv_writing(runs: int, precision: int) -> tuple[float, float]:
+    """Median wall and CPU time (s) to write 20 000 rows x 60 columns with
+    ``Results.write_csv``."""
     import numpy as np
     sys.path.insert(0, str(ROOT))
     from cosim.output.results import Results
@@ -71,13 +72,14 @@ def csv_writing(runs: int, precision: int) -> float:
     results = Results(time=np.arange(20000) * 1e-3,
                       signals={f"b{i}.y": rng.standard_normal((20000, 1)) * 10.0 ** (i % 7 - 3)
                                for i in range(59)})
-    times = []
+    times, cpus = [], []
     with tempfile.TemporaryDirectory() as scratch:
         for _ in range(runs):
-            started = time.perf_counter()
+            started, cpu = time.perf_counter(), time.process_time()
             results.write_csv(Path(scratch) / "results.csv", precision)
             times.append(time.perf_counter() - started)
-    return statistics.median(times)
+            cpus.append(time.process_time() - cpu)
+    return statistics.median(times), statistics.median(cpus)
 
 
 def main() -> None:
@@ -97,17 +99,21 @@ def main() -> None:
     halving = whole_runs(args.runs, ["--set", "simulation.error_estimate=halving"])
     print(f"the same with error_estimate: halving (the former default): process "
           f"{halving['wall']:.3f} s; loop {halving['loop']:.3f} s; estimate "
-          f"{halving['estimate']:.3f} s (estimate / loop {halving['estimate'] / halving['loop']:.2f})")
+          f"{halving['estimate']:.3f} s (estimate / loop "
+          f"{halving['estimate'] / halving['loop']:.2f}); process CPU {halving['cpu']:.3f} s")
     plots = whole_runs(args.runs, ["--plots"])
-    print(f"the same with --plots: process {plots['wall']:.3f} s "
-          f"(+{plots['wall'] - default['wall']:.3f} s over the default)")
+    print(f"the same with --plots: process {plots['wall']:.3f} s wall, {plots['cpu']:.3f} s "
+          f"CPU (+{plots['cpu'] - default['cpu']:.3f} s CPU over the default)")
     helps = [timed(COSIM + ["--help"]) for _ in range(args.runs)]
     bare = [timed([sys.executable, "-c", "pass"]) for _ in range(args.runs)]
-    print(f"cosim --help: {statistics.median(w for w, _ in helps):.3f} s wall "
-          f"(python -c pass: {statistics.median(w for w, _ in bare):.3f} s) (target <= 0.3)")
+    print(f"cosim --help: {statistics.median(w for w, _ in helps):.3f} s wall, "
+          f"{statistics.median(c for _, c in helps):.3f} s CPU (python -c pass: "
+          f"{statistics.median(w for w, _ in bare):.3f} s wall, "
+          f"{statistics.median(c for _, c in bare):.3f} s CPU) (target <= 0.3)")
     for precision in (6, 12, 17):
-        print(f"write_csv 20000 x 60 at {precision} digits: "
-              f"{csv_writing(args.runs, precision):.3f} s (target <= 0.3 at the default 6)")
+        wall, cpu = csv_writing(args.runs, precision)
+        print(f"write_csv 20000 x 60 at {precision} digits: {wall:.3f} s wall, {cpu:.3f} s CPU "
+              f"(target <= 0.3 at the default 6)")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 
