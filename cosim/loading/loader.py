@@ -52,7 +52,6 @@ from cosim.loading.user_library import with_diagram_libraries
 from cosim.core.signals import parse_signal
 from cosim.core.units import UnitError, check_scale, set_units
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
-from cosim.output.drawing import diagram_svg
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
 
@@ -158,7 +157,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
     check_text_sections(data, lines)
     if overrides:
         data = apply_overrides(data, overrides, file)
-    diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=diagram_svg)
+    diagram = Diagram(file=file, title=str(data.get("title", "")), drawer=_diagram_svg)
     diagram.settings = _settings(data.get("simulation"), lines, overrides or {})
     types = reserved_types(with_diagram_libraries(
         library_types(), data.get("library"), file,
@@ -480,3 +479,8 @@ def check_text_sections(data: dict, lines: LineMap) -> None:
             raise DiagramError(f"{key}: holds the control character {found.group()!r} at "
                                f"position {found.start()}; a {key} is plain text",
                                file=lines.file, line=lines.line(key))
+def _diagram_svg(diagram: Diagram) -> str:
+    """The diagram drawn as SVG (``cosim.output.drawing``: matplotlib and networkx, imported
+    only when a notebook asks for the picture)."""
+    from cosim.output.drawing import diagram_svg
+    return diagram_svg(diagram)

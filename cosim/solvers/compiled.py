@@ -27,6 +27,7 @@ from typing import Iterator
 import numpy as np
 
 from cosim.codegen.c_emitter import (
+    MODEL_FUNCTIONS,
     block_derivatives_function,
     model_header,
     model_outputs_and_derivatives_function,
@@ -36,7 +37,6 @@ from cosim.codegen.c_emitter import (
 )
 from cosim.codegen.c_runtime import runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
-from cosim.codegen.symbolic import Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.archives import private_folder
 from cosim.core.diagram import Diagram, Wiring
@@ -62,8 +62,9 @@ LOOP_SOURCE = r"""/* cosim compiled run: the master's loop around the generated 
 STEP_FROM_OUTPUTS
 
 __attribute__((visibility("default")))
-long cosim_run_loop(double t_start, double h, long n_steps, double bound, double *x,
-                    double *x_before, double *records, int *bad_state) {
+long cosim_run_loop(const double *restrict p, double t_start, double h, long n_steps,
+                    double bound, double *x, double *x_before, double *records,
+                    int *bad_state) {
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {0};
     double zoh[MODEL_ARRAY(MODEL_NZOH)];
@@ -86,25 +87,23 @@ long cosim_run_loop(double t_start, double h, long n_steps, double bound, double
 }
 
 __attribute__((visibility("default")))
-void cosim_initial_state(double *x) { model_initial_state(model_parameter_start, x); }
+void cosim_initial_state(const double *p, double *x) { model_initial_state(p, x); }
 """
 
 
-def fold_parameters(model: GroupModel) -> GroupModel:
-    """The model with every parameter replaced by its value, so the C compiler sees
-    constants (a compiled run has no tunable parameters). Only sub-expressions made of
-    constants alone are folded, each with the same operations, so values do not change."""
-    mapping = {Symbol("p", (k,)): constant(slot.value) for k, slot in enumerate(model.params)}
-    memo: dict = {}
+def without_parameter_values(model: GroupModel) -> GroupModel:
+    """The model with its parameters' values left out of its source (zeros in
+    ``model_parameter_start``): the compiled loop is given them at run time
+    (``cosim_run_loop(p, ...)``), so the library, cached by a hash of its sources, serves
+    every value of the tunable parameters; structural ones shape the expressions and still
+    make a library of their own, as do numbers computed from parameters in Python (the
+    exact ZOH matrices of linear blocks on the Jacobi coupling)."""
+    return replace(model, params=[replace(slot, value=0.0) for slot in model.params])
 
-    def fold(exprs):
-        return [substitute(e, mapping, memo) for e in exprs]
 
-    steppers = [replace(s, input_exprs=fold(s.input_exprs), derivatives=fold(s.derivatives))
-                for s in model.steppers]
-    return replace(model, output_exprs=fold(model.output_exprs),
-                   derivative_exprs=fold(model.derivative_exprs),
-                   state_start=fold(model.state_start), steppers=steppers)
+def parameter_vector(model: GroupModel) -> np.ndarray:
+    """The values of the model's parameters, in its order (the loop's ``p``)."""
+    return np.array([float(slot.value) for slot in model.params] or [0.0])
 
 
 def _step_from_outputs(model: GroupModel) -> str:
@@ -117,17 +116,16 @@ def _step_from_outputs(model: GroupModel) -> str:
         return "\n".join([
             outputs_and_derivatives_function(model),
             "#define LOOP_OUTPUTS(t, x, u, y, dx) "
-            "model_outputs_and_derivatives(model_parameter_start, t, x, u, y, dx)",
+            "model_outputs_and_derivatives(p, t, x, u, y, dx)",
             "#define LOOP_STEP(t, h, x, u, y, dx, zoh) "
-            "model_step_from_first(model_parameter_start, t, h, x, u, dx)"])
+            "model_step_from_first(p, t, h, x, u, dx)"])
     parts = [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
              if s.method != "zoh"]
     return "\n".join(parts + [step_from_outputs_function(model),
                               "#define LOOP_OUTPUTS(t, x, u, y, dx) "
-                              "model_outputs(model_parameter_start, t, x, u, y)",
+                              "model_outputs(p, t, x, u, y)",
                               "#define LOOP_STEP(t, h, x, u, y, dx, zoh) "
-                              "model_step_from_outputs(model_parameter_start, t, h, x, u, y, "
-                              "zoh)"])
+                              "model_step_from_outputs(p, t, h, x, u, y, zoh)"])
 
 
 def cache_folder() -> Path:
@@ -155,12 +153,28 @@ def _trusted(library: Path) -> bool:
         return False
 
 
+#: from this many blocks a compiled run's library is built at -O1: GCC's time at -O2 grows
+#: faster than the model (one function holds the whole diagram), measured with
+#: benchmarks/bench_chain.py --compile (docs/performance.md)
+LARGE_MODEL_BLOCKS = 300
+
+
+def optimisation(model: GroupModel) -> str:
+    """The -O level of a compiled run's library: -O2, or -O1 for a large model."""
+    return "-O1" if len(model.names) >= LARGE_MODEL_BLOCKS else "-O2"
+
+
 def build_library(model: GroupModel, loop: str | None = None) -> Path:
     """Compile the model and the loop (by default the native one) into a shared library,
-    or reuse the cached one."""
+    or reuse the cached one. The native loop has its own step: model.c then holds only
+    what it calls (the initial state and the derivatives; on the Jacobi coupling the
+    outputs and the ZOH matrices). A model of ``LARGE_MODEL_BLOCKS`` blocks or more is
+    compiled at -O1 (``optimisation``)."""
+    functions = MODEL_FUNCTIONS if loop is not None else \
+        (("derivatives",) if model.coupling == "continuous" else ("outputs", "zoh"))
     sources = {
         "model.h": model_header(model, "cosim_compiled", "compiled"),
-        "model.c": model_source(model),
+        "model.c": model_source(model, functions),
         "loop.c": loop if loop is not None
         else LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
         **runtime_sources(),
@@ -168,7 +182,8 @@ def build_library(model: GroupModel, loop: str | None = None) -> Path:
     digest = hashlib.sha256()
     for name in sorted(sources):
         digest.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
-    digest.update(" ".join(CFLAGS).encode())
+    level = optimisation(model)
+    digest.update(" ".join(CFLAGS).encode() + level.encode())
     folder = cache_folder() / digest.hexdigest()[:24]
     library = folder / "diagram.so"
     if library.exists() and _trusted(library):
@@ -177,16 +192,31 @@ def build_library(model: GroupModel, loop: str | None = None) -> Path:
         LOG.warning("%s: its content hash is not the one recorded when it was compiled; "
                     "compiling it again", library)
     folder.mkdir(parents=True, exist_ok=True, mode=0o700)
-    for name, text in sources.items():
-        (folder / name).write_text(text)
-    partial = folder / f"diagram.{os.getpid()}.so"
-    compile_shared_library([folder / "model.c", folder / "cosim_runtime.c", folder / "loop.c"],
-                           partial, [folder])
-    recorded = folder / f"diagram.{os.getpid()}.so.sha256"
-    recorded.write_text(library_digest(partial) + "\n")
-    recorded.replace(folder / "diagram.so.sha256")
-    partial.replace(library)          # atomic: a concurrent run sees all or nothing
+    with _locked(folder / ".lock"):   # one compile when a sweep's workers start together
+        if library.exists() and _trusted(library):
+            return library
+        for name, text in sources.items():
+            (folder / name).write_text(text)
+        partial = folder / f"diagram.{os.getpid()}.so"
+        compile_shared_library([folder / "model.c", folder / "cosim_runtime.c",
+                                folder / "loop.c"], partial, [folder], level)
+        recorded = folder / f"diagram.{os.getpid()}.so.sha256"
+        recorded.write_text(library_digest(partial) + "\n")
+        recorded.replace(folder / "diagram.so.sha256")
+        partial.replace(library)      # atomic: a concurrent run sees all or nothing
     return library
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """An exclusive lock on ``path`` (flock: released however the process ends)."""
+    import fcntl
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int, int, slice]],
@@ -205,23 +235,25 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
     except ExportError as error:
         raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
                           + " (use simulation.engine: generated or interpreted)") from None
-    model = fold_parameters(replace(model, coupling=settings.coupling))
-    library = ctypes.CDLL(str(build_library(model)))
+    model = replace(model, coupling=settings.coupling)
+    parameters = parameter_vector(model)
+    library = ctypes.CDLL(str(build_library(without_parameter_values(model))))
     run_loop = library.cosim_run_loop
     run_loop.restype = ctypes.c_long
     pointer = ctypes.POINTER(ctypes.c_double)
-    run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
-                         pointer, pointer, pointer, ctypes.POINTER(ctypes.c_int)]
+    run_loop.argtypes = [pointer, ctypes.c_double, ctypes.c_double, ctypes.c_long,
+                         ctypes.c_double, pointer, pointer, pointer, ctypes.POINTER(ctypes.c_int)]
     n_steps, n_outputs = settings.steps, len(model.outputs)
     x = np.zeros(max(len(model.states), 1))
     x_before = np.zeros_like(x)
-    library.cosim_initial_state(x.ctypes.data_as(pointer))
+    library.cosim_initial_state(parameters.ctypes.data_as(pointer), x.ctypes.data_as(pointer))
     records = np.empty((n_steps + 1, max(n_outputs, 1)))
     bad_state = ctypes.c_int(-1)
     started = clock.perf_counter()
     last = None
     with signals_held() as interrupt:     # the C loop cannot be stopped: keep what it did
-        last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+        last = run_loop(parameters.ctypes.data_as(pointer), settings.t_start, settings.step,
+                        n_steps, settings.divergence_bound,
                         x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
                         records.ctypes.data_as(pointer),
                         ctypes.byref(bad_state))
@@ -263,8 +295,9 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     if stopped is not None:
         return stopped
     natives = [i for i in range(len(wiring.blocks)) if i not in set(called)]
-    model = fold_parameters(replace(group_model(wiring, natives, 1.0, settings.substeps),
-                                    coupling="continuous"))
+    model = replace(group_model(wiring, natives, 1.0, settings.substeps), coupling="continuous")
+    parameters = parameter_vector(model)
+    model = without_parameter_values(model)          # given at run time, not in the source
     fmus = compiled_fmus(diagram, wiring, model, called)
     loop = loop_source(model, fmus, model_outputs_and_derivatives_function(model),
                        model.method, len(METHODS[model.method].stages))
@@ -272,11 +305,12 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     run_loop = library.cosim_run_fmu_loop
     run_loop.restype = ctypes.c_long
     pointer, ints = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
-    run_loop.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double,
-                         pointer, pointer, pointer, ints, ctypes.POINTER(CFmu), ints, pointer]
+    run_loop.argtypes = [pointer, ctypes.c_double, ctypes.c_double, ctypes.c_long,
+                         ctypes.c_double, pointer, pointer, pointer, ints,
+                         ctypes.POINTER(CFmu), ints, pointer]
     table = (CFmu * len(fmus))(*[CFmu(*wiring.blocks[f.index].c_functions()) for f in fmus])
     n_steps, n_fy = settings.steps, max(1, sum(f.n_out for f in fmus))
-    x = _initial_state(library, model, fmus, wiring)
+    x = _initial_state(library, model, fmus, wiring, parameters)
     x_before = np.zeros_like(x)
     records = np.empty((n_steps + 1, len(model.outputs) + n_fy))
     bad_state, failed = ctypes.c_int(-1), (ctypes.c_int * 4)(-1, 0, 0, 0)
@@ -284,7 +318,8 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     started = clock.perf_counter()
     last = None
     with signals_held() as interrupt:
-        last = run_loop(settings.t_start, settings.step, n_steps, settings.divergence_bound,
+        last = run_loop(parameters.ctypes.data_as(pointer), settings.t_start, settings.step,
+                        n_steps, settings.divergence_bound,
                         x.ctypes.data_as(pointer), x_before.ctypes.data_as(pointer),
                         records.ctypes.data_as(pointer), ctypes.byref(bad_state), table,
                         failed, ctypes.byref(failed_time))
@@ -324,11 +359,13 @@ def _ended(run: RawRun, interrupt: list[BaseException], progress: Progress | Non
     return run
 
 
-def _initial_state(library: ctypes.CDLL, model: GroupModel, fmus, wiring: Wiring) -> np.ndarray:
+def _initial_state(library: ctypes.CDLL, model: GroupModel, fmus, wiring: Wiring,
+                   parameters: np.ndarray) -> np.ndarray:
     """The loop's stacked initial state: the native blocks', then each joined FMU's."""
     n_native = len(model.states)
     x = np.zeros(max(n_native + sum(f.nx for f in fmus), 1))
-    library.cosim_initial_state(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+    pointer = ctypes.POINTER(ctypes.c_double)
+    library.cosim_initial_state(parameters.ctypes.data_as(pointer), x.ctypes.data_as(pointer))
     for f in fmus:
         if f.nx:
             x[n_native + f.x_offset:n_native + f.x_offset + f.nx] = \

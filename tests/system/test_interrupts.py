@@ -100,7 +100,7 @@ class OnTerminal:
 def test_a_signal_stops_the_run_and_the_results_so_far_are_written(figure2_yaml, tmp_path,
                                                                    engine, sent, status):
     out = tmp_path / "out"
-    run = OnTerminal(figure2_yaml, out, "--engine", engine)
+    run = OnTerminal(figure2_yaml, out, "--engine", engine, "--plots")
     fraction = run.wait_until_advanced()             # the "started" marker: the loop's own
     run.process.send_signal(sent)
     stderr = run.finish()

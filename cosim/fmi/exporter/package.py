@@ -146,7 +146,7 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
     if model.hybrid is None:
         source, declarations = model_source(model), ""
     else:                           # the hybrid master in C and the model's functions for it
-        source = model_source(model, hybrid_source(model, schedule))
+        source = model_source(model, hybrid=hybrid_source(model, schedule))
         declarations = hybrid_header(model, schedule)
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "cosim:" + fmi_version + interface
                                  + hashlib.sha256(source.encode()).hexdigest())) + "}"
