@@ -45,6 +45,7 @@ from cosim.core.methods import RK4
 from cosim.output.metrics import compute_metrics
 from cosim.output.results import Results, assemble, signal_units
 from cosim.solvers.error_estimate import estimate_error
+from cosim.solvers.hybrid_rules import hybrid_engine
 from cosim.solvers.raw import Progress, RawRun, ended_by
 
 LOG = logging.getLogger(__name__)
@@ -73,9 +74,9 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
 
     ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
     settings = diagram.settings
-    hybrid = hybrid_choice(diagram, wiring)
+    hybrid = hybrid_engine(diagram, wiring)
     if hybrid is not None:
-        return hybrid
+        return EngineChoice(*hybrid)
     if settings.solver == "monolithic":
         return EngineChoice("monolithic", f"solver monolithic: scipy {settings.method} with "
                                           f"the blocks' own methods as right-hand side")
@@ -188,60 +189,6 @@ def check_before_run(diagram: Diagram,
     notes += check_hybrid_feedthrough(wiring, file=diagram.file)
     _check_step_control(diagram, wiring)
     return choose_engine(diagram, wiring, traced), notes
-
-
-def hybrid_choice(diagram: Diagram, wiring: Wiring) -> EngineChoice | None:
-    """For a diagram with hybrid blocks (``cosim.core.hybrid``): the interpreted engine, the
-    only one of the master's that runs their events and discrete states yet (or the
-    monolithic solver, if asked for), or a DiagramError (before any work) for what cannot
-    run them; None for a diagram without any."""
-    hybrid = [(n, b) for n, b in zip(wiring.names, wiring.blocks) if b.is_hybrid]
-    if not hybrid:
-        return None
-    from cosim.solvers.discrete import sample_period_problem   # the engines': when needed
-    settings = diagram.settings
-    name, block = hybrid[0]
-
-    def refuse(what: str, instead: str) -> DiagramError:
-        return DiagramError(f"{what}, but block '{name}' ({block.type_name}) is hybrid "
-                            f"(discrete state, zero crossings or time events): {instead}",
-                            file=diagram.file, line=block.source_line)
-    if settings.solver == "monolithic" and settings.method == "adams":
-        raise refuse("method adams (odeint) has no dense output for the event search",
-                     "use method: LSODA, BDF, Radau, RK45 or DOP853")
-    if settings.engine in ("generated", "compiled") and settings.solver == "cosim":
-        raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
-                     "use engine: interpreted, or leave engine unset")
-    if settings.coupling != "continuous" and settings.solver == "cosim":
-        raise refuse(f"coupling {settings.coupling} holds inputs over a step",
-                     "use coupling: continuous")
-    if settings.step_control is not None:
-        raise refuse("step_control does not cut its steps at events yet",
-                     "use a fixed step")
-    for other, b in zip(wiring.names, wiring.blocks):
-        if b.self_stepping:
-            raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: the "
-                               f"hybrid master does not run FMUs yet", file=diagram.file,
-                               line=b.source_line)
-        if b.has_update:
-            problem = sample_period_problem(diagram, other, b)
-            if problem is not None:
-                raise DiagramError(problem, file=diagram.file, line=b.source_line)
-            if b.state_size:
-                raise DiagramError(f"block '{other}' ({b.type_name}) has update and a "
-                                   f"continuous state; the master runs discrete blocks "
-                                   f"without one", file=diagram.file, line=b.source_line)
-    for loop in wiring.loops:
-        if any(wiring.blocks[i].is_hybrid for i in loop.blocks):
-            raise refuse(f"the algebraic {loop.description} contains a hybrid block",
-                         "break the loop")
-    names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
-    if settings.solver == "monolithic":
-        return EngineChoice("monolithic", f"solver monolithic: scipy {settings.method} "
-                                          f"(solve_ivp) between the events and instants of "
-                                          f"hybrid block(s) {names}")
-    return EngineChoice("interpreted", f"hybrid block(s) {names}: only the interpreted engine "
-                                       f"runs events and discrete states yet")
 
 
 def _check_step_control(diagram: Diagram, wiring: Wiring) -> None:
