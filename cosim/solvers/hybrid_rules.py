@@ -1,0 +1,84 @@
+"""Which engine runs a diagram with hybrid blocks, and what cannot run one (checked before
+any work, by ``cosim.solvers.run.choose_engine``; docs/master.md, "Hybrid diagrams")."""
+from __future__ import annotations
+
+from cosim.codegen.contract import trace_blocks
+from cosim.codegen.symbolic import TracedBlock
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import DiagramError
+from cosim.solvers.discrete import sample_period_problem
+
+
+def hybrid_engine(diagram: Diagram, wiring: Wiring,
+                  traced: list[TracedBlock | str] | None = None) -> tuple[str, str] | None:
+    """For a diagram with hybrid blocks (``cosim.core.hybrid``): (engine, reason), the
+    generated engine where every block traces (``cosim.solvers.generated_hybrid``), else
+    the interpreted one (or the monolithic solver, if asked for), or a DiagramError
+    (before any work) for what cannot run them; None for a diagram without any.
+    ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
+    hybrid = [(n, b) for n, b in zip(wiring.names, wiring.blocks) if b.is_hybrid]
+    if not hybrid:
+        return None
+    settings = diagram.settings
+    name, block = hybrid[0]
+
+    def refuse(what: str, instead: str) -> DiagramError:
+        return DiagramError(f"{what}, but block '{name}' ({block.type_name}) is hybrid "
+                            f"(discrete state, zero crossings or time events): {instead}",
+                            file=diagram.file, line=block.source_line)
+    if settings.solver == "monolithic" and settings.method == "adams":
+        raise refuse("method adams (odeint) has no dense output for the event search",
+                     "use method: LSODA, BDF, Radau, RK45 or DOP853")
+    if settings.engine == "compiled" and settings.solver == "cosim":
+        raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
+                     "use engine: generated or interpreted, or leave engine unset")
+    if settings.coupling != "continuous" and settings.solver == "cosim":
+        raise refuse(f"coupling {settings.coupling} holds inputs over a step",
+                     "use coupling: continuous")
+    if settings.step_control is not None:
+        raise refuse("step_control does not cut its steps at events yet",
+                     "use a fixed step")
+    for other, b in zip(wiring.names, wiring.blocks):
+        if b.self_stepping:
+            raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: the "
+                               f"hybrid master does not run FMUs yet", file=diagram.file,
+                               line=b.source_line)
+        if b.has_update:
+            problem = sample_period_problem(diagram, other, b)
+            if problem is not None:
+                raise DiagramError(problem, file=diagram.file, line=b.source_line)
+            if b.state_size:
+                raise DiagramError(f"block '{other}' ({b.type_name}) has update and a "
+                                   f"continuous state; the master runs discrete blocks "
+                                   f"without one", file=diagram.file, line=b.source_line)
+    for loop in wiring.loops:
+        if any(wiring.blocks[i].is_hybrid for i in loop.blocks):
+            raise refuse(f"the algebraic {loop.description} contains a hybrid block",
+                         "break the loop")
+    names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
+    if settings.solver == "monolithic":
+        return ("monolithic", f"solver monolithic: scipy {settings.method} (solve_ivp) "
+                              f"between the events and instants of hybrid block(s) {names}")
+    return _generated_or_interpreted(diagram, wiring, traced, names)
+
+
+def _generated_or_interpreted(diagram: Diagram, wiring: Wiring, traced: list | None,
+                              names: str) -> tuple[str, str]:
+    """Generated where every block of a hybrid diagram traces, else interpreted (or a
+    DiagramError if the generated engine was asked for)."""
+    asked = diagram.settings.engine
+    if asked == "interpreted":
+        return ("interpreted", "asked for by simulation.engine")
+    traced = trace_blocks(wiring) if traced is None else traced
+    why = next((item for item in traced if isinstance(item, str)), None)
+    if why is None and wiring.loops:
+        why = f"the diagram has the algebraic {wiring.loops[0].description}"
+    if why is None:
+        return ("generated", f"hybrid block(s) {names}: every block's equations trace (the "
+                             f"hybrid master with generated equations)")
+    if asked == "generated":
+        raise DiagramError(f"simulation: engine: generated needs every block's equations, "
+                           f"but {why} (use engine: interpreted, or leave engine unset)",
+                           file=diagram.file)
+    return ("interpreted", f"hybrid block(s) {names}: {why}, so the interpreted engine runs "
+                           f"the diagram")
