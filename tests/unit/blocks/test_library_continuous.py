@@ -49,6 +49,11 @@ def test_equations_agree_with_linear_model(name):
         assert np.allclose(y, C @ x + D @ u, rtol=1e-13, atol=1e-13)
 
 
+def given(block) -> dict:
+    """A block's parameter values, without those left out (None)."""
+    return {k: v for k, v in block.parameter_values().items() if v is not None}
+
+
 def _step_run(block, t_end=2.0, step=1e-3):
     diagram = cosim.Diagram()
     diagram.add(blocks.Constant("one", value=[1.0]), block)
@@ -60,7 +65,7 @@ def _step_run(block, t_end=2.0, step=1e-3):
 @pytest.mark.parametrize("name", [n for n in CASES if n != "derivative"])
 def test_step_response_through_the_master_is_python_controls(name):
     block, expected = CASES[name]
-    run = _step_run(type(block)("b", **block.parameter_values()))
+    run = _step_run(type(block)("b", **given(block)))
     _, y = control.step_response(expected, T=run.time)
     if name == "pid":        # kp + kd n at t = 0, the integral ramps: python-control's too
         assert run["b.y[0]"][0] == pytest.approx(2.0 + 5.0, abs=1e-12)
@@ -98,7 +103,7 @@ connections: [[s.y, d.u]]
 def test_held_input_is_advanced_exactly_by_zero_order_hold(name):
     block, expected = CASES[name]
     diagram = cosim.Diagram()
-    diagram.add(blocks.Constant("one", value=[1.0]), type(block)("b", **block.parameter_values()))
+    diagram.add(blocks.Constant("one", value=[1.0]), type(block)("b", **given(block)))
     diagram.connect("one.y", "b.u")
     diagram.settings.t_end, diagram.settings.coupling = 1.0, "jacobi"
     run = cosim.run(diagram)
