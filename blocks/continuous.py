@@ -184,14 +184,42 @@ class Pid(_Channels):
                     doc="with limits: clamping stops I at a limit, back_calculation feeds "
                         "kb (y - v) back"),
               Param("kb", "float", default=1.0, unit="1/s", structural=True,
-                    doc="back-calculation gain"), _SIZE)
+                    doc="back-calculation gain"),
+              Param("setpoint_weighting", "bool", default=False, structural=True,
+                    doc="inputs r (set point) and ym (measurement; not y, the output's "
+                        "name) instead of the error u: P on b r - ym, D on c r - ym, I on "
+                        "r - ym"),
+              Param("b", "float", default=1.0, structural=True,
+                    doc="set-point weight of the proportional term"),
+              Param("c", "float", default=1.0, structural=True,
+                    doc="set-point weight of the derivative term"), _SIZE)
 
     def configure(self) -> None:
         p = self.p
         if p.anti_windup != "none":
             raise self.fail("anti_windup", "needs output_limits")
+        if p.setpoint_weighting:
+            if p.size != 1:
+                raise self.fail("setpoint_weighting", "is for size 1")
+            # inputs (r, y): I' = ki (r - y), f' = n (c r - y - f),
+            # out = kp (b r - y) + I + kd n (c r - y - f)
+            A, B = [[0.0, 0.0], [0.0, -p.n]], [[p.ki, -p.ki], [p.n * p.c, -p.n]]
+            C = [[1.0, -p.kd * p.n]]
+            D = [[p.kp * p.b + p.kd * p.n * p.c, -(p.kp + p.kd * p.n)]]
+            self._set_channels(A, B, C, D, [p.x0, 0.0])
+            self.input_ports = []
+            self.add_input("r", 1)
+            self.add_input("ym", 1)
+            self.feedthrough["y"] = tuple(n for n, d in zip(("r", "ym"), D[0]) if d != 0.0)
+            return
         self._set_channels([[0.0, 0.0], [0.0, -p.n]], [[p.ki], [p.n]],
                            [[1.0, -p.kd * p.n]], [[p.kp + p.kd * p.n]], [p.x0, 0.0])
+
+    def outputs(self, m, t, x, u):
+        return super().outputs(m, t, x, [[v for port in u for v in port]])
+
+    def derivatives(self, m, t, x, u):
+        return super().derivatives(m, t, x, [[v for port in u for v in port]])
 
 
 class LimitedPid(Pid):

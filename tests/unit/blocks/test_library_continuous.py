@@ -127,3 +127,19 @@ def test_initial_states_and_channels():
 def test_zero_pole_gain_refuses_bad_roots(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         blocks.ZeroPoleGain("z", **kwargs)
+
+
+def test_pid_with_setpoint_weighting_is_python_controls_two_input_controller():
+    pid = blocks.Pid("c", kp=2.0, ki=1.5, kd=0.1, n=50.0, setpoint_weighting=True, b=0.5,
+                     c=0.0)
+    assert [p.name for p in pid.input_ports] == ["r", "ym"]
+    A, B, C, D = pid.linear_model()
+    mine = control.ss2tf(control.StateSpace(A, B, C, D))
+    from_r = 2.0 * 0.5 + 1.5 / s                     # b kp + ki/s + 0 (c = 0)
+    from_y = -(2.0 + 1.5 / s + 0.1 * 50.0 * s / (s + 50.0))
+    for w in (0.3, 3.0, 30.0):
+        assert complex(mine[0, 0](1j * w)) == pytest.approx(complex(from_r(1j * w)), rel=1e-12)
+        assert complex(mine[0, 1](1j * w)) == pytest.approx(complex(from_y(1j * w)), rel=1e-12)
+    x, r, ym = [0.3, -0.2], 1.0, 0.4
+    y = pid.outputs(M, 0.0, x, [[r], [ym]])[0][0]
+    assert y == pytest.approx(2.0 * (0.5 * r - ym) + 0.3 + 0.1 * 50.0 * (0.0 * r - ym + 0.2))
