@@ -22,6 +22,12 @@ lists them with their parameters and where each comes from. Element-wise blocks 
 vectors (`size`); inputs are `u` or `u1`..`un`, the output `y`, unless said. Units in
 brackets; a parameter without a default is required. Angles in rad, frequencies in rad/s
 unless said (chirp: Hz). How to write a block of your own: docs/blocks.md.
+
+Blocks whose entry lists events (zero crossings, time events, a discrete state) run on the
+hybrid master, on the interpreted engine (docs/master.md, "Hybrid diagrams"); the
+generated and compiled engines and FMU export do not run their events yet (a block with
+zero crossings only exports without them; one with a discrete state does not export). The
+others run on every engine and export to FMUs.
 """
 TITLES = {"sources": "Sources", "math": "Math (static)", "continuous": "Continuous",
           "discrete": "Discrete", "nonlinear": "Nonlinear", "sinks": "Sinks"}
