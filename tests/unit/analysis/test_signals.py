@@ -205,3 +205,20 @@ def test_block_report_of_a_sampled_block_is_its_discrete_time_model(tmp_path):
     row = channel["at_frequencies"][0]
     assert row["gain"] == pytest.approx(abs(complex(hand(np.exp(0.05j)))), rel=1e-12)
     assert "discrete" not in channel                     # no second hold on top
+
+
+def test_cli_trim_and_a_sampled_controller(tmp_path, capsys):
+    assert main(["analyze", PID, "--input", "ref.y", "--output", "plant.y", "--trim",
+                 "--out", str(tmp_path / "trim")]) == 0
+    saved = json.loads((tmp_path / "trim" / "report.json").read_text())["model"]
+    assert saved["operating_point"]["how"] == "trimmed (dx/dt = 0)"
+    assert saved["channels"][0]["dc_gain"] == pytest.approx(1.0, rel=1e-9)
+    capsys.readouterr()
+    assert main(["analyze", PID, "--loop-at", "pid.y", "--set", "pid.sample_time=0.05",
+                 "--out", str(tmp_path / "sampled")]) == 0
+    out = capsys.readouterr().out
+    assert "linear model (discrete-time, T = 0.05 s)" in out
+    assert "note: sampled-data model at T = 0.05 s" in out
+    saved = json.loads((tmp_path / "sampled" / "report.json").read_text())
+    assert saved["model"]["time_domain"] == "discrete"
+    assert saved["loop"]["sample_time_s"] == 0.05
