@@ -110,18 +110,35 @@ def operating_values(wiring: Wiring, point: OperatingPoint) -> tuple[list, list]
         states.append([float(v) for v in x])
     values = [[[0.0] * p.size for p in b.output_ports] for b in wiring.blocks]
     for i in wiring.schedule:
-        u = [values[s.block][s.port][s.elements] for s in wiring.sources[i]]
+        u = block_inputs(wiring, point, values, i)
         values[i] = [list(map(float, v)) for v in
                      wiring.blocks[i].outputs(FLOAT_MATH, point.t, states[i], u)]
     return states, values
 
 
+def block_inputs(wiring: Wiring, point: OperatingPoint, values: list, i: int) -> list:
+    """Block i's inputs at the operating point: as wired, or as ``point.inputs`` sets them
+    (``block.port``: values)."""
+    name, block = wiring.names[i], wiring.blocks[i]
+    u = []
+    for slot, s in enumerate(wiring.sources[i]):
+        given = point.inputs.get(f"{name}.{block.input_ports[slot].name}")
+        u.append([float(v) for v in given] if given is not None
+                 else values[s.block][s.port][s.elements])
+    return u
+
+
 def block_models(wiring: Wiring, point: OperatingPoint) -> list[BlockJacobian]:
     """Every block's Jacobians at the operating point."""
+    for key in point.inputs:
+        block, _, port = key.partition(".")
+        if block not in wiring.names or \
+                wiring.blocks[wiring.names.index(block)].input_index(port) is None:
+            raise DiagramError(f"operating point: '{key}' is not an input port of the diagram")
     states, values = operating_values(wiring, point)
     models = []
     for i, block in enumerate(wiring.blocks):
-        u = [values[s.block][s.port][s.elements] for s in wiring.sources[i]]
+        u = block_inputs(wiring, point, values, i)
         models.append(block_jacobian(block, point.t, states[i], u))
     return models
 

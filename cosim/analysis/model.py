@@ -20,7 +20,7 @@ from cosim.analysis.interconnect import (LinearModel, Signals, block_models, con
 from cosim.analysis.jacobians import BlockJacobian
 from cosim.analysis.linearize import OperatingPoint
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import LinearizationError, UsageError
+from cosim.core.errors import DiagramError, LinearizationError, UsageError
 
 
 def _label(name: str) -> str:
@@ -66,20 +66,32 @@ def started(diagram: Diagram) -> Iterator[None]:
 
 
 def linear_model(diagram: Diagram, inputs: Sequence[str] = (), outputs: Sequence[str] = (),
-                 open_at: Sequence[str] = (), point: OperatingPoint | None = None
-                 ) -> LinearModel:
+                 open_at: Sequence[str] = (), point: OperatingPoint | None = None,
+                 frozen: Sequence[str] = ()) -> LinearModel:
     """The linear model from ``inputs`` to ``outputs`` (signal names), opened at ``open_at``,
-    about ``point`` (default: t_start and the initial states). Model-exchange FMUs are
-    started for it (``started``)."""
+    about ``point`` (default: t_start and the initial states; ``point.inputs`` set block
+    inputs there). ``frozen`` blocks keep their state at the point (it is not a state of the
+    model). Model-exchange FMUs are started for it (``started``)."""
     if not outputs:
         raise UsageError("name at least one output signal (--output block.port)")
     with started(diagram):
-        return _linear_model(diagram, inputs, outputs, open_at, point)
+        return _linear_model(diagram, inputs, outputs, open_at, point, frozen)
+
+
+def _frozen(model: BlockJacobian) -> BlockJacobian:
+    """A block's model without its states (they stay at the operating point)."""
+    return BlockJacobian(np.zeros((0, 0)), np.zeros((0, model.B.shape[1])),
+                         np.zeros((model.C.shape[0], 0)), model.D, model.how)
 
 
 def _linear_model(diagram: Diagram, inputs: Sequence[str], outputs: Sequence[str],
-                  open_at: Sequence[str], point: OperatingPoint | None) -> LinearModel:
+                  open_at: Sequence[str], point: OperatingPoint | None,
+                  frozen: Sequence[str] = ()) -> LinearModel:
     wiring = diagram.check()
+    for name in frozen:
+        if name not in diagram.blocks:
+            raise DiagramError(f"unknown frozen block '{name}' (blocks: "
+                               f"{', '.join(diagram.blocks)})")
     point = point or OperatingPoint(t=diagram.settings.t_start)
     signals = Signals.of(wiring)
     w_at = _indices(signals, diagram, wiring, inputs, "input")
@@ -89,7 +101,8 @@ def _linear_model(diagram: Diagram, inputs: Sequence[str], outputs: Sequence[str
     E = selection(w_at, n).T
     P = np.eye(n)
     P[opened, opened] = 0.0
-    models = block_models(wiring, point)
+    models = [_frozen(m) if name in frozen else m
+              for name, m in zip(wiring.names, block_models(wiring, point))]
     how = {name: m.how for name, m in zip(wiring.names, models)}
     T = sample_time_of(diagram)
     sampled = [i for i, name in enumerate(wiring.names)
@@ -100,10 +113,11 @@ def _linear_model(diagram: Diagram, inputs: Sequence[str], outputs: Sequence[str
                          if block.self_stepping and m.how == "finite differences"]
     if T is None:
         A, B, C, D = connect(models, reading_matrix(wiring, signals), P, E)
-        states = _state_labels(wiring, range(len(models)))
+        states = _state_labels(wiring, [i for i, name in enumerate(wiring.names)
+                                        if name not in frozen])
         dt = 0
     else:
-        A, B, C, D, states = _sampled_data(wiring, signals, models, sampled, P, E, T)
+        A, B, C, D, states = _sampled_data(wiring, signals, models, sampled, P, E, T, frozen)
         dt = T
         notes.append(f"sampled-data model at T = {T:g} s: the continuous part discretised "
                      f"by its zero-order hold (control.c2d, zoh) from the held outputs of "
@@ -134,7 +148,8 @@ def _discretised(model: BlockJacobian, T: float) -> BlockJacobian:
 
 
 def _sampled_data(wiring: Wiring, signals: Signals, models: list[BlockJacobian],
-                  sampled: list[int], P: np.ndarray, E: np.ndarray, T: float):
+                  sampled: list[int], P: np.ndarray, E: np.ndarray, T: float,
+                  frozen: Sequence[str] = ()):
     """(A, B, C, D, state labels) of the discrete-time model at T (see module doc of
     ``cosim.analysis.interconnect``), C and D to every signal in the global order."""
     n, n_w = len(signals.names), E.shape[1]
@@ -173,8 +188,9 @@ def _sampled_data(wiring: Wiring, signals: Signals, models: list[BlockJacobian],
     Q_2[len(held):len(held) + n_w, :] = np.eye(n_w)
     P_2 = permute @ P @ permute.T
     A, B, C, D = connect(units, R_2, P_2, permute @ E, Q_2)
-    states = _state_labels(wiring, [i for i in range(len(models)) if i not in sampled])
-    states += _state_labels(wiring, sampled)
+    kept = [i for i in range(len(models)) if wiring.names[i] not in frozen]
+    states = _state_labels(wiring, [i for i in kept if i not in sampled])
+    states += _state_labels(wiring, [i for i in sampled if i in kept])
     return A, B, permute.T @ C, permute.T @ D, states
 
 

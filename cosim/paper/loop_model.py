@@ -12,7 +12,9 @@ between the commanded torque and the plant), the operating point at a frozen tim
 * the actuator passing the commanded torque at DC (its output = DC gain x its input).
 
 ``plant_side(t, phi)`` is R(s): from the actuator's output (the plant's torque input) back
-to the actuator's input (the commanded torque), everything but the actuator linearised.
+to the actuator's input (the commanded torque), everything but the actuator linearised
+(``cosim.analysis.model.linear_model``, the loop opened at the actuator's output: the
+signal models of ``cosim analyze --input/--output/--open-at``).
 The loop opened at the actuator input is then v -> A(s) -> R(s), closed by v = R A v
 (positive feedback as wired), so the loop gain in the usual negative-feedback convention
 is L(s) = -R(s) A(s).
@@ -166,20 +168,31 @@ class LoopModel:
                 for slot, s in enumerate(self.wiring.sources[j]) if s.block == i]
 
     def plant_side(self, t: float, phi: float | None = None) -> control.StateSpace:
-        """R(s) at frozen time t: actuator output -> commanded torque (module doc)."""
+        """R(s) at frozen time t: actuator output -> commanded torque (module doc).
+
+        ``cosim.analysis.model.linear_model`` from the actuator's output, the loop opened
+        there, to the commanded torque, the estimators frozen; the actuator's own states
+        (driven by the command, read only through the opening) are dropped, which is exact:
+        nothing else depends on them."""
+        from cosim.analysis.model import linear_model
+
         diagram = self.with_phi(phi)
         point = self.operating_point(t, diagram)
-        group = [n for n in diagram.blocks if n != self.actuator
-                 and n not in self.sources_held_zero]
-        model = GroupModel(diagram, point, group, frozen=self.estimators,
-                           outputs=[self.command_name])
-        full = model.state_space()
+        opened = f"{self.actuator}.{diagram.blocks[self.actuator].output_ports[0].name}"
+        full = linear_model(diagram, [opened], [self.command_name], [opened], point,
+                            frozen=self.estimators).system
+        labels = list(full.state_labels)
+        keep = [k for k, label in enumerate(labels)
+                if not label.startswith(f"{self.actuator}/")]
+        drop = [k for k in range(len(labels)) if k not in keep]
+        A, B, C, D = (np.asarray(M) for M in (full.A, full.B, full.C, full.D))
+        if np.any(A[np.ix_(keep, drop)]) or np.any(C[:, drop]):
+            raise LinearizationError(f"loop analysis: the actuator's states reach the loop "
+                                     f"other than through '{opened}'")
         consumer, port = self.consumers[0]
-        _, inputs, _ = model.labels()
-        keep = [k for k, label in enumerate(inputs) if label.startswith(f"{consumer}/{port}[")]
-        B, D = np.asarray(full.B)[:, keep], np.asarray(full.D)[:, keep]
-        return control.ss(full.A, B, full.C, D, states=full.state_labels,
-                          inputs=[inputs[k] for k in keep], outputs=full.output_labels)
+        return control.ss(A[np.ix_(keep, keep)], B[keep], C[:, keep], D,
+                          states=[labels[k] for k in keep], inputs=[f"{consumer}/{port}[{k}]"
+                          for k in range(B.shape[1])], outputs=full.output_labels)
 
 
 def trajectory_times(diagram: Diagram, count: int) -> list[float]:

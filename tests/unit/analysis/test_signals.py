@@ -222,3 +222,36 @@ def test_cli_trim_and_a_sampled_controller(tmp_path, capsys):
     saved = json.loads((tmp_path / "sampled" / "report.json").read_text())
     assert saved["model"]["time_domain"] == "discrete"
     assert saved["loop"]["sample_time_s"] == 0.05
+
+
+def test_paper_loop_plant_side_equals_the_finite_difference_group_model():
+    """R(s) of the paper's loop, now a signal model (frozen estimator, inputs set at the
+    operating point), against GroupModel's finite differences on the same group."""
+    from cosim.analysis.linearize import GroupModel
+    from cosim.paper.loop_model import LoopModel
+
+    loop = LoopModel(cosim.load("diagrams/figure2.yaml"))
+    t, phi = 0.3, 0.1
+    R = loop.plant_side(t, phi)
+    diagram = loop.with_phi(phi)
+    point = loop.operating_point(t, diagram)
+    group = [n for n in diagram.blocks if n not in ("actuator", "disturbance")]
+    old = GroupModel(diagram, point, group, frozen=["estimator"],
+                     outputs=["torque.y"]).state_space()
+    keep = [k for k, label in enumerate(old.input_labels) if label.startswith("plant/tau[")]
+    assert R.state_labels == [f"plant/x[{k}]" for k in range(4)]
+    for w in (0.5, 5.0, 50.0, 500.0):
+        ours = np.asarray(R(1j * w))
+        theirs = np.asarray(old(1j * w))[:, keep]
+        assert np.max(np.abs(ours - theirs)) <= 1e-8 * np.max(np.abs(theirs))
+
+
+def test_frozen_and_given_inputs_are_checked():
+    diagram = cosim.load(PID)
+    with pytest.raises(CosimError, match="unknown frozen block 'nope'"):
+        linear_model(diagram, [], ["plant.y"], frozen=["nope"])
+    from cosim.analysis.linearize import OperatingPoint
+    with pytest.raises(CosimError, match="'plant.q' is not an input port"):
+        linear_model(diagram, [], ["plant.y"], point=OperatingPoint(inputs={"plant.q": [0.0]}))
+    frozen = linear_model(diagram, ["pid.y"], ["plant.y"], ["pid.y"], frozen=["pid"])
+    assert frozen.system.nstates == 3                  # the plant's only
