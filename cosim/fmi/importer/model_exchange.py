@@ -65,14 +65,21 @@ class ModelExchangeFmu(FmuBlock):
         #: rk4 on the continuous coupling joins the master's RK4; bdf/radau step themselves
         self.joins_continuous_system = self.p.integrator == "rk4"
         super().configure()
-        if not self.fmu.state_count():
-            # no continuous state: nothing for the master to integrate, and the master's
-            # event handling only sees blocks with states; stepping itself, its time events
-            # (and events of its indicators) are handled at each step (Stair, Ticker)
+        if not self.fmu.state_count() and self._has_events():
+            # no continuous state but events: the master's event handling only sees blocks
+            # with states; stepping itself, its time events (and events of its indicators)
+            # are handled at each step (Stair, Ticker). A stateless FMU without events (a
+            # gain) stays joined: its outputs are evaluated at every stage
             self.joins_continuous_system = False
         #: the discrete input variables: set in event mode only
         self.discrete_inputs = [v.name for port in self.input_maps for v in port.variables
                                 if is_discrete(v)]
+
+    def _has_events(self) -> bool:
+        """Event indicators, or a discrete output (which changes only at events: the
+        FMU's time events, as Reference FMUs' Stair's counter)."""
+        return bool(adapter_for(self.fmu.version).event_indicator_count(self.fmu.description)) \
+            or any(is_discrete(v) for port in self.output_maps for v in port.variables)
 
     def start(self, t0: float, h: float) -> None:
         self.joined = False
