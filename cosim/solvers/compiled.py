@@ -35,7 +35,8 @@ from cosim.codegen.c_emitter import (
     step_from_outputs_function,
 )
 from cosim.codegen.c_runtime import runtime_sources
-from cosim.codegen.group_model import GroupModel, group_model
+from cosim.codegen.group_model import GroupModel, ParamSlot, group_model
+from cosim.codegen.symbolic import Expr, Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError, SimulationError
@@ -85,6 +86,61 @@ long cosim_run_loop(const double *restrict p, double t_start, double h, long n_s
 __attribute__((visibility("default")))
 void cosim_initial_state(const double *p, double *x) { model_initial_state(p, x); }
 """
+
+
+def with_derived_parameters(model: GroupModel) -> GroupModel:
+    """The model with every largest sub-expression made of parameters alone (``1/phi``,
+    ``d0/phi``, ...) replaced by a parameter slot of its own, its value computed once here
+    by the same constant folding that made such sub-expressions constants before
+    parameters were run-time values (the same IEEE operations, so the same numbers); the
+    loop then loads them instead of computing them at every stage."""
+    count = len(model.params)
+    parameters = {Symbol("p", (k,)): constant(slot.value) for k, slot in enumerate(model.params)}
+    kinds: dict[int, str] = {}
+    rewritten: dict[int, Expr] = {}
+    derived: dict[tuple, int] = {}
+    slots: list[ParamSlot] = []
+    fold_memo: dict = {}
+
+    def kind(e: Expr) -> str:          # const, param (parameters and constants) or other
+        found = kinds.get(id(e))
+        if found is None:
+            if e.op == "const":
+                found = "const"
+            elif e.op == "sym":
+                found = "param" if e.value in parameters else "other"
+            else:
+                parts = {kind(a) for a in e.args}
+                found = "other" if "other" in parts else "param" if "param" in parts \
+                    else "const"
+            kinds[id(e)] = found
+        return found
+
+    def rewrite(e: Expr) -> Expr:
+        done = rewritten.get(id(e))
+        if done is not None:
+            return done
+        if e.op in ("const", "sym"):
+            result = e
+        elif kind(e) == "param":
+            if e.key not in derived:
+                value = substitute(e, parameters, fold_memo)
+                derived[e.key] = count + len(slots)
+                slots.append(ParamSlot(name=f"(derived {len(slots)})", block="", param="",
+                                       index=None, value=float(value.value)))
+            result = Expr("sym", value=Symbol("p", (derived[e.key],)))
+        else:
+            result = Expr(e.op, tuple(rewrite(a) for a in e.args), e.value)
+        rewritten[id(e)] = result
+        return result
+
+    outputs = [rewrite(e) for e in model.output_exprs]
+    derivatives = [rewrite(e) for e in model.derivative_exprs]
+    steppers = [replace(s, input_exprs=[rewrite(e) for e in s.input_exprs],
+                        derivatives=[rewrite(e) for e in s.derivatives])
+                for s in model.steppers]
+    return replace(model, output_exprs=outputs, derivative_exprs=derivatives,
+                   steppers=steppers, params=list(model.params) + slots)
 
 
 def without_parameter_values(model: GroupModel) -> GroupModel:
@@ -205,7 +261,7 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
     except ExportError as error:
         raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
                           + " (use simulation.engine: generated or interpreted)") from None
-    model = replace(model, coupling=settings.coupling)
+    model = with_derived_parameters(replace(model, coupling=settings.coupling))
     parameters = parameter_vector(model)
     library = ctypes.CDLL(str(build_library(without_parameter_values(model))))
     run_loop = library.cosim_run_loop
@@ -265,7 +321,9 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     if stopped is not None:
         return stopped
     natives = [i for i in range(len(wiring.blocks)) if i not in set(called)]
-    model = replace(group_model(wiring, natives, 1.0, settings.substeps), coupling="continuous")
+    model = with_derived_parameters(replace(group_model(wiring, natives, 1.0,
+                                                        settings.substeps),
+                                            coupling="continuous"))
     parameters = parameter_vector(model)
     model = without_parameter_values(model)          # given at run time, not in the source
     fmus = compiled_fmus(diagram, wiring, model, called)
