@@ -29,6 +29,6 @@ class Stop(Block):
         return [m.where(m.abs(v), 1.0, -1.0) for v in u[0]]
 
     def on_event(self, m, t, x, u, event):
-        return Reset(stop=True, reason=f"block '{self.name}' (stop): input "
-                                       f"{self.name}.u[{event.split('_')[1]}] became nonzero "
-                                       f"at t = {t:.9g} s")
+        # no reason of its own: the master's names the block, the event (nonzero_i: which
+        # element) and the time, on every engine (a reason with t in it would not trace)
+        return Reset(stop=True)

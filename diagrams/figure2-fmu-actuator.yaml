@@ -48,6 +48,7 @@ blocks:
     type: sum
     signs: "+++"
     size: 2
+    units: {y: N.m}
   actuator:              # unmodelled actuator dynamics 100/(s+100), exported as an FMU
     type: fmu
     path: ../fmus/actuator.fmu     # built by fmus/build.py (cosim export-fmu)

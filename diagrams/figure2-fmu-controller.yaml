@@ -62,6 +62,7 @@ blocks:
     type: sum
     signs: "+++"
     size: 2
+    units: {y: N.m}
   actuator:              # unmodelled actuator dynamics 100/(s+100) per joint
     type: transfer_function
     cutoff: 100.0

@@ -141,7 +141,8 @@ def _loop_lines(wiring) -> list[str]:
     from cosim.solvers.algebraic import loop_solvers
     from cosim.solvers.plan import build_plan
 
-    plan = build_plan(wiring, None)
+    plan = build_plan(wiring, None,     # blocks with a discrete state read their initial one
+                      discrete=[list(b.initial_discrete_state) for b in wiring.blocks])
     how = {"traced": "Jacobian from the traced equations",
            "differences": "Jacobian by finite differences (a block does not trace)"}
     return [f"algebraic loop {k}: {solver.description}: solved by Newton iteration, "

@@ -136,7 +136,9 @@ def _differences(results: Results, other: Results, step: float, t0: float
     if not len(results.time):                     # the run stopped before its first point
         return {name: 0.0 for name in results.signals}, \
             {name: 0.0 for name in results.signals}, True, t0
-    covered = len(yours) > 0 and other.time[yours[-1]] >= results.time[-1] - 0.5 * step
+    # covered: the other run reaches the run's last point on the grid (a hybrid run may
+    # end off it, at the event that stopped it)
+    covered = len(mine) > 0 and mine[-1] == _grid_rows(results.time, step, t0)[1][-1]
     differences, sizes = {}, {}
     for name in results.signals:
         own = np.asarray(results[name])[mine]

@@ -16,9 +16,11 @@ def test_blocks_lists_fmu_ssp_and_the_master_options(cli):
     code, out, _ = cli("blocks")
     assert code == 0
     lines = out.splitlines()
-    assert any(line.startswith("fmu: ") for line in lines)
-    assert any(line.startswith("ssp: ") for line in lines)
+    assert any(line.startswith("fmu (cosim): ") for line in lines)
+    assert any(line.startswith("ssp (cosim): ") for line in lines)
     assert "master options" in out
+    fmu = lines.index(next(line for line in lines if line.startswith("fmu (cosim): ")))
+    assert lines[fmu + 1].strip().startswith("path (str)")        # with its parameters
     for option in ("sample_time (float) [s]", "sample_offset (float) [s] = 0.0",
                    "extrapolation (int) = 1"):
         assert option in out

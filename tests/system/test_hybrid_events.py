@@ -107,15 +107,16 @@ def test_cosim_plot_marks_the_events_of_a_run_folder(tmp_path, monkeypatch):
     assert drawn == [2] and (tmp_path / "ball.png").stat().st_size > 0
 
 
-def test_exporting_a_hybrid_block_is_refused_not_exported_without_its_events(registered,
-                                                                             tmp_path,
-                                                                             capsys):
+def test_exporting_a_hybrid_block_that_does_not_trace_is_refused_naming_why(registered,
+                                                                            tmp_path,
+                                                                            capsys):
     path = tmp_path / "ball.yaml"
     path.write_text(YAML.format(extra=""))
     assert main(["export-fmu", str(path), "--block", "ball", "-o",
                  str(tmp_path / "ball.fmu")]) == 2
     err = capsys.readouterr().err
-    assert "block 'ball' (test_bouncing_ball) is hybrid" in err and "Traceback" not in err
+    assert "cannot export: block 'ball' (test_bouncing_ball): its equations change the " \
+           "block's own attribute(s) impacts" in err and "Traceback" not in err
     assert not (tmp_path / "ball.fmu").exists()
 
 

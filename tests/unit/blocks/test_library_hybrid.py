@@ -35,7 +35,7 @@ blocks:
   i: {type: integrator}
 connections: [[s.y, i.u]]
 """)
-    assert results.summary["engine"] == "interpreted"
+    assert results.summary["engine"] == "generated"       # the library's step traces
     assert at(results, "i.y[0]", 1.0) == pytest.approx(0.5 * 0.2503 + 2.0 * (1 - 0.2503),
                                                        abs=1e-12)
     rows = np.nonzero(np.isclose(results.time, 0.2503, atol=1e-12, rtol=0))[0]
