@@ -70,6 +70,7 @@ BALL = """
 simulation: {{t_end: 2.0, step: {step}, coupling: continuous, error_estimate: {estimate}}}
 blocks:
   push: {{type: disturbance, form: decaying, amplitude: 3.0, time_constant: 0.5}}
+  as_acceleration: {{type: gain, k: 1.0}}   # disturbance.d is a torque (N.m); a gain's is unset
   ball:
     type: fmu
     path: bouncing_ball_me.fmu
@@ -77,7 +78,8 @@ blocks:
     inputs: {{a: [a_ext]}}
     outputs: {{h: [h], v: [v]}}
 connections:
-  - ["push.d[0]", ball.a]
+  - ["push.d[0]", as_acceleration.u]
+  - [as_acceleration.y, ball.a]
 """
 
 
