@@ -24,6 +24,7 @@ from lxml import etree
 from cosim.codegen.group_model import GroupModel, group_model
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import ExportError
+from cosim.fmi.exporter.model_description import NOT_XML
 from cosim.fmi.exporter.package import check_master_options, export_fmu, model_identifier
 from cosim.output.folder import check_writable_file, write_atomic
 from cosim.ssp.archive import NS, SSD_MEMBER
@@ -241,6 +242,7 @@ class SsdWriter:
 
     def document(self) -> tuple[bytes, int]:
         title = self.diagram.title or Path(self.diagram.file or "diagram").stem
+        title = NOT_XML.sub(chr(0xFFFD), title)   # a title from Python may hold anything
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
         root = etree.Element(q("ssd", "SystemStructureDescription"),
                              nsmap={"ssd": NS["ssd"], "ssc": NS["ssc"]}, version="1.0",

@@ -199,3 +199,16 @@ def test_a_sampled_block_is_refused_before_compiling(tmp_path, cli):
     assert f"{yaml}:6: block 'scale' (gain): its sample_time option (0.02 s) cannot be " \
            f"exported" in err, err
     assert not (tmp_path / "x.ssp").exists()
+
+
+@pytest.mark.slow
+def test_a_title_with_control_characters_from_python_still_writes_a_well_formed_ssd(tmp_path):
+    """The loader refuses such a title in a file; a diagram built in Python may hold one,
+    and the SSD (XML 1.0) cannot: the characters become U+FFFD instead of a traceback."""
+    from cosim.ssp.writer import export_ssp
+    diagram = diagram_from_text(CHAIN_YAML)
+    diagram.title = "chain \x1b[31m red\x07"
+    out = tmp_path / "chain.ssp"
+    export_ssp(diagram, out, groups={"all": ["source", "lag", "scale"]})
+    root = ssd_root(out)                                   # parses: well-formed
+    assert root.get("name") == "chain \ufffd[31m red\ufffd"
