@@ -34,7 +34,8 @@ def test_validate_prints_the_loop_group_and_the_engine(cli, example):
 
 
 def test_run_solves_the_example_against_its_invariant(cli, example, tmp_path):
-    code, out, err = cli("run", example, "--out", tmp_path)
+    # every digit (cosim run writes 6 significant digits by default): the invariant to 1e-8
+    code, out, err = cli("run", example, "--out", tmp_path, "--precision", "exact")
     assert code == 0, err
     lines = (tmp_path / "results.csv").read_text().splitlines()
     header = lines[0].split(",")
