@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cosim.cli.common import EXIT_OK, add_force_option, interrupted_status, say
+from cosim.cli.common import EXIT_OK, add_force_option, interrupted_status, is_quiet, say
 from cosim.core.settings import SOLVERS
 from cosim.paper.configurations import INITS
 
@@ -39,7 +39,8 @@ def command_reproduce(args: argparse.Namespace) -> int:
     from cosim.paper.reproduce import ReproduceOptions, reproduce
 
     options = ReproduceOptions(out=args.out, init=args.init, t_end=args.t_end, step=args.step,
-                               solver=args.solver, only=args.only, force=args.force)
+                               solver=args.solver, only=args.only, force=args.force,
+                               progress=sys.stderr.isatty() and not is_quiet(args))
     reproduction = reproduce(options, say=lambda text: say(args, text))
     if reproduction.interrupted:
         print(f"cosim: interrupted by {reproduction.interrupted} after "

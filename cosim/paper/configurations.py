@@ -70,6 +70,7 @@ class ReproduceOptions:
     diagrams: Path | str = PAPER_DIAGRAMS
     write_runs: bool = True            # each configuration's results.csv and summary.json
     force: bool = False                # write into an ``out`` that holds files (--force)
+    progress: bool = True              # a progress bar for a configuration that runs long
 
 
 @dataclass

@@ -203,7 +203,8 @@ def run_configuration(config: Configuration, options: ReproduceOptions) -> Outco
         reason = ("not run: the discontinuous law's sgn(S) makes the monolithic ODE too stiff "
                   "for LSODA (the paper's reason for not simulating it); use --solver cosim")
         return Outcome(config, measure(config, diagram, None, reason), None, diagram)
-    results = run(diagram, progress=ProgressBar(f"  {config.label}"))
+    progress = ProgressBar(f"  {config.label}") if options.progress else None
+    results = run(diagram, progress=progress)
     return Outcome(config, measure(config, diagram, results), results, diagram)
 
 

@@ -213,3 +213,25 @@ def test_an_interrupted_reproduction_writes_what_ran_and_exits_130(tmp_path, cap
     assert (out / "report.md").exists() and not (out / "fig12_combination_phi0.1_actuator"
                                                  ).exists()
     assert second["status"] == "interrupted" and 0 < second["t_end"] < 0.5
+
+
+class _Ran(Exception):
+    """Raised by the stand-in for the run: only its arguments are checked."""
+
+
+@pytest.mark.parametrize("progress", [True, False])
+def test_a_progress_bar_only_when_asked(monkeypatch, progress):
+    """cosim reproduce -q (or stderr not a terminal) draws no progress bar, however long a
+    configuration runs (it drew one after 2 s under load, and -q printed it)."""
+    import cosim.paper.reproduce as module
+    from cosim.paper.configurations import ReproduceOptions
+    from cosim.paper.reproduce import run_configuration
+
+    def stand_in(diagram, progress=None):
+        raise _Ran(progress)
+
+    monkeypatch.setattr(module, "run", stand_in)
+    config = next(c for c in CONFIGURATIONS if c.label)      # any configuration that runs
+    with pytest.raises(_Ran) as ran:
+        run_configuration(config, ReproduceOptions(progress=progress))
+    assert (ran.value.args[0] is not None) == progress
