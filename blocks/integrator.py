@@ -116,20 +116,21 @@ class LimitedIntegrator(Integrator):
         return values
 
     def on_event(self, m, t, x, u, d, event):
+        # written with m.* so that it traces: a mode test is an m.where on d, the branch
+        # that changes nothing gives back x and d as they are (the same numbers as None)
         kind, index = event.split("_")
         i = int(index)
         state, mode = list(x), list(d)
+        low, high = self.low[i], self.high[i]
+        free = 1.0 - m.abs(d[i])                        # 1 when the mode is 0, else 0
         if kind == "reset":
             start = u[2][i] if self.p.external_x0 else self.p.x0[i]
-            state[i] = min(max(start, self.low[i]), self.high[i])
-            mode[i] = 1.0 if state[i] >= self.high[i] else (-1.0 if state[i] <= self.low[i]
-                                                            else 0.0)
-        elif kind == "upper" and mode[i] == 0.0:
-            state[i], mode[i] = self.high[i], 1.0
-        elif kind == "lower" and mode[i] == 0.0:
-            state[i], mode[i] = self.low[i], -1.0
-        elif kind == "leave" and mode[i] != 0.0 and u[0][i] * mode[i] < 0.0:
-            mode[i] = 0.0
-        else:
-            return None
+            state[i] = m.min(m.max(start, low), high)
+            mode[i] = m.where(high - state[i], m.where(state[i] - low, 0.0, -1.0), 1.0)
+        elif kind == "upper":
+            state[i], mode[i] = m.where(free, high, x[i]), m.where(free, 1.0, d[i])
+        elif kind == "lower":
+            state[i], mode[i] = m.where(free, low, x[i]), m.where(free, -1.0, d[i])
+        else:                                           # leave: u points back inside
+            mode[i] = m.where(-(u[0][i] * d[i]), 0.0, d[i])
         return Reset(x=state, d=mode)

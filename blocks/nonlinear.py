@@ -140,9 +140,9 @@ class Relay(Block):
 
     def on_event(self, m, t, x, u, d, event):
         kind, index = event.split("_")
-        mode = list(d)
+        mode = list(d)                   # set even if it is already so (traces: no branch)
         mode[int(index)] = 1.0 if kind == "on" else 0.0
-        return Reset(d=mode) if mode != list(d) else None
+        return Reset(d=mode)
 
 
 class Quantizer(Block):

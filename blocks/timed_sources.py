@@ -96,12 +96,12 @@ class Pulse(Block):
         return self._edge(j) if self._edge(j) > t else self._edge(j + 1)
 
     def on_event(self, m, t, x, u, d, event):
+        # every edge is one of the block's time events, in order: each one toggles the
+        # level (amplitude <-> 0), written with m.where on d so that it traces
         if event != TIME_EVENT:
             return None
-        j = self._edge_at_or_after(t)
-        if j > 0 and abs(self._edge(j - 1) - t) < abs(self._edge(j) - t):
-            j -= 1                                       # the edge just before t
-        return Reset(d=[self.p.amplitude if j % 2 == 0 else 0.0])
+        amplitude = self.p.amplitude
+        return Reset(d=[m.where(m.abs(d[0] - amplitude), amplitude, 0.0)])
 
 
 def _read_csv(block: Block, path: str, columns) -> tuple[list[float], list[list[float]]]:
@@ -191,7 +191,8 @@ class Table(Block):
         if p.interpolation != "linear":
             self.switches = (self.times[1:] if p.interpolation == "previous" else
                              [(a + b) / 2.0 for a, b in zip(self.times, self.times[1:])])
-            self.initial_discrete_state = self.held(0.0)
+            start = self.held_index(0.0)
+            self.initial_discrete_state = list(self.rows[start]) + [float(start)]
 
     def outputs(self, m, t, x, u):
         if len(self.times) == 1:
@@ -202,22 +203,41 @@ class Table(Block):
 
 class HeldTable(Table):
     """A table with previous or nearest interpolation: its switches are time events and
-    the row it holds is its discrete state (``Table`` builds one of these for them)."""
+    its discrete state is the row it holds and that row's index k (``Table`` builds one
+    of these for them). Each switch is one time event, in order: on_event moves to row
+    k + 1, read from the rows by a traced lookup on k (so that it traces)."""
+
+    def held_index(self, t: float) -> int:
+        """The index of the row that previous/nearest interpolation gives from t on."""
+        return bisect.bisect_right(self.switches, t + 1e-12 * max(1.0, abs(t)))
 
     def held(self, t: float) -> list[float]:
         """The row that previous/nearest interpolation gives from t on."""
-        k = bisect.bisect_right(self.switches, t + 1e-12 * max(1.0, abs(t)))
-        return list(self.rows[k])
+        return list(self.rows[self.held_index(t)])
 
     def outputs(self, m, t, x, u, d):
-        return [list(d)]
+        return [list(d[:len(self.columns)])]
 
     def next_time_event(self, t):
         k = bisect.bisect_right(self.switches, t)
         return self.switches[k] if k < len(self.switches) else None
 
     def on_event(self, m, t, x, u, d, event):
-        return Reset(d=self.held(t)) if event == TIME_EVENT else None
+        if event != TIME_EVENT:
+            return None
+        k = m.min(d[-1] + 1.0, float(len(self.rows) - 1))
+        return Reset(d=[row_at(m, k, column, 0, len(column)) for column in self.columns]
+                    + [k])
+
+
+def row_at(m, k, column: list[float], first: int, end: int):
+    """column[k] for an integer-valued k in [first, end), as a balanced tree of m.where
+    (exact values, depth log2 of the rows)."""
+    if end - first == 1:
+        return column[first]
+    middle = (first + end) // 2
+    return m.where(k - (middle - 0.5), row_at(m, k, column, middle, end),
+                   row_at(m, k, column, first, middle))
 
 
 def normal_sample(seed: int, k: int) -> float:

@@ -163,7 +163,7 @@ def test_relay_equations():
                          off_value=-5.0)
     assert relay.outputs(M, 0, [], [[0.0]], [0.0]) == [[-5.0]]
     assert relay.on_event(M, 0, [], [[1.0]], [0.0], "on_0").d == [1.0]
-    assert relay.on_event(M, 0, [], [[1.0]], [1.0], "on_0") is None
+    assert relay.on_event(M, 0, [], [[1.0]], [1.0], "on_0").d == [1.0]   # stays on
     assert relay.zero_crossings(M, 0, [], [[0.5]], [0.0]) == [-0.5, 1.5]
 
 
