@@ -105,14 +105,17 @@ static void accept(CosimHybrid *h, const double *z) {
     }
 }
 
-/* after the resets: the crossings that fire again (which[j]); a value at exactly 0 fires
- * nothing and takes the side it had before the event, noted in at_zero */
-static int settle(CosimHybrid *h, const int *before, const double *z, int *which) {
+/* after the resets: the crossings that fire again (which[j]); a value the event put at
+ * exactly 0 (it was at_event[j] != 0 before) fires nothing and takes the side it had
+ * before the event, noted in at_zero; one that was already 0 at the event keeps the side
+ * accept gave it (as cosim.solvers.crossings.Crossings.settle) */
+static int settle(CosimHybrid *h, const int *before, const double *at_event, const double *z,
+                  int *which) {
     int n = 0;
     for (int j = 0; j < MODEL_NZ; j++) {
         which[j] = 0;
         if (z[j] == 0.0) {
-            if (before[j] != 0) { h->side[j] = before[j]; h->at_zero = 1; }
+            if (before[j] != 0 && at_event[j] != 0.0) { h->side[j] = before[j]; h->at_zero = 1; }
             h->zero[j] = 1;
             continue;
         }
@@ -242,7 +245,7 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
         evaluate_held(d, t, now);
         if (MODEL_NZ == 0) return 0;
         crossings_at(d, t, d->x, zn);
-        if (!settle(h, before, zn, again)) return 0;
+        if (!settle(h, before, z, zn, again)) return 0;
         for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = e < MODEL_NZ ? again[e] : 0;
     }
     for (int e = 0; e < MODEL_NZ; e++)
