@@ -5,7 +5,8 @@ Each is a difference equation on the discrete state ``d`` of the hybrid contract
 at its instants t_k = sample_offset + k sample_time (``sample_time`` required): at t_k the
 outputs are y_k = g(d_k, u_k), then d_k+1 = f(d_k, u_k) (Simulink's order); the master
 holds the outputs between instants. Exact: nothing integrates them. They run on the hybrid
-master (the interpreted engine, docs/master.md).
+master (docs/master.md), on the interpreted and generated engines (their equations
+trace), and export to FMUs.
 """
 from __future__ import annotations
 

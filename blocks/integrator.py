@@ -6,7 +6,9 @@ limit, -1 at the lower one): reaching a limit (a zero crossing of x - limit) put
 and the mode there; at a limit the derivative is stopped, x' = min(u, 0) at the upper one
 (max(u, 0) at the lower), and a crossing of u leaves it. ``reset: rising | falling |
 either`` adds an input ``reset`` whose crossing of zero sets x to x0 (or to the input
-``x0`` with ``external_x0: true``). Simulink's Integrator, on the hybrid master.
+``x0`` with ``external_x0: true``). Simulink's Integrator, on the hybrid master; its
+``on_event`` is written with ``m.where`` on the mode (no Python branch on x, u or d), so
+it traces: the generated engine and FMU export run it too.
 """
 from __future__ import annotations
 

@@ -5,7 +5,8 @@ state and input, so they are not zero crossings: as Simulink defines them, each 
 the communication points t_k = k h against its output there, y_k-1, kept in the discrete
 state. ``sample_time`` defaults to the diagram's step (the loader fills it in: a class
 attribute ``sample_time_default = "step"``); the outputs are fed through and held between
-points. They run on the hybrid master (the interpreted engine).
+points. They run on the hybrid master, on the interpreted and generated engines (their
+equations trace), and export to FMUs.
 """
 from __future__ import annotations
 

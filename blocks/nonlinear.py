@@ -5,8 +5,9 @@ Each switch is a zero crossing (declared with ``add_zero_crossing``), so the mas
 its step on it instead of stepping over it; the outputs are written with ``m.where`` and
 ``m.clip`` on the input at the instant (they trace), except relay's, whose hysteresis is a
 mode in the discrete state that its crossings' ``on_event`` switch. Element-wise on
-vectors; ``size`` follows from vector parameters. They run on the hybrid master (the
-interpreted engine, docs/master.md).
+vectors; ``size`` follows from vector parameters. They run on the hybrid master
+(docs/master.md) on the interpreted and generated engines, and export to FMUs (their
+equations trace: relay's ``on_event`` sets the mode without a Python branch on d).
 
 A limitation of the outputs written on the input at the instant (all but relay): the
 step that ends just after a located switch has RK4's last stage (weight 1/6) already on

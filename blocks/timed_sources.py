@@ -3,8 +3,11 @@
 Their switches are time events (``next_time_event``): the master ends its step exactly at
 each, and the level is a discrete state that ``on_event`` sets, so the value at the switch
 time is the new one (a step's value at its own time is ``final``). white_noise is a
-discrete block (``update`` at its sample instants). They run on the hybrid master (the
-interpreted engine; docs/master.md). Times are measured from t = 0: a switch at or before
+discrete block (``update`` at its sample instants). They run on the hybrid master
+(docs/master.md); their equations trace (``on_event`` reads d, never t through Python;
+the switch times are only read in ``next_time_event``, which is not traced), so step,
+pulse and table also run on the generated engine and export to FMUs. white_noise does
+not: its samples come from Python's random generator (WhiteNoise's docstring). Times are measured from t = 0: a switch at or before
 t = 0 has happened when the run starts.
 """
 from __future__ import annotations
@@ -247,7 +250,14 @@ def normal_sample(seed: int, k: int) -> float:
 
 
 class WhiteNoise(Block):
-    """Normal samples of the given mean and variance, held for sample_time."""
+    """Normal samples of the given mean and variance, held for sample_time.
+
+    Interpreted engine only: each sample is drawn by Python's Mersenne Twister at the
+    instant (``normal_sample``), which does not trace. Precomputing the draws and reading
+    them by the sample index kept in d would trace, but the block cannot know how many a
+    run needs (the stop time is the diagram's) and a fixed table would change the numbers
+    past its end; a traceable generator would change every number (the seeded sequence is
+    the block's contract)."""
 
     type_name = "white_noise"
     doc = ("Band-limited white noise: normal samples (`mean`, `variance`) held for "
@@ -255,6 +265,9 @@ class WhiteNoise(Block):
     equations = ("y(t) = mean + sqrt(variance) n_k for t_k <= t < t_k+1, t_k = sample_offset "
                  "+ k sample_time, n_k the k-th standard normal sample of seed (element i "
                  "uses seed + i)")
+    events = ("Runs on the interpreted engine only (not on the generated one, no FMU "
+              "export): its samples are drawn by Python's random generator, which does not "
+              "trace.")
     example = {"variance": 0.01, "seed": 1, "sample_time": 0.01}
     params = (Param("variance", "vector", default=[1.0], minimum=0.0,
                     doc="variance of each sample (unit of y squared)"),
