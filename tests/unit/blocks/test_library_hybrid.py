@@ -436,3 +436,27 @@ connections: [[r.y, limited.u], [s.y, play.u]]
     limiter = blocks.RateLimiter("l", rising=1.0, falling=-1.0, sample_time=0.1)
     assert limiter.outputs(M, 0, [], [[5.0]], [0.0, 0.0]) == [[5.0]]        # y_0 = u_0
     assert limiter.outputs(M, 0, [], [[5.0]], [0.0, 1.0]) == [[0.1]]
+
+
+def test_the_traced_on_events_of_integrator_table_and_pulse():
+    """Written with m.where on d so that they trace (tests/system/test_library_engines.py):
+    a branch that changes nothing gives back x and d as they are; the table steps its row
+    index in d; the pulse toggles its level."""
+    integ = blocks.Integrator("i", x0=0.0, lower=-1.0, upper=1.0)
+    at_upper = integ.on_event(M, 0, [1.0], [[0.5]], [1.0], "upper_0")
+    assert (at_upper.x, at_upper.d) == ([1.0], [1.0])            # already there: unchanged
+    assert integ.on_event(M, 0, [0.9], [[0.5]], [0.0], "upper_0").d == [1.0]
+    assert integ.on_event(M, 0, [1.0], [[-0.5]], [1.0], "leave_0").d == [0.0]
+    assert integ.on_event(M, 0, [1.0], [[0.5]], [1.0], "leave_0").d == [1.0]
+    table = blocks.Table("t", time=[0.0, 1.0, 2.0, 3.0], values=[0.0, 10.0, 20.0, 30.0],
+                         interpolation="previous")
+    d = table.initial_discrete_state
+    assert d == [0.0, 0.0]
+    rows = []
+    for t in (1.0, 2.0, 3.0, 4.0):
+        d = table.on_event(M, t, [], [], d, TIME_EVENT).d
+        rows.append(d)
+    assert rows == [[10.0, 1.0], [20.0, 2.0], [30.0, 3.0], [30.0, 3.0]]
+    pulse = blocks.Pulse("p", amplitude=-2.0, period=1.0, duty=0.5)
+    assert pulse.on_event(M, 0.5, [], [], [-2.0], TIME_EVENT).d == [0.0]
+    assert pulse.on_event(M, 1.0, [], [], [0.0], TIME_EVENT).d == [-2.0]
