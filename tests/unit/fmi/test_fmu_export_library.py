@@ -1,5 +1,5 @@
 """FMU export of diagrams of the library's hybrid blocks (saturation, relay, the integrator
-with limits, step, pulse, table, discrete_transfer_function, discrete_pid): FMI 2
+with limits, step, pulse, table, discrete_transfer_function, discrete_pid): FMI 2 and 3
 Co-Simulation FMUs run by fmpy at the diagram's step give the master's numbers (the
 interpreted engine), and Model Exchange FMUs of the relay and the limited integrator find
 the master's events in fmpy's CVode.
@@ -25,7 +25,7 @@ from tests.unit.fmi.test_fmu_export_hybrid import (
     grid_values,
 )
 
-# compiles 10 FMUs and runs fmpy: slow, and needs a C compiler
+# compiles 20 FMUs and runs fmpy (~25 s): slow, and needs a C compiler
 pytestmark = [pytest.mark.needs_cc, pytest.mark.slow]
 T_END = 1.0
 SIM = f"simulation: {{t_end: {T_END}, step: {STEP}, error_estimate: none}}\n"
@@ -81,21 +81,25 @@ def masters():
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
-    """Each case exported as one FMI 2 FMU of all its blocks (CS, and ME for ME_CASES)."""
+    """Each case exported as one FMU of all its blocks, FMI 2 and 3 (CS, and ME for
+    ME_CASES): {(name, version): path}."""
     folder = tmp_path_factory.mktemp("library_fmus")
     paths = {}
     for name in CASES:
         d = diagram(name)
         kinds = "both" if name in ME_CASES else "cs"
-        paths[name] = export_fmu(d, list(d.blocks), folder / f"{name}.fmu", "2",
-                                 kinds).path
+        for version in ("2", "3"):
+            paths[(name, version)] = export_fmu(d, list(d.blocks),
+                                                folder / f"{name}{version}.fmu", version,
+                                                kinds).path
     return paths
 
 
+@pytest.mark.parametrize("version", ["2", "3"])
 @pytest.mark.parametrize("name", list(CASES))
-def test_co_simulation_gives_the_masters_numbers(fmus, masters, name):
-    assert validate_fmu(str(fmus[name])) == []
-    result = simulate_fmu(str(fmus[name]), stop_time=T_END, fmi_type="CoSimulation",
+def test_co_simulation_gives_the_masters_numbers(fmus, masters, name, version):
+    assert validate_fmu(str(fmus[(name, version)])) == []
+    result = simulate_fmu(str(fmus[(name, version)]), stop_time=T_END, fmi_type="CoSimulation",
                           output_interval=STEP)
     t_master, y_master, events = masters[name]
     time, values = grid_values(result["time"], result[SIGNAL[name][1]])
@@ -106,9 +110,10 @@ def test_co_simulation_gives_the_masters_numbers(fmus, masters, name):
         assert events, "the case has events"         # not a trivially continuous run
 
 
+@pytest.mark.parametrize("version", ["2", "3"])
 @pytest.mark.parametrize("name", ME_CASES)
-def test_model_exchange_in_fmpy_finds_the_masters_events(fmus, masters, name):
-    result = simulate_fmu(str(fmus[name]), stop_time=T_END, fmi_type="ModelExchange",
+def test_model_exchange_in_fmpy_finds_the_masters_events(fmus, masters, name, version):
+    result = simulate_fmu(str(fmus[(name, version)]), stop_time=T_END, fmi_type="ModelExchange",
                           output_interval=STEP, relative_tolerance=1e-12)
     t_master, y_master, events = masters[name]
     times = result["time"]
