@@ -7,8 +7,8 @@ discrete block (``update`` at its sample instants). They run on the hybrid maste
 (docs/master.md); their equations trace (``on_event`` reads d, never t through Python;
 the switch times are only read in ``next_time_event``, which is not traced), so step,
 pulse and table also run on the generated engine and export to FMUs. white_noise does
-not: its samples come from Python's random generator (WhiteNoise's docstring). Times are measured from t = 0: a switch at or before
-t = 0 has happened when the run starts.
+not: its samples come from Python's random generator (WhiteNoise's docstring). Times
+are measured from t = 0: a switch at or before t = 0 has happened when the run starts.
 """
 from __future__ import annotations
 
