@@ -69,12 +69,13 @@ class SweepPlan:
         """One ``{path: value}`` dict per case, in a fixed order."""
         points = [dict(zip([p for p, _ in self.grid], values))
                   for values in itertools.product(*[v for _, v in self.grid])]
-        draws = self._draws()
+        draws = self.draws()
         if not draws:
             return points
         return [{**point, **draw} for point in points for draw in draws]
 
-    def _draws(self) -> list[dict[str, float]]:
+    def draws(self) -> list[dict[str, float]]:
+        """The random samples, one ``{path: value}`` dict each (none without --sample)."""
         if self.samples is None:
             return []
         rng = np.random.default_rng(self.seed)

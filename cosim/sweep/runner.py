@@ -220,7 +220,10 @@ def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) ->
 
 def _values_to_check(plan: SweepPlan) -> list[tuple[str, str, Any]]:
     """(option, path, value): every distinct grid value, the ends of a uniform range, the
-    mean of a normal distribution."""
+    mean of a normal distribution and the smallest and largest of its draws. A parameter's
+    valid values are a range (its minimum and maximum), so a uniform draw between valid
+    ends, and a normal draw between its valid extremes, is valid: every case's values are
+    checked with a few loads of the diagram, not one per case."""
     checks: list[tuple[str, str, Any]] = []
     for path, values in plan.grid:
         distinct: list[Any] = []
@@ -230,6 +233,10 @@ def _values_to_check(plan: SweepPlan) -> list[tuple[str, str, Any]]:
         checks += [("--grid", path, v) for v in distinct]
     checks += [("--uniform", path, v) for path, lo, hi in plan.uniform for v in (lo, hi)]
     checks += [("--normal", path, mean) for path, mean, _ in plan.normal]
+    draws = plan.draws() if plan.normal else []
+    for path, _, _ in plan.normal:
+        values = [draw[path] for draw in draws]
+        checks += [("--normal", path, v) for v in sorted({min(values), max(values)})]
     return checks
 
 

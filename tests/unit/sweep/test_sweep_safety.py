@@ -35,6 +35,22 @@ def test_uniform_ends_are_checked(tmp_path, cli, figure2_yaml, no_cluster):
                 "--out", tmp_path / "s"), r"--uniform plant\.m2=-1\.0: .*must be > 0")
 
 
+def test_a_normal_draw_outside_the_range_is_refused_before_the_cluster(tmp_path, cli,
+                                                                       figure2_yaml,
+                                                                       no_cluster):
+    """plant.m2 ~ N(0.5, 0.3): its mean is valid, but 200 draws go below 0 (m2 > 0)."""
+    refused(cli("sweep", figure2_yaml, "--sample", "200", "--normal", "plant.m2=0.5,0.3",
+                "--out", tmp_path / "s"), r"--normal plant\.m2=-[0-9.e-]+: .*must be > 0")
+
+
+def test_normal_draws_inside_the_range_pass_the_check(figure2_yaml):
+    from cosim.sweep.cases import SweepPlan
+    plan = SweepPlan(normal=[("plant.m2", 1.0, 0.01)], samples=50)
+    runner._check_arguments(str(figure2_yaml), plan, {})        # no error
+    lowest = min(d["plant.m2"] for d in plan.draws())
+    assert ("--normal", "plant.m2", lowest) in runner._values_to_check(plan)
+
+
 class FakeCluster:
     def __init__(self, **options):
         FakeCluster.options = options
