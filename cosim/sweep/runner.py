@@ -203,7 +203,8 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
 def _check_arguments(diagram: str, plan: SweepPlan, fixed: Mapping[str, Any]) -> None:
     """Bad arguments are errors before any cluster starts: the --set values must load, and
     so must each value of each --grid (with the others as --set leaves them) and each end
-    of each --uniform and the mean of each --normal, validated as in the YAML."""
+    of each --uniform and the mean and extreme draws of each --normal, validated as in the
+    YAML."""
     from cosim.loading.loader import load_diagram
 
     both = sorted(set(plan.swept) & set(fixed))
