@@ -20,20 +20,10 @@ values would have to come from the inputs at the start, which the contract does 
 """
 from __future__ import annotations
 
+from blocks.elementwise import SIZE_FROM_VECTORS, elements
 from cosim.core.block import Block, Param, Reset
 
 OPERATORS = ("<", "<=", ">", ">=", "==", "!=")
-
-
-def _elements(block: Block, *names: str) -> int:
-    size = block.p.size or max(len(getattr(block.p, n)) for n in names)
-    for name in names:
-        block.vector(name, size)
-    return size
-
-
-_SIZE = Param("size", "int", default=None, minimum=1, structural=True,
-              doc="number of elements (default: the longest vector parameter)")
 
 
 class Saturation(Block):
@@ -45,10 +35,10 @@ class Saturation(Block):
     events = "Zero crossings u - upper and u - lower (either direction) per element."
     example = {"lower": -1.0, "upper": 1.0}
     params = (Param("lower", "vector", default=[-1.0], doc="lower limit (unit of u)"),
-              Param("upper", "vector", default=[1.0], doc="upper limit (unit of u)"), _SIZE)
+              Param("upper", "vector", default=[1.0], doc="upper limit (unit of u)"), SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        n = _elements(self, "lower", "upper")
+        n = elements(self, "lower", "upper")
         if any(lo > hi for lo, hi in zip(self.p.lower, self.p.upper)):
             raise self.fail("lower", "must not be above upper")
         self.add_input("u", n)
@@ -75,10 +65,10 @@ class DeadZone(Block):
     example = {"start": -0.5, "end": 0.5}
     params = (Param("start", "vector", default=[-0.5], doc="lower end of the zone (unit of u)"),
               Param("end", "vector", default=[0.5], doc="upper end of the zone (unit of u)"),
-              _SIZE)
+              SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        n = _elements(self, "start", "end")
+        n = elements(self, "start", "end")
         if any(a > b for a, b in zip(self.p.start, self.p.end)):
             raise self.fail("start", "must not be above end")
         self.add_input("u", n)
@@ -114,10 +104,10 @@ class Relay(Block):
               Param("off_value", "vector", default=[0.0], doc="y when off"),
               Param("initial", "any", default="off", structural=True,
                     doc="the mode at the start: on or off (YAML's on/off booleans too)"),
-              _SIZE)
+              SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        n = _elements(self, "on_threshold", "off_threshold", "on_value", "off_value")
+        n = elements(self, "on_threshold", "off_threshold", "on_value", "off_value")
         if any(off > on for on, off in zip(self.p.on_threshold, self.p.off_threshold)):
             raise self.fail("off_threshold", "must not be above on_threshold")
         self.add_input("u", n)
@@ -156,10 +146,10 @@ class Quantizer(Block):
               "at each rounding boundary u = (k + 1/2) q.")
     example = {"interval": 0.5}
     params = (Param("interval", "vector", default=[1.0], minimum=0.0, exclusive_minimum=True,
-                    doc="quantization step (unit of u)"), _SIZE)
+                    doc="quantization step (unit of u)"), SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        n = _elements(self, "interval")
+        n = elements(self, "interval")
         self.add_input("u", n)
         self.add_output("y", n, depends_on=["u"])
         for i in range(n):
@@ -192,10 +182,10 @@ class Switch(Block):
     example = {"criterion": ">=", "threshold": 0.0}
     params = (Param("threshold", "vector", default=[0.0], doc="threshold of the control"),
               Param("criterion", "str", default=">=", choices=(">=", ">", "!=0"),
-                    structural=True, doc="when u1 passes"), _SIZE)
+                    structural=True, doc="when u1 passes"), SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        n = _elements(self, "threshold")
+        n = elements(self, "threshold")
         for name in ("u1", "control", "u2"):
             self.add_input(name, n)
         self.add_output("y", n, depends_on=["u1", "control", "u2"])
@@ -231,10 +221,10 @@ class Compare(Block):
     example = {"operator": ">=", "constant": 0.5}
     params = (Param("operator", "str", default=">", choices=OPERATORS, structural=True,
                     doc="the comparison"),
-              Param("constant", "vector", default=[0.0], doc="what u is compared with"), _SIZE)
+              Param("constant", "vector", default=[0.0], doc="what u is compared with"), SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        n = _elements(self, "constant")
+        n = elements(self, "constant")
         self.add_input("u", n)
         self.add_output("y", n, depends_on=["u"])
         for i in range(n):

@@ -1,6 +1,7 @@
 """Source blocks: signals of time only (no inputs)."""
 from __future__ import annotations
 
+from blocks.elementwise import SIZE_FROM_VECTORS, elements
 from cosim.core.block import Block, Param
 
 
@@ -20,19 +21,6 @@ class Constant(Block):
         return [list(self.p.value)]
 
 
-def _size(block: Block, *names: str) -> int:
-    """The ``size`` parameter, or the longest of the vector parameters ``names``; each of
-    them is then made that long (one value is broadcast)."""
-    size = block.p.size or max(len(getattr(block.p, n)) for n in names)
-    for name in names:
-        block.vector(name, size)
-    return size
-
-
-_SIZE = Param("size", "int", default=None, minimum=1, structural=True,
-              doc="number of elements (default: the longest vector parameter)")
-
-
 class Ramp(Block):
     """y = initial + slope * max(t - start_time, 0), element-wise."""
 
@@ -45,10 +33,10 @@ class Ramp(Block):
     params = (Param("slope", "vector", default=[1.0], unit="1/s", doc="rate (unit of y per s)"),
               Param("start_time", "float", default=0.0, unit="s", doc="when the ramp starts"),
               Param("initial", "vector", default=[0.0], doc="value before start_time"),
-              _SIZE)
+              SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        self.add_output("y", _size(self, "slope", "initial"))
+        self.add_output("y", elements(self, "slope", "initial"))
 
     def outputs(self, m, t, x, u):
         p = self.p
@@ -68,10 +56,10 @@ class Sine(Block):
                     doc="angular frequency"),
               Param("phase", "vector", default=[0.0], unit="rad", doc="phase at t = 0"),
               Param("bias", "vector", default=[0.0], doc="offset (unit of y)"),
-              _SIZE)
+              SIZE_FROM_VECTORS)
 
     def configure(self) -> None:
-        self.add_output("y", _size(self, "amplitude", "frequency", "phase", "bias"))
+        self.add_output("y", elements(self, "amplitude", "frequency", "phase", "bias"))
 
     def outputs(self, m, t, x, u):
         p = self.p
