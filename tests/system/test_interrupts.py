@@ -138,4 +138,7 @@ def test_two_runs_into_one_folder_at_once_one_runs_one_is_refused(figure2_yaml, 
     assert "another cosim run is writing into this folder" in refused
     assert first.returncode == 143, err
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "interrupted" and summary["t_end"] == read_times(out)[-1]
+    # results.csv writes time with 12 significant digits (cosim.output.results), summary.json
+    # the float itself (18.240000000000002 against 18.24): the last row is t_end to those
+    assert summary["status"] == "interrupted"
+    assert read_times(out)[-1] == pytest.approx(summary["t_end"], rel=1e-11, abs=0)
