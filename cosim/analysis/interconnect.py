@@ -28,6 +28,7 @@ from typing import Sequence
 
 import control
 import numpy as np
+from scipy.linalg import block_diag
 
 from cosim.analysis.jacobians import BlockJacobian, block_jacobian
 from cosim.analysis.linearize import OperatingPoint
@@ -157,26 +158,15 @@ def reading_matrix(wiring: Wiring, signals: Signals) -> np.ndarray:
     return R
 
 
-def _block_diagonal(matrices: Sequence[np.ndarray]) -> np.ndarray:
-    rows = sum(M.shape[0] for M in matrices)
-    cols = sum(M.shape[1] for M in matrices)
-    out = np.zeros((rows, cols))
-    r = c = 0
-    for M in matrices:
-        out[r:r + M.shape[0], c:c + M.shape[1]] = M
-        r, c = r + M.shape[0], c + M.shape[1]
-    return out
-
-
 def connect(models: Sequence[BlockJacobian], R: np.ndarray, P: np.ndarray, E: np.ndarray,
             Q: np.ndarray | None = None
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, C, D) from the inputs w to every signal y of blocks connected by
     u = R (P y + E w) + Q w; the blocks' signals are stacked in block order."""
-    A = _block_diagonal([m.A for m in models])
-    B = _block_diagonal([m.B for m in models])
-    C = _block_diagonal([m.C for m in models])
-    D = _block_diagonal([m.D for m in models])
+    A = block_diag(*[m.A for m in models])
+    B = block_diag(*[m.B for m in models])
+    C = block_diag(*[m.C for m in models])
+    D = block_diag(*[m.D for m in models])
     n_y = C.shape[0]
     W = R @ E if Q is None else R @ E + Q          # u = R P y + W w
     loop = np.eye(n_y) - D @ R @ P
