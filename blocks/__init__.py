@@ -7,6 +7,8 @@ reference page docs/library.md is generated from it).
 """
 from __future__ import annotations
 
+from cosim.core.scaling import register_scale_block
+
 from blocks.continuous import Derivative, FirstOrder, Pid, SecondOrder, ZeroPoleGain
 from blocks.discrete import (
     DiscreteIntegrator,
@@ -56,5 +58,8 @@ CATEGORIES: dict[str, tuple[type, ...]] = {
 
 LIBRARY = {cls.type_name: cls for group in (*CATEGORIES.values(), PAPER_BLOCKS)
            for cls in group}
+
+# a scaled connection (Diagram.connect(..., scale=k), YAML's scale:) is this gain
+register_scale_block(lambda name, k: Gain(name, k=k))
 
 __all__ = ["LIBRARY", "CATEGORIES", "PAPER_BLOCKS"] + [cls.__name__ for cls in LIBRARY.values()]

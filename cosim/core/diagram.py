@@ -142,8 +142,15 @@ class Diagram:
         self.blocks[name] = rebuilt
         return self
 
-    def connect(self, source: str, target: str, line: int | None = None) -> "Diagram":
-        """Connect ``source`` (``block.port`` or a slice of it) to the input ``target``."""
+    def connect(self, source: str, target: str, line: int | None = None,
+                scale: float | None = None) -> "Diagram":
+        """Connect ``source`` (``block.port`` or a slice of it) to the input ``target``;
+        with ``scale`` through a gain of that value, which must convert the source port's
+        unit into the target's (as YAML's ``scale:``; ``cosim.core.scaling``)."""
+        if scale is not None:
+            from cosim.core.scaling import add_scaled
+            add_scaled(self, source, target, scale, line)
+            return self
         try:
             connection = Connection(parse_signal(source), parse_signal(target), line)
         except CosimError as error:

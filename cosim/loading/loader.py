@@ -50,7 +50,8 @@ from cosim.loading.subsystems import (
 )
 from cosim.loading.user_library import with_diagram_libraries
 from cosim.core.signals import parse_signal
-from cosim.core.units import UnitError, check_scale, set_units
+from cosim.core.scaling import add_scaled
+from cosim.core.units import UnitError, set_units
 from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
@@ -352,8 +353,8 @@ def _add_options(diagram: Diagram, block, entry: dict, lines, key: str) -> None:
 def _add_connections(diagram: Diagram, connections: list[FlatConnection]) -> None:
     for connection in connections:
         if connection.scale is not None:
-            _add_scaled(diagram, connection.source, connection.target, connection.scale,
-                        connection.line, connection.file)
+            add_scaled(diagram, connection.source, connection.target, connection.scale,
+                       connection.line, connection.file)
             continue
         try:
             diagram.connect(connection.source, connection.target, line=connection.line)
@@ -403,46 +404,6 @@ def _relocate(error: CosimError, scope: Scope) -> None:
         if f"input {item.name}." in message and item.lines.file != error.file:
             error.file, error.line = item.lines.file, item.lines.key_line("blocks", item.key)
             return
-
-
-def _add_scaled(diagram: Diagram, source: Any, target: Any, scale: Any, line: int | None,
-                file: str | None) -> None:
-    """A connection with ``scale:``: a ``gain`` block ``<target block>_<port>_scale`` of that
-    value between source and target, its ports in their units (the scale must convert them)."""
-    where = f"connection {source} -> {target}"
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or scale != scale:
-        raise DiagramError(f"{where}: scale must be a number, got {scale!r}", file=file,
-                           line=line)
-    try:
-        src, tgt = parse_signal(source), parse_signal(target)
-        src_port, size = _port_of(diagram, src, "output")
-        tgt_port, _ = _port_of(diagram, tgt, "input")
-        if tgt.is_slice:
-            raise DiagramError(f"{where}: the target must be a whole input port")
-        check_scale(float(scale), src_port.unit, tgt_port.unit, where)
-        gain = block_factories()["gain"](f"{tgt.block}_{tgt.port}_scale",
-                                         {"k": [float(scale)] * size}, Path("."))
-        set_units(gain, {"u": src_port.unit, "y": tgt_port.unit})
-        diagram.add(gain)
-    except CosimError as error:
-        raise error.located(file, line)
-    gain.source_line = line
-    diagram.connect(source, f"{gain.name}.u", line=line)
-    diagram.connect(f"{gain.name}.y", target, line=line)
-
-
-def _port_of(diagram: Diagram, ref, kind: str):
-    """(port, elements referred to) of a signal of a scaled connection (a DiagramError if
-    the block or port is unknown)."""
-    block = diagram.blocks.get(ref.block)
-    if block is None:
-        raise DiagramError(f"unknown block '{ref.block}' in signal '{ref}'")
-    index = block.output_index(ref.port) if kind == "output" else block.input_index(ref.port)
-    if index is None:
-        raise DiagramError(f"block '{ref.block}' has no {kind} port '{ref.port}'")
-    port = (block.output_ports if kind == "output" else block.input_ports)[index]
-    size = ref.stop - ref.start if ref.is_slice else port.size
-    return port, size
 
 
 def _check_record(diagram: Diagram, lines: LineMap) -> None:

@@ -128,3 +128,42 @@ def test_loading_figure2_does_not_import_pint():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=root, env=env).stdout
     assert out.strip() == "False"
+
+
+def test_connect_with_scale_in_python_is_the_yamls_scaled_connection(tmp_path):
+    path = tmp_path / "scaled.yaml"
+    path.write_text(SCALED)
+    from_yaml = cosim.load(str(path))
+    diagram = Diagram()
+    diagram.add(Constant("src", value=[2.0]), Gain("sink", k=[1.0]))
+    set_units(diagram.blocks["src"], {"y": "mm"})
+    set_units(diagram.blocks["sink"], {"u": "m"})
+    diagram.connect("src.y", "sink.u", scale=0.001)
+    diagram.settings.t_end, diagram.settings.step = 0.1, 0.01
+    gain = diagram.blocks["sink_u_scale"]
+    assert type(gain) is type(from_yaml.blocks["sink_u_scale"]) and gain.p.k == [0.001]
+    assert [p.unit for p in gain.input_ports + gain.output_ports] == ["mm", "m"]
+    assert [str(c) for c in diagram.connections] == [str(c) for c in from_yaml.connections]
+    results = cosim.run(diagram)
+    assert results["sink.y"][-1][0] == pytest.approx(0.002, rel=1e-12)
+
+
+@pytest.mark.parametrize("scale, message", [
+    (1000.0, "connection src.y -> sink.u: scale 1000 does not convert mm into m"),
+    ("fast", "connection src.y -> sink.u: scale must be a number, got 'fast'"),
+    (True, "scale must be a number, got True")])
+def test_connect_with_a_wrong_scale_in_python_is_refused(scale, message):
+    diagram = Diagram()
+    diagram.add(Constant("src", value=[2.0]), Gain("sink", k=[1.0]))
+    set_units(diagram.blocks["src"], {"y": "mm"})
+    set_units(diagram.blocks["sink"], {"u": "m"})
+    with pytest.raises(cosim.DiagramError, match=message):
+        diagram.connect("src.y", "sink.u", scale=scale)
+    assert list(diagram.blocks) == ["src", "sink"] and not diagram.connections
+
+
+def test_connect_with_scale_into_an_unknown_port_is_refused():
+    diagram = Diagram()
+    diagram.add(Constant("src", value=[2.0]), Gain("sink", k=[1.0]))
+    with pytest.raises(cosim.DiagramError, match="block 'sink' has no input port 'v'"):
+        diagram.connect("src.y", "sink.v", scale=2.0)
