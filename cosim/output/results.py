@@ -10,6 +10,7 @@ import numpy as np
 
 from cosim.core.errors import CosimError, RunFolderError
 from cosim.core.signals import parse_signal
+from cosim.output.csv_metadata import read_units
 
 #: how many signals the short repr names before "..."
 REPR_SIGNALS = 6
@@ -135,7 +136,8 @@ class Results:
 
     @classmethod
     def read(cls, folder: str | Path) -> "Results":
-        """The results of a finished run from its folder (results.csv, summary.json)."""
+        """The results of a finished run from its folder (results.csv, summary.json; the
+        units from summary.json, else from results.csv-metadata.json)."""
         folder = Path(folder)
         table_path = folder / "results.csv"
         if not table_path.is_file():
@@ -149,8 +151,9 @@ class Results:
             raise RunFolderError(f"{table_path}: expected a 'time' column then one column "
                                  f"per signal element")
         summary = _read_summary(folder / "summary.json")
+        units = {**read_units(table_path), **summary.get("units", {})}
         return cls(time=table[:, 0], signals=_group_columns(names[1:], table[:, 1:]),
-                   summary=summary, units=dict(summary.get("units", {})),
+                   summary=summary, units=units,
                    events=_read_events(folder / "events.csv"))
 
 

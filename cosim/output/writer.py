@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cosim.core.diagram import Diagram
+from cosim.output.csv_metadata import metadata_path, write_metadata
 from cosim.output.folder import check_writable_folder, write_atomic
 from cosim.output.results import Results
 
@@ -19,8 +20,8 @@ RUN_PRECISION = 6
 
 def write_outputs(results: Results, diagram: Diagram, folder: str | Path, plots: bool = True,
                   precision: int = RUN_PRECISION) -> list[Path]:
-    """Write results.csv (values with ``precision`` significant digits; 17 exact),
-    summary.json and, if ``plots``, the diagram's plots into ``folder``; return the paths
+    """Write results.csv (values with ``precision`` significant digits; 17 exact), its
+    units in results.csv-metadata.json (``cosim.output.csv_metadata``), summary.json and, if ``plots``, the diagram's plots into ``folder``; return the paths
     written. The summary is written last: a folder with a summary.json is complete."""
     folder = Path(folder)
     check_writable_folder(folder, "write_outputs:")     # OutputError, not an OSError
@@ -28,6 +29,10 @@ def write_outputs(results: Results, diagram: Diagram, folder: str | Path, plots:
     results.summary["csv_precision"] = precision
     written = [write_atomic(folder / "results.csv",
                             lambda path: results.write_csv(path, precision))]
+    names, _ = results.columns()
+    written.append(write_atomic(metadata_path(folder / "results.csv"),
+                                lambda path: write_metadata(path, "results.csv", names,
+                                                            results.units)))
     if "events" in results.summary:                 # a hybrid run: its events, even none
         written.append(write_atomic(folder / "events.csv", results.write_events))
     if plots and diagram.plots and len(results.time) > 1:

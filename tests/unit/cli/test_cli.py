@@ -54,7 +54,8 @@ def test_run_writes_no_plots_unless_asked_and_no_matplotlib(figure2_yaml, tmp_pa
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-        ".cosim-files", ".cosim.lock", "results.csv", "run.log", "summary.json"]
+        ".cosim-files", ".cosim.lock", "results.csv", "results.csv-metadata.json", "run.log",
+        "summary.json"]
 
 
 def test_run_precision_exact_reads_back_the_runs_numbers_bit_for_bit(figure2_yaml, tmp_path):

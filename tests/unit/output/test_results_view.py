@@ -93,3 +93,33 @@ def test_run_plots_get_a_zoomed_panel_and_unit_labels(figure2_run):
     assert unit_label(results, ["reference.qbar", "plant.qdot"]) == ""
     height, width, _ = matplotlib.image.imread(folder / "tracking.png").shape
     assert (width, height) == (770, 616)           # 7 x 5.6 in at 110 dpi: two panels
+
+
+def test_results_csv_metadata_gives_each_columns_unit_in_csvw(figure2_run):
+    """results.csv-metadata.json (W3C CSV on the Web): one column per header name, in the
+    header's order, torque.y in N.m; results.csv itself keeps one header line."""
+    _, folder = figure2_run
+    header = (folder / "results.csv").read_text().splitlines()[0].split(",")
+    metadata = json.loads((folder / "results.csv-metadata.json").read_text())
+    assert metadata["@context"] == "http://www.w3.org/ns/csvw"
+    assert metadata["url"] == "results.csv"
+    columns = metadata["tableSchema"]["columns"]
+    assert [c["titles"] for c in columns] == header
+    unit = {c["titles"]: c["schema:unitText"] for c in columns}
+    assert unit["time"] == "s" and unit["torque.y[0]"] == "N.m" and unit["torque.y[1]"] == "N.m"
+    assert unit["plant.q[1]"] == "rad" and unit["plant.qdot[0]"] == "rad/s"
+    summary = json.loads((folder / "summary.json").read_text())["units"]
+    for name in header[1:]:                       # the same units as summary.json's
+        assert unit[name] == summary[name.split("[")[0]], name
+    float(((folder / "results.csv").read_text().splitlines()[1]).split(",")[0])   # data
+
+
+def test_results_read_takes_units_from_the_metadata_without_a_summary(figure2_run, tmp_path):
+    _, folder = figure2_run
+    for name in ("results.csv", "results.csv-metadata.json"):
+        (tmp_path / name).write_bytes((folder / name).read_bytes())
+    read = Results.read(tmp_path)                 # no summary.json
+    assert read.summary == {}
+    assert read.unit("torque.y") == "N.m" and read.unit("plant.q[0]") == "rad"
+    (tmp_path / "results.csv-metadata.json").write_text("{not json")
+    assert Results.read(tmp_path).units == {}     # broken metadata: read without units
