@@ -13,7 +13,8 @@ an *input* at a signal adds w to it downstream of the point where it is measured
 "input perturbation"); an *opening* at a signal (``P`` zero there) cuts it from its
 readers, who see only what is injected there. An *output* measures a signal before any
 injection or opening. Algebraic loops are linear here: ``(I - D R P) y = ...`` is solved
-(an error if it is singular).
+(an error if it is singular); the operating point's signals on a loop are solved first, as
+the master solves them.
 
 A diagram with sampled blocks (``sample_time``, one rate) is a sampled-data model: the
 continuous part, from the held outputs of the sampled blocks (and the inputs, held too) to
@@ -30,6 +31,7 @@ import control
 import numpy as np
 from scipy.linalg import block_diag
 
+from cosim.analysis.evaluation import Evaluator
 from cosim.analysis.jacobians import BlockJacobian, block_jacobian
 from cosim.analysis.linearize import OperatingPoint
 from cosim.core.diagram import Diagram, Wiring, resolve_output
@@ -94,11 +96,12 @@ class LinearModel:
 
 def operating_values(wiring: Wiring, point: OperatingPoint) -> tuple[list, list]:
     """(states, outputs) of every block at the operating point, outputs as the wiring
-    delivers them at (t, states)."""
-    if wiring.loops:
+    delivers them at (t, states), algebraic loops solved (``cosim.analysis.evaluation``)."""
+    if wiring.loops and point.inputs:
         raise LinearizationError(
-            f"the diagram has the algebraic {wiring.loops[0].description}: the operating "
-            f"point's signals are not solved for yet (the linear model itself would be)")
+            f"the diagram has the algebraic {wiring.loops[0].description}: an operating "
+            f"point with given inputs ({', '.join(point.inputs)}) is not supported with a "
+            f"loop (give the states only: the loop is then solved there)")
     for name in point.states:
         if name not in wiring.names:
             raise DiagramError(f"operating point: unknown block '{name}'")
@@ -109,6 +112,8 @@ def operating_values(wiring: Wiring, point: OperatingPoint) -> tuple[list, list]
             raise LinearizationError(f"operating point: block '{name}' has "
                                      f"{block.state_size} state(s), got {len(x)}")
         states.append([float(v) for v in x])
+    if wiring.loops:                      # solved as the master solves them
+        return states, Evaluator(wiring).evaluate(point.t, states)[0]
     values = [[[0.0] * p.size for p in b.output_ports] for b in wiring.blocks]
     for i in wiring.schedule:
         u = block_inputs(wiring, point, values, i)
