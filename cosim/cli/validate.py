@@ -93,8 +93,12 @@ def _stability(args: argparse.Namespace, diagram) -> None:
     largest = report["largest_stable_step_s"]
     say(args, f"stability (h = {report['step_s']:g} s, coupling {report['coupling']}): "
               f"spectral radius of the master's one-step map {report['spectral_radius']:.9g} "
-              f"(the linearised diagram's exact flow: {report['model_spectral_radius']:.9g}); "
-              f"{report['verdict']}; largest stable step "
+              + (f"(the linearised diagram's exact flow: {report['model_spectral_radius']:.9g}); "
+                 if report["model_spectral_radius"] is not None else
+                 "(against 1: no linearised model of the diagram to compare with); ")
+              + "".join(f"FMU '{f['block']}' identified by its state get/set: order "
+                        f"{f['order']}, fit {f['fit']:.1e}; " for f in report["identified_fmus"])
+              + f"{report['verdict']}; largest stable step "
               + (f"{largest:.4g} s" if largest is not None else f"- ({report['search']})"))
 
 

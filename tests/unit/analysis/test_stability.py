@@ -141,5 +141,5 @@ def test_sampled_blocks_map_over_their_period_per_step():
     assert found.steps == 5 and found.verdict == "stable"
     # against the sampled-data model's own poles (continuous part: RK4 against its ZOH)
     assert found.spectral_radius == pytest.approx(found.model_radius, rel=1e-6)
-    with pytest.raises(Exception, match="not searched for a diagram with sampled blocks"):
-        largest_stable_step(diagram)
+    # the steps that divide 50 ms: 50 ms itself is stable (RK4 on 1/(s+1)^3 at 50 ms)
+    assert largest_stable_step(diagram) == pytest.approx(0.05, rel=1e-12)
