@@ -143,3 +143,96 @@ def test_sampled_blocks_map_over_their_period_per_step():
     assert found.spectral_radius == pytest.approx(found.model_radius, rel=1e-6)
     # the steps that divide 50 ms: 50 ms itself is stable (RK4 on 1/(s+1)^3 at 50 ms)
     assert largest_stable_step(diagram) == pytest.approx(0.05, rel=1e-12)
+
+
+# sampled controllers at two rates (200 ms and 300 ms, from a 10 ms step) on a plant
+# 1/(s + 1): u = c1 + c2, c_i = K (r - y) sampled; the map spans the hyperperiod, 600 ms
+MULTIRATE = """
+simulation: {t_end: 30.0, step: 0.01, error_estimate: none}
+blocks:
+  r: {type: constant, value: [1.0]}
+  e: {type: sum, signs: "+-", size: 1}
+  c1: {type: gain, k: [8.0], sample_time: 0.2}
+  c2: {type: gain, k: [8.0], sample_time: 0.3}
+  u: {type: sum, signs: "++", size: 1}
+  plant: {type: state_space, A: [[-1.0]], B: [[1.0]], C: [[1.0]]}
+connections:
+  - [r.y, e.u1]
+  - [plant.y, e.u2]
+  - [e.y, c1.u]
+  - [e.y, c2.u]
+  - [c1.y, u.u1]
+  - [c2.y, u.u2]
+  - [u.y, plant.u]
+"""
+
+
+def test_multirate_map_over_the_hyperperiod_is_the_hand_composed_one():
+    diagram = cosim.diagram_from_text(MULTIRATE)
+    found = step_map(diagram)
+    assert found.steps == 60 and found.phi.shape == (1, 1)
+    # by hand: RK4 on x' = -x + u with u held over a step of h: x+ = R x + (1 - R) u,
+    # R = 1 - h + h^2/2 - h^3/6 + h^4/24; c1 re-sampled every 20 steps, c2 every 30, both
+    # at step 0: d(x_60)/d(x_0) by the chain rule
+    h, K = 0.01, 8.0
+    R = 1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24
+    dx, dc1, dc2 = 1.0, 0.0, 0.0
+    for j in range(60):
+        if j % 20 == 0:
+            dc1 = -K * dx
+        if j % 30 == 0:
+            dc2 = -K * dx
+        dx = R * dx + (1 - R) * (dc1 + dc2)
+    assert float(found.phi[0, 0]) == pytest.approx(dx, rel=1e-7)
+    assert found.spectral_radius == pytest.approx(abs(dx) ** (1 / 60), rel=1e-9)
+    assert found.model_radius is None and found.verdict == "stable"
+    # and the real run: an affine map over each hyperperiod, so the differences of y at
+    # its starts shrink by exactly phi each time
+    y = np.asarray(cosim.run(diagram)["plant.y"]).reshape(-1)[::60]
+    d = np.diff(y)
+    ratios = d[1:10] / d[:9]
+    assert ratios == pytest.approx([float(found.phi[0, 0])] * 9, rel=1e-6)
+
+
+# a plant pole at -100 rad/s under a controller sampled every 100 ms: RK4 on the plant is
+# stable for h < 2.7853 / 100 s; the steps that divide 100 ms are 100 ms / N
+STIFF_SAMPLED = """
+simulation: {t_end: 20.0, step: 0.01, error_estimate: none}
+blocks:
+  r: {type: constant, value: [1.0]}
+  e: {type: sum, signs: "+-", size: 1}
+  ctrl: {type: gain, k: [0.5], sample_time: 0.1}
+  plant: {type: state_space, A: [[-100.0]], B: [[100.0]], C: [[1.0]]}
+connections:
+  - [r.y, e.u1]
+  - [plant.y, e.u2]
+  - [e.y, ctrl.u]
+  - [ctrl.y, plant.u]
+"""
+
+
+@pytest.mark.slow
+def test_step_search_with_a_sampled_block_is_over_the_divisors_of_its_period():
+    from scipy.optimize import brentq
+
+    diagram = cosim.diagram_from_text(STIFF_SAMPLED)
+    # RK4's stability limit on the negative real axis, |1 + z + z^2/2 + z^3/6 + z^4/24| = 1
+    limit = brentq(lambda z: 1 - z + z**2 / 2 - z**3 / 6 + z**4 / 24 - 1, 2.0, 3.0) / 100
+    assert limit == pytest.approx(0.027853, abs=1e-6)
+    n = int(np.ceil(0.1 / limit))                         # 4: 25 ms
+    predicted = largest_stable_step(diagram)
+    assert predicted == pytest.approx(0.1 / n, rel=1e-12)
+    report = stability_report(diagram)
+    assert report["largest_stable_step_s"] == pytest.approx(0.025, rel=1e-12)
+    assert "dividing the sample times" in report["search"]
+
+    def grows(h: float) -> bool:
+        settings = dataclasses.replace(diagram.settings, step=h)
+        results = cosim.run(dataclasses.replace(diagram, settings=settings))
+        if results.status != "ok":
+            return True
+        y = np.abs(np.asarray(results["plant.y"]).reshape(-1) - 1 / 3)   # y* = K/(1+K)
+        quarter = len(y) // 4
+        return bool(y[-quarter:].max() > y[-2 * quarter:-quarter].max())
+
+    assert grows(0.1 / (n - 1)) and not grows(0.1 / n)   # the real runs agree
