@@ -88,7 +88,13 @@ def _check_units(diagram) -> None:
 def _stability(args: argparse.Namespace, diagram) -> None:
     """Print the stability predictor's verdict (cosim.analysis.stability)."""
     from cosim.analysis.stability import stability_report
+    from cosim.core.errors import UsageError
 
+    stepped = [b.name for b in fmu_blocks(diagram)
+               if b.self_stepping and not b.joins_continuous_system]
+    if stepped and not args.load:
+        raise UsageError(f"--stability steps the co-simulation FMU(s) {', '.join(stepped)} "
+                         f"to identify them, which runs their native code: add --load")
     report = stability_report(diagram)
     largest = report["largest_stable_step_s"]
     say(args, f"stability (h = {report['step_s']:g} s, coupling {report['coupling']}): "

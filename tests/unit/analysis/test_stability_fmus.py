@@ -126,7 +126,11 @@ def test_predicts_where_the_fmu_split_oscillator_diverges(folder, coupling, extr
 def test_validate_stability_names_the_identified_fmus(folder, tmp_path, capsys):
     path = tmp_path / "fmus.yaml"
     fmus(folder, path=path)
-    assert main(["validate", str(path), "--stability"]) == 0
+    assert main(["validate", str(path), "--stability"]) == 2       # runs their code
+    err = capsys.readouterr().err
+    assert "--stability steps the co-simulation FMU(s) mass1, mass2 to identify them, " \
+           "which runs their native code: add --load" in err and err.count("\n") == 1
+    assert main(["validate", str(path), "--stability", "--load"]) == 0
     out = capsys.readouterr().out
     assert "(against 1: no linearised model of the diagram to compare with)" in out
     assert "FMU 'mass1' identified by its state get/set: order 2" in out
