@@ -20,10 +20,31 @@ from cosim.core.mathops import FLOAT_MATH
 
 
 def provides_directional_derivatives(block) -> bool:
-    """Whether the FMU behind ``block`` says it provides directional derivatives."""
+    """Whether the FMU behind ``block`` says it provides directional derivatives (FMI 2
+    ``providesDirectionalDerivative``; FMI 3 ``providesDirectionalDerivatives``, read from
+    modelDescription.xml here: fmpy 0.3 reads the FMI 2 name only, so for an FMI 3 FMU its
+    flag is always False)."""
     me = getattr(block.fmu.description, "modelExchange", None)
-    return bool(me is not None and (getattr(me, "providesDirectionalDerivative", False)
-                                    or getattr(me, "providesDirectionalDerivatives", False)))
+    if me is None:
+        return False
+    if block.fmu.version == 3:
+        return _fmi3_flag(block.fmu.path)
+    return bool(getattr(me, "providesDirectionalDerivative", False))
+
+
+def _fmi3_flag(path) -> bool:
+    """``providesDirectionalDerivatives`` of the <ModelExchange> element of an FMI 3 FMU's
+    modelDescription.xml (screened as when it was opened: sizes, members)."""
+    import zipfile
+    from pathlib import Path
+    from xml.etree import ElementTree
+
+    from cosim.fmi.importer.screening import screened_model_description
+
+    with zipfile.ZipFile(path) as archive:
+        xml = screened_model_description(Path(path), archive)
+    element = ElementTree.fromstring(xml).find("ModelExchange")
+    return element is not None and element.get("providesDirectionalDerivatives") in ("true", "1")
 
 
 def _scalar_vrs(ports) -> list[int] | None:

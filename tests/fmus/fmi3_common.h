@@ -4,7 +4,8 @@
  * support (each returns fmi3Error and logs why through the model's unsupported()).
  * Included right after the model's unsupported(instance, function); a model that has
  * configuration mode defines HAS_CONFIGURATION_MODE first, one that answers
- * fmi3GetIntervalDecimal HAS_INTERVAL_DECIMAL.  Written for these tests.
+ * fmi3GetIntervalDecimal HAS_INTERVAL_DECIMAL, one that computes directional derivatives
+ * HAS_DIRECTIONAL_DERIVATIVE.  Written for these tests.
  */
 FMI3_Export const char *fmi3GetVersion(void) { return fmi3Version; }
 FMI3_Export fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n,
@@ -46,12 +47,14 @@ FMI3_Export fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi
 FMI3_Export fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_t size,
                                                fmi3FMUState *s) {
     return unsupported(c, "fmi3DeserializeFMUState"); }
+#ifndef HAS_DIRECTIONAL_DERIVATIVE
 FMI3_Export fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
                                                     size_t nUnknowns, const fmi3ValueReference knowns[],
                                                     size_t nKnowns, const fmi3Float64 seed[],
                                                     size_t nSeed, fmi3Float64 sensitivity[],
                                                     size_t nSensitivity) {
     return unsupported(c, "fmi3GetDirectionalDerivative"); }
+#endif
 FMI3_Export fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
                                                 size_t nUnknowns, const fmi3ValueReference knowns[],
                                                 size_t nKnowns, const fmi3Float64 seed[],

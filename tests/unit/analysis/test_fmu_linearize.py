@@ -87,3 +87,43 @@ def test_directional_derivatives_give_the_exact_matrices(fmus):
     assert np.asarray(model.system.A).tolist() == [[-1 / T_LAG, 0.0], [1.0, -20.0]]
     assert np.asarray(model.system.B)[:, 0].tolist() == [1 / T_LAG, D]
     assert np.asarray(model.system.D).tolist() == [[D]]
+
+
+@pytest.fixture(scope="module")
+def fmus3(tmp_path_factory) -> Path:
+    """tests/fmus/lag3_me.c (FMI 3 ME, exact fmi3GetDirectionalDerivative), with and without
+    providesDirectionalDerivatives."""
+    import fmpy
+
+    folder = tmp_path_factory.mktemp("fmus3")
+    xml = model_xml("lag3_me")
+    build_fmu("lag3_me", folder, platform=fmpy.platform_tuple)
+    silent = xml.replace(' providesDirectionalDerivatives="true"', "")
+    assert silent != xml
+    build_fmu("lag3_me", folder, xml=silent, platform=fmpy.platform_tuple, name="lag3_fd")
+    return folder
+
+
+@pytest.mark.parametrize("file, how", [("lag3_me.fmu", "directional derivatives"),
+                                       ("lag3_fd.fmu", "finite differences")])
+def test_fmi3_me_fmu_jacobians_by_fmi3_directional_derivatives(fmus3, file, how):
+    """FMI 3's fmi3GetDirectionalDerivative (the project's own FMI 3 export does not provide
+    it: a hand-written test FMU, the FMI 3 counterpart of lag_me.c)."""
+    from cosim.analysis.model import linear_model
+
+    diagram = load_written(fmus3, LOOP.replace("FILE", file), name=f"{file}.yaml")
+    model = linear_model(diagram, ["mix.y"], ["f.y"], ["mix.y"])
+    assert model.how["f"] == how
+    if how == "directional derivatives":           # exact, as the FMU's are
+        assert np.asarray(model.system.A).tolist() == [[-1 / T_LAG, 0.0], [1.0, -20.0]]
+        assert np.asarray(model.system.B)[:, 0].tolist() == [1 / T_LAG, D]
+        assert np.asarray(model.system.D).tolist() == [[D]]
+    lag = hand_built()
+    tolerance = 1e-15 if how == "directional derivatives" else 1e-7
+    for w in (0.0, 3.0, 30.0):
+        assert complex(model.system(1j * w)) == pytest.approx(complex(lag(1j * w)),
+                                                              rel=tolerance, abs=tolerance)
+    closed = linear_model(diagram, ["ref.y"], ["f.y"])
+    expected = control.feedback(lag, control.tf([2.0], [0.05, 1.0]))
+    assert control.poles(closed.system) == pytest.approx(control.poles(expected), rel=1e-7)
+    assert diagram.blocks["f"].instance is None
