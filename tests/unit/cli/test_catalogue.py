@@ -167,7 +167,8 @@ def test_an_out_holding_files_is_refused_unless_force(cli, write_yaml, tmp_path)
     assert (out / "notes.txt").read_text() == "mine"                # not ours: left alone
     assert json.loads((out / "summary.json").read_text())["steps"] == 200
     assert sorted(json.loads((out / ".cosim-files").read_text())) == [
-        "results.csv", "run.log", "step_response.png", "summary.json"]
+        "results.csv", "results.csv-metadata.json", "run.log", "step_response.png",
+        "summary.json"]
 
 
 def test_a_folder_another_run_is_writing_into_is_refused(cli, write_yaml, tmp_path):
@@ -185,8 +186,8 @@ def test_no_temporary_file_is_left_after_a_run(cli, write_yaml, tmp_path):
     out = tmp_path / "out"
     assert cli("run", write_yaml(SMALL), "--out", out, "--plots")[0] == 0
     assert sorted(p.name for p in out.iterdir()) == [
-        ".cosim-files", ".cosim.lock", "response.png", "results.csv", "run.log",
-        "summary.json"]
+        ".cosim-files", ".cosim.lock", "response.png", "results.csv",
+        "results.csv-metadata.json", "run.log", "summary.json"]
 
 
 def test_reproduce_refuses_an_out_that_is_a_file_or_holds_files(cli, tmp_path):
