@@ -24,6 +24,8 @@ from cosim.core.methods import METHODS
 RUNTIME = Path(__file__).parent / "runtime"
 FIXED_FILES = ("cosim_runtime.h", "cosim_runtime.c")
 GENERATED_HEADER = "cosim_generated.h"
+#: the hybrid master in C (models with hybrid blocks: FMUs and compiled runs)
+HYBRID_RUNTIME = "cosim_hybrid.c"
 
 
 def runtime_sources() -> dict[str, str]:
@@ -31,6 +33,11 @@ def runtime_sources() -> dict[str, str]:
     files = {name: (RUNTIME / name).read_text() for name in FIXED_FILES}
     files[GENERATED_HEADER] = generated_header()
     return files
+
+
+def hybrid_runtime_source() -> str:
+    """``cosim_hybrid.c``, the hybrid master in C (one file for FMUs and compiled runs)."""
+    return (RUNTIME / HYBRID_RUNTIME).read_text()
 
 
 def generated_header() -> str:

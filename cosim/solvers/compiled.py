@@ -35,7 +35,9 @@ from cosim.codegen.c_emitter import (
     outputs_and_derivatives_function,
     step_from_outputs_function,
 )
-from cosim.codegen.c_runtime import runtime_sources
+from cosim.codegen.c_runtime import HYBRID_RUNTIME, hybrid_runtime_source, runtime_sources
+from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
+from cosim.codegen.hybrid_schedule import HybridSchedule
 from cosim.codegen.group_model import GroupModel, ParamSlot, group_model
 from cosim.codegen.symbolic import Expr, Symbol, constant, substitute
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
@@ -220,21 +222,33 @@ def optimisation(model: GroupModel) -> str:
     return "-O1" if len(model.names) >= LARGE_MODEL_BLOCKS else "-O2"
 
 
-def build_library(model: GroupModel, loop: str | None = None) -> Path:
+def build_library(model: GroupModel, loop: str | None = None,
+                  schedule: HybridSchedule | None = None) -> Path:
     """Compile the model and the loop (by default the native one) into a shared library,
     or reuse the cached one. The native loop has its own step: model.c then holds only
     what it calls (the initial state and the derivatives; on the Jacobi coupling the
-    outputs and the ZOH matrices). A model of ``LARGE_MODEL_BLOCKS`` blocks or more is
+    outputs and the ZOH matrices). A hybrid model (``model.hybrid``) is compiled with its
+    ``schedule`` and the hybrid master in C (``cosim_hybrid.c``, the FMUs' own;
+    ``cosim.solvers.compiled_hybrid``). A model of ``LARGE_MODEL_BLOCKS`` blocks or more is
     compiled at -O1 (``optimisation``)."""
     functions = MODEL_FUNCTIONS if loop is not None else \
         (("derivatives",) if model.coupling == "continuous" else ("outputs", "zoh"))
+    if model.hybrid is not None:
+        header = model_header(model, "cosim_compiled", "compiled",
+                              hybrid_header(model, schedule))
+        source = model_source(model, hybrid=hybrid_source(model, schedule))
+    else:
+        header, source = model_header(model, "cosim_compiled", "compiled"), \
+            model_source(model, functions)
     sources = {
-        "model.h": model_header(model, "cosim_compiled", "compiled"),
-        "model.c": model_source(model, functions),
+        "model.h": header,
+        "model.c": source,
         "loop.c": loop if loop is not None
         else LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
         **runtime_sources(),
     }
+    if model.hybrid is not None:
+        sources[HYBRID_RUNTIME] = hybrid_runtime_source()
     digest = hashlib.sha256()
     for name in sorted(sources):
         digest.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
@@ -255,7 +269,9 @@ def build_library(model: GroupModel, loop: str | None = None) -> Path:
             (folder / name).write_text(text)
         partial = folder / f"diagram.{os.getpid()}.so"
         compile_shared_library([folder / "model.c", folder / "cosim_runtime.c",
-                                folder / "loop.c"], partial, [folder], level)
+                                folder / "loop.c"]
+                               + ([folder / HYBRID_RUNTIME] if model.hybrid is not None
+                                  else []), partial, [folder], level)
         recorded = folder / f"diagram.{os.getpid()}.so.sha256"
         recorded.write_text(library_digest(partial) + "\n")
         recorded.replace(folder / "diagram.so.sha256")
@@ -279,6 +295,9 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
                       progress: Progress | None = None) -> RawRun:
     """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
     settings = diagram.settings        # continuous or Jacobi: Diagram.check refuses the rest
+    if any(b.is_hybrid for b in wiring.blocks):
+        from cosim.solvers.compiled_hybrid import simulate_compiled_hybrid
+        return simulate_compiled_hybrid(diagram, wiring, recorded, progress)
     called = [i for i, b in enumerate(wiring.blocks) if b.self_stepping
               or b.joins_continuous_system]
     if called:

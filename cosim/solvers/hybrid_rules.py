@@ -13,7 +13,8 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
                   traced: list[TracedBlock | str] | None = None) -> tuple[str, str] | None:
     """For a diagram with hybrid blocks (``cosim.core.hybrid``): (engine, reason), the
     generated engine where every block traces (``cosim.solvers.generated_hybrid``), else
-    the interpreted one (or the monolithic solver, if asked for), or a DiagramError
+    the interpreted one (or the monolithic solver, or the compiled engine, if asked for:
+    ``cosim.solvers.compiled_hybrid``), or a DiagramError
     (before any work) for what cannot run them; None for a diagram without any.
     ``traced`` is ``trace_blocks(wiring)`` when the caller has it already."""
     hybrid = [(n, b) for n, b in zip(wiring.names, wiring.blocks) if b.is_hybrid]
@@ -29,9 +30,6 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
     if settings.solver == "monolithic" and settings.method == "adams":
         raise refuse("method adams (odeint) has no dense output for the event search",
                      "use method: LSODA, BDF, Radau, RK45 or DOP853")
-    if settings.engine == "compiled" and settings.solver == "cosim":
-        raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
-                     "use engine: generated or interpreted, or leave engine unset")
     if settings.coupling != "continuous" and settings.solver == "cosim":
         raise refuse(f"coupling {settings.coupling} holds inputs over a step",
                      "use coupling: continuous")
@@ -59,7 +57,33 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
     if settings.solver == "monolithic":
         return ("monolithic", f"solver monolithic: scipy {settings.method} (solve_ivp) "
                               f"between the events and instants of hybrid block(s) {names}")
+    if settings.engine == "compiled":
+        return _compiled(diagram, wiring, traced, names)
     return _generated_or_interpreted(diagram, wiring, traced, names)
+
+
+def _compiled(diagram: Diagram, wiring: Wiring, traced: list | None,
+              names: str) -> tuple[str, str]:
+    """The compiled engine (``cosim.solvers.compiled_hybrid``) where every block traces
+    and none is a continuous block sampled by its entry's ``sample_time`` option, else a
+    DiagramError naming the block."""
+    traced = trace_blocks(wiring) if traced is None else traced
+    why = next((item for item in traced if isinstance(item, str)), None)
+    if why is None:
+        sampled = next((n for n, b in zip(wiring.names, wiring.blocks)
+                        if diagram.options_of(n).sampled and not b.has_update), None)
+        if sampled is not None:
+            why = (f"block '{sampled}' is a continuous block sampled by its entry's "
+                   f"sample_time option, which the hybrid master in C does not hold")
+    if why is not None:
+        block = next((b for n, b in zip(wiring.names, wiring.blocks)
+                      if f"'{n}'" in why), None)
+        raise DiagramError(f"simulation: engine: compiled runs a hybrid diagram in C from "
+                           f"every block's equations, but {why} (use engine: generated or "
+                           f"interpreted, or leave engine unset)", file=diagram.file,
+                           line=block.source_line if block is not None else None)
+    return ("compiled", f"hybrid block(s) {names}: asked for by simulation.engine (the "
+                        f"hybrid master in C, the exported FMUs' own)")
 
 
 def _generated_or_interpreted(diagram: Diagram, wiring: Wiring, traced: list | None,

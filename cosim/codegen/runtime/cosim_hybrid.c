@@ -32,8 +32,11 @@
 #define MAX_LOCATE_ITERATIONS 200
 #define COINCIDENT 1e-12
 
+/* as cosim.solvers.discrete.coincident: an infinite time (no next event) is no instant */
 static int coincident(double a, double b) {
-    return fabs(a - b) <= COINCIDENT * fmax(1.0, fmax(fabs(a), fabs(b)));
+    if (a == b) return 1;
+    const double scale = COINCIDENT * fmax(1.0, fmax(fabs(a), fabs(b)));
+    return fabs(a - b) <= scale && scale < INFINITY;
 }
 
 static double ulp(double b) {
@@ -41,9 +44,23 @@ static double ulp(double b) {
     return nextafter(a, INFINITY) - a;
 }
 
-static int fail_at(char *msg, size_t size, const char *what, int block, double t) {
+/* the model's own settings and tables (a compiled run gives its own: CosimHybridSettings) */
+static const CosimHybridSettings model_settings = {
+    MODEL_STEP, MODEL_EVENT_TOLERANCE, MODEL_MIN_EVENT_INTERVAL, MODEL_MAX_EVENT_ITERATIONS,
+    model_clock_period, model_clock_offset, model_timed_first, model_timed_count,
+    model_timed_times};
+
+static int fail_at(CosimHybrid *h, char *msg, size_t size, const char *what, int block,
+                   double t) {
+    h->error_block = block;
+    h->error_time = t;
+    snprintf(h->error_what, sizeof h->error_what, "%s", what);
     snprintf(msg, size, "block '%s' at t = %.12g s: %s", model_block_names[block], t, what);
     return 1;
+}
+
+static void record_row(const CosimHybrid *h, double t, int kind, int event) {
+    if (h->recorder) h->recorder->row(h->recorder->context, t, kind, event);
 }
 
 /* -- evaluating ------------------------------------------------------------------------ */
@@ -71,12 +88,13 @@ static void crossings_at(const CosimData *d, double t, const double *x, double *
 }
 
 static double clock_next(const CosimHybrid *h, int c) {
-    return h->t0 + model_clock_offset[c] + (double)h->clock_j[c] * model_clock_period[c];
+    return h->t0 + h->settings->clock_offset[c] + (double)h->clock_j[c] * h->settings->clock_period[c];
 }
 
 static double timed_next(const CosimHybrid *h, int k) {
-    return h->timed_pos[k] < model_timed_count[k]
-        ? model_timed_times[model_timed_first[k] + h->timed_pos[k]] : INFINITY;
+    const CosimHybridSettings *s = h->settings;
+    return h->timed_pos[k] < s->timed_count[k]
+        ? s->timed_times[s->timed_first[k] + h->timed_pos[k]] : INFINITY;
 }
 
 /* -- crossings' sides (cosim.solvers.crossings) ------------------------------------------ */
@@ -150,7 +168,7 @@ static double locate(CosimData *d, double t, const double *x0, const double *z0,
     int i = earliest(za, zb, changed);
     double fa = za[i], fb = zb[i];
     for (int iteration = 0; iteration < MAX_LOCATE_ITERATIONS; iteration++) {
-        if (b - a <= fmax(MODEL_EVENT_TOLERANCE, 4.0 * ulp(b))) break;
+        if (b - a <= fmax(h->settings->event_tolerance, 4.0 * ulp(b))) break;
         double tau = fb != fa ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
         if (!(a < tau && tau < b)) tau = 0.5 * (a + b);
         integrate(d, t, x0, tau - t, xt);
@@ -180,7 +198,7 @@ static double locate(CosimData *d, double t, const double *x0, const double *z0,
 /* -- events ------------------------------------------------------------------------------ */
 static int count_events(CosimData *d, double t, const int *pending, char *msg, size_t size) {
     CosimHybrid *h = &d->hy;
-    const double window = MODEL_MIN_EVENT_INTERVAL * fmax(1.0, fabs(t));
+    const double window = h->settings->min_event_interval * fmax(1.0, fabs(t));
     char what[256];
     for (int e = 0; e < MODEL_NEVENTS; e++) {
         if (!pending[e]) continue;
@@ -188,7 +206,7 @@ static int count_events(CosimData *d, double t, const int *pending, char *msg, s
         if (++h->events_in_step > MAX_EVENTS_PER_STEP) {
             snprintf(what, sizeof what, "more than %d events within one communication step "
                      "(chattering)", MAX_EVENTS_PER_STEP);
-            return fail_at(msg, size, what, block, t);
+            return fail_at(h, msg, size, what, block, t);
         }
         if (e >= MODEL_NZ) continue;                    /* a time event */
         if (h->has_last[block] && 0.0 < t - h->last_event[block]
@@ -196,7 +214,7 @@ static int count_events(CosimData *d, double t, const int *pending, char *msg, s
             snprintf(what, sizeof what, "crossing '%s' fired %.3g s after the block's previous "
                      "event, closer than min_event_interval x max(1, |t|) = %.3g s (chattering "
                      "or Zeno)", model_event_names[e], t - h->last_event[block], window);
-            return fail_at(msg, size, what, block, t);
+            return fail_at(h, msg, size, what, block, t);
         }
         h->last_event[block] = t;
         h->has_last[block] = 1;
@@ -218,7 +236,7 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
     double zn[NZ], xn[NX], dn[ND];
     for (int j = 0; j < MODEL_NZ; j++) before[j] = h->side[j];
     accept(h, z);
-    for (int iteration = 0; iteration < MODEL_MAX_EVENT_ITERATIONS; iteration++) {
+    for (int iteration = 0; iteration < h->settings->max_event_iterations; iteration++) {
         if (count_events(d, t, pending, msg, size)) return 1;
         int changed[MODEL_ARRAY(MODEL_NBLOCKS)];
         for (int b = 0; b < MODEL_NBLOCKS; b++) changed[b] = 0;
@@ -228,11 +246,13 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
         for (int k = 0; k < MODEL_NEVENTS; k++) {
             int e = k < MODEL_NEVENTS - MODEL_NZ ? MODEL_NZ + k : k - (MODEL_NEVENTS - MODEL_NZ);
             if (!pending[e]) continue;
+            if (h->recorder) h->recorder->event(h->recorder->context, t, e);
             int set = 0;
             int stop = model_h_event(e, d->p, t, d->x, d->u, h->d, h->yh, xn, dn, &set);
             if (set) changed[model_event_block[e]] = 1;
             if (stop && !h->stopped) {
                 h->stopped = 1;
+                h->stop_event = e;
                 snprintf(h->stop_reason, sizeof h->stop_reason, "block '%s' asked to stop at "
                          "its event '%s' at t = %.12g s", model_block_names[model_event_block[e]],
                          model_event_names[e], t);
@@ -250,7 +270,7 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
     }
     for (int e = 0; e < MODEL_NZ; e++)
         if (pending[e])
-            return fail_at(msg, size, "the event iteration did not settle after "
+            return fail_at(h, msg, size, "the event iteration did not settle after "
                            "max_event_iterations iterations at one instant (its crossings keep "
                            "firing)", model_event_block[e], t);
     return 1;
@@ -276,6 +296,7 @@ static int instants_tail(CosimData *d, double t, double *z, const int *instants,
             int again[NZ];
             crossings_at(d, t, d->x, z);
             if (fired(h, z, again)) {
+                record_row(h, t, COSIM_ROW_BEFORE_EVENT, 1);
                 for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = e < MODEL_NZ ? again[e] : 0;
                 if (handle_events(d, t, z, pending, instants, msg, size)) return 1;
                 evaluate_held(d, t, instants);
@@ -283,6 +304,7 @@ static int instants_tail(CosimData *d, double t, double *z, const int *instants,
             }
         }
     }
+    record_row(h, t, COSIM_ROW_POINT, event);
     if (!h->stopped) {                           /* the updates, after the outputs */
         double dn[ND];
         for (int i = 0; i < MODEL_ND; i++) dn[i] = h->d[i];
@@ -321,6 +343,7 @@ static int at_point(CosimData *d, double t, double *z, const int *which, int def
     }
     instants_at(h, t, instants, &any_now);
     if (event) {
+        record_row(h, t, COSIM_ROW_BEFORE_EVENT, 1);
         if (handle_events(d, t, z, pending, instants, msg, size)) return 1;
     } else {
         accept(h, z);
@@ -350,6 +373,12 @@ void cosim_hybrid_init(CosimData *d) {
     CosimHybrid *h = &d->hy;
     memset(h, 0, sizeof *h);
     for (int i = 0; i < MODEL_ND; i++) h->d[i] = model_discrete_start[i];
+    h->settings = &model_settings;
+}
+
+void cosim_hybrid_rebind(CosimData *d) {
+    d->hy.settings = &model_settings;
+    d->hy.recorder = NULL;
 }
 
 int cosim_hybrid_begin(CosimData *d, char *msg, size_t size) {
@@ -361,7 +390,7 @@ int cosim_hybrid_begin(CosimData *d, char *msg, size_t size) {
     h->k = 0;
     for (int k = 0; k < MODEL_NTIMED; k++) {      /* the first time event after t */
         h->timed_pos[k] = 0;
-        while (h->timed_pos[k] < model_timed_count[k]
+        while (h->timed_pos[k] < h->settings->timed_count[k]
                && (timed_next(h, k) <= t || coincident(timed_next(h, k), t)))
             h->timed_pos[k]++;
     }
@@ -372,6 +401,7 @@ int cosim_hybrid_begin(CosimData *d, char *msg, size_t size) {
         h->side[j] = h->z[j] > 0.0 ? 1 : h->z[j] < 0.0 ? -1 : 0;
         h->zero[j] = 0;
     }
+    record_row(h, t, COSIM_ROW_START, 0);
     double dn[ND];
     for (int i = 0; i < MODEL_ND; i++) dn[i] = h->d[i];
     for (int c = 0; c < MODEL_NCLOCK; c++)
@@ -406,13 +436,13 @@ double cosim_hybrid_next_time(const CosimData *d) {
 static int advance(CosimData *d, double t_end, char *msg, size_t size) {
     CosimHybrid *h = &d->hy;
     const double t = d->time;
-    const double grid = h->t0 + (double)(h->k + 1) * MODEL_STEP;
+    const double grid = h->t0 + (double)(h->k + 1) * h->settings->step;
     double target = fmin(grid, cosim_hybrid_next_time(d));
     int at_grid = coincident(target, grid);
     if (at_grid) target = grid;
     if (!at_grid && t_end < target && !coincident(t_end, target)) target = t_end;
     if (h->at_zero) {                    /* a reset left a crossing at 0: probe it */
-        double probe = t + MODEL_MIN_EVENT_INTERVAL * fmax(1.0, fabs(t));
+        double probe = t + h->settings->min_event_interval * fmax(1.0, fabs(t));
         if (probe < target) { target = probe; at_grid = 0; }
         h->at_zero = 0;
     }
@@ -430,12 +460,17 @@ static int advance(CosimData *d, double t_end, char *msg, size_t size) {
     }
     for (int i = 0; i < MODEL_NX; i++) d->x[i] = x[i];
     d->time = target;
+    h->on_grid = at_grid;
     if (at_point(d, target, z, which, coincident(target, t_end), msg, size)) return 1;
     if (at_grid) {
         h->k++;
         h->events_in_step = 0;
     }
     return 0;
+}
+
+int cosim_hybrid_advance(CosimData *d, char *msg, size_t size) {
+    return advance(d, INFINITY, msg, size);
 }
 
 int cosim_hybrid_do_step(CosimData *d, double t, double H, char *msg, size_t size) {
@@ -454,7 +489,7 @@ int cosim_hybrid_do_step(CosimData *d, double t, double H, char *msg, size_t siz
         if (advance(d, t_end, msg, size)) return 1;
         for (int i = 0; i < MODEL_NX; i++)
             if (!isfinite(d->x[i]))
-                return fail_at(msg, size, "a state became non-finite", 0, d->time);
+                return fail_at(h, msg, size, "a state became non-finite", 0, d->time);
     }
     return 0;
 }

@@ -318,5 +318,8 @@ int cosim_deserialize(CosimData *d, const char *bytes, size_t n, char *msg, size
         return fail(msg, size, "%s: the bytes are not a state of this FMU (%g bytes)",
                     "deserialize FMU state", (double)n);
     memcpy(d, bytes + HEADER_SIZE, sizeof *d);
+#if MODEL_HYBRID
+    cosim_hybrid_rebind(d);          /* pointers are this process's, not the bytes' */
+#endif
     return 0;
 }

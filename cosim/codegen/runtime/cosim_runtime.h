@@ -27,6 +27,33 @@ void cosim_zoh(int n, int m, const double *A, const double *B, double h, double 
 #endif
 
 #if MODEL_HYBRID
+/* what the hybrid master reads when it runs: the model's own (model.h's defines and
+ * model.c's tables; cosim_hybrid_init points at them), or a compiled run's (its step, event
+ * settings, sample periods and time-event tables given at run time: one library serves every
+ * value; cosim.solvers.compiled_hybrid) */
+typedef struct {
+    double step;                              /* the communication grid's step, s */
+    double event_tolerance;                   /* s */
+    double min_event_interval;                /* s, relative to max(1, |t|) */
+    int max_event_iterations;
+    const double *clock_period;               /* per clock, s */
+    const double *clock_offset;               /* per clock, s */
+    const int *timed_first;                   /* per time-event block: its first in times */
+    const int *timed_count;                   /* and how many */
+    const double *timed_times;                /* s */
+} CosimHybridSettings;
+
+/* a compiled run's recorder (NULL in an FMU): the master calls row() where the Python
+ * master records a row (kind COSIM_ROW_*: the first one, the one just before an event, the
+ * end of a point: recorded if event != 0 or on the record grid), event() at each event e
+ * (the crossings in order, then one time event per block) as it is applied */
+enum { COSIM_ROW_START = 0, COSIM_ROW_BEFORE_EVENT = 1, COSIM_ROW_POINT = 2 };
+typedef struct {
+    void *context;
+    void (*row)(void *context, double t, int kind, int event);
+    void (*event)(void *context, double t, int e);
+} CosimHybridRecorder;
+
 /* what the hybrid master keeps between points (cosim_hybrid.c) */
 typedef struct {
     double d[MODEL_ARRAY(MODEL_ND)];          /* the discrete states */
@@ -44,9 +71,16 @@ typedef struct {
     long k;                                   /* the last grid point reached */
     int deferred;                             /* the last point's instants wait for u */
     int stopped;                              /* a Reset(stop=True) ended the run */
+    int stop_event;                           /* the event that asked to stop */
     char stop_reason[256];
     int failed;                               /* a deferred instant failed: error says why */
     char error[256];
+    const CosimHybridSettings *settings;      /* what it reads (see above) */
+    const CosimHybridRecorder *recorder;      /* NULL: nothing recorded (an FMU) */
+    int on_grid;                              /* the point being handled is a grid point */
+    int error_block;                          /* the last failure: its block, time, what */
+    double error_time;
+    char error_what[256];
 } CosimHybrid;
 #endif
 
@@ -89,6 +123,11 @@ int cosim_terminated(const CosimData *d);
 #if MODEL_HYBRID
 /* the hybrid master (cosim_hybrid.c): 0 ok, 1 error with a message written to msg */
 void cosim_hybrid_init(CosimData *d);
+/* the settings back to the model's own and no recorder (a state deserialized) */
+void cosim_hybrid_rebind(CosimData *d);
+/* one segment and the point it ends at, for a run with no end but its grid's (a compiled
+ * run: no deferred instants, no inputs to wait for) */
+int cosim_hybrid_advance(CosimData *d, char *msg, size_t size);
 int cosim_hybrid_begin(CosimData *d, char *msg, size_t size);
 void cosim_hybrid_outputs(const CosimData *d, double *y);
 void cosim_hybrid_derivatives(const CosimData *d, double *dx);

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Sequence
 
 from cosim.codegen.c_emitter import model_header, model_source
-from cosim.codegen.c_runtime import RUNTIME, runtime_sources
+from cosim.codegen.c_runtime import HYBRID_RUNTIME, hybrid_runtime_source, runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
 from cosim.codegen.hybrid_schedule import HybridSchedule, hybrid_schedule
@@ -42,7 +42,6 @@ from cosim.output.folder import check_writable_file, write_atomic
 TEMPLATES = Path(__file__).parent / "templates"
 WRAPPER_HEADER = "fmi_wrapper.h"          # what fmi2_api.c and fmi3_api.c share
 API_FILES = {"2": "fmi2_api.c", "3": "fmi3_api.c"}
-HYBRID_RUNTIME = "cosim_hybrid.c"        # the hybrid master in C, for hybrid models
 PLATFORM_DIRS = {"2": "linux64", "3": "x86_64-linux"}
 MAX_LINEAR_ORDER = 64
 
@@ -157,7 +156,7 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
     files = {"model.h": model_header(model, identifier, guid, declarations), "model.c": source}
     files.update(runtime_sources())
     if model.hybrid is not None:
-        files[HYBRID_RUNTIME] = (RUNTIME / HYBRID_RUNTIME).read_text()
+        files[HYBRID_RUNTIME] = hybrid_runtime_source()
     for name in (API_FILES[fmi_version], WRAPPER_HEADER):
         files[name] = (TEMPLATES / name).read_text()
     compiled = [n for n in files if n.endswith(".c")]
