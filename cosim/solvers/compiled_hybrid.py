@@ -288,10 +288,23 @@ def simulate_compiled_hybrid(diagram: Diagram, wiring: Wiring,
     if status is None:                    # interrupted between the call's return and here
         raise interrupt[0]
     _ending(run, status, result, model, x, settings)
+    if run.status == "diverged" and not np.all(np.isfinite(x)):
+        named = _failure_named(diagram, wiring, recorded)
+        if named is not None:
+            return named
     run = _ended(run, interrupt, progress)
     if run.status == "stopped":
         run.message = run.stop_reason
     return run
+
+
+def _failure_named(diagram: Diagram, wiring: Wiring, recorded) -> RawRun | None:
+    """A state that became NaN or infinite in C may be a block failing (a division by
+    zero, a domain error: Python raises where C goes on): the run again on the generated
+    engine, which names the block and its exception, if it fails there (else None)."""
+    from cosim.solvers.generated_hybrid import simulate_generated_hybrid
+    again = simulate_generated_hybrid(diagram, wiring, recorded)
+    return again if again.status == "failed" else None
 
 
 def _raw_run(model: GroupModel, wiring: Wiring, recorded, result: CHybridResult,

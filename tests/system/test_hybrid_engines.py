@@ -1,7 +1,8 @@
-"""Hybrid diagrams on the generated engine agree with the interpreted engine (issue 22):
-the bouncing ball, the thermostat, the discrete PI, the step at 0.2503 s, a stop, a
-saturating integrator, the Zeno end; same rows (two per event), same events, same errors.
-The compiled engine refuses hybrid diagrams (a clear DiagramError before any work)."""
+"""Hybrid diagrams on the generated and compiled engines agree with the interpreted engine
+(issue 22): the bouncing ball, the thermostat, the discrete PI, the step at 0.2503 s, a
+stop, a saturating integrator, the Zeno end; same rows (two per event), same events, same
+errors. The compiled engine runs them with the exported FMUs' hybrid master in C
+(cosim.solvers.compiled_hybrid); what it cannot run is a DiagramError before any work."""
 from __future__ import annotations
 
 import math
@@ -55,6 +56,10 @@ def saturating():
                    connections=[("wave.y", "sat.u")], t_end=3.0)
 
 
+#: the engines that run hybrid diagrams besides the interpreted one (compiled: C compiler)
+ENGINES = ["generated", pytest.param("compiled", marks=pytest.mark.needs_cc)]
+
+
 def run(make, engine):
     d = make()
     d.settings.engine = engine
@@ -79,22 +84,25 @@ EXAMPLES = {"ball": lambda: ball(t_end=11.5), "thermostat": thermostat, "pi": di
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("example", sorted(EXAMPLES))
-def test_the_generated_engine_agrees_with_the_interpreted_one(example):
+def test_the_engine_agrees_with_the_interpreted_one(example, engine):
     make = EXAMPLES[example]
     assert choose_engine(make(), make().check()).engine == "generated"
-    generated, interpreted = run(make, "generated"), run(make, "interpreted")
-    assert generated.summary["engine"] == "generated"
+    other, interpreted = run(make, engine), run(make, "interpreted")
+    assert other.summary["engine"] == engine
     assert interpreted.summary["engine"] == "interpreted"
-    assert_agree(generated, interpreted)
-    assert generated.events or example == "pi"
+    assert_agree(other, interpreted)
+    assert other.events or example == "pi"
     if example == "stop":
-        assert generated.summary["status"] == "stopped" and len(generated.events) == 3
+        assert other.summary["status"] == "stopped" and len(other.events) == 3
+        assert other.summary["stop_reason"] == interpreted.summary["stop_reason"]
 
 
 @pytest.mark.slow
-def test_the_ball_impacts_are_the_analytic_ones_on_the_generated_engine():
-    results = run(lambda: ball(t_end=11.5), "generated")
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_ball_impacts_are_the_analytic_ones(engine):
+    results = run(lambda: ball(t_end=11.5), engine)
     times = [e[0] for e in results.events]
     expected = impact_times(n=10)
     assert len(times) >= 10
@@ -105,8 +113,9 @@ def test_the_ball_impacts_are_the_analytic_ones_on_the_generated_engine():
     assert results.time.shape == other.time.shape
 
 
-def test_a_stop_ends_the_generated_run_cleanly_at_the_third_impact():
-    results = run(lambda: ball(ball={"stop_at": 3.0}, t_end=6.0), "generated")
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_stop_ends_the_run_cleanly_at_the_third_impact(engine):
+    results = run(lambda: ball(ball={"stop_at": 3.0}, t_end=6.0), engine)
     assert results.summary["status"] == "stopped"
     assert "the ball's last impact" in results.summary["message"] or \
         "the ball's last impact" in str(results.summary)
@@ -114,14 +123,16 @@ def test_a_stop_ends_the_generated_run_cleanly_at_the_third_impact():
     assert abs(results.time[-1] - impact_times(n=3)[-1]) < 1e-9
 
 
-def test_the_step_at_0_2503_is_seen_exactly_on_the_generated_engine():
-    results = run(step_integral, "generated")
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_step_at_0_2503_is_seen_exactly(engine):
+    results = run(step_integral, engine)
     assert results.events[0][0] == 0.2503
     assert abs(results["integral.y"][-1, 0] - (0.5 - 0.2503)) < 1e-12
 
 
-def test_the_discrete_pi_is_the_difference_equation_on_the_generated_engine():
-    results = run(discrete_pi, "generated")
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_discrete_pi_is_the_difference_equation(engine):
+    results = run(discrete_pi, engine)
     t, u, y = results.time, results["pi.u"][:, 0], results["plant.y"][:, 0]
     integral = 0.0
     for k in range(0, 101):
@@ -132,10 +143,12 @@ def test_the_discrete_pi_is_the_difference_equation_on_the_generated_engine():
 
 
 @pytest.mark.slow
-def test_the_zeno_end_is_the_same_error_on_both_engines():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_zeno_end_is_the_same_error_on_every_engine(engine):
     make = lambda: ball(t_end=14.0)   # noqa: E731 - the impacts accumulate at 12.85 s
-    generated, interpreted = run(make, "generated"), run(make, "interpreted")
+    generated, interpreted = run(make, engine), run(make, "interpreted")
     assert generated.summary["status"] == "failed"
+    assert abs(generated.summary["failed_at"] - 12.8506) < 1e-4
     assert generated.summary["message"] == interpreted.summary["message"]
     assert "ball" in generated.summary["message"]
     assert_agree(generated, interpreted)
@@ -150,8 +163,9 @@ def test_a_block_that_does_not_trace_keeps_the_diagram_interpreted():
         choose_engine(d, d.check())
 
 
-def test_the_thermostat_switches_at_the_analytic_times_on_the_generated_engine():
-    results = run(thermostat, "generated")
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_thermostat_switches_at_the_analytic_times(engine):
+    results = run(thermostat, engine)
     # T' = (10 - T)/2 + 10 q: heating to 21 from 15, cooling to 19, heating to 21, ...
     times, t, temperature, heating = [], 0.0, 15.0, True
     while t < 6.0:
@@ -165,10 +179,22 @@ def test_the_thermostat_switches_at_the_analytic_times_on_the_generated_engine()
     assert max(abs(a - b) for a, b in zip(got, times)) < 1e-9
 
 
-def test_the_compiled_engine_refuses_hybrid_diagrams_before_any_work():
-    d = ball()
+def test_the_compiled_engine_refuses_a_hybrid_block_that_does_not_trace_before_any_work():
+    d = thermostat(Relay)
     d.settings.engine = "compiled"
-    with pytest.raises(DiagramError, match="engine: compiled does not run hybrid blocks"):
+    with pytest.raises(DiagramError, match="engine: compiled runs a hybrid diagram in C from "
+                                           "every block's equations, but .*relay"):
+        choose_engine(d, d.check())
+
+
+def test_the_compiled_engine_refuses_a_block_sampled_by_its_entry_before_any_work():
+    from cosim.core.block_options import BlockOptions
+    d = diagram(FirstOrder("plant"), DiscretePI("pi"), FirstOrder("sensor", tau=0.02),
+                connections=[("pi.u", "plant.u"), ("plant.y", "sensor.u"),
+                             ("sensor.y", "pi.y")], t_end=0.5)
+    d.options["sensor"] = BlockOptions(sample_time=0.005)
+    d.settings.engine = "compiled"
+    with pytest.raises(DiagramError, match="block 'sensor' is a continuous block sampled"):
         choose_engine(d, d.check())
 
 
@@ -181,10 +207,11 @@ class Pole(Integrator):
         return [1.0 / (t - 0.5)]
 
 
-def test_a_failure_midway_names_the_same_block_and_time_on_both_engines():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_failure_midway_names_the_same_block_and_time_on_every_engine(engine):
     make = lambda: diagram(Step("step"), Pole("pole"),   # noqa: E731
                            connections=[("step.y", "pole.u")], t_end=1.0)
-    generated, interpreted = run(make, "generated"), run(make, "interpreted")
+    generated, interpreted = run(make, engine), run(make, "interpreted")
     assert generated.summary["status"] == interpreted.summary["status"] == "failed"
     assert generated.summary["message"] == interpreted.summary["message"]
     assert "pole" in generated.summary["message"]
@@ -204,12 +231,13 @@ def test_a_block_sampled_by_its_entry_runs_the_same_on_both_engines():
     assert_agree(run(make, "generated"), run(make, "interpreted"))
 
 
-def test_an_event_iteration_that_never_settles_is_the_same_error_on_both_engines():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_an_event_iteration_that_never_settles_is_the_same_error_on_every_engine(engine):
     from hybrid_blocks import Toggle
     from hybrid_traceable_blocks import TracedToggle
     make = lambda: diagram(TracedToggle("toggle"), t_end=0.1)   # noqa: E731
-    generated, interpreted = run(make, "generated"), run(make, "interpreted")
-    assert generated.summary["engine"] == "generated"
+    generated, interpreted = run(make, engine), run(make, "interpreted")
+    assert generated.summary["engine"] == engine
     assert generated.summary["status"] == "failed"
     assert "max_event_iterations" in generated.summary["message"]
     assert "toggle" in generated.summary["message"]

@@ -79,7 +79,7 @@ def test_the_command_line_stops_cleanly_with_exit_status_0(registered, tmp_path,
 
 @pytest.mark.parametrize("extra, words", [
     (", engine: generated", "engine: generated needs every block's equations"),
-    (", engine: compiled", "engine: compiled does not run hybrid blocks yet"),
+    (", engine: compiled", "engine: compiled runs a hybrid diagram in C from every block"),
     (", solver: monolithic, method: adams", "method adams (odeint) has no dense output"),
     (", coupling: jacobi", "coupling jacobi holds inputs"),
 ])

@@ -227,6 +227,33 @@ static void evaluate_held(CosimData *d, double t, const int *now) {
     model_h_held(now, d->p, t, d->x, d->u, d->hy.d, d->hy.yh);
 }
 
+/* the event iteration did not settle: the blocks whose crossings keep firing, by name
+ * (the Python master's message) */
+static int unsettled(CosimHybrid *h, const int *pending, double t, char *msg, size_t size) {
+    char what[256], names[160] = "";
+    int first = -1, listed[MODEL_ARRAY(MODEL_NBLOCKS)];
+    for (int b = 0; b < MODEL_NBLOCKS; b++) listed[b] = 0;
+    for (int e = 0; e < MODEL_NZ; e++)
+        if (pending[e]) listed[model_event_block[e]] = 1;
+    for (;;) {                          /* the listed blocks in the order of their names */
+        int next = -1;
+        for (int b = 0; b < MODEL_NBLOCKS; b++)
+            if (listed[b] == 1 && (next < 0
+                                   || strcmp(model_block_names[b], model_block_names[next]) < 0))
+                next = b;
+        if (next < 0) break;
+        listed[next] = 2;
+        if (first < 0) first = next;
+        size_t used = strlen(names);
+        snprintf(names + used, sizeof names - used, "%s%s", used ? ", " : "",
+                 model_block_names[next]);
+    }
+    snprintf(what, sizeof what, "the event iteration did not settle after "
+             "max_event_iterations = %d iterations at one instant (crossings of block(s) %s "
+             "keep firing)", h->settings->max_event_iterations, names);
+    return fail_at(h, msg, size, what, first < 0 ? 0 : first, t);
+}
+
 /* the events at t: time events first, then crossings (pending[e]); resets, held outputs
  * again, and the event iteration until no crossing fires */
 static int handle_events(CosimData *d, double t, const double *z, int *pending,
@@ -268,12 +295,7 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
         if (!settle(h, before, z, zn, again)) return 0;
         for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = e < MODEL_NZ ? again[e] : 0;
     }
-    for (int e = 0; e < MODEL_NZ; e++)
-        if (pending[e])
-            return fail_at(h, msg, size, "the event iteration did not settle after "
-                           "max_event_iterations iterations at one instant (its crossings keep "
-                           "firing)", model_event_block[e], t);
-    return 1;
+    return unsettled(h, pending, t, msg, size);
 }
 
 static void instants_at(const CosimHybrid *h, double t, int *instants, int *any) {

@@ -24,7 +24,7 @@ def test_a_diagram_without_hybrid_blocks_keeps_the_generated_engine():
 
 @pytest.mark.parametrize("setting, value, words", [
     ("engine", "generated", "engine: generated needs every block's equations"),
-    ("engine", "compiled", "engine: compiled does not run hybrid blocks yet"),
+    ("engine", "compiled", "engine: compiled runs a hybrid diagram in C from every block"),
     ("method", "adams", "method adams"),
     ("coupling", "gauss-seidel", "coupling gauss-seidel holds inputs"),
 ])
