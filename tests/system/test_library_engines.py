@@ -1,8 +1,8 @@
-"""Every hybrid library block type runs on the interpreted and the generated engine with
-the same results: a small diagram of each, same rows (times and every signal to 1e-10),
-same events, same status. white_noise is the exception (its draws do not trace: the
-generated engine refuses it with a message naming the block, and an engine left unset
-runs it on the interpreted one)."""
+"""Every hybrid library block type runs on the interpreted, the generated and the compiled
+engine with the same results: a small diagram of each, same rows (times and every signal
+to 1e-10), same events, same status. white_noise is the exception (its draws do not
+trace: the generated and compiled engines refuse it with a message naming the block, and
+an engine left unset runs it on the interpreted one)."""
 from __future__ import annotations
 
 import numpy as np
@@ -108,6 +108,16 @@ def test_the_interpreted_and_generated_engines_agree(name):
     assert run(DIAGRAMS[name], None).summary["engine"] == "generated"   # the default
 
 
+@pytest.mark.needs_cc
+@pytest.mark.parametrize("name", sorted(DIAGRAMS))
+def test_the_compiled_engine_agrees_with_the_interpreted_one(name):
+    interpreted = run(DIAGRAMS[name], "interpreted")
+    compiled = run(DIAGRAMS[name], "compiled")
+    assert compiled.summary["engine"] == "compiled"
+    assert_agree(interpreted, compiled)
+    assert compiled.summary.get("stop_reason") == interpreted.summary.get("stop_reason")
+
+
 def test_the_stop_diagram_stops():
     results = run(DIAGRAMS["stop"], "generated")
     assert results.summary["status"] == "stopped" and results.time[-1] < 2.0
@@ -118,3 +128,5 @@ def test_white_noise_runs_on_the_interpreted_engine_only():
     assert run(text, None).summary["engine"] == "interpreted"
     with pytest.raises(DiagramError, match="white_noise"):
         run(text, "generated")
+    with pytest.raises(DiagramError, match="engine: compiled .*white_noise"):
+        run(text, "compiled")
