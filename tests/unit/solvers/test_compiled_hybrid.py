@@ -1,0 +1,70 @@
+"""Hybrid diagrams on the compiled engine (cosim.solvers.compiled_hybrid): one library per
+structure (parameters, initial discrete states, step, sample periods, time-event times and
+t_end are run-time values), each value giving the generated engine's numbers; events.csv
+and the two rows per event written from the C loop's records."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim.codegen.toolchain import COMPILES
+
+pytestmark = pytest.mark.needs_cc
+
+#: a step (a time event) and a unit delay (a discrete state) into integrators
+DIAGRAM = """simulation: {t_end: 1.0, step: 0.01, error_estimate: none}
+blocks:
+  s: {type: step, time: 0.2503, initial: 0.5, final: 2.0}
+  i: {type: integrator}
+  z: {type: unit_delay, sample_time: 0.1, initial: 0.3}
+  j: {type: integrator}
+connections: [[s.y, i.u], [i.y, z.u], [z.y, j.u]]
+"""
+
+
+def run(overrides: dict, engine: str):
+    return cosim.run(cosim.diagram_from_text(DIAGRAM, overrides={
+        **overrides, "simulation.engine": engine}))
+
+
+CASES = [{}, {"s.time": 0.31, "s.final": -1.0}, {"z.initial": -2.0},
+         {"simulation.step": 0.005, "simulation.t_end": 0.7},
+         {"z.sample_time": 0.07, "s.time": 0.0503}]
+
+
+def test_one_library_serves_every_value_with_the_generated_engines_numbers(tmp_path,
+                                                                         monkeypatch):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    before = COMPILES["count"]
+    finals = set()
+    for overrides in CASES:
+        compiled, generated = run(overrides, "compiled"), run(overrides, "generated")
+        assert compiled.summary["engine"] == "compiled", overrides
+        assert np.array_equal(compiled.time, generated.time), overrides
+        for name in generated.signals:
+            assert np.array_equal(compiled[name], generated[name]), (overrides, name)
+        assert compiled.events == generated.events, overrides
+        finals.add(float(compiled["j.y"][-1, 0]))
+    assert COMPILES["count"] - before == 1
+    assert len(finals) == len(CASES)                     # the values did reach C
+
+
+def test_the_step_is_seen_at_its_own_time_with_a_row_before_and_after(tmp_path, monkeypatch):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    results = run({}, "compiled")
+    rows = np.flatnonzero(results.time == 0.2503)
+    assert len(rows) == 2
+    assert list(results["s.y"][rows, 0]) == [0.5, 2.0]
+    assert results.events == [(0.2503, "s", "time", "next_time_event")]
+
+
+def test_the_command_line_writes_events_csv_from_the_compiled_run(tmp_path, monkeypatch):
+    from cosim.cli.main import main
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    path = tmp_path / "d.yaml"
+    path.write_text(DIAGRAM.replace("error_estimate: none", "error_estimate: none, "
+                                                            "engine: compiled"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    lines = (tmp_path / "out" / "events.csv").read_text().splitlines()
+    assert len(lines) == 2 and "0.2503" in lines[1] and "next_time_event" in lines[1]
