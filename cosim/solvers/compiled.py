@@ -295,9 +295,6 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
                       progress: Progress | None = None) -> RawRun:
     """Run the diagram's loop in C; raises ExportError if a block cannot be generated."""
     settings = diagram.settings        # continuous or Jacobi: Diagram.check refuses the rest
-    if any(b.is_hybrid for b in wiring.blocks):
-        from cosim.solvers.compiled_hybrid import simulate_compiled_hybrid
-        return simulate_compiled_hybrid(diagram, wiring, recorded, progress)
     called = [i for i, b in enumerate(wiring.blocks) if b.self_stepping
               or b.joins_continuous_system]
     if called:

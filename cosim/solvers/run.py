@@ -61,6 +61,11 @@ RUNNERS: dict[str, tuple[str, str]] = {
     "monolithic": ("cosim.solvers.monolithic", "simulate_monolithic"),
 }
 
+#: an engine whose hybrid runs are a module of their own (which imports the engine's
+#: module, so the engine's cannot import it): the compiled one (the hybrid master in C)
+HYBRID_RUNNERS: dict[str, tuple[str, str]] = {
+    "compiled": ("cosim.solvers.compiled_hybrid", "simulate_compiled_hybrid"),
+}
 
 @dataclass(frozen=True)
 class EngineChoice:
@@ -333,6 +338,8 @@ def _solve(diagram: Diagram, wiring: Wiring, recorded, choice: EngineChoice,
            progress: Progress | None) -> RawRun:
     """Run the solver and engine chosen (its module is imported only now)."""
     module, function = RUNNERS[choice.engine]
+    if choice.engine in HYBRID_RUNNERS and any(b.is_hybrid for b in wiring.blocks):
+        module, function = HYBRID_RUNNERS[choice.engine]
     return getattr(importlib.import_module(module), function)(diagram, wiring, recorded,
                                                               progress)
 
