@@ -30,7 +30,7 @@ def run(overrides: dict, engine: str):
 
 CASES = [{}, {"s.time": 0.31, "s.final": -1.0}, {"z.initial": -2.0},
          {"simulation.step": 0.005, "simulation.t_end": 0.7},
-         {"z.sample_time": 0.07, "s.time": 0.0503}, {"simulation.record_every": 7}]
+         {"z.sample_time": 0.07, "s.time": 0.0503}, {"simulation.record_every": 7, "simulation.t_end": 0.9}]
 
 
 def test_one_library_serves_every_value_with_the_generated_engines_numbers(tmp_path,
