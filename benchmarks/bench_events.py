@@ -3,7 +3,8 @@
 1. Cost per located event: a room heated through a relay with a tight hysteresis band
    (19.9..20.1 degC: about 1 event per 30 ms) against the same diagram with a band it
    never leaves (the crossings evaluated at every step, never firing), both 10 s at 1 ms on
-   the interpreted engine (the only one that runs hybrid blocks). The difference of the
+   the engine ``--engine`` (interpreted by default; generated and compiled run a relay
+   written with its mode in d, tests/hybrid_traceable_blocks.py). The difference of the
    median loop times (summary wall_time_s) divided by the number of events is the cost of
    one event: its search (RK4 re-integrations of the segment), on_event, the outputs again,
    the two rows. Also: the crossings' cost per step when nothing fires, against the plain
@@ -12,7 +13,7 @@
    tree against a reference tree (``--base``, e.g. ``git archive <commit> | tar -x -C
    /tmp/base``), alternating runs in subprocesses, medians and their ratio.
 
-    python benchmarks/bench_events.py [--runs 5] [--base /tmp/base]
+    python benchmarks/bench_events.py [--runs 5] [--engine compiled] [--base /tmp/base]
 
 Say the machine's load (``uptime``) with the figures: on a shared machine the spread of
 single runs is larger than 5 %.
@@ -32,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 import cosim  # noqa: E402
 from cosim.core.block import Block  # noqa: E402
 from tests.hybrid_blocks import Relay, Room, diagram  # noqa: E402
+from tests.hybrid_traceable_blocks import HysteresisRelay  # noqa: E402
 
 FIGURE2 = """
 import sys, cosim
@@ -53,10 +55,13 @@ class Heater(Block):
         return [[1.0]]
 
 
-def thermostat(low: float, high: float):
-    return diagram(Room("room", t0=20.0), Relay("relay", low=low, high=high),
-                   connections=[("room.temperature", "relay.u"), ("relay.y", "room.q")],
-                   t_end=10.0)
+def thermostat(low: float, high: float, engine: str = "interpreted"):
+    relay = Relay if engine == "interpreted" else HysteresisRelay
+    d = diagram(Room("room", t0=20.0), relay("relay", low=low, high=high),
+                connections=[("room.temperature", "relay.u"), ("relay.y", "room.q")],
+                t_end=10.0)
+    d.settings.engine = engine
+    return d
 
 
 def median_run(make, runs: int) -> tuple[float, int]:
@@ -70,20 +75,20 @@ def median_run(make, runs: int) -> tuple[float, int]:
     return statistics.median(times), events
 
 
-def event_cost(runs: int) -> None:
-    busy, n_busy = median_run(lambda: thermostat(19.9, 20.1), runs)
-    quiet, n_quiet = median_run(lambda: thermostat(-1e9, 1e9), runs)
+def event_cost(runs: int, engine: str = "interpreted") -> None:
+    busy, n_busy = median_run(lambda: thermostat(19.9, 20.1, engine), runs)
+    quiet, n_quiet = median_run(lambda: thermostat(-1e9, 1e9, engine), runs)
 
     def plain():
         d = diagram(Room("room", t0=20.0), Heater("relay"),
                     connections=[("relay.y", "room.q")], t_end=10.0)
-        d.settings.engine = "interpreted"
+        d.settings.engine = engine
         return d
     continuous, _ = median_run(plain, runs)
-    print(f"relay band 19.9..20.1: {busy:.3f} s, {n_busy} events; band never left: "
-          f"{quiet:.3f} s, {n_quiet} events; continuous master, no relay: {continuous:.3f} s")
-    print(f"cost per located event: {(busy - quiet) / max(n_busy, 1) * 1e6:.0f} us; "
-          f"crossings per step when none fires: {(quiet - continuous) / 10_000 * 1e6:.1f} us "
+    print(f"engine {engine}: relay band 19.9..20.1: {busy:.4f} s, {n_busy} events; band never left: "
+          f"{quiet:.4f} s, {n_quiet} events; continuous master, no relay: {continuous:.4f} s")
+    print(f"cost per located event: {(busy - quiet) / max(n_busy, 1) * 1e6:.3g} us; "
+          f"crossings per step when none fires: {(quiet - continuous) / 10_000 * 1e6:.3g} us "
           f"(10 000 steps)")
 
 
@@ -105,9 +110,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--base", help="a tree of an earlier commit, for figure2's ratio")
+    parser.add_argument("--engine", default="interpreted",
+                        choices=("interpreted", "generated", "compiled"))
     args = parser.parse_args()
     print("load:", os.getloadavg())
-    event_cost(args.runs)
+    event_cost(args.runs, args.engine)
     if args.base:
         figure2(args.base, args.runs)
 
