@@ -24,14 +24,13 @@ brackets; a parameter without a default is required. Angles in rad, frequencies 
 unless said (chirp: Hz). How to write a block of your own: docs/blocks.md.
 
 Blocks whose entry lists events (zero crossings, time events, a discrete state) run on the
-hybrid master (docs/master.md, "Hybrid diagrams"), on the interpreted and the generated
-engine alike (their equations trace; tests/system/test_library_engines.py runs each type
-on both and checks the same rows and events to 1e-10), and export to FMUs, Co-Simulation
-and Model Exchange (tests/unit/fmi/test_fmu_export_library.py runs a representative set
-in fmpy against the master's numbers, FMI 2 and 3). The exception is `white_noise`: its
-draws are not traceable, so it runs on the interpreted engine only and does not export
-(its entry says why). The compiled engine refuses hybrid diagrams. The others run on
-every engine and export to FMUs.
+hybrid master (docs/master.md, "Hybrid diagrams"), on the interpreted, the generated and
+the compiled engine alike (their equations trace; tests/system/test_library_engines.py
+runs each type on all three and checks the same rows and events to 1e-10), and export to
+FMUs, Co-Simulation and Model Exchange (tests/unit/fmi/test_fmu_export_library.py runs a
+representative set in fmpy against the master's numbers, FMI 2 and 3). The exception is
+`white_noise`: its draws are not traceable, so it runs on the interpreted engine only and
+does not export (its entry says why). The others run on every engine and export to FMUs.
 """
 TITLES = {"sources": "Sources", "math": "Math (static)", "continuous": "Continuous",
           "discrete": "Discrete", "nonlinear": "Nonlinear", "sinks": "Sinks"}
