@@ -252,7 +252,12 @@ def simulate_compiled_hybrid(diagram: Diagram, wiring: Wiring,
         raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
                           + " (use simulation.engine: generated or interpreted)") from None
     model = with_derived_parameters(model)
-    schedule = hybrid_schedule(model, diagram)
+    try:
+        schedule = hybrid_schedule(model, diagram)
+    except ExportError as error:     # too many time events to tabulate before the run
+        raise ExportError(error.message.replace("in an FMU", "for the compiled engine")
+                          + " (use simulation.engine: generated or interpreted)",
+                          file=error.file, line=error.line) from None
     parameters, tables = parameter_vector(model), run_tables(model, schedule)
     library = ctypes.CDLL(str(build_library(structural_model(model), LOOP_SOURCE,
                                             schedule=structural_schedule(model, schedule))))

@@ -68,3 +68,34 @@ def test_the_command_line_writes_events_csv_from_the_compiled_run(tmp_path, monk
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
     lines = (tmp_path / "out" / "events.csv").read_text().splitlines()
     assert len(lines) == 2 and "0.2503" in lines[1] and "next_time_event" in lines[1]
+
+
+def test_a_diverging_state_is_the_generated_engines_divergence(tmp_path, monkeypatch):
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    text = """simulation: {t_end: 5.0, step: 0.01, divergence_bound: 10.0, error_estimate: none}
+blocks:
+  s: {type: step, time: 0.2503, initial: 0.5, final: 2.0}
+  unstable: {type: state_space, A: [[1.0]], B: [[1.0]], C: [[1.0]], x0: [1.0]}
+connections: [[s.y, unstable.u]]
+"""
+    compiled, generated = (cosim.run(cosim.diagram_from_text(text, overrides={
+        "simulation.engine": engine})) for engine in ("compiled", "generated"))
+    assert compiled.summary["status"] == "diverged"
+    assert compiled.summary["message"] == generated.summary["message"]
+    assert "block 'unstable', t = 1.51 s" in compiled.summary["message"]
+    assert np.array_equal(compiled["unstable.y"], generated["unstable.y"])
+
+
+def test_too_many_time_events_to_tabulate_say_so_for_the_compiled_engine(tmp_path,
+                                                                          monkeypatch):
+    from cosim.core.errors import ExportError
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    text = """simulation: {t_end: 100.0, step: 0.01, error_estimate: none, engine: compiled}
+blocks:
+  p: {type: pulse, amplitude: 3.0, period: 0.0003, duty: 0.37}
+  i: {type: integrator}
+connections: [[p.y, i.u]]
+"""
+    with pytest.raises(ExportError, match="block 'p': more than 100000 time events .* for "
+                                          "the compiled engine .*engine: generated"):
+        cosim.run(cosim.diagram_from_text(text))
