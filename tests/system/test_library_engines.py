@@ -108,6 +108,7 @@ def test_the_interpreted_and_generated_engines_agree(name):
     assert run(DIAGRAMS[name], None).summary["engine"] == "generated"   # the default
 
 
+@pytest.mark.slow                       # a library compiled per diagram (2-5 s under load)
 @pytest.mark.needs_cc
 @pytest.mark.parametrize("name", sorted(DIAGRAMS))
 def test_the_compiled_engine_agrees_with_the_interpreted_one(name):

@@ -23,6 +23,14 @@ connections: [[s.y, i.u], [i.y, z.u], [z.y, j.u]]
 """
 
 
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    """One compiled-library cache for this module's tests (each library compiled once)."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("COSIM_CACHE", str(tmp_path_factory.mktemp("cache")))
+        yield
+
+
 def run(overrides: dict, engine: str):
     return cosim.run(cosim.diagram_from_text(DIAGRAM, overrides={
         **overrides, "simulation.engine": engine}))
@@ -33,6 +41,7 @@ CASES = [{}, {"s.time": 0.31, "s.final": -1.0}, {"z.initial": -2.0},
          {"z.sample_time": 0.07, "s.time": 0.0503}, {"simulation.record_every": 7, "simulation.t_end": 0.9}]
 
 
+@pytest.mark.slow
 def test_one_library_serves_every_value_with_the_generated_engines_numbers(tmp_path,
                                                                          monkeypatch):
     monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
@@ -50,8 +59,7 @@ def test_one_library_serves_every_value_with_the_generated_engines_numbers(tmp_p
     assert len(finals) == len(CASES)                     # the values did reach C
 
 
-def test_the_step_is_seen_at_its_own_time_with_a_row_before_and_after(tmp_path, monkeypatch):
-    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+def test_the_step_is_seen_at_its_own_time_with_a_row_before_and_after(cache):
     results = run({}, "compiled")
     rows = np.flatnonzero(results.time == 0.2503)
     assert len(rows) == 2
@@ -59,9 +67,8 @@ def test_the_step_is_seen_at_its_own_time_with_a_row_before_and_after(tmp_path, 
     assert results.events == [(0.2503, "s", "time", "next_time_event")]
 
 
-def test_the_command_line_writes_events_csv_from_the_compiled_run(tmp_path, monkeypatch):
+def test_the_command_line_writes_events_csv_from_the_compiled_run(cache, tmp_path):
     from cosim.cli.main import main
-    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
     path = tmp_path / "d.yaml"
     path.write_text(DIAGRAM.replace("error_estimate: none", "error_estimate: none, "
                                                             "engine: compiled"))
@@ -70,8 +77,7 @@ def test_the_command_line_writes_events_csv_from_the_compiled_run(tmp_path, monk
     assert len(lines) == 2 and "0.2503" in lines[1] and "next_time_event" in lines[1]
 
 
-def test_a_diverging_state_is_the_generated_engines_divergence(tmp_path, monkeypatch):
-    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+def test_a_diverging_state_is_the_generated_engines_divergence(cache):
     text = """simulation: {t_end: 5.0, step: 0.01, divergence_bound: 10.0, error_estimate: none}
 blocks:
   s: {type: step, time: 0.2503, initial: 0.5, final: 2.0}
@@ -86,10 +92,8 @@ connections: [[s.y, unstable.u]]
     assert np.array_equal(compiled["unstable.y"], generated["unstable.y"])
 
 
-def test_too_many_time_events_to_tabulate_say_so_for_the_compiled_engine(tmp_path,
-                                                                          monkeypatch):
+def test_too_many_time_events_to_tabulate_say_so_for_the_compiled_engine(cache):
     from cosim.core.errors import ExportError
-    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
     text = """simulation: {t_end: 100.0, step: 0.01, error_estimate: none, engine: compiled}
 blocks:
   p: {type: pulse, amplitude: 3.0, period: 0.0003, duty: 0.37}
