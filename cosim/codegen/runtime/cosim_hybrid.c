@@ -15,7 +15,13 @@
  *
  * Model Exchange: the event indicators are the zero-crossing functions; the next time
  * event the next sample instant or time event; event mode (cosim_hybrid_event) does what
- * the master does at a point, without integrating. */
+ * the master does at a point, without integrating.
+ *
+ * The compiled engine (cosim.solvers.compiled_hybrid) runs the same master on a whole
+ * diagram: cosim_hybrid_advance point by point, its step, event settings and tables given
+ * at run time (h->settings; an FMU's are its model.h defines and model.c tables) and a
+ * recorder called where the Python master records a row or an event (h->recorder, NULL in
+ * an FMU). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -88,7 +94,8 @@ static void crossings_at(const CosimData *d, double t, const double *x, double *
 }
 
 static double clock_next(const CosimHybrid *h, int c) {
-    return h->t0 + h->settings->clock_offset[c] + (double)h->clock_j[c] * h->settings->clock_period[c];
+    const CosimHybridSettings *s = h->settings;
+    return h->t0 + s->clock_offset[c] + (double)h->clock_j[c] * s->clock_period[c];
 }
 
 static double timed_next(const CosimHybrid *h, int k) {
