@@ -64,11 +64,13 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
 
 def _compiled(diagram: Diagram, wiring: Wiring, traced: list | None,
               names: str) -> tuple[str, str]:
-    """The compiled engine (``cosim.solvers.compiled_hybrid``) where every block traces
-    and none is a continuous block sampled by its entry's ``sample_time`` option, else a
-    DiagramError naming the block."""
+    """The compiled engine (``cosim.solvers.compiled_hybrid``) where every block traces,
+    no algebraic loop is to be solved and no block is a continuous block sampled by its
+    entry's ``sample_time`` option, else a DiagramError naming the block."""
     traced = trace_blocks(wiring) if traced is None else traced
     why = next((item for item in traced if isinstance(item, str)), None)
+    if why is None and wiring.loops:
+        why = f"the diagram has the algebraic {wiring.loops[0].description}"
     if why is None:
         sampled = next((n for n, b in zip(wiring.names, wiring.blocks)
                         if diagram.options_of(n).sampled and not b.has_update), None)

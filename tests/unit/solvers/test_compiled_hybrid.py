@@ -103,3 +103,17 @@ connections: [[p.y, i.u]]
     with pytest.raises(ExportError, match="block 'p': more than 100000 time events .* for "
                                           "the compiled engine .*engine: generated"):
         cosim.run(cosim.diagram_from_text(text))
+
+
+def test_an_algebraic_loop_beside_a_hybrid_block_is_refused_before_any_work():
+    from cosim.core.errors import DiagramError
+    text = """simulation: {t_end: 1.0, step: 0.01, error_estimate: none, engine: compiled,
+             algebraic_loops: solve}
+blocks:
+  s: {type: step, time: 0.2503}
+  add: {type: sum, signs: "+-", size: 1}
+  half: {type: gain, k: 0.5}
+connections: [[s.y, add.u1], [add.y, half.u], [half.y, add.u2]]
+"""
+    with pytest.raises(DiagramError, match="engine: compiled runs a hybrid diagram .*algebraic"):
+        cosim.run(cosim.diagram_from_text(text))
