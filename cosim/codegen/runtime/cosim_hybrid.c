@@ -15,7 +15,13 @@
  *
  * Model Exchange: the event indicators are the zero-crossing functions; the next time
  * event the next sample instant or time event; event mode (cosim_hybrid_event) does what
- * the master does at a point, without integrating. */
+ * the master does at a point, without integrating.
+ *
+ * The compiled engine (cosim.solvers.compiled_hybrid) runs the same master on a whole
+ * diagram: cosim_hybrid_advance point by point, its step, event settings and tables given
+ * at run time (h->settings; an FMU's are its model.h defines and model.c tables) and a
+ * recorder called where the Python master records a row or an event (h->recorder, NULL in
+ * an FMU). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -32,8 +38,11 @@
 #define MAX_LOCATE_ITERATIONS 200
 #define COINCIDENT 1e-12
 
+/* as cosim.solvers.discrete.coincident: an infinite time (no next event) is no instant */
 static int coincident(double a, double b) {
-    return fabs(a - b) <= COINCIDENT * fmax(1.0, fmax(fabs(a), fabs(b)));
+    if (a == b) return 1;
+    const double scale = COINCIDENT * fmax(1.0, fmax(fabs(a), fabs(b)));
+    return fabs(a - b) <= scale && scale < INFINITY;
 }
 
 static double ulp(double b) {
@@ -41,9 +50,23 @@ static double ulp(double b) {
     return nextafter(a, INFINITY) - a;
 }
 
-static int fail_at(char *msg, size_t size, const char *what, int block, double t) {
+/* the model's own settings and tables (a compiled run gives its own: CosimHybridSettings) */
+static const CosimHybridSettings model_settings = {
+    MODEL_STEP, MODEL_EVENT_TOLERANCE, MODEL_MIN_EVENT_INTERVAL, MODEL_MAX_EVENT_ITERATIONS,
+    model_clock_period, model_clock_offset, model_timed_first, model_timed_count,
+    model_timed_times};
+
+static int fail_at(CosimHybrid *h, char *msg, size_t size, const char *what, int block,
+                   double t) {
+    h->error_block = block;
+    h->error_time = t;
+    snprintf(h->error_what, sizeof h->error_what, "%s", what);
     snprintf(msg, size, "block '%s' at t = %.12g s: %s", model_block_names[block], t, what);
     return 1;
+}
+
+static void record_row(const CosimHybrid *h, double t, int kind, int event) {
+    if (h->recorder) h->recorder->row(h->recorder->context, t, kind, event);
 }
 
 /* -- evaluating ------------------------------------------------------------------------ */
@@ -71,12 +94,14 @@ static void crossings_at(const CosimData *d, double t, const double *x, double *
 }
 
 static double clock_next(const CosimHybrid *h, int c) {
-    return h->t0 + model_clock_offset[c] + (double)h->clock_j[c] * model_clock_period[c];
+    const CosimHybridSettings *s = h->settings;
+    return h->t0 + s->clock_offset[c] + (double)h->clock_j[c] * s->clock_period[c];
 }
 
 static double timed_next(const CosimHybrid *h, int k) {
-    return h->timed_pos[k] < model_timed_count[k]
-        ? model_timed_times[model_timed_first[k] + h->timed_pos[k]] : INFINITY;
+    const CosimHybridSettings *s = h->settings;
+    return h->timed_pos[k] < s->timed_count[k]
+        ? s->timed_times[s->timed_first[k] + h->timed_pos[k]] : INFINITY;
 }
 
 /* -- crossings' sides (cosim.solvers.crossings) ------------------------------------------ */
@@ -150,7 +175,7 @@ static double locate(CosimData *d, double t, const double *x0, const double *z0,
     int i = earliest(za, zb, changed);
     double fa = za[i], fb = zb[i];
     for (int iteration = 0; iteration < MAX_LOCATE_ITERATIONS; iteration++) {
-        if (b - a <= fmax(MODEL_EVENT_TOLERANCE, 4.0 * ulp(b))) break;
+        if (b - a <= fmax(h->settings->event_tolerance, 4.0 * ulp(b))) break;
         double tau = fb != fa ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
         if (!(a < tau && tau < b)) tau = 0.5 * (a + b);
         integrate(d, t, x0, tau - t, xt);
@@ -180,7 +205,7 @@ static double locate(CosimData *d, double t, const double *x0, const double *z0,
 /* -- events ------------------------------------------------------------------------------ */
 static int count_events(CosimData *d, double t, const int *pending, char *msg, size_t size) {
     CosimHybrid *h = &d->hy;
-    const double window = MODEL_MIN_EVENT_INTERVAL * fmax(1.0, fabs(t));
+    const double window = h->settings->min_event_interval * fmax(1.0, fabs(t));
     char what[256];
     for (int e = 0; e < MODEL_NEVENTS; e++) {
         if (!pending[e]) continue;
@@ -188,7 +213,7 @@ static int count_events(CosimData *d, double t, const int *pending, char *msg, s
         if (++h->events_in_step > MAX_EVENTS_PER_STEP) {
             snprintf(what, sizeof what, "more than %d events within one communication step "
                      "(chattering)", MAX_EVENTS_PER_STEP);
-            return fail_at(msg, size, what, block, t);
+            return fail_at(h, msg, size, what, block, t);
         }
         if (e >= MODEL_NZ) continue;                    /* a time event */
         if (h->has_last[block] && 0.0 < t - h->last_event[block]
@@ -196,7 +221,7 @@ static int count_events(CosimData *d, double t, const int *pending, char *msg, s
             snprintf(what, sizeof what, "crossing '%s' fired %.3g s after the block's previous "
                      "event, closer than min_event_interval x max(1, |t|) = %.3g s (chattering "
                      "or Zeno)", model_event_names[e], t - h->last_event[block], window);
-            return fail_at(msg, size, what, block, t);
+            return fail_at(h, msg, size, what, block, t);
         }
         h->last_event[block] = t;
         h->has_last[block] = 1;
@@ -209,6 +234,33 @@ static void evaluate_held(CosimData *d, double t, const int *now) {
     model_h_held(now, d->p, t, d->x, d->u, d->hy.d, d->hy.yh);
 }
 
+/* the event iteration did not settle: the blocks whose crossings keep firing, by name
+ * (the Python master's message) */
+static int unsettled(CosimHybrid *h, const int *pending, double t, char *msg, size_t size) {
+    char what[256], names[160] = "";
+    int first = -1, listed[MODEL_ARRAY(MODEL_NBLOCKS)];
+    for (int b = 0; b < MODEL_NBLOCKS; b++) listed[b] = 0;
+    for (int e = 0; e < MODEL_NZ; e++)
+        if (pending[e]) listed[model_event_block[e]] = 1;
+    for (;;) {                          /* the listed blocks in the order of their names */
+        int next = -1;
+        for (int b = 0; b < MODEL_NBLOCKS; b++)
+            if (listed[b] == 1 && (next < 0
+                                   || strcmp(model_block_names[b], model_block_names[next]) < 0))
+                next = b;
+        if (next < 0) break;
+        listed[next] = 2;
+        if (first < 0) first = next;
+        size_t used = strlen(names);
+        snprintf(names + used, sizeof names - used, "%s%s", used ? ", " : "",
+                 model_block_names[next]);
+    }
+    snprintf(what, sizeof what, "the event iteration did not settle after "
+             "max_event_iterations = %d iterations at one instant (crossings of block(s) %s "
+             "keep firing)", h->settings->max_event_iterations, names);
+    return fail_at(h, msg, size, what, first < 0 ? 0 : first, t);
+}
+
 /* the events at t: time events first, then crossings (pending[e]); resets, held outputs
  * again, and the event iteration until no crossing fires */
 static int handle_events(CosimData *d, double t, const double *z, int *pending,
@@ -218,7 +270,7 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
     double zn[NZ], xn[NX], dn[ND];
     for (int j = 0; j < MODEL_NZ; j++) before[j] = h->side[j];
     accept(h, z);
-    for (int iteration = 0; iteration < MODEL_MAX_EVENT_ITERATIONS; iteration++) {
+    for (int iteration = 0; iteration < h->settings->max_event_iterations; iteration++) {
         if (count_events(d, t, pending, msg, size)) return 1;
         int changed[MODEL_ARRAY(MODEL_NBLOCKS)];
         for (int b = 0; b < MODEL_NBLOCKS; b++) changed[b] = 0;
@@ -228,11 +280,13 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
         for (int k = 0; k < MODEL_NEVENTS; k++) {
             int e = k < MODEL_NEVENTS - MODEL_NZ ? MODEL_NZ + k : k - (MODEL_NEVENTS - MODEL_NZ);
             if (!pending[e]) continue;
+            if (h->recorder) h->recorder->event(h->recorder->context, t, e);
             int set = 0;
             int stop = model_h_event(e, d->p, t, d->x, d->u, h->d, h->yh, xn, dn, &set);
             if (set) changed[model_event_block[e]] = 1;
             if (stop && !h->stopped) {
                 h->stopped = 1;
+                h->stop_event = e;
                 snprintf(h->stop_reason, sizeof h->stop_reason, "block '%s' asked to stop at "
                          "its event '%s' at t = %.12g s", model_block_names[model_event_block[e]],
                          model_event_names[e], t);
@@ -248,12 +302,7 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
         if (!settle(h, before, z, zn, again)) return 0;
         for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = e < MODEL_NZ ? again[e] : 0;
     }
-    for (int e = 0; e < MODEL_NZ; e++)
-        if (pending[e])
-            return fail_at(msg, size, "the event iteration did not settle after "
-                           "max_event_iterations iterations at one instant (its crossings keep "
-                           "firing)", model_event_block[e], t);
-    return 1;
+    return unsettled(h, pending, t, msg, size);
 }
 
 static void instants_at(const CosimHybrid *h, double t, int *instants, int *any) {
@@ -276,6 +325,7 @@ static int instants_tail(CosimData *d, double t, double *z, const int *instants,
             int again[NZ];
             crossings_at(d, t, d->x, z);
             if (fired(h, z, again)) {
+                record_row(h, t, COSIM_ROW_BEFORE_EVENT, 1);
                 for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = e < MODEL_NZ ? again[e] : 0;
                 if (handle_events(d, t, z, pending, instants, msg, size)) return 1;
                 evaluate_held(d, t, instants);
@@ -283,6 +333,7 @@ static int instants_tail(CosimData *d, double t, double *z, const int *instants,
             }
         }
     }
+    record_row(h, t, COSIM_ROW_POINT, event);
     if (!h->stopped) {                           /* the updates, after the outputs */
         double dn[ND];
         for (int i = 0; i < MODEL_ND; i++) dn[i] = h->d[i];
@@ -321,6 +372,7 @@ static int at_point(CosimData *d, double t, double *z, const int *which, int def
     }
     instants_at(h, t, instants, &any_now);
     if (event) {
+        record_row(h, t, COSIM_ROW_BEFORE_EVENT, 1);
         if (handle_events(d, t, z, pending, instants, msg, size)) return 1;
     } else {
         accept(h, z);
@@ -350,6 +402,12 @@ void cosim_hybrid_init(CosimData *d) {
     CosimHybrid *h = &d->hy;
     memset(h, 0, sizeof *h);
     for (int i = 0; i < MODEL_ND; i++) h->d[i] = model_discrete_start[i];
+    h->settings = &model_settings;
+}
+
+void cosim_hybrid_rebind(CosimData *d) {
+    d->hy.settings = &model_settings;
+    d->hy.recorder = NULL;
 }
 
 int cosim_hybrid_begin(CosimData *d, char *msg, size_t size) {
@@ -361,7 +419,7 @@ int cosim_hybrid_begin(CosimData *d, char *msg, size_t size) {
     h->k = 0;
     for (int k = 0; k < MODEL_NTIMED; k++) {      /* the first time event after t */
         h->timed_pos[k] = 0;
-        while (h->timed_pos[k] < model_timed_count[k]
+        while (h->timed_pos[k] < h->settings->timed_count[k]
                && (timed_next(h, k) <= t || coincident(timed_next(h, k), t)))
             h->timed_pos[k]++;
     }
@@ -372,6 +430,7 @@ int cosim_hybrid_begin(CosimData *d, char *msg, size_t size) {
         h->side[j] = h->z[j] > 0.0 ? 1 : h->z[j] < 0.0 ? -1 : 0;
         h->zero[j] = 0;
     }
+    record_row(h, t, COSIM_ROW_START, 0);
     double dn[ND];
     for (int i = 0; i < MODEL_ND; i++) dn[i] = h->d[i];
     for (int c = 0; c < MODEL_NCLOCK; c++)
@@ -406,13 +465,13 @@ double cosim_hybrid_next_time(const CosimData *d) {
 static int advance(CosimData *d, double t_end, char *msg, size_t size) {
     CosimHybrid *h = &d->hy;
     const double t = d->time;
-    const double grid = h->t0 + (double)(h->k + 1) * MODEL_STEP;
+    const double grid = h->t0 + (double)(h->k + 1) * h->settings->step;
     double target = fmin(grid, cosim_hybrid_next_time(d));
     int at_grid = coincident(target, grid);
     if (at_grid) target = grid;
     if (!at_grid && t_end < target && !coincident(t_end, target)) target = t_end;
     if (h->at_zero) {                    /* a reset left a crossing at 0: probe it */
-        double probe = t + MODEL_MIN_EVENT_INTERVAL * fmax(1.0, fabs(t));
+        double probe = t + h->settings->min_event_interval * fmax(1.0, fabs(t));
         if (probe < target) { target = probe; at_grid = 0; }
         h->at_zero = 0;
     }
@@ -430,12 +489,17 @@ static int advance(CosimData *d, double t_end, char *msg, size_t size) {
     }
     for (int i = 0; i < MODEL_NX; i++) d->x[i] = x[i];
     d->time = target;
+    h->on_grid = at_grid;
     if (at_point(d, target, z, which, coincident(target, t_end), msg, size)) return 1;
     if (at_grid) {
         h->k++;
         h->events_in_step = 0;
     }
     return 0;
+}
+
+int cosim_hybrid_advance(CosimData *d, char *msg, size_t size) {
+    return advance(d, INFINITY, msg, size);
 }
 
 int cosim_hybrid_do_step(CosimData *d, double t, double H, char *msg, size_t size) {
@@ -454,7 +518,7 @@ int cosim_hybrid_do_step(CosimData *d, double t, double H, char *msg, size_t siz
         if (advance(d, t_end, msg, size)) return 1;
         for (int i = 0; i < MODEL_NX; i++)
             if (!isfinite(d->x[i]))
-                return fail_at(msg, size, "a state became non-finite", 0, d->time);
+                return fail_at(h, msg, size, "a state became non-finite", 0, d->time);
     }
     return 0;
 }
