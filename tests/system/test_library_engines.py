@@ -42,6 +42,16 @@ DIAGRAMS = {
     "dead_zone": through("{type: dead_zone, start: -0.5, end: 0.5}"),
     "relay": through("{type: relay, on_threshold: 0.5, off_threshold: -0.5, on_value: 1.0, "
                      "off_value: -1.0}"),
+    "lookup_table previous": through("{type: lookup_table, breakpoints: [-1.0, 0.0, 0.5, "
+                                     "1.2], values: [1.0, 0.0, 2.0, -1.0], interpolation: "
+                                     "previous}"),
+    "lookup_table nearest": through("{type: lookup_table, breakpoints: [-1.0, 0.0, 0.5, "
+                                    "1.2], values: [1.0, 0.0, 2.0, -1.0], interpolation: "
+                                    "nearest}"),
+    "lookup_table_2d nearest": through("{type: lookup_table_2d, row_breakpoints: [-1.0, 0.5, "
+                                       "1.0], column_breakpoints: [0.0, 1.0], table: [[1.0, "
+                                       "2.0], [0.0, -1.0], [3.0, 0.5]], interpolation: "
+                                       "nearest}", ports=("u1", "u2")),
     "quantizer": through("{type: quantizer, interval: 0.5}"),
     "switch": through("{type: switch, criterion: '>=', threshold: 0.2}",
                       ports=("u1", "control", "u2")),

@@ -1,6 +1,6 @@
 """FMU export of diagrams of the library's hybrid blocks (saturation, relay, the integrator
-with limits, step, pulse, table, discrete_transfer_function, discrete_pid): FMI 2 and 3
-Co-Simulation FMUs run by fmpy at the diagram's step give the master's numbers (the
+with limits, lookup_table nearest, step, pulse, table, discrete_transfer_function,
+discrete_pid): FMI 2 and 3 Co-Simulation FMUs run by fmpy at the diagram's step give the master's numbers (the
 interpreted engine), and Model Exchange FMUs of the relay and the limited integrator find
 the master's events in fmpy's CVode.
 
@@ -48,6 +48,8 @@ CASES = {
     "relay": through("{type: relay, on_threshold: 0.5, off_threshold: -0.5, on_value: 1.0, "
                      "off_value: -1.0}"),
     "integrator_limits": through("{type: integrator, x0: 0.0, lower: -0.05, upper: 0.08}"),
+    "lookup_table": through("{type: lookup_table, breakpoints: [-1.0, 0.0, 0.5, 1.2], "
+                            "values: [1.0, 0.0, 2.0, -1.0], interpolation: nearest}"),
     "step": source("{type: step, time: 0.2503, initial: 0.5, final: 2.0}"),
     "pulse": source("{type: pulse, amplitude: 3.0, period: 0.3, duty: 0.37, delay: 0.05}"),
     "table": source("{type: table, time: [0.0, 0.33, 0.61], values: [1.0, -2.0, 0.5], "
