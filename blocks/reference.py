@@ -28,10 +28,10 @@ hybrid master (docs/master.md, "Hybrid diagrams"), on the interpreted and the ge
 engine alike (their equations trace; tests/system/test_library_engines.py runs each type
 on both and checks the same rows and events to 1e-10), and export to FMUs, Co-Simulation
 and Model Exchange (tests/unit/fmi/test_fmu_export_library.py runs a representative set
-in fmpy against the master's numbers, FMI 2 and 3). The exception is `white_noise`: its
-draws are not traceable, so it runs on the interpreted engine only and does not export
-(its entry says why). The compiled engine refuses hybrid diagrams. The others run on
-every engine and export to FMUs.
+in fmpy against the master's numbers, FMI 2 and 3). `white_noise` draws from the math
+namespace's counter-based `normal` (its entry gives the algorithm), so it too gives the
+same numbers, bit for bit, on both engines and in FMUs. The compiled engine refuses
+hybrid diagrams. The others run on every engine and export to FMUs.
 """
 TITLES = {"sources": "Sources", "math": "Math (static)", "continuous": "Continuous",
           "discrete": "Discrete", "nonlinear": "Nonlinear", "sinks": "Sinks"}

@@ -3,11 +3,11 @@
 Their switches are time events (``next_time_event``): the master ends its step exactly at
 each, and the level is a discrete state that ``on_event`` sets, so the value at the switch
 time is the new one (a step's value at its own time is ``final``). white_noise is a
-discrete block (``update`` at its sample instants). They run on the hybrid master
-(docs/master.md); their equations trace (``on_event`` reads d, never t through Python;
-the switch times are only read in ``next_time_event``, which is not traced), so step,
-pulse and table also run on the generated engine and export to FMUs. white_noise does
-not: its samples come from Python's random generator (WhiteNoise's docstring). Times
+discrete block (``update`` at its sample instants, its draws the math namespace's
+counter-based ``normal``). They run on the hybrid master (docs/master.md); their
+equations trace (``on_event`` reads d, never t through Python; the switch times are only
+read in ``next_time_event``, which is not traced), so all four also run on the generated
+engine and export to FMUs. Times
 are measured from t = 0: a switch at or before t = 0 has happened when the run starts.
 """
 from __future__ import annotations
@@ -15,10 +15,10 @@ from __future__ import annotations
 import bisect
 import csv
 import math
-import random
 from pathlib import Path
 
 from cosim.core.block import TIME_EVENT, Block, Param, Reset
+from cosim.core.mathops import FLOAT_MATH
 
 from blocks.lookup import interpolate
 
@@ -244,20 +244,19 @@ def row_at(m, k, column: list[float], first: int, end: int):
 
 
 def normal_sample(seed: int, k: int) -> float:
-    """Sample k of the standard normal sequence of ``seed``: the same numbers for the same
-    seed on every run (Python's Mersenne Twister seeded by the text "seed:k")."""
-    return random.Random(f"{seed}:{k}").gauss(0.0, 1.0)
+    """Sample k of the standard normal sequence of ``seed``: the math namespace's
+    counter-based ``normal`` (SplitMix64 and Box-Muller, cosim.core.mathops), so the same
+    numbers for the same seed on every run and every engine, C included, bit for bit."""
+    return FLOAT_MATH.normal(float(seed), float(k))
 
 
 class WhiteNoise(Block):
     """Normal samples of the given mean and variance, held for sample_time.
 
-    Interpreted engine only: each sample is drawn by Python's Mersenne Twister at the
-    instant (``normal_sample``), which does not trace. Precomputing the draws and reading
-    them by the sample index kept in d would trace, but the block cannot know how many a
-    run needs (the stop time is the diagram's) and a fixed table would change the numbers
-    past its end; a traceable generator would change every number (the seeded sequence is
-    the block's contract)."""
+    Sample k of element i is ``m.normal(seed + i, k)`` (a counter-based generator: a
+    hash of (seed, k), no hidden generator state), with k kept in the discrete state, so
+    the update traces and every engine (interpreted, generated, FMUs in C) draws the
+    same numbers bit for bit."""
 
     type_name = "white_noise"
     doc = ("Band-limited white noise: normal samples (`mean`, `variance`) held for "
@@ -265,9 +264,12 @@ class WhiteNoise(Block):
     equations = ("y(t) = mean + sqrt(variance) n_k for t_k <= t < t_k+1, t_k = sample_offset "
                  "+ k sample_time, n_k the k-th standard normal sample of seed (element i "
                  "uses seed + i)")
-    events = ("Runs on the interpreted engine only (not on the generated one, no FMU "
-              "export): its samples are drawn by Python's random generator, which does not "
-              "trace.")
+    events = ("A discrete block: a new sample at each instant t_k (the update). n_k = "
+              "normal(seed + i, k), the math namespace's counter-based generator: key = "
+              "SplitMix64(seed), a, b = outputs 2k, 2k+1 of SplitMix64 from key, u1 = "
+              "(a >> 11 + 1) 2^-53, u2 = (b >> 11) 2^-53, n = sqrt(-2 ln u1) cos(2 pi u2) "
+              "(Box-Muller): the same numbers on every engine and in exported FMUs, bit "
+              "for bit.")
     example = {"variance": 0.01, "seed": 1, "sample_time": 0.01}
     params = (Param("variance", "vector", default=[1.0], minimum=0.0,
                     doc="variance of each sample (unit of y squared)"),
@@ -283,21 +285,25 @@ class WhiteNoise(Block):
     def configure(self) -> None:
         p = self.p
         n = p.size or max(len(p.variance), len(p.mean))
+        if abs(p.seed) + n > 2 ** 53:
+            raise self.fail("seed", f"must be below 2^53 in magnitude (exact as a double), "
+                                    f"got {p.seed}")
         self.vector("variance", n)
         self.vector("mean", n)
         self.size = n
         self.add_output("y", n, depends_on=[])
         self.sample_time, self.sample_offset = p.sample_time, p.sample_offset
-        self.initial_discrete_state = self.sample(0) + [0.0]
+        self.initial_discrete_state = self.sample(FLOAT_MATH, 0.0) + [0.0]
 
-    def sample(self, k: int) -> list[float]:
+    def sample(self, m, k) -> list:
+        """The block's values at sample k (a float, or a traced expression)."""
         p = self.p
-        return [mean + math.sqrt(var) * normal_sample(p.seed + i, k)
+        return [mean + m.sqrt(var) * m.normal(float(p.seed + i), k)
                 for i, (mean, var) in enumerate(zip(p.mean, p.variance))]
 
     def outputs(self, m, t, x, u, d):
         return [list(d[:self.size])]
 
     def update(self, m, t, x, u, d):
-        k = int(d[-1]) + 1
-        return self.sample(k) + [float(k)]
+        k = d[-1] + 1.0
+        return self.sample(m, k) + [k]

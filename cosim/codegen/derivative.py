@@ -5,8 +5,9 @@
 builds (so the derivative of a linear expression is its coefficient). Piecewise functions
 (``abs``, ``min``, ``max``, ``sat``, ``sgn``, ``where``, ``clip``) are differentiated piece
 by piece, with ``where`` choosing the piece: their derivative at a switching point is that
-of one of the pieces. The algebraic-loop solver (``cosim.solvers.algebraic``) uses it for
-the Jacobian of a loop whose blocks trace.
+of one of the pieces; ``normal`` (a sample of a sequence) has derivative 0. The
+algebraic-loop solver (``cosim.solvers.algebraic``) uses it for the Jacobian of a loop
+whose blocks trace.
 """
 from __future__ import annotations
 
@@ -65,6 +66,8 @@ def _chain(expr: Expr, slopes: list[Expr]) -> Expr:
         if op == "min":                         # b where b < a, else a
             return M.where(a - b, db, da)
         return M.where(b - a, db, da)           # max: b where b > a, else a
+    if op == "normal":                          # a sample: constant in (seed, k) between
+        return ZERO                             # the whole numbers it is defined on
     rule = _UNARY.get(op)
     if rule is not None:
         return rule(a) * da

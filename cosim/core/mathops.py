@@ -55,6 +55,53 @@ def _clip(x: float, low: float, high: float) -> float:
     return low if x < low else (high if x > high else x)
 
 
+# -- the counter-based normal generator (white_noise) -------------------------------------
+_MASK64 = (1 << 64) - 1
+_GOLDEN = 0x9E3779B97F4A7C15            # SplitMix64's increment
+_TWO_PI = 2.0 * math.pi                 # exact (a power-of-two multiple of pi's double)
+_EPSILON53 = 2.0 ** -53                 # C's 0x1p-53
+
+
+def _mix64(z: int) -> int:
+    """SplitMix64's output function (Steele, Lea & Flood 2014) on a 64-bit word."""
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return z ^ (z >> 31)
+
+
+def _normal(seed: float, k: float) -> float:
+    """Sample k of the standard normal sequence of ``seed`` (both whole numbers, as
+    doubles; truncated toward zero and taken modulo 2^64): counter-based, so any sample
+    is computed alone. key = the first output of SplitMix64 seeded with seed; a, b =
+    outputs 2k and 2k + 1 of SplitMix64 seeded with key (mix(key + (n + 1) golden));
+    u1 = (a >> 11 + 1) 2^-53 in (0, 1], u2 = (b >> 11) 2^-53 in [0, 1); Box-Muller:
+    sqrt(-2 log u1) cos(2 pi u2)."""
+    key = _mix64((int(seed) + _GOLDEN) & _MASK64)
+    n = (2 * int(k)) & _MASK64
+    a = _mix64((key + (n + 1) * _GOLDEN) & _MASK64)
+    b = _mix64((key + (n + 2) * _GOLDEN) & _MASK64)
+    u1 = float((a >> 11) + 1) * _EPSILON53
+    u2 = float(b >> 11) * _EPSILON53
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(_TWO_PI * u2)
+
+
+_NORMAL_C = f"""static inline uint64_t cosim_mix64(uint64_t z) {{
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}}
+static inline double cosim_normal(double seed, double k) {{
+    const uint64_t golden = 0x9E3779B97F4A7C15ULL;
+    uint64_t key = cosim_mix64((uint64_t)(int64_t)seed + golden);
+    uint64_t n = 2u * (uint64_t)(int64_t)k;
+    uint64_t a = cosim_mix64(key + (n + 1u) * golden);
+    uint64_t b = cosim_mix64(key + (n + 2u) * golden);
+    double u1 = (double)((a >> 11) + 1u) * 0x1p-53;
+    double u2 = (double)(b >> 11) * 0x1p-53;
+    return sqrt(-2.0 * log(u1)) * cos({_TWO_PI!r} * u2);
+}}"""
+
+
 @dataclass(frozen=True)
 class MathFunction:
     """One function of the math namespace.
@@ -113,6 +160,7 @@ MATH_FUNCTIONS: tuple[MathFunction, ...] = (
                  "static inline double cosim_where(double c, double a, double b) "
                  "{ return c > 0.0 ? a : b; }",
                  doc=_where.__doc__),
+    MathFunction("normal", 2, _normal, "cosim_normal", _NORMAL_C, doc=_normal.__doc__),
     MathFunction("clip", 3, _clip, "cosim_clip",
                  "static inline double cosim_clip(double x, double lo, double hi) "
                  "{ return x < lo ? lo : (x > hi ? hi : x); }",

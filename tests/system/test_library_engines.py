@@ -1,15 +1,13 @@
 """Every hybrid library block type runs on the interpreted and the generated engine with
 the same results: a small diagram of each, same rows (times and every signal to 1e-10),
-same events, same status. white_noise is the exception (its draws do not trace: the
-generated engine refuses it with a message naming the block, and an engine left unset
-runs it on the interpreted one)."""
+same events, same status (white_noise too: its counter-based draws trace; its own
+bit-for-bit test is tests/unit/blocks/test_white_noise.py)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 import cosim
-from cosim.core.errors import DiagramError
 
 SIM = "simulation: {t_end: 2.0, step: 0.01, error_estimate: none}\n"
 
@@ -123,8 +121,7 @@ def test_the_stop_diagram_stops():
     assert results.summary["status"] == "stopped" and results.time[-1] < 2.0
 
 
-def test_white_noise_runs_on_the_interpreted_engine_only():
+def test_white_noise_runs_on_the_generated_engine_by_default():
     text = source("{type: white_noise, variance: 0.01, seed: 1, sample_time: 0.01}")
-    assert run(text, None).summary["engine"] == "interpreted"
-    with pytest.raises(DiagramError, match="white_noise"):
-        run(text, "generated")
+    assert run(text, None).summary["engine"] == "generated"
+    assert_agree(run(text, "interpreted"), run(text, "generated"), tolerance=0.0)
