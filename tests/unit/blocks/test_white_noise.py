@@ -114,16 +114,22 @@ connections: [[w.y, i.u]]
 """
 
 
-def run(engine: str):
-    return cosim.run(cosim.diagram_from_text(NOISE, overrides={"simulation.engine": engine}))
+def run(engine: str, key: str = "simulation.engine"):
+    return cosim.run(cosim.diagram_from_text(NOISE, overrides={key: engine}))
 
 
-def test_the_interpreted_and_generated_engines_draw_the_same_numbers():
+def test_the_engines_draw_the_same_numbers():
+    """interpreted, generated and the monolithic solver (the compiled engine refuses
+    hybrid diagrams; the C path is the FMU test below)."""
     interpreted, generated = run("interpreted"), run("generated")
+    monolithic = run("monolithic", "simulation.solver")
     assert generated.summary["engine"] == "generated"
     np.testing.assert_array_equal(interpreted.time, generated.time)
+    np.testing.assert_array_equal(interpreted.time, monolithic.time)
     for name in ("w.y[0]", "w.y[1]", "i.y[0]", "i.y[1]"):
         np.testing.assert_array_equal(interpreted[name], generated[name], err_msg=name)
+    for name in ("w.y[0]", "w.y[1]"):
+        np.testing.assert_array_equal(interpreted[name], monolithic[name], err_msg=name)
     # sample k is held from 0.005 + 0.03 k on (sample 0 from t = 0)
     t, y = generated.time, generated["w.y[1]"]
     for k in (0, 1, 2, 40):
