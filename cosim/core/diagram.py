@@ -94,6 +94,12 @@ class Diagram:
     options: dict[str, BlockOptions] = field(default_factory=dict)  # sampling, extrapolation
     file: str | None = None                # the YAML file it came from, for messages
     title: str = ""
+    #: a subsystem's ports as names of the flat diagram's signals (the loader fills it):
+    #: ``ctrl1.u`` -> ``ctrl1.sat.y`` (an output), an input -> the output that feeds it
+    aliases: dict[str, str] = field(default_factory=dict)
+    #: each subsystem by its path: {"inputs": {port: [inner inputs]}, "outputs": {port:
+    #: inner output}} (``cosim draw`` draws one as a box)
+    subsystems: dict[str, dict[str, Any]] = field(default_factory=dict)
     #: draws the diagram as SVG text for a notebook (the loader sets
     #: cosim.output.drawing.diagram_svg; core does not import the drawing)
     drawer: Callable[["Diagram"], str] | None = field(default=None, repr=False, compare=False)

@@ -166,6 +166,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
     scope = _flat_scope(data, lines, base_dir, types)
     _add_blocks(diagram, scope.blocks)
     _add_connections(diagram, scope.connections)
+    diagram.aliases, diagram.subsystems = scope.aliases(), scope.subsystem_ports()
     data = _with_aliases(data, scope, lines)
     diagram.record = _record(data.get("record"), lines)
     try:

@@ -84,6 +84,29 @@ class Scope:
     inputs: dict[tuple[str, str], list[SignalRef]] = field(default_factory=dict)
     #: where each alias is defined: (subsystem, port) -> (file, line)
     alias_lines: dict[tuple[str, str], tuple[str, int | None]] = field(default_factory=dict)
+    #: the path of every subsystem, outer ones first
+    subsystems: list[str] = field(default_factory=list)
+
+    def subsystem_ports(self) -> dict[str, dict[str, Any]]:
+        """Each subsystem's ports: {path: {"inputs": {port: [inner inputs]}, "outputs":
+        {port: inner output}}} (signal names of the flat diagram)."""
+        ports: dict[str, dict[str, Any]] = {p: {"inputs": {}, "outputs": {}}
+                                            for p in self.subsystems}
+        for (path, port), refs in self.inputs.items():
+            ports[path]["inputs"][port] = [str(r) for r in refs]
+        for (path, port), ref in self.outputs.items():
+            ports[path]["outputs"][port] = str(ref)
+        return ports
+
+    def aliases(self) -> dict[str, str]:
+        """Each subsystem port as a signal of the flat diagram: an output's inner output,
+        an input's the output connected to (the first of) the inner inputs it feeds."""
+        fed = {c.target: c.source for c in self.connections}
+        aliases = {f"{path}.{port}": str(ref) for (path, port), ref in self.outputs.items()}
+        for (path, port), refs in self.inputs.items():
+            if refs and str(refs[0]) in fed:
+                aliases[f"{path}.{port}"] = fed[str(refs[0])]
+        return aliases
 
 
 def flatten(blocks: dict, connections: Any, lines, base_dir: Path,
@@ -105,6 +128,7 @@ def flatten(blocks: dict, connections: Any, lines, base_dir: Path,
                                file=lines.file, line=line)
         if isinstance(entry, dict) and entry.get("type") == "subsystem":
             inner = _subsystem(qualified, entry, lines, name, base_dir, types, files)
+            scope.subsystems += [qualified] + inner.subsystems
             scope.blocks += inner.blocks
             scope.connections += inner.connections
             scope.outputs.update(inner.outputs)

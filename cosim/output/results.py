@@ -33,6 +33,9 @@ class Results:
     ``events`` (hybrid runs): one (time s, block, kind, function) per event handled, kind
     ``zero_crossing`` (function: the crossing's name) or ``time`` (``next_time_event``); at
     an event's time ``time`` has two rows, the values just before and just after it.
+    ``aliases``: a subsystem's ports by the signal each names (``ctrl1.u`` ->
+    ``ctrl1.sat.y``, from the diagram; summary.json's ``aliases``): ``results["ctrl1.u"]``
+    is ``results["ctrl1.sat.y"]``, slices composed.
     """
 
     time: np.ndarray
@@ -40,8 +43,30 @@ class Results:
     summary: dict[str, Any] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
     events: list[tuple[float, str, str, str]] = field(default_factory=list)
+    aliases: dict[str, str] = field(default_factory=dict)
+
+    def resolve(self, name: str) -> str:
+        """``name`` with a subsystem port alias replaced by the signal it names (slices
+        composed; an alias of an alias followed); other names unchanged."""
+        for _ in range(len(self.aliases) + 1):
+            if name in self.signals:
+                return name
+            ref = parse_signal(name)
+            target = self.aliases.get(f"{ref.block}.{ref.port}")
+            if target is None:
+                return name
+            inner = parse_signal(target)
+            if ref.is_slice:
+                offset = inner.start or 0
+                inner = type(inner)(inner.block, inner.port, offset + ref.start,
+                                    offset + ref.stop)
+            name = str(inner)
+        return name
 
     def __getitem__(self, name: str) -> np.ndarray:
+        if name in self.signals:
+            return self.signals[name]
+        name = self.resolve(name)
         if name in self.signals:
             return self.signals[name]
         ref = parse_signal(name)
@@ -70,6 +95,7 @@ class Results:
 
     def unit(self, name: str) -> str:
         """The unit of signal ``name`` (a whole port or an element of one); "" if none."""
+        name = self.resolve(name)
         if name in self.units:
             return self.units[name]
         return self.units.get(str(parse_signal(name)).split("[")[0], "")
@@ -151,7 +177,8 @@ class Results:
         summary = _read_summary(folder / "summary.json")
         return cls(time=table[:, 0], signals=_group_columns(names[1:], table[:, 1:]),
                    summary=summary, units=dict(summary.get("units", {})),
-                   events=_read_events(folder / "events.csv"))
+                   events=_read_events(folder / "events.csv"),
+                   aliases=dict(summary.get("aliases", {})))
 
 
 def _read_events(path: Path) -> list[tuple[float, str, str, str]]:

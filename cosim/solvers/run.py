@@ -420,5 +420,8 @@ def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], re
         if raw.time and metrics else {}
     results.units = signal_units(diagram, names)
     summary["units"] = {"time": "s", **results.units}
+    if diagram.aliases:
+        results.aliases = dict(diagram.aliases)
+        summary["aliases"] = results.aliases
     results.summary = summary
     return results
