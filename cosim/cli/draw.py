@@ -1,6 +1,7 @@
-"""``cosim draw DIAGRAM [-o OUT.svg|png|pdf] [--set PATH=VALUE ...]``: the diagram as a
-picture (boxes with their type and named ports, wires along the signal flow, feedback
-drawn back under it; see ``cosim.output.drawing``)."""
+"""``cosim draw DIAGRAM [-o OUT.svg|png|pdf] [--expand [PATH]] [--set PATH=VALUE ...]``:
+the diagram as a picture (boxes with their type and named ports, wires along the signal
+flow, feedback drawn back under it, each subsystem one box unless ``--expand`` opens it;
+see ``cosim.output.drawing``)."""
 from __future__ import annotations
 
 import argparse
@@ -34,11 +35,31 @@ def command_draw(args: argparse.Namespace) -> int:
 
     path = output_path(args.output, args.diagram, args.force)
     diagram = load_diagram(args.diagram, overrides(args.set))
-    write_atomic(path, lambda temporary: draw(diagram, temporary))
+    expand = _expand(args.expand, diagram)
+    write_atomic(path, lambda temporary: draw(diagram, temporary, expand=expand))
     where = "" if args.output else " (in the current folder: -o chooses another place)"
+    closed = [p for p in diagram.subsystems if expand is not True and p not in expand
+              and "." not in p]
+    boxes = f" ({len(closed)} subsystem(s) drawn as one box each: --expand opens them)" \
+        if closed else ""
     say(args, f"{path}: {len(diagram.blocks)} blocks, {len(diagram.connections)} "
-              f"connections{where}")
+              f"connections{boxes}{where}")
     return EXIT_OK
+
+
+def _expand(names: list[str] | None, diagram) -> bool | set[str]:
+    """``--expand`` alone: every subsystem open (True); ``--expand PATH``: those named
+    (a path that is not a subsystem of the diagram is a UsageError)."""
+    if names is None:
+        return set()
+    if "" in names:
+        return True
+    unknown = [n for n in names if n not in diagram.subsystems]
+    if unknown:
+        known = ", ".join(diagram.subsystems) or "none"
+        raise UsageError(f"cosim draw: --expand {unknown[0]}: not a subsystem of the diagram "
+                         f"(subsystems: {known})")
+    return set(names)
 
 
 def register(subparsers) -> None:
@@ -47,6 +68,9 @@ def register(subparsers) -> None:
     parser.add_argument("diagram", help="the YAML diagram file")
     parser.add_argument("-o", "--output", help="the picture: .svg, .png or .pdf "
                                                "(default <diagram name>.svg here)")
+    parser.add_argument("--expand", nargs="?", const="", action="append", metavar="PATH",
+                        help="draw the inside of subsystem PATH (repeatable; alone: of "
+                             "every subsystem). By default each subsystem is one box")
     add_set_option(parser)
     add_replace_option(parser)
     parser.set_defaults(handler=command_draw)

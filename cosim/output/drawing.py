@@ -3,7 +3,9 @@
 along the signal flow, feedback drawn back under the diagram in lanes named by the
 signal, and a legend of the block kinds.
 
-A block's kind (``block_kind``) picks its style (``STYLES``): an FMU, a sampled block
+Each subsystem is drawn as one box with its own ports unless asked to open it
+(``cosim.output.collapse``). A block's kind (``block_kind``) picks its style (``STYLES``):
+a subsystem, an FMU, a sampled block
 (one with a ``sample_time`` option: it holds its outputs between samples), a block with
 continuous state, a source, or a block whose outputs are all fed through from its inputs. In an SVG the text stays text and each box
 has the id ``block-<name>``, so the picture can be searched and styled.
@@ -18,6 +20,7 @@ from pathlib import Path
 from cosim.core.block import Block
 from cosim.core.block_options import BlockOptions
 from cosim.core.diagram import NO_OPTIONS, Diagram
+from cosim.output.collapse import collapsed
 from cosim.output.layout import BOX_GAP, CHANNEL, COLUMN_GAP, HEADER, Box, Layout, layout
 
 FORMATS = ("svg", "png", "pdf")
@@ -38,6 +41,7 @@ class BlockStyle:
 
 
 STYLES: dict[str, BlockStyle] = {
+    "subsystem": BlockStyle("#f4f1e4", "#7a6a1f", "subsystem (cosim draw --expand opens it)"),
     "fmu": BlockStyle("#fde4c8", "#b55a12", "FMU (runs itself)"),
     "sampled": BlockStyle("#ece2f6", "#6b3fa0", "sampled (holds between samples)", "--"),
     "stateful": BlockStyle("#d7e8f7", "#245a8c", "continuous state"),
@@ -49,6 +53,8 @@ STYLES: dict[str, BlockStyle] = {
 def block_kind(block: Block, options: BlockOptions = NO_OPTIONS) -> str:
     """The key of ``STYLES`` a block is drawn with, by its properties and its master's
     options (``Diagram.options_of``)."""
+    if block.type_name == "subsystem":
+        return "subsystem"
     if block.type_name == "fmu" or block.self_stepping:
         return "fmu"
     if options.sampled:
@@ -294,14 +300,17 @@ def _draw_wires(axes, plan: Layout) -> float:
     return highest, lowest
 
 
-def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = None):
+def draw(diagram: Diagram, path: str | Path | None = None, fmt: str | None = None,
+         expand: bool | set[str] = frozenset()):
     """Draw ``diagram``; write it to ``path`` (format from its suffix, or ``fmt``) if
-    given. Returns the matplotlib figure (made without pyplot: it leaves the backend of a
-    notebook or a GUI alone)."""
+    given. Each subsystem is one box unless ``expand`` names it (True: every one; see
+    ``cosim.output.collapse``). Returns the matplotlib figure (made without pyplot: it
+    leaves the backend of a notebook or a GUI alone)."""
     import matplotlib
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
+    diagram = collapsed(diagram, expand)
     plan = layout(diagram)
     with matplotlib.rc_context({"svg.fonttype": "none", "font.family": "DejaVu Sans",
                                 "svg.hashsalt": "cosim"}):     # the same ids each time
