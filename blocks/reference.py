@@ -19,7 +19,9 @@ HEADER = """# The block library
 Generated from the block classes by `python -m blocks.reference > docs/library.md` (a test
 checks that this page is up to date). Every type here is a YAML `type`; `cosim blocks`
 lists them with their parameters and where each comes from. Element-wise blocks work on
-vectors (`size`); inputs are `u` or `u1`..`un`, the output `y`, unless said. Units in
+vectors (`size`); a block whose parameters leave its width open (no `size` written, scalar
+parameters) takes the width of the signal connected to it (a `gain` with `k: 2.0` fed 3
+elements has 3). Inputs are `u` or `u1`..`un`, the output `y`, unless said. Units in
 brackets; a parameter without a default is required. Angles in rad, frequencies in rad/s
 unless said (chirp: Hz). How to write a block of your own: docs/blocks.md.
 

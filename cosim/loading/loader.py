@@ -48,6 +48,7 @@ from cosim.loading.subsystems import (
     flatten,
     resolve,
 )
+from cosim.loading.sizes import Rebuild, infer_sizes
 from cosim.loading.user_library import with_diagram_libraries
 from cosim.core.signals import parse_signal
 from cosim.core.units import UnitError, check_scale, set_units
@@ -164,8 +165,9 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
         lambda i: lines.line("library", *(() if i is None else (i,))), base_dir),
         file, lines.line("library"))
     scope = _flat_scope(data, lines, base_dir, types)
-    _add_blocks(diagram, scope.blocks)
+    rebuilders = _add_blocks(diagram, scope.blocks)
     _add_connections(diagram, scope.connections)
+    infer_sizes(diagram, rebuilders)
     diagram.aliases, diagram.subsystems = scope.aliases(), scope.subsystem_ports()
     data = _with_aliases(data, scope, lines)
     diagram.record = _record(data.get("record"), lines)
@@ -238,10 +240,12 @@ def _settings(values: Any, lines: LineMap, overrides: Mapping[str, Any]) -> Simu
         raise error.located(lines.file, lines.line("simulation"))
 
 
-def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
+def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> dict[str, Rebuild]:
     """Build each block of the flat diagram; errors carry the file and line it came from
-    (a parameter set by a subsystem's ``parameters:``, that line)."""
+    (a parameter set by a subsystem's ``parameters:``, that line). Returns how to build
+    again, with a ``size``, each block whose entry leaves its size open."""
     factories: dict[int, dict] = {}
+    rebuilders: dict[str, Rebuild] = {}
     for item in flat:
         lines, name, entry = item.lines, item.name, item.entry
         file, line = lines.file, lines.key_line("blocks", item.key)
@@ -278,6 +282,21 @@ def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
         _add_options(diagram, block, {k: v for k, v in entry.items() if k not in own},
                      lines, item.key)
         _add_units(block, entry, lines, item.key)
+        if "size" not in params and declared is not None and declared.param_spec("size"):
+            rebuilders[str(name)] = _rebuilder(library[kind], str(name), params, item,
+                                               entry, line)
+    return rebuilders
+
+
+def _rebuilder(factory, name: str, params: dict, item: FlatBlock, entry: dict,
+               line: int | None) -> Rebuild:
+    """Builds the block again with a ``size`` (cosim.loading.sizes)."""
+    def rebuild(size: int):
+        block = factory(name, {**params, "size": size}, item.base_dir)
+        block.source_line = line
+        _add_units(block, entry, item.lines, item.key)
+        return block
+    return rebuild
 
 
 def _insert(diagram: Diagram, block, file: str, line: int | None) -> None:

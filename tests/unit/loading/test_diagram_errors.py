@@ -108,8 +108,11 @@ def test_unknown_block_in_connection(cli, write_yaml):
 
 
 def test_size_mismatch(cli, write_yaml):
-    path = write_yaml(variant("value: [1.0]", "value: [1.0, 2.0]"))
-    check_error(cli, path, 12, "size mismatch", "source.y has 2", "lag.u expects 1")
+    # a size written in the entry is kept (without it, the lag would take the width of
+    # the signal: cosim.loading.sizes, tests/unit/loading/test_size_inference.py)
+    path = write_yaml(variant("value: [1.0]", "value: [1.0, 2.0]").replace(
+        "    cutoff: 10.0\n", "    cutoff: 10.0\n    size: 1\n"))
+    check_error(cli, path, 13, "size mismatch", "source.y has 2", "lag.u expects 1")
 
 
 def test_input_not_connected(cli, write_yaml):
