@@ -175,3 +175,102 @@ def test_pid_dc_motor_small_steps_are_linear_and_saturated_ones_solve_ivps():
                          atol=1e-12, max_step=1e-3, method="DOP853")
     assert np.max(big["pid.y[0]"]) == pytest.approx(12.0)                 # it saturates
     assert np.max(np.abs(y - (C @ solution.y[:2])[0])) < 1e-7
+
+
+def piecewise_solve(rhs, pieces, z0, times, events=()):
+    """solve_ivp over consecutive ``pieces`` [(t0, t1, argument)], rhs(t, z, argument),
+    restarted at each terminal event of ``events`` (functions of (t, z), each made
+    terminal) too, so that no step of the reference crosses a switch; the solution at
+    ``times`` (each inside one piece: the last piece that contains it)."""
+    from scipy.integrate import solve_ivp
+    for event in events:
+        event.terminal = True
+    z, values = np.asarray(z0, dtype=float), np.full((len(times), len(z0)), np.nan)
+    for t0, t1, argument in pieces:
+        start = t0
+        while start < t1:
+            inside = (times >= start) & (times <= t1)
+            armed = [e for e in events if abs(e(start, z)) > 1e-10]   # not the one just met
+            solution = solve_ivp(lambda t, y: rhs(t, y, argument), (start, t1), z,
+                                 events=armed or None, dense_output=True,
+                                 rtol=1e-12, atol=1e-13, method="DOP853")
+            end = solution.t[-1]
+            chosen = inside & (times <= end)
+            if chosen.any():
+                values[chosen] = solution.sol(times[chosen]).T
+            z = solution.y[:, -1]
+            if end >= t1:
+                break
+            start = end                  # restart at the switch, that event disarmed
+    return values
+
+
+def test_quarter_car_bump_stop_is_solve_ivps_with_the_stop_as_events():
+    results = run("quarter_car_bump_stop.yaml")
+    ms, mu, ks, cs, kt, kb, gap = 250.0, 40.0, 16000.0, 1000.0, 160000.0, 80000.0, 0.03
+
+    def rhs(_, z, road):
+        zs, vs, zu, vu = z
+        travel = zs - zu
+        force = kb * (travel - min(max(travel, -gap), gap))    # the dead zone's output
+        spring = ks * travel + cs * (vs - vu) + force
+        return [vs, -spring / ms, vu, (spring - kt * (zu - road)) / mu]
+
+    def upper(_, z):
+        return z[0] - z[2] - gap
+
+    def lower(_, z):
+        return z[0] - z[2] + gap
+    t, travel = grid(results, "car.y[0]")
+    _, body = grid(results, "car.y[1]")
+    _, wheel = grid(results, "car.y[2]")
+    reference = piecewise_solve(rhs, [(0.0, 0.5, 0.0), (0.5, 2.0, 0.1)], [0.0] * 4, t,
+                                events=(upper, lower))
+    assert np.min(travel) < -gap and np.max(travel) > gap        # both stops are hit
+    assert sum(e[1] == "play" for e in results.events) >= 4       # located, as events
+    for name, values, column in (("travel", travel, None), ("body", body, 0),
+                                 ("wheel", wheel, 2)):
+        expected = reference[:, 0] - reference[:, 2] if column is None else reference[:, column]
+        assert np.max(np.abs(values - expected)) < 2e-7, name
+    # the bump force is the dead zone of the travel times 80 kN/m
+    _, force = grid(results, "stop_spring.y[0]")
+    assert np.max(np.abs(force - kb * (travel - np.clip(travel, -gap, gap)))) < 1e-9
+
+
+def test_rate_limited_set_point_into_a_saturating_pi_is_solve_ivps():
+    results = run("rate_limited_pid.yaml")
+    h, kp, ki, kb, limit, tau = 0.001, 4.0, 8.0, 4.0, 1.2, 0.5
+    # the rate limiter at the communication points (Simulink's definition): from the
+    # step at 0.5 s, r_k = r_k-1 + clip(1 - r_k-1, -h, h), held over [t_k, t_k+1)
+    levels, r, k = [], 0.0, 500
+    while r < 1.0:
+        r = r + min(max(1.0 - r, -1.0 * h), 1.0 * h)
+        levels.append((k * h, (k + 1) * h, r))
+        k += 1
+    pieces = [(0.0, 0.5, 0.0)] + levels + [(levels[-1][1], 2.5, 1.0), (2.5, 4.0, 1.0),
+                                           (4.0, 5.0, 1.0)]
+    pieces = [(a, b, (r, -0.5 if 2.5 <= a < 4.0 else 0.0)) for a, b, r in pieces]
+
+    def rhs(_, z, argument):
+        setpoint, load = argument
+        y, integral = z
+        e = setpoint - y
+        v = kp * e + integral
+        u = min(max(v, -limit), limit)
+        return [(u + load - y) / tau, ki * e + kb * (u - v)]
+
+    def saturation(sign):
+        return lambda t, z: kp * (1.0 - z[0]) + z[1] - sign * limit  # v = +-limit
+
+    t, y = grid(results, "plant.y[0]")
+    _, limited = grid(results, "limiter.y[0]")
+    _, actuator = grid(results, "pi.y[0]")
+    ramp = (t >= 0.5) & (t < 1.5)          # held from each point (events between them)
+    held = np.floor(np.round((t[ramp] - 0.5) / h, 6)) * h + h
+    np.testing.assert_allclose(limited[ramp], np.minimum(held, 1.0), rtol=0, atol=1e-9)
+    reference = piecewise_solve(rhs, pieces, [0.0, 0.0], t,
+                                events=(saturation(1.0), saturation(-1.0)))
+    assert np.max(actuator) == pytest.approx(limit)              # the actuator saturates
+    assert np.max(np.abs(y - reference[:, 0])) < 1e-8
+    v = kp * (limited - y) + reference[:, 1]
+    assert np.max(np.abs(actuator - np.clip(v, -limit, limit))) < 1e-7
