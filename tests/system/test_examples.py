@@ -231,7 +231,7 @@ def test_quarter_car_bump_stop_is_solve_ivps_with_the_stop_as_events():
     for name, values, column in (("travel", travel, None), ("body", body, 0),
                                  ("wheel", wheel, 2)):
         expected = reference[:, 0] - reference[:, 2] if column is None else reference[:, column]
-        assert np.max(np.abs(values - expected)) < 2e-7, name
+        assert np.max(np.abs(values - expected)) < 2e-7, name     # measured 1.6-4.9e-8
     # the bump force is the dead zone of the travel times 80 kN/m
     _, force = grid(results, "stop_spring.y[0]")
     assert np.max(np.abs(force - kb * (travel - np.clip(travel, -gap, gap)))) < 1e-9
@@ -271,6 +271,6 @@ def test_rate_limited_set_point_into_a_saturating_pi_is_solve_ivps():
     reference = piecewise_solve(rhs, pieces, [0.0, 0.0], t,
                                 events=(saturation(1.0), saturation(-1.0)))
     assert np.max(actuator) == pytest.approx(limit)              # the actuator saturates
-    assert np.max(np.abs(y - reference[:, 0])) < 1e-8
+    assert np.max(np.abs(y - reference[:, 0])) < 1e-10             # measured 1.9e-11
     v = kp * (limited - y) + reference[:, 1]
-    assert np.max(np.abs(actuator - np.clip(v, -limit, limit))) < 1e-7
+    assert np.max(np.abs(actuator - np.clip(v, -limit, limit))) < 1e-9   # 2.9e-11
