@@ -19,7 +19,9 @@ HEADER = """# The block library
 Generated from the block classes by `python -m blocks.reference > docs/library.md` (a test
 checks that this page is up to date). Every type here is a YAML `type`; `cosim blocks`
 lists them with their parameters and where each comes from. Element-wise blocks work on
-vectors (`size`); inputs are `u` or `u1`..`un`, the output `y`, unless said. Units in
+vectors (`size`); a block whose parameters leave its width open (no `size` written, scalar
+parameters) takes the width of the signal connected to it (a `gain` with `k: 2.0` fed 3
+elements has 3). Inputs are `u` or `u1`..`un`, the output `y`, unless said. Units in
 brackets; a parameter without a default is required. Angles in rad, frequencies in rad/s
 unless said (chirp: Hz). How to write a block of your own: docs/blocks.md.
 
@@ -28,9 +30,9 @@ hybrid master (docs/master.md, "Hybrid diagrams"), on the interpreted, the gener
 the compiled engine alike (their equations trace; tests/system/test_library_engines.py
 runs each type on all three and checks the same rows and events to 1e-10), and export to
 FMUs, Co-Simulation and Model Exchange (tests/unit/fmi/test_fmu_export_library.py runs a
-representative set in fmpy against the master's numbers, FMI 2 and 3). The exception is
-`white_noise`: its draws are not traceable, so it runs on the interpreted engine only and
-does not export (its entry says why). The others run on every engine and export to FMUs.
+representative set in fmpy against the master's numbers, FMI 2 and 3). `white_noise` draws
+from the math namespace's counter-based `normal` (its entry gives the algorithm), so it too
+gives the same numbers, bit for bit, on every engine and in FMUs.
 """
 TITLES = {"sources": "Sources", "math": "Math (static)", "continuous": "Continuous",
           "discrete": "Discrete", "nonlinear": "Nonlinear", "sinks": "Sinks"}

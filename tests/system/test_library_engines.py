@@ -1,15 +1,13 @@
 """Every hybrid library block type runs on the interpreted, the generated and the compiled
 engine with the same results: a small diagram of each, same rows (times and every signal
-to 1e-10), same events, same status. white_noise is the exception (its draws do not
-trace: the generated and compiled engines refuse it with a message naming the block, and
-an engine left unset runs it on the interpreted one)."""
+to 1e-10), same events, same status (white_noise too: its counter-based draws trace; its
+own bit-for-bit test is tests/unit/blocks/test_white_noise.py)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 import cosim
-from cosim.core.errors import DiagramError
 
 SIM = "simulation: {t_end: 2.0, step: 0.01, error_estimate: none}\n"
 
@@ -42,6 +40,16 @@ DIAGRAMS = {
     "dead_zone": through("{type: dead_zone, start: -0.5, end: 0.5}"),
     "relay": through("{type: relay, on_threshold: 0.5, off_threshold: -0.5, on_value: 1.0, "
                      "off_value: -1.0}"),
+    "lookup_table previous": through("{type: lookup_table, breakpoints: [-1.0, 0.0, 0.5, "
+                                     "1.2], values: [1.0, 0.0, 2.0, -1.0], interpolation: "
+                                     "previous}"),
+    "lookup_table nearest": through("{type: lookup_table, breakpoints: [-1.0, 0.0, 0.5, "
+                                    "1.2], values: [1.0, 0.0, 2.0, -1.0], interpolation: "
+                                    "nearest}"),
+    "lookup_table_2d nearest": through("{type: lookup_table_2d, row_breakpoints: [-1.0, 0.5, "
+                                       "1.0], column_breakpoints: [0.0, 1.0], table: [[1.0, "
+                                       "2.0], [0.0, -1.0], [3.0, 0.5]], interpolation: "
+                                       "nearest}", ports=("u1", "u2")),
     "quantizer": through("{type: quantizer, interval: 0.5}"),
     "switch": through("{type: switch, criterion: '>=', threshold: 0.2}",
                       ports=("u1", "control", "u2")),
@@ -124,10 +132,13 @@ def test_the_stop_diagram_stops():
     assert results.summary["status"] == "stopped" and results.time[-1] < 2.0
 
 
-def test_white_noise_runs_on_the_interpreted_engine_only():
+def test_white_noise_runs_on_the_generated_engine_by_default():
     text = source("{type: white_noise, variance: 0.01, seed: 1, sample_time: 0.01}")
-    assert run(text, None).summary["engine"] == "interpreted"
-    with pytest.raises(DiagramError, match="white_noise"):
-        run(text, "generated")
-    with pytest.raises(DiagramError, match="engine: compiled .*white_noise"):
-        run(text, "compiled")
+    assert run(text, None).summary["engine"] == "generated"
+    assert_agree(run(text, "interpreted"), run(text, "generated"), tolerance=0.0)
+
+
+@pytest.mark.needs_cc
+def test_white_noise_draws_the_same_numbers_on_the_compiled_engine():
+    text = source("{type: white_noise, variance: 0.01, seed: 1, sample_time: 0.01}")
+    assert_agree(run(text, "interpreted"), run(text, "compiled"), tolerance=0.0)
