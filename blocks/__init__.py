@@ -8,6 +8,7 @@ reference page docs/library.md is generated from it).
 from __future__ import annotations
 
 from blocks.continuous import Derivative, FirstOrder, Pid, SecondOrder, ZeroPoleGain
+from blocks.delay import TransportDelay
 from blocks.discrete import (
     DiscreteIntegrator,
     DiscreteStateSpace,
@@ -46,7 +47,7 @@ CATEGORIES: dict[str, tuple[type, ...]] = {
     "math": (Gain, Sum, Product, Polynomial, Function, MinMax, Selector, Expression, Mux,
              Demux),
     "continuous": (Integrator, TransferFunction, StateSpace, FirstOrder, SecondOrder,
-                   Derivative, ZeroPoleGain, Pid),
+                   Derivative, ZeroPoleGain, Pid, TransportDelay),
     "discrete": (UnitDelay, ZeroOrderHold, DiscreteTransferFunction, DiscreteStateSpace,
                  DiscreteIntegrator, DiscretePid),
     "nonlinear": (Saturation, DeadZone, Relay, Quantizer, Switch, Compare, Logic,

@@ -107,6 +107,12 @@ class Block:
     #: hooks of ``cosim.solvers.events.ContinuousModel`` and, for discrete inputs set in
     #: event mode, ``pending_input_event(u)``, ``input_event(t, x)`` and ``step_ended``
     joins_continuous_system: ClassVar[bool] = False
+    #: True for a block whose time events only store history (a transport delay's input
+    #: samples): ``on_event(..., TIME_EVENT)`` returns a Reset of ``d`` alone, which moves
+    #: no output by more than the block's interpolation error. The hybrid master applies
+    #: those resets at their instants and evaluates the outputs again, but records them as
+    #: no event (no row before and after, not in events.csv): docs/blocks.md "History"
+    history_events: ClassVar[bool] = False
     #: the line of the block's entry in its YAML file (set by the loader), for errors
     #: found when a run starts it
     source_line: int | None = None

@@ -204,13 +204,17 @@ class HybridMaster(ContinuousMaster):
             timed, clocks = [], []
         k = self.k + 1 if at_grid else None
         self.now = (self.instants(k) if at_grid else set()) | {c.index for c in clocks}
-        event = bool(fired or timed)
+        history = [i for i in timed if self.blocks[i].history_events]
+        loud = [i for i in timed if not self.blocks[i].history_events]
+        event = bool(fired or loud)
         if event:
             record(t, self.values[:], grid=False)            # just before the event
-            self._events(t, z, fired, timed)
+            self._events(t, z, fired, loud)
         else:
             self.crossings.accept(z)
-        if event or self.now:       # at a plain grid point evaluate_state did it all
+        if history:
+            self._store_history(t, history)
+        if event or self.now or history:   # at a plain grid point evaluate_state did it all
             self.evaluate_at(t)
             if self.now and len(self.crossings):            # outputs that jumped at an
                 z = self.crossing_values(t)                  # instant may fire crossings
@@ -228,9 +232,9 @@ class HybridMaster(ContinuousMaster):
             self._updates(t, k)
         if timed or clocks:
             self.upcoming = self._upcoming()
-        if event or self.now:
+        if event or self.now or history:
             self.epoch += 1                  # x, d or held outputs may have jumped
-        if not (event or self.now):
+        if not (event or self.now or history):
             self.z = z
         elif len(self.crossings):
             self.z = self.crossing_values(t)
@@ -256,6 +260,15 @@ class HybridMaster(ContinuousMaster):
             if i in self.now:
                 self.current = i
                 x[i] = step(t, x[i], [self.values[b][p][e] for b, p, e in src])
+
+    def _store_history(self, t: float, blocks: list[int]) -> None:
+        """The time events of ``history_events`` blocks at t: their Resets of d applied,
+        recorded as no event (Block.history_events); the outputs are evaluated after."""
+        for i in blocks:
+            self.current = i
+            reset = self.blocks[i].call_on_event(FLOAT_MATH, t, self.x[i], self.inputs_of(i),
+                                                 self.d[i], TIME_EVENT)
+            self._apply(t, i, TIME_EVENT, reset)
 
     # -- events ----------------------------------------------------------------------
     def _events(self, t: float, z: list[float], fired: list[int], timed: list[int]) -> None:

@@ -1,0 +1,141 @@
+"""The transport delay (category continuous): y(t) = u(t - delay), from a stored history.
+
+The history is the block's own discrete state, a shift register of fixed size: d[0] is the
+time t_n of the newest sample, then for each element e the samples
+d[1 + e N + i] = u_e(t_n - i T), i = 0 .. N-1 (N = floor(max_delay / T) + 4, T the
+``history_step``). A sample is taken at every t = k T (a time event of the block, k = 1, 2,
+...; ``history_events``: the master stores it without recording an event), so the
+history is accepted once per accepted point and is the same on every engine and in an
+exported FMU (the FMU's discrete state). Before the first samples it holds ``initial``.
+
+The output is the 4-point Lagrange interpolation (a cubic, error O(T^4)) of the history
+at s = t - delay: with p = (t_n - s) / T, in the interval j = floor(p), the nodes
+a .. a + 3 with a = j - 1 (clipped to 0 .. N - 4), so that s lies between the two middle
+nodes wherever the history allows it. Since delay >= T, s <= t_n at every time of the
+step after t_n: the output never reads the input of the current step, so ``y`` has no
+feedthrough from ``u`` (only from the ``delay`` input of a variable delay) and a loop may
+close through the block. The interval j is chosen among the few an output can fall in
+(two for a fixed delay, floor(max_delay / T) + 1 for a variable one) with m.where, so the
+equations trace; on floats the chosen one is computed directly, with the same operations.
+"""
+from __future__ import annotations
+
+import math
+
+from cosim.core.block import TIME_EVENT, Block, Param, Reset
+
+#: two times closer than this times max(1, |t|) are one sample instant (as the master's)
+_COINCIDENT = 1e-12
+
+
+def lagrange4(p, a: int, v: list) -> object:
+    """The cubic through (a + i, v[i]), i = 0..3, at position p (floats or traced)."""
+    r = p - a
+    r1, r2, r3 = r - 1.0, r - 2.0, r - 3.0
+    return (-(r1 * r2 * r3) * v[0] / 6.0 + (r * r2 * r3) * v[1] / 2.0
+            - (r * r1 * r3) * v[2] / 2.0 + (r * r1 * r2) * v[3] / 6.0)
+
+
+class TransportDelay(Block):
+    """y(t) = u(t - delay), initial before the input's history reaches back that far."""
+
+    type_name = "transport_delay"
+    doc = ("Transport delay: y(t) = u(t - delay), a cubic (4-point Lagrange) interpolation "
+           "of the input stored every `history_step`; no feedthrough from `u` (delay >= "
+           "history_step), so a loop may close through it. With `max_delay` the delay is "
+           "an input `delay` (s). Input `u`, output `y`.")
+    equations = ("y(t) = L4(history; t - tau): the cubic through the four stored samples "
+                 "u(t_i), t_i = k T, around t - tau (t - tau between the middle two where "
+                 "the history allows), error O(T^4) for a smooth u; u(t) = initial for "
+                 "t <= t_start; tau = delay, or clip(delay input, T, max_delay)")
+    events = ("A sample of u is stored at every t = k history_step (a time event the master "
+              "lands on, recorded as no event). Jumps of u are not kept sharp: the cubic "
+              "interpolates across them (over 2 history steps).")
+    example = {"delay": 0.5, "history_step": 0.01, "initial": 0.0}
+    params = (Param("delay", "float", default=1.0, minimum=0.0, exclusive_minimum=True,
+                    unit="s", structural=True,
+                    doc="the delay tau (>= history_step); unused with max_delay"),
+              Param("initial", "vector", default=[0.0],
+                    doc="the input before t_start (the output until t_start + delay)"),
+              Param("history_step", "float", minimum=0.0, exclusive_minimum=True, unit="s",
+                    structural=True,
+                    doc="the period T the input is stored at (the diagram's step, or a "
+                        "divisor of it)"),
+              Param("max_delay", "float", default=None, minimum=0.0, exclusive_minimum=True,
+                    unit="s", structural=True,
+                    doc="if given: a variable delay read from the input `delay`, limited "
+                        "to [history_step, max_delay]"),
+              Param("size", "int", default=None, minimum=1, structural=True,
+                    doc="number of elements (default: the length of initial)"))
+
+    def configure(self) -> None:
+        p = self.p
+        n = p.size or len(p.initial)
+        step = p.history_step
+        variable = p.max_delay is not None
+        longest = p.max_delay if variable else p.delay
+        name = "max_delay" if variable else "delay"
+        if longest < step:
+            raise self.fail(name, f"must be >= history_step = {step:g} s (the output reads "
+                                  f"only stored samples: no feedthrough), got {longest:g}")
+        if longest / step > 100_000:
+            raise self.fail(name, f"needs {longest / step:.0f} stored samples per element "
+                                  f"(at most 100000: a longer history_step)")
+        self.n, self.variable = n, variable
+        self.slots = int(math.floor(longest / step * (1.0 + 1e-12))) + 4
+        self.add_input("u", n)
+        if variable:
+            self.add_input("delay", 1, unit="s")
+        self.add_output("y", n, depends_on=["delay"] if variable else [])
+        if variable:
+            self.intervals = (0, self.slots - 4)
+        else:
+            top = int(math.floor(p.delay / step * (1.0 + 1e-12)))
+            self.intervals = (max(top - 1, 0), min(top, self.slots - 4))
+        initial = self.vector("initial", n)
+        self.initial_discrete_state = [0.0] + [float(v) for v in initial
+                                               for _ in range(self.slots)]
+
+    # -- the equations ---------------------------------------------------------------------
+    def _tau(self, m, u):
+        p = self.p
+        if not self.variable:
+            return p.delay
+        return m.clip(u[1][0], p.history_step, p.max_delay)
+
+    def outputs(self, m, t, x, u, d):
+        step, slots = self.p.history_step, self.slots
+        position = (d[0] - t + self._tau(m, u)) / step
+        low, high = self.intervals
+        return [[self._interpolate(m, position, d[1 + e * slots: 1 + (e + 1) * slots],
+                                   low, high) for e in range(self.n)]]
+
+    def _interpolate(self, m, p, values: list, low: int, high: int):
+        """The cubic of interval clip(floor(p), low, high) at p (module docstring)."""
+        def cubic(j: int):
+            a = min(max(j - 1, 0), self.slots - 4)
+            return lagrange4(p, a, values[a:a + 4])
+        if isinstance(p, float):
+            return cubic(min(max(math.floor(p), low), high))
+        y = cubic(high)
+        for j in range(high - 1, low - 1, -1):       # p < j + 1: interval j (or lower)
+            y = m.where((j + 1) - p, cubic(j), y)
+        return y
+
+    def next_time_event(self, t):
+        step = self.p.history_step
+        k = math.floor(t / step) + 1
+        while k * step - t <= _COINCIDENT * max(1.0, abs(t)):
+            k += 1
+        return k * step
+
+    history_events = True
+
+    def on_event(self, m, t, x, u, d, event):
+        if event != TIME_EVENT:
+            return None
+        slots, new = self.slots, [t]
+        for e in range(self.n):
+            start = 1 + e * slots
+            new += [u[0][e]] + list(d[start:start + slots - 1])
+        return Reset(d=new)
