@@ -1,17 +1,19 @@
 """The transport delay (category continuous): y(t) = u(t - delay), from a stored history.
 
 The history is the block's own discrete state, a shift register of fixed size: d[0] is the
-time t_n of the newest sample, then for each element e the samples
-d[1 + e N + i] = u_e(t_n - i T), i = 0 .. N-1 (N = floor(max_delay / T) + 4, T the
-``history_step``). A sample is taken at every t = k T (a time event of the block, k = 1, 2,
-...; ``history_events``: the master stores it without recording an event), so the
-history is accepted once per accepted point and is the same on every engine and in an
-exported FMU (the FMU's discrete state). Before the first samples it holds ``initial``.
+time t_n of the newest sample, d[1] the number c of samples taken (at most N), then for
+each element e the samples d[2 + e N + i] = u_e(t_n - i T), i = 0 .. N-1
+(N = floor(max_delay / T) + 4, T the ``history_step``). A sample is taken at every
+t = k T (a time event of the block, k = 1, 2, ...; ``history_events``: the master stores
+it without recording an event), so the history is accepted once per accepted point and
+is the same on every engine and in an exported FMU (the FMU's discrete state). It starts
+as ``initial``: node c is t_start (a multiple of T), whose value is taken as ``initial``.
 
-The output is the 4-point Lagrange interpolation (a cubic, error O(T^4)) of the history
-at s = t - delay: with p = (t_n - s) / T, in the interval j = floor(p), the nodes
-a .. a + 3 with a = j - 1 (clipped to 0 .. N - 4), so that s lies between the two middle
-nodes wherever the history allows it. Since delay >= T, s <= t_n at every time of the
+The output is ``initial`` for s = t - delay before t_start, else the 4-point Lagrange
+interpolation (a cubic, error O(T^4)) of the history at s: with p = (t_n - s) / T, in
+the interval j = floor(p), the nodes a .. a + 3 with a = j - 1 (clipped to 0 .. N - 4),
+so that s lies between the two middle nodes, or a = j - 2 when node j + 2 would lie
+before t_start (the kink or jump of u there is not interpolated across). Since delay >= T, s <= t_n at every time of the
 step after t_n: the output never reads the input of the current step, so ``y`` has no
 feedthrough from ``u`` (only from the ``delay`` input of a variable delay) and a loop may
 close through the block. The interval j is chosen among the few an output can fall in
@@ -93,8 +95,9 @@ class TransportDelay(Block):
             top = int(math.floor(p.delay / step * (1.0 + 1e-12)))
             self.intervals = (max(top - 1, 0), min(top, self.slots - 4))
         initial = self.vector("initial", n)
-        self.initial_discrete_state = [0.0] + [float(v) for v in initial
-                                               for _ in range(self.slots)]
+        self.initial_values = [float(v) for v in initial]
+        self.initial_discrete_state = [0.0, 0.0] + [float(v) for v in initial
+                                                    for _ in range(self.slots)]
 
     # -- the equations ---------------------------------------------------------------------
     def _tau(self, m, u):
@@ -107,20 +110,29 @@ class TransportDelay(Block):
         step, slots = self.p.history_step, self.slots
         position = (d[0] - t + self._tau(m, u)) / step
         low, high = self.intervals
-        return [[self._interpolate(m, position, d[1 + e * slots: 1 + (e + 1) * slots],
-                                   low, high) for e in range(self.n)]]
+        return [[self._interpolate(m, position, d[1], d[2 + e * slots: 2 + (e + 1) * slots],
+                                   low, high, self.initial_values[e]) for e in range(self.n)]]
 
-    def _interpolate(self, m, p, values: list, low: int, high: int):
-        """The cubic of interval clip(floor(p), low, high) at p (module docstring)."""
-        def cubic(j: int):
-            a = min(max(j - 1, 0), self.slots - 4)
+    def _interpolate(self, m, p, count, values: list, low: int, high: int, initial):
+        """The history at position p (module docstring): ``initial`` before t_start (p >
+        count), else the cubic of interval clip(floor(p), low, high), its nodes not
+        reaching before t_start where the history allows it."""
+        def cubic(j: int, a: int):
+            a = min(max(a, 0), self.slots - 4)
             return lagrange4(p, a, values[a:a + 4])
+
+        def interval(j: int):
+            # nodes j-1 .. j+2, or j-2 .. j+1 when node j+2 would be before t_start
+            return m.where(count - (j + 1.5), cubic(j, j - 1), cubic(j, j - 2))
         if isinstance(p, float):
-            return cubic(min(max(math.floor(p), low), high))
-        y = cubic(high)
+            if p > count:
+                return initial
+            j = min(max(math.floor(p), low), high)
+            return cubic(j, j - 1) if count - (j + 1.5) > 0.0 else cubic(j, j - 2)
+        y = interval(high)
         for j in range(high - 1, low - 1, -1):       # p < j + 1: interval j (or lower)
-            y = m.where((j + 1) - p, cubic(j), y)
-        return y
+            y = m.where((j + 1) - p, interval(j), y)
+        return m.where(p - count, initial, y)
 
     def next_time_event(self, t):
         step = self.p.history_step
@@ -134,8 +146,9 @@ class TransportDelay(Block):
     def on_event(self, m, t, x, u, d, event):
         if event != TIME_EVENT:
             return None
-        slots, new = self.slots, [t]
+        slots = self.slots
+        new = [t, m.min(d[1] + 1.0, float(slots))]
         for e in range(self.n):
-            start = 1 + e * slots
+            start = 2 + e * slots
             new += [u[0][e]] + list(d[start:start + slots - 1])
         return Reset(d=new)

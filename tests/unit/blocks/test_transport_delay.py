@@ -1,0 +1,143 @@
+"""transport_delay: a delayed sine against the analytic one (to the interpolation's order),
+a variable delay, a loop closed through the delay against scipy's solution of the delay
+ODE by the method of steps, the engines against each other, and its parameter checks."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import cosim
+from cosim.core.errors import CosimError
+
+OMEGA, TAU = 3.0, 0.237
+
+
+def sine_through_delay(step: float, engine: str = "generated", extra: str = "") -> str:
+    chosen = f", engine: {engine}" if engine else ""
+    return (f"simulation: {{t_end: 2.0, step: {step}, error_estimate: none"
+            f"{chosen}{extra}}}\n"
+            "blocks:\n"
+            f"  src: {{type: sine, amplitude: 1.0, frequency: {OMEGA}}}\n"
+            f"  delay: {{type: transport_delay, delay: {TAU}, history_step: {step}}}\n"
+            "connections: [[src.y, delay.u]]\n")
+
+
+def delayed_sine_error(step: float, engine: str = "generated") -> tuple[float, object]:
+    run = cosim.run(cosim.diagram_from_text(sine_through_delay(step, engine)))
+    t, y = run.time, run["delay.y[0]"]
+    before = t < TAU
+    assert np.all(y[before] == 0.0)        # initial until the history reaches t = 0
+    # the kink of u at t = 0 (u = 0 before) is not interpolated across: no worse there
+    return float(np.max(np.abs(y[~before] - np.sin(OMEGA * (t[~before] - TAU))))), run
+
+
+def test_a_delayed_sine_is_the_analytic_one_to_the_interpolations_order():
+    errors = [delayed_sine_error(h)[0] for h in (0.02, 0.01, 0.005)]
+    # a cubic interpolation: error ~ C h^4 |u''''|; measured 1.5e-7, 1.6e-8, 1.1e-9
+    assert errors[1] < 3e-8
+    assert errors[0] / errors[1] > 8.0 and errors[1] / errors[2] > 8.0   # order > 3
+
+
+def test_interpreted_and_generated_engines_agree_exactly_and_no_event_is_recorded():
+    _, generated = delayed_sine_error(0.01, "generated")
+    _, interpreted = delayed_sine_error(0.01, "interpreted")
+    assert generated.summary["engine"] == "generated"
+    assert interpreted.summary["engine"] == "interpreted"
+    assert np.array_equal(generated["delay.y[0]"], interpreted["delay.y[0]"])
+    assert len(generated.time) == 201 and not generated.events     # history, not events
+
+
+def test_monolithic_solver_gives_the_delayed_sine():
+    text = sine_through_delay(0.01, "", ", solver: monolithic, method: RK45, "
+                                                   "rtol: 1.0e-10, atol: 1.0e-12")
+    run = cosim.run(cosim.diagram_from_text(text))
+    t, y = run.time, run["delay.y[0]"]
+    late = t > TAU + 0.03
+    assert np.max(np.abs(y[late] - np.sin(OMEGA * (t[late] - TAU)))) < 3e-8
+
+
+def test_the_compiled_engine_refuses_it_like_every_hybrid_block():
+    with pytest.raises(CosimError, match="compiled"):
+        cosim.run(cosim.diagram_from_text(sine_through_delay(0.01, "compiled")))
+
+
+def test_a_variable_delay_follows_its_input():
+    text = ("simulation: {t_end: 3.0, step: 0.005, error_estimate: none}\n"
+            "blocks:\n"
+            f"  src: {{type: sine, amplitude: [1.0, 2.0], frequency: {OMEGA}}}\n"
+            "  tau: {type: sine, amplitude: 0.1, frequency: 1.0, bias: 0.3}\n"
+            "  delay: {type: transport_delay, max_delay: 0.5, history_step: 0.005,"
+            " initial: [0.0, 0.0]}\n"
+            "connections: [[src.y, delay.u], [tau.y, delay.delay]]\n")
+    run = cosim.run(cosim.diagram_from_text(text))
+    t = run.time
+    late = t > 0.5
+    shifted = t[late] - (0.3 + 0.1 * np.sin(t[late]))
+    assert np.max(np.abs(run["delay.y[0]"][late] - np.sin(OMEGA * shifted))) < 1e-8
+    assert np.max(np.abs(run["delay.y[1]"][late] - 2.0 * np.sin(OMEGA * shifted))) < 2e-8
+
+
+LOOP = """simulation: {t_end: 6.0, step: 0.001, error_estimate: none}
+blocks:
+  r: {type: constant, value: [1.0]}
+  e: {type: sum, signs: "+-", size: 1}
+  k: {type: gain, k: 1.5}
+  plant: {type: first_order, k: 1.0, tau: 1.0, y0: 0.0}
+  sensor: {type: transport_delay, delay: 0.5, history_step: 0.001}
+connections:
+  - [r.y, e.u1]
+  - [sensor.y, e.u2]
+  - [e.y, k.u]
+  - [k.y, plant.u]
+  - [plant.y, sensor.u]
+"""
+
+
+def method_of_steps(tau: float, gain: float, t_end: float):
+    """x' = -x + gain (1 - x(t - tau)), x = 0 for t <= 0: solve_ivp interval by interval,
+    x(t - tau) from the previous interval's dense output."""
+    pieces, x0, start = [], 0.0, 0.0
+    while start < t_end - 1e-12:
+        end = min(start + tau, t_end)
+        previous = pieces[-1] if pieces else None
+
+        def rhs(t, x, previous=previous):
+            past = 0.0 if previous is None else previous.sol(t - tau)[0]
+            return [-x[0] + gain * (1.0 - past)]
+        piece = solve_ivp(rhs, (start, end), [x0], method="DOP853", rtol=1e-12, atol=1e-13,
+                          dense_output=True)
+        pieces.append(piece)
+        x0, start = piece.y[0, -1], end
+
+    def x(t):
+        index = np.minimum((np.asarray(t) / tau).astype(int), len(pieces) - 1)
+        return np.array([pieces[i].sol(s)[0] for i, s in zip(index, np.asarray(t))])
+    return x
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_a_loop_closed_through_the_delay_is_the_delay_odes_solution(engine):
+    diagram = cosim.diagram_from_text(LOOP, overrides={"simulation.engine": engine})
+    diagram.check()                     # no algebraic loop: the delay has no feedthrough
+    run = cosim.run(diagram)
+    reference = method_of_steps(0.5, 1.5, 6.0)(run.time)
+    # measured 7.0e-11 at t = 1 s (RK4 and the cubic; the jump of x'' at t = tau, which
+    # the cubic does interpolate across, costs most: 5.6e-10 at h = 2 ms, 8.8e-12 at 0.5 ms)
+    assert np.max(np.abs(run["plant.y[0]"] - reference)) < 5e-10
+    assert np.max(np.abs(run["sensor.y[0]"][run.time <= 0.5 - 0.002])) == 0.0
+
+
+@pytest.mark.parametrize("entry, message", [
+    ("{type: transport_delay, delay: 0.001, history_step: 0.01}",
+     "delay.*must be >= history_step"),
+    ("{type: transport_delay, max_delay: 0.005, history_step: 0.01}",
+     "max_delay.*must be >= history_step"),
+    ("{type: transport_delay, delay: 0.5}", "history_step"),
+    ("{type: transport_delay, delay: 2000.0, history_step: 0.001}", "at most 100000"),
+])
+def test_bad_parameters_are_errors_naming_them(entry, message):
+    text = ("simulation: {t_end: 1.0, step: 0.01}\nblocks:\n  src: {type: constant, value: [1.0]}\n"
+            f"  delay: {entry}\nconnections: [[src.y, delay.u]]\n")
+    with pytest.raises(CosimError, match=message):
+        cosim.diagram_from_text(text)
