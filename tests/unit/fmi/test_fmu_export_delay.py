@@ -1,0 +1,50 @@
+"""FMU export of transport_delay: a loop closed through the delay (its history the FMU's
+discrete state, its samples the FMU's time events), FMI 2 and 3 Co-Simulation run by fmpy
+at the diagram's step, gives the master's numbers; the Model Exchange FMU in fmpy's CVode
+the delay ODE's solution. Tolerances as tests/unit/fmi/test_fmu_export_hybrid.py's."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+
+import cosim
+from cosim.fmi.exporter.package import export_fmu
+from tests.unit.blocks.test_transport_delay import LOOP
+from tests.unit.fmi.test_fmu_export_hybrid import CS_TOLERANCE, grid_values
+
+pytestmark = [pytest.mark.needs_cc, pytest.mark.slow]
+T_END, STEP = 3.0, 1e-3
+
+
+def diagram(engine: str = "interpreted") -> cosim.Diagram:
+    text = LOOP.replace("t_end: 6.0", f"t_end: {T_END}")
+    return cosim.diagram_from_text(text, overrides={"simulation.engine": engine})
+
+
+@pytest.fixture(scope="module")
+def master():
+    run = cosim.run(diagram())
+    return grid_values(run.time, run["plant.y"])
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_the_exported_delay_loop_gives_the_masters_numbers(tmp_path, master, version):
+    d = diagram()
+    path = export_fmu(d, list(d.blocks), tmp_path / f"delay{version}.fmu", version, "both").path
+    assert validate_fmu(str(path)) == []
+    result = simulate_fmu(str(path), stop_time=T_END, fmi_type="CoSimulation",
+                          output_interval=STEP)
+    t_master, y_master = master
+    time, values = grid_values(result["time"], result["plant.y[0]"])
+    assert len(time) == len(t_master) == round(T_END / STEP) + 1
+    assert np.max(np.abs(time - t_master)) < 1e-12
+    assert np.max(np.abs(values - y_master)) <= CS_TOLERANCE
+    assert np.max(np.abs(y_master)) > 0.5                  # the loop did move
+    me = simulate_fmu(str(path), stop_time=T_END, fmi_type="ModelExchange",
+                      output_interval=STEP, relative_tolerance=1e-12)
+    time, values = grid_values(me["time"], me["plant.y[0]"])
+    # CVode between the samples (time events every ms), the same cubic of the history:
+    # measured 2.2e-9 (CS: 0.0)
+    assert np.max(np.abs(values - y_master)) < 1e-8
