@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 from cosim.core.block import TIME_EVENT, Block, Param, Reset
+from cosim.core.mathops import FLOAT_MATH
 
 #: two times closer than this times max(1, |t|) are one sample instant (as the master's)
 _COINCIDENT = 1e-12
@@ -46,10 +47,15 @@ class TransportDelay(Block):
            "of the input stored every `history_step`; no feedthrough from `u` (delay >= "
            "history_step), so a loop may close through it. With `max_delay` the delay is "
            "an input `delay` (s). Input `u`, output `y`.")
-    equations = ("y(t) = L4(history; t - tau): the cubic through the four stored samples "
-                 "u(t_i), t_i = k T, around t - tau (t - tau between the middle two where "
-                 "the history allows), error O(T^4) for a smooth u; u(t) = initial for "
-                 "t <= t_start; tau = delay, or clip(delay input, T, max_delay)")
+    equations = ("y(t) = initial for t - tau < t_start; else, with p = (t_n - (t - tau)) / T "
+                 "(t_n the newest sample, samples u_i = u(t_n - i T)), j = floor(p), "
+                 "a = j - 1 (j - 2 if node j + 2 is before t_start; a in [0, N - 4]) and "
+                 "r = p - a: y = -(r-1)(r-2)(r-3)/6 u_a + r(r-2)(r-3)/2 u_a+1 - "
+                 "r(r-1)(r-3)/2 u_a+2 + r(r-1)(r-2)/6 u_a+3 (4-point Lagrange, error "
+                 "O(T^4) for a smooth u); tau = delay, or clip(input delay, T, max_delay); "
+                 "u(t_start) is taken as initial. Linear model (cosim analyze): "
+                 "e^(-tau s), exact in Bode and margins, a Pade approximant of order "
+                 "`pade_order` as a state-space model")
     events = ("A sample of u is stored at every t = k history_step (a time event the master "
               "lands on, recorded as no event). Jumps of u are not kept sharp: the cubic "
               "interpolates across them (over 2 history steps).")
@@ -67,6 +73,9 @@ class TransportDelay(Block):
                     unit="s", structural=True,
                     doc="if given: a variable delay read from the input `delay`, limited "
                         "to [history_step, max_delay]"),
+              Param("pade_order", "int", default=3, minimum=1, maximum=10,
+                    doc="order of the Pade approximant of e^(-tau s) in the linear model "
+                        "(cosim analyze: poles, zeros, step; Bode and margins are exact)"),
               Param("size", "int", default=None, minimum=1, structural=True,
                     doc="number of elements (default: the length of initial)"))
 
@@ -98,6 +107,13 @@ class TransportDelay(Block):
         self.initial_values = [float(v) for v in initial]
         self.initial_discrete_state = [0.0, 0.0] + [float(v) for v in initial
                                                     for _ in range(self.slots)]
+
+    # -- for linear analysis (cosim.analysis.delays) ----------------------------------------
+    def transport_delay(self, u) -> float:
+        """The delay tau (s) with the inputs ``u`` (an operating point's): ``delay``, or the
+        input ``delay`` limited to [history_step, max_delay]. The linear model is
+        e^(-tau s) per element (at a steady state y does not move with tau)."""
+        return float(self._tau(FLOAT_MATH, u))
 
     # -- the equations ---------------------------------------------------------------------
     def _tau(self, m, u):

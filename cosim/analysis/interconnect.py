@@ -112,8 +112,10 @@ def operating_values(wiring: Wiring, point: OperatingPoint) -> tuple[list, list]
     values = [[[0.0] * p.size for p in b.output_ports] for b in wiring.blocks]
     for i in wiring.schedule:
         u = block_inputs(wiring, point, values, i)
+        block = wiring.blocks[i]           # a discrete state at its start (a delay's history)
         values[i] = [list(map(float, v)) for v in
-                     wiring.blocks[i].outputs(FLOAT_MATH, point.t, states[i], u)]
+                     block.call_outputs(FLOAT_MATH, point.t, states[i], u,
+                                        block.initial_discrete_state)]
     return states, values
 
 

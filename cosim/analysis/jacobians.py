@@ -3,6 +3,10 @@
 In order of preference:
 
 * ``exact``: the block's ``linear_model()`` (a linear time-invariant block);
+* ``Pade``: a transport delay (a block with ``transport_delay(u)``, the delay tau in s):
+  e^(-tau s) per element as the Pade approximant of the block's ``pade_order``
+  (``control.pade``), states of the model only (the block's history is no state of it);
+  its exact frequency response is ``cosim.analysis.delays``';
 * ``traced``: the derivatives of its traced equations (``cosim.codegen.symbolic``, by the
   chain rule of ``cosim.codegen.derivative``) evaluated at the point: exact to rounding,
   for every native block whose equations trace (a ``gain`` or ``sum`` gives its own
@@ -26,7 +30,7 @@ from cosim.core.block import Block
 from cosim.core.errors import CosimError, LinearizationError
 from cosim.core.mathops import FLOAT_MATH
 
-HOW = ("exact", "traced", "directional derivatives", "finite differences")
+HOW = ("exact", "Pade", "traced", "directional derivatives", "finite differences")
 
 
 @dataclass
@@ -66,6 +70,26 @@ def exact_jacobian(block: Block) -> BlockJacobian | None:
     A, B, C, D = (np.asarray(M, dtype=float) for M in model)
     return BlockJacobian(A.reshape(n_x, n_x), B.reshape(n_x, n_u), C.reshape(n_y, n_x),
                          D.reshape(n_y, n_u), "exact")
+
+
+def pade_jacobian(block: Block, u: Sequence[Sequence[float]]) -> BlockJacobian:
+    """A transport delay's e^(-tau s) per element of ``u``, tau at the inputs ``u``, as the
+    Pade approximant of order ``block.p.pade_order`` (other inputs: no effect)."""
+    import control
+    from scipy.linalg import block_diag
+
+    tau, order = block.transport_delay(u), int(block.p.pade_order)
+    num, den = control.pade(tau, order)
+    one = control.tf2ss(control.tf(num, den))
+    n = block.input_ports[0].size
+    A = block_diag(*[one.A] * n)
+    B = block_diag(*[one.B] * n)
+    C = block_diag(*[one.C] * n)
+    D = block_diag(*[one.D] * n)
+    others = sum(p.size for p in block.input_ports[1:])
+    B = np.hstack([B, np.zeros((B.shape[0], others))])
+    D = np.hstack([D, np.zeros((D.shape[0], others))])
+    return BlockJacobian(A, B, C, D, f"Pade ({order}, {order}) of exp(-{tau:.6g} s)")
 
 
 def traced_jacobian(block: Block, t: float, x: Sequence[float],
@@ -125,6 +149,8 @@ def block_jacobian(block: Block, t: float, x: Sequence[float],
         raise LinearizationError(f"block '{block.name}' ({block.type_name}) steps itself (a "
                                  f"co-simulation FMU): it has no equations to linearise; use "
                                  f"its model-exchange version")
+    if callable(getattr(block, "transport_delay", None)):
+        return pade_jacobian(block, u)
     found = exact_jacobian(block)
     if found is None and block.self_stepping:
         from cosim.analysis.fmu_jacobian import directional_jacobian

@@ -23,6 +23,8 @@ from typing import Sequence
 import control
 import numpy as np
 
+from cosim.analysis.delays import (ExactLoop, cut_delays, delay_blocks, exact_margins,
+                                   frequency_grid)
 from cosim.analysis.interconnect import LinearModel
 from cosim.analysis.linearize import OperatingPoint
 from cosim.analysis.model import linear_model
@@ -66,6 +68,11 @@ def loop_transfers(diagram: Diagram, signal: str, point: OperatingPoint | None =
     return result
 
 
+def exact_loop(cut):
+    """L(j omega) = -T(j omega) of a loop's DelayCut, exact (a function of omega)."""
+    return lambda omega: -cut.response(omega)[:, 0, 0]
+
+
 def closed_loop(diagram: Diagram, signal: str, point: OperatingPoint | None = None
                 ) -> control.StateSpace:
     """The closed loop as wired (the diagram's poles), observed at ``signal``."""
@@ -75,18 +82,28 @@ def closed_loop(diagram: Diagram, signal: str, point: OperatingPoint | None = No
 def loop_report(diagram: Diagram, signal: str, point: OperatingPoint | None = None,
                 open_at: Sequence[str] = ()) -> tuple[dict, list]:
     """The report of the loop at ``signal``: per element, L's poles and zeros, margins, and
-    the closed loop's stability; and the (element, L) pairs for the plots."""
+    the closed loop's stability; and the (element, L) pairs for the plots (with transport
+    delays: margins of the exact e^(-tau s), L an ``ExactLoop`` for the plots)."""
     loops = loop_transfers(diagram, signal, point, open_at)
     closed = closed_loop(diagram, signal, point)
     poles = control.poles(closed)
     discrete = closed.isdtime(strict=True)
     stable = bool(np.all(np.abs(poles) < 1.0)) if discrete else bool(np.all(np.real(poles) < 0))
-    elements = []
+    elements, curves = [], []
+    delays = delay_blocks(diagram)
     for name, model in loops:
         L = model.system
-        elements.append({"signal": name, "states": L.nstates,
-                         "poles": _pairs(control.poles(L)), "zeros": _pairs(control.zeros(L)),
-                         **margins(L)})
+        element = {"signal": name, "states": L.nstates,
+                   "poles": _pairs(control.poles(L)), "zeros": _pairs(control.zeros(L)),
+                   **margins(L)}
+        if delays:                   # margins of e^(-tau s) itself; the Pade model's apart
+            cut = cut_delays(diagram, [name], [name], [name, *open_at], point)
+            element = {**element, "margins_pade": margins(L),
+                       **exact_margins(exact_loop(cut), frequency_grid(cut))}
+            curves.append((name, ExactLoop(L, exact_loop(cut), cut.taus)))
+        else:
+            curves.append((name, L))
+        elements.append(element)
     report = {
         "loop_at": signal, "sign_convention": "L = -T (T: opened signal's response to an "
         "injection there); closed loop 1/(1+L); elements opened one at a time",
@@ -95,7 +112,12 @@ def loop_report(diagram: Diagram, signal: str, point: OperatingPoint | None = No
         "elements": elements, "notes": loops[0][1].notes if loops else [],
         "how": loops[0][1].how if loops else {},
     }
-    return report, [(name, model.system) for name, model in loops]
+    if delays:
+        report["notes"] = report["notes"] + [
+            f"transport delay(s) {', '.join(delays)}: the margins, crossovers and Ms are of "
+            f"the exact e^(-tau s) (cosim.analysis.delays); poles, zeros and the step "
+            f"response are of the Pade model ('how'), whose margins are 'margins_pade'"]
+    return report, curves
 
 
 def _pairs(values) -> list[list[float]]:

@@ -114,7 +114,7 @@ def _linear_model(diagram: Diagram, inputs: Sequence[str], outputs: Sequence[str
     if T is None:
         A, B, C, D = connect(models, reading_matrix(wiring, signals), P, E)
         states = _state_labels(wiring, [i for i, name in enumerate(wiring.names)
-                                        if name not in frozen])
+                                        if name not in frozen], models)
         dt = 0
     else:
         A, B, C, D, states = _sampled_data(wiring, signals, models, sampled, P, E, T, frozen)
@@ -134,9 +134,11 @@ def _linear_model(diagram: Diagram, inputs: Sequence[str], outputs: Sequence[str
                        [signals.names[k] for k in opened], how, T, notes)
 
 
-def _state_labels(wiring: Wiring, members) -> list[str]:
+def _state_labels(wiring: Wiring, members, models=None) -> list[str]:
+    """Block i's states i/x[k]; a model's own where it has more (a delay's Pade states)."""
     return [f"{wiring.names[i]}/x[{k}]" for i in members
-            for k in range(wiring.blocks[i].state_size)]
+            for k in range(wiring.blocks[i].state_size if models is None
+                           else models[i].A.shape[0])]
 
 
 def _discretised(model: BlockJacobian, T: float) -> BlockJacobian:
@@ -189,8 +191,8 @@ def _sampled_data(wiring: Wiring, signals: Signals, models: list[BlockJacobian],
     P_2 = permute @ P @ permute.T
     A, B, C, D = connect(units, R_2, P_2, permute @ E, Q_2)
     kept = [i for i in range(len(models)) if wiring.names[i] not in frozen]
-    states = _state_labels(wiring, [i for i in kept if i not in sampled])
-    states += _state_labels(wiring, [i for i in sampled if i in kept])
+    states = _state_labels(wiring, [i for i in kept if i not in sampled], models)
+    states += _state_labels(wiring, [i for i in sampled if i in kept], models)
     return A, B, permute.T @ C, permute.T @ D, states
 
 

@@ -121,6 +121,11 @@ def markdown(report: dict, loop: dict | None) -> str:
 
 
 def _grid(systems) -> np.ndarray:
+    tops = [s.top_frequency() for s in systems if hasattr(s, "pade")]    # ExactLoops
+    systems = [getattr(s, "pade", s) for s in systems]
+    if tops:
+        w = _grid(systems)
+        return np.logspace(np.log10(w[0]), np.log10(min(w[-1], min(tops))), 800)
     magnitudes = [abs(p) for s in systems for p in np.atleast_1d(control.poles(s))
                   if s.nstates]
     if any(s.isdtime(strict=True) for s in systems):
@@ -131,6 +136,8 @@ def _grid(systems) -> np.ndarray:
 
 
 def _response(system, w: np.ndarray) -> np.ndarray:
+    if hasattr(system, "pade"):                 # an ExactLoop: e^(-tau s) exact
+        return np.asarray(system.response(w))
     r = control.frequency_response(system, w)
     return np.asarray(r.magnitude).reshape(-1) * np.exp(1j * np.asarray(r.phase).reshape(-1))
 
