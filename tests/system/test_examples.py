@@ -175,3 +175,37 @@ def test_pid_dc_motor_small_steps_are_linear_and_saturated_ones_solve_ivps():
                          atol=1e-12, max_step=1e-3, method="DOP853")
     assert np.max(big["pid.y[0]"]) == pytest.approx(12.0)                 # it saturates
     assert np.max(np.abs(y - (C @ solution.y[:2])[0])) < 1e-7
+
+
+def pi_loop_with_dead_time(kp: float, ki: float, tau: float, t_end: float):
+    """x' = -x + kp e + ki z, z' = e, e = 1 - x(t - tau), x = 0 for t <= 0: scipy's
+    solve_ivp by the method of steps (each interval of tau reads the previous one's dense
+    output); returns x(t) as a function of an array of times."""
+    from scipy.integrate import solve_ivp
+    pieces, state, start = [], [0.0, 0.0], 0.0
+    while start < t_end - 1e-12:
+        previous = pieces[-1] if pieces else None
+
+        def rhs(t, s, previous=previous):
+            e = 1.0 - (0.0 if previous is None else previous.sol(t - tau)[0])
+            return [-s[0] + kp * e + ki * s[1], e]
+        piece = solve_ivp(rhs, (start, min(start + tau, t_end)), state, method="DOP853",
+                          rtol=1e-12, atol=1e-13, dense_output=True)
+        pieces.append(piece)
+        state, start = list(piece.y[:, -1]), piece.t[-1]
+
+    def x(t):
+        index = np.minimum((t / tau).astype(int), len(pieces) - 1)
+        return np.array([pieces[i].sol(s)[0] for i, s in zip(index, t)])
+    return x
+
+
+def test_the_dead_time_pi_loop_is_the_method_of_steps_solution():
+    results = run("delay_pi_loop.yaml")
+    assert results.summary["engine"] == "generated"
+    t = results.time
+    reference = pi_loop_with_dead_time(0.6, 0.5, 0.5, 20.0)(t)
+    # measured 4.5e-12, at t = 1 s (RK4 and the delay's cubic; x'' jumps at t = tau)
+    assert np.max(np.abs(results["plant.y[0]"] - reference)) < 1e-10
+    assert np.max(np.abs(results["sensor.y[0]"][t <= 0.5])) == 0.0
+    assert abs(results["plant.y[0]"][-1] - 1.0) < 1e-3          # the PI settles on 1
