@@ -137,6 +137,7 @@ class Diagram:
             known = ", ".join(sorted(values)) or "none"
             raise ParameterError(name, parameter, f"is unknown (expected one of: {known})")
         values[parameter] = value
+        values = {k: v for k, v in values.items() if v is not None}   # unset: its default
         rebuilt = copy.copy(block)          # keeps what the subclass set before building
         Block.__init__(rebuilt, name, **values)
         self.blocks[name] = rebuilt

@@ -86,10 +86,21 @@ GRID_SLACK = 1e-9
 
 
 def _with_step(diagram: Diagram, factor: float) -> Diagram:
-    """The diagram with its step multiplied by ``factor``, recording every point."""
+    """The diagram with its step multiplied by ``factor``, recording every point. A block
+    that samples its input history at the diagram's step (a transport delay's
+    ``history_step`` equal to it) samples at the new step too: its samples are time events
+    that would otherwise cut every step of the other run back to the run's own (and the
+    estimate would be 0); a ParameterError (a CosimError) if the delay is then shorter."""
     other = copy.copy(diagram)
-    other.settings = replace(diagram.settings, step=diagram.settings.step * factor,
-                             record_every=1)
+    step = diagram.settings.step
+    other.settings = replace(diagram.settings, step=step * factor, record_every=1)
+    followers = [name for name, block in diagram.blocks.items()
+                 if getattr(block, "history_events", False)
+                 and getattr(block.p, "history_step", None) == step]
+    if followers:
+        other.blocks = dict(diagram.blocks)          # the run's own blocks stay as they are
+        for name in followers:
+            other.set(f"{name}.history_step", step * factor)
     return other
 
 

@@ -141,3 +141,22 @@ def test_bad_parameters_are_errors_naming_them(entry, message):
             f"  delay: {entry}\nconnections: [[src.y, delay.u]]\n")
     with pytest.raises(CosimError, match=message):
         cosim.diagram_from_text(text)
+
+
+def test_the_error_estimates_coarser_runs_sample_the_history_at_their_step():
+    from cosim.solvers.error_estimate import _with_step
+    diagram = cosim.diagram_from_text(LOOP.replace("t_end: 6.0", "t_end: 1.0"))
+    double = _with_step(diagram, 2.0)
+    assert double.blocks["sensor"].p.history_step == 0.002
+    assert diagram.blocks["sensor"].p.history_step == 0.001      # the run's own: unchanged
+    own, coarse = cosim.run(diagram), cosim.run(double)
+    # with the history still at h, the samples' time events cut every 2h step in two: the
+    # "2h" run was the h run exactly, and the estimate 0
+    assert np.max(np.abs(own["plant.y[0]"][::2] - coarse["plant.y[0]"])) > 1e-12
+
+
+def test_diagram_set_rebuilds_a_block_with_unset_optional_parameters():
+    diagram = cosim.diagram_from_text(LOOP)
+    diagram.set("sensor.delay", 0.6)              # max_delay unset (None): stays unset
+    assert diagram.blocks["sensor"].p.delay == 0.6
+    assert diagram.blocks["sensor"].p.max_delay is None
