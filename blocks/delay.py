@@ -60,6 +60,8 @@ class TransportDelay(Block):
               "lands on, recorded as no event). Jumps of u are not kept sharp: the cubic "
               "interpolates across them (over 2 history steps).")
     example = {"delay": 0.5, "history_step": 0.01, "initial": 0.0}
+    #: parameters a YAML entry leaves out that take the diagram's step (cosim.loading)
+    step_defaults = ("history_step",)
     params = (Param("delay", "float", default=1.0, minimum=0.0, exclusive_minimum=True,
                     unit="s", structural=True,
                     doc="the delay tau (>= history_step); unused with max_delay"),
@@ -67,8 +69,8 @@ class TransportDelay(Block):
                     doc="the input before t_start (the output until t_start + delay)"),
               Param("history_step", "float", minimum=0.0, exclusive_minimum=True, unit="s",
                     structural=True,
-                    doc="the period T the input is stored at (the diagram's step, or a "
-                        "divisor of it)"),
+                    doc="the period T the input is stored at (in YAML, default: the "
+                        "diagram's step)"),
               Param("max_delay", "float", default=None, minimum=0.0, exclusive_minimum=True,
                     unit="s", structural=True,
                     doc="if given: a variable delay read from the input `delay`, limited "

@@ -7,7 +7,7 @@ blocks:
   pi: {type: pid, kp: 0.6, ki: 0.5}
   plant: {type: first_order, k: 1.0, tau: 1.0, y0: 0.0}
   # the measurement arrives 0.5 s late; the loop closes through the delay
-  sensor: {type: transport_delay, delay: 0.5, history_step: 0.001}
+  sensor: {type: transport_delay, delay: 0.5}        # history_step: the step
 connections:
   - [setpoint.y, error.u1]
   - [sensor.y, error.u2]

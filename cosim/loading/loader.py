@@ -255,6 +255,8 @@ def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> None:
         if getattr(declared, "sample_time_default", None) == "step" \
                 and "sample_time" not in params:
             params["sample_time"] = diagram.settings.step     # acts at communication points
+        for step_parameter in getattr(declared, "step_defaults", ()):
+            params.setdefault(step_parameter, diagram.settings.step)   # (s) the diagram's
         if kind == "ssp":
             _add_ssp_system(diagram, name, params, item.base_dir, library, lines, item.key)
             continue

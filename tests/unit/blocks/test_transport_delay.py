@@ -133,7 +133,6 @@ def test_a_loop_closed_through_the_delay_is_the_delay_odes_solution(engine):
      "delay.*must be >= history_step"),
     ("{type: transport_delay, max_delay: 0.005, history_step: 0.01}",
      "max_delay.*must be >= history_step"),
-    ("{type: transport_delay, delay: 0.5}", "history_step"),
     ("{type: transport_delay, delay: 2000.0, history_step: 0.001}", "at most 100000"),
 ])
 def test_bad_parameters_are_errors_naming_them(entry, message):
@@ -160,3 +159,12 @@ def test_diagram_set_rebuilds_a_block_with_unset_optional_parameters():
     diagram.set("sensor.delay", 0.6)              # max_delay unset (None): stays unset
     assert diagram.blocks["sensor"].p.delay == 0.6
     assert diagram.blocks["sensor"].p.max_delay is None
+
+
+def test_history_step_is_the_diagrams_step_in_yaml_and_required_in_python():
+    from blocks import TransportDelay
+    text = ("simulation: {t_end: 1.0, step: 0.004}\nblocks:\n  src: {type: constant, value: [1.0]}\n"
+            "  delay: {type: transport_delay, delay: 0.5}\nconnections: [[src.y, delay.u]]\n")
+    assert cosim.diagram_from_text(text).blocks["delay"].p.history_step == 0.004
+    with pytest.raises(CosimError, match="history_step"):
+        TransportDelay("delay", delay=0.5)
