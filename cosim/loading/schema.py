@@ -135,7 +135,9 @@ def block_schema(type_name: str, cls: type[Block]) -> dict[str, Any]:
     properties.update({p.name: parameter_schema(p) for p in cls.params})
     properties.update(option_schemas())
     properties["units"] = UNITS_SCHEMA
-    required = ["type"] + [p.name for p in cls.params if p.default is REQUIRED]
+    step_defaults = getattr(cls, "step_defaults", ())       # the loader gives the step
+    required = ["type"] + [p.name for p in cls.params
+                           if p.default is REQUIRED and p.name not in step_defaults]
     return {"description": cls.doc, "type": "object", "properties": properties,
             "required": required, "additionalProperties": False}
 
