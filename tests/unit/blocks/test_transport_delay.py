@@ -62,20 +62,28 @@ def test_the_compiled_engine_refuses_it_like_every_hybrid_block():
         cosim.run(cosim.diagram_from_text(sine_through_delay(0.01, "compiled")))
 
 
-def test_a_variable_delay_follows_its_input():
-    text = ("simulation: {t_end: 3.0, step: 0.005, error_estimate: none}\n"
+VARIABLE = ("simulation: {t_end: 3.0, step: 0.005, error_estimate: none}\n"
             "blocks:\n"
             f"  src: {{type: sine, amplitude: [1.0, 2.0], frequency: {OMEGA}}}\n"
             "  tau: {type: sine, amplitude: 0.1, frequency: 1.0, bias: 0.3}\n"
             "  delay: {type: transport_delay, max_delay: 0.5, history_step: 0.005,"
             " initial: [0.0, 0.0]}\n"
             "connections: [[src.y, delay.u], [tau.y, delay.delay]]\n")
-    run = cosim.run(cosim.diagram_from_text(text))
+
+
+def test_a_variable_delay_follows_its_input():
+    run = cosim.run(cosim.diagram_from_text(VARIABLE))
+    assert run.summary["engine"] == "generated"
     t = run.time
     late = t > 0.5
     shifted = t[late] - (0.3 + 0.1 * np.sin(t[late]))
     assert np.max(np.abs(run["delay.y[0]"][late] - np.sin(OMEGA * shifted))) < 1e-8
     assert np.max(np.abs(run["delay.y[1]"][late] - 2.0 * np.sin(OMEGA * shifted))) < 2e-8
+    # the generated code chooses among all 101 intervals with m.where, the interpreted
+    # engine computes the one directly: the same numbers
+    interpreted = cosim.run(cosim.diagram_from_text(
+        VARIABLE, overrides={"simulation.engine": "interpreted"}))
+    assert np.array_equal(run["delay.y"], interpreted["delay.y"])
 
 
 LOOP = """simulation: {t_end: 6.0, step: 0.001, error_estimate: none}
