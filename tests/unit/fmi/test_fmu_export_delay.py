@@ -48,3 +48,19 @@ def test_the_exported_delay_loop_gives_the_masters_numbers(tmp_path, master, ver
     # CVode between the samples (time events every ms), the same cubic of the history:
     # measured 2.2e-9 (CS: 0.0)
     assert np.max(np.abs(values - y_master)) < 1e-8
+
+
+def test_an_exported_variable_delay_gives_the_masters_numbers(tmp_path):
+    """A variable vector delay (its interval chosen among 101 with m.where in the C): FMI 2
+    CS in fmpy against the interpreted master (measured difference 0.0)."""
+    from tests.unit.blocks.test_transport_delay import VARIABLE
+    d = cosim.diagram_from_text(VARIABLE, overrides={"simulation.engine": "interpreted"})
+    run = cosim.run(d)
+    path = export_fmu(d, list(d.blocks), tmp_path / "variable.fmu", "2", "cs").path
+    result = simulate_fmu(str(path), stop_time=3.0, fmi_type="CoSimulation",
+                          output_interval=0.005)
+    for element in ("delay.y[0]", "delay.y[1]"):
+        t_master, y_master = grid_values(run.time, run[element])
+        time, values = grid_values(result["time"], result[element])
+        assert len(time) == len(t_master) == 601
+        assert np.max(np.abs(values - y_master)) <= CS_TOLERANCE
