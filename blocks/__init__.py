@@ -10,6 +10,7 @@ from __future__ import annotations
 from cosim.core.scaling import register_scale_block
 
 from blocks.continuous import Derivative, FirstOrder, Pid, SecondOrder, ZeroPoleGain
+from blocks.delay import TransportDelay
 from blocks.discrete import (
     DiscreteIntegrator,
     DiscreteStateSpace,
@@ -48,7 +49,7 @@ CATEGORIES: dict[str, tuple[type, ...]] = {
     "math": (Gain, Sum, Product, Polynomial, Function, MinMax, Selector, Expression, Mux,
              Demux),
     "continuous": (Integrator, TransferFunction, StateSpace, FirstOrder, SecondOrder,
-                   Derivative, ZeroPoleGain, Pid),
+                   Derivative, ZeroPoleGain, Pid, TransportDelay),
     "discrete": (UnitDelay, ZeroOrderHold, DiscreteTransferFunction, DiscreteStateSpace,
                  DiscreteIntegrator, DiscretePid),
     "nonlinear": (Saturation, DeadZone, Relay, Quantizer, Switch, Compare, Logic,
