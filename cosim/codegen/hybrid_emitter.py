@@ -94,6 +94,7 @@ extern const double model_clock_offset[MODEL_ARRAY(MODEL_NCLOCK)];
 extern const int model_clock_block[MODEL_ARRAY(MODEL_NCLOCK)];
 extern const int model_timed_first[MODEL_ARRAY(MODEL_NTIMED)];
 extern const int model_timed_count[MODEL_ARRAY(MODEL_NTIMED)];
+extern const int model_timed_quiet[MODEL_ARRAY(MODEL_NTIMED)];
 extern const double model_timed_times[];
 
 void model_h_outputs({ARGS}, double *y);
@@ -129,6 +130,8 @@ def hybrid_source(model, schedule: HybridSchedule) -> list[str]:
         _int_array("model_clock_block", [c.block for c in clocks]),
         _int_array("model_timed_first", first),
         _int_array("model_timed_count", counts),
+        _int_array("model_timed_quiet", [int(name in hybrid.history_blocks)
+                                         for name in hybrid.time_event_blocks]),
         _array("model_timed_times", times, "const double"), "",
         _function(f"void model_h_outputs({ARGS}, double *y)",
                   emit_assignments(model.output_exprs,

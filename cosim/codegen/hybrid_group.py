@@ -78,6 +78,8 @@ class HybridGroup:
     updates: list[DiscreteUpdate] = field(default_factory=list)
     crossings: list[GroupCrossing] = field(default_factory=list)
     events: list[GroupReset] = field(default_factory=list)
+    history_blocks: list[str] = field(default_factory=list)      # their time events store
+    #                                   history, recorded as no event (Block.history_events)
     time_event_blocks: list[str] = field(default_factory=list)   # next_time_event, called
     held: list[HeldOutputs] = field(default_factory=list)        # discrete blocks' outputs
 
@@ -147,4 +149,6 @@ def compose_hybrid(wiring, members: list[int], traced: dict, offsets: dict[int, 
                 local(i, [reset.stop])[0], reset.reason))
         if block.has_time_events:
             group.time_event_blocks.append(block.name)
+            if block.history_events:
+                group.history_blocks.append(block.name)
     return group

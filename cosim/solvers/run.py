@@ -242,15 +242,17 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
         try:
             results.summary["error_estimate"] = estimate_error(
                 diagram, wiring, results,
-                lambda again: _run_again(again, wiring, choice))
+                lambda again: _run_again(again, choice))
         except KeyboardInterrupt as interrupt:            # Ctrl-C during the h/2 run
             _interrupted_estimate(results, interrupt)
     return results
 
 
-def _run_again(diagram: Diagram, wiring: Wiring, choice: EngineChoice) -> Results:
-    """The error estimate's run; an interrupt in it is raised again (the estimate stops)."""
-    results = _run_checked(diagram, wiring, choice, None, metrics=False)
+def _run_again(diagram: Diagram, choice: EngineChoice) -> Results:
+    """The error estimate's run; an interrupt in it is raised again (the estimate stops).
+    Its own wiring: the other run's blocks may differ (a delay's history_step follows the
+    step, cosim.solvers.error_estimate._with_step)."""
+    results = _run_checked(diagram, diagram.check(), choice, None, metrics=False)
     if results.status == "interrupted":
         raise Terminated() if results.summary["signal"] == "SIGTERM" else KeyboardInterrupt()
     return results

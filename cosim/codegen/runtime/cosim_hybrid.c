@@ -305,6 +305,28 @@ static int handle_events(CosimData *d, double t, const double *z, int *pending,
     return unsettled(h, pending, t, msg, size);
 }
 
+/* the time events of history blocks (Block.history_events) at t, after the other events:
+ * their Resets applied, recorded as no event (cosim.solvers.hybrid._store_history) */
+static void store_history(CosimData *d, double t, const int *timed, const int *instants) {
+    CosimHybrid *h = &d->hy;
+    int changed[MODEL_ARRAY(MODEL_NBLOCKS)], now[NCLOCK];
+    double xn[NX], dn[ND];
+    for (int b = 0; b < MODEL_NBLOCKS; b++) changed[b] = 0;
+    for (int i = 0; i < MODEL_NX; i++) xn[i] = d->x[i];
+    for (int i = 0; i < MODEL_ND; i++) dn[i] = h->d[i];
+    for (int k = 0; k < MODEL_NTIMED; k++) {
+        if (!(timed[k] && model_timed_quiet[k])) continue;
+        int set = 0;
+        model_h_event(MODEL_NZ + k, d->p, t, d->x, d->u, h->d, h->yh, xn, dn, &set);
+        if (set) changed[model_event_block[MODEL_NZ + k]] = 1;
+    }
+    for (int i = 0; i < MODEL_NX; i++) d->x[i] = xn[i];
+    for (int i = 0; i < MODEL_ND; i++) h->d[i] = dn[i];
+    for (int c = 0; c < MODEL_NCLOCK; c++)
+        now[c] = instants[c] || changed[model_clock_block[c]];
+    evaluate_held(d, t, now);
+}
+
 static void instants_at(const CosimHybrid *h, double t, int *instants, int *any) {
     *any = 0;
     for (int c = 0; c < MODEL_NCLOCK; c++) {
@@ -316,10 +338,10 @@ static void instants_at(const CosimHybrid *h, double t, int *instants, int *any)
 /* the second half of a point: the held outputs of the blocks at their instants (and the
  * crossings they fire), then their updates */
 static int instants_tail(CosimData *d, double t, double *z, const int *instants, int any_now,
-                         int event, char *msg, size_t size) {
+                         int event, int history, char *msg, size_t size) {
     CosimHybrid *h = &d->hy;
     int pending[MODEL_ARRAY(MODEL_NEVENTS)];
-    if (event || any_now) {
+    if (event || any_now || history) {
         evaluate_held(d, t, instants);
         if (any_now && MODEL_NZ > 0) {          /* outputs that jumped may fire crossings */
             int again[NZ];
@@ -344,7 +366,7 @@ static int instants_tail(CosimData *d, double t, double *z, const int *instants,
             }
         for (int i = 0; i < MODEL_ND; i++) h->d[i] = dn[i];
     }
-    if (!(event || any_now)) {
+    if (!(event || any_now || history)) {
         for (int j = 0; j < MODEL_NZ; j++) h->z[j] = z[j];
     } else if (MODEL_NZ > 0) {
         crossings_at(d, t, d->x, h->z);
@@ -362,13 +384,15 @@ static int at_point(CosimData *d, double t, double *z, const int *which, int def
                     char *msg, size_t size) {
     CosimHybrid *h = &d->hy;
     int pending[MODEL_ARRAY(MODEL_NEVENTS)], instants[NCLOCK], timed[MODEL_ARRAY(MODEL_NTIMED)];
-    int event = 0, any_now = 0;
+    int event = 0, history = 0, any_now = 0;
     for (int e = 0; e < MODEL_NEVENTS; e++) pending[e] = 0;
     for (int j = 0; j < MODEL_NZ; j++) { pending[j] = which[j]; event |= which[j]; }
     for (int k = 0; k < MODEL_NTIMED; k++) {
         timed[k] = coincident(timed_next(h, k), t);
-        pending[MODEL_NZ + k] = timed[k];
-        event |= timed[k];
+        const int quiet = timed[k] && model_timed_quiet[k];
+        pending[MODEL_NZ + k] = timed[k] && !quiet;
+        event |= pending[MODEL_NZ + k];
+        history |= quiet;
     }
     instants_at(h, t, instants, &any_now);
     if (event) {
@@ -377,13 +401,14 @@ static int at_point(CosimData *d, double t, double *z, const int *which, int def
     } else {
         accept(h, z);
     }
+    if (history) store_history(d, t, timed, instants);
     for (int k = 0; k < MODEL_NTIMED; k++)
         if (timed[k]) h->timed_pos[k]++;
     if (defer && any_now) {
         h->deferred = 1;
         return 0;
     }
-    return instants_tail(d, t, z, instants, any_now, event, msg, size);
+    return instants_tail(d, t, z, instants, any_now, event, history, msg, size);
 }
 
 int cosim_hybrid_flush(CosimData *d, char *msg, size_t size) {
@@ -394,7 +419,7 @@ int cosim_hybrid_flush(CosimData *d, char *msg, size_t size) {
     h->deferred = 0;
     instants_at(h, d->time, instants, &any_now);
     crossings_at(d, d->time, d->x, z);
-    return instants_tail(d, d->time, z, instants, any_now, 0, msg, size);
+    return instants_tail(d, d->time, z, instants, any_now, 0, 0, msg, size);
 }
 
 /* -- the run ----------------------------------------------------------------------------- */

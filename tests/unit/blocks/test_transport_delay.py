@@ -57,9 +57,36 @@ def test_monolithic_solver_gives_the_delayed_sine():
     assert np.max(np.abs(y[late] - np.sin(OMEGA * (t[late] - TAU)))) < 3e-8
 
 
-def test_the_compiled_engine_refuses_it_like_every_hybrid_block():
-    with pytest.raises(CosimError, match="compiled"):
-        cosim.run(cosim.diagram_from_text(sine_through_delay(0.01, "compiled")))
+@pytest.mark.needs_cc
+@pytest.mark.slow                                   # two C compiles
+def test_the_compiled_engine_gives_the_interpreted_numbers_and_no_event():
+    _, compiled = delayed_sine_error(0.01, "compiled")
+    _, interpreted = delayed_sine_error(0.01, "interpreted")
+    assert compiled.summary["engine"] == "compiled"
+    assert np.array_equal(compiled["delay.y[0]"], interpreted["delay.y[0]"])
+    assert len(compiled.time) == 201 and not compiled.events       # history, not events
+    variable = cosim.run(cosim.diagram_from_text(
+        VARIABLE, overrides={"simulation.engine": "compiled"}))
+    reference = cosim.run(cosim.diagram_from_text(
+        VARIABLE, overrides={"simulation.engine": "interpreted"}))
+    assert np.max(np.abs(variable["delay.y"] - reference["delay.y"])) < 1e-12
+
+
+@pytest.mark.needs_cc
+@pytest.mark.slow                                   # three C compiles (h, 2h, 8h)
+def test_the_compiled_error_estimate_runs_its_own_coarser_delays():
+    # the estimate's runs at 2h and 8h have their own blocks (history_step follows the
+    # step): each is wired again, not run with the run's own blocks (which gave an
+    # "unreliable" 0.3 on the compiled engine)
+    text = LOOP.replace("t_end: 6.0, step: 0.001, error_estimate: none",
+                        "t_end: 2.0, step: 0.002")
+    estimates = {}
+    for engine in ("generated", "compiled"):
+        run = cosim.run(cosim.diagram_from_text(text, overrides={"simulation.engine": engine}))
+        estimates[engine] = run.summary["error_estimate"]
+        assert estimates[engine]["reliable"], engine
+    assert estimates["compiled"]["max_abs_error"] == pytest.approx(
+        estimates["generated"]["max_abs_error"], rel=1e-6, abs=1e-15)
 
 
 VARIABLE = ("simulation: {t_end: 3.0, step: 0.005, error_estimate: none}\n"
