@@ -46,6 +46,7 @@ from cosim.solvers.continuous import ContinuousMaster
 from cosim.solvers.crossings import Crossing, CrossingSet
 from cosim.solvers.discrete import coincident, sample_clocks
 from cosim.solvers.events import locate_crossing
+from cosim.solvers.hybrid_fmus import SteppedFmus
 from cosim.solvers.plan import evaluate_step
 from cosim.solvers.raw import Progress, RawRun
 
@@ -86,6 +87,7 @@ class HybridMaster(ContinuousMaster):
         self.events_in_step = 0
         self.upcoming = math.inf           # the next sample instant or time event (s)
         self.epoch = 0                     # counts the points where something jumped
+        self.fmus = SteppedFmus(self.stepped, wiring, self.h, self.t_start)
 
     # -- evaluating ------------------------------------------------------------------
     def inputs_of(self, i: int) -> list[list[float]]:
@@ -108,13 +110,40 @@ class HybridMaster(ContinuousMaster):
             z += [float(v) for v in got]
         return z
 
+    def evaluate_at(self, t: float, every_block: bool = False) -> None:
+        """Every block's outputs at t (held ones at their instants, ``now``); a
+        co-simulation FMU's are its own only at the communication point it has reached,
+        elsewhere in its step they are extrapolated (as at the continuous master's stages)."""
+        if not self.fmus or self.fmus.arrived(t):
+            super().evaluate_at(t, every_block)
+            return
+        x, values, inputs, held, now = self.x, self.values, self.inputs, self.held, self.now
+        for block in self.stepped:
+            values[block.index] = block.outputs_at(t)
+        self.time = t
+        skip, m = self.fmus.indices, FLOAT_MATH
+        for i, out, src in self.every:
+            if i in skip or (i in held and i not in now and not every_block):
+                continue
+            self.current = i
+            evaluate_step(i, out, src, m, t, x, values, inputs)
+
     def evaluate_state(self, t: float, state: list[float]) -> None:
         """The continuous blocks' outputs at t with the stacked state ``state`` (put into
-        the blocks' states); held blocks keep theirs."""
+        the blocks' states); held blocks keep theirs, co-simulation FMUs' outputs are
+        extrapolated within their step and their own at its end (``evaluate_at``)."""
         system, x, m = self.system, self.x, FLOAT_MATH
         for i, a, b, _, _ in system.integrated:
             x[i] = state[a:b]
         self.time = t
+        if self.fmus:
+            system.t_now = None
+            if self.fmus.arrived(t):
+                self.now = set()
+                self.evaluate_at(t)           # the FMUs' outputs at their step's end
+                return
+            for block in self.stepped:
+                self.values[block.index] = block.outputs_at(t)
         for i, out, src in system.stage_steps:
             self.current = i
             evaluate_step(i, out, src, m, t, x, self.values, self.inputs)
@@ -159,6 +188,8 @@ class HybridMaster(ContinuousMaster):
             if probe < target:
                 target, at_grid = probe, False
             self.crossings.at_zero = []
+        if self.fmus:
+            target, at_grid = self._fmu_segment(t, target, at_grid, grid)
         start = self.system.start(t)
         state = self.integrate_from(t, start, target - t)
         self.evaluate_state(target, state)
@@ -167,10 +198,14 @@ class HybridMaster(ContinuousMaster):
         if fired:
             target, state, z = self._locate(t, start, target, z)
             at_grid = False
+            if self.fmus and not self.fmus.arrived(target):
+                self.fmus.roll_back(self, target)
             self.evaluate_state(target, state)
             z = self.crossing_values(target)
             fired = self.crossings.fired(z)
         self.system.finish(state)
+        if self.fmus:
+            self.fmus.discard()
         self.t = target
         self._point(target, z, fired, at_grid, record)
         if at_grid:
@@ -178,6 +213,21 @@ class HybridMaster(ContinuousMaster):
             self.events_in_step = 0
             self.check_divergence(self.bound, target)
         return self.stop_reason is None and self.k < self.n_steps
+
+    def _fmu_segment(self, t: float, target: float, at_grid: bool,
+                     grid: float) -> tuple[float, bool]:
+        """The co-simulation FMUs stepped to the segment's end target, if they are at t; if
+        they are ahead (a located event cut their last segment), the segment ends where
+        they are at the latest (``cosim.solvers.hybrid_fmus``)."""
+        fmus = self.fmus
+        if fmus.arrived(t):
+            fmus.step(self, t, target)
+        elif fmus.until < target:
+            target = fmus.until
+            at_grid = coincident(target, grid)
+            if at_grid:
+                target = grid
+        return target, at_grid
 
     def _locate(self, t: float, start: list[float], t1: float, z1: list[float]):
         """The earliest crossing event in (t, t1]: (its time, the state and values there)."""

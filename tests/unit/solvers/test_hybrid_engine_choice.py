@@ -136,9 +136,17 @@ class SelfStepping(Block):
         pass
 
 
-def test_an_fmu_beside_a_hybrid_block_is_refused():
-    d = diagram(BouncingBall("ball"), SelfStepping("fmu"))
-    with pytest.raises(DiagramError, match="block 'fmu' is an FMU and block 'ball' is hybrid"):
+def test_a_block_stepping_itself_beside_a_hybrid_block_runs_interpreted():
+    import cosim
+    d = diagram(BouncingBall("ball"), SelfStepping("fmu"), t_end=0.01)
+    assert check_before_run(d, d.check())[0].engine == "interpreted"
+    assert cosim.run(d).summary["status"] == "ok"
+
+
+def test_an_fmu_beside_a_hybrid_block_is_refused_by_the_monolithic_solver():
+    d = diagram(BouncingBall("ball"), SelfStepping("fmu"), solver="monolithic")
+    with pytest.raises(DiagramError, match="block 'fmu' steps itself .* block 'ball' is "
+                                           "hybrid: the monolithic solver"):
         check_before_run(d, d.check())
 
 
