@@ -47,6 +47,7 @@ from cosim.solvers.crossings import Crossing, CrossingSet
 from cosim.solvers.discrete import coincident, sample_clocks
 from cosim.solvers.events import locate_crossing
 from cosim.solvers.hybrid_fmus import SteppedFmus
+from cosim.solvers.hybrid_me import JoinedFmus
 from cosim.solvers.plan import evaluate_step
 from cosim.solvers.raw import Progress, RawRun
 
@@ -72,12 +73,13 @@ class HybridMaster(ContinuousMaster):
         self.clocks = sample_clocks(diagram, wiring, self.roles.discrete)
         self.timed = [i for i, b in enumerate(blocks) if b.has_time_events]
         self.next_time: dict[int, float | None] = {}
-        self.crossings = CrossingSet([Crossing(i, self.names[i], c.name, c.direction)
-                                      for i, b in enumerate(blocks)
-                                      for c in b.zero_crossing_list])
+        native = [Crossing(i, self.names[i], c.name, c.direction)
+                  for i, b in enumerate(blocks) for c in b.zero_crossing_list]
         self.crossing_blocks = [(i, blocks[i], self.plan.sources[i],
                                  len(blocks[i].zero_crossing_list))
-                                for i in dict.fromkeys(c.block for c in self.crossings.crossings)]
+                                for i in dict.fromkeys(c.block for c in native)]
+        self.me = JoinedFmus(self)         # model-exchange FMUs: events in this loop
+        self.crossings = CrossingSet(native + self.me.crossings(self.names))
         self.events: list[tuple[float, str, str, str]] = []
         self.last_event: dict[int, float] = {}
         self.stop_reason: str | None = None
@@ -108,6 +110,8 @@ class HybridMaster(ContinuousMaster):
                                       f"block declares {count} crossing(s)",
                                       block=self.names[i], time=t)
             z += [float(v) for v in got]
+        if self.me:
+            z += self.me.indicator_values(t)
         return z
 
     def evaluate_at(self, t: float, every_block: bool = False) -> None:
@@ -173,7 +177,8 @@ class HybridMaster(ContinuousMaster):
     def _upcoming(self) -> float:
         """The next sample instant or time event (s), inf if there is none."""
         return min([c.next for c in self.clocks]
-                   + [v for v in self.next_time.values() if v is not None], default=math.inf)
+                   + [v for v in self.next_time.values() if v is not None]
+                   + ([self.me.next_time()] if self.me else []), default=math.inf)
 
     def advance(self, record) -> bool:
         """One segment and the point it ends at; False once the run is over."""
@@ -206,8 +211,9 @@ class HybridMaster(ContinuousMaster):
         self.system.finish(state)
         if self.fmus:
             self.fmus.discard()
+        completed = self.me.completed() if self.me else []
         self.t = target
-        self._point(target, z, fired, at_grid, record)
+        self._point(target, z, fired, at_grid, record, completed)
         if at_grid:
             self.k += 1
             self.events_in_step = 0
@@ -245,23 +251,29 @@ class HybridMaster(ContinuousMaster):
         return b, state, zb
 
     def _point(self, t: float, z: list[float], fired: list[int], at_grid: bool,
-               record) -> None:
-        """What happens at the point t the segment ended at (module docstring, 1 to 3)."""
+               record, completed: list[int] = ()) -> None:
+        """What happens at the point t the segment ended at (module docstring, 1 to 3);
+        ``completed``: the model-exchange FMUs asking for event mode there."""
         if coincident(t, self.upcoming):
             timed = [i for i, v in self.next_time.items() if v is not None and coincident(v, t)]
             clocks = [c for c in self.clocks if coincident(c.next, t)]
+            timed_fmus = self.me.timed(t) if self.me else []
         else:
-            timed, clocks = [], []
+            timed, clocks, timed_fmus = [], [], []
+        fmu_events = [(i, "time", "nextEventTime") for i in timed_fmus] + \
+            [(i, "step", "completedIntegratorStep") for i in completed if i not in timed_fmus]
         k = self.k + 1 if at_grid else None
         self.now = (self.instants(k) if at_grid else set()) | {c.index for c in clocks}
-        event = bool(fired or timed)
+        event = bool(fired or timed or fmu_events)
         if event:
             record(t, self.values[:], grid=False)            # just before the event
-            self._events(t, z, fired, timed)
+            self._events(t, z, fired, timed, fmu_events)
         else:
             self.crossings.accept(z)
         if event or self.now:       # at a plain grid point evaluate_state did it all
             self.evaluate_at(t)
+            if self.me and self._input_events(t):
+                event = True
             if self.now and len(self.crossings):            # outputs that jumped at an
                 z = self.crossing_values(t)                  # instant may fire crossings
                 again = self.crossings.fired(z)
@@ -276,7 +288,7 @@ class HybridMaster(ContinuousMaster):
             self.next_time[i] = self._next_time_event(i, t)
         if self.stop_reason is None:
             self._updates(t, k)
-        if timed or clocks:
+        if timed or clocks or self.me:
             self.upcoming = self._upcoming()
         if event or self.now:
             self.epoch += 1                  # x, d or held outputs may have jumped
@@ -308,24 +320,34 @@ class HybridMaster(ContinuousMaster):
                 x[i] = step(t, x[i], [self.values[b][p][e] for b, p, e in src])
 
     # -- events ----------------------------------------------------------------------
-    def _events(self, t: float, z: list[float], fired: list[int], timed: list[int]) -> None:
+    def _events(self, t: float, z: list[float], fired: list[int], timed: list[int],
+                fmu_events: list[tuple[int, str, str]] = ()) -> None:
         """The events at t: time events first, then crossings; resets, outputs again, and
-        the event iteration until no crossing fires (module docstring)."""
+        the event iteration until no crossing fires (module docstring). ``fmu_events``:
+        the model-exchange FMUs' time and step events (block, kind, function)."""
         crossings = self.crossings
         before = crossings.side[:]
         crossings.accept(z)
         pending = [(i, TIME_EVENT, "time", "next_time_event") for i in timed]
+        pending += [(i, kind, kind, function) for i, kind, function in fmu_events]
         pending += [(crossings.crossings[j].block, crossings.crossings[j].name,
                      "zero_crossing", crossings.crossings[j].name) for j in fired]
+        fmus = self.me.indices if self.me else ()
         for _ in range(self.max_iterations):
             self._count(t, pending)
-            resets = []
+            resets, handled = [], set()
             for i, name, kind, function in pending:
                 self.current = i
                 self.events.append((t, self.names[i], kind, function))
+                if i in fmus:                      # event mode: once per FMU and iteration
+                    if i not in handled:
+                        self.me.handle(t, i)
+                        handled.add(i)
+                    continue
                 resets.append((i, name, self.blocks[i].call_on_event(
                     FLOAT_MATH, t, self.x[i], self.inputs_of(i), self.d[i], name)))
             changed = {i for i, name, reset in resets if self._apply(t, i, name, reset)}
+            changed |= handled
             instants = self.now
             self.now = instants | (changed & self.held)   # a reset held block: evaluated
             self.evaluate_at(t)
@@ -341,6 +363,16 @@ class HybridMaster(ContinuousMaster):
                               f"max_event_iterations = {self.max_iterations} iterations at one "
                               f"instant (crossings of block(s) {', '.join(names)} keep firing)",
                               block=names[0], time=t)
+
+    def _input_events(self, t: float) -> bool:
+        """Model-exchange FMUs whose discrete inputs changed at the point t (just
+        evaluated): their input events, the outputs again; whether there was one."""
+        changed = self.me.input_events(t)
+        for i in changed:
+            self.events.append((t, self.names[i], "input", "discrete inputs"))
+        if changed:
+            self.evaluate_at(t)
+        return bool(changed)
 
     def _count(self, t: float, pending: list) -> None:
         """Chattering and Zeno: a block's crossing events closer than min_event_interval,

@@ -43,12 +43,6 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
             raise DiagramError(f"block '{other}' steps itself (an FMU) and block '{name}' is "
                                f"hybrid: the monolithic solver integrates native blocks only",
                                file=diagram.file, line=b.source_line)
-        if b.joins_continuous_system and getattr(b, "has_state_events", False):
-            raise DiagramError(f"block '{other}' is a model-exchange FMU with event "
-                               f"indicators and block '{name}' is hybrid: the hybrid master "
-                               f"does not handle an FMU's state events yet (use integrator: "
-                               f"bdf or radau, or a co-simulation FMU)", file=diagram.file,
-                               line=b.source_line)
         if b.has_update:
             problem = sample_period_problem(diagram, other, b)
             if problem is not None:

@@ -1,9 +1,11 @@
 """FMUs inside hybrid diagrams (issue 22): a discrete PI controller and a relay with
 hysteresis driving co-simulation FMU plants, against the native version of the same
 diagram (itself checked against the difference equation, python-control and the analytic
-switching times in test_hybrid_discrete.py and test_hybrid_thermostat.py).
+switching and impact times in test_hybrid_discrete.py, test_hybrid_thermostat.py and
+test_hybrid_ball.py); model-exchange FMUs (a bouncing ball, a step with an integrator, the
+discrete PI) whose events run in the master's one event loop beside native crossings.
 
-The FMUs are the native plants exported by the project's own export (FMI 2 CS)."""
+The FMUs are the native blocks exported by the project's own export (FMI 2 CS or ME)."""
 from __future__ import annotations
 
 import numpy as np
@@ -12,7 +14,19 @@ import pytest
 import cosim
 from cosim.fmi.exporter.package import export_fmu
 from cosim.fmi.importer.factory import make_fmu_block
-from tests.hybrid_blocks import DiscretePI, FirstOrder, Relay, Room, diagram
+from cosim.core.block import Block, Param, Reset
+from tests.hybrid_blocks import (
+    BouncingBall,
+    DiscretePI,
+    FirstOrder,
+    Integrator,
+    Relay,
+    Room,
+    Sampler,
+    Step,
+    diagram,
+    impact_times,
+)
 from tests.system.test_hybrid_thermostat import analytic_switches
 
 pytestmark = pytest.mark.needs_cc
@@ -90,3 +104,109 @@ def test_without_rollback_the_fmu_sees_an_event_at_its_step_end(plants, monkeypa
     assert abs(times[0] - reference[0]) < 1e-6
     errors = np.abs(times - reference)
     assert 1e-6 < np.max(errors) < 1e-3 * len(times)   # O(h) per switch, not exact
+
+
+# -- model-exchange FMUs: their events in the master's running loop ---------------------
+class Ball(BouncingBall):
+    """The test ball with its reset an expression, so it exports (no Python counter)."""
+
+    type_name = "test_exported_ball"
+
+    def on_event(self, m, t, x, u, event):
+        return Reset(x=[0.0, -self.p.e * x[1]])
+
+
+class Level(Block):
+    """Counts the passes of its input through ``level`` (a native crossing, either way)."""
+
+    type_name = "test_level"
+    params = (Param("level", "float", default=5.0),)
+
+    def configure(self):
+        self.add_input("u", 1)
+        self.add_output("y", 1, depends_on=[])
+        self.initial_discrete_state = [0.0]
+        self.add_zero_crossing("passes", direction="either")
+
+    def outputs(self, m, t, x, u, d):
+        return [[d[0]]]
+
+    def zero_crossings(self, m, t, x, u, d):
+        return [u[0][0] - self.p.level]
+
+    def on_event(self, m, t, x, u, d, event):
+        return Reset(d=[d[0] + 1.0])
+
+
+def ball_diagram(ball, h="ball.h"):
+    return diagram(ball, Level("level"), Sampler("s", period=0.0037), t_end=8.0,
+                   connections=[(h, "level.u"), (h, "s.u")])
+
+
+def step_diagram(*blocks, connections):
+    return diagram(*blocks, Sampler("s", period=0.0037), t_end=1.0, connections=connections)
+
+
+def me_fmu(folder, name, native, blocks):
+    path = export_fmu(native, blocks, folder / f"{name}_me.fmu", "2", "me").path
+    return make_fmu_block(name, {"path": str(path), "interface": "me"}, folder)
+
+
+def last_rows(results):
+    """The last row at each time (after an event), as the native run's grid rows."""
+    return np.append(np.diff(results.time) > 0, True)
+
+
+def test_a_model_exchange_ball_and_native_crossings_share_one_event_loop(plants):
+    """The ball's event indicator (an ME FMU) and a native level crossing on its height
+    are located by the same search in the same loop: the native diagram's events and
+    values (measured: equal, difference 0.0)."""
+    native = cosim.run(ball_diagram(Ball("ball")))
+    ball = me_fmu(plants["folder"], "ball", diagram(Ball("ball"), t_end=8.0), ["ball"])
+    assert ball.joins_continuous_system and ball.has_state_events
+    mixed = cosim.run(ball_diagram(ball, "ball.ball_h_0_"))
+    assert mixed.summary["status"] == "ok", mixed.summary.get("message")
+    assert [e[3] for e in mixed.events] == [
+        "indicator_0" if e[3] == "impact" else e[3] for e in native.events]
+    times = np.array([e[0] for e in mixed.events])
+    assert len(times) == 7
+    assert np.max(np.abs(times - [e[0] for e in native.events])) < 1e-12
+    assert np.max(np.abs(mixed["ball.ball_h_0_[0]"] - native["ball.h[0]"])) < 1e-12
+    assert np.max(np.abs(mixed["s.y[0]"] - native["s.y[0]"])) < 1e-12
+    assert impact_times()[0] == pytest.approx(times[1], abs=1e-9)
+
+
+def test_a_model_exchange_fmus_time_event_cuts_the_masters_step(plants):
+    """A step at 0.2503 s inside an ME FMU (with an integrator): its nextEventTime is a
+    time event of the master, landed on exactly: the integral is exact."""
+    native_blocks = lambda: (Step("step"), Integrator("integral"))     # noqa: E731
+    native = cosim.run(step_diagram(*native_blocks(), connections=[
+        ("step.y", "integral.u"), ("integral.y", "s.u")]))
+    export = diagram(*native_blocks(), connections=[("step.y", "integral.u")])
+    fmu_block = me_fmu(plants["folder"], "g", export, ["step", "integral"])
+    mixed = cosim.run(step_diagram(fmu_block, connections=[("g.integral_y_0_", "s.u")]))
+    assert mixed.summary["status"] == "ok", mixed.summary.get("message")
+    assert [(e[0], e[2], e[3]) for e in mixed.events] == [(0.2503, "time", "nextEventTime")]
+    assert abs(mixed["g.integral_y_0_[0]"][-1] - (1.0 - 0.2503)) < 1e-12
+    assert np.max(np.abs(mixed["s.y[0]"] - native["s.y[0]"])) < 1e-12
+
+
+def test_a_stateless_model_exchange_pi_drives_a_native_plant(plants):
+    """The discrete PI exported as an ME FMU (no state; its instants are time events, its
+    input set in event mode) on the native plant: the native loop's numbers on every
+    time (the FMU's instants are events: two rows each)."""
+    native = cosim.run(_pi_with_sampler(FirstOrder("plant"), DiscretePI("pi")))
+    pi = me_fmu(plants["folder"], "pi", pi_loop(FirstOrder("plant")), ["pi"])
+    mixed = cosim.run(_pi_with_sampler(FirstOrder("plant"), pi, y="pi.pi_y_0_",
+                                       u="pi.pi_u_0_"))
+    assert mixed.summary["status"] == "ok", mixed.summary.get("message")
+    assert len(mixed.events) == 100 and {e[2] for e in mixed.events} == {"time"}
+    last = last_rows(mixed)
+    assert np.array_equal(mixed.time[last], native.time)
+    assert np.max(np.abs(mixed["plant.y[0]"][last] - native["plant.y[0]"])) < 1e-12
+    assert np.max(np.abs(mixed["pi.pi_u_0_[0]"][last] - native["pi.u[0]"])) < 1e-12
+
+
+def _pi_with_sampler(plant, pi, y="pi.y", u="pi.u"):
+    return diagram(plant, pi, Sampler("s", period=0.0037),
+                   connections=[("plant.y", y), (u, "plant.u"), ("plant.y", "s.u")])
