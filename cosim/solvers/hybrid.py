@@ -70,7 +70,7 @@ class HybridMaster(ContinuousMaster):
         self.tolerance = settings.event_tolerance
         self.max_iterations = settings.max_event_iterations
         self.min_interval = settings.min_event_interval
-        self.clocks = sample_clocks(diagram, wiring, self.roles.discrete)
+        self.clocks = sample_clocks(diagram, wiring, self.roles.clocked)
         self.timed = [i for i, b in enumerate(blocks) if b.has_time_events]
         self.next_time: dict[int, float | None] = {}
         native = [Crossing(i, self.names[i], c.name, c.direction)

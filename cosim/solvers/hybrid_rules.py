@@ -47,10 +47,6 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
             problem = sample_period_problem(diagram, other, b)
             if problem is not None:
                 raise DiagramError(problem, file=diagram.file, line=b.source_line)
-            if b.state_size:
-                raise DiagramError(f"block '{other}' ({b.type_name}) has update and a "
-                                   f"continuous state; the master runs discrete blocks "
-                                   f"without one", file=diagram.file, line=b.source_line)
     for loop in wiring.loops:
         if any(wiring.blocks[i].is_hybrid for i in loop.blocks):
             raise refuse(f"the algebraic {loop.description} contains a hybrid block",

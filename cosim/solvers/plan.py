@@ -39,8 +39,11 @@ class Roles:
     state (``integrated``) are integrated together; ``sampled`` ones (index, period, offset,
     both in communication steps) hold their outputs between sample instants; ``stepped``
     ones (co-simulation FMUs) step themselves, their outputs and inputs extrapolated with
-    the order in ``extrapolation``; ``discrete`` ones (blocks with ``update``, hybrid
-    diagrams) are evaluated at their sample instants only (``cosim.solvers.discrete``)."""
+    the order in ``extrapolation``; ``discrete`` ones (blocks with ``update`` and no
+    continuous state, hybrid diagrams) are evaluated at their sample instants only
+    (``cosim.solvers.discrete``); ``clocked`` ones are every block with ``update`` (the
+    discrete ones and those with a continuous state too: continuous blocks whose ``d``
+    is updated at their instants and held between)."""
 
     continuous: list[int]
     integrated: list[int]
@@ -48,6 +51,7 @@ class Roles:
     stepped: list[int]
     extrapolation: dict[int, int] = field(default_factory=dict)
     discrete: list[int] = field(default_factory=list)
+    clocked: list[int] = field(default_factory=list)
 
 
 class CalledBlock(Protocol):
@@ -127,9 +131,9 @@ def block_roles(diagram: Diagram, wiring: Wiring) -> Roles:
             stepped.append(i)
             extrapolation[i] = (DEFAULT_EXTRAPOLATION if options.extrapolation is None
                                 else options.extrapolation)
-        elif wiring.blocks[i].has_update:
+        elif wiring.blocks[i].has_update and not wiring.blocks[i].state_size:
             discrete.append(i)
-        elif options.sampled:
+        elif options.sampled and not wiring.blocks[i].has_update:
             sampled.append((i, whole_multiple(options.sample_time, step),
                             whole_multiple(options.sample_offset, step)))
     special = set(stepped) | {i for i, _, _ in sampled} | set(discrete)
@@ -137,7 +141,8 @@ def block_roles(diagram: Diagram, wiring: Wiring) -> Roles:
     return Roles(continuous=continuous,
                  integrated=[i for i in continuous if wiring.blocks[i].state_size],
                  sampled=sampled, stepped=stepped, extrapolation=extrapolation,
-                 discrete=discrete)
+                 discrete=discrete,
+                 clocked=[i for i in order if wiring.blocks[i].has_update])
 
 
 def build_plan(wiring: Wiring, h: float | None, substeps: int = 1,
