@@ -100,3 +100,12 @@ def test_the_update_reads_x_and_u_at_the_instant_after_the_outputs():
     at = int(np.nonzero(np.isclose(t, 0.25, atol=1e-12))[0][0])
     expected = exact(t[at:at + 2], period=0.01)
     assert abs(y[at] - expected[0]) < 1e-9 and abs(y[at + 1] - expected[1]) < 1e-9
+
+
+def test_exporting_it_is_refused_naming_the_block(tmp_path):
+    from cosim.core.errors import ExportError
+    from cosim.fmi.exporter.package import export_fmu
+    d = diagram(Ramp("r"), SampledLag("lag"), connections=[("r.y", "lag.u")])
+    with pytest.raises(ExportError, match="block 'lag' .* has update and a continuous state"):
+        export_fmu(d, ["lag"], tmp_path / "lag.fmu", "2", "cs")
+    assert not (tmp_path / "lag.fmu").exists()

@@ -116,6 +116,11 @@ def check_master_options(diagram: Diagram, names: Sequence[str]) -> None:
                               f"({options.sample_time:g} s) cannot be exported: an FMU would "
                               f"run the block continuously and lose the sampling (remove "
                               f"the option, or export a discrete block with update)", **where)
+        if block.has_update and block.state_size:
+            raise ExportError(f"block '{name}' ({block.type_name}) has update and a "
+                              f"continuous state, which the master runs but the exported "
+                              f"FMU's hybrid code does not yet (it holds a discrete block's "
+                              f"outputs between instants)", **where)
         if options.extrapolation is not None:
             raise ExportError(f"block '{name}' ({block.type_name}): its extrapolation option "
                               f"is the master's coupling of an FMU it runs and cannot be "
