@@ -48,9 +48,17 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
             if problem is not None:
                 raise DiagramError(problem, file=diagram.file, line=b.source_line)
     for loop in wiring.loops:
-        if any(wiring.blocks[i].is_hybrid for i in loop.blocks):
-            raise refuse(f"the algebraic {loop.description} contains a hybrid block",
-                         "break the loop")
+        held = [i for i in loop.blocks if wiring.blocks[i].has_update
+                and not wiring.blocks[i].state_size]
+        if held:
+            other = wiring.names[held[0]]
+            raise DiagramError(f"the algebraic {loop.description} contains block '{other}' "
+                               f"({wiring.blocks[held[0]].type_name}), a discrete block whose "
+                               f"outputs are held between its instants: the loop solver "
+                               f"solves a loop at every evaluation (give the loop a "
+                               f"unit_delay, or make the block's output not depend on its "
+                               f"input)", file=diagram.file,
+                               line=wiring.blocks[held[0]].source_line)
     names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
     if settings.solver == "monolithic":
         return ("monolithic", f"solver monolithic: scipy {settings.method} (solve_ivp) "
