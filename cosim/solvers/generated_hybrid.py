@@ -94,6 +94,8 @@ def generate_system(master) -> None:
             system.t_now = None
             return one_by_one(t, state)
     system.derivatives = derivatives
+    if getattr(master, "adaptive", None) is not None:
+        return                          # step control: its own steps, on this function
     integrate = rk4_integrator(derivatives, system.integrated[-1][2])
     substeps = master.substeps
     master.integrate_from = lambda t, state, h: integrate(t, state, h, substeps)

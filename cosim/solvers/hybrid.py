@@ -48,6 +48,7 @@ from cosim.solvers.discrete import coincident, sample_clocks
 from cosim.solvers.events import locate_crossing
 from cosim.solvers.hybrid_fmus import SteppedFmus
 from cosim.solvers.hybrid_me import JoinedFmus
+from cosim.solvers.hybrid_steps import AdaptiveSegments
 from cosim.solvers.plan import evaluate_step
 from cosim.solvers.raw import Progress, RawRun
 
@@ -90,6 +91,10 @@ class HybridMaster(ContinuousMaster):
         self.upcoming = math.inf           # the next sample instant or time event (s)
         self.epoch = 0                     # counts the points where something jumped
         self.fmus = SteppedFmus(self.stepped, wiring, self.h, self.t_start)
+        self.adaptive = (AdaptiveSegments(self, settings.step_control)
+                         if settings.step_control is not None else None)
+        if self.adaptive is not None:      # the search's probes integrate the same way
+            self.integrate_from = self.adaptive.integrate
 
     # -- evaluating ------------------------------------------------------------------
     def inputs_of(self, i: int) -> list[list[float]]:
@@ -196,7 +201,11 @@ class HybridMaster(ContinuousMaster):
         if self.fmus:
             target, at_grid = self._fmu_segment(t, target, at_grid, grid)
         start = self.system.start(t)
-        state = self.integrate_from(t, start, target - t)
+        if self.adaptive is not None:
+            self.adaptive.begin_segment()
+            state = self.adaptive.integrate(t, start, target - t, accepted=True)
+        else:
+            state = self.integrate_from(t, start, target - t)
         self.evaluate_state(target, state)
         z = self.crossing_values(target) if len(self.crossings) else []
         fired = self.crossings.fired(z)
@@ -460,6 +469,8 @@ def simulate_hybrid(diagram: Diagram, wiring: Wiring,
         run.stopped_by(error, master.failure, time=master.time)
     del records[len(times):]
     run.finish(started, progress)
+    if master.adaptive is not None:
+        run.step_control = master.adaptive.stats.summary(master.adaptive.tolerance)
     if run.error is None and master.stop_reason is not None:
         run.status, run.message = "stopped", master.stop_reason
         run.stop_reason = master.stop_reason

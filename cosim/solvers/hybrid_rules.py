@@ -35,9 +35,6 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
     if settings.coupling != "continuous" and settings.solver == "cosim":
         raise refuse(f"coupling {settings.coupling} holds inputs over a step",
                      "use coupling: continuous")
-    if settings.step_control is not None:
-        raise refuse("step_control does not cut its steps at events yet",
-                     "use a fixed step")
     for other, b in zip(wiring.names, wiring.blocks):
         if b.self_stepping and settings.solver == "monolithic":
             raise DiagramError(f"block '{other}' steps itself (an FMU) and block '{name}' is "

@@ -150,9 +150,12 @@ def test_an_fmu_beside_a_hybrid_block_is_refused_by_the_monolithic_solver():
         check_before_run(d, d.check())
 
 
-def test_step_control_with_a_hybrid_block_is_refused():
+def test_step_control_with_a_hybrid_block_runs_on_the_hybrid_master():
+    import cosim
     from cosim.core.settings import StepControl
     d = diagram(BouncingBall("ball"), step_control=StepControl(tolerance=1e-6),
-                engine="interpreted")
-    with pytest.raises(DiagramError, match="step_control does not cut its steps at events"):
-        check_before_run(d, d.check())
+                engine="interpreted", t_end=2.0)
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok"
+    assert results.summary["step_control"]["steps"] > 0
+    assert len(results.events) == 1
