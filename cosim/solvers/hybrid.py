@@ -90,6 +90,7 @@ class HybridMaster(ContinuousMaster):
         self.events_in_step = 0
         self.upcoming = math.inf           # the next sample instant or time event (s)
         self.epoch = 0                     # counts the points where something jumped
+        self.probing = False               # the crossing search is probing a time
         self.fmus = SteppedFmus(self.stepped, wiring, self.h, self.t_start)
         self.adaptive = (AdaptiveSegments(self, settings.step_control)
                          if settings.step_control is not None else None)
@@ -201,6 +202,7 @@ class HybridMaster(ContinuousMaster):
         if self.fmus:
             target, at_grid = self._fmu_segment(t, target, at_grid, grid)
         start = self.system.start(t)
+        self.hold_inputs()
         if self.adaptive is not None:
             self.adaptive.begin_segment()
             state = self.adaptive.integrate(t, start, target - t, accepted=True)
@@ -229,6 +231,10 @@ class HybridMaster(ContinuousMaster):
             self.check_divergence(self.bound, target)
         return self.stop_reason is None and self.k < self.n_steps
 
+    def hold_inputs(self) -> None:
+        """At a segment's start, before it is integrated: nothing here (the held-input
+        coupling keeps its inputs: ``cosim.solvers.hybrid_jacobi``)."""
+
     def _fmu_segment(self, t: float, target: float, at_grid: bool,
                      grid: float) -> tuple[float, bool]:
         """The co-simulation FMUs stepped to the segment's end target, if they are at t; if
@@ -248,7 +254,11 @@ class HybridMaster(ContinuousMaster):
         """The earliest crossing event in (t, t1]: (its time, the state and values there)."""
         def probe(tau: float):
             state = self.integrate_from(t, start, tau - t)
-            self.evaluate_state(tau, state)
+            self.probing = True
+            try:
+                self.evaluate_state(tau, state)
+            finally:
+                self.probing = False
             return self.crossing_values(tau), state
 
         def width(b: float) -> float:

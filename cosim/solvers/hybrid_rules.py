@@ -32,9 +32,9 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
     if settings.engine == "compiled" and settings.solver == "cosim":
         raise refuse(f"simulation: engine: {settings.engine} does not run hybrid blocks yet",
                      "use engine: generated or interpreted, or leave engine unset")
-    if settings.coupling != "continuous" and settings.solver == "cosim":
-        raise refuse(f"coupling {settings.coupling} holds inputs over a step",
-                     "use coupling: continuous")
+    if settings.coupling == "gauss-seidel" and settings.solver == "cosim":
+        raise refuse("coupling gauss-seidel holds inputs over a step in sequence, which the "
+                     "hybrid master does not do yet", "use coupling: continuous or jacobi")
     for other, b in zip(wiring.names, wiring.blocks):
         if b.self_stepping and settings.solver == "monolithic":
             raise DiagramError(f"block '{other}' steps itself (an FMU) and block '{name}' is "
@@ -56,6 +56,18 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
                                f"unit_delay, or make the block's output not depend on its "
                                f"input)", file=diagram.file,
                                line=wiring.blocks[held[0]].source_line)
+    if settings.coupling == "jacobi" and settings.solver == "cosim":
+        for other, b in zip(wiring.names, wiring.blocks):
+            if b.self_stepping or b.joins_continuous_system:
+                raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: "
+                                   f"the hybrid master runs FMUs on coupling: continuous only",
+                                   file=diagram.file, line=b.source_line)
+        if settings.engine == "generated":
+            raise refuse("coupling jacobi runs on the interpreted engine with hybrid blocks",
+                         "use engine: interpreted, or leave engine unset")
+        return ("interpreted", f"coupling jacobi with hybrid block(s) "
+                               f"{', '.join(repr(n) for n, _ in hybrid[:3])}: the hybrid "
+                               f"master with held inputs (interpreted)")
     names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
     if settings.solver == "monolithic":
         return ("monolithic", f"solver monolithic: scipy {settings.method} (solve_ivp) "

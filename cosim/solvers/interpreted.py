@@ -37,6 +37,10 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
     settings = diagram.settings
     if any(block.is_hybrid for block in wiring.blocks):
         from cosim.solvers.hybrid import simulate_hybrid
+        if settings.coupling == "jacobi":
+            from cosim.solvers.hybrid_jacobi import JacobiHybridMaster
+            return simulate_hybrid(diagram, wiring, recorded, progress,
+                                   master=JacobiHybridMaster)
         return simulate_hybrid(diagram, wiring, recorded, progress)
     if settings.step_control is not None:
         from cosim.solvers.step_control import simulate_step_controlled
