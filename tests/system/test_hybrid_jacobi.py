@@ -83,3 +83,18 @@ def test_gauss_seidel_and_fmus_on_jacobi_are_refused_naming_the_block():
     d = diagram(BouncingBall("ball"), SelfStepping("fmu"), coupling="jacobi")
     with pytest.raises(DiagramError, match="block 'fmu' is an FMU .* coupling: continuous"):
         check_before_run(d, d.check())
+
+
+def test_a_discrete_controller_on_jacobi_equals_the_continuous_coupling():
+    """The PI's output is piecewise constant and the plant the only state: holding the
+    plant's input over each segment changes nothing (bit for bit)."""
+    from tests.hybrid_blocks import DiscretePI
+
+    def loop(coupling):
+        return cosim.run(diagram(FirstOrder("plant"), DiscretePI("pi"), coupling=coupling,
+                                 connections=[("plant.y", "pi.y"), ("pi.u", "plant.u")],
+                                 engine="interpreted"))
+    jacobi, continuous = loop("jacobi"), loop("continuous")
+    assert np.array_equal(jacobi.time, continuous.time)
+    assert np.array_equal(jacobi["plant.y[0]"], continuous["plant.y[0]"])
+    assert np.array_equal(jacobi["pi.u[0]"], continuous["pi.u[0]"])
