@@ -77,6 +77,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
                                  len(blocks[i].zero_crossing_list))
                                 for i in dict.fromkeys(c.block for c in native)]
         self.me = JoinedFmus(self)         # model-exchange FMUs: events in this loop
+        self.has_me = bool(self.me)
         self.crossings = CrossingSet(native + self.me.crossings(self.names))
         self.events: list[tuple[float, str, str, str]] = []
         self.last_event: dict[int, float] = {}
@@ -88,7 +89,11 @@ class HybridMaster(EventHandling, ContinuousMaster):
         self.upcoming = math.inf           # the next sample instant or time event (s)
         self.epoch = 0                     # counts the points where something jumped
         self.probing = False               # the crossing search is probing a time
+        self.holds_inputs = False          # the Jacobi coupling's master: True
         self.fmus = SteppedFmus(self.stepped, wiring, self.h, self.t_start)
+        self.has_fmus = bool(self.stepped)   # plain flags: tested at every evaluation
+        if not self.has_fmus:              # no FMU: the continuous master's, uncalled
+            self.evaluate_at = super().evaluate_at
         self.adaptive = (AdaptiveSegments(self, settings.step_control)
                          if settings.step_control is not None else None)
         if self.adaptive is not None:      # the search's probes integrate the same way
@@ -113,7 +118,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
                                       f"block declares {count} crossing(s)",
                                       block=self.names[i], time=t)
             z += [float(v) for v in got]
-        if self.me:
+        if self.has_me:
             z += self.me.indicator_values(t)
         return z
 
@@ -121,7 +126,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
         """Every block's outputs at t (held ones at their instants, ``now``); a
         co-simulation FMU's are its own only at the communication point it has reached,
         elsewhere in its step they are extrapolated (as at the continuous master's stages)."""
-        if not self.fmus or self.fmus.arrived(t):
+        if not self.has_fmus or self.fmus.arrived(t):
             super().evaluate_at(t, every_block)
             return
         x, values, inputs, held, now = self.x, self.values, self.inputs, self.held, self.now
@@ -143,7 +148,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
         for i, a, b, _, _ in system.integrated:
             x[i] = state[a:b]
         self.time = t
-        if self.fmus:
+        if self.has_fmus:
             system.t_now = None
             if self.fmus.arrived(t):
                 self.now = set()
@@ -181,7 +186,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
         """The next sample instant or time event (s), inf if there is none."""
         return min([c.next for c in self.clocks]
                    + [v for v in self.next_time.values() if v is not None]
-                   + ([self.me.next_time()] if self.me else []), default=math.inf)
+                   + ([self.me.next_time()] if self.has_me else []), default=math.inf)
 
     def advance(self, record) -> bool:
         """One segment and the point it ends at; False once the run is over."""
@@ -196,10 +201,11 @@ class HybridMaster(EventHandling, ContinuousMaster):
             if probe < target:
                 target, at_grid = probe, False
             self.crossings.at_zero = []
-        if self.fmus:
+        if self.has_fmus:
             target, at_grid = self._fmu_segment(t, target, at_grid, grid)
         start = self.system.start(t)
-        self.hold_inputs()
+        if self.holds_inputs:
+            self.hold_inputs()
         if self.adaptive is not None:
             self.adaptive.begin_segment()
             state = self.adaptive.integrate(t, start, target - t, accepted=True)
@@ -211,17 +217,19 @@ class HybridMaster(EventHandling, ContinuousMaster):
         if fired:
             target, state, z = self._locate(t, start, target, z)
             at_grid = False
-            if self.fmus and not self.fmus.arrived(target):
+            if self.has_fmus and not self.fmus.arrived(target):
                 self.fmus.roll_back(self, target)
             self.evaluate_state(target, state)
             z = self.crossing_values(target)
             fired = self.crossings.fired(z)
         self.system.finish(state)
-        if self.fmus:
+        if self.has_fmus:
             self.fmus.discard()
-        completed = self.me.completed() if self.me else []
         self.t = target
-        self._point(target, z, fired, at_grid, record, completed)
+        if self.has_me:
+            self._point(target, z, fired, at_grid, record, self.me.completed())
+        else:
+            self._point(target, z, fired, at_grid, record)
         if at_grid:
             self.k += 1
             self.events_in_step = 0
@@ -273,11 +281,12 @@ class HybridMaster(EventHandling, ContinuousMaster):
         if coincident(t, self.upcoming):
             timed = [i for i, v in self.next_time.items() if v is not None and coincident(v, t)]
             clocks = [c for c in self.clocks if coincident(c.next, t)]
-            timed_fmus = self.me.timed(t) if self.me else []
+            timed_fmus = self.me.timed(t) if self.has_me else []
         else:
             timed, clocks, timed_fmus = [], [], []
-        fmu_events = [(i, "time", "nextEventTime") for i in timed_fmus] + \
-            [(i, "step", "completedIntegratorStep") for i in completed if i not in timed_fmus]
+        fmu_events = ([(i, "time", "nextEventTime") for i in timed_fmus] +
+                      [(i, "step", "completedIntegratorStep") for i in completed
+                       if i not in timed_fmus]) if self.has_me else []
         k = self.k + 1 if at_grid else None
         self.now = (self.instants(k) if at_grid else set()) | {c.index for c in clocks}
         event = bool(fired or timed or fmu_events)
@@ -288,7 +297,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
             self.crossings.accept(z)
         if event or self.now:       # at a plain grid point evaluate_state did it all
             self.evaluate_at(t)
-            if self.me and self._input_events(t):
+            if self.has_me and self._input_events(t):
                 event = True
             if self.now and len(self.crossings):            # outputs that jumped at an
                 z = self.crossing_values(t)                  # instant may fire crossings
@@ -304,7 +313,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
             self.next_time[i] = self._next_time_event(i, t)
         if self.stop_reason is None:
             self._updates(t, k)
-        if timed or clocks or self.me:
+        if timed or clocks or self.has_me:
             self.upcoming = self._upcoming()
         if event or self.now:
             self.epoch += 1                  # x, d or held outputs may have jumped

@@ -31,7 +31,7 @@ class EventHandling:
         pending += [(i, kind, kind, function) for i, kind, function in fmu_events]
         pending += [(crossings.crossings[j].block, crossings.crossings[j].name,
                      "zero_crossing", crossings.crossings[j].name) for j in fired]
-        fmus = self.me.indices if self.me else ()
+        fmus = self.me.indices if self.has_me else ()
         for _ in range(self.max_iterations):
             self._count(t, pending)
             resets, handled = [], set()

@@ -30,6 +30,7 @@ class JacobiHybridMaster(HybridMaster):
         self.held_values: list = self.values[:]
         self.held_inputs: list = self.inputs[:]
         self.system.derivatives = self._held_derivatives
+        self.holds_inputs = True
 
     def hold_inputs(self) -> None:
         self.held_values, self.held_inputs = self.values[:], self.inputs[:]
