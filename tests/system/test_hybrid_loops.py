@@ -107,3 +107,14 @@ def test_a_held_discrete_block_in_an_algebraic_loop_is_refused_naming_it():
     with pytest.raises(DiagramError, match="contains block 'pi' .* a discrete block whose "
                                            "outputs are held"):
         check_before_run(d, d.check())
+
+
+def test_the_monolithic_solver_solves_the_loop_at_the_events_too():
+    d = diagram(Sine("r"), Feedback("fb"), Saturation("sat"), Integrator("i"),
+                connections=[("r.y", "fb.r"), ("sat.y", "fb.y"), ("fb.v", "sat.u"),
+                             ("fb.v", "i.u")], t_end=6.0, algebraic_loops="solve",
+                solver="monolithic", rtol=1e-12, atol=1e-14, method="DOP853")
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok", results.summary.get("message")
+    expected = [math.pi / 6, 5 * math.pi / 6, 7 * math.pi / 6, 11 * math.pi / 6]
+    assert np.max(np.abs(np.array([e[0] for e in results.events]) - expected)) < 1e-9

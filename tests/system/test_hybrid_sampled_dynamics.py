@@ -109,3 +109,12 @@ def test_exporting_it_is_refused_naming_the_block(tmp_path):
     with pytest.raises(ExportError, match="block 'lag' .* has update and a continuous state"):
         export_fmu(d, ["lag"], tmp_path / "lag.fmu", "2", "cs")
     assert not (tmp_path / "lag.fmu").exists()
+
+
+def test_the_monolithic_solver_integrates_between_the_instants():
+    """solve_ivp (DOP853, rtol 1e-12) between the instants: exact to rounding (2.2e-16)."""
+    d = diagram(Ramp("r"), SampledLag("lag"), connections=[("r.y", "lag.u")], t_end=0.5,
+                solver="monolithic", rtol=1e-12, atol=1e-14, method="DOP853")
+    results = cosim.run(d)
+    assert results.summary["status"] == "ok" and results.summary["engine"] == "monolithic"
+    assert np.max(np.abs(results["lag.y[0]"] - exact(results.time))) < 1e-12
