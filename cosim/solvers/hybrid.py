@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 import time as clock
 
-from cosim.core.block import TIME_EVENT, Reset
+from cosim.core.block import TIME_EVENT
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import SimulationError
 from cosim.core.mathops import FLOAT_MATH
@@ -46,14 +46,15 @@ from cosim.solvers.continuous import ContinuousMaster
 from cosim.solvers.crossings import Crossing, CrossingSet
 from cosim.solvers.discrete import coincident, sample_clocks
 from cosim.solvers.events import locate_crossing
+from cosim.solvers.hybrid_events import MAX_EVENTS_PER_STEP, EventHandling  # noqa: F401
+from cosim.solvers.hybrid_fmus import SteppedFmus
+from cosim.solvers.hybrid_me import JoinedFmus
+from cosim.solvers.hybrid_steps import AdaptiveSegments
 from cosim.solvers.plan import evaluate_step
 from cosim.solvers.raw import Progress, RawRun
 
-#: more events than this within one communication step is chattering
-MAX_EVENTS_PER_STEP = 10_000
 
-
-class HybridMaster(ContinuousMaster):
+class HybridMaster(EventHandling, ContinuousMaster):
     """The continuous master's buffers and equations, with ``d``, clocks and crossings."""
 
     def __init__(self, diagram: Diagram, wiring: Wiring):
@@ -68,15 +69,17 @@ class HybridMaster(ContinuousMaster):
         self.tolerance = settings.event_tolerance
         self.max_iterations = settings.max_event_iterations
         self.min_interval = settings.min_event_interval
-        self.clocks = sample_clocks(diagram, wiring, self.roles.discrete)
+        self.clocks = sample_clocks(diagram, wiring, self.roles.clocked)
         self.timed = [i for i, b in enumerate(blocks) if b.has_time_events]
         self.next_time: dict[int, float | None] = {}
-        self.crossings = CrossingSet([Crossing(i, self.names[i], c.name, c.direction)
-                                      for i, b in enumerate(blocks)
-                                      for c in b.zero_crossing_list])
+        native = [Crossing(i, self.names[i], c.name, c.direction)
+                  for i, b in enumerate(blocks) for c in b.zero_crossing_list]
         self.crossing_blocks = [(i, blocks[i], self.plan.sources[i],
                                  len(blocks[i].zero_crossing_list))
-                                for i in dict.fromkeys(c.block for c in self.crossings.crossings)]
+                                for i in dict.fromkeys(c.block for c in native)]
+        self.me = JoinedFmus(self)         # model-exchange FMUs: events in this loop
+        self.has_me = bool(self.me)
+        self.crossings = CrossingSet(native + self.me.crossings(self.names))
         self.events: list[tuple[float, str, str, str]] = []
         self.last_event: dict[int, float] = {}
         self.stop_reason: str | None = None
@@ -86,6 +89,16 @@ class HybridMaster(ContinuousMaster):
         self.events_in_step = 0
         self.upcoming = math.inf           # the next sample instant or time event (s)
         self.epoch = 0                     # counts the points where something jumped
+        self.probing = False               # the crossing search is probing a time
+        self.holds_inputs = False          # the Jacobi coupling's master: True
+        self.fmus = SteppedFmus(self.stepped, wiring, self.h, self.t_start)
+        self.has_fmus = bool(self.stepped)   # plain flags: tested at every evaluation
+        if not self.has_fmus:              # no FMU: the continuous master's, uncalled
+            self.evaluate_at = super().evaluate_at
+        self.adaptive = (AdaptiveSegments(self, settings.step_control)
+                         if settings.step_control is not None else None)
+        if self.adaptive is not None:      # the search's probes integrate the same way
+            self.integrate_from = self.adaptive.integrate
 
     # -- evaluating ------------------------------------------------------------------
     def inputs_of(self, i: int) -> list[list[float]]:
@@ -106,15 +119,44 @@ class HybridMaster(ContinuousMaster):
                                       f"block declares {count} crossing(s)",
                                       block=self.names[i], time=t)
             z += [float(v) for v in got]
+        if self.has_me:
+            z += self.me.indicator_values(t)
         return z
+
+    def evaluate_at(self, t: float, every_block: bool = False) -> None:
+        """Every block's outputs at t (held ones at their instants, ``now``); a
+        co-simulation FMU's are its own only at the communication point it has reached,
+        elsewhere in its step they are extrapolated (as at the continuous master's stages)."""
+        if not self.has_fmus or self.fmus.arrived(t):
+            super().evaluate_at(t, every_block)
+            return
+        x, values, inputs, held, now = self.x, self.values, self.inputs, self.held, self.now
+        for block in self.stepped:
+            values[block.index] = block.outputs_at(t)
+        self.time = t
+        skip, m = self.fmus.indices, FLOAT_MATH
+        for i, out, src in self.every:
+            if i in skip or (i in held and i not in now and not every_block):
+                continue
+            self.current = i
+            evaluate_step(i, out, src, m, t, x, values, inputs)
 
     def evaluate_state(self, t: float, state: list[float]) -> None:
         """The continuous blocks' outputs at t with the stacked state ``state`` (put into
-        the blocks' states); held blocks keep theirs."""
+        the blocks' states); held blocks keep theirs, co-simulation FMUs' outputs are
+        extrapolated within their step and their own at its end (``evaluate_at``)."""
         system, x, m = self.system, self.x, FLOAT_MATH
         for i, a, b, _, _ in system.integrated:
             x[i] = state[a:b]
         self.time = t
+        if self.has_fmus:
+            system.t_now = None
+            if self.fmus.arrived(t):
+                self.now = set()
+                self.evaluate_at(t)           # the FMUs' outputs at their step's end
+                return
+            for block in self.stepped:
+                self.values[block.index] = block.outputs_at(t)
         for i, out, src in system.stage_steps:
             self.current = i
             evaluate_step(i, out, src, m, t, x, self.values, self.inputs)
@@ -144,7 +186,8 @@ class HybridMaster(ContinuousMaster):
     def _upcoming(self) -> float:
         """The next sample instant or time event (s), inf if there is none."""
         return min([c.next for c in self.clocks]
-                   + [v for v in self.next_time.values() if v is not None], default=math.inf)
+                   + [v for v in self.next_time.values() if v is not None]
+                   + ([self.me.next_time()] if self.has_me else []), default=math.inf)
 
     def advance(self, record) -> bool:
         """One segment and the point it ends at; False once the run is over."""
@@ -159,31 +202,69 @@ class HybridMaster(ContinuousMaster):
             if probe < target:
                 target, at_grid = probe, False
             self.crossings.at_zero = []
+        if self.has_fmus:
+            target, at_grid = self._fmu_segment(t, target, at_grid, grid)
         start = self.system.start(t)
-        state = self.integrate_from(t, start, target - t)
+        if self.holds_inputs:
+            self.hold_inputs()
+        if self.adaptive is not None:
+            self.adaptive.begin_segment()
+            state = self.adaptive.integrate(t, start, target - t, accepted=True)
+        else:
+            state = self.integrate_from(t, start, target - t)
         self.evaluate_state(target, state)
         z = self.crossing_values(target) if len(self.crossings) else []
         fired = self.crossings.fired(z)
         if fired:
             target, state, z = self._locate(t, start, target, z)
             at_grid = False
+            if self.has_fmus and not self.fmus.arrived(target):
+                self.fmus.roll_back(self, target)
             self.evaluate_state(target, state)
             z = self.crossing_values(target)
             fired = self.crossings.fired(z)
         self.system.finish(state)
+        if self.has_fmus:
+            self.fmus.discard()
         self.t = target
-        self._point(target, z, fired, at_grid, record)
+        if self.has_me:
+            self._point(target, z, fired, at_grid, record, self.me.completed())
+        else:
+            self._point(target, z, fired, at_grid, record)
         if at_grid:
             self.k += 1
             self.events_in_step = 0
             self.check_divergence(self.bound, target)
         return self.stop_reason is None and self.k < self.n_steps
 
+    def hold_inputs(self) -> None:
+        """At a segment's start, before it is integrated: nothing here (the held-input
+        coupling keeps its inputs: ``cosim.solvers.hybrid_jacobi``)."""
+
+    def _fmu_segment(self, t: float, target: float, at_grid: bool,
+                     grid: float) -> tuple[float, bool]:
+        """The co-simulation FMUs stepped to the segment's end target, if they are at t; if
+        they are ahead (a located event cut their last segment), the segment ends where
+        they are at the latest (``cosim.solvers.hybrid_fmus``)."""
+        fmus = self.fmus
+        if fmus.arrived(t):
+            fmus.step(self, t, target)
+        elif fmus.until < target:
+            target = fmus.until
+            at_grid = coincident(target, grid)
+            if at_grid:
+                target = grid
+        return target, at_grid
+
     def _locate(self, t: float, start: list[float], t1: float, z1: list[float]):
         """The earliest crossing event in (t, t1]: (its time, the state and values there)."""
         def probe(tau: float):
             state = self.integrate_from(t, start, tau - t)
-            self.evaluate_state(tau, state)
+            self.probing = True
+            try:
+                self.evaluate_state(tau, state)
+            finally:
+                self.probing = False
             return self.crossing_values(tau), state
 
         def width(b: float) -> float:
@@ -195,27 +276,34 @@ class HybridMaster(ContinuousMaster):
         return b, state, zb
 
     def _point(self, t: float, z: list[float], fired: list[int], at_grid: bool,
-               record) -> None:
-        """What happens at the point t the segment ended at (module docstring, 1 to 3)."""
+               record, completed: list[int] = ()) -> None:
+        """What happens at the point t the segment ended at (module docstring, 1 to 3);
+        ``completed``: the model-exchange FMUs asking for event mode there."""
         if coincident(t, self.upcoming):
             timed = [i for i, v in self.next_time.items() if v is not None and coincident(v, t)]
             clocks = [c for c in self.clocks if coincident(c.next, t)]
+            timed_fmus = self.me.timed(t) if self.has_me else []
         else:
-            timed, clocks = [], []
+            timed, clocks, timed_fmus = [], [], []
+        fmu_events = ([(i, "time", "nextEventTime") for i in timed_fmus] +
+                      [(i, "step", "completedIntegratorStep") for i in completed
+                       if i not in timed_fmus]) if self.has_me else []
         k = self.k + 1 if at_grid else None
         self.now = (self.instants(k) if at_grid else set()) | {c.index for c in clocks}
         history = [i for i in timed if self.blocks[i].history_events]
         loud = [i for i in timed if not self.blocks[i].history_events]
-        event = bool(fired or loud)
+        event = bool(fired or loud or fmu_events)
         if event:
             record(t, self.values[:], grid=False)            # just before the event
-            self._events(t, z, fired, loud)
+            self._events(t, z, fired, loud, fmu_events)
         else:
             self.crossings.accept(z)
         if history:
             self._store_history(t, history)
         if event or self.now or history:   # at a plain grid point evaluate_state did it all
             self.evaluate_at(t)
+            if self.has_me and self._input_events(t):
+                event = True
             if self.now and len(self.crossings):            # outputs that jumped at an
                 z = self.crossing_values(t)                  # instant may fire crossings
                 again = self.crossings.fired(z)
@@ -230,7 +318,7 @@ class HybridMaster(ContinuousMaster):
             self.next_time[i] = self._next_time_event(i, t)
         if self.stop_reason is None:
             self._updates(t, k)
-        if timed or clocks:
+        if timed or clocks or self.has_me:
             self.upcoming = self._upcoming()
         if event or self.now or history:
             self.epoch += 1                  # x, d or held outputs may have jumped
@@ -270,95 +358,6 @@ class HybridMaster(ContinuousMaster):
                                                  self.d[i], TIME_EVENT)
             self._apply(t, i, TIME_EVENT, reset)
 
-    # -- events ----------------------------------------------------------------------
-    def _events(self, t: float, z: list[float], fired: list[int], timed: list[int]) -> None:
-        """The events at t: time events first, then crossings; resets, outputs again, and
-        the event iteration until no crossing fires (module docstring)."""
-        crossings = self.crossings
-        before = crossings.side[:]
-        crossings.accept(z)
-        pending = [(i, TIME_EVENT, "time", "next_time_event") for i in timed]
-        pending += [(crossings.crossings[j].block, crossings.crossings[j].name,
-                     "zero_crossing", crossings.crossings[j].name) for j in fired]
-        for _ in range(self.max_iterations):
-            self._count(t, pending)
-            resets = []
-            for i, name, kind, function in pending:
-                self.current = i
-                self.events.append((t, self.names[i], kind, function))
-                resets.append((i, name, self.blocks[i].call_on_event(
-                    FLOAT_MATH, t, self.x[i], self.inputs_of(i), self.d[i], name)))
-            changed = {i for i, name, reset in resets if self._apply(t, i, name, reset)}
-            instants = self.now
-            self.now = instants | (changed & self.held)   # a reset held block: evaluated
-            self.evaluate_at(t)
-            self.now = instants
-            again = crossings.settle(before, z, self.crossing_values(t)) if len(crossings) \
-                else []
-            if not again:
-                return
-            pending = [(crossings.crossings[j].block, crossings.crossings[j].name,
-                        "zero_crossing", crossings.crossings[j].name) for j in again]
-        names = sorted({self.names[i] for i, _, _, _ in pending})
-        raise SimulationError(f"the event iteration did not settle after "
-                              f"max_event_iterations = {self.max_iterations} iterations at one "
-                              f"instant (crossings of block(s) {', '.join(names)} keep firing)",
-                              block=names[0], time=t)
-
-    def _count(self, t: float, pending: list) -> None:
-        """Chattering and Zeno: a block's crossing events closer than min_event_interval,
-        or too many events in one communication step, are a SimulationError."""
-        self.events_in_step += len(pending)
-        if self.events_in_step > MAX_EVENTS_PER_STEP:
-            raise SimulationError(f"more than {MAX_EVENTS_PER_STEP} events within one "
-                                  f"communication step (chattering)",
-                                  block=self.names[pending[0][0]], time=t)
-        window = self.min_interval * max(1.0, abs(t))
-        for i, _, kind, function in pending:
-            last = self.last_event.get(i)
-            if kind == "zero_crossing" and last is not None and 0.0 < t - last <= window:
-                raise SimulationError(f"crossing '{function}' fired {t - last:.3g} s after the "
-                                      f"block's previous event, closer than min_event_interval "
-                                      f"x max(1, |t|) = {window:.3g} s (chattering or Zeno)",
-                                      block=self.names[i], time=t)
-            if kind == "zero_crossing":
-                self.last_event[i] = t
-
-    def _apply(self, t: float, i: int, name: str, reset) -> bool:
-        """Apply block i's Reset of its event ``name``; True if it changed x or d."""
-        if reset is None:
-            return False
-        block, where = self.blocks[i], self.names[i]
-        if not isinstance(reset, Reset):
-            raise SimulationError(f"on_event returned {type(reset).__name__} (expected a Reset "
-                                  f"or None)", block=where, time=t)
-        if reset.stop and self.stop_reason is None:
-            self.stop_reason = reset.reason or (f"block '{where}' asked to stop at its event "
-                                                f"'{name}' at t = {t:.12g} s")
-        changed = False
-        for kind, new, size in (("x", reset.x, block.state_size),
-                                ("d", reset.d, block.discrete_size)):
-            if new is None:
-                continue
-            if len(new) != size:
-                raise SimulationError(f"Reset({kind}=...) of event '{name}' has {len(new)} "
-                                      f"value(s), for a state of {size}", block=where, time=t)
-            (self.x if kind == "x" else self.d)[i] = [float(v) for v in new]
-            changed = True
-        return changed
-
-    def _next_time_event(self, i: int, t: float) -> float | None:
-        """Block i's next time event after t, checked to be after t."""
-        self.current = i
-        value = self.blocks[i].next_time_event(t)
-        if value is None:
-            return None
-        value = float(value)
-        if not value > t or coincident(value, t) or not math.isfinite(value):
-            raise SimulationError(f"next_time_event({t:.12g}) returned {value!r}, not a time "
-                                  f"after t", block=self.names[i], time=t)
-        return value
-
 
 def simulate_hybrid(diagram: Diagram, wiring: Wiring,
                     recorded: list[tuple[int, int, slice]] | None = None,
@@ -391,6 +390,8 @@ def simulate_hybrid(diagram: Diagram, wiring: Wiring,
         run.stopped_by(error, master.failure, time=master.time)
     del records[len(times):]
     run.finish(started, progress)
+    if master.adaptive is not None:
+        run.step_control = master.adaptive.stats.summary(master.adaptive.tolerance)
     if run.error is None and master.stop_reason is not None:
         run.status, run.message = "stopped", master.stop_reason
         run.stop_reason = master.stop_reason

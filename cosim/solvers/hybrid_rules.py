@@ -30,29 +30,51 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
     if settings.solver == "monolithic" and settings.method == "adams":
         raise refuse("method adams (odeint) has no dense output for the event search",
                      "use method: LSODA, BDF, Radau, RK45 or DOP853")
-    if settings.coupling != "continuous" and settings.solver == "cosim":
-        raise refuse(f"coupling {settings.coupling} holds inputs over a step",
-                     "use coupling: continuous")
-    if settings.step_control is not None:
-        raise refuse("step_control does not cut its steps at events yet",
-                     "use a fixed step")
+    if settings.coupling == "gauss-seidel" and settings.solver == "cosim":
+        raise refuse("coupling gauss-seidel holds inputs over a step in sequence, which the "
+                     "hybrid master does not do yet", "use coupling: continuous or jacobi")
+    if settings.engine == "compiled" and settings.solver == "cosim":
+        if settings.coupling != "continuous":
+            raise refuse(f"simulation: engine: compiled runs coupling: continuous only with "
+                         f"hybrid blocks (coupling {settings.coupling} runs on the interpreted "
+                         f"hybrid master)", "use engine: interpreted, or leave engine unset")
+        if settings.step_control is not None:
+            raise refuse("simulation: engine: compiled runs a fixed step with hybrid blocks "
+                         "(step_control runs on the Python hybrid master)",
+                         "use engine: generated or interpreted, or a fixed step")
     for other, b in zip(wiring.names, wiring.blocks):
-        if b.self_stepping:
-            raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: the "
-                               f"hybrid master does not run FMUs yet", file=diagram.file,
-                               line=b.source_line)
+        if b.self_stepping and settings.solver == "monolithic":
+            raise DiagramError(f"block '{other}' steps itself (an FMU) and block '{name}' is "
+                               f"hybrid: the monolithic solver integrates native blocks only",
+                               file=diagram.file, line=b.source_line)
         if b.has_update:
             problem = sample_period_problem(diagram, other, b)
             if problem is not None:
                 raise DiagramError(problem, file=diagram.file, line=b.source_line)
-            if b.state_size:
-                raise DiagramError(f"block '{other}' ({b.type_name}) has update and a "
-                                   f"continuous state; the master runs discrete blocks "
-                                   f"without one", file=diagram.file, line=b.source_line)
     for loop in wiring.loops:
-        if any(wiring.blocks[i].is_hybrid for i in loop.blocks):
-            raise refuse(f"the algebraic {loop.description} contains a hybrid block",
-                         "break the loop")
+        held = [i for i in loop.blocks if wiring.blocks[i].has_update
+                and not wiring.blocks[i].state_size]
+        if held:
+            other = wiring.names[held[0]]
+            raise DiagramError(f"the algebraic {loop.description} contains block '{other}' "
+                               f"({wiring.blocks[held[0]].type_name}), a discrete block whose "
+                               f"outputs are held between its instants: the loop solver "
+                               f"solves a loop at every evaluation (give the loop a "
+                               f"unit_delay, or make the block's output not depend on its "
+                               f"input)", file=diagram.file,
+                               line=wiring.blocks[held[0]].source_line)
+    if settings.coupling == "jacobi" and settings.solver == "cosim":
+        for other, b in zip(wiring.names, wiring.blocks):
+            if b.self_stepping or b.joins_continuous_system:
+                raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: "
+                                   f"the hybrid master runs FMUs on coupling: continuous only",
+                                   file=diagram.file, line=b.source_line)
+        if settings.engine == "generated":
+            raise refuse("coupling jacobi runs on the interpreted engine with hybrid blocks",
+                         "use engine: interpreted, or leave engine unset")
+        return ("interpreted", f"coupling jacobi with hybrid block(s) "
+                               f"{', '.join(repr(n) for n, _ in hybrid[:3])}: the hybrid "
+                               f"master with held inputs (interpreted)")
     names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
     if settings.solver == "monolithic":
         return ("monolithic", f"solver monolithic: scipy {settings.method} (solve_ivp) "
@@ -77,6 +99,12 @@ def _compiled(diagram: Diagram, wiring: Wiring, traced: list | None,
         if sampled is not None:
             why = (f"block '{sampled}' is a continuous block sampled by its entry's "
                    f"sample_time option, which the hybrid master in C does not hold")
+    if why is None:
+        both = next((n for n, b in zip(wiring.names, wiring.blocks)
+                     if b.has_update and b.state_size), None)
+        if both is not None:
+            why = (f"block '{both}' has update and a continuous state, which the hybrid "
+                   f"master in C (it holds a discrete block's outputs) does not run")
     if why is not None:
         block = next((b for n, b in zip(wiring.names, wiring.blocks)
                       if f"'{n}'" in why), None)
