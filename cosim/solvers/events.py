@@ -5,14 +5,23 @@ communication step (the master's method, ``cosim.core.methods.RK4``), inputs hel
 Events, in the order FMI asks for them:
 
 - time events: the step is cut at the FMU's ``nextEventTime`` and the event handled there;
-- state events: after each RK4 step the event indicators are compared with those at its
-  start; if one changed domain (z > 0 against z <= 0) the crossing is located inside the
-  step by the Illinois variant of regula falsi on the RK4 step from its start (to a time
-  tolerance ``event_tolerance``), the state is moved there and the event handled;
+- state events: after each RK4 step the event indicators are compared with their
+  reference (those at its start); an indicator crossed if its reference was strictly
+  positive and it is now <= 0, or strictly negative and now >= 0 (FMPy's rule); the
+  crossing is located inside the step by the Illinois variant of regula falsi on the RK4
+  step from its start (to a time tolerance ``event_tolerance``), the state is moved there
+  and the event handled;
 - step events: ``completedIntegratorStep`` asked for event mode.
 
 Handling an event (the FMU's event iteration, new states, next event time) is the model's
 business (``ContinuousModel.handle_event``); this module only decides when.
+
+Hysteresis on the sign: after an event the indicators of the event iteration are the new
+reference, and one left at about zero (``|z| <= ZERO_BAND``) is neutral: it crosses
+nothing until it has left the band, and then takes the side it went to as its reference
+without an event (as CVODE deactivates a root function that is zero where it restarts).
+An FMU that leaves an indicator at 0 after its event therefore does not re-fire at every
+step (MapleSim's Rectifier: thousands of events in a millisecond otherwise).
 """
 from __future__ import annotations
 
@@ -23,6 +32,8 @@ from cosim.core.methods import RK4
 
 MAX_EVENTS_PER_STEP = 10_000
 MAX_LOCATE_ITERATIONS = 200
+#: an indicator this close to zero after an event is neutral until it leaves the band
+ZERO_BAND = 1e-10
 
 
 class ContinuousModel(Protocol):
@@ -46,9 +57,24 @@ def rk4_step(f: Callable, t: float, x: list[float], dt: float) -> list[float]:
     return RK4.step(f, t, x, dt)
 
 
-def _changed(before: Sequence[float], after: Sequence[float]) -> list[int]:
-    """Indices of indicators that changed domain (z > 0 versus z <= 0)."""
-    return [i for i, (a, b) in enumerate(zip(before, after)) if (a > 0.0) != (b > 0.0)]
+def _changed(reference: Sequence[float], after: Sequence[float]) -> list[int]:
+    """Indices of indicators that crossed from their reference: strictly positive to
+    <= 0, or strictly negative to >= 0 (a reference of exactly 0 is neutral)."""
+    return [i for i, (a, b) in enumerate(zip(reference, after))
+            if (a > 0.0 and b <= 0.0) or (a < 0.0 and b >= 0.0)]
+
+
+def after_event(z: Sequence[float]) -> list[float]:
+    """The reference after an event: the new indicators, those within ``ZERO_BAND`` of
+    zero neutral (0.0)."""
+    return [0.0 if -ZERO_BAND <= v <= ZERO_BAND else v for v in z]
+
+
+def moved_on(reference: Sequence[float], z: Sequence[float]) -> list[float]:
+    """The reference after a step without a crossing: the indicators at its end, a neutral
+    one kept neutral while it stays within ``ZERO_BAND``."""
+    return [0.0 if a == 0.0 and -ZERO_BAND <= v <= ZERO_BAND else v
+            for a, v in zip(reference, z)]
 
 
 def locate_crossing(probe: Callable[[float], tuple[list[float], Any]], t0: float,
@@ -121,7 +147,7 @@ class EventIntegrator:
     def start(self, t0: float, x0: list[float], next_time: float | None) -> None:
         """Begin at t0 after initialization (its event iteration already done)."""
         self.time, self.x, self.next_time = t0, list(x0), next_time
-        self.z = self.model.indicators(t0, self.x)
+        self.z = after_event(self.model.indicators(t0, self.x))
 
     def advance(self, t: float, h: float) -> list[float]:
         """Integrate from t to t + h (inputs held); return the state at t + h."""
@@ -131,7 +157,7 @@ class EventIntegrator:
         if _changed(self.z, z_now):          # the inputs just set moved an indicator
             self._event(t)
         else:
-            self.z = z_now
+            self.z = moved_on(self.z, z_now)
         dt = h / self.substeps
         t_end = t + h
         events = 0
@@ -178,7 +204,7 @@ class EventIntegrator:
         x1 = rk4_step(model.state_derivatives, t0, x0, target - t0)
         z1 = model.indicators(target, x1)
         if not _changed(z0, z1):
-            self.time, self.x, self.z = target, x1, z1
+            self.time, self.x, self.z = target, x1, moved_on(z0, z1)
             return False
         tau, x_tau = self._locate(t0, x0, z0, target, z1)
         self.time, self.x = tau, x_tau
@@ -204,7 +230,7 @@ class EventIntegrator:
         """The model handled an event at t outside the integrator (a discrete input set at
         a communication point): continue from its states x after it."""
         self.time, self.x, self.next_time = t, list(x), next_time
-        self.z = self.model.indicators(t, self.x)
+        self.z = after_event(self.model.indicators(t, self.x))
         self.event_times.append(t)
 
     def _event(self, t: float) -> None:
@@ -212,6 +238,6 @@ class EventIntegrator:
         model = self.model
         model.indicators(t, self.x)           # put the FMU at (t, x) before event mode
         self.x, self.next_time = model.handle_event(t, self.x)
-        self.z = model.indicators(t, self.x)
+        self.z = after_event(model.indicators(t, self.x))
         self.time = t
         self.event_times.append(t)
