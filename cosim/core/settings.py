@@ -28,6 +28,11 @@ REPLACED = {
     "compiled": "simulation.engine: compiled",
 }
 MONOLITHIC_METHODS = ("LSODA", "adams", "BDF", "Radau", "RK45", "DOP853")
+#: the co-simulation master's continuous system integrated by scipy's implicit variable-step
+#: methods instead of RK4 (``cosim.solvers.implicit``; stiff systems), on the interpreted
+#: engine, continuous coupling; ``rk4`` (or the monolithic default left as it is) is RK4
+IMPLICIT_METHODS = ("bdf", "radau")
+METHODS = MONOLITHIC_METHODS + ("rk4",) + IMPLICIT_METHODS
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,7 @@ class SimulationSettings:
     algebraic_loops: str = "refuse"  # refuse (name the cycle) or solve (Newton iteration)
     error_estimate: str = "richardson"  # richardson (2h, 8h), halving (h/2) or none
     step_control: StepControl | None = None  # adapt the step to an error estimate
-    method: str = "LSODA"        # monolithic solver's method
+    method: str = "LSODA"        # monolithic solver's method; solver cosim: rk4 | bdf | radau
     rtol: float = 1e-8           # monolithic relative tolerance
     atol: float = 1e-10          # monolithic absolute tolerance
     max_step: float = 0.0        # monolithic largest step (0: no limit)
@@ -130,12 +135,44 @@ class SimulationSettings:
         for key, allowed in (("solver", SOLVERS), ("coupling", COUPLINGS),
                              ("algebraic_loops", ALGEBRAIC_LOOPS),
                              ("error_estimate", ERROR_ESTIMATES),
-                             ("method", MONOLITHIC_METHODS)):
+                             ("method", METHODS)):
             if getattr(self, key) not in allowed:
                 raise SettingError(key, f"must be one of {', '.join(allowed)}, "
                                         f"got {getattr(self, key)!r}")
+        self._check_method()
         self._check_engine()
         self._check_step_control()
+
+    @property
+    def implicit_method(self) -> str | None:
+        """``bdf`` or ``radau`` where the master integrates its continuous system by scipy's
+        implicit method (``method`` on solver cosim), else None (RK4)."""
+        method = self.method.lower()
+        return method if self.solver == "cosim" and method in IMPLICIT_METHODS else None
+
+    def _check_method(self) -> None:
+        """rk4 is the master's; bdf / radau on the monolithic solver are scipy's BDF / Radau;
+        the master's implicit methods need the continuous coupling, without step control."""
+        if self.solver == "monolithic":
+            if self.method == "rk4":
+                raise SettingError("method", "rk4 is the co-simulation master's method; the "
+                                             "monolithic solver takes one of "
+                                             f"{', '.join(MONOLITHIC_METHODS)}")
+            self.method = {"bdf": "BDF", "radau": "Radau"}.get(self.method, self.method)
+            return
+        if self.implicit_method is None:
+            return
+        if self.coupling != "continuous":
+            raise SettingError("method", f"{self.method} integrates the continuous system of "
+                                         f"the continuous coupling, but 'coupling' is "
+                                         f"{self.coupling} (an FMU block's own integrator: "
+                                         f"bdf sets it for a model-exchange FMU)")
+        if self.step_control is not None:
+            raise SettingError("method", f"{self.method} chooses its own steps within each "
+                                         f"communication step: drop step_control")
+        if self.engine not in (None, "interpreted"):
+            raise SettingError("method", f"{self.method} runs on the interpreted engine, but "
+                                         f"'engine' is {self.engine} (drop one of the two)")
 
     def _check_step_control(self) -> None:
         control = self.step_control

@@ -18,6 +18,7 @@ numbers. ``cosim.solvers.interpreted`` keeps the held-input couplings (Jacobi, G
 """
 from __future__ import annotations
 
+import logging
 import time as clock
 
 from cosim.core.diagram import Diagram, Wiring
@@ -26,6 +27,7 @@ from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4
 from cosim.solvers.events import EventIntegrator
 from cosim.solvers.extrapolation import Extrapolator
+from cosim.solvers.implicit import ImplicitIntegrator
 from cosim.solvers.plan import (
     Roles,
     block_roles,
@@ -38,6 +40,9 @@ from cosim.solvers.plan import (
 )
 from cosim.solvers.raw import Progress, RawRun, divergence_message
 from cosim.solvers.steppers import make_stepper
+from cosim.solvers.stiffness import stiff_mode, stiffness_warning
+
+LOG = logging.getLogger(__name__)
 
 
 def simulate_continuous(diagram: Diagram, wiring: Wiring,
@@ -70,6 +75,22 @@ def simulate_continuous(diagram: Diagram, wiring: Wiring,
         run.stopped_by(error, master.failure, time=master.time)
     del times[len(records):]      # an interrupt between the two appends: the pairs only
     return run.finish(started, progress)
+
+
+def warn_if_stiff(diagram: Diagram, wiring: Wiring, states: list[float], t: float) -> None:
+    """After a generated run that ended at t (s) with the blocks' states ``states`` (flat,
+    in block order): the stiffness estimate of ``ContinuousMaster.check_stiffness`` there
+    (the generated loop has no check of its own within the run)."""
+    master = ContinuousMaster(diagram, wiring)
+    if master.stiffness_due is None:
+        return
+    start = 0
+    for i, block in enumerate(wiring.blocks):
+        size = block.state_size
+        master.x[i] = states[start:start + size]
+        start += size
+    master.evaluate_at(t, every_block=True)
+    master.check_stiffness(t, master.system.start(t))
 
 
 def locate_step_failure(diagram: Diagram, wiring: Wiring, x: list[list[float]],
@@ -116,8 +137,21 @@ class ContinuousMaster:
         for i in roles.continuous:
             if blocks[i].joins_continuous_system:
                 blocks[i].join_continuous_system()
+        #: simulation.method bdf | radau: scipy's implicit integration instead of RK4
+        self.implicit = diagram.settings.implicit_method
+        self.tolerances = (diagram.settings.rtol, diagram.settings.atol)
+        #: the continuous system's right-hand side changes only with t and its state (no
+        #: stepped or sampled block feeding it): an implicit solver goes on across points
+        self.autonomous = not (self.stepped or self.sampled or roles.discrete)
         self.events = _SystemEvents(self, blocks) if self.joined else None
+        self.implicit_system = _ImplicitSystem(self) if self.implicit and not self.joined \
+            and roles.integrated else None
         self.held = {i for i, _, _ in roles.sampled} | set(roles.discrete)
+        #: RK4: the stiffness estimate after steps 1, 10, 100, ... until it warns once
+        #: (not for the error estimate's runs at other steps: ``error_estimate._with_step``)
+        self.stiffness_due = 1 if roles.integrated and not self.implicit \
+            and not getattr(diagram, "estimating", False) else None
+        self.steps_taken = 0
         self.every = evaluation_steps(wiring, plan)
         self.checked = roles.integrated + [i for i in self.held if blocks[i].state_size]
         self.now: set[int] = set()
@@ -168,7 +202,33 @@ class ContinuousMaster:
         if self.events is not None:
             self.system.finish(self.events.advance(t, h, self.system.start(t)))
             return
-        self.system.finish(self.rk4(t, h, self.substeps))
+        if self.implicit_system is not None:
+            self.system.finish(self.implicit_system.advance(t, h, self.system.start(t)))
+            return
+        state = self.rk4(t, h, self.substeps)
+        self.system.finish(state)
+        self.steps_taken += 1
+        if self.steps_taken == self.stiffness_due:
+            self.check_stiffness(t + h, state)
+
+    def check_stiffness(self, t: float, state: list[float]) -> None:
+        """Warn (once) if the continuous system at (t, state) is stiff for RK4 at its step
+        (``cosim.solvers.stiffness``); next check after ten times as many steps. The
+        probes leave the blocks' states as they were (the next point evaluates every
+        output again)."""
+        dt = self.h / self.substeps
+        mode = stiff_mode(self.system.derivatives, t, state, dt)
+        self.system.finish(state)
+        self.system.t_now = None
+        if mode is None:
+            self.stiffness_due = 10 * self.stiffness_due
+            return
+        self.stiffness_due = None
+        names = [self.names[i] for i, _, _, _, _ in self.system.integrated]
+        what = "the continuous system (" + ", ".join(names[:4]) + (", ..." if len(names) > 4
+                                                                   else "") + ")"
+        self.stiffness = stiffness_warning(mode, t, dt, what)
+        LOG.warning("%s", self.stiffness)
 
     def rk4(self, t: float, h: float, steps: int) -> list[float]:
         """``steps`` RK4 steps of h / steps over the continuous system from t (its outputs
@@ -270,8 +330,13 @@ class _SystemEvents:
         self.slices = {i: (a, b) for i, a, b, _, _ in master.system.integrated}
         self.sources = {i: src for i, _, _, _, src in master.system.integrated}
         first = blocks[master.joined[0]]
-        self.integrator = EventIntegrator(self, master.substeps, first.p.event_tolerance,
-                                          block=", ".join(master.names[i] for i in master.joined))
+        names = ", ".join(master.names[i] for i in master.joined)
+        if master.implicit:
+            self.integrator = ImplicitIntegrator(self, master.implicit, *master.tolerances,
+                                                 block=names)
+        else:
+            self.integrator = EventIntegrator(self, master.substeps, first.p.event_tolerance,
+                                              block=names)
         self.started = False
 
     def advance(self, t: float, h: float, state: list[float]) -> list[float]:
@@ -280,8 +345,13 @@ class _SystemEvents:
             integrator.start(t, state, self._next_time())
             self.started = True
         integrator.x = list(state)
+        jumps = len(integrator.event_times)
         self._input_events(t)
-        x = integrator.advance(t, h)
+        if self.master.implicit:
+            same = self.master.autonomous and len(integrator.event_times) == jumps
+            x = integrator.advance(t, h, same_inputs=same)
+        else:
+            x = integrator.advance(t, h)
         for _, block in self.members:
             block.step_ended()
         return x
@@ -330,6 +400,38 @@ class _SystemEvents:
             block.integrator.event_times.append(t)
         self.system.t_now = None    # the FMUs' discrete states changed: so may the outputs
         return x, self._next_time()
+
+
+class _ImplicitSystem:
+    """The continuous system of native blocks only (no model-exchange FMU joined) as the
+    ``ContinuousModel`` of ``ImplicitIntegrator`` (``simulation.method: bdf | radau``):
+    no event indicators, no events."""
+
+    def __init__(self, master: "ContinuousMaster"):
+        self.system = master.system
+        self.autonomous = master.autonomous
+        self.integrator = ImplicitIntegrator(self, master.implicit, *master.tolerances)
+        self.started = False
+
+    def advance(self, t: float, h: float, state: list[float]) -> list[float]:
+        integrator = self.integrator
+        if not self.started:
+            integrator.start(t, state, None)
+            self.started = True
+        integrator.x = list(state)
+        return integrator.advance(t, h, same_inputs=self.autonomous)
+
+    def state_derivatives(self, t: float, x: list[float]) -> list[float]:
+        return self.system.derivatives(t, x)
+
+    def indicators(self, t: float, x: list[float]) -> list[float]:
+        return []
+
+    def step_completed(self) -> bool:
+        return False
+
+    def handle_event(self, t: float, x: list[float]) -> tuple[list[float], float | None]:
+        return list(x), None
 
 
 class _SteppedBlock:

@@ -90,6 +90,7 @@ def _with_step(diagram: Diagram, factor: float) -> Diagram:
     other = copy.copy(diagram)
     other.settings = replace(diagram.settings, step=diagram.settings.step * factor,
                              record_every=1)
+    other.estimating = True        # no stiffness warning about the estimate's own steps
     return other
 
 

@@ -208,7 +208,7 @@ def _emit_loop_end(writer: Writer, all_states: list[str]) -> None:
     writer.indent -= 2
     writer.line("except (Exception, KeyboardInterrupt) as error:   # a block raised, Ctrl-C")
     writer.line(f"    return rows, k, error, None, ({''.join(n + ', ' for n in all_states)})")
-    writer.line("return rows, k, None, None, ()")
+    writer.line(f"return rows, k, None, None, ({''.join(n + ', ' for n in all_states)})")
 
 
 def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[int, int, slice]],
@@ -874,6 +874,13 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     elif problem is not None:
         run.status = "failed"
         run.error = _failure(diagram, wiring, problem, states, k, t)
+    if settings.coupling == "continuous" and x0 and problem in (None, "diverged"):
+        # the stiffness estimate at the end (or at the start of a run that diverged)
+        from cosim.solvers.continuous import warn_if_stiff   # a cycle at import time
+        if problem is None:
+            warn_if_stiff(diagram, wiring, list(states), t)
+        else:
+            warn_if_stiff(diagram, wiring, list(x0), settings.t_start)
     run.message = str(run.error) if run.error else ""
     if progress is not None:
         progress(1.0)

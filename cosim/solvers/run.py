@@ -78,6 +78,10 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
     settings = diagram.settings
     hybrid = hybrid_engine(diagram, wiring, traced)
     if hybrid is not None:
+        if settings.implicit_method is not None:
+            raise DiagramError(f"simulation: method: {settings.method} is not available for "
+                               f"diagrams with hybrid blocks (events, discrete states): their "
+                               f"master integrates by RK4", file=diagram.file)
         return EngineChoice(*hybrid)
     if settings.solver == "monolithic":
         return EngineChoice("monolithic", f"solver monolithic: scipy {settings.method} with "
@@ -85,6 +89,9 @@ def choose_engine(diagram: Diagram, wiring: Wiring,
     asked = settings.engine
     if asked == "interpreted":
         return EngineChoice("interpreted", "asked for by simulation.engine")
+    if settings.implicit_method is not None:
+        return EngineChoice("interpreted", f"method {settings.method} (scipy's implicit "
+                                           f"integration) runs on the interpreted engine")
     if wiring.loops:
         return _engine_for_loops(diagram, wiring)
     if asked is None and settings.coupling == "gauss-seidel":

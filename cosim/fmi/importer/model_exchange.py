@@ -10,7 +10,7 @@ Two ways, chosen by the master:
 - on the held-input couplings it steps itself: ``advance`` sets the inputs (held over the
   step) and hands the step to ``cosim.solvers.events.EventIntegrator``;
 - with ``integrator: bdf`` or ``radau`` it steps itself on every coupling, by scipy's
-  implicit methods (``cosim.fmi.importer.implicit``), for stiff FMUs.
+  implicit methods (``cosim.solvers.implicit``), for stiff FMUs.
 
 Either way this block is the ``ContinuousModel`` of the events module: state
 derivatives, event indicators, completedIntegratorStep and the FMU's event iteration
@@ -40,10 +40,10 @@ from fmpy.fmi1 import FMICallException
 from cosim.core.errors import DivergenceError
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
-from cosim.fmi.importer.implicit import ImplicitIntegrator
 from cosim.fmi.importer.port_io import is_discrete
 from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
+from cosim.solvers.implicit import ImplicitIntegrator
 
 
 class ModelExchangeFmu(FmuBlock):

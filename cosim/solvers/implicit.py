@@ -1,9 +1,11 @@
-"""A model-exchange FMU's states integrated by an implicit, variable-step method: scipy's
-``solve_ivp`` with BDF or Radau (``integrator: bdf | radau`` on an ME FMU block), for stiff
-FMUs (Reference FMUs' Roberts) that fixed-step RK4 cannot follow at the diagram's step.
+"""Continuous states integrated by an implicit, variable-step method: scipy's BDF or Radau,
+for stiff systems (Reference FMUs' Roberts) that fixed-step RK4 cannot follow at the
+diagram's step: a model-exchange FMU stepping itself (``integrator: bdf | radau`` on its
+block) or the master's whole continuous system (``simulation.method: bdf | radau``,
+``cosim.solvers.continuous``).
 
 The same interface as ``cosim.solvers.events.EventIntegrator`` (``start``, ``advance``,
-``jumped``, ``x``, ``time``, ``event_times``), so the block steps itself with it over each
+``jumped``, ``x``, ``time``, ``event_times``), so the model is stepped with it over each
 communication step, inputs held: each step is cut at the FMU's time events; state events
 are solve_ivp's terminal events on the event indicators (a sign change, located by
 solve_ivp to about machine precision); after each solve_ivp segment completedIntegratorStep
@@ -50,7 +52,9 @@ class ImplicitIntegrator:
         self.z = self.model.indicators(t0, self.x)
 
     def jumped(self, t: float, x: Sequence[float], next_time: float | None) -> None:
-        """An event handled outside the integrator (a discrete input): go on from x."""
+        """An event handled outside the integrator (a discrete input): go on from x (with
+        a new solver)."""
+        self._solver = None
         self.time, self.x, self.next_time = t, list(x), next_time
         self.z = self.model.indicators(t, self.x)
         self.event_times.append(t)
