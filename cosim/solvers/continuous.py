@@ -89,8 +89,13 @@ def warn_if_stiff(diagram: Diagram, wiring: Wiring, states: list[float], t: floa
         size = block.state_size
         master.x[i] = states[start:start + size]
         start += size
-    master.evaluate_at(t, every_block=True)
-    master.check_stiffness(t, master.system.start(t))
+    try:
+        master.evaluate_at(t, every_block=True)
+        for block in master.stepped:            # their outputs held at t for the probes
+            block.outputs.push(t, [e for port in master.values[block.index] for e in port])
+        master.check_stiffness(t, master.system.start(t))
+    except Exception as error:       # an estimate: never the run's failure  # noqa: BLE001
+        LOG.debug("no stiffness estimate at t = %g s: %s", t, error)
 
 
 def locate_step_failure(diagram: Diagram, wiring: Wiring, x: list[list[float]],

@@ -17,8 +17,8 @@ import numpy as np
 
 #: lambda dt counts as stiff when lambda dt / MARGIN is outside RK4's stability region
 MARGIN = 0.75
-#: above this many states the estimate is skipped (an n x n eigenproblem per check)
-MAX_STATES = 400
+#: above this many states the estimate is skipped (n + 1 evaluations of the system per check)
+MAX_STATES = 100
 
 
 def rk4_stable(z: complex) -> bool:

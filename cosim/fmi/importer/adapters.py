@@ -70,12 +70,15 @@ def checked(function, name: str) -> Callable[..., None]:
     return call
 
 
-def _continuous_calls(slave, names: dict[str, str]) -> dict[str, Callable]:
-    """The model-exchange calls by role, bound and checked: ``names`` role -> FMI name."""
+def _continuous_calls(slave, names: dict[str, str], check: bool = True) -> dict[str, Callable]:
+    """The model-exchange calls by role, bound and checked: ``names`` role -> FMI name
+    (``check`` False: the bare ctypes functions, returning the status)."""
     argtypes = {"set_time": [ctypes.c_void_p, ctypes.c_double]}
-    return {role: checked(bound_function(slave, name, argtypes.get(
-        role, [ctypes.c_void_p, _DOUBLES, ctypes.c_size_t])), name)
-        for role, name in names.items()}
+    bound = {role: bound_function(slave, name, argtypes.get(
+        role, [ctypes.c_void_p, _DOUBLES, ctypes.c_size_t])) for role, name in names.items()}
+    if not check:
+        return bound
+    return {role: checked(function, names[role]) for role, function in bound.items()}
 
 
 class FmiAdapter:
@@ -161,9 +164,10 @@ class FmiAdapter:
     def needs_completed_integrator_step(self, description: ModelDescription) -> bool:
         raise NotImplementedError
 
-    def continuous_calls(self, slave) -> dict[str, Callable]:
+    def continuous_calls(self, slave, check: bool = True) -> dict[str, Callable]:
         """The model-exchange calls by role: set_time(c, t), set_states(c, x, nx),
-        get_derivatives(c, dx, nx), get_indicators(c, z, nz), get_states(c, x, nx)."""
+        get_derivatives(c, dx, nx), get_indicators(c, z, nz), get_states(c, x, nx);
+        checked (FMICallException), or with ``check`` False the bare ctypes functions."""
         raise NotImplementedError
 
     def update_discrete_states(self, slave) -> Callable[[], tuple[bool, bool, bool, float]]:
@@ -294,11 +298,13 @@ class Fmi2Adapter(FmiAdapter):
     def needs_completed_integrator_step(self, description) -> bool:
         return bool(description.modelExchange.needsCompletedIntegratorStep)
 
-    def continuous_calls(self, slave):
-        return _continuous_calls(slave, {
-            "set_time": "fmi2SetTime", "set_states": "fmi2SetContinuousStates",
-            "get_derivatives": "fmi2GetDerivatives", "get_indicators": "fmi2GetEventIndicators",
-            "get_states": "fmi2GetContinuousStates"})
+    CONTINUOUS = {"set_time": "fmi2SetTime", "set_states": "fmi2SetContinuousStates",
+                  "get_derivatives": "fmi2GetDerivatives",
+                  "get_indicators": "fmi2GetEventIndicators",
+                  "get_states": "fmi2GetContinuousStates"}
+
+    def continuous_calls(self, slave, check: bool = True):
+        return _continuous_calls(slave, self.CONTINUOUS, check)
 
     def update_discrete_states(self, slave):
         def update():
@@ -429,12 +435,13 @@ class Fmi3Adapter(FmiAdapter):
     def needs_completed_integrator_step(self, description) -> bool:
         return True        # FMI 3: completedIntegratorStep may always be called
 
-    def continuous_calls(self, slave):
-        return _continuous_calls(slave, {
-            "set_time": "fmi3SetTime", "set_states": "fmi3SetContinuousStates",
-            "get_derivatives": "fmi3GetContinuousStateDerivatives",
-            "get_indicators": "fmi3GetEventIndicators",
-            "get_states": "fmi3GetContinuousStates"})
+    CONTINUOUS = {"set_time": "fmi3SetTime", "set_states": "fmi3SetContinuousStates",
+                  "get_derivatives": "fmi3GetContinuousStateDerivatives",
+                  "get_indicators": "fmi3GetEventIndicators",
+                  "get_states": "fmi3GetContinuousStates"}
+
+    def continuous_calls(self, slave, check: bool = True):
+        return _continuous_calls(slave, self.CONTINUOUS, check)
 
     def update_discrete_states(self, slave):
         def update():

@@ -40,6 +40,7 @@ from fmpy.fmi1 import FMICallException
 from cosim.core.errors import DivergenceError
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
+from cosim.fmi.importer.me_stages import stage_calls
 from cosim.fmi.importer.port_io import is_discrete
 from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
@@ -83,7 +84,17 @@ class ModelExchangeFmu(FmuBlock):
 
     def start(self, t0: float, h: float) -> None:
         self.joined = False
+        self._drop_stage_calls()
         super().start(t0, h)
+
+    def stop(self) -> None:
+        self._drop_stage_calls()
+        super().stop()
+
+    def _drop_stage_calls(self) -> None:
+        """The last run's fast stage calls (``me_stages``) go with its instance."""
+        self.__dict__.pop("outputs", None)
+        self.__dict__.pop("derivatives", None)
 
     def _buffers(self) -> None:
         super()._buffers()
@@ -98,8 +109,15 @@ class ModelExchangeFmu(FmuBlock):
         return adapter_for(self.fmu.version).event_indicator_count(self.fmu.description) > 0
 
     def join_continuous_system(self) -> None:
-        """From now on the master integrates the states (``x`` of outputs, derivatives)."""
+        """From now on the master integrates the states (``x`` of outputs, derivatives);
+        where they apply, ``outputs`` and ``derivatives`` become the fast stage calls of
+        ``cosim.fmi.importer.me_stages`` (bound by whoever binds them from now on: the
+        generated loop)."""
         self.joined = True
+        if "outputs" not in self.__dict__:
+            fast = stage_calls(self)
+            if fast is not None:
+                self.outputs, self.derivatives = fast
 
     def step_ended(self) -> None:
         """Joined: the master's step ended; its next outputs call is at a communication
@@ -157,9 +175,11 @@ class ModelExchangeFmu(FmuBlock):
         get_z, get_x = f["get_indicators"], f["get_states"]
         self._update = calls.update_discrete_states(slave)
         nx, nz, xs, dxs, zs = self.nx, self.nz, self._x, self._dx, self._z
+        point = self._point = [None, None]    # what the fast stage calls last set
         def set_model_time(t: float) -> None:
             self.model_time = t            # for a failure's time: a joined FMU's own
-            set_time(c, t)                 # integrator does not advance
+            point[0] = point[1] = None     # integrator does not advance
+            set_time(c, t)
         self._set_time = set_model_time
         self._set_states = lambda: set_x(c, xs, nx)
         self._get_derivatives = lambda: get_dx(c, dxs, nx)
@@ -298,6 +318,7 @@ class ModelExchangeFmu(FmuBlock):
         """The event iteration (clocks ticking at t activated), then continuous-time mode;
         (x, the next time event: the FMU's or a clock tick)."""
         next_time = self._update_discrete_states(t)
+        self._point[0] = self._point[1] = None
         self.instance.enter_continuous_time_mode()
         if self.nx:
             self._get_states()
