@@ -143,6 +143,15 @@ class EventIntegrator:
         self.next_time: float | None = None
         self.time = 0.0
         self.event_times: list[float] = []
+        #: a time event at the very end of a step is left to the next point (the model
+        #: handles it there with the inputs of that point: ``due``), not handled with the
+        #: inputs held from the step's start
+        self.defer_end_events = False
+
+    def due(self, t: float) -> bool:
+        """A time event (left pending) is due at t (s)."""
+        nt = self.next_time
+        return nt is not None and abs(nt - t) <= 1e-12 * max(1.0, abs(t))
 
     def start(self, t0: float, x0: list[float], next_time: float | None) -> None:
         """Begin at t0 after initialization (its event iteration already done)."""
@@ -153,6 +162,8 @@ class EventIntegrator:
         """Integrate from t to t + h (inputs held); return the state at t + h."""
         model = self.model
         self.time = t
+        if self.defer_end_events and self.due(t):     # left from the step before
+            self._event(t)
         z_now = model.indicators(t, self.x)
         if _changed(self.z, z_now):          # the inputs just set moved an indicator
             self._event(t)
@@ -165,6 +176,8 @@ class EventIntegrator:
         while True:
             grid = t_end if j == self.substeps else t + j * dt
             target, timed = self._target(grid)
+            if timed and grid == t_end and target == grid and self.defer_end_events:
+                timed = False                 # handled at the next point, with its inputs
             if target > self.time:
                 if self._rk4_to(target):
                     events += 1

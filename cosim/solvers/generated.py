@@ -845,7 +845,7 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     settings = diagram.settings
     if settings.coupling == "continuous":
         roles = block_roles(diagram, wiring)
-        stopped = join_or_stop(diagram, wiring, roles.continuous, progress)
+        stopped = join_or_stop(diagram, wiring, roles.continuous + roles.stepped, progress)
         if stopped is not None:
             return stopped
         generated = generate_continuous_loop(wiring, roles, recorded, settings.substeps,
@@ -899,6 +899,10 @@ def join_continuous_system(wiring: Wiring, indices) -> None:
                 raise EngineCannotRun(f"the FMU has a time event at "
                                       f"{block.next_event_time:g} s, which only the "
                                       f"interpreted engine handles", block=wiring.names[i])
+        elif block.self_stepping and getattr(block, "called_problem", None) is not None:
+            # a model-exchange FMU that found out at initialization that it steps itself
+            # (a time event of an FMU without state): not the generated loop's
+            raise EngineCannotRun(block.called_problem, block=wiring.names[i])
 
 
 def join_or_stop(diagram: Diagram, wiring: Wiring, indices,

@@ -5,7 +5,8 @@ then parameters, inputs, outputs, states and (with Model Exchange) state derivat
 Names: parameters ``<block>.<param>`` / ``<block>.<param>[i]``, ports
 ``<block>.<port>[i]``, states ``<block>.state[i]``, derivatives ``der(<block>.state[i])``.
 Output dependencies come from the symbols under each output's expression (element-wise,
-so an importer learns exactly which outputs feed an input through).
+so an importer learns exactly which outputs feed an input through); a sampled block's held
+output is ``discrete`` and depends on what its expression at the instants reads.
 """
 from __future__ import annotations
 
@@ -49,11 +50,33 @@ def crossings_of(model: GroupModel) -> list:
     return model.hybrid.crossings if model.hybrid is not None else []
 
 
+def _held_exprs(model: GroupModel) -> dict[int, Expr]:
+    """A hybrid group's held outputs: index of ``Symbol("yh", (j,))`` -> the expression
+    evaluated at the discrete block's instants."""
+    if model.hybrid is None:
+        return {}
+    return {h.offset + k: e for h in model.hybrid.held for k, e in enumerate(h.exprs)}
+
+
+def is_held_output(expr: Expr, model: GroupModel) -> bool:
+    """An output that changes only at events: it reads held outputs or discrete states
+    and no input, state or time (a sampled block's output): variability discrete, so an
+    importer holds it between communication points instead of extrapolating it."""
+    kinds = {s.kind for s in symbols_in([expr])}
+    return bool(kinds & {"yh", "d"}) and not kinds & {"u", "x", "time"}
+
+
 def dependency_references(expr: Expr, model: GroupModel, with_states: bool) -> list[int]:
-    """Value references of the knowns ``expr`` depends on: inputs, states (ME), time."""
+    """Value references of the knowns ``expr`` depends on: inputs, states (ME), time; a
+    held output counts what its expression at the instants reads (a sampled block that
+    feeds its input through: its output at an instant is computed from the input there)."""
     vr = value_references(model)
     refs = set()
-    for s in symbols_in([expr]):
+    symbols = set(symbols_in([expr]))
+    held = _held_exprs(model)
+    for s in [s for s in symbols if s.kind == "yh" and s.index[0] in held]:
+        symbols |= set(symbols_in([held[s.index[0]]]))
+    for s in symbols:
         if s.kind == "u":
             refs.add(vr["u"] + s.index[0])
         elif s.kind == "x" and with_states:
@@ -97,7 +120,9 @@ def _variables(model: GroupModel, me: bool) -> Iterable[tuple[int, dict, dict]]:
         yield vr["u"] + k, dict(name=s.name, causality="input", variability="continuous"), \
             dict(start="0.0", unit=s.unit or None)
     for k, s in enumerate(model.outputs):
-        yield vr["y"] + k, dict(name=s.name, causality="output", variability="continuous",
+        held = is_held_output(model.output_exprs[k], model)
+        yield vr["y"] + k, dict(name=s.name, causality="output",
+                                variability="discrete" if held else "continuous",
                                 initial="calculated"), dict(unit=s.unit or None)
     for k, s in enumerate(model.states):
         start = model.state_start[k]

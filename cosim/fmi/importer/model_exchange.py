@@ -140,6 +140,12 @@ class ModelExchangeFmu(FmuBlock):
             self.integrator.start(t0, x0, next_time)
             self.initial_state = list(x0)          # for the master, if the FMU joins it
             self.next_event_time = next_time
+            if not self.nx and next_time is not None:
+                # a time event known only now (no state, indicator or discrete output
+                # said so: an exported sampled block's instants): it steps itself, as
+                # configure makes those with events do
+                self.joins_continuous_system = False
+                self.integrator.defer_end_events = self.p.integrator == "rk4"
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t0, "initialising")
 
@@ -147,8 +153,10 @@ class ModelExchangeFmu(FmuBlock):
         """RK4 with ``substeps`` (``EventIntegrator``), or scipy's BDF/Radau with rtol the
         block's tolerance (else the FMU's default experiment's, else 1e-6)."""
         if self.p.integrator == "rk4":
-            return EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
-                                   block=self.name)
+            integrator = EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
+                                         block=self.name)
+            integrator.defer_end_events = not self.joins_continuous_system
+            return integrator
         rtol = self.tolerance or 1e-6
         atol = self.p.atol if self.p.atol is not None else rtol * 1e-3
         return ImplicitIntegrator(self, self.p.integrator, rtol, atol, block=self.name)
@@ -190,7 +198,28 @@ class ModelExchangeFmu(FmuBlock):
     def outputs(self, m, t, x, u):
         if self.joined:
             self._at(t, x, u)
+        elif getattr(self, "integrator", None) is not None and self.integrator.due(t) \
+                and getattr(self.integrator, "defer_end_events", False):
+            self._point_time_event(t, u)
         return super().outputs(m, t, x, u)
+
+    def _point_time_event(self, t: float, u) -> None:
+        """Stepping itself, a time event at communication point t (left by the step that
+        ended there) is handled now, before the outputs are read, with the inputs the
+        outputs depend on at t (as fmpy applies the inputs at the event time and records
+        after it; those not fed through keep the values of the step before)."""
+        fed = [e for i in self._fed for e in u[i]] if self._fed else []
+        try:
+            if fed:
+                self._in_fed.set(fed)
+                self._last_inputs = None
+            integrator = self.integrator
+            self.indicators(t, integrator.x)              # the FMU at (t, x)
+            x, next_time = self.handle_event(t, integrator.x)
+            integrator.jumped(t, x, next_time)
+            self.next_event_time = next_time
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, "handling a time event")
 
     # -- discrete inputs: in event mode --------------------------------------------------
     def _discrete_at_point(self, t: float, u) -> None:

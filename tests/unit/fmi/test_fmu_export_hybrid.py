@@ -304,3 +304,30 @@ def test_export_ssp_carries_a_discrete_block_and_its_sampling(tmp_path, cli):
     export_ssp(d, out, {"loop": ["pi", "plant"]})
     ours = cosim.run(load_diagram(out))
     assert np.max(np.abs(np.asarray(ours["loop.plant_y"]).ravel() - y_master)) <= 1e-12
+
+
+def test_a_two_component_ssp_of_the_pi_loop_gives_the_masters_numbers(tmp_path):
+    """The PI and its plant as two ME FMUs of one SSP (was 0.57 off in y): the PI's FMU
+    has no state, no indicator and a time event known only after initialization, so it
+    steps itself and handles the time event at each of its instants with the input there;
+    its held output is exported ``discrete`` (held, not extrapolated) and depending on y
+    (read at the instant, so the plant is evaluated first). Measured 2e-15."""
+    from cosim.ssp.writer import export_ssp
+    d = discrete_pi()
+    run = cosim.run(d)
+    _, y_master = grid_values(run.time, run["plant.y"])
+    out = tmp_path / "two.ssp"
+    export_ssp(d, out, {"pi": ["pi"], "plant": ["plant"]})
+    diagram = load_diagram(out)
+    ours = cosim.run(diagram)
+    assert ours.summary["status"] == "ok", ours.summary.get("message")
+    assert np.max(np.abs(np.asarray(ours["plant.plant_y"]).ravel() - y_master)) <= 1e-12
+    assert diagram.blocks["pi"].event_times[:3] == pytest.approx([0.01, 0.02, 0.03])
+    import zipfile
+    with zipfile.ZipFile(out) as archive:
+        (tmp_path / "pi.fmu").write_bytes(archive.read("resources/pi.fmu"))
+    description = read_model_description(str(tmp_path / "pi.fmu"))
+    u = next(v for v in description.modelVariables if v.name == "pi.u[0]")
+    y = next(v for v in description.modelVariables if v.name == "pi.y[0]")
+    assert u.variability == "discrete"
+    assert description.outputs[0].dependencies == [y]
