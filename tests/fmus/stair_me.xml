@@ -10,6 +10,8 @@
         initial="exact"><Real start="1"/></ScalarVariable>
     <ScalarVariable name="period" valueReference="1" causality="parameter" variability="fixed"
         initial="exact"><Real start="1"/></ScalarVariable>
+    <ScalarVariable name="stop_count" valueReference="2" causality="parameter" variability="fixed"
+        initial="exact"><Real start="1e300"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -37,7 +37,7 @@ import ctypes
 
 from fmpy.fmi1 import FMICallException
 
-from cosim.core.errors import DivergenceError
+from cosim.core.errors import DivergenceError, SimulationStopped
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
 from cosim.fmi.importer.me_stages import stage_calls
@@ -84,6 +84,7 @@ class ModelExchangeFmu(FmuBlock):
 
     def start(self, t0: float, h: float) -> None:
         self.joined = False
+        self._pending_stop: SimulationStopped | None = None
         self._drop_stage_calls()
         super().start(t0, h)
 
@@ -200,7 +201,10 @@ class ModelExchangeFmu(FmuBlock):
             self._at(t, x, u)
         elif getattr(self, "integrator", None) is not None and self.integrator.due(t) \
                 and getattr(self.integrator, "defer_end_events", False):
+            before = super().outputs(m, t, x, u)
             self._point_time_event(t, u)
+            if self._pending_stop is not None:       # terminated there: fmpy's last row
+                return before                        # is the point before the event
         return super().outputs(m, t, x, u)
 
     def _point_time_event(self, t: float, u) -> None:
@@ -218,6 +222,11 @@ class ModelExchangeFmu(FmuBlock):
             x, next_time = self.handle_event(t, integrator.x)
             integrator.jumped(t, x, next_time)
             self.next_event_time = next_time
+        except SimulationStopped as stop:
+            # the FMU asks to terminate at t: the point's outputs are still recorded (as
+            # fmpy's last row is at the event time), the run stops at the next step
+            self._pending_stop = stop
+            self.integrator.next_time = None
         except (FMICallException, ConversionError) as error:
             raise self._call_failure(error, t, "handling a time event")
 
@@ -362,6 +371,9 @@ class ModelExchangeFmu(FmuBlock):
     # -- per communication step ------------------------------------------------------------
     def advance(self, t: float, h: float, u) -> None:
         """Integrate from t over h (s) with the inputs u held, handling events."""
+        stop, self._pending_stop = getattr(self, "_pending_stop", None), None
+        if stop is not None:
+            raise stop
         try:
             flat = [e for port in u for e in port]
             same = flat == getattr(self, "_advanced_with", None)
