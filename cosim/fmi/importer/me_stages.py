@@ -47,8 +47,8 @@ def stage_calls(block) -> tuple[Callable, Callable] | None:
         """fmi2SetReal / GetReal (fmi3 Set / GetFloat64, with nValues) of one buffer:
         the bare function and its arguments, made once."""
         args = (c, buffer.vrs, ctypes.c_size_t(buffer.n), buffer.values)
-        if version == 3:
-            args += (ctypes.c_size_t(buffer.n),)
+        if version == 3:                   # nValues: an array's elements count each
+            args += (ctypes.c_size_t(buffer.n_values),)
         return bare[role], args
 
     def set_reals(call, values) -> None:
