@@ -199,8 +199,8 @@ class ModelExchangeFmu(FmuBlock):
     def outputs(self, m, t, x, u):
         if self.joined:
             self._at(t, x, u)
-        elif getattr(self, "integrator", None) is not None and self.integrator.due(t) \
-                and getattr(self.integrator, "defer_end_events", False):
+        elif getattr(getattr(self, "integrator", None), "defer_end_events", False) \
+                and self.integrator.due(t):
             before = super().outputs(m, t, x, u)
             self._point_time_event(t, u)
             if self._pending_stop is not None:       # terminated there: fmpy's last row
