@@ -94,6 +94,7 @@ def _with_step(diagram: Diagram, factor: float) -> Diagram:
     other = copy.copy(diagram)
     step = diagram.settings.step
     other.settings = replace(diagram.settings, step=step * factor, record_every=1)
+    other.estimating = True        # no stiffness warning about the estimate's own steps
     followers = [name for name, block in diagram.blocks.items()
                  if getattr(block, "history_events", False)
                  and getattr(block.p, "history_step", None) == step]

@@ -10,7 +10,7 @@ Two ways, chosen by the master:
 - on the held-input couplings it steps itself: ``advance`` sets the inputs (held over the
   step) and hands the step to ``cosim.solvers.events.EventIntegrator``;
 - with ``integrator: bdf`` or ``radau`` it steps itself on every coupling, by scipy's
-  implicit methods (``cosim.fmi.importer.implicit``), for stiff FMUs.
+  implicit methods (``cosim.solvers.implicit``), for stiff FMUs.
 
 Either way this block is the ``ContinuousModel`` of the events module: state
 derivatives, event indicators, completedIntegratorStep and the FMU's event iteration
@@ -37,13 +37,14 @@ import ctypes
 
 from fmpy.fmi1 import FMICallException
 
-from cosim.core.errors import DivergenceError
+from cosim.core.errors import DivergenceError, SimulationStopped
 from cosim.fmi.importer.adapters import adapter_for
 from cosim.fmi.importer.block import FmuBlock
-from cosim.fmi.importer.implicit import ImplicitIntegrator
+from cosim.fmi.importer.me_stages import stage_calls
 from cosim.fmi.importer.port_io import is_discrete
 from cosim.fmi.importer.values import ConversionError
 from cosim.solvers.events import EventIntegrator
+from cosim.solvers.implicit import ImplicitIntegrator
 
 
 class ModelExchangeFmu(FmuBlock):
@@ -83,7 +84,18 @@ class ModelExchangeFmu(FmuBlock):
 
     def start(self, t0: float, h: float) -> None:
         self.joined = False
+        self._pending_stop: SimulationStopped | None = None
+        self._drop_stage_calls()
         super().start(t0, h)
+
+    def stop(self) -> None:
+        self._drop_stage_calls()
+        super().stop()
+
+    def _drop_stage_calls(self) -> None:
+        """The last run's fast stage calls (``me_stages``) go with its instance."""
+        self.__dict__.pop("outputs", None)
+        self.__dict__.pop("derivatives", None)
 
     def _buffers(self) -> None:
         super()._buffers()
@@ -98,8 +110,15 @@ class ModelExchangeFmu(FmuBlock):
         return adapter_for(self.fmu.version).event_indicator_count(self.fmu.description) > 0
 
     def join_continuous_system(self) -> None:
-        """From now on the master integrates the states (``x`` of outputs, derivatives)."""
+        """From now on the master integrates the states (``x`` of outputs, derivatives);
+        where they apply, ``outputs`` and ``derivatives`` become the fast stage calls of
+        ``cosim.fmi.importer.me_stages`` (bound by whoever binds them from now on: the
+        generated loop)."""
         self.joined = True
+        if "outputs" not in self.__dict__:
+            fast = stage_calls(self)
+            if fast is not None:
+                self.outputs, self.derivatives = fast
 
     def step_ended(self) -> None:
         """Joined: the master's step ended; its next outputs call is at a communication
@@ -122,6 +141,12 @@ class ModelExchangeFmu(FmuBlock):
             self.integrator.start(t0, x0, next_time)
             self.initial_state = list(x0)          # for the master, if the FMU joins it
             self.next_event_time = next_time
+            if not self.nx and next_time is not None:
+                # a time event known only now (no state, indicator or discrete output
+                # said so: an exported sampled block's instants): it steps itself, as
+                # configure makes those with events do
+                self.joins_continuous_system = False
+                self.integrator.defer_end_events = self.p.integrator == "rk4"
         except FMICallException as error:
             raise self.instance.failure(error, self.name, t0, "initialising")
 
@@ -129,8 +154,10 @@ class ModelExchangeFmu(FmuBlock):
         """RK4 with ``substeps`` (``EventIntegrator``), or scipy's BDF/Radau with rtol the
         block's tolerance (else the FMU's default experiment's, else 1e-6)."""
         if self.p.integrator == "rk4":
-            return EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
-                                   block=self.name)
+            integrator = EventIntegrator(self, self.p.substeps, self.p.event_tolerance,
+                                         block=self.name)
+            integrator.defer_end_events = not self.joins_continuous_system
+            return integrator
         rtol = self.tolerance or 1e-6
         atol = self.p.atol if self.p.atol is not None else rtol * 1e-3
         return ImplicitIntegrator(self, self.p.integrator, rtol, atol, block=self.name)
@@ -157,9 +184,11 @@ class ModelExchangeFmu(FmuBlock):
         get_z, get_x = f["get_indicators"], f["get_states"]
         self._update = calls.update_discrete_states(slave)
         nx, nz, xs, dxs, zs = self.nx, self.nz, self._x, self._dx, self._z
+        point = self._point = [None, None]    # what the fast stage calls last set
         def set_model_time(t: float) -> None:
             self.model_time = t            # for a failure's time: a joined FMU's own
-            set_time(c, t)                 # integrator does not advance
+            point[0] = point[1] = None     # integrator does not advance
+            set_time(c, t)
         self._set_time = set_model_time
         self._set_states = lambda: set_x(c, xs, nx)
         self._get_derivatives = lambda: get_dx(c, dxs, nx)
@@ -170,7 +199,36 @@ class ModelExchangeFmu(FmuBlock):
     def outputs(self, m, t, x, u):
         if self.joined:
             self._at(t, x, u)
+        elif getattr(getattr(self, "integrator", None), "defer_end_events", False) \
+                and self.integrator.due(t):
+            before = super().outputs(m, t, x, u)
+            self._point_time_event(t, u)
+            if self._pending_stop is not None:       # terminated there: fmpy's last row
+                return before                        # is the point before the event
         return super().outputs(m, t, x, u)
+
+    def _point_time_event(self, t: float, u) -> None:
+        """Stepping itself, a time event at communication point t (left by the step that
+        ended there) is handled now, before the outputs are read, with the inputs the
+        outputs depend on at t (as fmpy applies the inputs at the event time and records
+        after it; those not fed through keep the values of the step before)."""
+        fed = [e for i in self._fed for e in u[i]] if self._fed else []
+        try:
+            if fed:
+                self._in_fed.set(fed)
+                self._last_inputs = None
+            integrator = self.integrator
+            self.indicators(t, integrator.x)              # the FMU at (t, x)
+            x, next_time = self.handle_event(t, integrator.x)
+            integrator.jumped(t, x, next_time)
+            self.next_event_time = next_time
+        except SimulationStopped as stop:
+            # the FMU asks to terminate at t: the point's outputs are still recorded (as
+            # fmpy's last row is at the event time), the run stops at the next step
+            self._pending_stop = stop
+            self.integrator.next_time = None
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, "handling a time event")
 
     # -- discrete inputs: in event mode --------------------------------------------------
     def _discrete_at_point(self, t: float, u) -> None:
@@ -298,6 +356,7 @@ class ModelExchangeFmu(FmuBlock):
         """The event iteration (clocks ticking at t activated), then continuous-time mode;
         (x, the next time event: the FMU's or a clock tick)."""
         next_time = self._update_discrete_states(t)
+        self._point[0] = self._point[1] = None
         self.instance.enter_continuous_time_mode()
         if self.nx:
             self._get_states()
@@ -312,6 +371,9 @@ class ModelExchangeFmu(FmuBlock):
     # -- per communication step ------------------------------------------------------------
     def advance(self, t: float, h: float, u) -> None:
         """Integrate from t over h (s) with the inputs u held, handling events."""
+        stop, self._pending_stop = getattr(self, "_pending_stop", None), None
+        if stop is not None:
+            raise stop
         try:
             flat = [e for port in u for e in port]
             same = flat == getattr(self, "_advanced_with", None)
