@@ -18,6 +18,12 @@ compiler's part of it (wall and the compiler processes' CPU time), and the ratio
 size's time to the previous size's:
 
     python benchmarks/bench_chain.py --compile --runs 5 --sizes 1000 3000
+
+With ``--build`` it measures what building the generated Python loop costs: for each N,
+the median over ``--runs`` of the first ``cosim.run`` call of the chain (100 steps) on the
+generated engine less its loop (tracing, code generation, Python's compile, the results):
+
+    python benchmarks/bench_chain.py --build --runs 5 --sizes 10 1000 3000
 """
 from __future__ import annotations
 
@@ -131,13 +137,37 @@ def main_compile(args) -> None:
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 
+def main_build(args) -> None:
+    print(f"generated loop build, median of {args.runs} runs (load average "
+          f"{os.getloadavg()[0]:.2f} at the start)")
+    print(f"{'N':>6s} {'call s':>8s} {'loop s':>8s} {'build s':>8s}")
+    for n in args.sizes:
+        calls, loops = [], []
+        for _ in range(args.runs):
+            diagram = diagram_from_text(chain_yaml(n, 100), overrides={
+                "simulation.error_estimate": "none"})
+            started = time.perf_counter()
+            results = cosim.run(diagram)
+            calls.append(time.perf_counter() - started)
+            loops.append(results.summary["wall_time_s"])
+            assert results.summary["engine"] == "generated", results.summary["engine"]
+        call, loop = statistics.median(calls), statistics.median(loops)
+        print(f"{n:6d} {call:8.3f} {loop:8.3f} {call - loop:8.3f}", flush=True)
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 100, 300, 1000])
     parser.add_argument("--compile", action="store_true",
                         help="the first compiled run's cost (cold cache) instead")
+    parser.add_argument("--build", action="store_true",
+                        help="the generated Python loop's build time instead")
     args = parser.parse_args()
+    if args.build:
+        main_build(args)
+        return
     if args.compile:
         main_compile(args)
         return

@@ -1,6 +1,6 @@
 """What a user waits for (issue 26): ``cosim run diagrams/figure2.yaml`` as a whole, in a
 fresh process with the defaults, against its loop and error estimate; ``cosim --help``;
-writing 20 000 rows x 60 columns of results; the size of figure2's results folder.
+writing 20 000 rows x 60 columns of results (csv, csv.gz, parquet); the size of figure2's results folder.
 
 Each figure is the median of ``--runs`` (default 5); the ratios are of medians measured in
 this one invocation. Wall times, and the CPU time of the child process (user + system),
@@ -62,33 +62,52 @@ def whole_runs(runs: int, extra: list[str]) -> dict[str, float]:
             "bytes": statistics.median(sizes)}
 
 
-def csv_writing(runs: int, precision: int) -> tuple[float, float]:
-    """Median wall and CPU time (s) to write 20 000 rows x 60 columns with
-    ``Results.write_csv``."""
+def table_writing(runs: int, precision: int, table_format: str = "csv"
+                  ) -> tuple[float, float, bool]:
+    """Median wall and CPU time (s) to write 20 000 rows x 60 columns in ``table_format``
+    (``cosim.output.tables.write_table``), and whether ``Results.read`` gives back exactly
+    the numbers written (for csv formats: the values of their decimal text)."""
     import numpy as np
     sys.path.insert(0, str(ROOT))
     from cosim.output.results import Results
+    from cosim.output.tables import TABLE_FILES, write_table
     rng = np.random.default_rng(0)
     results = Results(time=np.arange(20000) * 1e-3,
                       signals={f"b{i}.y": rng.standard_normal((20000, 1)) * 10.0 ** (i % 7 - 3)
                                for i in range(59)})
     times, cpus = [], []
     with tempfile.TemporaryDirectory() as scratch:
+        path = Path(scratch) / TABLE_FILES[table_format]
         for _ in range(runs):
             started, cpu = time.perf_counter(), time.process_time()
-            results.write_csv(Path(scratch) / "results.csv", precision)
+            write_table(results, path, table_format, precision)
             times.append(time.perf_counter() - started)
             cpus.append(time.process_time() - cpu)
-    return statistics.median(times), statistics.median(cpus)
+        back = Results.read(scratch)
+    if table_format == "parquet":
+        expected = results.columns()[1]
+    else:                                        # the decimal text's values
+        expected = np.array([[float(f"%.{max(precision, 12) if j == 0 else precision}g" % v)
+                              for j, v in enumerate(row)] for row in
+                             results.columns()[1][::97].tolist()])
+        back = Results(time=back.time[::97], signals={k: v[::97] for k, v in
+                                                     back.signals.items()})
+    exact = bool(np.array_equal(back.columns()[1], expected))
+    return statistics.median(times), statistics.median(cpus), exact
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--tables-only", action="store_true",
+                        help="only the results table's writing (20 000 x 60)")
     args = parser.parse_args()
     env_note = os.environ.get("COSIM_CACHE", "(default cache)")
     print(f"load average at the start {os.getloadavg()[0]:.2f}; median of {args.runs}; "
           f"COSIM_CACHE {env_note}")
+    if args.tables_only:
+        tables(args.runs)
+        return
     default = whole_runs(args.runs, [])
     print(f"cosim run figure2 (defaults): process {default['wall']:.3f} s wall, "
           f"{default['cpu']:.3f} s CPU; loop {default['loop']:.3f} s; error estimate "
@@ -110,10 +129,15 @@ def main() -> None:
           f"{statistics.median(c for _, c in helps):.3f} s CPU (python -c pass: "
           f"{statistics.median(w for w, _ in bare):.3f} s wall, "
           f"{statistics.median(c for _, c in bare):.3f} s CPU) (target <= 0.3)")
-    for precision in (6, 12, 17):
-        wall, cpu = csv_writing(args.runs, precision)
-        print(f"write_csv 20000 x 60 at {precision} digits: {wall:.3f} s wall, {cpu:.3f} s CPU "
-              f"(target <= 0.3 at the default 6)")
+    tables(args.runs)
+
+
+def tables(runs: int) -> None:
+    for table_format, precision in (("csv", 6), ("csv", 12), ("csv", 17), ("csv.gz", 6),
+                                    ("parquet", 17)):
+        wall, cpu, exact = table_writing(runs, precision, table_format)
+        print(f"writing 20000 x 60 as {table_format} at {precision} digits: {wall:.3f} s wall, "
+              f"{cpu:.3f} s CPU; read back exactly: {exact} (target <= 0.3)")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 

@@ -52,10 +52,11 @@ def command_plot(args: argparse.Namespace) -> int:
     if args.t_from is not None and args.t_to is not None and args.t_from >= args.t_to:
         raise UsageError(f"cosim plot: --from {args.t_from:g} must be less than "
                          f"--to {args.t_to:g}")
+    from cosim.output.tables import TABLE_FILES
     for folder in folders:
-        if not (Path(folder) / "results.csv").is_file():
-            raise RunFolderError(f"{folder}: not a run folder (no results.csv; "
-                                 f"cosim run --out {folder} makes one)")
+        if not any((Path(folder) / name).is_file() for name in TABLE_FILES.values()):
+            raise RunFolderError(f"{folder}: not a run folder (no results.csv, .csv.gz or "
+                                 f".parquet; cosim run --out {folder} makes one)")
     path = _output(args, folders, signals)
     runs = read_runs(folders)
     write_atomic(path, lambda temporary: plot_runs(runs, signals, temporary, t_from=args.t_from,

@@ -1,5 +1,6 @@
 """``cosim run DIAGRAM [--out DIR] [--set PATH=VALUE ...] [--engine NAME] [--plots]
-[--precision N|exact]``: run a diagram and write its results and summary, its plots when
+[--precision N|exact] [--format csv.gz|csv|parquet]``: run a diagram and write its results
+(results.csv.gz by default) and summary, its plots when
 asked (``--plots``; ``cosim plot`` draws any signal afterwards), and ``run.log`` (every log
 message of the run, the FMUs' own included)."""
 from __future__ import annotations
@@ -28,6 +29,8 @@ from cosim.cli.common import (
 #: tests/unit/cli/test_run_outputs.py checks they agree)
 RUN_PRECISION = 6
 EXACT_PRECISION = 17
+#: the results table's formats, the default first (``cosim.output.tables``; checked alike)
+TABLE_FORMATS = ("csv.gz", "csv", "parquet")
 
 
 def command_run(args: argparse.Namespace) -> int:
@@ -40,6 +43,8 @@ def command_run(args: argparse.Namespace) -> int:
     from cosim.output.writer import write_outputs
     from cosim.solvers.run import check_result_size, run
 
+    from cosim.output.tables import check_format
+    check_format(args.format)                                # parquet needs pyarrow
     values = overrides(args.set)
     if args.engine:
         values["simulation.engine"] = args.engine
@@ -53,7 +58,7 @@ def command_run(args: argparse.Namespace) -> int:
             results = run(diagram, progress=progress)
         with interrupts_held():                              # the files, whole
             written = write_outputs(results, diagram, out, plots=args.plots,
-                                    precision=args.precision)
+                                    precision=args.precision, table_format=args.format)
             folder.record(written)
     say(args, describe(results.summary, out, [Path(p).name for p in written]))
     foreign = [b for b in fmu_blocks(diagram) if b.fmu.description.generationTool != "cosim"]
@@ -150,8 +155,13 @@ def register(subparsers) -> None:
                              "signal later)")
     parser.add_argument("--precision", type=precision, default=RUN_PRECISION,
                         metavar="N|exact",
-                        help=f"significant digits of results.csv (default {RUN_PRECISION}; "
-                             f"'exact' or 17: every number as computed, read back bit for bit)")
+                        help=f"significant digits of the results table (default "
+                             f"{RUN_PRECISION}; 'exact' or 17: every number as computed, read "
+                             f"back bit for bit; parquet always stores every bit)")
+    parser.add_argument("--format", choices=TABLE_FORMATS, default=TABLE_FORMATS[0],
+                        help="the results table: results.csv.gz (default: gzip'd CSV, "
+                             "pandas and numpy read it as it is), results.csv, or "
+                             "results.parquet (pyarrow; the fastest to write)")
     parser.set_defaults(handler=command_run)
 
 

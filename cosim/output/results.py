@@ -113,15 +113,19 @@ class Results:
         ``precision`` 17 (``EXACT_PRECISION``) writes every number exactly, so that
         ``Results.read`` gives back the run's own floats bit for bit. The same bytes as
         ``np.savetxt`` with that format, without its per-row overhead."""
+        with open(path, "w") as file:
+            self.write_csv_to(file, precision)
+
+    def write_csv_to(self, stream, precision: int = CSV_PRECISION) -> None:
+        """``write_csv``'s text into an open text ``stream`` (a gzip file's, say)."""
         if not 1 <= precision <= EXACT_PRECISION:
             raise ValueError(f"precision must be 1..{EXACT_PRECISION} significant digits, "
                              f"not {precision}")
         names, table = self.columns()
         formats = [f"%.{max(precision, TIME_PRECISION)}g"] + [f"%.{precision}g"] * (len(names) - 1)
         row = ",".join(formats) + "\n"
-        with open(path, "w") as file:
-            file.write(",".join(names) + "\n")
-            file.writelines([row % values for values in map(tuple, table.tolist())])
+        stream.write(",".join(names) + "\n")
+        stream.writelines([row % values for values in map(tuple, table.tolist())])
 
     def write_events(self, path: Path) -> None:
         """events.csv: time, block, kind, function; one line per event."""
@@ -135,16 +139,12 @@ class Results:
 
     @classmethod
     def read(cls, folder: str | Path) -> "Results":
-        """The results of a finished run from its folder (results.csv, summary.json)."""
+        """The results of a finished run from its folder (results.csv, results.csv.gz or
+        results.parquet, and summary.json): exactly the numbers the table holds."""
+        from cosim.output.tables import read_table, table_file
         folder = Path(folder)
-        table_path = folder / "results.csv"
-        if not table_path.is_file():
-            raise RunFolderError(f"{folder}: not a run folder (no results.csv)")
-        try:
-            names = table_path.open().readline().strip().split(",")
-            table = np.loadtxt(table_path, delimiter=",", skiprows=1, ndmin=2)
-        except (OSError, ValueError) as error:
-            raise RunFolderError(f"{table_path}: cannot read it: {error}") from None
+        table_path = table_file(folder)
+        names, table = read_table(table_path)
         if names[:1] != ["time"] or table.shape[1] != len(names):
             raise RunFolderError(f"{table_path}: expected a 'time' column then one column "
                                  f"per signal element")

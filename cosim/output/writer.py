@@ -1,4 +1,5 @@
-"""Writing what a run produced: results.csv, summary.json and, when asked, the diagram's
+"""Writing what a run produced: its results table (results.csv.gz by default, results.csv
+or results.parquet: ``cosim.output.tables``), summary.json and, when asked, the diagram's
 plots.
 
 Each file is written to a temporary name in the folder and then renamed, so an
@@ -11,23 +12,32 @@ from pathlib import Path
 from cosim.core.diagram import Diagram
 from cosim.output.folder import check_writable_folder, write_atomic
 from cosim.output.results import Results
+from cosim.output.tables import TABLE_FILES, check_format, write_table
 
 #: significant digits of results.csv written by ``cosim run`` (``--precision``): enough for
 #: plots and comparisons at 1e-6 relative, half the size of 12; 17 writes it exactly
 RUN_PRECISION = 6
+#: the results table's format written by ``cosim run`` (``--format``): gzip'd CSV keeps
+#: figure2's folder at 1.3 MB (3.2 MB as plain text), and numpy and pandas read it as it is
+RUN_FORMAT = "csv.gz"
 
 
 def write_outputs(results: Results, diagram: Diagram, folder: str | Path, plots: bool = True,
-                  precision: int = RUN_PRECISION) -> list[Path]:
-    """Write results.csv (values with ``precision`` significant digits; 17 exact),
-    summary.json and, if ``plots``, the diagram's plots into ``folder``; return the paths
-    written. The summary is written last: a folder with a summary.json is complete."""
+                  precision: int = RUN_PRECISION, table_format: str = RUN_FORMAT
+                  ) -> list[Path]:
+    """Write the results table (``table_format`` csv.gz, csv or parquet; the text formats
+    with ``precision`` significant digits, 17 exact), summary.json and, if ``plots``, the
+    diagram's plots into ``folder``; return the paths written. The summary is written
+    last: a folder with a summary.json is complete."""
+    check_format(table_format)
     folder = Path(folder)
     check_writable_folder(folder, "write_outputs:")     # OutputError, not an OSError
     folder.mkdir(parents=True, exist_ok=True)
+    results.summary["results_format"] = table_format
     results.summary["csv_precision"] = precision
-    written = [write_atomic(folder / "results.csv",
-                            lambda path: results.write_csv(path, precision))]
+    written = [write_atomic(folder / TABLE_FILES[table_format],
+                            lambda path: write_table(results, path, table_format,
+                                                     precision))]
     if "events" in results.summary:                 # a hybrid run: its events, even none
         written.append(write_atomic(folder / "events.csv", results.write_events))
     if plots and diagram.plots and len(results.time) > 1:

@@ -9,6 +9,7 @@ so a loaded machine only makes the test slower, not wrong."""
 from __future__ import annotations
 
 import csv
+import gzip
 import json
 import os
 import pty
@@ -47,7 +48,7 @@ def wait_for_the_lock(process: subprocess.Popen, out: Path) -> None:
 
 
 def read_times(out: Path) -> list[float]:
-    with open(out / "results.csv") as f:
+    with gzip.open(out / "results.csv.gz", "rt") as f:
         return [float(row[0]) for row in list(csv.reader(f))[1:]]
 
 

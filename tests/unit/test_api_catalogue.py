@@ -198,7 +198,7 @@ def test_write_outputs_into_a_file_is_an_output_error(tmp_path):
     with pytest.raises(cosim.OutputError, match="exists and is not a folder"):
         cosim.write_outputs(results, diagram, a_file)
     written = cosim.write_outputs(results, diagram, tmp_path / "out")
-    assert [p.name for p in written] == ["results.csv", "summary.json"]
+    assert [p.name for p in written] == ["results.csv.gz", "summary.json"]
 
 
 def test_the_step_controlled_master_thins_and_stops_as_the_others():

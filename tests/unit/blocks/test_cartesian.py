@@ -179,7 +179,7 @@ def test_unreachable_point_on_the_command_line(circle, cli, tmp_path):
     assert err.count("\n") == 1
     assert err.startswith("cosim: failed: block 'inverse', t = 2.4535 s: desired point "
                           "(1.96348, -0.381039) m is out of reach")
-    table = np.loadtxt(tmp_path / "run" / "results.csv", delimiter=",", skiprows=1)
+    table = np.loadtxt(tmp_path / "run" / "results.csv.gz", delimiter=",", skiprows=1)
     assert table[-1, 0] == pytest.approx(2.453)
     assert (tmp_path / "run" / "path.png").exists()
 

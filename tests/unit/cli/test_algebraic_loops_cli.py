@@ -3,6 +3,7 @@ solves them (diagrams/algebraic-loop.yaml against its analytic invariant), a loo
 solution is exit 4 naming the loop and the time, a wrong option value is exit 2."""
 from __future__ import annotations
 
+import gzip
 import json
 
 import numpy as np
@@ -37,7 +38,7 @@ def test_run_solves_the_example_against_its_invariant(cli, example, tmp_path):
     # every digit (cosim run writes 6 significant digits by default): the invariant to 1e-8
     code, out, err = cli("run", example, "--out", tmp_path, "--precision", "exact")
     assert code == 0, err
-    lines = (tmp_path / "results.csv").read_text().splitlines()
+    lines = gzip.open(tmp_path / "results.csv.gz", "rt").read().splitlines()
     header = lines[0].split(",")
     data = np.loadtxt(lines[1:], delimiter=",")
     t, z = data[:, header.index("time")], data[:, header.index("z.y[0]")]

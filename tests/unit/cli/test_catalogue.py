@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import fcntl
+import gzip
 import json
 import os
 from pathlib import Path
@@ -125,7 +126,7 @@ def test_t_end_is_the_end_time_whatever_t_start(cli, write_yaml, tmp_path):
     for engine in ("generated", "interpreted"):
         out = tmp_path / engine
         assert cli("run", path, "--out", out, "--engine", engine)[0] == 0
-        with open(out / "results.csv") as f:
+        with gzip.open(out / "results.csv.gz", "rt") as f:
             times = [float(row[0]) for row in list(csv.reader(f))[1:]]
         assert times[0] == 1.0 and times[-1] == pytest.approx(1.1, abs=1e-12)
         assert len(times) == 101
@@ -153,10 +154,10 @@ def test_an_out_holding_files_is_refused_unless_force(cli, write_yaml, tmp_path)
     path = write_yaml(SMALL)
     out = tmp_path / "out"
     assert cli("run", path, "--out", out, "--plots")[0] == 0
-    before = (out / "results.csv").read_text()
+    before = gzip.open(out / "results.csv.gz", "rt").read()
     code, _, err = cli("run", path, "--out", out, "--set", "simulation.t_end=0.2")
     assert code == 2 and "already holds files" in err and "--force" in err
-    assert (out / "results.csv").read_text() == before            # untouched
+    assert gzip.open(out / "results.csv.gz", "rt").read() == before            # untouched
     # --force replaces the earlier run's files, here the plot it had and this run has not
     (out / "notes.txt").write_text("mine")
     renamed = write_yaml(small(**{"  response:": "  step_response:"}), "renamed.yaml")
@@ -167,7 +168,7 @@ def test_an_out_holding_files_is_refused_unless_force(cli, write_yaml, tmp_path)
     assert (out / "notes.txt").read_text() == "mine"                # not ours: left alone
     assert json.loads((out / "summary.json").read_text())["steps"] == 200
     assert sorted(json.loads((out / ".cosim-files").read_text())) == [
-        "results.csv", "run.log", "step_response.png", "summary.json"]
+        "results.csv.gz", "run.log", "step_response.png", "summary.json"]
 
 
 def test_a_folder_another_run_is_writing_into_is_refused(cli, write_yaml, tmp_path):
@@ -185,7 +186,7 @@ def test_no_temporary_file_is_left_after_a_run(cli, write_yaml, tmp_path):
     out = tmp_path / "out"
     assert cli("run", write_yaml(SMALL), "--out", out, "--plots")[0] == 0
     assert sorted(p.name for p in out.iterdir()) == [
-        ".cosim-files", ".cosim.lock", "response.png", "results.csv", "run.log",
+        ".cosim-files", ".cosim.lock", "response.png", "results.csv.gz", "run.log",
         "summary.json"]
 
 
@@ -245,7 +246,7 @@ def test_record_every_keeps_every_nth_point_and_the_last(cli, write_yaml, tmp_pa
     code, _, err = cli("run", write_yaml(small(**{"step: 0.001": "step: 0.001, "
                                                   "record_every: 30"})), "--out", out)
     assert code == 0, err
-    with open(out / "results.csv") as f:
+    with gzip.open(out / "results.csv.gz", "rt") as f:
         times = [float(row[0]) for row in list(csv.reader(f))[1:]]
     assert times == pytest.approx([0.0, 0.03, 0.06, 0.09, 0.1])
 

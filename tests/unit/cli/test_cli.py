@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import gzip
 import json
 
 import numpy as np
@@ -20,7 +21,7 @@ def figure2_run(figure2_yaml, tmp_path_factory):
 def test_run_writes_results_summary_and_plots(figure2_run):
     code, out = figure2_run
     assert code == 0
-    with open(out / "results.csv") as f:
+    with gzip.open(out / "results.csv.gz", "rt") as f:     # the default format
         reader = csv.reader(f)
         header = next(reader)
         rows = list(reader)
@@ -36,8 +37,8 @@ def test_run_writes_results_summary_and_plots(figure2_run):
     assert metrics["max_abs_error_after_5s"] is None          # the run ended before 5 s
     assert len(metrics["rms_error"]) == 2 and len(metrics["final_p_hat"]) == 2
     final = [float(rows[-1][header.index(f"estimator.p_hat[{i}]")]) for i in range(2)]
-    # results.csv has 6 significant digits by default (--precision)
-    assert summary["csv_precision"] == 6
+    # results.csv.gz has 6 significant digits by default (--precision)
+    assert summary["csv_precision"] == 6 and summary["results_format"] == "csv.gz"
     assert metrics["final_p_hat"] == pytest.approx(final, rel=5e-6)
     assert metrics["final_p_hat"] != pytest.approx(final, rel=1e-12)
     for plot in ("tracking.png", "estimates.png"):               # asked for with --plots
@@ -54,7 +55,7 @@ def test_run_writes_no_plots_unless_asked_and_no_matplotlib(figure2_yaml, tmp_pa
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-        ".cosim-files", ".cosim.lock", "results.csv", "run.log", "summary.json"]
+        ".cosim-files", ".cosim.lock", "results.csv.gz", "run.log", "summary.json"]
 
 
 def test_run_precision_exact_reads_back_the_runs_numbers_bit_for_bit(figure2_yaml, tmp_path):
@@ -74,7 +75,7 @@ def test_run_precision_exact_reads_back_the_runs_numbers_bit_for_bit(figure2_yam
         assert np.allclose(six[name], run[name], rtol=5e-6, atol=0)
     assert exact.summary["csv_precision"] == 17 and six.summary["csv_precision"] == 6
     # and what Results.read gives is exactly what the file holds
-    text = (tmp_path / "six" / "results.csv").read_text().splitlines()[-1].split(",")
+    text = gzip.open(tmp_path / "six" / "results.csv.gz", "rt").read().splitlines()[-1].split(",")
     assert [float(v) for v in text] == [six.time[-1], *np.concatenate(
         [six[name][-1] for name in six.signals])]
 
@@ -99,7 +100,7 @@ def test_set_overrides_a_block_parameter(figure2_yaml, cli, tmp_path):
     assert code == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["steps"] == 500
-    with open(tmp_path / "results.csv") as f:
+    with gzip.open(tmp_path / "results.csv.gz", "rt") as f:
         header, first = next(csv.reader(f)), next(csv.reader(f))
     assert float(first[header.index("estimator.p_hat[0]")]) == 1.0
 

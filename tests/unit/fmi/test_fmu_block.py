@@ -208,7 +208,7 @@ def test_cs_error_midway_stops_with_the_logged_message(fmus, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert code == 4 and len(err.splitlines()) == 1
     assert "block 'f'" in err and "t = 0.2 s" in err and "fail_time = 0.2 s reached" in err
-    assert (tmp_path / "out" / "results.csv").exists()
+    assert (tmp_path / "out" / "results.csv.gz").exists()
 
 
 def test_cs_discard_midway_stops_the_run(fmus):

@@ -10,6 +10,7 @@ no_set_seen) as locals the tests record.
 """
 from __future__ import annotations
 
+import gzip
 import json
 from pathlib import Path
 
@@ -103,7 +104,7 @@ def test_a_terminate_request_ends_the_run_normally(fmus, engine, fmu, capsys):
     assert "FMU " + fmu + ".fmu asked to terminate the simulation at t = 0.45 s" \
         in summary["stop_reason"]
     assert summary["t_end"] == pytest.approx(0.4) and summary["points"] == 5
-    rows = (out / "results.csv").read_text().strip().splitlines()
+    rows = gzip.open(out / "results.csv.gz", "rt").read().strip().splitlines()
     assert len(rows) == 1 + 5 and rows[-1].startswith("0.4,")
     assert "Traceback" not in err
 

@@ -45,5 +45,5 @@ def test_a_planted_library_is_not_loaded(tmp_path, figure2_yaml, repo_root):
     assert "not the one recorded when it was compiled" in second.stderr
     assert library.read_bytes().startswith(b"\x7fELF") and b"not what" not in \
         library.read_bytes()
-    assert (tmp_path / "first/results.csv").read_bytes() == \
-        (tmp_path / "second/results.csv").read_bytes()
+    assert (tmp_path / "first/results.csv.gz").read_bytes() == \
+        (tmp_path / "second/results.csv.gz").read_bytes()

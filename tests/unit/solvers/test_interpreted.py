@@ -1,6 +1,7 @@
 """The fixed-step master against analytic solutions, and how a run stops."""
 from __future__ import annotations
 
+import gzip
 import json
 import math
 
@@ -203,7 +204,7 @@ def test_cli_exit_codes_for_divergence_and_failure(cli, write_yaml, tmp_path):
     assert "diverged" in err and "unstable" in err and len(err.strip().splitlines()) == 1
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "diverged"
-    rows = (tmp_path / "out" / "results.csv").read_text().strip().splitlines()
+    rows = gzip.open(tmp_path / "out" / "results.csv.gz", "rt").read().strip().splitlines()
     assert 200 < len(rows) < 240          # header + samples up to t = ln 10
 
 
