@@ -133,7 +133,9 @@ def _method_name(estimate: dict) -> str:
     """How the estimate was made, in a few words (its ``method``'s first words)."""
     method = estimate.get("method", "")
     if method.startswith("richardson"):
-        return "Richardson extrapolation from runs at 2h and 8h"
+        return f"Richardson extrapolation from the run at 2h (order {estimate.get('order')})"
+    if method.startswith("observed"):
+        return "Richardson extrapolation from runs at 2h and 8h (the order observed)"
     return method.split(":")[0] or "another run"
 
 

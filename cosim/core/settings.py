@@ -14,10 +14,11 @@ SOLVERS = ("cosim", "monolithic")
 #: jacobi      every block advanced on its own with its inputs held from the step's start;
 #: gauss-seidel  as jacobi, in evaluation order, each seeing the new outputs of those before
 COUPLINGS = ("continuous", "jacobi", "gauss-seidel")
-#: how a run estimates its error (cosim.solvers.error_estimate): richardson (runs at 2h and
-#: 8h, the order observed from the three: 0.63x the run's work), halving (the run repeated
-#: at h/2: twice the run's work), or not at all
-ERROR_ESTIMATES = ("richardson", "halving", "none")
+#: how a run estimates its error (cosim.solvers.error_estimate): richardson (the run at 2h
+#: with the order of the diagram's structure: 0.5x the run's work), observed (runs at 2h
+#: and 8h, the order observed from the three: 0.63x), halving (the run repeated at h/2:
+#: twice the run's work), or not at all
+ERROR_ESTIMATES = ("richardson", "observed", "halving", "none")
 #: what to do with an algebraic loop: refuse it (naming the cycle), or solve it by Newton
 ALGEBRAIC_LOOPS = ("refuse", "solve")
 #: how the co-simulation master's loop runs (the numbers are the same in each)
@@ -72,7 +73,7 @@ class SimulationSettings:
     substeps: int = 1            # RK4 substeps per communication step for native blocks
     coupling: str = "continuous"  # continuous (solved together), jacobi or gauss-seidel
     algebraic_loops: str = "refuse"  # refuse (name the cycle) or solve (Newton iteration)
-    error_estimate: str = "richardson"  # richardson (2h, 8h), halving (h/2) or none
+    error_estimate: str = "richardson"  # richardson (2h), observed (2h, 8h), halving (h/2), none
     step_control: StepControl | None = None  # adapt the step to an error estimate
     method: str = "LSODA"        # monolithic solver's method
     rtol: float = 1e-8           # monolithic relative tolerance

@@ -1,34 +1,39 @@
 """How far a run is from the exact solution of its diagram: an estimate from coarser runs.
 
-``simulation.error_estimate: richardson`` (the default) repeats the run at 2h and at 8h
-(same coupling, engine and blocks): 0.5 + 0.125 = 0.625 of the run's work. On the common
-grid, per recorded signal, with d_1 = max|y_h - y_2h| and d_3 = max|y_2h - y_8h| (both
-on the 8h grid), a scheme of order p has y_mh - y = e m^p, so
+``simulation.error_estimate: richardson`` (the default) repeats the run at 2h (same
+coupling, engine and blocks): half the run's work. Per recorded signal, with D_1 the
+largest difference |y_h - y_2h| on the 2h grid, a scheme of order p has y_2h - y_h =
+e (2^p - 1), so the run's error is e = D_1 / (2^p - 1), with p the order the diagram's
+structure gives (``expected_order``): RK4 over the continuous system 4; 2 where a block's
+traced equations have a kink (``m.sat``, ``clip``, ``abs``, ``min``/``max``, ``sgn``,
+``where``, ``floor``/``ceil``/``round``: RK4 loses its order at each crossing; on figure2,
+whose controller saturates, the order between h and 2h is 1.6 to 3.2 per signal, and 2
+puts every signal's estimate within 0.67 .. 2.7x of the true error, where 4 would be 7x
+under it on torque.y); a co-simulation FMU with extrapolation of order q min(q + 1, 2);
+held inputs (Jacobi, Gauss-Seidel) 1. tests/system/test_error_estimate.py holds the
+measured factors.
+
+``observed`` (the default before 2026-12-24) also repeats the run at 8h: 0.5 + 0.125 =
+0.625 of the run's work. With d_1 = max|y_h - y_2h| and d_3 = max|y_2h - y_8h| (both on the
+8h grid),
 
     d_3 / d_1 = (8^p - 2^p) / (2^p - 1) = 2^p (2^p + 1),
 
-which gives the order actually observed, p_obs (kept within 1 .. the scheme's order, the
-scheme's order where d_1 is 0); then the run's error is e = D_1 / (2^p_obs - 1), D_1 the
-largest difference to the 2h run on the whole 2h grid. Why the observed order and not the
-scheme's: a kink in the equations (sat, clip), a held input or an extrapolated FMU lowers
-the order, and on figure2 the start-up transient is outside RK4's asymptotic range at 1 to
-8 ms (observed orders 1 to 3): Richardson with order 4 from 2h alone is 7x under the true
-error there (torque.y), with the observed order within 0.36 .. 2.7x of it on every signal
-(tests/system/test_error_estimate.py holds the measured factors). Where the 8h run cannot
-be made (its step does not divide the run, or it fails or diverges) the scheme's order is
-used, and the entry says so.
+which gives the order actually observed, p_obs (kept within 1 .. the structure's order,
+that order where d_1 is 0); then e = D_1 / (2^p_obs - 1). On figure2 it is within 0.36 ..
+2.85x of the true error. Where the 8h run cannot be made (its step does not divide the
+run, or it fails or diverges) the structure's order is used, and the entry says so.
 
 ``halving`` repeats the run at h/2 instead (twice the run's work; the factor 2^p/(2^p-1) is
 1.07 for p = 4 and 2 for p = 1, so it hardly depends on the order reached: the more robust
 and expensive choice), and is what richardson falls back to when 2h does not divide the
 run. With step control the run is repeated at a tenth of the tolerance.
 
-The order used is the one the scheme should reach (``expected_order``), or observed. The
-estimate is flagged unreliable where a coarser run ends earlier than the run (a failure or
-divergence that the step decides), or where the difference is a tenth of the signal's size
-or more (no convergent regime then), and is missing where the other run cannot be made (an
-FMU whose fixed internal step does not fit). The monolithic solver has no such estimate:
-its error is set by rtol and atol.
+The estimate is flagged unreliable where a coarser run ends earlier than the run (a
+failure or divergence that the step decides), or where the difference is a tenth of the
+signal's size or more (no convergent regime then), and is missing where the other run
+cannot be made (an FMU whose fixed internal step does not fit). The monolithic solver has
+no such estimate: its error is set by rtol and atol.
 """
 from __future__ import annotations
 
@@ -51,20 +56,42 @@ UNRELIABLE_FRACTION = 0.1
 Runner = Callable[[Diagram], Results]
 
 
+#: the math functions whose derivative jumps somewhere (``cosim.core.mathops``): RK4 over
+#: equations that use one reaches about order 2 (module docstring)
+KINKED_FUNCTIONS = frozenset({"abs", "min", "max", "sat", "sgn", "where", "clip", "floor",
+                              "ceil", "round"})
+#: the order assumed where the equations have a kink
+KINKED_ORDER = 2
+
+
 def expected_order(diagram: Diagram, wiring: Wiring) -> int:
     """The order in h the coupling and method should give for this diagram: RK4 over the
-    continuous system 4, a co-simulation FMU with extrapolation of order q min(q + 1, 2)
-    (measured in tests/system/test_convergence_orders.py), held inputs (Jacobi,
-    Gauss-Seidel) 1."""
+    continuous system 4, 2 where a traced equation has a kink (``KINKED_FUNCTIONS``), a
+    co-simulation FMU with extrapolation of order q min(q + 1, 2) (measured in
+    tests/system/test_convergence_orders.py), held inputs (Jacobi, Gauss-Seidel) 1."""
     if diagram.settings.coupling != "continuous":
         return 1
-    orders = [4]
+    orders = [KINKED_ORDER if has_kinks(wiring) else 4]
     for name, block in zip(wiring.names, wiring.blocks):
         if block.self_stepping and not block.joins_continuous_system:   # a CS FMU
             q = diagram.options_of(name).extrapolation
             # the FMU holds the one input it is given over its step: order 2 at most
             orders.append(min((DEFAULT_EXTRAPOLATION if q is None else q) + 1, 2))
     return min(orders)
+
+
+def has_kinks(wiring: Wiring) -> bool:
+    """Whether a block's traced outputs or derivatives apply a ``KINKED_FUNCTIONS``
+    function to a signal (blocks that do not trace, FMUs, are taken as smooth)."""
+    from cosim.codegen.contract import trace_blocks
+    from cosim.codegen.symbolic import nodes_in_order
+    for traced in trace_blocks(wiring):
+        if isinstance(traced, str):
+            continue
+        roots = [e for port in traced.outputs for e in port] + list(traced.derivatives)
+        if any(node.op in KINKED_FUNCTIONS for node in nodes_in_order(roots)):
+            return True
+    return False
 
 
 def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
@@ -77,6 +104,8 @@ def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
         return _tolerance_tenth(diagram, results, run_again, order)
     if settings.error_estimate == "halving" or settings.steps % 2:
         return _halving(diagram, results, run_again, order)
+    if settings.error_estimate == "observed":
+        return _observed(diagram, results, run_again, order)
     return _richardson(diagram, results, run_again, order)
 
 
@@ -162,10 +191,29 @@ def _finish(entry: dict, signals: dict[str, float], differences: dict[str, float
 
 
 def _richardson(diagram: Diagram, results: Results, run_again: Runner, order: int) -> dict:
+    """From the run at 2h, with the structure's order (module docstring)."""
+    settings = diagram.settings
+    factor = 1.0 / (2.0 ** order - 1.0)
+    entry: dict = {"method": f"richardson: the run at 2h, error = {factor:.3g} "
+                             f"max|y_h - y_2h| (order {order}: 1/(2^p - 1))",
+                   "coupling": settings.coupling, "order": order}
+    started = clock.perf_counter()
+    try:
+        double = _run(_with_step(diagram, 2.0), run_again)
+    except CosimError as error:
+        return _cannot(entry, "2h", error)
+    entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
+    differences, sizes, covered, last = _differences(results, double, settings.step,
+                                                     settings.t_start)
+    signals = {name: factor * d for name, d in differences.items()}
+    return _finish(entry, signals, differences, sizes, covered, last)
+
+
+def _observed(diagram: Diagram, results: Results, run_again: Runner, order: int) -> dict:
     """From runs at 2h and 8h, the order observed per signal (module docstring)."""
     settings = diagram.settings
     h, t0 = settings.step, settings.t_start
-    entry: dict = {"method": f"richardson: runs at 2h and 8h, error = max|y_h - y_2h| / "
+    entry: dict = {"method": f"observed: runs at 2h and 8h, error = max|y_h - y_2h| / "
                              f"(2^p - 1), p the order observed per signal (1..{order})",
                    "coupling": settings.coupling, "order": order}
     started = clock.perf_counter()

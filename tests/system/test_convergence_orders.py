@@ -157,17 +157,17 @@ def _estimate_and_truth(text: str, method: str = "richardson") -> tuple[dict, fl
     return results.summary["error_estimate"], float(np.max(np.abs(got - exact)))
 
 
-@pytest.mark.parametrize("method", ["richardson", "halving"])
+@pytest.mark.parametrize("method", ["richardson", "observed", "halving"])
 @pytest.mark.parametrize("coupling", ["continuous", "jacobi"])
 def test_the_error_estimate_is_within_3x_of_the_true_error(coupling, method):
     estimate, truth = _estimate_and_truth(oscillator_text(0.01, coupling), method)
     assert estimate["reliable"] and estimate["coupling"] == coupling
-    assert estimate["method"].startswith("richardson" if method == "richardson" else "step")
+    assert estimate["method"].startswith("step" if method == "halving" else method)
     assert truth / 3 < estimate["max_abs_error"] < 3 * truth, (estimate, truth)
 
 
 @pytest.mark.needs_cc
-@pytest.mark.parametrize("method", ["richardson", "halving"])
+@pytest.mark.parametrize("method", ["richardson", "observed", "halving"])
 @pytest.mark.parametrize("extrapolation", [0, 1])
 def test_the_error_estimate_across_an_fmu_is_within_3x(mass2_fmu, extrapolation, method):
     fmu_block = ("{type: fmu, path: %s, interface: cs, inputs: {u: ['mass2.u[0]']}, "

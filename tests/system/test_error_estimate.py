@@ -1,11 +1,17 @@
-"""The default error estimate (Richardson from runs at 2h and 8h, the order observed per
-signal; cosim/solvers/error_estimate.py) against the true error of figure2's run, from
-LSODA at rtol 1e-12 (its own error about 1.4e-12 rad, far below the run's).
+"""The error estimates (cosim/solvers/error_estimate.py) against the true error of
+figure2's run, from LSODA at rtol 1e-12 (its own error about 1.4e-12 rad, far below the
+run's).
 
-Measured (2026-12-23): estimate / true error per signal plant.q 2.7, plant.qdot 0.86,
-reference.s 1.4, estimator.p_hat 0.49, torque.y 0.46, actuator.y 0.36; observed orders
-2.0 to 2.7 (RK4's 4 is not reached at 1 to 8 ms in the start-up transient, where the
-largest errors are). Richardson with order 4 from 2h alone would be 0.13x on actuator.y.
+The default (``richardson``: the run at 2h, the order of the diagram's structure, 2 for
+figure2, whose controller saturates), measured 2026-12-24: estimate / true error per
+signal plant.q 2.74, plant.qdot 1.43, reference.s 1.87, estimator.p_hat 0.72, torque.y
+0.72, actuator.y 0.67 (the order between h and 2h is 1.6 to 3.2 per signal). With RK4's
+order 4 it would be 0.13x on actuator.y.
+
+``observed`` (runs at 2h and 8h, the order observed per signal), measured 2026-12-23:
+plant.q 2.7, plant.qdot 0.86, reference.s 1.4, estimator.p_hat 0.49, torque.y 0.46,
+actuator.y 0.36; observed orders 2.0 to 2.7 (RK4's 4 is not reached at 1 to 8 ms in the
+start-up transient, where the largest errors are).
 The two-mass oscillator (tests/system/test_convergence_orders.py) checks the same within
 3x where the order is reached (continuous), where it is 1 (Jacobi) and across a CS FMU;
 an events example (a bouncing ball, an ME FMU with state events) below.
@@ -27,10 +33,13 @@ def tight(figure2_yaml):
 
 
 @pytest.mark.slow
-def test_figure2_estimate_is_within_3x_of_the_true_error_on_every_signal(figure2_yaml, tight):
-    run = cosim.run(cosim.load(figure2_yaml))
+@pytest.mark.parametrize("method", ["richardson", "observed"])
+def test_figure2_estimate_is_within_3x_of_the_true_error_on_every_signal(figure2_yaml, tight,
+                                                                        method):
+    run = cosim.run(cosim.load(figure2_yaml, {"simulation.error_estimate": method}))
     estimate = run.summary["error_estimate"]
-    assert estimate["method"].startswith("richardson") and estimate["reliable"]
+    assert estimate["method"].startswith(method) and estimate["reliable"]
+    assert estimate["order"] == 2                 # sat in the controller: a kink
     assert np.array_equal(run.time, tight.time)
     for name in run.signals:
         truth = float(np.max(np.abs(run[name] - tight[name])))
@@ -38,8 +47,35 @@ def test_figure2_estimate_is_within_3x_of_the_true_error_on_every_signal(figure2
             assert estimate["signals"][name] < 1e-9
             continue
         assert truth / 3 < estimate["signals"][name] < 3 * truth, (name, truth, estimate)
-    assert 1.0 <= min(estimate["observed_orders"].values())
-    assert max(estimate["observed_orders"].values()) <= 4.0
+    if method == "observed":
+        assert 1.0 <= min(estimate["observed_orders"].values())
+        assert max(estimate["observed_orders"].values()) <= 2.0
+
+
+def test_the_default_estimate_is_one_run_at_2h_with_the_structures_order(figure2_yaml):
+    run = cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.2}))
+    estimate = run.summary["error_estimate"]
+    assert estimate["method"].startswith("richardson: the run at 2h")
+    assert estimate["order"] == 2 and "observed_orders" not in estimate
+
+
+def test_kinks_are_found_in_the_traced_equations():
+    from cosim.solvers.error_estimate import has_kinks
+    smooth = cosim.diagram_from_text(LAG.format(block="{type: function, function: sin}"))
+    kinked = cosim.diagram_from_text(LAG.format(block="{type: function, function: abs}"))
+    assert not has_kinks(smooth.check()) and has_kinks(kinked.check())
+
+
+LAG = """
+simulation: {{t_end: 0.1, step: 0.01}}
+blocks:
+  source: {{type: sine, amplitude: [1.0], frequency: [1.0]}}
+  shaped: {block}
+  lag: {{type: transfer_function, cutoff: 10.0, gain: 1.0, size: 1}}
+connections:
+  - [source.y, shaped.u]
+  - [shaped.y, lag.u]
+"""
 
 
 def test_the_observed_order_inverts_the_three_runs_differences():
@@ -60,10 +96,11 @@ def test_a_run_whose_step_count_is_odd_falls_back_to_halving(figure2_yaml):
 
 
 def test_a_run_whose_step_count_8h_does_not_divide_assumes_the_schemes_order(figure2_yaml):
-    run = cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.102}))
+    run = cosim.run(cosim.load(figure2_yaml, {"simulation.t_end": 0.102,
+                                              "simulation.error_estimate": "observed"}))
     estimate = run.summary["error_estimate"]
-    assert estimate["method"].startswith("richardson") and "observed_orders" not in estimate
-    assert estimate["why_order"] == "no run at 8h (8h does not divide the run): order 4 assumed"
+    assert estimate["method"].startswith("observed") and "observed_orders" not in estimate
+    assert estimate["why_order"] == "no run at 8h (8h does not divide the run): order 2 assumed"
 
 
 BALL = """
@@ -84,20 +121,21 @@ connections:
 
 
 @pytest.mark.needs_cc
-def test_an_events_example_the_estimate_is_within_3x(tmp_path):
+@pytest.mark.parametrize("method", ["richardson", "observed"])
+def test_an_events_example_the_estimate_is_within_3x(tmp_path, method):
     """The bouncing ball (an ME FMU with a state event at each bounce, located by the
     event integrator) pushed by a decaying acceleration 3/(1 + t/0.5) (so that its motion
     between bounces is not the quadratic RK4 integrates exactly). The true error from the
     same diagram at h/16. Measured: estimate / true 1.02 in h, 1.04 in v (orders 4.0)."""
     from tests.fmu_helpers import build_fmus, load_written
     build_fmus(tmp_path, "bouncing_ball_me")
-    diagram = load_written(tmp_path, BALL.format(step=0.01, estimate="richardson"))
+    diagram = load_written(tmp_path, BALL.format(step=0.01, estimate=method))
     run = cosim.run(diagram)
     assert len(diagram.blocks["ball"].event_times) >= 2              # it bounced
     reference = cosim.run(load_written(tmp_path, BALL.format(step=0.01 / 16,
                                                              estimate="none")))
     estimate = run.summary["error_estimate"]
-    assert estimate["reliable"] and estimate["method"].startswith("richardson")
+    assert estimate["reliable"] and estimate["method"].startswith(method)
     for name in ("ball.h", "ball.v"):
         truth = float(np.max(np.abs(run[name] - reference[name][::16])))
         assert truth / 3 < estimate["signals"][name] < 3 * truth, (name, truth, estimate)

@@ -97,8 +97,8 @@ def test_the_monolithic_solver_refuses_sampled_blocks(cli, write_yaml):
 @pytest.mark.parametrize("setting, message", [
     ("coupling: continous", "'coupling' must be one of continuous, jacobi, gauss-seidel, "
                             "got 'continous'"),
-    ("error_estimate: richardsn", "'error_estimate' must be one of richardson, halving, "
-                                  "none, got 'richardsn'"),
+    ("error_estimate: richardsn", "'error_estimate' must be one of richardson, observed, "
+                                  "halving, none, got 'richardsn'"),
 ])
 def test_a_wrong_coupling_or_error_estimate_is_one_line(cli, write_yaml, setting, message):
     path = write_yaml(DIAGRAM.format(coupling=f", {setting}", option="size: 1"))
