@@ -96,12 +96,46 @@ def table_writing(runs: int, precision: int, table_format: str = "csv"
     return statistics.median(times), statistics.median(cpus), exact
 
 
+def estimate_cost(runs: int) -> None:
+    """In this process, interleaved: ``cosim.run(figure2)`` with ``error_estimate`` none,
+    richardson (the default) and observed; the medians of the process's CPU time per call
+    and of the loop's and the estimate's wall times (summary.json's); the estimate's cost
+    as (CPU with it - CPU without) / CPU without, and as estimate / loop wall."""
+    sys.path.insert(0, str(ROOT))
+    import cosim
+    methods = ("none", "richardson", "observed")
+    cpu = {m: [] for m in methods}
+    ratio = {m: [] for m in methods}
+    for _ in range(runs):
+        for method in methods:
+            diagram = cosim.load(FIGURE2, {"simulation.error_estimate": method})
+            started = time.process_time()
+            results = cosim.run(diagram)
+            cpu[method].append(time.process_time() - started)
+            if method != "none":
+                ratio[method].append(results.summary["error_estimate"]["wall_time_s"]
+                                     / results.summary["wall_time_s"])
+    base = statistics.median(cpu["none"])
+    print(f"in-process cosim.run(figure2), median of {runs}: CPU without an estimate "
+          f"{base:.3f} s")
+    for method in methods[1:]:
+        with_it = statistics.median(cpu[method])
+        print(f"  {method}: CPU {with_it:.3f} s, estimate / run by CPU "
+              f"{(with_it - base) / base:.2f}; estimate / loop by wall (median of the "
+              f"ratios) {statistics.median(ratio[method]):.2f} (target <= 0.6)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--tables-only", action="store_true",
                         help="only the results table's writing (20 000 x 60)")
+    parser.add_argument("--estimate-only", action="store_true",
+                        help="only the error estimate's cost, in this process")
     args = parser.parse_args()
+    if args.estimate_only:
+        estimate_cost(args.runs)
+        return
     env_note = os.environ.get("COSIM_CACHE", "(default cache)")
     print(f"load average at the start {os.getloadavg()[0]:.2f}; median of {args.runs}; "
           f"COSIM_CACHE {env_note}")
@@ -129,6 +163,7 @@ def main() -> None:
           f"{statistics.median(c for _, c in helps):.3f} s CPU (python -c pass: "
           f"{statistics.median(w for w, _ in bare):.3f} s wall, "
           f"{statistics.median(c for _, c in bare):.3f} s CPU) (target <= 0.3)")
+    estimate_cost(args.runs)
     tables(args.runs)
 
 

@@ -848,11 +848,17 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
         stopped = join_or_stop(diagram, wiring, roles.continuous, progress)
         if stopped is not None:
             return stopped
-        generated = generate_continuous_loop(wiring, roles, recorded, settings.substeps,
-                                             settings.step, settings.record_every)
+        key = ("continuous", repr(roles), repr(recorded), settings.substeps,
+               settings.record_every,
+               settings.step if any(wiring.blocks[i].state_size for i, _, _ in roles.sampled)
+               else None)                        # a sampled state's ZOH depends on h
+        generated = _reused(wiring, key, lambda: generate_continuous_loop(
+            wiring, roles, recorded, settings.substeps, settings.step, settings.record_every))
     else:
-        generated = generate_loop(wiring, recorded, settings.substeps, settings.step,
-                                  settings.record_every)
+        key = (settings.coupling, repr(recorded), settings.substeps, settings.record_every,
+               settings.step)
+        generated = _reused(wiring, key, lambda: generate_loop(
+            wiring, recorded, settings.substeps, settings.step, settings.record_every))
     x0 = tuple(v for b in wiring.blocks for v in b.initial_state)
     stride = max(1, settings.steps // 100)
     started = clock.perf_counter()
@@ -878,6 +884,20 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     if progress is not None:
         progress(1.0)
     return run
+
+
+def _reused(wiring: Wiring, key: tuple, generate: Callable[[], GeneratedLoop]
+            ) -> GeneratedLoop:
+    """The loop generated for this wiring and ``key`` (what the source depends on besides
+    the blocks: roles, records, substeps and, where the code holds it, h) if one was made
+    already (the error estimate's run at 2h, a repeated ``cosim.run``), else ``generate()``.
+    Not for diagrams with FMUs: their loops hold the FMU's calls, made anew each run."""
+    if any(b.self_stepping or b.joins_continuous_system for b in wiring.blocks):
+        return generate()
+    loops = wiring.__dict__.setdefault("_generated_loops", {})
+    if key not in loops:
+        loops[key] = generate()
+    return loops[key]
 
 
 def join_continuous_system(wiring: Wiring, indices) -> None:
