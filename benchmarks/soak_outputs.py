@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gzip
 import json
 import random
 import signal
@@ -114,7 +115,7 @@ def check_folder(out: Path, launches: list[Launch]) -> tuple[str, list[str]]:
             return "nothing written (killed during interpreter start-up)", problems
         return "nothing written", problems
     summary = json.loads(summary_path.read_text())
-    with open(out / "results.csv") as f:
+    with gzip.open(out / "results.csv.gz", "rt") as f:         # cosim run's default
         rows = list(csv.reader(f))[1:]
     times = [float(r[0]) for r in rows]
     if len(rows) != summary["points"]:
