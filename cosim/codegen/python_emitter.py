@@ -49,6 +49,8 @@ def operand(e: Expr, names: dict) -> str:
     if e.op == "const":
         return literal(e.value)
     if e.op == "sym":
+        if e.value.kind == "slot":              # a parameter slot: the loop's P<k>
+            return f"P{e.value.index[0]}"
         if e.value not in names:
             raise TracingError(f"the equations use {e.value}, which is not available there "
                                f"(an output reads an input it does not declare as fed through)")

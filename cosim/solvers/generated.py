@@ -47,7 +47,9 @@ from cosim.codegen.symbolic import (
     Symbol,
     TracedBlock,
     as_expr,
+    constant,
     nodes_in_order,
+    substitute,
     symbol,
     trace_block,
 )
@@ -124,6 +126,7 @@ class GeneratedLoop:
     function: Callable
     columns: list[tuple[int, int, int]]     # (block, port, element) of each recorded value
     source: str
+    parameters: tuple = ()                  # the values of the source's P0, P1, ... slots
 
 
 def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], substeps: int,
@@ -131,7 +134,8 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
     """Generate the held-input (Jacobi) time loop for ``wiring``: co-simulation FMUs are
     called (``outputs_flat`` at t, ``advance_flat`` with the inputs held); raises
     TracingError if another block cannot be traced."""
-    traced = _traced_or_called(wiring)
+    slots: list[float] = []
+    traced = _traced_or_called(wiring, slots)
     called: dict[str, Any] = {}
     writer = Writer()
     state = {i: [f"x{i}_{j}" for j in range(b.state_size)] for i, b in enumerate(wiring.blocks)}
@@ -159,7 +163,7 @@ def generate_loop(wiring: Wiring, recorded: list[tuple[int, int, slice]], subste
             writer.line(f"{', '.join(state[i])}, = {', '.join(names)},")
             _emit_divergence_check(writer, i, state[i])
     _emit_loop_end(writer, all_states)
-    return _compile(writer, all_states, columns, called)
+    return _compile(writer, all_states, columns, called, slots)
 
 
 def _emit_loop_start(writer: Writer, before_loop=None) -> None:
@@ -221,7 +225,8 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     blocks' outputs and derivatives. Blocks that do not trace but step themselves or join
     the continuous system (FMUs) are called (see the module docstring). Raises
     TracingError for another block that cannot be traced."""
-    traced = _traced_or_called(wiring)
+    slots: list[float] = []
+    traced = _traced_or_called(wiring, slots)
     blocks = wiring.blocks
     called: dict[str, Any] = {"float_math": FLOAT_MATH}
     writer = Writer()
@@ -265,20 +270,84 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
     for i in roles.integrated + [i for i in sampled if blocks[i].state_size]:
         _emit_divergence_check(writer, i, state[i])
     _emit_loop_end(writer, all_states)
-    return _compile(writer, all_states, columns, called)
+    return _compile(writer, all_states, columns, called, slots)
 
 
-def _traced_or_called(wiring: Wiring) -> list[TracedBlock | None]:
+def _traced_or_called(wiring: Wiring, slots: list[float] | None = None
+                      ) -> list[TracedBlock | None]:
     """Each block traced, or None for one the loop calls instead (one that does not trace
-    but steps itself or joins the continuous system); TracingError for any other."""
+    but steps itself or joins the continuous system); TracingError for any other. With
+    ``slots`` (a list, filled here) the tunable parameters are run-time values: each
+    largest sub-expression of parameters alone becomes a symbol ``slot`` (k,), its value
+    ``slots[k]`` computed by the same folding that made it a constant before
+    (``_parameter_slots``); a block whose Python branches on a parameter keeps them
+    folded."""
     result: list[TracedBlock | None] = []
     for block, item in zip(wiring.blocks, trace_blocks(wiring)):
         if isinstance(item, str):
             if not (block.self_stepping or block.joins_continuous_system):
                 raise TracingError(item)
             item = None
+        elif slots is not None and item.parameters:
+            try:
+                item = _parameter_slots(trace_block(block), slots)
+            except TracingError:
+                pass                             # value-dependent on a parameter: folded
         result.append(item)
     return result
+
+
+def _parameter_slots(traced: TracedBlock, slots: list[float]) -> TracedBlock:
+    """``traced`` (parameters as symbols) with every largest parameter-only sub-expression
+    replaced by ``Symbol("slot", (k,))``, its value appended to ``slots``: the value the
+    folded trace had there (``substitute`` folds with the same float operations)."""
+    values: dict = {}
+    for name, value in traced.parameters.items():
+        if isinstance(value, list):
+            values.update({Symbol("param", (name, i)): constant(float(v))
+                           for i, v in enumerate(value)})
+        else:
+            values[Symbol("param", (name,))] = constant(float(value))
+    kinds: dict[int, str] = {}
+    done: dict[int, Any] = {}
+    made: dict[tuple, int] = {}
+    memo: dict = {}
+
+    def kind(e) -> str:
+        found = kinds.get(id(e))
+        if found is None:
+            if e.op == "const":
+                found = "const"
+            elif e.op == "sym":
+                found = "param" if e.value in values else "other"
+            else:
+                parts = {kind(a) for a in e.args}
+                found = "other" if "other" in parts else "param" if "param" in parts \
+                    else "const"
+            kinds[id(e)] = found
+        return found
+
+    def rewrite(e):
+        result = done.get(id(e))
+        if result is not None:
+            return result
+        if e.op == "const" or (e.op == "sym" and e.value not in values):
+            result = e
+        elif kind(e) == "param":
+            if e.key not in made:
+                folded = substitute(e, values, memo)
+                if folded.op != "const":             # x / 0 is not folded: keep it so
+                    raise TracingError("a parameter expression that does not fold")
+                made[e.key] = len(slots)
+                slots.append(float(folded.value))
+            result = symbol("slot", made[e.key])
+        else:
+            result = type(e)(e.op, tuple(rewrite(a) for a in e.args), e.value)
+        done[id(e)] = result
+        return result
+
+    return TracedBlock(traced.block, [[rewrite(e) for e in port] for port in traced.outputs],
+                       [rewrite(e) for e in traced.derivatives], traced.parameters)
 
 
 def _input_lists(wiring: Wiring, i: int, outputs: dict) -> str:
@@ -542,19 +611,38 @@ def _emit_predicted_outputs(writer: Writer, wiring: Wiring, i: int, time: str,
             outputs[(i, p, e)] = next(names)
 
 
+#: generated loop functions by source: one per diagram structure, whatever the values of
+#: its tunable parameters (they are the loop's ``params``); only loops that hold no
+#: block's bound methods (FMUs) are kept
+_LOOPS: dict[str, Callable] = {}
+#: how many loops ``_LOOPS`` keeps (the oldest is dropped)
+LOOP_CACHE_SIZE = 32
+
+
 def _compile(writer: Writer, all_states: list[str], columns,
-             called: dict[str, Any] | None = None) -> GeneratedLoop:
+             called: dict[str, Any] | None = None, slots: list[float] = ()) -> GeneratedLoop:
     """The generated function from the loop's lines; ``called``: name -> the called blocks'
-    bound methods (and what they need), locals of the function like the math runtime."""
+    bound methods (and what they need), locals of the function like the math runtime;
+    ``slots``: the values of the parameter slots, passed at run time as ``params``."""
     unpack = f"    {', '.join(all_states)}, = x0\n" if all_states else ""
+    if slots:
+        unpack += f"    {''.join(f'P{k}, ' for k in range(len(slots)))}= params\n"
     names = {**RUNTIME, **{name: value for name, value in (called or {}).items()
                            if not name.startswith("direct_")}}    # _direct_calls' own
     header = ("def loop(n_steps, t_start, h, x0, progress, stride, bound, record_every, "
-              + ", ".join(f"{name}={name}" for name in names) + "):\n")
+              "params, " + ", ".join(f"{name}={name}" for name in names) + "):\n")
     source = header + unpack + "\n".join(writer.lines) + "\n"
-    namespace = dict(names)
-    exec(compile(source, "<cosim generated loop>", "exec"), namespace)  # our own code only
-    return GeneratedLoop(namespace["loop"], columns, source)
+    reusable = set(called or {}) <= {"float_math"}
+    function = _LOOPS.get(source) if reusable else None
+    if function is None:
+        namespace = dict(names)
+        exec(compile(source, "<cosim generated loop>", "exec"), namespace)  # our own code
+        function = namespace["loop"]
+        if reusable:
+            if len(_LOOPS) >= LOOP_CACHE_SIZE:
+                _LOOPS.pop(next(iter(_LOOPS)))
+            _LOOPS[source] = function
+    return GeneratedLoop(function, columns, source, tuple(slots))
 
 
 def _emit_coefficients(writer: Writer, method: TracedMethod, substeps: int) -> dict:
@@ -864,7 +952,7 @@ def simulate_generated(diagram: Diagram, wiring: Wiring, recorded: list[tuple[in
     started = clock.perf_counter()
     rows, k, problem, block, states = generated.function(
         settings.steps, settings.t_start, settings.step, x0, progress, stride,
-        settings.divergence_bound, settings.record_every)
+        settings.divergence_bound, settings.record_every, generated.parameters)
     wall = clock.perf_counter() - started
     t = settings.t_start + k * settings.step
     steps = recorded_steps(settings.steps, settings.steps, settings.record_every)[:len(rows)]
