@@ -1,6 +1,6 @@
 """What a user waits for (issue 26): ``cosim run diagrams/figure2.yaml`` as a whole, in a
 fresh process with the defaults, against its loop and error estimate; ``cosim --help``;
-writing 20 000 rows x 60 columns of results; the size of figure2's results folder.
+writing 20 000 rows x 60 columns of results (csv, csv.gz, parquet); the size of figure2's results folder.
 
 Each figure is the median of ``--runs`` (default 5); the ratios are of medians measured in
 this one invocation. Wall times, and the CPU time of the child process (user + system),
@@ -62,33 +62,86 @@ def whole_runs(runs: int, extra: list[str]) -> dict[str, float]:
             "bytes": statistics.median(sizes)}
 
 
-def csv_writing(runs: int, precision: int) -> tuple[float, float]:
-    """Median wall and CPU time (s) to write 20 000 rows x 60 columns with
-    ``Results.write_csv``."""
+def table_writing(runs: int, precision: int, table_format: str = "csv"
+                  ) -> tuple[float, float, bool]:
+    """Median wall and CPU time (s) to write 20 000 rows x 60 columns in ``table_format``
+    (``cosim.output.tables.write_table``), and whether ``Results.read`` gives back exactly
+    the numbers written (for csv formats: the values of their decimal text)."""
     import numpy as np
     sys.path.insert(0, str(ROOT))
     from cosim.output.results import Results
+    from cosim.output.tables import TABLE_FILES, write_table
     rng = np.random.default_rng(0)
     results = Results(time=np.arange(20000) * 1e-3,
                       signals={f"b{i}.y": rng.standard_normal((20000, 1)) * 10.0 ** (i % 7 - 3)
                                for i in range(59)})
     times, cpus = [], []
     with tempfile.TemporaryDirectory() as scratch:
+        path = Path(scratch) / TABLE_FILES[table_format]
         for _ in range(runs):
             started, cpu = time.perf_counter(), time.process_time()
-            results.write_csv(Path(scratch) / "results.csv", precision)
+            write_table(results, path, table_format, precision)
             times.append(time.perf_counter() - started)
             cpus.append(time.process_time() - cpu)
-    return statistics.median(times), statistics.median(cpus)
+        back = Results.read(scratch)
+    if table_format == "parquet":
+        expected = results.columns()[1]
+    else:                                        # the decimal text's values
+        expected = np.array([[float(f"%.{max(precision, 12) if j == 0 else precision}g" % v)
+                              for j, v in enumerate(row)] for row in
+                             results.columns()[1][::97].tolist()])
+        back = Results(time=back.time[::97], signals={k: v[::97] for k, v in
+                                                     back.signals.items()})
+    exact = bool(np.array_equal(back.columns()[1], expected))
+    return statistics.median(times), statistics.median(cpus), exact
+
+
+def estimate_cost(runs: int) -> None:
+    """In this process, interleaved: ``cosim.run(figure2)`` with ``error_estimate`` none,
+    richardson (the default) and observed; the medians of the process's CPU time per call
+    and of the loop's and the estimate's wall times (summary.json's); the estimate's cost
+    as (CPU with it - CPU without) / CPU without, and as estimate / loop wall."""
+    sys.path.insert(0, str(ROOT))
+    import cosim
+    methods = ("none", "richardson", "observed")
+    cpu = {m: [] for m in methods}
+    ratio = {m: [] for m in methods}
+    for _ in range(runs):
+        for method in methods:
+            diagram = cosim.load(FIGURE2, {"simulation.error_estimate": method})
+            started = time.process_time()
+            results = cosim.run(diagram)
+            cpu[method].append(time.process_time() - started)
+            if method != "none":
+                ratio[method].append(results.summary["error_estimate"]["wall_time_s"]
+                                     / results.summary["wall_time_s"])
+    base = statistics.median(cpu["none"])
+    print(f"in-process cosim.run(figure2), median of {runs}: CPU without an estimate "
+          f"{base:.3f} s")
+    for method in methods[1:]:
+        with_it = statistics.median(cpu[method])
+        print(f"  {method}: CPU {with_it:.3f} s, estimate / run by CPU "
+              f"{(with_it - base) / base:.2f}; estimate / loop by wall (median of the "
+              f"ratios) {statistics.median(ratio[method]):.2f} (target <= 0.6)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--tables-only", action="store_true",
+                        help="only the results table's writing (20 000 x 60)")
+    parser.add_argument("--estimate-only", action="store_true",
+                        help="only the error estimate's cost, in this process")
     args = parser.parse_args()
+    if args.estimate_only:
+        estimate_cost(args.runs)
+        return
     env_note = os.environ.get("COSIM_CACHE", "(default cache)")
     print(f"load average at the start {os.getloadavg()[0]:.2f}; median of {args.runs}; "
           f"COSIM_CACHE {env_note}")
+    if args.tables_only:
+        tables(args.runs)
+        return
     default = whole_runs(args.runs, [])
     print(f"cosim run figure2 (defaults): process {default['wall']:.3f} s wall, "
           f"{default['cpu']:.3f} s CPU; loop {default['loop']:.3f} s; error estimate "
@@ -110,10 +163,16 @@ def main() -> None:
           f"{statistics.median(c for _, c in helps):.3f} s CPU (python -c pass: "
           f"{statistics.median(w for w, _ in bare):.3f} s wall, "
           f"{statistics.median(c for _, c in bare):.3f} s CPU) (target <= 0.3)")
-    for precision in (6, 12, 17):
-        wall, cpu = csv_writing(args.runs, precision)
-        print(f"write_csv 20000 x 60 at {precision} digits: {wall:.3f} s wall, {cpu:.3f} s CPU "
-              f"(target <= 0.3 at the default 6)")
+    estimate_cost(args.runs)
+    tables(args.runs)
+
+
+def tables(runs: int) -> None:
+    for table_format, precision in (("csv", 6), ("csv", 12), ("csv", 17), ("csv.gz", 6),
+                                    ("parquet", 17)):
+        wall, cpu, exact = table_writing(runs, precision, table_format)
+        print(f"writing 20000 x 60 as {table_format} at {precision} digits: {wall:.3f} s wall, "
+              f"{cpu:.3f} s CPU; read back exactly: {exact} (target <= 0.3)")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 

@@ -1,4 +1,4 @@
-"""results.csv's metadata: ``results.csv-metadata.json`` beside it, the W3C "CSV on the Web"
+"""A results table's metadata: ``<table>-metadata.json`` beside it (``results.csv.gz-metadata.json``), the W3C "CSV on the Web"
 (CSVW, https://www.w3.org/TR/tabular-metadata/) description of the table, with each
 column's unit.
 

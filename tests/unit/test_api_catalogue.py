@@ -198,7 +198,7 @@ def test_write_outputs_into_a_file_is_an_output_error(tmp_path):
     with pytest.raises(cosim.OutputError, match="exists and is not a folder"):
         cosim.write_outputs(results, diagram, a_file)
     written = cosim.write_outputs(results, diagram, tmp_path / "out")
-    assert [p.name for p in written] == ["results.csv", "results.csv-metadata.json",
+    assert [p.name for p in written] == ["results.csv.gz", "results.csv.gz-metadata.json",
                                          "summary.json"]
 
 

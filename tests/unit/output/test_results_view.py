@@ -3,6 +3,7 @@ plot labels), the short repr and the HTML repr, to_dict, reading a run folder ba
 zoomed steady-state panel of the plots."""
 from __future__ import annotations
 
+import gzip
 import json
 
 import matplotlib.image
@@ -96,13 +97,14 @@ def test_run_plots_get_a_zoomed_panel_and_unit_labels(figure2_run):
 
 
 def test_results_csv_metadata_gives_each_columns_unit_in_csvw(figure2_run):
-    """results.csv-metadata.json (W3C CSV on the Web): one column per header name, in the
-    header's order, torque.y in N.m; results.csv itself keeps one header line."""
+    """results.csv.gz-metadata.json (W3C CSV on the Web): one column per header name, in
+    the header's order, torque.y in N.m; the table itself keeps one header line."""
     _, folder = figure2_run
-    header = (folder / "results.csv").read_text().splitlines()[0].split(",")
-    metadata = json.loads((folder / "results.csv-metadata.json").read_text())
+    lines = gzip.decompress((folder / "results.csv.gz").read_bytes()).decode().splitlines()
+    header = lines[0].split(",")
+    metadata = json.loads((folder / "results.csv.gz-metadata.json").read_text())
     assert metadata["@context"] == "http://www.w3.org/ns/csvw"
-    assert metadata["url"] == "results.csv"
+    assert metadata["url"] == "results.csv.gz"
     columns = metadata["tableSchema"]["columns"]
     assert [c["titles"] for c in columns] == header
     unit = {c["titles"]: c["schema:unitText"] for c in columns}
@@ -111,15 +113,15 @@ def test_results_csv_metadata_gives_each_columns_unit_in_csvw(figure2_run):
     summary = json.loads((folder / "summary.json").read_text())["units"]
     for name in header[1:]:                       # the same units as summary.json's
         assert unit[name] == summary[name.split("[")[0]], name
-    float(((folder / "results.csv").read_text().splitlines()[1]).split(",")[0])   # data
+    float(lines[1].split(",")[0])                 # data
 
 
 def test_results_read_takes_units_from_the_metadata_without_a_summary(figure2_run, tmp_path):
     _, folder = figure2_run
-    for name in ("results.csv", "results.csv-metadata.json"):
+    for name in ("results.csv.gz", "results.csv.gz-metadata.json"):
         (tmp_path / name).write_bytes((folder / name).read_bytes())
     read = Results.read(tmp_path)                 # no summary.json
     assert read.summary == {}
     assert read.unit("torque.y") == "N.m" and read.unit("plant.q[0]") == "rad"
-    (tmp_path / "results.csv-metadata.json").write_text("{not json")
+    (tmp_path / "results.csv.gz-metadata.json").write_text("{not json")
     assert Results.read(tmp_path).units == {}     # broken metadata: read without units
