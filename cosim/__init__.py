@@ -49,6 +49,7 @@ _LAZY = {
     "load": ("cosim.api", "load"),
     "diagram_from_text": ("cosim.loading.loader", "diagram_from_text"),
     "run": ("cosim.api", "run"),
+    "run_batch": ("cosim.api", "run_batch"),
     "write_outputs": ("cosim.output.writer", "write_outputs"),
     "Results": ("cosim.output.results", "Results"),
     "export_fmu": ("cosim.fmi.exporter.package", "export_fmu"),
@@ -58,7 +59,7 @@ _LAZY = {
 }
 
 __all__ = ["Block", "Param", "Port", "Diagram", "SimulationSettings", "load",
-           "diagram_from_text", "run", "write_outputs", "Results", "export_fmu", "export_ssp",
+           "diagram_from_text", "run", "run_batch", "write_outputs", "Results", "export_fmu", "export_ssp",
            "import_ssp", "linearize",
            "CosimError", "DiagramError", "ParameterError", "SettingError", "AlgebraicLoopError",
            "BlockDefinitionError", "TracingError", "SimulationError", "DivergenceError",

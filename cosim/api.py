@@ -8,7 +8,7 @@ failure midway is a status in the results' summary, as on the command line.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from cosim.core.diagram import Diagram
 from cosim.core.errors import DiagramError
@@ -47,3 +47,17 @@ def run(diagram: Diagram | str | Path, overrides: Mapping[str, Any] | None = Non
         raise DiagramError("cosim.run: overrides apply to a diagram file; for a Diagram, "
                            "change diagram.settings or its blocks before the run")
     return run_diagram(diagram, progress=progress)
+
+
+def run_batch(diagram: Diagram | str | Path, cases: Sequence[Mapping[str, Any]],
+              overrides: Mapping[str, Any] | None = None, *, metrics_only: bool = False,
+              batch_size: int = 64, engine: str | None = None) -> list[Results]:
+    """One Results per case, in order: ``cases`` a list of overrides as ``--set`` takes
+    them (``[{"plant.m2": 1.2}, {"plant.m2": 0.8}]``), each run as ``cosim.run`` would
+    (without the error estimate). Cases changing only tunable block parameters run
+    together in one compiled loop, ``batch_size`` at a time (each its own status: a
+    diverging case stops alone); elsewhere, or with ``engine="generated"``, one at a
+    time. ``metrics_only``: summaries and metrics, no traces (for large ensembles)."""
+    from cosim.loading.batch import run_batch as run_cases
+    return run_cases(diagram, cases, overrides, metrics_only=metrics_only,
+                     batch_size=batch_size, engine=engine)

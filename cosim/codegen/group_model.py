@@ -22,7 +22,7 @@ discrete states ``Symbol("d", (k,))``, updates, zero crossings and resets.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -60,6 +60,7 @@ class ParamSlot:
     unit: str = ""
     doc: str = ""
     fixed: bool = False        # only sets an initial state: cannot change after init
+    derived: Any = None        # a derived slot's expression of the others (``Symbol("p")``)
 
 
 @dataclass

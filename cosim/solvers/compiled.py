@@ -131,7 +131,8 @@ def with_derived_parameters(model: GroupModel) -> GroupModel:
                 value = substitute(e, parameters, fold_memo)
                 derived[e.key] = count + len(slots)
                 slots.append(ParamSlot(name=f"(derived {len(slots)})", block="", param="",
-                                       index=None, value=float(value.value)))
+                                       index=None, value=float(value.value),
+                                       derived=e))
             result = Expr("sym", value=Symbol("p", (derived[e.key],)))
         else:
             result = Expr(e.op, tuple(rewrite(a) for a in e.args), e.value)

@@ -1,0 +1,270 @@
+"""Ensembles: many cases of one diagram, each a set of overrides as ``--set`` takes them.
+
+    results = run_batch("diagrams/figure2.yaml", [{"plant.m2": 1.2}, {"plant.m2": 0.8}])
+
+Cases that change only tunable block parameters (``<block>.<param>`` of a number or a
+vector the equations read as a parameter) share one structure: they are advanced together
+in the compiled batch loop (``cosim.solvers.batch``), ``batch_size`` at a time, the
+diagram compiled once. Any other override (a ``simulation.`` setting, a structural or
+folded-in parameter, a subsystem's inner parameter) makes a group of its own, loaded with
+it. Where the compiled loop cannot run the diagram (FMUs, sampled or hybrid blocks, a
+block that does not trace, no C compiler), or with ``engine="generated"`` or
+``"interpreted"``, each case is run alone on that engine: the same API, the same Results.
+
+Every case's values are checked (its blocks built with them) before any case runs; a bad
+value is a DiagramError naming the case. No case gets an error estimate.
+"""
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from cosim.codegen.group_model import initial_state_parameters
+from cosim.codegen.symbolic import TracedBlock, trace_block, tunable_parameters
+from cosim.core.block import Block
+from cosim.core.diagram import Diagram
+from cosim.core.errors import CosimError, DiagramError, ExportError, TracingError
+from cosim.loading.loader import load_diagram, parse_override, split_path
+from cosim.output.results import Results
+
+#: cases advanced together in one call of the compiled loop, by default
+BATCH_SIZE = 64
+ENGINES = ("compiled", "generated", "interpreted")
+
+
+@dataclass
+class _Group:
+    """Cases sharing one structure: their indices, and the overrides that are not
+    tunable block parameters (the group's own diagram is loaded with them)."""
+
+    others: dict[str, Any]
+    cases: list[int] = field(default_factory=list)
+
+
+def run_batch(diagram: str | Path | Diagram, cases: Sequence[Mapping[str, Any]],
+              overrides: Mapping[str, Any] | None = None, *, metrics_only: bool = False,
+              batch_size: int = BATCH_SIZE, engine: str | None = None) -> list[Results]:
+    """One Results per case, in order: each case the diagram with ``overrides`` and then
+    the case's own overrides, as ``cosim.run`` of it would give (without the error
+    estimate). ``metrics_only``: each Results holds the summary (status, metrics) and no
+    traces. ``engine``: compiled (the default where it can run), generated or
+    interpreted (then the cases run one at a time)."""
+    if engine not in (None,) + ENGINES:
+        raise DiagramError(f"run_batch: engine must be one of {', '.join(ENGINES)}, "
+                           f"got {engine!r}")
+    if batch_size < 1:
+        raise DiagramError(f"run_batch: batch_size must be >= 1, got {batch_size}")
+    cases = [dict(case) for case in cases]
+    base = _base(diagram, overrides or {})
+    groups = _groups(base, cases)
+    results: list[Results | None] = [None] * len(cases)
+    for group in groups:
+        own = base if not group.others else _base(diagram, {**(overrides or {}),
+                                                            **group.others})
+        for c, case_results in zip(group.cases,
+                                   _run_group(diagram, own, group, cases, overrides or {},
+                                              metrics_only, batch_size, engine)):
+            results[c] = case_results
+    return results   # type: ignore[return-value]
+
+
+def _base(diagram: str | Path | Diagram, overrides: Mapping[str, Any]) -> Diagram:
+    if isinstance(diagram, Diagram):
+        if overrides:
+            raise DiagramError("run_batch: overrides other than tunable block parameters "
+                               "need the diagram's file, not a Diagram")
+        return diagram
+    return load_diagram(diagram, overrides)
+
+
+def _groups(base: Diagram, cases: list[dict[str, Any]]) -> list[_Group]:
+    """The cases grouped by their overrides other than tunable block parameters."""
+    groups: dict[str, _Group] = {}
+    for c, case in enumerate(cases):
+        others = {path: value for path, value in case.items() if not _tunable(base, path)}
+        key = json.dumps(others, sort_keys=True, default=str)
+        groups.setdefault(key, _Group(others)).cases.append(c)
+    return list(groups.values())
+
+
+def _tunable(base: Diagram, path: str) -> bool:
+    """Whether ``path`` names a tunable parameter of one of the base diagram's blocks."""
+    parts = split_path(path)
+    if len(parts) != 2 or parts[0] not in base.blocks:
+        return False
+    return parts[1] in tunable_parameters(base.blocks[parts[0]])
+
+
+def _tunable_only(case: Mapping[str, Any], others: Mapping[str, Any]) -> dict[str, Any]:
+    return {path: value for path, value in case.items() if path not in others}
+
+
+def _run_group(source, own: Diagram, group: _Group, cases: list[dict[str, Any]],
+               overrides: Mapping[str, Any], metrics_only: bool, batch_size: int,
+               engine: str | None) -> list[Results]:
+    """The group's cases on the compiled batch loop, or one at a time."""
+    from cosim.solvers.run import check_before_run
+
+    wiring = own.check()
+    choice, _ = check_before_run(own, wiring)
+    per_case = [_case_parameters(own, c, _tunable_only(cases[c], group.others))
+                for c in group.cases]                     # every value checked first
+    if engine in (None, "compiled") and _compiled_can_run(own, wiring, choice.engine):
+        compiled = _compiled(own, wiring, per_case, engine)
+        if compiled is not None:
+            return _in_batches(source, own, wiring, compiled, group, cases, overrides,
+                               per_case, metrics_only, batch_size)
+    return [_alone(source, own, cases[c], overrides, group.others, metrics_only, engine)
+            for c in group.cases]
+
+
+def _compiled_can_run(diagram: Diagram, wiring, chosen: str) -> bool:
+    """Whether the compiled batch loop runs this diagram: every block generated (no FMU,
+    sampled or hybrid block), the fixed-step master on the continuous or Jacobi
+    coupling."""
+    settings = diagram.settings
+    return (chosen in ("generated", "compiled") and settings.solver == "cosim"
+            and settings.coupling in ("continuous", "jacobi")
+            and settings.step_control is None
+            and not any(b.self_stepping or b.joins_continuous_system or b.is_hybrid
+                        for b in wiring.blocks)
+            and not any(diagram.options_of(n).sampled for n in wiring.names))
+
+
+def _compiled(diagram: Diagram, wiring, per_case: list[dict], engine: str | None):
+    """The batch model, or None where it cannot be built (no C compiler, a block that
+    cannot be generated: the cases then run alone) or a case's parameters change the
+    generated equations (a value folded in, not a parameter slot)."""
+    from cosim.solvers.compiled_batch import batch_model
+    try:
+        compiled = batch_model(diagram, wiring)
+    except (ExportError, OSError):
+        if engine == "compiled":
+            raise
+        return None
+    if not _same_structure(diagram, wiring, compiled, per_case):
+        return None
+    return compiled
+
+
+def _same_structure(diagram: Diagram, wiring, compiled, per_case: list[dict]) -> bool:
+    """Whether every changed parameter has its slots in the compiled model, and the
+    blocks built with the first and the last case's values trace to the same
+    equations as the base diagram's (a value a block turns into a constant of its
+    equations when built would otherwise be lost)."""
+    changed = {(b, name) for case in per_case for b, values in case.items()
+               for name in values if name != "__block__"}
+    for block, name in changed:
+        value = tunable_parameters(diagram.blocks[block])[name]
+        size = len(value) if isinstance(value, list) else 1
+        if len(compiled.slots.get((block, name), ())) != size:
+            return False
+    if not per_case:
+        return True
+    for case in (per_case[0], per_case[-1]):
+        for block in case:
+            rebuilt, mine = case[block]["__block__"], diagram.blocks[block]
+            try:
+                same = _keys(trace_block(rebuilt)) == _keys(trace_block(mine))
+            except TracingError:
+                return False
+            if not same or initial_state_parameters(rebuilt) != initial_state_parameters(mine):
+                return False
+    return True
+
+
+def _keys(traced: TracedBlock) -> tuple:
+    return (tuple(tuple(e.key for e in port) for port in traced.outputs),
+            tuple(e.key for e in traced.derivatives))
+
+
+def _case_parameters(base: Diagram, case_index: int,
+                     tunable: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """The case's changed blocks built with its values (checked as the YAML's are):
+    ``{block: {param: value, ..., "__block__": the block}}``, a DiagramError naming the
+    case for a bad value."""
+    by_block: dict[str, dict[str, Any]] = {}
+    for path, value in tunable.items():
+        block, name = split_path(path)
+        if isinstance(value, str):
+            _, value = parse_override(f"{path}={value}")
+        by_block.setdefault(block, {})[name] = value
+    result = {}
+    for block, values in by_block.items():
+        try:
+            rebuilt = _rebuilt(base.blocks[block], block, values)
+        except CosimError as error:
+            raise DiagramError(f"run_batch: case {case_index}: {error}",
+                               file=base.file) from None
+        changed = {name: v for name, v in tunable_parameters(rebuilt).items()
+                   if name in values}
+        result[block] = {**changed, "__block__": rebuilt}
+    return result
+
+
+def _rebuilt(block: Block, name: str, values: Mapping[str, Any]) -> Block:
+    """``block`` built again with ``values`` changed, as ``Diagram.set`` does."""
+    merged = block.parameter_values()
+    merged.update(values)
+    rebuilt = copy.copy(block)
+    Block.__init__(rebuilt, name, **merged)
+    return rebuilt
+
+
+def _in_batches(source, own: Diagram, wiring, compiled, group: _Group,
+                cases: list[dict[str, Any]], overrides: Mapping[str, Any],
+                per_case: list[dict], metrics_only: bool, batch_size: int) -> list[Results]:
+    """The group's cases through the compiled loop, ``batch_size`` at a time."""
+    from cosim.solvers.batch import run_compiled_batch
+
+    results: list[Results] = []
+    for start in range(0, len(per_case), batch_size):
+        chunk = per_case[start:start + batch_size]
+        indices = group.cases[start:start + batch_size]
+        parameters = [{b: {k: v for k, v in values.items() if k != "__block__"}
+                       for b, values in case.items()} for case in chunk]
+
+        def case_diagram(c: int, indices=indices) -> Diagram:
+            return _case_diagram(source, own, cases[indices[c]], overrides)
+        results += run_compiled_batch(own, wiring, parameters, metrics_only, case_diagram,
+                                      compiled)
+    return results
+
+
+def _case_diagram(source, own: Diagram, case: Mapping[str, Any],
+                  overrides: Mapping[str, Any]) -> Diagram:
+    """A case's own diagram: loaded with its overrides, or (a Diagram given) a copy with
+    its blocks set."""
+    if not isinstance(source, Diagram):
+        return load_diagram(source, {**overrides, **case})
+    mine = copy.copy(own)
+    mine.blocks = dict(own.blocks)
+    for path, value in case.items():
+        if isinstance(value, str):
+            _, value = parse_override(f"{path}={value}")
+        mine.set(path, value)
+    return mine
+
+
+def _alone(source, own: Diagram, case: Mapping[str, Any], overrides: Mapping[str, Any],
+           others: Mapping[str, Any], metrics_only: bool, engine: str | None) -> Results:
+    """One case run by itself (``cosim.run`` without the error estimate)."""
+    import numpy as np
+
+    from cosim.solvers.batch import NOT_ESTIMATED
+    from cosim.solvers.run import run
+
+    mine = _case_diagram(source, own, _tunable_only(case, others), {}) \
+        if isinstance(source, Diagram) else load_diagram(source, {**overrides, **case})
+    mine.settings = copy.copy(mine.settings)
+    mine.settings.error_estimate = "none"
+    if engine is not None:
+        mine.settings.engine = engine
+    results = run(mine)
+    results.summary["error_estimate"] = dict(NOT_ESTIMATED)
+    if metrics_only:
+        results.time, results.signals = np.empty(0), {}
+    return results

@@ -1,0 +1,108 @@
+"""A batch of cases of one diagram structure run together: one Results per case.
+
+``run_compiled_batch`` takes a checked diagram (the batch's structure and settings) and,
+per case, the tunable parameters of the blocks that case changes; it runs them all in the
+compiled batch loop (``cosim.solvers.compiled_batch``) and gives each case the Results a
+single run of it gives (the same signals, status, failure and metrics; no error estimate:
+a batch does not run the coarser runs the estimate needs). With ``metrics_only`` only the
+signals the diagram's metrics read are recorded, the metrics computed per case, and the
+traces dropped: what a large ensemble keeps.
+"""
+from __future__ import annotations
+
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import DivergenceError
+from cosim.output.results import Results
+from cosim.solvers.compiled import _per_block
+from cosim.solvers.compiled_batch import BatchModel, BatchRun, batch_model, run_batch_loop
+from cosim.solvers.continuous import locate_step_failure
+from cosim.solvers.raw import RawRun, divergence_message, recorded_steps
+from cosim.solvers.run import EngineChoice, _recorded, _results
+
+#: the summary's error_estimate entry of a case run in a batch
+NOT_ESTIMATED = {"reliable": False, "max_abs_error": None,
+                 "why": "not estimated in a batch run (run the case alone for it)"}
+
+#: per case: {block name: {tunable parameter: value}} for the blocks it changes
+CaseParameters = Mapping[str, Mapping[str, object]]
+
+
+def metric_signals(diagram: Diagram) -> list[str]:
+    """The signals the diagram's metrics read, each once, in the metrics' order."""
+    names: list[str] = []
+    for spec in diagram.metrics.values():
+        if spec["signal"] not in names:
+            names.append(spec["signal"])
+    return names
+
+
+def run_compiled_batch(diagram: Diagram, wiring: Wiring, cases: Sequence[CaseParameters],
+                       metrics_only: bool = False,
+                       case_diagram: Callable[[int], Diagram] | None = None,
+                       compiled: BatchModel | None = None) -> list[Results]:
+    """Run ``cases`` (each the tunable parameters it changes) in one compiled loop.
+
+    ``case_diagram(c)`` builds case c's own diagram, used only to name the block that
+    failed when a case's step gives NaN. Raises ExportError if a block cannot be
+    generated, KeyboardInterrupt if Ctrl-C came while the loop ran."""
+    compiled = compiled or batch_model(diagram, wiring)
+    names = metric_signals(diagram) if metrics_only else diagram.signal_names()
+    recorded = _recorded(diagram, wiring, names)
+    outputs = {slot.name: k for k, slot in enumerate(compiled.model.outputs)}
+    columns, widths = [], []
+    for b, p, elements in recorded:
+        block = wiring.blocks[b]
+        port = block.output_ports[p]
+        indices = range(*elements.indices(port.size))
+        columns += [outputs[f"{block.name}.{port.name}[{e}]"] for e in indices]
+        widths.append(len(indices))
+    vectors = [compiled.vector(case) for case in cases]
+    runs, interrupt = run_batch_loop(compiled, diagram, vectors, columns)
+    if interrupt:
+        raise interrupt[0]
+    choice = EngineChoice("compiled", f"a batch of {len(cases)} cases in one compiled loop")
+    results = []
+    for c, run in enumerate(runs):
+        raw = _raw_run(diagram, compiled, run, widths,
+                       (lambda c=c: case_diagram(c)) if case_diagram else None)
+        case = _results(diagram, wiring, raw, names, recorded, choice)
+        case.summary["error_estimate"] = dict(NOT_ESTIMATED)
+        if metrics_only:
+            case.time, case.signals = np.empty(0), {}
+        results.append(case)
+    return results
+
+
+def _raw_run(diagram: Diagram, compiled: BatchModel, run: BatchRun, widths: list[int],
+             case_diagram: Callable[[], Diagram] | None) -> RawRun:
+    """One case's RawRun, as ``simulate_compiled`` makes it from the single loop."""
+    settings = diagram.settings
+    steps = recorded_steps(run.last, settings.steps, settings.record_every)
+    rows = run.records[steps]
+    raw = RawRun(time=list(settings.t_start + settings.step * steps), records=[],
+                 wall_time_s=run.wall_time_s)
+    edges = np.cumsum([0] + widths)
+    raw.signals = [rows[:, edges[i]:edges[i + 1]] for i in range(len(widths))]
+    if run.bad_state >= 0:
+        t = settings.t_start + run.last * settings.step
+        failure = None
+        if case_diagram is not None:
+            own = case_diagram()
+            own_wiring = own.check()
+            failure = locate_step_failure(own, own_wiring,
+                                          _per_block(run.x_before, compiled.model,
+                                                     own_wiring), run.last)
+        if failure is not None:
+            raw.status, raw.error = "failed", failure
+        else:
+            raw.status = "diverged"
+            raw.error = DivergenceError(divergence_message(list(run.x),
+                                                           settings.divergence_bound),
+                                        block=compiled.model.states[run.bad_state].block,
+                                        time=t + settings.step)
+    raw.message = str(raw.error) if raw.error is not None else ""
+    return raw

@@ -1,0 +1,179 @@
+"""Ensembles in C: many cases of one diagram structure advanced together in one loop.
+
+The diagram is compiled once (``cosim.solvers.compiled``: the same model, the same
+functions, the same flags), with a second loop beside the single run's: at each
+communication step it goes over the cases of the batch, each with its own parameter
+vector (the tunable parameters, then the values derived from them), its own state and its
+own status. A case whose state leaves the divergence bound (or becomes NaN) stops there
+alone; the others go on. Each case does exactly the single run's operations in the same
+order, so its numbers are the single run's bit for bit.
+
+Only the columns asked for are recorded (``columns``: all the recorded signals' elements
+for full results, or just those the metrics read), so a large ensemble keeps a few
+signals per case rather than every output.
+"""
+from __future__ import annotations
+
+import ctypes
+import time as clock
+from dataclasses import dataclass, replace
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from cosim.codegen.group_model import GroupModel, group_model
+from cosim.codegen.symbolic import Symbol, constant, substitute
+from cosim.core.diagram import Diagram, Wiring
+from cosim.core.errors import ExportError
+from cosim.solvers.compiled import (
+    LOOP_SOURCE,
+    _step_from_outputs,
+    build_library,
+    parameter_vector,
+    signals_held,
+    with_derived_parameters,
+    without_parameter_values,
+)
+
+BATCH_LOOP = r"""
+__attribute__((visibility("default")))
+long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_start,
+                     double h, long n_steps, double bound, double *X, double *X_before,
+                     double *records, const long *columns, long n_columns,
+                     int *bad_state, long *last) {
+    double y[MODEL_ARRAY(MODEL_NY)];
+    double u[MODEL_ARRAY(MODEL_NU)] = {0};
+    double zoh[MODEL_ARRAY(MODEL_NZOH)];
+    double dx[MODEL_ARRAY(MODEL_NX)];
+    const long n_x = MODEL_ARRAY(MODEL_NX);
+    long running = n_cases;
+    (void)dx;
+    model_zoh_default(zoh);
+    for (long c = 0; c < n_cases; c++) { bad_state[c] = -1; last[c] = -1; }
+    for (long k = 0; k <= n_steps && running > 0; k++) {
+        double t = t_start + (double)k * h;
+        for (long c = 0; c < n_cases; c++) {
+            if (last[c] >= 0) continue;
+            const double *p = P + c * n_p;
+            double *x = X + c * n_x;
+            double *row = records + (c * (n_steps + 1) + k) * n_columns;
+            LOOP_OUTPUTS(t, x, u, y, dx);
+            for (long j = 0; j < n_columns; j++) row[j] = y[columns[j]];
+            if (k == n_steps) { last[c] = k; running--; continue; }
+            memcpy(X_before + c * n_x, x, sizeof(double) * n_x);
+            LOOP_STEP(t, h, x, u, y, dx, zoh);
+            for (int i = 0; i < MODEL_NX; i++) {
+                if (!(x[i] > -bound && x[i] < bound)) {
+                    bad_state[c] = i; last[c] = k; running--; break;
+                }
+            }
+        }
+    }
+    return n_cases - running;
+}
+"""
+
+
+@dataclass
+class BatchModel:
+    """A diagram compiled for batches: its model (parameters with their derived slots),
+    the library's batch loop, and where each block's tunable parameters go in ``p``."""
+
+    model: GroupModel
+    base: np.ndarray                         # the base diagram's parameter vector
+    library: ctypes.CDLL
+    slots: dict[tuple[str, str], list[tuple[int, int | None]]]   # (block, param) -> slots
+    n_base: int                              # slots before the derived ones
+
+    def vector(self, tunable: Mapping[str, Mapping[str, object]]) -> np.ndarray:
+        """The parameter vector of a case whose blocks' tunable parameters are
+        ``tunable[block][param]`` (the others as in the base diagram); the derived slots
+        computed by the same folding as a single run's (the same numbers)."""
+        p = self.base.copy()
+        for block, values in tunable.items():
+            for name, value in values.items():
+                for k, e in self.slots.get((block, name), ()):
+                    p[k] = float(value[e] if e is not None else value)
+        if len(self.model.params) > self.n_base:
+            mapping = {Symbol("p", (k,)): constant(float(p[k])) for k in range(self.n_base)}
+            memo: dict = {}
+            for k in range(self.n_base, len(self.model.params)):
+                p[k] = float(substitute(self.model.params[k].derived, mapping, memo).value)
+        return p
+
+    def initial_state(self, p: np.ndarray) -> np.ndarray:
+        """A case's initial state from its parameter vector."""
+        x = np.zeros(max(len(self.model.states), 1))
+        pointer = ctypes.POINTER(ctypes.c_double)
+        self.library.cosim_initial_state(p.ctypes.data_as(pointer), x.ctypes.data_as(pointer))
+        return x
+
+
+def batch_model(diagram: Diagram, wiring: Wiring) -> BatchModel:
+    """Compile (or find in the cache) the diagram's model with its batch loop; raises
+    ExportError if a block cannot be generated."""
+    settings = diagram.settings
+    step = 1.0 if settings.coupling == "continuous" else settings.step
+    try:
+        model = group_model(wiring, range(len(wiring.blocks)), step, settings.substeps)
+    except ExportError as error:
+        raise ExportError(error.message.replace("cannot export", "cannot run compiled", 1)
+                          + " (use engine: generated)") from None
+    n_base = len(model.params)
+    model = with_derived_parameters(replace(model, coupling=settings.coupling))
+    loop = LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)) + BATCH_LOOP
+    library = ctypes.CDLL(str(build_library(without_parameter_values(model), loop)))
+    slots: dict[tuple[str, str], list[tuple[int, int | None]]] = {}
+    for k, slot in enumerate(model.params[:n_base]):
+        slots.setdefault((slot.block, slot.param), []).append((k, slot.index))
+    pointer, longs = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_long)
+    run = library.cosim_run_batch
+    run.restype = ctypes.c_long
+    run.argtypes = [pointer, ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double,
+                    ctypes.c_long, ctypes.c_double, pointer, pointer, pointer, longs,
+                    ctypes.c_long, ctypes.POINTER(ctypes.c_int), longs]
+    return BatchModel(model, parameter_vector(model), library, slots, n_base)
+
+
+@dataclass
+class BatchRun:
+    """What the batch loop hands back for one case: its records (steps x columns, up to
+    ``last``), its end state, the state before its last step, and which state element
+    left the bound (-1: none)."""
+
+    records: np.ndarray
+    last: int
+    bad_state: int
+    x: np.ndarray
+    x_before: np.ndarray
+    wall_time_s: float
+
+
+def run_batch_loop(compiled: BatchModel, diagram: Diagram, vectors: Sequence[np.ndarray],
+                   columns: Sequence[int]) -> tuple[list[BatchRun], list[BaseException]]:
+    """Advance every case (one parameter vector each) over the whole run in one C loop,
+    recording the model outputs ``columns`` at every step; returns each case's
+    ``BatchRun`` and a Ctrl-C or SIGTERM that came while C ran (the loop finishes)."""
+    settings = diagram.settings
+    n_cases, n_steps = len(vectors), settings.steps
+    P = np.ascontiguousarray(np.stack(vectors))
+    X = np.ascontiguousarray(np.stack([compiled.initial_state(p) for p in vectors]))
+    X_before = np.zeros_like(X)
+    n_columns = max(len(columns), 1)
+    records = np.zeros((n_cases, n_steps + 1, n_columns))
+    cols = np.asarray(list(columns) or [0], dtype=np.int_)
+    bad = np.full(n_cases, -1, dtype=np.intc)
+    last = np.full(n_cases, -1, dtype=np.int_)
+    pointer, longs = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_long)
+    started = clock.perf_counter()
+    with signals_held() as interrupt:
+        compiled.library.cosim_run_batch(
+            P.ctypes.data_as(pointer), P.shape[1], n_cases, settings.t_start, settings.step,
+            n_steps, settings.divergence_bound, X.ctypes.data_as(pointer),
+            X_before.ctypes.data_as(pointer), records.ctypes.data_as(pointer),
+            cols.ctypes.data_as(longs), len(columns),
+            bad.ctypes.data_as(ctypes.POINTER(ctypes.c_int)), last.ctypes.data_as(longs))
+    wall = (clock.perf_counter() - started) / max(n_cases, 1)
+    runs = [BatchRun(records[c, :, :len(columns)], int(last[c]), int(bad[c]), X[c],
+                     X_before[c], wall) for c in range(n_cases)]
+    return runs, interrupt
