@@ -54,6 +54,9 @@ def register(subparsers) -> None:
     sweep.add_argument("--dashboard", action="store_true",
                        help="serve the local cluster's Dask dashboard (on 127.0.0.1 only; "
                             "off by default)")
+    sweep.add_argument("--batch", type=int, metavar="N",
+                       help="run the cases N at a time in one compiled loop per task "
+                            "(run_batch, metrics only; each case its own status)")
     sweep.add_argument("--plot", action="append", default=[], metavar="METRIC",
                        help="after the sweep, plot METRIC (a column like rms_error[0], or a "
                             "metric name for the max over its elements)")
@@ -78,6 +81,8 @@ def command_sweep(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise SweepError(f"--workers must be >= 1, got {args.workers}")
+    if args.batch is not None and args.batch < 1:
+        raise SweepError(f"--batch must be >= 1, got {args.batch}")
     if not args.timeout > 0:
         raise SweepError(f"--timeout must be > 0, got {args.timeout:g}")
     plan = SweepPlan(grid=[parse_grid(g) for g in args.grid],
@@ -94,7 +99,8 @@ def command_sweep(args: argparse.Namespace) -> int:
     try:
         summary = run_sweep(args.diagram, plan, out, overrides(args.set), resume=args.resume,
                             force=args.force, scheduler=args.scheduler, workers=args.workers,
-                            timeout_s=args.timeout, dashboard=args.dashboard)
+                            timeout_s=args.timeout, dashboard=args.dashboard,
+                            batch=args.batch)
     except KeyboardInterrupt:
         print(f"cosim: sweep interrupted; finished cases are in {out}/results.csv, "
               f"--resume runs the rest", file=sys.stderr)
