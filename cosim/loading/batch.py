@@ -37,11 +37,16 @@ ENGINES = ("compiled", "generated", "interpreted")
 
 @dataclass
 class _Group:
-    """Cases sharing one structure: their indices, and the overrides that are not
-    tunable block parameters (the group's own diagram is loaded with them)."""
+    """Cases sharing one structure: their indices, the overrides that are not tunable
+    block parameters (the group's own diagram is loaded with them), that diagram, its
+    wiring and engine choice, and per case its changed blocks (``_case_parameters``)."""
 
     others: dict[str, Any]
     cases: list[int] = field(default_factory=list)
+    own: Diagram | None = None
+    wiring: Any = None
+    engine: str = ""
+    per_case: list[dict] = field(default_factory=list)
 
 
 def run_batch(diagram: str | Path | Diagram, cases: Sequence[Mapping[str, Any]],
@@ -58,15 +63,22 @@ def run_batch(diagram: str | Path | Diagram, cases: Sequence[Mapping[str, Any]],
     if batch_size < 1:
         raise DiagramError(f"run_batch: batch_size must be >= 1, got {batch_size}")
     cases = [dict(case) for case in cases]
-    base = _base(diagram, overrides or {})
-    groups = _groups(base, cases)
+    overrides = dict(overrides or {})
+    base = _base(diagram, overrides)
+    folded: set[str] = set()
+    pending = [_prepared(diagram, base, g, cases, overrides)    # every value checked first
+               for g in _groups(base, cases, list(range(len(cases))), folded)]
     results: list[Results | None] = [None] * len(cases)
-    for group in groups:
-        own = base if not group.others else _base(diagram, {**(overrides or {}),
-                                                            **group.others})
-        for c, case_results in zip(group.cases,
-                                   _run_group(diagram, own, group, cases, overrides or {},
-                                              metrics_only, batch_size, engine)):
+    while pending:
+        group = pending.pop(0)
+        outcome = _run_group(diagram, group, cases, overrides, metrics_only, batch_size,
+                             engine)
+        if isinstance(outcome, set):          # values folded into the equations: regroup
+            folded |= outcome
+            pending = [_prepared(diagram, base, g, cases, overrides)
+                       for g in _groups(base, cases, group.cases, folded)] + pending
+            continue
+        for c, case_results in zip(group.cases, outcome):
             results[c] = case_results
     return results   # type: ignore[return-value]
 
@@ -74,20 +86,43 @@ def run_batch(diagram: str | Path | Diagram, cases: Sequence[Mapping[str, Any]],
 def _base(diagram: str | Path | Diagram, overrides: Mapping[str, Any]) -> Diagram:
     if isinstance(diagram, Diagram):
         if overrides:
-            raise DiagramError("run_batch: overrides other than tunable block parameters "
-                               "need the diagram's file, not a Diagram")
+            raise DiagramError("run_batch: overrides for every case need the diagram's "
+                               "file, not a Diagram")
         return diagram
     return load_diagram(diagram, overrides)
 
 
-def _groups(base: Diagram, cases: list[dict[str, Any]]) -> list[_Group]:
-    """The cases grouped by their overrides other than tunable block parameters."""
+def _groups(base: Diagram, cases: list[dict[str, Any]], indices: list[int],
+            folded: set[str]) -> list[_Group]:
+    """The cases ``indices`` grouped by their overrides other than tunable block
+    parameters (and those of the paths ``folded``)."""
     groups: dict[str, _Group] = {}
-    for c, case in enumerate(cases):
-        others = {path: value for path, value in case.items() if not _tunable(base, path)}
+    for c in indices:
+        others = {path: value for path, value in cases[c].items()
+                  if path in folded or not _tunable(base, path)}
         key = json.dumps(others, sort_keys=True, default=str)
         groups.setdefault(key, _Group(others)).cases.append(c)
     return list(groups.values())
+
+
+def _prepared(source, base: Diagram, group: _Group, cases: list[dict[str, Any]],
+              overrides: Mapping[str, Any]) -> _Group:
+    """The group with its own diagram loaded and checked, and every case's values
+    checked (its changed blocks built with them)."""
+    from cosim.solvers.run import check_before_run
+
+    if group.others and isinstance(source, Diagram):
+        group.own, group.engine = base, "alone"      # each case set on a copy, run alone
+        for c in group.cases:
+            _case_diagram(source, base, cases[c], {})
+        return group
+    group.own = base if not group.others else load_diagram(source, {**overrides,
+                                                                    **group.others})
+    group.wiring = group.own.check()
+    group.engine = check_before_run(group.own, group.wiring)[0].engine
+    group.per_case = [_case_parameters(group.own, c, _tunable_only(cases[c], group.others))
+                      for c in group.cases]
+    return group
 
 
 def _tunable(base: Diagram, path: str) -> bool:
@@ -102,21 +137,22 @@ def _tunable_only(case: Mapping[str, Any], others: Mapping[str, Any]) -> dict[st
     return {path: value for path, value in case.items() if path not in others}
 
 
-def _run_group(source, own: Diagram, group: _Group, cases: list[dict[str, Any]],
+def _run_group(source, group: _Group, cases: list[dict[str, Any]],
                overrides: Mapping[str, Any], metrics_only: bool, batch_size: int,
-               engine: str | None) -> list[Results]:
-    """The group's cases on the compiled batch loop, or one at a time."""
-    from cosim.solvers.run import check_before_run
-
-    wiring = own.check()
-    choice, _ = check_before_run(own, wiring)
-    per_case = [_case_parameters(own, c, _tunable_only(cases[c], group.others))
-                for c in group.cases]                     # every value checked first
-    if engine in (None, "compiled") and _compiled_can_run(own, wiring, choice.engine):
-        compiled = _compiled(own, wiring, per_case, engine)
+               engine: str | None) -> list[Results] | set[str]:
+    """The group's cases on the compiled batch loop, or one at a time; or the paths
+    whose values the compiled model folds into its equations (the group is split by
+    them)."""
+    own, wiring = group.own, group.wiring
+    if engine in (None, "compiled") and group.engine != "alone" \
+            and _compiled_can_run(own, wiring, group.engine):
+        compiled = _compiled(own, wiring, engine)
         if compiled is not None:
+            refused = _folded_paths(own, compiled, group.per_case)
+            if refused:
+                return refused
             return _in_batches(source, own, wiring, compiled, group, cases, overrides,
-                               per_case, metrics_only, batch_size)
+                               group.per_case, metrics_only, batch_size)
     return [_alone(source, own, cases[c], overrides, group.others, metrics_only, engine)
             for c in group.cases]
 
@@ -134,46 +170,42 @@ def _compiled_can_run(diagram: Diagram, wiring, chosen: str) -> bool:
             and not any(diagram.options_of(n).sampled for n in wiring.names))
 
 
-def _compiled(diagram: Diagram, wiring, per_case: list[dict], engine: str | None):
+def _compiled(diagram: Diagram, wiring, engine: str | None):
     """The batch model, or None where it cannot be built (no C compiler, a block that
-    cannot be generated: the cases then run alone) or a case's parameters change the
-    generated equations (a value folded in, not a parameter slot)."""
+    cannot be generated: the cases then run alone)."""
     from cosim.solvers.compiled_batch import batch_model
     try:
-        compiled = batch_model(diagram, wiring)
+        return batch_model(diagram, wiring)
     except (ExportError, OSError):
         if engine == "compiled":
             raise
         return None
-    if not _same_structure(diagram, wiring, compiled, per_case):
-        return None
-    return compiled
 
 
-def _same_structure(diagram: Diagram, wiring, compiled, per_case: list[dict]) -> bool:
-    """Whether every changed parameter has its slots in the compiled model, and the
-    blocks built with the first and the last case's values trace to the same
-    equations as the base diagram's (a value a block turns into a constant of its
-    equations when built would otherwise be lost)."""
+def _folded_paths(diagram: Diagram, compiled, per_case: list[dict]) -> set[str]:
+    """The changed parameters (``block.param``) the compiled model does not take as
+    parameter slots (folded in: a linear block's, one only setting an initial state
+    other than one for one), or whose blocks, built with the first or the last case's
+    values, trace to other equations than the base diagram's (a value a block turns into
+    a constant when built)."""
     changed = {(b, name) for case in per_case for b, values in case.items()
                for name in values if name != "__block__"}
+    refused = set()
     for block, name in changed:
         value = tunable_parameters(diagram.blocks[block])[name]
         size = len(value) if isinstance(value, list) else 1
         if len(compiled.slots.get((block, name), ())) != size:
-            return False
-    if not per_case:
-        return True
-    for case in (per_case[0], per_case[-1]):
+            refused.add(f"{block}.{name}")
+    for case in (per_case[:1] + per_case[-1:]):
         for block in case:
             rebuilt, mine = case[block]["__block__"], diagram.blocks[block]
             try:
                 same = _keys(trace_block(rebuilt)) == _keys(trace_block(mine))
             except TracingError:
-                return False
+                same = False
             if not same or initial_state_parameters(rebuilt) != initial_state_parameters(mine):
-                return False
-    return True
+                refused |= {f"{block}.{name}" for name in case[block] if name != "__block__"}
+    return refused
 
 
 def _keys(traced: TracedBlock) -> tuple:

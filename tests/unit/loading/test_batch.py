@@ -1,0 +1,112 @@
+"""cosim.run_batch: a batch of cases against the same cases run one by one (bit for bit),
+each case's own divergence, metrics only, overrides that make groups of their own, the
+one-at-a-time fallback, and bad values refused before any case runs."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cosim
+from cosim.core.errors import DiagramError
+
+pytestmark = pytest.mark.needs_cc
+
+# 0.5 s of Figure 2 keeps the tests quick; no error estimate (a batch does not make one)
+FIXED = {"simulation.t_end": 0.5, "simulation.error_estimate": "none",
+         "metrics.max_abs_error_after_5s.from": 0.2}
+CASES = [{"vsc.phi": [0.1, 0.1], "plant.m2": 1.0},
+         {"vsc.phi": [0.05, 0.05], "plant.m2": 1.5},
+         {"vsc.phi": [0.2, 0.2], "plant.m2": 1e300},          # diverges at the first step
+         {"plant.m1": 0.7, "estimator.gamma_inv": "[3.0, 1.5]"}]
+
+
+def _single(figure2_yaml, case):
+    return cosim.run(figure2_yaml, {**FIXED, **case})
+
+
+def _assert_same(batch, single):
+    """The same numbers exactly (==), the same status, end and metrics."""
+    assert batch.summary["status"] == single.summary["status"]
+    assert batch.summary["t_end"] == single.summary["t_end"]
+    assert batch.summary.get("failed_at") == single.summary.get("failed_at")
+    assert batch.summary.get("block") == single.summary.get("block")
+    assert batch.summary["metrics"] == single.summary["metrics"]
+    assert np.array_equal(batch.time, single.time)
+    assert set(batch.signals) == set(single.signals)
+    for name in single.signals:
+        assert np.array_equal(np.asarray(batch[name]), np.asarray(single[name])), name
+
+
+def test_batch_is_bit_for_bit_the_single_runs(figure2_yaml):
+    results = cosim.run_batch(figure2_yaml, CASES, FIXED)
+    assert len(results) == len(CASES)
+    for case, batch in zip(CASES, results):
+        assert batch.summary["engine"] == "compiled"
+        assert "batch of 4 cases" in batch.summary["engine_reason"]
+        assert batch.summary["error_estimate"]["max_abs_error"] is None
+        _assert_same(batch, _single(figure2_yaml, case))
+
+
+def test_a_diverging_case_stops_alone(figure2_yaml):
+    results = cosim.run_batch(figure2_yaml, CASES, FIXED, batch_size=4)
+    statuses = [r.summary["status"] for r in results]
+    assert statuses == ["ok", "ok", "diverged", "ok"]
+    assert len(results[2].time) == 1 and results[2].summary["block"] == "estimator"
+    assert all(len(r.time) == 501 for i, r in enumerate(results) if i != 2)
+
+
+def test_batches_smaller_than_the_cases_give_the_same_results(figure2_yaml):
+    whole = cosim.run_batch(figure2_yaml, CASES, FIXED, metrics_only=True)
+    in_twos = cosim.run_batch(figure2_yaml, CASES, FIXED, metrics_only=True, batch_size=2)
+    assert [r.summary["metrics"] for r in whole] == [r.summary["metrics"] for r in in_twos]
+    assert "batch of 2 cases" in in_twos[0].summary["engine_reason"]
+
+
+def test_metrics_only_keeps_no_traces_and_the_same_metrics(figure2_yaml):
+    results = cosim.run_batch(figure2_yaml, CASES[:2], FIXED, metrics_only=True)
+    for case, batch in zip(CASES[:2], results):
+        single = _single(figure2_yaml, case)
+        assert len(batch.time) == 0 and batch.signals == {}
+        assert batch.summary["metrics"] == single.summary["metrics"]
+        assert batch.summary["points"] == single.summary["points"] == 501
+
+
+def test_overrides_that_are_not_tunable_make_groups_of_their_own(figure2_yaml):
+    # a setting, and a linear block's parameter (folded into its exact ZOH: not a slot)
+    cases = [{"plant.m2": 1.1, "simulation.t_end": 0.25},
+             {"plant.m2": 0.9, "actuator.cutoff": 50.0},
+             {"plant.m1": 1.3, "actuator.cutoff": 50.0},
+             {"plant.m2": 1.2}]
+    results = cosim.run_batch(figure2_yaml, cases, FIXED)
+    assert len(results[0].time) == 251
+    assert "batch of 2 cases" in results[1].summary["engine_reason"]   # the two cutoff=50
+    for case, batch in zip(cases, results):
+        _assert_same(batch, _single(figure2_yaml, case))
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_other_engines_run_the_cases_one_at_a_time(figure2_yaml, engine):
+    results = cosim.run_batch(figure2_yaml, CASES[1:3], FIXED, engine=engine)
+    for case, batch in zip(CASES[1:3], results):
+        assert batch.summary["engine"] == engine
+        _assert_same(batch, _single(figure2_yaml, case))
+
+
+def test_a_diagram_object_with_tunable_cases(figure2_yaml):
+    diagram = cosim.load(figure2_yaml, FIXED)
+    results = cosim.run_batch(diagram, CASES[:2])
+    for case, batch in zip(CASES[:2], results):
+        _assert_same(batch, _single(figure2_yaml, case))
+    assert diagram.blocks["plant"].p.m2 == 1.0          # the diagram itself is unchanged
+
+
+def test_a_bad_value_is_refused_before_any_case_runs(figure2_yaml):
+    with pytest.raises(DiagramError, match=r"case 1: .*m2"):
+        cosim.run_batch(figure2_yaml, [{"plant.m2": 1.0}, {"plant.m2": -1.0}], FIXED)
+
+
+def test_bad_arguments(figure2_yaml):
+    with pytest.raises(DiagramError, match="batch_size must be >= 1"):
+        cosim.run_batch(figure2_yaml, CASES, FIXED, batch_size=0)
+    with pytest.raises(DiagramError, match="engine must be one of"):
+        cosim.run_batch(figure2_yaml, CASES, FIXED, engine="gpu")
