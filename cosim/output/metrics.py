@@ -53,11 +53,21 @@ def check_metrics(entries: Any, diagram) -> dict[str, dict[str, Any]]:
     return checked
 
 
-def compute_metrics(metrics: dict[str, dict[str, Any]], results) -> dict[str, list[float] | None]:
-    """Evaluate each metric on ``results``; None where no sample lies in the window."""
+def metric_windows(metrics: dict[str, dict[str, Any]], time: np.ndarray) -> dict[str, np.ndarray]:
+    """Each metric's samples on the grid ``time`` (s): a mask with ``from`` <= t <= ``to``."""
+    return {name: (time >= spec["from"] - 1e-12) & (time <= spec["to"] + 1e-12)
+            for name, spec in metrics.items()}
+
+
+def compute_metrics(metrics: dict[str, dict[str, Any]], results,
+                    windows: dict[str, np.ndarray] | None = None) -> dict[str, list[float] | None]:
+    """Evaluate each metric on ``results``; None where no sample lies in the window.
+    ``windows``: ``metric_windows`` of ``results.time``, when the caller has them (a batch
+    of runs on one grid)."""
+    windows = windows if windows is not None else metric_windows(metrics, results.time)
     values: dict[str, list[float] | None] = {}
     for name, spec in metrics.items():
-        window = (results.time >= spec["from"] - 1e-12) & (results.time <= spec["to"] + 1e-12)
+        window = windows[name]
         samples = np.asarray(results[spec["signal"]])[window]
         if samples.ndim == 1:
             samples = samples[:, None]

@@ -16,6 +16,7 @@ import numpy as np
 
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError
+from cosim.output.metrics import compute_metrics, metric_windows
 from cosim.output.results import Results
 from cosim.solvers.compiled import _per_block
 from cosim.solvers.compiled_batch import BatchModel, BatchRun, batch_model, run_batch_loop
@@ -65,16 +66,43 @@ def run_compiled_batch(diagram: Diagram, wiring: Wiring, cases: Sequence[CasePar
     if interrupt:
         raise interrupt[0]
     choice = EngineChoice("compiled", f"a batch of {len(cases)} cases in one compiled loop")
+    settings = diagram.settings
+    grid = recorded_steps(settings.steps, settings.steps, settings.record_every)
+    time = settings.t_start + settings.step * grid
+    windows = metric_windows(diagram.metrics, time)
+    template: Results | None = None       # the first case that reached t_end
     results = []
     for c, run in enumerate(runs):
-        raw = _raw_run(diagram, compiled, run, widths,
-                       (lambda c=c: case_diagram(c)) if case_diagram else None)
-        case = _results(diagram, wiring, raw, names, recorded, choice)
-        case.summary["error_estimate"] = dict(NOT_ESTIMATED)
-        if metrics_only:
-            case.time, case.signals = np.empty(0), {}
+        if template is not None and run.bad_state < 0 and run.last == settings.steps:
+            case = _like(template, run, grid, time, widths, names, windows, diagram)
+        else:
+            raw = _raw_run(diagram, compiled, run, widths,
+                           (lambda c=c: case_diagram(c)) if case_diagram else None)
+            case = _results(diagram, wiring, raw, names, recorded, choice)
+            case.summary["error_estimate"] = dict(NOT_ESTIMATED)
+            if template is None and raw.status == "ok" and run.last == settings.steps:
+                template = case
         results.append(case)
+    if metrics_only:
+        for case in results:
+            case.time, case.signals = np.empty(0), {}
     return results
+
+
+def _like(template: Results, run: BatchRun, grid: np.ndarray, time: np.ndarray,
+          widths: list[int], names: list[str], windows: dict[str, np.ndarray],
+          diagram: Diagram) -> Results:
+    """The Results of a case that reached t_end like ``template`` did: its summary but for
+    its own metrics and wall time (the same functions on the same grid as ``_results``)."""
+    rows = run.records if len(grid) == len(run.records) else run.records[grid]
+    edges = np.cumsum([0] + widths)
+    case = Results(time=time, signals={name: rows[:, edges[i]:edges[i + 1]]
+                                       for i, name in enumerate(names)})
+    case.units = template.units
+    case.summary = {**template.summary, "wall_time_s": round(run.wall_time_s, 6),
+                    "error_estimate": dict(NOT_ESTIMATED),
+                    "metrics": compute_metrics(diagram.metrics, case, windows)}
+    return case
 
 
 def _raw_run(diagram: Diagram, compiled: BatchModel, run: BatchRun, widths: list[int],
