@@ -21,8 +21,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from cosim.codegen.c_emitter import _function, emit_assignments
 from cosim.codegen.group_model import GroupModel, group_model
-from cosim.codegen.symbolic import Symbol, constant, substitute
+from cosim.codegen.symbolic import Expr, Symbol, constant, substitute
+from cosim.core.methods import METHODS
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import ExportError
 from cosim.solvers.compiled import (
@@ -74,6 +76,140 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
 """
 
 
+MEMO_LOOP = r"""
+/* the values that depend on time alone, shared by the batch's cases: computed at the
+   first case that needs them at a time t, kept for the few times of a step (its stages) */
+#define MEMO_SLOTS 4
+typedef struct { double t[MEMO_SLOTS]; double w[MEMO_SLOTS][NW]; int next; } memo_t;
+static void memo_reset(memo_t *m) {
+    for (int i = 0; i < MEMO_SLOTS; i++) m->t[i] = NAN;
+    m->next = 0;
+}
+static const double *memo_at(memo_t *m, double t) {
+    for (int i = 0; i < MEMO_SLOTS; i++) if (m->t[i] == t) return m->w[i];
+    int i = m->next;
+    m->next = (i + 1) % MEMO_SLOTS;
+    m->t[i] = t;
+    batch_time_values(t, m->w[i]);
+    return m->w[i];
+}
+typedef struct { const double *p; memo_t *memo; } batch_context_t;
+static void batch_system_derivatives(void *context, double t, const double *x,
+                                     const double *u, double *dx) {
+    const batch_context_t *c = (const batch_context_t *)context;
+    batch_derivatives(c->p, t, x, u, dx, memo_at(c->memo, t));
+}
+#define BATCH_METHOD(f, context, t, h, x, u, work, dx) \
+    cosim_METHOD(f, context, t, h, MODEL_SUBSTEPS, MODEL_NX, x, u, work, dx)
+
+__attribute__((visibility("default")))
+long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_start,
+                     double h, long n_steps, double bound, double *X, double *X_before,
+                     double *records, const long *columns, long n_columns,
+                     int *bad_state, long *last) {
+    double y[MODEL_ARRAY(MODEL_NY)];
+    double u[MODEL_ARRAY(MODEL_NU)] = {0};
+    double dx[MODEL_ARRAY(MODEL_NX)];
+    double work[WORK * MODEL_ARRAY(MODEL_NX)];
+    const long n_x = MODEL_ARRAY(MODEL_NX);
+    long running = n_cases;
+    static memo_t memo;
+    memo_reset(&memo);
+    for (long c = 0; c < n_cases; c++) { bad_state[c] = -1; last[c] = -1; }
+    for (long k = 0; k <= n_steps && running > 0; k++) {
+        double t = t_start + (double)k * h;
+        for (long c = 0; c < n_cases; c++) {
+            if (last[c] >= 0) continue;
+            const double *p = P + c * n_p;
+            double *x = X + c * n_x;
+            double *row = records + (c * (n_steps + 1) + k) * n_columns;
+            batch_context_t context = {p, &memo};
+            batch_outputs_and_derivatives(p, t, x, u, y, dx, memo_at(&memo, t));
+            for (long j = 0; j < n_columns; j++) row[j] = y[columns[j]];
+            if (k == n_steps) { last[c] = k; running--; continue; }
+            memcpy(X_before + c * n_x, x, sizeof(double) * n_x);
+            if (MODEL_NX > 0) BATCH_METHOD(batch_system_derivatives, (void *)&context, t, h,
+                                           x, u, work, dx);
+            for (int i = 0; i < MODEL_NX; i++) {
+                if (!(x[i] > -bound && x[i] < bound)) {
+                    bad_state[c] = i; last[c] = k; running--; break;
+                }
+            }
+        }
+    }
+    return n_cases - running;
+}
+"""
+
+
+def _time_only(model: GroupModel) -> tuple[list[Expr], list[Expr], list[Expr]]:
+    """The model's outputs and derivatives with every largest sub-expression of time
+    alone (``sin(2 t)``, ...) replaced by ``w[k]``, and those sub-expressions: the
+    batch's cases share them (computed once per time, the same operations)."""
+    kinds: dict[tuple, bool] = {}
+
+    def of_time(e: Expr) -> bool:
+        found = kinds.get(e.key)
+        if found is None:
+            if e.op == "const":
+                found = True
+            elif e.op == "sym":
+                found = e.value.kind == "time"
+            else:
+                found = all(of_time(a) for a in e.args)
+            kinds[e.key] = found
+        return found
+
+    shared: dict[tuple, int] = {}
+    hoisted: list[Expr] = []
+    memo: dict[int, Expr] = {}
+
+    def rewrite(e: Expr) -> Expr:
+        done = memo.get(id(e))
+        if done is not None:
+            return done
+        if e.op in ("const", "sym"):
+            result = e
+        elif of_time(e):
+            if e.key not in shared:
+                shared[e.key] = len(hoisted)
+                hoisted.append(e)
+            result = Expr("sym", value=Symbol("w", (shared[e.key],)))
+        else:
+            result = Expr(e.op, tuple(rewrite(a) for a in e.args), e.value)
+        memo[id(e)] = result
+        return result
+
+    return ([rewrite(e) for e in model.output_exprs],
+            [rewrite(e) for e in model.derivative_exprs], hoisted)
+
+
+def memo_loop_source(model: GroupModel) -> str:
+    """The batch loop of a continuous-coupling model: its own copies of the outputs and
+    derivatives reading the time-only values from the memo (``MEMO_LOOP``)."""
+    outputs, derivatives, hoisted = _time_only(model)
+    n_y, n_x = len(model.outputs), len(model.states)
+    nw = max(1, len(hoisted))
+    values = _function("static void batch_time_values(double t, double *w)",
+                       emit_assignments(hoisted, [f"w[{k}]" for k in range(len(hoisted))]),
+                       "t", "w")
+    both = _function("static void batch_outputs_and_derivatives(const double *p, double t, "
+                     "const double *x, const double *u, double *y, double *dx, "
+                     "const double *w)",
+                     emit_assignments(outputs + derivatives,
+                                      [f"y[{k}]" for k in range(n_y)]
+                                      + [f"dx[{k}]" for k in range(n_x)]),
+                     "p", "t", "x", "u", "y", "dx", "w")
+    rates = _function("static void batch_derivatives(const double *p, double t, "
+                      "const double *x, const double *u, double *dx, const double *w)",
+                      emit_assignments(derivatives, [f"dx[{k}]" for k in range(n_x)]),
+                      "p", "t", "x", "u", "dx", "w")
+    work = len(METHODS[model.method].stages) + 1
+    loop = MEMO_LOOP.replace("NW", str(nw)).replace("cosim_METHOD", f"cosim_{model.method}") \
+        .replace("WORK", str(work))
+    return "\n".join([values, both, rates, loop])
+
+
 @dataclass
 class BatchModel:
     """A diagram compiled for batches: its model (parameters with their derived slots),
@@ -121,7 +257,8 @@ def batch_model(diagram: Diagram, wiring: Wiring) -> BatchModel:
                           + " (use engine: generated)") from None
     n_base = len(model.params)
     model = with_derived_parameters(replace(model, coupling=settings.coupling))
-    loop = LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)) + BATCH_LOOP
+    batch_loop = memo_loop_source(model) if model.coupling == "continuous" else BATCH_LOOP
+    loop = LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)) + batch_loop
     library = ctypes.CDLL(str(build_library(without_parameter_values(model), loop)))
     slots: dict[tuple[str, str], list[tuple[int, int | None]]] = {}
     for k, slot in enumerate(model.params[:n_base]):
