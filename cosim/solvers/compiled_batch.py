@@ -37,12 +37,69 @@ from cosim.solvers.compiled import (
     without_parameter_values,
 )
 
+BATCH_COMMON = r"""
+/* what the batch loop keeps of each case: the output columns asked for at every step
+   (records), and the metrics' accumulators over their windows' recorded steps, in
+   numpy's order (a sum from the first sample on, in time order; max and min keeping a
+   NaN), so that the metrics are those of cosim.output.metrics on the recorded rows */
+typedef struct {
+    long n_steps, n_columns, n_elements;
+    const long *columns;
+    double *records;
+    const signed char *windows;          /* [metric][step]: the step counts for it */
+    const long *element_column;
+    const long *element_metric;
+    const long *element_op;              /* METRIC_OPS' order */
+    double *acc;                         /* [case][element] */
+    long *count;
+} batch_out_t;
+
+static void batch_record(const batch_out_t *o, long c, long k, const double *y) {
+    if (o->n_columns > 0) {
+        double *row = o->records + (c * (o->n_steps + 1) + k) * o->n_columns;
+        for (long j = 0; j < o->n_columns; j++) row[j] = y[o->columns[j]];
+    }
+    for (long e = 0; e < o->n_elements; e++) {
+        if (!o->windows[o->element_metric[e] * (o->n_steps + 1) + k]) continue;
+        double v = y[o->element_column[e]];
+        double *a = o->acc + c * o->n_elements + e;
+        long *n = o->count + c * o->n_elements + e;
+        switch (o->element_op[e]) {
+        case 0: v = fabs(v); /* max_abs: the max of |v| */
+                if (*n == 0 || (*a == *a && (v != v || v > *a))) *a = v; break;
+        case 1: v = v * v;   /* rms: the sum of v*v */
+                if (*n == 0) *a = v; else *a += v; break;
+        case 2: if (*n == 0) *a = v; else *a += v; break;          /* mean */
+        case 3: v = fabs(v); if (*n == 0) *a = v; else *a += v; break;   /* mean_abs */
+        case 4: if (*n == 0 || (*a == *a && (v != v || v > *a))) *a = v; break;  /* max */
+        case 5: if (*n == 0 || (*a == *a && (v != v || v < *a))) *a = v; break;  /* min */
+        default: *a = v; break;                                    /* final */
+        }
+        (*n)++;
+    }
+}
+"""
+
+#: the metric operations the batch loop accumulates, in its codes' order
+METRIC_OPS = ("max_abs", "rms", "mean", "mean_abs", "max", "min", "final")
+
+
+class BatchOut(ctypes.Structure):
+    """``batch_out_t``: what the batch loop records and accumulates."""
+
+    _fields_ = [("n_steps", ctypes.c_long), ("n_columns", ctypes.c_long),
+                ("n_elements", ctypes.c_long), ("columns", ctypes.c_void_p),
+                ("records", ctypes.c_void_p), ("windows", ctypes.c_void_p),
+                ("element_column", ctypes.c_void_p), ("element_metric", ctypes.c_void_p),
+                ("element_op", ctypes.c_void_p), ("acc", ctypes.c_void_p),
+                ("count", ctypes.c_void_p)]
+
+
 BATCH_LOOP = r"""
 __attribute__((visibility("default")))
 long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_start,
                      double h, long n_steps, double bound, double *X, double *X_before,
-                     double *records, const long *columns, long n_columns,
-                     int *bad_state, long *last) {
+                     const batch_out_t *out, int *bad_state, long *last) {
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {0};
     double zoh[MODEL_ARRAY(MODEL_NZOH)];
@@ -58,9 +115,8 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
             if (last[c] >= 0) continue;
             const double *p = P + c * n_p;
             double *x = X + c * n_x;
-            double *row = records + (c * (n_steps + 1) + k) * n_columns;
             LOOP_OUTPUTS(t, x, u, y, dx);
-            for (long j = 0; j < n_columns; j++) row[j] = y[columns[j]];
+            batch_record(out, c, k, y);
             if (k == n_steps) { last[c] = k; running--; continue; }
             memcpy(X_before + c * n_x, x, sizeof(double) * n_x);
             LOOP_STEP(t, h, x, u, y, dx, zoh);
@@ -105,8 +161,7 @@ static void batch_system_derivatives(void *context, double t, const double *x,
 __attribute__((visibility("default")))
 long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_start,
                      double h, long n_steps, double bound, double *X, double *X_before,
-                     double *records, const long *columns, long n_columns,
-                     int *bad_state, long *last) {
+                     const batch_out_t *out, int *bad_state, long *last) {
     double y[MODEL_ARRAY(MODEL_NY)];
     double u[MODEL_ARRAY(MODEL_NU)] = {0};
     double dx[MODEL_ARRAY(MODEL_NX)];
@@ -122,10 +177,9 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
             if (last[c] >= 0) continue;
             const double *p = P + c * n_p;
             double *x = X + c * n_x;
-            double *row = records + (c * (n_steps + 1) + k) * n_columns;
             batch_context_t context = {p, &memo};
             batch_outputs_and_derivatives(p, t, x, u, y, dx, memo_at(&memo, t));
-            for (long j = 0; j < n_columns; j++) row[j] = y[columns[j]];
+            batch_record(out, c, k, y);
             if (k == n_steps) { last[c] = k; running--; continue; }
             memcpy(X_before + c * n_x, x, sizeof(double) * n_x);
             if (MODEL_NX > 0) BATCH_METHOD(batch_system_derivatives, (void *)&context, t, h,
@@ -257,7 +311,8 @@ def batch_model(diagram: Diagram, wiring: Wiring) -> BatchModel:
                           + " (use engine: generated)") from None
     n_base = len(model.params)
     model = with_derived_parameters(replace(model, coupling=settings.coupling))
-    batch_loop = memo_loop_source(model) if model.coupling == "continuous" else BATCH_LOOP
+    batch_loop = BATCH_COMMON + (memo_loop_source(model) if model.coupling == "continuous"
+                                 else BATCH_LOOP)
     loop = LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)) + batch_loop
     library = ctypes.CDLL(str(build_library(without_parameter_values(model), loop)))
     slots: dict[tuple[str, str], list[tuple[int, int | None]]] = {}
@@ -267,18 +322,21 @@ def batch_model(diagram: Diagram, wiring: Wiring) -> BatchModel:
     run = library.cosim_run_batch
     run.restype = ctypes.c_long
     run.argtypes = [pointer, ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double,
-                    ctypes.c_long, ctypes.c_double, pointer, pointer, pointer, longs,
-                    ctypes.c_long, ctypes.POINTER(ctypes.c_int), longs]
+                    ctypes.c_long, ctypes.c_double, pointer, pointer, ctypes.POINTER(BatchOut),
+                    ctypes.POINTER(ctypes.c_int), longs]
     return BatchModel(model, parameter_vector(model), library, slots, n_base)
 
 
 @dataclass
 class BatchRun:
     """What the batch loop hands back for one case: its records (steps x columns, up to
-    ``last``), its end state, the state before its last step, and which state element
-    left the bound (-1: none)."""
+    ``last``), its metrics' accumulators and sample counts (one per metric element), its
+    end state, the state before its last step, and which state element left the bound
+    (-1: none)."""
 
     records: np.ndarray
+    acc: np.ndarray
+    count: np.ndarray
     last: int
     bad_state: int
     x: np.ndarray
@@ -286,19 +344,42 @@ class BatchRun:
     wall_time_s: float
 
 
+@dataclass
+class MetricElements:
+    """The metric elements the loop accumulates: each one's output column, metric (its
+    row of ``windows``) and operation (METRIC_OPS); ``windows[m, k]``: step k is a
+    recorded row inside metric m's window."""
+
+    columns: list[int]
+    metrics: list[int]
+    ops: list[int]
+    windows: np.ndarray
+
+
 def run_batch_loop(compiled: BatchModel, diagram: Diagram, vectors: Sequence[np.ndarray],
-                   columns: Sequence[int]) -> tuple[list[BatchRun], list[BaseException]]:
+                   columns: Sequence[int], metrics: MetricElements | None = None
+                   ) -> tuple[list[BatchRun], list[BaseException]]:
     """Advance every case (one parameter vector each) over the whole run in one C loop,
-    recording the model outputs ``columns`` at every step; returns each case's
-    ``BatchRun`` and a Ctrl-C or SIGTERM that came while C ran (the loop finishes)."""
+    recording the model outputs ``columns`` at every step and accumulating ``metrics``;
+    returns each case's ``BatchRun`` and a Ctrl-C or SIGTERM that came while C ran (the
+    loop finishes)."""
     settings = diagram.settings
     n_cases, n_steps = len(vectors), settings.steps
     P = np.ascontiguousarray(np.stack(vectors))
     X = np.ascontiguousarray(np.stack([compiled.initial_state(p) for p in vectors]))
     X_before = np.zeros_like(X)
-    n_columns = max(len(columns), 1)
-    records = np.zeros((n_cases, n_steps + 1, n_columns))
+    records = np.zeros((n_cases, n_steps + 1, len(columns)) if columns else (1, 1, 1))
     cols = np.asarray(list(columns) or [0], dtype=np.int_)
+    metrics = metrics or MetricElements([], [], [], np.zeros((1, n_steps + 1), np.int8))
+    n_elements = len(metrics.columns)
+    element = [np.asarray(v or [0], dtype=np.int_)
+               for v in (metrics.columns, metrics.metrics, metrics.ops)]
+    windows = np.ascontiguousarray(metrics.windows, dtype=np.int8)
+    acc = np.zeros((n_cases, max(n_elements, 1)))
+    count = np.zeros((n_cases, max(n_elements, 1)), dtype=np.int_)
+    out = BatchOut(n_steps, len(columns), n_elements, cols.ctypes.data, records.ctypes.data,
+                   windows.ctypes.data, element[0].ctypes.data, element[1].ctypes.data,
+                   element[2].ctypes.data, acc.ctypes.data, count.ctypes.data)
     bad = np.full(n_cases, -1, dtype=np.intc)
     last = np.full(n_cases, -1, dtype=np.int_)
     pointer, longs = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_long)
@@ -307,10 +388,10 @@ def run_batch_loop(compiled: BatchModel, diagram: Diagram, vectors: Sequence[np.
         compiled.library.cosim_run_batch(
             P.ctypes.data_as(pointer), P.shape[1], n_cases, settings.t_start, settings.step,
             n_steps, settings.divergence_bound, X.ctypes.data_as(pointer),
-            X_before.ctypes.data_as(pointer), records.ctypes.data_as(pointer),
-            cols.ctypes.data_as(longs), len(columns),
+            X_before.ctypes.data_as(pointer), ctypes.byref(out),
             bad.ctypes.data_as(ctypes.POINTER(ctypes.c_int)), last.ctypes.data_as(longs))
     wall = (clock.perf_counter() - started) / max(n_cases, 1)
-    runs = [BatchRun(records[c, :, :len(columns)], int(last[c]), int(bad[c]), X[c],
-                     X_before[c], wall) for c in range(n_cases)]
+    runs = [BatchRun(records[c] if columns else records[0, :0], acc[c, :n_elements],
+                     count[c, :n_elements], int(last[c]), int(bad[c]), X[c], X_before[c],
+                     wall) for c in range(n_cases)]
     return runs, interrupt

@@ -110,3 +110,28 @@ def test_bad_arguments(figure2_yaml):
         cosim.run_batch(figure2_yaml, CASES, FIXED, batch_size=0)
     with pytest.raises(DiagramError, match="engine must be one of"):
         cosim.run_batch(figure2_yaml, CASES, FIXED, engine="gpu")
+
+
+def test_metrics_accumulated_in_the_loop_are_numpys(figure2_yaml):
+    # every operation, windows, every 3rd row recorded, a 1-element signal, and a case
+    # that diverges (its metrics over the rows before it)
+    metrics = {"simulation.record_every": 3}
+    for op in ("max_abs", "rms", "mean", "mean_abs", "max", "min", "final"):
+        metrics[f"metrics.{op}_q.signal"] = "plant.q"
+        metrics[f"metrics.{op}_q.op"] = op
+        metrics[f"metrics.{op}_s.signal"] = "reference.s[1]"
+        metrics[f"metrics.{op}_s.op"] = op
+        metrics[f"metrics.{op}_s.from"] = 0.1003
+        metrics[f"metrics.{op}_s.to"] = 0.3
+    metrics["metrics.empty.signal"] = "plant.q"
+    metrics["metrics.empty.op"] = "mean"
+    metrics["metrics.empty.from"] = 7.0
+    fixed = {**FIXED, **metrics}
+    cases = CASES[:2] + [{"plant.m2": 1e200}]
+    results = cosim.run_batch(figure2_yaml, cases, fixed, metrics_only=True)
+    for case, batch in zip(cases, results):
+        single = cosim.run(figure2_yaml, {**fixed, **case})
+        assert batch.summary["status"] == single.summary["status"]
+        assert batch.summary["metrics"] == single.summary["metrics"]
+        assert batch.summary["metrics"]["empty"] is None
+    assert results[2].summary["status"] == "diverged"
