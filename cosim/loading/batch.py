@@ -89,7 +89,33 @@ def _base(diagram: str | Path | Diagram, overrides: Mapping[str, Any]) -> Diagra
             raise DiagramError("run_batch: overrides for every case need the diagram's "
                                "file, not a Diagram")
         return diagram
-    return load_diagram(diagram, overrides)
+    return _loaded(diagram, overrides)
+
+
+#: diagrams loaded (and checked, and compiled for batches) by this process, for the next
+#: batch of the same file and overrides: a sweep's worker runs many (a few kept)
+_LOADED: dict[tuple, dict[str, Any]] = {}
+_LOADED_KEPT = 4
+
+
+def _loaded(path: str | Path, overrides: Mapping[str, Any]) -> Diagram:
+    """The diagram file loaded with ``overrides``, or the one this process loaded from
+    the same file (same size and modification time) with the same overrides."""
+    stat = Path(path).stat()
+    key = (str(Path(path).resolve()), stat.st_mtime_ns, stat.st_size,
+           json.dumps(overrides, sort_keys=True, default=repr))
+    entry = _LOADED.get(key)
+    if entry is None:
+        if len(_LOADED) >= _LOADED_KEPT:
+            _LOADED.pop(next(iter(_LOADED)))
+        entry = _LOADED[key] = {"diagram": load_diagram(path, overrides)}
+    return entry["diagram"]
+
+
+def _kept(diagram: Diagram) -> dict[str, Any]:
+    """What this process keeps beside a loaded diagram (its wiring, engine, batch
+    model), {} for a diagram not loaded by ``_loaded``."""
+    return next((entry for entry in _LOADED.values() if entry["diagram"] is diagram), {})
 
 
 def _groups(base: Diagram, cases: list[dict[str, Any]], indices: list[int],
@@ -116,10 +142,12 @@ def _prepared(source, base: Diagram, group: _Group, cases: list[dict[str, Any]],
         for c in group.cases:
             _case_diagram(source, base, cases[c], {})
         return group
-    group.own = base if not group.others else load_diagram(source, {**overrides,
-                                                                    **group.others})
-    group.wiring = group.own.check()
-    group.engine = check_before_run(group.own, group.wiring)[0].engine
+    group.own = base if not group.others else _loaded(source, {**overrides, **group.others})
+    kept = _kept(group.own)
+    if "engine" not in kept:
+        kept["wiring"] = group.own.check()
+        kept["engine"] = check_before_run(group.own, kept["wiring"])[0].engine
+    group.wiring, group.engine = kept["wiring"], kept["engine"]
     group.per_case = [_case_parameters(group.own, c, _tunable_only(cases[c], group.others))
                       for c in group.cases]
     return group
@@ -174,8 +202,11 @@ def _compiled(diagram: Diagram, wiring, engine: str | None):
     """The batch model, or None where it cannot be built (no C compiler, a block that
     cannot be generated: the cases then run alone)."""
     from cosim.solvers.compiled_batch import batch_model
+    kept = _kept(diagram)
     try:
-        return batch_model(diagram, wiring)
+        if "compiled" not in kept:
+            kept["compiled"] = batch_model(diagram, wiring)
+        return kept["compiled"]
     except (ExportError, OSError):
         if engine == "compiled":
             raise

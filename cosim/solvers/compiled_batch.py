@@ -23,7 +23,7 @@ import numpy as np
 
 from cosim.codegen.c_emitter import _function, emit_assignments
 from cosim.codegen.group_model import GroupModel, group_model
-from cosim.codegen.symbolic import Expr, Symbol, constant, substitute
+from cosim.codegen.symbolic import Expr, Symbol, constant, substitute, symbols_in
 from cosim.core.methods import METHODS
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import ExportError
@@ -274,20 +274,25 @@ class BatchModel:
     library: ctypes.CDLL
     slots: dict[tuple[str, str], list[tuple[int, int | None]]]   # (block, param) -> slots
     n_base: int                              # slots before the derived ones
+    reads: list[set[int]]                    # the slots each derived one is computed from
 
     def vector(self, tunable: Mapping[str, Mapping[str, object]]) -> np.ndarray:
         """The parameter vector of a case whose blocks' tunable parameters are
         ``tunable[block][param]`` (the others as in the base diagram); the derived slots
         computed by the same folding as a single run's (the same numbers)."""
         p = self.base.copy()
+        changed = set()
         for block, values in tunable.items():
             for name, value in values.items():
                 for k, e in self.slots.get((block, name), ()):
                     p[k] = float(value[e] if e is not None else value)
-        if len(self.model.params) > self.n_base:
+                    changed.add(k)
+        derived = [k for k in range(self.n_base, len(self.model.params))
+                   if self.reads[k - self.n_base] & changed]    # the others: as the base's
+        if derived:
             mapping = {Symbol("p", (k,)): constant(float(p[k])) for k in range(self.n_base)}
             memo: dict = {}
-            for k in range(self.n_base, len(self.model.params)):
+            for k in derived:
                 p[k] = float(substitute(self.model.params[k].derived, mapping, memo).value)
         return p
 
@@ -324,7 +329,9 @@ def batch_model(diagram: Diagram, wiring: Wiring) -> BatchModel:
     run.argtypes = [pointer, ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double,
                     ctypes.c_long, ctypes.c_double, pointer, pointer, ctypes.POINTER(BatchOut),
                     ctypes.POINTER(ctypes.c_int), longs]
-    return BatchModel(model, parameter_vector(model), library, slots, n_base)
+    reads = [{symbol.index[0] for symbol in symbols_in([slot.derived]) if symbol.kind == "p"}
+             for slot in model.params[n_base:]]
+    return BatchModel(model, parameter_vector(model), library, slots, n_base, reads)
 
 
 @dataclass
