@@ -64,6 +64,37 @@ def local_batch(cases: list[dict], batch: int) -> float:
     return (time.perf_counter() - started) / len(cases)
 
 
+def cpu_per_case(cases: list[dict], batch: int, rounds: int) -> tuple[float, float, float]:
+    """CPU times (s, this thread's: what the load does not inflate) of the compiled single
+    run's C loop (median over the cases), of the batch loop per case, and of the whole
+    ``run_batch`` call per case, ``rounds`` times alternated (medians): the loops' timers
+    (``perf_counter`` in both modules) read ``thread_time`` here."""
+    import types
+
+    import cosim
+    import cosim.solvers.compiled as single
+    import cosim.solvers.compiled_batch as batched
+    settings = {**FIXED, "simulation.engine": "compiled"}
+    cosim.run(FIGURE2, {**settings, **cases[0]})
+    cosim.run_batch(FIGURE2, cases[:2], FIXED, metrics_only=True)
+    thread_clock = types.SimpleNamespace(perf_counter=time.thread_time)
+    saved = single.clock, batched.clock
+    single.clock = batched.clock = thread_clock
+    loops, batch_loops, wholes = [], [], []
+    try:
+        for _ in range(rounds):
+            loops += [cosim.run(FIGURE2, {**settings, **case}).summary["wall_time_s"]
+                      for case in cases[:5]]
+            started = time.thread_time()
+            results = cosim.run_batch(FIGURE2, cases, FIXED, metrics_only=True,
+                                      batch_size=batch)
+            wholes.append((time.thread_time() - started) / len(cases))
+            batch_loops.append(statistics.median(r.summary["wall_time_s"] for r in results))
+    finally:
+        single.clock, batched.clock = saved
+    return statistics.median(loops), statistics.median(batch_loops), statistics.median(wholes)
+
+
 def sweep(n: int, batch: int, workers: int, seed: int,
           folder: Path) -> tuple[float, float, Counter]:
     """``cosim sweep --batch`` in a fresh process: wall time (s), the CPU time (s) of it
@@ -109,13 +140,27 @@ def main() -> None:
     parser.add_argument("--check", type=int, default=3)
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--cpu-rounds", type=int, default=0,
+                        help="also measure CPU times per case (thread_time), this many "
+                             "rounds alternated; with --cases 0 only that")
     args = parser.parse_args()
     sys.path.insert(0, str(ROOT))
     load_start = os.getloadavg()
     print(f"load average at the start {load_start[0]:.2f} {load_start[1]:.2f}; "
           f"{args.cases} cases of figure2 (20 s at 1 ms, metrics only), --batch "
           f"{args.batch}, {args.workers} workers")
-    cases = _cases(args.cases, args.seed)
+    cases = _cases(max(args.cases, args.local), args.seed)
+    if args.cpu_rounds:
+        loop, batch_loop, whole = cpu_per_case(cases[:args.local], args.batch,
+                                               args.cpu_rounds)
+        print(f"CPU: compiled single run's loop {loop * 1e3:.2f} ms; batch loop "
+              f"{batch_loop * 1e3:.2f} ms a case ({batch_loop / loop:.2f}x); run_batch "
+              f"{whole * 1e3:.2f} ms a case ({whole / loop:.2f}x the single loop); "
+              f"{args.local} cases, batches of {args.batch}")
+    if not args.cases:
+        load_end = os.getloadavg()
+        print(f"load average at the end {load_end[0]:.2f} {load_end[1]:.2f}")
+        return
     loops, locals_, walls, cpus = [], [], [], []
     with tempfile.TemporaryDirectory() as scratch:
         for _ in range(args.repeat):

@@ -135,3 +135,13 @@ def test_metrics_accumulated_in_the_loop_are_numpys(figure2_yaml):
         assert batch.summary["metrics"] == single.summary["metrics"]
         assert batch.summary["metrics"]["empty"] is None
     assert results[2].summary["status"] == "diverged"
+
+
+def test_the_jacobi_coupling_batch_is_its_single_runs(figure2_yaml):
+    fixed = {**FIXED, "simulation.coupling": "jacobi"}
+    results = cosim.run_batch(figure2_yaml, CASES[:3], fixed)
+    for case, batch in zip(CASES[:3], results):
+        assert batch.summary["engine"] == "compiled"
+        single = cosim.run(figure2_yaml, {**fixed, **case})
+        assert single.summary["coupling"] == batch.summary["coupling"] == "jacobi"
+        _assert_same(batch, single)
