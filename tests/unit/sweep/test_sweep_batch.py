@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from cosim.sweep.runner import dask_client, run_batch_rows
+from cosim.sweep.batched import run_batch_rows
+from cosim.sweep.runner import dask_client
 from cosim.sweep.table import read_table
 
 pytestmark = [pytest.mark.needs_cc, pytest.mark.slow]
