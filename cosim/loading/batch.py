@@ -269,8 +269,9 @@ def _case_parameters(base: Diagram, case_index: int,
 
 
 def _rebuilt(block: Block, name: str, values: Mapping[str, Any]) -> Block:
-    """``block`` built again with ``values`` changed, as ``Diagram.set`` does."""
-    merged = block.parameter_values()
+    """``block`` built again with ``values`` changed, as ``Diagram.set`` does (a
+    parameter left unset, None, is left out: given as None it would be refused)."""
+    merged = {k: v for k, v in block.parameter_values().items() if v is not None}
     merged.update(values)
     rebuilt = copy.copy(block)
     Block.__init__(rebuilt, name, **merged)

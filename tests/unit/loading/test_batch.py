@@ -145,3 +145,36 @@ def test_the_jacobi_coupling_batch_is_its_single_runs(figure2_yaml):
         single = cosim.run(figure2_yaml, {**fixed, **case})
         assert single.summary["coupling"] == batch.summary["coupling"] == "jacobi"
         _assert_same(batch, single)
+
+
+FAILING = """
+title: "a block failing midway"
+simulation: {t_end: 2.0, step: 0.01, error_estimate: none}
+blocks:
+  src: {type: ramp, slope: [-1.0], initial: [1.0]}
+  root: {type: function, function: sqrt, size: 1}
+  lag: {type: transfer_function, cutoff: 5.0, gain: 1.0, size: 1}
+connections:
+  - [src.y, root.u]
+  - [root.y, lag.u]
+record: [lag.y, root.y]
+metrics:
+  final: {signal: lag.y, op: final}
+"""
+
+
+def test_a_failing_case_names_its_block_and_time_as_a_single_run(tmp_path):
+    # sqrt of a negative: NaN in C, a ValueError in Python; the case redone to name it
+    path = tmp_path / "failing.yaml"
+    path.write_text(FAILING)
+    cases = [{"src.initial": [1.0]}, {"src.initial": [10.0]}]
+    results = cosim.run_batch(path, cases)
+    assert [r.summary["status"] for r in results] == ["failed", "ok"]
+    assert results[0].summary["block"] == "root"
+    assert results[0].summary["failed_at"] == pytest.approx(1.005)
+    for case, batch in zip(cases, results):
+        assert batch.summary["engine"] == "compiled"
+        single = cosim.run(path, {**case, "simulation.engine": "compiled"})
+        assert batch.summary["message"] if "message" in single.summary else True
+        assert batch.summary.get("message") == single.summary.get("message")
+        _assert_same(batch, single)
