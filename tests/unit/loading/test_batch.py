@@ -175,6 +175,5 @@ def test_a_failing_case_names_its_block_and_time_as_a_single_run(tmp_path):
     for case, batch in zip(cases, results):
         assert batch.summary["engine"] == "compiled"
         single = cosim.run(path, {**case, "simulation.engine": "compiled"})
-        assert batch.summary["message"] if "message" in single.summary else True
         assert batch.summary.get("message") == single.summary.get("message")
         _assert_same(batch, single)
