@@ -126,7 +126,7 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
     double work[WORK * MODEL_ARRAY(MODEL_NX)];
     const long n_x = MODEL_ARRAY(MODEL_NX);
     long running = n_cases;
-    static memo_t memo;
+    memo_t memo;                /* one per call: threads may share the library */
     memo_reset(&memo);
     for (long c = 0; c < n_cases; c++) { bad_state[c] = -1; last[c] = -1; }
     for (long k = 0; k <= n_steps && running > 0; k++) {

@@ -177,3 +177,16 @@ def test_a_failing_case_names_its_block_and_time_as_a_single_run(tmp_path):
         single = cosim.run(path, {**case, "simulation.engine": "compiled"})
         assert batch.summary.get("message") == single.summary.get("message")
         _assert_same(batch, single)
+
+
+def test_batches_in_threads_of_one_process_do_not_mix(figure2_yaml):
+    # a Dask worker with several threads runs batches side by side in one library
+    from concurrent.futures import ThreadPoolExecutor
+    halves = [[{"plant.m2": 0.6 + 0.1 * k} for k in range(3)],
+              [{"plant.m1": 0.7 + 0.1 * k} for k in range(3)]]
+    alone = [[r.summary["metrics"] for r in
+              cosim.run_batch(figure2_yaml, half, FIXED, metrics_only=True)] for half in halves]
+    with ThreadPoolExecutor(2) as pool:
+        together = list(pool.map(lambda half: [r.summary["metrics"] for r in cosim.run_batch(
+            figure2_yaml, half, FIXED, metrics_only=True)], halves))
+    assert together == alone
