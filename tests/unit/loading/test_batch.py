@@ -190,3 +190,19 @@ def test_batches_in_threads_of_one_process_do_not_mix(figure2_yaml):
         together = list(pool.map(lambda half: [r.summary["metrics"] for r in cosim.run_batch(
             figure2_yaml, half, FIXED, metrics_only=True)], halves))
     assert together == alone
+
+
+def test_a_hybrid_diagram_runs_its_cases_one_at_a_time(repo_root):
+    # a relay (zero crossings, discrete state): not the compiled engine's; the generated
+    # engine runs each case alone, as cosim.run does
+    path = repo_root / "examples" / "thermostat.yaml"
+    fixed = {"simulation.t_end": 1.0, "simulation.error_estimate": "none"}
+    cases = [{"heater.k": 15.0}, {"heater.k": 30.0}]
+    results = cosim.run_batch(path, cases, fixed)
+    for case, batch in zip(cases, results):
+        assert batch.summary["engine"] == "generated"
+        single = cosim.run(path, {**fixed, **case})
+        _assert_same(batch, single)
+        assert batch.summary["events"] == single.summary["events"]
+    assert results[0].summary["events"] != results[1].summary["events"] or \
+        not np.array_equal(results[0]["room.y"], results[1]["room.y"])
