@@ -26,6 +26,7 @@ from typing import Any, Iterator, Mapping
 
 from cosim.core.errors import CosimError, SweepError
 from cosim.output.folder import OutputFolder
+from cosim.sweep.batched import run_batches, worker_name
 from cosim.sweep.cases import SweepPlan, check_paths
 from cosim.sweep.table import FIXED_COLUMNS, SweepTable, read_table
 
@@ -72,17 +73,8 @@ def run_case(diagram: str, overrides: Mapping[str, Any], case: int,
         row["message"] = summary.get("message", "")
         row.update(_metric_cells(loaded, results, summary["status"] == "ok"))
     row["wall_s"] = round(time.perf_counter() - started, 6)
-    row["worker"] = _worker_name()
+    row["worker"] = worker_name()
     return row
-
-
-def _worker_name() -> str:
-    """The Dask worker's address running this case ("" outside a worker)."""
-    try:
-        from distributed import get_worker
-        return get_worker().address
-    except (ImportError, ValueError):
-        return ""
 
 
 def _metric_cells(diagram, results, finished: bool) -> dict[str, float | None]:
@@ -156,8 +148,11 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
               fixed: Mapping[str, Any] | None = None, *, resume: bool = False,
               force: bool = False, scheduler: str | None = None, workers: int | None = None,
               timeout_s: float = 10.0, progress: "SweepProgress | None" = None,
-              dashboard: bool = False) -> SweepSummary:
+              dashboard: bool = False, batch: int | None = None) -> SweepSummary:
     """Run every case of ``plan`` (only the missing ones with ``resume``) into out/results.csv.
+
+    ``batch``: each Dask task runs that many cases together (``run_batch_rows``: one
+    compiled loop, metrics only) instead of one.
 
     Nothing is written before the arguments and ``out`` are checked and the cluster is up;
     then ``out`` is claimed (``cosim.output.folder``: locked against a concurrent run,
@@ -190,7 +185,9 @@ def run_sweep(diagram: str | Path, plan: SweepPlan, out: str | Path,
         table = _open_table(out, record, FIXED_COLUMNS + plan.swept, resuming)
         progress.start(table.rows)
         try:
-            if client is not None:
+            if client is not None and batch:
+                run_batches(client, diagram, fixed, cases, todo, batch, table, progress)
+            elif client is not None:
                 _run_cases(client, diagram, fixed, cases, todo, table, progress)
         finally:
             table.finish()
