@@ -192,15 +192,16 @@ def test_a_model_exchange_fmus_time_event_cuts_the_masters_step(plants):
 
 
 def test_a_stateless_model_exchange_pi_drives_a_native_plant(plants):
-    """The discrete PI exported as an ME FMU (no state; its instants are time events, its
-    input set in event mode) on the native plant: the native loop's numbers on every
-    time (the FMU's instants are events: two rows each)."""
+    """The discrete PI exported as an ME FMU (no state; its instants are time events known
+    only after its initialization) on the native plant: the native loop's numbers on every
+    time. Such an FMU steps itself (cosim.fmi.importer.model_exchange: its time events are
+    handled inside its own step, as a CS FMU's), so they are not the master's events."""
     native = cosim.run(_pi_with_sampler(FirstOrder("plant"), DiscretePI("pi")))
     pi = me_fmu(plants["folder"], "pi", pi_loop(FirstOrder("plant")), ["pi"])
     mixed = cosim.run(_pi_with_sampler(FirstOrder("plant"), pi, y="pi.pi_y_0_",
                                        u="pi.pi_u_0_"))
     assert mixed.summary["status"] == "ok", mixed.summary.get("message")
-    assert len(mixed.events) == 100 and {e[2] for e in mixed.events} == {"time"}
+    assert not mixed.events and len(mixed.time) == len(native.time)
     last = last_rows(mixed)
     assert np.array_equal(mixed.time[last], native.time)
     assert np.max(np.abs(mixed["plant.y[0]"][last] - native["plant.y[0]"])) < 1e-12
