@@ -440,6 +440,8 @@ def _emit_advance(writer: Writer, block, i: int, inputs: list[str], called: dict
         writer.line(f"{function}(t, h, [{', '.join(inputs)}])")
         return
     set_name, _, step_name = direct["names"]
+    if direct["stop"]:                      # the FMU ended the run in its last step
+        writer.line(f"if {direct['stop']}[0] is not None: raise {direct['stop']}[0]")
     if inputs:                              # as _set_flat_inputs: skipped when unchanged
         held = writer.temp("u")
         writer.line(f"{held} = ({''.join(n + ', ' for n in inputs)})")
@@ -471,11 +473,13 @@ def _direct_calls(block, i: int, called: dict) -> dict | None:
     calls = called[key]
     if calls is None:
         return None
-    names: dict[str, Any] = {"names": calls["names"], "terminated": None}
+    names: dict[str, Any] = {"names": calls["names"], "terminated": None, "stop": None}
     for role in ("set", "get", "step", "fail"):
         names[role] = f"d{i}_{role}"
         called[names[role]] = calls[role]
     names["c"], called[f"d{i}_c"] = f"d{i}_c", calls["component"]
+    if calls.get("stop") is not None:
+        names["stop"], called[f"d{i}_stop"] = f"d{i}_stop", calls["stop"]
     names["last"], called[f"d{i}_last"] = f"d{i}_last", calls["last_inputs"]
     if calls["terminated"] is not None:
         names["terminated"], called[f"d{i}_term"] = f"d{i}_term", calls["terminated"]

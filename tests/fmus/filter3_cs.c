@@ -1,6 +1,8 @@
 /* Test FMU (FMI 3.0 Co-Simulation): first-order low-pass y' = (k u - y) / T, advanced
  * over each fmi3DoStep exactly (zero-order hold on u): y+ = k u + (y - k u) exp(-h / T).
- * Outputs: y (no feedthrough) and yd = y + d u (direct feedthrough of u).
+ * Outputs: y (no feedthrough) and yd = y + d u (direct feedthrough of u). A step that
+ * reaches or would pass stop_time ends at it and sets terminateSimulation (lastSuccessfulTime
+ * = stop_time), as Reference FMUs' Stair does.
  * The FMI 3 counterpart of filter_cs.c, written for the cosim tests (not taken from any
  * other project). Every FMI 3 function is exported; those a Co-Simulation run without
  * event mode does not need return fmi3Error and log why.
@@ -14,7 +16,7 @@
 
 #define TOKEN "{5d1c7e2a-93b4-4f0e-a8c1-3e7f0b9d4a61}"
 
-enum { TIME, U, Y, YD, K, T, D, N_VARIABLES };     /* value reference = index */
+enum { TIME, U, Y, YD, K, T, D, STOP_TIME, N_VARIABLES };     /* value reference = index */
 
 typedef enum { INSTANTIATED, INITIALIZATION, STEP, TERMINATED } Mode;
 
@@ -27,7 +29,7 @@ typedef struct {
 
 static void start_values(Instance *c) {
     memset(c->r, 0, sizeof c->r);
-    c->r[K] = 1.0; c->r[T] = 0.01; c->r[D] = 0.0;
+    c->r[K] = 1.0; c->r[T] = 0.01; c->r[D] = 0.0; c->r[STOP_TIME] = 1e300;
     c->mode = INSTANTIATED;
 }
 
@@ -239,8 +241,12 @@ FMI3_Export fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Floa
                  "%.17g s", t, c->r[TIME]);
         return fail(c, message);
     }
+    if (t + h > c->r[STOP_TIME] - 1e-12) {     /* ends at stop_time, asks to terminate */
+        h = c->r[STOP_TIME] - t;
+        *terminate = fmi3True;
+    }
     ku = c->r[K] * c->r[U];
-    c->r[Y] = ku + (c->r[Y] - ku) * exp(-h / c->r[T]);
+    if (h > 0.0) c->r[Y] = ku + (c->r[Y] - ku) * exp(-h / c->r[T]);
     c->r[TIME] = t + h;
     update(c);
     *lastSuccessfulTime = c->r[TIME];

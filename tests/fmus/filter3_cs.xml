@@ -25,6 +25,8 @@
         start="0.01" unit="s" description="time constant"/>
     <Float64 name="d" valueReference="6" causality="parameter" variability="fixed"
         start="0" description="feedthrough gain"/>
+    <Float64 name="stop_time" valueReference="7" causality="parameter" variability="fixed"
+        start="1e300" unit="s" description="the FMU asks to terminate when it reaches it"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies=""/>

@@ -5,8 +5,9 @@
  *    -1 if none);
  *  - every doStep keeps its noSetFMUStatePriorToCurrentPoint (no_set_seen); its FMU state can
  *    be got and set (canGetAndSetFMUstate in a variant of its XML);
- *  - a step that would pass stop_time ends at it, asks to terminate (fmi2Discard, then
- *    fmi2GetBooleanStatus(fmi2Terminated) true, fmi2LastSuccessfulTime = stop_time).
+ *  - a step that reaches or would pass stop_time ends at it, asks to terminate (fmi2Discard,
+ *    then fmi2GetBooleanStatus(fmi2Terminated) true, fmi2LastSuccessfulTime = stop_time), as
+ *    Reference FMUs' Stair does at the step that ends at 9 s.
  * Written for the cosim tests.
  */
 #define MODEL_GUID "{5a1f3c2e-8d4b-4f6a-9e21-7b3c0d9e4f55}"
@@ -41,8 +42,9 @@ static void model_indicators(Instance *c, double z[]) { }
 static int model_check(Instance *c, const char *function) { return fmi2OK; }
 
 static int model_do_step(Instance *c, double t, double h) {
-    if (t + h > c->r[STOP_TIME] + 1e-12) {
+    if (t + h > c->r[STOP_TIME] - 1e-12) {
         c->r[X] += c->r[U] * (c->r[STOP_TIME] - t);
+        model_update(c);
         c->time = c->r[STOP_TIME];
         c->terminated = 1;
         if (c->cb.logger) c->cb.logger(c->cb.componentEnvironment, c->name, fmi2Discard,

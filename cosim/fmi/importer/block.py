@@ -460,6 +460,7 @@ class CoSimulationFmu(FmuBlock):
             raise self.instance.failure(error, self.name, None, "restoring its state")
         self._last_inputs = None            # set them again: the FMU's are the saved ones
         self._discrete_set = None
+        self._stop_box[0] = None            # a terminate in the step taken back is undone
 
     def discard_state(self, saved: Any) -> None:
         slave = self.instance.slave
@@ -540,6 +541,7 @@ class CoSimulationFmu(FmuBlock):
         self._held_outputs: list[float] | None = None       # sampled: since the instant
         self._do_step = calls.do_step(slave)
         self._fmu_time_event: float | None = None
+        self._stop_box: list[SimulationStopped | None] = [None]     # see _stop_after_step
         if self.event_mode:
             self._step_with_events = calls.do_step_with_events(slave)
             self._update = calls.update_discrete_states(slave)
@@ -581,12 +583,19 @@ class CoSimulationFmu(FmuBlock):
                     stop = candidate
             needed, terminate, early, last = self._step_with_events(time, stop - time)
             if terminate:
-                raise self._termination(last, at=last)
+                self._stop_after_step(time, end - time, last)
+                return
             time = last if early and last < stop else stop
             timed = self._fmu_time_event is not None \
                 and abs(self._fmu_time_event - time) <= _slack(time)
             if needed or timed or self.clocks.due(time):
-                self._event(time)
+                try:
+                    self._event(time)
+                except SimulationStopped:
+                    if time < end - _slack(end):
+                        raise
+                    self._stop_box[0] = self._termination(end, at=end)  # as in a doStep
+                    return
         raise SimulationError(f"more than {MAX_STEPS_PER_STEP} doStep calls (early returns, "
                               f"events) in one communication step", block=self.name, time=t)
 
@@ -597,7 +606,8 @@ class CoSimulationFmu(FmuBlock):
         discrete inputs or outputs): the bound FMI functions (``FmiAdapter.direct_calls``),
         the component, each buffer's call arguments (``inputs``, ``fed``: None if no input
         is fed through, ``outputs``; ``values``: its ctypes double array), ``step_args``,
-        ``terminated``, ``last_inputs`` (the inputs last set, a tuple, or None) and
+        ``terminated``, ``last_inputs`` (the inputs last set, a tuple, or None), ``stop`` (a
+        one-element list: the SimulationStopped to raise before the next step, or None) and
         ``fail(function, status, t, h, doing)``, which raises what the block's own path
         raises for that call's status (``doing``: "outputs" or "step"). The caller keeps
         the skip of ``_set_flat_inputs`` itself, so the FMU sees the same calls. Else None."""
@@ -622,7 +632,7 @@ class CoSimulationFmu(FmuBlock):
 
         last = self._last_inputs
         return {**calls, "inputs": buffer(buffers[0]), "outputs": buffer(buffers[1]),
-                "fed": buffer(buffers[2]),
+                "fed": buffer(buffers[2]), "stop": self._stop_box,
                 "last_inputs": None if last is None else tuple(last), "fail": fail}
 
     def _direct_failure(self, function: str, status: int, t: float, h: float,
@@ -633,12 +643,24 @@ class CoSimulationFmu(FmuBlock):
         terminated_at = self.instance.calls.terminated_after_discard(self.instance.slave) \
             if status == 2 and doing == "step" else None
         if terminated_at is not None:
-            raise self._termination(t, at=terminated_at)
+            self._stop_after_step(t, h, terminated_at)
+            return
         if status > 1:
             words = "reading outputs" if doing == "outputs" \
                 else f"stepping from {t:.6g} s over {h:g} s"
             raise self._call_failure(FMICallException(function, status), t, words)
-        raise self._termination(t, at=last_time.value)
+        self._stop_after_step(t, h, last_time.value)
+
+    def _stop_after_step(self, t: float, h: float, at: float | None) -> None:
+        """The FMU asked to terminate in doStep(t, h) (s), its last successful time ``at``
+        (s; None or NaN: not known). Where that is the step's end the step is complete: it
+        returns, the point t + h is recorded (fmpy's last row, at the FMU's own last time)
+        and the run stops at the next step (``_stop_box``); else the run stops at t."""
+        end = t + h
+        if at is not None and at == at and abs(at - end) <= _slack(end) * 1e3:
+            self._stop_box[0] = self._termination(end, at=at)
+            return
+        raise self._termination(t, at=at)
 
     def advance(self, t: float, h: float, u) -> None:
         """doStep from t over h (s) with the inputs u held (with event mode: possibly
@@ -659,6 +681,8 @@ class CoSimulationFmu(FmuBlock):
         """doStep from t over h (s) with every input element (flat, in port order) held
         (the discrete inputs of an FMU with event mode are set by ``advance``); sampled:
         doStep(t, sample_time) at an instant t, nothing otherwise."""
+        if self._stop_box[0] is not None:        # the last step ended the run
+            raise self._stop_box[0]
         if self.sampling is not None:
             if not self._instant(t):
                 return
@@ -672,7 +696,7 @@ class CoSimulationFmu(FmuBlock):
         except (FMICallException, ConversionError) as error:
             raise self._call_failure(error, t, f"stepping from {t:.6g} s over {h:g} s")
         if terminated_at is not None:
-            raise self._termination(t, at=terminated_at)
+            self._stop_after_step(t, h, terminated_at)
 
 
 #: FMU files whose binary was loaded once in this process: (path, size, mtime, interface)

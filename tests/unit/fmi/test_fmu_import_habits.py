@@ -109,6 +109,40 @@ def test_a_terminate_request_ends_the_run_normally(fmus, engine, fmu, capsys):
     assert "Traceback" not in err
 
 
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+@pytest.mark.parametrize("fmu,parameters", [("quirks_cs", {}), ("filter3_cs", {"T": 1.0})])
+def test_a_terminate_request_at_the_steps_end_keeps_that_row(fmus, engine, fmu, parameters):
+    """stop_time 0.5 s: the FMU asks to terminate in doStep(0.4, 0.1), its last successful
+    time 0.5 s (FMI 2: fmi2Discard + fmi2Terminated, fmi2LastSuccessfulTime; FMI 3:
+    terminateSimulation, lastSuccessfulTime), as Reference FMUs' Stair at 9 s: the run ends
+    at 0.5 s with that row (the FMU's outputs after the step), as fmpy's last row."""
+    import fmpy
+    if fmu == "filter3_cs":
+        build_fmu("filter3_cs", fmus, platform=fmpy.platform_tuple)
+    path = fmus / f"stop_{fmu}_{engine}.yaml"
+    extra = "".join(f", {k}: {v}" for k, v in parameters.items())
+    path.write_text(f"""\
+simulation: {{t_end: 1.0, step: 0.1, engine: {engine}}}
+blocks:
+  src: {{type: constant, value: [1.0]}}
+  q: {{type: fmu, path: {fmu}.fmu, parameters: {{stop_time: 0.5{extra}}}}}
+connections:
+  - [src.y, q.u]
+""")
+    run = cosim.run(path)
+    assert run.summary["status"] == "stopped" and run.summary["engine"] == engine
+    assert f"asked to terminate the simulation at t = 0.5 s" in run.summary["stop_reason"]
+    assert run.summary["points"] == 6 and run.time[-1] == pytest.approx(0.5, abs=1e-12)
+    # fmpy's rows of these FMUs (checked by hand: fmpy.simulate_fmu ends at 0.5 s with them)
+    # in closed form: quirks y = k u + u t, filter3 y = k u (1 - exp(-t / T)) with u = 1;
+    # fmpy is not called here: after the compiled test above it crashed in this process
+    t = run.time
+    exact = 1.0 + t if fmu == "quirks_cs" else 1.0 - np.exp(-t / parameters["T"])
+    ours = np.ravel(run["q.y"])
+    assert ours[-1] != pytest.approx(ours[-2])             # the row after the last step
+    np.testing.assert_allclose(ours, exact, rtol=1e-12, atol=1e-15)
+
+
 def test_an_fmu_that_does_not_terminate_still_ends_ok(fmus):
     assert cosim.run(cosim.load(diagram(fmus))).summary["status"] == "ok"
 
