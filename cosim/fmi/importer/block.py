@@ -500,12 +500,10 @@ class CoSimulationFmu(FmuBlock):
         return super().held_outputs()
 
     def check_step(self, h: float) -> None:
-        """An FMI 3 fixedInternalStepSize f that does not divide the communication step h
-        (s): where f is a whole multiple of h the block samples itself every f (doStep(t_j,
-        f), outputs held between: a compatible step chosen), else it runs at h; either way
-        a warning says so (the attribute is informative in FMI 3; fmpy ignores it)."""
-        if self._sampled_by_fixed_step:                     # chosen at an earlier start
-            self.sampling, self._sampled_by_fixed_step = None, False
+        """An FMI 3 fixedInternalStepSize f (s) is the FMU's internal step, not a step the
+        importer must communicate at (FMI 3: informative, "can be used" to synchronise; fmpy
+        ignores it): the FMU is stepped at the communication step h (s) always; a warning
+        when h is not a whole multiple of f, naming a step that would be."""
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize
         if not fixed:
             return
@@ -513,21 +511,14 @@ class CoSimulationFmu(FmuBlock):
         ratio = h / fixed
         if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1:
             return
-        periods = fixed / h
-        if self.sampling is None and abs(periods - round(periods)) <= 1e-9 * periods:
-            self.sampling, self._sampled_by_fixed_step = (fixed, 0.0), True
-            LOG.warning("block '%s': FMU %s: the communication step %g s is not a multiple "
-                        "of its fixedInternalStepSize %g s: the FMU is stepped every %g s "
-                        "(doStep at those instants, its outputs held between, as with "
-                        "sample_time)", self.name, self.fmu.path.name, h, fixed, fixed)
-            return
         compatible = max(1, round(ratio)) * fixed
         LOG.warning("block '%s': FMU %s: the communication step %g s is not a multiple of "
-                    "its fixedInternalStepSize %g s: run anyway (the FMU steps at its own "
-                    "rate; its outputs may lag by up to %g s); simulation.step: %g would be "
-                    "compatible", self.name, self.fmu.path.name, h, fixed, fixed, compatible)
+                    "its fixedInternalStepSize %g s (its internal step): doStep is called "
+                    "at %g s as asked (the FMU decides what it does within a step; its "
+                    "outputs may lag by up to %g s); simulation.step: %g would be "
+                    "compatible", self.name, self.fmu.path.name, h, fixed, h, fixed,
+                    compatible)
 
-    _sampled_by_fixed_step = False
 
     def allow_rollback(self) -> None:
         """Step control may restore a state saved before the current point: doStep gets

@@ -292,30 +292,31 @@ def test_an_fmi3_fmu_refusing_event_mode_is_instantiated_without_it(fmus3, caplo
                and "event mode is not supported" in r.getMessage() for r in caplog.records)
 
 
-def test_a_fixed_internal_step_that_is_a_multiple_of_the_step_samples_the_fmu(fmus3, caplog):
-    """fixedInternalStepSize 0.003 s at a 1 ms step: the FMU is stepped every 3 ms (with a
-    warning), its outputs held between: at the 3 ms points the numbers of a run at 3 ms."""
+@pytest.mark.parametrize("fmu,fixed", [("fixed_step", "0.003"), ("fixed_odd", "0.0025")])
+def test_a_fixed_internal_step_is_not_a_communication_step(fmus3, caplog, fmu, fixed):
+    """fixedInternalStepSize 3 ms (or 2.5 ms) at a 1 ms step: the FMU's internal step, not a
+    required communication step (FMI 3; fmpy ignores it, Reference StateSpace CS then
+    steps at the output interval): doStep every 1 ms, the numbers of the FMU without the
+    attribute, a warning that the step is not a multiple naming one that would be."""
+    plain = filter3_run(fmus3, "filter3_cs", "plain_ref.yaml")
     with caplog.at_level("WARNING", logger="cosim.fmu"):
-        run = filter3_run(fmus3, "fixed_step", "fixed.yaml")
+        run = filter3_run(fmus3, fmu, f"{fmu}.yaml")
     assert run.summary["status"] == "ok", run.summary.get("message")
+    assert np.array_equal(run["f.y"], plain["f.y"])
+    assert len(np.unique(run["f.y"][:10, 0])) == 10         # a new value at every 1 ms point
     messages = [r.getMessage() for r in caplog.records]
-    assert any("not a multiple of its fixedInternalStepSize 0.003 s: the FMU is stepped "
-               "every 0.003 s" in m for m in messages), messages
-    coarse = filter3_run(fmus3, "fixed_step", "fixed_coarse.yaml", step=0.003)
-    y, y3 = run["f.y"][:, 0], coarse["f.y"][:, 0]
-    assert np.max(y3) > 0.9
-    assert np.array_equal(y[::3], y3)
-    assert np.array_equal(y[1::3], y3[:len(y[1::3])]) and np.array_equal(y[2::3],
-                                                                           y3[:len(y[2::3])])
+    assert any(f"not a multiple of its fixedInternalStepSize {fixed} s (its internal step): "
+               "doStep is called at 0.001 s as asked" in m
+               and f"simulation.step: {fixed} would be compatible" in m for m in messages), \
+        messages
 
 
-def test_a_fixed_internal_step_that_does_not_fit_warns_and_runs(fmus3, caplog):
+def test_a_step_that_is_a_multiple_of_the_fixed_internal_step_is_quiet(fmus3, caplog):
     with caplog.at_level("WARNING", logger="cosim.fmu"):
-        run = filter3_run(fmus3, "fixed_odd", "odd.yaml")
+        run = filter3_run(fmus3, "fixed_step", "fixed_3ms.yaml", step=0.003)
     assert run.summary["status"] == "ok", run.summary.get("message")
-    messages = [r.getMessage() for r in caplog.records]
-    assert any("not a multiple of its fixedInternalStepSize 0.0025 s: run anyway" in m
-               and "simulation.step: 0.0025 would be compatible" in m for m in messages)
+    # (the error estimate's own run at 1.5 ms may warn: not the run's step)
+    assert not [r for r in caplog.records if "communication step 0.003 s" in r.getMessage()]
 
 
 # -- an FMU's NaN inside a solved algebraic loop ----------------------------------------------
