@@ -234,6 +234,12 @@ class Block:
         """A snapshot is no longer needed (free what it holds)."""
 
     # -- helpers for subclasses ------------------------------------------------------
+    def accept_unconnected(self, ports: list[str]) -> str | None:
+        """``Diagram.check``: the input ports named are connected to nothing. None: the
+        block takes them away and runs without them (an FMU: their start values); else
+        why not ('' for no reason): the diagram is refused. Default: refused."""
+        return ""
+
     def add_input(self, name: str, size: int, unit: str = "") -> None:
         self.input_ports.append(Port(name, size, unit))
 

@@ -182,6 +182,7 @@ class Diagram:
             raise DiagramError("the diagram has no blocks", file=self.file)
         self._check_options()
         names = list(self.blocks)
+        refusals = self._offer_unconnected_inputs()
         index = {name: i for i, name in enumerate(names)}
         sources: list[list[InputSource | None]] = [
             [None] * len(self.blocks[n].input_ports) for n in names]
@@ -204,8 +205,10 @@ class Diagram:
             block = self.blocks[name]
             for slot, port in enumerate(block.input_ports):
                 if sources[index[name]][slot] is None:
+                    why = refusals.get(name, "")
                     raise DiagramError(f"input {name}.{port.name} is not connected "
-                                       f"(expected {port.size} element(s))", file=self.file)
+                                       f"(expected {port.size} element(s){why})",
+                                       file=self.file)
         graph = dependency_graph(self.blocks, self.connections)
         groups: list[LoopGroup] = []
         try:
@@ -221,6 +224,22 @@ class Diagram:
         return Wiring(names=names, blocks=blocks, sources=sources,  # type: ignore[arg-type]
                       schedule=schedule, loops=loops,
                       stateful=[i for i, b in enumerate(blocks) if b.state_size])
+
+    def _offer_unconnected_inputs(self) -> dict[str, str]:
+        """Offer each block its unconnected inputs (``Block.accept_unconnected``: an FMU
+        keeps their start values); the reasons of the blocks that refuse, by block name
+        (each '' or '; ' and the reason), for the 'not connected' error."""
+        connected = {(c.target.block, c.target.port) for c in self.connections}
+        refusals = {}
+        for name, block in self.blocks.items():
+            open_ports = [port.name for port in block.input_ports
+                          if (name, port.name) not in connected]
+            if not open_ports:
+                continue
+            why = block.accept_unconnected(open_ports)
+            if why is not None:
+                refusals[name] = f"; {why}" if why else ""
+        return refusals
 
     def _schedule(self, order: list, index: dict[str, int]) -> tuple[list[int], list[WiredLoop]]:
         """The evaluation order as block indices, each loop group's blocks in a row."""

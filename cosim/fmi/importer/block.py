@@ -97,13 +97,43 @@ class FmuBlock(Block):
         except FmuError as error:       # the loader adds the YAML file and line
             raise FmuError(f"block '{self.name}': {error}") from None
 
+    #: input ports connected to nothing, left out: the FMU keeps their start values
+    _unconnected: frozenset[str] = frozenset()
+
+    def accept_unconnected(self, ports: list[str]) -> str | None:
+        """Input ports connected to nothing are left out (never set: the FMU keeps their
+        start values, those of ``parameters`` where given, as fmpy runs it), with a warning
+        naming each; refused (the reason returned) if a variable of one has no start value."""
+        maps = {port.name: port for port in self.input_maps}
+        given = self.p.parameters or {}
+        starts = []
+        for name in ports:
+            for variable in maps[name].variables:
+                start = given.get(variable.name, variable.start)
+                if start is None:
+                    return f"FMU variable {variable.name} has no start value to run with"
+                starts.append(f"{variable.name} = {start}")
+        LOG.warning("block '%s': input%s %s not connected: the FMU keeps %s start value%s "
+                    "(%s)", self.name, "s" if len(ports) > 1 else "", ", ".join(ports),
+                    "their" if len(starts) > 1 else "its", "s" if len(starts) > 1 else "",
+                    ", ".join(starts))
+        self._unconnected = self._unconnected | set(ports)
+        self.input_ports, self.output_ports, self.feedthrough = [], [], {}
+        try:
+            self._map_ports()
+        except FmuError as error:
+            raise FmuError(f"block '{self.name}': {error}") from None
+        return None
+
     def _map_ports(self) -> None:
         """The ports, start values and feedthrough from the YAML mapping and the FMU."""
         fmu, p = self.fmu, self.p
         self.start_values = fmu.start_values(p.parameters or {})
         fmu.structural = fmu.array_sizes(self.start_values)        # the ports' sizes use them
-        inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),
-                           "input", "inputs")
+        mapping = p.inputs if p.inputs is not None else fmu.default_mapping("input")
+        if self._unconnected and isinstance(mapping, dict):
+            mapping = {k: v for k, v in mapping.items() if k not in self._unconnected}
+        inputs = fmu.ports(mapping, "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
         if p.integrator != "rk4" and self.interface != "me":

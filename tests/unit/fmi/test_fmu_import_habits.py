@@ -40,6 +40,9 @@ VARIANTS = {
                            '    </Outputs>\n', ''),
                           ('    <InitialUnknowns>\n      <Unknown index="2" dependencies="1 3"/>'
                            '\n    </InitialUnknowns>\n', '')],
+    # u with no start value at all
+    "quirks_u_no_start": [('causality="input" variability="continuous">\n      <Real start="0"/>',
+                           'causality="input" variability="continuous">\n      <Real/>')],
     # the FMU state can be got and set: step control may roll a step back
     "quirks_states": [('canHandleVariableCommunicationStepSize="true"',
                        'canHandleVariableCommunicationStepSize="true" '
@@ -145,6 +148,40 @@ connections:
 
 def test_an_fmu_that_does_not_terminate_still_ends_ok(fmus):
     assert cosim.run(cosim.load(diagram(fmus))).summary["status"] == "ok"
+
+
+# -- unconnected inputs: their start values ---------------------------------------------------
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_an_unconnected_fmu_input_keeps_its_start_value(fmus, engine, caplog):
+    """u connected to nothing, its start value 0.5 (given in parameters; the XML's is 0):
+    a warning naming it, the FMU never given another (as fmpy runs it):
+    y = k u + u t = 0.5 + 0.5 t."""
+    path = fmus / f"open_{engine}.yaml"
+    path.write_text(f"""\
+simulation: {{t_end: 1.0, step: 0.1, engine: {engine}}}
+blocks:
+  q: {{type: fmu, path: quirks_cs.fmu, parameters: {{u: 0.5}}}}
+""")
+    with caplog.at_level("WARNING", logger="cosim.fmu"):
+        run = cosim.run(path)
+    assert run.summary["status"] == "ok" and run.summary["engine"] == engine
+    assert any("block 'q': input u not connected: the FMU keeps its start value (u = 0.5)"
+               in r.getMessage() for r in caplog.records)
+    np.testing.assert_allclose(np.ravel(run["q.y"]), 0.5 + 0.5 * run.time, rtol=1e-12)
+
+
+def test_an_unconnected_fmu_input_with_no_start_is_refused(fmus, capsys):
+    path = fmus / "open_no_start.yaml"
+    path.write_text("""\
+simulation: {t_end: 1.0, step: 0.1}
+blocks:
+  q: {type: fmu, path: quirks_u_no_start.fmu}
+""")
+    status, err = run_cli(["run", str(path), "--out", str(fmus / "out_open"), "--force"],
+                          capsys)
+    assert status == 2
+    assert "input q.u is not connected (expected 1 element(s); FMU variable u has no start " \
+           "value to run with)" in err and "Traceback" not in err
 
 
 # -- 2. validation problems warn; strict refuses ----------------------------------------------
