@@ -97,13 +97,43 @@ class FmuBlock(Block):
         except FmuError as error:       # the loader adds the YAML file and line
             raise FmuError(f"block '{self.name}': {error}") from None
 
+    #: input ports connected to nothing, left out: the FMU keeps their start values
+    _unconnected: frozenset[str] = frozenset()
+
+    def accept_unconnected(self, ports: list[str]) -> str | None:
+        """Input ports connected to nothing are left out (never set: the FMU keeps their
+        start values, those of ``parameters`` where given, as fmpy runs it), with a warning
+        naming each; refused (the reason returned) if a variable of one has no start value."""
+        maps = {port.name: port for port in self.input_maps}
+        given = self.p.parameters or {}
+        starts = []
+        for name in ports:
+            for variable in maps[name].variables:
+                start = given.get(variable.name, variable.start)
+                if start is None:
+                    return f"FMU variable {variable.name} has no start value to run with"
+                starts.append(f"{variable.name} = {start}")
+        LOG.warning("block '%s': input%s %s not connected: the FMU keeps %s start value%s "
+                    "(%s)", self.name, "s" if len(ports) > 1 else "", ", ".join(ports),
+                    "their" if len(starts) > 1 else "its", "s" if len(starts) > 1 else "",
+                    ", ".join(starts))
+        self._unconnected = self._unconnected | set(ports)
+        self.input_ports, self.output_ports, self.feedthrough = [], [], {}
+        try:
+            self._map_ports()
+        except FmuError as error:
+            raise FmuError(f"block '{self.name}': {error}") from None
+        return None
+
     def _map_ports(self) -> None:
         """The ports, start values and feedthrough from the YAML mapping and the FMU."""
         fmu, p = self.fmu, self.p
         self.start_values = fmu.start_values(p.parameters or {})
         fmu.structural = fmu.array_sizes(self.start_values)        # the ports' sizes use them
-        inputs = fmu.ports(p.inputs if p.inputs is not None else fmu.default_mapping("input"),
-                           "input", "inputs")
+        mapping = p.inputs if p.inputs is not None else fmu.default_mapping("input")
+        if self._unconnected and isinstance(mapping, dict):
+            mapping = {k: v for k, v in mapping.items() if k not in self._unconnected}
+        inputs = fmu.ports(mapping, "input", "inputs")
         outputs = fmu.ports(p.outputs if p.outputs is not None
                             else fmu.default_mapping("output"), "output", "outputs")
         if p.integrator != "rk4" and self.interface != "me":
@@ -460,6 +490,7 @@ class CoSimulationFmu(FmuBlock):
             raise self.instance.failure(error, self.name, None, "restoring its state")
         self._last_inputs = None            # set them again: the FMU's are the saved ones
         self._discrete_set = None
+        self._stop_box[0] = None            # a terminate in the step taken back is undone
 
     def discard_state(self, saved: Any) -> None:
         slave = self.instance.slave
@@ -499,12 +530,10 @@ class CoSimulationFmu(FmuBlock):
         return super().held_outputs()
 
     def check_step(self, h: float) -> None:
-        """An FMI 3 fixedInternalStepSize f that does not divide the communication step h
-        (s): where f is a whole multiple of h the block samples itself every f (doStep(t_j,
-        f), outputs held between: a compatible step chosen), else it runs at h; either way
-        a warning says so (the attribute is informative in FMI 3; fmpy ignores it)."""
-        if self._sampled_by_fixed_step:                     # chosen at an earlier start
-            self.sampling, self._sampled_by_fixed_step = None, False
+        """An FMI 3 fixedInternalStepSize f (s) is the FMU's internal step, not a step the
+        importer must communicate at (FMI 3: informative, "can be used" to synchronise; fmpy
+        ignores it): the FMU is stepped at the communication step h (s) always; a warning
+        when h is not a whole multiple of f, naming a step that would be."""
         fixed = self.fmu.description.coSimulation.fixedInternalStepSize
         if not fixed:
             return
@@ -512,21 +541,14 @@ class CoSimulationFmu(FmuBlock):
         ratio = h / fixed
         if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1:
             return
-        periods = fixed / h
-        if self.sampling is None and abs(periods - round(periods)) <= 1e-9 * periods:
-            self.sampling, self._sampled_by_fixed_step = (fixed, 0.0), True
-            LOG.warning("block '%s': FMU %s: the communication step %g s is not a multiple "
-                        "of its fixedInternalStepSize %g s: the FMU is stepped every %g s "
-                        "(doStep at those instants, its outputs held between, as with "
-                        "sample_time)", self.name, self.fmu.path.name, h, fixed, fixed)
-            return
         compatible = max(1, round(ratio)) * fixed
         LOG.warning("block '%s': FMU %s: the communication step %g s is not a multiple of "
-                    "its fixedInternalStepSize %g s: run anyway (the FMU steps at its own "
-                    "rate; its outputs may lag by up to %g s); simulation.step: %g would be "
-                    "compatible", self.name, self.fmu.path.name, h, fixed, fixed, compatible)
+                    "its fixedInternalStepSize %g s (its internal step): doStep is called "
+                    "at %g s as asked (the FMU decides what it does within a step; its "
+                    "outputs may lag by up to %g s); simulation.step: %g would be "
+                    "compatible", self.name, self.fmu.path.name, h, fixed, h, fixed,
+                    compatible)
 
-    _sampled_by_fixed_step = False
 
     def allow_rollback(self) -> None:
         """Step control may restore a state saved before the current point: doStep gets
@@ -540,6 +562,7 @@ class CoSimulationFmu(FmuBlock):
         self._held_outputs: list[float] | None = None       # sampled: since the instant
         self._do_step = calls.do_step(slave)
         self._fmu_time_event: float | None = None
+        self._stop_box: list[SimulationStopped | None] = [None]     # see _stop_after_step
         if self.event_mode:
             self._step_with_events = calls.do_step_with_events(slave)
             self._update = calls.update_discrete_states(slave)
@@ -581,12 +604,19 @@ class CoSimulationFmu(FmuBlock):
                     stop = candidate
             needed, terminate, early, last = self._step_with_events(time, stop - time)
             if terminate:
-                raise self._termination(last, at=last)
+                self._stop_after_step(time, end - time, last)
+                return
             time = last if early and last < stop else stop
             timed = self._fmu_time_event is not None \
                 and abs(self._fmu_time_event - time) <= _slack(time)
             if needed or timed or self.clocks.due(time):
-                self._event(time)
+                try:
+                    self._event(time)
+                except SimulationStopped:
+                    if time < end - _slack(end):
+                        raise
+                    self._stop_box[0] = self._termination(end, at=end)  # as in a doStep
+                    return
         raise SimulationError(f"more than {MAX_STEPS_PER_STEP} doStep calls (early returns, "
                               f"events) in one communication step", block=self.name, time=t)
 
@@ -597,7 +627,8 @@ class CoSimulationFmu(FmuBlock):
         discrete inputs or outputs): the bound FMI functions (``FmiAdapter.direct_calls``),
         the component, each buffer's call arguments (``inputs``, ``fed``: None if no input
         is fed through, ``outputs``; ``values``: its ctypes double array), ``step_args``,
-        ``terminated``, ``last_inputs`` (the inputs last set, a tuple, or None) and
+        ``terminated``, ``last_inputs`` (the inputs last set, a tuple, or None), ``stop`` (a
+        one-element list: the SimulationStopped to raise before the next step, or None) and
         ``fail(function, status, t, h, doing)``, which raises what the block's own path
         raises for that call's status (``doing``: "outputs" or "step"). The caller keeps
         the skip of ``_set_flat_inputs`` itself, so the FMU sees the same calls. Else None."""
@@ -622,7 +653,7 @@ class CoSimulationFmu(FmuBlock):
 
         last = self._last_inputs
         return {**calls, "inputs": buffer(buffers[0]), "outputs": buffer(buffers[1]),
-                "fed": buffer(buffers[2]),
+                "fed": buffer(buffers[2]), "stop": self._stop_box,
                 "last_inputs": None if last is None else tuple(last), "fail": fail}
 
     def _direct_failure(self, function: str, status: int, t: float, h: float,
@@ -633,12 +664,24 @@ class CoSimulationFmu(FmuBlock):
         terminated_at = self.instance.calls.terminated_after_discard(self.instance.slave) \
             if status == 2 and doing == "step" else None
         if terminated_at is not None:
-            raise self._termination(t, at=terminated_at)
+            self._stop_after_step(t, h, terminated_at)
+            return
         if status > 1:
             words = "reading outputs" if doing == "outputs" \
                 else f"stepping from {t:.6g} s over {h:g} s"
             raise self._call_failure(FMICallException(function, status), t, words)
-        raise self._termination(t, at=last_time.value)
+        self._stop_after_step(t, h, last_time.value)
+
+    def _stop_after_step(self, t: float, h: float, at: float | None) -> None:
+        """The FMU asked to terminate in doStep(t, h) (s), its last successful time ``at``
+        (s; None or NaN: not known). Where that is the step's end the step is complete: it
+        returns, the point t + h is recorded (fmpy's last row, at the FMU's own last time)
+        and the run stops at the next step (``_stop_box``); else the run stops at t."""
+        end = t + h
+        if at is not None and at == at and abs(at - end) <= _slack(end) * 1e3:
+            self._stop_box[0] = self._termination(end, at=at)
+            return
+        raise self._termination(t, at=at)
 
     def advance(self, t: float, h: float, u) -> None:
         """doStep from t over h (s) with the inputs u held (with event mode: possibly
@@ -659,6 +702,8 @@ class CoSimulationFmu(FmuBlock):
         """doStep from t over h (s) with every input element (flat, in port order) held
         (the discrete inputs of an FMU with event mode are set by ``advance``); sampled:
         doStep(t, sample_time) at an instant t, nothing otherwise."""
+        if self._stop_box[0] is not None:        # the last step ended the run
+            raise self._stop_box[0]
         if self.sampling is not None:
             if not self._instant(t):
                 return
@@ -672,7 +717,7 @@ class CoSimulationFmu(FmuBlock):
         except (FMICallException, ConversionError) as error:
             raise self._call_failure(error, t, f"stepping from {t:.6g} s over {h:g} s")
         if terminated_at is not None:
-            raise self._termination(t, at=terminated_at)
+            self._stop_after_step(t, h, terminated_at)
 
 
 #: FMU files whose binary was loaded once in this process: (path, size, mtime, interface)

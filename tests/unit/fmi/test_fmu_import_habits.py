@@ -40,6 +40,9 @@ VARIANTS = {
                            '    </Outputs>\n', ''),
                           ('    <InitialUnknowns>\n      <Unknown index="2" dependencies="1 3"/>'
                            '\n    </InitialUnknowns>\n', '')],
+    # u with no start value at all
+    "quirks_u_no_start": [('causality="input" variability="continuous">\n      <Real start="0"/>',
+                           'causality="input" variability="continuous">\n      <Real/>')],
     # the FMU state can be got and set: step control may roll a step back
     "quirks_states": [('canHandleVariableCommunicationStepSize="true"',
                        'canHandleVariableCommunicationStepSize="true" '
@@ -109,8 +112,76 @@ def test_a_terminate_request_ends_the_run_normally(fmus, engine, fmu, capsys):
     assert "Traceback" not in err
 
 
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+@pytest.mark.parametrize("fmu,parameters", [("quirks_cs", {}), ("filter3_cs", {"T": 1.0})])
+def test_a_terminate_request_at_the_steps_end_keeps_that_row(fmus, engine, fmu, parameters):
+    """stop_time 0.5 s: the FMU asks to terminate in doStep(0.4, 0.1), its last successful
+    time 0.5 s (FMI 2: fmi2Discard + fmi2Terminated, fmi2LastSuccessfulTime; FMI 3:
+    terminateSimulation, lastSuccessfulTime), as Reference FMUs' Stair at 9 s: the run ends
+    at 0.5 s with that row (the FMU's outputs after the step), as fmpy's last row."""
+    import fmpy
+    if fmu == "filter3_cs":
+        build_fmu("filter3_cs", fmus, platform=fmpy.platform_tuple)
+    path = fmus / f"stop_{fmu}_{engine}.yaml"
+    extra = "".join(f", {k}: {v}" for k, v in parameters.items())
+    path.write_text(f"""\
+simulation: {{t_end: 1.0, step: 0.1, engine: {engine}}}
+blocks:
+  src: {{type: constant, value: [1.0]}}
+  q: {{type: fmu, path: {fmu}.fmu, parameters: {{stop_time: 0.5{extra}}}}}
+connections:
+  - [src.y, q.u]
+""")
+    run = cosim.run(path)
+    assert run.summary["status"] == "stopped" and run.summary["engine"] == engine
+    assert f"asked to terminate the simulation at t = 0.5 s" in run.summary["stop_reason"]
+    assert run.summary["points"] == 6 and run.time[-1] == pytest.approx(0.5, abs=1e-12)
+    # fmpy's rows of these FMUs (checked by hand: fmpy.simulate_fmu ends at 0.5 s with them)
+    # in closed form: quirks y = k u + u t, filter3 y = k u (1 - exp(-t / T)) with u = 1;
+    # fmpy is not called here: after the compiled test above it crashed in this process
+    t = run.time
+    exact = 1.0 + t if fmu == "quirks_cs" else 1.0 - np.exp(-t / parameters["T"])
+    ours = np.ravel(run["q.y"])
+    assert ours[-1] != pytest.approx(ours[-2])             # the row after the last step
+    np.testing.assert_allclose(ours, exact, rtol=1e-12, atol=1e-15)
+
+
 def test_an_fmu_that_does_not_terminate_still_ends_ok(fmus):
     assert cosim.run(cosim.load(diagram(fmus))).summary["status"] == "ok"
+
+
+# -- unconnected inputs: their start values ---------------------------------------------------
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_an_unconnected_fmu_input_keeps_its_start_value(fmus, engine, caplog):
+    """u connected to nothing, its start value 0.5 (given in parameters; the XML's is 0):
+    a warning naming it, the FMU never given another (as fmpy runs it):
+    y = k u + u t = 0.5 + 0.5 t."""
+    path = fmus / f"open_{engine}.yaml"
+    path.write_text(f"""\
+simulation: {{t_end: 1.0, step: 0.1, engine: {engine}}}
+blocks:
+  q: {{type: fmu, path: quirks_cs.fmu, parameters: {{u: 0.5}}}}
+""")
+    with caplog.at_level("WARNING", logger="cosim.fmu"):
+        run = cosim.run(path)
+    assert run.summary["status"] == "ok" and run.summary["engine"] == engine
+    assert any("block 'q': input u not connected: the FMU keeps its start value (u = 0.5)"
+               in r.getMessage() for r in caplog.records)
+    np.testing.assert_allclose(np.ravel(run["q.y"]), 0.5 + 0.5 * run.time, rtol=1e-12)
+
+
+def test_an_unconnected_fmu_input_with_no_start_is_refused(fmus, capsys):
+    path = fmus / "open_no_start.yaml"
+    path.write_text("""\
+simulation: {t_end: 1.0, step: 0.1}
+blocks:
+  q: {type: fmu, path: quirks_u_no_start.fmu}
+""")
+    status, err = run_cli(["run", str(path), "--out", str(fmus / "out_open"), "--force"],
+                          capsys)
+    assert status == 2
+    assert "input q.u is not connected (expected 1 element(s); FMU variable u has no start " \
+           "value to run with)" in err and "Traceback" not in err
 
 
 # -- 2. validation problems warn; strict refuses ----------------------------------------------
@@ -258,30 +329,31 @@ def test_an_fmi3_fmu_refusing_event_mode_is_instantiated_without_it(fmus3, caplo
                and "event mode is not supported" in r.getMessage() for r in caplog.records)
 
 
-def test_a_fixed_internal_step_that_is_a_multiple_of_the_step_samples_the_fmu(fmus3, caplog):
-    """fixedInternalStepSize 0.003 s at a 1 ms step: the FMU is stepped every 3 ms (with a
-    warning), its outputs held between: at the 3 ms points the numbers of a run at 3 ms."""
+@pytest.mark.parametrize("fmu,fixed", [("fixed_step", "0.003"), ("fixed_odd", "0.0025")])
+def test_a_fixed_internal_step_is_not_a_communication_step(fmus3, caplog, fmu, fixed):
+    """fixedInternalStepSize 3 ms (or 2.5 ms) at a 1 ms step: the FMU's internal step, not a
+    required communication step (FMI 3; fmpy ignores it, Reference StateSpace CS then
+    steps at the output interval): doStep every 1 ms, the numbers of the FMU without the
+    attribute, a warning that the step is not a multiple naming one that would be."""
+    plain = filter3_run(fmus3, "filter3_cs", "plain_ref.yaml")
     with caplog.at_level("WARNING", logger="cosim.fmu"):
-        run = filter3_run(fmus3, "fixed_step", "fixed.yaml")
+        run = filter3_run(fmus3, fmu, f"{fmu}.yaml")
     assert run.summary["status"] == "ok", run.summary.get("message")
+    assert np.array_equal(run["f.y"], plain["f.y"])
+    assert len(np.unique(run["f.y"][:10, 0])) == 10         # a new value at every 1 ms point
     messages = [r.getMessage() for r in caplog.records]
-    assert any("not a multiple of its fixedInternalStepSize 0.003 s: the FMU is stepped "
-               "every 0.003 s" in m for m in messages), messages
-    coarse = filter3_run(fmus3, "fixed_step", "fixed_coarse.yaml", step=0.003)
-    y, y3 = run["f.y"][:, 0], coarse["f.y"][:, 0]
-    assert np.max(y3) > 0.9
-    assert np.array_equal(y[::3], y3)
-    assert np.array_equal(y[1::3], y3[:len(y[1::3])]) and np.array_equal(y[2::3],
-                                                                           y3[:len(y[2::3])])
+    assert any(f"not a multiple of its fixedInternalStepSize {fixed} s (its internal step): "
+               "doStep is called at 0.001 s as asked" in m
+               and f"simulation.step: {fixed} would be compatible" in m for m in messages), \
+        messages
 
 
-def test_a_fixed_internal_step_that_does_not_fit_warns_and_runs(fmus3, caplog):
+def test_a_step_that_is_a_multiple_of_the_fixed_internal_step_is_quiet(fmus3, caplog):
     with caplog.at_level("WARNING", logger="cosim.fmu"):
-        run = filter3_run(fmus3, "fixed_odd", "odd.yaml")
+        run = filter3_run(fmus3, "fixed_step", "fixed_3ms.yaml", step=0.003)
     assert run.summary["status"] == "ok", run.summary.get("message")
-    messages = [r.getMessage() for r in caplog.records]
-    assert any("not a multiple of its fixedInternalStepSize 0.0025 s: run anyway" in m
-               and "simulation.step: 0.0025 would be compatible" in m for m in messages)
+    # (the error estimate's own run at 1.5 ms may warn: not the run's step)
+    assert not [r for r in caplog.records if "communication step 0.003 s" in r.getMessage()]
 
 
 # -- an FMU's NaN inside a solved algebraic loop ----------------------------------------------
