@@ -116,21 +116,24 @@ GRID_SLACK = 1e-9
 
 def _with_step(diagram: Diagram, factor: float) -> Diagram:
     """The diagram with its step multiplied by ``factor``, recording every point. A block
-    that samples its input history at the diagram's step (a transport delay's
-    ``history_step`` equal to it) samples at the new step too: its samples are time events
-    that would otherwise cut every step of the other run back to the run's own (and the
-    estimate would be 0); a ParameterError (a CosimError) if the delay is then shorter."""
+    that samples its input history (a transport delay's ``history_step``) samples at its
+    own period times ``factor`` too, whatever that period is: its samples are time events
+    that cut the steps of both runs, so with the period kept the other run is cut back to
+    the same segments (with ``history_step`` < step, the run itself: the estimate was 0.0
+    while the error was 7e-11), and the interpolation error, which scales with the
+    period, would not be seen; a ParameterError (a CosimError) if the delay is then
+    shorter than the period."""
     other = copy.copy(diagram)
     step = diagram.settings.step
     other.settings = replace(diagram.settings, step=step * factor, record_every=1)
     other.estimating = True        # no stiffness warning about the estimate's own steps
     followers = [name for name, block in diagram.blocks.items()
                  if getattr(block, "history_events", False)
-                 and getattr(block.p, "history_step", None) == step]
+                 and getattr(block.p, "history_step", None) is not None]
     if followers:
         other.blocks = dict(diagram.blocks)          # the run's own blocks stay as they are
         for name in followers:
-            other.set(f"{name}.history_step", step * factor)
+            other.set(f"{name}.history_step", diagram.blocks[name].p.history_step * factor)
     return other
 
 

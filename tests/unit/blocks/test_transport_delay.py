@@ -203,3 +203,18 @@ def test_history_step_is_the_diagrams_step_in_yaml_and_required_in_python():
     assert cosim.diagram_from_text(text).blocks["delay"].p.history_step == 0.004
     with pytest.raises(CosimError, match="history_step"):
         TransportDelay("delay", delay=0.5)
+
+
+def test_the_error_estimate_of_a_loop_with_a_finer_history_is_not_zero():
+    # history_step 1 ms < step 2 ms: the samples cut both runs into 1 ms segments; with
+    # the history kept at 1 ms in the 2h run the two runs were the same (plant.y
+    # bit-identical, estimate 0.0) while the error is 7e-11. The 2h run now samples at
+    # 2 ms: estimate 1.6e-10 (order 2 assumed for the kinked interpolation; the observed
+    # order is 3, so it is 2.3x over)
+    text = LOOP.replace("t_end: 6.0, step: 0.001, error_estimate: none",
+                        "t_end: 2.0, step: 0.002")
+    run = cosim.run(cosim.diagram_from_text(text))
+    true = np.max(np.abs(run["plant.y[0]"] - method_of_steps(0.5, 1.5, 2.0)(run.time)))
+    estimate = run.summary["error_estimate"]["signals"]["plant.y"]
+    assert 1e-11 < true < 1e-10
+    assert true <= estimate < 5.0 * true
