@@ -7,13 +7,15 @@ each element e the samples d[2 + e N + i] = u_e(t_n - i T), i = 0 .. N-1
 t = k T (a time event of the block, k = 1, 2, ...; ``history_events``: the master stores
 it without recording an event), so the history is accepted once per accepted point and
 is the same on every engine and in an exported FMU (the FMU's discrete state). It starts
-as ``initial``: node c is t_start (a multiple of T), whose value is taken as ``initial``.
+as ``initial``; the first sample is u(t_start) itself (the engines apply the block's
+time event at t_start too, before the first row), so node c - 1 is t_start (a multiple
+of T) and node c, ``initial``, the input before it.
 
 The output is ``initial`` for s = t - delay before t_start, else the 4-point Lagrange
 interpolation (a cubic, error O(T^4)) of the history at s: with p = (t_n - s) / T, in
 the interval j = floor(p), the nodes a .. a + 3 with a = j - 1 (clipped to 0 .. N - 4),
 so that s lies between the two middle nodes, or a = j - 2 when node j + 2 would lie
-before t_start (the kink or jump of u there is not interpolated across). Since delay >= T, s <= t_n at every time of the
+before t_start (j + 2 > c - 1) (the kink or jump of u there is not interpolated across). Since delay >= T, s <= t_n at every time of the
 step after t_n: the output never reads the input of the current step, so ``y`` has no
 feedthrough from ``u`` (only from the ``delay`` input of a variable delay) and a loop may
 close through the block. The interval j is chosen among the few an output can fall in
@@ -53,11 +55,11 @@ class TransportDelay(Block):
                  "r = p - a: y = -(r-1)(r-2)(r-3)/6 u_a + r(r-2)(r-3)/2 u_a+1 - "
                  "r(r-1)(r-3)/2 u_a+2 + r(r-1)(r-2)/6 u_a+3 (4-point Lagrange, error "
                  "O(T^4) for a smooth u); tau = delay, or clip(input delay, T, max_delay); "
-                 "u(t_start) is taken as initial. Linear model (cosim analyze): "
+                 "the first sample is u(t_start) itself. Linear model (cosim analyze): "
                  "e^(-tau s), exact in Bode and margins, a Pade approximant of order "
                  "`pade_order` as a state-space model")
-    events = ("A sample of u is stored at every t = k history_step (a time event the master "
-              "lands on, recorded as no event). Jumps of u are not kept sharp: the cubic "
+    events = ("A sample of u is stored at t_start and at every t = k history_step (a time "
+              "event the master lands on, recorded as no event). Jumps of u are not kept sharp: the cubic "
               "interpolates across them (over 2 history steps).")
     example = {"delay": 0.5, "history_step": 0.01, "initial": 0.0}
     #: parameters a YAML entry leaves out that take the diagram's step (cosim.loading)
@@ -133,7 +135,7 @@ class TransportDelay(Block):
 
     def _interpolate(self, m, p, count, values: list, low: int, high: int, initial):
         """The history at position p (module docstring): ``initial`` before t_start (p >
-        count), else the cubic of interval clip(floor(p), low, high), its nodes not
+        count - 1), else the cubic of interval clip(floor(p), low, high), its nodes not
         reaching before t_start where the history allows it."""
         def cubic(j: int, a: int):
             a = min(max(a, 0), self.slots - 4)
@@ -141,16 +143,16 @@ class TransportDelay(Block):
 
         def interval(j: int):
             # nodes j-1 .. j+2, or j-2 .. j+1 when node j+2 would be before t_start
-            return m.where(count - (j + 1.5), cubic(j, j - 1), cubic(j, j - 2))
+            return m.where(count - (j + 2.5), cubic(j, j - 1), cubic(j, j - 2))
         if isinstance(p, float):
-            if p > count:
+            if p - (count - 1.0) > 0.0:
                 return initial
             j = min(max(math.floor(p), low), high)
-            return cubic(j, j - 1) if count - (j + 1.5) > 0.0 else cubic(j, j - 2)
+            return cubic(j, j - 1) if count - (j + 2.5) > 0.0 else cubic(j, j - 2)
         y = interval(high)
         for j in range(high - 1, low - 1, -1):       # p < j + 1: interval j (or lower)
             y = m.where((j + 1) - p, interval(j), y)
-        return m.where(p - count, initial, y)
+        return m.where(p - (count - 1.0), initial, y)
 
     def next_time_event(self, t):
         step = self.p.history_step

@@ -171,12 +171,18 @@ class HybridMaster(EventHandling, ContinuousMaster):
 
     # -- the run ---------------------------------------------------------------------
     def begin(self, record) -> None:
-        """Everything at t_start: outputs (all blocks), the first row, then the updates."""
+        """Everything at t_start: outputs (all blocks), the first sample of the history
+        blocks (their time event at t_start, recorded as no event), the first row, then
+        the updates."""
         t = self.t_start
         for i in self.timed:
             self.next_time[i] = self._next_time_event(i, t)
         self.now = self.instants(0) | {c.index for c in self.clocks if coincident(c.next, t)}
         self.evaluate_at(t, every_block=True)
+        history = [i for i in self.timed if self.blocks[i].history_events]
+        if history:                      # their first sample: the input at t_start itself
+            self._store_history(t, history)
+            self.evaluate_at(t, every_block=True)
         self.z = self.crossing_values(t)
         self.crossings.start(self.z)
         record(t, self.values[:], grid=True)

@@ -80,6 +80,9 @@ DIAGRAMS = {
                                           "[0.5], denominator: [1.0, -0.5], sample_time: "
                                           "0.1}"),
     "unit_delay": through("{type: unit_delay, sample_time: 0.1, initial: 0.3}"),
+    # its samples are quiet time events (no event recorded); the wave's u(0) = 0.1 is not
+    # `initial`, so the first sample, at t_start, matters on every engine
+    "transport_delay": through("{type: transport_delay, delay: 0.25, initial: -0.4}"),
     "zero_order_hold": through("{type: zero_order_hold, sample_time: 0.07}"),
     "stop": (SIM + "blocks:\n" + WAVE + "  c: {type: compare, operator: '>=', constant: 0.3}\n"
              "  b: {type: stop}\n"
@@ -111,7 +114,7 @@ def test_the_interpreted_and_generated_engines_agree(name):
     assert interpreted.summary["engine"] == "interpreted"
     assert generated.summary["engine"] == "generated"
     assert_agree(interpreted, generated)
-    if not name.startswith(("discrete", "unit", "zero", "rate", "backlash")):
+    if not name.startswith(("discrete", "unit", "zero", "rate", "backlash", "transport")):
         assert len(interpreted.events) > 0                  # its events were exercised
     assert run(DIAGRAMS[name], None).summary["engine"] == "generated"   # the default
 

@@ -450,6 +450,14 @@ int cosim_hybrid_begin(CosimData *d, char *msg, size_t size) {
     }
     for (int c = 0; c < MODEL_NCLOCK; c++) every[c] = 1;
     evaluate_held(d, t, every);
+    {                            /* the history blocks' first sample: u(t_start) itself */
+        int quiet[MODEL_ARRAY(MODEL_NTIMED)], history = 0;
+        for (int k = 0; k < MODEL_NTIMED; k++) {
+            quiet[k] = model_timed_quiet[k];
+            history |= quiet[k];
+        }
+        if (history) store_history(d, t, quiet, every);
+    }
     crossings_at(d, t, d->x, h->z);
     for (int j = 0; j < MODEL_NZ; j++) {
         h->side[j] = h->z[j] > 0.0 ? 1 : h->z[j] < 0.0 ? -1 : 0;

@@ -218,3 +218,20 @@ def test_the_error_estimate_of_a_loop_with_a_finer_history_is_not_zero():
     estimate = run.summary["error_estimate"]["signals"]["plant.y"]
     assert 1e-11 < true < 1e-10
     assert true <= estimate < 5.0 * true
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_the_input_at_t_start_is_the_first_sample(engine):
+    # u(0) = 0.5 + 0 != initial = 0: the first sample is u(t_start) itself, so y is the
+    # delayed input from t = tau on, the first interval included (with u(0) taken as
+    # initial it was off by up to 0.5 on (tau, tau + T))
+    text = sine_through_delay(0.01, engine).replace(
+        f"frequency: {OMEGA}}}", f"frequency: {OMEGA}, bias: 0.5}}")
+    run = cosim.run(cosim.diagram_from_text(text))
+    t, y = run.time, run["delay.y[0]"]
+    before = t < TAU
+    assert np.all(y[before] == 0.0)
+    first = (t >= TAU) & (t < TAU + 0.01)
+    assert first.any()
+    exact = 0.5 + np.sin(OMEGA * (t[~before] - TAU))
+    assert np.max(np.abs(y[~before] - exact)) < 3e-8

@@ -52,9 +52,11 @@ def test_the_exported_delay_loop_gives_the_masters_numbers(tmp_path, master, ver
 
 def test_an_exported_variable_delay_gives_the_masters_numbers(tmp_path):
     """A variable vector delay (its interval chosen among 101 with m.where in the C): FMI 2
-    CS in fmpy against the interpreted master (measured difference 0.0)."""
+    CS in fmpy against the interpreted master (measured difference 0.0). Its `initial` is
+    not u(0) = 0: the FMU stores u(t_start) as its first sample as the master does."""
     from tests.unit.blocks.test_transport_delay import VARIABLE
-    d = cosim.diagram_from_text(VARIABLE, overrides={"simulation.engine": "interpreted"})
+    text = VARIABLE.replace("initial: [0.0, 0.0]", "initial: [0.3, -0.2]")
+    d = cosim.diagram_from_text(text, overrides={"simulation.engine": "interpreted"})
     run = cosim.run(d)
     path = export_fmu(d, list(d.blocks), tmp_path / "variable.fmu", "2", "cs").path
     result = simulate_fmu(str(path), stop_time=3.0, fmi_type="CoSimulation",
