@@ -31,6 +31,8 @@ from cosim.core.mathops import FLOAT_MATH
 
 #: two times closer than this times max(1, |t|) are one sample instant (as the master's)
 _COINCIDENT = 1e-12
+#: |p - (c - 1)| below this (in history steps) is s = t_start itself
+_AT_START = 1e-9
 
 
 def lagrange4(p, a: int, v: list) -> object:
@@ -130,12 +132,15 @@ class TransportDelay(Block):
         step, slots = self.p.history_step, self.slots
         position = (d[0] - t + self._tau(m, u)) / step
         low, high = self.intervals
+        late = t - d[0]          # > 0: a stage of the segment after the newest sample
         return [[self._interpolate(m, position, d[1], d[2 + e * slots: 2 + (e + 1) * slots],
-                                   low, high, self.initial_values[e]) for e in range(self.n)]]
+                                   low, high, self.initial_values[e], late)
+                 for e in range(self.n)]]
 
-    def _interpolate(self, m, p, count, values: list, low: int, high: int, initial):
+    def _interpolate(self, m, p, count, values: list, low: int, high: int, initial, late):
         """The history at position p (module docstring): ``initial`` before t_start (p >
-        count - 1), else the cubic of interval clip(floor(p), low, high), its nodes not
+        count - 1; at s = t_start itself too when ``late`` > 0, so that the last stage of
+        the segment that ends at t_start + tau reads the left limit, not u(t_start)), else the cubic of interval clip(floor(p), low, high), its nodes not
         reaching before t_start where the history allows it."""
         def cubic(j: int, a: int):
             a = min(max(a, 0), self.slots - 4)
@@ -144,15 +149,17 @@ class TransportDelay(Block):
         def interval(j: int):
             # nodes j-1 .. j+2, or j-2 .. j+1 when node j+2 would be before t_start
             return m.where(count - (j + 2.5), cubic(j, j - 1), cubic(j, j - 2))
+        start = p - (count - 1.0)                   # > 0: s before t_start
         if isinstance(p, float):
-            if p - (count - 1.0) > 0.0:
+            if start - _AT_START > 0.0 or (start + _AT_START > 0.0 and late > 0.0):
                 return initial
             j = min(max(math.floor(p), low), high)
             return cubic(j, j - 1) if count - (j + 2.5) > 0.0 else cubic(j, j - 2)
         y = interval(high)
         for j in range(high - 1, low - 1, -1):       # p < j + 1: interval j (or lower)
             y = m.where((j + 1) - p, interval(j), y)
-        return m.where(p - (count - 1.0), initial, y)
+        return m.where(start - _AT_START, initial,
+                       m.where(start + _AT_START, m.where(late, initial, y), y))
 
     def next_time_event(self, t):
         step = self.p.history_step

@@ -83,6 +83,9 @@ DIAGRAMS = {
     # its samples are quiet time events (no event recorded); the wave's u(0) = 0.1 is not
     # `initial`, so the first sample, at t_start, matters on every engine
     "transport_delay": through("{type: transport_delay, delay: 0.25, initial: -0.4}"),
+    "transport_delay_start_step": source("{type: step, time: 0.0, initial: 0.0, final: 1.0}")
+    .replace("  i: {type: integrator}", "  d: {type: transport_delay, delay: 0.25}\n"
+             "  i: {type: integrator}").replace("[[b.y, i.u]]", "[[b.y, d.u], [d.y, i.u]]"),
     "zero_order_hold": through("{type: zero_order_hold, sample_time: 0.07}"),
     "stop": (SIM + "blocks:\n" + WAVE + "  c: {type: compare, operator: '>=', constant: 0.3}\n"
              "  b: {type: stop}\n"

@@ -235,3 +235,22 @@ def test_the_input_at_t_start_is_the_first_sample(engine):
     assert first.any()
     exact = 0.5 + np.sin(OMEGA * (t[~before] - TAU))
     assert np.max(np.abs(y[~before] - exact)) < 3e-8
+
+
+STEP_AT_START = ("simulation: {t_end: 1.0, step: 0.01, error_estimate: none}\nblocks:\n"
+                 "  s: {type: step, time: 0.0, initial: 0.0, final: 1.0}\n"
+                 "  d: {type: transport_delay, delay: 0.25}\n  i: {type: integrator}\n"
+                 "connections: [[s.y, d.u], [d.y, i.u]]\n")
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_a_step_at_t_start_through_the_delay_is_exact(engine):
+    # u jumps from initial = 0 to u(t_start) = 1 at t_start: y is 0 until tau and 1 from
+    # it (its value at tau is u(t_start)), and the integral max(t - tau, 0) is exact: the
+    # last RK4 stage of the step ending at tau reads the left limit, 0 (it read 1 and the
+    # integral was off by T/6 = 1.7e-3)
+    run = cosim.run(cosim.diagram_from_text(
+        STEP_AT_START, overrides={"simulation.engine": engine}))
+    t = run.time
+    assert np.max(np.abs(run["d.y[0]"] - (t >= 0.25 - 1e-12))) == 0.0
+    assert np.max(np.abs(run["i.y[0]"] - np.maximum(t - 0.25, 0.0))) < 1e-12
