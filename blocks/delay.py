@@ -15,7 +15,8 @@ The output is ``initial`` for s = t - delay before t_start, else the 4-point Lag
 interpolation (a cubic, error O(T^4)) of the history at s: with p = (t_n - s) / T, in
 the interval j = floor(p), the nodes a .. a + 3 with a = j - 1 (clipped to 0 .. N - 4),
 so that s lies between the two middle nodes, or a = j - 2 when node j + 2 would lie
-before t_start (j + 2 > c - 1) (the kink or jump of u there is not interpolated across). Since delay >= T, s <= t_n at every time of the
+before t_start (j + 2 > c - 1) (the kink or jump of u there is not interpolated across).
+Since delay >= T, s <= t_n at every time of the
 step after t_n: the output never reads the input of the current step, so ``y`` has no
 feedthrough from ``u`` (only from the ``delay`` input of a variable delay) and a loop may
 close through the block. The interval j is chosen among the few an output can fall in
@@ -61,8 +62,14 @@ class TransportDelay(Block):
                  "e^(-tau s), exact in Bode and margins, a Pade approximant of order "
                  "`pade_order` as a state-space model")
     events = ("A sample of u is stored at t_start and at every t = k history_step (a time "
-              "event the master lands on, recorded as no event). Jumps of u are not kept sharp: the cubic "
-              "interpolates across them (over 2 history steps).")
+              "event the master lands on, recorded as no event). A jump of u from "
+              "initial to u(t_start) at t_start is kept sharp; a jump inside the run "
+              "is not: the history holds u at the "
+              "samples only, so the cubic spreads it over the history step it falls in "
+              "and rings over the neighbouring ones (exact at the samples), and an "
+              "integral of the output is off by up to T/2 (measured 4.7e-3 for a unit "
+              "step at 0.2503 s, T = 10 ms). Not done: keeping both sides of such a jump "
+              "and re-emitting it at t + delay.")
     example = {"delay": 0.5, "history_step": 0.01, "initial": 0.0}
     #: parameters a YAML entry leaves out that take the diagram's step (cosim.loading)
     step_defaults = ("history_step",)
@@ -140,7 +147,8 @@ class TransportDelay(Block):
     def _interpolate(self, m, p, count, values: list, low: int, high: int, initial, late):
         """The history at position p (module docstring): ``initial`` before t_start (p >
         count - 1; at s = t_start itself too when ``late`` > 0, so that the last stage of
-        the segment that ends at t_start + tau reads the left limit, not u(t_start)), else the cubic of interval clip(floor(p), low, high), its nodes not
+        the segment that ends at t_start + tau reads the left limit, not u(t_start)), else
+        the cubic of interval clip(floor(p), low, high), its nodes not
         reaching before t_start where the history allows it."""
         def cubic(j: int, a: int):
             a = min(max(a, 0), self.slots - 4)
