@@ -7,13 +7,16 @@ each element e the samples d[2 + e N + i] = u_e(t_n - i T), i = 0 .. N-1
 t = k T (a time event of the block, k = 1, 2, ...; ``history_events``: the master stores
 it without recording an event), so the history is accepted once per accepted point and
 is the same on every engine and in an exported FMU (the FMU's discrete state). It starts
-as ``initial``: node c is t_start (a multiple of T), whose value is taken as ``initial``.
+as ``initial``; the first sample is u(t_start) itself (the engines apply the block's
+time event at t_start too, before the first row), so node c - 1 is t_start (a multiple
+of T) and node c, ``initial``, the input before it.
 
 The output is ``initial`` for s = t - delay before t_start, else the 4-point Lagrange
 interpolation (a cubic, error O(T^4)) of the history at s: with p = (t_n - s) / T, in
 the interval j = floor(p), the nodes a .. a + 3 with a = j - 1 (clipped to 0 .. N - 4),
 so that s lies between the two middle nodes, or a = j - 2 when node j + 2 would lie
-before t_start (the kink or jump of u there is not interpolated across). Since delay >= T, s <= t_n at every time of the
+before t_start (j + 2 > c - 1) (the kink or jump of u there is not interpolated across).
+Since delay >= T, s <= t_n at every time of the
 step after t_n: the output never reads the input of the current step, so ``y`` has no
 feedthrough from ``u`` (only from the ``delay`` input of a variable delay) and a loop may
 close through the block. The interval j is chosen among the few an output can fall in
@@ -29,6 +32,8 @@ from cosim.core.mathops import FLOAT_MATH
 
 #: two times closer than this times max(1, |t|) are one sample instant (as the master's)
 _COINCIDENT = 1e-12
+#: |p - (c - 1)| below this (in history steps) is s = t_start itself
+_AT_START = 1e-9
 
 
 def lagrange4(p, a: int, v: list) -> object:
@@ -53,12 +58,18 @@ class TransportDelay(Block):
                  "r = p - a: y = -(r-1)(r-2)(r-3)/6 u_a + r(r-2)(r-3)/2 u_a+1 - "
                  "r(r-1)(r-3)/2 u_a+2 + r(r-1)(r-2)/6 u_a+3 (4-point Lagrange, error "
                  "O(T^4) for a smooth u); tau = delay, or clip(input delay, T, max_delay); "
-                 "u(t_start) is taken as initial. Linear model (cosim analyze): "
+                 "the first sample is u(t_start) itself. Linear model (cosim analyze): "
                  "e^(-tau s), exact in Bode and margins, a Pade approximant of order "
                  "`pade_order` as a state-space model")
-    events = ("A sample of u is stored at every t = k history_step (a time event the master "
-              "lands on, recorded as no event). Jumps of u are not kept sharp: the cubic "
-              "interpolates across them (over 2 history steps).")
+    events = ("A sample of u is stored at t_start and at every t = k history_step (a time "
+              "event the master lands on, recorded as no event). A jump of u from "
+              "initial to u(t_start) at t_start is kept sharp; a jump inside the run "
+              "is not: the history holds u at the "
+              "samples only, so the cubic spreads it over the history step it falls in "
+              "and rings over the neighbouring ones (exact at the samples), and an "
+              "integral of the output is off by up to T/2 (measured 4.7e-3 for a unit "
+              "step at 0.2503 s, T = 10 ms). Not done: keeping both sides of such a jump "
+              "and re-emitting it at t + delay.")
     example = {"delay": 0.5, "history_step": 0.01, "initial": 0.0}
     #: parameters a YAML entry leaves out that take the diagram's step (cosim.loading)
     step_defaults = ("history_step",)
@@ -128,12 +139,16 @@ class TransportDelay(Block):
         step, slots = self.p.history_step, self.slots
         position = (d[0] - t + self._tau(m, u)) / step
         low, high = self.intervals
+        late = t - d[0]          # > 0: a stage of the segment after the newest sample
         return [[self._interpolate(m, position, d[1], d[2 + e * slots: 2 + (e + 1) * slots],
-                                   low, high, self.initial_values[e]) for e in range(self.n)]]
+                                   low, high, self.initial_values[e], late)
+                 for e in range(self.n)]]
 
-    def _interpolate(self, m, p, count, values: list, low: int, high: int, initial):
+    def _interpolate(self, m, p, count, values: list, low: int, high: int, initial, late):
         """The history at position p (module docstring): ``initial`` before t_start (p >
-        count), else the cubic of interval clip(floor(p), low, high), its nodes not
+        count - 1; at s = t_start itself too when ``late`` > 0, so that the last stage of
+        the segment that ends at t_start + tau reads the left limit, not u(t_start)), else
+        the cubic of interval clip(floor(p), low, high), its nodes not
         reaching before t_start where the history allows it."""
         def cubic(j: int, a: int):
             a = min(max(a, 0), self.slots - 4)
@@ -141,16 +156,18 @@ class TransportDelay(Block):
 
         def interval(j: int):
             # nodes j-1 .. j+2, or j-2 .. j+1 when node j+2 would be before t_start
-            return m.where(count - (j + 1.5), cubic(j, j - 1), cubic(j, j - 2))
+            return m.where(count - (j + 2.5), cubic(j, j - 1), cubic(j, j - 2))
+        start = p - (count - 1.0)                   # > 0: s before t_start
         if isinstance(p, float):
-            if p > count:
+            if start - _AT_START > 0.0 or (start + _AT_START > 0.0 and late > 0.0):
                 return initial
             j = min(max(math.floor(p), low), high)
-            return cubic(j, j - 1) if count - (j + 1.5) > 0.0 else cubic(j, j - 2)
+            return cubic(j, j - 1) if count - (j + 2.5) > 0.0 else cubic(j, j - 2)
         y = interval(high)
         for j in range(high - 1, low - 1, -1):       # p < j + 1: interval j (or lower)
             y = m.where((j + 1) - p, interval(j), y)
-        return m.where(p - count, initial, y)
+        return m.where(start - _AT_START, initial,
+                       m.where(start + _AT_START, m.where(late, initial, y), y))
 
     def next_time_event(self, t):
         step = self.p.history_step

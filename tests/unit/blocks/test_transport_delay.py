@@ -203,3 +203,54 @@ def test_history_step_is_the_diagrams_step_in_yaml_and_required_in_python():
     assert cosim.diagram_from_text(text).blocks["delay"].p.history_step == 0.004
     with pytest.raises(CosimError, match="history_step"):
         TransportDelay("delay", delay=0.5)
+
+
+def test_the_error_estimate_of_a_loop_with_a_finer_history_is_not_zero():
+    # history_step 1 ms < step 2 ms: the samples cut both runs into 1 ms segments; with
+    # the history kept at 1 ms in the 2h run the two runs were the same (plant.y
+    # bit-identical, estimate 0.0) while the error is 7e-11. The 2h run now samples at
+    # 2 ms: estimate 1.6e-10 (order 2 assumed for the kinked interpolation; the observed
+    # order is 3, so it is 2.3x over)
+    text = LOOP.replace("t_end: 6.0, step: 0.001, error_estimate: none",
+                        "t_end: 2.0, step: 0.002")
+    run = cosim.run(cosim.diagram_from_text(text))
+    true = np.max(np.abs(run["plant.y[0]"] - method_of_steps(0.5, 1.5, 2.0)(run.time)))
+    estimate = run.summary["error_estimate"]["signals"]["plant.y"]
+    assert 1e-11 < true < 1e-10
+    assert true <= estimate < 5.0 * true
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_the_input_at_t_start_is_the_first_sample(engine):
+    # u(0) = 0.5 + 0 != initial = 0: the first sample is u(t_start) itself, so y is the
+    # delayed input from t = tau on, the first interval included (with u(0) taken as
+    # initial it was off by up to 0.5 on (tau, tau + T))
+    text = sine_through_delay(0.01, engine).replace(
+        f"frequency: {OMEGA}}}", f"frequency: {OMEGA}, bias: 0.5}}")
+    run = cosim.run(cosim.diagram_from_text(text))
+    t, y = run.time, run["delay.y[0]"]
+    before = t < TAU
+    assert np.all(y[before] == 0.0)
+    first = (t >= TAU) & (t < TAU + 0.01)
+    assert first.any()
+    exact = 0.5 + np.sin(OMEGA * (t[~before] - TAU))
+    assert np.max(np.abs(y[~before] - exact)) < 3e-8
+
+
+STEP_AT_START = ("simulation: {t_end: 1.0, step: 0.01, error_estimate: none}\nblocks:\n"
+                 "  s: {type: step, time: 0.0, initial: 0.0, final: 1.0}\n"
+                 "  d: {type: transport_delay, delay: 0.25}\n  i: {type: integrator}\n"
+                 "connections: [[s.y, d.u], [d.y, i.u]]\n")
+
+
+@pytest.mark.parametrize("engine", ["generated", "interpreted"])
+def test_a_step_at_t_start_through_the_delay_is_exact(engine):
+    # u jumps from initial = 0 to u(t_start) = 1 at t_start: y is 0 until tau and 1 from
+    # it (its value at tau is u(t_start)), and the integral max(t - tau, 0) is exact: the
+    # last RK4 stage of the step ending at tau reads the left limit, 0 (it read 1 and the
+    # integral was off by T/6 = 1.7e-3)
+    run = cosim.run(cosim.diagram_from_text(
+        STEP_AT_START, overrides={"simulation.engine": engine}))
+    t = run.time
+    assert np.max(np.abs(run["d.y[0]"] - (t >= 0.25 - 1e-12))) == 0.0
+    assert np.max(np.abs(run["i.y[0]"] - np.maximum(t - 0.25, 0.0))) < 1e-12
