@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -139,20 +139,25 @@ class Results:
         each value as ``%.<precision>g`` (the time column with at least 12 digits);
         ``precision`` 17 (``EXACT_PRECISION``) writes every number exactly, so that
         ``Results.read`` gives back the run's own floats bit for bit. The same bytes as
-        ``np.savetxt`` with that format, without its per-row overhead."""
-        with open(path, "w") as file:
-            self.write_csv_to(file, precision)
+        ``np.savetxt`` with that format, at C speed where a C compiler is found
+        (``cosim.output.float_text``; else Python's ``%``, the same bytes)."""
+        with open(path, "wb") as file:
+            file.writelines(self.csv_bytes(precision))
 
     def write_csv_to(self, stream, precision: int = CSV_PRECISION) -> None:
-        """``write_csv``'s text into an open text ``stream`` (a gzip file's, say)."""
+        """``write_csv``'s text into an open text ``stream``."""
+        for block in self.csv_bytes(precision):
+            stream.write(block.decode("utf-8"))
+
+    def csv_bytes(self, precision: int = CSV_PRECISION) -> Iterator[bytes]:
+        """``write_csv``'s bytes in blocks: the header line, then blocks of rows."""
         if not 1 <= precision <= EXACT_PRECISION:
             raise ValueError(f"precision must be 1..{EXACT_PRECISION} significant digits, "
                              f"not {precision}")
+        from cosim.output.float_text import csv_rows
         names, table = self.columns()
-        formats = [f"%.{max(precision, TIME_PRECISION)}g"] + [f"%.{precision}g"] * (len(names) - 1)
-        row = ",".join(formats) + "\n"
-        stream.write(",".join(names) + "\n")
-        stream.writelines([row % values for values in map(tuple, table.tolist())])
+        yield (",".join(names) + "\n").encode("utf-8")
+        yield from csv_rows(table, max(precision, TIME_PRECISION), precision)
 
     def write_events(self, path: Path) -> None:
         """events.csv: time, block, kind, function; one line per event."""

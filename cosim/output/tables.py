@@ -14,7 +14,6 @@ float64 to each, as written), or the floats themselves.
 from __future__ import annotations
 
 import gzip
-import io
 from pathlib import Path
 
 import numpy as np
@@ -52,9 +51,8 @@ def write_table(results, path: Path, table_format: str, precision: int) -> None:
         # no time stamp or file name in the gzip header: the same run, the same bytes
         with open(path, "wb") as raw, \
                 gzip.GzipFile(filename="", fileobj=raw, mode="wb", compresslevel=GZIP_LEVEL,
-                              mtime=0) as packed, \
-                io.TextIOWrapper(packed, encoding="ascii", newline="") as stream:
-            results.write_csv_to(stream, precision)
+                              mtime=0) as packed:
+            packed.writelines(results.csv_bytes(precision))
     elif table_format == "parquet":
         _write_parquet(results, path)
     else:

@@ -56,7 +56,8 @@ def test_parquet_stores_every_float_whatever_the_precision(tmp_path):
     results = _results()
     written = write_outputs(results, _NoDiagram(), tmp_path, plots=False, precision=3,
                             table_format="parquet")
-    assert [p.name for p in written] == ["results.parquet", "summary.json"]
+    assert [p.name for p in written] == ["results.parquet", "results.parquet-metadata.json",
+                                        "summary.json"]
     back = Results.read(tmp_path)
     assert np.array_equal(back.time, results.time)
     assert all(np.array_equal(back[n], results[n]) for n in results.signals)
@@ -65,7 +66,8 @@ def test_parquet_stores_every_float_whatever_the_precision(tmp_path):
 
 def test_write_outputs_writes_csv_gz_by_default(tmp_path):
     written = write_outputs(_results(), _NoDiagram(), tmp_path, plots=False)
-    assert [p.name for p in written] == ["results.csv.gz", "summary.json"]
+    assert [p.name for p in written] == ["results.csv.gz", "results.csv.gz-metadata.json",
+                                        "summary.json"]
     assert table_file(tmp_path).name == "results.csv.gz"
 
 
