@@ -173,7 +173,35 @@ def tables(runs: int) -> None:
         wall, cpu, exact = table_writing(runs, precision, table_format)
         print(f"writing 20000 x 60 as {table_format} at {precision} digits: {wall:.3f} s wall, "
               f"{cpu:.3f} s CPU; read back exactly: {exact} (target <= 0.3)")
+    gzip_share(runs)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
+
+
+def gzip_share(runs: int) -> None:
+    """Of csv.gz at 6 digits (20 000 x 60): the CPU time (median) of the text alone
+    (``Results.csv_bytes``, the C formatter where a compiler is found, else Python's %)
+    and of zlib level 1 over those bytes; and whether the C formatter was used."""
+    import zlib
+    import numpy as np
+    sys.path.insert(0, str(ROOT))
+    from cosim.output import float_text
+    from cosim.output.results import Results
+    rng = np.random.default_rng(0)
+    results = Results(time=np.arange(20000) * 1e-3,
+                      signals={f"b{i}.y": rng.standard_normal((20000, 1)) * 10.0 ** (i % 7 - 3)
+                               for i in range(59)})
+    text, packing = [], []
+    for _ in range(runs):
+        started = time.process_time()
+        data = b"".join(results.csv_bytes(6))
+        text.append(time.process_time() - started)
+        started = time.process_time()
+        packed = zlib.compress(data, 1)
+        packing.append(time.process_time() - started)
+    print(f"csv.gz at 6 digits, by part (CPU, median of {runs}): text "
+          f"{statistics.median(text):.3f} s (C formatter: {float_text.library() is not None}), "
+          f"zlib level 1 {statistics.median(packing):.3f} s ({len(data) / 1e6:.1f} MB -> "
+          f"{len(packed) / 1e6:.1f} MB)")
 
 
 if __name__ == "__main__":
