@@ -93,6 +93,13 @@ static long double tolerance_for(int prec) {
     return (prec <= 15 && t < 0.01L) ? (t > 1e-9L ? t : 1e-9L) : 0;
 }
 
+/* the power table, filled once when the library is loaded (float_text.py calls it before
+ * any formatting, so threads calling cosim_format_rows later only read it) */
+__attribute__((visibility("default")))
+void cosim_float_text_init(void) {
+    if (!powers_ready) fill_powers();
+}
+
 __attribute__((visibility("default")))
 long cosim_format_rows(const double *table, long rows, long cols, int prec0, int prec,
                        char *out, long cap) {

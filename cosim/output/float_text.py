@@ -63,6 +63,8 @@ def library() -> ctypes.CDLL | None:
     except (CosimError, OSError) as error:
         log.debug("float_text: formatting in Python (%s)", error)
         return None
+    lib.cosim_float_text_init.restype = None
+    lib.cosim_float_text_init()                 # the power table, before any thread calls
     function = lib.cosim_format_rows
     function.restype = ctypes.c_long
     function.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_int,
