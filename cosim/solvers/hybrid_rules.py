@@ -30,9 +30,6 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
     if settings.solver == "monolithic" and settings.method == "adams":
         raise refuse("method adams (odeint) has no dense output for the event search",
                      "use method: LSODA, BDF, Radau, RK45 or DOP853")
-    if settings.coupling == "gauss-seidel" and settings.solver == "cosim":
-        raise refuse("coupling gauss-seidel holds inputs over a step in sequence, which the "
-                     "hybrid master does not do yet", "use coupling: continuous or jacobi")
     if settings.engine == "compiled" and settings.solver == "cosim":
         if settings.coupling != "continuous":
             raise refuse(f"simulation: engine: compiled runs coupling: continuous only with "
@@ -63,18 +60,21 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
                                f"unit_delay, or make the block's output not depend on its "
                                f"input)", file=diagram.file,
                                line=wiring.blocks[held[0]].source_line)
-    if settings.coupling == "jacobi" and settings.solver == "cosim":
+    if settings.coupling in ("jacobi", "gauss-seidel") and settings.solver == "cosim":
+        coupling = settings.coupling
         for other, b in zip(wiring.names, wiring.blocks):
             if b.self_stepping or b.joins_continuous_system:
                 raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: "
                                    f"the hybrid master runs FMUs on coupling: continuous only",
                                    file=diagram.file, line=b.source_line)
         if settings.engine == "generated":
-            raise refuse("coupling jacobi runs on the interpreted engine with hybrid blocks",
-                         "use engine: interpreted, or leave engine unset")
-        return ("interpreted", f"coupling jacobi with hybrid block(s) "
+            raise refuse(f"coupling {coupling} runs on the interpreted engine with hybrid "
+                         f"blocks", "use engine: interpreted, or leave engine unset")
+        how = "in sequence" if coupling == "gauss-seidel" else ""
+        return ("interpreted", f"coupling {coupling} with hybrid block(s) "
                                f"{', '.join(repr(n) for n, _ in hybrid[:3])}: the hybrid "
-                               f"master with held inputs (interpreted)")
+                               f"master with held inputs{' ' + how if how else ''} "
+                               f"(interpreted)")
     names = ", ".join(f"'{n}'" for n, _ in hybrid[:3]) + (", ..." if len(hybrid) > 3 else "")
     if settings.solver == "monolithic":
         return ("monolithic", f"solver monolithic: scipy {settings.method} (solve_ivp) "

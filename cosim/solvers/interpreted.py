@@ -41,6 +41,10 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
             from cosim.solvers.hybrid_jacobi import JacobiHybridMaster
             return simulate_hybrid(diagram, wiring, recorded, progress,
                                    master=JacobiHybridMaster)
+        if settings.coupling == "gauss-seidel":
+            from cosim.solvers.hybrid_gauss_seidel import GaussSeidelHybridMaster
+            return simulate_hybrid(diagram, wiring, recorded, progress,
+                                   master=GaussSeidelHybridMaster)
         return simulate_hybrid(diagram, wiring, recorded, progress)
     if settings.step_control is not None:
         from cosim.solvers.step_control import simulate_step_controlled

@@ -81,7 +81,6 @@ def test_the_command_line_stops_cleanly_with_exit_status_0(registered, tmp_path,
     (", engine: generated", "engine: generated needs every block's equations"),
     (", engine: compiled", "engine: compiled runs a hybrid diagram in C from every block"),
     (", solver: monolithic, method: adams", "method adams (odeint) has no dense output"),
-    (", coupling: gauss-seidel", "coupling gauss-seidel holds inputs"),
 ])
 def test_what_cannot_run_hybrid_blocks_refuses_with_exit_status_2(registered, tmp_path,
                                                                    capsys, extra, words):

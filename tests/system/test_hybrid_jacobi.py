@@ -75,10 +75,7 @@ def test_without_events_it_gives_the_held_input_masters_numbers():
         assert np.max(np.abs(hybrid[name] - plain[name])) <= 1e-15
 
 
-def test_gauss_seidel_and_fmus_on_jacobi_are_refused_naming_the_block():
-    d = diagram(BouncingBall("ball"), coupling="gauss-seidel")
-    with pytest.raises(DiagramError, match="coupling gauss-seidel .* block 'ball'"):
-        check_before_run(d, d.check())
+def test_fmus_on_jacobi_are_refused_naming_the_block():
     from tests.unit.solvers.test_hybrid_engine_choice import SelfStepping
     d = diagram(BouncingBall("ball"), SelfStepping("fmu"), coupling="jacobi")
     with pytest.raises(DiagramError, match="block 'fmu' is an FMU .* coupling: continuous"):

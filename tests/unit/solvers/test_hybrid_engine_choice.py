@@ -26,7 +26,6 @@ def test_a_diagram_without_hybrid_blocks_keeps_the_generated_engine():
     ("engine", "generated", "engine: generated needs every block's equations"),
     ("engine", "compiled", "engine: compiled runs a hybrid diagram in C from every block"),
     ("method", "adams", "method adams"),
-    ("coupling", "gauss-seidel", "coupling gauss-seidel holds inputs"),
 ])
 def test_what_cannot_run_hybrid_blocks_is_refused_naming_the_block(setting, value, words):
     extra = {"solver": "monolithic"} if setting == "method" else {}
