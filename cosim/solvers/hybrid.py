@@ -248,7 +248,8 @@ class HybridMaster(EventHandling, ContinuousMaster):
         they are at the latest (``cosim.solvers.hybrid_fmus``)."""
         fmus = self.fmus
         if fmus.arrived(t):
-            fmus.step(self, t, target)
+            if not coincident(target, t):    # an event located at a grid point: the
+                fmus.step(self, t, target)   # segment to it is empty, the FMUs are there
         elif fmus.until < target:
             target = fmus.until
             at_grid = coincident(target, grid)

@@ -9,7 +9,9 @@ are those of the continuous master: the mean of their extrapolation, the held on
 (piecewise-constant sources: discrete blocks, modes, ``cosim.solvers.held_sources``)
 their value at the segment's start. Within the segment the other blocks see the FMU's
 outputs extrapolated from its past points (as at the continuous master's stages); at the
-segment's end its own.
+segment's end its own. On ``coupling: jacobi`` (``cosim.solvers.hybrid_jacobi``) every
+input is held at its value at the segment's start, and the other blocks read the FMU's
+outputs of the segment's start (held) until its end.
 
 A zero crossing located inside the segment (at t_e before its end) ends it there: if every
 FMU can save its state (``canGetAndSetFMUstate``), each is rolled back to the segment's
@@ -78,13 +80,18 @@ class SteppedFmus:
         self._take(master, t, target)
 
     def _take(self, master, t: float, target: float) -> None:
+        """Every FMU's step from t to target with the inputs of ``self._points``: their
+        extrapolation's mean, or, on the held-input (Jacobi) master, their values at t."""
         for b, (outputs, now) in zip(self.stepped, self._points):
             master.current = b.index
             _push(b.outputs, t, outputs, self.spacing)
             _push(b.inputs, t, now, self.spacing)
-            inputs = list(b.inputs.mean(t, target - t))
-            for k in b.held:
-                inputs[k] = now[k]
+            if master.holds_inputs:
+                inputs = list(now)
+            else:
+                inputs = list(b.inputs.mean(t, target - t))
+                for k in b.held:
+                    inputs[k] = now[k]
             b.block.advance(t, target - t, _ports(inputs, b.input_sizes))
         self.until = target
 

@@ -63,9 +63,12 @@ def hybrid_engine(diagram: Diagram, wiring: Wiring,
     if settings.coupling in ("jacobi", "gauss-seidel") and settings.solver == "cosim":
         coupling = settings.coupling
         for other, b in zip(wiring.names, wiring.blocks):
-            if b.self_stepping or b.joins_continuous_system:
+            if b.joins_continuous_system or (b.self_stepping and coupling == "gauss-seidel"):
+                kind = "model-exchange FMUs" if b.joins_continuous_system else "FMUs"
+                where = ("coupling: continuous only" if b.joins_continuous_system
+                         else "coupling: continuous or jacobi")
                 raise DiagramError(f"block '{other}' is an FMU and block '{name}' is hybrid: "
-                                   f"the hybrid master runs FMUs on coupling: continuous only",
+                                   f"the hybrid master runs {kind} on {where}",
                                    file=diagram.file, line=b.source_line)
         if settings.engine == "generated":
             raise refuse(f"coupling {coupling} runs on the interpreted engine with hybrid "

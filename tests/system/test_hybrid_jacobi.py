@@ -75,10 +75,20 @@ def test_without_events_it_gives_the_held_input_masters_numbers():
         assert np.max(np.abs(hybrid[name] - plain[name])) <= 1e-15
 
 
-def test_fmus_on_jacobi_are_refused_naming_the_block():
+def test_model_exchange_fmus_on_jacobi_are_refused_naming_the_block():
+    """Co-simulation FMUs run on jacobi (tests/system/test_hybrid_jacobi_fmus.py); blocks
+    joining the continuous system (model-exchange FMUs) do not."""
     from tests.unit.solvers.test_hybrid_engine_choice import SelfStepping
-    d = diagram(BouncingBall("ball"), SelfStepping("fmu"), coupling="jacobi")
-    with pytest.raises(DiagramError, match="block 'fmu' is an FMU .* coupling: continuous"):
+
+    class Joined(SelfStepping):
+        type_name = "test_joined"
+        joins_continuous_system = True
+    d = diagram(BouncingBall("ball"), SelfStepping("fmu"), coupling="jacobi", t_end=0.01)
+    assert check_before_run(d, d.check())[0].engine == "interpreted"
+    assert cosim.run(d).summary["status"] == "ok"
+    d = diagram(BouncingBall("ball"), Joined("fmu"), coupling="jacobi")
+    with pytest.raises(DiagramError, match="block 'fmu' is an FMU .* model-exchange FMUs on "
+                                           "coupling: continuous only"):
         check_before_run(d, d.check())
 
 
