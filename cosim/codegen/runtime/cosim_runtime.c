@@ -173,10 +173,13 @@ int cosim_get_real(CosimData *d, unsigned vr, double *value, char *msg, size_t s
     else if (vr < VR_DX) *value = d->x[vr - VR_X];
     else if (vr < VR_Z) { update_derivatives(d); *value = d->dx[vr - VR_DX]; }
 #if MODEL_HYBRID
-    else {
+    else if (vr < VR_D) {
         double z[MODEL_ARRAY(MODEL_NZ)];
         cosim_hybrid_indicators(d, z);
         *value = z[vr - VR_Z];
+    } else {            /* a discrete state: after the updates at the last instant reached */
+        update_outputs(d);
+        *value = d->hy.d[vr - VR_D];
     }
 #endif
     return 0;

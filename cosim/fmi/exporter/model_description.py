@@ -3,7 +3,9 @@
 Variables follow the value-reference layout of ``cosim.codegen.c_emitter.model_header``: 0 time,
 then parameters, inputs, outputs, states and (with Model Exchange) state derivatives.
 Names: parameters ``<block>.<param>`` / ``<block>.<param>[i]``, ports
-``<block>.<port>[i]``, states ``<block>.state[i]``, derivatives ``der(<block>.state[i])``.
+``<block>.<port>[i]``, states ``<block>.state[i]``, derivatives ``der(<block>.state[i])``;
+a hybrid group's zero crossings ``<block>.<crossing>`` and discrete states
+``<block>.discrete[k]`` (local, variability discrete: an importer can record them).
 Output dependencies come from the symbols under each output's expression (element-wise,
 so an importer learns exactly which outputs feed an input through); a sampled block's held
 output is ``discrete`` and depends on what its expression at the instants reads.
@@ -42,7 +44,9 @@ def value_references(model: GroupModel) -> dict[str, int]:
     y = u + len(model.inputs)
     x = y + len(model.outputs)
     dx = x + len(model.states)
-    return {"time": 0, "p": p, "u": u, "y": y, "x": x, "dx": dx, "z": dx + len(model.states)}
+    z = dx + len(model.states)
+    return {"time": 0, "p": p, "u": u, "y": y, "x": x, "dx": dx, "z": z,
+            "d": z + len(crossings_of(model))}
 
 
 def crossings_of(model: GroupModel) -> list:
@@ -139,6 +143,11 @@ def _variables(model: GroupModel, me: bool) -> Iterable[tuple[int, dict, dict]]:
                                 variability="continuous", initial="calculated",
                                 description=f"zero crossing ({c.direction}): the event "
                                             f"indicator of on_event '{c.name}'"), {}
+    for k, name in enumerate(model.hybrid.discrete_names if model.hybrid is not None else []):
+        yield vr["d"] + k, dict(name=name, causality="local", variability="discrete",
+                                initial="calculated",
+                                description="discrete state (after the updates at the last "
+                                            "instant reached)"), {}
 
 
 def _header(options: ExportOptions, version: str, token: str) -> str:
