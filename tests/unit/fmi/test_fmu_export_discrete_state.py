@@ -6,7 +6,6 @@ master's plant output (the discrete PI) and against the analytic input (a unit d
 a sine)."""
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
@@ -50,8 +49,8 @@ def test_the_discrete_state_is_a_local_discrete_variable(pi_fmus, version):
                                                   ("ModelExchange", 1e-8)])
 @pytest.mark.parametrize("version", ["2", "3"])
 def test_fmpy_records_the_pis_integral_state(pi_fmus, version, interface, tolerance):
-    """I_k+1 = I_k + ki T (r - y(t_k)), y from the master's run (measured: CS 1e-17, ME
-    (CVode at rtol 1e-10) ~1e-10)."""
+    """I_k+1 = I_k + ki T (r - y(t_k)), y from the master's run (measured: CS 0.0, bit for
+    bit; ME, fmpy's CVode at rtol 1e-10, 1.2e-9)."""
     d, paths = pi_fmus
     run = cosim.run(d)
     keep = last_rows(run.time)
