@@ -1,14 +1,15 @@
 """The C of the batch loop (``cosim.solvers.compiled_batch``): what it records and
 accumulates per case (``BATCH_COMMON``), the loop over the cases inside each step
-(``BATCH_LOOP``, the Jacobi coupling's), and on the continuous coupling the same loop
-with the values of time alone shared by the cases (``memo_loop_source``).
+(``BATCH_LOOP``, the Jacobi coupling's), and on the continuous coupling the loop over
+lanes of cases (``cosim.solvers.batch_lanes``) with the values of time alone shared by the
+cases (``memo_loop_source``).
 """
 from __future__ import annotations
 
 from cosim.codegen.c_emitter import _function, emit_assignments
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.symbolic import Expr, Symbol
-from cosim.core.methods import METHODS
+from cosim.solvers.batch_lanes import lane_loop_source
 
 BATCH_COMMON = r"""
 /* what the batch loop keeps of each case: the output columns asked for at every step
@@ -90,7 +91,7 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
 """
 
 
-MEMO_LOOP = r"""
+MEMO = r"""
 /* the values that depend on time alone, shared by the batch's cases: computed at the
    first case that needs them at a time t, kept for the few times of a step (its stages) */
 #define MEMO_SLOTS 4
@@ -106,50 +107,6 @@ static const double *memo_at(memo_t *m, double t) {
     m->t[i] = t;
     batch_time_values(t, m->w[i]);
     return m->w[i];
-}
-typedef struct { const double *p; memo_t *memo; } batch_context_t;
-static void batch_system_derivatives(void *context, double t, const double *x,
-                                     const double *u, double *dx) {
-    const batch_context_t *c = (const batch_context_t *)context;
-    batch_derivatives(c->p, t, x, u, dx, memo_at(c->memo, t));
-}
-#define BATCH_METHOD(f, context, t, h, x, u, work, dx) \
-    cosim_METHOD(f, context, t, h, MODEL_SUBSTEPS, MODEL_NX, x, u, work, dx)
-
-__attribute__((visibility("default")))
-long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_start,
-                     double h, long n_steps, double bound, double *X, double *X_before,
-                     const batch_out_t *out, int *bad_state, long *last) {
-    double y[MODEL_ARRAY(MODEL_NY)];
-    double u[MODEL_ARRAY(MODEL_NU)] = {0};
-    double dx[MODEL_ARRAY(MODEL_NX)];
-    double work[WORK * MODEL_ARRAY(MODEL_NX)];
-    const long n_x = MODEL_ARRAY(MODEL_NX);
-    long running = n_cases;
-    memo_t memo;                /* one per call: threads may share the library */
-    memo_reset(&memo);
-    for (long c = 0; c < n_cases; c++) { bad_state[c] = -1; last[c] = -1; }
-    for (long k = 0; k <= n_steps && running > 0; k++) {
-        double t = t_start + (double)k * h;
-        for (long c = 0; c < n_cases; c++) {
-            if (last[c] >= 0) continue;
-            const double *p = P + c * n_p;
-            double *x = X + c * n_x;
-            batch_context_t context = {p, &memo};
-            batch_outputs_and_derivatives(p, t, x, u, y, dx, memo_at(&memo, t));
-            batch_record(out, c, k, y);
-            if (k == n_steps) { last[c] = k; running--; continue; }
-            memcpy(X_before + c * n_x, x, sizeof(double) * n_x);
-            if (MODEL_NX > 0) BATCH_METHOD(batch_system_derivatives, (void *)&context, t, h,
-                                           x, u, work, dx);
-            for (int i = 0; i < MODEL_NX; i++) {
-                if (!(x[i] > -bound && x[i] < bound)) {
-                    bad_state[c] = i; last[c] = k; running--; break;
-                }
-            }
-        }
-    }
-    return n_cases - running;
 }
 """
 
@@ -197,26 +154,13 @@ def _time_only(model: GroupModel) -> tuple[list[Expr], list[Expr], list[Expr]]:
 
 
 def memo_loop_source(model: GroupModel) -> str:
-    """The batch loop of a continuous-coupling model: its own copies of the outputs and
-    derivatives reading the time-only values from the memo (``MEMO_LOOP``)."""
+    """The batch loop of a continuous-coupling model: its lane copies of the outputs and
+    derivatives (``cosim.solvers.batch_lanes``) reading the time-only values from the
+    memo (``MEMO``)."""
     outputs, derivatives, hoisted = _time_only(model)
-    n_y, n_x = len(model.outputs), len(model.states)
     nw = max(1, len(hoisted))
     values = _function("static void batch_time_values(double t, double *w)",
                        emit_assignments(hoisted, [f"w[{k}]" for k in range(len(hoisted))]),
                        "t", "w")
-    both = _function("static void batch_outputs_and_derivatives(const double *p, double t, "
-                     "const double *x, const double *u, double *y, double *dx, "
-                     "const double *w)",
-                     emit_assignments(outputs + derivatives,
-                                      [f"y[{k}]" for k in range(n_y)]
-                                      + [f"dx[{k}]" for k in range(n_x)]),
-                     "p", "t", "x", "u", "y", "dx", "w")
-    rates = _function("static void batch_derivatives(const double *p, double t, "
-                      "const double *x, const double *u, double *dx, const double *w)",
-                      emit_assignments(derivatives, [f"dx[{k}]" for k in range(n_x)]),
-                      "p", "t", "x", "u", "dx", "w")
-    work = len(METHODS[model.method].stages) + 1
-    loop = MEMO_LOOP.replace("NW", str(nw)).replace("cosim_METHOD", f"cosim_{model.method}") \
-        .replace("WORK", str(work))
-    return "\n".join([values, both, rates, loop])
+    return lane_loop_source(model, outputs, derivatives,
+                            "\n".join([values, MEMO.replace("NW", str(nw))]))

@@ -1,0 +1,220 @@
+"""The continuous coupling's batch loop over lanes of cases (``cosim.solvers.compiled_batch``).
+
+The cases of a batch are advanced ``LANES`` at a time, structure of arrays: each parameter,
+state, output and derivative of a lane group is one GCC vector (``vd``) holding that value
+of its ``LANES`` cases, so one vector operation does the same addition, multiplication or
+division for every case of the group. The operations are the single run's, in its order,
+on the same IEEE doubles (element-wise, no contraction: the library has the single run's
+flags, ``-ffp-contract=off`` and no ``-ffast-math``), so each lane's numbers are that
+case's single run's bit for bit. A math function (``cos``, ``cosim_clip``, ...) is called
+lane by lane on the scalar C function the single run calls. The values of time alone
+(``w``) are computed once per time for all lanes (the memo of ``batch_loop_source``).
+
+A group with fewer cases than ``LANES`` repeats its last case in the spare lanes (their
+numbers are not kept). A case that diverges stops alone: its state and the state before
+its last step are copied out of the lanes when it stops; its lane goes on computing,
+unread.
+"""
+from __future__ import annotations
+
+import re
+from typing import Sequence
+
+from cosim.codegen.c_emitter import _CALLS, _INFIX, c_literal
+from cosim.codegen.group_model import GroupModel
+from cosim.codegen.method_tracing import trace_method
+from cosim.codegen.c_runtime import _stepper
+from cosim.codegen.symbolic import Expr, nodes_in_order
+from cosim.core.methods import METHODS
+
+#: cases per vector: 4 doubles (two SSE2 registers, or one AVX register)
+LANES = 4
+
+#: the symbol kinds that differ between cases (a vector each); the others (time, the
+#: external inputs, the time-only values) are one scalar for every lane
+_PER_CASE = {"p", "x"}
+
+
+def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]:
+    """C statements computing ``roots`` into the ``vd`` lvalues ``targets``: arithmetic
+    on vectors (a scalar operand is broadcast by GCC), math functions lane by lane."""
+    names: dict[tuple, tuple[str, bool]] = {}
+
+    def ref(e: Expr) -> tuple[str, bool]:
+        if e.op == "const":
+            return f"((double){c_literal(e.value)})", False
+        if e.op == "sym":
+            s = e.value
+            if s.kind == "time":
+                return "t", False
+            if len(s.index) != 1 or not isinstance(s.index[0], int):
+                raise ValueError(f"no C name for symbol {s}")
+            return f"{s.kind}[{s.index[0]}]", s.kind in _PER_CASE
+        return names[e.key]
+
+    lines = []
+    for node in nodes_in_order(roots):
+        args = [ref(a) for a in node.args]
+        vector = any(v for _, v in args)
+        name = f"v{len(names)}"
+        names[node.key] = (name, vector)
+        if not vector:
+            lines.append(f"    const double {name} = {_scalar(node.op, [a for a, _ in args])};")
+        elif node.op in _INFIX or node.op == "neg":
+            lines.append(f"    const vd {name} = {_scalar(node.op, [a for a, _ in args])};")
+        else:
+            lane = [f"{a}[l]" if v else a for a, v in args]
+            lines.append(f"    vd {name}; for (int l = 0; l < LANES; l++) "
+                         f"{name}[l] = {_scalar(node.op, lane)};")
+    for target, root in zip(targets, roots):
+        value, vector = ref(root)
+        lines.append(f"    {target} = {value if vector else f'lane_all({value})'};")
+    return lines
+
+
+def _scalar(op: str, args: list[str]) -> str:
+    if op in _INFIX:
+        return f"{args[0]} {_INFIX[op]} {args[1]}"
+    if op == "neg":
+        return f"-{args[0]}"
+    if op in _CALLS:
+        return f"{_CALLS[op]}({', '.join(args)})"
+    raise ValueError(f"no C code for operation '{op}'")
+
+
+def lane_stepper(method: str) -> str:
+    """The method's stepper (``cosim.codegen.c_runtime``'s, the same formulas) on lanes:
+    ``lane_<method>`` over ``vd`` states."""
+    text = _stepper(trace_method(METHODS[method]), grid=False)
+    text = text.replace(f"cosim_{method}(cosim_derivatives_fn", f"lane_{method}(lane_derivatives_fn")
+    text = text.replace("double *x, const double *u, double *work,",
+                        "vd *x, const double *u, vd *work,")
+    text = text.replace("const double *first)", "const vd *first)")
+    return re.sub(r"^    double \*", "    vd *", text, flags=re.M)
+
+
+def _function(signature: str, body: list[str], *arguments: str) -> str:
+    return "\n".join([signature + " {", *[f"    (void){a};" for a in arguments], *body, "}"])
+
+
+LANE_TYPES = r"""
+typedef void (*lane_derivatives_fn)(void *context, double t, const vd *x, const double *u,
+                                    vd *dx);
+static inline vd lane_all(double s) {
+    vd v;
+    for (int l = 0; l < LANES; l++) v[l] = s;
+    return v;
+}
+"""
+
+LANE_LOOP = r"""
+LANE_FUNCTIONS
+typedef struct { const vd *p; memo_t *memo; } lane_context_t;
+static void lane_system_derivatives(void *context, double t, const vd *x, const double *u,
+                                    vd *dx) {
+    const lane_context_t *c = (const lane_context_t *)context;
+    lane_derivatives(c->p, t, x, u, dx, memo_at(c->memo, t));
+}
+
+/* a case leaves its lane: its state and the state before its last step */
+static void lane_copy_out(const vd *x, const vd *x_before, int l, long n_x, double *X,
+                          double *X_before) {
+    for (long i = 0; i < n_x; i++) { X[i] = x[i][l]; X_before[i] = x_before[i][l]; }
+}
+
+__attribute__((visibility("default")))
+long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_start,
+                     double h, long n_steps, double bound, double *X, double *X_before,
+                     const batch_out_t *out, int *bad_state, long *last) {
+    enum { NX = MODEL_ARRAY(MODEL_NX), NY = MODEL_ARRAY(MODEL_NY) };
+    const double u[MODEL_ARRAY(MODEL_NU)] = {0};
+    const long n_groups = (n_cases + LANES - 1) / LANES;
+    vd *PL = malloc(sizeof(vd) * (size_t)(n_groups * (n_p > 0 ? n_p : 1)));
+    vd *XL = malloc(sizeof(vd) * (size_t)(n_groups * NX));
+    if (!PL || !XL) { free(PL); free(XL); return -1; }
+    for (long g = 0; g < n_groups; g++) {
+        for (int l = 0; l < LANES; l++) {
+            long c = g * LANES + l < n_cases ? g * LANES + l : n_cases - 1;
+            for (long k = 0; k < n_p; k++) PL[g * n_p + k][l] = P[c * n_p + k];
+            for (long i = 0; i < NX; i++) XL[g * NX + i][l] = X[c * NX + i];
+        }
+    }
+    vd y[NY], dx[NX], x_before[NX], work[WORK * NX];
+    double row[NY];
+    long running = n_cases;
+    memo_t memo;                /* one per call: threads may share the library */
+    memo_reset(&memo);
+    for (long c = 0; c < n_cases; c++) { bad_state[c] = -1; last[c] = -1; }
+    for (long k = 0; k <= n_steps && running > 0; k++) {
+        double t = t_start + (double)k * h;
+        for (long g = 0; g < n_groups; g++) {
+            const long c0 = g * LANES;
+            const int lanes = n_cases - c0 < LANES ? (int)(n_cases - c0) : LANES;
+            int active = 0;
+            for (int l = 0; l < lanes; l++) active += last[c0 + l] < 0;
+            if (!active) continue;
+            const vd *p = PL + g * n_p;
+            vd *x = XL + g * NX;
+            lane_context_t context = {p, &memo};
+            lane_outputs_and_derivatives(p, t, x, u, y, dx, memo_at(&memo, t));
+            for (int l = 0; l < lanes; l++) {
+                if (last[c0 + l] >= 0) continue;
+                for (long j = 0; j < NY; j++) row[j] = y[j][l];
+                batch_record(out, c0 + l, k, row);
+            }
+            if (k == n_steps) {
+                for (int l = 0; l < lanes; l++) {
+                    if (last[c0 + l] >= 0) continue;
+                    last[c0 + l] = k; running--;
+                    lane_copy_out(x, x, l, MODEL_NX, X + (c0 + l) * NX,
+                                  X_before + (c0 + l) * NX);
+                }
+                continue;
+            }
+            memcpy(x_before, x, sizeof(vd) * NX);
+            if (MODEL_NX > 0) LANE_METHOD(lane_system_derivatives, (void *)&context, t, h,
+                                          MODEL_SUBSTEPS, MODEL_NX, x, u, work, dx);
+            for (int l = 0; l < lanes; l++) {
+                if (last[c0 + l] >= 0) continue;
+                for (int i = 0; i < MODEL_NX; i++) {
+                    if (!(x[i][l] > -bound && x[i][l] < bound)) {
+                        bad_state[c0 + l] = i; last[c0 + l] = k; running--;
+                        lane_copy_out(x, x_before, l, MODEL_NX, X + (c0 + l) * NX,
+                                      X_before + (c0 + l) * NX);
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    free(PL);
+    free(XL);
+    return n_cases - running;
+}
+"""
+
+
+def lane_loop_source(model: GroupModel, outputs: Sequence[Expr],
+                     derivatives: Sequence[Expr], memo: str) -> str:
+    """The lane loop's C (``LANE_LOOP``) of a continuous-coupling model whose outputs and
+    derivatives read the time-only values ``w`` (computed by ``memo``'s functions)."""
+    n_y, n_x = len(model.outputs), len(model.states)
+    both = _function("static void lane_outputs_and_derivatives(const vd *p, double t, "
+                     "const vd *x, const double *u, vd *y, vd *dx, const double *w)",
+                     lane_assignments(list(outputs) + list(derivatives),
+                                      [f"y[{k}]" for k in range(n_y)]
+                                      + [f"dx[{k}]" for k in range(n_x)]),
+                     "p", "t", "x", "u", "y", "dx", "w")
+    rates = _function("static void lane_derivatives(const vd *p, double t, const vd *x, "
+                      "const double *u, vd *dx, const double *w)",
+                      lane_assignments(derivatives, [f"dx[{k}]" for k in range(n_x)]),
+                      "p", "t", "x", "u", "dx", "w")
+    work = len(METHODS[model.method].stages) + 1
+    header = ("#include <stdlib.h>\n"
+              f"#define LANES {LANES}\n"
+              "/* LANES doubles; aligned as a double (malloc'd and stack arrays need no more) */\n"
+              "typedef double vd __attribute__((vector_size(LANES * sizeof(double)), "
+              "aligned(sizeof(double))));\n")
+    loop = LANE_LOOP.replace("LANE_FUNCTIONS", "\n".join([both, rates])) \
+        .replace("LANE_METHOD", f"lane_{model.method}").replace("WORK", str(work))
+    return "\n".join([header, memo, LANE_TYPES, lane_stepper(model.method), loop])
