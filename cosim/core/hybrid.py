@@ -25,6 +25,7 @@ The checks here run when a block is built (``Block._check_configured``); a mista
 """
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 from dataclasses import dataclass
@@ -94,7 +95,22 @@ def overrides(block: Block, method: str) -> bool:
 
 
 def _takes(function, count: int) -> bool:
-    """Whether ``function`` (bound) can be called with ``count`` positional arguments."""
+    """Whether ``function`` (bound) can be called with ``count`` positional arguments.
+    A method's answer is kept per class function (a block's check then costs nothing
+    the second time: run_batch builds a block per case)."""
+    if inspect.ismethod(function):
+        return _function_takes(function.__func__, count + 1)
+    return _binds(function, count)
+
+
+@functools.lru_cache(maxsize=4096)
+def _function_takes(function, count: int) -> bool:
+    """``_binds`` of a class's function (its first argument the instance), kept."""
+    return _binds(function, count)
+
+
+def _binds(function, count: int) -> bool:
+    """Whether ``function`` can be called with ``count`` positional arguments."""
     try:
         inspect.signature(function).bind(*range(count))
     except TypeError:

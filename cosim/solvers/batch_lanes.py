@@ -21,14 +21,14 @@ import re
 from typing import Sequence
 
 from cosim.codegen.c_emitter import _CALLS, _INFIX, c_literal
+from cosim.codegen.c_runtime import _stepper
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.method_tracing import trace_method
-from cosim.codegen.c_runtime import _stepper
 from cosim.codegen.symbolic import Expr, nodes_in_order
 from cosim.core.methods import METHODS
 
-#: cases per vector: 4 doubles (two SSE2 registers, or one AVX register)
-LANES = 4
+#: cases per vector: 2 doubles (one SSE2 register; 4 measured no faster: docs/performance.md)
+LANES = 2
 
 #: the symbol kinds that differ between cases (a vector each); the others (time, the
 #: external inputs, the time-only values) are one scalar for every lane
@@ -52,9 +52,22 @@ def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]
             return f"{s.kind}[{s.index[0]}]", s.kind in _PER_CASE
         return names[e.key]
 
+    nodes = nodes_in_order(roots)
+    partner = _sin_cos_pairs(nodes)
     lines = []
-    for node in nodes_in_order(roots):
+    for node in nodes:
+        if node.key in names:
+            continue
         args = [ref(a) for a in node.args]
+        other = partner.get(node.key)
+        if other is not None and args[0][1]:
+            first, second = f"v{len(names)}", f"v{len(names) + 1}"
+            names[node.key], names[other.key] = (first, True), (second, True)
+            lines.append(f"    vd {first}, {second}; for (int l = 0; l < LANES; l++) {{ "
+                         f"const double a = {args[0][0]}[l]; "
+                         f"{first}[l] = {_scalar(node.op, ['a'])}; "
+                         f"{second}[l] = {_scalar(other.op, ['a'])}; }}")
+            continue
         vector = any(v for _, v in args)
         name = f"v{len(names)}"
         names[node.key] = (name, vector)
@@ -72,6 +85,21 @@ def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]
     return lines
 
 
+def _sin_cos_pairs(nodes: Sequence[Expr]) -> dict[tuple, Expr]:
+    """``sin(a)`` and ``cos(a)`` of the same ``a``, each the other's partner: computed in
+    one lane loop, so the compiler calls ``sincos`` once per lane as it does in the single
+    run's scalar code (the same values as ``sin`` and ``cos``)."""
+    by_argument: dict[tuple, dict[str, Expr]] = {}
+    for node in nodes:
+        if node.op in ("sin", "cos"):
+            by_argument.setdefault(node.args[0].key, {})[node.op] = node
+    pairs: dict[tuple, Expr] = {}
+    for found in by_argument.values():
+        if len(found) == 2:
+            pairs[found["sin"].key], pairs[found["cos"].key] = found["cos"], found["sin"]
+    return pairs
+
+
 def _scalar(op: str, args: list[str]) -> str:
     if op in _INFIX:
         return f"{args[0]} {_INFIX[op]} {args[1]}"
@@ -86,7 +114,8 @@ def lane_stepper(method: str) -> str:
     """The method's stepper (``cosim.codegen.c_runtime``'s, the same formulas) on lanes:
     ``lane_<method>`` over ``vd`` states."""
     text = _stepper(trace_method(METHODS[method]), grid=False)
-    text = text.replace(f"cosim_{method}(cosim_derivatives_fn", f"lane_{method}(lane_derivatives_fn")
+    text = text.replace(f"cosim_{method}(cosim_derivatives_fn",
+                        f"lane_{method}(lane_derivatives_fn")
     text = text.replace("double *x, const double *u, double *work,",
                         "vd *x, const double *u, vd *work,")
     text = text.replace("const double *first)", "const vd *first)")

@@ -77,7 +77,9 @@ class BatchModel:
         derived = [k for k in range(self.n_base, len(self.model.params))
                    if self.reads[k - self.n_base] & changed]    # the others: as the base's
         if derived:
-            mapping = {Symbol("p", (k,)): constant(float(p[k])) for k in range(self.n_base)}
+            read = set().union(*(self.reads[k - self.n_base] for k in derived))
+            mapping = {Symbol("p", (k,)): constant(float(p[k]))
+                       for k in read if k < self.n_base}        # only the slots read
             memo: dict = {}
             for k in derived:
                 p[k] = float(substitute(self.model.params[k].derived, mapping, memo).value)
