@@ -47,6 +47,17 @@ def test_batch_is_bit_for_bit_the_single_runs(figure2_yaml):
         _assert_same(batch, _single(figure2_yaml, case))
 
 
+def test_lanes_shared_with_a_diverging_case_and_a_spare_lane(figure2_yaml):
+    # the continuous batch loop goes two cases at a time: the first pair holds the case
+    # diverging at the first step beside one that runs on; the third case's lane pair is
+    # padded with a copy of it (not kept)
+    cases = [CASES[2], CASES[0], CASES[1]]
+    results = cosim.run_batch(figure2_yaml, cases, FIXED)
+    assert [r.summary["status"] for r in results] == ["diverged", "ok", "ok"]
+    for case, batch in zip(cases, results):
+        _assert_same(batch, _single(figure2_yaml, case))
+
+
 def test_a_diverging_case_stops_alone(figure2_yaml):
     results = cosim.run_batch(figure2_yaml, CASES, FIXED, batch_size=4)
     statuses = [r.summary["status"] for r in results]
