@@ -182,7 +182,9 @@ def model_source(model: GroupModel, functions: tuple[str, ...] = MODEL_FUNCTIONS
     has its own step, so writing only what it calls halves what the compiler reads);
     without ``zoh`` the ZOH functions are stubs (no matrix exponential computed). For a
     hybrid model its functions for the hybrid master in C instead (``hybrid``, from
-    ``cosim.codegen.hybrid_emitter``, which calls this)."""
+    ``cosim.codegen.hybrid_emitter``, which calls this). A diagram-sized function is
+    written in parts of bounded size (``cosim.codegen.c_chunks``)."""
+    from cosim.codegen.c_chunks import chunked_function   # it builds on this module
     names = (["time"] + [p.name for p in model.params] + [s.name for s in model.inputs]
              + [s.name for s in model.outputs] + [s.name for s in model.states]
              + [f"der({s.name})" for s in model.states]
@@ -196,10 +198,9 @@ def model_source(model: GroupModel, functions: tuple[str, ...] = MODEL_FUNCTIONS
         f"{{{', '.join('1' if p.fixed else '0' for p in model.params) or '0'}}};",
         "const char *const model_variable_names[VR_END] = {\n    "
         + ",\n    ".join(_c_string(n) for n in names) + "\n};", "",
-        _function("void model_initial_state(const double *p, double *x)",
-                  emit_assignments(model.state_start, [f"x[{k}]" for k in
-                                                       range(len(model.states))]),
-                  "p", "x"),
+        chunked_function("model_initial_state",
+                         "void model_initial_state(const double *p, double *x)", ("p", "x"),
+                         model.state_start, [f"x[{k}]" for k in range(len(model.states))]),
     ]
     if model.hybrid is not None:         # the hybrid master in C calls its own functions
         if hybrid is None:
@@ -207,17 +208,13 @@ def model_source(model: GroupModel, functions: tuple[str, ...] = MODEL_FUNCTIONS
         parts += list(hybrid) + _zoh_functions(model)
         return "\n".join(parts) + "\n"
     if "outputs" in functions:
-        parts.append(_function("void model_outputs(const double *p, double t, const double *x, "
-                               "const double *u, double *y)",
-                               emit_assignments(model.output_exprs,
-                                                [f"y[{k}]" for k in range(len(model.outputs))]),
-                               "p", "t", "x", "u", "y"))
+        parts.append(chunked_function("model_outputs", _SIGNATURES["outputs"],
+                                      ("p", "t", "x", "u", "y"), model.output_exprs,
+                                      [f"y[{k}]" for k in range(len(model.outputs))]))
     if "derivatives" in functions or "step" in functions:
-        parts.append(_function("void model_derivatives(const double *p, double t, "
-                               "const double *x, const double *u, double *dx)",
-                               emit_assignments(model.derivative_exprs,
-                                                [f"dx[{k}]" for k in range(len(model.states))]),
-                               "p", "t", "x", "u", "dx"))
+        parts.append(chunked_function("model_derivatives", _SIGNATURES["derivatives"],
+                                      ("p", "t", "x", "u", "dx"), model.derivative_exprs,
+                                      [f"dx[{k}]" for k in range(len(model.states))]))
     if "step" in functions:
         parts += [block_derivatives_function(k, s) for k, s in enumerate(model.steppers)
                   if s.method in METHODS]
@@ -372,13 +369,16 @@ def outputs_and_derivatives_function(model: GroupModel) -> str:
 
 
 def model_outputs_and_derivatives_function(model: GroupModel) -> str:
-    """``model_outputs_and_derivatives`` alone (static): the outputs and dx/dt at (t, x)."""
+    """``model_outputs_and_derivatives`` alone (static): the outputs and dx/dt at (t, x),
+    in parts of bounded size for a large model (``cosim.codegen.c_chunks``)."""
+    from cosim.codegen.c_chunks import chunked_function   # it builds on this module
     exprs = list(model.output_exprs) + list(model.derivative_exprs)
     targets = ([f"y[{k}]" for k in range(len(model.outputs))]
                + [f"dx[{k}]" for k in range(len(model.states))])
-    return _function("static void model_outputs_and_derivatives(const double *p, double t, "
-                     "const double *x, const double *u, double *y, double *dx)",
-                     emit_assignments(exprs, targets), "p", "t", "x", "u", "y", "dx")
+    return chunked_function("model_outputs_and_derivatives",
+                            "static void model_outputs_and_derivatives(const double *p, "
+                            "double t, const double *x, const double *u, double *y, "
+                            "double *dx)", ("p", "t", "x", "u", "y", "dx"), exprs, targets)
 
 
 def _advance_lines(model: GroupModel) -> list[str]:

@@ -120,9 +120,11 @@ def group_model(wiring, indices: Sequence[int], step: float, substeps: int) -> G
 
     Raises ExportError naming every block whose equations cannot be generated.
     """
-    members = list(dict.fromkeys(i for i in wiring.schedule if i in set(indices)))
+    wanted = set(indices)
+    members = list(dict.fromkeys(i for i in wiring.schedule if i in wanted))
+    member_set = set(members)
     for loop in wiring.loops:
-        if set(loop.blocks) <= set(members):
+        if set(loop.blocks) <= member_set:
             raise ExportError(f"cannot export: the group contains the algebraic "
                               f"{loop.description}, which an exported model does not solve "
                               f"(export a group that leaves out a block of the loop)")
@@ -146,7 +148,8 @@ class _Composer:
     def __init__(self, wiring, members, traced, step, substeps):
         self.wiring, self.members, self.traced = wiring, members, traced
         self.step, self.substeps = step, substeps
-        self.param_map: dict[tuple, Expr] = {}      # (block idx, Symbol) -> group Expr
+        # block idx -> {block-local parameter Symbol -> group Expr}
+        self.param_map: dict[int, dict[Symbol, Expr]] = {}
         self.params: list[ParamSlot] = []
         self.frozen: list[str] = []
         self.state_offset: dict[int, int] = {}
@@ -224,11 +227,11 @@ class _Composer:
                     in_state = (name, e) in state_params.values()
                     if name in nontrivial or (linear and sym in used):
                         self.frozen.append(label)
-                        self.param_map[(i, sym)] = constant(v)
+                        self.param_map.setdefault(i, {})[sym] = constant(v)
                         continue
                     if sym not in used and not in_state:
                         continue
-                    self.param_map[(i, sym)] = symbol("p", len(self.params))
+                    self.param_map.setdefault(i, {})[sym] = symbol("p", len(self.params))
                     self.params.append(ParamSlot(label, block.name, name,
                                                  e if isinstance(value, list) else None,
                                                  float(v), spec.unit, spec.doc,
@@ -241,7 +244,7 @@ class _Composer:
                     name, e = source
                     value = traced.parameters[name]
                     sym = Symbol("param", (name, e) if isinstance(value, list) else (name,))
-                    starts.append(self.param_map[(i, sym)])
+                    starts.append(self.param_map[i][sym])
         return starts
 
     def _states(self) -> list[PortSlot]:
@@ -278,7 +281,7 @@ class _Composer:
 
     def _block_mapping(self, i: int) -> dict[Symbol, Expr]:
         """Block-local parameter symbols -> group-level (numbers for frozen ones)."""
-        return {sym: expr for (b, sym), expr in self.param_map.items() if b == i}
+        return dict(self.param_map.get(i, {}))
 
     def _output(self, i: int, port_index: int) -> list[Expr]:
         """Group-level expressions of an output port; a discrete block's are held (yh)."""

@@ -26,6 +26,7 @@ from typing import Iterator
 
 import numpy as np
 
+from cosim.codegen.c_chunks import PART_BEGIN, split_parts
 from cosim.codegen.c_emitter import (
     MODEL_FUNCTIONS,
     block_derivatives_function,
@@ -250,6 +251,7 @@ def build_library(model: GroupModel, loop: str | None = None,
     }
     if model.hybrid is not None:
         sources[HYBRID_RUNTIME] = hybrid_runtime_source()
+    sources.update(_parts_in_own_files(sources))
     digest = hashlib.sha256()
     for name in sorted(sources):
         digest.update(name.encode() + b"\0" + sources[name].encode() + b"\0")
@@ -272,12 +274,35 @@ def build_library(model: GroupModel, loop: str | None = None,
         compile_shared_library([folder / "model.c", folder / "cosim_runtime.c",
                                 folder / "loop.c"]
                                + ([folder / HYBRID_RUNTIME] if model.hybrid is not None
-                                  else []), partial, [folder], level)
+                                  else [])
+                               + [folder / name for name in sorted(sources)
+                                  if name.startswith(PART_FILE)], partial, [folder], level)
         recorded = folder / f"diagram.{os.getpid()}.so.sha256"
         recorded.write_text(library_digest(partial) + "\n")
         recorded.replace(folder / "diagram.so.sha256")
         partial.replace(library)      # atomic: a concurrent run sees all or nothing
     return library
+
+
+#: the translation units holding a large model's part functions: part_<k>.c
+PART_FILE = "part_"
+#: part functions (``cosim.codegen.c_chunks.CHUNK`` statements each) a translation unit
+PARTS_PER_FILE = 32
+
+
+def _parts_in_own_files(sources: dict[str, str]) -> dict[str, str]:
+    """The part functions of model.c and loop.c moved into their own translation units
+    (``sources`` edited in place), which the compiler's processes compile side by side;
+    returns the new files, ``part_<k>.c``."""
+    files: dict[str, str] = {}
+    for name in ("model.c", "loop.c"):
+        count = sources[name].count(PART_BEGIN)
+        if not count:
+            continue
+        sources[name], units = split_parts(sources[name], -(-count // PARTS_PER_FILE))
+        for unit in units:
+            files[f"{PART_FILE}{len(files):03d}.c"] = unit
+    return files
 
 
 @contextlib.contextmanager

@@ -262,7 +262,8 @@ def generate_continuous_loop(wiring: Wiring, roles: Roles, recorded: list[tuple[
         if blocks[i].state_size:
             _emit_sampled_step(writer, wiring, traced, i, state[i], outputs, period, substeps,
                                h)
-    held = {key: name for key, name in outputs.items() if key[0] not in set(roles.continuous)}
+    continuous = set(roles.continuous)
+    held = {key: name for key, name in outputs.items() if key[0] not in continuous}
     new = _emit_system_step(writer, wiring, traced, roles, state, outputs, held, substeps,
                             method, coefficients, called, histories)
     if integrated:
