@@ -32,12 +32,13 @@ PART_PREAMBLE = ('#include <math.h>\n#include <string.h>\n#include "cosim_runtim
 
 def chunked_function(name: str, signature: str, arguments: Sequence[str],
                      roots: Sequence[Expr], targets: Sequence[str],
-                     chunk: int = CHUNK) -> str:
+                     chunk: int | None = None) -> str:
     """The C function ``signature`` computing ``roots`` into ``targets``: one function
-    when its statements number at most ``chunk``; else parts ``<name>_part<k>`` (external,
+    when its statements number at most ``chunk`` (by default ``CHUNK``); else parts ``<name>_part<k>`` (external,
     hidden) of at most ``chunk`` statements called in order, their shared values in a
     scratch array on the parent's stack. ``arguments`` are the signature's parameter
     names (passed on to every part); ``signature`` may be static."""
+    chunk = CHUNK if chunk is None else chunk
     nodes = nodes_in_order(roots)
     if len(nodes) + len(targets) <= chunk:
         return _function(signature, emit_assignments(roots, targets), *arguments)
