@@ -14,7 +14,8 @@ between the three modes (same method and step, so it should be rounding, ~1e-15)
 With ``--compile`` it measures instead what a first compiled run costs (issue 26): for each
 N, ``--runs`` runs of the chain (100 steps) on the compiled engine each with an empty
 cache (a fresh ``$COSIM_CACHE``), the median of the whole ``cosim.run`` call and of the C
-compiler's part of it (wall and the compiler processes' CPU time), and the ratio of each
+compiler's part of it (wall and the compiler processes' CPU time), the process's own CPU
+time in the call (tracing, emitting the C, the run), and the ratio of each
 size's time to the previous size's:
 
     python benchmarks/bench_chain.py --compile --runs 5 --sizes 1000 3000
@@ -84,9 +85,10 @@ def children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def measure_compile(n: int, runs: int) -> tuple[float, float, float]:
+def measure_compile(n: int, runs: int) -> tuple[float, float, float, float]:
     """Medians over ``runs`` cold-cache compiled runs of the N-chain (100 steps): the whole
-    cosim.run call (s), the compiler's wall time in it (s), the compiler's CPU time (s)."""
+    cosim.run call (s), the compiler's wall time in it (s), the compiler's CPU time (s),
+    this process's own CPU time in the call (s: tracing, C emission, the run)."""
     from cosim.codegen import toolchain
     from cosim.solvers import compiled
     original = toolchain.compile_shared_library
@@ -101,7 +103,7 @@ def measure_compile(n: int, runs: int) -> tuple[float, float, float]:
 
     compiled.compile_shared_library = timed
     text = chain_yaml(n, 100)
-    calls, compiler, cpu = [], [], []
+    calls, compiler, cpu, own = [], [], [], []
     try:
         for _ in range(runs):
             with tempfile.TemporaryDirectory() as cache:
@@ -110,29 +112,31 @@ def measure_compile(n: int, runs: int) -> tuple[float, float, float]:
                                                              "simulation.error_estimate":
                                                              "none"})
                 spent.clear()
-                before = children_cpu()
+                before, own_before = children_cpu(), time.process_time()
                 started = time.perf_counter()
                 results = cosim.run(diagram)
                 calls.append(time.perf_counter() - started)
+                own.append(time.process_time() - own_before)
                 assert results.summary["status"] == "ok" and len(spent) == 1
                 compiler.append(spent[0])
                 cpu.append(children_cpu() - before)
     finally:
         compiled.compile_shared_library = original
-    return statistics.median(calls), statistics.median(compiler), statistics.median(cpu)
+    return (statistics.median(calls), statistics.median(compiler), statistics.median(cpu),
+            statistics.median(own))
 
 
 def main_compile(args) -> None:
     print(f"compiled chain, cold cache, median of {args.runs} runs (load average "
           f"{os.getloadavg()[0]:.2f} at the start)")
     print(f"{'N':>6s} {'run call s':>11s} {'cc wall s':>10s} {'cc cpu s':>9s} "
-          f"{'call ratio':>11s} {'cpu ratio':>10s}")
+          f"{'py cpu s':>9s} {'call ratio':>11s} {'cpu ratio':>10s}")
     previous = None
     for n in args.sizes:
-        call, wall, cpu = measure_compile(n, args.runs)
+        call, wall, cpu, own = measure_compile(n, args.runs)
         ratios = ("" if previous is None else
                   f"{call / previous[0]:11.2f} {cpu / previous[1]:10.2f}")
-        print(f"{n:6d} {call:11.2f} {wall:10.2f} {cpu:9.2f} {ratios}", flush=True)
+        print(f"{n:6d} {call:11.2f} {wall:10.2f} {cpu:9.2f} {own:9.2f} {ratios}", flush=True)
         previous = (call, cpu)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
