@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from cosim.codegen.c_emitter import _c_call, _function, c_literal, emit_assignments, group_symbol
+from cosim.codegen.c_expressions import _c_call, _function, c_literal, emit_assignments, group_symbol
 from cosim.codegen.symbolic import Expr, nodes_in_order
 
 #: at most this many statements a part function (GCC compiles a part of this size in

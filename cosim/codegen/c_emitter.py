@@ -18,81 +18,22 @@ formula), so the compiled model agrees with the Python blocks to the last bit.
 """
 from __future__ import annotations
 
-import math
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
+from cosim.codegen.c_chunks import chunked_function
+from cosim.codegen.c_expressions import (  # noqa: F401  (re-exported for the emitters)
+    SymbolNamer,
+    _c_call,
+    _function,
+    c_expression,
+    c_literal,
+    emit_assignments,
+    group_symbol,
+)
 from cosim.codegen.group_model import GroupModel, Stepper
-from cosim.codegen.symbolic import Expr, Symbol, nodes_in_order
-from cosim.core.mathops import MATH_FUNCTIONS
 from cosim.core.methods import METHODS, zero_order_hold
-
-_INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
-#: the C function each operation calls: the math table's, and pow for ``**``
-_CALLS = {function.name: function.c_name for function in MATH_FUNCTIONS} | {"pow": "pow"}
-
-SymbolNamer = Callable[[Symbol], str]
-
-
-def c_literal(value: float) -> str:
-    """A C double literal that reads back as exactly ``value``."""
-    if math.isnan(value):
-        return "NAN"
-    if math.isinf(value):
-        return "INFINITY" if value > 0 else "(-INFINITY)"
-    text = repr(float(value))
-    return f"({text})" if text.startswith("-") else text
-
-
-def group_symbol(symbol: Symbol) -> str:
-    """C names of the group-level symbols: ``t``, ``p[k]``, ``x[k]``, ``u[k]``, ..."""
-    if symbol.kind == "time":
-        return "t"
-    if len(symbol.index) == 1 and isinstance(symbol.index[0], int):
-        return f"{symbol.kind}[{symbol.index[0]}]"
-    raise ValueError(f"no C name for symbol {symbol}")
-
-
-def emit_assignments(roots: Sequence[Expr], targets: Sequence[str],
-                     name_of: SymbolNamer = group_symbol, indent: str = "    ") -> list[str]:
-    """C statements computing ``roots`` into the lvalues ``targets``."""
-    names: dict[tuple, str] = {}
-
-    def ref(e: Expr) -> str:
-        if e.op == "const":
-            return c_literal(e.value)
-        if e.op == "sym":
-            return name_of(e.value)
-        return names[e.key]
-
-    lines = []
-    for node in nodes_in_order(roots):
-        code = _c_call(node.op, [ref(a) for a in node.args])
-        names[node.key] = f"v{len(names)}"
-        lines.append(f"{indent}const double {names[node.key]} = {code};")
-    lines += [f"{indent}{target} = {ref(root)};" for target, root in zip(targets, roots)]
-    return lines
-
-
-def _c_call(op: str, args: list[str]) -> str:
-    if op in _INFIX:
-        return f"{args[0]} {_INFIX[op]} {args[1]}"
-    if op == "neg":
-        return f"-{args[0]}"
-    if op in _CALLS:
-        return f"{_CALLS[op]}({', '.join(args)})"
-    raise ValueError(f"no C code for operation '{op}'")
-
-
-def c_expression(expr: Expr, name_of: SymbolNamer) -> str:
-    """``expr`` as one parenthesised C expression (for element-wise method formulas)."""
-    if expr.op == "const":
-        return c_literal(expr.value)
-    if expr.op == "sym":
-        return name_of(expr.value)
-    text = _c_call(expr.op, [c_expression(a, name_of) for a in expr.args])
-    return f"({text})" if expr.op in _INFIX or expr.op == "neg" else text
 
 
 def _array(name: str, values: Sequence[float], kind: str = "static const double") -> str:
@@ -184,7 +125,6 @@ def model_source(model: GroupModel, functions: tuple[str, ...] = MODEL_FUNCTIONS
     hybrid model its functions for the hybrid master in C instead (``hybrid``, from
     ``cosim.codegen.hybrid_emitter``, which calls this). A diagram-sized function is
     written in parts of bounded size (``cosim.codegen.c_chunks``)."""
-    from cosim.codegen.c_chunks import chunked_function   # it builds on this module
     names = (["time"] + [p.name for p in model.params] + [s.name for s in model.inputs]
              + [s.name for s in model.outputs] + [s.name for s in model.states]
              + [f"der({s.name})" for s in model.states]
@@ -253,11 +193,6 @@ def _zoh_stubs() -> list[str]:
     matrices (the continuous coupling)."""
     return [_function("void model_zoh_default(double *zoh)", [], "zoh"),
             _function("void model_zoh(double h, double *zoh)", [], "h", "zoh")]
-
-
-def _function(signature: str, body: list[str], *arguments: str) -> str:
-    unused = [f"    (void){a};" for a in arguments]
-    return signature + " {\n" + "\n".join(unused + body) + "\n}\n"
 
 
 def block_derivatives_function(k: int, stepper: Stepper) -> str:
@@ -371,7 +306,6 @@ def outputs_and_derivatives_function(model: GroupModel) -> str:
 def model_outputs_and_derivatives_function(model: GroupModel) -> str:
     """``model_outputs_and_derivatives`` alone (static): the outputs and dx/dt at (t, x),
     in parts of bounded size for a large model (``cosim.codegen.c_chunks``)."""
-    from cosim.codegen.c_chunks import chunked_function   # it builds on this module
     exprs = list(model.output_exprs) + list(model.derivative_exprs)
     targets = ([f"y[{k}]" for k in range(len(model.outputs))]
                + [f"dx[{k}]" for k in range(len(model.states))])
