@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 from typing import Sequence
 
-from cosim.codegen.c_emitter import _CALLS, _INFIX, c_literal
+from cosim.codegen.c_expressions import _CALLS, _INFIX, c_literal
 from cosim.codegen.c_runtime import _stepper
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.method_tracing import trace_method

@@ -6,7 +6,7 @@ cases (``memo_loop_source``).
 """
 from __future__ import annotations
 
-from cosim.codegen.c_emitter import _function, emit_assignments
+from cosim.codegen.c_expressions import _function, emit_assignments
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.symbolic import Expr, Symbol
 from cosim.solvers.batch_lanes import lane_loop_source
