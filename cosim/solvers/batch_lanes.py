@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 from typing import Sequence
 
-from cosim.codegen.c_expressions import _CALLS, _INFIX, c_literal
+from cosim.codegen.c_expressions import _INFIX, _c_call, c_literal
 from cosim.codegen.c_runtime import _stepper
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.method_tracing import trace_method
@@ -65,20 +65,20 @@ def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]
             names[node.key], names[other.key] = (first, True), (second, True)
             lines.append(f"    vd {first}, {second}; for (int l = 0; l < LANES; l++) {{ "
                          f"const double a = {args[0][0]}[l]; "
-                         f"{first}[l] = {_scalar(node.op, ['a'])}; "
-                         f"{second}[l] = {_scalar(other.op, ['a'])}; }}")
+                         f"{first}[l] = {_c_call(node.op, ['a'])}; "
+                         f"{second}[l] = {_c_call(other.op, ['a'])}; }}")
             continue
         vector = any(v for _, v in args)
         name = f"v{len(names)}"
         names[node.key] = (name, vector)
         if not vector:
-            lines.append(f"    const double {name} = {_scalar(node.op, [a for a, _ in args])};")
+            lines.append(f"    const double {name} = {_c_call(node.op, [a for a, _ in args])};")
         elif node.op in _INFIX or node.op == "neg":
-            lines.append(f"    const vd {name} = {_scalar(node.op, [a for a, _ in args])};")
+            lines.append(f"    const vd {name} = {_c_call(node.op, [a for a, _ in args])};")
         else:
             lane = [f"{a}[l]" if v else a for a, v in args]
             lines.append(f"    vd {name}; for (int l = 0; l < LANES; l++) "
-                         f"{name}[l] = {_scalar(node.op, lane)};")
+                         f"{name}[l] = {_c_call(node.op, lane)};")
     for target, root in zip(targets, roots):
         value, vector = ref(root)
         lines.append(f"    {target} = {value if vector else f'lane_all({value})'};")
@@ -98,16 +98,6 @@ def _sin_cos_pairs(nodes: Sequence[Expr]) -> dict[tuple, Expr]:
         if len(found) == 2:
             pairs[found["sin"].key], pairs[found["cos"].key] = found["cos"], found["sin"]
     return pairs
-
-
-def _scalar(op: str, args: list[str]) -> str:
-    if op in _INFIX:
-        return f"{args[0]} {_INFIX[op]} {args[1]}"
-    if op == "neg":
-        return f"-{args[0]}"
-    if op in _CALLS:
-        return f"{_CALLS[op]}({', '.join(args)})"
-    raise ValueError(f"no C code for operation '{op}'")
 
 
 def lane_stepper(method: str) -> str:
