@@ -13,6 +13,10 @@ numbers are the methods' own: the same values reach the FMU before each get.
 
 The calls remember what they set in ``block._point`` ([t, x]); every other path that moves
 the FMU (``ModelExchangeFmu._set_time``, the event iteration) clears it.
+
+Where the C extension of ``me_stages_c`` can be built, ``stage_calls`` returns its calls
+instead: the same FMI calls with the same values, made from C (no ctypes call, no Python
+object per FMI call); the Python functions below are the fallback and the reference.
 """
 from __future__ import annotations
 
@@ -22,6 +26,7 @@ from typing import Callable
 from fmpy.fmi1 import FMICallException
 
 from cosim.fmi.importer.adapters import WARNING
+from cosim.fmi.importer.me_stages_c import c_stage_calls
 
 
 def stage_calls(block) -> tuple[Callable, Callable] | None:
@@ -35,6 +40,9 @@ def stage_calls(block) -> tuple[Callable, Callable] | None:
     version = block.fmu.version
     names["set"], names["get"] = (("fmi3SetFloat64", "fmi3GetFloat64") if version == 3
                                   else ("fmi2SetReal", "fmi2GetReal"))
+    compiled = c_stage_calls(block, names)
+    if compiled is not None:
+        return compiled
     dll = instance.slave.dll
     bare = {role: _bare(dll, names[role]) for role in
             ("set", "get", "set_states", "get_derivatives")}
