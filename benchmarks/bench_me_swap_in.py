@@ -1,20 +1,26 @@
-"""The model-exchange swap-in on the default (generated) engine: figure2 with the actuator
-as an ME FMU (figure2-fmu-actuator.yaml, ``actuator.interface: me``) against native
-figure2, and the FMU's cost per step (the difference of the loops' wall times over the
-steps).
+"""The model-exchange swap-in: figure2 with the actuator as an ME FMU
+(figure2-fmu-actuator.yaml, ``actuator.interface: me``) against native figure2, on one
+engine (the default, generated, unless --engine), and the FMU's cost per step (the
+difference of the loops' wall times over the steps).
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_me_swap_in.py [--t-end 5]
-        [--repeat 3]
+        [--repeat 5] [--engine generated|compiled|interpreted] [--stages c|python]
 
-Needs fmus/actuator.fmu (``.venv/bin/python fmus/build.py``). Each figure is the median of
---repeat interleaved rounds of the run's own loop time (``summary["wall_time_s"]``); the
-ratio is of medians of the same rounds. Issue 25's target: <= 1.5x.
+Needs fmus/actuator.fmu (``.venv/bin/python fmus/build.py``). The two runs alternate
+--repeat times in this one process; each figure is the median of the run's own loop time
+(``summary["wall_time_s"]``) and of the CPU time of the whole ``cosim.run`` call (loading
+excluded; this process's, so a loaded machine shows less in it than in the wall time); the
+ratios are of the medians. ``--stages python`` makes the generated engine call the ME FMU
+through the ctypes stage calls (``COSIM_ME_STAGES=python``) instead of the C extension of
+cosim/fmi/importer/me_stages_c.py. Issue 25's target: <= 1.5x.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,24 +33,39 @@ from cosim.loading.loader import load_diagram  # noqa: E402
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--t-end", type=float, default=5.0)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--engine", default="generated",
+                        choices=["generated", "compiled", "interpreted"])
+    parser.add_argument("--stages", default="c", choices=["c", "python"])
     args = parser.parse_args()
+    if args.stages == "python":
+        os.environ["COSIM_ME_STAGES"] = "python"
     cases = {"native": ("figure2.yaml", {}),
              "me": ("figure2-fmu-actuator.yaml", {"actuator.interface": "me"})}
-    times: dict[str, list[float]] = {name: [] for name in cases}
+    walls: dict[str, list[float]] = {name: [] for name in cases}
+    cpus: dict[str, list[float]] = {name: [] for name in cases}
     for _ in range(args.repeat):
         for name, (file, overrides) in cases.items():
             diagram = load_diagram(ROOT / "diagrams" / file,
                                    {"simulation.t_end": args.t_end,
+                                    "simulation.engine": args.engine,
                                     "simulation.error_estimate": "none", **overrides})
+            started = time.process_time()
             run = cosim.run(diagram)
+            cpus[name].append(time.process_time() - started)
             assert run.summary["status"] == "ok", run.summary.get("message")
-            times[name].append(run.summary["wall_time_s"])
-    native, me = (statistics.median(times[name]) for name in ("native", "me"))
+            assert run.summary["engine"] == args.engine, run.summary["engine"]
+            walls[name].append(run.summary["wall_time_s"])
+    native, me = (statistics.median(walls[name]) for name in ("native", "me"))
+    cpu_native, cpu_me = (statistics.median(cpus[name]) for name in ("native", "me"))
     steps = round(args.t_end / 1e-3)
-    print(f"native {native:.3f} s, ME swap-in {me:.3f} s (generated engine, {steps} steps)")
-    print(f"ratio {me / native:.2f}x; the ME FMU's cost {1e6 * (me - native) / steps:.0f} us "
+    print(f"{args.engine} engine ({args.stages} stage calls), {steps} steps, medians of "
+          f"{args.repeat} alternating runs")
+    print(f"loop wall time: native {native:.3f} s, ME swap-in {me:.3f} s, ratio "
+          f"{me / native:.2f}x; the ME FMU's cost {1e6 * (me - native) / steps:.0f} us "
           f"per step")
+    print(f"run CPU time:   native {cpu_native:.3f} s, ME swap-in {cpu_me:.3f} s, ratio "
+          f"{cpu_me / cpu_native:.2f}x")
 
 
 if __name__ == "__main__":
