@@ -208,3 +208,33 @@ def test_swap_in_with_fmi3_fmus(diagrams_dir, variant, interface, fmi3_fmus, ref
     difference = np.max(np.abs(results["plant.q"] - reference_5s["plant.q"]))
     tolerance = Q_TOLERANCE if interface == "cs" else ME_TOLERANCE[variant]
     assert difference < tolerance, f"max |q - q_figure2| = {difference:.3g} rad"
+
+
+@pytest.mark.slow                # six runs of 1 s of Figure 2 with an ME FMU: ~4 s
+@pytest.mark.needs_cc            # builds the FMU if fmus/ lacks it; compiles the loop
+def test_the_model_exchange_swap_in_is_the_same_on_every_engine(diagrams_dir, fmus_dir,
+                                                                monkeypatch):
+    """figure2's actuator as an ME FMU on the default coupling: the generated engine with
+    the C stage calls (cosim.fmi.importer.me_stages_c) and with the ctypes ones, the
+    compiled engine (the FMU's functions called from its C loop) and the interpreted
+    engine give the same numbers bit for bit (the same FMI calls with the same values)."""
+    ensure_fmu(fmus_dir, "actuator")
+
+    def run(engine: str, stages: str = "c"):
+        if stages == "python":
+            monkeypatch.setenv("COSIM_ME_STAGES", "python")
+        else:
+            monkeypatch.delenv("COSIM_ME_STAGES", raising=False)
+        results = cosim.run(cosim.load(diagrams_dir / "figure2-fmu-actuator.yaml", {
+            "simulation.t_end": 1.0, "actuator.interface": "me",
+            "simulation.engine": engine, "simulation.error_estimate": "none"}))
+        assert results.summary["status"] == "ok", results.summary.get("message")
+        assert results.summary["engine"] == engine
+        return results
+
+    generated = run("generated")
+    assert np.max(np.abs(generated["actuator.y"])) > 0.1                  # it moved
+    for other in (run("generated", "python"), run("compiled"), run("interpreted")):
+        assert np.array_equal(other.time, generated.time)
+        for name, values in generated.signals.items():
+            assert np.array_equal(values, other.signals[name]), name
