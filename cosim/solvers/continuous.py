@@ -129,6 +129,9 @@ class ContinuousMaster:
         self.names = wiring.names
         roles = self.roles = block_roles(diagram, wiring)
         blocks = wiring.blocks
+        for i in roles.continuous:        # first: the plan binds their (fast) stage calls
+            if blocks[i].joins_continuous_system:
+                blocks[i].join_continuous_system()
         plan = self.plan = build_plan(wiring, None, discrete=discrete)
         self.x, self.values, self.inputs = initial_buffers(blocks)
         self.system = _ContinuousSystem(wiring, plan, roles, self)
@@ -139,9 +142,6 @@ class ContinuousMaster:
                                       self.values) for i in roles.stepped]
         self.system.stepped = self.stepped
         self.joined = [i for i in roles.integrated if blocks[i].joins_continuous_system]
-        for i in roles.continuous:
-            if blocks[i].joins_continuous_system:
-                blocks[i].join_continuous_system()
         #: simulation.method bdf | radau: scipy's implicit integration instead of RK4
         self.implicit = diagram.settings.implicit_method
         self.tolerances = (diagram.settings.rtol, diagram.settings.atol)
