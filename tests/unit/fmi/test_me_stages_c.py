@@ -104,3 +104,15 @@ blocks:
     assert c.summary["status"] == "ok" and c.summary["engine"] == "interpreted"
     assert c["s.counter"][-1, 0] == 1 + int(2.0 / period)
     assert_same_numbers(python, c, "interpreted")
+
+
+def test_without_a_compiler_there_is_no_extension(monkeypatch, tmp_path):
+    """No C compiler (and nothing cached): ``extension`` is None, so ``stage_calls`` keeps
+    the ctypes calls."""
+    monkeypatch.setenv("CC", "no-such-c-compiler-anywhere")
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path))
+    me_stages_c.extension.cache_clear()
+    try:
+        assert me_stages_c.extension() is None
+    finally:
+        me_stages_c.extension.cache_clear()
