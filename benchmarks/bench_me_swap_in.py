@@ -8,9 +8,10 @@ difference of the loops' wall times over the steps).
 
 Needs fmus/actuator.fmu (``.venv/bin/python fmus/build.py``). The two runs alternate
 --repeat times in this one process; each figure is the median of the run's own loop time
-(``summary["wall_time_s"]``) and of the CPU time of the whole ``cosim.run`` call (loading
-excluded; this process's, so a loaded machine shows less in it than in the wall time); the
-ratios are of the medians. ``--stages python`` makes the generated engine call the ME FMU
+(``summary["wall_time_s"]``), of the CPU time of the whole ``cosim.run`` call (loading
+excluded; this process's, so a loaded machine shows less in it than in the wall time) and
+of the loop's CPU time (the run's CPU time less that of the same diagram run for one step:
+start, tracing, FMU instantiation taken out); the ratios are of the medians. ``--stages python`` makes the generated engine call the ME FMU
 through the ctypes stage calls (``COSIM_ME_STAGES=python``) instead of the C extension of
 cosim/fmi/importer/me_stages_c.py. Issue 25's target: <= 1.5x.
 """
@@ -44,20 +45,29 @@ def main() -> None:
              "me": ("figure2-fmu-actuator.yaml", {"actuator.interface": "me"})}
     walls: dict[str, list[float]] = {name: [] for name in cases}
     cpus: dict[str, list[float]] = {name: [] for name in cases}
+    loops: dict[str, list[float]] = {name: [] for name in cases}
+
+    def timed(file: str, overrides: dict, t_end: float):
+        diagram = load_diagram(ROOT / "diagrams" / file,
+                               {"simulation.t_end": t_end, "simulation.engine": args.engine,
+                                "simulation.error_estimate": "none", **overrides})
+        started = time.process_time()
+        run = cosim.run(diagram)
+        cpu = time.process_time() - started
+        assert run.summary["status"] == "ok", run.summary.get("message")
+        assert run.summary["engine"] == args.engine, run.summary["engine"]
+        return run, cpu
+
     for _ in range(args.repeat):
         for name, (file, overrides) in cases.items():
-            diagram = load_diagram(ROOT / "diagrams" / file,
-                                   {"simulation.t_end": args.t_end,
-                                    "simulation.engine": args.engine,
-                                    "simulation.error_estimate": "none", **overrides})
-            started = time.process_time()
-            run = cosim.run(diagram)
-            cpus[name].append(time.process_time() - started)
-            assert run.summary["status"] == "ok", run.summary.get("message")
-            assert run.summary["engine"] == args.engine, run.summary["engine"]
+            run, cpu = timed(file, overrides, args.t_end)
+            _, start_cpu = timed(file, overrides, 1e-3)
+            cpus[name].append(cpu)
+            loops[name].append(cpu - start_cpu)
             walls[name].append(run.summary["wall_time_s"])
     native, me = (statistics.median(walls[name]) for name in ("native", "me"))
     cpu_native, cpu_me = (statistics.median(cpus[name]) for name in ("native", "me"))
+    loop_native, loop_me = (statistics.median(loops[name]) for name in ("native", "me"))
     steps = round(args.t_end / 1e-3)
     print(f"{args.engine} engine ({args.stages} stage calls), {steps} steps, medians of "
           f"{args.repeat} alternating runs")
@@ -66,6 +76,8 @@ def main() -> None:
           f"per step")
     print(f"run CPU time:   native {cpu_native:.3f} s, ME swap-in {cpu_me:.3f} s, ratio "
           f"{cpu_me / cpu_native:.2f}x")
+    print(f"loop CPU time:  native {loop_native:.3f} s, ME swap-in {loop_me:.3f} s, ratio "
+          f"{loop_me / loop_native:.2f}x (the run's CPU less a one-step run's)")
 
 
 if __name__ == "__main__":
