@@ -38,6 +38,9 @@ log = logging.getLogger(__name__)
 
 #: what the C failures' ``doing`` index means (me_stage.c's D_*)
 DOING = ("setting time, inputs, states", "reading outputs", "computing derivatives")
+#: the most values (inputs, outputs, states) the C calls take (me_stage.c's MAX_VALUES):
+#: a larger FMU keeps the ctypes calls
+MAX_VALUES = 4096
 
 
 def _cache_folder() -> Path:
@@ -87,6 +90,9 @@ def c_stage_calls(block, names: dict[str, str]) -> tuple[Callable, Callable] | N
     set_time, set_states, get_derivatives), or None without the extension."""
     if os.environ.get("COSIM_ME_STAGES") == "python":
         return None
+    full, fed, out = block._in.real_buffer, block._in_fed.real_buffer, block._out.real_buffer
+    if max(full.n_values, out.n_values, block.nx) > MAX_VALUES:
+        return None
     module = extension()
     if module is None:
         return None
@@ -100,12 +106,13 @@ def c_stage_calls(block, names: dict[str, str]) -> tuple[Callable, Callable] | N
         name = names[("get", "set", "set_time", "set_states", "get_derivatives")[function]]
         raise instance.failure(FMICallException(name, status), block.name, t, DOING[doing])
 
-    full, fed, out = block._in.real_buffer, block._in_fed.real_buffer, block._out.real_buffer
     functions = (instance.slave.component or 0, *(address(names[role]) for role in
                  ("get", "set", "set_time", "set_states", "get_derivatives")))
     references = tuple(ctypes.addressof(b.vrs) for b in (full, fed, out))
     counts = (full.n, full.n_values, fed.n, fed.n_values, out.n, out.n_values, block.nx)
     bounds = [e for pair in block._bounds for e in pair]
+    # the Stage holds the block (a cycle through the block's __dict__, which the Stage,
+    # no GC type, does not show the collector): ModelExchangeFmu.stop drops the calls
     stage = module.make(block, block._point, fail, _HELD, functions, references, counts,
                         list(block._fed), bounds, len(block.input_ports), block.fmu.version)
     return stage.outputs, stage.derivatives
