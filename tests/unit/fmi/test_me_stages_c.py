@@ -116,3 +116,27 @@ def test_without_a_compiler_there_is_no_extension(monkeypatch, tmp_path):
         assert me_stages_c.extension() is None
     finally:
         me_stages_c.extension.cache_clear()
+
+
+@pytest.mark.parametrize("stages", ["python", "c"])
+def test_a_python_path_that_moves_the_fmu_makes_the_stage_calls_set_it_again(
+        fmus, monkeypatch, stages):
+    """The stage calls set time and states only when they changed since they last set
+    them; a Python path that moves the FMU (``state_derivatives`` at another time and state)
+    clears what they remember, so the same stage call gives the same derivatives again."""
+    if stages == "python":
+        monkeypatch.setenv("COSIM_ME_STAGES", "python")
+    else:
+        monkeypatch.delenv("COSIM_ME_STAGES", raising=False)
+    block = written(fmus, ME_LOOP).blocks["vdp"]
+    block.start(0.0, 0.001)
+    try:
+        block.join_continuous_system()
+        made_in_c = type(block.derivatives).__name__ == "builtin_function_or_method"
+        assert made_in_c == (stages == "c")
+        first = block.derivatives(None, 0.1, [1.0, 0.5], [[0.2]])
+        assert block.state_derivatives(0.3, [-2.0, 3.0]) != first     # moved elsewhere
+        assert block.derivatives(None, 0.1, [1.0, 0.5], [[0.2]]) == first
+        assert block.outputs(None, 0.1, [1.0, 0.5], [[0.2]]) == [[1.0], [0.5]]
+    finally:
+        block.stop()
