@@ -233,6 +233,19 @@ class Block:
     def discard_state(self, saved: Any) -> None:
         """A snapshot is no longer needed (free what it holds)."""
 
+    # -- the initial values' propagation (libcosim's initialization) -----------------------
+    def propagates_initial_inputs(self) -> bool:
+        """True for a block whose outputs are read before a point's inputs are set (a CS
+        FMU with ``output_dependencies: none``): before the first point the run then
+        passes the initial values along the connections, one pass per block, each setting
+        such a block's inputs (``initial_inputs``) and reading every block's outputs, as
+        libcosim's initialization does (``cosim.solvers.initial_values``)."""
+        return False
+
+    def initial_inputs(self, t: float, u: list[list[float]]) -> None:
+        """Set every input to ``u`` (per port) at the start time t, in s, before the
+        outputs are read again (only called when ``propagates_initial_inputs``)."""
+
     # -- helpers for subclasses ------------------------------------------------------
     def accept_unconnected(self, ports: list[str]) -> str | None:
         """``Diagram.check``: the input ports named are connected to nothing. None: the

@@ -48,6 +48,7 @@ from cosim.output.results import Results, assemble, signal_units
 from cosim.solvers.error_estimate import estimate_error
 from cosim.solvers.held_sources import mark_held_inputs
 from cosim.solvers.hybrid_rules import hybrid_engine
+from cosim.solvers.initial_values import propagate_initial_inputs
 from cosim.solvers.raw import Progress, RawRun, ended_by
 
 LOG = logging.getLogger(__name__)
@@ -284,7 +285,8 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             _start(block, diagram)
-        raw = _solve(diagram, wiring, recorded, choice, progress)
+        raw = _initial_values(diagram, wiring) or _solve(diagram, wiring, recorded, choice,
+                                                         progress)
     except KeyboardInterrupt as interrupt:  # before the loop started, or in an engine's set-up
         raw = RawRun(time=[], records=[])
         raw.status, raw.error = ended_by(interrupt, None, diagram.settings.t_start)
@@ -297,6 +299,22 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
              results.summary["t_end"], results.summary["steps"], diagram.settings.step,
              raw.wall_time_s, f": {raw.message}" if raw.error is not None else "")
     return results
+
+
+def _initial_values(diagram: Diagram, wiring: Wiring) -> RawRun | None:
+    """libcosim's initialization where a block asks for it
+    (``cosim.solvers.initial_values``); a block failing there ends the run (no row)."""
+    settings = diagram.settings
+    try:
+        if propagate_initial_inputs(wiring, settings.t_start, settings.step, settings.substeps):
+            LOG.info("initial values passed along the connections (%d passes, libcosim's "
+                     "initialization: output_dependencies none)", len(wiring.blocks))
+    except Exception as error:          # a block raised: the run failed at t_start
+        raw = RawRun(time=[], records=[])
+        raw.stopped_by(error, lambda e: None, time=settings.t_start)
+        raw.message = str(raw.error)
+        return raw
+    return None
 
 
 def _start(block, diagram: Diagram) -> None:

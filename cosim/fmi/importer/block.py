@@ -352,6 +352,18 @@ class FmuBlock(Block):
         where they do more (see ``CoSimulationFmu.direct_calls``)."""
         return None
 
+    def propagates_initial_inputs(self) -> bool:
+        """``output_dependencies: none``: the initial values are passed along the
+        connections before the first point (libcosim's initialization)."""
+        return self.p.output_dependencies == "none" and bool(self.input_ports)
+
+    def initial_inputs(self, t: float, u) -> None:
+        """Every input set at the start time t (s), before the outputs are read again."""
+        try:
+            self._set_inputs(u)
+        except (FMICallException, ConversionError) as error:
+            raise self._call_failure(error, t, "setting the initial inputs")
+
     @property
     def fed_ports(self) -> list[int]:
         """The input ports the outputs depend on (from the FMU's ModelStructure)."""

@@ -384,14 +384,16 @@ connections:
 # -- output_dependencies: none (libcosim's ordering) ------------------------------------------
 def test_output_dependencies_none_reads_outputs_before_the_points_inputs(fmus):
     """y = k u + x fed through from u: by default y(t) sees u(t) (1 + t with u = 1); with
-    none it is read before the point's input is set: at t0 the start u = 0, then the value
-    after the step with the step's input, as libcosim reads it."""
+    none it is read before the point's input is set: the value after the step with the
+    step's input, as libcosim reads it; at t0 after the initial values were passed along
+    the connections (libcosim's initialization: u = 1, y = 1, not the start u = 0).
+    A chain that tells the orderings apart: tests/unit/fmi/test_fmu_libcosim_ordering.py."""
     declared = cosim.run(cosim.load(diagram(fmus, name="dep_declared.yaml")))
     none = cosim.run(cosim.load(diagram(fmus, extra="    output_dependencies: none",
                                         name="dep_none.yaml")))
     t = declared.time
     assert np.allclose(declared["q.y"][:, 0], 1.0 + t, atol=1e-12)
-    assert none["q.y"][0, 0] == 0.0
+    assert none["q.y"][0, 0] == 1.0
     assert np.allclose(none["q.y"][1:, 0], 1.0 + t[1:], atol=1e-12)
 
 
