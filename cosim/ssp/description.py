@@ -110,7 +110,12 @@ class DescriptionBuilder:
         self.system_ports: dict[str, str] = {}    # top-level connector -> boundary port
         self.fmu_root, self.relative_to = fmu_root, relative_to   # the FMUs read from there
         self.path_root = path_root or fmu_root     # the blocks' paths point there
-        self.coupling = coupling or str(flat.ssd.settings.get("coupling", "continuous"))
+        #: libcosim's fixed-step algorithm (its osp:FixedStepAlgorithm annotation, and no
+        #: coupling of cosim's own) couples at communication points: jacobi
+        self.osp_jacobi = coupling is None and "coupling" not in flat.ssd.settings \
+            and flat.ssd.osp_step is not None
+        self.coupling = coupling or str(flat.ssd.settings.get(
+            "coupling", "jacobi" if self.osp_jacobi else "continuous"))
         self.fmus: dict[tuple[str, ...], FmuFile] = {}
         self.ports: dict[Key, PortRef] = {}        # connector -> its block's port, element
         self.taken: dict[tuple[str, ...], set[str]] = {}   # port names used, per component
@@ -358,6 +363,11 @@ class DescriptionBuilder:
             simulation["t_start"] = ssd.start_time
         if ssd.stop_time is not None:
             simulation["t_end"] = ssd.stop_time
+        if self.osp_jacobi:
+            simulation["coupling"] = "jacobi"
+            LOG.warning("%s: coupling jacobi, as libcosim's osp:FixedStepAlgorithm couples the "
+                        "FMUs at communication points (simulation.coupling sets another)",
+                        self.archive.name)
         if "step" not in simulation and ssd.osp_step is not None:
             simulation["step"] = ssd.osp_step
             LOG.warning("%s: step %g s from libcosim's osp:FixedStepAlgorithm annotation "

@@ -255,3 +255,40 @@ def test_an_ssv_binding_survives_an_fmu_that_resets_in_setup_experiment(tmp_path
     assert run.summary["status"] == "ok", run.summary.get("message")
     # u = 1 (its start value from the .ssv), k = 3: y = 3 + x, x = t
     assert np.allclose(run["q.y"][:, 0], 3.0 + run.time, atol=1e-12)
+
+
+def test_libcosims_fixed_step_algorithm_couples_at_communication_points(tmp_path,
+                                                                          undeclared_fmus,
+                                                                          caplog):
+    """libcosim's demo SSP has this shape (two 20-sim FMUs in a loop of outputs declaring no
+    dependencies, an osp:FixedStepAlgorithm annotation): cosim refused it as an algebraic
+    loop on its default continuous coupling. The annotation means libcosim's fixed-step
+    algorithm, so the default coupling is jacobi (with a warning), and the loop runs with
+    the numbers of the same FMUs declaring no feedthrough; simulation.coupling overrides."""
+    from cosim.core.errors import AlgebraicLoopError
+    ssd = LOOP_SSD.replace("PARAMETERS", inline_parameters("start", {"y": ("Real", "1.0")}))
+    ssd = ssd.replace(
+        '<ssd:DefaultExperiment startTime="0.0" stopTime="0.2"/>',
+        '<ssd:DefaultExperiment startTime="0.0" stopTime="0.2"><ssd:Annotations>'
+        '<ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm xmlns:osp='
+        '"http://opensimulationplatform.com/SSP/OSPAnnotations"><osp:FixedStepAlgorithm '
+        'baseStepSize="0.001"/></osp:Algorithm></ssc:Annotation></ssd:Annotations>'
+        '</ssd:DefaultExperiment>')
+    assert "osp:FixedStepAlgorithm" in ssd
+    ssp_schema().validate(ssd)
+    ssp = write_ssp(tmp_path / "osp_loop.ssp", {"SystemStructure.ssd": ssd,
+                                               "resources/undeclared.fmu":
+                                                   undeclared_fmus / "undeclared.fmu"})
+    with caplog.at_level("WARNING", logger="cosim.ssp"):
+        diagram = load_diagram(ssp, {"simulation.error_estimate": "none"})
+    assert diagram.settings.coupling == "jacobi" and diagram.settings.step == 0.001
+    assert any("coupling jacobi, as libcosim's osp:FixedStepAlgorithm" in r.getMessage()
+               for r in caplog.records)
+    ours = cosim.run(diagram)
+    assert ours.summary["status"] == "ok", ours.summary.get("message")
+    reference = cosim.run(diagram_from_text(loop_yaml(undeclared_fmus, "filter_cs")))
+    assert np.max(np.abs(reference["a.y"])) > 0.5
+    for block in ("a", "b"):
+        assert np.array_equal(ours[f"{block}.y"], reference[f"{block}.y"]), block
+    with pytest.raises(AlgebraicLoopError):
+        load_diagram(ssp, {"simulation.coupling": "continuous"}).check()
