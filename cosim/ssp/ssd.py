@@ -9,6 +9,7 @@ converts at its boundary).
 """
 from __future__ import annotations
 
+import logging
 import re
 from dataclasses import dataclass, field
 from typing import Any
@@ -17,6 +18,7 @@ from lxml import etree
 
 from cosim.ssp.archive import NS, SSD_MEMBER, SspArchive, local_name
 
+LOG = logging.getLogger("cosim.ssp")
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 #: the annotation cosim writes in DefaultExperiment: the run settings the SSD has no place for
 COSIM_ANNOTATION = "org.cosim.simulation"
@@ -176,8 +178,14 @@ class SsdReader:
             raise self.error(f"the root element must be ssd:SystemStructureDescription "
                              f"(namespace {NS['ssd']})", root)
         version = root.get("version", "")
-        if not version.startswith("1."):
-            raise self.error(f"SSD version '{version}': only SSP 1.x is read", root, "version")
+        if version.startswith("2."):
+            # OMSimulator 3 writes version="2.0" with SSP 1.0's namespaces and elements (its
+            # test suite's SSPs): the root's namespace was checked above, so read it as 1.0
+            LOG.warning("%s: %s: SSD version '%s' in SSP 1.0's namespaces (as OMSimulator "
+                        "writes it): read as SSP 1.0", self.archive.name, self.member, version)
+        elif not version.startswith("1."):
+            raise self.error(f"SSD version '{version}': only SSP 1.x (and 2.x in SSP 1.0's "
+                             f"namespaces) is read", root, "version")
         system = root.find(q("ssd", "System"))
         if system is None:
             raise self.error("has no ssd:System", root, "name")

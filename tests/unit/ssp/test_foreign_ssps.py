@@ -292,3 +292,26 @@ def test_libcosims_fixed_step_algorithm_couples_at_communication_points(tmp_path
         assert np.array_equal(ours[f"{block}.y"], reference[f"{block}.y"]), block
     with pytest.raises(AlgebraicLoopError):
         load_diagram(ssp, {"simulation.coupling": "continuous"}).check()
+
+
+def test_an_ssd_version_2_in_ssp1_namespaces_is_read_as_ssp1(tmp_path, component_fmus,
+                                                             caplog, cli):
+    """OMSimulator 3's test suite writes version="2.0" with SSP 1.0's namespaces and
+    elements: read as 1.0 with a warning, the numbers of the version 1.0 file; another
+    version is refused, naming it."""
+    plain = cosim.run(load_diagram(hand_ssp(tmp_path / "v1.ssp", component_fmus)))
+    two = HAND_SSD.replace('version="1.0" name="hand-written"',
+                           'version="2.0" name="hand-written"')
+    assert two != HAND_SSD
+    with caplog.at_level("WARNING", logger="cosim.ssp"):
+        diagram = load_diagram(hand_ssp(tmp_path / "v2.ssp", component_fmus, ssd=two))
+    assert any("SSD version '2.0' in SSP 1.0's namespaces" in r.getMessage()
+               for r in caplog.records)
+    run = cosim.run(diagram)
+    assert run.summary["status"] == "ok"
+    for name in plain.columns()[0][1:]:
+        assert np.array_equal(run[name], plain[name]), name
+    three = HAND_SSD.replace('version="1.0" name="hand-written"',
+                             'version="3.0" name="hand-written"')
+    status, _, err = cli("validate", hand_ssp(tmp_path / "v3.ssp", component_fmus, ssd=three))
+    assert status == 2 and "SSD version '3.0'" in err and "Traceback" not in err, err
