@@ -370,7 +370,7 @@ def _emit_called_outputs(writer: Writer, wiring: Wiring, i: int, time: str, stat
         function = f"outputs_{i}"
         called[function] = block.outputs
         target = "".join("(" + "".join(f"{n}, " for n in port) + "), " for port in results)
-        writer.line(f"{target}= {function}(float_math, {time}, [{', '.join(state)}], "
+        writer.line(f"{_assigned(target)}{function}(float_math, {time}, [{', '.join(state)}], "
                     f"{_input_lists(wiring, i, outputs)})")
     else:                               # flat: the fed-through inputs in, every output out
         names = _input_names(wiring, i, outputs)
@@ -383,11 +383,17 @@ def _emit_called_outputs(writer: Writer, wiring: Wiring, i: int, time: str, stat
         else:
             function = f"outputs_flat_{i}"
             called[function] = block.outputs_flat
-            writer.line(f"{''.join(n + ', ' for n in flat)}= "
+            writer.line(f"{_assigned(''.join(n + ', ' for n in flat))}"
                         f"{function}({time}, [{', '.join(fed)}])")
     for p, port in enumerate(results):
         for e, name in enumerate(port):
             outputs[(i, p, e)] = name
+
+
+def _assigned(target: str) -> str:
+    """``target = `` before a call, or nothing for a block without outputs (an FMU
+    recording nothing: the call is kept for what it does to the FMU)."""
+    return f"{target}= " if target else ""
 
 
 def _emit_called_derivatives(writer: Writer, wiring: Wiring, i: int, time: str,
