@@ -30,6 +30,7 @@ communication point, is sampled, or has event mode is refused with the reason.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -197,3 +198,32 @@ class SteppedSurrogate(Block):
 
     def held_outputs(self) -> list[int]:
         return list(self._held_out)
+
+
+def identified_diagram(diagram):
+    """The diagram with each co-simulation FMU replaced by its identified step map at the
+    diagram's step (``SteppedSurrogate``), and per FMU (name, order of the realisation,
+    relative fit)."""
+    from cosim.analysis.evaluation import Evaluator
+
+    fmus = [b for b in diagram.blocks.values() if b.self_stepping]
+    if not fmus:
+        return diagram, []
+    settings = diagram.settings
+    wiring = diagram.check()
+    replaced, identified = dict(diagram.blocks), []
+    try:
+        for block in fmus:
+            block.start(settings.t_start, settings.step)
+        _, inputs = Evaluator(wiring).evaluate(settings.t_start, [
+            list(map(float, b.initial_state)) for b in wiring.blocks])
+        for block in fmus:
+            i = wiring.names.index(block.name)
+            u0 = np.array([e for port in inputs[i] for e in port], dtype=float)
+            realisation = identify(block, settings.t_start, settings.step, u0)
+            replaced[block.name] = SteppedSurrogate(block, realisation)
+            identified.append((block.name, realisation.F.shape[0], realisation.fit))
+    finally:
+        for block in fmus:
+            block.stop()
+    return dataclasses.replace(diagram, blocks=replaced), identified

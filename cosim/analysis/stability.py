@@ -44,17 +44,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.analysis.cs_fmu_map import SteppedSurrogate, check_identifiable
+from cosim.analysis.cs_fmu_map import check_identifiable, identified_diagram
 from cosim.analysis.linearize import RELATIVE_STEP, OperatingPoint, central_jacobian
+from cosim.analysis.master_maps import MapLayout, continuous_map, held_map
+from cosim.analysis.step_search import (
+    BISECTION,  # noqa: F401  (the search's resolution, re-exported)
+    base_period,
+    largest_divisor_step,
+    search_step,
+)
 from cosim.core.block_options import whole_multiple
 from cosim.core.diagram import Diagram
 from cosim.core.errors import LinearizationError
-from cosim.core.mathops import FLOAT_MATH
 
 #: |rho - 1| below this is "marginal"
 MARGINAL = 1e-6
-#: relative width the largest stable step is bisected to
-BISECTION = 1e-3
 
 
 @dataclass
@@ -107,139 +111,6 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
                                          f"initial state only")
 
 
-def _stack(states: list[list[float]]) -> np.ndarray:
-    return np.array([v for x in states for v in x], dtype=float)
-
-
-def _unstack(z: np.ndarray, template: list[list[float]]) -> list[list[float]]:
-    out, start = [], 0
-    for x in template:
-        out.append([float(v) for v in z[start:start + len(x)]])
-        start += len(x)
-    return out
-
-
-@dataclass
-class _Layout:
-    """How the map's state vector is cut: the native states (one list per block), then per
-    identified FMU its realisation's state z, then (continuous coupling) its extrapolation
-    history: ``order`` past output points, then ``order`` past input points, newest first."""
-
-    template: list[list[float]]
-    surrogates: list[tuple[int, "SteppedSurrogate", int]]      # (index, block, order)
-
-    def pack(self, x: list[list[float]], zs: list[np.ndarray], histories: list) -> np.ndarray:
-        parts = [_stack(x)] + [np.asarray(z, dtype=float) for z in zs]
-        for ys, us in histories:
-            parts += [np.asarray(v, dtype=float) for v in (*ys, *us)]
-        return np.concatenate(parts) if parts else np.zeros(0)
-
-    def unpack(self, vector: np.ndarray):
-        x = _unstack(vector, self.template)
-        start = sum(len(v) for v in self.template)
-        zs, histories = [], []
-        for _, block, _ in self.surrogates:
-            n = block.state_dimension
-            zs.append(vector[start:start + n])
-            start += n
-        for _, block, order in self.surrogates:
-            n_y, n_u = len(block.realisation.y0), len(block.realisation.u0)
-            ys = [vector[start + j * n_y:start + (j + 1) * n_y] for j in range(order)]
-            start += order * n_y
-            us = [vector[start + j * n_u:start + (j + 1) * n_u] for j in range(order)]
-            start += order * n_u
-            histories.append((ys, us))
-        return x, zs, histories
-
-    def initial(self) -> np.ndarray:
-        zs = [np.zeros(b.state_dimension) for _, b, _ in self.surrogates]
-        histories = [([b.realisation.y0] * order, [b.realisation.u0] * order)
-                     for _, b, order in self.surrogates]
-        return self.pack(self.template, zs, histories)
-
-
-def _continuous_map(diagram: Diagram, wiring, k0: int, n: int, layout: _Layout):
-    from cosim.solvers.continuous import ContinuousMaster
-
-    h, t_start = diagram.settings.step, diagram.settings.t_start
-
-    def advance(z: np.ndarray) -> np.ndarray:
-        master = ContinuousMaster(diagram, wiring)
-        x, zs, histories = layout.unpack(z)
-        master.x[:] = x
-        stepped = {sb.index: sb for sb in master.stepped}
-        for (i, block, order), z_i, (ys, us) in zip(layout.surrogates, zs, histories):
-            block.z = np.array(z_i, dtype=float)
-            for j in reversed(range(order)):            # oldest first
-                t_j = t_start + (k0 - j - 1) * h
-                stepped[i].outputs.push(t_j, [float(v) for v in ys[j]])
-                stepped[i].inputs.push(t_j, [float(v) for v in us[j]])
-        for k in range(k0, k0 + n):
-            master.evaluate(k, every_block=(k == k0))
-            master.step(k)
-        new_histories = [(stepped[i].outputs.values[:order], stepped[i].inputs.values[:order])
-                         for i, _, order in layout.surrogates]
-        return layout.pack(master.x, [b.z for _, b, _ in layout.surrogates], new_histories)
-    return advance
-
-
-def _held_map(diagram: Diagram, wiring, k0: int, n: int, layout: _Layout):
-    from cosim.solvers.plan import build_plan, evaluate_step, evaluation_steps, initial_buffers
-
-    settings = diagram.settings
-    h, gauss_seidel = settings.step, settings.coupling == "gauss-seidel"
-    plan = build_plan(wiring, h, settings.substeps)
-    steps = evaluation_steps(wiring, plan)
-    steppers = [(i, step, plan.outputs[i], plan.sources[i]) for i, step in plan.steppers]
-    m = FLOAT_MATH
-
-    def advance(z: np.ndarray) -> np.ndarray:
-        _, values, inputs = initial_buffers(wiring.blocks)
-        x, zs, _ = layout.unpack(z)
-        for (_, block, _), z_i in zip(layout.surrogates, zs):
-            block.z = np.array(z_i, dtype=float)
-        for k in range(k0, k0 + n):
-            t = settings.t_start + k * h
-            for i, out, src in steps:
-                evaluate_step(i, out, src, m, t, x, values, inputs)
-            for i, step, out, src in steppers:
-                u = inputs[i] = [values[b][p][e] for b, p, e in src]
-                x[i] = step(t, x[i], u)
-                if gauss_seidel:
-                    values[i] = out(m, t + h, x[i], u)
-        return layout.pack(x, [b.z for _, b, _ in layout.surrogates], [])
-    return advance
-
-
-def _identified(diagram: Diagram) -> tuple[Diagram, list[tuple[str, int, float]]]:
-    """The diagram with each co-simulation FMU replaced by its identified step map at the
-    diagram's step (``cosim.analysis.cs_fmu_map``), and per FMU (name, order, fit)."""
-    from cosim.analysis.cs_fmu_map import identify
-    from cosim.analysis.evaluation import Evaluator
-
-    fmus = [b for b in diagram.blocks.values() if b.self_stepping]
-    if not fmus:
-        return diagram, []
-    settings = diagram.settings
-    wiring = diagram.check()
-    replaced, identified = dict(diagram.blocks), []
-    try:
-        for block in fmus:
-            block.start(settings.t_start, settings.step)
-        _, inputs = Evaluator(wiring).evaluate(settings.t_start, [
-            list(map(float, b.initial_state)) for b in wiring.blocks])
-        for block in fmus:
-            i = wiring.names.index(block.name)
-            u0 = np.array([e for port in inputs[i] for e in port], dtype=float)
-            realisation = identify(block, settings.t_start, settings.step, u0)
-            replaced[block.name] = SteppedSurrogate(block, realisation)
-            identified.append((block.name, realisation.F.shape[0], realisation.fit))
-    finally:
-        for block in fmus:
-            block.stop()
-    return dataclasses.replace(diagram, blocks=replaced), identified
-
-
 def step_map(diagram: Diagram, point: OperatingPoint | None = None,
              step: float | None = None) -> StepMap:
     """Phi of the master at ``step`` (default the diagram's), about ``point`` (default
@@ -250,7 +121,7 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
                                        t_end=diagram.settings.t_start + 2 * float(step))
         diagram = dataclasses.replace(diagram, settings=settings)
     original = diagram
-    diagram, identified = _identified(diagram)
+    diagram, identified = identified_diagram(diagram)
     wiring = diagram.check()
     point = point or OperatingPoint(t=diagram.settings.t_start)
     h = diagram.settings.step
@@ -265,8 +136,8 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
         roles = block_roles(diagram, wiring)
     surrogates = [(i, block, roles.extrapolation[i] if continuous else 0)
                   for i, block in enumerate(wiring.blocks) if block.self_stepping]
-    layout = _Layout(template, surrogates)
-    make = _continuous_map if continuous else _held_map
+    layout = MapLayout(template, surrogates)
+    make = continuous_map if continuous else held_map
     advance = make(diagram, wiring, k0, n, layout)
     z0 = layout.initial()
     if not z0.size:
@@ -317,70 +188,14 @@ def largest_stable_step(diagram: Diagram, point: OperatingPoint | None = None,
     diagram's step (up to ``largest``, default t_end - t_start) or halving (down to 1e-6 of
     it), then bisection to BISECTION; None when every step tried is unstable. With sampled
     blocks: the largest T_base / N (``sampled_steps``)."""
-    h0 = diagram.settings.step
-
     def stable(h: float) -> bool:
         return step_map(diagram, point, h).verdict != "unstable"
 
-    base = _base_period(diagram)
+    base = base_period(diagram)
     if base is not None:
-        return _largest_divisor_step(stable, base, h0)
+        return largest_divisor_step(stable, base, diagram.settings.step)
     largest = largest or (diagram.settings.t_end - diagram.settings.t_start)
-    if stable(h0):
-        low, high = h0, None
-        while high is None:
-            if low * 2 > largest:
-                return largest if stable(largest) else _bisect(stable, low, largest)
-            if stable(low * 2):
-                low *= 2
-            else:
-                high = low * 2
-        return _bisect(stable, low, high)
-    high = h0
-    while high > h0 * 1e-6:
-        if stable(high / 2):
-            return _bisect(stable, high / 2, high)
-        high /= 2
-    return None
-
-
-def _base_period(diagram: Diagram) -> float | None:
-    """The largest step that divides every sample time (s): the diagram's step times the
-    greatest common divisor of the sample times in steps; None without sampled blocks."""
-    h0 = diagram.settings.step
-    periods = [whole_multiple(o.sample_time, h0) for o in diagram.options.values()
-               if o.sampled]
-    if not periods:
-        return None
-    return h0 * int(np.gcd.reduce([int(p) for p in periods]))
-
-
-#: the largest N tried for a step T_base / N
-MAX_DIVISOR = 1 << 16
-
-
-def _largest_divisor_step(stable, base: float, h0: float) -> float | None:
-    """The largest stable base / N, N = 1, 2, ...: doubling N until stable, then bisection
-    over the integers between (one boundary assumed, as for the step itself)."""
-    if stable(base):
-        return base
-    low = 1                                  # unstable at base / low
-    high = 2
-    while not stable(base / high):
-        low, high = high, high * 2
-        if high > MAX_DIVISOR:
-            return None
-    while high - low > 1:                    # unstable at low, stable at high
-        middle = (low + high) // 2
-        low, high = (low, middle) if stable(base / middle) else (middle, high)
-    return base / high
-
-
-def _bisect(stable, low: float, high: float) -> float:
-    while high - low > BISECTION * low:
-        middle = 0.5 * (low + high)
-        low, high = (middle, high) if stable(middle) else (low, middle)
-    return low
+    return search_step(stable, diagram.settings.step, largest)
 
 
 def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
@@ -399,7 +214,7 @@ def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
         try:
             report["largest_stable_step_s"] = largest_stable_step(diagram, point)
             report["search"] = ("the largest stable step dividing the sample times "
-                                "(T_base / N)" if _base_period(diagram) is not None
+                                "(T_base / N)" if base_period(diagram) is not None
                                 else "doubling then bisection to 0.1 %")
         except LinearizationError as error:
             report["search"] = error.message
