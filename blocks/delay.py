@@ -178,6 +178,12 @@ class TransportDelay(Block):
 
     history_events = True
 
+    @property
+    def event_period(self) -> float:
+        """The period (s) of its time events, the samples of the history (for the
+        stability predictor's hyperperiod, ``cosim.analysis.map_period``)."""
+        return self.p.history_step
+
     def on_event(self, m, t, x, u, d, event):
         if event != TIME_EVENT:
             return None

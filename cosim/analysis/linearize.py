@@ -353,8 +353,8 @@ def operating_point_at(diagram: Diagram, t: float) -> OperatingPoint:
 
 def _recording(outputs, name: str, seen: dict) -> Callable:
     """``outputs`` that also remembers the (t, x) of its latest call."""
-    def recorded(m, t, x, u):
+    def recorded(m, t, x, u, *d):             # d: a hybrid block's discrete state
         if m is FLOAT_MATH:
             seen[name] = (t, [float(v) for v in x])
-        return outputs(m, t, x, u)
+        return outputs(m, t, x, u, *d)
     return recorded

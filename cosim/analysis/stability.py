@@ -46,14 +46,16 @@ import numpy as np
 
 from cosim.analysis.cs_fmu_map import check_identifiable, identified_diagram
 from cosim.analysis.linearize import RELATIVE_STEP, OperatingPoint, central_jacobian
+from cosim.analysis.map_period import map_steps, periods
 from cosim.analysis.master_maps import MapLayout, continuous_map, held_map
 from cosim.analysis.step_search import (
     BISECTION,  # noqa: F401  (the search's resolution, re-exported)
     base_period,
     largest_divisor_step,
+    largest_multiple_step,
+    period_tick,
     search_step,
 )
-from cosim.core.block_options import whole_multiple
 from cosim.core.diagram import Diagram
 from cosim.core.errors import LinearizationError
 
@@ -66,26 +68,31 @@ class StepMap:
     """The linearised one-step map of the master at one step size."""
 
     step_s: float
-    steps: int                      # communication steps the map spans (a sample period)
+    steps: int                      # communication steps the map spans (a hyperperiod)
     phi: np.ndarray
     spectral_radius: float          # per communication step
-    model_radius: float | None      # of the linearised diagram's exact flow, per step
+    model_radius: float | None      # of the exact system over the same span, per step
     verdict: str                    # stable | unstable | marginal
     #: the co-simulation FMUs identified: (name, order of the realisation, relative fit)
     identified: list = dataclasses.field(default_factory=list)
+    #: what ``model_radius`` is the radius of ("" when there is none: against 1)
+    compared_with: str = ""
+    #: hybrid diagrams: each switching block's mode at the point, the smallest |crossing|,
+    #: the discrete-state entries held at their values (label, value), the nominal map's
+    #: events (time, block, kind, name) and the map's state labels
+    modes: list = dataclasses.field(default_factory=list)
+    distance: float = float("inf")
+    held: list = dataclasses.field(default_factory=list)
+    events: list = dataclasses.field(default_factory=list)
+    labels: list = dataclasses.field(default_factory=list)
 
 
-def _period(diagram: Diagram) -> int:
-    """Communication steps in one common period of the sampled blocks (1 if none)."""
-    periods = [1]
-    for name, options in diagram.options.items():
-        if options.sampled:
-            if options.sample_offset:
-                raise LinearizationError(f"block '{name}': the stability predictor starts its "
-                                         f"map at a sample instant of every sampled block; a "
-                                         f"sample_offset is not supported")
-            periods.append(whole_multiple(options.sample_time, diagram.settings.step) or 1)
-    return int(np.lcm.reduce(periods))
+#: the exact reference map of hybrid, multirate and offset diagrams: the continuous
+#: coupling with this many RK4 substeps per substep of the diagram
+REFERENCE_SUBSTEPS = 16
+LINEAR_MODEL = "the linearised diagram's exact flow"
+EXACT_MAP = (f"the exact map over the same span (continuous coupling, RK4 with "
+             f"{REFERENCE_SUBSTEPS} x substeps, sampled blocks at their instants)")
 
 
 def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
@@ -95,6 +102,7 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
     if diagram.settings.step_control is not None:
         raise LinearizationError("the stability predictor needs a fixed step "
                                  "(simulation.step_control is set)")
+    hybrid = _on_hybrid_master(diagram)
     for name, block in diagram.blocks.items():
         if block.self_stepping and block.joins_continuous_system:
             raise LinearizationError(f"block '{name}' ({block.type_name}) is a "
@@ -104,6 +112,10 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
             if not hasattr(block, "fmu"):
                 raise LinearizationError(f"block '{name}' ({block.type_name}) steps itself "
                                          f"and is not an FMU: its state cannot be saved")
+            if hybrid:
+                raise LinearizationError(f"block '{name}' is a co-simulation FMU in a "
+                                         f"diagram with hybrid blocks or sample offsets: "
+                                         f"the predictor does not identify FMUs there")
             check_identifiable(block)
             if point is not None and (point.t != diagram.settings.t_start or point.states):
                 raise LinearizationError(f"block '{name}' is a co-simulation FMU: the "
@@ -111,22 +123,50 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
                                          f"initial state only")
 
 
+def _on_hybrid_master(diagram: Diagram) -> bool:
+    """Whether the map is taken on the hybrid master: hybrid blocks, or sample offsets
+    (the held outputs of blocks between their instants are then part of the state)."""
+    return any(b.is_hybrid for b in diagram.blocks.values()) or any(
+        o.sampled and o.sample_offset for o in diagram.options.values())
+
+
+def _jacobian(function, z0: np.ndarray) -> np.ndarray:
+    try:
+        with np.errstate(all="ignore"):
+            return central_jacobian(function, z0, RELATIVE_STEP * np.maximum(1.0, np.abs(z0)))
+    except (ArithmeticError, ValueError) as error:
+        raise LinearizationError(f"the master's step failed while perturbing the states "
+                                 f"({type(error).__name__}: {error})") from None
+
+
+def _radius(phi: np.ndarray, n: int) -> float:
+    if not phi.size:
+        return 0.0
+    if not np.all(np.isfinite(phi)):
+        return float("inf")
+    return float(np.max(np.abs(np.linalg.eigvals(phi)))) ** (1.0 / n)
+
+
 def step_map(diagram: Diagram, point: OperatingPoint | None = None,
-             step: float | None = None) -> StepMap:
+             step: float | None = None, verdict_only: bool = False) -> StepMap:
     """Phi of the master at ``step`` (default the diagram's), about ``point`` (default
-    t_start and the initial states); see the module doc."""
+    t_start and the initial states); see the module doc. ``verdict_only``: the exact
+    reference map (hybrid, multirate) is not computed when the master's radius is below
+    1 - MARGINAL (stable whatever it is; ``model_radius`` is then None)."""
     _check(diagram, point)
     if step is not None:
         settings = dataclasses.replace(diagram.settings, step=float(step),
                                        t_end=diagram.settings.t_start + 2 * float(step))
         diagram = dataclasses.replace(diagram, settings=settings)
+    point = point or OperatingPoint(t=diagram.settings.t_start)
+    h = diagram.settings.step
+    n = map_steps(diagram)
+    k0 = int(round((point.t - diagram.settings.t_start) / h))
+    if _on_hybrid_master(diagram):
+        return _hybrid_step_map(diagram, point, k0, n, verdict_only)
     original = diagram
     diagram, identified = identified_diagram(diagram)
     wiring = diagram.check()
-    point = point or OperatingPoint(t=diagram.settings.t_start)
-    h = diagram.settings.step
-    n = _period(diagram)
-    k0 = int(round((point.t - diagram.settings.t_start) / h))
     template = [list(map(float, point.states.get(name, block.initial_state)))
                 for name, block in zip(wiring.names, wiring.blocks)]
     continuous = diagram.settings.coupling == "continuous"
@@ -142,18 +182,50 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
     z0 = layout.initial()
     if not z0.size:
         raise LinearizationError("the diagram has no state: its one-step map is empty")
-    try:
-        with np.errstate(all="ignore"):
-            phi = central_jacobian(advance, z0, RELATIVE_STEP * np.maximum(1.0, np.abs(z0)))
-    except (ArithmeticError, ValueError) as error:
-        raise LinearizationError(f"the master's step failed while perturbing the states "
-                                 f"({type(error).__name__}: {error})") from None
+    phi = _jacobian(advance, z0)
     several_rates = len({o.sample_time for o in diagram.options.values() if o.sampled}) > 1
-    model = None if identified or several_rates else model_radius(original, point)
-    if not np.all(np.isfinite(phi)):
-        return StepMap(h, n, phi, float("inf"), model, "unstable", identified)
-    rho = float(np.max(np.abs(np.linalg.eigvals(phi)))) ** (1.0 / n)
-    return StepMap(h, n, phi, rho, model, verdict(rho, model), identified)
+    if identified:
+        model, compared = None, ""
+    elif several_rates:
+        model, compared = None, EXACT_MAP
+        if not (verdict_only and _radius(phi, n) < 1.0 - MARGINAL):
+            model = _exact_map_radius(original, point, k0, n)
+    else:
+        model, compared = model_radius(original, point), LINEAR_MODEL
+    rho = _radius(phi, n)
+    return StepMap(h, n, phi, rho, model, verdict(rho, model), identified, compared)
+
+
+def _hybrid_step_map(diagram: Diagram, point: OperatingPoint, k0: int, n: int,
+                     verdict_only: bool = False) -> StepMap:
+    """The map on the hybrid master (``cosim.analysis.hybrid_map``), against the exact
+    map over the same span."""
+    from cosim.analysis.hybrid_map import hybrid_phi
+
+    found = hybrid_phi(diagram, k0, n, point.states, _jacobian)
+    if not found.kept:
+        raise LinearizationError("the diagram has no state: its one-step map is empty")
+    rho = _radius(found.phi, n)
+    model = None
+    if not (verdict_only and rho < 1.0 - MARGINAL):
+        model = _exact_map_radius(diagram, point, k0, n, found.start)
+    return StepMap(diagram.settings.step, n, found.phi, rho, model, verdict(rho, model),
+                   [], EXACT_MAP, found.modes, found.distance,
+                   [(e.label(), v) for e, v in found.held],
+                   found.events,
+                   [e.label() for e in found.kept])
+
+
+def _exact_map_radius(diagram: Diagram, point: OperatingPoint, k0: int, n: int,
+                      start: dict | None = None) -> float:
+    """Radius per step of the exact map over the same n steps: the continuous coupling,
+    REFERENCE_SUBSTEPS times the substeps, on the hybrid master (EXACT_MAP)."""
+    from cosim.analysis.hybrid_map import hybrid_phi
+
+    settings = dataclasses.replace(diagram.settings, coupling="continuous",
+                                   substeps=diagram.settings.substeps * REFERENCE_SUBSTEPS)
+    exact = dataclasses.replace(diagram, settings=settings)
+    return _radius(hybrid_phi(exact, k0, n, point.states, _jacobian, start).phi, n)
 
 
 def model_radius(diagram: Diagram, point: OperatingPoint) -> float:
@@ -189,13 +261,49 @@ def largest_stable_step(diagram: Diagram, point: OperatingPoint | None = None,
     it), then bisection to BISECTION; None when every step tried is unstable. With sampled
     blocks: the largest T_base / N (``sampled_steps``)."""
     def stable(h: float) -> bool:
-        return step_map(diagram, point, h).verdict != "unstable"
+        return step_map(diagram, point, h, verdict_only=True).verdict != "unstable"
 
     base = base_period(diagram)
     if base is not None:
         return largest_divisor_step(stable, base, diagram.settings.step)
     largest = largest or (diagram.settings.t_end - diagram.settings.t_start)
+    tick = _clock_tick(diagram)
+    if tick is not None:
+        return largest_multiple_step(stable, tick, largest)
     return search_step(stable, diagram.settings.step, largest)
+
+
+def _clock_tick(diagram: Diagram) -> float | None:
+    """The discrete clocks' and recurring time events' common tick (s), or None."""
+    found = periods(diagram)
+    return period_tick([p for _, p, _ in found] + [o for _, _, o in found]) if found \
+        else None
+
+
+def search_kind(diagram: Diagram) -> str:
+    """How ``largest_stable_step`` searches the diagram's step (for the report)."""
+    if base_period(diagram) is not None:
+        return "the largest stable step dividing the sample times (T_base / N)"
+    if _clock_tick(diagram) is not None:
+        return (f"the largest stable multiple M T or divisor T / N of the clocks' common "
+                f"period T = {_clock_tick(diagram):g} s")
+    return "doubling then bisection to 0.1 %"
+
+
+def _local_statement(found: StepMap) -> str | None:
+    """What the prediction is valid for, when the diagram switches (None if it cannot)."""
+    if not (found.modes or found.held or found.events):
+        return None
+    text = ("local: the map is linearised in the modes at the operating point"
+            + (f" ({'; '.join(found.modes)})" if found.modes else "")
+            + (f", with {', '.join(f'{k} = {v:g}' for k, v in found.held)} held" if found.held
+               else "")
+            + "; it holds while no mode changes")
+    if found.events:
+        text += (f"; {len(found.events)} event(s) inside the map's span (first: "
+                 f"{found.events[0][1]} {found.events[0][3]} at t = {found.events[0][0]:g} s): "
+                 f"the map crosses a mode change")
+    return text
 
 
 def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
@@ -209,13 +317,17 @@ def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
               "largest_eigenvalues": [[float(e.real), float(e.imag)] for e in eigenvalues],
               "identified_fmus": [{"block": name, "order": order, "fit": fit}
                                   for name, order, fit in found.identified],
-              "largest_stable_step_s": None, "search": None}
+              "largest_stable_step_s": None, "search": None,
+              "compared_with": found.compared_with or "1 (no model of the diagram)",
+              "modes": found.modes, "nearest_crossing": (None if found.distance == float("inf")
+                                                         else found.distance),
+              "held": [{"entry": label, "value": value} for label, value in found.held],
+              "events_in_map": [list(e) for e in found.events],
+              "local": _local_statement(found)}
     if search:
         try:
             report["largest_stable_step_s"] = largest_stable_step(diagram, point)
-            report["search"] = ("the largest stable step dividing the sample times "
-                                "(T_base / N)" if base_period(diagram) is not None
-                                else "doubling then bisection to 0.1 %")
+            report["search"] = search_kind(diagram)
         except LinearizationError as error:
             report["search"] = error.message
     return report

@@ -76,3 +76,38 @@ def bisect(stable, low: float, high: float) -> float:
         middle = 0.5 * (low + high)
         low, high = (middle, high) if stable(middle) else (low, middle)
     return low
+
+
+def largest_multiple_step(stable, base: float, largest: float) -> float | None:
+    """The largest stable M base (M = 1, 2, ...; up to ``largest``), by doubling M then
+    bisection over the integers; below base: the largest stable base / N. For diagrams
+    whose periods (discrete clocks, recurring time events) allow any step commensurate
+    with them: the map then spans a few steps (``cosim.analysis.map_period``)."""
+    if not stable(base):
+        return largest_divisor_step(stable, base, base)
+    top = max(1, int(largest / base * (1 + 1e-12)))
+    low, high = 1, 2                         # stable at low base
+    while high <= top and stable(base * high):
+        low, high = high, high * 2
+    if high > top:
+        if low == top or stable(base * top):
+            return base * top
+        high = top
+    while high - low > 1:                    # stable at low, unstable at high
+        middle = (low + high) // 2
+        low, high = (middle, high) if stable(base * middle) else (low, middle)
+    return base * low
+
+
+def period_tick(periods: list[float]) -> float | None:
+    """The largest time (s) every period (and offset) is a whole multiple of (None if
+    there is none): the greatest common divisor of them as fractions of 1 ns."""
+    from fractions import Fraction
+    from math import gcd, lcm
+
+    fractions = [Fraction(p).limit_denominator(10 ** 9) for p in periods if p > 0]
+    if not fractions:
+        return None
+    denominator = lcm(*[f.denominator for f in fractions])
+    numerators = [int(f * denominator) for f in fractions]
+    return gcd(*numerators) / denominator

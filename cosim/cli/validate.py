@@ -12,7 +12,7 @@ exit 2; an input declared but never read is a note.
 
 ``--stability``: the co-simulation stability predictor (``cosim.analysis.stability``): the
 spectral radius of the master's one-step map at t_start, the verdict and the largest stable
-step.
+step; on a diagram that switches, the modes the map is linearised in (local).
 """
 from __future__ import annotations
 
@@ -97,15 +97,19 @@ def _stability(args: argparse.Namespace, diagram) -> None:
                          f"to identify them, which runs their native code: add --load")
     report = stability_report(diagram)
     largest = report["largest_stable_step_s"]
-    say(args, f"stability (h = {report['step_s']:g} s, coupling {report['coupling']}): "
-              f"spectral radius of the master's one-step map {report['spectral_radius']:.9g} "
-              + (f"(the linearised diagram's exact flow: {report['model_spectral_radius']:.9g}); "
-                 if report["model_spectral_radius"] is not None else
+    model = report["model_spectral_radius"]
+    say(args, f"stability (h = {report['step_s']:g} s, coupling {report['coupling']}"
+              + (f", map over {report['map_steps']} steps" if report["map_steps"] > 1 else "")
+              + f"): spectral radius of the master's one-step map "
+              f"{report['spectral_radius']:.9g} "
+              + (f"({report['compared_with']}: {model:.9g}); " if model is not None else
                  "(against 1: no linearised model of the diagram to compare with); ")
               + "".join(f"FMU '{f['block']}' identified by its state get/set: order "
                         f"{f['order']}, fit {f['fit']:.1e}; " for f in report["identified_fmus"])
               + f"{report['verdict']}; largest stable step "
               + (f"{largest:.4g} s" if largest is not None else f"- ({report['search']})"))
+    if report["local"]:
+        say(args, f"stability: {report['local']}")
 
 
 def _load_binaries(diagram, fmus: list) -> None:
