@@ -185,13 +185,33 @@ def test_multirate_map_over_the_hyperperiod_is_the_hand_composed_one():
         dx = R * dx + (1 - R) * (dc1 + dc2)
     assert float(found.phi[0, 0]) == pytest.approx(dx, rel=1e-7)
     assert found.spectral_radius == pytest.approx(abs(dx) ** (1 / 60), rel=1e-9)
-    assert found.model_radius is None and found.verdict == "stable"
+    # the verdict compares like with like: against the exact sampled-data map over the
+    # same 60 steps (the plant's flow e^(-h) in place of RK4's R)
+    exact, dc1, dc2 = 1.0, 0.0, 0.0
+    for j in range(60):
+        if j % 20 == 0:
+            dc1 = -K * exact
+        if j % 30 == 0:
+            dc2 = -K * exact
+        exact = np.exp(-h) * exact + (1 - np.exp(-h)) * (dc1 + dc2)
+    assert found.model_radius == pytest.approx(abs(exact) ** (1 / 60), rel=1e-10)
+    assert "exact map over the same span" in found.compared_with
+    assert found.verdict == "stable"
     # and the real run: an affine map over each hyperperiod, so the differences of y at
     # its starts shrink by exactly phi each time
     y = np.asarray(cosim.run(diagram)["plant.y"]).reshape(-1)[::60]
     d = np.diff(y)
     ratios = d[1:10] / d[:9]
     assert ratios == pytest.approx([float(found.phi[0, 0])] * 9, rel=1e-6)
+
+
+def test_multirate_marginal_when_the_exact_system_is_marginal():
+    # an integrator plant the two controllers do not act on (gains 0): the exact map over
+    # the hyperperiod has radius 1, so has the master's: marginal, not unstable
+    text = MULTIRATE.replace("k: [8.0]", "k: [0.0]").replace("A: [[-1.0]]", "A: [[0.0]]")
+    found = step_map(cosim.diagram_from_text(text))
+    assert found.model_radius == pytest.approx(1.0, abs=1e-12)
+    assert found.verdict == "marginal"
 
 
 # a plant pole at -100 rad/s under a controller sampled every 100 ms: RK4 on the plant is
