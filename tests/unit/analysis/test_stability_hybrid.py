@@ -77,7 +77,9 @@ def test_saturated_pid_is_stable_where_the_linear_loop_is_not():
 
 @pytest.mark.slow
 def test_predicts_where_the_jacobi_pid_loop_diverges():
-    diagram = pid_loop()
+    # limits far away: an unstable step really diverges (the divergence bound, 1e6, stops
+    # the run) instead of settling into a cycle at the limits
+    diagram = pid_loop(low=-1e12, high=1e12)
     predicted = largest_stable_step(diagram)
     low, high = 0.2, 0.4                        # the real runs' boundary, by bisection
     assert _settles(diagram, low, 1.0) and not _settles(diagram, high, 1.0)
@@ -158,3 +160,51 @@ def test_validate_stability_states_the_mode(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "stability: local: the map is linearised in the modes at the operating point " \
            "(pid: [0] at the upper limit (high +39, low +41))" in out
+
+
+# two sampled controllers with offsets (200 ms from 50 ms, 300 ms from 100 ms) on 1/(s+1)
+OFFSETS = """
+simulation: {t_end: 30.0, step: 0.01, error_estimate: none, divergence_bound: .inf}
+blocks:
+  r: {type: constant, value: [1.0]}
+  e: {type: sum, signs: "+-", size: 1}
+  c1: {type: gain, k: [8.0], sample_time: 0.2, sample_offset: 0.05}
+  c2: {type: gain, k: [8.0], sample_time: 0.3, sample_offset: 0.1}
+  u: {type: sum, signs: "++", size: 1}
+  plant: {type: state_space, A: [[-1.0]], B: [[1.0]], C: [[1.0]]}
+connections:
+  - [r.y, e.u1]
+  - [plant.y, e.u2]
+  - [e.y, c1.u]
+  - [e.y, c2.u]
+  - [c1.y, u.u1]
+  - [c2.y, u.u2]
+  - [u.y, plant.u]
+"""
+
+
+@pytest.mark.parametrize("gain", [8.0, 30.0])
+def test_sample_offsets_map_against_the_real_run(gain):
+    diagram = cosim.diagram_from_text(OFFSETS.replace("k: [8.0]", f"k: [{gain}]"))
+    found = step_map(diagram)
+    assert found.steps == 60
+    # the state: the plant, and the held outputs of c1 and c2 (at t_start neither is at
+    # an instant: what they hold is what the plant sees until they sample)
+    assert found.labels == ["plant.x[0]", "c1.held[0]", "c2.held[0]"]
+    # the real run: an affine map over each hyperperiod; its state (the plant's output,
+    # the two held outputs) recorded at the hyperperiods' starts, where neither samples:
+    # the differences between them go by exactly phi
+    results = cosim.run(diagram)
+    z = np.column_stack([np.asarray(results[s]).reshape(-1)[::60]
+                         for s in ("plant.y", "c1.y", "c2.y")])
+    differences = np.diff(z, axis=0)
+    for j in range(1, 7):
+        assert found.phi @ differences[j] == pytest.approx(differences[j + 1], rel=1e-6,
+                                                            abs=1e-9)
+    rho = max(abs(np.linalg.eigvals(found.phi)))
+    if gain == 8.0:
+        assert rho < 1 and found.verdict == "stable"
+    else:   # gain 30 at these rates: the exact sampled-data system grows as well, as
+        assert rho > 1 and found.model_radius > 1     # fast: the master adds nothing
+        assert abs(found.spectral_radius - found.model_radius) < 1e-6
+        assert found.verdict == "marginal"
