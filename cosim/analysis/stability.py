@@ -15,16 +15,22 @@ differences on the master's own step, run from perturbed states:
   block advanced with its inputs held; Gauss-Seidel re-evaluating each block's outputs at
   t_k+1 as it goes), on the plan the interpreted engine builds.
 
-The verdict is about what the master adds: rho(Phi) is compared with max(1, rho of the exact
-flow of the linearised diagram over the same time, ``model_radius``: exp(h max Re(poles)),
-or the sampled-data model's poles). ``unstable``: the master's map grows where the model
-does not, or faster; ``marginal``: within ``MARGINAL`` of the bound (an integrator, an
-undamped mode); ``stable``: below. The model's own radius is reported beside it: a
-frozen-time linearisation of a transient can grow by itself (figure2 at t = 0), which is
-not the co-simulation's doing. ``largest_stable_step`` searches the step by doubling and
-bisection (it assumes one boundary between stable and unstable steps); with sampled blocks
-only steps that divide every sample time are possible, T_base / N (T_base the largest step
-dividing them all), and the search is over N.
+The verdict is about what the master adds: rho(Phi) is compared with max(1, the radius of
+the exact system over the same span, ``model_radius``): exp(h max Re(poles)) of the
+linearised diagram or its sampled-data model's poles (one rate, no switching blocks), else
+the exact map over the same hyperperiod (``EXACT_MAP``: the continuous coupling with
+``REFERENCE_SUBSTEPS`` times the substeps, sampled blocks at their instants).
+``unstable``: the master's map grows where the exact system does not, or faster;
+``marginal``: within ``MARGINAL`` of the bound (an integrator, an undamped mode);
+``stable``: below. The exact radius is reported beside it: a frozen-time linearisation of
+a transient can grow by itself (figure2 at t = 0), which is not the co-simulation's doing.
+``largest_stable_step`` searches the step (``cosim.analysis.step_search``).
+
+Hybrid diagrams (switching blocks, discrete states, time events, transport delays) and
+sample offsets: the map is the hybrid master's (``cosim.analysis.hybrid_map``), each
+switching block linearised in its mode at the operating point (stated, with the prediction
+said to be local: ``cosim.analysis.operating_modes``); the map spans the hyperperiod of the
+sampled blocks, discrete clocks and recurring time events (``cosim.analysis.map_period``).
 
 Co-simulation FMUs hold their state inside the FMU: each is identified at the step, from the
 operating point, by its state saved and restored (``cosim.analysis.cs_fmu_map``: a
@@ -34,8 +40,8 @@ map's state also holds each FMU's extrapolation history (the ``extrapolation`` o
 inputs and outputs at the previous communication points: order 0 none, 1 one point, 2
 two), so the map is that of the extrapolation the diagram uses. An FMU diagram has no
 linearised model to compare with (a CS FMU has no equations): the verdict is then against
-1; so is a diagram with blocks sampled at several rates (no multirate sampled-data model is
-built), whose map spans the hyperperiod. Model-exchange FMUs are refused.
+1. CS FMUs are identified at t_start only; model-exchange FMUs, and CS FMUs in hybrid
+diagrams, are refused.
 """
 from __future__ import annotations
 
