@@ -97,6 +97,8 @@ class StepMap:
 #: coupling with this many RK4 substeps per substep of the diagram
 REFERENCE_SUBSTEPS = 16
 LINEAR_MODEL = "the linearised diagram's exact flow"
+#: hybrid maps with more entries than this and clocks are not searched (the cost)
+SEARCH_ENTRIES = 64
 EXACT_MAP = (f"the exact map over the same span (continuous coupling, RK4 with "
              f"{REFERENCE_SUBSTEPS} x substeps, sampled blocks at their instants)")
 
@@ -330,7 +332,12 @@ def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
               "held": [{"entry": label, "value": value} for label, value in found.held],
               "events_in_map": [list(e) for e in found.events],
               "local": _local_statement(found)}
-    if search:
+    if search and len(found.labels) > SEARCH_ENTRIES and _clock_tick(diagram) is not None:
+        report["search"] = (f"not searched: the map has {len(found.labels)} entries and "
+                            f"every step is cut at the clocks' period "
+                            f"{_clock_tick(diagram):g} s (each larger step costs as many "
+                            f"segments); step_map(diagram, step=h) judges one step")
+    elif search:
         try:
             report["largest_stable_step_s"] = largest_stable_step(diagram, point)
             report["search"] = search_kind(diagram)

@@ -208,3 +208,11 @@ def test_sample_offsets_map_against_the_real_run(gain):
         assert rho > 1 and found.model_radius > 1     # fast: the master adds nothing
         assert abs(found.spectral_radius - found.model_radius) < 1e-6
         assert found.verdict == "marginal"
+
+
+def test_a_large_hybrid_map_with_a_clock_is_not_searched():
+    diagram = cosim.diagram_from_text(DELAY_LOOP.replace("step: 0.01", "step: 0.005"))
+    report = stability_report(diagram)     # 3 + 2 + 104 entries, the count held at t = 0
+    assert report["largest_stable_step_s"] is None
+    assert report["search"].startswith("not searched: the map has 108 entries and every "
+                                       "step is cut at the clocks' period 0.005 s")
