@@ -15,16 +15,22 @@ differences on the master's own step, run from perturbed states:
   block advanced with its inputs held; Gauss-Seidel re-evaluating each block's outputs at
   t_k+1 as it goes), on the plan the interpreted engine builds.
 
-The verdict is about what the master adds: rho(Phi) is compared with max(1, rho of the exact
-flow of the linearised diagram over the same time, ``model_radius``: exp(h max Re(poles)),
-or the sampled-data model's poles). ``unstable``: the master's map grows where the model
-does not, or faster; ``marginal``: within ``MARGINAL`` of the bound (an integrator, an
-undamped mode); ``stable``: below. The model's own radius is reported beside it: a
-frozen-time linearisation of a transient can grow by itself (figure2 at t = 0), which is
-not the co-simulation's doing. ``largest_stable_step`` searches the step by doubling and
-bisection (it assumes one boundary between stable and unstable steps); with sampled blocks
-only steps that divide every sample time are possible, T_base / N (T_base the largest step
-dividing them all), and the search is over N.
+The verdict is about what the master adds: rho(Phi) is compared with max(1, the radius of
+the exact system over the same span, ``model_radius``): exp(h max Re(poles)) of the
+linearised diagram or its sampled-data model's poles (one rate, no switching blocks), else
+the exact map over the same hyperperiod (``EXACT_MAP``: the continuous coupling with
+``REFERENCE_SUBSTEPS`` times the substeps, sampled blocks at their instants).
+``unstable``: the master's map grows where the exact system does not, or faster;
+``marginal``: within ``MARGINAL`` of the bound (an integrator, an undamped mode);
+``stable``: below. The exact radius is reported beside it: a frozen-time linearisation of
+a transient can grow by itself (figure2 at t = 0), which is not the co-simulation's doing.
+``largest_stable_step`` searches the step (``cosim.analysis.step_search``).
+
+Hybrid diagrams (switching blocks, discrete states, time events, transport delays) and
+sample offsets: the map is the hybrid master's (``cosim.analysis.hybrid_map``), each
+switching block linearised in its mode at the operating point (stated, with the prediction
+said to be local: ``cosim.analysis.operating_modes``); the map spans the hyperperiod of the
+sampled blocks, discrete clocks and recurring time events (``cosim.analysis.map_period``).
 
 Co-simulation FMUs hold their state inside the FMU: each is identified at the step, from the
 operating point, by its state saved and restored (``cosim.analysis.cs_fmu_map``: a
@@ -34,8 +40,8 @@ map's state also holds each FMU's extrapolation history (the ``extrapolation`` o
 inputs and outputs at the previous communication points: order 0 none, 1 one point, 2
 two), so the map is that of the extrapolation the diagram uses. An FMU diagram has no
 linearised model to compare with (a CS FMU has no equations): the verdict is then against
-1; so is a diagram with blocks sampled at several rates (no multirate sampled-data model is
-built), whose map spans the hyperperiod. Model-exchange FMUs are refused.
+1. CS FMUs are identified at t_start only; model-exchange FMUs, and CS FMUs in hybrid
+diagrams, are refused.
 """
 from __future__ import annotations
 
@@ -44,17 +50,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.analysis.cs_fmu_map import SteppedSurrogate, check_identifiable
+from cosim.analysis.cs_fmu_map import check_identifiable, identified_diagram
 from cosim.analysis.linearize import RELATIVE_STEP, OperatingPoint, central_jacobian
-from cosim.core.block_options import whole_multiple
+from cosim.analysis.map_period import map_steps, periods
+from cosim.analysis.master_maps import MapLayout, continuous_map, held_map
+from cosim.analysis.step_search import (
+    BISECTION,  # noqa: F401  (the search's resolution, re-exported)
+    base_period,
+    largest_divisor_step,
+    largest_multiple_step,
+    period_tick,
+    search_step,
+)
 from cosim.core.diagram import Diagram
 from cosim.core.errors import LinearizationError
-from cosim.core.mathops import FLOAT_MATH
 
 #: |rho - 1| below this is "marginal"
 MARGINAL = 1e-6
-#: relative width the largest stable step is bisected to
-BISECTION = 1e-3
 
 
 @dataclass
@@ -62,26 +74,33 @@ class StepMap:
     """The linearised one-step map of the master at one step size."""
 
     step_s: float
-    steps: int                      # communication steps the map spans (a sample period)
+    steps: int                      # communication steps the map spans (a hyperperiod)
     phi: np.ndarray
     spectral_radius: float          # per communication step
-    model_radius: float | None      # of the linearised diagram's exact flow, per step
+    model_radius: float | None      # of the exact system over the same span, per step
     verdict: str                    # stable | unstable | marginal
     #: the co-simulation FMUs identified: (name, order of the realisation, relative fit)
     identified: list = dataclasses.field(default_factory=list)
+    #: what ``model_radius`` is the radius of ("" when there is none: against 1)
+    compared_with: str = ""
+    #: hybrid diagrams: each switching block's mode at the point, the smallest |crossing|,
+    #: the discrete-state entries held at their values (label, value), the nominal map's
+    #: events (time, block, kind, name) and the map's state labels
+    modes: list = dataclasses.field(default_factory=list)
+    distance: float = float("inf")
+    held: list = dataclasses.field(default_factory=list)
+    events: list = dataclasses.field(default_factory=list)
+    labels: list = dataclasses.field(default_factory=list)
 
 
-def _period(diagram: Diagram) -> int:
-    """Communication steps in one common period of the sampled blocks (1 if none)."""
-    periods = [1]
-    for name, options in diagram.options.items():
-        if options.sampled:
-            if options.sample_offset:
-                raise LinearizationError(f"block '{name}': the stability predictor starts its "
-                                         f"map at a sample instant of every sampled block; a "
-                                         f"sample_offset is not supported")
-            periods.append(whole_multiple(options.sample_time, diagram.settings.step) or 1)
-    return int(np.lcm.reduce(periods))
+#: the exact reference map of hybrid, multirate and offset diagrams: the continuous
+#: coupling with this many RK4 substeps per substep of the diagram
+REFERENCE_SUBSTEPS = 16
+LINEAR_MODEL = "the linearised diagram's exact flow"
+#: hybrid maps with more entries than this and clocks are not searched (the cost)
+SEARCH_ENTRIES = 64
+EXACT_MAP = (f"the exact map over the same span (continuous coupling, RK4 with "
+             f"{REFERENCE_SUBSTEPS} x substeps, sampled blocks at their instants)")
 
 
 def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
@@ -91,6 +110,7 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
     if diagram.settings.step_control is not None:
         raise LinearizationError("the stability predictor needs a fixed step "
                                  "(simulation.step_control is set)")
+    hybrid = _on_hybrid_master(diagram)
     for name, block in diagram.blocks.items():
         if block.self_stepping and block.joins_continuous_system:
             raise LinearizationError(f"block '{name}' ({block.type_name}) is a "
@@ -100,6 +120,10 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
             if not hasattr(block, "fmu"):
                 raise LinearizationError(f"block '{name}' ({block.type_name}) steps itself "
                                          f"and is not an FMU: its state cannot be saved")
+            if hybrid:
+                raise LinearizationError(f"block '{name}' is a co-simulation FMU in a "
+                                         f"diagram with hybrid blocks or sample offsets: "
+                                         f"the predictor does not identify FMUs there")
             check_identifiable(block)
             if point is not None and (point.t != diagram.settings.t_start or point.states):
                 raise LinearizationError(f"block '{name}' is a co-simulation FMU: the "
@@ -107,155 +131,50 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
                                          f"initial state only")
 
 
-def _stack(states: list[list[float]]) -> np.ndarray:
-    return np.array([v for x in states for v in x], dtype=float)
+def _on_hybrid_master(diagram: Diagram) -> bool:
+    """Whether the map is taken on the hybrid master: hybrid blocks, or sample offsets
+    (the held outputs of blocks between their instants are then part of the state)."""
+    return any(b.is_hybrid for b in diagram.blocks.values()) or any(
+        o.sampled and o.sample_offset for o in diagram.options.values())
 
 
-def _unstack(z: np.ndarray, template: list[list[float]]) -> list[list[float]]:
-    out, start = [], 0
-    for x in template:
-        out.append([float(v) for v in z[start:start + len(x)]])
-        start += len(x)
-    return out
-
-
-@dataclass
-class _Layout:
-    """How the map's state vector is cut: the native states (one list per block), then per
-    identified FMU its realisation's state z, then (continuous coupling) its extrapolation
-    history: ``order`` past output points, then ``order`` past input points, newest first."""
-
-    template: list[list[float]]
-    surrogates: list[tuple[int, "SteppedSurrogate", int]]      # (index, block, order)
-
-    def pack(self, x: list[list[float]], zs: list[np.ndarray], histories: list) -> np.ndarray:
-        parts = [_stack(x)] + [np.asarray(z, dtype=float) for z in zs]
-        for ys, us in histories:
-            parts += [np.asarray(v, dtype=float) for v in (*ys, *us)]
-        return np.concatenate(parts) if parts else np.zeros(0)
-
-    def unpack(self, vector: np.ndarray):
-        x = _unstack(vector, self.template)
-        start = sum(len(v) for v in self.template)
-        zs, histories = [], []
-        for _, block, _ in self.surrogates:
-            n = block.state_dimension
-            zs.append(vector[start:start + n])
-            start += n
-        for _, block, order in self.surrogates:
-            n_y, n_u = len(block.realisation.y0), len(block.realisation.u0)
-            ys = [vector[start + j * n_y:start + (j + 1) * n_y] for j in range(order)]
-            start += order * n_y
-            us = [vector[start + j * n_u:start + (j + 1) * n_u] for j in range(order)]
-            start += order * n_u
-            histories.append((ys, us))
-        return x, zs, histories
-
-    def initial(self) -> np.ndarray:
-        zs = [np.zeros(b.state_dimension) for _, b, _ in self.surrogates]
-        histories = [([b.realisation.y0] * order, [b.realisation.u0] * order)
-                     for _, b, order in self.surrogates]
-        return self.pack(self.template, zs, histories)
-
-
-def _continuous_map(diagram: Diagram, wiring, k0: int, n: int, layout: _Layout):
-    from cosim.solvers.continuous import ContinuousMaster
-
-    h, t_start = diagram.settings.step, diagram.settings.t_start
-
-    def advance(z: np.ndarray) -> np.ndarray:
-        master = ContinuousMaster(diagram, wiring)
-        x, zs, histories = layout.unpack(z)
-        master.x[:] = x
-        stepped = {sb.index: sb for sb in master.stepped}
-        for (i, block, order), z_i, (ys, us) in zip(layout.surrogates, zs, histories):
-            block.z = np.array(z_i, dtype=float)
-            for j in reversed(range(order)):            # oldest first
-                t_j = t_start + (k0 - j - 1) * h
-                stepped[i].outputs.push(t_j, [float(v) for v in ys[j]])
-                stepped[i].inputs.push(t_j, [float(v) for v in us[j]])
-        for k in range(k0, k0 + n):
-            master.evaluate(k, every_block=(k == k0))
-            master.step(k)
-        new_histories = [(stepped[i].outputs.values[:order], stepped[i].inputs.values[:order])
-                         for i, _, order in layout.surrogates]
-        return layout.pack(master.x, [b.z for _, b, _ in layout.surrogates], new_histories)
-    return advance
-
-
-def _held_map(diagram: Diagram, wiring, k0: int, n: int, layout: _Layout):
-    from cosim.solvers.plan import build_plan, evaluate_step, evaluation_steps, initial_buffers
-
-    settings = diagram.settings
-    h, gauss_seidel = settings.step, settings.coupling == "gauss-seidel"
-    plan = build_plan(wiring, h, settings.substeps)
-    steps = evaluation_steps(wiring, plan)
-    steppers = [(i, step, plan.outputs[i], plan.sources[i]) for i, step in plan.steppers]
-    m = FLOAT_MATH
-
-    def advance(z: np.ndarray) -> np.ndarray:
-        _, values, inputs = initial_buffers(wiring.blocks)
-        x, zs, _ = layout.unpack(z)
-        for (_, block, _), z_i in zip(layout.surrogates, zs):
-            block.z = np.array(z_i, dtype=float)
-        for k in range(k0, k0 + n):
-            t = settings.t_start + k * h
-            for i, out, src in steps:
-                evaluate_step(i, out, src, m, t, x, values, inputs)
-            for i, step, out, src in steppers:
-                u = inputs[i] = [values[b][p][e] for b, p, e in src]
-                x[i] = step(t, x[i], u)
-                if gauss_seidel:
-                    values[i] = out(m, t + h, x[i], u)
-        return layout.pack(x, [b.z for _, b, _ in layout.surrogates], [])
-    return advance
-
-
-def _identified(diagram: Diagram) -> tuple[Diagram, list[tuple[str, int, float]]]:
-    """The diagram with each co-simulation FMU replaced by its identified step map at the
-    diagram's step (``cosim.analysis.cs_fmu_map``), and per FMU (name, order, fit)."""
-    from cosim.analysis.cs_fmu_map import identify
-    from cosim.analysis.evaluation import Evaluator
-
-    fmus = [b for b in diagram.blocks.values() if b.self_stepping]
-    if not fmus:
-        return diagram, []
-    settings = diagram.settings
-    wiring = diagram.check()
-    replaced, identified = dict(diagram.blocks), []
+def _jacobian(function, z0: np.ndarray) -> np.ndarray:
     try:
-        for block in fmus:
-            block.start(settings.t_start, settings.step)
-        _, inputs = Evaluator(wiring).evaluate(settings.t_start, [
-            list(map(float, b.initial_state)) for b in wiring.blocks])
-        for block in fmus:
-            i = wiring.names.index(block.name)
-            u0 = np.array([e for port in inputs[i] for e in port], dtype=float)
-            realisation = identify(block, settings.t_start, settings.step, u0)
-            replaced[block.name] = SteppedSurrogate(block, realisation)
-            identified.append((block.name, realisation.F.shape[0], realisation.fit))
-    finally:
-        for block in fmus:
-            block.stop()
-    return dataclasses.replace(diagram, blocks=replaced), identified
+        with np.errstate(all="ignore"):
+            return central_jacobian(function, z0, RELATIVE_STEP * np.maximum(1.0, np.abs(z0)))
+    except (ArithmeticError, ValueError) as error:
+        raise LinearizationError(f"the master's step failed while perturbing the states "
+                                 f"({type(error).__name__}: {error})") from None
+
+
+def _radius(phi: np.ndarray, n: int) -> float:
+    if not phi.size:
+        return 0.0
+    if not np.all(np.isfinite(phi)):
+        return float("inf")
+    return float(np.max(np.abs(np.linalg.eigvals(phi)))) ** (1.0 / n)
 
 
 def step_map(diagram: Diagram, point: OperatingPoint | None = None,
-             step: float | None = None) -> StepMap:
+             step: float | None = None, verdict_only: bool = False) -> StepMap:
     """Phi of the master at ``step`` (default the diagram's), about ``point`` (default
-    t_start and the initial states); see the module doc."""
+    t_start and the initial states); see the module doc. ``verdict_only``: the exact
+    reference map (hybrid, multirate) is not computed when the master's radius is below
+    1 - MARGINAL (stable whatever it is; ``model_radius`` is then None)."""
     _check(diagram, point)
     if step is not None:
         settings = dataclasses.replace(diagram.settings, step=float(step),
                                        t_end=diagram.settings.t_start + 2 * float(step))
         diagram = dataclasses.replace(diagram, settings=settings)
-    original = diagram
-    diagram, identified = _identified(diagram)
-    wiring = diagram.check()
     point = point or OperatingPoint(t=diagram.settings.t_start)
     h = diagram.settings.step
-    n = _period(diagram)
+    n = map_steps(diagram)
     k0 = int(round((point.t - diagram.settings.t_start) / h))
+    if _on_hybrid_master(diagram):
+        return _hybrid_step_map(diagram, point, k0, n, verdict_only)
+    original = diagram
+    diagram, identified = identified_diagram(diagram)
+    wiring = diagram.check()
     template = [list(map(float, point.states.get(name, block.initial_state)))
                 for name, block in zip(wiring.names, wiring.blocks)]
     continuous = diagram.settings.coupling == "continuous"
@@ -265,24 +184,56 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
         roles = block_roles(diagram, wiring)
     surrogates = [(i, block, roles.extrapolation[i] if continuous else 0)
                   for i, block in enumerate(wiring.blocks) if block.self_stepping]
-    layout = _Layout(template, surrogates)
-    make = _continuous_map if continuous else _held_map
+    layout = MapLayout(template, surrogates)
+    make = continuous_map if continuous else held_map
     advance = make(diagram, wiring, k0, n, layout)
     z0 = layout.initial()
     if not z0.size:
         raise LinearizationError("the diagram has no state: its one-step map is empty")
-    try:
-        with np.errstate(all="ignore"):
-            phi = central_jacobian(advance, z0, RELATIVE_STEP * np.maximum(1.0, np.abs(z0)))
-    except (ArithmeticError, ValueError) as error:
-        raise LinearizationError(f"the master's step failed while perturbing the states "
-                                 f"({type(error).__name__}: {error})") from None
+    phi = _jacobian(advance, z0)
     several_rates = len({o.sample_time for o in diagram.options.values() if o.sampled}) > 1
-    model = None if identified or several_rates else model_radius(original, point)
-    if not np.all(np.isfinite(phi)):
-        return StepMap(h, n, phi, float("inf"), model, "unstable", identified)
-    rho = float(np.max(np.abs(np.linalg.eigvals(phi)))) ** (1.0 / n)
-    return StepMap(h, n, phi, rho, model, verdict(rho, model), identified)
+    if identified:
+        model, compared = None, ""
+    elif several_rates:
+        model, compared = None, EXACT_MAP
+        if not (verdict_only and _radius(phi, n) < 1.0 - MARGINAL):
+            model = _exact_map_radius(original, point, k0, n)
+    else:
+        model, compared = model_radius(original, point), LINEAR_MODEL
+    rho = _radius(phi, n)
+    return StepMap(h, n, phi, rho, model, verdict(rho, model), identified, compared)
+
+
+def _hybrid_step_map(diagram: Diagram, point: OperatingPoint, k0: int, n: int,
+                     verdict_only: bool = False) -> StepMap:
+    """The map on the hybrid master (``cosim.analysis.hybrid_map``), against the exact
+    map over the same span."""
+    from cosim.analysis.hybrid_map import hybrid_phi
+
+    found = hybrid_phi(diagram, k0, n, point.states, _jacobian)
+    if not found.kept:
+        raise LinearizationError("the diagram has no state: its one-step map is empty")
+    rho = _radius(found.phi, n)
+    model = None
+    if not (verdict_only and rho < 1.0 - MARGINAL):
+        model = _exact_map_radius(diagram, point, k0, n, found.start)
+    return StepMap(diagram.settings.step, n, found.phi, rho, model, verdict(rho, model),
+                   [], EXACT_MAP, found.modes, found.distance,
+                   [(e.label(), v) for e, v in found.held],
+                   found.events,
+                   [e.label() for e in found.kept])
+
+
+def _exact_map_radius(diagram: Diagram, point: OperatingPoint, k0: int, n: int,
+                      start: dict | None = None) -> float:
+    """Radius per step of the exact map over the same n steps: the continuous coupling,
+    REFERENCE_SUBSTEPS times the substeps, on the hybrid master (EXACT_MAP)."""
+    from cosim.analysis.hybrid_map import hybrid_phi
+
+    settings = dataclasses.replace(diagram.settings, coupling="continuous",
+                                   substeps=diagram.settings.substeps * REFERENCE_SUBSTEPS)
+    exact = dataclasses.replace(diagram, settings=settings)
+    return _radius(hybrid_phi(exact, k0, n, point.states, _jacobian, start).phi, n)
 
 
 def model_radius(diagram: Diagram, point: OperatingPoint) -> float:
@@ -317,70 +268,50 @@ def largest_stable_step(diagram: Diagram, point: OperatingPoint | None = None,
     diagram's step (up to ``largest``, default t_end - t_start) or halving (down to 1e-6 of
     it), then bisection to BISECTION; None when every step tried is unstable. With sampled
     blocks: the largest T_base / N (``sampled_steps``)."""
-    h0 = diagram.settings.step
-
     def stable(h: float) -> bool:
-        return step_map(diagram, point, h).verdict != "unstable"
+        return step_map(diagram, point, h, verdict_only=True).verdict != "unstable"
 
-    base = _base_period(diagram)
+    base = base_period(diagram)
     if base is not None:
-        return _largest_divisor_step(stable, base, h0)
+        return largest_divisor_step(stable, base, diagram.settings.step)
     largest = largest or (diagram.settings.t_end - diagram.settings.t_start)
-    if stable(h0):
-        low, high = h0, None
-        while high is None:
-            if low * 2 > largest:
-                return largest if stable(largest) else _bisect(stable, low, largest)
-            if stable(low * 2):
-                low *= 2
-            else:
-                high = low * 2
-        return _bisect(stable, low, high)
-    high = h0
-    while high > h0 * 1e-6:
-        if stable(high / 2):
-            return _bisect(stable, high / 2, high)
-        high /= 2
-    return None
+    tick = _clock_tick(diagram)
+    if tick is not None:
+        return largest_multiple_step(stable, tick, largest)
+    return search_step(stable, diagram.settings.step, largest)
 
 
-def _base_period(diagram: Diagram) -> float | None:
-    """The largest step that divides every sample time (s): the diagram's step times the
-    greatest common divisor of the sample times in steps; None without sampled blocks."""
-    h0 = diagram.settings.step
-    periods = [whole_multiple(o.sample_time, h0) for o in diagram.options.values()
-               if o.sampled]
-    if not periods:
+def _clock_tick(diagram: Diagram) -> float | None:
+    """The discrete clocks' and recurring time events' common tick (s), or None."""
+    found = periods(diagram)
+    return period_tick([p for _, p, _ in found] + [o for _, _, o in found]) if found \
+        else None
+
+
+def search_kind(diagram: Diagram) -> str:
+    """How ``largest_stable_step`` searches the diagram's step (for the report)."""
+    if base_period(diagram) is not None:
+        return "the largest stable step dividing the sample times (T_base / N)"
+    if _clock_tick(diagram) is not None:
+        return (f"the largest stable multiple M T or divisor T / N of the clocks' common "
+                f"period T = {_clock_tick(diagram):g} s")
+    return "doubling then bisection to 0.1 %"
+
+
+def _local_statement(found: StepMap) -> str | None:
+    """What the prediction is valid for, when the diagram switches (None if it cannot)."""
+    if not (found.modes or found.held or found.events):
         return None
-    return h0 * int(np.gcd.reduce([int(p) for p in periods]))
-
-
-#: the largest N tried for a step T_base / N
-MAX_DIVISOR = 1 << 16
-
-
-def _largest_divisor_step(stable, base: float, h0: float) -> float | None:
-    """The largest stable base / N, N = 1, 2, ...: doubling N until stable, then bisection
-    over the integers between (one boundary assumed, as for the step itself)."""
-    if stable(base):
-        return base
-    low = 1                                  # unstable at base / low
-    high = 2
-    while not stable(base / high):
-        low, high = high, high * 2
-        if high > MAX_DIVISOR:
-            return None
-    while high - low > 1:                    # unstable at low, stable at high
-        middle = (low + high) // 2
-        low, high = (low, middle) if stable(base / middle) else (middle, high)
-    return base / high
-
-
-def _bisect(stable, low: float, high: float) -> float:
-    while high - low > BISECTION * low:
-        middle = 0.5 * (low + high)
-        low, high = (middle, high) if stable(middle) else (low, middle)
-    return low
+    text = ("local: the map is linearised in the modes at the operating point"
+            + (f" ({'; '.join(found.modes)})" if found.modes else "")
+            + (f", with {', '.join(f'{k} = {v:g}' for k, v in found.held)} held" if found.held
+               else "")
+            + "; it holds while no mode changes")
+    if found.events:
+        text += (f"; {len(found.events)} event(s) inside the map's span (first: "
+                 f"{found.events[0][1]} {found.events[0][3]} at t = {found.events[0][0]:g} s): "
+                 f"the map crosses a mode change")
+    return text
 
 
 def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
@@ -394,13 +325,22 @@ def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
               "largest_eigenvalues": [[float(e.real), float(e.imag)] for e in eigenvalues],
               "identified_fmus": [{"block": name, "order": order, "fit": fit}
                                   for name, order, fit in found.identified],
-              "largest_stable_step_s": None, "search": None}
-    if search:
+              "largest_stable_step_s": None, "search": None,
+              "compared_with": found.compared_with or "1 (no model of the diagram)",
+              "modes": found.modes, "nearest_crossing": (None if found.distance == float("inf")
+                                                         else found.distance),
+              "held": [{"entry": label, "value": value} for label, value in found.held],
+              "events_in_map": [list(e) for e in found.events],
+              "local": _local_statement(found)}
+    if search and len(found.labels) > SEARCH_ENTRIES and _clock_tick(diagram) is not None:
+        report["search"] = (f"not searched: the map has {len(found.labels)} entries and "
+                            f"every step is cut at the clocks' period "
+                            f"{_clock_tick(diagram):g} s (each larger step costs as many "
+                            f"segments); step_map(diagram, step=h) judges one step")
+    elif search:
         try:
             report["largest_stable_step_s"] = largest_stable_step(diagram, point)
-            report["search"] = ("the largest stable step dividing the sample times "
-                                "(T_base / N)" if _base_period(diagram) is not None
-                                else "doubling then bisection to 0.1 %")
+            report["search"] = search_kind(diagram)
         except LinearizationError as error:
             report["search"] = error.message
     return report
