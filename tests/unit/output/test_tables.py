@@ -10,7 +10,8 @@ import pytest
 
 from cosim.core.errors import RunFolderError, UsageError
 from cosim.output.results import Results
-from cosim.output.tables import TABLE_FILES, check_format, table_file, write_table
+from cosim.output.tables import (TABLE_FILES, check_format, deflate_module, table_file,
+                                 write_gzip, write_table)
 from cosim.output.writer import write_outputs
 
 
@@ -49,6 +50,27 @@ def test_csv_gz_holds_the_csv_bytes_and_the_same_run_gives_the_same_file(tmp_pat
     first = (tmp_path / "results.csv.gz").read_bytes()
     write_table(results, tmp_path / "results.csv.gz", "csv.gz", 6)
     assert (tmp_path / "results.csv.gz").read_bytes() == first      # no time stamp
+
+
+@pytest.mark.parametrize("prefer_isal", [True, False])
+def test_either_deflate_writes_a_standard_gzip_of_the_same_text(tmp_path, prefer_isal):
+    deflate = deflate_module(prefer_isal)
+    blocks = list(_results().csv_bytes(6)) * 40          # several blocks, ~100 kB
+    write_gzip(blocks, tmp_path / "t.csv.gz", deflate)
+    packed = (tmp_path / "t.csv.gz").read_bytes()
+    assert packed[:4] == b"\x1f\x8b\x08\x00"              # gzip, deflate, no name
+    assert packed[4:8] == b"\x00" * 4                      # time stamp 0
+    assert gzip.decompress(packed) == b"".join(blocks)
+    with gzip.open(tmp_path / "t.csv.gz", "rb") as stream:  # what numpy's loadtxt opens
+        assert stream.read() == b"".join(blocks)
+    assert len(packed) < 0.6 * len(b"".join(blocks))
+
+
+def test_isal_is_the_deflate_where_it_is_installed():
+    isal_zlib = pytest.importorskip("isal.isal_zlib")
+    assert deflate_module() is isal_zlib
+    import zlib
+    assert deflate_module(prefer_isal=False) is zlib
 
 
 def test_parquet_stores_every_float_whatever_the_precision(tmp_path):
