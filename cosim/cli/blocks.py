@@ -4,7 +4,6 @@ library, an entry point, the diagram's ``library:``, cosim's own ``fmu``, ``ssp`
 from __future__ import annotations
 
 import argparse
-import json
 
 from cosim.cli.common import EXIT_OK
 
@@ -12,6 +11,7 @@ from cosim.cli.common import EXIT_OK
 def command_blocks(args: argparse.Namespace) -> int:
     """List every block type: its origin and doc line, then each parameter with kind, unit
     and default. With a diagram, the types of its ``library:`` too."""
+    import json
     from pathlib import Path
 
     from cosim.core.block import REQUIRED

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import logging
 import signal
 import sys
 import threading
@@ -125,48 +124,6 @@ def add_verbosity_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
                        help="print only errors (and what the command is for: a table, "
                             "a schema)")
-
-
-class ConsoleHandler(logging.StreamHandler):
-    """A log handler writing to whatever ``sys.stderr`` is when a message comes."""
-
-    @property
-    def stream(self):
-        return sys.stderr
-
-    @stream.setter
-    def stream(self, value) -> None:
-        pass
-
-
-def remove_console_logging() -> None:
-    """Remove what ``configure_logging`` added (at the end of a command)."""
-    logger = logging.getLogger("cosim")
-    for handler in [h for h in logger.handlers if isinstance(h, ConsoleHandler)]:
-        logger.removeHandler(handler)
-    logger.setLevel(logging.NOTSET)
-    logger.propagate = True
-
-
-def configure_logging(args: argparse.Namespace) -> None:
-    """Log ``cosim`` messages to stderr: warnings by default, more with -v (the FMUs' own
-    messages too), errors only with -q (run.log, where a command writes one, keeps
-    everything)."""
-    verbose = getattr(args, "verbose", 0)
-    level = logging.ERROR if is_quiet(args) else max(logging.WARNING - 10 * verbose,
-                                                    logging.DEBUG)
-    remove_console_logging()
-    logger = logging.getLogger("cosim")
-    handler = ConsoleHandler()
-    handler.setLevel(level)
-    if not verbose:     # an FMU's own messages: in run.log, and in a failure's message
-        handler.addFilter(lambda record: not record.name.startswith("cosim.fmi"))
-    handler.setFormatter(logging.Formatter("cosim: %(levelname)s: %(message)s"
-                                           if level > logging.DEBUG else
-                                           "cosim: %(levelname)s: %(name)s: %(message)s"))
-    logger.addHandler(handler)
-    logger.setLevel(level)
-    logger.propagate = False
 
 
 def is_quiet(args: argparse.Namespace) -> bool:

@@ -9,7 +9,6 @@ from pathlib import Path
 
 from cosim.cli.common import EXIT_OK, add_replace_option, add_set_option, overrides, say
 from cosim.core.errors import UsageError
-from cosim.output.folder import check_output_file, write_atomic
 
 FORMATS = ("svg", "png", "pdf")
 
@@ -24,6 +23,7 @@ def output_path(text: str | None, diagram: str, force: bool = False) -> Path:
                          f"suffix: .{', .'.join(FORMATS)}")
     if not path.parent.is_dir():
         raise UsageError(f"cosim draw: -o {path}: no folder {path.parent}")
+    from cosim.output.folder import check_output_file
     check_output_file(path, force)         # the output policy: before any work
     return path
 
@@ -32,6 +32,7 @@ def command_draw(args: argparse.Namespace) -> int:
     """Load the diagram and draw it."""
     from cosim.loading.loader import load_diagram
     from cosim.output.drawing import draw
+    from cosim.output.folder import write_atomic
 
     path = output_path(args.output, args.diagram, args.force)
     diagram = load_diagram(args.diagram, overrides(args.set))

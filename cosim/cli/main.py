@@ -19,11 +19,9 @@ from cosim.cli.common import (
     EXIT_OK,
     Parser,
     add_verbosity_options,
-    configure_logging,
     interrupted_status,
     printable,
     raise_terminated,
-    remove_console_logging,
 )
 from cosim.core.errors import CosimError, signal_name
 
@@ -84,6 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         with terminate_as_interrupt():           # first: SIGTERM while parsing is caught too
             parser = build_parser()
             args = parser.parse_args(argv)
+            from cosim.cli.console_log import configure_logging
             configure_logging(args)
             return args.handler(args)
     except VersionShown:
@@ -99,4 +98,5 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cosim: interrupted by {name}", file=sys.stderr)
         return interrupted_status(name)
     finally:
-        remove_console_logging()
+        if "cosim.cli.console_log" in sys.modules:      # not imported: nothing to remove
+            sys.modules["cosim.cli.console_log"].remove_console_logging()

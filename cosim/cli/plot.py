@@ -8,7 +8,6 @@ from pathlib import Path
 
 from cosim.cli.common import EXIT_OK, add_replace_option, say
 from cosim.core.errors import RunFolderError, UsageError
-from cosim.output.folder import check_output_file, write_atomic
 
 FORMATS = ("png", "svg", "pdf")
 
@@ -40,12 +39,14 @@ def _output(args: argparse.Namespace, folders: list[str], signals: list[str]) ->
         raise UsageError(f"cosim plot: -o {path}: expected a .png, .svg or .pdf file")
     if not path.parent.is_dir():
         raise UsageError(f"cosim plot: -o {path}: no folder {path.parent}")
+    from cosim.output.folder import check_output_file
     check_output_file(path, args.force)    # the output policy: before any work
     return path
 
 
 def command_plot(args: argparse.Namespace) -> int:
     """Read the runs, check the signals and the window, draw."""
+    from cosim.output.folder import write_atomic
     from cosim.output.viewer import plot_runs, read_runs
 
     folders, signals = _runs_and_signals(args)

@@ -9,8 +9,8 @@ import argparse
 import sys
 
 from cosim.cli.common import EXIT_OK, add_force_option, interrupted_status, is_quiet, say
-from cosim.core.settings import SOLVERS
-from cosim.paper.configurations import INITS
+from cosim.core.names import SOLVERS
+from cosim.paper import INITS
 
 
 def register(subparsers) -> None:

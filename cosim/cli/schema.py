@@ -3,7 +3,6 @@ block library and the run settings (for editors: see the README's modeline)."""
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from cosim.cli.common import EXIT_OK, add_replace_option
@@ -12,8 +11,9 @@ from cosim.core.errors import UsageError
 
 def command_schema(args: argparse.Namespace) -> int:
     """Print (or write) the schema."""
-    from cosim.loading.schema import diagram_schema
+    import json
 
+    from cosim.loading.schema import diagram_schema
     from cosim.output.folder import check_output_file, write_atomic
 
     if args.output and not Path(args.output).parent.is_dir():

@@ -12,7 +12,6 @@ Exit status 0 when every case has a row (whatever their status), 2 for bad argum
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -124,6 +123,8 @@ def _plot(folder: Path, metric: str, x: str | None, y: str | None, image: str | 
           force: bool = False) -> Path:
     """Plot ``metric`` of the sweep in ``folder`` into ``image`` (the output policy: an
     existing file only with ``force``, written atomically)."""
+    import json
+
     from cosim.core.errors import SweepError
     from cosim.output.folder import check_output_file, write_atomic
     from cosim.sweep.plots import plot_heatmap, plot_metric

@@ -6,8 +6,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from cosim.core.errors import DiagramError, SettingError
-
-SOLVERS = ("cosim", "monolithic")
+from cosim.core.names import SOLVERS
 #: how blocks are coupled over a communication step (docs/master.md):
 #: continuous  blocks with continuous state and the fed-through blocks between them solved
 #:             together as one ODE (their outputs re-evaluated at every stage of the method);

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
+from cosim.paper import INITS  # noqa: F401  (the paper's own name for it, kept here too)
+
 if TYPE_CHECKING:
     from cosim.core.diagram import Diagram
     from cosim.output.results import Results
@@ -17,7 +19,6 @@ if TYPE_CHECKING:
 PAPER_DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams" / "paper"
 #: the start-up transient is over by then (s): errors and averages are taken from here on
 SETTLED_AFTER = 5.0
-INITS = ("rest", "trajectory")
 
 
 
