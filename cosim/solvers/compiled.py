@@ -40,7 +40,8 @@ from cosim.codegen.c_runtime import HYBRID_RUNTIME, hybrid_runtime_source, runti
 from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
 from cosim.codegen.hybrid_schedule import HybridSchedule
 from cosim.codegen.group_model import GroupModel, ParamSlot, group_model
-from cosim.codegen.symbolic import Expr, Symbol, constant, substitute
+from cosim.codegen.parameter_slots import parameter_rewriter
+from cosim.codegen.symbolic import Expr, Symbol, constant
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.archives import private_folder
 from cosim.core.diagram import Diagram, Wiring
@@ -103,45 +104,14 @@ def with_derived_parameters(model: GroupModel) -> GroupModel:
     loop then loads them instead of computing them at every stage."""
     count = len(model.params)
     parameters = {Symbol("p", (k,)): constant(slot.value) for k, slot in enumerate(model.params)}
-    kinds: dict[int, str] = {}
-    rewritten: dict[int, Expr] = {}
-    derived: dict[tuple, int] = {}
     slots: list[ParamSlot] = []
-    fold_memo: dict = {}
 
-    def kind(e: Expr) -> str:          # const, param (parameters and constants) or other
-        found = kinds.get(id(e))
-        if found is None:
-            if e.op == "const":
-                found = "const"
-            elif e.op == "sym":
-                found = "param" if e.value in parameters else "other"
-            else:
-                parts = {kind(a) for a in e.args}
-                found = "other" if "other" in parts else "param" if "param" in parts \
-                    else "const"
-            kinds[id(e)] = found
-        return found
+    def new_slot(e: Expr, value: float) -> Expr:
+        slots.append(ParamSlot(name=f"(derived {len(slots)})", block="", param="",
+                               index=None, value=value, derived=e))
+        return Expr("sym", value=Symbol("p", (count + len(slots) - 1,)))
 
-    def rewrite(e: Expr) -> Expr:
-        done = rewritten.get(id(e))
-        if done is not None:
-            return done
-        if e.op in ("const", "sym"):
-            result = e
-        elif kind(e) == "param":
-            if e.key not in derived:
-                value = substitute(e, parameters, fold_memo)
-                derived[e.key] = count + len(slots)
-                slots.append(ParamSlot(name=f"(derived {len(slots)})", block="", param="",
-                                       index=None, value=float(value.value),
-                                       derived=e))
-            result = Expr("sym", value=Symbol("p", (derived[e.key],)))
-        else:
-            result = Expr(e.op, tuple(rewrite(a) for a in e.args), e.value)
-        rewritten[id(e)] = result
-        return result
-
+    rewrite = parameter_rewriter(parameters, new_slot, lone_parameters=False)
     outputs = [rewrite(e) for e in model.output_exprs]
     derivatives = [rewrite(e) for e in model.derivative_exprs]
     steppers = [replace(s, input_exprs=[rewrite(e) for e in s.input_exprs],

@@ -42,6 +42,7 @@ from cosim.codegen.method_tracing import (
     stage_derivative,
     trace_method,
 )
+from cosim.codegen.parameter_slots import parameter_rewriter
 from cosim.codegen.python_emitter import RUNTIME, Writer, depends_on, emit, inline, literal
 from cosim.codegen.symbolic import (
     Symbol,
@@ -49,7 +50,6 @@ from cosim.codegen.symbolic import (
     as_expr,
     constant,
     nodes_in_order,
-    substitute,
     symbol,
     trace_block,
 )
@@ -309,44 +309,12 @@ def _parameter_slots(traced: TracedBlock, slots: list[float]) -> TracedBlock:
                            for i, v in enumerate(value)})
         else:
             values[Symbol("param", (name,))] = constant(float(value))
-    kinds: dict[int, str] = {}
-    done: dict[int, Any] = {}
-    made: dict[tuple, int] = {}
-    memo: dict = {}
 
-    def kind(e) -> str:
-        found = kinds.get(id(e))
-        if found is None:
-            if e.op == "const":
-                found = "const"
-            elif e.op == "sym":
-                found = "param" if e.value in values else "other"
-            else:
-                parts = {kind(a) for a in e.args}
-                found = "other" if "other" in parts else "param" if "param" in parts \
-                    else "const"
-            kinds[id(e)] = found
-        return found
+    def new_slot(e, value: float):
+        slots.append(value)
+        return symbol("slot", len(slots) - 1)
 
-    def rewrite(e):
-        result = done.get(id(e))
-        if result is not None:
-            return result
-        if e.op == "const" or (e.op == "sym" and e.value not in values):
-            result = e
-        elif kind(e) == "param":
-            if e.key not in made:
-                folded = substitute(e, values, memo)
-                if folded.op != "const":             # x / 0 is not folded: keep it so
-                    raise TracingError("a parameter expression that does not fold")
-                made[e.key] = len(slots)
-                slots.append(float(folded.value))
-            result = symbol("slot", made[e.key])
-        else:
-            result = type(e)(e.op, tuple(rewrite(a) for a in e.args), e.value)
-        done[id(e)] = result
-        return result
-
+    rewrite = parameter_rewriter(values, new_slot, lone_parameters=True)
     return TracedBlock(traced.block, [[rewrite(e) for e in port] for port in traced.outputs],
                        [rewrite(e) for e in traced.derivatives], traced.parameters)
 
