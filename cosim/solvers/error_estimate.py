@@ -4,13 +4,15 @@
 coupling, engine and blocks): half the run's work. Per recorded signal, with D_1 the
 largest difference |y_h - y_2h| on the 2h grid, a scheme of order p has y_2h - y_h =
 e (2^p - 1), so the run's error is e = D_1 / (2^p - 1), with p the order the diagram's
-structure gives (``expected_order``): RK4 over the continuous system 4; 2 where a block's
-traced equations have a kink (``m.sat``, ``clip``, ``abs``, ``min``/``max``, ``sgn``,
-``where``, ``floor``/``ceil``/``round``: RK4 loses its order at each crossing; on figure2,
-whose controller saturates, the order between h and 2h is 1.6 to 3.2 per signal, and 2
-puts every signal's estimate within 0.67 .. 2.7x of the true error, where 4 would be 7x
-under it on torque.y); a co-simulation FMU with extrapolation of order q min(q + 1, 2);
-held inputs (Jacobi, Gauss-Seidel) 1. tests/system/test_error_estimate.py holds the
+structure and the run give (``expected_order``): RK4 over the continuous system 4; 2 where
+a block's traced equations have a kink (``m.sat``, ``clip``, ``abs``, ``min``/``max``,
+``sgn``, ``where``, ``floor``/``ceil``/``round``) that the run crossed (its branch changed
+between recorded rows, ``cosim.solvers.kinks``): RK4 loses its order at each crossing; on
+figure2, whose controller saturates, the order between h and 2h is 1.6 to 3.2 per signal,
+and 2 puts every signal's estimate within 0.67 .. 2.7x of the true error, where 4 would
+be 7x under it on torque.y; a kink never crossed (``abs(x + 10)``, ``|x| < 1``) leaves
+order 4); a co-simulation FMU with extrapolation of order q min(q + 1, 2); held inputs
+(Jacobi, Gauss-Seidel) 1. tests/system/test_error_estimate.py holds the
 measured factors.
 
 ``observed`` (the default before 2026-12-24) also repeats the run at 8h: 0.5 + 0.125 =
@@ -48,6 +50,7 @@ from cosim.core.block_options import DEFAULT_EXTRAPOLATION
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import CosimError
 from cosim.output.results import Results
+from cosim.solvers.kinks import KINKED_FUNCTIONS, kinks_crossed
 
 #: a difference this large against the signal's size means no convergent regime
 UNRELIABLE_FRACTION = 0.1
@@ -56,22 +59,21 @@ UNRELIABLE_FRACTION = 0.1
 Runner = Callable[[Diagram], Results]
 
 
-#: the math functions whose derivative jumps somewhere (``cosim.core.mathops``): RK4 over
-#: equations that use one reaches about order 2 (module docstring)
-KINKED_FUNCTIONS = frozenset({"abs", "min", "max", "sat", "sgn", "where", "clip", "floor",
-                              "ceil", "round"})
-#: the order assumed where the equations have a kink
+#: the order assumed where the equations have a kink the run crossed (RK4 over equations
+#: with one reaches about order 2: module docstring; ``KINKED_FUNCTIONS`` lists them)
 KINKED_ORDER = 2
 
 
-def expected_order(diagram: Diagram, wiring: Wiring) -> int:
+def expected_order(diagram: Diagram, wiring: Wiring, results: Results | None = None) -> int:
     """The order in h the coupling and method should give for this diagram: RK4 over the
-    continuous system 4, 2 where a traced equation has a kink (``KINKED_FUNCTIONS``), a
+    continuous system 4, 2 where a traced equation has a kink (``KINKED_FUNCTIONS``) that
+    the run ``results`` crossed (``kinks_crossed``; any kink without ``results``), a
     co-simulation FMU with extrapolation of order q min(q + 1, 2) (measured in
     tests/system/test_convergence_orders.py), held inputs (Jacobi, Gauss-Seidel) 1."""
     if diagram.settings.coupling != "continuous":
         return 1
-    orders = [KINKED_ORDER if has_kinks(wiring) else 4]
+    kinked = has_kinks(wiring) if results is None else bool(kinks_crossed(wiring, results))
+    orders = [KINKED_ORDER if kinked else 4]
     for name, block in zip(wiring.names, wiring.blocks):
         if block.self_stepping and not block.joins_continuous_system:   # a CS FMU
             q = diagram.options_of(name).extrapolation
@@ -99,7 +101,7 @@ def estimate_error(diagram: Diagram, wiring: Wiring, results: Results,
     """The error estimate of ``results`` (the run at h) for the summary: per recorded
     signal the estimated largest error over the run, and the largest of them."""
     settings = diagram.settings
-    order = expected_order(diagram, wiring)
+    order = expected_order(diagram, wiring, results)
     if settings.step_control is not None:
         return _tolerance_tenth(diagram, results, run_again, order)
     if settings.error_estimate == "halving" or settings.steps % 2:
@@ -205,18 +207,28 @@ def _finish(entry: dict, signals: dict[str, float], differences: dict[str, float
     return entry
 
 
+def _entry_and_run_at_2h(diagram: Diagram, run_again: Runner, order: int, method: str
+                         ) -> tuple[dict, Results | None, float]:
+    """The summary entry of an estimate from the run at 2h (``method``, the coupling,
+    ``order``), that run (None, the entry saying why, where it cannot be made), and the
+    clock reading (s) before it."""
+    entry: dict = {"method": method, "coupling": diagram.settings.coupling, "order": order}
+    started = clock.perf_counter()
+    try:
+        return entry, _run(_with_step(diagram, 2.0), run_again), started
+    except CosimError as error:
+        return _cannot(entry, "2h", error), None, started
+
+
 def _richardson(diagram: Diagram, results: Results, run_again: Runner, order: int) -> dict:
     """From the run at 2h, with the structure's order (module docstring)."""
     settings = diagram.settings
     factor = 1.0 / (2.0 ** order - 1.0)
-    entry: dict = {"method": f"richardson: the run at 2h, error = {factor:.3g} "
-                             f"max|y_h - y_2h| (order {order}: 1/(2^p - 1))",
-                   "coupling": settings.coupling, "order": order}
-    started = clock.perf_counter()
-    try:
-        double = _run(_with_step(diagram, 2.0), run_again)
-    except CosimError as error:
-        return _cannot(entry, "2h", error)
+    entry, double, started = _entry_and_run_at_2h(
+        diagram, run_again, order, f"richardson: the run at 2h, error = {factor:.3g} "
+                                   f"max|y_h - y_2h| (order {order}: 1/(2^p - 1))")
+    if double is None:
+        return entry
     entry["wall_time_s"] = round(clock.perf_counter() - started, 6)
     differences, sizes, covered, last = _differences(results, double, settings.step,
                                                      settings.t_start)
@@ -228,14 +240,11 @@ def _observed(diagram: Diagram, results: Results, run_again: Runner, order: int)
     """From runs at 2h and 8h, the order observed per signal (module docstring)."""
     settings = diagram.settings
     h, t0 = settings.step, settings.t_start
-    entry: dict = {"method": f"observed: runs at 2h and 8h, error = max|y_h - y_2h| / "
-                             f"(2^p - 1), p the order observed per signal (1..{order})",
-                   "coupling": settings.coupling, "order": order}
-    started = clock.perf_counter()
-    try:
-        double = _run(_with_step(diagram, 2.0), run_again)
-    except CosimError as error:
-        return _cannot(entry, "2h", error)
+    entry, double, started = _entry_and_run_at_2h(
+        diagram, run_again, order, f"observed: runs at 2h and 8h, error = max|y_h - y_2h| / "
+                                   f"(2^p - 1), p the order observed per signal (1..{order})")
+    if double is None:
+        return entry
     eighth = None
     why_not = None
     if settings.steps % 8 == 0 and len(results.time) >= 2:

@@ -66,6 +66,66 @@ def test_kinks_are_found_in_the_traced_equations():
     assert not has_kinks(smooth.check()) and has_kinks(kinked.check())
 
 
+SMOOTH = """
+simulation: {{t_end: 4.0, step: {step}, coupling: continuous, error_estimate: {estimate}}}
+blocks:
+  source: {{type: sine, amplitude: [1.0], frequency: [3.0], bias: [{bias}]}}
+  shaped: {{type: function, function: abs}}
+  lag: {{type: transfer_function, cutoff: 10.0, gain: 1.0, size: 1}}
+  low: {{type: constant, value: [-0.5]}}
+  larger: {{type: min_max, mode: max, inputs: 2}}
+  high: {{type: constant, value: [10.0]}}
+  smaller: {{type: min_max, mode: min, inputs: 2}}
+  oscillator: {{type: transfer_function, numerator: [4.0], denominator: [1.0, 0.8, 4.0]}}
+connections:
+  - [source.y, shaped.u]
+  - [shaped.y, lag.u]
+  - [lag.y, larger.u1]
+  - [low.y, larger.u2]
+  - [larger.y, smaller.u1]
+  - [high.y, smaller.u2]
+  - [smaller.y, oscillator.u]
+"""
+
+
+def test_only_the_kinks_the_run_crossed_count():
+    """abs of 2 + sin (never 0), max(lag, -0.5) and min(., 10) never switch: no kink the
+    run crossed; with bias 0, abs switches at every zero of the sine."""
+    from cosim.solvers.kinks import kinks_crossed
+    for bias, crossed in ((2.0, []), (0.0, ["shaped: abs"])):
+        diagram = cosim.diagram_from_text(SMOOTH.format(step=0.02, estimate="none",
+                                                        bias=bias))
+        assert kinks_crossed(diagram.check(), cosim.run(diagram)) == crossed, bias
+
+
+def test_a_kink_that_cannot_be_checked_from_the_results_counts():
+    """With only oscillator.y recorded, no kink's argument can be evaluated: each counts
+    (the structural rule, on the safe side), one per block."""
+    from cosim.solvers.kinks import kinks_crossed
+    diagram = cosim.diagram_from_text(SMOOTH.format(step=0.02, estimate="none", bias=2.0)
+                                      + "record: [oscillator.y]\n")
+    assert kinks_crossed(diagram.check(), cosim.run(diagram)) == [
+        "shaped: abs", "larger: max", "smaller: min"]
+
+
+@pytest.mark.parametrize("method", ["richardson", "observed", "halving"])
+def test_a_smooth_diagram_using_abs_min_max_keeps_order_4_within_3x(method):
+    """SMOOTH with bias 2: its kinks never switch, so RK4 keeps order 4, and the estimate
+    is within 3x of the true error (the same diagram at h/16). Measured 2026-12-24:
+    estimate / true 1.18 (richardson, observed) and 1.01 (halving) on lag.y and
+    oscillator.y; with order 2, the rule before, richardson's would be 5.9x."""
+    run = cosim.run(cosim.diagram_from_text(SMOOTH.format(step=0.02, estimate=method,
+                                                          bias=2.0)))
+    reference = cosim.run(cosim.diagram_from_text(SMOOTH.format(step=0.02 / 16,
+                                                                estimate="none", bias=2.0)))
+    estimate = run.summary["error_estimate"]
+    assert estimate["order"] == 4 and estimate["reliable"]
+    for name in ("lag.y", "oscillator.y"):
+        truth = float(np.max(np.abs(run[name] - reference[name][::16])))
+        assert truth > 1e-8, name                      # far above the reference's error
+        assert truth / 3 < estimate["signals"][name] < 3 * truth, (name, truth, estimate)
+
+
 LAG = """
 simulation: {{t_end: 0.1, step: 0.01}}
 blocks:
