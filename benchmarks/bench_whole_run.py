@@ -180,28 +180,37 @@ def tables(runs: int) -> None:
 def gzip_share(runs: int) -> None:
     """Of csv.gz at 6 digits (20 000 x 60): the CPU time (median) of the text alone
     (``Results.csv_bytes``, the C formatter where a compiler is found, else Python's %)
-    and of zlib level 1 over those bytes; and whether the C formatter was used."""
-    import zlib
+    and of each deflate at level 1 over those bytes (``cosim.output.tables.write_gzip``:
+    ISA-L's where python-isal is installed, which is what csv.gz uses, and zlib's)."""
     import numpy as np
     sys.path.insert(0, str(ROOT))
     from cosim.output import float_text
     from cosim.output.results import Results
+    from cosim.output.tables import deflate_module, write_gzip
     rng = np.random.default_rng(0)
     results = Results(time=np.arange(20000) * 1e-3,
                       signals={f"b{i}.y": rng.standard_normal((20000, 1)) * 10.0 ** (i % 7 - 3)
                                for i in range(59)})
-    text, packing = [], []
+    text = []
     for _ in range(runs):
         started = time.process_time()
-        data = b"".join(results.csv_bytes(6))
+        blocks = list(results.csv_bytes(6))
         text.append(time.process_time() - started)
-        started = time.process_time()
-        packed = zlib.compress(data, 1)
-        packing.append(time.process_time() - started)
+    size = sum(len(b) for b in blocks)
+    parts = []
+    with tempfile.TemporaryDirectory() as scratch:
+        path = Path(scratch) / "t.csv.gz"
+        for deflate in dict.fromkeys((deflate_module(), deflate_module(prefer_isal=False))):
+            packing = []
+            for _ in range(runs):
+                started = time.process_time()
+                write_gzip(blocks, path, deflate)
+                packing.append(time.process_time() - started)
+            parts.append(f"{deflate.__name__} level 1 {statistics.median(packing):.3f} s "
+                         f"(-> {path.stat().st_size / 1e6:.2f} MB)")
     print(f"csv.gz at 6 digits, by part (CPU, median of {runs}): text "
-          f"{statistics.median(text):.3f} s (C formatter: {float_text.library() is not None}), "
-          f"zlib level 1 {statistics.median(packing):.3f} s ({len(data) / 1e6:.1f} MB -> "
-          f"{len(packed) / 1e6:.1f} MB)")
+          f"{statistics.median(text):.3f} s (C formatter: {float_text.library() is not None}, "
+          f"{size / 1e6:.1f} MB); " + "; ".join(parts))
 
 
 if __name__ == "__main__":
