@@ -58,7 +58,13 @@ class FeedthroughMismatch:
 
 
 def trace_blocks(wiring) -> list[TracedBlock | str]:
-    """Each block of the wiring traced (parameters as numbers), or why it cannot be."""
+    """Each block of the wiring traced (parameters as numbers), or why it cannot be; kept
+    on the wiring (``Wiring.traced``: a wiring is made by each ``Diagram.check``, so its
+    blocks' parameters are those of the run), so that a run's checks, its generated loop
+    and its error estimate's order trace each block once. Shared: not to be changed."""
+    kept = getattr(wiring, "traced", None)
+    if kept is not None:
+        return kept
     traced: list[TracedBlock | str] = []
     for block in wiring.blocks:
         try:
@@ -67,6 +73,8 @@ def trace_blocks(wiring) -> list[TracedBlock | str]:
             traced.append(error.message)
         except NotImplementedError:
             traced.append(f"block '{block.name}' ({block.type_name}) has no equations to trace")
+    if hasattr(wiring, "traced"):
+        wiring.traced = traced
     return traced
 
 

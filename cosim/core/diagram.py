@@ -79,6 +79,9 @@ class Wiring:
     schedule: list[int]                    # block indices in evaluation order
     stateful: list[int]                    # indices of blocks with continuous state
     loops: list[WiredLoop] = field(default_factory=list)   # algebraic loops to solve
+    #: each block's equations traced with its parameters as numbers, or why not
+    #: (``cosim.codegen.contract.trace_blocks`` fills it on first use)
+    traced: list | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass

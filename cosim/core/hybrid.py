@@ -89,9 +89,16 @@ def new_zero_crossing(where: str, declared: Sequence[ZeroCrossing], name: str,
 
 def overrides(block: Block, method: str) -> bool:
     """Whether the block's class writes ``method`` itself (not Block's default)."""
-    base = next(k for k in type(block).__mro__
+    return _class_overrides(type(block), method)
+
+
+@functools.lru_cache(maxsize=4096)
+def _class_overrides(cls: type, method: str) -> bool:
+    """``overrides`` per class, kept: ``is_hybrid`` asks it five times per block, and a
+    run asks ``is_hybrid`` several times per block (8 % of a 3000-block build's Python)."""
+    base = next(k for k in cls.__mro__
                 if k.__name__ == "Block" and k.__module__ == "cosim.core.block")
-    return getattr(type(block), method) is not getattr(base, method)
+    return getattr(cls, method) is not getattr(base, method)
 
 
 def _takes(function, count: int) -> bool:
