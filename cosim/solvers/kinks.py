@@ -78,10 +78,10 @@ def kinks_crossed(wiring: Wiring, results: Results) -> list[str]:
     return crossed
 
 
-def _switched(node, values: "_Values") -> bool:
+def _switched(node, values: _Values) -> bool:
     """Whether the kink ``node`` changed branch between the recorded rows."""
     args = [values(a) for a in node.args]
-    if node.op in ("abs",):
+    if node.op == "abs":
         return _both_signs(args[0])
     if node.op in ("min", "max"):
         return _both_signs(args[0] - args[1])

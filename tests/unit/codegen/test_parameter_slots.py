@@ -41,7 +41,6 @@ def test_a_lone_parameter_is_a_slot_only_when_asked():
 
 
 def test_a_parameter_expression_that_does_not_fold_is_refused():
-    rewrite, _ = _slots(lone=False)
     zero = Symbol("param", ("z",))
     rewrite_zero = parameter_rewriter({zero: constant(0.0)}, lambda e, v: e,
                                       lone_parameters=False)
