@@ -27,8 +27,26 @@ from cosim.codegen.method_tracing import trace_method
 from cosim.codegen.symbolic import Expr, nodes_in_order
 from cosim.core.methods import METHODS
 
-#: cases per vector: 2 doubles (one SSE2 register; 4 measured no faster: docs/performance.md)
-LANES = 2
+
+
+def cpu_has_avx2() -> bool:
+    """Whether this machine's CPU has AVX2 (Linux's /proc/cpuinfo flags; False elsewhere)."""
+    try:
+        with open("/proc/cpuinfo") as info:
+            return any(line.startswith("flags") and " avx2" in line for line in info)
+    except OSError:
+        return False
+
+
+#: cases per vector: 4 doubles (one AVX2 register, the lane code compiled for AVX2 by a
+#: ``#pragma GCC target``, without FMA) where the CPU has AVX2, else 2 (one SSE2 register)
+LANES = 4 if cpu_has_avx2() else 2
+
+#: the math functions done on whole vectors, exactly as their scalar C (comparisons and
+#: selections, a sign bit cleared): the others are called lane by lane
+LANE_FUNCTIONS = {"abs": "lane_fabs", "sat": "lane_sat", "clip": "lane_clip",
+                  "min": "lane_min", "max": "lane_max", "where": "lane_where",
+                  "sgn": "lane_sgn"}
 
 #: the symbol kinds that differ between cases (a vector each); the others (time, the
 #: external inputs, the time-only values) are one scalar for every lane
@@ -75,6 +93,9 @@ def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]
             lines.append(f"    const double {name} = {_c_call(node.op, [a for a, _ in args])};")
         elif node.op in _INFIX or node.op == "neg":
             lines.append(f"    const vd {name} = {_c_call(node.op, [a for a, _ in args])};")
+        elif node.op in LANE_FUNCTIONS:
+            vectors = ", ".join(a if v else f"lane_all({a})" for a, v in args)
+            lines.append(f"    const vd {name} = {LANE_FUNCTIONS[node.op]}({vectors});")
         else:
             lane = [f"{a}[l]" if v else a for a, v in args]
             lines.append(f"    vd {name}; for (int l = 0; l < LANES; l++) "
@@ -116,6 +137,11 @@ def _function(signature: str, body: list[str], *arguments: str) -> str:
     return "\n".join([signature + " {", *[f"    (void){a};" for a in arguments], *body, "}"])
 
 
+#: the lane code (the end of loop.c) compiled for AVX2, not FMA: -ffp-contract=off stays,
+#: so each + - * / is one IEEE operation of the single run (GCC; other compilers ignore it
+#: and build the vectors from SSE2 registers, the same numbers)
+AVX2 = '#pragma GCC target("avx2")\n'
+
 LANE_TYPES = r"""
 typedef void (*lane_derivatives_fn)(void *context, double t, const vd *x, const double *u,
                                     vd *dx);
@@ -123,6 +149,29 @@ static inline vd lane_all(double s) {
     vd v;
     for (int l = 0; l < LANES; l++) v[l] = s;
     return v;
+}
+/* the scalar functions of cosim.core.mathops on whole vectors, the same values lane by
+   lane: a comparison gives each lane's mask (all ones or zero), lane_pick takes a where
+   the mask is set, else b (the scalar ?:); fabs clears the sign bit, as fabs does */
+typedef long long vm __attribute__((vector_size(LANES * sizeof(double)),
+                                    aligned(sizeof(double))));
+static inline vd lane_pick(vm m, vd a, vd b) { return (vd)(((vm)a & m) | ((vm)b & ~m)); }
+static inline vd lane_fabs(vd x) { return (vd)((vm)x & ~(vm)lane_all(-0.0)); }
+static inline vd lane_sat(vd x) {
+    return lane_pick((vm)(x < lane_all(-1.0)), lane_all(-1.0),
+                     lane_pick((vm)(x > lane_all(1.0)), lane_all(1.0), x));
+}
+static inline vd lane_clip(vd x, vd lo, vd hi) {
+    return lane_pick((vm)(x < lo), lo, lane_pick((vm)(x > hi), hi, x));
+}
+static inline vd lane_min(vd a, vd b) { return lane_pick((vm)(b < a), b, a); }
+static inline vd lane_max(vd a, vd b) { return lane_pick((vm)(b > a), b, a); }
+static inline vd lane_where(vd c, vd a, vd b) {
+    return lane_pick((vm)(c > lane_all(0.0)), a, b);
+}
+static inline vd lane_sgn(vd x) {
+    return lane_pick((vm)(x > lane_all(0.0)), lane_all(1.0),
+                     lane_pick((vm)(x < lane_all(0.0)), lane_all(-1.0), x * 0.0));
 }
 """
 
@@ -159,7 +208,6 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
         }
     }
     vd y[NY], dx[NX], x_before[NX], work[WORK * NX];
-    double row[NY];
     long running = n_cases;
     memo_t memo;                /* one per call: threads may share the library */
     memo_reset(&memo);
@@ -177,9 +225,8 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
             lane_context_t context = {p, &memo};
             lane_outputs_and_derivatives(p, t, x, u, y, dx, memo_at(&memo, t));
             for (int l = 0; l < lanes; l++) {
-                if (last[c0 + l] >= 0) continue;
-                for (long j = 0; j < NY; j++) row[j] = y[j][l];
-                batch_record(out, c0 + l, k, row);
+                if (last[c0 + l] < 0) batch_record(out, c0 + l, k, (const double *)y + l,
+                                                   LANES);
             }
             if (k == n_steps) {
                 for (int l = 0; l < lanes; l++) {
@@ -230,7 +277,8 @@ def lane_loop_source(model: GroupModel, outputs: Sequence[Expr],
                       "p", "t", "x", "u", "dx", "w")
     work = len(METHODS[model.method].stages) + 1
     header = ("#include <stdlib.h>\n"
-              f"#define LANES {LANES}\n"
+              + (AVX2 if LANES == 4 else "")
+              + f"#define LANES {LANES}\n"
               "/* LANES doubles; aligned as a double (malloc'd and stack arrays need no more) */\n"
               "typedef double vd __attribute__((vector_size(LANES * sizeof(double)), "
               "aligned(sizeof(double))));\n")

@@ -28,14 +28,17 @@ typedef struct {
     long *count;
 } batch_out_t;
 
-static void batch_record(const batch_out_t *o, long c, long k, const double *y) {
+/* case c's outputs at step k: output j is y[j * stride] (stride 1: one case's array;
+   LANES: its lane of the lane vectors) */
+static void batch_record(const batch_out_t *o, long c, long k, const double *y,
+                         long stride) {
     if (o->n_columns > 0) {
         double *row = o->records + (c * (o->n_steps + 1) + k) * o->n_columns;
-        for (long j = 0; j < o->n_columns; j++) row[j] = y[o->columns[j]];
+        for (long j = 0; j < o->n_columns; j++) row[j] = y[o->columns[j] * stride];
     }
     for (long e = 0; e < o->n_elements; e++) {
         if (!o->windows[o->element_metric[e] * (o->n_steps + 1) + k]) continue;
-        double v = y[o->element_column[e]];
+        double v = y[o->element_column[e] * stride];
         double *a = o->acc + c * o->n_elements + e;
         long *n = o->count + c * o->n_elements + e;
         switch (o->element_op[e]) {
@@ -75,7 +78,7 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
             const double *p = P + c * n_p;
             double *x = X + c * n_x;
             LOOP_OUTPUTS(t, x, u, y, dx);
-            batch_record(out, c, k, y);
+            batch_record(out, c, k, y, 1);
             if (k == n_steps) { last[c] = k; running--; continue; }
             memcpy(X_before + c * n_x, x, sizeof(double) * n_x);
             LOOP_STEP(t, h, x, u, y, dx, zoh);
