@@ -3,7 +3,7 @@
 ``emit_assignments`` turns expressions into C statements (one ``const double`` per distinct
 node, so common sub-expressions are computed once) assigning them to C lvalues;
 ``c_expression`` writes one expression inline; ``c_literal`` a double that reads back
-exactly; ``_function`` a C function around a body.
+exactly; ``c_function`` a C function around a body.
 """
 from __future__ import annotations
 
@@ -13,7 +13,9 @@ from typing import Callable, Sequence
 from cosim.codegen.symbolic import Expr, Symbol, nodes_in_order
 from cosim.core.mathops import MATH_FUNCTIONS
 
-_INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
+#: the operations written as C infix operators
+INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
+_INFIX = INFIX                  # the former private name, for existing callers
 #: the C function each operation calls: the math table's, and pow for ``**``
 _CALLS = {function.name: function.c_name for function in MATH_FUNCTIONS} | {"pow": "pow"}
 
@@ -53,16 +55,17 @@ def emit_assignments(roots: Sequence[Expr], targets: Sequence[str],
 
     lines = []
     for node in nodes_in_order(roots):
-        code = _c_call(node.op, [ref(a) for a in node.args])
+        code = c_call(node.op, [ref(a) for a in node.args])
         names[node.key] = f"v{len(names)}"
         lines.append(f"{indent}const double {names[node.key]} = {code};")
     lines += [f"{indent}{target} = {ref(root)};" for target, root in zip(targets, roots)]
     return lines
 
 
-def _c_call(op: str, args: list[str]) -> str:
-    if op in _INFIX:
-        return f"{args[0]} {_INFIX[op]} {args[1]}"
+def c_call(op: str, args: list[str]) -> str:
+    """Operation ``op`` of the C operands ``args``: infix, negation or a C function call."""
+    if op in INFIX:
+        return f"{args[0]} {INFIX[op]} {args[1]}"
     if op == "neg":
         return f"-{args[0]}"
     if op in _CALLS:
@@ -76,10 +79,16 @@ def c_expression(expr: Expr, name_of: SymbolNamer) -> str:
         return c_literal(expr.value)
     if expr.op == "sym":
         return name_of(expr.value)
-    text = _c_call(expr.op, [c_expression(a, name_of) for a in expr.args])
-    return f"({text})" if expr.op in _INFIX or expr.op == "neg" else text
+    text = c_call(expr.op, [c_expression(a, name_of) for a in expr.args])
+    return f"({text})" if expr.op in INFIX or expr.op == "neg" else text
 
 
-def _function(signature: str, body: list[str], *arguments: str) -> str:
+def c_function(signature: str, body: list[str], *arguments: str) -> str:
+    """A C function: ``signature`` then ``body`` (statements), each of ``arguments`` cast to
+    void first (no unused-parameter warnings)."""
     unused = [f"    (void){a};" for a in arguments]
     return signature + " {\n" + "\n".join(unused + body) + "\n}\n"
+
+
+#: the former private names, for existing callers
+_c_call, _function = c_call, c_function

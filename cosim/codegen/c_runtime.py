@@ -65,11 +65,11 @@ def method_stepper_c(traced: TracedMethod) -> str:
     (``cosim.solvers.events.EventIntegrator``): each from the end of the one before to
     t + (j + 1) dt (the last to t + h), its coefficients computed for that size, then
     ``completed(context, end time, x)`` if not NULL."""
-    return "\n".join([_stepper(traced, grid=False), _stepper(traced, grid=True)])
+    return "\n".join([stepper_source(traced, grid=False), stepper_source(traced, grid=True)])
 
 
-def _stepper(traced: TracedMethod, grid: bool) -> str:
-    """One C stepper of the method (``method_stepper_c``)."""
+def stepper_source(traced: TracedMethod, grid: bool) -> str:
+    """One C stepper of the method (``method_stepper_c``): on the event grid or not."""
     method = traced.method
     stages = len(method.stages)
     step = "dg" if grid else "dt"

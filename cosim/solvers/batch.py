@@ -19,7 +19,7 @@ from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError
 from cosim.output.metrics import compute_metrics, metric_windows
 from cosim.output.results import Results
-from cosim.solvers.compiled import _per_block
+from cosim.solvers.compiled import state_per_block
 from cosim.solvers.compiled_batch import (
     METRIC_OPS,
     BatchModel,
@@ -30,7 +30,7 @@ from cosim.solvers.compiled_batch import (
 )
 from cosim.solvers.continuous import locate_step_failure
 from cosim.solvers.raw import RawRun, divergence_message, recorded_steps
-from cosim.solvers.run import EngineChoice, _recorded, _results
+from cosim.solvers.run import EngineChoice, recorded_outputs, results_of_run
 
 #: the summary's error_estimate entry of a case run in a batch
 NOT_ESTIMATED = {"reliable": False, "max_abs_error": None,
@@ -70,7 +70,7 @@ def run_compiled_batch(diagram: Diagram, wiring: Wiring, cases: Sequence[CasePar
     elements = _metric_elements(diagram, wiring, outputs, grid, windows) \
         if metrics_only else None
     names = elements[2] if elements else diagram.signal_names()
-    recorded = _recorded(diagram, wiring, names)
+    recorded = recorded_outputs(diagram, wiring, names)
     columns, widths = _columns(wiring, recorded, outputs)
     vectors = [compiled.vector(case) for case in cases]
     runs, interrupt = run_batch_loop(compiled, diagram, vectors, columns,
@@ -89,7 +89,7 @@ def run_compiled_batch(diagram: Diagram, wiring: Wiring, cases: Sequence[CasePar
         else:
             raw = _raw_run(diagram, compiled, run, widths,
                            (lambda c=c: case_diagram(c)) if case_diagram else None)
-            case = _results(diagram, wiring, raw, names, recorded, choice,
+            case = results_of_run(diagram, wiring, raw, names, recorded, choice,
                             metrics=not metrics_only)
             if metrics_only:
                 case.summary["metrics"] = metrics if raw.time else {}
@@ -126,7 +126,7 @@ def _metric_elements(diagram: Diagram, wiring: Wiring, outputs: dict[str, int],
     columns, owners, ops, spans, kept = [], [], [], {}, []
     for m, name in enumerate(names):
         spec = diagram.metrics[name]
-        mine, _ = _columns(wiring, _recorded(diagram, wiring, [spec["signal"]]), outputs)
+        mine, _ = _columns(wiring, recorded_outputs(diagram, wiring, [spec["signal"]]), outputs)
         if len(mine) == 1 and spec["op"] in ("rms", "mean", "mean_abs"):
             if spec["signal"] not in kept:
                 kept.append(spec["signal"])
@@ -210,7 +210,7 @@ def _raw_run(diagram: Diagram, compiled: BatchModel, run: BatchRun, widths: list
             own = case_diagram()
             own_wiring = own.check()
             failure = locate_step_failure(own, own_wiring,
-                                          _per_block(run.x_before, compiled.model,
+                                          state_per_block(run.x_before, compiled.model,
                                                      own_wiring), run.last)
         if failure is not None:
             raw.status, raw.error = "failed", failure

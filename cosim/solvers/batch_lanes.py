@@ -20,8 +20,8 @@ from __future__ import annotations
 import re
 from typing import Sequence
 
-from cosim.codegen.c_expressions import _INFIX, _c_call, c_literal
-from cosim.codegen.c_runtime import _stepper
+from cosim.codegen.c_expressions import INFIX, c_call, c_literal
+from cosim.codegen.c_runtime import stepper_source
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.method_tracing import trace_method
 from cosim.codegen.symbolic import Expr, nodes_in_order
@@ -83,23 +83,23 @@ def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]
             names[node.key], names[other.key] = (first, True), (second, True)
             lines.append(f"    vd {first}, {second}; for (int l = 0; l < LANES; l++) {{ "
                          f"const double a = {args[0][0]}[l]; "
-                         f"{first}[l] = {_c_call(node.op, ['a'])}; "
-                         f"{second}[l] = {_c_call(other.op, ['a'])}; }}")
+                         f"{first}[l] = {c_call(node.op, ['a'])}; "
+                         f"{second}[l] = {c_call(other.op, ['a'])}; }}")
             continue
         vector = any(v for _, v in args)
         name = f"v{len(names)}"
         names[node.key] = (name, vector)
         if not vector:
-            lines.append(f"    const double {name} = {_c_call(node.op, [a for a, _ in args])};")
-        elif node.op in _INFIX or node.op == "neg":
-            lines.append(f"    const vd {name} = {_c_call(node.op, [a for a, _ in args])};")
+            lines.append(f"    const double {name} = {c_call(node.op, [a for a, _ in args])};")
+        elif node.op in INFIX or node.op == "neg":
+            lines.append(f"    const vd {name} = {c_call(node.op, [a for a, _ in args])};")
         elif node.op in LANE_FUNCTIONS:
             vectors = ", ".join(a if v else f"lane_all({a})" for a, v in args)
             lines.append(f"    const vd {name} = {LANE_FUNCTIONS[node.op]}({vectors});")
         else:
             lane = [f"{a}[l]" if v else a for a, v in args]
             lines.append(f"    vd {name}; for (int l = 0; l < LANES; l++) "
-                         f"{name}[l] = {_c_call(node.op, lane)};")
+                         f"{name}[l] = {c_call(node.op, lane)};")
     for target, root in zip(targets, roots):
         value, vector = ref(root)
         lines.append(f"    {target} = {value if vector else f'lane_all({value})'};")
@@ -124,7 +124,7 @@ def _sin_cos_pairs(nodes: Sequence[Expr]) -> dict[tuple, Expr]:
 def lane_stepper(method: str) -> str:
     """The method's stepper (``cosim.codegen.c_runtime``'s, the same formulas) on lanes:
     ``lane_<method>`` over ``vd`` states."""
-    text = _stepper(trace_method(METHODS[method]), grid=False)
+    text = stepper_source(trace_method(METHODS[method]), grid=False)
     text = text.replace(f"cosim_{method}(cosim_derivatives_fn",
                         f"lane_{method}(lane_derivatives_fn")
     text = text.replace("double *x, const double *u, double *work,",

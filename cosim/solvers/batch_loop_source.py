@@ -6,7 +6,7 @@ cases (``memo_loop_source``).
 """
 from __future__ import annotations
 
-from cosim.codegen.c_expressions import _function, emit_assignments
+from cosim.codegen.c_expressions import c_function, emit_assignments
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.symbolic import Expr, Symbol
 from cosim.solvers.batch_lanes import lane_loop_source
@@ -162,7 +162,7 @@ def memo_loop_source(model: GroupModel) -> str:
     memo (``MEMO``)."""
     outputs, derivatives, hoisted = _time_only(model)
     nw = max(1, len(hoisted))
-    values = _function("static void batch_time_values(double t, double *w)",
+    values = c_function("static void batch_time_values(double t, double *w)",
                        emit_assignments(hoisted, [f"w[{k}]" for k in range(len(hoisted))]),
                        "t", "w")
     return lane_loop_source(model, outputs, derivatives,

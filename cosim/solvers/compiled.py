@@ -166,7 +166,7 @@ def parameter_vector(model: GroupModel) -> np.ndarray:
     return np.array([float(slot.value) for slot in model.params] or [0.0])
 
 
-def _step_from_outputs(model: GroupModel) -> str:
+def step_from_outputs_source(model: GroupModel) -> str:
     """What the loop calls at each communication point (``LOOP_OUTPUTS``) and to step
     (``LOOP_STEP``). Continuous coupling: the outputs and dx/dt in one pass, dx/dt then the
     method's first stage (one evaluation a step fewer than model_outputs + model_step).
@@ -246,7 +246,7 @@ def build_library(model: GroupModel, loop: str | None = None,
         "model.h": header,
         "model.c": source,
         "loop.c": loop if loop is not None
-        else LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)),
+        else LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", step_from_outputs_source(model)),
         **runtime_sources(),
     }
     if model.hybrid is not None:
@@ -369,7 +369,7 @@ def simulate_compiled(diagram: Diagram, wiring: Wiring, recorded: list[tuple[int
         t = settings.t_start + last * settings.step
         # a block that fails (raises in Python) gives NaN in C: redo the step in Python to
         # name it; otherwise the state really diverged
-        failure = locate_step_failure(diagram, wiring, _per_block(x_before, model, wiring),
+        failure = locate_step_failure(diagram, wiring, state_per_block(x_before, model, wiring),
                                       last)
         if failure is not None:
             run.status, run.error = "failed", failure
@@ -525,7 +525,7 @@ def signals_held() -> Iterator[list[BaseException]]:
             caught.append(interrupt)
 
 
-def _per_block(x: np.ndarray, model: GroupModel, wiring: Wiring) -> list[list[float]]:
+def state_per_block(x: np.ndarray, model: GroupModel, wiring: Wiring) -> list[list[float]]:
     """The group state (in the model's state order) as each block's own state list."""
     index = {name: i for i, name in enumerate(wiring.names)}
     result = [[0.0] * block.state_size for block in wiring.blocks]

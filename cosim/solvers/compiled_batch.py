@@ -28,10 +28,10 @@ from cosim.core.errors import ExportError
 from cosim.solvers.batch_loop_source import BATCH_COMMON, BATCH_LOOP, memo_loop_source
 from cosim.solvers.compiled import (
     LOOP_SOURCE,
-    _step_from_outputs,
     build_library,
     parameter_vector,
     signals_held,
+    step_from_outputs_source,
     with_derived_parameters,
     without_parameter_values,
 )
@@ -107,7 +107,7 @@ def batch_model(diagram: Diagram, wiring: Wiring) -> BatchModel:
     model = with_derived_parameters(replace(model, coupling=settings.coupling))
     batch_loop = BATCH_COMMON + (memo_loop_source(model) if model.coupling == "continuous"
                                  else BATCH_LOOP)
-    loop = LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", _step_from_outputs(model)) + batch_loop
+    loop = LOOP_SOURCE.replace("STEP_FROM_OUTPUTS", step_from_outputs_source(model)) + batch_loop
     library = ctypes.CDLL(str(build_library(without_parameter_values(model), loop)))
     slots: dict[tuple[str, str], list[tuple[int, int | None]]] = {}
     for k, slot in enumerate(model.params[:n_base]):

@@ -279,7 +279,7 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
                  progress: Progress | None, metrics: bool = True) -> Results:
     """One run of a checked diagram: start the blocks, solve, stop them, the results."""
     names = diagram.signal_names()
-    recorded = _recorded(diagram, wiring, names)
+    recorded = recorded_outputs(diagram, wiring, names)
     mark_held_inputs(diagram, wiring)       # inputs fed by piecewise-constant sources
     try:
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
@@ -292,7 +292,7 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
     finally:
         for block in wiring.blocks:
             block.stop()
-    results = _results(diagram, wiring, raw, names, recorded, choice, metrics)
+    results = results_of_run(diagram, wiring, raw, names, recorded, choice, metrics)
     LOG.info("%s at t = %g s after %d steps of %g s, %.3f s wall%s", results.summary["status"],
              results.summary["t_end"], results.summary["steps"], diagram.settings.step,
              raw.wall_time_s, f": {raw.message}" if raw.error is not None else "")
@@ -324,7 +324,7 @@ def check_result_size(diagram: Diagram, wiring: Wiring | None = None,
     if wiring is None:
         wiring = diagram.check()
     if recorded is None:
-        recorded = _recorded(diagram, wiring, diagram.signal_names())
+        recorded = recorded_outputs(diagram, wiring, diagram.signal_names())
     size, columns = result_bytes(diagram, wiring, recorded)
     if size > settings.max_result_bytes:
         raise ResultSizeError(
@@ -379,7 +379,10 @@ def _method(settings) -> str:
             f"linear blocks by their exact zero-order hold")
 
 
-def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[int, int, slice]]:
+def recorded_outputs(diagram: Diagram, wiring: Wiring, names: list[str]
+                     ) -> list[tuple[int, int, slice]]:
+    """Where each recorded signal ``names[i]`` is: (block index, output port index,
+    its elements)."""
     index = {name: i for i, name in enumerate(wiring.names)}
     recorded = []
     for name in names:
@@ -388,8 +391,10 @@ def _recorded(diagram: Diagram, wiring: Wiring, names: list[str]) -> list[tuple[
     return recorded
 
 
-def _results(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], recorded,
-             choice: EngineChoice, metrics: bool = True) -> Results:
+def results_of_run(diagram: Diagram, wiring: Wiring, raw: RawRun, names: list[str], recorded,
+                   choice: EngineChoice, metrics: bool = True) -> Results:
+    """The Results of one engine's raw run: its signals ``names`` (at ``recorded``), the
+    summary (status, engine, coupling, timing) and, with ``metrics``, the metrics."""
     if raw.signals is not None:
         results = Results(time=np.asarray(raw.time, dtype=float),
                           signals=dict(zip(names, raw.signals)))
