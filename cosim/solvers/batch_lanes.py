@@ -260,6 +260,18 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
 """
 
 
+def lane_header(lanes: int) -> str:
+    """The lanes' C preamble: ``LANES``, the vector type ``vd`` (for 4 lanes the code after
+    it compiled for AVX2, ``AVX2``), then ``LANE_TYPES`` (``lane_all``, the vector math
+    functions)."""
+    return ("#include <stdlib.h>\n"
+            + (AVX2 if lanes == 4 else "")
+            + f"#define LANES {lanes}\n"
+            "/* LANES doubles; aligned as a double (malloc'd and stack arrays need no more) */\n"
+            "typedef double vd __attribute__((vector_size(LANES * sizeof(double)), "
+            "aligned(sizeof(double))));\n" + LANE_TYPES)
+
+
 def lane_loop_source(model: GroupModel, outputs: Sequence[Expr],
                      derivatives: Sequence[Expr], memo: str) -> str:
     """The lane loop's C (``LANE_LOOP``) of a continuous-coupling model whose outputs and
@@ -276,12 +288,7 @@ def lane_loop_source(model: GroupModel, outputs: Sequence[Expr],
                       lane_assignments(derivatives, [f"dx[{k}]" for k in range(n_x)]),
                       "p", "t", "x", "u", "dx", "w")
     work = len(METHODS[model.method].stages) + 1
-    header = ("#include <stdlib.h>\n"
-              + (AVX2 if LANES == 4 else "")
-              + f"#define LANES {LANES}\n"
-              "/* LANES doubles; aligned as a double (malloc'd and stack arrays need no more) */\n"
-              "typedef double vd __attribute__((vector_size(LANES * sizeof(double)), "
-              "aligned(sizeof(double))));\n")
+    header = lane_header(LANES)
     loop = LANE_LOOP.replace("LANE_FUNCTIONS", "\n".join([both, rates])) \
         .replace("LANE_METHOD", f"lane_{model.method}").replace("WORK", str(work))
-    return "\n".join([header, memo, LANE_TYPES, lane_stepper(model.method), loop])
+    return "\n".join([header, memo, lane_stepper(model.method), loop])
