@@ -14,7 +14,10 @@ Measured in one run, so the ratios share the machine's load:
 - a check: the sweep's metrics of the first ``--check`` cases equal those of single
   runs of the same values (exactly).
 
-Repeated ``--repeat`` times (medians printed); the load average before and after.
+Repeated ``--repeat`` times (medians printed); the load average before and after. On a
+loaded machine the wall times are the load's: the CPU times (``--cpu-rounds``: thread CPU
+of the single loop, the batch loop and run_batch; the sweep's own and its workers' CPU)
+give the per-case ratio, and the sweep's CPU / workers its wall on free cores.
 
     python benchmarks/bench_ensemble.py [--cases 10000] [--batch 250] [--repeat 1]
 """
@@ -150,6 +153,7 @@ def main() -> None:
           f"{args.cases} cases of figure2 (20 s at 1 ms, metrics only), --batch "
           f"{args.batch}, {args.workers} workers")
     cases = _cases(max(args.cases, args.local), args.seed)
+    loop_cpu = None
     if args.cpu_rounds:
         loop, batch_loop, whole = cpu_per_case(cases[:args.local], args.batch,
                                                args.cpu_rounds)
@@ -157,6 +161,7 @@ def main() -> None:
               f"{batch_loop * 1e3:.2f} ms a case ({batch_loop / loop:.2f}x); run_batch "
               f"{whole * 1e3:.2f} ms a case ({whole / loop:.2f}x the single loop); "
               f"{args.local} cases, batches of {args.batch}")
+        loop_cpu = loop
     if not args.cases:
         load_end = os.getloadavg()
         print(f"load average at the end {load_end[0]:.2f} {load_end[1]:.2f}")
@@ -182,6 +187,12 @@ def main() -> None:
           f"N x loop / workers = {ideal:.1f} s; ratio {wall / ideal:.2f}")
     print(f"sweep --batch CPU time (the sweep and its workers): {statistics.median(cpus):.1f} s, "
           f"{statistics.median(cpus) / args.cases * 1e3:.1f} ms a case")
+    cpu = statistics.median(cpus)
+    print(f"sweep --batch CPU / workers (its wall on {args.workers} free cores): "
+          f"{cpu / args.workers:.1f} s")
+    if loop_cpu:
+        print(f"sweep --batch CPU a case / the single loop's CPU: "
+              f"{cpu / args.cases / loop_cpu:.2f}x (start-up, workers and table included)")
     print(f"metrics of the first {args.check} cases against single runs: {differ} differ")
     load_end = os.getloadavg()
     print(f"load average at the end {load_end[0]:.2f} {load_end[1]:.2f}")
