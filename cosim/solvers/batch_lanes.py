@@ -6,8 +6,11 @@ of its ``LANES`` cases, so one vector operation does the same addition, multipli
 division for every case of the group. The operations are the single run's, in its order,
 on the same IEEE doubles (element-wise, no contraction: the library has the single run's
 flags, ``-ffp-contract=off`` and no ``-ffast-math``), so each lane's numbers are that
-case's single run's bit for bit. A math function (``cos``, ``cosim_clip``, ...) is called
-lane by lane on the scalar C function the single run calls. The values of time alone
+case's single run's bit for bit. ``abs``, ``sat``, ``clip``, ``min``, ``max``, ``where``
+and ``sgn`` are done on whole vectors by comparison and selection (``LANE_FUNCTIONS``: the
+scalar ``?:``'s values lane by lane); the other math functions (``cos``, ``sin``, ...)
+are called lane by lane on the scalar C function the single run calls. Four lanes (AVX2,
+no FMA) where the CPU has AVX2, else two (SSE2). The values of time alone
 (``w``) are computed once per time for all lanes (the memo of ``batch_loop_source``).
 
 A group with fewer cases than ``LANES`` repeats its last case in the spare lanes (their
