@@ -6,8 +6,11 @@ of its ``LANES`` cases, so one vector operation does the same addition, multipli
 division for every case of the group. The operations are the single run's, in its order,
 on the same IEEE doubles (element-wise, no contraction: the library has the single run's
 flags, ``-ffp-contract=off`` and no ``-ffast-math``), so each lane's numbers are that
-case's single run's bit for bit. A math function (``cos``, ``cosim_clip``, ...) is called
-lane by lane on the scalar C function the single run calls. The values of time alone
+case's single run's bit for bit. ``abs``, ``sat``, ``clip``, ``min``, ``max``, ``where``
+and ``sgn`` are done on whole vectors by comparison and selection (``LANE_FUNCTIONS``: the
+scalar ``?:``'s values lane by lane); the other math functions (``cos``, ``sin``, ...)
+are called lane by lane on the scalar C function the single run calls. Four lanes (AVX2,
+no FMA) where the CPU has AVX2, else two (SSE2). The values of time alone
 (``w``) are computed once per time for all lanes (the memo of ``batch_loop_source``).
 
 A group with fewer cases than ``LANES`` repeats its last case in the spare lanes (their
@@ -20,15 +23,33 @@ from __future__ import annotations
 import re
 from typing import Sequence
 
-from cosim.codegen.c_expressions import _INFIX, _c_call, c_literal
-from cosim.codegen.c_runtime import _stepper
+from cosim.codegen.c_expressions import INFIX, c_call, c_literal
+from cosim.codegen.c_runtime import stepper_source
 from cosim.codegen.group_model import GroupModel
 from cosim.codegen.method_tracing import trace_method
 from cosim.codegen.symbolic import Expr, nodes_in_order
 from cosim.core.methods import METHODS
 
-#: cases per vector: 2 doubles (one SSE2 register; 4 measured no faster: docs/performance.md)
-LANES = 2
+
+
+def cpu_has_avx2() -> bool:
+    """Whether this machine's CPU has AVX2 (Linux's /proc/cpuinfo flags; False elsewhere)."""
+    try:
+        with open("/proc/cpuinfo") as info:
+            return any(line.startswith("flags") and " avx2" in line for line in info)
+    except OSError:
+        return False
+
+
+#: cases per vector: 4 doubles (one AVX2 register, the lane code compiled for AVX2 by a
+#: ``#pragma GCC target``, without FMA) where the CPU has AVX2, else 2 (one SSE2 register)
+LANES = 4 if cpu_has_avx2() else 2
+
+#: the math functions done on whole vectors, exactly as their scalar C (comparisons and
+#: selections, a sign bit cleared): the others are called lane by lane
+LANE_FUNCTIONS = {"abs": "lane_fabs", "sat": "lane_sat", "clip": "lane_clip",
+                  "min": "lane_min", "max": "lane_max", "where": "lane_where",
+                  "sgn": "lane_sgn"}
 
 #: the symbol kinds that differ between cases (a vector each); the others (time, the
 #: external inputs, the time-only values) are one scalar for every lane
@@ -65,20 +86,23 @@ def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]
             names[node.key], names[other.key] = (first, True), (second, True)
             lines.append(f"    vd {first}, {second}; for (int l = 0; l < LANES; l++) {{ "
                          f"const double a = {args[0][0]}[l]; "
-                         f"{first}[l] = {_c_call(node.op, ['a'])}; "
-                         f"{second}[l] = {_c_call(other.op, ['a'])}; }}")
+                         f"{first}[l] = {c_call(node.op, ['a'])}; "
+                         f"{second}[l] = {c_call(other.op, ['a'])}; }}")
             continue
         vector = any(v for _, v in args)
         name = f"v{len(names)}"
         names[node.key] = (name, vector)
         if not vector:
-            lines.append(f"    const double {name} = {_c_call(node.op, [a for a, _ in args])};")
-        elif node.op in _INFIX or node.op == "neg":
-            lines.append(f"    const vd {name} = {_c_call(node.op, [a for a, _ in args])};")
+            lines.append(f"    const double {name} = {c_call(node.op, [a for a, _ in args])};")
+        elif node.op in INFIX or node.op == "neg":
+            lines.append(f"    const vd {name} = {c_call(node.op, [a for a, _ in args])};")
+        elif node.op in LANE_FUNCTIONS:
+            vectors = ", ".join(a if v else f"lane_all({a})" for a, v in args)
+            lines.append(f"    const vd {name} = {LANE_FUNCTIONS[node.op]}({vectors});")
         else:
             lane = [f"{a}[l]" if v else a for a, v in args]
             lines.append(f"    vd {name}; for (int l = 0; l < LANES; l++) "
-                         f"{name}[l] = {_c_call(node.op, lane)};")
+                         f"{name}[l] = {c_call(node.op, lane)};")
     for target, root in zip(targets, roots):
         value, vector = ref(root)
         lines.append(f"    {target} = {value if vector else f'lane_all({value})'};")
@@ -103,7 +127,7 @@ def _sin_cos_pairs(nodes: Sequence[Expr]) -> dict[tuple, Expr]:
 def lane_stepper(method: str) -> str:
     """The method's stepper (``cosim.codegen.c_runtime``'s, the same formulas) on lanes:
     ``lane_<method>`` over ``vd`` states."""
-    text = _stepper(trace_method(METHODS[method]), grid=False)
+    text = stepper_source(trace_method(METHODS[method]), grid=False)
     text = text.replace(f"cosim_{method}(cosim_derivatives_fn",
                         f"lane_{method}(lane_derivatives_fn")
     text = text.replace("double *x, const double *u, double *work,",
@@ -116,6 +140,11 @@ def _function(signature: str, body: list[str], *arguments: str) -> str:
     return "\n".join([signature + " {", *[f"    (void){a};" for a in arguments], *body, "}"])
 
 
+#: the lane code (the end of loop.c) compiled for AVX2, not FMA: -ffp-contract=off stays,
+#: so each + - * / is one IEEE operation of the single run (GCC; other compilers ignore it
+#: and build the vectors from SSE2 registers, the same numbers)
+AVX2 = '#pragma GCC target("avx2")\n'
+
 LANE_TYPES = r"""
 typedef void (*lane_derivatives_fn)(void *context, double t, const vd *x, const double *u,
                                     vd *dx);
@@ -123,6 +152,29 @@ static inline vd lane_all(double s) {
     vd v;
     for (int l = 0; l < LANES; l++) v[l] = s;
     return v;
+}
+/* the scalar functions of cosim.core.mathops on whole vectors, the same values lane by
+   lane: a comparison gives each lane's mask (all ones or zero), lane_pick takes a where
+   the mask is set, else b (the scalar ?:); fabs clears the sign bit, as fabs does */
+typedef long long vm __attribute__((vector_size(LANES * sizeof(double)),
+                                    aligned(sizeof(double))));
+static inline vd lane_pick(vm m, vd a, vd b) { return (vd)(((vm)a & m) | ((vm)b & ~m)); }
+static inline vd lane_fabs(vd x) { return (vd)((vm)x & ~(vm)lane_all(-0.0)); }
+static inline vd lane_sat(vd x) {
+    return lane_pick((vm)(x < lane_all(-1.0)), lane_all(-1.0),
+                     lane_pick((vm)(x > lane_all(1.0)), lane_all(1.0), x));
+}
+static inline vd lane_clip(vd x, vd lo, vd hi) {
+    return lane_pick((vm)(x < lo), lo, lane_pick((vm)(x > hi), hi, x));
+}
+static inline vd lane_min(vd a, vd b) { return lane_pick((vm)(b < a), b, a); }
+static inline vd lane_max(vd a, vd b) { return lane_pick((vm)(b > a), b, a); }
+static inline vd lane_where(vd c, vd a, vd b) {
+    return lane_pick((vm)(c > lane_all(0.0)), a, b);
+}
+static inline vd lane_sgn(vd x) {
+    return lane_pick((vm)(x > lane_all(0.0)), lane_all(1.0),
+                     lane_pick((vm)(x < lane_all(0.0)), lane_all(-1.0), x * 0.0));
 }
 """
 
@@ -159,7 +211,6 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
         }
     }
     vd y[NY], dx[NX], x_before[NX], work[WORK * NX];
-    double row[NY];
     long running = n_cases;
     memo_t memo;                /* one per call: threads may share the library */
     memo_reset(&memo);
@@ -177,9 +228,8 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
             lane_context_t context = {p, &memo};
             lane_outputs_and_derivatives(p, t, x, u, y, dx, memo_at(&memo, t));
             for (int l = 0; l < lanes; l++) {
-                if (last[c0 + l] >= 0) continue;
-                for (long j = 0; j < NY; j++) row[j] = y[j][l];
-                batch_record(out, c0 + l, k, row);
+                if (last[c0 + l] < 0) batch_record(out, c0 + l, k, (const double *)y + l,
+                                                   LANES);
             }
             if (k == n_steps) {
                 for (int l = 0; l < lanes; l++) {
@@ -213,6 +263,18 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
 """
 
 
+def lane_header(lanes: int) -> str:
+    """The lanes' C preamble: ``LANES``, the vector type ``vd`` (for 4 lanes the code after
+    it compiled for AVX2, ``AVX2``), then ``LANE_TYPES`` (``lane_all``, the vector math
+    functions)."""
+    return ("#include <stdlib.h>\n"
+            + (AVX2 if lanes == 4 else "")
+            + f"#define LANES {lanes}\n"
+            "/* LANES doubles; aligned as a double (malloc'd and stack arrays need no more) */\n"
+            "typedef double vd __attribute__((vector_size(LANES * sizeof(double)), "
+            "aligned(sizeof(double))));\n" + LANE_TYPES)
+
+
 def lane_loop_source(model: GroupModel, outputs: Sequence[Expr],
                      derivatives: Sequence[Expr], memo: str) -> str:
     """The lane loop's C (``LANE_LOOP``) of a continuous-coupling model whose outputs and
@@ -229,11 +291,7 @@ def lane_loop_source(model: GroupModel, outputs: Sequence[Expr],
                       lane_assignments(derivatives, [f"dx[{k}]" for k in range(n_x)]),
                       "p", "t", "x", "u", "dx", "w")
     work = len(METHODS[model.method].stages) + 1
-    header = ("#include <stdlib.h>\n"
-              f"#define LANES {LANES}\n"
-              "/* LANES doubles; aligned as a double (malloc'd and stack arrays need no more) */\n"
-              "typedef double vd __attribute__((vector_size(LANES * sizeof(double)), "
-              "aligned(sizeof(double))));\n")
+    header = lane_header(LANES)
     loop = LANE_LOOP.replace("LANE_FUNCTIONS", "\n".join([both, rates])) \
         .replace("LANE_METHOD", f"lane_{model.method}").replace("WORK", str(work))
-    return "\n".join([header, memo, LANE_TYPES, lane_stepper(model.method), loop])
+    return "\n".join([header, memo, lane_stepper(model.method), loop])
