@@ -96,7 +96,7 @@ def traced_jacobian(block: Block, t: float, x: Sequence[float],
                     u: Sequence[Sequence[float]]) -> BlockJacobian | None:
     """The derivatives of the block's traced equations at (t, x, u), or None if it does
     not trace (or an operation has no derivative rule)."""
-    from cosim.codegen.derivative import compile_expressions, derivative
+    from cosim.codegen.derivative import compile_expressions, jacobian_entries
     from cosim.codegen.symbolic import Symbol, trace_block
 
     if block.self_stepping:
@@ -110,15 +110,16 @@ def traced_jacobian(block: Block, t: float, x: Sequence[float],
     wrt += [Symbol("input", (q, a)) for q, port in enumerate(block.input_ports)
             for a in range(port.size)]
     rows = list(traced.derivatives) + [e for port in traced.outputs for e in port]
-    roots = []
     try:
-        for expr in rows:                  # a memo holds derivatives by one symbol only
-            roots += [derivative(expr, s, {}) for s in wrt]
+        entries = jacobian_entries(rows, wrt)
     except NotImplementedError:
         return None
     arguments = [Symbol("time")] + wrt
-    values = compile_expressions(roots, arguments)(float(t), *map(float, x), *_flat(u))
-    J = np.asarray(values, dtype=float).reshape(n_x + n_y, n_x + n_u)
+    values = compile_expressions([e for _, _, e in entries], arguments)(
+        float(t), *map(float, x), *_flat(u))
+    J = np.zeros((n_x + n_y, n_x + n_u))
+    for (i, j, _), value in zip(entries, values):
+        J[i, j] = value
     return BlockJacobian(J[:n_x, :n_x], J[:n_x, n_x:], J[n_x:, :n_x], J[n_x:, n_x:], "traced")
 
 

@@ -7,7 +7,9 @@ builds (so the derivative of a linear expression is its coefficient). Piecewise 
 by piece, with ``where`` choosing the piece: their derivative at a switching point is that
 of one of the pieces; ``normal`` (a sample of a sequence) has derivative 0. The
 algebraic-loop solver (``cosim.solvers.algebraic``) uses it for the Jacobian of a loop
-whose blocks trace.
+whose blocks trace; ``jacobian_entries`` (the non-zero entries of d rows / d symbols) is the
+one definition of a traced Jacobian that the analysis (``cosim.analysis.jacobians``) and the
+exported FMUs' directional derivatives (``cosim.codegen.c_jacobian``) share.
 """
 from __future__ import annotations
 
@@ -94,6 +96,25 @@ _UNARY: dict[str, Callable[[Expr], Expr]] = {
     "sat": lambda a: M.where(1.0 - M.abs(a), ONE, ZERO),
     "sgn": lambda a: ZERO,
 }
+
+
+def is_zero(expr: Expr) -> bool:
+    """Whether ``expr`` is the constant 0 (a derivative that folded away)."""
+    return expr.op == "const" and expr.value == 0.0
+
+
+def jacobian_entries(rows: Sequence[Expr], wrt: Sequence[Symbol]
+                     ) -> list[tuple[int, int, Expr]]:
+    """The non-zero entries ``(i, j, d rows[i] / d wrt[j])`` of the Jacobian of ``rows``
+    with respect to the symbols ``wrt``, row by row; NotImplementedError for an operation
+    without a derivative rule."""
+    entries = []
+    for i, expr in enumerate(rows):
+        for j, symbol in enumerate(wrt):     # a memo holds derivatives by one symbol only
+            slope = derivative(expr, symbol, {})
+            if not is_zero(slope):
+                entries.append((i, j, slope))
+    return entries
 
 
 def compile_expressions(roots: Sequence[Expr], arguments: Sequence[Symbol]

@@ -34,6 +34,9 @@ class ExportOptions:
     model_name: str
     description: str = ""
     stop_time: float | None = None
+    #: fmi2/3GetDirectionalDerivative computed from the traced equations
+    #: (cosim.codegen.c_jacobian): false only when an operation has no derivative rule
+    directional_derivatives: bool = False
     generation_tool: str = "cosim"
 
 
@@ -104,6 +107,10 @@ def _attrs(**values) -> str:
     so the file is well-formed whatever a diagram's title holds."""
     return "".join(f" {k}={quoteattr(NOT_XML.sub(chr(0xFFFD), str(v)))}"
                    for k, v in values.items() if v is not None)
+
+
+def _bool(value: bool) -> str:
+    return "true" if value else "false"
 
 
 def _num(value: float) -> str:
@@ -179,7 +186,8 @@ def model_description_fmi2(model: GroupModel, options: ExportOptions,
     me, cs = options.model_exchange, options.co_simulation
     files = "".join(f'\n      <File name="{f}"/>' for f in sources)
     flags = dict(modelIdentifier=options.identifier, canGetAndSetFMUstate="true",
-                 canSerializeFMUstate="true", providesDirectionalDerivative="false")
+                 canSerializeFMUstate="true",
+                 providesDirectionalDerivative=_bool(options.directional_derivatives))
     lines = [_header(options, "2.0", "guid")
              + _attrs(numberOfEventIndicators=str(len(crossings_of(model)) if me else 0)) + ">"]
     if me:
@@ -191,8 +199,12 @@ def model_description_fmi2(model: GroupModel, options: ExportOptions,
     lines += _units_logging_experiment(model, options)
     lines.append("  <ModelVariables>")
     index_of = {}
-    for index, (vr, common, typed) in enumerate(_variables(model, me), start=1):
+    variables = list(_variables(model, me))
+    for index, (vr, _, _) in enumerate(variables, start=1):
         index_of[vr] = index
+    for vr, common, typed in variables:
+        if "derivative" in typed:       # FMI 2: the state's ScalarVariable index, not its vr
+            typed = dict(typed, derivative=index_of[typed["derivative"]])
         lines.append(f"    <ScalarVariable{_attrs(valueReference=vr, **common)}>"
                      f"<Real{_attrs(**typed)}/></ScalarVariable>")
     lines.append("  </ModelVariables>\n  <ModelStructure>")
@@ -220,7 +232,8 @@ def model_description_fmi3(model: GroupModel, options: ExportOptions) -> str:
     """modelDescription.xml for FMI 3.0."""
     me, cs = options.model_exchange, options.co_simulation
     flags = dict(modelIdentifier=options.identifier, canGetAndSetFMUState="true",
-                 canSerializeFMUState="true", providesDirectionalDerivatives="false")
+                 canSerializeFMUState="true",
+                 providesDirectionalDerivatives=_bool(options.directional_derivatives))
     lines = [_header(options, "3.0", "instantiationToken") + ">"]
     if me:
         lines.append(f"  <ModelExchange{_attrs(**flags, needsCompletedIntegratorStep='false')}/>")

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Sequence
 
 from cosim.codegen.c_emitter import model_header, model_source
+from cosim.codegen.c_jacobian import jacobian_source, provides_directional_derivatives
 from cosim.codegen.c_runtime import HYBRID_RUNTIME, hybrid_runtime_source, runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
@@ -152,12 +153,14 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
     else:                           # the hybrid master in C and the model's functions for it
         source = model_source(model, hybrid=hybrid_source(model, schedule))
         declarations = hybrid_header(model, schedule)
+    source += "\n" + jacobian_source(model)      # fmi2/3GetDirectionalDerivative
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "cosim:" + fmi_version + interface
                                  + hashlib.sha256(source.encode()).hexdigest())) + "}"
     options = ExportOptions(fmi_version=fmi_version, model_exchange=interface in ("me", "both"),
                             co_simulation=interface in ("cs", "both"), identifier=identifier,
                             guid=guid, model_name=identifier, description=description,
-                            stop_time=stop_time)
+                            stop_time=stop_time,
+                            directional_derivatives=provides_directional_derivatives(model))
     files = {"model.h": model_header(model, identifier, guid, declarations), "model.c": source}
     files.update(runtime_sources())
     if model.hybrid is not None:

@@ -107,8 +107,8 @@ def fmus3(tmp_path_factory) -> Path:
 @pytest.mark.parametrize("file, how", [("lag3_me.fmu", "directional derivatives"),
                                        ("lag3_fd.fmu", "finite differences")])
 def test_fmi3_me_fmu_jacobians_by_fmi3_directional_derivatives(fmus3, file, how):
-    """FMI 3's fmi3GetDirectionalDerivative (the project's own FMI 3 export does not provide
-    it: a hand-written test FMU, the FMI 3 counterpart of lag_me.c)."""
+    """FMI 3's fmi3GetDirectionalDerivative on a hand-written test FMU, the FMI 3 counterpart
+    of lag_me.c (the project's own exports: tests/unit/fmi/test_fmu_export_directional.py)."""
     from cosim.analysis.model import linear_model
 
     diagram = load_written(fmus3, LOOP.replace("FILE", file), name=f"{file}.yaml")

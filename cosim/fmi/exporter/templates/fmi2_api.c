@@ -231,9 +231,11 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[],
                                         size_t nu, const fmi2ValueReference k[], size_t nk,
                                         const fmi2Real dk[], fmi2Real du[]) {
-    CHECK(c, "fmi2GetDirectionalDerivative", ANY_PHASE | IN(FAILED))
-    (void)u; (void)nu; (void)k; (void)nk; (void)dk; (void)du;
-    return error(inst, "fmi2GetDirectionalDerivative", "not provided by this FMU");
+    CHECK(c, "fmi2GetDirectionalDerivative", IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
+    if (directional_derivative(&inst->data, u, nu, k, nk, dk, du, inst->message,
+                               sizeof inst->message))
+        return error(inst, "fmi2GetDirectionalDerivative", inst->message);
+    return fmi2OK;
 }
 
 /* -- Model Exchange ----------------------------------------------------------------------- */

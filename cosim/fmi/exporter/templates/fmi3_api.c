@@ -1,6 +1,6 @@
 /* FMI 3.0 Model Exchange and Co-Simulation API over the cosim runtime. Part of cosim.
  * Every FMI 3 function is exported; those the FMU does not support (other variable types,
- * clocks, scheduled execution, directional derivatives) return fmi3Error and log why. */
+ * clocks, scheduled execution, adjoint derivatives) return fmi3Error and log why. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -318,7 +318,19 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_
         (void)nSensitivity; \
         return error(inst, #function, "not provided by this FMU"); \
     }
-NO_DERIVATIVES(fmi3GetDirectionalDerivative)
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
+                                        size_t nUnknowns, const fmi3ValueReference knowns[],
+                                        size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+                                        fmi3Float64 sensitivity[], size_t nSensitivity) {
+    CHECK(c, "fmi3GetDirectionalDerivative", IN(INITIALIZATION) | IN(STEPPING) | IN(TERMINATED))
+    if (nSeed != nKnowns || nSensitivity != nUnknowns)
+        return error(inst, "fmi3GetDirectionalDerivative", "all variables are scalars: nSeed "
+                     "must equal nKnowns and nSensitivity nUnknowns");
+    if (directional_derivative(&inst->data, unknowns, nUnknowns, knowns, nKnowns, seed,
+                               sensitivity, inst->message, sizeof inst->message))
+        return error(inst, "fmi3GetDirectionalDerivative", inst->message);
+    return fmi3OK;
+}
 NO_DERIVATIVES(fmi3GetAdjointDerivative)
 
 /* -- configuration, clocks, discrete states ----------------------------------------------- */
