@@ -20,9 +20,11 @@ Each engine's module is imported only when it runs (scipy, ctypes, the C toolcha
 """
 from __future__ import annotations
 
+import contextlib
 import importlib
 import logging
 from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 
@@ -259,10 +261,41 @@ def _run_again(diagram: Diagram, choice: EngineChoice) -> Results:
     """The error estimate's run; an interrupt in it is raised again (the estimate stops).
     Its own wiring: the other run's blocks may differ (a delay's history_step follows the
     step, cosim.solvers.error_estimate._with_step)."""
-    results = _run_checked(diagram, diagram.check(), choice, None, metrics=False)
+    with _fmu_messages_demoted():
+        results = _run_checked(diagram, diagram.check(), choice, None, metrics=False)
     if results.status == "interrupted":
         raise Terminated() if results.summary["signal"] == "SIGTERM" else KeyboardInterrupt()
     return results
+
+
+#: the loggers of the FMUs' own messages (cosim.fmi's instance and block)
+FMU_LOGGERS = ("cosim.fmi", "cosim.fmu")
+
+
+class _Demoted(logging.Filter):
+    """A record of the error estimate's run, at DEBUG: the run at h said it already."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.levelno > logging.DEBUG:
+            record.msg = f"(the error estimate's run) {record.msg}"
+            record.levelno, record.levelname = logging.DEBUG, "DEBUG"
+        return True
+
+
+@contextlib.contextmanager
+def _fmu_messages_demoted() -> Iterator[None]:
+    """The FMUs' messages (an FMU's own log lines, its warnings) during the error
+    estimate's run logged at DEBUG: the same FMU says the same things again in that run
+    (a terminate request's discard line was printed twice); run.log keeps them at -vv."""
+    demoted = _Demoted()
+    loggers = [logging.getLogger(name) for name in FMU_LOGGERS]
+    for logger in loggers:
+        logger.addFilter(demoted)
+    try:
+        yield
+    finally:
+        for logger in loggers:
+            logger.removeFilter(demoted)
 
 
 def _interrupted_estimate(results: Results, interrupt: KeyboardInterrupt) -> None:

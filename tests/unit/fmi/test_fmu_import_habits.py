@@ -146,6 +146,24 @@ connections:
     np.testing.assert_allclose(ours, exact, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.parametrize("engine", ["interpreted", "generated"])
+def test_the_discard_line_of_a_terminate_is_printed_once(fmus, engine, capsys):
+    """The FMU logs "stop_time reached: terminate" (fmi2Discard) in the run and again in the
+    error estimate's run at 2h: the CLI (-v) prints it once; run.log keeps the second at
+    DEBUG, marked as the estimate's."""
+    path = diagram(fmus, "quirks_cs", "    parameters: {stop_time: 0.45}",
+                   name=f"once_{engine}.yaml")
+    out = fmus / f"out_once_{engine}"
+    status, err = run_cli(["run", str(path), "--out", str(out), "--engine", engine,
+                           "--force", "-v"], capsys)
+    assert status == 0, err
+    assert err.count("stop_time reached: terminate") == 1, err
+    log = (out / "run.log").read_text().splitlines()
+    lines = [line for line in log if "stop_time reached: terminate" in line]
+    assert len(lines) == 2 and "WARNING" in lines[0]
+    assert "DEBUG" in lines[1] and "(the error estimate's run)" in lines[1]
+
+
 def test_an_fmu_that_does_not_terminate_still_ends_ok(fmus):
     assert cosim.run(cosim.load(diagram(fmus))).summary["status"] == "ok"
 
