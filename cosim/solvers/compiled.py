@@ -386,7 +386,7 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
                            progress: Progress | None = None) -> RawRun:
     """The compiled loop with co-simulation FMUs (``cosim.solvers.compiled_fmus``): the
     native blocks as one generated model, the FMUs' functions called from the C loop."""
-    from cosim.solvers.compiled_fmus import CFmu, compiled_fmus, loop_source
+    from cosim.solvers.compiled_fmus import DISCARD, CFmu, compiled_fmus, loop_source
     from cosim.solvers.generated import join_or_stop
     settings = diagram.settings
     stopped = join_or_stop(diagram, wiring, called, progress)
@@ -427,6 +427,12 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
     if last is None:
         raise interrupt[0]                # where it stopped is lost: nothing to keep
     t = settings.t_start + last * settings.step
+    error = None
+    if failed[0] >= 0:
+        error, complete = _fmu_failure(wiring, fmus[failed[0]].index, failed[1], failed[2],
+                                       failed_time.value, settings.step)
+        if not complete:             # a discarded step: its point recorded, not kept
+            failed[3] = failed[3] or failed[2] == DISCARD
     reached = last - 1 if failed[0] >= 0 and failed[3] else last   # no row at k
     steps = recorded_steps(reached, n_steps, settings.record_every) if reached >= 0 \
         else np.array([], dtype=int)
@@ -437,9 +443,7 @@ def simulate_compiled_fmus(diagram: Diagram, wiring: Wiring,
         for port in wiring.blocks[f.index].output_ports for e in range(port.size)]
     run.signals = _signals_by_name(records[steps], names, wiring, recorded)
     if failed[0] >= 0:
-        run.status = "failed"
-        run.error = _fmu_failure(wiring, fmus[failed[0]].index, failed[1], failed[2],
-                                 failed_time.value, settings.step)
+        run.status, run.error = "failed", error
     elif bad_state.value >= 0:
         run.status = "diverged"
         run.error = DivergenceError(divergence_message(list(x), settings.divergence_bound),
@@ -483,14 +487,18 @@ def _state_owner(index: int, model: GroupModel, fmus, wiring: Wiring) -> str:
 
 
 def _fmu_failure(wiring: Wiring, i: int, function: int, status: int, t: float,
-                 h: float) -> SimulationError:
-    """The SimulationError of what the C loop reported about FMU block i at t (s)."""
-    from cosim.solvers.compiled_fmus import EVENT_MODE
+                 h: float) -> tuple[SimulationError, bool]:
+    """The SimulationError of what the C loop reported about FMU block i at t (s), and
+    whether the step from t is complete (a doStep that asked to terminate at its end: the
+    step's point is kept, as on the other engines)."""
+    from cosim.solvers.compiled_fmus import DISCARD, EVENT_MODE, STEP
     from cosim.solvers.plan import fmu_event_refused
     if status == EVENT_MODE:
-        return fmu_event_refused("compiled", wiring.names[i], t)
+        return fmu_event_refused("compiled", wiring.names[i], t), False
     block = wiring.blocks[i]
-    return block.c_failure(block.c_function_names[function], status, t, h)
+    if function == STEP and status == DISCARD:
+        return block.c_discarded_step(t, h)
+    return block.c_failure(block.c_function_names[function], status, t, h), False
 
 
 def _signals_by_name(rows: np.ndarray, names: list[str], wiring: Wiring,

@@ -44,6 +44,9 @@ GET, SET, STEP, SET_TIME, SET_STATES, GET_DERIVATIVES, COMPLETED = range(len(FUN
 #: the status the loop reports when completedIntegratorStep asks for event mode (-1) or to
 #: terminate (-2)
 EVENT_MODE, TERMINATE = -1, -2
+#: fmi2Discard: a co-simulation FMU's doStep that ended early (asked to terminate, FMI 2);
+#: the loop finishes the step and records its point, and Python decides (``discarded_step``)
+DISCARD = 2
 
 
 class CFmu(ctypes.Structure):
@@ -212,9 +215,13 @@ def _cs_steps(fmus: list[CompiledFmu], width: int) -> list[str]:
                   f"    else for (int e = 0; e < {n_in}; e++) mean[e] = ctx->g{k}.v[0][e];",
                   f"    if ({n_in} > 0) FMI_CALL({k}, {SET}, 0, fmus[{k}].set("
                   f"fmus[{k}].component, fmus[{k}].vr_in, {n_in}, mean), k);",
-                  # noSetFMUStatePriorToCurrentPoint true: no rollback in this loop
-                  f"    FMI_CALL({k}, {STEP}, 0, fmus[{k}].step(fmus[{k}].component, t, h, 1), "
-                  f"k); }}"]
+                  # noSetFMUStatePriorToCurrentPoint true: no rollback in this loop; a
+                  # discard (a terminate request) ends the run after this step's point
+                  f"    {{ int s_ = fmus[{k}].step(fmus[{k}].component, t, h, 1);",
+                  f"      if (s_ == {DISCARD} && ctx->discarded < 0) {{ ctx->discarded = {k}; "
+                  f"ctx->discarded_at = t; }}",
+                  f"      else if (s_ > 1) {{ loop_failed(ctx, {k}, {STEP}, s_, time, 0); "
+                  f"return k; }} }} }}"]
     return steps
 
 
@@ -415,6 +422,8 @@ typedef struct {{
     double *failed_time;
     int at_point;                /* evaluating the communication point (not a stage) */
     const double *held;          /* u at the point, for the completion's evaluation */
+    int discarded;               /* the CS FMU whose doStep returned discard, or -1 */
+    double discarded_at;         /* the start of that step, s */
 {fields}}} loop_context;
 
 /* a failed FMI call: what Python needs to report it (cosim.solvers.compiled_fmus) */
@@ -457,6 +466,7 @@ long cosim_run_fmu_loop(const double *p, double t_start, double h, long n_steps,
     ctx->failed = failed;
     ctx->failed_time = failed_time;
     ctx->held = u;
+    ctx->discarded = -1;
     *bad_state = -1;
     failed[0] = -1;
     for (long k = 0; k <= n_steps; k++) {{
@@ -468,6 +478,10 @@ long cosim_run_fmu_loop(const double *p, double t_start, double h, long n_steps,
 {point}
         memcpy(records + k * (MODEL_NY + {n_fy}), y, sizeof(double) * MODEL_NY);
         memcpy(records + k * (MODEL_NY + {n_fy}) + MODEL_NY, fy, sizeof(double) * {n_fy});
+        if (failed[0] < 0 && ctx->discarded >= 0) {{        /* the step's point recorded */
+            loop_failed(ctx, ctx->discarded, {STEP}, {DISCARD}, ctx->discarded_at, 0);
+            return k;
+        }}
         if (failed[0] >= 0 || k == n_steps) return k;
         ctx->at_point = 0;
         memcpy(x_before, x, sizeof(double) * MODEL_ARRAY(LOOP_NX));

@@ -440,6 +440,21 @@ class FmuBlock(Block):
         return (slave.component, get, set_, step, ctypes.addressof(self._in.real_buffer.vrs),
                 ctypes.addressof(self._out.real_buffer.vrs), *more)
 
+    def c_discarded_step(self, t: float, h: float) -> tuple[SimulationError, bool]:
+        """The compiled loop's fmi2DoStep(t, h) (s) returned fmi2Discard: the error that
+        ends the run and whether the step is complete (the FMU asked to terminate with its
+        last successful time at the step's end: the point t + h is kept, as
+        ``_stop_after_step`` does on the other engines)."""
+        at = self.instance.calls.terminated_after_discard(self.instance.slave)
+        if at is None:
+            return self.c_failure("fmi2DoStep", 2, t, h), False
+        try:
+            self._stop_after_step(t, h, at)
+        except SimulationStopped as stop:
+            return stop, False
+        stop, self._stop_box[0] = self._stop_box[0], None
+        return stop, True
+
     def c_failure(self, function: str, status: int, t: float, h: float) -> SimulationError:
         """The failure of an FMI call the compiled loop made at t (s), as the same call
         made from Python reports it; status -2: completedIntegratorStep asked to terminate."""

@@ -112,8 +112,10 @@ def test_a_terminate_request_ends_the_run_normally(fmus, engine, fmu, capsys):
     assert "Traceback" not in err
 
 
-@pytest.mark.parametrize("engine", ["interpreted", "generated"])
-@pytest.mark.parametrize("fmu,parameters", [("quirks_cs", {}), ("filter3_cs", {"T": 1.0})])
+@pytest.mark.parametrize("engine,fmu,parameters", [
+    (engine, fmu, parameters) for engine in ("interpreted", "generated")
+    for fmu, parameters in (("quirks_cs", {}), ("filter3_cs", {"T": 1.0}))]
+    + [("compiled", "quirks_nofeed", {})])          # the compiled loop: FMI 2 CS, no feed
 def test_a_terminate_request_at_the_steps_end_keeps_that_row(fmus, engine, fmu, parameters):
     """stop_time 0.5 s: the FMU asks to terminate in doStep(0.4, 0.1), its last successful
     time 0.5 s (FMI 2: fmi2Discard + fmi2Terminated, fmi2LastSuccessfulTime; FMI 3:
@@ -140,9 +142,11 @@ connections:
     # in closed form: quirks y = k u + u t, filter3 y = k u (1 - exp(-t / T)) with u = 1;
     # fmpy is not called here: after the compiled test above it crashed in this process
     t = run.time
-    exact = 1.0 + t if fmu == "quirks_cs" else 1.0 - np.exp(-t / parameters["T"])
+    exact = 1.0 + t if fmu.startswith("quirks") else 1.0 - np.exp(-t / parameters["T"])
     ours = np.ravel(run["q.y"])
     assert ours[-1] != pytest.approx(ours[-2])             # the row after the last step
+    if fmu == "quirks_nofeed":      # y said not to depend on u: read at 0 before u is set
+        ours, exact = ours[1:], exact[1:]
     np.testing.assert_allclose(ours, exact, rtol=1e-12, atol=1e-15)
 
 
