@@ -66,7 +66,7 @@ class PortValues:
     def _get_typed(self) -> list[float]:
         flat = [0.0] * self.size
         for positions, buffer, _, low_get in self._groups:
-            for p, v in zip(positions, from_fmu(low_get(buffer))):
+            for p, v in zip(positions, from_fmu(low_get(buffer), buffer.kind)):
                 flat[p] = v
         return flat
 

@@ -12,9 +12,12 @@ converted to its FMI type (``to_fmu``) and back (``from_fmu``):
   likely a wrong connection than a truth value).
 
 Outputs come back as floats: exact for every integer up to 2**53 in magnitude (all of
-Int8..Int32/UInt32); Int64/UInt64 values beyond 2**53 are rounded to the nearest double.
-The types' extremes still come back exactly: -2**63 is a double, and 2**63 (2**64), the
-double Int64's (UInt64's) largest value rounds to, is taken as that largest value.
+Int8..Int32/UInt32). An Int64/UInt64 value beyond 2**53 comes back as a Python ``int``,
+carried as it is through the diagram's signal, so an integer FMU input fed by it receives it
+exactly (2**63 - 1, -2**63, 2**53 + 1 alike); a double port it meets (a native block, a
+Float64 input, the results) takes it as the nearest double, as Python's arithmetic does. A
+double that reaches an integer input is converted as above: 2**63 (2**64), the double the
+largest Int64 (UInt64) rounds to, is taken as that largest value.
 String and Binary variables are start values only (``parameter_value``).
 """
 from __future__ import annotations
@@ -69,6 +72,10 @@ def to_fmu(kind: str, version: int, value: float) -> Any:
             return value == 1.0
         raise ConversionError(f"{value!r} is not a Boolean (0 or 1)")
     low, high = value_range(kind, version)
+    if isinstance(value, int) and not isinstance(value, bool):   # an integer signal: exact
+        if not low <= value <= high:
+            raise ConversionError(f"{value} is outside the range of {kind} [{low}, {high}]")
+        return value
     if not math.isfinite(value) or value != math.floor(value):
         raise ConversionError(f"{value!r} is not an integer, as {kind} needs")
     number = int(value)
@@ -80,8 +87,17 @@ def to_fmu(kind: str, version: int, value: float) -> Any:
     return number
 
 
-def from_fmu(values: Sequence[Any]) -> list[float]:
-    """FMU values (numbers or bools) as diagram floats."""
+#: the largest integer magnitude every double holds exactly
+EXACT_IN_DOUBLE = 2**53
+#: the types whose values may lie beyond it
+WIDE_INTEGERS = ("Int64", "UInt64", "Enumeration")
+
+
+def from_fmu(values: Sequence[Any], kind: str = "Float64") -> list[float | int]:
+    """FMU values (numbers or bools) as diagram values: floats, except an Int64/UInt64
+    (FMI 3 Enumeration) value beyond 2**53 in magnitude, which stays an ``int`` (exact)."""
+    if kind in WIDE_INTEGERS:
+        return [int(v) if abs(int(v)) > EXACT_IN_DOUBLE else float(v) for v in values]
     return [float(v) for v in values]
 
 
