@@ -234,6 +234,16 @@ class Block:
         """A snapshot is no longer needed (free what it holds)."""
 
     # -- helpers for subclasses ------------------------------------------------------
+    def wide_integer_outputs(self) -> set[str]:
+        """The output ports carrying 64-bit integers, which may lie beyond 2**53 (an FMU's
+        Int64/UInt64 outputs; ``cosim.core.integer_signals``). Default: none."""
+        return set()
+
+    def wide_integer_inputs(self) -> set[str]:
+        """The input ports that take 64-bit integers exactly (an FMU's Int64/UInt64
+        inputs). Default: none (a double port)."""
+        return set()
+
     def accept_unconnected(self, ports: list[str]) -> str | None:
         """``Diagram.check``: the input ports named are connected to nothing. None: the
         block takes them away and runs without them (an FMU: their start values); else

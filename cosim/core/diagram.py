@@ -195,6 +195,7 @@ class Diagram:
                                               f"element(s), {connection.target} expects "
                                               f"{tgt_port.size}")
             self._check_units(connection, src_port, tgt_port)
+            self._warn_integer_width(connection, src_block, src_port, tgt_block, tgt_port)
             slot = tgt_block.input_index(tgt_port.name)
             row = sources[index[tgt_block.name]]
             if row[slot] is not None:
@@ -224,6 +225,18 @@ class Diagram:
         return Wiring(names=names, blocks=blocks, sources=sources,  # type: ignore[arg-type]
                       schedule=schedule, loops=loops,
                       stateful=[i for i, b in enumerate(blocks) if b.state_size])
+
+    def _warn_integer_width(self, connection, src_block, src_port, tgt_block,
+                            tgt_port) -> None:
+        """A 64-bit integer output into a double port: a warning, once per diagram and
+        connection (``cosim.core.integer_signals``)."""
+        from cosim.core.integer_signals import LOG, integer_width_warning
+        text = integer_width_warning(str(connection.source), str(connection.target),
+                                     src_block, tgt_block, src_port.name, tgt_port.name)
+        warned = self.__dict__.setdefault("_integer_width_warned", set())
+        if text is not None and text not in warned:
+            warned.add(text)
+            LOG.warning("%s", text)
 
     def _offer_unconnected_inputs(self) -> dict[str, str]:
         """Offer each block its unconnected inputs (``Block.accept_unconnected``: an FMU

@@ -440,6 +440,15 @@ class FmuBlock(Block):
         return (slave.component, get, set_, step, ctypes.addressof(self._in.real_buffer.vrs),
                 ctypes.addressof(self._out.real_buffer.vrs), *more)
 
+    def wide_integer_outputs(self) -> set[str]:
+        """Output ports of Int64/UInt64 (FMI 3 Enumeration) variables: their values beyond
+        2**53 are carried as ints (``cosim.fmi.importer.values``)."""
+        return _wide_ports(self.output_maps, self.fmu.version)
+
+    def wide_integer_inputs(self) -> set[str]:
+        """Input ports of Int64/UInt64 variables: they take an int signal exactly."""
+        return _wide_ports(self.input_maps, self.fmu.version)
+
     def c_discarded_step(self, t: float, h: float) -> tuple[SimulationError, bool]:
         """The compiled loop's fmi2DoStep(t, h) (s) returned fmi2Discard: the error that
         ends the run and whether the step is complete (the FMU asked to terminate with its
@@ -733,6 +742,14 @@ class CoSimulationFmu(FmuBlock):
             raise self._call_failure(error, t, f"stepping from {t:.6g} s over {h:g} s")
         if terminated_at is not None:
             self._stop_after_step(t, h, terminated_at)
+
+
+def _wide_ports(maps, version: int) -> set[str]:
+    """The ports whose every variable is of a 64-bit integer type."""
+    from cosim.fmi.importer.values import WIDE_INTEGERS
+    wide = WIDE_INTEGERS if version == 3 else ()
+    return {port.name for port in maps
+            if port.variables and all(v.type in wide for v in port.variables)}
 
 
 #: FMU files whose binary was loaded once in this process: (path, size, mtime, interface)
