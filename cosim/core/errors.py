@@ -81,6 +81,18 @@ class SimulationStopped(SimulationError):
     results hold every communication point up to the step in which it asked."""
 
 
+class StoppedInsideStep(SimulationStopped):
+    """A co-simulation FMU asked to terminate inside the communication step from ``start``
+    (s), its last successful time ``at`` (s) before the step's end: the master takes the
+    other blocks to ``at`` (a last, shorter step), records a row there and ends the run
+    (``time`` is ``at``)."""
+
+    def __init__(self, message: str, *, block: str | None, start: float, at: float):
+        super().__init__(message, block=block, time=at)
+        self.start = start
+        self.at = at
+
+
 class EngineCannotRun(SimulationError):
     """Once the blocks started, the engine found something only the interpreted engine
     does (an FMU's time event, known only after its initialization); when the engine was

@@ -22,7 +22,7 @@ import logging
 import time as clock
 
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import CosimError, DivergenceError, SimulationError
+from cosim.core.errors import CosimError, DivergenceError, SimulationError, StoppedInsideStep
 from cosim.core.mathops import FLOAT_MATH
 from cosim.core.methods import RK4
 from cosim.solvers.events import EventIntegrator
@@ -67,7 +67,14 @@ def simulate_continuous(diagram: Diagram, wiring: Wiring,
                 records.append(master.values[:])
             if k == n_steps:
                 break
-            master.step(k)
+            try:
+                master.step(k)
+            except StoppedInsideStep as stop:        # a last, shorter step to the FMU's time
+                master.step_at(t, stop.at - t)
+                master.evaluate_at(stop.at)
+                times.append(stop.at)
+                records.append(master.values[:])
+                raise
             master.check_divergence(bound, t + settings.step)
             if progress is not None and k % stride == 0:
                 progress(k / n_steps)
@@ -455,9 +462,10 @@ class _SteppedBlock:
         """Take the block's step from t over h (s), its inputs the predicted mean, the held
         ones their value at t (the block holds its own state)."""
         values = self.values
-        self.outputs.push(t, [e for port in values[self.index] for e in port])
         now = [e for b, p, elements in self.sources for e in values[b][p][elements]]
-        self.inputs.push(t, now)
+        if not (self.outputs.times and self.outputs.times[0] == t):  # (again from t: the
+            self.outputs.push(t, [e for port in values[self.index] for e in port])  # last,
+            self.inputs.push(t, now)                                 # shorter step)
         inputs = list(self.inputs.mean(t, h))
         for k in self.held:
             inputs[k] = now[k]

@@ -20,7 +20,7 @@ from __future__ import annotations
 import time as clock
 
 from cosim.core.diagram import Diagram, Wiring
-from cosim.core.errors import DivergenceError, SimulationError
+from cosim.core.errors import DivergenceError, SimulationError, StoppedInsideStep
 from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.continuous import simulate_continuous
 from cosim.solvers.plan import build_plan, evaluate_step, evaluation_steps, initial_buffers
@@ -67,6 +67,7 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
     stride = max(1, n_steps // 100)
     started = clock.perf_counter()
     i, t = -1, t_start
+    current = [-1]                # the block being stepped (for a failure's message)
     run = RawRun(time=times, records=records)
     try:
         for k in range(n_steps + 1):
@@ -78,16 +79,23 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
                 records.append(values[:])
             if k == n_steps:
                 break
-            if gauss_seidel:
-                t_next = t_start + (k + 1) * h
-                for i, step, out, src in steppers:
-                    u = inputs[i] = [values[b][p][e] for b, p, e in src]
-                    x[i] = step(t, x[i], u)
-                    values[i] = out(m, t_next, x[i], u)
-            else:
-                for i, step, out, src in steppers:
-                    u = inputs[i] = [values[b][p][e] for b, p, e in src]
-                    x[i] = step(t, x[i], u)
+            before = (x[:], values[:])
+            try:
+                _advance(steppers, gauss_seidel, t, t_start + (k + 1) * h, x, values,
+                         inputs, current)
+            except StoppedInsideStep as stop:     # a last, shorter step to the FMU's time
+                x[:], values[:] = before
+                short = build_plan(wiring, stop.at - t, settings.substeps)
+                _advance([(j, step, short.outputs[j], short.sources[j])
+                          for j, step in short.steppers], gauss_seidel, t, stop.at, x,
+                         values, inputs, current)
+                current[0] = -1
+                for i, out, src in steps:
+                    evaluate_step(i, out, src, m, stop.at, x, values, inputs)
+                times.append(stop.at)
+                records.append(values[:])
+                raise
+            current[0] = -1
             for i in checked:
                 xi = x[i]
                 total = sum(xi)
@@ -97,8 +105,23 @@ def simulate_interpreted(diagram: Diagram, wiring: Wiring,
             if progress is not None and k % stride == 0:
                 progress(k / n_steps)
     except (Exception, KeyboardInterrupt) as error:    # a block raised, or Ctrl-C / SIGTERM
+        i = current[0] if current[0] >= 0 else i          # a stepper, or the block evaluated
         name = wiring.names[i] if i >= 0 else None
         run.stopped_by(error, lambda e: SimulationError(f"{type(e).__name__}: {e}",
                                                         block=name, time=t), time=t)
     del times[len(records):]      # an interrupt between the two appends: the pairs only
     return run.finish(started, progress)
+
+
+def _advance(steppers, gauss_seidel: bool, t: float, t_next: float, x, values, inputs,
+             current: list[int]) -> None:
+    """Each stepper from t to t_next (s): Jacobi (inputs at t) or Gauss-Seidel (each
+    block's outputs at t_next before the next block's step); ``current[0]`` the block
+    being stepped."""
+    m = FLOAT_MATH
+    for i, step, out, src in steppers:
+        current[0] = i
+        u = inputs[i] = [values[b][p][e] for b, p, e in src]
+        x[i] = step(t, x[i], u)
+        if gauss_seidel:
+            values[i] = out(m, t_next, x[i], u)

@@ -42,6 +42,7 @@ from cosim.core.errors import (
     FmuError,
     ResultSizeError,
     SimulationStopped,
+    StoppedInsideStep,
     Terminated,
 )
 from cosim.core.methods import RK4
@@ -245,6 +246,8 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
                                              f"before its first step)")
         LOG.info("%s: engine interpreted (%s)", diagram.file or "diagram", choice.reason)
         results = _run_checked(diagram, wiring, choice, progress)
+    if results.summary.get("engine") != choice.engine:     # made again (_again_interpreted)
+        choice = EngineChoice(results.summary["engine"], results.summary["engine_reason"])
     settings = diagram.settings
     if settings.solver == "cosim" and settings.error_estimate != "none" \
             and results.status != "interrupted":          # stopped: no second run
@@ -268,26 +271,46 @@ def _run_again(diagram: Diagram, choice: EngineChoice) -> Results:
     return results
 
 
+def _again_interpreted(diagram: Diagram, wiring: Wiring, stop: StoppedInsideStep,
+                       choice: EngineChoice) -> EngineChoice:
+    """A co-simulation FMU terminated inside a step of the generated or compiled loop,
+    which end at the point before: the blocks started again, the run made again by the
+    interpreted engine, which takes the others to the FMU's last time and ends there."""
+    reason = (f"block '{stop.block}' terminated inside the step from {stop.start:.6g} s, "
+              f"at {stop.at:.6g} s: the interpreted engine runs the last, shorter step "
+              f"the {choice.engine} loop does not (the run made again)")
+    LOG.info("%s: engine interpreted (%s)", diagram.file or "diagram", reason)
+    for block in wiring.blocks:
+        _start(block, diagram)                     # FmuBlock.start stops the instance first
+    return EngineChoice("interpreted", reason)
+
+
 #: the loggers of the FMUs' own messages (cosim.fmi's instance and block)
 FMU_LOGGERS = ("cosim.fmi", "cosim.fmu")
 
 
 class _Demoted(logging.Filter):
-    """A record of the error estimate's run, at DEBUG: the run at h said it already."""
+    """A record of a second run (the error estimate's, or the run made again), at DEBUG:
+    the first run said it already."""
+
+    def __init__(self, label: str):
+        super().__init__()
+        self.label = label
 
     def filter(self, record: logging.LogRecord) -> bool:
         if record.levelno > logging.DEBUG:
-            record.msg = f"(the error estimate's run) {record.msg}"
+            record.msg = f"({self.label}) {record.msg}"
             record.levelno, record.levelname = logging.DEBUG, "DEBUG"
         return True
 
 
 @contextlib.contextmanager
-def _fmu_messages_demoted() -> Iterator[None]:
-    """The FMUs' messages (an FMU's own log lines, its warnings) during the error
-    estimate's run logged at DEBUG: the same FMU says the same things again in that run
-    (a terminate request's discard line was printed twice); run.log keeps them at -vv."""
-    demoted = _Demoted()
+def _fmu_messages_demoted(label: str = "the error estimate's run") -> Iterator[None]:
+    """The FMUs' messages (an FMU's own log lines, its warnings) during a second run (the
+    error estimate's, ``label``) logged at DEBUG: the same FMU says the same things again
+    in that run (a terminate request's discard line was printed twice); run.log keeps them
+    at DEBUG, marked with ``label``."""
+    demoted = _Demoted(label)
     loggers = [logging.getLogger(name) for name in FMU_LOGGERS]
     for logger in loggers:
         logger.addFilter(demoted)
@@ -318,6 +341,10 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
         for block in wiring.blocks:         # declared on Block: FMUs instantiate here
             _start(block, diagram)
         raw = _solve(diagram, wiring, recorded, choice, progress)
+        if isinstance(raw.error, StoppedInsideStep) and choice.engine != "interpreted":
+            choice = _again_interpreted(diagram, wiring, raw.error, choice)
+            with _fmu_messages_demoted("the run made again"):
+                raw = _solve(diagram, wiring, recorded, choice, progress)
     except KeyboardInterrupt as interrupt:  # before the loop started, or in an engine's set-up
         raw = RawRun(time=[], records=[])
         raw.status, raw.error = ended_by(interrupt, None, diagram.settings.t_start)

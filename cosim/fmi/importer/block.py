@@ -27,7 +27,7 @@ from typing import Any
 from fmpy.fmi1 import FMICallException
 
 from cosim.core.block import REQUIRED, Block, Param
-from cosim.core.errors import FmuError, SimulationError, SimulationStopped
+from cosim.core.errors import FmuError, SimulationError, SimulationStopped, StoppedInsideStep
 from cosim.fmi.importer.clocks import ClockSchedule, check_clocks, no_clocks
 from cosim.fmi.importer.description import FmuFile
 from cosim.fmi.importer.instance import FmuInstance
@@ -515,6 +515,7 @@ class CoSimulationFmu(FmuBlock):
         self._last_inputs = None            # set them again: the FMU's are the saved ones
         self._discrete_set = None
         self._stop_box[0] = None            # a terminate in the step taken back is undone
+        self._stopped_at = None
 
     def discard_state(self, saved: Any) -> None:
         slave = self.instance.slave
@@ -587,6 +588,7 @@ class CoSimulationFmu(FmuBlock):
         self._do_step = calls.do_step(slave)
         self._fmu_time_event: float | None = None
         self._stop_box: list[SimulationStopped | None] = [None]     # see _stop_after_step
+        self._stopped_at: float | None = None   # terminated inside a step, at this time (s)
         if self.event_mode:
             self._step_with_events = calls.do_step_with_events(slave)
             self._update = calls.update_discrete_states(slave)
@@ -705,6 +707,10 @@ class CoSimulationFmu(FmuBlock):
         if at is not None and at == at and abs(at - end) <= _slack(end) * 1e3:
             self._stop_box[0] = self._termination(end, at=at)
             return
+        if at is not None and at == at and t < at < end:      # inside the step: the master
+            self._stopped_at = at                                # ends the run at ``at``
+            raise StoppedInsideStep(self._termination(at, at=at).message, block=self.name,
+                                    start=t, at=at)
         raise self._termination(t, at=at)
 
     def advance(self, t: float, h: float, u) -> None:
@@ -728,6 +734,8 @@ class CoSimulationFmu(FmuBlock):
         doStep(t, sample_time) at an instant t, nothing otherwise."""
         if self._stop_box[0] is not None:        # the last step ended the run
             raise self._stop_box[0]
+        if self._stopped_at is not None:         # the master's last, shorter step: the
+            return                               # FMU is at its last time already
         if self.sampling is not None:
             if not self._instant(t):
                 return

@@ -94,8 +94,11 @@ def run_cli(args: list[str], capsys) -> tuple[int, str]:
 @pytest.mark.parametrize("engine,fmu", [("interpreted", "quirks_cs"), ("generated", "quirks_cs"),
                                         ("compiled", "quirks_nofeed")])
 def test_a_terminate_request_ends_the_run_normally(fmus, engine, fmu, capsys):
-    """stop_time 0.45 s: doStep(0.4, 0.1) returns discard with fmi2Terminated: exit 0,
-    status stopped with the reason in summary.json, the results up to 0.4 s."""
+    """stop_time 0.45 s: doStep(0.4, 0.1) returns discard with fmi2Terminated and
+    fmi2LastSuccessfulTime 0.45 s, inside the step: exit 0, status stopped with the reason
+    in summary.json, the results up to 0.45 s, a row there (the others taken to 0.45 s by a
+    last, shorter step; the generated and compiled loops hand the run to the interpreted
+    engine, which runs that step)."""
     path = diagram(fmus, fmu, "    parameters: {stop_time: 0.45}", name=f"t_{engine}.yaml")
     out = fmus / f"out_t_{engine}"
     status, err = run_cli(["run", str(path), "--out", str(out), "--engine", engine,
@@ -103,12 +106,16 @@ def test_a_terminate_request_ends_the_run_normally(fmus, engine, fmu, capsys):
     assert status == 0, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "stopped"
-    assert summary["engine"] == engine
+    assert summary["engine"] == "interpreted"
+    if engine != "interpreted":
+        assert "terminated inside the step from 0.4 s, at 0.45 s" in summary["engine_reason"]
     assert "FMU " + fmu + ".fmu asked to terminate the simulation at t = 0.45 s" \
         in summary["stop_reason"]
-    assert summary["t_end"] == pytest.approx(0.4) and summary["points"] == 5
+    assert summary["t_end"] == pytest.approx(0.45) and summary["points"] == 6
     rows = gzip.open(out / "results.csv.gz", "rt").read().strip().splitlines()
-    assert len(rows) == 1 + 5 and rows[-1].startswith("0.4,")
+    assert len(rows) == 1 + 6 and rows[-2].startswith("0.4,")
+    last = dict(zip(rows[0].split(","), rows[-1].split(",")))
+    assert last["time"] == "0.45" and last["q.y[0]"] == "1.45"   # y = k u + x = 1 + 0.45
     assert "Traceback" not in err
 
 
@@ -153,8 +160,9 @@ connections:
 @pytest.mark.parametrize("engine", ["interpreted", "generated"])
 def test_the_discard_line_of_a_terminate_is_printed_once(fmus, engine, capsys):
     """The FMU logs "stop_time reached: terminate" (fmi2Discard) in the run and again in the
-    error estimate's run at 2h: the CLI (-v) prints it once; run.log keeps the second at
-    DEBUG, marked as the estimate's."""
+    error estimate's run at 2h (and in the run made again by the interpreted engine when the
+    generated loop cannot end inside a step): the CLI (-v) prints it once; run.log keeps the
+    others at DEBUG, marked with the run they come from."""
     path = diagram(fmus, "quirks_cs", "    parameters: {stop_time: 0.45}",
                    name=f"once_{engine}.yaml")
     out = fmus / f"out_once_{engine}"
@@ -164,8 +172,51 @@ def test_the_discard_line_of_a_terminate_is_printed_once(fmus, engine, capsys):
     assert err.count("stop_time reached: terminate") == 1, err
     log = (out / "run.log").read_text().splitlines()
     lines = [line for line in log if "stop_time reached: terminate" in line]
-    assert len(lines) == 2 and "WARNING" in lines[0]
-    assert "DEBUG" in lines[1] and "(the error estimate's run)" in lines[1]
+    assert "WARNING" in lines[0] and all("DEBUG" in line for line in lines[1:])
+    assert "(the error estimate's run)" in lines[-1]
+    if engine == "generated":       # terminated inside a step: made again, interpreted
+        assert len(lines) == 3 and "(the run made again)" in lines[1]
+    else:
+        assert len(lines) == 2
+
+
+@pytest.mark.parametrize("coupling", ["continuous", "jacobi", "gauss-seidel"])
+def test_a_terminate_inside_a_step_takes_the_others_to_the_fmus_time(fmus, coupling):
+    """quirks stops at 0.45 s inside doStep(0.4, 0.1) and feeds a lag 1/(s + 1): every
+    engine ends at 0.45 s with a row there, the lag taken from 0.4 s to 0.45 s by a last,
+    shorter step (Jacobi: its input held at q.y(0.4) = 1.4, so the closed form), the
+    engines' rows equal (the generated and compiled loops hand the run to the interpreted
+    engine)."""
+    runs = {}
+    engines = {"continuous": ["interpreted", "generated", "compiled"],
+               "jacobi": ["interpreted", "generated"], "gauss-seidel": ["interpreted"]}[coupling]
+    for engine in engines:
+        fmu = "quirks_nofeed" if engine == "compiled" else "quirks_cs"
+        path = fmus / f"inside_{engine}_{coupling}.yaml"
+        path.write_text(f"""\
+simulation: {{t_end: 1.0, step: 0.1, engine: {engine}, coupling: {coupling},
+             error_estimate: none}}
+blocks:
+  src: {{type: constant, value: [1.0]}}
+  q: {{type: fmu, path: {fmu}.fmu, parameters: {{stop_time: 0.45}}}}
+  lag: {{type: transfer_function, numerator: [1.0], denominator: [1.0, 1.0]}}
+connections:
+  - [src.y, q.u]
+  - [q.y, lag.u]
+""")
+        run = runs[engine] = cosim.run(path)
+        assert run.summary["status"] == "stopped" and run.summary["engine"] == "interpreted"
+        assert list(np.round(run.time, 12)) == [0.0, 0.1, 0.2, 0.3, 0.4, 0.45]
+        assert run["q.y"][-1, 0] == pytest.approx(1.45, abs=1e-12)
+    lag = runs["interpreted"]["lag.y"][:, 0]
+    assert lag[-2] < lag[-1]
+    if coupling == "jacobi":
+        assert lag[-1] == pytest.approx(lag[-2] + (1.4 - lag[-2]) * (1 - np.exp(-0.05)),
+                                        abs=1e-9)
+    for engine in engines[1:]:
+        if engine == "compiled":            # quirks_nofeed's row 0 (y read before u is set)
+            continue
+        np.testing.assert_array_equal(runs[engine]["lag.y"], runs["interpreted"]["lag.y"])
 
 
 def test_an_fmu_that_does_not_terminate_still_ends_ok(fmus):
