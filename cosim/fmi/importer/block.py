@@ -709,7 +709,8 @@ class CoSimulationFmu(FmuBlock):
             return
         if at is not None and at == at and t < at < end:      # inside the step: the master
             self._stopped_at = at                                # ends the run at ``at``
-            raise StoppedInsideStep(self._termination(at, at=at).message, block=self.name,
+            raise StoppedInsideStep(f"FMU {self.fmu.path.name} asked to terminate the "
+                                    f"simulation at t = {at:.6g} s", block=self.name,
                                     start=t, at=at)
         raise self._termination(t, at=at)
 
