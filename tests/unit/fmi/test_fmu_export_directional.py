@@ -124,7 +124,26 @@ def test_the_fmu_is_valid_for_fmpy(exported, name, version):
 def test_directional_derivatives_equal_finite_differences(exported, name, version, tmp_path):
     """Each column d[y; dx]/d known (a state or an input) against central differences of the
     same FMU at three random points; a seed of several knowns is the sum of their columns."""
-    instance = MeInstance(exported[(name, version)].path, version, tmp_path)
+    check_against_differences(MeInstance(exported[(name, version)].path, version, tmp_path))
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+@pytest.mark.parametrize("name", ["ball", "thermostat"])
+def test_a_hybrid_export_s_directional_derivatives_equal_finite_differences(name, version,
+                                                                            tmp_path):
+    """A hybrid group (the bouncing ball; the room and its relay, whose mode is a discrete
+    state): the same, between events (the discrete states and held outputs constant)."""
+    from tests.unit.fmi.test_fmu_export_hybrid import CASES
+
+    make, blocks, _, _ = CASES[name]
+    fmu = export_fmu(make(), blocks, tmp_path / f"{name}{version}.fmu", version, "me")
+    root = description(fmu.path)
+    flag = "providesDirectionalDerivative" if version == "2" else "providesDirectionalDerivatives"
+    assert root.find("ModelExchange").get(flag) == "true"
+    check_against_differences(MeInstance(fmu.path, version, tmp_path))
+
+
+def check_against_differences(instance: "MeInstance") -> None:
     try:
         knowns = instance.states + instance.inputs
         for seed in range(3):
