@@ -45,7 +45,8 @@ GET, SET, STEP, SET_TIME, SET_STATES, GET_DERIVATIVES, COMPLETED = range(len(FUN
 #: terminate (-2)
 EVENT_MODE, TERMINATE = -1, -2
 #: fmi2Discard: a co-simulation FMU's doStep that ended early (asked to terminate, FMI 2);
-#: the loop finishes the step and records its point, and Python decides (``discarded_step``)
+#: the loop finishes the step and records its point; Python decides whether that row stays
+#: (``FmuBlock.c_discarded_step``)
 DISCARD = 2
 
 
