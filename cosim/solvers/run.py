@@ -20,9 +20,11 @@ Each engine's module is imported only when it runs (scipy, ctypes, the C toolcha
 """
 from __future__ import annotations
 
+import contextlib
 import importlib
 import logging
 from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 
@@ -40,6 +42,7 @@ from cosim.core.errors import (
     FmuError,
     ResultSizeError,
     SimulationStopped,
+    StoppedInsideStep,
     Terminated,
 )
 from cosim.core.methods import RK4
@@ -244,6 +247,8 @@ def run(diagram: Diagram, progress: Progress | None = None) -> Results:
                                              f"before its first step)")
         LOG.info("%s: engine interpreted (%s)", diagram.file or "diagram", choice.reason)
         results = _run_checked(diagram, wiring, choice, progress)
+    if results.summary.get("engine") != choice.engine:     # made again (_again_interpreted)
+        choice = EngineChoice(results.summary["engine"], results.summary["engine_reason"])
     settings = diagram.settings
     if settings.solver == "cosim" and settings.error_estimate != "none" \
             and results.status != "interrupted":          # stopped: no second run
@@ -260,10 +265,61 @@ def _run_again(diagram: Diagram, choice: EngineChoice) -> Results:
     """The error estimate's run; an interrupt in it is raised again (the estimate stops).
     Its own wiring: the other run's blocks may differ (a delay's history_step follows the
     step, cosim.solvers.error_estimate._with_step)."""
-    results = _run_checked(diagram, diagram.check(), choice, None, metrics=False)
+    with _fmu_messages_demoted():
+        results = _run_checked(diagram, diagram.check(), choice, None, metrics=False)
     if results.status == "interrupted":
         raise Terminated() if results.summary["signal"] == "SIGTERM" else KeyboardInterrupt()
     return results
+
+
+def _again_interpreted(diagram: Diagram, wiring: Wiring, stop: StoppedInsideStep,
+                       choice: EngineChoice) -> EngineChoice:
+    """A co-simulation FMU terminated inside a step of the generated or compiled loop,
+    which end at the point before: the blocks started again, the run made again by the
+    interpreted engine, which takes the others to the FMU's last time and ends there."""
+    reason = (f"block '{stop.block}' terminated inside the step from {stop.start:.6g} s, "
+              f"at {stop.at:.6g} s: the interpreted engine runs the last, shorter step "
+              f"the {choice.engine} loop does not (the run made again)")
+    LOG.info("%s: engine interpreted (%s)", diagram.file or "diagram", reason)
+    for block in wiring.blocks:
+        _start(block, diagram)                     # FmuBlock.start stops the instance first
+    return EngineChoice("interpreted", reason)
+
+
+#: the loggers of the FMUs' own messages (cosim.fmi's instance and block)
+FMU_LOGGERS = ("cosim.fmi", "cosim.fmu")
+
+
+class _Demoted(logging.Filter):
+    """A record of a second run (the error estimate's, or the run made again), at DEBUG:
+    the first run said it already."""
+
+    def __init__(self, label: str):
+        super().__init__()
+        self.label = label
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.levelno > logging.DEBUG:
+            record.msg = f"({self.label}) {record.msg}"
+            record.levelno, record.levelname = logging.DEBUG, "DEBUG"
+        return True
+
+
+@contextlib.contextmanager
+def _fmu_messages_demoted(label: str = "the error estimate's run") -> Iterator[None]:
+    """The FMUs' messages (an FMU's own log lines, its warnings) during a second run (the
+    error estimate's, ``label``) logged at DEBUG: the same FMU says the same things again
+    in that run (a terminate request's discard line was printed twice); run.log keeps them
+    at DEBUG, marked with ``label``."""
+    demoted = _Demoted(label)
+    loggers = [logging.getLogger(name) for name in FMU_LOGGERS]
+    for logger in loggers:
+        logger.addFilter(demoted)
+    try:
+        yield
+    finally:
+        for logger in loggers:
+            logger.removeFilter(demoted)
 
 
 def _interrupted_estimate(results: Results, interrupt: KeyboardInterrupt) -> None:
@@ -287,6 +343,11 @@ def _run_checked(diagram: Diagram, wiring: Wiring, choice: EngineChoice,
             _start(block, diagram)
         raw = _initial_values(diagram, wiring) or _solve(diagram, wiring, recorded, choice,
                                                          progress)
+        if isinstance(raw.error, StoppedInsideStep) and choice.engine != "interpreted":
+            choice = _again_interpreted(diagram, wiring, raw.error, choice)
+            with _fmu_messages_demoted("the run made again"):
+                raw = _initial_values(diagram, wiring) or _solve(diagram, wiring, recorded,
+                                                                 choice, progress)
     except KeyboardInterrupt as interrupt:  # before the loop started, or in an engine's set-up
         raw = RawRun(time=[], records=[])
         raw.status, raw.error = ended_by(interrupt, None, diagram.settings.t_start)

@@ -27,7 +27,7 @@ from typing import Any
 from fmpy.fmi1 import FMICallException
 
 from cosim.core.block import REQUIRED, Block, Param
-from cosim.core.errors import FmuError, SimulationError, SimulationStopped
+from cosim.core.errors import FmuError, SimulationError, SimulationStopped, StoppedInsideStep
 from cosim.fmi.importer.clocks import ClockSchedule, check_clocks, no_clocks
 from cosim.fmi.importer.description import FmuFile
 from cosim.fmi.importer.instance import FmuInstance
@@ -452,6 +452,30 @@ class FmuBlock(Block):
         return (slave.component, get, set_, step, ctypes.addressof(self._in.real_buffer.vrs),
                 ctypes.addressof(self._out.real_buffer.vrs), *more)
 
+    def wide_integer_outputs(self) -> set[str]:
+        """Output ports of Int64/UInt64 (FMI 3 Enumeration) variables: their values beyond
+        2**53 are carried as ints (``cosim.fmi.importer.values``)."""
+        return _wide_ports(self.output_maps, self.fmu.version)
+
+    def wide_integer_inputs(self) -> set[str]:
+        """Input ports of Int64/UInt64 variables: they take an int signal exactly."""
+        return _wide_ports(self.input_maps, self.fmu.version)
+
+    def c_discarded_step(self, t: float, h: float) -> tuple[SimulationError, bool]:
+        """The compiled loop's fmi2DoStep(t, h) (s) returned fmi2Discard: the error that
+        ends the run and whether the step is complete (the FMU asked to terminate with its
+        last successful time at the step's end: the point t + h is kept, as
+        ``_stop_after_step`` does on the other engines)."""
+        at = self.instance.calls.terminated_after_discard(self.instance.slave)
+        if at is None:
+            return self.c_failure("fmi2DoStep", 2, t, h), False
+        try:
+            self._stop_after_step(t, h, at)
+        except SimulationStopped as stop:
+            return stop, False
+        stop, self._stop_box[0] = self._stop_box[0], None
+        return stop, True
+
     def c_failure(self, function: str, status: int, t: float, h: float) -> SimulationError:
         """The failure of an FMI call the compiled loop made at t (s), as the same call
         made from Python reports it; status -2: completedIntegratorStep asked to terminate."""
@@ -503,6 +527,7 @@ class CoSimulationFmu(FmuBlock):
         self._last_inputs = None            # set them again: the FMU's are the saved ones
         self._discrete_set = None
         self._stop_box[0] = None            # a terminate in the step taken back is undone
+        self._stopped_at = None
 
     def discard_state(self, saved: Any) -> None:
         slave = self.instance.slave
@@ -575,6 +600,7 @@ class CoSimulationFmu(FmuBlock):
         self._do_step = calls.do_step(slave)
         self._fmu_time_event: float | None = None
         self._stop_box: list[SimulationStopped | None] = [None]     # see _stop_after_step
+        self._stopped_at: float | None = None   # terminated inside a step, at this time (s)
         if self.event_mode:
             self._step_with_events = calls.do_step_with_events(slave)
             self._update = calls.update_discrete_states(slave)
@@ -693,6 +719,11 @@ class CoSimulationFmu(FmuBlock):
         if at is not None and at == at and abs(at - end) <= _slack(end) * 1e3:
             self._stop_box[0] = self._termination(end, at=at)
             return
+        if at is not None and at == at and t < at < end:      # inside the step: the master
+            self._stopped_at = at                                # ends the run at ``at``
+            raise StoppedInsideStep(f"FMU {self.fmu.path.name} asked to terminate the "
+                                    f"simulation at t = {at:.6g} s", block=self.name,
+                                    start=t, at=at)
         raise self._termination(t, at=at)
 
     def advance(self, t: float, h: float, u) -> None:
@@ -716,6 +747,8 @@ class CoSimulationFmu(FmuBlock):
         doStep(t, sample_time) at an instant t, nothing otherwise."""
         if self._stop_box[0] is not None:        # the last step ended the run
             raise self._stop_box[0]
+        if self._stopped_at is not None:         # the master's last, shorter step: the
+            return                               # FMU is at its last time already
         if self.sampling is not None:
             if not self._instant(t):
                 return
@@ -730,6 +763,14 @@ class CoSimulationFmu(FmuBlock):
             raise self._call_failure(error, t, f"stepping from {t:.6g} s over {h:g} s")
         if terminated_at is not None:
             self._stop_after_step(t, h, terminated_at)
+
+
+def _wide_ports(maps, version: int) -> set[str]:
+    """The ports whose every variable is of a 64-bit integer type."""
+    from cosim.fmi.importer.values import WIDE_INTEGERS
+    wide = WIDE_INTEGERS if version == 3 else ()
+    return {port.name for port in maps
+            if port.variables and all(v.type in wide for v in port.variables)}
 
 
 #: FMU files whose binary was loaded once in this process: (path, size, mtime, interface)
