@@ -152,6 +152,10 @@ class DescriptionBuilder:
             variable = fmu.variables.get(name)
             where = dict(member=value.member, line=value.line,
                          element=f'<Parameter name="{name}">')
+            if variable is None and value.entry is not None:    # a mapping's target
+                raise SspError(self.archive.name, f"mapping target: component "
+                               f"'{flat.component.name}': its FMU has no variable '{name}'",
+                               member=value.member, line=value.line, element=value.entry)
             if variable is None:            # SSP 1.0: a name matching no variable is ignored
                 ignored(SspError(self.archive.name, f"component '{flat.component.name}': its "
                                  f"FMU has no variable '{name}'; ignored", **where))

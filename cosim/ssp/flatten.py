@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import logging
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from cosim.core.errors import SspError
 from cosim.ssp.archive import SspArchive
@@ -296,15 +296,16 @@ class Flattener:
             if value.name.startswith(name + "."):
                 rest = value.name[len(name) + 1:]
                 if isinstance(element, System):
-                    return self.parameter_target(path + (name,),
-                                                 ParameterValue(rest, value.value, value.unit,
-                                                                value.member, value.line))
+                    return self.parameter_target(path + (name,), replace(value, name=rest))
                 return self.components[path + (name,)], rest
-        ignored(SspError(self.archive.name, f"parameter '{value.name}' names no element of "
-                         f"system '{system.name}' (a system's parameters are "
-                         f"<element>.<variable>; elements: {', '.join(system.elements)}); "
-                         f"ignored", member=value.member, line=value.line,
-                         element=f'<Parameter name="{value.name}">'))
+        problem = f"parameter '{value.name}' names no element of system '{system.name}' " \
+                  f"(a system's parameters are <element>.<variable>; elements: " \
+                  f"{', '.join(system.elements)})"
+        if value.entry is not None:           # a mapping's target must name a parameter
+            raise SspError(self.archive.name, f"mapping target: {problem}",
+                           member=value.member, line=value.line, element=value.entry)
+        ignored(SspError(self.archive.name, f"{problem}; ignored", member=value.member,
+                         line=value.line, element=f'<Parameter name="{value.name}">'))
         return None
 
 

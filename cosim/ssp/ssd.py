@@ -2,8 +2,7 @@
 ``read_ssd(archive)`` -> ``Ssd`` with its ``System`` tree, units and default experiment.
 
 What cosim cannot honour is refused here, at the element, rather than ignored: signal
-dictionaries, parameter mappings, mapping transformations (boolean, integer,
-enumeration), components that are not FMUs, inout connectors, String and Binary
+dictionaries, mapping transformations on connections (boolean, integer, enumeration), components that are not FMUs, inout connectors, String and Binary
 connectors. Real, Integer, Boolean and Enumeration connectors are ports (the FMU block
 converts at its boundary).
 """
@@ -17,6 +16,7 @@ from typing import Any
 from lxml import etree
 
 from cosim.ssp.archive import NS, SSD_MEMBER, SspArchive, local_name
+from cosim.ssp.mapping import MappingReader, apply_mapping
 
 LOG = logging.getLogger("cosim.ssp")
 FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -79,6 +79,9 @@ class ParameterValue:
     unit: str | None
     member: str
     line: int | None
+    #: the ssm:MappingEntry that gave it its name, as messages name it (None: not mapped);
+    #: a mapped name matching nothing is an error there, not a warning
+    entry: str | None = None
 
 
 @dataclass
@@ -345,9 +348,6 @@ class SsdReader:
         values: list[ParameterValue] = []
         path = f"{q('ssd', 'ParameterBindings')}/{q('ssd', 'ParameterBinding')}"
         for binding in element.findall(path):
-            if binding.find(q("ssd", "ParameterMapping")) is not None:
-                raise self.error("ssd:ParameterMapping is not supported (name the FMU's "
-                                 "variables in the parameter set)", binding, "source")
             if binding.get("sourceBase", "SSD") != "SSD":
                 raise self.error("sourceBase='component' is not supported", binding,
                                  "source")
@@ -364,18 +364,19 @@ class SsdReader:
                 inline = binding.find(q("ssd", "ParameterValues"))
                 found = [] if inline is None else inline.findall(q("ssv", "ParameterSet"))
                 sets = [(self.member, s) for s in found]
+            mapping = MappingReader(self.archive, self.member, self.check_scheme).read(binding)
             for member, parameter_set in sets:
-                values += self.parameter_set(member, parameter_set, prefix)
+                values += apply_mapping(mapping, self.parameter_set(member, parameter_set),
+                                        prefix, self.archive)
         return values
 
-    def parameter_set(self, member: str, root: etree._Element,
-                      prefix: str) -> list[ParameterValue]:
+    def parameter_set(self, member: str, root: etree._Element) -> list[ParameterValue]:
         if root.tag != q("ssv", "ParameterSet"):
             raise self.archive.error(f"a parameter set must be ssv:ParameterSet (namespace "
                                      f"{NS['ssv']})", member, root)
         values = []
         for p in root.findall(f"{q('ssv', 'Parameters')}/{q('ssv', 'Parameter')}"):
-            name = prefix + (p.get("name") or "")       # SSP 1.0: the prefix is prepended
+            name = p.get("name") or ""       # the binding's prefix: in apply_mapping
             value, unit = self.parameter_value(member, p)
             values.append(ParameterValue(name, value, unit, member, p.sourceline))
         return values
