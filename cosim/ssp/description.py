@@ -151,7 +151,7 @@ class DescriptionBuilder:
         for name, value in flat.parameters.items():
             variable = fmu.variables.get(name)
             where = dict(member=value.member, line=value.line,
-                         element=f'<Parameter name="{name}">')
+                         element=value.entry or f'<Parameter name="{name}">')
             if variable is None and value.entry is not None:    # a mapping's target
                 raise SspError(self.archive.name, f"mapping target: component "
                                f"'{flat.component.name}': its FMU has no variable '{name}'",
@@ -162,7 +162,10 @@ class DescriptionBuilder:
                 continue
             unit = variable.unit or (variable.declaredType.unit if variable.declaredType
                                      else None)
-            if value.unit and unit and value.unit != unit:
+            if value.unit and unit and bracketed(value.unit) == unit:
+                LOG.warning("%s", SspError(self.archive.name, f"unit '{value.unit}' read as "
+                                           f"'{unit}' (the brackets dropped)", **where))
+            elif value.unit and unit and value.unit != unit:
                 raise SspError(self.archive.name, f"unit '{value.unit}' differs from the "
                                f"variable's '{unit}' (parameter values are not converted)",
                                **where)
@@ -397,6 +400,14 @@ def components_of(system: System) -> list[Component]:
 def in_archive_terms(problem: str, root: Path, member: str) -> str:
     """An FMU error naming the member (``resources/x.fmu``) rather than the cache copy."""
     return problem.replace(f"FMU {root / member}", f"FMU {member}")
+
+
+def bracketed(unit: str) -> str | None:
+    """The unit inside brackets (``[m]`` -> ``m``), as some tools write parameter units
+    (OMSimulator's embrace test data); None if ``unit`` is not bracketed."""
+    unit = unit.strip()
+    return unit[1:-1].strip() if len(unit) > 2 and unit[0] == "[" and unit[-1] == "]" \
+        else None
 
 
 def take_units_from_fmus(archive: SspArchive, ssd: Ssd, root: Path) -> None:
