@@ -58,7 +58,7 @@ def bound_with(mapping: str) -> str:
     return ssd.replace(SSD_NAMESPACES, f"{SSD_NAMESPACES} {SSM_NS}")
 
 
-AMP_SSV = ssv({"amp": ("Real", "1.5"), "source.source.frequency[0]": ("Real", "2.0")})
+AMP_SSV = ssv({"amp": ("Real", "1.5"), "source.source.frequency": ("Real", "2.0")})
 INLINE = ('<ssd:ParameterMapping><ssm:ParameterMapping version="1.0">'
           '<ssm:MappingEntry source="amp" target="source.source.amplitude[0]"/>'
           '</ssm:ParameterMapping></ssd:ParameterMapping>')
@@ -167,7 +167,7 @@ def test_an_inline_and_a_file_mapping_rename_onto_the_fmus_variables(
     diagram = load_diagram(ssp)
     # 'amp' mapped; the unmapped frequency keeps its own name (as without a mapping)
     assert diagram.blocks["source"].p.parameters == {"source.amplitude[0]": 1.5,
-                                                     "source.frequency[0]": 2.0}
+                                                     "source.frequency": 2.0}
 
 
 @pytest.mark.needs_cc
@@ -183,7 +183,7 @@ def test_a_linear_transformation_is_applied_and_one_source_feeds_two_targets(
     mapped = cosim.run(diagram)
     # the same values written straight into the parameter set, no mapping
     plain = ssv({"source.source.amplitude[0]": ("Real", "3.5"),
-                 "source.source.frequency[0]": ("Real", "2.0"),
+                 "source.source.frequency": ("Real", "2.0"),
                  "inner.scale.scale.k[0]": ("Real", "1.5")})
     direct = cosim.run(load_diagram(hand_ssp(tmp_path / "plain.ssp", component_fmus,
                                              ssv=plain), {"simulation.coupling": "jacobi"}))
