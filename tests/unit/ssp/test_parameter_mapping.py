@@ -218,3 +218,26 @@ def read_members(ssp) -> dict[str, bytes]:
     import zipfile
     with zipfile.ZipFile(ssp) as archive:
         return {name: archive.read(name) for name in archive.namelist()}
+
+
+@pytest.mark.parametrize("mapping, problem", [
+    ('<ssd:ParameterMapping source="params/c.ssm"><ssm:ParameterMapping version="1.0"/>'
+     '</ssd:ParameterMapping>', "either inline or a source, not both"),
+    ('<ssd:ParameterMapping source="params/none.ssm"/>', "params/none.ssm is not in the "
+     "archive"),
+    ('<ssd:ParameterMapping source="http://x/c.ssm"/>', "URI scheme 'http'"),
+    ('<ssd:ParameterMapping type="text/csv" source="params/c.ssm"/>',
+     "parameter mapping type 'text/csv'"),
+    ('<ssd:ParameterMapping/>', "needs a source (an .ssm file) or an inline"),
+])
+def test_a_bad_parameter_mapping_element_is_named_in_the_ssd(tmp_path, mapping, problem):
+    ssd = ONE_COMPONENT.replace('<ssd:ParameterMapping source="params/c.ssm"/>', mapping)
+    ssp = write_ssp(tmp_path / "bad.ssp", {"SystemStructure.ssd": ssd,
+                                           "params/c.ssv": TYPED_SSV,
+                                           "params/c.ssm": TABLES_SSM,
+                                           "resources/c.fmu": b"not read here"})
+    with pytest.raises(SspError) as caught:
+        read_ssd(SspArchive(ssp))
+    message = str(caught.value)
+    assert problem in message and f"SystemStructure.ssd:{line_of(ssd, mapping)}:" in message, \
+        message
