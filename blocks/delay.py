@@ -27,13 +27,17 @@ from __future__ import annotations
 
 import math
 
-from cosim.core.block import TIME_EVENT, Block, Param, Reset
+from cosim.core.block import AFTER_EVENTS, BEFORE_EVENTS, TIME_EVENT, Block, Param, Reset
 from cosim.core.mathops import FLOAT_MATH
 
 #: two times closer than this times max(1, |t|) are one sample instant (as the master's)
 _COINCIDENT = 1e-12
 #: |p - (c - 1)| below this (in history steps) is s = t_start itself
 _AT_START = 1e-9
+#: the time of a free jump slot in the crossing's minimum (later than any run)
+_NEVER = 1e300
+#: the zero crossing that lands the master on a delayed jump
+DELAYED_JUMP = "delayed_jump"
 
 
 def lagrange4(p, a: int, v: list) -> object:
@@ -89,6 +93,9 @@ class TransportDelay(Block):
               Param("pade_order", "int", default=3, minimum=1, maximum=10,
                     doc="order of the Pade approximant of e^(-tau s) in the linear model "
                         "(cosim analyze: poles, zeros, step; Bode and margins are exact)"),
+              Param("max_jumps", "int", default=16, minimum=1, maximum=1000, structural=True,
+                    doc="the most jumps of the input the block holds at once (those not "
+                        "yet delivered at t + delay); one more stops the run, saying so"),
               Param("size", "int", default=None, minimum=1, structural=True,
                     doc="number of elements (default: the length of initial)"))
 
@@ -118,8 +125,14 @@ class TransportDelay(Block):
             self.intervals = (max(top - 1, 0), min(top, self.slots - 4))
         initial = self.vector("initial", n)
         self.initial_values = [float(v) for v in initial]
-        self.initial_discrete_state = [0.0, 0.0] + [float(v) for v in initial
-                                                    for _ in range(self.slots)]
+        self.jumps = p.max_jumps
+        self.add_zero_crossing(DELAYED_JUMP, "rising")
+        # d: [t_n, c, samples], then (module docstring "Jumps") B, A, u before (n each) and
+        # max_jumps slots [pending, t_j, J (n)]
+        self.base = 2 + n * self.slots
+        self.initial_discrete_state = ([0.0, 0.0] + [float(v) for v in initial
+                                                     for _ in range(self.slots)]
+                                       + [0.0] * (3 * n + self.jumps * (2 + n)))
 
     # -- for linear analysis (cosim.analysis.delays) ----------------------------------------
     def transport_delay(self, u) -> float:
@@ -140,8 +153,9 @@ class TransportDelay(Block):
         position = (d[0] - t + self._tau(m, u)) / step
         low, high = self.intervals
         late = t - d[0]          # > 0: a stage of the segment after the newest sample
+        delivered = self.base    # B: the jumps delivered so far, added to the smooth part
         return [[self._interpolate(m, position, d[1], d[2 + e * slots: 2 + (e + 1) * slots],
-                                   low, high, self.initial_values[e], late)
+                                   low, high, self.initial_values[e], late) + d[delivered + e]
                  for e in range(self.n)]]
 
     def _interpolate(self, m, p, count, values: list, low: int, high: int, initial, late):
@@ -177,13 +191,80 @@ class TransportDelay(Block):
         return k * step
 
     history_events = True
+    watches_input_jumps = True
+
+    # -- jumps (module docstring "Jumps") --------------------------------------------------
+    def _slot(self, k: int) -> int:
+        """The index in d of jump slot k: [pending, t_j, J (n)]."""
+        return self.base + 3 * self.n + k * (2 + self.n)
+
+    def zero_crossings(self, m, t, x, u, d):
+        """(t - tau) - t_j of the earliest jump not yet delivered (rising: the master
+        lands on t_j + tau); -1e300 while none waits."""
+        earliest = _NEVER
+        for k in range(self.jumps):
+            at = self._slot(k)
+            earliest = m.min(earliest, m.where(d[at], d[at + 1], _NEVER))
+        return [(t - self._tau(m, u)) - earliest]
 
     def on_event(self, m, t, x, u, d, event):
-        if event != TIME_EVENT:
-            return None
-        slots = self.slots
+        if event == TIME_EVENT:
+            return self._sample(m, t, u, d)
+        if event == BEFORE_EVENTS:
+            new = list(d)
+            new[self.base + 2 * self.n:self.base + 3 * self.n] = list(u[0])
+            return Reset(d=new)
+        if event == AFTER_EVENTS:
+            return self._note_jump(m, t, u, d)
+        return self._deliver(m, t, u, d)
+
+    def _sample(self, m, t, u, d):
+        """The history shifted, the newest sample the smooth part u - A at t."""
+        slots, seen = self.slots, self.base + self.n
         new = [t, m.min(d[1] + 1.0, float(slots))]
         for e in range(self.n):
             start = 2 + e * slots
-            new += [u[0][e]] + list(d[start:start + slots - 1])
+            new += [u[0][e] - d[seen + e]] + list(d[start:start + slots - 1])
+        return Reset(d=new + list(d[self.base:]))
+
+    def _note_jump(self, m, t, u, d):
+        """J = u (after the point's events) - u (before): if it is not 0, into the first
+        free slot (pending, t_j = t) and A += J; a jump with every slot taken stops."""
+        n, base = self.n, self.base
+        jump = [u[0][e] - d[base + 2 * n + e] for e in range(n)]
+        size = 0.0
+        for v in jump:
+            size = size + m.abs(v)
+        jumped = m.where(size, 1.0, 0.0)
+        new = list(d)
+        taken = 0.0
+        for k in range(self.jumps):
+            at = self._slot(k)
+            write = jumped * (1.0 - d[at]) * (1.0 - taken)
+            taken = taken + write
+            new[at] = d[at] + write
+            new[at + 1] = m.where(write, t, d[at + 1])
+            for e in range(n):
+                new[at + 2 + e] = m.where(write, jump[e], d[at + 2 + e])
+        for e in range(n):
+            new[base + n + e] = d[base + n + e] + jump[e]
+            new[base + 2 * n + e] = u[0][e]
+        return Reset(d=new, stop=jumped * (1.0 - taken),
+                     reason=f"block '{self.name}': more than max_jumps = {self.jumps} jumps "
+                            f"of its input wait to be delivered at t + delay (raise "
+                            f"max_jumps)")
+
+    def _deliver(self, m, t, u, d):
+        """At the crossing: every waiting jump with t_j <= t - tau added to B, its slot
+        freed."""
+        n, base, s = self.n, self.base, t - self._tau(m, u)
+        new = list(d)
+        delivered = [d[base + e] for e in range(n)]
+        for k in range(self.jumps):
+            at = self._slot(k)
+            due = d[at] * m.where(d[at + 1] - s, 0.0, 1.0)
+            new[at] = d[at] - due
+            for e in range(n):
+                delivered[e] = delivered[e] + due * d[at + 2 + e]
+        new[base:base + n] = delivered
         return Reset(d=new)

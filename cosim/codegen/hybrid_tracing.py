@@ -35,7 +35,7 @@ from cosim.codegen.symbolic import (
     tunable_parameters,
 )
 from cosim.core.errors import TracingError
-from cosim.core.hybrid import TIME_EVENT, Reset
+from cosim.core.hybrid import AFTER_EVENTS, BEFORE_EVENTS, TIME_EVENT, Reset
 
 
 @dataclass
@@ -77,10 +77,13 @@ def trace_equations(block, parameters_as_symbols: bool = True) -> TracedBlock:
 
 
 def event_names(block) -> list[str]:
-    """The events a hybrid block can have: its crossings' names, and TIME_EVENT."""
+    """The events a hybrid block can have: its crossings' names, TIME_EVENT, and
+    BEFORE_EVENTS and AFTER_EVENTS for a block that watches its inputs' jumps."""
     names = [c.name for c in block.zero_crossing_list]
     if block.has_time_events:
         names.append(TIME_EVENT)
+    if block.watches_input_jumps:
+        names += [BEFORE_EVENTS, AFTER_EVENTS]
     return names
 
 

@@ -32,13 +32,13 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Sequence
 
 from cosim.core.errors import BlockDefinitionError, DiagramError, ParameterError
-from cosim.core.hybrid import (DIRECTIONS, TIME_EVENT, Reset, ZeroCrossing, check_hybrid,
-                               new_zero_crossing, overrides)
+from cosim.core.hybrid import (AFTER_EVENTS, BEFORE_EVENTS, DIRECTIONS, TIME_EVENT, Reset,
+                               ZeroCrossing, check_hybrid, new_zero_crossing, overrides)
 from cosim.core.limits import how_to_raise, limit
 from cosim.core.parameters import Parameters, freeze
 
 __all__ = ["Block", "Param", "Port", "Reset", "ZeroCrossing", "DIRECTIONS", "TIME_EVENT",
-           "REQUIRED"]
+           "BEFORE_EVENTS", "AFTER_EVENTS", "REQUIRED"]
 
 REQUIRED = object()
 
@@ -113,6 +113,11 @@ class Block:
     #: those resets at their instants and evaluates the outputs again, but records them as
     #: no event (no row before and after, not in events.csv): docs/blocks.md "History"
     history_events: ClassVar[bool] = False
+    #: True for a history block that sees its inputs just before and just after the events
+    #: and instants of every point (``on_event(..., BEFORE_EVENTS)`` and ``AFTER_EVENTS``,
+    #: Resets of ``d`` recorded as no event; ``cosim.core.hybrid``): a transport delay's
+    #: record of the jumps of its input
+    watches_input_jumps: ClassVar[bool] = False
     #: the line of the block's entry in its YAML file (set by the loader), for errors
     #: found when a run starts it
     source_line: int | None = None

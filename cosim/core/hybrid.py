@@ -18,7 +18,14 @@ A block is *hybrid* when it declares any of
 - time events, ``next_time_event(t)``: the next switch time (s) after t, or None;
 - ``on_event(m, t, x, u[, d], event)``, called at each of the block's events with the
   crossing's name, or ``TIME_EVENT`` for a time event; it returns a ``Reset`` or None
-  (nothing changes).
+  (nothing changes);
+- ``watches_input_jumps = True`` (a class attribute, for a block with ``history_events``):
+  at every point with events or sample instants the master also calls
+  ``on_event(..., BEFORE_EVENTS)`` with the inputs just before them and
+  ``on_event(..., AFTER_EVENTS)`` with the inputs just after them (after every reset and
+  held output of that point, before the block's own history sample there), each
+  returning a Reset of ``d`` (and ``stop``) recorded as no event: how a transport delay
+  sees the jumps of its input.
 
 The checks here run when a block is built (``Block._check_configured``); a mistake is a
 ``BlockDefinitionError``. docs/blocks.md section "Hybrid blocks" has the worked example.
@@ -41,6 +48,12 @@ Block = Any
 DIRECTIONS = ("rising", "falling", "either")
 #: the ``event`` argument of ``on_event`` at a block's time event (a reserved crossing name)
 TIME_EVENT = "time"
+#: ``on_event``'s ``event`` just before and just after the events and instants of a point,
+#: for a block with ``watches_input_jumps`` (reserved names, recorded as no event)
+BEFORE_EVENTS = "before_events"
+AFTER_EVENTS = "after_events"
+#: the names no zero crossing may have
+RESERVED_EVENTS = (TIME_EVENT, BEFORE_EVENTS, AFTER_EVENTS)
 #: the equation methods that take ``d`` after ``u`` when a block has a discrete state,
 #: with their number of arguments (after self) without it
 EQUATION_ARITY = {"outputs": 4, "derivatives": 4, "zero_crossings": 4, "on_event": 5}
@@ -76,9 +89,10 @@ def new_zero_crossing(where: str, declared: Sequence[ZeroCrossing], name: str,
     if not isinstance(name, str) or not name.isidentifier():
         raise BlockDefinitionError(f"{where}: zero crossing name {name!r} must be an "
                                    f"identifier")
-    if name == TIME_EVENT:
-        raise BlockDefinitionError(f"{where}: zero crossing name '{TIME_EVENT}' is reserved "
-                                   f"(on_event's event for a time event)")
+    if name in RESERVED_EVENTS:
+        raise BlockDefinitionError(f"{where}: zero crossing name '{name}' is reserved "
+                                   f"(on_event's event for a time event or a point's "
+                                   f"inputs)")
     if any(c.name == name for c in declared):
         raise BlockDefinitionError(f"{where}: zero crossing '{name}' declared twice")
     if direction not in DIRECTIONS:
@@ -154,6 +168,9 @@ def _check_methods(block: Block, where: str) -> None:
         raise BlockDefinitionError(f"{where}: on_event is never called: declare a zero "
                                    f"crossing (add_zero_crossing) or implement "
                                    f"next_time_event")
+    if block.watches_input_jumps and not (block.history_events and has_d):
+        raise BlockDefinitionError(f"{where}: watches_input_jumps is for a history block "
+                                   f"(history_events, with a discrete state)")
     if has_d and not (overrides(block, "update") or overrides(block, "on_event")):
         raise BlockDefinitionError(f"{where}: its discrete state never changes: implement "
                                    f"update (with a sample_time) or on_event")

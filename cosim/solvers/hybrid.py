@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 import time as clock
 
-from cosim.core.block import TIME_EVENT
+from cosim.core.block import AFTER_EVENTS, BEFORE_EVENTS, TIME_EVENT
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import SimulationError
 from cosim.core.mathops import FLOAT_MATH
@@ -71,6 +71,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
         self.min_interval = settings.min_event_interval
         self.clocks = sample_clocks(diagram, wiring, self.roles.clocked)
         self.timed = [i for i, b in enumerate(blocks) if b.has_time_events]
+        self.watchers = [i for i, b in enumerate(blocks) if b.watches_input_jumps]
         self.next_time: dict[int, float | None] = {}
         native = [Crossing(i, self.names[i], c.name, c.direction)
                   for i, b in enumerate(blocks) for c in b.zero_crossing_list]
@@ -300,12 +301,16 @@ class HybridMaster(EventHandling, ContinuousMaster):
         history = [i for i in timed if self.blocks[i].history_events]
         loud = [i for i in timed if not self.blocks[i].history_events]
         event = bool(fired or loud or fmu_events)
+        watch = bool(self.watchers and (event or self.now))
         if event:
             record(t, self.values[:], grid=False)            # just before the event
+        if watch:                            # the inputs before the point's events
+            self._watch(t, BEFORE_EVENTS)
+        if event:
             self._events(t, z, fired, loud, fmu_events)
         else:
             self.crossings.accept(z)
-        if history:
+        if history and not watch:
             self._store_history(t, history)
         if event or self.now or history:   # at a plain grid point evaluate_state did it all
             self.evaluate_at(t)
@@ -319,6 +324,11 @@ class HybridMaster(EventHandling, ContinuousMaster):
                     self._events(t, z, again, [])
                     self.evaluate_at(t)
                     event = True
+            if watch:                        # the inputs after them, then the samples
+                self._watch(t, AFTER_EVENTS)
+                if history:
+                    self._store_history(t, history)
+                    self.evaluate_at(t)
         if event or (at_grid and (k % self.record_every == 0 or k == self.n_steps)):
             record(t, self.values[:], grid=at_grid)
         for i in timed:
@@ -355,6 +365,21 @@ class HybridMaster(EventHandling, ContinuousMaster):
             if i in self.now:
                 self.current = i
                 x[i] = step(t, x[i], [self.values[b][p][e] for b, p, e in src])
+
+    def _watch(self, t: float, which: str) -> None:
+        """The ``watches_input_jumps`` blocks' look at their inputs at the point t, just
+        before its events and instants (``BEFORE_EVENTS``, from outputs evaluated at t
+        afresh, so that both looks see values computed alike) or just after them
+        (``AFTER_EVENTS``): their Resets applied, recorded as no event."""
+        if which == BEFORE_EVENTS:
+            instants, self.now = self.now, set()
+            self.evaluate_at(t)
+            self.now = instants
+        for i in self.watchers:
+            self.current = i
+            reset = self.blocks[i].call_on_event(FLOAT_MATH, t, self.x[i], self.inputs_of(i),
+                                                 self.d[i], which)
+            self._apply(t, i, which, reset)
 
     def _store_history(self, t: float, blocks: list[int]) -> None:
         """The time events of ``history_events`` blocks at t: their Resets of d applied,
