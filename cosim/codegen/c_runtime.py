@@ -24,8 +24,11 @@ from cosim.core.methods import METHODS
 RUNTIME = Path(__file__).parent / "runtime"
 FIXED_FILES = ("cosim_runtime.h", "cosim_runtime.c")
 GENERATED_HEADER = "cosim_generated.h"
-#: the hybrid master in C (models with hybrid blocks: FMUs and compiled runs)
+#: the hybrid master in C (models with hybrid blocks: FMUs and compiled runs), and the
+#: input-jump watchers' look at a point it calls (a file of its own)
 HYBRID_RUNTIME = "cosim_hybrid.c"
+JUMPS_RUNTIME = "cosim_jumps.c"
+HYBRID_FILES = (HYBRID_RUNTIME, JUMPS_RUNTIME)
 
 
 def runtime_sources() -> dict[str, str]:
@@ -38,6 +41,11 @@ def runtime_sources() -> dict[str, str]:
 def hybrid_runtime_source() -> str:
     """``cosim_hybrid.c``, the hybrid master in C (one file for FMUs and compiled runs)."""
     return (RUNTIME / HYBRID_RUNTIME).read_text()
+
+
+def hybrid_runtime_sources() -> dict[str, str]:
+    """The hybrid master's C files by name (``HYBRID_FILES``), for FMUs and compiled runs."""
+    return {name: (RUNTIME / name).read_text() for name in HYBRID_FILES}
 
 
 def generated_header() -> str:

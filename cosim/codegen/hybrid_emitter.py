@@ -11,6 +11,10 @@
     model_h_update(c, p, t, x, u, d, yh, dn)    clock c's block's update, into dn
     model_h_event(e, p, t, x, u, d, yh, xn, dn, set)  event e's Reset into xn, dn;
                                                  returns whether it stops the run
+    model_h_watch(phase, p, t, x, u, d, yh, dn, reason)  the input-jump watchers' Resets
+                                                 before (phase 0) or after (1) a point's
+                                                 events into dn (runtime/cosim_jumps.c);
+                                                 the index of one asking to stop, or -1
 
 ``d`` the discrete states, ``yh`` the held outputs; events: the crossings in order, then
 one time event per block with ``next_time_event``.
@@ -28,8 +32,8 @@ from cosim.codegen.c_emitter import (
 )
 from cosim.codegen.hybrid_group import GroupReset, HeldOutputs
 from cosim.codegen.hybrid_schedule import HybridSchedule
-from cosim.codegen.symbolic import Expr
-from cosim.core.hybrid import TIME_EVENT
+from cosim.codegen.symbolic import Expr, symbol
+from cosim.core.hybrid import AFTER_EVENTS, BEFORE_EVENTS, TIME_EVENT
 
 ARGS = "const double *p, double t, const double *x, const double *u, const double *d, " \
        "const double *yh"
@@ -80,6 +84,7 @@ def hybrid_header(model, schedule: HybridSchedule) -> str:
 #define MODEL_NTIMED {len(hybrid.time_event_blocks)}
 #define MODEL_NEVENTS {len(hybrid.crossings) + len(hybrid.time_event_blocks)}
 #define MODEL_NBLOCKS {len(model.names)}
+#define MODEL_NWATCH {len(_watchers(model))}
 #define MODEL_EVENT_TOLERANCE {c_literal(schedule.event_tolerance)}
 #define MODEL_MAX_EVENT_ITERATIONS {int(schedule.max_event_iterations)}
 #define MODEL_MIN_EVENT_INTERVAL {c_literal(schedule.min_event_interval)}
@@ -104,6 +109,7 @@ void model_h_held(const int *now, const double *p, double t, const double *x, co
                   const double *d, double *yh);
 void model_h_update(int c, {ARGS}, double *dn);
 int model_h_event(int e, {ARGS}, double *xn, double *dn, int *set);
+int model_h_watch(int phase, {ARGS}, double *dn, const char **reason);
 """
 
 
@@ -148,6 +154,7 @@ def hybrid_source(model, schedule: HybridSchedule) -> list[str]:
         _held_function(clocks),
         _update_function(clocks),
         _event_function(events),
+        _watch_function(model),
     ]
 
 
@@ -201,3 +208,36 @@ def _event_function(events: list[tuple[int, str, GroupReset]]) -> str:
     body.append("    default: return 0;\n    }")
     return _function(f"int model_h_event(int e, {ARGS}, double *xn, double *dn, int *set)",
                      body, "e", *ARG_NAMES, "xn", "dn", "set")
+
+
+def _watchers(model) -> list[str]:
+    """The blocks that watch their inputs' jumps (they have a Reset for AFTER_EVENTS)."""
+    return list(dict.fromkeys(r.block for r in model.hybrid.events
+                              if r.event == AFTER_EVENTS))
+
+
+def _watch_function(model) -> str:
+    """``model_h_watch``: each watcher's Reset of BEFORE_EVENTS (phase 0) or AFTER_EVENTS
+    (phase 1) into dn, the elements it leaves as they are not written."""
+    resets = {(r.block, r.event): r for r in model.hybrid.events}
+    body = ["    int found = -1;"]
+    for phase, event in enumerate((BEFORE_EVENTS, AFTER_EVENTS)):
+        body.append(f"    if (phase == {phase}) {{")
+        for name in _watchers(model):
+            reset = resets.get((name, event))
+            if reset is None or reset.d is None:
+                continue
+            roots, targets = [reset.stop], ["const double stop"]
+            for k, expr in enumerate(reset.d):
+                if expr.key != symbol("d", reset.d_offset + k).key:
+                    roots.append(expr)
+                    targets.append(f"dn[{reset.d_offset + k}]")
+            body.append(f"        {{ /* {name}: {event} */")
+            body += emit_assignments(roots, targets, indent="            ")
+            body.append(f"            if (stop != 0.0 && found < 0) {{ found = "
+                        f"{model.names.index(name)}; *reason = {_c_string(reset.reason)}; }}")
+            body.append("        }")
+        body.append("    }")
+    body.append("    return found;")
+    return _function(f"int model_h_watch(int phase, {ARGS}, double *dn, const char **reason)",
+                     body, "phase", *ARG_NAMES, "dn", "reason")

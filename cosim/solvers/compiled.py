@@ -36,7 +36,7 @@ from cosim.codegen.c_emitter import (
     outputs_and_derivatives_function,
     step_from_outputs_function,
 )
-from cosim.codegen.c_runtime import HYBRID_RUNTIME, hybrid_runtime_source, runtime_sources
+from cosim.codegen.c_runtime import HYBRID_FILES, hybrid_runtime_sources, runtime_sources
 from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
 from cosim.codegen.hybrid_schedule import HybridSchedule
 from cosim.codegen.group_model import GroupModel, ParamSlot, group_model
@@ -250,7 +250,7 @@ def build_library(model: GroupModel, loop: str | None = None,
         **runtime_sources(),
     }
     if model.hybrid is not None:
-        sources[HYBRID_RUNTIME] = hybrid_runtime_source()
+        sources.update(hybrid_runtime_sources())
     sources.update(_parts_in_own_files(sources))
     digest = hashlib.sha256()
     for name in sorted(sources):
@@ -273,8 +273,8 @@ def build_library(model: GroupModel, loop: str | None = None,
         partial = folder / f"diagram.{os.getpid()}.so"
         compile_shared_library([folder / "model.c", folder / "cosim_runtime.c",
                                 folder / "loop.c"]
-                               + ([folder / HYBRID_RUNTIME] if model.hybrid is not None
-                                  else [])
+                               + ([folder / name for name in HYBRID_FILES]
+                                  if model.hybrid is not None else [])
                                + [folder / name for name in sorted(sources)
                                   if name.startswith(PART_FILE)], partial, [folder], level)
         recorded = folder / f"diagram.{os.getpid()}.so.sha256"

@@ -338,7 +338,8 @@ static void instants_at(const CosimHybrid *h, double t, int *instants, int *any)
 /* the second half of a point: the held outputs of the blocks at their instants (and the
  * crossings they fire), then their updates */
 static int instants_tail(CosimData *d, double t, double *z, const int *instants, int any_now,
-                         int event, int history, char *msg, size_t size) {
+                         int event, int history, int watch, const int *timed, char *msg,
+                         size_t size) {
     CosimHybrid *h = &d->hy;
     int pending[MODEL_ARRAY(MODEL_NEVENTS)];
     if (event || any_now || history) {
@@ -353,6 +354,10 @@ static int instants_tail(CosimData *d, double t, double *z, const int *instants,
                 evaluate_held(d, t, instants);
                 event = 1;
             }
+        }
+        if (watch) {                    /* the inputs after them (jumps), then the samples */
+            cosim_hybrid_watch(d, t, 1);
+            if (history) store_history(d, t, timed, instants);
         }
     }
     record_row(h, t, COSIM_ROW_POINT, event);
@@ -395,20 +400,25 @@ static int at_point(CosimData *d, double t, double *z, const int *which, int def
         history |= quiet;
     }
     instants_at(h, t, instants, &any_now);
+    const int watch = MODEL_NWATCH > 0 && (event || any_now);
+    if (event) record_row(h, t, COSIM_ROW_BEFORE_EVENT, 1);
+    if (watch) cosim_hybrid_watch(d, t, 0);     /* the inputs before the point's events */
     if (event) {
-        record_row(h, t, COSIM_ROW_BEFORE_EVENT, 1);
         if (handle_events(d, t, z, pending, instants, msg, size)) return 1;
     } else {
         accept(h, z);
     }
-    if (history) store_history(d, t, timed, instants);
+    if (history && !watch) store_history(d, t, timed, instants);
     for (int k = 0; k < MODEL_NTIMED; k++)
         if (timed[k]) h->timed_pos[k]++;
     if (defer && any_now) {
         h->deferred = 1;
+        h->deferred_watch = watch;
+        h->deferred_history = history && watch;
+        for (int k = 0; k < MODEL_NTIMED; k++) h->deferred_timed[k] = timed[k];
         return 0;
     }
-    return instants_tail(d, t, z, instants, any_now, event, history, msg, size);
+    return instants_tail(d, t, z, instants, any_now, event, history, watch, timed, msg, size);
 }
 
 int cosim_hybrid_flush(CosimData *d, char *msg, size_t size) {
@@ -419,7 +429,8 @@ int cosim_hybrid_flush(CosimData *d, char *msg, size_t size) {
     h->deferred = 0;
     instants_at(h, d->time, instants, &any_now);
     crossings_at(d, d->time, d->x, z);
-    return instants_tail(d, d->time, z, instants, any_now, 0, 0, msg, size);
+    return instants_tail(d, d->time, z, instants, any_now, 0, h->deferred_history,
+                         h->deferred_watch, h->deferred_timed, msg, size);
 }
 
 /* -- the run ----------------------------------------------------------------------------- */

@@ -70,6 +70,9 @@ typedef struct {
     double t0;                                /* the start time: grid t0 + k MODEL_STEP */
     long k;                                   /* the last grid point reached */
     int deferred;                             /* the last point's instants wait for u */
+    int deferred_watch;                       /* and the look after its events (jumps) */
+    int deferred_history;                     /* and its history samples, of these: */
+    int deferred_timed[MODEL_ARRAY(MODEL_NTIMED)];
     int stopped;                              /* a Reset(stop=True) ended the run */
     int stop_event;                           /* the event that asked to stop */
     char stop_reason[256];
@@ -137,6 +140,9 @@ int cosim_hybrid_do_step(CosimData *d, double t, double h, char *msg, size_t siz
 int cosim_hybrid_event(CosimData *d, int *x_changed, char *msg, size_t size);
 /* the sample instants at the end of the last doStep, with the inputs now set */
 int cosim_hybrid_flush(CosimData *d, char *msg, size_t size);
+/* the input-jump watchers' look at t, before (phase 0) or after (1) the point's events
+ * (cosim_jumps.c); 1 if one stopped the run */
+int cosim_hybrid_watch(CosimData *d, double t, int phase);
 #endif
 
 /* FMU state serialisation: a header with the GUID, then the bytes of CosimData */

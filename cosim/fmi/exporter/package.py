@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Sequence
 
 from cosim.codegen.c_emitter import model_header, model_source
-from cosim.codegen.c_runtime import HYBRID_RUNTIME, hybrid_runtime_source, runtime_sources
+from cosim.codegen.c_runtime import hybrid_runtime_sources, runtime_sources
 from cosim.codegen.group_model import GroupModel, group_model
 from cosim.codegen.hybrid_emitter import hybrid_header, hybrid_source
 from cosim.codegen.hybrid_schedule import HybridSchedule, hybrid_schedule
@@ -161,7 +161,7 @@ def export_model(model: GroupModel, out: str | Path, fmi_version: str = "2",
     files = {"model.h": model_header(model, identifier, guid, declarations), "model.c": source}
     files.update(runtime_sources())
     if model.hybrid is not None:
-        files[HYBRID_RUNTIME] = hybrid_runtime_source()
+        files.update(hybrid_runtime_sources())
     for name in (API_FILES[fmi_version], WRAPPER_HEADER):
         files[name] = (TEMPLATES / name).read_text()
     compiled = [n for n in files if n.endswith(".c")]
