@@ -199,13 +199,13 @@ class TransportDelay(Block):
         return self.base + 3 * self.n + k * (2 + self.n)
 
     def zero_crossings(self, m, t, x, u, d):
-        """(t - tau) - t_j of the earliest jump not yet delivered (rising: the master
-        lands on t_j + tau); -1e300 while none waits."""
+        """t - (t_j + tau) of the earliest jump not yet delivered (rising: the master lands
+        on t_j + tau, which is 0 at that sum's float); -1e300 while none waits."""
         earliest = _NEVER
         for k in range(self.jumps):
             at = self._slot(k)
             earliest = m.min(earliest, m.where(d[at], d[at + 1], _NEVER))
-        return [(t - self._tau(m, u)) - earliest]
+        return [t - (earliest + self._tau(m, u))]
 
     def on_event(self, m, t, x, u, d, event):
         if event == TIME_EVENT:
@@ -257,12 +257,12 @@ class TransportDelay(Block):
     def _deliver(self, m, t, u, d):
         """At the crossing: every waiting jump with t_j <= t - tau added to B, its slot
         freed."""
-        n, base, s = self.n, self.base, t - self._tau(m, u)
+        n, base, tau = self.n, self.base, self._tau(m, u)
         new = list(d)
         delivered = [d[base + e] for e in range(n)]
         for k in range(self.jumps):
             at = self._slot(k)
-            due = d[at] * m.where(d[at + 1] - s, 0.0, 1.0)
+            due = d[at] * m.where((d[at + 1] + tau) - t, 0.0, 1.0)
             new[at] = d[at] - due
             for e in range(n):
                 delivered[e] = delivered[e] + due * d[at + 2 + e]

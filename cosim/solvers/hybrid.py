@@ -224,7 +224,7 @@ class HybridMaster(EventHandling, ContinuousMaster):
         fired = self.crossings.fired(z)
         if fired:
             target, state, z = self._locate(t, start, target, z)
-            at_grid = False
+            at_grid = target == grid         # located at the grid point itself: one point
             if self.has_fmus and not self.fmus.arrived(target):
                 self.fmus.roll_back(self, target)
             self.evaluate_state(target, state)

@@ -527,7 +527,7 @@ static int advance(CosimData *d, double t_end, char *msg, size_t size) {
     for (int j = 0; j < MODEL_NZ; j++) which[j] = 0;
     if (MODEL_NZ > 0 && fired(h, z, NULL)) {
         target = locate(d, t, x0, h->z, target, x, z);
-        at_grid = 0;
+        at_grid = target == grid;        /* located at the grid point itself: one point */
         crossings_at(d, target, x, z);
         fired(h, z, which);
     }
