@@ -22,6 +22,18 @@ feedthrough from ``u`` (only from the ``delay`` input of a variable delay) and a
 close through the block. The interval j is chosen among the few an output can fall in
 (two for a fixed delay, floor(max_delay / T) + 1 for a variable one) with m.where, so the
 equations trace; on floats the chosen one is computed directly, with the same operations.
+
+Jumps (``watches_input_jumps``): at every point with events or sample instants the master
+shows the block its input just before them (``BEFORE_EVENTS``: kept in d as u-) and just
+after them (``AFTER_EVENTS``). A difference J = u+ - u- that is not 0 is a jump: it goes
+into a free slot of ``max_jumps`` (pending, t_j, J) and into A, the sum of every jump so
+far. The history stores the smooth part v = u - A (continuous across the jumps, so the
+cubic never interpolates across one); the output is cubic(v)(t - tau) + B, B the sum of
+the jumps delivered. The block's zero crossing t - (t_j + tau) of the earliest pending
+jump (rising) lands the master on t_j + tau, where ``on_event`` moves every jump due
+into B: the output jumps there, with two rows and a line in events.csv as at any event.
+Without jumps A = B = 0 and the numbers are the ones before this existed, bit for bit.
+A jump more than the slots hold stops the run with a reason naming the block.
 """
 from __future__ import annotations
 
@@ -62,18 +74,29 @@ class TransportDelay(Block):
                  "r = p - a: y = -(r-1)(r-2)(r-3)/6 u_a + r(r-2)(r-3)/2 u_a+1 - "
                  "r(r-1)(r-3)/2 u_a+2 + r(r-1)(r-2)/6 u_a+3 (4-point Lagrange, error "
                  "O(T^4) for a smooth u); tau = delay, or clip(input delay, T, max_delay); "
-                 "the first sample is u(t_start) itself. Linear model (cosim analyze): "
+                 "the first sample is u(t_start) itself. A jump J of u at an event (u "
+                 "just after the point's events minus just before) is kept apart: the "
+                 "history stores v = u - A (A the sum of the jumps so far), y = cubic(v) + "
+                 "B (B the sum of the jumps delivered), each jump delivered into B at "
+                 "t_j + tau. Linear model (cosim analyze): "
                  "e^(-tau s), exact in Bode and margins, a Pade approximant of order "
                  "`pade_order` as a state-space model")
     events = ("A sample of u is stored at t_start and at every t = k history_step (a time "
-              "event the master lands on, recorded as no event). A jump of u from "
-              "initial to u(t_start) at t_start is kept sharp; a jump inside the run "
-              "is not: the history holds u at the "
-              "samples only, so the cubic spreads it over the history step it falls in "
-              "and rings over the neighbouring ones (exact at the samples), and an "
-              "integral of the output is off by up to T/2 (measured 4.7e-3 for a unit "
-              "step at 0.2503 s, T = 10 ms). Not done: keeping both sides of such a jump "
-              "and re-emitting it at t + delay.")
+              "event the master lands on, recorded as no event). The master shows the "
+              "block its input just before and just after the events and sample "
+              "instants of every point (recorded as no event): a jump there (a step, a "
+              "relay switching, a hold's new value) is stored with both sides and never "
+              "interpolated across, and delivered sharp at t + delay by the zero crossing "
+              "`delayed_jump` (t - (t_j + delay), rising): an event there, two rows, a "
+              "line in events.csv (a unit step at 0.2503 s, T = 10 ms: the integral of "
+              "the output exact, against 4.7e-3 off before). At most `max_jumps` jumps "
+              "wait at once; one more stops the run (status stopped, the reason naming "
+              "the block). A jump of u at t_start is `initial` to u(t_start), sharp too. "
+              "A kink of u is interpolated across (second order there). In an exported "
+              "FMU the jumps of signals inside it are kept; a change of the FMU's own "
+              "inputs (set by the importer) counts as a jump only at one of its event "
+              "points or sample instants, elsewhere it is sampled as a continuous "
+              "signal.")
     example = {"delay": 0.5, "history_step": 0.01, "initial": 0.0}
     #: parameters a YAML entry leaves out that take the diagram's step (cosim.loading)
     step_defaults = ("history_step",)

@@ -66,3 +66,29 @@ def test_an_exported_variable_delay_gives_the_masters_numbers(tmp_path):
         time, values = grid_values(result["time"], result[element])
         assert len(time) == len(t_master) == 601
         assert np.max(np.abs(values - y_master)) <= CS_TOLERANCE
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_an_exported_delay_delivers_a_jump_of_its_input_sharp(tmp_path, version):
+    """A step at 0.2503 s through the delay (0.1 s) into an integrator, exported whole: the
+    FMU's delay sees its input before and after the step's event and delivers the jump at
+    0.3503 s by its crossing (cosim_jumps.c). CS in fmpy gives the master's numbers; ME in
+    fmpy's CVode (the crossing an event indicator) gives the exact integral too."""
+    from tests.unit.blocks.test_transport_delay_jumps import STEP, T_STEP, TAU
+    d = cosim.diagram_from_text(STEP, overrides={"simulation.engine": "interpreted"})
+    run = cosim.run(d)
+    path = export_fmu(d, list(d.blocks), tmp_path / f"jump{version}.fmu", version,
+                      "both").path
+    assert validate_fmu(str(path)) == []
+    cs = simulate_fmu(str(path), stop_time=1.0, fmi_type="CoSimulation",
+                      output_interval=0.01)
+    for name in ("area.y[0]", "delay.y[0]"):
+        t_master, y_master = grid_values(run.time, run[name])
+        time, values = grid_values(cs["time"], cs[name])
+        assert len(time) == len(t_master) == 101
+        assert np.max(np.abs(values - y_master)) <= CS_TOLERANCE
+    exact = 1.0 - (T_STEP + TAU)
+    assert abs(cs["area.y[0]"][-1] - exact) < 1e-12
+    me = simulate_fmu(str(path), stop_time=1.0, fmi_type="ModelExchange",
+                      output_interval=0.01, relative_tolerance=1e-12)
+    assert abs(me["area.y[0]"][-1] - exact) < 1e-9
