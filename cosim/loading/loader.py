@@ -13,49 +13,35 @@ The format (see README):
     metrics: {rms_error: {signal: reference.qbar, op: rms}}
     plots:   {tracking: {signals: [reference.qbar], ylabel: "error (rad)"}}
 
-Every error carries the file and the line of the value it is about.
+Every error carries the file and the line of the value it is about. The ``--set``
+overrides are ``cosim.loading.overrides`` (``parse_override``, ``split_path`` and
+``apply_overrides`` are importable from here too), the block entries built into blocks
+``cosim.loading.entries``.
 """
 from __future__ import annotations
 
 import copy
-import os
 import re
 from pathlib import Path
 from typing import Any, Mapping
 
-from cosim.core.block_options import (
-    OPTION_NAMES,
-    block_kind,
-    check_options,
-    options_from_entry,
-)
-from cosim.core.diagram import BLOCK_NAME, Diagram, resolve_output
+from cosim.core.diagram import Diagram, resolve_output
 from cosim.core.signals import parse_signal
-from cosim.core.errors import (
-    BlockOptionError,
-    CosimError,
-    DiagramError,
-    ParameterError,
-    SettingError,
-)
+from cosim.core.errors import CosimError, DiagramError, SettingError
 from cosim.core.settings import SimulationSettings
-from cosim.loading.library import block_factories, library_types, reserved_types
-from cosim.loading.subsystems import (
-    SUBSYSTEM_KEYS,
-    FlatBlock,
-    FlatConnection,
-    Scope,
-    flatten,
-    resolve,
-)
-from cosim.loading.sizes import Rebuild, infer_sizes
-from cosim.loading.user_library import with_diagram_libraries
-from cosim.core.signals import parse_signal
 from cosim.core.scaling import add_scaled
-from cosim.core.units import UnitError, set_units
-from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml, read_value
+from cosim.loading.entries import add_blocks
+from cosim.loading.library import library_types, reserved_types
+from cosim.loading.overrides import apply_overrides, parse_override, split_path
+from cosim.loading.sizes import infer_sizes
+from cosim.loading.subsystems import FlatConnection, Scope, flatten, resolve
+from cosim.loading.user_library import with_diagram_libraries
+from cosim.loading.yamlsource import LineMap, load_yaml, parse_yaml
 from cosim.output.metrics import check_metrics
 from cosim.output.plots import check_plots
+
+__all__ = ["SECTIONS", "load_diagram", "load_ssp", "diagram_from_text", "build_diagram",
+           "parse_override", "split_path", "apply_overrides", "check_text_sections"]
 
 SECTIONS = ("title", "description", "library", "simulation", "blocks", "connections",
             "record", "metrics", "plots")
@@ -87,64 +73,6 @@ def diagram_from_text(text: str, file: str = "<text>",
     return build_diagram(data, lines, Path(base_dir), overrides)
 
 
-def parse_override(text: str) -> tuple[str, Any]:
-    """``PATH=VALUE`` from the command line; VALUE is read as YAML (number, list, word)."""
-    if "=" not in text:
-        raise DiagramError(f"--set expects PATH=VALUE, got '{text}'")
-    path, raw = text.split("=", 1)
-    return path.strip(), read_value(raw)
-
-
-def split_path(path: str) -> list[str]:
-    """The keys of a ``--set`` path: split at dots, except inside double quotes, which
-    hold a name with dots of its own (an FMU variable):
-    ``plant.parameters."plant.m1"`` -> plant, parameters, plant.m1."""
-    parts, current, quoted = [], "", False
-    for character in path:
-        if character == '"':
-            quoted = not quoted
-        elif character == "." and not quoted:
-            parts.append(current)
-            current = ""
-        else:
-            current += character
-    if quoted:
-        raise DiagramError(f"--set {path}: a double quote is not closed")
-    return parts + [current]
-
-
-def apply_overrides(data: dict, overrides: Mapping[str, Any], file: str) -> dict:
-    """Return a copy of ``data`` with each ``section.key`` or ``block.param`` replaced."""
-    data = copy.deepcopy(data)
-    for path, value in overrides.items():
-        if isinstance(value, str):
-            _, value = parse_override(f"{path}={value}")
-        parts = split_path(path)
-        if len(parts) < 2 or not all(parts):
-            raise DiagramError(f"--set {path}: expected <block>.<param> or simulation.<key>",
-                               file=file)
-        head, keys = parts[0], parts[1:]
-        if head in ("simulation", "metrics", "plots"):
-            target = data.setdefault(head, {})
-        else:
-            blocks = data.get("blocks") or {}
-            if head not in blocks:
-                raise DiagramError(f"--set {path}: no block '{head}' "
-                                   f"(blocks: {', '.join(blocks)})", file=file)
-            target = blocks[head]
-            if isinstance(target, dict) and target.get("type") == "subsystem" \
-                    and keys[0] not in SUBSYSTEM_KEYS and len(keys) >= 2:
-                # --set ctrl.pid.kp=3: an inner parameter, as the subsystem's parameters:
-                target.setdefault("parameters", {})[".".join(keys)] = value
-                continue
-        for key in keys[:-1]:
-            target = target.setdefault(key, {})
-            if not isinstance(target, dict):
-                raise DiagramError(f"--set {path}: '{key}' is not a mapping", file=file)
-        target[keys[-1]] = value
-    return data
-
-
 def build_diagram(data: Any, lines: LineMap, base_dir: Path,
                   overrides: Mapping[str, Any] | None = None) -> Diagram:
     """Turn parsed YAML into a checked ``Diagram``."""
@@ -166,7 +94,7 @@ def build_diagram(data: Any, lines: LineMap, base_dir: Path,
         lambda i: lines.line("library", *(() if i is None else (i,))), base_dir),
         file, lines.line("library"))
     scope = _flat_scope(data, lines, base_dir, types)
-    rebuilders = _add_blocks(diagram, scope.blocks)
+    rebuilders = add_blocks(diagram, scope.blocks)
     _add_connections(diagram, scope.connections)
     infer_sizes(diagram, rebuilders)
     diagram.aliases, diagram.subsystems = scope.aliases(), scope.subsystem_ports()
@@ -239,137 +167,6 @@ def _settings(values: Any, lines: LineMap, overrides: Mapping[str, Any]) -> Simu
         raise error.located(lines.file, lines.line("simulation", error.key))
     except CosimError as error:
         raise error.located(lines.file, lines.line("simulation"))
-
-
-def _add_blocks(diagram: Diagram, flat: list[FlatBlock]) -> dict[str, Rebuild]:
-    """Build each block of the flat diagram; errors carry the file and line it came from
-    (a parameter set by a subsystem's ``parameters:``, that line). Returns how to build
-    again, with a ``size``, each block whose entry leaves its size open."""
-    factories: dict[int, dict] = {}
-    rebuilders: dict[str, Rebuild] = {}
-    for item in flat:
-        lines, name, entry = item.lines, item.name, item.entry
-        file, line = lines.file, lines.key_line("blocks", item.key)
-        library = factories.setdefault(id(item.types), block_factories(item.types))
-        kind = entry["type"]
-        # a discrete block declares sample_time (and sample_offset) as parameters of its
-        # own: then they are its parameters, not the master's options
-        declared = item.types[kind].cls if kind in item.types else None
-        own = {n for n in OPTION_NAMES if declared is not None and declared.param_spec(n)}
-        params = {k: v for k, v in entry.items()
-                  if k not in ("type", "units") and (k not in OPTION_NAMES or k in own)}
-        if getattr(declared, "sample_time_default", None) == "step" \
-                and "sample_time" not in params:
-            params["sample_time"] = diagram.settings.step     # acts at communication points
-        for step_parameter in getattr(declared, "step_defaults", ()):
-            params.setdefault(step_parameter, diagram.settings.step)   # (s) the diagram's
-        if kind == "ssp":
-            _add_ssp_system(diagram, name, params, item.base_dir, library, lines, item.key)
-            continue
-        if kind not in library:
-            raise DiagramError(f"block '{name}': unknown block type '{kind}' (known: "
-                               f"{', '.join(sorted(library))}, subsystem)",
-                               file=file, line=lines.line("blocks", item.key, "type"))
-        try:
-            block = library[kind](str(name), params, item.base_dir)
-        except ParameterError as error:
-            origin = item.overridden.get(error.parameter)
-            if origin is not None:
-                raise error.located(*origin)
-            where = error.parameter if error.parameter in params else None
-            raise error.located(file, lines.line("blocks", item.key, where) if where else line)
-        except CosimError as error:
-            raise error.located(file, line)
-        _insert(diagram, block, file, line)
-        block.source_line = line
-        _add_options(diagram, block, {k: v for k, v in entry.items() if k not in own},
-                     lines, item.key)
-        _add_units(block, entry, lines, item.key)
-        if "size" not in params and declared is not None and declared.param_spec("size"):
-            rebuilders[str(name)] = _rebuilder(library[kind], str(name), params, item,
-                                               entry, line)
-    return rebuilders
-
-
-def _rebuilder(factory, name: str, params: dict, item: FlatBlock, entry: dict,
-               line: int | None) -> Rebuild:
-    """Builds the block again with a ``size`` (cosim.loading.sizes)."""
-    def rebuild(size: int):
-        block = factory(name, {**params, "size": size}, item.base_dir)
-        block.source_line = line
-        _add_units(block, entry, item.lines, item.key)
-        return block
-    return rebuild
-
-
-def _insert(diagram: Diagram, block, file: str, line: int | None) -> None:
-    """Add a block; one inside a subsystem has a dotted path name (``ctrl.pid``), which
-    Diagram.add (for names written in a diagram) refuses."""
-    if "." not in block.name:
-        diagram.add(block)
-        return
-    if block.name in diagram.blocks:
-        raise DiagramError(f"block '{block.name}' is defined twice", file=file, line=line)
-    diagram.blocks[block.name] = block
-
-
-def _add_units(block, entry: dict, lines: LineMap, key: Any) -> None:
-    """A block entry's ``units: {port: unit}`` given to its ports (cosim.core.units)."""
-    if "units" not in entry:
-        return
-    where = lines.line("blocks", key, "units")
-    if not isinstance(entry["units"], dict):
-        raise UnitError(f"block '{block.name}': units: expected a mapping of port names to "
-                        f"units, like {{y: rad/s}}", file=lines.file, line=where)
-    try:
-        set_units(block, entry["units"])
-    except UnitError as error:
-        raise error.located(lines.file, where)
-
-
-def _add_ssp_system(diagram: Diagram, name: str, params: dict[str, Any], base_dir: Path,
-                    library: dict, lines, key: str) -> None:
-    """A ``type: ssp`` block: the system's blocks ``<name>__<component>``, their
-    connections, and the boundary block ``<name>`` (cosim.ssp.system_block)."""
-    from cosim.ssp.description import read_ssp
-    from cosim.ssp.system_block import SspSystem
-
-    line = lines.key_line("blocks", key)
-    unknown = sorted(set(params) - {"path"})
-    if unknown or not isinstance(params.get("path"), str) or not params["path"]:
-        problem = (f"unknown parameter '{unknown[0]}' (an ssp block has only 'path')"
-                   if unknown else "needs 'path', the .ssp file")
-        raise DiagramError(f"block '{name}': {problem}", file=lines.file, line=line)
-    path = Path(os.path.normpath(base_dir / params["path"]))
-    try:
-        data = read_ssp(path, coupling=diagram.settings.coupling, boundary=name)
-        ports = data["system"]
-        _insert(diagram, SspSystem(name, ports["input"], ports["output"], path=str(path)),
-                lines.file, line)
-        for inner, entry in data["blocks"].items():
-            values = {k: v for k, v in entry.items() if k != "type"}
-            _insert(diagram, library[entry["type"]](inner, values, path.parent), lines.file,
-                    line)
-    except CosimError as error:            # the SSP's own location after the diagram's
-        raise DiagramError(f"block '{name}': {error}", file=lines.file, line=line) from None
-    for source, target in data["connections"]:
-        diagram.connect(source, target, line=line)
-
-
-def _add_options(diagram: Diagram, block, entry: dict, lines, key: str) -> None:
-    """The master's options in a block entry (sample_time, ...), checked with their line."""
-    given = {k: v for k, v in entry.items() if k in OPTION_NAMES}
-    if not given:
-        return
-    try:
-        options = options_from_entry(block.name, given)
-        check_options(block.name, options, block_kind(block), diagram.settings.step,
-                      diagram.settings.coupling, diagram.settings.solver)
-    except BlockOptionError as error:
-        raise error.located(lines.file, lines.line("blocks", key, error.option))
-    diagram.options[block.name] = options
-    if options.sampled and hasattr(block, "sample_at"):   # a CS FMU samples itself
-        block.sample_at(options.sample_time, options.sample_offset)
 
 
 def _add_connections(diagram: Diagram, connections: list[FlatConnection]) -> None:
