@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 import time as clock
 
-from cosim.core.block import AFTER_EVENTS, BEFORE_EVENTS, TIME_EVENT
+from cosim.core.block import AFTER_EVENTS, BEFORE_EVENTS
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import SimulationError
 from cosim.core.mathops import FLOAT_MATH
@@ -365,30 +365,6 @@ class HybridMaster(EventHandling, ContinuousMaster):
             if i in self.now:
                 self.current = i
                 x[i] = step(t, x[i], [self.values[b][p][e] for b, p, e in src])
-
-    def _watch(self, t: float, which: str) -> None:
-        """The ``watches_input_jumps`` blocks' look at their inputs at the point t, just
-        before its events and instants (``BEFORE_EVENTS``, from outputs evaluated at t
-        afresh, so that both looks see values computed alike) or just after them
-        (``AFTER_EVENTS``): their Resets applied, recorded as no event."""
-        if which == BEFORE_EVENTS:
-            instants, self.now = self.now, set()
-            self.evaluate_at(t)
-            self.now = instants
-        for i in self.watchers:
-            self.current = i
-            reset = self.blocks[i].call_on_event(FLOAT_MATH, t, self.x[i], self.inputs_of(i),
-                                                 self.d[i], which)
-            self._apply(t, i, which, reset)
-
-    def _store_history(self, t: float, blocks: list[int]) -> None:
-        """The time events of ``history_events`` blocks at t: their Resets of d applied,
-        recorded as no event (Block.history_events); the outputs are evaluated after."""
-        for i in blocks:
-            self.current = i
-            reset = self.blocks[i].call_on_event(FLOAT_MATH, t, self.x[i], self.inputs_of(i),
-                                                 self.d[i], TIME_EVENT)
-            self._apply(t, i, TIME_EVENT, reset)
 
 
 def simulate_hybrid(diagram: Diagram, wiring: Wiring,

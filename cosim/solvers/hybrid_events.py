@@ -1,13 +1,14 @@
 """What the hybrid master (``cosim.solvers.hybrid``) does at an event: the time events
 first, then the crossings (native and model-exchange FMUs' indicators), ``on_event`` and
 its ``Reset`` (an FMU's event mode), the outputs again, the event iteration up to
-``max_event_iterations``; chattering and Zeno checks. A mixin of ``HybridMaster``: its
-methods use the master's buffers, blocks and crossings."""
+``max_event_iterations``; chattering and Zeno checks; the history blocks' quiet time
+events (``_store_history``) and the input-jump watchers' looks (``_watch``). A mixin of
+``HybridMaster``: its methods use the master's buffers, blocks and crossings."""
 from __future__ import annotations
 
 import math
 
-from cosim.core.block import TIME_EVENT, Reset
+from cosim.core.block import BEFORE_EVENTS, TIME_EVENT, Reset
 from cosim.core.errors import SimulationError
 from cosim.core.mathops import FLOAT_MATH
 from cosim.solvers.discrete import coincident
@@ -127,4 +128,26 @@ class EventHandling:
                                   f"after t", block=self.names[i], time=t)
         return value
 
+    def _watch(self, t: float, which: str) -> None:
+        """The ``watches_input_jumps`` blocks' look at their inputs at the point t, just
+        before its events and instants (``BEFORE_EVENTS``, from outputs evaluated at t
+        afresh, so that both looks see values computed alike) or just after them
+        (``AFTER_EVENTS``): their Resets applied, recorded as no event."""
+        if which == BEFORE_EVENTS:
+            instants, self.now = self.now, set()
+            self.evaluate_at(t)
+            self.now = instants
+        for i in self.watchers:
+            self.current = i
+            reset = self.blocks[i].call_on_event(FLOAT_MATH, t, self.x[i], self.inputs_of(i),
+                                                 self.d[i], which)
+            self._apply(t, i, which, reset)
 
+    def _store_history(self, t: float, blocks: list[int]) -> None:
+        """The time events of ``history_events`` blocks at t: their Resets of d applied,
+        recorded as no event (Block.history_events); the outputs are evaluated after."""
+        for i in blocks:
+            self.current = i
+            reset = self.blocks[i].call_on_event(FLOAT_MATH, t, self.x[i], self.inputs_of(i),
+                                                 self.d[i], TIME_EVENT)
+            self._apply(t, i, TIME_EVENT, reset)
