@@ -22,18 +22,34 @@ feedthrough from ``u`` (only from the ``delay`` input of a variable delay) and a
 close through the block. The interval j is chosen among the few an output can fall in
 (two for a fixed delay, floor(max_delay / T) + 1 for a variable one) with m.where, so the
 equations trace; on floats the chosen one is computed directly, with the same operations.
+
+Jumps (``watches_input_jumps``): at every point with events or sample instants the master
+shows the block its input just before them (``BEFORE_EVENTS``: kept in d as u-) and just
+after them (``AFTER_EVENTS``). A difference J = u+ - u- that is not 0 is a jump: it goes
+into a free slot of ``max_jumps`` (pending, t_j, J) and into A, the sum of every jump so
+far. The history stores the smooth part v = u - A (continuous across the jumps, so the
+cubic never interpolates across one); the output is cubic(v)(t - tau) + B, B the sum of
+the jumps delivered. The block's zero crossing t - (t_j + tau) of the earliest pending
+jump (rising) lands the master on t_j + tau, where ``on_event`` moves every jump due
+into B: the output jumps there, with two rows and a line in events.csv as at any event.
+Without jumps A = B = 0 and the numbers are the ones before this existed, bit for bit.
+A jump more than the slots hold stops the run with a reason naming the block.
 """
 from __future__ import annotations
 
 import math
 
-from cosim.core.block import TIME_EVENT, Block, Param, Reset
+from cosim.core.block import AFTER_EVENTS, BEFORE_EVENTS, TIME_EVENT, Block, Param, Reset
 from cosim.core.mathops import FLOAT_MATH
 
 #: two times closer than this times max(1, |t|) are one sample instant (as the master's)
 _COINCIDENT = 1e-12
 #: |p - (c - 1)| below this (in history steps) is s = t_start itself
 _AT_START = 1e-9
+#: the time of a free jump slot in the crossing's minimum (later than any run)
+_NEVER = 1e300
+#: the zero crossing that lands the master on a delayed jump
+DELAYED_JUMP = "delayed_jump"
 
 
 def lagrange4(p, a: int, v: list) -> object:
@@ -58,18 +74,29 @@ class TransportDelay(Block):
                  "r = p - a: y = -(r-1)(r-2)(r-3)/6 u_a + r(r-2)(r-3)/2 u_a+1 - "
                  "r(r-1)(r-3)/2 u_a+2 + r(r-1)(r-2)/6 u_a+3 (4-point Lagrange, error "
                  "O(T^4) for a smooth u); tau = delay, or clip(input delay, T, max_delay); "
-                 "the first sample is u(t_start) itself. Linear model (cosim analyze): "
+                 "the first sample is u(t_start) itself. A jump J of u at an event (u "
+                 "just after the point's events minus just before) is kept apart: the "
+                 "history stores v = u - A (A the sum of the jumps so far), y = cubic(v) + "
+                 "B (B the sum of the jumps delivered), each jump delivered into B at "
+                 "t_j + tau. Linear model (cosim analyze): "
                  "e^(-tau s), exact in Bode and margins, a Pade approximant of order "
                  "`pade_order` as a state-space model")
     events = ("A sample of u is stored at t_start and at every t = k history_step (a time "
-              "event the master lands on, recorded as no event). A jump of u from "
-              "initial to u(t_start) at t_start is kept sharp; a jump inside the run "
-              "is not: the history holds u at the "
-              "samples only, so the cubic spreads it over the history step it falls in "
-              "and rings over the neighbouring ones (exact at the samples), and an "
-              "integral of the output is off by up to T/2 (measured 4.7e-3 for a unit "
-              "step at 0.2503 s, T = 10 ms). Not done: keeping both sides of such a jump "
-              "and re-emitting it at t + delay.")
+              "event the master lands on, recorded as no event). The master shows the "
+              "block its input just before and just after the events and sample "
+              "instants of every point (recorded as no event): a jump there (a step, a "
+              "relay switching, a hold's new value) is stored with both sides and never "
+              "interpolated across, and delivered sharp at t + delay by the zero crossing "
+              "`delayed_jump` (t - (t_j + delay), rising): an event there, two rows, a "
+              "line in events.csv (a unit step at 0.2503 s, T = 10 ms: the integral of "
+              "the output exact, against 4.7e-3 off before). At most `max_jumps` jumps "
+              "wait at once; one more stops the run (status stopped, the reason naming "
+              "the block). A jump of u at t_start is `initial` to u(t_start), sharp too. "
+              "A kink of u is interpolated across (second order there). In an exported "
+              "FMU the jumps of signals inside it are kept; a change of the FMU's own "
+              "inputs (set by the importer) counts as a jump only at one of its event "
+              "points or sample instants, elsewhere it is sampled as a continuous "
+              "signal.")
     example = {"delay": 0.5, "history_step": 0.01, "initial": 0.0}
     #: parameters a YAML entry leaves out that take the diagram's step (cosim.loading)
     step_defaults = ("history_step",)
@@ -89,6 +116,9 @@ class TransportDelay(Block):
               Param("pade_order", "int", default=3, minimum=1, maximum=10,
                     doc="order of the Pade approximant of e^(-tau s) in the linear model "
                         "(cosim analyze: poles, zeros, step; Bode and margins are exact)"),
+              Param("max_jumps", "int", default=16, minimum=1, maximum=1000, structural=True,
+                    doc="the most jumps of the input the block holds at once (those not "
+                        "yet delivered at t + delay); one more stops the run, saying so"),
               Param("size", "int", default=None, minimum=1, structural=True,
                     doc="number of elements (default: the length of initial)"))
 
@@ -118,8 +148,14 @@ class TransportDelay(Block):
             self.intervals = (max(top - 1, 0), min(top, self.slots - 4))
         initial = self.vector("initial", n)
         self.initial_values = [float(v) for v in initial]
-        self.initial_discrete_state = [0.0, 0.0] + [float(v) for v in initial
-                                                    for _ in range(self.slots)]
+        self.jumps = p.max_jumps
+        self.add_zero_crossing(DELAYED_JUMP, "rising")
+        # d: [t_n, c, samples], then (module docstring "Jumps") B, A, u before (n each) and
+        # max_jumps slots [pending, t_j, J (n)]
+        self.base = 2 + n * self.slots
+        self.initial_discrete_state = ([0.0, 0.0] + [float(v) for v in initial
+                                                     for _ in range(self.slots)]
+                                       + [0.0] * (3 * n + self.jumps * (2 + n)))
 
     # -- for linear analysis (cosim.analysis.delays) ----------------------------------------
     def transport_delay(self, u) -> float:
@@ -140,8 +176,9 @@ class TransportDelay(Block):
         position = (d[0] - t + self._tau(m, u)) / step
         low, high = self.intervals
         late = t - d[0]          # > 0: a stage of the segment after the newest sample
+        delivered = self.base    # B: the jumps delivered so far, added to the smooth part
         return [[self._interpolate(m, position, d[1], d[2 + e * slots: 2 + (e + 1) * slots],
-                                   low, high, self.initial_values[e], late)
+                                   low, high, self.initial_values[e], late) + d[delivered + e]
                  for e in range(self.n)]]
 
     def _interpolate(self, m, p, count, values: list, low: int, high: int, initial, late):
@@ -177,6 +214,21 @@ class TransportDelay(Block):
         return k * step
 
     history_events = True
+    watches_input_jumps = True
+
+    # -- jumps (module docstring "Jumps") --------------------------------------------------
+    def _slot(self, k: int) -> int:
+        """The index in d of jump slot k: [pending, t_j, J (n)]."""
+        return self.base + 3 * self.n + k * (2 + self.n)
+
+    def zero_crossings(self, m, t, x, u, d):
+        """t - (t_j + tau) of the earliest jump not yet delivered (rising: the master lands
+        on t_j + tau, which is 0 at that sum's float); -1e300 while none waits."""
+        earliest = _NEVER
+        for k in range(self.jumps):
+            at = self._slot(k)
+            earliest = m.min(earliest, m.where(d[at], d[at + 1], _NEVER))
+        return [t - (earliest + self._tau(m, u))]
 
     @property
     def event_period(self) -> float:
@@ -185,11 +237,63 @@ class TransportDelay(Block):
         return self.p.history_step
 
     def on_event(self, m, t, x, u, d, event):
-        if event != TIME_EVENT:
-            return None
-        slots = self.slots
+        if event == TIME_EVENT:
+            return self._sample(m, t, u, d)
+        if event == BEFORE_EVENTS:
+            new = list(d)
+            new[self.base + 2 * self.n:self.base + 3 * self.n] = list(u[0])
+            return Reset(d=new)
+        if event == AFTER_EVENTS:
+            return self._note_jump(m, t, u, d)
+        return self._deliver(m, t, u, d)
+
+    def _sample(self, m, t, u, d):
+        """The history shifted, the newest sample the smooth part u - A at t."""
+        slots, seen = self.slots, self.base + self.n
         new = [t, m.min(d[1] + 1.0, float(slots))]
         for e in range(self.n):
             start = 2 + e * slots
-            new += [u[0][e]] + list(d[start:start + slots - 1])
+            new += [u[0][e] - d[seen + e]] + list(d[start:start + slots - 1])
+        return Reset(d=new + list(d[self.base:]))
+
+    def _note_jump(self, m, t, u, d):
+        """J = u (after the point's events) - u (before): if it is not 0, into the first
+        free slot (pending, t_j = t) and A += J; a jump with every slot taken stops."""
+        n, base = self.n, self.base
+        jump = [u[0][e] - d[base + 2 * n + e] for e in range(n)]
+        size = 0.0
+        for v in jump:
+            size = size + m.abs(v)
+        jumped = m.where(size, 1.0, 0.0)
+        new = list(d)
+        taken = 0.0
+        for k in range(self.jumps):
+            at = self._slot(k)
+            write = jumped * (1.0 - d[at]) * (1.0 - taken)
+            taken = taken + write
+            new[at] = d[at] + write
+            new[at + 1] = m.where(write, t, d[at + 1])
+            for e in range(n):
+                new[at + 2 + e] = m.where(write, jump[e], d[at + 2 + e])
+        for e in range(n):
+            new[base + n + e] = d[base + n + e] + jump[e]
+            new[base + 2 * n + e] = u[0][e]
+        return Reset(d=new, stop=jumped * (1.0 - taken),
+                     reason=f"block '{self.name}': more than max_jumps = {self.jumps} jumps "
+                            f"of its input wait to be delivered at t + delay (raise "
+                            f"max_jumps)")
+
+    def _deliver(self, m, t, u, d):
+        """At the crossing: every waiting jump with t_j <= t - tau added to B, its slot
+        freed."""
+        n, base, tau = self.n, self.base, self._tau(m, u)
+        new = list(d)
+        delivered = [d[base + e] for e in range(n)]
+        for k in range(self.jumps):
+            at = self._slot(k)
+            due = d[at] * m.where((d[at + 1] + tau) - t, 0.0, 1.0)
+            new[at] = d[at] - due
+            for e in range(n):
+                delivered[e] = delivered[e] + due * d[at + 2 + e]
+        new[base:base + n] = delivered
         return Reset(d=new)
