@@ -9,15 +9,51 @@ Markers (registered in pyproject.toml, ``--strict-markers``): ``slow`` (more tha
 3 s on a 2-core machine, counting a module fixture the test needs), ``needs_cc`` (compiles C:
 FMU export, the compiled engine, the test FMUs of tests/fmus/) and ``needs_fmutool`` (runs
 the ``fmutool`` command of fmu-manipulation-toolbox).
+
+In parallel (``make test``: ``-n 2 --dist loadgroup``, pytest-xdist) the tests of one file
+run on one worker, in their order, so a module fixture is built once: each test without an
+``xdist_group`` mark of its own is put in its file's group (``pytest_collection_modifyitems``
+below). A test that must share a worker with tests of other files is marked
+``@pytest.mark.xdist_group("<name>")``. The workers take the files heaviest first (by their
+``slow`` and ``needs_cc`` marks), so the last file to start is a short one.
 """
 from __future__ import annotations
 
 import textwrap
+from collections import defaultdict
 from pathlib import Path
 
 import pytest
 
 from cosim.cli.main import main
+
+
+#: a test's estimated seconds on a 2-core machine, by its marks, for the order the workers
+#: take the files in (only the order depends on it)
+COST_SLOW, COST_CC, COST_OTHER = 8.0, 2.0, 0.1
+
+
+def _cost(item: pytest.Item) -> float:
+    if item.get_closest_marker("slow"):
+        return COST_SLOW
+    return COST_CC if item.get_closest_marker("needs_cc") else COST_OTHER
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under pytest-xdist: each test without an ``xdist_group`` mark goes in its file's
+    group (one worker runs a file, its module fixtures built once), and the files are
+    ordered heaviest first (the scheduler hands groups out in this order, with
+    ``--no-loadscope-reorder``), the tests of a file keeping their order."""
+    if not hasattr(config, "workerinput"):       # not a pytest-xdist worker
+        return
+    costs: dict[str, float] = defaultdict(float)
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+        costs[item.nodeid.split("::", 1)[0]] += _cost(item)
+    files = list(dict.fromkeys(item.nodeid.split("::", 1)[0] for item in items))
+    rank = {name: (-costs[name], index) for index, name in enumerate(files)}
+    items.sort(key=lambda item: rank[item.nodeid.split("::", 1)[0]])
 
 
 @pytest.fixture(scope="session")

@@ -50,6 +50,11 @@ def _registry():
         return pint.UnitRegistry(cache_folder=folder / "pint")
     except OSError:                      # a cache folder that cannot be written
         return pint.UnitRegistry()
+    except Exception:                    # noqa: BLE001 - pint writes its cache in place
+        # (flexcache: open, then pickle): a process starting while another writes it
+        # reads half a pickle (EOFError, UnpicklingError, ...); the definitions are then
+        # read from pint's own files, as without a cache
+        return pint.UnitRegistry()
 
 
 @functools.lru_cache(maxsize=None)

@@ -167,3 +167,23 @@ def test_connect_with_scale_into_an_unknown_port_is_refused():
     diagram.add(Constant("src", value=[2.0]), Gain("sink", k=[1.0]))
     with pytest.raises(cosim.DiagramError, match="block 'sink' has no input port 'v'"):
         diagram.connect("src.y", "sink.v", scale=2.0)
+
+
+def test_half_a_pint_cache_file_falls_back_to_pints_own_definitions(tmp_path, monkeypatch):
+    """A process reading pint's cache while another writes it (two test workers, a
+    sweep's) sees a truncated pickle: the registry is read without the cache."""
+    from cosim.core import units
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path))
+    units._registry.cache_clear()
+    units._registry()                           # writes the cache
+    pickles = list((tmp_path / "pint").rglob("*.pickle"))
+    assert pickles
+    for path in pickles:
+        path.write_bytes(path.read_bytes()[:len(path.read_bytes()) // 2])
+    units._registry.cache_clear()
+    units.quantity.cache_clear()
+    try:
+        assert units._registry().Quantity(1.0, "mm").to("m").magnitude == pytest.approx(1e-3)
+    finally:
+        units._registry.cache_clear()
+        units.quantity.cache_clear()
