@@ -9,7 +9,9 @@ tests skip, saying why, if the recipe or the export-fmu subcommand is not there.
 """
 from __future__ import annotations
 
+import fcntl
 import importlib.util
+import os
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +41,15 @@ def ensure_fmu(fmus: Path, group: str) -> Path:
     target = fmus / f"{group}.fmu"
     if target.exists():
         return target
+    folder = os.open(fmus, os.O_RDONLY)         # test workers in parallel: one builds it
+    try:
+        fcntl.flock(folder, fcntl.LOCK_EX)
+        return target if target.exists() else _build_fmu(fmus, target)
+    finally:
+        os.close(folder)                        # (releases the lock)
+
+
+def _build_fmu(fmus: Path, target: Path) -> Path:
     recipe = fmus / "build.py"
     if not recipe.exists():
         pytest.skip(f"{target} is missing and there is no recipe fmus/build.py to build it")

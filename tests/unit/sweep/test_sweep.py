@@ -118,12 +118,12 @@ def _same_metrics_as_figure2(figure2: Path, rows: dict, phis: list[float],
                 assert float(rows[case][f"{name}[{i}]"]) == pytest.approx(value, rel=1e-12)
 
 
+@pytest.mark.needs_cc                # builds fmus/actuator.fmu if missing
 def test_sweep_with_an_fmu_block_loads_it_in_each_worker(diagrams_dir, fmus_dir, figure2_yaml, cli,
                                                          tmp_path, scheduler):
     diagram = diagrams_dir / "figure2-fmu-actuator.yaml"
-    fmu = fmus_dir / "actuator.fmu"
-    if not fmu.exists():
-        pytest.skip(f"{fmu} is not built (fmus/build.py builds it)")
+    from tests.system.test_fmu_swap_in import ensure_fmu
+    ensure_fmu(fmus_dir, "actuator")      # built here if no test before this one built it
     out = tmp_path / "sweep"
     # Jacobi: the native actuator's inputs are held over each step as the FMU's are, so
     # the two are the same computation (the FMU is the actuator's own generated C)
