@@ -10,12 +10,13 @@ Markers (registered in pyproject.toml, ``--strict-markers``): ``slow`` (more tha
 FMU export, the compiled engine, the test FMUs of tests/fmus/) and ``needs_fmutool`` (runs
 the ``fmutool`` command of fmu-manipulation-toolbox).
 
-In parallel (``make test``: ``-n 2 --dist loadgroup``, pytest-xdist) the tests of one file
-run on one worker, in their order, so a module fixture is built once: each test without an
-``xdist_group`` mark of its own is put in its file's group (``pytest_collection_modifyitems``
-below). A test that must share a worker with tests of other files is marked
-``@pytest.mark.xdist_group("<name>")``. The workers take the files heaviest first (by their
-``slow`` and ``needs_cc`` marks), so the last file to start is a short one.
+In parallel (``make test``: 2 workers, ``--dist loadgroup``, pytest-xdist) the tests of a
+file that use a module (class, package) fixture run on one worker, in their order, so the
+fixture is built once: each is put in its file's group (``pytest_collection_modifyitems``
+below); the other tests go one by one to whichever worker is free. A test that must share a
+worker with tests of other files is marked ``@pytest.mark.xdist_group("<name>")``. The
+files are handed out heaviest first (by their ``slow`` and ``needs_cc`` marks), so the last
+work to start is short.
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from cosim.cli.main import main
 
 
 #: a test's estimated seconds on a 2-core machine, by its marks, for the order the workers
-#: take the files in (only the order depends on it)
+#: take the tests in (only the order depends on it)
 COST_SLOW, COST_CC, COST_OTHER = 8.0, 2.0, 0.1
 
 
@@ -39,18 +40,33 @@ def _cost(item: pytest.Item) -> float:
     return COST_CC if item.get_closest_marker("needs_cc") else COST_OTHER
 
 
+def _shares_a_fixture(item: pytest.Item) -> bool:
+    """Whether the test uses a fixture built once for several tests (module, class or
+    package scope, or session scope defined outside a conftest.py)."""
+    info = getattr(item, "_fixtureinfo", None)
+    for definitions in (info.name2fixturedefs.values() if info else ()):
+        definition = definitions[-1]
+        if definition.scope in ("module", "class", "package") or (
+                definition.scope == "session"
+                and not definition.func.__module__.endswith("conftest")):
+            return True
+    return False
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Under pytest-xdist: each test without an ``xdist_group`` mark goes in its file's
-    group (one worker runs a file, its module fixtures built once), and the files are
-    ordered heaviest first (the scheduler hands groups out in this order, with
-    ``--no-loadscope-reorder``), the tests of a file keeping their order."""
+    """Under pytest-xdist (``--dist loadgroup --no-loadscope-reorder``): a test without an
+    ``xdist_group`` mark that shares a fixture (``_shares_a_fixture``) goes in its file's
+    group, so one worker runs the file's such tests and builds the fixture once; the
+    others go wherever a worker is free. The files are ordered heaviest first (the
+    scheduler hands the work out in this order), the tests of a file keeping theirs."""
     if not hasattr(config, "workerinput"):       # not a pytest-xdist worker
         return
     costs: dict[str, float] = defaultdict(float)
     for item in items:
-        if item.get_closest_marker("xdist_group") is None:
-            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
-        costs[item.nodeid.split("::", 1)[0]] += _cost(item)
+        file = item.nodeid.split("::", 1)[0]
+        if item.get_closest_marker("xdist_group") is None and _shares_a_fixture(item):
+            item.add_marker(pytest.mark.xdist_group(file))
+        costs[file] += _cost(item)
     files = list(dict.fromkeys(item.nodeid.split("::", 1)[0] for item in items))
     rank = {name: (-costs[name], index) for index, name in enumerate(files)}
     items.sort(key=lambda item: rank[item.nodeid.split("::", 1)[0]])
