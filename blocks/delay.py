@@ -158,6 +158,13 @@ class TransportDelay(Block):
                                        + [0.0] * (3 * n + self.jumps * (2 + n)))
 
     # -- for linear analysis (cosim.analysis.delays) ----------------------------------------
+    @property
+    def map_held_discrete(self) -> range:
+        """The discrete-state entries of the jump bookkeeping (B, A, u before the events,
+        the slots): the stability predictor's map holds them at their values (a small change
+        of the state is no jump; cosim.analysis.hybrid_map)."""
+        return range(self.base, len(self.initial_discrete_state))
+
     def transport_delay(self, u) -> float:
         """The delay tau (s) with the inputs ``u`` (an operating point's): ``delay``, or the
         input ``delay`` limited to [history_step, max_delay]. The linear model is

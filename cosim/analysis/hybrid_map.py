@@ -109,6 +109,10 @@ class HybridStepMap:
                            for j in range(len(m.d[i]))]
                         + [Entry("held", names[i], j) for i in self.held
                            for j in range(sum(len(p) for p in m.values[i]))])
+        #: the discrete entries a block keeps for events only (``map_held_discrete``: a
+        #: transport delay's jump bookkeeping), held at their values by ``hybrid_phi``
+        self.bookkeeping = {(names[i], j) for i, b in enumerate(blocks)
+                            for j in getattr(b, "map_held_discrete", ())}
         self.saved = self._save()
         self.events: list = []
 
@@ -236,7 +240,10 @@ def hybrid_phi(diagram: Diagram, k0: int, n: int, states: dict | None,
     the central differences of ``cosim.analysis.linearize``; ``start``: as for
     ``HybridStepMap``). A discrete-state entry whose
     row is e_j (it keeps its value whatever the state: a mode, a source's level, a
-    counter) is held at its value: its eigenvalue 1 is not a motion of the map."""
+    counter) is held at its value: its eigenvalue 1 is not a motion of the map. So are the
+    entries a block keeps for its events only (``map_held_discrete``: a transport delay's
+    jumps, their flags and times): a small change of the state is no jump, and central
+    differences of a flag are meaningless."""
     from cosim.analysis.operating_modes import operating_modes
 
     stepper = HybridStepMap(diagram, k0, n, states, start=start)
@@ -251,7 +258,8 @@ def hybrid_phi(diagram: Diagram, k0: int, n: int, states: dict | None,
     phi = jacobian(stepper.advance, z0)
     identity = np.eye(len(z0))
     held_rows = [j for j, entry in enumerate(stepper.entries) if entry.kind == "d"
-                 and np.max(np.abs(phi[j] - identity[j])) <= HELD_TOLERANCE]
+                 and ((entry.block, entry.element) in stepper.bookkeeping
+                      or np.max(np.abs(phi[j] - identity[j])) <= HELD_TOLERANCE)]
     kept = [j for j in range(len(z0)) if j not in set(held_rows)]
     return HybridPhi(phi[np.ix_(kept, kept)], [stepper.entries[j] for j in kept],
                      [(stepper.entries[j], float(z0[j])) for j in held_rows], events,
