@@ -22,11 +22,10 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import os
 import re
-from pathlib import Path
 from typing import Any, Mapping
 
+from cosim.core.cache import cache_root
 from cosim.core.errors import DiagramError
 
 #: relative slack when comparing a scale with the conversion factor
@@ -45,9 +44,8 @@ def _registry():
     ~/.cache/cosim/compiled/pint): reading them takes most of a second otherwise."""
     import pint
 
-    folder = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
     try:
-        return pint.UnitRegistry(cache_folder=folder / "pint")
+        return pint.UnitRegistry(cache_folder=cache_root() / "pint")
     except OSError:                      # a cache folder that cannot be written
         return pint.UnitRegistry()
     except Exception:                    # noqa: BLE001 - pint writes its cache in place

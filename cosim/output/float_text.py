@@ -13,15 +13,13 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import hashlib
 import logging
-import os
 from importlib import resources
-from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 
+from cosim.core.cache import helper_library
 from cosim.core.errors import CosimError
 
 log = logging.getLogger(__name__)
@@ -33,32 +31,13 @@ BLOCK_ROWS = 2048
 VALUE_BYTES = 32
 
 
-def _cache_folder() -> Path:
-    return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
-
-
 @functools.lru_cache(maxsize=None)
 def library() -> ctypes.CDLL | None:
     """The compiled formatter, built on first use; None where it cannot be (no compiler,
     the build failed, an unwritable cache): the caller then formats in Python."""
-    from cosim.core.toolchain import compile_shared_library, find_c_compiler
     try:
         source = resources.files("cosim.output").joinpath("float_text.c").read_bytes()
-        compiler = find_c_compiler()
-        key = hashlib.sha256(source + " ".join(compiler).encode()).hexdigest()[:16]
-        folder = _cache_folder() / "float_text"
-        target = folder / f"float_text-{key}.so"
-        if not target.is_file():
-            folder.mkdir(parents=True, exist_ok=True)
-            source_path = folder / f"float_text-{key}-{os.getpid()}.c"
-            building = folder / f"float_text-{key}-{os.getpid()}.so"
-            source_path.write_bytes(source)
-            try:
-                compile_shared_library([source_path], building, [], counted=False)
-                os.replace(building, target)        # a concurrent builder: the same bytes
-            finally:
-                source_path.unlink(missing_ok=True)
-                building.unlink(missing_ok=True)
+        target = helper_library("float_text", source)
         lib = ctypes.CDLL(str(target))
     except (CosimError, OSError) as error:
         log.debug("float_text: formatting in Python (%s)", error)

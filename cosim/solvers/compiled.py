@@ -44,6 +44,7 @@ from cosim.codegen.parameter_slots import parameter_rewriter
 from cosim.codegen.symbolic import Expr, Symbol, constant
 from cosim.codegen.toolchain import CFLAGS, compile_shared_library
 from cosim.core.archives import private_folder
+from cosim.core.cache import cache_root, install_library, trusted
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import DivergenceError, ExportError, SimulationError
 from cosim.core.methods import METHODS
@@ -161,26 +162,11 @@ def step_from_outputs_source(model: GroupModel) -> str:
 def cache_folder() -> Path:
     """Where compiled diagrams are kept: $COSIM_CACHE, else ~/.cache/cosim/compiled; made
     private (0700: no other user can plant a library there; docs/security.md)."""
-    folder = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
+    folder = cache_root()
     try:
         return private_folder(folder)
     except OSError as error:
         raise ExportError(f"the compiled engine's cache {folder}: {error}") from None
-
-
-def library_digest(library: Path) -> str:
-    """The sha256 of a compiled library's bytes."""
-    return hashlib.sha256(library.read_bytes()).hexdigest()
-
-
-def _trusted(library: Path) -> bool:
-    """Whether ``library`` is the one this cache compiled: its content hash is the one
-    written beside it when it was built (a library changed or planted since is not)."""
-    recorded = library.with_name(library.name + ".sha256")
-    try:
-        return recorded.read_text().strip() == library_digest(library)
-    except OSError:
-        return False
 
 
 #: from this many blocks a compiled run's library is built at -O1: GCC's time at -O2 grows
@@ -229,14 +215,14 @@ def build_library(model: GroupModel, loop: str | None = None,
     digest.update(" ".join(CFLAGS).encode() + level.encode())
     folder = cache_folder() / digest.hexdigest()[:24]
     library = folder / "diagram.so"
-    if library.exists() and _trusted(library):
+    if library.exists() and trusted(library):
         return library
     if library.exists():
         LOG.warning("%s: its content hash is not the one recorded when it was compiled; "
                     "compiling it again", library)
     folder.mkdir(parents=True, exist_ok=True, mode=0o700)
     with _locked(folder / ".lock"):   # one compile when a sweep's workers start together
-        if library.exists() and _trusted(library):
+        if library.exists() and trusted(library):
             return library
         for name, text in sources.items():
             (folder / name).write_text(text)
@@ -247,10 +233,7 @@ def build_library(model: GroupModel, loop: str | None = None,
                                   if model.hybrid is not None else [])
                                + [folder / name for name in sorted(sources)
                                   if name.startswith(PART_FILE)], partial, [folder], level)
-        recorded = folder / f"diagram.{os.getpid()}.so.sha256"
-        recorded.write_text(library_digest(partial) + "\n")
-        recorded.replace(folder / "diagram.so.sha256")
-        partial.replace(library)      # atomic: a concurrent run sees all or nothing
+        install_library(partial, library)      # atomic: a concurrent run sees all or nothing
     return library
 
 

@@ -14,6 +14,7 @@ from pathlib import Path, PurePosixPath
 
 from lxml import etree
 
+from cosim.core.cache import cache_root
 from cosim.core.archives import check_members, extract_members, private_folder, read_member
 from cosim.core.errors import SspError
 
@@ -155,8 +156,7 @@ class SspArchive:
     def extracted(self, members: list[str]) -> Path:
         """A cache folder holding ``members`` extracted (``$COSIM_CACHE/ssp/<hash>``, by
         the archive's contents; made once, under a temporary name then renamed)."""
-        cache = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
-        folder = cache / "ssp" / self.digest()
+        folder = cache_root() / "ssp" / self.digest()
 
         sizes = self.sizes(members)
 

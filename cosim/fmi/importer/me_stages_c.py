@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import hashlib
 import importlib.machinery
 import importlib.util
 import logging
@@ -32,6 +31,7 @@ from typing import Callable
 
 from fmpy.fmi1 import FMICallException
 
+from cosim.core.cache import helper_library
 from cosim.core.errors import CosimError
 
 log = logging.getLogger(__name__)
@@ -43,37 +43,16 @@ DOING = ("setting time, inputs, states", "reading outputs", "computing derivativ
 MAX_VALUES = 4096
 
 
-def _cache_folder() -> Path:
-    return Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim" / "compiled"))
-
-
 @functools.lru_cache(maxsize=None)
 def extension() -> ModuleType | None:
     """The compiled ``me_stage`` module, built on first use; None where it cannot be."""
-    from cosim.core.toolchain import compile_shared_library, find_c_compiler
     include = sysconfig.get_paths().get("include")
     try:
         if not include or not (Path(include) / "Python.h").is_file():
             raise OSError(f"no Python.h in {include}")
         source = resources.files("cosim.fmi.importer").joinpath("me_stage.c").read_bytes()
-        compiler = find_c_compiler()
-        key = hashlib.sha256(source + " ".join(compiler).encode()
-                             + sys.version.encode()).hexdigest()[:16]
-        suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-        folder = _cache_folder() / "me_stage"
-        target = folder / f"me_stage-{key}{suffix}"
-        if not target.is_file():
-            folder.mkdir(parents=True, exist_ok=True)
-            source_path = folder / f"me_stage-{key}-{os.getpid()}.c"
-            building = folder / f"me_stage-{key}-{os.getpid()}{suffix}"
-            source_path.write_bytes(source)
-            try:
-                compile_shared_library([source_path], building, [Path(include)],
-                                       counted=False)
-                os.replace(building, target)        # a concurrent builder: the same bytes
-            finally:
-                source_path.unlink(missing_ok=True)
-                building.unlink(missing_ok=True)
+        target = helper_library("me_stage", source, importlib.machinery.EXTENSION_SUFFIXES[0],
+                                [Path(include)], sys.version.encode())
         loader = importlib.machinery.ExtensionFileLoader("me_stage", str(target))
         spec = importlib.util.spec_from_file_location("me_stage", str(target), loader=loader)
         module = importlib.util.module_from_spec(spec)
