@@ -21,7 +21,7 @@ unread.
 from __future__ import annotations
 
 import re
-from typing import Sequence
+from typing import Mapping, Sequence
 
 from cosim.codegen.c_expressions import INFIX, c_call, c_literal
 from cosim.codegen.c_runtime import stepper_source
@@ -58,7 +58,13 @@ _PER_CASE = {"p", "x"}
 
 def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]:
     """C statements computing ``roots`` into the ``vd`` lvalues ``targets``: arithmetic
-    on vectors (a scalar operand is broadcast by GCC), math functions lane by lane."""
+    on vectors (a scalar operand is broadcast by GCC), math functions lane by lane.
+
+    The lane-by-lane calls come first (``_calls_first``): each round of calls whose
+    arguments are ready is one lane loop, after only what those arguments need, so
+    few vectors are live across the calls (x86-64 saves no vector register over a
+    call: each live one is spilled and reloaded around every call). Every node is still
+    the same operation on the same operands, so the numbers are unchanged."""
     names: dict[tuple, tuple[str, bool]] = {}
 
     def ref(e: Expr) -> tuple[str, bool]:
@@ -74,39 +80,100 @@ def lane_assignments(roots: Sequence[Expr], targets: Sequence[str]) -> list[str]
         return names[e.key]
 
     nodes = nodes_in_order(roots)
+    vector = _vector_nodes(nodes)
     partner = _sin_cos_pairs(nodes)
     lines = []
-    for node in nodes:
-        if node.key in names:
+    for item in _calls_first(nodes, vector):
+        if isinstance(item, list):                       # one lane loop of calls
+            lines += _call_loop(item, partner, names, ref)
             continue
+        node = item
         args = [ref(a) for a in node.args]
-        other = partner.get(node.key)
-        if other is not None and args[0][1]:
-            first, second = f"v{len(names)}", f"v{len(names) + 1}"
-            names[node.key], names[other.key] = (first, True), (second, True)
-            lines.append(f"    vd {first}, {second}; for (int l = 0; l < LANES; l++) {{ "
-                         f"const double a = {args[0][0]}[l]; "
-                         f"{first}[l] = {c_call(node.op, ['a'])}; "
-                         f"{second}[l] = {c_call(other.op, ['a'])}; }}")
-            continue
-        vector = any(v for _, v in args)
         name = f"v{len(names)}"
-        names[node.key] = (name, vector)
-        if not vector:
+        names[node.key] = (name, vector[node.key])
+        if not vector[node.key]:
             lines.append(f"    const double {name} = {c_call(node.op, [a for a, _ in args])};")
         elif node.op in INFIX or node.op == "neg":
             lines.append(f"    const vd {name} = {c_call(node.op, [a for a, _ in args])};")
-        elif node.op in LANE_FUNCTIONS:
+        else:                                            # LANE_FUNCTIONS
             vectors = ", ".join(a if v else f"lane_all({a})" for a, v in args)
             lines.append(f"    const vd {name} = {LANE_FUNCTIONS[node.op]}({vectors});")
-        else:
-            lane = [f"{a}[l]" if v else a for a, v in args]
-            lines.append(f"    vd {name}; for (int l = 0; l < LANES; l++) "
-                         f"{name}[l] = {c_call(node.op, lane)};")
     for target, root in zip(targets, roots):
-        value, vector = ref(root)
-        lines.append(f"    {target} = {value if vector else f'lane_all({value})'};")
+        value, is_vector = ref(root)
+        lines.append(f"    {target} = {value if is_vector else f'lane_all({value})'};")
     return lines
+
+
+def _vector_nodes(nodes: Sequence[Expr]) -> dict[tuple, bool]:
+    """Each node's key: whether its value differs between cases (reads a parameter or a
+    state, directly or through its arguments)."""
+    vector: dict[tuple, bool] = {}
+
+    def of(e: Expr) -> bool:
+        if e.op == "sym":
+            return e.value.kind in _PER_CASE
+        return e.op != "const" and vector[e.key]
+
+    for node in nodes:
+        vector[node.key] = any(of(a) for a in node.args)
+    return vector
+
+
+def _is_lane_call(node: Expr, vector: Mapping[tuple, bool]) -> bool:
+    return (vector[node.key] and node.op not in INFIX and node.op != "neg"
+            and node.op not in LANE_FUNCTIONS)
+
+
+def _calls_first(nodes: Sequence[Expr], vector: Mapping[tuple, bool]) -> list:
+    """``nodes`` (each after its arguments) reordered: for each round r of lane-by-lane
+    calls (r: how many calls deep a node is), the nodes that the calls of round r need,
+    then those calls as one list (one lane loop); then every other node, in its order."""
+    depth: dict[tuple, int] = {}
+    for node in nodes:
+        below = max((depth[a.key] for a in node.args if a.key in depth), default=0)
+        depth[node.key] = below + _is_lane_call(node, vector)
+    needed: set = set()                  # the nodes some call's arguments are built from
+    for node in reversed(nodes):
+        if _is_lane_call(node, vector) or node.key in needed:
+            needed.update(a.key for a in node.args if a.key in depth)
+    order: list = []
+    done: set = set()
+    for level in range(1, max(depth.values(), default=0) + 1):
+        for node in nodes:
+            if node.key in needed and not _is_lane_call(node, vector) \
+                    and depth[node.key] == level - 1:
+                order.append(node)
+                done.add(node.key)
+        calls = [n for n in nodes if _is_lane_call(n, vector) and depth[n.key] == level]
+        order.append(calls)
+        done.update(n.key for n in calls)
+    return order + [n for n in nodes if n.key not in done]
+
+
+def _call_loop(calls: Sequence[Expr], partner: Mapping[tuple, Expr],
+               names: dict[tuple, tuple[str, bool]], ref) -> list[str]:
+    """One lane loop calling ``calls``' scalar C functions lane by lane; a ``sin`` and
+    a ``cos`` of the same argument read it once, side by side (GCC calls ``sincos``)."""
+    declared, body, placed = [], [], set()
+    for node in calls:
+        if node.key in placed:
+            continue
+        group = [node] + ([partner[node.key]] if node.key in partner
+                          and partner[node.key].key not in placed else [])
+        args = [ref(a) for a in node.args]
+        if len(group) == 2:
+            body.append(f"const double a{len(names)} = {args[0][0]}[l];")
+            lane_args = [f"a{len(names)}"]
+        else:
+            lane_args = [f"{a}[l]" if v else a for a, v in args]
+        for member in group:
+            name = f"v{len(names)}"
+            names[member.key] = (name, True)
+            placed.add(member.key)
+            declared.append(name)
+            body.append(f"{name}[l] = {c_call(member.op, lane_args)};")
+    return [f"    vd {', '.join(declared)};",
+            "    for (int l = 0; l < LANES; l++) {", *[f"        {b}" for b in body], "    }"]
 
 
 def _sin_cos_pairs(nodes: Sequence[Expr]) -> dict[tuple, Expr]:
