@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable, Sequence
 
 from cosim.core.errors import TracingError
 from cosim.core.mathops import MATH_CONSTANTS, MATH_FUNCTIONS, MathFunction
@@ -278,6 +278,65 @@ def substitute(expr: Expr, mapping: dict[Symbol, Expr], memo: dict | None = None
             result = getattr(SYMBOLIC_MATH, expr.op)(*args)
     memo[id(expr)] = result
     return result
+
+
+_EVALUATE = {function.name: function.evaluate for function in MATH_FUNCTIONS}
+
+
+class NotFolded(ValueError):
+    """``float_function``: the expression would not fold to one constant."""
+
+
+_PYTHON_INFIX = {"add": "+", "sub": "-", "mul": "*", "div": "/", "pow": "**"}
+
+
+def float_function(expr: Expr, kind: str = "p") -> Callable[[Sequence[float]], float]:
+    """A Python function of a vector ``v`` giving the constant that
+    ``substitute(expr, {Symbol(kind, (k,)): constant(v[k]), ...})`` folds to, computed
+    on floats by the same operations (``_FOLD``'s, negation, each math function's
+    ``evaluate``; a function's or power's result made a float as ``constant`` does),
+    without building expressions: written once, called per case. The function raises
+    NotFolded where ``substitute`` would leave an expression (a division by zero);
+    ``float_function`` raises it for a symbol not of ``kind``."""
+    lines: list[str] = []
+    names: dict[int, str] = {}
+    calls: dict[str, Callable] = {}
+
+    def name_of(e: Expr) -> str:
+        if id(e) in names:
+            return names[id(e)]
+        if e.op == "const":
+            text = repr(float(e.value))
+            return f"float('{text}')" if "inf" in text or "nan" in text else f"({text})"
+        if e.op == "sym":
+            if e.value.kind != kind or len(e.value.index) != 1 \
+                    or not isinstance(e.value.index[0], int):
+                raise NotFolded(f"no value for {e.value}")
+            return f"float(v[{e.value.index[0]}])"
+        args = [name_of(a) for a in e.args]
+        target = f"t{len(names)}"
+        if e.op in _PYTHON_INFIX:
+            value = f"{args[0]} {_PYTHON_INFIX[e.op]} {args[1]}"
+            if e.op == "div":
+                lines.append(f"    if {args[1]} == 0.0: raise NotFolded('a division by zero')")
+            elif e.op == "pow":
+                value = f"float({value})"
+        elif e.op == "neg":
+            value = f"-{args[0]}"
+        else:
+            if e.op not in _EVALUATE:
+                raise NotFolded(f"no float function {e.op}")
+            calls[f"f_{e.op}"] = _EVALUATE[e.op]
+            value = f"float(f_{e.op}({', '.join(args)}))"
+        lines.append(f"    {target} = {value}")
+        names[id(e)] = target
+        return target
+
+    result = name_of(expr)
+    source = "\n".join(["def folded(v):", *lines, f"    return {result}"])
+    scope = {"NotFolded": NotFolded, "float": float, **calls}
+    exec(compile(source, "<float_function>", "exec"), scope)     # noqa: S102 (our text)
+    return scope["folded"]
 
 
 def nodes_in_order(roots: Iterable[Expr]) -> list[Expr]:

@@ -22,7 +22,14 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from cosim.codegen.group_model import GroupModel, group_model
-from cosim.codegen.symbolic import Symbol, constant, substitute, symbols_in
+from cosim.codegen.symbolic import (
+    NotFolded,
+    Symbol,
+    constant,
+    float_function,
+    substitute,
+    symbols_in,
+)
 from cosim.core.diagram import Diagram, Wiring
 from cosim.core.errors import ExportError
 from cosim.solvers.batch_loop_source import BATCH_COMMON, BATCH_LOOP, memo_loop_source
@@ -62,6 +69,7 @@ class BatchModel:
     slots: dict[tuple[str, str], list[tuple[int, int | None]]]   # (block, param) -> slots
     n_base: int                              # slots before the derived ones
     reads: list[set[int]]                    # the slots each derived one is computed from
+    derive: list                             # each derived slot's float_function of p
 
     def vector(self, tunable: Mapping[str, Mapping[str, object]]) -> np.ndarray:
         """The parameter vector of a case whose blocks' tunable parameters are
@@ -77,12 +85,15 @@ class BatchModel:
         derived = [k for k in range(self.n_base, len(self.model.params))
                    if self.reads[k - self.n_base] & changed]    # the others: as the base's
         if derived:
-            read = set().union(*(self.reads[k - self.n_base] for k in derived))
-            mapping = {Symbol("p", (k,)): constant(float(p[k]))
-                       for k in read if k < self.n_base}        # only the slots read
-            memo: dict = {}
-            for k in derived:
-                p[k] = float(substitute(self.model.params[k].derived, mapping, memo).value)
+            try:                  # on floats: substitute's folding without its expressions
+                for k in derived:
+                    p[k] = self.derive[k - self.n_base](p)
+            except NotFolded:     # substitute's own answer (its error) for what won't fold
+                read = set().union(*(self.reads[k - self.n_base] for k in derived))
+                mapping = {Symbol("p", (k,)): constant(float(p[k]))
+                           for k in read if k < self.n_base}
+                for k in derived:
+                    p[k] = float(substitute(self.model.params[k].derived, mapping).value)
         return p
 
     def initial_state(self, p: np.ndarray) -> np.ndarray:
@@ -120,7 +131,23 @@ def batch_model(diagram: Diagram, wiring: Wiring) -> BatchModel:
                     ctypes.POINTER(ctypes.c_int), longs]
     reads = [{symbol.index[0] for symbol in symbols_in([slot.derived]) if symbol.kind == "p"}
              for slot in model.params[n_base:]]
-    return BatchModel(model, parameter_vector(model), library, slots, n_base, reads)
+    derive = [_derived_function(slot.derived, n_base) for slot in model.params[n_base:]]
+    return BatchModel(model, parameter_vector(model), library, slots, n_base, reads, derive)
+
+
+def _derived_function(derived, n_base: int):
+    """A derived slot's value from the parameter vector (``float_function``), or one
+    raising NotFolded (then ``substitute`` answers) where its equation reads other symbols
+    than the base slots (``substitute`` is given only those)."""
+    read = symbols_in([derived])
+    try:
+        if any(s.kind != "p" or s.index[0] >= n_base for s in read):
+            raise NotFolded("not a function of the base slots")
+        return float_function(derived)
+    except NotFolded:
+        def not_folded(p):
+            raise NotFolded("not a function of the parameter slots")
+        return not_folded
 
 
 @dataclass
