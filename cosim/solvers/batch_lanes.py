@@ -310,6 +310,14 @@ long cosim_run_batch(const double *restrict P, long n_p, long n_cases, double t_
             memcpy(x_before, x, sizeof(vd) * NX);
             if (MODEL_NX > 0) LANE_METHOD(lane_system_derivatives, (void *)&context, t, h,
                                           MODEL_SUBSTEPS, MODEL_NX, x, u, work, dx);
+            /* every lane's state inside the bound (a NaN is not): nothing to check lane
+               by lane (the same comparisons, on whole vectors) */
+            vm inside = (vm)lane_all(-1.0) == (vm)lane_all(-1.0);
+            for (int i = 0; i < MODEL_NX; i++)
+                inside &= (vm)(x[i] > lane_all(-bound)) & (vm)(x[i] < lane_all(bound));
+            int all_inside = 1;
+            for (int l = 0; l < LANES; l++) all_inside &= inside[l] != 0;
+            if (all_inside) continue;
             for (int l = 0; l < lanes; l++) {
                 if (last[c0 + l] >= 0) continue;
                 for (int i = 0; i < MODEL_NX; i++) {
