@@ -123,9 +123,13 @@ def _groups(base: Diagram, cases: list[dict[str, Any]], indices: list[int],
     """The cases ``indices`` grouped by their overrides other than tunable block
     parameters (and those of the paths ``folded``)."""
     groups: dict[str, _Group] = {}
+    tunable: dict[str, bool] = {}            # each path's answer, once (not once a case)
     for c in indices:
+        for path in cases[c]:
+            if path not in tunable:
+                tunable[path] = _tunable(base, path)
         others = {path: value for path, value in cases[c].items()
-                  if path in folded or not _tunable(base, path)}
+                  if path in folded or not tunable[path]}
         key = json.dumps(others, sort_keys=True, default=str)
         groups.setdefault(key, _Group(others)).cases.append(c)
     return list(groups.values())
