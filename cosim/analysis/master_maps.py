@@ -74,6 +74,7 @@ def continuous_map(diagram: Diagram, wiring, k0: int, n: int, layout: MapLayout)
 
     def advance(z: np.ndarray) -> np.ndarray:
         master = ContinuousMaster(diagram, wiring)
+        master.stiffness_due = None                # no stiffness warning from the probes
         x, zs, histories = layout.unpack(z)
         master.x[:] = x
         stepped = {sb.index: sb for sb in master.stepped}

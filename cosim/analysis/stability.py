@@ -40,8 +40,12 @@ map's state also holds each FMU's extrapolation history (the ``extrapolation`` o
 inputs and outputs at the previous communication points: order 0 none, 1 one point, 2
 two), so the map is that of the extrapolation the diagram uses. An FMU diagram has no
 linearised model to compare with (a CS FMU has no equations): the verdict is then against
-1. CS FMUs are identified at t_start only; model-exchange FMUs, and CS FMUs in hybrid
-diagrams, are refused.
+1. CS FMUs are identified at t_start only; CS FMUs in hybrid diagrams are refused.
+
+Model-exchange FMUs are replaced by their linearisation at the operating point (their
+directional derivatives, else finite differences; ``cosim.analysis.me_fmu_map``), a native
+block the master integrates by its own method; the verdict is against the linearised
+diagram's exact flow as for native diagrams.
 """
 from __future__ import annotations
 
@@ -54,6 +58,7 @@ from cosim.analysis.cs_fmu_map import check_identifiable, identified_diagram
 from cosim.analysis.linearize import RELATIVE_STEP, OperatingPoint, central_jacobian
 from cosim.analysis.map_period import map_steps, periods
 from cosim.analysis.master_maps import MapLayout, continuous_map, held_map
+from cosim.analysis.me_fmu_map import is_model_exchange, linearised_diagram
 from cosim.analysis.step_search import (
     BISECTION,  # noqa: F401  (the search's resolution, re-exported)
     base_period,
@@ -91,6 +96,9 @@ class StepMap:
     held: list = dataclasses.field(default_factory=list)
     events: list = dataclasses.field(default_factory=list)
     labels: list = dataclasses.field(default_factory=list)
+    #: the model-exchange FMUs linearised at the point: (name, how: directional
+    #: derivatives | finite differences)
+    linearised: list = dataclasses.field(default_factory=list)
 
 
 #: the exact reference map of hybrid, multirate and offset diagrams: the continuous
@@ -112,10 +120,8 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
                                  "(simulation.step_control is set)")
     hybrid = _on_hybrid_master(diagram)
     for name, block in diagram.blocks.items():
-        if block.self_stepping and block.joins_continuous_system:
-            raise LinearizationError(f"block '{name}' ({block.type_name}) is a "
-                                     f"model-exchange FMU: the predictor does not perturb "
-                                     f"the states it joins to the continuous system")
+        if is_model_exchange(block):
+            continue                     # linearised at the point (me_fmu_map)
         if block.self_stepping:
             if not hasattr(block, "fmu"):
                 raise LinearizationError(f"block '{name}' ({block.type_name}) steps itself "
@@ -170,8 +176,11 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
     h = diagram.settings.step
     n = map_steps(diagram)
     k0 = int(round((point.t - diagram.settings.t_start) / h))
+    with_fmus = diagram
+    diagram, linearised = linearised_diagram(diagram, point)
     if _on_hybrid_master(diagram):
-        return _hybrid_step_map(diagram, point, k0, n, verdict_only)
+        found = _hybrid_step_map(diagram, point, k0, n, verdict_only)
+        return dataclasses.replace(found, linearised=linearised)
     original = diagram
     diagram, identified = identified_diagram(diagram)
     wiring = diagram.check()
@@ -199,9 +208,10 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
         if not (verdict_only and _radius(phi, n) < 1.0 - MARGINAL):
             model = _exact_map_radius(original, point, k0, n)
     else:
-        model, compared = model_radius(original, point), LINEAR_MODEL
+        model, compared = model_radius(with_fmus, point), LINEAR_MODEL
     rho = _radius(phi, n)
-    return StepMap(h, n, phi, rho, model, verdict(rho, model), identified, compared)
+    return StepMap(h, n, phi, rho, model, verdict(rho, model), identified, compared,
+                   linearised=linearised)
 
 
 def _hybrid_step_map(diagram: Diagram, point: OperatingPoint, k0: int, n: int,
@@ -325,6 +335,8 @@ def stability_report(diagram: Diagram, point: OperatingPoint | None = None,
               "largest_eigenvalues": [[float(e.real), float(e.imag)] for e in eigenvalues],
               "identified_fmus": [{"block": name, "order": order, "fit": fit}
                                   for name, order, fit in found.identified],
+              "linearised_fmus": [{"block": name, "jacobians": how}
+                                  for name, how in found.linearised],
               "largest_stable_step_s": None, "search": None,
               "compared_with": found.compared_with or "1 (no model of the diagram)",
               "modes": found.modes, "nearest_crossing": (None if found.distance == float("inf")

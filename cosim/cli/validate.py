@@ -95,6 +95,11 @@ def _stability(args: argparse.Namespace, diagram) -> None:
     if stepped and not args.load:
         raise UsageError(f"--stability steps the co-simulation FMU(s) {', '.join(stepped)} "
                          f"to identify them, which runs their native code: add --load")
+    joined = [b.name for b in fmu_blocks(diagram) if b.name not in stepped]
+    if joined and not args.load:
+        raise UsageError(f"--stability linearises the model-exchange FMU(s) "
+                         f"{', '.join(joined)} at the operating point, which runs their "
+                         f"native code: add --load")
     report = stability_report(diagram)
     largest = report["largest_stable_step_s"]
     model = report["model_spectral_radius"]
@@ -106,6 +111,8 @@ def _stability(args: argparse.Namespace, diagram) -> None:
                  "(against 1: no linearised model of the diagram to compare with); ")
               + "".join(f"FMU '{f['block']}' identified by its state get/set: order "
                         f"{f['order']}, fit {f['fit']:.1e}; " for f in report["identified_fmus"])
+              + "".join(f"FMU '{f['block']}' linearised by its {f['jacobians']}; "
+                        for f in report["linearised_fmus"])
               + f"{report['verdict']}; largest stable step "
               + (f"{largest:.4g} s" if largest is not None else f"- ({report['search']})"))
     if report["local"]:
