@@ -25,6 +25,12 @@ shows there. ``SteppedSurrogate`` is the realisation as a block that steps itsel
 the FMU's place in a copy of the diagram, with its state z readable and settable, so the
 predictor differentiates the master's step over it as over any other state.
 
+At an operating time T other than t_start (``identified_diagram(diagram, k0)``), the
+master of the diagram's coupling first runs the diagram with the real FMUs from t_start to
+T (``run_to``); each FMU is identified from the state it has there, with its inputs there,
+and the map is taken from the native states the run reached. A nonlinear FMU is then
+linearised about its state at T.
+
 An FMU that cannot get and set its state, has feedthrough from inputs to outputs at a
 communication point, is sampled, or has event mode is refused with the reason.
 """
@@ -200,30 +206,56 @@ class SteppedSurrogate(Block):
         return list(self._held_out)
 
 
-def identified_diagram(diagram):
+def identified_diagram(diagram, k0: int = 0, run_settings=None):
     """The diagram with each co-simulation FMU replaced by its identified step map at the
-    diagram's step (``SteppedSurrogate``), and per FMU (name, order of the realisation,
-    relative fit)."""
+    diagram's step (``SteppedSurrogate``), per FMU (name, order of the realisation,
+    relative fit), and the native blocks' states at the operating point (one list per
+    block, in wiring order; None when there are no FMUs).
+
+    With ``k0`` > 0 the master of the diagram's coupling is first run with the real FMUs
+    from t_start over ``k0`` steps of ``run_settings`` (the diagram's own settings: the
+    operating point is the state the diagram's run reaches, whatever step is then
+    judged; ``run_to``); each FMU is then identified, at the step judged, from the state
+    it has there, with its inputs there."""
     from cosim.analysis.evaluation import Evaluator
 
     fmus = [b for b in diagram.blocks.values() if b.self_stepping]
     if not fmus:
-        return diagram, []
+        return diagram, [], None
     settings = diagram.settings
+    run = settings if k0 <= 0 or run_settings is None else dataclasses.replace(
+        run_settings, t_end=run_settings.t_start + (k0 + 2) * run_settings.step)
     wiring = diagram.check()
     replaced, identified = dict(diagram.blocks), []
+    t0 = run.t_start + max(k0, 0) * run.step
     try:
         for block in fmus:
-            block.start(settings.t_start, settings.step)
-        _, inputs = Evaluator(wiring).evaluate(settings.t_start, [
-            list(map(float, b.initial_state)) for b in wiring.blocks])
+            block.start(run.t_start, run.step)
+        states = run_to(dataclasses.replace(diagram, settings=run), wiring, k0)
+        _, inputs = Evaluator(wiring).evaluate(t0, states)
         for block in fmus:
             i = wiring.names.index(block.name)
             u0 = np.array([e for port in inputs[i] for e in port], dtype=float)
-            realisation = identify(block, settings.t_start, settings.step, u0)
+            realisation = identify(block, t0, settings.step, u0)
             replaced[block.name] = SteppedSurrogate(block, realisation)
             identified.append((block.name, realisation.F.shape[0], realisation.fit))
     finally:
         for block in fmus:
             block.stop()
-    return dataclasses.replace(diagram, blocks=replaced), identified
+    return dataclasses.replace(diagram, blocks=replaced), identified, states
+
+
+def run_to(diagram, wiring, k0: int) -> list[list[float]]:
+    """The native blocks' states after the master of the diagram's coupling ran its
+    started blocks (the real FMUs among them) from t_start over ``k0`` communication
+    steps; the FMUs are left in their state at t_k0."""
+    from cosim.analysis.master_maps import MapLayout, continuous_map, held_map
+
+    template = [list(map(float, b.initial_state)) for b in wiring.blocks]
+    if k0 <= 0:
+        return template
+    layout = MapLayout(template, [])
+    make = continuous_map if diagram.settings.coupling == "continuous" else held_map
+    vector = make(diagram, wiring, 0, k0, layout)(layout.initial())
+    states, _, _ = layout.unpack(vector)
+    return states

@@ -40,7 +40,9 @@ map's state also holds each FMU's extrapolation history (the ``extrapolation`` o
 inputs and outputs at the previous communication points: order 0 none, 1 one point, 2
 two), so the map is that of the extrapolation the diagram uses. An FMU diagram has no
 linearised model to compare with (a CS FMU has no equations): the verdict is then against
-1. CS FMUs are identified at t_start only; CS FMUs in hybrid diagrams are refused.
+1. At an operating time T (``OperatingPoint(t=T)`` without states; ``--at T``) the master
+first runs the real FMUs from t_start to T and identifies each from its state there. CS
+FMUs in hybrid diagrams are refused.
 
 Model-exchange FMUs are replaced by their linearisation at the operating point (their
 directional derivatives, else finite differences; ``cosim.analysis.me_fmu_map``), a native
@@ -131,10 +133,11 @@ def _check(diagram: Diagram, point: OperatingPoint | None) -> None:
                                          f"diagram with hybrid blocks or sample offsets: "
                                          f"the predictor does not identify FMUs there")
             check_identifiable(block)
-            if point is not None and (point.t != diagram.settings.t_start or point.states):
-                raise LinearizationError(f"block '{name}' is a co-simulation FMU: the "
-                                         f"predictor identifies it at t_start from its "
-                                         f"initial state only")
+            if point is not None and point.states:
+                raise LinearizationError(f"block '{name}' is a co-simulation FMU: its state "
+                                         f"cannot be given; give the operating point as a "
+                                         f"time (OperatingPoint(t=T), --at T): the master "
+                                         f"runs the FMUs there")
 
 
 def _on_hybrid_master(diagram: Diagram) -> bool:
@@ -168,9 +171,12 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
     reference map (hybrid, multirate) is not computed when the master's radius is below
     1 - MARGINAL (stable whatever it is; ``model_radius`` is then None)."""
     _check(diagram, point)
+    given = diagram.settings
     if step is not None:
-        settings = dataclasses.replace(diagram.settings, step=float(step),
-                                       t_end=diagram.settings.t_start + 2 * float(step))
+        t_start, h = diagram.settings.t_start, float(step)
+        ahead = 0 if point is None else max(0, int(round((point.t - t_start) / h)))
+        settings = dataclasses.replace(diagram.settings, step=h,
+                                       t_end=t_start + (ahead + 2) * h)
         diagram = dataclasses.replace(diagram, settings=settings)
     point = point or OperatingPoint(t=diagram.settings.t_start)
     h = diagram.settings.step
@@ -182,10 +188,13 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
         found = _hybrid_step_map(diagram, point, k0, n, verdict_only)
         return dataclasses.replace(found, linearised=linearised)
     original = diagram
-    diagram, identified = identified_diagram(diagram)
+    k_run = 0 if point.t <= given.t_start else int(round((point.t - given.t_start)
+                                                          / given.step))
+    diagram, identified, reached = identified_diagram(diagram, k_run, given)
     wiring = diagram.check()
-    template = [list(map(float, point.states.get(name, block.initial_state)))
-                for name, block in zip(wiring.names, wiring.blocks)]
+    template = reached if reached is not None else [
+        list(map(float, point.states.get(name, block.initial_state)))
+        for name, block in zip(wiring.names, wiring.blocks)]
     continuous = diagram.settings.coupling == "continuous"
     roles = None
     if continuous:

@@ -23,12 +23,15 @@ from cosim.cli.common import EXIT_OK, add_set_option, fmu_blocks, native_code_no
 
 def command_validate(args: argparse.Namespace) -> int:
     """Load and check the diagram; exit 2 if it is wrong."""
+    from cosim.core.errors import UsageError
     from cosim.loading.conformance import check_against_schema
     from cosim.loading.loader import load_diagram
     from cosim.loading.yamlsource import load_yaml
     from cosim.solvers.run import check_before_run
 
     values = overrides(args.set)
+    if getattr(args, "at", None) is not None and not getattr(args, "stability", False):
+        raise UsageError("--at T applies to --stability")
     if not str(args.diagram).lower().endswith(".ssp"):     # an SSP is checked as it is read
         check_against_schema(*load_yaml(args.diagram))
     diagram = load_diagram(args.diagram, values)
@@ -85,6 +88,24 @@ def _check_units(diagram) -> None:
             raise error.located(diagram.file, block.source_line)
 
 
+def _operating_point(args: argparse.Namespace, diagram):
+    """--at T: the point at T (FMU and hybrid diagrams: the predictor runs the master there
+    itself; others: the states a run reaches), else None (t_start)."""
+    from cosim.analysis.linearize import OperatingPoint, operating_point_at
+    from cosim.core.errors import UsageError
+
+    if args.at is None:
+        return None
+    settings = diagram.settings
+    if not settings.t_start <= args.at <= settings.t_end:
+        raise UsageError(f"--at {args.at:g}: outside the run [{settings.t_start:g}, "
+                         f"{settings.t_end:g}] s")
+    if any(b.self_stepping or b.is_hybrid for b in diagram.blocks.values()) or any(
+            o.sampled and o.sample_offset for o in diagram.options.values()):
+        return OperatingPoint(t=args.at)
+    return operating_point_at(diagram, args.at)
+
+
 def _stability(args: argparse.Namespace, diagram) -> None:
     """Print the stability predictor's verdict (cosim.analysis.stability)."""
     from cosim.analysis.stability import stability_report
@@ -100,7 +121,7 @@ def _stability(args: argparse.Namespace, diagram) -> None:
         raise UsageError(f"--stability linearises the model-exchange FMU(s) "
                          f"{', '.join(joined)} at the operating point, which runs their "
                          f"native code: add --load")
-    report = stability_report(diagram)
+    report = stability_report(diagram, _operating_point(args, diagram))
     largest = report["largest_stable_step_s"]
     model = report["model_spectral_radius"]
     say(args, f"stability (h = {report['step_s']:g} s, coupling {report['coupling']}"
@@ -182,8 +203,11 @@ def register(subparsers) -> None:
                              "(a run warns and goes on, as fmpy does)")
     parser.add_argument("--stability", action="store_true",
                         help="predict the co-simulation's stability: the master's one-step "
-                             "map linearised at t_start, its spectral radius, the largest "
-                             "stable step")
+                             "map linearised at t_start (or --at), its spectral radius, the "
+                             "largest stable step")
+    parser.add_argument("--at", type=float, metavar="T",
+                        help="with --stability: linearise at time T (s), the state the "
+                             "master's run with the diagram's blocks and FMUs reaches there")
     loading = parser.add_mutually_exclusive_group()
     loading.add_argument("--load", action="store_true",
                          help="also load each FMU's shared library (runs its native code)")
