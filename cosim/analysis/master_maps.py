@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.analysis.cs_fmu_map import SteppedSurrogate
+from cosim.core.block import Block
 from cosim.core.diagram import Diagram
 from cosim.core.mathops import FLOAT_MATH
 
@@ -34,7 +34,9 @@ class MapLayout:
     history: ``order`` past output points, then ``order`` past input points, newest first."""
 
     template: list[list[float]]
-    surrogates: list[tuple[int, "SteppedSurrogate", int]]      # (index, block, order)
+    #: (index, block, order): each block a ``cs_fmu_map.SteppedSurrogate`` (not imported:
+    #: cs_fmu_map runs the master through this module)
+    surrogates: list[tuple[int, Block, int]]
 
     def pack(self, x: list[list[float]], zs: list[np.ndarray], histories: list) -> np.ndarray:
         parts = [_stack(x)] + [np.asarray(z, dtype=float) for z in zs]
