@@ -340,15 +340,30 @@ def operating_point_at(diagram: Diagram, t: float) -> OperatingPoint:
     finally:
         for name, block in diagram.blocks.items():
             if own[name] is None:
-                del block.outputs
+                block.__dict__.pop("outputs", None)     # an ME FMU drops it at its stop
             else:
                 block.outputs = own[name]
     if results.status != "ok":
         raise LinearizationError(f"the run to t = {t:g} s did not finish: "
                                  f"{results.summary.get('message', results.status)}")
     t_reached = float(results.time[-1])
+    _check_fmu_states(diagram, seen, t_reached)
     states = {name: list(seen[name][1]) for name in diagram.blocks if name in seen}
     return OperatingPoint(t=t_reached, states=states)
+
+
+def _check_fmu_states(diagram: Diagram, seen: dict, t: float) -> None:
+    """A LinearizationError for a model-exchange FMU whose states the run did not record
+    (its own fast stage calls replace the recording ``outputs``, or it stepped itself):
+    taking its initial state at t would be silently wrong."""
+    from cosim.fmi.importer.model_exchange import ModelExchangeFmu
+
+    for name, block in diagram.blocks.items():
+        if isinstance(block, ModelExchangeFmu) and block.fmu.state_count() and (
+                name not in seen or len(seen[name][1]) != block.fmu.state_count()):
+            raise LinearizationError(f"block '{name}' (a model-exchange FMU): the run to "
+                                     f"t = {t:g} s does not record its states; linearise "
+                                     f"it at t_start")
 
 
 def _recording(outputs, name: str, seen: dict) -> Callable:

@@ -129,3 +129,13 @@ def test_fmu_integrated_by_bdf_is_refused(folder):
 def test_substeps_other_than_the_diagrams_on_jacobi_are_refused(folder):
     with pytest.raises(LinearizationError, match="substeps 4"):
         step_map(swapped(folder, coupling="jacobi", extra=", substeps: 4"))
+
+
+def test_an_operating_time_other_than_t_start_is_refused_with_the_reason(folder):
+    """The run to T does not record an ME FMU's states (before: an AttributeError from
+    operating_point_at); the predictor refuses a point at T without them."""
+    from cosim.analysis.linearize import OperatingPoint, operating_point_at
+    with pytest.raises(LinearizationError, match="does not record its states"):
+        operating_point_at(swapped(folder), 1.0)
+    with pytest.raises(LinearizationError, match="does not give its state"):
+        step_map(swapped(folder), OperatingPoint(t=1.0))
