@@ -23,8 +23,10 @@ with the FMU (its linearisation is all the map's Jacobian sees of it).
 Refused with the reason: an FMU with event indicators (its mode could change inside the
 map), one integrated by bdf/radau (it steps itself by scipy's methods, not the master's),
 one on a held-input coupling whose ``substeps`` differ from the diagram's (the surrogate
-would be integrated with another step than the FMU), and an operating point at another
-time than t_start that does not give the FMU's state.
+would be integrated with another step than the FMU), and, on the held-input couplings, an
+operating point at another time than t_start that does not give the FMU's state. On the
+continuous coupling such a point is reached by running the master with the FMUs joined
+(``linearised_diagram``'s ``run_settings``).
 """
 from __future__ import annotations
 
@@ -63,10 +65,11 @@ def check_linearisable(diagram, block, point) -> None:
         raise LinearizationError(f"{name} is sampled: the predictor does not linearise a "
                                  f"sampled FMU")
     if point is not None and point.t != diagram.settings.t_start \
-            and block.name not in point.states:
+            and block.name not in point.states and diagram.settings.coupling != "continuous":
         raise LinearizationError(f"{name}: the operating point at t = {point.t:g} s does "
-                                 f"not give its state (the predictor linearises it at "
-                                 f"t_start from its initial state, or at a point's states)")
+                                 f"not give its state, and on {diagram.settings.coupling} "
+                                 f"the FMU integrates it itself (the predictor runs it to T "
+                                 f"on the continuous coupling only)")
 
 
 @dataclass
@@ -137,22 +140,29 @@ def _affine(block, t: float, x: list[float], u: list[list[float]]) -> AffineMode
         jacobian.how)
 
 
-def linearised_diagram(diagram, point=None):
+def linearised_diagram(diagram, point=None, run_settings=None):
     """The diagram with each model-exchange FMU replaced by its linearisation at the
-    operating point (``LinearisedFmu``), and per FMU (name, how its Jacobians were had)."""
+    operating point (``LinearisedFmu``), per FMU (name, how its Jacobians were had), and
+    the operating point. A point at T > t_start that does not give the FMUs' states
+    (continuous coupling): the master first runs the diagram, the FMUs joined to it, from
+    t_start to T with ``run_settings`` (the diagram's own; ``cs_fmu_map.run_to``), and the
+    point returned holds every block's state there."""
     from cosim.analysis.interconnect import block_inputs, operating_values
     from cosim.analysis.linearize import OperatingPoint
     from cosim.analysis.model import started
 
     fmus = [b for b in diagram.blocks.values() if is_model_exchange(b)]
     if not fmus:
-        return diagram, []
+        return diagram, [], point
     for block in fmus:
         check_linearisable(diagram, block, point)
     point = point or OperatingPoint(t=diagram.settings.t_start)
     replaced, how = dict(diagram.blocks), []
     with started(diagram):
         wiring = diagram.check()
+        if point.t > diagram.settings.t_start and any(b.name not in point.states
+                                                      for b in fmus):
+            point = _run_point(diagram, wiring, point, run_settings or diagram.settings)
         states, values = operating_values(wiring, point)
         for block in fmus:
             i = wiring.names.index(block.name)
@@ -160,4 +170,16 @@ def linearised_diagram(diagram, point=None):
             model = _affine(block, point.t, list(map(float, states[i])), u)
             replaced[block.name] = LinearisedFmu(block, model)
             how.append((block.name, model.how))
-    return dataclasses.replace(diagram, blocks=replaced), how
+    return dataclasses.replace(diagram, blocks=replaced), how, point
+
+
+def _run_point(diagram, wiring, point, run):
+    """The point at ``point.t`` with every block's state the master's run (continuous
+    coupling, the FMUs joined, ``run``'s step) reaches there."""
+    from cosim.analysis.cs_fmu_map import run_to
+
+    k_run = int(round((point.t - run.t_start) / run.step))
+    settings = dataclasses.replace(run, t_end=run.t_start + (k_run + 2) * run.step)
+    states = run_to(dataclasses.replace(diagram, settings=settings), wiring, k_run)
+    return dataclasses.replace(point, t=run.t_start + k_run * run.step,
+                               states=dict(zip(wiring.names, states)))

@@ -183,7 +183,7 @@ def step_map(diagram: Diagram, point: OperatingPoint | None = None,
     n = map_steps(diagram)
     k0 = int(round((point.t - diagram.settings.t_start) / h))
     with_fmus = diagram
-    diagram, linearised = linearised_diagram(diagram, point)
+    diagram, linearised, point = linearised_diagram(diagram, point, given)
     if _on_hybrid_master(diagram):
         found = _hybrid_step_map(diagram, point, k0, n, verdict_only)
         return dataclasses.replace(found, linearised=linearised)

@@ -131,11 +131,25 @@ def test_substeps_other_than_the_diagrams_on_jacobi_are_refused(folder):
         step_map(swapped(folder, coupling="jacobi", extra=", substeps: 4"))
 
 
-def test_an_operating_time_other_than_t_start_is_refused_with_the_reason(folder):
-    """The run to T does not record an ME FMU's states (before: an AttributeError from
-    operating_point_at); the predictor refuses a point at T without them."""
+def test_at_an_operating_time_the_master_runs_the_fmu_there(folder):
+    """OperatingPoint(t=T) without states, continuous coupling: the master runs the diagram
+    with the FMU joined to T; the point has the native run's states there (1e-9), and the
+    map the native map's radius at that point. operating_point_at does not record an ME
+    FMU's states (it raised an AttributeError before): a clear error. On jacobi the FMU
+    integrates its states itself: refused."""
     from cosim.analysis.linearize import OperatingPoint, operating_point_at
+    from cosim.analysis.me_fmu_map import linearised_diagram
+
+    _, how, point = linearised_diagram(swapped(folder), OperatingPoint(t=1.0))
+    reference = operating_point_at(native(), 1.0)
+    assert point.t == pytest.approx(1.0)
+    for name in ("mass1", "mass2"):
+        assert point.states[name] == pytest.approx(reference.states[name], abs=1e-9)
+    assert abs(reference.states["mass2"][0]) > 1e-2            # it has moved
+    found = step_map(swapped(folder), OperatingPoint(t=1.0), step=0.2)
+    assert found.spectral_radius == pytest.approx(
+        step_map(native(), reference, step=0.2).spectral_radius, rel=1e-6)
     with pytest.raises(LinearizationError, match="does not record its states"):
         operating_point_at(swapped(folder), 1.0)
-    with pytest.raises(LinearizationError, match="does not give its state"):
-        step_map(swapped(folder), OperatingPoint(t=1.0))
+    with pytest.raises(LinearizationError, match="integrates it itself"):
+        step_map(swapped(folder, coupling="jacobi"), OperatingPoint(t=1.0))
